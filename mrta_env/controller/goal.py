@@ -1,0 +1,33 @@
+"""Goal seeking: drive toward the goal point chosen by the task allocator."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..config import ControllerConfig
+from ..dynamics import SkidSteer
+from .base import Proposal, wrap_angle
+
+
+class GoalSeeking:
+    """The lowest layer. The wheel differential grows with the heading error (turn rate
+    ``heading_gain * error``, rad/s) and the forward speed with the distance (full speed beyond
+    ``slow_radius``, proportional inside it) and with ``cos(error)`` (zero when the goal lies
+    behind, so the robot turns in place first): a smooth approach onto a direct bearing.
+    """
+
+    def __init__(self, cfg: ControllerConfig, drive: SkidSteer) -> None:
+        self.cfg = cfg
+        self.drive = drive
+
+    def propose(self, pose: np.ndarray, goal: np.ndarray, has_goal: np.ndarray) -> Proposal:
+        """``pose`` (m, 3) x, y, heading; ``goal`` (m, 2) m; ``has_goal`` (m,) bool."""
+        d = goal - pose[:, :2]
+        dist = np.hypot(d[:, 0], d[:, 1])
+        err = wrap_angle(np.arctan2(d[:, 1], d[:, 0]) - pose[:, 2])
+        top = self.drive.cfg.max_wheel_speed
+        v = top * np.clip(dist / self.cfg.slow_radius, 0.0, 1.0) * np.maximum(np.cos(err), 0.0)
+        w = self.cfg.heading_gain * err
+        left, right = self.drive.limit_wheels(*self.drive.twist_to_wheels(v, w))
+        return Proposal(np.where(has_goal, left, 0.0), np.where(has_goal, right, 0.0),
+                        has_goal.copy())

@@ -1,0 +1,73 @@
+"""Episode and per-robot metrics (thesis 4.4), computed from the world's ledgers and log.
+
+All values are plain Python numbers so that the result serialises to JSON as is.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .world import World
+
+JOULES_PER_WH = 3600.0
+
+
+def robot_metrics(world: World, names: list[str]) -> list[dict[str, Any]]:
+    """One dict per robot: times (s), distance (m), energy (J), battery left (fraction),
+    radio counts, inspections and collisions."""
+    r = world.radio.counts
+    capacity = world.cfg.robot.battery_capacity * JOULES_PER_WH
+    out = []
+    for i, name in enumerate(names):
+        coll = {k: int(v[i]) for k, v in world.collisions.items()}
+        out.append({
+            "agent": name,
+            "sim_time": float(world.sim_time[i]),
+            "idle_time": float(world.idle_time[i]),
+            "distance": float(world.distance[i]),
+            "energy": float(world.energy[i]),
+            "battery_left": float(max(0.0, 1.0 - world.energy[i] / capacity)),
+            "messages_sent": int(r.sent_messages[i]),
+            "messages_received": int(r.received_messages[i]),
+            "bytes_sent": int(r.sent_bytes[i]),
+            "bytes_received": int(r.received_bytes[i]),
+            "inspections": int(world.inspections_done[i]),
+            "collisions": int(sum(coll.values())),
+            **{f"collisions_{k}": v for k, v in coll.items()},
+        })
+    return out
+
+
+def episode_metrics(world: World, names: list[str]) -> dict[str, Any]:
+    """Completion time (the largest robot simulation time, s) and team totals, plus the
+    per-robot list under ``"robots"``."""
+    robots = robot_metrics(world, names)
+    board = world.board
+
+    def total(key: str) -> float:
+        return float(sum(rm[key] for rm in robots))
+
+    m = len(robots)
+    return {
+        "completion_time": float(np.max(world.sim_time)) if m else 0.0,
+        "all_tasks_complete": bool(world.finished and not board.active.any()),
+        "truncated": bool(world.truncated and board.active.any()),
+        "time": float(world.time),
+        "tasks_arrived": int(board.arrived.sum()),
+        "tasks_completed": int(board.complete.sum()),
+        "inspections": len(world.inspections),
+        "mean_sim_time": total("sim_time") / m,
+        "total_distance": total("distance"),
+        "mean_distance": total("distance") / m,
+        "total_idle_time": total("idle_time"),
+        "mean_idle_time": total("idle_time") / m,
+        "total_energy": total("energy"),
+        "messages_sent": int(total("messages_sent")),
+        "messages_received": int(total("messages_received")),
+        "bytes_sent": int(total("bytes_sent")),
+        "bytes_received": int(total("bytes_received")),
+        "collisions": int(total("collisions")),
+        "robots": robots,
+    }

@@ -1,0 +1,139 @@
+"""Flat per-robot observation vectors, built for all robots at once.
+
+The layout (documented in the :class:`mrta_env.env.MRTAParallelEnv` docstring) is: an own
+block, one block per task slot, one block per teammate. Values are SI (metres, seconds,
+radians); every value is clipped into the declared bounds of the Box (GPS noise or a hard
+collision can push a position or a speed past them).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .world import Status, World
+
+TASK_FEATURES = ("dx", "dy", "distance", "remaining", "on_board", "claimable", "mine",
+                 "occupied", "inspected_by_me")
+MATE_FEATURES = ("dx", "dy", "age", "known")
+SPEED_BOUND = 5.0  # m/s
+YAW_BOUND = 20.0  # rad/s
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Where each block starts in the flat vector."""
+
+    own_names: tuple[str, ...]
+    n_tasks: int
+    n_mates: int
+
+    @property
+    def own_size(self) -> int:
+        return len(self.own_names)
+
+    @property
+    def task_offset(self) -> int:
+        return self.own_size
+
+    @property
+    def mate_offset(self) -> int:
+        return self.own_size + self.n_tasks * len(TASK_FEATURES)
+
+    @property
+    def size(self) -> int:
+        return self.mate_offset + self.n_mates * len(MATE_FEATURES)
+
+
+def own_feature_names(n_ir: int) -> tuple[str, ...]:
+    return (("x", "y", "cos_heading", "sin_heading", "speed", "yaw_rate")
+            + tuple(f"ir_{i}" for i in range(n_ir))
+            + ("bumper_left", "bumper_right", "free", "assigned", "inspecting",
+               "task_dx", "task_dy", "time"))
+
+
+class ObservationBuilder:
+    """Builds the (m, size) observation matrix of a world and its bounds."""
+
+    def __init__(self, world: World) -> None:
+        cfg = world.cfg
+        self.world = world
+        self.m = world.m
+        self.n = world.capacity
+        self.n_ir = len(cfg.sensors.ir_angles)
+        self.layout = Layout(own_feature_names(self.n_ir), self.n, self.m - 1)
+        hw, hh = cfg.arena.width / 2, cfg.arena.height / 2
+        margin = 1.0 + 6.0 * cfg.sensors.gps_noise
+        self.half = np.array([hw + margin, hh + margin])
+        self.low, self.high = self._bounds(cfg.max_time, cfg.sensors.ir_range, hw, hh, margin)
+        # mate slot k of robot i is robot mates[i, k]
+        idx = np.arange(self.m)
+        self.mates = np.array([np.delete(idx, i) for i in idx]).reshape(self.m, self.m - 1)
+
+    def _bounds(self, max_time: float, ir_range: float, hw: float, hh: float,
+                margin: float) -> tuple[np.ndarray, np.ndarray]:
+        lay = self.layout
+        span_x, span_y = 2 * (hw + margin), 2 * (hh + margin)
+        own_low = [-(hw + margin), -(hh + margin), -1, -1, -SPEED_BOUND, -YAW_BOUND]
+        own_high = [hw + margin, hh + margin, 1, 1, SPEED_BOUND, YAW_BOUND]
+        own_low += [0.0] * self.n_ir + [0, 0, 0, 0, 0, -span_x, -span_y, 0]
+        own_high += [ir_range] * self.n_ir + [1, 1, 1, 1, 1, span_x, span_y, max_time]
+        max_insp = float(self.m)
+        diag = float(np.hypot(span_x, span_y))
+        task_low = [-span_x, -span_y, 0, 0, 0, 0, 0, 0, 0]
+        task_high = [span_x, span_y, diag, max_insp, 1, 1, 1, 1, 1]
+        mate_low = [-span_x, -span_y, 0, 0]
+        mate_high = [span_x, span_y, max_time, 1]
+        low = np.array(own_low + task_low * lay.n_tasks + mate_low * lay.n_mates, np.float32)
+        high = np.array(own_high + task_high * lay.n_tasks + mate_high * lay.n_mates,
+                        np.float32)
+        return low, high
+
+    def build(self, claimable: np.ndarray) -> np.ndarray:
+        """(m, size) float32 observations of every robot (retired ones included)."""
+        w = self.world
+        board = w.board
+        m, n = self.m, self.n
+        gps = w.gps
+        own = np.empty((m, self.layout.own_size))
+        own[:, 0:2] = gps[:, :2]
+        own[:, 2] = np.cos(gps[:, 2])
+        own[:, 3] = np.sin(gps[:, 2])
+        own[:, 4] = w.speed
+        own[:, 5] = w.team.omega
+        k = 6 + self.n_ir
+        own[:, 6:k] = w.ir_readings
+        own[:, k:k + 2] = w.bumpers
+        own[:, k + 2] = w.status == Status.FREE
+        own[:, k + 3] = w.status == Status.ASSIGNED
+        own[:, k + 4] = w.status == Status.INSPECTING
+        holding = w.task >= 0
+        target = board.xy[np.where(holding, w.task, 0)]
+        own[:, k + 5:k + 7] = np.where(holding[:, None], target - gps[:, :2], 0.0)
+        own[:, k + 7] = w.time
+
+        tasks = np.zeros((m, n, len(TASK_FEATURES)))
+        on_board = board.active
+        rel = board.xy[None, :, :] - gps[:, None, :2]
+        tasks[:, :, 0:2] = np.where(on_board[None, :, None], rel, 0.0)
+        tasks[:, :, 2] = np.where(on_board[None, :], np.hypot(rel[..., 0], rel[..., 1]), 0.0)
+        tasks[:, :, 3] = board.remaining[None, :]
+        tasks[:, :, 4] = on_board[None, :]
+        tasks[:, :, 5] = claimable
+        mine = board.assigned[None, :] == np.arange(m)[:, None]
+        tasks[:, :, 6] = mine
+        tasks[:, :, 7] = (board.assigned[None, :] >= 0) & ~mine
+        tasks[:, :, 8] = board.inspected
+
+        mates = np.zeros((m, m - 1, len(MATE_FEATURES)))
+        if m > 1:
+            rows = np.arange(m)[:, None]
+            known_xy = w.radio.known_pose[rows, self.mates, :2]
+            known_t = w.radio.known_time[rows, self.mates]
+            known = np.isfinite(known_t)
+            mates[:, :, 0:2] = np.where(known[..., None], known_xy - gps[:, None, :2], 0.0)
+            mates[:, :, 2] = np.where(known, w.time - np.where(known, known_t, 0.0), 0.0)
+            mates[:, :, 3] = known
+        flat = np.concatenate([own, tasks.reshape(m, -1), mates.reshape(m, -1)], axis=1)
+        return np.clip(flat, self.low, self.high).astype(np.float32)

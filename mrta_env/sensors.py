@@ -1,0 +1,156 @@
+"""Infrared range sensors, front bumpers and GPS, vectorised over robots.
+
+IR beams are pymunk segment queries; robots with nothing within beam reach are skipped by a
+numpy distance test first (their beams would read the full range anyway), which keeps the
+number of queries small in open floor. Bumpers come from pymunk's contact list, read in one
+batch call.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pymunk
+from pymunk import batch
+
+from .arena import Arena
+from .config import RobotConfig, SensorConfig
+
+_ARB = (batch.ArbiterFields.BODY_A_ID | batch.ArbiterFields.BODY_B_ID
+        | batch.ArbiterFields.CONTACT_COUNT | batch.ArbiterFields.POINT_A_1
+        | batch.ArbiterFields.POINT_B_1)
+
+
+def _edge_offsets(angles: np.ndarray, half_length: float, half_width: float) -> np.ndarray:
+    """Where each beam leaves the footprint (k x 2, body frame, m): along the beam direction
+    from the centre to the rectangle's edge."""
+    c, s = np.cos(angles), np.sin(angles)
+    with np.errstate(divide="ignore"):
+        tx = np.where(np.abs(c) > 1e-12, half_length / np.abs(c), np.inf)
+        ty = np.where(np.abs(s) > 1e-12, half_width / np.abs(s), np.inf)
+    t = np.minimum(tx, ty) + 1e-3
+    return np.stack([c * t, s * t], axis=1)
+
+
+class InfraredArray:
+    """``k`` IR range sensors per robot (angles and range from :class:`SensorConfig`)."""
+
+    def __init__(self, cfg: SensorConfig, robot: RobotConfig, arena: Arena) -> None:
+        self.cfg = cfg
+        self.angles = np.asarray(cfg.ir_angles, dtype=float)
+        self.k = len(self.angles)
+        self.offsets = _edge_offsets(self.angles, robot.length / 2, robot.width / 2)
+        self.range = cfg.ir_range
+        self.arena = arena
+        self.space = arena.space
+        self.filter = pymunk.ShapeFilter()
+        self.reach = cfg.ir_range + float(np.hypot(*self.offsets.T).max())
+        self.robot_radius = robot.radius
+        self.obstacle_xy = np.array([[o.x, o.y] for o in arena.cfg.obstacles]).reshape(-1, 2)
+        self.obstacle_r = np.array([np.hypot(o.width, o.height) / 2
+                                    for o in arena.cfg.obstacles])
+        self.queries = 0
+
+    def beams(self, pos: np.ndarray, angle: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World start and end points of every beam: two (m, k, 2) arrays (m)."""
+        c, s = np.cos(angle)[:, None], np.sin(angle)[:, None]
+        ox, oy = self.offsets[:, 0][None, :], self.offsets[:, 1][None, :]
+        start = np.stack([pos[:, 0:1] + c * ox - s * oy, pos[:, 1:2] + s * ox + c * oy], -1)
+        a = angle[:, None] + self.angles[None, :]
+        end = start + self.range * np.stack([np.cos(a), np.sin(a)], -1)
+        return start, end
+
+    def near_something(self, pos: np.ndarray) -> np.ndarray:
+        """(m,) bool: some wall, obstacle or other robot is within beam reach."""
+        hw, hh = self.arena.half_width, self.arena.half_height
+        wall = np.minimum(hw - np.abs(pos[:, 0]), hh - np.abs(pos[:, 1])) < self.reach
+        near = wall
+        m = len(pos)
+        if m > 1:
+            d2 = ((pos[:, None, :] - pos[None, :, :]) ** 2).sum(-1)
+            np.fill_diagonal(d2, np.inf)
+            near = near | (d2.min(axis=1) < (self.reach + self.robot_radius) ** 2)
+        if len(self.obstacle_xy):
+            d = np.sqrt(((pos[:, None, :] - self.obstacle_xy[None]) ** 2).sum(-1))
+            near = near | (d - self.obstacle_r[None, :] < self.reach).any(axis=1)
+        return near
+
+    def read(self, pos: np.ndarray, angle: np.ndarray, rng: np.random.Generator | None
+             ) -> np.ndarray:
+        """Range readings (m, k) in metres, ``ir_range`` when the beam hits nothing."""
+        out = np.full((len(pos), self.k), self.range)
+        idx = np.flatnonzero(self.near_something(pos))
+        if len(idx):
+            start, end = self.beams(pos[idx], angle[idx])
+            query = self.space.segment_query_first
+            filt = self.filter
+            starts = start.tolist()
+            ends = end.tolist()
+            for row, i in enumerate(idx.tolist()):
+                srow, erow = starts[row], ends[row]
+                for j in range(self.k):
+                    hit = query(srow[j], erow[j], 0.0, filt)
+                    if hit is not None:
+                        out[i, j] = hit.alpha * self.range
+            self.queries += len(idx) * self.k
+        if self.cfg.ir_noise > 0 and rng is not None:
+            out = np.clip(out + rng.normal(0.0, self.cfg.ir_noise, out.shape), 0.0, self.range)
+        return out
+
+
+class Bumpers:
+    """Two front bumper switches per robot (left and right halves of the front face)."""
+
+    def __init__(self, robot: RobotConfig, space: pymunk.Space, bodies: list[pymunk.Body]
+                 ) -> None:
+        self.space = space
+        self.half_length = robot.length / 2
+        self.tolerance = 0.02
+        self.robot_of_body = {b.id: i for i, b in enumerate(bodies)}
+        self._buf = batch.Buffer()
+        self._layout = batch.get_arbiter_layout(_ARB)
+
+    def read(self, pos: np.ndarray, angle: np.ndarray) -> np.ndarray:
+        """(m, 2) bool: (left, right) bumper pressed."""
+        m = len(pos)
+        out = np.zeros((m, 2), dtype=bool)
+        buf = self._buf
+        buf.clear()
+        batch.get_space_arbiters(self.space, _ARB, buf)
+        ints = np.frombuffer(buf.int_buf(), dtype=np.uintp)
+        lay = self._layout
+        if len(ints) == 0:
+            return out
+        ints = ints.reshape(-1, lay.int_stride)
+        floats = np.frombuffer(buf.float_buf()).reshape(-1, lay.float_stride)
+        ia, ib = lay[batch.ArbiterFields.BODY_A_ID][0], lay[batch.ArbiterFields.BODY_B_ID][0]
+        ic = lay[batch.ArbiterFields.CONTACT_COUNT][0]
+        pa, pb = lay[batch.ArbiterFields.POINT_A_1][0], lay[batch.ArbiterFields.POINT_B_1][0]
+        lookup = self.robot_of_body
+        for row in np.flatnonzero(ints[:, ic] > 0):
+            for id_col, p_col in ((ia, pa), (ib, pb)):
+                robot = lookup.get(int(ints[row, id_col]))
+                if robot is None:
+                    continue
+                dx, dy = floats[row, p_col:p_col + 2] - pos[robot]
+                c, s = np.cos(angle[robot]), np.sin(angle[robot])
+                lx, ly = c * dx + s * dy, -s * dx + c * dy
+                if lx >= self.half_length - self.tolerance:
+                    out[robot, 0 if ly >= 0 else 1] = True
+        return out
+
+
+class Gps:
+    """Pose with optional Gaussian noise (m on x, y; rad on heading)."""
+
+    def __init__(self, cfg: SensorConfig) -> None:
+        self.cfg = cfg
+
+    def read(self, pos: np.ndarray, angle: np.ndarray, rng: np.random.Generator
+             ) -> np.ndarray:
+        """(m, 3) poses ``(x, y, heading)``."""
+        out = np.column_stack([pos, angle])
+        if self.cfg.gps_noise > 0:
+            out[:, :2] += rng.normal(0.0, self.cfg.gps_noise, (len(pos), 2))
+        if self.cfg.gps_heading_noise > 0:
+            out[:, 2] += rng.normal(0.0, self.cfg.gps_heading_noise, len(pos))
+        return out
