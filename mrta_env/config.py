@@ -236,14 +236,18 @@ class ControllerConfig:
 @dataclass(frozen=True)
 class InspectionConfig:
     """An inspection happens when the assigned robot's centre comes within ``radius`` (m) of the
-    task's centroid and stays there for ``dwell_time`` (s)."""
+    task's centroid (the thesis: "arrive at the centroid"; 0.5 m is about a robot length) and
+    stays there for ``dwell_time`` (s). Afterwards a robot that gets no new task backs off to
+    ``clearance`` (m) from the centroid so that the next inspector can reach it (0: stay)."""
 
-    radius: float = 0.35
+    radius: float = 0.5
     dwell_time: float = 0.0
+    clearance: float = 1.0
 
     def __post_init__(self) -> None:
         _positive("inspection.radius", self.radius)
         _non_negative("inspection.dwell_time", self.dwell_time)
+        _non_negative("inspection.clearance", self.clearance)
 
 
 ARRIVAL_MODES = ("static", "scheduled", "poisson")
@@ -346,11 +350,14 @@ class EnvConfig:
     ``tasks`` (a list of :class:`TaskSpec` or dicts) and arrive as ``arrivals`` says. Physics
     steps every ``physics_dt`` (s); sensing, radio, controller and task events run every
     ``control_period`` (s), a whole number of physics steps. ``decision_mode`` ``"event"``
-    returns from ``step`` when a decision is due; ``"fixed"`` after ``fixed_period`` (s).
+    returns from ``step`` when a decision is due, or after ``redecide_after`` (s) while a free
+    robot that was given no task has a claimable one; ``"fixed"`` after ``fixed_period`` (s).
     ``action_mode`` ``"allocate"`` (claim tasks) or ``"wheels"`` (two wheel speeds, controller
     bypassed). ``invalid_action`` ``"raise"`` (ValueError) or ``"ignore"`` (the masked claim is
     dropped, counted in ``infos`` and penalised by ``rewards.invalid``). Truncation at
-    ``max_time`` (s).
+    ``max_time`` (s). ``retired_robots``: ``"remove"`` (default) lifts a retired robot off the
+    floor, so that a finished robot never blocks a task; ``"stay"`` leaves it standing as an
+    obstacle, as a robot that stopped its controller in Webots would.
     """
 
     num_robots: int = 5
@@ -362,9 +369,11 @@ class EnvConfig:
     physics_dt: float = 1.0 / 60.0
     control_period: float = 0.1
     decision_mode: str = "event"
+    redecide_after: float = 10.0
     fixed_period: float = 1.0
     action_mode: str = "allocate"
     invalid_action: str = "raise"
+    retired_robots: str = "remove"
     arena: ArenaConfig = field(default_factory=ArenaConfig)
     robot: RobotConfig = field(default_factory=RobotConfig)
     sensors: SensorConfig = field(default_factory=SensorConfig)
@@ -381,6 +390,11 @@ class EnvConfig:
         _positive("physics_dt", self.physics_dt)
         _positive("control_period", self.control_period)
         _positive("fixed_period", self.fixed_period)
+        _positive("redecide_after", self.redecide_after)
+        periods = self.fixed_period / self.control_period
+        _check(abs(periods - round(periods)) < 1e-6,
+               f"fixed_period ({self.fixed_period}) must be a whole number of control_period "
+               f"({self.control_period})")
         substeps = self.control_period / self.physics_dt
         _check(abs(substeps - round(substeps)) < 1e-6,
                f"control_period ({self.control_period}) must be a whole number of physics_dt "
@@ -389,6 +403,8 @@ class EnvConfig:
                f"decision_mode must be one of {DECISION_MODES}, got {self.decision_mode!r}")
         _check(self.action_mode in ACTION_MODES,
                f"action_mode must be one of {ACTION_MODES}, got {self.action_mode!r}")
+        _check(self.retired_robots in ("remove", "stay"),
+               f"retired_robots must be 'remove' or 'stay', got {self.retired_robots!r}")
         _check(self.invalid_action in INVALID_ACTIONS,
                f"invalid_action must be one of {INVALID_ACTIONS}, got {self.invalid_action!r}")
         _check(not (self.task_file is not None and self.tasks is not None),

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 import gymnasium
@@ -20,7 +20,7 @@ from .tasks import AllocationRuleError
 from .world import Event, Status, World
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class BoardView:
     """What every robot knows of the shared task list at a decision (read-only copies).
 
@@ -44,6 +44,16 @@ class BoardView:
     task: np.ndarray
     events: tuple[Event, ...]
     more_arrivals: bool
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, BoardView):
+            return NotImplemented
+        return all(np.array_equal(getattr(self, f.name), getattr(other, f.name))
+                   if isinstance(getattr(self, f.name), np.ndarray)
+                   else getattr(self, f.name) == getattr(other, f.name)
+                   for f in fields(self))
+
+    __hash__ = None  # type: ignore[assignment]
 
 
 class MRTAParallelEnv(ParallelEnv):
@@ -210,11 +220,12 @@ class MRTAParallelEnv(ParallelEnv):
             self._seed = int(np.random.SeedSequence(self._seed).generate_state(1)[0])
         self.world.reset(self._seed)
         self.agents = [a for a, i in self.agent_index.items() if self.world.alive[i]]
-        self._events_seen = 0
+        reset_events = tuple(self.world.events)
+        self._events_seen = len(reset_events)
         if self.world.wheel_override is None and self.config.action_mode == "wheels":
             self.world.set_wheels(np.zeros((self.world.m, 2)))
         obs = self._observations(self.agents)
-        infos = self._infos(self.agents, self._board_view(()), {}, {}, [], {})
+        infos = self._infos(self.agents, self._board_view(reset_events), {}, {}, [], {})
         if self.render_mode == "human":
             self.render()
         return obs, infos

@@ -18,6 +18,7 @@ from .arena import ROBOT, Arena
 from .config import RobotConfig
 from .dynamics import SkidSteer, icr_setpoints
 
+GHOST = pymunk.ShapeFilter(categories=0, mask=0)
 _FIELDS = (batch.BodyFields.POSITION | batch.BodyFields.ANGLE | batch.BodyFields.VELOCITY
            | batch.BodyFields.ANGULAR_VELOCITY)
 
@@ -69,6 +70,7 @@ class Team:
             self.grounds.append(ground)
             self.pivots.append(pivot)
         self._anchor = np.zeros((self.m, 2))
+        self.solid = np.ones(self.m, dtype=bool)
         self._buf = batch.Buffer()
         layout = batch.get_body_layout(_FIELDS)
         self._stride = layout.float_stride
@@ -82,6 +84,11 @@ class Team:
         self.vel = np.zeros((self.m, 2))
         self.omega = np.zeros(self.m)
         self.read()
+
+    def lift(self, i: int) -> None:
+        """Take robot ``i`` off the floor: it no longer collides or blocks IR beams."""
+        self.shapes[i].filter = GHOST
+        self.solid[i] = False
 
     def _map_rows(self) -> None:
         """Find each robot's and ground body's row in pymunk's native body order."""

@@ -17,7 +17,8 @@ from .config import RobotConfig, SensorConfig
 
 _ARB = (batch.ArbiterFields.BODY_A_ID | batch.ArbiterFields.BODY_B_ID
         | batch.ArbiterFields.CONTACT_COUNT | batch.ArbiterFields.POINT_A_1
-        | batch.ArbiterFields.POINT_B_1)
+        | batch.ArbiterFields.POINT_B_1 | batch.ArbiterFields.POINT_A_2
+        | batch.ArbiterFields.POINT_B_2)
 
 
 def _edge_offsets(angles: np.ndarray, half_length: float, half_width: float) -> np.ndarray:
@@ -59,8 +60,8 @@ class InfraredArray:
         end = start + self.range * np.stack([np.cos(a), np.sin(a)], -1)
         return start, end
 
-    def near_something(self, pos: np.ndarray) -> np.ndarray:
-        """(m,) bool: some wall, obstacle or other robot is within beam reach."""
+    def near_something(self, pos: np.ndarray, solid: np.ndarray | None = None) -> np.ndarray:
+        """(m,) bool: some wall, obstacle or other (``solid``) robot is within beam reach."""
         hw, hh = self.arena.half_width, self.arena.half_height
         wall = np.minimum(hw - np.abs(pos[:, 0]), hh - np.abs(pos[:, 1])) < self.reach
         near = wall
@@ -68,17 +69,20 @@ class InfraredArray:
         if m > 1:
             d2 = ((pos[:, None, :] - pos[None, :, :]) ** 2).sum(-1)
             np.fill_diagonal(d2, np.inf)
+            if solid is not None:
+                d2[:, ~solid] = np.inf
             near = near | (d2.min(axis=1) < (self.reach + self.robot_radius) ** 2)
         if len(self.obstacle_xy):
             d = np.sqrt(((pos[:, None, :] - self.obstacle_xy[None]) ** 2).sum(-1))
             near = near | (d - self.obstacle_r[None, :] < self.reach).any(axis=1)
         return near
 
-    def read(self, pos: np.ndarray, angle: np.ndarray, rng: np.random.Generator | None
-             ) -> np.ndarray:
-        """Range readings (m, k) in metres, ``ir_range`` when the beam hits nothing."""
+    def read(self, pos: np.ndarray, angle: np.ndarray, rng: np.random.Generator | None,
+             solid: np.ndarray | None = None) -> np.ndarray:
+        """Range readings (m, k) in metres, ``ir_range`` when the beam hits nothing.
+        ``solid`` (m,) marks the robots still on the floor (default: all)."""
         out = np.full((len(pos), self.k), self.range)
-        idx = np.flatnonzero(self.near_something(pos))
+        idx = np.flatnonzero(self.near_something(pos, solid))
         if len(idx):
             start, end = self.beams(pos[idx], angle[idx])
             query = self.space.segment_query_first
@@ -122,20 +126,24 @@ class Bumpers:
             return out
         ints = ints.reshape(-1, lay.int_stride)
         floats = np.frombuffer(buf.float_buf()).reshape(-1, lay.float_stride)
-        ia, ib = lay[batch.ArbiterFields.BODY_A_ID][0], lay[batch.ArbiterFields.BODY_B_ID][0]
-        ic = lay[batch.ArbiterFields.CONTACT_COUNT][0]
-        pa, pb = lay[batch.ArbiterFields.POINT_A_1][0], lay[batch.ArbiterFields.POINT_B_1][0]
+        F = batch.ArbiterFields
+        ia, ib, ic = lay[F.BODY_A_ID][0], lay[F.BODY_B_ID][0], lay[F.CONTACT_COUNT][0]
+        points = ((lay[F.POINT_A_1][0], lay[F.POINT_B_1][0]),
+                  (lay[F.POINT_A_2][0], lay[F.POINT_B_2][0]))
         lookup = self.robot_of_body
-        for row in np.flatnonzero(ints[:, ic] > 0):
-            for id_col, p_col in ((ia, pa), (ib, pb)):
+        for row in np.flatnonzero(ints[:, ic] > 0).tolist():
+            count = min(int(ints[row, ic]), 2)
+            for side, id_col in ((0, ia), (1, ib)):
                 robot = lookup.get(int(ints[row, id_col]))
                 if robot is None:
                     continue
-                dx, dy = floats[row, p_col:p_col + 2] - pos[robot]
                 c, s = np.cos(angle[robot]), np.sin(angle[robot])
-                lx, ly = c * dx + s * dy, -s * dx + c * dy
-                if lx >= self.half_length - self.tolerance:
-                    out[robot, 0 if ly >= 0 else 1] = True
+                for k in range(count):
+                    col = points[k][side]
+                    dx, dy = floats[row, col:col + 2] - pos[robot]
+                    lx, ly = c * dx + s * dy, -s * dx + c * dy
+                    if lx >= self.half_length - self.tolerance:
+                        out[robot, 0 if ly >= 0 else 1] = True
         return out
 
 

@@ -133,8 +133,10 @@ class World:
         self.status = np.full(m, Status.FREE, dtype=np.int64)
         self.task = np.full(m, UNASSIGNED, dtype=np.int64)
         self.dwell_left = np.zeros(m)
+        self.parking = np.zeros(m, dtype=bool)
+        self.park_goal = np.zeros((m, 2))
         self.sim_time = np.zeros(m)
-        self.idle_time = np.zeros(m)
+        self.idle_ticks = np.zeros(m, dtype=np.int64)
         self.distance = np.zeros(m)
         self.energy = np.zeros(m)
         self.inspections_done = np.zeros(m, dtype=np.int64)
@@ -182,6 +184,11 @@ class World:
         )
 
     @property
+    def idle_time(self) -> np.ndarray:
+        """(m,) seconds each robot spent free while in play."""
+        return self.idle_ticks * self.cfg.control_period
+
+    @property
     def alive(self) -> np.ndarray:
         """(m,) bool: robots still in play (not retired)."""
         return self.status != Status.RETIRED
@@ -213,6 +220,7 @@ class World:
             raise AllocationRuleError(f"robot {robot} is not free (status "
                                 f"{Status(self.status[robot]).name})")
         self.board.assign(robot, task)
+        self.parking[robot] = False
         self.status[robot] = Status.ASSIGNED
         self.task[robot] = task
         self._log("claim", robot, task)
@@ -244,6 +252,9 @@ class World:
             raise AllocationRuleError(f"robot {robot} cannot retire while it holds task "
                                 f"{self.task[robot]}")
         self.status[robot] = Status.RETIRED
+        self.parking[robot] = False
+        if self.cfg.retired_robots == "remove":
+            self.team.lift(robot)
         self.sim_time[robot] = self.time
         self._log("retire", robot, -1)
 
@@ -260,26 +271,35 @@ class World:
     # ----------------------------------------------------------------- stepping
     def advance(self, until: str = "event", duration: float | None = None) -> None:
         """Run control ticks. ``until="event"``: until a decision is due (an arrival,
-        inspection or completion after which some free robot has a claimable task);
+        inspection or completion after which some free robot has a claimable task, or
+        ``redecide_after`` seconds while a free robot has a claimable task it was not given);
         ``"duration"``: for ``duration`` seconds. Always stops when the episode finishes or
         is truncated; runs at least one tick."""
         if not self._ready:
             raise RuntimeError("call reset() before advance()")
-        n_ticks = None
+        period = self.cfg.control_period
         if until == "duration":
             if duration is None:
                 raise ValueError("advance(until='duration') needs a duration")
-            n_ticks = max(1, int(round(duration / self.cfg.control_period)))
-        elif until != "event":
+            limit = max(1, int(round(duration / period)))
+        elif until == "event":
+            limit = max(1, int(round(self.cfg.redecide_after / period)))
+        else:
             raise ValueError(f"until must be 'event' or 'duration', got {until!r}")
         done = 0
+        waiting = False
         while not (self.finished or self.truncated):
             kinds = self.tick()
             done += 1
-            if n_ticks is not None:
-                if done >= n_ticks:
+            if until == "duration":
+                if done >= limit:
                     break
-            elif kinds & DECISION_EVENTS and self.claimable().any():
+                continue
+            can_claim = bool(self.claimable().any())
+            if can_claim and kinds & DECISION_EVENTS:
+                break
+            waiting = waiting or can_claim
+            if waiting and done >= limit:
                 break
 
     def tick(self) -> set[str]:
@@ -318,7 +338,7 @@ class World:
         self._speed_prev = self.speed
         self.distance += np.where(alive, travelled, 0.0)
         self.energy += np.where(alive, power * period, 0.0)
-        self.idle_time += np.where(alive & idle, period, 0.0)
+        self.idle_ticks += alive & idle
         self.sim_time[alive] = self.time
 
     # ----------------------------------------------------------------- internals
@@ -337,7 +357,7 @@ class World:
         team = self.team
         team.read()
         self.gps = self.gps_sensor.read(team.pos, team.angle, self.rng_sensors)
-        self.ir_readings = self.ir.read(team.pos, team.angle, self.rng_sensors)
+        self.ir_readings = self.ir.read(team.pos, team.angle, self.rng_sensors, team.solid)
         self.bumpers = self.bumper_sensor.read(team.pos, team.angle)
         self.speed = np.cos(team.angle) * team.vel[:, 0] + np.sin(team.angle) * team.vel[:, 1]
 
@@ -385,9 +405,27 @@ class World:
         self.inspections_done[robot] += 1
         self.status[robot] = Status.FREE
         self.task[robot] = UNASSIGNED
+        self._start_parking(robot, task)
         self._log("inspection", robot, task)
         if completed:
             self._log("completion", -1, task)
+
+    def _start_parking(self, robot: int, task: int) -> None:
+        """Back off to ``inspection.clearance`` from the task just inspected."""
+        clearance = self.cfg.inspection.clearance
+        if clearance <= 0:
+            return
+        away = self.team.pos[robot] - self.board.xy[task]
+        norm = float(np.hypot(*away))
+        if norm < 1e-6:
+            heading = self.team.angle[robot]
+            away, norm = -np.array([np.cos(heading), np.sin(heading)]), 1.0
+        goal = self.board.xy[task] + away / norm * clearance
+        hw, hh = self.arena.half_width, self.arena.half_height
+        margin = self.cfg.robot.radius + 0.05
+        self.park_goal[robot] = np.clip(goal, [-hw + margin, -hh + margin],
+                                        [hw - margin, hh - margin])
+        self.parking[robot] = True
 
     def _auto_claim(self) -> None:
         """Wheels mode: a free robot that drives onto a claimable task claims it."""
@@ -411,8 +449,12 @@ class World:
 
     def _control(self) -> None:
         pose = self.gps
-        driving = self.status == Status.ASSIGNED
-        goal = self.board.xy[np.where(self.task >= 0, self.task, 0)]
+        assigned = self.status == Status.ASSIGNED
+        task_goal = self.board.xy[np.where(self.task >= 0, self.task, 0)]
+        parked = np.hypot(*(self.park_goal - pose[:, :2]).T) < 0.1
+        self.parking &= (self.status == Status.FREE) & ~parked
+        driving = assigned | self.parking
+        goal = np.where(self.parking[:, None], self.park_goal, task_goal)
         goal_dist = np.where(driving, np.hypot(*(goal - pose[:, :2]).T), np.inf)
         if self.wheel_override is not None:
             left, right = self.wheel_override[:, 0], self.wheel_override[:, 1]
@@ -423,8 +465,8 @@ class World:
                 self.avoid_layer.propose(self.ir_readings, self.bumpers, goal_dist, driving,
                                          self.cfg.control_period),
                 self.predict_layer.propose(pose, self.speed, self.radio.known_pose,
-                                           self.radio.known_time, self.time, goal_dist,
-                                           driving),
+                                           self.radio.known_time, self.time, goal,
+                                           goal_dist, driving),
             ]
             left, right, self.layer = self.arbiter.combine(proposals)
         alive = self.alive

@@ -69,7 +69,7 @@ class BraitenbergAvoidance:
         sign = np.where(bumpers[:, 0] & ~bumpers[:, 1], -1.0,
                         np.where(bumpers[:, 1] & ~bumpers[:, 0], 1.0, -1.0))
         self.backoff_sign = np.where(bumped, sign, self.backoff_sign)
-        backing = moving & (self.backoff > 0)
+        backing = moving & (self.backoff > 1e-9)
         v = np.where(backing, np.where(rear > 0.5, 0.0, -0.5 * top), v)
         w = np.where(backing, self.backoff_sign * 0.5 * spin, w)
 

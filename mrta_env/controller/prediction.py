@@ -56,10 +56,12 @@ class CollisionPrediction:
         return j, other, np.sqrt(d2[rows, j])
 
     def propose(self, pose: np.ndarray, speed: np.ndarray, known: np.ndarray,
-                known_time: np.ndarray, time: float, goal_dist: np.ndarray,
+                known_time: np.ndarray, time: float, goal: np.ndarray, goal_dist: np.ndarray,
                 moving: np.ndarray) -> Proposal:
         """``pose`` (m, 3) own GPS pose, ``speed`` (m,) own forward speed (m/s), ``known``
-        (m, m, 5) and ``known_time`` (m, m) from the radio, ``goal_dist`` (m,) m."""
+        (m, m, 5) and ``known_time`` (m, m) from the radio, ``goal`` (m, 2) m and
+        ``goal_dist`` (m,) m. Teammates within ``safety_distance`` of a robot's goal are
+        left to the bumpers: the robot must get there anyway."""
         cfg = self.cfg
         m = len(pose)
         if m < 2:
@@ -71,7 +73,8 @@ class CollisionPrediction:
         v_me, v_it = speed, other[:, 3]
         sgn_me = np.where(v_me < 0, -1.0, 1.0)
         sgn_it = np.where(v_it < 0, -1.0, 1.0)
-        near = moving & (dist < cfg.predict_radius)
+        at_goal = np.hypot(other[:, 0] - goal[:, 0], other[:, 1] - goal[:, 1])
+        near = moving & (dist < cfg.predict_radius) & (at_goal > cfg.safety_distance)
 
         denom = _cross(ux, uy, ox, oy)
         crossing = np.abs(denom) > 1e-3
@@ -84,7 +87,8 @@ class CollisionPrediction:
                         np.inf)
         arrive_later = (t_me > t_it) | ((t_me == t_it) & (np.arange(m) > j))
         both_finite = np.isfinite(t_me) & np.isfinite(t_it)
-        gap = np.abs(np.where(both_finite, t_me - t_it, np.inf))
+        gap = np.abs(np.where(both_finite, np.where(both_finite, t_me, 0.0)
+                              - np.where(both_finite, t_it, 0.0), np.inf))
         cross_risk = (near & crossing & both_finite & (s_me > 0) & (s_it > 0)
                       & (t_me < cfg.predict_horizon) & (gap < cfg.predict_window)
                       & (s_me < goal_dist) & arrive_later)

@@ -1,0 +1,130 @@
+"""Repeated auctions (thesis 4.2.3, Algorithm 3, after Luo 2012).
+
+Each free robot values every available task at the inverse distance (1/m) from its position;
+its utility is value minus the task's current price. It bids on its best task: the price plus
+the margin between its best and second-best utility plus a small ``epsilon`` (1/m), so prices
+strictly rise. The second-best alternative includes staying idle (utility 0), so a winner
+never pays more than the task is worth to it. Prices are tracked per task from the BID
+broadcasts; an outbid robot rebids, and the auction ends when the allocation is stable: every
+robot holds a task or its best utility is negative (it stays idle until the next auction).
+Bids are simultaneous (Jacobi rounds: each task goes to its highest bid of the round, ties to
+the lower robot index). A new auction, prices back at zero, runs at every decision point: a
+task frees up (an inspection), completes, or arrives. Values use distances floored at
+``min_distance`` (0.1 m).
+
+Messages per decision: one BID per bid (every rebid counts; a BID carries the task id and the
+price, so no separate PRICE broadcast), one ACCEPT per winner once the auction is stable, one
+PERFORMED per inspection.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from .base import Allocator, Decision, round_messages
+from .matching import distances
+
+__all__ = ["EPSILON", "AuctionAllocator", "AuctionResult", "auction_assign", "run_auction"]
+
+EPSILON = 1e-3  # 1/m: the minimum price increment of a bid
+MIN_DISTANCE = 0.1  # m
+
+
+class AuctionResult(NamedTuple):
+    """``assignment`` (m,) task or -1, ``bids`` (m,) BID broadcasts per robot, ``price`` (n,)
+    final prices (1/m), ``rounds`` bidding rounds until stable."""
+
+    assignment: np.ndarray
+    bids: np.ndarray
+    price: np.ndarray
+    rounds: int
+
+
+def run_auction(values: np.ndarray, eligible: np.ndarray, epsilon: float = EPSILON
+                ) -> AuctionResult:
+    """Auction tasks to robots by ``values`` (m, n) over the ``eligible`` (m, n) pairs, prices
+    starting at zero."""
+    if not epsilon > 0:
+        raise ValueError(f"epsilon must be > 0, got {epsilon}")
+    eligible = np.asarray(eligible, dtype=bool)
+    m, n = eligible.shape
+    V = np.where(eligible, np.asarray(values, dtype=float), -np.inf)
+    price = np.zeros(n)
+    owner = np.full(n, -1, dtype=np.int64)
+    assignment = np.full(m, -1, dtype=np.int64)
+    bids = np.zeros(m, dtype=np.int64)
+    active = np.flatnonzero(eligible.any(axis=1))
+    rounds = 0
+    while active.size:
+        U = V[active] - price
+        ar = np.arange(active.size)
+        j1 = U.argmax(axis=1)
+        u1 = U[ar, j1]
+        U[ar, j1] = -np.inf
+        u2 = U.max(axis=1) if n > 1 else np.full(active.size, -np.inf)
+        go = u1 >= 0.0
+        if not go.any():
+            break
+        bidder, task = active[go], j1[go]
+        bid = price[task] + u1[go] - np.maximum(u2[go], 0.0) + epsilon
+        bids[bidder] += 1
+        order = np.lexsort((bidder, -bid, task))
+        sorted_task = task[order]
+        first = np.ones(order.size, dtype=bool)
+        first[1:] = sorted_task[1:] != sorted_task[:-1]
+        won_task, winner = sorted_task[first], bidder[order][first]
+        displaced = owner[won_task]
+        displaced = displaced[displaced >= 0]
+        assignment[displaced] = -1
+        owner[won_task] = winner
+        assignment[winner] = won_task
+        price[won_task] = bid[order][first]
+        losers = bidder[assignment[bidder] < 0]
+        active = np.sort(np.concatenate([losers, displaced]))
+        rounds += 1
+    return AuctionResult(assignment, bids, price, rounds)
+
+
+def auction_assign(robot_xy: np.ndarray, task_xy: np.ndarray, eligible: np.ndarray,
+                   epsilon: float = EPSILON, min_distance: float = MIN_DISTANCE
+                   ) -> AuctionResult:
+    """One auction of Algorithm 3: robots (m, 2), tasks (n, 2) in metres, values the inverse
+    distances."""
+    values = 1.0 / np.maximum(distances(robot_xy, task_xy), min_distance)
+    return run_auction(values, eligible, epsilon)
+
+
+class AuctionAllocator(Allocator):
+    """Algorithm 3 over the environment; ``epsilon`` (1/m) is the bid increment."""
+
+    name = "auction"
+
+    def __init__(self, epsilon: float = EPSILON, min_distance: float = MIN_DISTANCE) -> None:
+        super().__init__()
+        if not epsilon > 0 or not min_distance > 0:
+            raise ValueError(f"epsilon and min_distance must be > 0, got {epsilon}, "
+                             f"{min_distance}")
+        self.epsilon, self.min_distance = float(epsilon), float(min_distance)
+        self.last: AuctionResult | None = None
+
+    def decide(self, observations: Mapping[str, Any], infos: Mapping[str, Any]) -> Decision:
+        snap = self._snapshot(observations, infos)
+        if snap is None:
+            return Decision()
+        m = len(snap.agents)
+        assignment = np.full(m, -1, dtype=np.int64)
+        bids = np.zeros(m, dtype=np.int64)
+        robots = np.flatnonzero(snap.eligible.any(axis=1))
+        if len(robots):
+            tasks = np.flatnonzero(snap.eligible.any(axis=0))
+            res = auction_assign(snap.robot_xy[robots], snap.task_xy[tasks],
+                                 snap.eligible[np.ix_(robots, tasks)], self.epsilon,
+                                 self.min_distance)
+            assignment[robots] = np.where(res.assignment >= 0, tasks[res.assignment], -1)
+            bids[robots] = res.bids
+            self.last = res
+        msgs = snap.performed() + round_messages(snap.agents, bids, assignment)
+        return Decision(actions=snap.actions(assignment), messages=msgs)

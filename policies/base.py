@@ -1,0 +1,168 @@
+"""The allocator interface: one decision method, in the spirit of stable-baselines3's ``predict``.
+
+An allocator is any object with ``reset(team, seed)`` and ``decide(observations, infos) ->
+Decision``; :class:`Allocator` is the abstract base the scripted allocators share. Scripted and
+learned allocators are interchangeable: :func:`policies.rollout` only calls these two methods.
+
+An allocator sees only what the robots would know: the observations (with their action masks),
+and ``infos[agent]["board"]``, the shared task list and the robots' GPS poses (the poses every
+robot broadcasts). It never touches ``env.world``. The protocol messages it would send are
+returned in the :class:`Decision`, and the caller counts them through ``env.broadcast``.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+
+from mrta_env import BoardView, Status
+
+__all__ = ["Allocator", "Decision", "Message", "Snapshot", "TeamSpec", "round_messages", "snapshot"]
+
+
+@dataclass(frozen=True)
+class Message:
+    """``copies`` broadcasts of protocol message ``kind`` (BID, ACCEPT, PERFORMED, TASK, PRICE;
+    see :mod:`mrta_env.comms`) sent by agent ``sender``."""
+
+    sender: str
+    kind: str
+    copies: int = 1
+
+
+@dataclass(frozen=True)
+class Decision:
+    """What an allocator decided at one decision point.
+
+    ``actions``: ``{agent: action}`` (0 = no new assignment, k = claim task k - 1); agents left
+    out take action 0. ``messages``: the protocol broadcasts this decision cost. ``retire``:
+    free agents whose controller terminates now (their schedule is done).
+    """
+
+    actions: dict[str, int] = field(default_factory=dict)
+    messages: tuple[Message, ...] = ()
+    retire: tuple[str, ...] = ()
+
+    def message_counts(self) -> dict[str, int]:
+        """Total copies per message kind."""
+        out: dict[str, int] = {}
+        for msg in self.messages:
+            out[msg.kind] = out.get(msg.kind, 0) + msg.copies
+        return out
+
+
+@dataclass(frozen=True)
+class TeamSpec:
+    """What an allocator may know before an episode: the agent names, the task capacity, the
+    robots' top speed (m/s), the inspection dwell time (s) and radius (m)."""
+
+    agents: tuple[str, ...]
+    max_tasks: int
+    speed: float = 0.5
+    dwell_time: float = 0.0
+    inspection_radius: float = 0.35
+
+    @classmethod
+    def from_env(cls, env: Any) -> TeamSpec:
+        """Read the public attributes of an :class:`mrta_env.MRTAParallelEnv`."""
+        cfg = env.config
+        return cls(agents=tuple(env.possible_agents), max_tasks=int(env.max_tasks),
+                   speed=float(cfg.robot.max_wheel_speed),
+                   dwell_time=float(cfg.inspection.dwell_time),
+                   inspection_radius=float(cfg.inspection.radius))
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """The arrays a decision works on (m robots, n task slots).
+
+    ``robot_xy`` (m, 2) m, ``task_xy`` (n, 2) m, ``eligible`` (m, n) bool: the action masks of
+    the free robots still in play (robot free; task on the board, unheld, not inspected by
+    it). ``inspections``: ``(robot, task)`` of the inspections since the previous step.
+    """
+
+    board: BoardView
+    agents: tuple[str, ...]
+    robot_xy: np.ndarray
+    task_xy: np.ndarray
+    eligible: np.ndarray
+    inspections: tuple[tuple[int, int], ...]
+
+    @property
+    def free(self) -> np.ndarray:
+        """(m,) bool: robots free and in play."""
+        return self.board.status == Status.FREE
+
+    def performed(self) -> tuple[Message, ...]:
+        """One task-performed broadcast per inspection since the previous step, from the
+        robot that performed it."""
+        return tuple(Message(self.agents[r], "PERFORMED") for r, _ in self.inspections)
+
+    def actions(self, assignment: np.ndarray) -> dict[str, int]:
+        """``{agent: task + 1}`` for every robot with ``assignment >= 0``."""
+        return {self.agents[r]: int(assignment[r]) + 1 for r in np.flatnonzero(assignment >= 0)}
+
+
+def snapshot(agents: Sequence[str], observations: Mapping[str, Any],
+             infos: Mapping[str, Any]) -> Snapshot | None:
+    """Extract the decision arrays from one step's observations and infos; None when no agent
+    reported (the episode is over)."""
+    if not infos:
+        return None
+    board: BoardView = next(iter(infos.values()))["board"]
+    m, n = len(agents), len(board.required)
+    eligible = np.zeros((m, n), dtype=bool)
+    free = board.status == Status.FREE
+    for i, agent in enumerate(agents):
+        obs = observations.get(agent)
+        if obs is not None and free[i]:
+            eligible[i] = np.asarray(obs["action_mask"][1:], dtype=bool)
+    inspections = tuple((e.robot, e.task) for e in board.events if e.kind == "inspection")
+    return Snapshot(board=board, agents=tuple(agents), robot_xy=board.poses[:, :2],
+                    task_xy=board.task_xy, eligible=eligible, inspections=inspections)
+
+
+class Allocator(ABC):
+    """Base class of the scripted allocators.
+
+    Subclasses implement :meth:`decide`; :meth:`reset` stores the team and seeds ``self.rng``
+    (call ``super().reset`` when overriding).
+    """
+
+    name: ClassVar[str] = "allocator"
+
+    def __init__(self) -> None:
+        self.team: TeamSpec | None = None
+        self.rng = np.random.default_rng()
+
+    def reset(self, team: TeamSpec, seed: int | None = None) -> None:
+        """Start an episode with ``team``; the same seed gives the same decisions."""
+        self.team = team
+        self.rng = np.random.default_rng(seed)
+
+    @abstractmethod
+    def decide(self, observations: Mapping[str, Any], infos: Mapping[str, Any]) -> Decision:
+        """The claims, messages and retirements for this decision point."""
+
+    def _snapshot(self, observations: Mapping[str, Any],
+                  infos: Mapping[str, Any]) -> Snapshot | None:
+        if self.team is None:
+            raise RuntimeError(f"{type(self).__name__}.reset(team) must be called before "
+                               "decide()")
+        return snapshot(self.team.agents, observations, infos)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}()"
+
+
+def round_messages(agents: Sequence[str], bids: np.ndarray, assignment: np.ndarray
+                   ) -> tuple[Message, ...]:
+    """The BID broadcasts (``bids[r]`` copies from robot r) and one ACCEPT per winner of an
+    allocation round; ``bids`` and ``assignment`` are (m,) over ``agents``."""
+    out = [Message(agents[r], "BID", int(bids[r])) for r in np.flatnonzero(bids > 0)]
+    out += [Message(agents[r], "ACCEPT") for r in np.flatnonzero(assignment >= 0)]
+    return tuple(out)

@@ -1,0 +1,54 @@
+"""Decentralized greedy allocation (thesis 4.2.2, Algorithm 2; after vacancy chains).
+
+Every free robot bids the distance to its closest available task (on the board, unheld, not
+inspected by it). The lowest bid proceeds first and broadcasts ACCEPT; each next-lowest bidder
+checks that its task was not awarded before it, and if it was, rebids the distance to its next
+closest available task. Robots left without an available task wait for a task-performed
+signal and bid again at the next decision.
+
+Messages per decision: one BID per bid (first bid and every rebid), one ACCEPT per robot
+awarded a task, one PERFORMED per inspection. As in the thesis's text, a robot rebids only
+when its task was taken, not after every ACCEPT it hears.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from .base import Allocator, Decision, round_messages
+from .matching import RoundResult, distances, greedy_matching
+
+__all__ = ["GreedyAllocator", "greedy_assign"]
+
+
+def greedy_assign(robot_xy: np.ndarray, task_xy: np.ndarray, eligible: np.ndarray
+                  ) -> RoundResult:
+    """One round of Algorithm 2 for robots (m, 2) and tasks (n, 2) in metres with ``eligible``
+    (m, n) bool: closest pairs first, ties to the lower robot then task index."""
+    return greedy_matching(distances(robot_xy, task_xy), eligible)
+
+
+class GreedyAllocator(Allocator):
+    """Algorithm 2 over the environment."""
+
+    name = "greedy"
+
+    def decide(self, observations: Mapping[str, Any], infos: Mapping[str, Any]) -> Decision:
+        snap = self._snapshot(observations, infos)
+        if snap is None:
+            return Decision()
+        m = len(snap.agents)
+        assignment = np.full(m, -1, dtype=np.int64)
+        bids = np.zeros(m, dtype=np.int64)
+        robots = np.flatnonzero(snap.eligible.any(axis=1))
+        if len(robots):
+            tasks = np.flatnonzero(snap.eligible.any(axis=0))
+            res = greedy_assign(snap.robot_xy[robots], snap.task_xy[tasks],
+                                snap.eligible[np.ix_(robots, tasks)])
+            assignment[robots] = np.where(res.assignment >= 0, tasks[res.assignment], -1)
+            bids[robots] = res.bids
+        msgs = snap.performed() + round_messages(snap.agents, bids, assignment)
+        return Decision(actions=snap.actions(assignment), messages=msgs)

@@ -1,0 +1,48 @@
+"""Online Hungarian allocation: at every decision point, the minimum-distance assignment of the
+free robots to the tasks each may claim, solved afresh from the current positions
+(``scipy.optimize.linear_sum_assignment``). A free robot left over (more robots than tasks)
+waits for the next decision point.
+
+Every robot can solve the same problem locally (positions from the pose broadcasts, tasks from
+the shared list), so there are no bids. Messages per decision: one ACCEPT per robot given a
+task (telling the team the task is occupied), one PERFORMED per inspection.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from .base import Allocator, Decision, Message
+from .matching import distances, hungarian_assign
+
+__all__ = ["HungarianOnlineAllocator", "hungarian_online_assign"]
+
+
+def hungarian_online_assign(robot_xy: np.ndarray, task_xy: np.ndarray, eligible: np.ndarray
+                            ) -> np.ndarray:
+    """Minimum total distance (m) assignment of robots (m, 2) to tasks (n, 2) over the
+    ``eligible`` (m, n) pairs, as many robots as possible; (m,) task index or -1."""
+    return hungarian_assign(distances(robot_xy, task_xy), eligible)
+
+
+class HungarianOnlineAllocator(Allocator):
+    """Re-solves the assignment of the free robots at every decision point."""
+
+    name = "hungarian_online"
+
+    def decide(self, observations: Mapping[str, Any], infos: Mapping[str, Any]) -> Decision:
+        snap = self._snapshot(observations, infos)
+        if snap is None:
+            return Decision()
+        assignment = np.full(len(snap.agents), -1, dtype=np.int64)
+        robots = np.flatnonzero(snap.eligible.any(axis=1))
+        if len(robots):
+            tasks = np.flatnonzero(snap.eligible.any(axis=0))
+            sub = hungarian_online_assign(snap.robot_xy[robots], snap.task_xy[tasks],
+                                          snap.eligible[np.ix_(robots, tasks)])
+            assignment[robots] = np.where(sub >= 0, tasks[sub], -1)
+        accepts = tuple(Message(snap.agents[r], "ACCEPT") for r in np.flatnonzero(assignment >= 0))
+        return Decision(actions=snap.actions(assignment), messages=snap.performed() + accepts)

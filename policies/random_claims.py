@@ -1,0 +1,41 @@
+"""Random valid claims: the sanity floor. At every decision point each free robot claims a
+task drawn at random among those it may claim, no two robots the same task (a random maximal
+matching of the eligible pairs, seeded by ``reset(seed)``).
+
+Messages per decision: one ACCEPT per claim, one PERFORMED per inspection (the occupancy
+signals any team needs); no bids.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from .base import Allocator, Decision, Message
+from .matching import greedy_matching
+
+__all__ = ["RandomAllocator", "random_assign"]
+
+
+def random_assign(eligible: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """A random maximal matching of the ``eligible`` (m, n) pairs: (m,) task index or -1.
+    Robot and task positions play no part."""
+    eligible = np.asarray(eligible, dtype=bool)
+    keys = rng.random(eligible.shape)
+    return greedy_matching(keys, eligible).assignment
+
+
+class RandomAllocator(Allocator):
+    """Uniformly random valid claims."""
+
+    name = "random"
+
+    def decide(self, observations: Mapping[str, Any], infos: Mapping[str, Any]) -> Decision:
+        snap = self._snapshot(observations, infos)
+        if snap is None:
+            return Decision()
+        assignment = random_assign(snap.eligible, self.rng)
+        accepts = tuple(Message(snap.agents[r], "ACCEPT") for r in np.flatnonzero(assignment >= 0))
+        return Decision(actions=snap.actions(assignment), messages=snap.performed() + accepts)

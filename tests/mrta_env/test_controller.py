@@ -1,0 +1,162 @@
+"""Each subsumption layer alone, and their arbitration."""
+
+import math
+
+import numpy as np
+import pytest
+
+from mrta_env.config import ControllerConfig, RobotConfig, SensorConfig
+from mrta_env.controller import (
+    BraitenbergAvoidance,
+    CollisionPrediction,
+    GoalSeeking,
+    Proposal,
+    Subsumption,
+)
+from mrta_env.dynamics import SkidSteer
+
+CTRL = ControllerConfig()
+DRIVE = SkidSteer(RobotConfig())
+ANGLES = np.asarray(SensorConfig().ir_angles)
+RANGE = SensorConfig().ir_range
+
+
+def _twist(p: Proposal):
+    return DRIVE.wheels_to_twist(p.left, p.right)
+
+
+class TestGoalSeeking:
+    layer = GoalSeeking(CTRL, DRIVE)
+
+    def test_goal_ahead_full_speed_straight(self):
+        p = self.layer.propose(np.array([[0.0, 0.0, 0.0]]), np.array([[5.0, 0.0]]),
+                               np.array([True]))
+        v, w = _twist(p)
+        assert v[0] == pytest.approx(DRIVE.cfg.max_wheel_speed)
+        assert w[0] == pytest.approx(0.0)
+
+    def test_goal_to_the_left_turns_left(self):
+        p = self.layer.propose(np.array([[0.0, 0.0, 0.0]]), np.array([[3.0, 3.0]]),
+                               np.array([True]))
+        assert p.right[0] > p.left[0]  # positive differential right - left veers left
+
+    def test_goal_behind_turns_in_place(self):
+        p = self.layer.propose(np.array([[0.0, 0.0, 0.0]]), np.array([[-3.0, -0.1]]),
+                               np.array([True]))
+        v, w = _twist(p)
+        assert v[0] == pytest.approx(0.0, abs=1e-9)
+        assert w[0] < 0  # shorter way round is clockwise
+
+    def test_slows_smoothly_near_the_goal(self):
+        poses = np.zeros((3, 3))
+        goals = np.array([[2.0, 0], [0.3, 0], [0.1, 0]])
+        v, _ = _twist(self.layer.propose(poses, goals, np.ones(3, bool)))
+        assert v[0] > v[1] > v[2] > 0
+
+    def test_no_goal_no_proposal(self):
+        p = self.layer.propose(np.zeros((1, 3)), np.array([[5.0, 0.0]]), np.array([False]))
+        assert not p.active[0] and p.left[0] == 0 and p.right[0] == 0
+
+
+class TestBraitenberg:
+    def _layer(self, m=1):
+        layer = BraitenbergAvoidance(CTRL, DRIVE, ANGLES)
+        layer.reset(m)
+        return layer
+
+    def test_clear_readings_inactive(self):
+        p = self._layer().propose(np.full((1, 4), RANGE), np.zeros((1, 2), bool),
+                                  np.array([5.0]), np.array([True]), 0.1)
+        assert not p.active[0]
+
+    def test_obstacle_front_left_turns_right(self):
+        ir = np.array([[0.2, RANGE, RANGE, RANGE]])
+        p = self._layer().propose(ir, np.zeros((1, 2), bool), np.array([5.0]),
+                                  np.array([True]), 0.1)
+        v, w = _twist(p)
+        assert p.active[0] and w[0] < 0 and v[0] < DRIVE.cfg.max_wheel_speed
+
+    def test_obstacle_front_right_turns_left(self):
+        ir = np.array([[RANGE, 0.2, RANGE, RANGE]])
+        p = self._layer().propose(ir, np.zeros((1, 2), bool), np.array([5.0]),
+                                  np.array([True]), 0.1)
+        assert _twist(p)[1][0] > 0
+
+    def test_obstacle_beyond_the_goal_is_ignored(self):
+        ir = np.array([[0.3, 0.3, RANGE, RANGE]])
+        p = self._layer().propose(ir, np.zeros((1, 2), bool), np.array([0.2]),
+                                  np.array([True]), 0.1)
+        assert not p.active[0]
+
+    def test_bumper_backs_off_for_the_backoff_time(self):
+        layer = self._layer()
+        clear = np.full((1, 4), RANGE)
+        p = layer.propose(clear, np.array([[True, False]]), np.array([5.0]),
+                          np.array([True]), 0.1)
+        v, w = _twist(p)
+        assert p.active[0] and v[0] < 0 and w[0] < 0  # reverse, front swings right
+        steps = 0
+        while layer.propose(clear, np.zeros((1, 2), bool), np.array([5.0]),
+                            np.array([True]), 0.1).active[0]:
+            steps += 1
+        assert steps == round(CTRL.bump_backoff / 0.1) - 1
+
+
+class TestCollisionPrediction:
+    layer = CollisionPrediction(CTRL, DRIVE)
+
+    def _run(self, poses, speeds, goal_dist=10.0, goal=(50.0, 50.0)):
+        m = len(poses)
+        known = np.zeros((m, m, 5))
+        for i in range(m):
+            for j in range(m):
+                known[i, j] = [*poses[j], speeds[j], 0.0]
+        known_time = np.zeros((m, m))
+        return self.layer.propose(np.array(poses), np.array(speeds, float), known, known_time,
+                                  0.0, np.tile(goal, (m, 1)), np.full(m, goal_dist),
+                                  np.ones(m, bool))
+
+    def test_crossing_paths_later_robot_gives_way(self):
+        # paths cross at (1.5, 0): robot 0 gets there in 3 s, robot 1 in 2.4 s
+        p = self._run([(0.0, 0.0, 0.0), (1.5, -1.2, math.pi / 2)], [0.5, 0.5])
+        assert p.active[0] and not p.active[1]
+
+    def test_far_apart_in_time_no_action(self):
+        p = self._run([(0.0, 0.0, 0.0), (2.0, -2.9, math.pi / 2)], [0.5, 0.1])
+        assert not p.active.any()
+
+    def test_head_on_both_keep_right(self):
+        p = self._run([(0.0, 0.0, 0.0), (1.5, 0.0, math.pi)], [0.5, 0.5])
+        assert p.active.all()
+        w = _twist(p)[1]
+        assert (w < 0).all()
+
+    def test_parked_teammate_on_the_path_is_avoided(self):
+        p = self._run([(0.0, 0.0, 0.0), (1.0, 0.1, 0.0)], [0.5, 0.0])
+        assert p.active[0]
+        assert _twist(p)[1][0] < 0  # teammate slightly left: steer right
+
+    def test_teammate_beyond_the_goal_ignored(self):
+        p = self._run([(0.0, 0.0, 0.0), (1.0, 0.0, 0.0)], [0.5, 0.0], goal_dist=0.5)
+        assert not p.active[0]
+
+    def test_teammate_parked_at_the_goal_is_left_to_the_bumpers(self):
+        p = self._run([(0.0, 0.0, 0.0), (1.0, 0.1, 0.0)], [0.5, 0.0], goal=(1.2, 0.0))
+        assert not p.active[0]
+
+    def test_nobody_close(self):
+        p = self._run([(0.0, 0.0, 0.0), (8.0, 8.0, 0.0)], [0.5, 0.5])
+        assert not p.active.any()
+
+
+def test_arbiter_priority():
+    m = 3
+    goal = Proposal(np.full(m, 0.1), np.full(m, 0.1), np.array([True, True, True]))
+    avoid = Proposal(np.full(m, 0.2), np.full(m, 0.2), np.array([False, True, True]))
+    predict = Proposal(np.full(m, 0.3), np.full(m, 0.3), np.array([False, False, True]))
+    left, right, layer = Subsumption().combine([goal, avoid, predict])
+    np.testing.assert_allclose(left, [0.1, 0.2, 0.3])
+    np.testing.assert_array_equal(layer, [1, 2, 3])
+    idle = Proposal.idle(m)
+    left, _, layer = Subsumption().combine([idle, idle, idle])
+    assert (left == 0).all() and (layer == 0).all()

@@ -1,0 +1,99 @@
+"""World-level behaviour: retirement, clocks, radio counts, metrics."""
+
+import numpy as np
+import pytest
+
+import mrta_env
+from mrta_env import Status
+
+
+def _greedy_step(env, obs, infos):
+    """Each free robot claims its nearest claimable task (conflicts resolved by the env)."""
+    board = infos[env.agents[0]]["board"]
+    acts = {}
+    for a in env.agents:
+        mask = obs[a]["action_mask"][1:].astype(bool)
+        if mask.any():
+            d = np.hypot(*(board.task_xy - infos[a]["pose"][:2]).T)
+            acts[a] = int(np.argmin(np.where(mask, d, np.inf))) + 1
+    return env.step(acts)
+
+
+def test_robots_retire_when_nothing_is_left_for_them(three_tasks):
+    env = mrta_env.parallel_env(num_robots=3, tasks=three_tasks)
+    obs, infos = env.reset(seed=0)
+    while env.agents:
+        obs, _, term, _, infos = _greedy_step(env, obs, infos)
+    m = env.metrics()
+    assert m["all_tasks_complete"]
+    assert m["completion_time"] == max(r["sim_time"] for r in m["robots"])
+    # a robot's clock stops when it retires, never later than the end
+    retire = {e.robot: e.time for e in env.world.events if e.kind == "retire"}
+    for i, r in enumerate(m["robots"]):
+        assert r["sim_time"] == pytest.approx(retire[i])
+        assert r["idle_time"] <= r["sim_time"] + 1e-9
+        assert r["energy"] > 0
+        assert (r["distance"] > 0) == (r["inspections"] > 0)
+
+
+def test_explicit_retire_stops_the_clock(three_tasks):
+    env = mrta_env.parallel_env(num_robots=3, tasks=three_tasks, decision_mode="fixed")
+    env.reset(seed=0)
+    env.retire("corobot_2")
+    _, _, term, _, _ = env.step({"corobot_0": 1})
+    assert term["corobot_2"] and "corobot_2" not in env.agents
+    assert env.world.status[2] == Status.RETIRED
+    assert env.metrics()["robots"][2]["sim_time"] == 0.0
+    with pytest.raises(ValueError, match="cannot retire while it holds task"):
+        env.retire("corobot_0")
+
+
+def test_protocol_broadcasts_are_counted(three_tasks):
+    env = mrta_env.parallel_env(num_robots=3, tasks=three_tasks)
+    env.reset(seed=0)
+    before = env.metrics()["robots"]
+    env.broadcast("corobot_1", "BID", copies=3)
+    after = env.metrics()["robots"]
+    assert after[1]["messages_sent"] - before[1]["messages_sent"] == 3
+    assert after[1]["bytes_sent"] - before[1]["bytes_sent"] == 30
+    assert after[0]["messages_received"] - before[0]["messages_received"] == 3
+
+
+def test_pose_broadcasts_feed_teammate_observations(three_tasks):
+    env = mrta_env.parallel_env(num_robots=3, tasks=three_tasks, radio={"pose_period": 0.5})
+    obs, _ = env.reset(seed=0)
+    lay = env.observation_layout
+    mate = obs["corobot_0"]["observation"][lay["mate_offset"]:]
+    assert mate[3] == 1.0 and mate[7] == 1.0  # both teammates known from t = 0
+    poses = env.world.gps
+    np.testing.assert_allclose(mate[0:2], poses[1, :2] - poses[0, :2], atol=1e-5)
+    sent = env.metrics()["robots"][0]["messages_sent"]
+    env.step({"corobot_0": 1})
+    t = env.world.time
+    assert env.metrics()["robots"][0]["messages_sent"] - sent == pytest.approx(t / 0.5, abs=1)
+
+
+def test_dwell_time_delays_the_inspection(three_tasks):
+    times = {}
+    for dwell in (0.0, 2.0):
+        env = mrta_env.parallel_env(num_robots=3, tasks=three_tasks,
+                                    inspection={"dwell_time": dwell})
+        env.reset(seed=0)
+        env.step({"corobot_0": 1})
+        while not env.inspections:
+            env.step({})
+        times[dwell] = env.inspections[0][0]
+    assert times[2.0] - times[0.0] == pytest.approx(2.0, abs=0.25)
+
+
+def test_scheduled_arrivals(three_tasks):
+    tasks = [dict(t, arrival_time=10.0 * i) for i, t in enumerate(three_tasks)]
+    env = mrta_env.parallel_env(num_robots=3, tasks=tasks, arrivals="scheduled")
+    obs, infos = env.reset(seed=0)
+    assert infos["corobot_0"]["board"].on_board.tolist() == [True, False, False]
+    arrivals = []
+    while env.agents:
+        obs, _, _, _, infos = _greedy_step(env, obs, infos)
+        arrivals += [e.time for e in infos[next(iter(infos))]["board"].events
+                     if e.kind == "arrival"]
+    assert arrivals == pytest.approx([10.0, 20.0])
