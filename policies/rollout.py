@@ -1,0 +1,43 @@
+"""Run one episode of an allocator in an environment."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from .base import Decision, TeamSpec
+
+__all__ = ["apply_decision", "rollout"]
+
+
+def send(env: Any, decision: Decision) -> None:
+    """Count the decision's protocol messages through ``env.broadcast``."""
+    for msg in decision.messages:
+        env.broadcast(msg.sender, msg.kind, msg.copies)
+
+
+def apply_decision(env: Any, decision: Decision) -> tuple[dict, dict, dict, dict, dict]:
+    """Broadcast the messages, retire the agents, then ``env.step`` the actions."""
+    send(env, decision)
+    for agent in decision.retire:
+        env.retire(agent)
+    return env.step(decision.actions)
+
+
+def rollout(env: Any, allocator: Any, seed: int | None = None,
+            max_steps: int | None = None) -> dict[str, Any]:
+    """Run one episode of ``allocator`` (anything with ``reset(team, seed)`` and
+    ``decide(observations, infos)``) in ``env`` from ``env.reset(seed=seed)``; returns
+    ``env.metrics()``. After the last step the allocator decides once more so that the
+    broadcasts of the final events (the last task-performed signals) are counted; its actions
+    are dropped. ``max_steps`` bounds the decision steps (None: until the episode ends).
+    """
+    observations, infos = env.reset(seed=seed)
+    allocator.reset(TeamSpec.from_env(env), seed=seed)
+    steps = 0
+    while env.agents and (max_steps is None or steps < max_steps):
+        decision = allocator.decide(observations, infos)
+        observations, _, _, _, infos = apply_decision(env, decision)
+        steps += 1
+    if not env.agents:
+        send(env, allocator.decide(observations, infos))
+    return env.metrics()
