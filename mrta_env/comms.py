@@ -66,6 +66,7 @@ class Radio:
         )
         self.known_pose = np.zeros((m, m, POSE_FIELDS))
         self.known_time = np.full((m, m), -np.inf)
+        self.deliveries = 0  # bumped whenever pose broadcasts are delivered
         self._pending: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []
         self.next_pose_time = 0.0
 
@@ -120,6 +121,7 @@ class Radio:
         s_idx = senders[s_pos]
         self.known_pose[r_idx, s_idx] = payload[s_pos]
         self.known_time[r_idx, s_idx] = sent
+        self.deliveries += 1
 
     def deliver_due(self, time: float) -> None:
         """Deliver every delayed pose broadcast whose arrival time has come."""

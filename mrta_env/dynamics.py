@@ -45,8 +45,7 @@ class SkidSteer:
     def limit_wheels(self, left: np.ndarray, right: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Scale each robot's wheel pair into the speed limit, keeping the turning curvature."""
         top = self.cfg.max_wheel_speed
-        peak = np.maximum(np.abs(left), np.abs(right))
-        scale = np.where(peak > top, top / np.maximum(peak, 1e-12), 1.0)
+        scale = top / np.maximum(np.maximum(np.abs(left), np.abs(right)), top)
         return left * scale, right * scale
 
     def ramp(self, v_now: np.ndarray, w_now: np.ndarray, v_goal: np.ndarray,
@@ -82,20 +81,26 @@ def icr_setpoints(pos: np.ndarray, angle: np.ndarray, v: np.ndarray, w: np.ndarr
     """
     c, s = np.cos(angle), np.sin(angle)
     turning = np.abs(w) >= STRAIGHT_YAW_RATE
-    radius = np.where(turning, v / np.where(turning, w, 1.0), 0.0)
-    ground = np.column_stack([pos[:, 0] - radius * s, pos[:, 1] + radius * c])
-    vel = np.column_stack([np.where(turning, 0.0, v * c), np.where(turning, 0.0, v * s)])
+    straight = ~turning
+    radius = v / (w + straight) * turning
+    ground = np.empty((len(v), 2))
+    ground[:, 0] = pos[:, 0] - radius * s
+    ground[:, 1] = pos[:, 1] + radius * c
+    vel = np.empty((len(v), 2))
+    vs = v * straight
+    vel[:, 0] = vs * c
+    vel[:, 1] = vs * s
     # robot centre relative to the ICR is (radius * s, -radius * c) in the world, which is
     # (0, -radius) in a frame rotated by the heading
-    anchor = np.column_stack([np.zeros(len(v)), -radius])
+    anchor = np.zeros((len(v), 2))
+    anchor[:, 1] = -radius
     return ground, vel, anchor
 
 
 def arc_length(chord: np.ndarray, dtheta: np.ndarray) -> np.ndarray:
     """Length (m) of a circular arc with the given chord (m) and heading change (rad)."""
-    half = np.abs(dtheta) * 0.5
-    factor = np.where(half > 1e-6, half / np.sin(np.maximum(half, 1e-6)), 1.0)
-    return chord * factor
+    half = np.maximum(np.abs(dtheta) * 0.5, 1e-6)
+    return chord * (half / np.sin(half))
 
 
 def electrical_power(cfg: RobotConfig, v: np.ndarray, w: np.ndarray,

@@ -99,6 +99,8 @@ class Team:
         row_of = {int(bid): r for r, bid in enumerate(native)}
         self.rows = np.array([row_of[b.id] for b in self.bodies], dtype=np.intp)
         self.ground_rows = np.array([row_of[b.id] for b in self.grounds], dtype=np.intp)
+        self._robot_index = _as_slice(self.rows)
+        self._ground_index = _as_slice(self.ground_rows)
         self._write = np.zeros((self.n_rows, self._stride))
         self._write_buf = batch.Buffer()
         self._write_buf.set_float_buf(self._write)
@@ -111,7 +113,7 @@ class Team:
 
     def read(self) -> None:
         """Refresh ``pos``, ``angle``, ``vel``, ``omega`` from pymunk in one batch call."""
-        rows = self._fetch()[self.rows]
+        rows = self._fetch()[self._robot_index]
         a, p, v, w = self._a, self._p, self._v, self._w
         self.angle[:] = rows[:, a]
         self.pos[:] = rows[:, p:p + 2]
@@ -124,17 +126,24 @@ class Team:
         out = self._write
         out[:] = self._fetch()
         ground, gvel, anchor = icr_setpoints(self.pos, self.angle, v, w)
-        g = self.ground_rows
+        g = self._ground_index
         a, p, vv, ww = self._a, self._p, self._v, self._w
         out[g, p:p + 2] = ground
         out[g, a] = self.angle
         out[g, vv:vv + 2] = gvel
         out[g, ww] = w
         batch.set_space_bodies(self.space, _FIELDS, self._write_buf)
-        changed = np.flatnonzero((anchor != self._anchor).any(axis=1))
+        offset = anchor[:, 1]  # the anchor is (0, -radius): only its y part changes
+        changed = np.flatnonzero(offset != self._anchor[:, 1])
         if len(changed):
             pivots = self.pivots
-            for i, ax, ay in zip(changed.tolist(), anchor[changed, 0].tolist(),
-                                 anchor[changed, 1].tolist()):
-                pivots[i].anchor_a = (ax, ay)
-            self._anchor[changed] = anchor[changed]
+            for i, ay in zip(changed.tolist(), offset[changed].tolist()):
+                pivots[i].anchor_a = (0.0, ay)
+            self._anchor[changed, 1] = offset[changed]
+
+
+def _as_slice(rows: np.ndarray) -> slice | np.ndarray:
+    """A slice when ``rows`` are consecutive (cheaper to index with), else the array."""
+    if len(rows) and np.array_equal(rows, np.arange(rows[0], rows[0] + len(rows))):
+        return slice(int(rows[0]), int(rows[0]) + len(rows))
+    return rows

@@ -53,52 +53,79 @@ class InfraredArray:
 
     def beams(self, pos: np.ndarray, angle: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """World start and end points of every beam: two (m, k, 2) arrays (m)."""
-        c, s = np.cos(angle)[:, None], np.sin(angle)[:, None]
-        ox, oy = self.offsets[:, 0][None, :], self.offsets[:, 1][None, :]
-        start = np.stack([pos[:, 0:1] + c * ox - s * oy, pos[:, 1:2] + s * ox + c * oy], -1)
-        a = angle[:, None] + self.angles[None, :]
-        end = start + self.range * np.stack([np.cos(a), np.sin(a)], -1)
-        return start, end
+        sx, sy, ex, ey = self._beam_xy(pos, angle)
+        return np.stack([sx, sy], -1), np.stack([ex, ey], -1)
 
-    def near_something(self, pos: np.ndarray, solid: np.ndarray | None = None) -> np.ndarray:
-        """(m,) bool: some wall, obstacle or other (``solid``) robot is within beam reach."""
-        hw, hh = self.arena.half_width, self.arena.half_height
-        wall = np.minimum(hw - np.abs(pos[:, 0]), hh - np.abs(pos[:, 1])) < self.reach
-        near = wall
+    def _beam_xy(self, pos: np.ndarray, angle: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        c, s = np.cos(angle)[:, None], np.sin(angle)[:, None]
+        ox, oy = self.offsets[:, 0], self.offsets[:, 1]
+        sx = pos[:, 0:1] + c * ox - s * oy
+        sy = pos[:, 1:2] + s * ox + c * oy
+        a = angle[:, None] + self.angles
+        return sx, sy, sx + self.range * np.cos(a), sy + self.range * np.sin(a)
+
+    def candidates(self, pos: np.ndarray, angle: np.ndarray, solid: np.ndarray | None = None
+                   ) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
+        """Which beams can hit something: (m, k) bool, with the beams' start and end
+        coordinates (sx, sy, ex, ey), each (m, k).
+
+        A beam can hit a wall only when its end lies outside the floor, a robot or an obstacle
+        only when the beam passes within its bounding circle. Beams that can hit nothing read
+        the full range without a query: the test is exact, not an approximation.
+        """
+        sx, sy, ex, ey = xy = self._beam_xy(pos, angle)
+        hw, hh = self.arena.half_width - 1e-9, self.arena.half_height - 1e-9
+        cand = (np.abs(ex) >= hw) | (np.abs(ey) >= hh)
         m = len(pos)
         if m > 1:
-            d2 = ((pos[:, None, :] - pos[None, :, :]) ** 2).sum(-1)
-            np.fill_diagonal(d2, np.inf)
+            px, py = pos[:, 0], pos[:, 1]
+            d2 = (px[:, None] - px) ** 2 + (py[:, None] - py) ** 2
+            d2.flat[:: m + 1] = np.inf
             if solid is not None:
                 d2[:, ~solid] = np.inf
-            near = near | (d2.min(axis=1) < (self.reach + self.robot_radius) ** 2)
-        if len(self.obstacle_xy):
-            d = np.sqrt(((pos[:, None, :] - self.obstacle_xy[None]) ** 2).sum(-1))
-            near = near | (d - self.obstacle_r[None, :] < self.reach).any(axis=1)
-        return near
+            i, j = np.nonzero(d2 < (self.reach + self.robot_radius) ** 2)
+            if len(i):
+                hit = _passes_within(sx[i], sy[i], ex[i], ey[i], px[j, None], py[j, None],
+                                     self.robot_radius)
+                first = np.flatnonzero(np.concatenate(([True], i[1:] != i[:-1])))
+                cand[i[first]] |= np.logical_or.reduceat(hit, first, axis=0)
+        for (cx, cy), radius in zip(self.obstacle_xy.tolist(), self.obstacle_r.tolist()):
+            cand |= _passes_within(sx, sy, ex, ey, cx, cy, radius)
+        return cand, xy
 
     def read(self, pos: np.ndarray, angle: np.ndarray, rng: np.random.Generator | None,
              solid: np.ndarray | None = None) -> np.ndarray:
         """Range readings (m, k) in metres, ``ir_range`` when the beam hits nothing.
         ``solid`` (m,) marks the robots still on the floor (default: all)."""
         out = np.full((len(pos), self.k), self.range)
-        idx = np.flatnonzero(self.near_something(pos, solid))
-        if len(idx):
-            start, end = self.beams(pos[idx], angle[idx])
+        cand, (sx, sy, ex, ey) = self.candidates(pos, angle, solid)
+        rows, beams = np.nonzero(cand)
+        if len(rows):
             query = self.space.segment_query_first
             filt = self.filter
-            starts = start.tolist()
-            ends = end.tolist()
-            for row, i in enumerate(idx.tolist()):
-                srow, erow = starts[row], ends[row]
-                for j in range(self.k):
-                    hit = query(srow[j], erow[j], 0.0, filt)
-                    if hit is not None:
-                        out[i, j] = hit.alpha * self.range
-            self.queries += len(idx) * self.k
+            for n, (ax, ay, bx, by) in enumerate(zip(
+                    sx[rows, beams].tolist(), sy[rows, beams].tolist(),
+                    ex[rows, beams].tolist(), ey[rows, beams].tolist())):
+                hit = query((ax, ay), (bx, by), 0.0, filt)
+                if hit is not None:
+                    out[rows[n], beams[n]] = hit.alpha * self.range
+            self.queries += len(rows)
         if self.cfg.ir_noise > 0 and rng is not None:
             out = np.clip(out + rng.normal(0.0, self.cfg.ir_noise, out.shape), 0.0, self.range)
         return out
+
+
+def _passes_within(sx: np.ndarray, sy: np.ndarray, ex: np.ndarray, ey: np.ndarray,
+                   cx: np.ndarray | float, cy: np.ndarray | float, radius: float
+                   ) -> np.ndarray:
+    """Bool array: the beam segments (s -> e) pass within ``radius`` of ``(cx, cy)``."""
+    dx, dy = ex - sx, ey - sy
+    rx, ry = cx - sx, cy - sy
+    t = np.minimum(np.maximum((rx * dx + ry * dy) / np.maximum(dx * dx + dy * dy, 1e-12),
+                              0.0), 1.0)
+    gx, gy = rx - t * dx, ry - t * dy
+    return gx * gx + gy * gy <= radius * radius + 1e-9
 
 
 class Bumpers:

@@ -60,6 +60,7 @@ class Event:
     task: int
 
 
+FREE, ASSIGNED, INSPECTING, RETIRED = (int(s) for s in Status)  # plain ints: fast compares
 DECISION_EVENTS = frozenset({"arrival", "inspection", "completion"})
 
 
@@ -129,8 +130,9 @@ class World:
         self.arrivals = make_arrivals(cfg.arrivals, self.scenario.tasks, half)
         self.arrivals.reset(rng_arrivals)
         self.avoid_layer.reset(m)
+        self.predict_layer.reset()
 
-        self.status = np.full(m, Status.FREE, dtype=np.int64)
+        self.status = np.full(m, FREE, dtype=np.int64)
         self.task = np.full(m, UNASSIGNED, dtype=np.int64)
         self.dwell_left = np.zeros(m)
         self.parking = np.zeros(m, dtype=bool)
@@ -191,12 +193,12 @@ class World:
     @property
     def alive(self) -> np.ndarray:
         """(m,) bool: robots still in play (not retired)."""
-        return self.status != Status.RETIRED
+        return self.status != RETIRED
 
     @property
     def free(self) -> np.ndarray:
         """(m,) bool: robots without a task, still in play."""
-        return self.status == Status.FREE
+        return self.status == FREE
 
     def claimable(self) -> np.ndarray:
         """(m, capacity) bool: which robot may claim which task now."""
@@ -216,12 +218,12 @@ class World:
     # ----------------------------------------------------------------- commands
     def claim(self, robot: int, task: int) -> None:
         """Assign ``task`` to free ``robot``; raises AllocationRuleError if the rules forbid it."""
-        if self.status[robot] != Status.FREE:
+        if self.status[robot] != FREE:
             raise AllocationRuleError(f"robot {robot} is not free (status "
                                 f"{Status(self.status[robot]).name})")
         self.board.assign(robot, task)
         self.parking[robot] = False
-        self.status[robot] = Status.ASSIGNED
+        self.status[robot] = ASSIGNED
         self.task[robot] = task
         self._log("claim", robot, task)
 
@@ -246,12 +248,12 @@ class World:
 
     def retire(self, robot: int) -> None:
         """Terminate a free robot's controller: it leaves play and its clock stops."""
-        if self.status[robot] == Status.RETIRED:
+        if self.status[robot] == RETIRED:
             return
-        if self.status[robot] != Status.FREE:
+        if self.status[robot] != FREE:
             raise AllocationRuleError(f"robot {robot} cannot retire while it holds task "
                                 f"{self.task[robot]}")
-        self.status[robot] = Status.RETIRED
+        self.status[robot] = RETIRED
         self.parking[robot] = False
         if self.cfg.retired_robots == "remove":
             self.team.lift(robot)
@@ -287,7 +289,7 @@ class World:
         else:
             raise ValueError(f"until must be 'event' or 'duration', got {until!r}")
         done = 0
-        waiting = False
+        can_claim = bool(self.claimable().any())
         while not (self.finished or self.truncated):
             kinds = self.tick()
             done += 1
@@ -295,11 +297,11 @@ class World:
                 if done >= limit:
                     break
                 continue
-            can_claim = bool(self.claimable().any())
-            if can_claim and kinds & DECISION_EVENTS:
-                break
-            waiting = waiting or can_claim
-            if waiting and done >= limit:
+            if kinds:  # claimability changes only at events
+                can_claim = bool(self.claimable().any())
+                if can_claim and kinds & DECISION_EVENTS:
+                    break
+            if can_claim and done >= limit:
                 break
 
     def tick(self) -> set[str]:
@@ -321,7 +323,8 @@ class World:
         self._radio_tick()
         self._arrive()
         self._inspect()
-        self._retire_finished()
+        if self._pending_events:
+            self._retire_finished()
         self._control()
         return {e.kind for e in self._pending_events}
 
@@ -336,8 +339,8 @@ class World:
         power = electrical_power(self.cfg.robot, travelled / period, np.abs(dtheta) / period,
                                  (self.speed - self._speed_prev) / period)
         self._speed_prev = self.speed
-        self.distance += np.where(alive, travelled, 0.0)
-        self.energy += np.where(alive, power * period, 0.0)
+        self.distance += travelled * alive
+        self.energy += power * (period * alive)
         self.idle_ticks += alive & idle
         self.sim_time[alive] = self.time
 
@@ -380,18 +383,18 @@ class World:
         board = self.board
         if self.wheel_override is not None:
             self._auto_claim()
-        holding = np.flatnonzero((self.status == Status.ASSIGNED)
-                                 | (self.status == Status.INSPECTING))
+        holding = np.flatnonzero((self.status == ASSIGNED)
+                                 | (self.status == INSPECTING))
         if len(holding) == 0:
             return
         d = np.hypot(*(self.team.pos[holding] - board.xy[self.task[holding]]).T)
         within = d <= self.cfg.inspection.radius
         for robot, inside in zip(holding.tolist(), within.tolist()):
             if not inside:
-                self.status[robot] = Status.ASSIGNED
+                self.status[robot] = ASSIGNED
                 continue
-            if self.status[robot] == Status.ASSIGNED:
-                self.status[robot] = Status.INSPECTING
+            if self.status[robot] == ASSIGNED:
+                self.status[robot] = INSPECTING
                 self.dwell_left[robot] = self.cfg.inspection.dwell_time
             else:
                 self.dwell_left[robot] -= self.cfg.control_period
@@ -403,7 +406,7 @@ class World:
         completed = self.board.record_inspection(robot, task, self.time)
         self.inspections.append((self.time, robot, task))
         self.inspections_done[robot] += 1
-        self.status[robot] = Status.FREE
+        self.status[robot] = FREE
         self.task[robot] = UNASSIGNED
         self._start_parking(robot, task)
         self._log("inspection", robot, task)
@@ -449,13 +452,15 @@ class World:
 
     def _control(self) -> None:
         pose = self.gps
-        assigned = self.status == Status.ASSIGNED
-        task_goal = self.board.xy[np.where(self.task >= 0, self.task, 0)]
-        parked = np.hypot(*(self.park_goal - pose[:, :2]).T) < 0.1
-        self.parking &= (self.status == Status.FREE) & ~parked
-        driving = assigned | self.parking
-        goal = np.where(self.parking[:, None], self.park_goal, task_goal)
-        goal_dist = np.where(driving, np.hypot(*(goal - pose[:, :2]).T), np.inf)
+        goal = self.board.xy[self.task * (self.task >= 0)]
+        driving = self.status == ASSIGNED
+        if self.parking.any():
+            parked = np.hypot(*(self.park_goal - pose[:, :2]).T) < 0.1
+            self.parking &= (self.status == FREE) & ~parked
+            goal[self.parking] = self.park_goal[self.parking]
+            driving = driving | self.parking
+        goal_dist = np.hypot(goal[:, 0] - pose[:, 0], goal[:, 1] - pose[:, 1])
+        goal_dist[~driving] = np.inf
         if self.wheel_override is not None:
             left, right = self.wheel_override[:, 0], self.wheel_override[:, 1]
             self.layer = np.zeros(self.m, dtype=np.int64)
@@ -466,11 +471,13 @@ class World:
                                          self.cfg.control_period),
                 self.predict_layer.propose(pose, self.speed, self.radio.known_pose,
                                            self.radio.known_time, self.time, goal,
-                                           goal_dist, driving),
+                                           goal_dist, driving, self.radio.deliveries),
             ]
             left, right, self.layer = self.arbiter.combine(proposals)
         alive = self.alive
-        self.wheels = np.column_stack([np.where(alive, left, 0.0), np.where(alive, right, 0.0)])
+        self.wheels = np.empty((self.m, 2))
+        self.wheels[:, 0] = left * alive
+        self.wheels[:, 1] = right * alive
         v_goal, w_goal = self.drive.wheels_to_twist(self.wheels[:, 0], self.wheels[:, 1])
         self.v_cmd, self.w_cmd = self.drive.ramp(self.v_cmd, self.w_cmd, v_goal, w_goal,
                                                  self.cfg.control_period)

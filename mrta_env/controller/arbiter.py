@@ -21,6 +21,8 @@ class Subsumption:
         left, right = np.zeros(m), np.zeros(m)
         layer = np.zeros(m, dtype=np.int64)
         for rank, p in enumerate(proposals, start=1):
+            if not p.active.any():
+                continue
             left = np.where(p.active, p.left, left)
             right = np.where(p.active, p.right, right)
             layer = np.where(p.active, rank, layer)

@@ -26,10 +26,11 @@ class BraitenbergAvoidance:
         self.cfg = cfg
         self.drive = drive
         angles = np.asarray(ir_angles, dtype=float)
-        self.front = np.cos(angles) > 1e-9
-        self.rear = np.cos(angles) < -1e-9
-        self.left = np.sin(angles) > 1e-9
-        self.right = np.sin(angles) < -1e-9
+        front, rear = np.cos(angles) > 1e-9, np.cos(angles) < -1e-9
+        left, right = np.sin(angles) > 1e-9, np.sin(angles) < -1e-9
+        self._front_left = np.flatnonzero(front & left)
+        self._front_right = np.flatnonzero(front & right)
+        self._rear = np.flatnonzero(rear)
         self.backoff = np.zeros(0)
         self.backoff_sign = np.zeros(0)
 
@@ -37,10 +38,12 @@ class BraitenbergAvoidance:
         self.backoff = np.zeros(m)
         self.backoff_sign = np.zeros(m)
 
-    def _side(self, act: np.ndarray, mask: np.ndarray) -> np.ndarray:
-        if not mask.any():
+    def _side(self, act: np.ndarray, columns: np.ndarray) -> np.ndarray:
+        if len(columns) == 0:
             return np.zeros(len(act))
-        return act[:, mask].max(axis=1)
+        if len(columns) == 1:
+            return act[:, columns[0]]
+        return act[:, columns].max(axis=1)
 
     def propose(self, ir: np.ndarray, bumpers: np.ndarray, goal_dist: np.ndarray,
                 moving: np.ndarray, dt: float) -> Proposal:
@@ -48,30 +51,42 @@ class BraitenbergAvoidance:
         none), ``moving`` (m,) bool robots that have somewhere to go; ``dt`` (s) since the last
         call, for the back-off timers."""
         cfg = self.cfg
+        self.backoff -= dt
+        bumped = bumpers[:, 0] | bumpers[:, 1]
+        bumped &= moving
+        close = ir < np.minimum(goal_dist, cfg.avoid_distance)[:, None]
+        if not (bumped.any() or (self.backoff > 1e-9).any() or close.any()):
+            return Proposal.idle(len(ir))
         top = self.drive.cfg.max_wheel_speed
         spin = self.drive.cfg.max_angular_speed
-        relevant = ir < goal_dist[:, None]
-        act = np.where(relevant, np.clip(1.0 - ir / cfg.avoid_distance, 0.0, 1.0), 0.0)
-        fl = self._side(act, self.front & self.left)
-        fr = self._side(act, self.front & self.right)
-        rear = self._side(act, self.rear)
+        act = (1.0 - ir * (1.0 / cfg.avoid_distance)) * close
+        fl = self._side(act, self._front_left)
+        fr = self._side(act, self._front_right)
         strongest = np.maximum(fl, fr)
-        w = -cfg.avoid_gain * (fl - fr) * spin
-        tie = (np.abs(fl - fr) < 0.1) & (strongest > 0)
-        w = np.where(tie, -cfg.avoid_gain * strongest * spin * 0.5, w)
+        diff = fl - fr
+        # a near-tie (wall straight ahead) turns right, deterministically
+        tie = np.abs(diff) < 0.1
+        w = (-cfg.avoid_gain * spin) * (diff + tie * (0.5 * strongest - diff))
         v = top * (1.0 - strongest)
-        ir_active = moving & (strongest > 0)
+        active = moving & (strongest > 0)
+        if bumped.any() or (self.backoff > 1e-9).any():
+            v, w, backing = self._backoff(v, w, bumpers, bumped, moving, act)
+            active |= backing
+        left, right = self.drive.limit_wheels(*self.drive.twist_to_wheels(v, w))
+        return Proposal(left, right, active)
 
-        self.backoff = np.maximum(self.backoff - dt, 0.0)
-        bumped = moving & bumpers.any(axis=1)
+    def _backoff(self, v: np.ndarray, w: np.ndarray, bumpers: np.ndarray, bumped: np.ndarray,
+                 moving: np.ndarray, act: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Reverse, turning the front away from the bumped side (left bumper: clockwise)."""
+        cfg = self.cfg
+        top = self.drive.cfg.max_wheel_speed
+        spin = self.drive.cfg.max_angular_speed
         self.backoff = np.where(bumped, cfg.bump_backoff, self.backoff)
-        # left bumper -> turn clockwise (front swings right), right bumper -> counter-clockwise
-        sign = np.where(bumpers[:, 0] & ~bumpers[:, 1], -1.0,
-                        np.where(bumpers[:, 1] & ~bumpers[:, 0], 1.0, -1.0))
+        sign = np.where(bumpers[:, 1] & ~bumpers[:, 0], 1.0, -1.0)
         self.backoff_sign = np.where(bumped, sign, self.backoff_sign)
         backing = moving & (self.backoff > 1e-9)
-        v = np.where(backing, np.where(rear > 0.5, 0.0, -0.5 * top), v)
+        rear_blocked = self._side(act, self._rear) > 0.5
+        v = np.where(backing, np.where(rear_blocked, 0.0, -0.5 * top), v)
         w = np.where(backing, self.backoff_sign * 0.5 * spin, w)
-
-        left, right = self.drive.limit_wheels(*self.drive.twist_to_wheels(v, w))
-        return Proposal(left, right, ir_active | backing)
+        return v, w, backing

@@ -22,12 +22,12 @@ class GoalSeeking:
 
     def propose(self, pose: np.ndarray, goal: np.ndarray, has_goal: np.ndarray) -> Proposal:
         """``pose`` (m, 3) x, y, heading; ``goal`` (m, 2) m; ``has_goal`` (m,) bool."""
-        d = goal - pose[:, :2]
-        dist = np.hypot(d[:, 0], d[:, 1])
-        err = wrap_angle(np.arctan2(d[:, 1], d[:, 0]) - pose[:, 2])
+        dx, dy = goal[:, 0] - pose[:, 0], goal[:, 1] - pose[:, 1]
+        dist = np.hypot(dx, dy)
+        err = wrap_angle(np.arctan2(dy, dx) - pose[:, 2])
         top = self.drive.cfg.max_wheel_speed
-        v = top * np.clip(dist / self.cfg.slow_radius, 0.0, 1.0) * np.maximum(np.cos(err), 0.0)
-        w = self.cfg.heading_gain * err
-        left, right = self.drive.limit_wheels(*self.drive.twist_to_wheels(v, w))
-        return Proposal(np.where(has_goal, left, 0.0), np.where(has_goal, right, 0.0),
-                        has_goal.copy())
+        v = (top / self.cfg.slow_radius) * np.minimum(dist, self.cfg.slow_radius)
+        v *= np.maximum(np.cos(err), 0.0)
+        left, right = self.drive.limit_wheels(*self.drive.twist_to_wheels(
+            v, self.cfg.heading_gain * err))
+        return Proposal(left * has_goal, right * has_goal, has_goal.copy())

@@ -34,77 +34,95 @@ class CollisionPrediction:
     def __init__(self, cfg: ControllerConfig, drive: SkidSteer) -> None:
         self.cfg = cfg
         self.drive = drive
+        top = drive.cfg.max_wheel_speed
+        spin = 0.5 * drive.cfg.max_angular_speed
+        # the two evasive commands, as wheel speeds: veer right or veer left at 30 % speed
+        self.right = drive.limit_wheels(*drive.twist_to_wheels(np.array([0.3 * top]),
+                                                               np.array([-spin])))
+        self.left = drive.limit_wheels(*drive.twist_to_wheels(np.array([0.3 * top]),
+                                                              np.array([spin])))
+
+    def reset(self) -> None:
+        """Forget the cached choice of closest teammates."""
+        self._chosen: tuple[int, np.ndarray] | None = None
 
     def closest(self, pose: np.ndarray, known: np.ndarray, known_time: np.ndarray,
-                time: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Closest known teammate of each robot: (index (m,), dead-reckoned pose (m, 5),
-        distance (m,) m, inf when none is known)."""
+                time: float, version: int | None = None
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Closest known teammate of each robot by its last broadcast position: (index (m,),
+        its pose dead-reckoned to ``time`` (m, 5), distance (m,) m, inf when none known).
+
+        The choice is made again whenever new broadcasts have arrived (``version`` changed);
+        in between, the same teammate is tracked, dead-reckoned from its last broadcast."""
         m = len(pose)
-        age = np.where(np.isfinite(known_time), time - known_time, 0.0)
-        heading = known[:, :, 2]
-        adv = known[:, :, 3] * age
-        px = known[:, :, 0] + np.cos(heading) * adv
-        py = known[:, :, 1] + np.sin(heading) * adv
-        d2 = (px - pose[:, 0:1]) ** 2 + (py - pose[:, 1:2]) ** 2
-        d2 = np.where(np.isfinite(known_time), d2, np.inf)
-        d2[np.arange(m), np.arange(m)] = np.inf
-        j = np.argmin(d2, axis=1) if m > 1 else np.zeros(m, dtype=np.intp)
         rows = np.arange(m)
-        other = known[rows, j].copy()
-        other[:, 0] = px[rows, j]
-        other[:, 1] = py[rows, j]
-        return j, other, np.sqrt(d2[rows, j])
+        cached = getattr(self, "_chosen", None)
+        if version is not None and cached is not None and cached[0] == version:
+            j = cached[1]
+        else:
+            d2 = (known[:, :, 0] - pose[:, 0:1]) ** 2 + (known[:, :, 1] - pose[:, 1:2]) ** 2
+            d2[~np.isfinite(known_time)] = np.inf
+            d2.flat[:: m + 1] = np.inf
+            j = np.argmin(d2, axis=1)
+            if version is not None:
+                self._chosen = (version, j)
+        other = known[rows, j]
+        sent = known_time[rows, j]
+        age = np.where(np.isfinite(sent), time - np.where(np.isfinite(sent), sent, time), 0.0)
+        adv = other[:, 3] * age
+        other[:, 0] += np.cos(other[:, 2]) * adv
+        other[:, 1] += np.sin(other[:, 2]) * adv
+        dist = np.hypot(other[:, 0] - pose[:, 0], other[:, 1] - pose[:, 1])
+        dist[~np.isfinite(sent) | (j == rows)] = np.inf
+        return j, other, dist
 
     def propose(self, pose: np.ndarray, speed: np.ndarray, known: np.ndarray,
                 known_time: np.ndarray, time: float, goal: np.ndarray, goal_dist: np.ndarray,
-                moving: np.ndarray) -> Proposal:
+                moving: np.ndarray, version: int | None = None) -> Proposal:
         """``pose`` (m, 3) own GPS pose, ``speed`` (m,) own forward speed (m/s), ``known``
         (m, m, 5) and ``known_time`` (m, m) from the radio, ``goal`` (m, 2) m and
         ``goal_dist`` (m,) m. Teammates within ``safety_distance`` of a robot's goal are
         left to the bumpers: the robot must get there anyway."""
         cfg = self.cfg
         m = len(pose)
-        if m < 2:
+        if m < 2 or not moving.any():
             return Proposal.idle(m)
-        j, other, dist = self.closest(pose, known, known_time, time)
-        ux, uy = np.cos(pose[:, 2]), np.sin(pose[:, 2])
-        ox, oy = np.cos(other[:, 2]), np.sin(other[:, 2])
-        rx, ry = other[:, 0] - pose[:, 0], other[:, 1] - pose[:, 1]
-        v_me, v_it = speed, other[:, 3]
-        sgn_me = np.where(v_me < 0, -1.0, 1.0)
-        sgn_it = np.where(v_it < 0, -1.0, 1.0)
+        j, other, dist = self.closest(pose, known, known_time, time, version)
         at_goal = np.hypot(other[:, 0] - goal[:, 0], other[:, 1] - goal[:, 1])
         near = moving & (dist < cfg.predict_radius) & (at_goal > cfg.safety_distance)
-
-        denom = _cross(ux, uy, ox, oy)
-        crossing = np.abs(denom) > 1e-3
-        safe = np.where(crossing, denom, 1.0)
-        s_me = _cross(rx, ry, ox, oy) / safe * sgn_me
-        s_it = _cross(rx, ry, ux, uy) / safe * sgn_it
-        t_me = np.where(np.abs(v_me) > MIN_SPEED, s_me / np.maximum(np.abs(v_me), MIN_SPEED),
-                        np.inf)
-        t_it = np.where(np.abs(v_it) > MIN_SPEED, s_it / np.maximum(np.abs(v_it), MIN_SPEED),
-                        np.inf)
-        arrive_later = (t_me > t_it) | ((t_me == t_it) & (np.arange(m) > j))
-        both_finite = np.isfinite(t_me) & np.isfinite(t_it)
-        gap = np.abs(np.where(both_finite, np.where(both_finite, t_me, 0.0)
-                              - np.where(both_finite, t_it, 0.0), np.inf))
-        cross_risk = (near & crossing & both_finite & (s_me > 0) & (s_it > 0)
-                      & (t_me < cfg.predict_horizon) & (gap < cfg.predict_window)
-                      & (s_me < goal_dist) & arrive_later)
-
+        if not near.any():
+            return Proposal.idle(m)
+        ux, uy = np.cos(pose[:, 2]), np.sin(pose[:, 2])
+        rx, ry = other[:, 0] - pose[:, 0], other[:, 1] - pose[:, 1]
         ahead = rx * ux + ry * uy
-        lateral = _cross(ux, uy, rx, ry)
-        reach = np.maximum(np.abs(v_me) * cfg.predict_horizon, cfg.safety_distance)
+        lateral = ux * ry - uy * rx
+        reach = np.maximum(np.abs(speed) * cfg.predict_horizon, cfg.safety_distance)
         path_risk = (near & (ahead > 0) & (ahead < reach) & (ahead < goal_dist)
                      & (np.abs(lateral) < cfg.safety_distance))
-
+        cross_risk = near & self._crossing_risk(pose, speed, other, j, rx, ry, ux, uy,
+                                                goal_dist)
         active = cross_risk | path_risk
-        top = self.drive.cfg.max_wheel_speed
-        spin = self.drive.cfg.max_angular_speed
-        away = np.where(lateral > 0, -1.0, np.where(lateral < 0, 1.0, -1.0))
-        turn = np.where(path_risk, away, -1.0)
-        v = np.full(m, 0.3 * top)
-        w = turn * 0.5 * spin
-        left, right = self.drive.limit_wheels(*self.drive.twist_to_wheels(v, w))
+        veer_left = path_risk & (lateral < 0)  # teammate on my right: veer left
+        left = np.where(veer_left, self.left[0][0], self.right[0][0])
+        right = np.where(veer_left, self.left[1][0], self.right[1][0])
         return Proposal(left, right, active)
+
+    def _crossing_risk(self, pose: np.ndarray, speed: np.ndarray, other: np.ndarray,
+                       j: np.ndarray, rx: np.ndarray, ry: np.ndarray, ux: np.ndarray,
+                       uy: np.ndarray, goal_dist: np.ndarray) -> np.ndarray:
+        """Both robots reach the crossing of their straight paths soon and close together
+        in time, and this robot gets there later (on a tie: has the higher index)."""
+        cfg = self.cfg
+        ox, oy = np.cos(other[:, 2]), np.sin(other[:, 2])
+        denom = ux * oy - uy * ox
+        crossing = np.abs(denom) > 1e-3
+        safe = np.where(crossing, denom, 1.0)
+        v_me, v_it = np.abs(speed), np.abs(other[:, 3])
+        moving = (v_me > MIN_SPEED) & (v_it > MIN_SPEED) & crossing
+        s_me = (rx * oy - ry * ox) / safe * np.where(speed < 0, -1.0, 1.0)
+        s_it = (rx * uy - ry * ux) / safe * np.where(other[:, 3] < 0, -1.0, 1.0)
+        t_me = s_me / np.maximum(v_me, MIN_SPEED)
+        t_it = s_it / np.maximum(v_it, MIN_SPEED)
+        later = (t_me > t_it) | ((t_me == t_it) & (np.arange(len(pose)) > j))
+        return (moving & (s_me > 0) & (s_it > 0) & (t_me < cfg.predict_horizon)
+                & (np.abs(t_me - t_it) < cfg.predict_window) & (s_me < goal_dist) & later)
