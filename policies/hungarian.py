@@ -167,6 +167,13 @@ class HungarianAllocator(Allocator):
         self._known = frozenset(np.flatnonzero(b.on_board).tolist())
         self.plans += 1
 
+    def load_schedule(self, schedule: Schedule, known: set[int] | None = None) -> None:
+        """Execute ``schedule`` (as the thesis read schedules from files); ``known`` task ids
+        (default: those it visits) do not trigger a re-plan when on the board."""
+        self.schedule = schedule
+        visited = {v.task for vs in schedule.visits for v in vs}
+        self._known = frozenset(visited if known is None else known)
+
     def next_visit(self, snap: Snapshot, robot: int) -> Visit | None:
         """The first visit of ``robot``'s schedule it has not performed yet."""
         assert self.schedule is not None

@@ -14,7 +14,9 @@ Edge cases (distances are floored at ``min_distance``, 0.1 m by default, so ever
 finite): a single task has no successor, ``M = [[0]]`` and its score is just ``V``; a robot
 standing on a task (as it does right after inspecting it) values it at ``1 / min_distance``,
 so its look-ahead follows that task's row of ``M``; coincident tasks are ``min_distance``
-apart and point at each other with the highest probability.
+apart and point at each other with the highest probability. With exactly two tasks in play,
+``M = [[0, 1], [1, 0]]`` and both tasks score ``V1 + V2`` for every robot: such ties (and any
+other) go to the nearer task (bids are the scores plus ``1e-9 V``).
 
 Messages per decision: one BID per bid (first bid and every rebid) of each free robot with a
 non-empty queue, one ACCEPT per robot awarded a task, one PERFORMED per inspection (the
@@ -32,10 +34,12 @@ import numpy as np
 from .base import Allocator, Decision, round_messages
 from .matching import RoundResult, distances, greedy_matching
 
-__all__ = ["MIN_DISTANCE", "SpatialQueueAllocator", "spatial_queue_assign", "task_scores",
+__all__ = ["MIN_DISTANCE", "SpatialQueueAllocator", "spatial_queue_assign", "state_vector",
+           "task_scores",
            "transition_matrix"]
 
 MIN_DISTANCE = 0.1  # m: distances below this count as this (finite inverse distances)
+TIE_BREAK = 1e-9  # bids are scores + TIE_BREAK * V: equal scores go to the nearer task
 
 
 def transition_matrix(task_xy: np.ndarray, min_distance: float = MIN_DISTANCE) -> np.ndarray:
@@ -79,9 +83,14 @@ def spatial_queue_assign(robot_xy: np.ndarray, task_xy: np.ndarray, eligible: np
                          min_distance: float = MIN_DISTANCE) -> RoundResult:
     """One allocation round of Algorithm 1 for robots (m, 2) and tasks in play (n, 2):
     the highest-score bids are awarded first, losers rebid down their queues. ``eligible``
-    (m, n) bool filters each robot's queue. Returns the assignment and BID counts."""
-    scores = task_scores(robot_xy, task_xy, transition, min_distance)
-    return greedy_matching(scores, eligible, maximize=True)
+    (m, n) bool filters each robot's queue. Equal scores go to the nearer task (with two
+    tasks in play they always tie: both score ``V1 + V2``). Returns the assignment and BID
+    counts."""
+    if transition is None:
+        transition = transition_matrix(task_xy, min_distance)
+    V = state_vector(robot_xy, task_xy, min_distance)
+    bids = V @ transition + V * (1.0 + TIE_BREAK)
+    return greedy_matching(bids, eligible, maximize=True)
 
 
 class SpatialQueueAllocator(Allocator):
