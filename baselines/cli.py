@@ -1,0 +1,121 @@
+"""The ``mrta`` command line.
+
+Subcommands: ``demo`` (one rendered episode with random valid claims), ``bench env`` and
+``bench allocators`` (speed benchmarks). Run ``mrta <command> --help`` for the options.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+Handler = Callable[[argparse.Namespace], int]
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
+    return value
+
+
+def _demo(args: argparse.Namespace) -> int:
+    os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+    import numpy as np
+
+    import mrta_env
+    from mrta_env.video import EpisodeRecorder
+
+    from .worlds import SHIPPED_DIR
+
+    world = Path(args.task_file) if args.task_file else SHIPPED_DIR / "t12_w00.csv"
+    env = mrta_env.parallel_env(render_mode="rgb_array" if args.video else None,
+                                num_robots=args.robots, task_file=str(world),
+                                decision_mode="fixed", fixed_period=1.0)
+    recorder = EpisodeRecorder(env, every=args.every) if args.video else None
+    obs, _ = env.reset(seed=args.seed)
+    rng = np.random.default_rng(args.seed)
+    if recorder:
+        recorder.capture()
+    while env.agents:
+        actions = {a: int(rng.choice(np.flatnonzero(obs[a]["action_mask"]))) for a in env.agents}
+        obs, *_ = env.step(actions)
+        if recorder:
+            recorder.capture()
+    metrics = env.metrics()
+    if args.json:
+        print(json.dumps(metrics, indent=2))
+    else:
+        print(f"world {world.name}, {args.robots} robots, random valid claims, seed {args.seed}")
+        for key in ("completion_time", "all_tasks_complete", "tasks_completed", "inspections",
+                    "mean_distance", "mean_idle_time", "total_energy", "messages_sent",
+                    "bytes_sent", "collisions"):
+            value = metrics[key]
+            print(f"  {key:20s} {value:.2f}" if isinstance(value, float)
+                  else f"  {key:20s} {value}")
+    if recorder:
+        path = recorder.save(args.video)
+        print(f"video written to {path}")
+    env.close()
+    return 0
+
+
+def _bench(args: argparse.Namespace) -> int:
+    rest = list(args.rest)
+    if args.what == "env":
+        from mrta_env.bench import main as bench_env
+
+        return bench_env(rest)
+    try:
+        from policies.bench import main as bench_allocators
+    except ImportError as exc:  # pragma: no cover - policies always ship with mrta
+        print(f"mrta bench allocators: cannot import policies.bench: {exc}", file=sys.stderr)
+        return 2
+    return bench_allocators(rest)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="mrta", description="Multi-robot task allocation "
+                                     "after Lenagh (2013): simulate, compare, benchmark.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+
+    demo = sub.add_parser("demo", help="one rendered episode with random valid claims",
+                          description="Run one episode with random valid claims, print its "
+                          "metrics and (by default) save it as a video.")
+    demo.add_argument("--robots", type=_positive_int, default=5, help="team size (default 5)")
+    demo.add_argument("--task-file", help="task CSV (default: the shipped world t12_w00)")
+    demo.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
+    demo.add_argument("--video", default="out/demo.gif",
+                      help="GIF or MP4 to write (default out/demo.gif; '' for none)")
+    demo.add_argument("--every", type=_positive_int, default=2,
+                      help="keep every k-th frame, one frame per simulated second (default 2)")
+    demo.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    demo.set_defaults(handler=_demo)
+
+    bench = sub.add_parser("bench", help="speed benchmarks: env, allocators",
+                           description="Speed benchmarks that print ratios measured side by "
+                           "side in one run. Extra options go to the benchmark "
+                           "(mrta bench env --help).")
+    bench.add_argument("what", choices=["env", "allocators"])
+    bench.add_argument("rest", nargs=argparse.REMAINDER, help="options of the benchmark")
+    bench.set_defaults(handler=_bench)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    handler: Handler = args.handler
+    return handler(args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
