@@ -156,3 +156,45 @@ def test_retire_when_done_unless_more_arrivals(kit):
     obs, infos, team = kit.board_point([[0, 0], [3, 0]], [[0, 1]], [1], more_arrivals=True)
     d = kit.decide(alloc, obs, infos, team)
     assert d.actions == {"corobot_0": 1} and d.retire == ()
+
+
+def _rollout(**kwargs):
+    import warnings
+
+    import mrta_env
+    import policies
+
+    env = mrta_env.parallel_env(**kwargs)
+    alloc = HungarianAllocator()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        metrics = policies.rollout(env, alloc, seed=0)
+    return env, alloc, metrics
+
+
+def test_episode_follows_the_schedule_and_retires_early(world_file):
+    env, alloc, metrics = _rollout(num_robots=5, task_file=str(world_file))
+    assert metrics["all_tasks_complete"] and alloc.plans == 1
+    done = {a: [k for _, who, k in env.inspections if who == a] for a in env.possible_agents}
+    for r, agent in enumerate(env.possible_agents):
+        assert done[agent] == alloc.schedule.tasks(r)  # executed in the planned order
+    retire = [e for e in env.world.events if e.kind == "retire"]
+    assert len(retire) == 5
+    sim = [rm["sim_time"] for rm in metrics["robots"]]
+    assert min(sim) < metrics["completion_time"]  # finished robots stop their clocks
+
+
+def test_late_arrivals_are_planned_when_they_come():
+    """Two tasks at t = 0 and one at t = 20 s. The first plan covers the two; at the arrival
+    the remainder is re-planned and the late task is inspected by 2 robots after 20 s. No
+    robot retires before the arrival, although its first schedule is done."""
+    tasks = [{"x": 0, "y": -6, "inspections": 2, "arrival_time": 0},
+             {"x": 3, "y": -5, "inspections": 1, "arrival_time": 0},
+             {"x": -4, "y": 4, "inspections": 2, "arrival_time": 20}]
+    env, alloc, metrics = _rollout(num_robots=3, tasks=tasks, arrivals="scheduled")
+    assert metrics["all_tasks_complete"]
+    assert alloc.plans == 2
+    late = [(t, who) for t, who, k in env.inspections if k == 2]
+    assert len(late) == 2 and all(t > 20 for t, _ in late)
+    retire = [e.time for e in env.world.events if e.kind == "retire"]
+    assert len(retire) == 3 and min(retire) >= 20

@@ -1,0 +1,155 @@
+"""Whole episodes of every allocator in the physics: completion without deadlock, no masked
+action, no task inspected twice by one robot, determinism."""
+
+from __future__ import annotations
+
+import os
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import mrta_env
+import policies
+from baselines.worlds import find_worlds
+
+NAMES = list(policies.SCRIPTED)
+WORLDS = [p for tier in find_worlds(tasks=[6, 12]).values() for p in tier]
+ROBOTS = (5, 10)
+# every world with both robot counts (40 episodes), each run by one allocator in rotation so
+# that every allocator sees both robot counts and both tiers; the full grid is `slow`
+SUBSET = [(w, m, NAMES[(wi + 3 * mi) % len(NAMES)])
+          for wi, w in enumerate(WORLDS) for mi, m in enumerate(ROBOTS)]
+FULL = [(w, m, name) for w in WORLDS for m in ROBOTS for name in NAMES]
+
+
+class Checked:
+    """Wraps an allocator (duck-typed, not an Allocator subclass) and checks every decision
+    against the action masks it was given."""
+
+    def __init__(self, inner):
+        self.inner = inner
+        self.decisions = []
+
+    def reset(self, team, seed=None):
+        self.inner.reset(team, seed=seed)
+
+    def decide(self, observations, infos):
+        d = self.inner.decide(observations, infos)
+        claims = [a for a in d.actions.values() if a > 0]
+        assert len(set(claims)) == len(claims), f"two robots claim one task: {d.actions}"
+        for agent, action in d.actions.items():
+            assert observations[agent]["action_mask"][action] == 1, (agent, action)
+        self.decisions.append(d)
+        return d
+
+
+def run(name, seed=0, **env_kwargs):
+    env = mrta_env.parallel_env(**env_kwargs)
+    alloc = Checked(policies.make_allocator(name))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        metrics = policies.rollout(env, alloc, seed=seed)
+    return env, alloc, metrics
+
+
+def check_complete(env, metrics):
+    assert metrics["all_tasks_complete"] and not metrics["truncated"], metrics
+    assert metrics["completion_time"] < env.config.max_time
+    pairs = [(agent, task) for _, agent, task in env.inspections]
+    assert len(pairs) == len(set(pairs)), "a robot inspected a task twice"
+    assert metrics["inspections"] == sum(t.inspections for t in env.world.scenario.tasks)
+
+
+def _episode(world, m, name):
+    env, alloc, metrics = run(name, num_robots=m, task_file=str(world))
+    check_complete(env, metrics)
+    assert alloc.decisions, "the allocator was never asked"
+
+
+@pytest.mark.parametrize(("world", "m", "name"), SUBSET,
+                         ids=[f"{w.stem}-{m}-{n}" for w, m, n in SUBSET])
+def test_worlds_complete(world, m, name):
+    _episode(world, m, name)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("world", "m", "name"), FULL,
+                         ids=[f"{w.stem}-{m}-{n}" for w, m, n in FULL])
+def test_worlds_complete_full_grid(world, m, name):
+    _episode(world, m, name)
+
+
+@st.composite
+def scenarios(draw):
+    m = draw(st.integers(1, 5))
+    n = draw(st.integers(1, 5))
+    mode = draw(st.sampled_from(["static", "scheduled", "poisson"]))
+    top = min(3, m)
+    kwargs = {"num_robots": m, "max_time": 900.0}
+    if mode == "poisson":
+        kwargs["arrivals"] = {"mode": "poisson", "rate": draw(st.floats(0.02, 0.3)),
+                              "max_tasks": n, "initial": draw(st.integers(0, n)),
+                              "inspections_range": (1, top)}
+    else:
+        coord = st.floats(-8.5, 8.5).map(lambda v: round(v, 2))
+        kwargs["arrivals"] = mode
+        kwargs["tasks"] = [{"x": draw(coord), "y": draw(coord),
+                            "inspections": draw(st.integers(1, top)),
+                            "arrival_time": draw(st.floats(0, 60)) if mode == "scheduled"
+                            else 0.0} for _ in range(n)]
+    return draw(st.sampled_from(NAMES)), draw(st.integers(0, 2**16)), kwargs
+
+
+EXAMPLES = int(os.environ.get("MRTA_HYPOTHESIS_EXAMPLES", "20"))  # more for a deeper search
+
+
+@settings(max_examples=EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenarios())
+def test_no_masked_action_on_random_worlds(scenario):
+    name, seed, kwargs = scenario
+    env, alloc, metrics = run(name, seed=seed, **kwargs)  # Checked asserts the masks
+    pairs = [(agent, task) for _, agent, task in env.inspections]
+    assert len(pairs) == len(set(pairs))
+    assert metrics["all_tasks_complete"], (name, seed, kwargs, metrics)
+
+
+SMALL = [{"x": 2.0, "y": -6.0, "inspections": 2}, {"x": -3.0, "y": -2.0, "inspections": 3},
+         {"x": 4.0, "y": 1.0, "inspections": 1}, {"x": -1.0, "y": 3.0, "inspections": 2}]
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_same_seed_same_actions_and_metrics(name):
+    _, a, ma = run(name, seed=7, num_robots=3, tasks=SMALL)
+    _, b, mb = run(name, seed=7, num_robots=3, tasks=SMALL)
+    assert [d.actions for d in a.decisions] == [d.actions for d in b.decisions]
+    assert [d.messages for d in a.decisions] == [d.messages for d in b.decisions]
+    assert ma == mb
+
+
+def test_protocol_messages_go_through_the_radio():
+    env, alloc, metrics = run("spatial_queue", num_robots=5, task_file=str(WORLDS[0]))
+    sent = {k: int(v.sum()) for k, v in env.world.radio.counts.sent_by_kind.items()}
+    total: dict[str, int] = {}
+    for d in alloc.decisions:
+        for kind, c in d.message_counts().items():
+            total[kind] = total.get(kind, 0) + c
+    assert total["BID"] == sent["BID"] > 0
+    assert total["ACCEPT"] == sent["ACCEPT"] == metrics["inspections"]  # one claim each
+    assert total["PERFORMED"] == sent["PERFORMED"] == metrics["inspections"]
+    assert metrics["messages_sent"] == sum(sent.values())
+
+
+def test_allocators_differ_where_the_thesis_says():
+    """On a 12-task world with 5 robots the look-ahead of the spatial queue changes the
+    claims against greedy, and random is the worst in distance."""
+    world = str(find_worlds(tasks=[12])[12][0])
+    runs = {n: run(n, num_robots=5, task_file=world) for n in ("spatial_queue", "greedy",
+                                                               "random")}
+    claims = {n: [d.actions for d in r[1].decisions] for n, r in runs.items()}
+    assert claims["spatial_queue"] != claims["greedy"]
+    dist = {n: r[2]["mean_distance"] for n, r in runs.items()}
+    assert dist["random"] > max(dist["spatial_queue"], dist["greedy"])
+    np.testing.assert_array_less(0, list(dist.values()))
