@@ -52,7 +52,7 @@ TASK_DONE: Colour = (180, 180, 180)
 BEAM_CLEAR: Colour = (182, 192, 204)
 BEAM_HIT: Colour = (235, 30, 80)
 # Colour of a robot's heading mark by the controller layer that drove it.
-LAYER_COLOURS: dict[str, Colour] = {"stop": WHITE, "goal": WHITE,
+LAYER_COLOURS: dict[str, Colour] = {"stop": WHITE, "goal": WHITE, "bump": (255, 140, 0),
                                     "avoid": (255, 222, 60), "predict": (204, 40, 200)}
 
 
@@ -356,7 +356,8 @@ class Renderer:
             tasks = [("task", None), ("waiting", TASK_WAITING), ("held", TASK_HELD),
                      ("done", TASK_DONE)]
             marks = [("heading", None), ("avoid", LAYER_COLOURS["avoid"]),
-                     ("predict", LAYER_COLOURS["predict"]), ("IR hit", BEAM_HIT)]
+                     ("predict", LAYER_COLOURS["predict"]), ("bump", LAYER_COLOURS["bump"]),
+                     ("IR hit", BEAM_HIT)]
             self._legend = self._panel([robots, tasks, marks])
         return self._legend
 

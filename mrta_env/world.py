@@ -28,6 +28,7 @@ from .comms import Radio
 from .config import EnvConfig
 from .controller import (
     BraitenbergAvoidance,
+    BumperReflex,
     CollisionPrediction,
     GoalSeeking,
     Subsumption,
@@ -106,6 +107,8 @@ class World:
         self.avoid_layer = BraitenbergAvoidance(cfg.controller, self.drive,
                                                 np.asarray(cfg.sensors.ir_angles))
         self.predict_layer = CollisionPrediction(cfg.controller, self.drive)
+        self.bump_layer = BumperReflex(cfg.controller, self.drive,
+                                       np.asarray(cfg.sensors.ir_angles))
         self.arbiter = Subsumption()
         self.ticks = 0
         self._ready = False
@@ -129,7 +132,7 @@ class World:
         half = (cfg.arena.width / 2, cfg.arena.height / 2)
         self.arrivals = make_arrivals(cfg.arrivals, self.scenario.tasks, half)
         self.arrivals.reset(rng_arrivals)
-        self.avoid_layer.reset(m)
+        self.bump_layer.reset(m)
         self.predict_layer.reset()
 
         self.status = np.full(m, FREE, dtype=np.int64)
@@ -467,11 +470,12 @@ class World:
         else:
             proposals = [
                 self.goal_layer.propose(pose, goal, driving),
-                self.avoid_layer.propose(self.ir_readings, self.bumpers, goal_dist, driving,
-                                         self.cfg.control_period),
+                self.avoid_layer.propose(self.ir_readings, goal_dist, driving),
                 self.predict_layer.propose(pose, self.speed, self.radio.known_pose,
                                            self.radio.known_time, self.time, goal,
                                            goal_dist, driving, self.radio.deliveries),
+                self.bump_layer.propose(self.bumpers, self.ir_readings, driving,
+                                        self.cfg.control_period),
             ]
             left, right, self.layer = self.arbiter.combine(proposals)
         alive = self.alive

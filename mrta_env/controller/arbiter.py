@@ -8,11 +8,12 @@ import numpy as np
 
 from .base import Proposal
 
-LAYER_NAMES = ("stop", "goal", "avoid", "predict")
+LAYER_NAMES = ("stop", "goal", "avoid", "predict", "bump")
 
 
 class Subsumption:
-    """Combine proposals ordered from lowest to highest priority (goal, avoid, predict)."""
+    """Combine proposals ordered from lowest to highest priority (goal, avoid, predict,
+    bump)."""
 
     def combine(self, proposals: Sequence[Proposal]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(left, right, layer) per robot; ``layer`` indexes ``LAYER_NAMES`` (0: no layer,

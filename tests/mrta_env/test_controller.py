@@ -8,6 +8,7 @@ import pytest
 from mrta_env.config import ControllerConfig, RobotConfig, SensorConfig
 from mrta_env.controller import (
     BraitenbergAvoidance,
+    BumperReflex,
     CollisionPrediction,
     GoalSeeking,
     Proposal,
@@ -59,47 +60,65 @@ class TestGoalSeeking:
 
 
 class TestBraitenberg:
-    def _layer(self, m=1):
-        layer = BraitenbergAvoidance(CTRL, DRIVE, ANGLES)
-        layer.reset(m)
-        return layer
+    layer = BraitenbergAvoidance(CTRL, DRIVE, ANGLES)
+
+    def _propose(self, ir, goal_dist=5.0):
+        return self.layer.propose(np.array([ir]), np.array([goal_dist]), np.array([True]))
 
     def test_clear_readings_inactive(self):
-        p = self._layer().propose(np.full((1, 4), RANGE), np.zeros((1, 2), bool),
-                                  np.array([5.0]), np.array([True]), 0.1)
-        assert not p.active[0]
+        assert not self._propose([RANGE] * 4).active[0]
 
     def test_obstacle_front_left_turns_right(self):
-        ir = np.array([[0.2, RANGE, RANGE, RANGE]])
-        p = self._layer().propose(ir, np.zeros((1, 2), bool), np.array([5.0]),
-                                  np.array([True]), 0.1)
+        p = self._propose([0.2, RANGE, RANGE, RANGE])
         v, w = _twist(p)
         assert p.active[0] and w[0] < 0 and v[0] < DRIVE.cfg.max_wheel_speed
 
     def test_obstacle_front_right_turns_left(self):
-        ir = np.array([[RANGE, 0.2, RANGE, RANGE]])
-        p = self._layer().propose(ir, np.zeros((1, 2), bool), np.array([5.0]),
-                                  np.array([True]), 0.1)
-        assert _twist(p)[1][0] > 0
+        assert _twist(self._propose([RANGE, 0.2, RANGE, RANGE]))[1][0] > 0
+
+    def test_wall_straight_ahead_turns_right(self):
+        v, w = _twist(self._propose([0.3, 0.3, RANGE, RANGE]))
+        assert w[0] < 0 and v[0] < DRIVE.cfg.max_wheel_speed
+
+    def test_rear_beams_do_not_steer(self):
+        assert not self._propose([RANGE, RANGE, 0.1, 0.1]).active[0]
 
     def test_obstacle_beyond_the_goal_is_ignored(self):
-        ir = np.array([[0.3, 0.3, RANGE, RANGE]])
-        p = self._layer().propose(ir, np.zeros((1, 2), bool), np.array([0.2]),
-                                  np.array([True]), 0.1)
-        assert not p.active[0]
+        assert not self._propose([0.3, 0.3, RANGE, RANGE], goal_dist=0.2).active[0]
 
-    def test_bumper_backs_off_for_the_backoff_time(self):
+
+class TestBumperReflex:
+    def _layer(self):
+        layer = BumperReflex(CTRL, DRIVE, ANGLES)
+        layer.reset(1)
+        return layer
+
+    def test_left_bumper_backs_off_for_the_backoff_time(self):
         layer = self._layer()
         clear = np.full((1, 4), RANGE)
-        p = layer.propose(clear, np.array([[True, False]]), np.array([5.0]),
-                          np.array([True]), 0.1)
+        p = layer.propose(np.array([[True, False]]), clear, np.array([True]), 0.1)
         v, w = _twist(p)
         assert p.active[0] and v[0] < 0 and w[0] < 0  # reverse, front swings right
         steps = 0
-        while layer.propose(clear, np.zeros((1, 2), bool), np.array([5.0]),
-                            np.array([True]), 0.1).active[0]:
+        while layer.propose(np.zeros((1, 2), bool), clear, np.array([True]), 0.1).active[0]:
             steps += 1
         assert steps == round(CTRL.bump_backoff / 0.1) - 1
+
+    def test_right_bumper_turns_the_other_way(self):
+        p = self._layer().propose(np.array([[False, True]]), np.full((1, 4), RANGE),
+                                  np.array([True]), 0.1)
+        assert _twist(p)[1][0] > 0
+
+    def test_blocked_behind_only_turns(self):
+        ir = np.array([[RANGE, RANGE, 0.1, RANGE]])
+        p = self._layer().propose(np.array([[True, True]]), ir, np.array([True]), 0.1)
+        v, w = _twist(p)
+        assert v[0] == pytest.approx(0.0) and w[0] != 0
+
+    def test_parked_robots_ignore_bumps(self):
+        p = self._layer().propose(np.array([[True, True]]), np.full((1, 4), RANGE),
+                                  np.array([False]), 0.1)
+        assert not p.active[0]
 
 
 class TestCollisionPrediction:
@@ -150,13 +169,14 @@ class TestCollisionPrediction:
 
 
 def test_arbiter_priority():
-    m = 3
-    goal = Proposal(np.full(m, 0.1), np.full(m, 0.1), np.array([True, True, True]))
-    avoid = Proposal(np.full(m, 0.2), np.full(m, 0.2), np.array([False, True, True]))
-    predict = Proposal(np.full(m, 0.3), np.full(m, 0.3), np.array([False, False, True]))
-    left, right, layer = Subsumption().combine([goal, avoid, predict])
-    np.testing.assert_allclose(left, [0.1, 0.2, 0.3])
-    np.testing.assert_array_equal(layer, [1, 2, 3])
+    m = 4
+    goal = Proposal(np.full(m, 0.1), np.full(m, 0.1), np.array([True, True, True, True]))
+    avoid = Proposal(np.full(m, 0.2), np.full(m, 0.2), np.array([False, True, True, True]))
+    predict = Proposal(np.full(m, 0.3), np.full(m, 0.3), np.array([False, False, True, True]))
+    bump = Proposal(np.full(m, -0.4), np.full(m, 0.4), np.array([False, False, False, True]))
+    left, right, layer = Subsumption().combine([goal, avoid, predict, bump])
+    np.testing.assert_allclose(left, [0.1, 0.2, 0.3, -0.4])
+    np.testing.assert_array_equal(layer, [1, 2, 3, 4])
     idle = Proposal.idle(m)
-    left, _, layer = Subsumption().combine([idle, idle, idle])
+    left, _, layer = Subsumption().combine([idle, idle, idle, idle])
     assert (left == 0).all() and (layer == 0).all()
