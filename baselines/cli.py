@@ -1,7 +1,9 @@
 """The ``mrta`` command line.
 
-Subcommands: ``demo`` (one rendered episode with random valid claims), ``bench env`` and
-``bench allocators`` (speed benchmarks). Run ``mrta <command> --help`` for the options.
+Subcommands: ``run`` (one episode of an allocator), ``evaluate`` (a grid of runs, summary,
+figures, report), ``make-worlds`` (a new set of thesis worlds), ``demo`` (one rendered episode
+with random valid claims), ``bench env`` and ``bench allocators`` (speed benchmarks). Run
+``mrta <command> --help`` for the options.
 """
 
 from __future__ import annotations
@@ -24,6 +26,31 @@ def _positive_int(text: str) -> int:
     if value < 1:
         raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
     return value
+
+
+def _run(args: argparse.Namespace) -> int:
+    from .episode import format_metrics, run_episode
+
+    if args.render and args.video:
+        print("mrta run: --render (a window) and --video (off-screen frames) exclude each "
+              "other; give one", file=sys.stderr)
+        return 2
+    try:
+        episode = run_episode(args.policy, args.robots, args.task_file, seed=args.seed,
+                              render=args.render, video=args.video, every=args.every,
+                              frame_period=args.frame_period)
+    except (ImportError, FileNotFoundError, ValueError) as exc:
+        print(f"mrta run: {exc}", file=sys.stderr)
+        return 2
+    if args.json:
+        print(json.dumps(episode.metrics, indent=2))
+    else:
+        print(f"{args.policy}, {args.robots} robots, {Path(args.task_file).name}, "
+              f"seed {args.seed}")
+        print(format_metrics(episode.metrics))
+    if episode.video is not None:
+        print(f"video written to {episode.video}", file=sys.stderr if args.json else sys.stdout)
+    return 0
 
 
 def _demo(args: argparse.Namespace) -> int:
@@ -81,11 +108,56 @@ def _bench(args: argparse.Namespace) -> int:
     return bench_allocators(rest)
 
 
+def _existing_file(text: str) -> str:
+    if not Path(text).is_file():
+        raise argparse.ArgumentTypeError(f"expected an existing task file (CSV), got {text!r}")
+    return text
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+def _add_run(sub: argparse._SubParsersAction) -> None:
+    from policies import ALLOCATORS
+
+    run = sub.add_parser("run", help="one episode of an allocator; prints its metrics",
+                         description="Run one episode of an allocator on a task file and "
+                         "print its metrics (completion time, distances, idle time, "
+                         "messages, ...).")
+    run.add_argument("--policy", required=True, choices=ALLOCATORS, metavar="NAME",
+                     help=f"allocator: {', '.join(ALLOCATORS)}")
+    run.add_argument("--robots", type=_positive_int, required=True, help="team size")
+    run.add_argument("--task-file", type=_existing_file, required=True,
+                     help="task CSV (x,y,inspections), e.g. baselines/worlds/t12_w00.csv")
+    run.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
+    run.add_argument("--render", action="store_true", help="show the episode in a window")
+    run.add_argument("--video", help="record the episode to this GIF or MP4 file")
+    run.add_argument("--every", type=_positive_int, default=1,
+                     help="video: keep every k-th frame (default 1)")
+    run.add_argument("--frame-period", type=_positive_float, metavar="SECONDS",
+                     help="render/video: fixed decision steps of this length instead of "
+                     "events, for smoother frames (changes the episode)")
+    run.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    run.set_defaults(handler=_run)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="mrta", description="Multi-robot task allocation "
                                      "after Lenagh (2013): simulate, compare, benchmark.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
+    _add_run(sub)
+    from .cli_eval import add_evaluate, add_make_worlds
+
+    add_evaluate(sub)
+    add_make_worlds(sub)
 
     demo = sub.add_parser("demo", help="one rendered episode with random valid claims",
                           description="Run one episode with random valid claims, print its "

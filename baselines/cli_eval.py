@@ -1,0 +1,149 @@
+"""``mrta evaluate`` and ``mrta make-worlds``: the evaluation side of the command line."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from .grid import GRIDS, GridSpec, named_grid, parse_int_list, parse_name_list
+from .worlds import SHIPPED_SEED, TIERS, WORLDS_PER_TIER, find_worlds, generate_worlds
+
+
+def _typed(parse: Callable[[str], Any]) -> Callable[[str], Any]:
+    def convert(text: str) -> Any:
+        try:
+            return parse(text)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+    convert.__name__ = parse.__name__
+    return convert
+
+
+def _policies(text: str) -> tuple[str, ...]:
+    from policies import ALLOCATORS
+
+    return parse_name_list(text, ALLOCATORS)
+
+
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
+    return value
+
+
+def _directory(text: str) -> str:
+    if not Path(text).is_dir():
+        raise argparse.ArgumentTypeError(f"expected a folder of task files, got {text!r} "
+                                         "(not a folder)")
+    return text
+
+
+def grid_from_args(args: argparse.Namespace) -> GridSpec:
+    """The grid the flags describe: ``--grid`` defaults, then each flag given."""
+    tasks, worlds = args.tasks, args.worlds
+    if args.worlds_dir is not None:
+        found = find_worlds(args.worlds_dir, tasks)
+        if not found:
+            raise FileNotFoundError(f"no task files (*.csv) in {args.worlds_dir}")
+        tasks = tasks or tuple(found)
+        worlds = worlds or min(len(found[n]) for n in tasks)
+    env = {"max_time": args.max_time} if args.max_time is not None else {}
+    return named_grid(args.grid, policies=args.policies, robots=args.robots, tasks=tasks,
+                      worlds=worlds, worlds_dir=args.worlds_dir, seed=args.seed, env=env)
+
+
+def _evaluate(args: argparse.Namespace) -> int:
+    from .evaluate import evaluate
+
+    try:
+        spec = grid_from_args(args)
+    except (FileNotFoundError, ValueError) as exc:
+        print(f"mrta evaluate: {exc}", file=sys.stderr)
+        return 2
+    out = Path(args.out or f"out/eval-{args.grid}")
+    jobs = args.jobs or os.cpu_count() or 1
+    runs = len(spec.policies) * len(spec.robots) * len(spec.tasks) * spec.worlds
+    print(f"{runs} runs: {', '.join(spec.policies)} x robots {list(spec.robots)} x tasks "
+          f"{list(spec.tasks)} x {spec.worlds} worlds; {jobs} job(s), backend {args.backend}; "
+          f"results in {out}/", file=sys.stderr)
+    try:
+        outputs = evaluate(spec, out, jobs=jobs, backend=args.backend, address=args.address,
+                           progress=not args.no_progress)
+    except (ImportError, RuntimeError, FileNotFoundError) as exc:
+        print(f"mrta evaluate: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"\ninterrupted: finished runs are kept in {out}/runs; run the same command "
+              "again to resume", file=sys.stderr)
+        return 130
+    print(outputs.summary_md.read_text(encoding="utf-8"))
+    s = outputs.sweep
+    print(f"{s.ran} runs done, {s.skipped} resumed from earlier, {s.failed} failed, in "
+          f"{outputs.wall_time:.0f} s")
+    print(f"rows: {s.runs_csv} and {s.robots_csv} (config: {s.config_json})")
+    print(f"summary: {outputs.summary_csv}, {outputs.summary_md}")
+    print(f"report: {outputs.report_md}")
+    print(f"figures ({len(outputs.figures)}, PNG and SVG): {outputs.figures[0].parent}/"
+          if outputs.figures else "figures: none")
+    return 0
+
+
+def add_evaluate(sub: argparse._SubParsersAction) -> None:
+    """The ``evaluate`` subcommand."""
+    ev = sub.add_parser("evaluate", help="run a grid of allocators; write rows, summary, "
+                        "figures and report",
+                        description="Run every allocator on every (robots, tasks, world) "
+                        "point of a grid in parallel, then write runs.csv, robots.csv, "
+                        "summary.csv/.md, the thesis's figures and report.md into --out. "
+                        "Resumable: run the same command again after an interruption.")
+    ev.add_argument("--grid", choices=sorted(GRIDS), default="small",
+                    help="defaults: small = 5 allocators x robots 5,10 x tasks 6,12 x 2 "
+                    "worlds; thesis = robots 5,10,15,20 x tasks 6,12,18,24 x 10 worlds")
+    ev.add_argument("--policies", type=_typed(_policies), help="comma-separated allocators")
+    ev.add_argument("--robots", type=_typed(parse_int_list), help="team sizes, e.g. 5,10")
+    ev.add_argument("--tasks", type=_typed(parse_int_list), help="task tiers, e.g. 6,12")
+    ev.add_argument("--worlds", type=_count, help="worlds per tier")
+    ev.add_argument("--worlds-dir", type=_directory,
+                    help="folder of task files to use instead of the shipped worlds")
+    ev.add_argument("--jobs", type=_count, help="worker processes (default: all cores)")
+    ev.add_argument("--backend", choices=("process", "ray", "serial"), default="process",
+                    help="process pool (default), a Ray cluster, or this process")
+    ev.add_argument("--address", help="Ray cluster address (default: a local Ray)")
+    ev.add_argument("--seed", type=int, default=0, help="grid seed for the episodes")
+    ev.add_argument("--max-time", type=float, help="episode time limit in s (default 1800)")
+    ev.add_argument("--out", help="output folder (default out/eval-GRID)")
+    ev.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ev.set_defaults(handler=_evaluate)
+
+
+def _make_worlds(args: argparse.Namespace) -> int:
+    paths = generate_worlds(args.out, seed=args.seed, tiers=args.tiers,
+                            per_tier=args.per_tier)
+    print(f"{len(paths)} worlds written to {args.out}/ ({paths[0].name} .. {paths[-1].name}), "
+          f"seed {args.seed}")
+    return 0
+
+
+def add_make_worlds(sub: argparse._SubParsersAction) -> None:
+    """The ``make-worlds`` subcommand."""
+    mw = sub.add_parser("make-worlds", help="write a new set of thesis worlds (task files)",
+                        description="Write task files by the thesis's rules (4.3): "
+                        "coordinates to the hundredths, at least 1 m from the walls, at "
+                        "least 2 m apart, 3 to 5 inspections; one file per world, named "
+                        "tNN_wKK.csv. The shipped worlds are --seed 2013.")
+    mw.add_argument("--out", required=True, help="folder to write into (created)")
+    mw.add_argument("--seed", type=int, default=SHIPPED_SEED,
+                    help=f"seed (default {SHIPPED_SEED}, the shipped worlds)")
+    mw.add_argument("--tiers", type=_typed(parse_int_list), default=TIERS,
+                    help="task counts, default 6,12,18,24")
+    mw.add_argument("--per-tier", type=_count, default=WORLDS_PER_TIER,
+                    help=f"worlds per tier (default {WORLDS_PER_TIER})")
+    mw.set_defaults(handler=_make_worlds)

@@ -1,0 +1,81 @@
+"""The evaluation pipeline: run a grid, then write the summary, the figures and the report.
+
+>>> from baselines.evaluate import evaluate
+>>> from baselines.grid import named_grid
+>>> outputs = evaluate(named_grid("small"), "out/eval-small", jobs=2)  # doctest: +SKIP
+
+Everything lands in the output folder: ``runs.csv``, ``robots.csv``, ``config.json``,
+``summary.csv``, ``summary.md``, ``report.md`` and ``figures/*.png|svg``.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .grid import GridSpec
+from .results import atomic_write_text, read_csv, to_csv
+from .runner import SweepResult, package_version, run_grid
+from .summary import SUMMARY_COLUMNS, summarize, to_markdown
+
+
+@dataclass
+class Outputs:
+    """Paths written by :func:`evaluate`, and the sweep's counts."""
+
+    sweep: SweepResult
+    summary_csv: Path
+    summary_md: Path
+    report_md: Path
+    figures: list[Path]
+    wall_time: float  # s for the whole call, runs skipped on resume included
+
+
+def write_summary(runs: Sequence[Mapping[str, Any]], out: Path
+                  ) -> tuple[list[dict[str, Any]], Path, Path]:
+    """``summary.csv`` and ``summary.md`` from run rows; returns the summary rows too."""
+    summary = summarize(runs)
+    csv_path, md_path = out / "summary.csv", out / "summary.md"
+    atomic_write_text(csv_path, to_csv(summary, SUMMARY_COLUMNS))
+    atomic_write_text(md_path, to_markdown(summary))
+    return summary, csv_path, md_path
+
+
+def write_outputs(runs_csv: Path, out: Path, context: Mapping[str, Any] | None = None
+                  ) -> tuple[Path, Path, Path, list[Path]]:
+    """Summary, figures and report from an existing ``runs.csv``."""
+    from .figures import write_figures
+    from .report import build_report
+
+    runs = read_csv(runs_csv)
+    if not runs:
+        raise RuntimeError(f"{runs_csv} has no rows: nothing to summarise")
+    summary, csv_path, md_path = write_summary(runs, out)
+    figures = write_figures(summary, out / "figures")
+    report = out / "report.md"
+    atomic_write_text(report, build_report(runs, summary, figures, context=context))
+    return csv_path, md_path, report, figures
+
+
+def evaluate(spec: GridSpec, out_dir: str | os.PathLike[str], jobs: int = 1,
+             backend: str = "process", address: str | None = None,
+             progress: bool = True) -> Outputs:
+    """Run (or resume) ``spec`` into ``out_dir`` and write every table, figure and the
+    report."""
+    out = Path(out_dir)
+    start = time.perf_counter()
+    sweep = run_grid(spec, out, jobs=jobs, backend=backend, address=address,
+                     progress=progress)
+    wall = time.perf_counter() - start
+    context = {"mrta version": package_version(),
+               "runs this call": f"{sweep.ran} run, {sweep.skipped} already done "
+                                 f"(resumed), {sweep.failed} failed",
+               "sweep wall time": f"{wall:.0f} s with {jobs} job(s), backend {backend}",
+               "worlds": spec.worlds_dir or "the shipped worlds (baselines/worlds, seed 2013)",
+               "config": "config.json beside this report"}
+    csv_path, md_path, report, figures = write_outputs(sweep.runs_csv, out, context)
+    return Outputs(sweep, csv_path, md_path, report, figures, time.perf_counter() - start)

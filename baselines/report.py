@@ -1,0 +1,159 @@
+"""The evaluation report (Markdown): our measurements beside each quantitative claim of
+thesis 4.4, a verdict per claim, and diagnostics from the rows that help say why ours differ.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections import defaultdict
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from .claims import DIRECTION, FAILS, Claim, check_claims, tally
+from .summary import allocator_order, competitive_ratios, label, to_markdown
+
+
+def _claims_table(claims: Sequence[Claim]) -> list[str]:
+    lines = ["| where | claim | thesis | ours | verdict | detail |", "|---|---|---|---|---|---|"]
+    for c in claims:
+        verdict = f"**{c.verdict}**" if c.verdict in (FAILS, DIRECTION) else c.verdict
+        lines.append(f"| {c.where} | {c.text} | {c.thesis} | {c.ours} | {verdict} | "
+                     f"{c.detail} |")
+    return lines
+
+
+def _health(runs: Sequence[Mapping[str, Any]]) -> list[str]:
+    bad = [r for r in runs if r.get("error") or r["truncated"] or not r["all_tasks_complete"]]
+    if not bad:
+        return [f"All {len(runs)} runs completed every task; none was truncated or failed."]
+    lines = [f"{len(bad)} of {len(runs)} runs did not finish cleanly (kept in the rows; "
+             "errors are left out of the means, truncated runs count at `max_time`):", ""]
+    for r in bad[:20]:
+        why = r.get("error") or ("truncated at max_time" if r["truncated"]
+                                 else "tasks left incomplete")
+        lines.append(f"- `{r['key']}`: {why}")
+    if len(bad) > 20:
+        lines.append(f"- ... and {len(bad) - 20} more (see `runs.csv`)")
+    return lines
+
+
+def _same_outcome(runs: Sequence[Mapping[str, Any]], a: str, b: str) -> tuple[int, int]:
+    """How many (robots, tasks, world) episodes ``a`` and ``b`` finished at the same time
+    (within 0.05 s) with the same team distance (within 1 cm), out of those both ran."""
+    by = {(r["allocator"], r["robots"], r["tasks"], r["world"]): r for r in runs
+          if not r.get("error")}
+    same = total = 0
+    for (name, m, n, w), ra in by.items():
+        rb = by.get((b, m, n, w))
+        if name != a or rb is None:
+            continue
+        total += 1
+        same += (abs(ra["completion_time"] - rb["completion_time"]) < 0.05
+                 and abs(ra["total_distance"] - rb["total_distance"]) < 0.01)
+    return same, total
+
+
+def _means(runs: Iterable[Mapping[str, Any]], cols: Sequence[str]) -> dict[str, dict]:
+    acc: dict[str, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
+    for r in runs:
+        if not r.get("error"):
+            for c in cols:
+                acc[r["allocator"]][c].append(float(r[c]))
+    return {a: {c: sum(v) / len(v) for c, v in d.items()} for a, d in acc.items()}
+
+
+def _per_method(runs: Sequence[Mapping[str, Any]]) -> list[str]:
+    cols = ("completion_time", "mean_sim_time", "mean_idle_time", "mean_distance",
+            "collisions", "messages_sent")
+    means = _means(runs, cols)
+    lines = ["| method | completion time (s) | sim time per robot (s) | sim / completion | "
+             "idle share of sim time | distance per robot (m) | collisions per run | "
+             "messages per run |", "|---|---|---|---|---|---|---|---|"]
+    for a in allocator_order(means):
+        m = means[a]
+        share = m["mean_idle_time"] / m["mean_sim_time"] if m["mean_sim_time"] else math.nan
+        lines.append(f"| {label(a)} | {m['completion_time']:.1f} | {m['mean_sim_time']:.1f} | "
+                     f"{m['mean_sim_time'] / m['completion_time']:.2f} | {share:.0%} | "
+                     f"{m['mean_distance']:.1f} | {m['collisions']:.1f} | "
+                     f"{m['messages_sent']:.0f} |")
+    return lines
+
+
+def _ratio_split(summary: Sequence[Mapping[str, Any]]) -> list[str]:
+    """TM's and RA's mean improvement over DG where tasks outnumber robots and elsewhere."""
+    t = {(s["allocator"], s["robots"], s["tasks"]): s["completion_time_mean"] for s in summary}
+    out = []
+    for a in ("spatial_queue", "auction", "hungarian", "hungarian_online"):
+        groups: dict[str, list[float]] = {"tasks > robots": [], "tasks <= robots": []}
+        for (name, m, n), ct in t.items():
+            dg = t.get(("greedy", m, n))
+            if name == a and dg:
+                groups["tasks > robots" if n > m else "tasks <= robots"].append(
+                    100 * (dg - ct) / dg)
+        parts = [f"{k}: {sum(v) / len(v):+.0f}% over {len(v)} points" for k, v in
+                 groups.items() if v]
+        if parts:
+            out.append(f"- {label(a)} vs DG, mean decrease in completion time, "
+                       + "; ".join(parts))
+    return out
+
+
+def _diagnostics(runs: Sequence[Mapping[str, Any]], summary: Sequence[Mapping[str, Any]]
+                 ) -> list[str]:
+    lines = ["## Diagnostics (what the rows show)", "", "### Run health", "", *_health(runs),
+             "", "### Per method, over all runs", "", *_per_method(runs), "",
+             "`sim / completion` below 1 means robots stop before the last inspection (H's "
+             "robots retire when their schedule is done); the competitive ratio of Fig. 4.10 "
+             "divides every method's sim time per robot by H's.", "",
+             "### Path planning vs the greedy choice", "", *_ratio_split(summary), ""]
+    names = {r["allocator"] for r in runs}
+    for a, b in (("greedy", "auction"), ("greedy", "spatial_queue"),
+                 ("hungarian", "hungarian_online")):
+        if a in names and b in names:
+            same, total = _same_outcome(runs, a, b)
+            lines.append(f"- {label(a)} and {label(b)} had identical episodes (same "
+                         f"completion time and team distance) in {same} of {total} worlds.")
+    cr = competitive_ratios(summary)
+    if cr:
+        lines += ["", "### Competitive ratio per grid point (Fig. 4.10)", "",
+                  "| method | " + " | ".join(f"{m}-{n}" for m, n in sorted(
+                      {(k[1], k[2]) for k in cr})) + " |"]
+        points = sorted({(k[1], k[2]) for k in cr})
+        lines.append("|---|" + "---|" * len(points))
+        for a in allocator_order({k[0] for k in cr}):
+            lines.append(f"| {label(a)} | " + " | ".join(
+                f"{cr[(a, m, n)]:.2f}" if (a, m, n) in cr else "-" for m, n in points) + " |")
+    return lines
+
+
+def build_report(runs: Sequence[Mapping[str, Any]], summary: Sequence[Mapping[str, Any]],
+                 figures: Sequence[os.PathLike[str] | str] = (), title: str = "",
+                 context: Mapping[str, Any] | None = None) -> str:
+    """The report's Markdown text."""
+    main, further = check_claims(summary)
+    counts = tally(main)
+    robots = sorted({s["robots"] for s in summary})
+    tasks = sorted({s["tasks"] for s in summary})
+    per_tier = {n: len({r["world"] for r in runs if r["tasks"] == n}) for n in tasks}
+    worlds = ", ".join(f"{k} with {n} tasks" for n, k in per_tier.items())
+    names = ", ".join(label(a) for a in allocator_order(r["allocator"] for r in runs))
+    lines = [f"# {title or 'Evaluation against Lenagh (2013), section 4.4'}", "",
+             f"Grid: allocators {names}; "
+             f"robots {robots}; tasks {tasks}; worlds: {worlds}; {len(runs)} runs.",
+             "Labels: DG = greedy, RA = auction, TM = spatial queue, H = offline Hungarian, "
+             "H-online = Hungarian re-planned online (not in the thesis).", ""]
+    for key, value in (context or {}).items():
+        lines.append(f"- {key}: {value}")
+    lines += ["", "## Claims of section 4.4", "",
+              f"Verdicts: {', '.join(f'{v} {k}' for k, v in counts.items())}. "
+              "'holds' = within the tolerance in the detail column; 'direction only' = same "
+              "sign or ordering, another size; 'not measured' = the grid lacks the points.",
+              "", *_claims_table(main), "", "### Further numbers of 4.4", "",
+              *_claims_table(further), "", *_diagnostics(runs, summary), "",
+              "## Summary (mean ± standard deviation over worlds)", "", to_markdown(summary)]
+    if figures:
+        lines += ["## Figures", ""]
+        lines += [f"- `{Path(f).name}` (and `.svg`)" for f in figures]
+    return "\n".join(lines).rstrip() + "\n"

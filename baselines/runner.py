@@ -1,0 +1,249 @@
+"""Run a grid: one episode per :class:`RunSpec`, in parallel, resumable.
+
+Backends: ``serial`` (this process), ``process`` (a process pool, the default) and ``ray``
+(a Ray cluster, the optional ``ray`` extra). Workers only compute; this process writes every
+shard (:class:`baselines.results.ResultStore`), so a sweep stopped at any moment (Ctrl-C,
+SIGKILL, a lost node) keeps every finished run and loses only the runs in flight. Running the
+same grid into the same folder again skips what is done.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import sys
+import time
+import traceback
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import asdict, dataclass
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+from .grid import GridSpec, RunSpec, expand
+from .results import ResultStore, atomic_write_text, make_rows
+
+BACKENDS = ("serial", "process", "ray")
+CONFIG_JSON = "config.json"
+Result = tuple[dict[str, Any], list[dict[str, Any]]]
+
+
+def run_one(spec: RunSpec) -> Result:
+    """Run one episode and return its run row and robot rows. An exception in the env or
+    the allocator becomes a row with ``error`` set (never raised)."""
+    import mrta_env
+    import policies
+
+    start = time.perf_counter()
+    try:
+        env = mrta_env.parallel_env(num_robots=spec.robots, task_file=spec.world_file,
+                                    **dict(spec.env))
+        allocator = policies.make_allocator(spec.allocator)
+        metrics = policies.rollout(env, allocator, seed=spec.seed)
+        env.close()
+    except Exception as exc:  # noqa: BLE001 - recorded in the row, the sweep goes on
+        last = traceback.extract_tb(exc.__traceback__)[-1]
+        where = f"{Path(last.filename).name}:{last.lineno}"
+        return make_rows(spec, None, time.perf_counter() - start,
+                         error=f"{type(exc).__name__}: {exc} ({where})")
+    return make_rows(spec, metrics, time.perf_counter() - start)
+
+
+def package_version() -> str:
+    """The installed mrta version (or ``mrta_env.__version__`` from a source tree)."""
+    try:
+        return metadata.version("mrta")
+    except metadata.PackageNotFoundError:
+        import mrta_env
+
+        return mrta_env.__version__
+
+
+def code_fingerprint() -> str:
+    """SHA-1 (12 hex digits) of the env's and the allocators' source and model files: runs
+    made by different code are never mixed in one folder."""
+    import hashlib
+
+    import mrta_env
+    import policies
+
+    digest = hashlib.sha1()
+    for package in (mrta_env, policies):
+        root = Path(package.__file__).parent
+        for path in sorted(p for p in root.rglob("*") if p.is_file()
+                           and p.suffix in (".py", ".zip", ".json")):
+            digest.update(str(path.relative_to(root)).encode())
+            digest.update(path.read_bytes())
+    return digest.hexdigest()[:12]
+
+
+def env_config(spec: GridSpec) -> dict[str, Any]:
+    """The full :class:`mrta_env.EnvConfig` of the grid's runs (robots and tasks aside)."""
+    import mrta_env
+
+    cfg = mrta_env.make_config(num_robots=1, tasks=[{"x": 0.0, "y": 0.0, "inspections": 1}],
+                               **dict(spec.env))
+    d = asdict(cfg)
+    for key in ("num_robots", "tasks", "task_file"):
+        d.pop(key)
+    return d
+
+
+def write_config(out: Path, spec: GridSpec, runs: Sequence[RunSpec]) -> Path:
+    """``config.json``: the grid, the env config, the worlds (name and hash), versions."""
+    import numpy
+    import pymunk
+
+    worlds = sorted({(Path(r.world_file).name, r.world_hash) for r in runs})
+    info = {
+        "mrta_version": package_version(),
+        "code_fingerprint": code_fingerprint(),
+        "grid": spec.to_dict(),
+        "env_config": env_config(spec),
+        "worlds": [{"file": f, "sha1_10": h} for f, h in worlds],
+        "runs": len(runs),
+        "python": platform.python_version(),
+        "numpy": numpy.__version__,
+        "pymunk": pymunk.version,
+        "platform": platform.platform(),
+    }
+    path = out / CONFIG_JSON
+    atomic_write_text(path, json.dumps(info, indent=2, default=str) + "\n")
+    return path
+
+
+def check_compatible(out: Path, spec: GridSpec) -> None:
+    """Refuse to mix runs of another env config, version or code in one folder."""
+    path = out / CONFIG_JSON
+    if not path.exists():
+        return
+    old = json.loads(path.read_text(encoding="utf-8"))
+    new = {"env_config": json.loads(json.dumps(env_config(spec), default=str)),
+           "mrta_version": package_version(), "code_fingerprint": code_fingerprint()}
+    changed = [k for k, v in new.items() if old.get(k) != v]
+    if changed:
+        raise RuntimeError(f"{out} holds runs made with another {', '.join(changed)} "
+                           f"(see {path}); choose a fresh --out folder or delete it")
+
+
+def _serial(specs: Sequence[RunSpec], jobs: int, address: str | None) -> Iterator[Result]:
+    for spec in specs:
+        yield run_one(spec)
+
+
+def _process(specs: Sequence[RunSpec], jobs: int, address: str | None) -> Iterator[Result]:
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    pool = ProcessPoolExecutor(max_workers=jobs)
+    try:
+        pending = set()
+        todo = iter(specs)
+        for spec in todo:  # keep a short queue so that an interrupt cancels little
+            pending.add(pool.submit(run_one, spec))
+            if len(pending) >= 2 * jobs:
+                break
+        while pending:
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                yield fut.result()
+                nxt = next(todo, None)
+                if nxt is not None:
+                    pending.add(pool.submit(run_one, nxt))
+    finally:
+        pool.shutdown(wait=False, cancel_futures=True)
+
+
+def _ray(specs: Sequence[RunSpec], jobs: int, address: str | None) -> Iterator[Result]:
+    try:
+        import ray
+    except ImportError:
+        raise ImportError("the ray backend needs Ray: pip install 'mrta[ray]'") from None
+    if not ray.is_initialized():
+        if address:
+            ray.init(address=address, log_to_driver=False)
+        else:
+            ray.init(num_cpus=jobs, log_to_driver=False, include_dashboard=False)
+    remote = ray.remote(num_cpus=1)(run_one)
+    pending = [remote.remote(s) for s in specs]
+    try:
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            for ref in ready:
+                yield ray.get(ref)
+    finally:
+        for ref in pending:
+            ray.cancel(ref, force=True)
+
+
+_BACKENDS: dict[str, Callable[[Sequence[RunSpec], int, str | None], Iterator[Result]]] = {
+    "serial": _serial, "process": _process, "ray": _ray}
+
+
+@dataclass
+class SweepResult:
+    """What :func:`run_grid` did: paths of the tables and counts of runs."""
+
+    runs_csv: Path
+    robots_csv: Path
+    config_json: Path
+    total: int
+    skipped: int
+    ran: int
+    failed: int
+
+
+def _progress(total: int, initial: int, enabled: bool) -> Any:
+    try:
+        from tqdm import tqdm
+    except ImportError:  # tqdm is in the `eval` extra; without it, no bar
+        return None
+    return tqdm(total=total, initial=initial, unit="run", disable=not enabled,
+                file=sys.stderr, dynamic_ncols=True, smoothing=0.05)
+
+
+def run_grid(spec: GridSpec, out_dir: str | os.PathLike[str], jobs: int = 1,
+             backend: str = "process", address: str | None = None, progress: bool = True,
+             on_result: Callable[[Result], None] | None = None) -> SweepResult:
+    """Run every run of ``spec`` that has no shard in ``out_dir`` yet, then write
+    ``runs.csv``, ``robots.csv`` and ``config.json`` there. ``jobs``: worker processes
+    (``process``) or CPUs for a local Ray instance. The tables are rewritten even when the
+    sweep is interrupted, with the runs finished so far."""
+    if backend not in _BACKENDS:
+        raise ValueError(f"unknown backend {backend!r}; expected one of {', '.join(BACKENDS)}")
+    if jobs < 1:
+        raise ValueError(f"jobs must be >= 1, got {jobs}")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    check_compatible(out, spec)
+    runs = expand(spec)
+    keys = [r.key for r in runs]
+    store = ResultStore(out)
+    config_path = write_config(out, spec, runs)
+    done = store.done()
+    todo = [r for r in runs if r.key not in done]
+    if backend == "process" and jobs == 1:
+        backend = "serial"
+    bar = _progress(len(runs), len(runs) - len(todo), progress)
+    failed = ran = 0
+    try:
+        for run_row, robot_rows in _BACKENDS[backend](todo, jobs, address):
+            store.save(run_row, robot_rows)
+            ran += 1
+            failed += bool(run_row["error"])
+            if on_result is not None:
+                on_result((run_row, robot_rows))
+            if bar is not None:
+                bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+        runs_csv, robots_csv = store.write_tables(keys)
+    return SweepResult(runs_csv, robots_csv, config_path, len(runs), len(runs) - len(todo),
+                       ran, failed)
+
+
+def rows_for(spec: GridSpec, out_dir: str | os.PathLike[str]) -> Iterable[dict[str, Any]]:
+    """The run rows of ``spec`` stored in ``out_dir``."""
+    runs, _ = ResultStore(out_dir).load(r.key for r in expand(spec))
+    return runs
