@@ -215,7 +215,8 @@ class ControllerConfig:
     prediction: watches the closest teammate within ``predict_radius`` (m); a collision is
     likely when both reach the crossing of their straight-line paths within ``predict_horizon``
     (s) and within ``predict_window`` (s) of each other, or when a teammate sits within
-    ``safety_distance`` (m) of the path ahead.
+    ``safety_distance`` (m) of the path ahead. A free robot that a moving teammate pushes
+    gives way: it drives ``yield_distance`` (m) away from that teammate.
     """
 
     heading_gain: float = 2.5
@@ -227,6 +228,7 @@ class ControllerConfig:
     predict_horizon: float = 4.0
     predict_window: float = 1.5
     safety_distance: float = 0.7
+    yield_distance: float = 0.8
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):

@@ -129,7 +129,11 @@ def _passes_within(sx: np.ndarray, sy: np.ndarray, ex: np.ndarray, ey: np.ndarra
 
 
 class Bumpers:
-    """Two front bumper switches per robot (left and right halves of the front face)."""
+    """Two front bumper switches per robot (left and right halves of the front face).
+
+    :meth:`read` also records ``touching``, the pairs of robots in contact anywhere on their
+    bodies (a parked robot's drive feels the push), used to make idle robots give way.
+    """
 
     def __init__(self, robot: RobotConfig, space: pymunk.Space, bodies: list[pymunk.Body]
                  ) -> None:
@@ -139,11 +143,13 @@ class Bumpers:
         self.robot_of_body = {b.id: i for i, b in enumerate(bodies)}
         self._buf = batch.Buffer()
         self._layout = batch.get_arbiter_layout(_ARB)
+        self.touching: list[tuple[int, int]] = []
 
     def read(self, pos: np.ndarray, angle: np.ndarray) -> np.ndarray:
         """(m, 2) bool: (left, right) bumper pressed."""
         m = len(pos)
         out = np.zeros((m, 2), dtype=bool)
+        self.touching = []
         buf = self._buf
         buf.clear()
         batch.get_space_arbiters(self.space, _ARB, buf)
@@ -160,6 +166,9 @@ class Bumpers:
         lookup = self.robot_of_body
         for row in np.flatnonzero(ints[:, ic] > 0).tolist():
             count = min(int(ints[row, ic]), 2)
+            ra, rb = lookup.get(int(ints[row, ia])), lookup.get(int(ints[row, ib]))
+            if ra is not None and rb is not None:
+                self.touching.append((ra, rb))
             for side, id_col in ((0, ia), (1, ib)):
                 robot = lookup.get(int(ints[row, id_col]))
                 if robot is None:

@@ -366,6 +366,8 @@ class World:
         self.ir_readings = self.ir.read(team.pos, team.angle, self.rng_sensors, team.solid)
         self.bumpers = self.bumper_sensor.read(team.pos, team.angle)
         self.speed = np.cos(team.angle) * team.vel[:, 0] + np.sin(team.angle) * team.vel[:, 1]
+        if self.bumper_sensor.touching:
+            self._give_way(self.bumper_sensor.touching)
 
     def _radio_tick(self) -> None:
         radio = self.radio
@@ -426,12 +428,26 @@ class World:
         if norm < 1e-6:
             heading = self.team.angle[robot]
             away, norm = -np.array([np.cos(heading), np.sin(heading)]), 1.0
-        goal = self.board.xy[task] + away / norm * clearance
+        self.park_goal[robot] = self._inside(self.board.xy[task] + away / norm * clearance)
+        self.parking[robot] = True
+
+    def _give_way(self, touching: list[tuple[int, int]]) -> None:
+        """A free robot pushed by a teammate on the move drives away from it."""
+        moving = (self.status == ASSIGNED) | self.parking
+        for a, b in touching:
+            for me, other in ((a, b), (b, a)):
+                if self.status[me] == FREE and not self.parking[me] and moving[other]:
+                    away = self.team.pos[me] - self.team.pos[other]
+                    norm = max(float(np.hypot(*away)), 1e-6)
+                    goal = self.team.pos[me] + away / norm * self.cfg.controller.yield_distance
+                    self.park_goal[me] = self._inside(goal)
+                    self.parking[me] = True
+
+    def _inside(self, xy: np.ndarray) -> np.ndarray:
+        """Clip a goal (m) to where a robot's centre fits inside the walls."""
         hw, hh = self.arena.half_width, self.arena.half_height
         margin = self.cfg.robot.radius + 0.05
-        self.park_goal[robot] = np.clip(goal, [-hw + margin, -hh + margin],
-                                        [hw - margin, hh - margin])
-        self.parking[robot] = True
+        return np.clip(xy, [-hw + margin, -hh + margin], [hw - margin, hh - margin])
 
     def _auto_claim(self) -> None:
         """Wheels mode: a free robot that drives onto a claimable task claims it."""

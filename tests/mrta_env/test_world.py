@@ -97,3 +97,21 @@ def test_scheduled_arrivals(three_tasks):
         arrivals += [e.time for e in infos[next(iter(infos))]["board"].events
                      if e.kind == "arrival"]
     assert arrivals == pytest.approx([10.0, 20.0])
+
+
+def test_a_parked_robot_gives_way():
+    # robot 1 stands still on robot 0's straight path to the task; collision prediction is
+    # switched off, so robot 0 drives into it, and robot 1 must get out of the way
+    env = mrta_env.parallel_env(num_robots=2, tasks=[{"x": 4.0, "y": 0.0, "inspections": 1}],
+                                start_poses=[(0.0, 0.0, 0.0), (2.0, 0.0, np.pi / 2)],
+                                controller={"predict_radius": 0.01},
+                                decision_mode="fixed", fixed_period=0.5, max_time=60.0)
+    env.reset(seed=0)
+    env.step({"corobot_0": 1})
+    start = env.world.team.pos[1].copy()
+    while env.agents and not env.inspections:
+        env.step({})
+    assert env.inspections and env.inspections[0][1] == "corobot_0"
+    assert env.inspections[0][0] < 30.0
+    assert env.world.collisions["robot"][1] >= 1
+    assert np.hypot(*(env.world.team.pos[1] - start)) > 0.3
