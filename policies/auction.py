@@ -4,9 +4,10 @@ Each free robot values every available task at the inverse distance (1/m) from i
 its utility is value minus the task's current price. It bids on its best task: the price plus
 the margin between its best and second-best utility plus a small ``epsilon`` (1/m), so prices
 strictly rise. The second-best alternative includes staying idle (utility 0), so a winner
-never pays more than the task is worth to it. Prices are tracked per task from the BID
-broadcasts; an outbid robot rebids, and the auction ends when the allocation is stable: every
-robot holds a task or its best utility is negative (it stays idle until the next auction).
+never pays more than the task is worth to it plus ``epsilon``. Prices are tracked per task
+from the BID broadcasts; an outbid robot rebids, and the auction ends when the allocation is
+stable: every robot holds a task or its best utility is negative (it stays idle until the
+next auction).
 Bids are simultaneous (Jacobi rounds: each task goes to its highest bid of the round, ties to
 the lower robot index). A new auction, prices back at zero, runs at every decision point: a
 task frees up (an inspection), completes, or arrives. Values use distances floored at

@@ -5,8 +5,9 @@ Decision``; :class:`Allocator` is the abstract base the scripted allocators shar
 learned allocators are interchangeable: :func:`policies.rollout` only calls these two methods.
 
 An allocator sees only what the robots would know: the observations (with their action masks),
-and ``infos[agent]["board"]``, the shared task list and the robots' GPS poses (the poses every
-robot broadcasts). It never touches ``env.world``. The protocol messages it would send are
+and ``infos[agent]["board"]``, the shared task list and the robots' GPS poses (each robot's
+own, standing for the poses teammates broadcast; a bidder only ever uses its own). It never
+touches ``env.world``. The protocol messages it would send are
 returned in the :class:`Decision`, and the caller counts them through ``env.broadcast``.
 """
 

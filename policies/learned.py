@@ -1,0 +1,154 @@
+"""The learned allocator: a MaskablePPO policy trained with :mod:`train` acts for every robot.
+
+>>> import policies
+>>> allocator = policies.make_allocator("learned")  # the model that ships, doctest: +SKIP
+>>> allocator = policies.make_allocator("learned", path="runs/x/final.zip")  # doctest: +SKIP
+
+At each decision every robot builds the count-independent features of
+:mod:`train.features` from the shared board (its own pose, the nearest tasks it may claim, the
+nearest teammates) and the shared policy picks a slot (wait, or one of those tasks) with its
+deterministic (most likely valid) action; the slot is mapped back to the env's action. Masks
+are respected: a slot that is not a claimable task is never chosen. Every robot decides on
+its own from the same board, so there are no bids; claims that collide are settled by the env
+(the nearest robot wins). Messages per decision: one ACCEPT per claim, one PERFORMED per
+inspection. torch and stable-baselines3 are imported only when a model is loaded (install
+them with ``pip install 'mrta[train]'``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from train.features import MATE, OWN, TASK, FeatureBuilder, FeatureConfig
+
+from .base import Allocator, Decision, Message
+
+__all__ = ["DEFAULT_MODEL", "LearnedAllocator", "load_model", "make_allocator"]
+
+DEFAULT_MODEL = Path(__file__).resolve().parent / "models" / "learned.zip"
+INSTALL_HINT = ("the learned allocator needs torch and stable-baselines3 with sb3-contrib: "
+                "pip install torch==2.13.0, then pip install 'mrta[train]'")
+
+
+class Predictor(Protocol):
+    """What the allocator needs of a model: SB3's ``predict`` with action masks."""
+
+    def predict(self, observation: np.ndarray, state: Any = None, episode_start: Any = None,
+                deterministic: bool = False, action_masks: np.ndarray | None = None
+                ) -> tuple[np.ndarray, Any]: ...
+
+
+def load_model(path: str | os.PathLike[str], threads: int | None = 1) -> Any:
+    """Load a MaskablePPO zip on the CPU. ``threads`` sets ``torch.set_num_threads`` (1 by
+    default: on small machines torch's default thread pool spins and runs many times slower;
+    None leaves it)."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no model at {path}")
+    try:
+        import torch
+        from sb3_contrib import MaskablePPO
+    except ImportError as exc:
+        raise ImportError(f"{INSTALL_HINT} ({exc})") from None
+    if threads is not None:
+        torch.set_num_threads(int(threads))
+    return MaskablePPO.load(str(path), device="cpu")
+
+
+def feature_config_for(model: Any, path: str | os.PathLike[str] | None = None) -> FeatureConfig:
+    """The feature config a model was trained with: from the ``.json`` beside its zip when
+    there is one, else inferred from its observation and action sizes."""
+    if path is not None:
+        meta = Path(path).with_suffix(".json")
+        if meta.is_file():
+            cfg = FeatureConfig(**json.loads(meta.read_text())["features"])
+            _check_sizes(model, cfg)
+            return cfg
+    k = int(model.action_space.n) - 1
+    rest = int(model.observation_space.shape[0]) - OWN - TASK * k
+    if k < 1 or rest < 0 or rest % MATE:
+        raise ValueError(f"model spaces {model.observation_space}, {model.action_space} match "
+                         "no feature config")
+    cfg = FeatureConfig(k_tasks=k, k_mates=rest // MATE)
+    _check_sizes(model, cfg)
+    return cfg
+
+
+def _check_sizes(model: Any, cfg: FeatureConfig) -> None:
+    if (model.observation_space.shape != (cfg.size,)
+            or int(model.action_space.n) != cfg.n_actions):
+        raise ValueError(f"model spaces {model.observation_space}, {model.action_space} do "
+                         f"not match features {cfg} (size {cfg.size}, {cfg.n_actions} actions)")
+
+
+class LearnedAllocator(Allocator):
+    """Acts with a trained policy. ``model``: anything with SB3's masked ``predict``
+    (default: loaded from ``path``, default the model that ships in ``policies/models``);
+    ``features``: the feature config (default: the model's). ``deterministic=False`` samples
+    the policy instead, from a generator seeded by ``reset``."""
+
+    name = "learned"
+
+    def __init__(self, path: str | os.PathLike[str] | None = None,
+                 model: Predictor | None = None, features: FeatureConfig | None = None,
+                 deterministic: bool = True, threads: int | None = 1) -> None:
+        super().__init__()
+        if model is None:
+            path = DEFAULT_MODEL if path is None else Path(path)
+            model = load_model(path, threads)
+            features = features or feature_config_for(model, path)
+        self.model = model
+        self.path = None if path is None else Path(path)
+        self.builder = FeatureBuilder(features or FeatureConfig())
+        self.deterministic = deterministic
+
+    def reset(self, team: Any, seed: int | None = None) -> None:
+        super().reset(team, seed)
+        if not self.deterministic and hasattr(self.model, "set_random_seed"):
+            self.model.set_random_seed(0 if seed is None else int(seed))
+
+    def decide(self, observations: Mapping[str, Any], infos: Mapping[str, Any]) -> Decision:
+        snap = self._snapshot(observations, infos)
+        if snap is None:
+            return Decision()
+        assert self.team is not None
+        agents = self.team.agents
+        m = len(agents)
+        masks = np.zeros((m, self.team.max_tasks + 1), dtype=np.int8)
+        masks[:, 0] = 1
+        alive = np.zeros(m, dtype=bool)
+        for i, agent in enumerate(agents):
+            obs = observations.get(agent)
+            if obs is not None:
+                alive[i] = True
+                masks[i] = obs["action_mask"]
+        feats = self.builder.build(snap.board, masks, alive)
+        slots = np.zeros(m, dtype=np.int64)
+        choose = np.flatnonzero(feats.masks[:, 1:].any(axis=1))
+        if len(choose):
+            act, _ = self.model.predict(feats.obs[choose], deterministic=self.deterministic,
+                                        action_masks=feats.masks[choose])
+            slots[choose] = np.asarray(act, dtype=np.int64).reshape(-1)
+        env_actions = self.builder.to_env_actions(slots, feats)
+        actions = {agents[i]: int(env_actions[i]) for i in np.flatnonzero(env_actions > 0)}
+        accepts = tuple(Message(a, "ACCEPT") for a in actions)
+        return Decision(actions=actions, messages=snap.performed() + accepts)
+
+    def __repr__(self) -> str:
+        return f"LearnedAllocator(path={str(self.path)!r})" if self.path else \
+            "LearnedAllocator(model=...)"
+
+
+def make_allocator(path: str | os.PathLike[str] | None = None, **kwargs: Any
+                   ) -> LearnedAllocator:
+    """``make_allocator("learned")`` loads the model that ships; ``path=`` another zip."""
+    return LearnedAllocator(path=path, **kwargs)
+
+
+__all__ += ["Predictor", "feature_config_for"]
