@@ -5,55 +5,19 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
 from typing import Any
 
 import gymnasium
 import numpy as np
 from pettingzoo import ParallelEnv
 
+from .board_view import BoardView, board_view
 from .config import EnvConfig, make_config
 from .metrics import episode_metrics
 from .observations import MATE_FEATURES, TASK_FEATURES, ObservationBuilder
 from .rewards import reward_terms, team_reward
 from .tasks import AllocationRuleError
 from .world import Event, Status, World
-
-
-@dataclass(frozen=True, eq=False)
-class BoardView:
-    """What every robot knows of the shared task list at a decision (read-only copies).
-
-    ``task_xy`` (n, 2) m (zeros for tasks not yet arrived), ``required`` / ``remaining``
-    inspections, ``on_board`` (arrived, not complete), ``complete``, ``assigned`` (robot index
-    or -1), ``inspected`` (m, n) bool, ``poses`` (m, 3) every robot's own GPS pose (x, y,
-    heading), ``status`` (m,) :class:`mrta_env.world.Status` codes, ``task`` (m,) task held or
-    -1, ``events`` since the previous step, ``time`` (s), ``more_arrivals`` (bool).
-    """
-
-    time: float
-    task_xy: np.ndarray
-    required: np.ndarray
-    remaining: np.ndarray
-    on_board: np.ndarray
-    complete: np.ndarray
-    assigned: np.ndarray
-    inspected: np.ndarray
-    poses: np.ndarray
-    status: np.ndarray
-    task: np.ndarray
-    events: tuple[Event, ...]
-    more_arrivals: bool
-
-    def __eq__(self, other: object) -> bool:
-        if not isinstance(other, BoardView):
-            return NotImplemented
-        return all(np.array_equal(getattr(self, f.name), getattr(other, f.name))
-                   if isinstance(getattr(self, f.name), np.ndarray)
-                   else getattr(self, f.name) == getattr(other, f.name)
-                   for f in fields(self))
-
-    __hash__ = None  # type: ignore[assignment]
 
 
 class MRTAParallelEnv(ParallelEnv):
@@ -372,15 +336,7 @@ class MRTAParallelEnv(ParallelEnv):
         return out
 
     def _board_view(self, events: tuple[Event, ...]) -> BoardView:
-        w, b = self.world, self.world.board
-        return BoardView(
-            time=w.time, task_xy=np.where(b.arrived[:, None], b.xy, 0.0),
-            required=np.where(b.arrived, b.required, 0), remaining=b.remaining.copy(),
-            on_board=b.active.copy(), complete=b.complete.copy(), assigned=b.assigned.copy(),
-            inspected=b.inspected.copy(), poses=w.gps.copy(), status=w.status.copy(),
-            task=w.task.copy(), events=events,
-            more_arrivals=bool(np.isfinite(w.arrivals.next_time)),
-        )
+        return board_view(self.world, events)
 
     def _infos(self, agents: list[str], board: BoardView, counts: dict[str, float],
                invalid: dict[str, int], lost: list[int], terminations: dict[str, bool]

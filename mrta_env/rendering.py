@@ -25,7 +25,7 @@ import pygame.gfxdraw  # noqa: E402
 
 from .config import EnvConfig  # noqa: E402
 from .controller import LAYER_NAMES  # noqa: E402
-from .world import RenderState, Status  # noqa: E402
+from .state import RenderState, Status  # noqa: E402
 
 RENDER_MODES = ("rgb_array", "human")
 Colour = tuple[int, int, int]

@@ -15,7 +15,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 
 from .config import RewardConfig
-from .world import Event
+from .state import Event
 
 TERMS = ("time", "inspection", "completion", "invalid")
 

@@ -17,8 +17,6 @@ a free robot whose schedule is done (:meth:`World.retire`).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from enum import IntEnum
 
 import numpy as np
 
@@ -26,69 +24,25 @@ from .arena import COLLISION_NAMES, ROBOT, Arena
 from .arrivals import make_arrivals
 from .comms import Radio
 from .config import EnvConfig
-from .controller import (
-    BraitenbergAvoidance,
-    BumperReflex,
-    CollisionPrediction,
-    GoalSeeking,
-    Subsumption,
-)
 from .controller.base import wrap_angle
 from .dynamics import SkidSteer, arc_length, electrical_power
+from .pilot import Pilot
 from .robot import Team
 from .scenario import build_scenario
 from .sensors import Bumpers, Gps, InfraredArray
+from .state import (
+    ASSIGNED,
+    DECISION_EVENTS,
+    FREE,
+    INSPECTING,
+    RETIRED,
+    Event,
+    RenderState,
+    Status,
+)
 from .tasks import UNASSIGNED, AllocationRuleError, TaskBoard
 
-
-class Status(IntEnum):
-    """Robot status codes."""
-
-    FREE = 0
-    ASSIGNED = 1
-    INSPECTING = 2
-    RETIRED = 3
-
-
-@dataclass(frozen=True)
-class Event:
-    """Something that happened at ``time`` (s): ``kind`` is one of ``arrival``, ``claim``,
-    ``inspection``, ``completion``, ``retire``; ``robot`` / ``task`` are -1 when not involved."""
-
-    time: float
-    kind: str
-    robot: int
-    task: int
-
-
-FREE, ASSIGNED, INSPECTING, RETIRED = (int(s) for s in Status)  # plain ints: fast compares
-DECISION_EVENTS = frozenset({"arrival", "inspection", "completion"})
-
-
-@dataclass(frozen=True)
-class RenderState:
-    """A snapshot of what a renderer may draw (true poses, metres and radians)."""
-
-    time: float
-    half_extent: tuple[float, float]
-    obstacles: tuple[tuple[tuple[float, float], ...], ...]
-    robot_length: float
-    robot_width: float
-    pos: np.ndarray
-    angle: np.ndarray
-    status: np.ndarray
-    task: np.ndarray
-    layer: np.ndarray
-    ir_start: np.ndarray
-    ir_end: np.ndarray
-    ir_hit: np.ndarray
-    task_xy: np.ndarray
-    required: np.ndarray
-    remaining: np.ndarray
-    on_board: np.ndarray
-    complete: np.ndarray
-    assigned: np.ndarray
-    inspection_radius: float
+__all__ = ["DECISION_EVENTS", "Event", "RenderState", "Status", "World"]
 
 
 class World:
@@ -103,13 +57,7 @@ class World:
         self.m = cfg.num_robots
         self.capacity = self.scenario.capacity
         self.drive = SkidSteer(cfg.robot)
-        self.goal_layer = GoalSeeking(cfg.controller, self.drive)
-        self.avoid_layer = BraitenbergAvoidance(cfg.controller, self.drive,
-                                                np.asarray(cfg.sensors.ir_angles))
-        self.predict_layer = CollisionPrediction(cfg.controller, self.drive)
-        self.bump_layer = BumperReflex(cfg.controller, self.drive,
-                                       np.asarray(cfg.sensors.ir_angles))
-        self.arbiter = Subsumption()
+        self.pilot = Pilot(cfg, self.drive)
         self.ticks = 0
         self._ready = False
 
@@ -132,14 +80,11 @@ class World:
         half = (cfg.arena.width / 2, cfg.arena.height / 2)
         self.arrivals = make_arrivals(cfg.arrivals, self.scenario.tasks, half)
         self.arrivals.reset(rng_arrivals)
-        self.bump_layer.reset(m)
-        self.predict_layer.reset()
+        self.pilot.reset(m)
 
         self.status = np.full(m, FREE, dtype=np.int64)
         self.task = np.full(m, UNASSIGNED, dtype=np.int64)
         self.dwell_left = np.zeros(m)
-        self.parking = np.zeros(m, dtype=bool)
-        self.park_goal = np.zeros((m, 2))
         self.sim_time = np.zeros(m)
         self.idle_ticks = np.zeros(m, dtype=np.int64)
         self.distance = np.zeros(m)
@@ -150,7 +95,6 @@ class World:
         self.w_cmd = np.zeros(m)
         self.wheels = np.zeros((m, 2))
         self.wheel_override: np.ndarray | None = None
-        self.layer = np.zeros(m, dtype=np.int64)
         self._speed_prev = np.zeros(m)
         self.events: list[Event] = []
         self.inspections: list[tuple[float, int, int]] = []
@@ -225,7 +169,7 @@ class World:
             raise AllocationRuleError(f"robot {robot} is not free (status "
                                 f"{Status(self.status[robot]).name})")
         self.board.assign(robot, task)
-        self.parking[robot] = False
+        self.pilot.stop(robot)
         self.status[robot] = ASSIGNED
         self.task[robot] = task
         self._log("claim", robot, task)
@@ -257,7 +201,7 @@ class World:
             raise AllocationRuleError(f"robot {robot} cannot retire while it holds task "
                                 f"{self.task[robot]}")
         self.status[robot] = RETIRED
-        self.parking[robot] = False
+        self.pilot.stop(robot)
         if self.cfg.retired_robots == "remove":
             self.team.lift(robot)
         self.sim_time[robot] = self.time
@@ -367,7 +311,7 @@ class World:
         self.bumpers = self.bumper_sensor.read(team.pos, team.angle)
         self.speed = np.cos(team.angle) * team.vel[:, 0] + np.sin(team.angle) * team.vel[:, 1]
         if self.bumper_sensor.touching:
-            self._give_way(self.bumper_sensor.touching)
+            self.pilot.give_way(self.bumper_sensor.touching, self.status, self.gps)
 
     def _radio_tick(self) -> None:
         radio = self.radio
@@ -413,41 +357,10 @@ class World:
         self.inspections_done[robot] += 1
         self.status[robot] = FREE
         self.task[robot] = UNASSIGNED
-        self._start_parking(robot, task)
+        self.pilot.back_off(robot, self.gps[robot], self.board.xy[task])
         self._log("inspection", robot, task)
         if completed:
             self._log("completion", -1, task)
-
-    def _start_parking(self, robot: int, task: int) -> None:
-        """Back off to ``inspection.clearance`` from the task just inspected."""
-        clearance = self.cfg.inspection.clearance
-        if clearance <= 0:
-            return
-        away = self.team.pos[robot] - self.board.xy[task]
-        norm = float(np.hypot(*away))
-        if norm < 1e-6:
-            heading = self.team.angle[robot]
-            away, norm = -np.array([np.cos(heading), np.sin(heading)]), 1.0
-        self.park_goal[robot] = self._inside(self.board.xy[task] + away / norm * clearance)
-        self.parking[robot] = True
-
-    def _give_way(self, touching: list[tuple[int, int]]) -> None:
-        """A free robot pushed by a teammate on the move drives away from it."""
-        moving = (self.status == ASSIGNED) | self.parking
-        for a, b in touching:
-            for me, other in ((a, b), (b, a)):
-                if self.status[me] == FREE and not self.parking[me] and moving[other]:
-                    away = self.team.pos[me] - self.team.pos[other]
-                    norm = max(float(np.hypot(*away)), 1e-6)
-                    goal = self.team.pos[me] + away / norm * self.cfg.controller.yield_distance
-                    self.park_goal[me] = self._inside(goal)
-                    self.parking[me] = True
-
-    def _inside(self, xy: np.ndarray) -> np.ndarray:
-        """Clip a goal (m) to where a robot's centre fits inside the walls."""
-        hw, hh = self.arena.half_width, self.arena.half_height
-        margin = self.cfg.robot.radius + 0.05
-        return np.clip(xy, [-hw + margin, -hh + margin], [hw - margin, hh - margin])
 
     def _auto_claim(self) -> None:
         """Wheels mode: a free robot that drives onto a claimable task claims it."""
@@ -469,31 +382,22 @@ class World:
         for robot in np.flatnonzero(useless).tolist():
             self.retire(robot)
 
+    @property
+    def layer(self) -> np.ndarray:
+        """(m,) index into ``mrta_env.controller.LAYER_NAMES`` of the layer that drove each
+        robot in the last control tick (0: none, it stood still)."""
+        return self.pilot.layer
+
     def _control(self) -> None:
-        pose = self.gps
-        goal = self.board.xy[self.task * (self.task >= 0)]
-        driving = self.status == ASSIGNED
-        if self.parking.any():
-            parked = np.hypot(*(self.park_goal - pose[:, :2]).T) < 0.1
-            self.parking &= (self.status == FREE) & ~parked
-            goal[self.parking] = self.park_goal[self.parking]
-            driving = driving | self.parking
-        goal_dist = np.hypot(goal[:, 0] - pose[:, 0], goal[:, 1] - pose[:, 1])
-        goal_dist[~driving] = np.inf
         if self.wheel_override is not None:
             left, right = self.wheel_override[:, 0], self.wheel_override[:, 1]
-            self.layer = np.zeros(self.m, dtype=np.int64)
+            self.pilot.layer = np.zeros(self.m, dtype=np.int64)
         else:
-            proposals = [
-                self.goal_layer.propose(pose, goal, driving),
-                self.avoid_layer.propose(self.ir_readings, goal_dist, driving),
-                self.predict_layer.propose(pose, self.speed, self.radio.known_pose,
-                                           self.radio.known_time, self.time, goal,
-                                           goal_dist, driving, self.radio.deliveries),
-                self.bump_layer.propose(self.bumpers, self.ir_readings, driving,
-                                        self.cfg.control_period),
-            ]
-            left, right, self.layer = self.arbiter.combine(proposals)
+            goal = self.board.xy[self.task * (self.task >= 0)]
+            radio = self.radio
+            left, right = self.pilot.steer(self.gps, self.status, goal, self.ir_readings,
+                                           self.bumpers, self.speed, radio.known_pose,
+                                           radio.known_time, radio.deliveries, self.time)
         alive = self.alive
         self.wheels = np.empty((self.m, 2))
         self.wheels[:, 0] = left * alive
