@@ -89,6 +89,7 @@ class RunSpec:
     world_hash: str
     seed: int
     env: Mapping[str, Any] = field(default_factory=dict)
+    code: str = ""
 
     @property
     def key(self) -> str:
@@ -97,8 +98,25 @@ class RunSpec:
         if self.env:
             blob = repr(sorted(self.env.items())).encode()
             extra = "-e" + hashlib.sha1(blob).hexdigest()[:8]
+        code = f"-c{self.code[:8]}" if self.code else ""
         return (f"{self.allocator}-r{self.robots:02d}-t{self.tasks:02d}-w{self.world:02d}"
-                f"-s{self.seed}-{self.world_hash}{extra}")
+                f"-s{self.seed}-{self.world_hash}{extra}{code}")
+
+
+def code_fingerprint() -> str:
+    """SHA-1 (12 hex digits) of the mrta version and of the env's and the allocators' source
+    and model files: runs of other code get other keys."""
+    import mrta_env
+    import policies
+
+    digest = hashlib.sha1(mrta_env.__version__.encode())
+    for package in (mrta_env, policies):
+        root = Path(package.__file__).parent
+        for path in sorted(p for p in root.rglob("*") if p.is_file()
+                           and p.suffix in (".py", ".zip", ".json")):
+            digest.update(str(path.relative_to(root)).encode())
+            digest.update(path.read_bytes())
+    return digest.hexdigest()[:12]
 
 
 def file_hash(path: str | os.PathLike[str]) -> str:
@@ -125,8 +143,10 @@ def select_worlds(spec: GridSpec) -> dict[int, list[Path]]:
     return chosen
 
 
-def expand(spec: GridSpec) -> list[RunSpec]:
-    """Every run of the grid, largest teams and task loads first (better load balance)."""
+def expand(spec: GridSpec, code: str | None = None) -> list[RunSpec]:
+    """Every run of the grid, largest teams and task loads first (better load balance).
+    ``code``: the code fingerprint for the keys (None: :func:`code_fingerprint`)."""
+    code = code_fingerprint() if code is None else code
     worlds = select_worlds(spec)
     runs = []
     for m in sorted(spec.robots, reverse=True):
@@ -138,7 +158,7 @@ def expand(spec: GridSpec) -> list[RunSpec]:
                 seed = episode_seed(spec.seed, m, n, index)
                 for name in spec.policies:
                     runs.append(RunSpec(name, int(m), int(n), index, str(path), digest, seed,
-                                        dict(spec.env)))
+                                        dict(spec.env), code))
     return runs
 
 

@@ -4,7 +4,9 @@ Backends: ``serial`` (this process), ``process`` (a process pool, the default) a
 (a Ray cluster, the optional ``ray`` extra). Workers only compute; this process writes every
 shard (:class:`baselines.results.ResultStore`), so a sweep stopped at any moment (Ctrl-C,
 SIGKILL, a lost node) keeps every finished run and loses only the runs in flight. Running the
-same grid into the same folder again skips what is done.
+same grid into the same folder again skips what is done. A run's key names everything that
+makes it (allocator, grid point, world content, seed, env overrides, the code of the env and
+the allocators), so runs of changed code are run afresh, never mixed with stale ones.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-from .grid import GridSpec, RunSpec, expand
+from .grid import GridSpec, RunSpec, code_fingerprint, expand
 from .results import ResultStore, atomic_write_text, make_rows
 
 BACKENDS = ("serial", "process", "ray")
@@ -60,24 +62,6 @@ def package_version() -> str:
         return mrta_env.__version__
 
 
-def code_fingerprint() -> str:
-    """SHA-1 (12 hex digits) of the env's and the allocators' source and model files: runs
-    made by different code are never mixed in one folder."""
-    import hashlib
-
-    import mrta_env
-    import policies
-
-    digest = hashlib.sha1()
-    for package in (mrta_env, policies):
-        root = Path(package.__file__).parent
-        for path in sorted(p for p in root.rglob("*") if p.is_file()
-                           and p.suffix in (".py", ".zip", ".json")):
-            digest.update(str(path.relative_to(root)).encode())
-            digest.update(path.read_bytes())
-    return digest.hexdigest()[:12]
-
-
 def env_config(spec: GridSpec) -> dict[str, Any]:
     """The full :class:`mrta_env.EnvConfig` of the grid's runs (robots and tasks aside)."""
     import mrta_env
@@ -98,7 +82,7 @@ def write_config(out: Path, spec: GridSpec, runs: Sequence[RunSpec]) -> Path:
     worlds = sorted({(Path(r.world_file).name, r.world_hash) for r in runs})
     info = {
         "mrta_version": package_version(),
-        "code_fingerprint": code_fingerprint(),
+        "code_fingerprint": runs[0].code if runs else code_fingerprint(),
         "grid": spec.to_dict(),
         "env_config": env_config(spec),
         "worlds": [{"file": f, "sha1_10": h} for f, h in worlds],
@@ -111,20 +95,6 @@ def write_config(out: Path, spec: GridSpec, runs: Sequence[RunSpec]) -> Path:
     path = out / CONFIG_JSON
     atomic_write_text(path, json.dumps(info, indent=2, default=str) + "\n")
     return path
-
-
-def check_compatible(out: Path, spec: GridSpec) -> None:
-    """Refuse to mix runs of another env config, version or code in one folder."""
-    path = out / CONFIG_JSON
-    if not path.exists():
-        return
-    old = json.loads(path.read_text(encoding="utf-8"))
-    new = {"env_config": json.loads(json.dumps(env_config(spec), default=str)),
-           "mrta_version": package_version(), "code_fingerprint": code_fingerprint()}
-    changed = [k for k, v in new.items() if old.get(k) != v]
-    if changed:
-        raise RuntimeError(f"{out} holds runs made with another {', '.join(changed)} "
-                           f"(see {path}); choose a fresh --out folder or delete it")
 
 
 def _serial(specs: Sequence[RunSpec], jobs: int, address: str | None) -> Iterator[Result]:
@@ -215,7 +185,6 @@ def run_grid(spec: GridSpec, out_dir: str | os.PathLike[str], jobs: int = 1,
         raise ValueError(f"jobs must be >= 1, got {jobs}")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    check_compatible(out, spec)
     runs = expand(spec)
     keys = [r.key for r in runs]
     store = ResultStore(out)

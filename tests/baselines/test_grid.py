@@ -1,0 +1,76 @@
+"""The grid: what runs, with which seeds, keys and worlds."""
+
+from __future__ import annotations
+
+import pytest
+
+from baselines.grid import (
+    SCRIPTED,
+    GridSpec,
+    episode_seed,
+    expand,
+    named_grid,
+    parse_int_list,
+    parse_name_list,
+)
+from baselines.worlds import SHIPPED_DIR, generate_worlds
+
+
+def test_thesis_grid_is_800_runs_of_the_five_scripted_allocators():
+    runs = expand(named_grid("thesis"))
+    assert len(runs) == 800
+    assert {r.allocator for r in runs} == set(SCRIPTED)
+    assert {(r.robots, r.tasks) for r in runs} == {(m, n) for m in (5, 10, 15, 20)
+                                                    for n in (6, 12, 18, 24)}
+    assert len({r.key for r in runs}) == 800
+    # the same 40 shipped worlds serve every allocator and robot count
+    files = {r.world_file for r in runs}
+    assert len(files) == 40 and all(f.startswith(str(SHIPPED_DIR)) for f in files)
+
+
+def test_every_allocator_sees_the_same_episode_seed_and_world():
+    runs = expand(GridSpec(robots=(5, 10), tasks=(6, 12), worlds=2, seed=3))
+    by_point: dict = {}
+    for r in runs:
+        by_point.setdefault((r.robots, r.tasks, r.world), set()).add((r.seed, r.world_hash))
+    assert all(len(v) == 1 for v in by_point.values())
+    assert len({next(iter(v))[0] for v in by_point.values()}) == len(by_point)
+    assert episode_seed(3, 5, 6, 0) == episode_seed(3, 5, 6, 0) != episode_seed(4, 5, 6, 0)
+
+
+def test_no_run_sets_start_poses_so_every_team_starts_at_the_default_deployment():
+    runs = expand(named_grid("small"))
+    assert all("start_poses" not in r.env for r in runs)
+
+
+def test_key_changes_with_world_content(tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    generate_worlds(a, seed=1, tiers=(6,), per_tier=1)
+    generate_worlds(b, seed=2, tiers=(6,), per_tier=1)
+    ka = expand(GridSpec(policies=("greedy",), robots=(5,), tasks=(6,), worlds=1,
+                         worlds_dir=str(a)))[0].key
+    kb = expand(GridSpec(policies=("greedy",), robots=(5,), tasks=(6,), worlds=1,
+                         worlds_dir=str(b)))[0].key
+    assert ka != kb
+
+
+def test_too_few_worlds_and_bad_values_are_refused(tmp_path):
+    generate_worlds(tmp_path, seed=1, tiers=(6,), per_tier=1)
+    with pytest.raises(FileNotFoundError, match="1 worlds with 6 tasks, 2 asked"):
+        expand(GridSpec(robots=(5,), tasks=(6,), worlds=2, worlds_dir=str(tmp_path)))
+    with pytest.raises(ValueError, match="robots must be"):
+        GridSpec(robots=())
+    with pytest.raises(ValueError, match="set by the grid"):
+        GridSpec(env={"num_robots": 3})
+    with pytest.raises(ValueError, match="unknown grid"):
+        named_grid("huge")
+
+
+def test_list_parsers_say_what_they_expect():
+    assert parse_int_list("5, 10") == (5, 10)
+    for bad in ("5,x", "", "0,5"):
+        with pytest.raises(ValueError, match="expected comma-separated positive integers"):
+            parse_int_list(bad)
+    assert parse_name_list("greedy,auction", SCRIPTED) == ("greedy", "auction")
+    with pytest.raises(ValueError, match="expected comma-separated policy names"):
+        parse_name_list("greedy,nope", SCRIPTED)

@@ -1,0 +1,88 @@
+"""The CSV schema, error rows, atomic writes and determinism of the rows."""
+
+from __future__ import annotations
+
+import json
+import math
+
+from baselines.grid import GridSpec, expand
+from baselines.results import (
+    ROBOT_COLUMNS,
+    RUN_COLUMNS,
+    ResultStore,
+    atomic_write_text,
+    make_rows,
+    read_csv,
+)
+from baselines.runner import run_one
+
+REQUIRED_RUN = ("allocator", "robots", "tasks", "world", "seed", "completion_time",
+                "mean_distance", "total_distance", "mean_idle_time", "messages_sent",
+                "bytes_sent", "total_energy", "collisions", "wall_time",
+                "all_tasks_complete", "truncated", "error")
+
+
+def test_schema_of_runs_and_robots_csv(tiny_outputs):
+    sweep = tiny_outputs.sweep
+    header = sweep.runs_csv.read_text().splitlines()[0].split(",")
+    assert tuple(header) == RUN_COLUMNS
+    assert set(REQUIRED_RUN) <= set(header)
+    assert tuple(sweep.robots_csv.read_text().splitlines()[0].split(",")) == ROBOT_COLUMNS
+    runs, robots = read_csv(sweep.runs_csv), read_csv(sweep.robots_csv)
+    assert len(runs) == 4 and len(robots) == 4 * 5
+    for r in runs:
+        assert isinstance(r["robots"], int) and isinstance(r["all_tasks_complete"], bool)
+        assert r["completion_time"] > 0 and r["error"] == ""
+        assert r["world_file"] in ("t06_w00.csv", "t06_w01.csv")
+        mine = [x for x in robots if x["key"] == r["key"]]
+        assert sorted(x["agent"] for x in mine) == [f"corobot_{i}" for i in range(5)]
+        # run totals are the sums of the robot rows
+        assert math.isclose(sum(x["distance"] for x in mine), r["total_distance"],
+                            rel_tol=1e-6)
+        assert math.isclose(max(x["sim_time"] for x in mine), r["completion_time"],
+                            rel_tol=1e-6)
+
+
+def test_config_json_records_grid_env_config_worlds_and_version(tiny_outputs):
+    cfg = json.loads(tiny_outputs.sweep.config_json.read_text())
+    assert cfg["mrta_version"] and len(cfg["code_fingerprint"]) == 12
+    assert cfg["grid"]["policies"] == ["greedy", "hungarian"] and cfg["runs"] == 4
+    assert cfg["env_config"]["max_time"] == 1800.0
+    assert cfg["env_config"]["start_poses"] is None
+    assert [w["file"] for w in cfg["worlds"]] == ["t06_w00.csv", "t06_w01.csv"]
+
+
+def test_a_failing_allocator_becomes_an_error_row_not_an_exception(tmp_path):
+    spec = expand(GridSpec(policies=("no_such_allocator",), robots=(5,), tasks=(6,),
+                           worlds=1))[0]
+    run, robots = run_one(spec)
+    assert "ValueError" in run["error"] and "no_such_allocator" in run["error"]
+    assert math.isnan(run["completion_time"]) and robots == []
+    assert run["all_tasks_complete"] is False
+    store = ResultStore(tmp_path)
+    store.save(run, robots)
+    runs_csv, _ = store.write_tables()
+    back = read_csv(runs_csv)[0]
+    assert back["error"] == run["error"] and math.isnan(back["completion_time"])
+
+
+def test_same_seed_and_config_give_the_same_rows():
+    spec = expand(GridSpec(policies=("greedy",), robots=(5,), tasks=(6,), worlds=1))[0]
+    (a, ra), (b, rb) = run_one(spec), run_one(spec)
+    a.pop("wall_time"), b.pop("wall_time")
+    assert a == b and ra == rb
+
+
+def test_atomic_write_leaves_no_temporary_file(tmp_path):
+    path = tmp_path / "x.csv"
+    atomic_write_text(path, "a\n")
+    atomic_write_text(path, "b\n")
+    assert path.read_text() == "b\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["x.csv"]
+
+
+def test_make_rows_without_metrics_fills_nan():
+    spec = expand(GridSpec(policies=("greedy",), robots=(5,), tasks=(6,), worlds=1))[0]
+    run, robots = make_rows(spec, None, 0.5, error="boom")
+    assert set(run) == set(RUN_COLUMNS) and robots == []
+    assert run["error"] == "boom" and run["wall_time"] == 0.5
