@@ -30,8 +30,10 @@ $(VENV)/.full: pyproject.toml | $(PY)
 	$(PIP) install -q -e '.[eval,video,train,ray,dev]'
 	touch $(VENV)/.core $@
 
+# the small grid (5 allocators x robots 5,10 x tasks 6,12 x 2 worlds = 40 runs); prints the
+# summary table and where the report and figures are. Resumable: rerun after an interrupt.
 run: $(VENV)/.core
-	$(VENV)/bin/mrta demo
+	$(VENV)/bin/mrta evaluate --grid small --jobs 2 --out out/eval-small
 
 test: $(VENV)/.full
 	$(PY) -m pytest -q -n 2
