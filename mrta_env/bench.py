@@ -133,8 +133,9 @@ def run(robots: int, arena: float, seed: int, max_wall: float, repeats: int = 3
         cfg = make_config(num_robots=robots, arena={"width": arena, "height": arena},
                           arrivals={"mode": "poisson", "rate": robots / 20.0,
                                     "max_tasks": robots, "initial": robots // 2},
-                          max_time=60.0)
-        what = f"{robots} robots, {arena:g} x {arena:g} m arena, Poisson tasks"
+                          max_time=60.0, observation="own" if robots > 100 else "full")
+        what = (f"{robots} robots, {arena:g} x {arena:g} m arena, Poisson tasks, "
+                f"{cfg.observation} observations")
     envs, raws = [], []
     for _ in range(repeats):
         env = bench_env(cfg, seed, max_wall)

@@ -63,7 +63,10 @@ class EnvConfig:
     dropped, counted in ``infos`` and penalised by ``rewards.invalid``). Truncation at
     ``max_time`` (s). ``retired_robots``: ``"remove"`` (default) lifts a retired robot off the
     floor, so that a finished robot never blocks a task; ``"stay"`` leaves it standing as an
-    obstacle, as a robot that stopped its controller in Webots would.
+    obstacle, as a robot that stopped its controller in Webots would. ``observation``:
+    ``"full"`` (own block, task slots, teammates) or ``"own"`` (the own block only, for large
+    teams whose allocators read ``infos[agent]["board"]``: the full vector grows with
+    robots x tasks).
     """
 
     num_robots: int = 5
@@ -80,6 +83,7 @@ class EnvConfig:
     action_mode: str = "allocate"
     invalid_action: str = "raise"
     retired_robots: str = "remove"
+    observation: str = "full"
     arena: ArenaConfig = field(default_factory=ArenaConfig)
     robot: RobotConfig = field(default_factory=RobotConfig)
     sensors: SensorConfig = field(default_factory=SensorConfig)
@@ -109,6 +113,8 @@ class EnvConfig:
                f"decision_mode must be one of {DECISION_MODES}, got {self.decision_mode!r}")
         _check(self.action_mode in ACTION_MODES,
                f"action_mode must be one of {ACTION_MODES}, got {self.action_mode!r}")
+        _check(self.observation in ("full", "own"),
+               f"observation must be 'full' or 'own', got {self.observation!r}")
         _check(self.retired_robots in ("remove", "stay"),
                f"retired_robots must be 'remove' or 'stay', got {self.retired_robots!r}")
         _check(self.invalid_action in INVALID_ACTIONS,

@@ -54,7 +54,7 @@ class MRTAParallelEnv(ParallelEnv):
     ## Observation Space
 
     ``Dict(observation=Box(float32, (D,)), action_mask=Box(int8 0/1, (max_tasks + 1,)))``
-    (in wheels mode the mask key is ``claimable``). ``D = 8 + k + 8 + 9 * max_tasks +
+    (in wheels mode the mask key is ``claimable``). ``D = 14 + k + 9 * max_tasks +
     4 * (num_robots - 1)`` with ``k`` IR sensors (4 by default):
 
     | index | element | unit |
@@ -113,7 +113,8 @@ class MRTAParallelEnv(ParallelEnv):
     ``mrta_env.parallel_env(render_mode=None, **config)``: any :class:`EnvConfig` key, for
     example ``num_robots``, ``task_file`` or ``tasks``, ``arrivals`` (``"static"``,
     ``"scheduled"``, ``"poisson"`` or a dict of :class:`ArrivalConfig` keys), ``max_time``,
-    ``decision_mode``, ``action_mode``, ``invalid_action``, ``start_poses`` and the sections
+    ``decision_mode``, ``action_mode``, ``invalid_action``, ``start_poses``, ``observation``
+    (``"full"`` or ``"own"``: the own block only, for large teams) and the sections
     ``arena``, ``robot``, ``sensors``, ``radio``, ``controller``, ``inspection``, ``rewards``
     as dicts. An unknown key raises ``ConfigError`` naming it. ``render_mode``: ``"human"``
     (pygame window) or ``"rgb_array"``.

@@ -62,7 +62,10 @@ class ObservationBuilder:
         self.m = world.m
         self.n = world.capacity
         self.n_ir = len(cfg.sensors.ir_angles)
-        self.layout = Layout(own_feature_names(self.n_ir), self.n, self.m - 1)
+        full = cfg.observation == "full"
+        self.layout = Layout(own_feature_names(self.n_ir), self.n if full else 0,
+                             self.m - 1 if full else 0)
+        self.noisy = cfg.sensors.gps_noise > 0
         hw, hh = cfg.arena.width / 2, cfg.arena.height / 2
         margin = 1.0 + 6.0 * cfg.sensors.gps_noise
         self.half = np.array([hw + margin, hh + margin])
@@ -92,11 +95,23 @@ class ObservationBuilder:
 
     def build(self, claimable: np.ndarray) -> np.ndarray:
         """(m, size) float32 observations of every robot (retired ones included)."""
+        m, lay = self.m, self.layout
+        out = np.zeros((m, lay.size), dtype=np.float32)
+        own = out[:, :lay.own_size]
+        self._own(own)
+        np.clip(own, self.low[:lay.own_size], self.high[:lay.own_size], out=own)
+        if lay.n_tasks:
+            self._tasks(out[:, lay.task_offset:lay.mate_offset].reshape(m, lay.n_tasks, -1),
+                        claimable)
+        if lay.n_mates:
+            self._mates(out[:, lay.mate_offset:].reshape(m, lay.n_mates, -1))
+        if self.noisy:  # GPS noise can push relative positions past the bounds
+            np.clip(out, self.low, self.high, out=out)
+        return out
+
+    def _own(self, own: np.ndarray) -> None:
         w = self.world
-        board = w.board
-        m, n = self.m, self.n
         gps = w.gps
-        own = np.empty((m, self.layout.own_size))
         own[:, 0:2] = gps[:, :2]
         own[:, 2] = np.cos(gps[:, 2])
         own[:, 3] = np.sin(gps[:, 2])
@@ -109,31 +124,31 @@ class ObservationBuilder:
         own[:, k + 3] = w.status == Status.ASSIGNED
         own[:, k + 4] = w.status == Status.INSPECTING
         holding = w.task >= 0
-        target = board.xy[np.where(holding, w.task, 0)]
-        own[:, k + 5:k + 7] = np.where(holding[:, None], target - gps[:, :2], 0.0)
+        target = w.board.xy[w.task * holding]
+        own[:, k + 5:k + 7] = (target - gps[:, :2]) * holding[:, None]
         own[:, k + 7] = w.time
 
-        tasks = np.zeros((m, n, len(TASK_FEATURES)))
+    def _tasks(self, tasks: np.ndarray, claimable: np.ndarray) -> None:
+        w = self.world
+        board, gps = w.board, w.gps
         on_board = board.active
-        rel = board.xy[None, :, :] - gps[:, None, :2]
-        tasks[:, :, 0:2] = np.where(on_board[None, :, None], rel, 0.0)
-        tasks[:, :, 2] = np.where(on_board[None, :], np.hypot(rel[..., 0], rel[..., 1]), 0.0)
+        rel = (board.xy[None, :, :] - gps[:, None, :2]) * on_board[None, :, None]
+        tasks[:, :, 0:2] = rel
+        tasks[:, :, 2] = np.hypot(rel[..., 0], rel[..., 1])
         tasks[:, :, 3] = board.remaining[None, :]
         tasks[:, :, 4] = on_board[None, :]
         tasks[:, :, 5] = claimable
-        mine = board.assigned[None, :] == np.arange(m)[:, None]
+        mine = board.assigned[None, :] == np.arange(self.m)[:, None]
         tasks[:, :, 6] = mine
         tasks[:, :, 7] = (board.assigned[None, :] >= 0) & ~mine
         tasks[:, :, 8] = board.inspected
 
-        mates = np.zeros((m, m - 1, len(MATE_FEATURES)))
-        if m > 1:
-            rows = np.arange(m)[:, None]
-            known_xy = w.radio.known_pose[rows, self.mates, :2]
-            known_t = w.radio.known_time[rows, self.mates]
-            known = np.isfinite(known_t)
-            mates[:, :, 0:2] = np.where(known[..., None], known_xy - gps[:, None, :2], 0.0)
-            mates[:, :, 2] = np.where(known, w.time - np.where(known, known_t, 0.0), 0.0)
-            mates[:, :, 3] = known
-        flat = np.concatenate([own, tasks.reshape(m, -1), mates.reshape(m, -1)], axis=1)
-        return np.clip(flat, self.low, self.high).astype(np.float32)
+    def _mates(self, mates: np.ndarray) -> None:
+        w = self.world
+        rows = np.arange(self.m)[:, None]
+        known_t = w.radio.known_time[rows, self.mates]
+        known = np.isfinite(known_t)
+        rel = w.radio.known_pose[rows, self.mates, :2] - w.gps[:, None, :2]
+        mates[:, :, 0:2] = rel * known[..., None]
+        mates[:, :, 2] = (w.time - np.where(known, known_t, w.time))
+        mates[:, :, 3] = known

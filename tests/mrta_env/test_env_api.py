@@ -191,3 +191,24 @@ def test_bad_worlds_are_refused_at_construction(tmp_path):
         mrta_env.parallel_env(num_robots=3, task_file=str(bad))
     with pytest.raises(mrta_env.ConfigError, match="'speed'"):
         mrta_env.parallel_env(num_robots=3, task_file=str(bad), speed=2)
+
+
+def test_own_observations_for_large_teams(world_file):
+    full = mrta_env.parallel_env(num_robots=5, task_file=str(world_file))
+    own = mrta_env.parallel_env(num_robots=5, task_file=str(world_file), observation="own")
+    o_full, _ = full.reset(seed=0)
+    o_own, _ = own.reset(seed=0)
+    size = own.observation_layout["size"]
+    assert size == len(own.observation_layout["own"]) == 14 + 4
+    assert o_own["corobot_0"]["observation"].shape == (size,)
+    np.testing.assert_array_equal(o_own["corobot_0"]["observation"],
+                                  o_full["corobot_0"]["observation"][:size])
+    assert own.observation_space("corobot_0").contains(o_own["corobot_0"])
+
+
+def test_observation_size_matches_the_documented_formula(world_file):
+    env = mrta_env.parallel_env(num_robots=5, task_file=str(world_file))
+    n_ir = len(env.config.sensors.ir_angles)
+    expected = 14 + n_ir + 9 * env.max_tasks + 4 * (5 - 1)
+    assert env.observation_space("corobot_0")["observation"].shape == (expected,)
+    assert env.observation_layout["size"] == expected
