@@ -6,7 +6,10 @@ Robots and tasks are drawn uniformly in the 20 x 20 m arena, every pair eligible
 times ``scipy.optimize.linear_sum_assignment`` on the robot-task distance matrix and then every
 allocator's array-level core on the same positions (its time includes computing its own
 distances), so load on the machine hits all of them alike; the medians are reported. The
-offline Hungarian's round is the planner's first Hungarian call and first closure.
+offline Hungarian's round is the planner's first Hungarian call and first closure. In a first
+round every robot's transition matrix is the same (one matrix product); the table also shows
+the spatial queue with per-robot matrices (each robot having inspected a random 10 % of the
+tasks: two products), for information.
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ from .spatial_queue import spatial_queue_assign
 __all__ = ["cores", "main", "measure"]
 
 BASELINE = "linear_sum_assignment"
+PER_ROBOT = "spatial_queue (per-robot M)"
 
 
 def cores(robot_xy: np.ndarray, task_xy: np.ndarray, eligible: np.ndarray, seed: int = 0
@@ -56,8 +60,10 @@ def measure(robots: int = 1000, tasks: int = 1000, repeats: int = 7, seed: int =
     task_xy = rng.uniform(-10.0, 10.0, (tasks, 2))
     eligible = np.ones((robots, tasks), dtype=bool)
     cost = distances(robot_xy, task_xy)
+    done = rng.random((robots, tasks)) < 0.1
     calls = {BASELINE: lambda: linear_sum_assignment(cost),
-             **cores(robot_xy, task_xy, eligible, seed)}
+             **cores(robot_xy, task_xy, eligible, seed),
+             PER_ROBOT: lambda: spatial_queue_assign(robot_xy, task_xy, ~done, ~done)}
     for call in calls.values():  # warm-up: imports, BLAS threads, caches
         call()
     times: dict[str, list[float]] = {name: [] for name in calls}
@@ -83,9 +89,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"one allocation round, {args.robots} robots x {args.tasks} tasks, median of "
           f"{args.repeats} repeats")
     for name, sec in med.items():
-        print(f"  {name:<22s} {sec * 1e3:9.2f} ms")
+        print(f"  {name:<28s} {sec * 1e3:9.2f} ms")
     for name, sec in med.items():
-        if name != BASELINE:
+        if name not in (BASELINE, PER_ROBOT):
             print(f"{name}/{BASELINE} ratio: {sec / base:.2f}")
     return 0
 

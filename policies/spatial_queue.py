@@ -1,27 +1,31 @@
 """Spatial queuing with a transition matrix (thesis chapter 3, Algorithm 1).
 
-Every robot holds the transition matrix ``M`` of the tasks still in play (Figure 3.1):
-``pi_ij = (1 / d_ij) / sum_{k != i} (1 / d_ik)``, zero diagonal, so row i is the probability
-of visiting task j after task i. Its state vector ``V`` holds the raw (not normalised) inverse
-distances from its position to every task (equation 3.1), and its task scores are
-``V M + V`` (equation 3.2): one step of look-ahead plus the present. The queue is the scores
-of the tasks it may take (not complete, not held by another robot, not inspected by it) sorted
-descending. Each free robot bids its queue head; the highest bid is awarded first, then the
-chain reaction: a robot whose task went to a higher bid moves down its queue and rebids; a
-robot whose queue empties waits for a task-performed signal.
+Every robot holds a transition matrix ``M_{t, r}`` (Figure 3.1, equation 3.2) over the tasks
+still in play for it: on the board, not complete and not inspected by it (a task it has
+performed, or one completed by others, is removed and its probabilities are spread over the
+rest; tasks held by others stay, they free up later). ``pi_ij = (1 / d_ij) / sum_{k != i}
+(1 / d_ik)`` over those tasks, zero diagonal: row i is the probability of visiting task j
+after task i. All robots share the first matrix; they diverge as they inspect. The state
+vector ``V`` holds the raw (not normalised) inverse distances from the robot to those tasks
+(equation 3.1), and the task scores are ``V M + V`` (equation 3.2): one step of look-ahead
+plus the present. The queue is the scores of the tasks it may take now (also not held by
+another robot) sorted descending. Each free robot bids its queue head; the highest bid is
+awarded first, then the chain reaction: a robot whose task went to a higher bid moves down its
+queue and rebids; a robot whose queue empties waits for a task-performed signal. Matrices are
+rebuilt at every decision point from the board, which covers every change (an inspection, a
+completion, an arrival).
 
 Edge cases (distances are floored at ``min_distance``, 0.1 m by default, so every value is
 finite): a single task has no successor, ``M = [[0]]`` and its score is just ``V``; a robot
-standing on a task (as it does right after inspecting it) values it at ``1 / min_distance``,
-so its look-ahead follows that task's row of ``M``; coincident tasks are ``min_distance``
-apart and point at each other with the highest probability. With exactly two tasks in play,
-``M = [[0, 1], [1, 0]]`` and both tasks score ``V1 + V2`` for every robot: such ties (and any
-other) go to the nearer task (bids are the scores plus ``1e-9 V``).
+standing on a task values it at ``1 / min_distance``, so the look-ahead of the others follows
+that task's row of ``M``; coincident tasks are ``min_distance`` apart and point at each other
+with the highest probability. With exactly two tasks in a matrix, ``M = [[0, 1], [1, 0]]``
+and both score ``V1 + V2``: such ties (and any other) go to the nearer task (bids are the
+scores plus ``1e-9 V``).
 
 Messages per decision: one BID per bid (first bid and every rebid) of each free robot with a
 non-empty queue, one ACCEPT per robot awarded a task, one PERFORMED per inspection (the
-task-performed signal). ``M`` is rebuilt when the set of tasks in play changes (a task
-completes, or arrives); a completed task's probabilities are spread over the rest.
+task-performed signal).
 """
 
 from __future__ import annotations
@@ -34,12 +38,19 @@ import numpy as np
 from .base import Allocator, Decision, round_messages
 from .matching import RoundResult, distances, greedy_matching
 
-__all__ = ["MIN_DISTANCE", "SpatialQueueAllocator", "spatial_queue_assign", "state_vector",
-           "task_scores",
-           "transition_matrix"]
+__all__ = ["MIN_DISTANCE", "SpatialQueueAllocator", "inverse_distances", "spatial_queue_assign",
+           "state_vector", "task_scores", "transition_matrix"]
 
 MIN_DISTANCE = 0.1  # m: distances below this count as this (finite inverse distances)
 TIE_BREAK = 1e-9  # bids are scores + TIE_BREAK * V: equal scores go to the nearer task
+
+
+def inverse_distances(task_xy: np.ndarray, min_distance: float = MIN_DISTANCE) -> np.ndarray:
+    """(n, n) inverse task-task distances (1/m), zero diagonal."""
+    xy = np.asarray(task_xy, dtype=float).reshape(-1, 2)
+    inv = 1.0 / np.maximum(distances(xy, xy), min_distance)
+    np.fill_diagonal(inv, 0.0)
+    return inv
 
 
 def transition_matrix(task_xy: np.ndarray, min_distance: float = MIN_DISTANCE) -> np.ndarray:
@@ -48,14 +59,10 @@ def transition_matrix(task_xy: np.ndarray, min_distance: float = MIN_DISTANCE) -
     Row i is ``1 / d_ij`` normalised over ``j != i``; the diagonal is zero. A single task
     gives ``[[0.]]``, no tasks a (0, 0) matrix.
     """
-    xy = np.asarray(task_xy, dtype=float).reshape(-1, 2)
-    n = len(xy)
-    if n <= 1:
-        return np.zeros((n, n))
-    inv = 1.0 / np.maximum(distances(xy, xy), min_distance)
-    np.fill_diagonal(inv, 0.0)
-    inv /= inv.sum(axis=1, keepdims=True)
-    return inv
+    inv = inverse_distances(task_xy, min_distance)
+    if len(inv) <= 1:
+        return np.zeros_like(inv)
+    return inv / inv.sum(axis=1, keepdims=True)
 
 
 def state_vector(robot_xy: np.ndarray, task_xy: np.ndarray,
@@ -65,32 +72,48 @@ def state_vector(robot_xy: np.ndarray, task_xy: np.ndarray,
     return 1.0 / np.maximum(distances(robot_xy, task_xy), min_distance)
 
 
-def task_scores(robot_xy: np.ndarray, task_xy: np.ndarray,
-                transition: np.ndarray | None = None,
+def task_scores(robot_xy: np.ndarray, task_xy: np.ndarray, in_matrix: np.ndarray | None = None,
                 min_distance: float = MIN_DISTANCE) -> np.ndarray:
-    """Equation 3.2: ``V M + V`` (1/m). ``robot_xy`` (2,) gives (n,) scores, (m, 2) gives
-    (m, n). ``transition`` defaults to :func:`transition_matrix` of ``task_xy``."""
+    """Equation 3.2, ``V M + V`` (1/m), each robot with its own transition matrix.
+
+    ``robot_xy`` (2,) gives (n,) scores, (m, 2) gives (m, n). ``in_matrix`` ((n,) or (m, n)
+    bool, default all) holds the tasks of each robot's matrix ``M_{t, r}``: the matrix of
+    those tasks alone (Figure 3.1 over them), its state vector restricted to them; other
+    tasks score 0. Robots sharing one task set share one matrix (one matrix product);
+    otherwise ``(V / D) W`` with ``W`` the inverse task distances and ``D = K W`` each robot's
+    row sums gives every robot's ``V M_r`` in two products.
+    """
     single = np.ndim(robot_xy) == 1
-    if transition is None:
-        transition = transition_matrix(task_xy, min_distance)
-    V = state_vector(robot_xy, task_xy, min_distance)
-    scores = V @ transition + V
+    R = np.asarray(robot_xy, dtype=float).reshape(-1, 2)
+    T = np.asarray(task_xy, dtype=float).reshape(-1, 2)
+    m, n = len(R), len(T)
+    K = np.ones((m, n), bool) if in_matrix is None else np.broadcast_to(
+        np.asarray(in_matrix, dtype=bool), (m, n))
+    V = np.where(K, state_vector(R, T, min_distance), 0.0)
+    if m == 0 or (K[0] == K).all():
+        keep = np.flatnonzero(K[0]) if m else np.zeros(0, np.int64)
+        scores = np.zeros((m, n))
+        scores[:, keep] = V[:, keep] @ transition_matrix(T[keep], min_distance) + V[:, keep]
+    else:
+        W = inverse_distances(T, min_distance)
+        D = K.astype(float) @ W  # D[r, i] = sum over j in K_r of W_ij (W is symmetric)
+        X = np.divide(V, D, out=np.zeros_like(V), where=D > 0)
+        scores = np.where(K, X @ W + V, 0.0)
     return scores[0] if single else scores
 
 
 def spatial_queue_assign(robot_xy: np.ndarray, task_xy: np.ndarray, eligible: np.ndarray,
-                         transition: np.ndarray | None = None,
+                         in_matrix: np.ndarray | None = None,
                          min_distance: float = MIN_DISTANCE) -> RoundResult:
-    """One allocation round of Algorithm 1 for robots (m, 2) and tasks in play (n, 2):
-    the highest-score bids are awarded first, losers rebid down their queues. ``eligible``
-    (m, n) bool filters each robot's queue. Equal scores go to the nearer task (with two
-    tasks in play they always tie: both score ``V1 + V2``). Returns the assignment and BID
-    counts."""
-    if transition is None:
-        transition = transition_matrix(task_xy, min_distance)
+    """One allocation round of Algorithm 1 for robots (m, 2) and tasks (n, 2) in metres: the
+    highest-score bids are awarded first, losers rebid down their queues. ``eligible`` (m, n)
+    bool filters each robot's queue; ``in_matrix`` (m, n) bool (default all) the tasks of each
+    robot's transition matrix (see :func:`task_scores`). Equal scores go to the nearer task
+    (with two tasks in a matrix they always tie: both score ``V1 + V2``). Returns the
+    assignment and BID counts."""
+    scores = task_scores(robot_xy, task_xy, in_matrix, min_distance)
     V = state_vector(robot_xy, task_xy, min_distance)
-    bids = V @ transition + V * (1.0 + TIE_BREAK)
-    return greedy_matching(bids, eligible, maximize=True)
+    return greedy_matching(scores + TIE_BREAK * V, eligible, maximize=True)
 
 
 class SpatialQueueAllocator(Allocator):
@@ -103,36 +126,21 @@ class SpatialQueueAllocator(Allocator):
         if not min_distance > 0:
             raise ValueError(f"min_distance must be > 0 m, got {min_distance}")
         self.min_distance = float(min_distance)
-        self._play: tuple[int, ...] = ()
-        self._matrix = np.zeros((0, 0))
-        self.rebuilds = 0
-
-    def reset(self, team: Any, seed: int | None = None) -> None:
-        super().reset(team, seed)
-        self._play, self._matrix, self.rebuilds = (), np.zeros((0, 0)), 0
-
-    def transition(self, play: np.ndarray, task_xy: np.ndarray) -> np.ndarray:
-        """The transition matrix of the tasks ``play`` (ids), rebuilt when that set changes."""
-        key = tuple(int(t) for t in play)
-        if key != self._play:
-            self._play = key
-            self._matrix = transition_matrix(task_xy[play], self.min_distance)
-            self.rebuilds += 1
-        return self._matrix
 
     def decide(self, observations: Mapping[str, Any], infos: Mapping[str, Any]) -> Decision:
         snap = self._snapshot(observations, infos)
         if snap is None:
             return Decision()
-        play = np.flatnonzero(snap.board.on_board)
-        M = self.transition(play, snap.task_xy)
+        b = snap.board
         m = len(snap.agents)
         assignment = np.full(m, -1, dtype=np.int64)
         bids = np.zeros(m, dtype=np.int64)
         robots = np.flatnonzero(snap.eligible.any(axis=1))
         if len(robots):
+            play = np.flatnonzero(b.on_board)
+            mine = ~b.inspected[np.ix_(robots, play)]  # each robot's matrix: not done by it
             res = spatial_queue_assign(snap.robot_xy[robots], snap.task_xy[play],
-                                       snap.eligible[np.ix_(robots, play)], M,
+                                       snap.eligible[np.ix_(robots, play)], mine,
                                        self.min_distance)
             assignment[robots] = np.where(res.assignment >= 0, play[res.assignment], -1)
             bids[robots] = res.bids

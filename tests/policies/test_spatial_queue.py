@@ -114,19 +114,33 @@ def test_allocator_claims_messages_and_waits(kit):
     assert d.message_counts() == {"PERFORMED": 1, "BID": 3, "ACCEPT": 2}
 
 
-def test_matrix_rebuilt_only_when_the_tasks_in_play_change(kit):
-    alloc = SpatialQueueAllocator()
-    obs, infos, team = kit.board_point([ROBOT], TASKS)
-    kit.decide(alloc, obs, infos, team)
-    alloc.decide(obs, infos)
-    assert alloc.rebuilds == 1
-    obs, infos, _ = kit.board_point([ROBOT], TASKS, remaining=[0, 1, 1])  # tau0 complete
-    d = alloc.decide(obs, infos)
-    assert alloc.rebuilds == 2
-    np.testing.assert_allclose(alloc.transition(np.array([1, 2]), TASKS), [[0, 1], [1, 0]])
-    # with two tasks in play M = [[0, 1], [1, 0]] and both score V1 + V2 = 1/4 + 1/3:
-    # the tie goes to the nearer task, tau2 at 3 m (tau1 is 4 m away)
-    assert d.actions == {"corobot_0": 3}
+def test_each_robot_drops_the_tasks_it_inspected(kit):
+    """After robot 0 inspected tau0, its matrix holds tau1 and tau2 only: [[0, 1], [1, 0]],
+    so both score V1 + V2 = 1/4 + 1/3 and the tie goes to the nearer tau2 (3 m; tau1 is 4 m
+    away). Robot 1, far off at (-20, -20), keeps the full matrix of the three tasks."""
+    both = task_scores(np.array([ROBOT, [-20.0, -20.0]]), TASKS,
+                       in_matrix=[[False, True, True], [True, True, True]])
+    np.testing.assert_allclose(both[0], [0, 1 / 4 + 1 / 3, 1 / 4 + 1 / 3])
+    np.testing.assert_allclose(both[1], task_scores(np.array([-20.0, -20.0]), TASKS))
+    obs, infos, team = kit.board_point([ROBOT, [-20.0, -20.0]], TASKS,
+                                       inspected=[[1, 0, 0], [0, 0, 0]])
+    d = kit.decide(SpatialQueueAllocator(), obs, infos, team)
+    assert d.actions["corobot_0"] == 3
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_per_robot_scores_equal_one_matrix_per_robot(seed):
+    """The two-product form equals building each robot's matrix on its own."""
+    rng = np.random.default_rng(seed)
+    robots, tasks = rng.uniform(-9, 9, (6, 2)), rng.uniform(-9, 9, (7, 2))
+    keep = rng.random((6, 7)) < 0.7
+    scores = task_scores(robots, tasks, in_matrix=keep)
+    for r in range(6):
+        idx = np.flatnonzero(keep[r])
+        want = np.zeros(7)
+        if len(idx):
+            want[idx] = task_scores(robots[r], tasks[idx])
+        np.testing.assert_allclose(scores[r], want, rtol=1e-12, atol=1e-15)
 
 
 def test_min_distance_must_be_positive():
