@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from .claims import DIRECTION, FAILS, Claim, check_claims, tally
+from .explain import explain, same_choices
 from .summary import allocator_order, competitive_ratios, label, to_markdown
 
 
@@ -37,22 +38,6 @@ def _health(runs: Sequence[Mapping[str, Any]]) -> list[str]:
     if len(bad) > 20:
         lines.append(f"- ... and {len(bad) - 20} more (see `runs.csv`)")
     return lines
-
-
-def _same_outcome(runs: Sequence[Mapping[str, Any]], a: str, b: str) -> tuple[int, int]:
-    """How many (robots, tasks, world) episodes ``a`` and ``b`` finished at the same time
-    (within 0.05 s) with the same team distance (within 1 cm), out of those both ran."""
-    by = {(r["allocator"], r["robots"], r["tasks"], r["world"]): r for r in runs
-          if not r.get("error")}
-    same = total = 0
-    for (name, m, n, w), ra in by.items():
-        rb = by.get((b, m, n, w))
-        if name != a or rb is None:
-            continue
-        total += 1
-        same += (abs(ra["completion_time"] - rb["completion_time"]) < 0.05
-                 and abs(ra["total_distance"] - rb["total_distance"]) < 0.01)
-    return same, total
 
 
 def _means(runs: Iterable[Mapping[str, Any]], cols: Sequence[str]) -> dict[str, dict]:
@@ -112,7 +97,7 @@ def _diagnostics(runs: Sequence[Mapping[str, Any]], summary: Sequence[Mapping[st
     for a, b in (("greedy", "auction"), ("greedy", "spatial_queue"),
                  ("hungarian", "hungarian_online")):
         if a in names and b in names:
-            same, total = _same_outcome(runs, a, b)
+            same, total = same_choices(runs, a, b)
             lines.append(f"- {label(a)} and {label(b)} had identical episodes (same "
                          f"completion time and team distance) in {same} of {total} worlds.")
     cr = competitive_ratios(summary)
@@ -151,7 +136,8 @@ def build_report(runs: Sequence[Mapping[str, Any]], summary: Sequence[Mapping[st
               "'holds' = within the tolerance in the detail column; 'direction only' = same "
               "sign or ordering, another size; 'not measured' = the grid lacks the points.",
               "", *_claims_table(main), "", "### Further numbers of 4.4", "",
-              *_claims_table(further), "", *_diagnostics(runs, summary), "",
+              *_claims_table(further), "", *explain(runs, summary),
+              *_diagnostics(runs, summary), "",
               "## Summary (mean ± standard deviation over worlds)", "", to_markdown(summary)]
     if figures:
         lines += ["## Figures", ""]

@@ -96,3 +96,15 @@ def test_report_of_a_real_tiny_grid(tiny_outputs):
         assert phrase in text and number in text
     assert "not measured" in text and "All 4 runs completed every task" in text
     assert "| DG | 5 | 6 | 2 |" in text  # the summary table is in the report
+
+
+def test_why_section_states_counts_from_the_rows():
+    data = rows()
+    text = build_report(data, summarize(data))
+    # synthetic RA equals DG except at the six points where TM and RA beat DG (2 worlds each)
+    assert "RA ended exactly like DG (same completion time and team distance) in 20 of 32 " \
+           "episodes (2 of 8 with 5 robots)" in text
+    assert "Our distance per robot is 1.00-1.00 times the thesis's" in text
+    assert "about the same for every method" in text
+    assert "TM's mean completion time is above DG's at 0 of 16 grid points" in text
+    assert "held in the queue" not in text  # no explanation for a difference not seen
