@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-import importlib.util
+import sys
+import types
 
 import pytest
 
@@ -30,11 +31,17 @@ def test_unknown_name_lists_the_known_ones():
         policies.make_allocator("nope")
 
 
-@pytest.mark.skipif(importlib.util.find_spec("policies.learned") is not None,
-                    reason="policies/learned.py exists now")
-def test_learned_is_lazy_and_says_it_does_not_exist_yet():
+def test_learned_is_lazy_and_says_when_it_does_not_exist(monkeypatch):
+    monkeypatch.setitem(sys.modules, "policies.learned", None)  # as if the file were absent
     with pytest.raises(ImportError, match="policies/learned.py, which does not exist yet"):
         policies.make_allocator("learned")
+
+
+def test_learned_dispatches_to_its_module(monkeypatch):
+    fake = types.ModuleType("policies.learned")
+    fake.make_allocator = lambda **kw: ("learned", kw)
+    monkeypatch.setitem(sys.modules, "policies.learned", fake)
+    assert policies.make_allocator("learned", path="x.zip") == ("learned", {"path": "x.zip"})
 
 
 def test_decide_before_reset_is_an_error(kit):
