@@ -142,9 +142,9 @@ def test_protocol_messages_go_through_the_radio():
     assert metrics["messages_sent"] == sum(sent.values())
 
 
-def test_allocators_differ_where_the_thesis_says():
+def test_lookahead_changes_claims_and_random_is_the_floor():
     """On a 12-task world with 5 robots the look-ahead of the spatial queue changes the
-    claims against greedy, and random is the worst in distance."""
+    claims against greedy, and random travels the farthest."""
     world = str(find_worlds(tasks=[12])[12][0])
     runs = {n: run(n, num_robots=5, task_file=world) for n in ("spatial_queue", "greedy",
                                                                "random")}
