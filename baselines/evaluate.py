@@ -71,10 +71,14 @@ def evaluate(spec: GridSpec, out_dir: str | os.PathLike[str], jobs: int = 1,
     sweep = run_grid(spec, out, jobs=jobs, backend=backend, address=address,
                      progress=progress)
     wall = time.perf_counter() - start
+    runs = read_csv(sweep.runs_csv)
+    cpu = sum(r["cpu_time"] for r in runs if r["cpu_time"] == r["cpu_time"])
     context = {"mrta version": package_version(),
                "runs this call": f"{sweep.ran} run, {sweep.skipped} already done "
                                  f"(resumed), {sweep.failed} failed",
                "sweep wall time": f"{wall:.0f} s with {jobs} job(s), backend {backend}",
+               "CPU time of all runs listed": f"{cpu:.0f} s ({cpu / jobs:.0f} s over {jobs} "
+                                              "busy cores)",
                "worlds": spec.worlds_dir or "the shipped worlds (baselines/worlds, seed 2013)",
                "config": "config.json beside this report"}
     csv_path, md_path, report, figures = write_outputs(sweep.runs_csv, out, context)

@@ -36,6 +36,7 @@ RUN_COLUMNS = ID_COLUMNS + (
     "total_energy",        # J
     "collisions",
     "wall_time",           # s of real time for the run
+    "cpu_time",            # s of CPU time of the worker process for the run
     "error",               # exception text, empty when the run finished
 )
 ROBOT_METRICS = ("sim_time", "idle_time", "distance", "energy", "battery_left",
@@ -58,7 +59,8 @@ def id_fields(spec: RunSpec) -> dict[str, Any]:
 
 
 def make_rows(spec: RunSpec, metrics: Mapping[str, Any] | None, wall_time: float,
-              error: str = "") -> tuple[dict[str, Any], list[dict[str, Any]]]:
+              error: str = "", cpu_time: float = math.nan
+              ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """The run row and robot rows of one run from ``env.metrics()`` (None when it failed:
     metric columns are NaN and ``error`` says why)."""
     ids = id_fields(spec)
@@ -67,7 +69,7 @@ def make_rows(spec: RunSpec, metrics: Mapping[str, Any] | None, wall_time: float
         run[col] = math.nan if metrics is None else metrics.get(col, math.nan)
     if metrics is None:
         run["all_tasks_complete"], run["truncated"] = False, False
-    run["wall_time"], run["error"] = float(wall_time), error
+    run["wall_time"], run["cpu_time"], run["error"] = float(wall_time), float(cpu_time), error
     robots = []
     for rm in (metrics or {}).get("robots", []):
         row = dict(ids)

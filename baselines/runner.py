@@ -37,7 +37,7 @@ def run_one(spec: RunSpec) -> Result:
     import mrta_env
     import policies
 
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     try:
         env = mrta_env.parallel_env(num_robots=spec.robots, task_file=spec.world_file,
                                     **dict(spec.env))
@@ -48,8 +48,10 @@ def run_one(spec: RunSpec) -> Result:
         last = traceback.extract_tb(exc.__traceback__)[-1]
         where = f"{Path(last.filename).name}:{last.lineno}"
         return make_rows(spec, None, time.perf_counter() - start,
-                         error=f"{type(exc).__name__}: {exc} ({where})")
-    return make_rows(spec, metrics, time.perf_counter() - start)
+                         error=f"{type(exc).__name__}: {exc} ({where})",
+                         cpu_time=time.process_time() - cpu)
+    return make_rows(spec, metrics, time.perf_counter() - start,
+                     cpu_time=time.process_time() - cpu)
 
 
 def package_version() -> str:

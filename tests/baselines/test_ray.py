@@ -21,7 +21,8 @@ def local_ray():
 
 
 def _rows(path):
-    return sorted(({k: v for k, v in r.items() if k != "wall_time"} for r in read_csv(path)),
+    timing = ("wall_time", "cpu_time")
+    return sorted(({k: v for k, v in r.items() if k not in timing} for r in read_csv(path)),
                   key=lambda r: r["key"])
 
 

@@ -18,7 +18,7 @@ from baselines.runner import run_one
 
 REQUIRED_RUN = ("allocator", "robots", "tasks", "world", "seed", "completion_time",
                 "mean_distance", "total_distance", "mean_idle_time", "messages_sent",
-                "bytes_sent", "total_energy", "collisions", "wall_time",
+                "bytes_sent", "total_energy", "collisions", "wall_time", "cpu_time",
                 "all_tasks_complete", "truncated", "error")
 
 
@@ -69,7 +69,8 @@ def test_a_failing_allocator_becomes_an_error_row_not_an_exception(tmp_path):
 def test_same_seed_and_config_give_the_same_rows():
     spec = expand(GridSpec(policies=("greedy",), robots=(5,), tasks=(6,), worlds=1))[0]
     (a, ra), (b, rb) = run_one(spec), run_one(spec)
-    a.pop("wall_time"), b.pop("wall_time")
+    for row in (a, b):
+        row.pop("wall_time"), row.pop("cpu_time")
     assert a == b and ra == rb
 
 

@@ -25,7 +25,8 @@ def _rows(out: Path) -> tuple[list[dict], list[dict]]:
 
 
 def _strip(rows: list[dict]) -> list[dict]:
-    return sorted(({k: v for k, v in r.items() if k != "wall_time"} for r in rows),
+    timing = ("wall_time", "cpu_time")
+    return sorted(({k: v for k, v in r.items() if k not in timing} for r in rows),
                   key=lambda r: r["key"])
 
 
