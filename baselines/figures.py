@@ -26,6 +26,7 @@ COLORS = {"greedy": "#1f4e9c", "auction": "#c0392b", "spatial_queue": "#7fae3a",
 MARKERS = {"greedy": "D", "auction": "s", "spatial_queue": "^", "hungarian": "x",
            "hungarian_online": "o"}
 Table = Mapping[tuple[str, int, int], Mapping[str, Any]]
+SD = " (mean ± s.d. over worlds)"
 
 
 def _style(name: str) -> dict[str, Any]:
@@ -86,7 +87,7 @@ def _panel(letter: int, text: str) -> str:
 def fig_completion_robots_fixed(table: Table, allocators: Sequence[str],
                                 robots: Sequence[int], tasks: Sequence[int]) -> Figure:
     """Fig. 4.4: completion time (s) against task load, one panel per team size."""
-    fig, axes = _grid_axes(len(robots), "Completion time with robot levels fixed")
+    fig, axes = _grid_axes(len(robots), "Completion time with robot levels fixed" + SD)
     for i, (ax, m) in enumerate(zip(axes, robots)):
         _bars(ax, table, allocators, tasks, lambda a, n, m=m: (a, m, n), "completion_time")
         ax.set(title=_panel(i, f"{m} robots"), xlabel="tasks", ylabel="completion time (s)")
@@ -110,7 +111,7 @@ def fig_ratio_to_fewest_tasks(table: Table, allocators: Sequence[str], robots: S
 def fig_completion_tasks_fixed(table: Table, allocators: Sequence[str],
                                robots: Sequence[int], tasks: Sequence[int]) -> Figure:
     """Fig. 4.6: completion time (s) against team size, one panel per task load."""
-    fig, axes = _grid_axes(len(tasks), "Completion time with task load fixed")
+    fig, axes = _grid_axes(len(tasks), "Completion time with task load fixed" + SD)
     for i, (ax, n) in enumerate(zip(axes, tasks)):
         _bars(ax, table, allocators, robots, lambda a, m, n=n: (a, m, n), "completion_time")
         ax.set(title=_panel(i, f"{n} tasks"), xlabel="robots", ylabel="completion time (s)")
@@ -134,7 +135,7 @@ def fig_ratio_to_fewest_robots(table: Table, allocators: Sequence[str],
 def fig_distance(table: Table, allocators: Sequence[str], robots: Sequence[int],
                  tasks: Sequence[int]) -> Figure:
     """Fig. 4.9: distance travelled per robot (m) against task load, one panel per team."""
-    fig, axes = _grid_axes(len(robots), "Distance travelled per robot")
+    fig, axes = _grid_axes(len(robots), "Distance travelled per robot" + SD)
     for i, (ax, m) in enumerate(zip(axes, robots)):
         _bars(ax, table, allocators, tasks, lambda a, n, m=m: (a, m, n),
               "distance_per_robot")
