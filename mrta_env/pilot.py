@@ -3,8 +3,9 @@
 A robot holding a task drives to the task. After an inspection a robot left without a new
 task backs off to ``inspection.clearance`` (m) from the centroid, so that the next inspector
 can reach it; a free robot that a moving teammate pushes gives way, driving
-``controller.yield_distance`` (m) away from it. Otherwise a free robot stands still. Goals are
-set from the robot's own GPS pose.
+``controller.yield_distance`` (m) away from it; either manoeuvre is abandoned after
+``PARK_TIMEOUT`` seconds if the robot cannot get there. Otherwise a free robot stands still.
+Goals are set from the robot's own GPS pose.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from .dynamics import SkidSteer
 from .state import ASSIGNED, FREE
 
 PARKED_WITHIN = 0.1  # m: a backing-off robot stops this close to its parking goal
+PARK_TIMEOUT = 10.0  # s: a robot that cannot reach its parking goal gives up after this
 
 
 class Pilot:
@@ -44,6 +46,8 @@ class Pilot:
     def reset(self, m: int) -> None:
         self.parking = np.zeros(m, dtype=bool)
         self.park_goal = np.zeros((m, 2))
+        self.park_until = np.zeros(m)
+        self.time = 0.0
         self.layer = np.zeros(m, dtype=np.int64)
         self.bump_layer.reset(m)
         self.predict_layer.reset()
@@ -51,6 +55,7 @@ class Pilot:
     def _park(self, robot: int, goal: np.ndarray) -> None:
         self.park_goal[robot] = np.clip(goal, self._low, self._high)
         self.parking[robot] = True
+        self.park_until[robot] = self.time + PARK_TIMEOUT
 
     def back_off(self, robot: int, pose: np.ndarray, task_xy: np.ndarray) -> None:
         """After inspecting the task at ``task_xy`` (m), back off to the clearance distance,
@@ -87,10 +92,11 @@ class Pilot:
         """Wheel speeds (m/s, left and right) for every robot. ``goal`` (m, 2) holds each
         robot's task position (ignored for robots without one); ``self.layer`` records which
         layer drove each robot."""
+        self.time = time
         driving = status == ASSIGNED
         if self.parking.any():
             parked = np.hypot(*(self.park_goal - pose[:, :2]).T) < PARKED_WITHIN
-            self.parking &= (status == FREE) & ~parked
+            self.parking &= (status == FREE) & ~parked & (self.park_until > time)
             goal = goal.copy()
             goal[self.parking] = self.park_goal[self.parking]
             driving = driving | self.parking

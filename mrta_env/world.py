@@ -85,6 +85,7 @@ class World:
         self.status = np.full(m, FREE, dtype=np.int64)
         self.task = np.full(m, UNASSIGNED, dtype=np.int64)
         self.dwell_left = np.zeros(m)
+        self.retire_pending = np.zeros(m, dtype=bool)
         self.sim_time = np.zeros(m)
         self.idle_ticks = np.zeros(m, dtype=np.int64)
         self.distance = np.zeros(m)
@@ -170,6 +171,7 @@ class World:
                                 f"{Status(self.status[robot]).name})")
         self.board.assign(robot, task)
         self.pilot.stop(robot)
+        self.retire_pending[robot] = False
         self.status[robot] = ASSIGNED
         self.task[robot] = task
         self._log("claim", robot, task)
@@ -194,12 +196,18 @@ class World:
         return sorted(losers)
 
     def retire(self, robot: int) -> None:
-        """Terminate a free robot's controller: it leaves play and its clock stops."""
+        """Terminate a free robot's controller: it leaves play and its clock stops. With
+        ``retired_robots="stay"`` a robot still backing off from the task it just inspected
+        first finishes backing off (so that it does not stay parked on the task)."""
         if self.status[robot] == RETIRED:
             return
         if self.status[robot] != FREE:
             raise AllocationRuleError(f"robot {robot} cannot retire while it holds task "
                                 f"{self.task[robot]}")
+        if self.cfg.retired_robots == "stay" and self.pilot.parking[robot]:
+            self.retire_pending[robot] = True
+            return
+        self.retire_pending[robot] = False
         self.status[robot] = RETIRED
         self.pilot.stop(robot)
         if self.cfg.retired_robots == "remove":
@@ -272,6 +280,9 @@ class World:
         self._inspect()
         if self._pending_events:
             self._retire_finished()
+        if self.retire_pending.any():
+            for robot in np.flatnonzero(self.retire_pending & ~self.pilot.parking).tolist():
+                self.retire(robot)
         self._control()
         return {e.kind for e in self._pending_events}
 

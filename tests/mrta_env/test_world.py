@@ -115,3 +115,15 @@ def test_a_parked_robot_gives_way():
     assert env.inspections[0][0] < 30.0
     assert env.world.collisions["robot"][1] >= 1
     assert np.hypot(*(env.world.team.pos[1] - start)) > 0.3
+
+
+def test_staying_robots_back_off_before_they_retire(three_tasks):
+    env = mrta_env.parallel_env(num_robots=3, tasks=three_tasks, retired_robots="stay")
+    obs, infos = env.reset(seed=0)
+    while env.agents:
+        obs, _, _, _, infos = _greedy_step(env, obs, infos)
+    w = env.world
+    assert env.metrics()["all_tasks_complete"]
+    for robot in range(3):
+        d = np.hypot(*(w.board.xy - w.team.pos[robot]).T)
+        assert d.min() > env.config.inspection.radius  # parked clear of every task

@@ -155,12 +155,9 @@ def test_lookahead_changes_claims_and_random_is_the_floor():
     np.testing.assert_array_less(0, list(dist.values()))
 
 
-@pytest.mark.xfail(reason="env: with retired_robots='stay' a robot that retires in the tick of "
-                          "its last inspection stays on the task (no back-off first) and can "
-                          "block the next inspector: here corobot_2 retires 0.33 m from task 4 "
-                          "near the north wall and corobot_0 never gets within 0.5 m",
-                   strict=False)
 def test_retired_robots_staying_on_the_floor_do_not_block_tasks():
+    # with retired_robots="stay" a robot retiring right after its last inspection backs off
+    # first (here corobot_2 would otherwise stay 0.33 m from task 4 and block corobot_0)
     env, _, metrics = run("spatial_queue", num_robots=5, max_time=400.0,
                           task_file=str(find_worlds(tasks=[12])[12][0]), retired_robots="stay")
     assert metrics["all_tasks_complete"], "truncated: a retired robot blocks a task"
