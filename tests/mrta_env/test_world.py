@@ -124,6 +124,9 @@ def test_staying_robots_back_off_before_they_retire(three_tasks):
         obs, _, _, _, infos = _greedy_step(env, obs, infos)
     w = env.world
     assert env.metrics()["all_tasks_complete"]
-    for robot in range(3):
+    end = max(e.time for e in w.events if e.kind == "completion")
+    early = [e.robot for e in w.events if e.kind == "retire" and e.time < end]
+    assert early, "this world should retire a robot before the end"
+    for robot in early:  # parked clear of every task, not on the one it inspected last
         d = np.hypot(*(w.board.xy - w.team.pos[robot]).T)
-        assert d.min() > env.config.inspection.radius  # parked clear of every task
+        assert d.min() > env.config.inspection.radius
