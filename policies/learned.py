@@ -25,7 +25,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from train.features import MATE, OWN, TASK, FeatureBuilder, FeatureConfig
+from train.features import MATE, OWN, TASK, FeatureBuilder, FeatureConfig, observe
 
 from .base import Allocator, Decision, Message
 
@@ -120,15 +120,9 @@ class LearnedAllocator(Allocator):
         assert self.team is not None
         agents = self.team.agents
         m = len(agents)
-        masks = np.zeros((m, self.team.max_tasks + 1), dtype=np.int8)
-        masks[:, 0] = 1
-        alive = np.zeros(m, dtype=bool)
-        for i, agent in enumerate(agents):
-            obs = observations.get(agent)
-            if obs is not None:
-                alive[i] = True
-                masks[i] = obs["action_mask"]
-        feats = self.builder.build(snap.board, masks, alive)
+        in_play = [a for a in observations if infos.get(a, {}).get("status") != "retired"]
+        feats = observe(self.builder, agents, self.team.max_tasks, observations, infos,
+                        in_play)
         slots = np.zeros(m, dtype=np.int64)
         choose = np.flatnonzero(feats.masks[:, 1:].any(axis=1))
         if len(choose):

@@ -1,0 +1,132 @@
+"""``mrta train``: train the learned allocator (MaskablePPO, event decision mode).
+
+    mrta train [--steps N] [--robots 5,10,15,20] [--tasks 6,12,18,24] [--worlds-dir DIR]
+               [--seed S] [--out DIR] [--resume CHECKPOINT] ...
+
+Writes to ``--out``: ``final.zip``, ``best.zip`` (best validation on held-out generated
+worlds), ``checkpoints/``, ``episodes.csv``, ``eval.csv``, SB3's ``logs/progress.csv`` and
+TensorBoard events (``tensorboard --logdir OUT``), ``run.json`` (the config, timesteps and
+wall time) and ``curve.png``. ``torch.set_num_threads(1)`` unless ``--threads`` says
+otherwise: on 2-core machines torch's default threads spin and run 5 to 60 times slower.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+__all__ = ["build_parser", "main", "parse_counts"]
+
+
+def parse_counts(text: str) -> tuple[int, ...]:
+    """``"5,10,15,20"`` or ranges ``"6-24"`` (every integer) or a mix, as sorted unique
+    positive integers."""
+    out: set[int] = set()
+    try:
+        for part in text.split(","):
+            part = part.strip()
+            if not part:
+                continue
+            if "-" in part:
+                lo, hi = (int(x) for x in part.split("-", 1))
+                out.update(range(lo, hi + 1))
+            else:
+                out.add(int(part))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected counts like 5,10,15 or 6-24, got "
+                                         f"{text!r}") from None
+    if not out or min(out) < 1:
+        raise argparse.ArgumentTypeError(f"expected positive counts, got {text!r}")
+    return tuple(sorted(out))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from .train import TrainConfig
+
+    d = TrainConfig()
+    p = argparse.ArgumentParser(prog="mrta train", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--steps", type=int, default=d.steps,
+                   help=f"robot decisions to train for, in total (default {d.steps})")
+    p.add_argument("--robots", type=parse_counts, default=d.robots,
+                   help="team sizes, one env copy each (default 5,10,15,20)")
+    p.add_argument("--tasks", type=parse_counts, default=d.tasks,
+                   help="task counts drawn per episode (default 6,12,18,24)")
+    p.add_argument("--worlds-dir", default=None,
+                   help="train on these task files (default: fresh generated worlds; never "
+                   "the shipped evaluation worlds)")
+    p.add_argument("--seed", type=int, default=d.seed, help="seed (default 0)")
+    p.add_argument("--out", default=d.out, help=f"output folder (default {d.out})")
+    p.add_argument("--resume", default=None, help="checkpoint zip to resume from")
+    p.add_argument("--copies", type=int, default=d.copies, help="env copies per team size")
+    p.add_argument("--k-tasks", type=int, default=d.features.k_tasks, help="task slots")
+    p.add_argument("--k-mates", type=int, default=d.features.k_mates, help="teammate slots")
+    p.add_argument("--n-steps", type=int, default=d.n_steps, help="PPO rollout length")
+    p.add_argument("--batch-size", type=int, default=d.batch_size)
+    p.add_argument("--n-epochs", type=int, default=d.n_epochs)
+    p.add_argument("--lr", type=float, default=d.learning_rate, help="learning rate")
+    p.add_argument("--gamma", type=float, default=d.gamma)
+    p.add_argument("--ent-coef", type=float, default=d.ent_coef)
+    p.add_argument("--eval-every", type=int, default=d.eval_every,
+                   help="validation period in steps (0: none)")
+    p.add_argument("--eval-worlds", type=int, default=d.eval_worlds,
+                   help="validation worlds per grid point")
+    p.add_argument("--checkpoint-every", type=int, default=d.checkpoint_every)
+    p.add_argument("--bc-episodes", type=int, default=d.bc_episodes,
+                   help="teacher episodes for a behaviour-cloning warm start (0: none)")
+    p.add_argument("--teacher", default=d.teacher, help="scripted allocator to imitate")
+    p.add_argument("--threads", type=int, default=d.threads, help="torch threads (default 1)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--verbose", type=int, default=d.verbose)
+    return p
+
+
+def config_from_args(args: argparse.Namespace) -> object:
+    """The :class:`train.train.TrainConfig` of parsed arguments."""
+    from .features import FeatureConfig
+    from .train import TrainConfig
+
+    return TrainConfig(
+        steps=args.steps, robots=args.robots, tasks=args.tasks, worlds_dir=args.worlds_dir,
+        seed=args.seed, out=args.out, copies=args.copies,
+        features=FeatureConfig(k_tasks=args.k_tasks, k_mates=args.k_mates),
+        n_steps=args.n_steps, batch_size=args.batch_size, n_epochs=args.n_epochs,
+        learning_rate=args.lr, gamma=args.gamma, ent_coef=args.ent_coef,
+        eval_every=args.eval_every, eval_worlds=args.eval_worlds,
+        checkpoint_every=args.checkpoint_every, resume=args.resume, threads=args.threads,
+        progress=not args.no_progress, verbose=args.verbose, bc_episodes=args.bc_episodes,
+        teacher=args.teacher)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``mrta train``; returns the exit status."""
+    try:
+        import sb3_contrib  # noqa: F401
+        import torch  # noqa: F401
+    except ImportError as exc:
+        print(f"mrta train needs torch and stable-baselines3: pip install torch==2.13.0, then "
+              f"pip install 'mrta[train]' ({exc})", file=sys.stderr)
+        return 2
+    args = build_parser().parse_args(argv)
+    if args.resume and not Path(args.resume).is_file():
+        print(f"mrta train: no checkpoint at {args.resume}", file=sys.stderr)
+        return 2
+    from .plot import plot_curve
+    from .train import train
+
+    cfg = config_from_args(args)
+    command = "mrta train " + " ".join(sys.argv[1:] if argv is None else argv)
+    info = train(cfg)  # type: ignore[arg-type]
+    info["command"] = command
+    Path(args.out, "run.json").write_text(json.dumps(info, indent=2))
+    curve = plot_curve(args.out)
+    print(f"trained {info['timesteps']} steps in {info['wall_s']:.0f} s; final model "
+          f"{info['final']}, curve {curve}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

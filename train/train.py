@@ -1,0 +1,165 @@
+"""Train the learned allocator with MaskablePPO on :class:`train.vec_env.MRTAVecEnv`.
+
+One copy of the env per team size (``robots``, times ``copies``) runs in the event decision
+mode; every copy draws a fresh generated world (never the shipped evaluation worlds) with one
+of the ``tasks`` counts each episode, or a file from ``worlds_dir``. Logs go to ``out``: SB3's
+``logs*/progress.csv`` and TensorBoard events, ``episodes.csv`` (one row per training
+episode), ``eval.csv`` (validation on held-out generated worlds), checkpoints in
+``checkpoints/``, ``best.zip`` (best validation) and ``final.zip``.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .features import FeatureConfig
+from .vec_env import MRTAVecEnv, make_samplers
+
+__all__ = ["TrainConfig", "train"]
+
+VALIDATION_SEED = 777  # generated validation worlds (the shipped worlds use 2013)
+REFERENCE = ("greedy",)
+
+
+@dataclass
+class TrainConfig:
+    """Everything a training run needs; ``steps`` counts robot decisions (sub-env steps)."""
+
+    steps: int = 1_000_000
+    robots: tuple[int, ...] = (5, 10, 15, 20)
+    tasks: tuple[int, ...] = (6, 12, 18, 24)
+    worlds_dir: str | None = None
+    seed: int = 0
+    out: str = "runs/learned"
+    copies: int = 1
+    features: FeatureConfig = field(default_factory=FeatureConfig)
+    n_steps: int = 64
+    batch_size: int = 800
+    n_epochs: int = 5
+    learning_rate: float = 3e-4
+    gamma: float = 0.995
+    gae_lambda: float = 0.95
+    ent_coef: float = 0.01
+    clip_range: float = 0.2
+    net_arch: tuple[int, ...] = (64, 64)
+    eval_every: int = 100_000
+    eval_worlds: int = 1
+    checkpoint_every: int = 100_000
+    resume: str | None = None
+    threads: int = 1
+    progress: bool = True
+    verbose: int = 0
+    bc_episodes: int = 0
+    teacher: str = "greedy"
+
+    def as_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["features"] = self.features.as_dict()
+        return d
+
+
+def make_vec_env(cfg: TrainConfig) -> Any:
+    """The training VecEnv wrapped in ``VecMonitor``, seeded through SB3's ``seed``."""
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    venv = MRTAVecEnv(make_samplers(cfg.robots, cfg.tasks, cfg.worlds_dir, cfg.copies),
+                      cfg.features)
+    return VecMonitor(venv)
+
+
+def make_model(cfg: TrainConfig, env: Any, logdir: Path) -> Any:
+    """A new MaskablePPO, or the checkpoint ``cfg.resume`` bound to ``env``."""
+    from sb3_contrib import MaskablePPO
+    from stable_baselines3.common.logger import configure
+
+    if cfg.resume:
+        model = MaskablePPO.load(cfg.resume, env=env, device="cpu")
+        model.set_random_seed(cfg.seed + int(model.num_timesteps))
+    else:
+        arch = list(cfg.net_arch)
+        model = MaskablePPO(
+            "MlpPolicy", env, n_steps=cfg.n_steps, batch_size=cfg.batch_size,
+            n_epochs=cfg.n_epochs, learning_rate=cfg.learning_rate, gamma=cfg.gamma,
+            gae_lambda=cfg.gae_lambda, ent_coef=cfg.ent_coef, clip_range=cfg.clip_range,
+            policy_kwargs={"net_arch": {"pi": arch, "vf": arch}}, seed=cfg.seed,
+            device="cpu", verbose=cfg.verbose)
+    formats = ["csv", "tensorboard"] + (["stdout"] if cfg.verbose else [])
+    model.set_logger(configure(str(logdir), formats))
+    return model
+
+
+def references(cfg: TrainConfig, cases: list, out: Path) -> dict[str, dict]:
+    """Per grid point means of the reference allocators on the validation cases (cached in
+    ``out/reference.json``)."""
+    from .evaluate import evaluate, means
+
+    path = out / "reference.json"
+    if path.is_file():
+        raw = json.loads(path.read_text())
+        return {a: {tuple(int(x) for x in k.split("x")): v for k, v in d.items()}
+                for a, d in raw.items()}
+    import policies
+
+    from .callbacks import EVAL_ENV
+
+    rows = evaluate({a: (lambda a=a: policies.make_allocator(a)) for a in REFERENCE}, cases,
+                    env_kwargs=EVAL_ENV)
+    table = means(rows)
+    ref = {a: {k: v[a] for k, v in table.items()} for a in REFERENCE}
+    path.write_text(json.dumps({a: {f"{m}x{n}": v for (m, n), v in d.items()}
+                                for a, d in ref.items()}, indent=2))
+    return ref
+
+
+def train(cfg: TrainConfig) -> dict[str, Any]:
+    """Run (or resume) training; returns paths, timesteps and wall time (s)."""
+    import torch
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+
+    from .callbacks import EpisodeLog, Validation
+    from .evaluate import generated_cases
+
+    t0 = time.perf_counter()
+    torch.set_num_threads(cfg.threads)
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    prev = json.loads((out / "run.json").read_text()) if cfg.resume and \
+        (out / "run.json").is_file() else {}
+    wall_before = float(prev.get("wall_s", 0.0))
+    env = make_vec_env(cfg)
+    logdir = out / ("logs" if not cfg.resume else f"logs_resume_{int(time.time())}")
+    model = make_model(cfg, env, logdir)
+    if not cfg.resume:
+        env.seed(cfg.seed)
+    callbacks: list[Any] = [EpisodeLog(out, wall_offset=wall_before)]
+    if cfg.eval_every > 0:
+        cases = generated_cases(cfg.robots, cfg.tasks, cfg.eval_worlds, VALIDATION_SEED)
+        ref = references(cfg, cases, out)
+        best = json.loads((out / "best.json").read_text()).get("ratio_greedy", float("inf")) \
+            if cfg.resume and (out / "best.json").is_file() else float("inf")
+        callbacks.append(Validation(out, cases, ref, cfg.features, cfg.eval_every,
+                                    wall_offset=wall_before, best_ratio=best,
+                                    verbose=1))
+    if cfg.checkpoint_every > 0:
+        callbacks.append(CheckpointCallback(max(1, cfg.checkpoint_every // env.num_envs),
+                                            str(out / "checkpoints"), name_prefix="ckpt"))
+    if cfg.bc_episodes and not cfg.resume:
+        from .imitation import pretrain
+
+        pretrain(model, cfg, log=print if cfg.verbose else None)
+    remaining = max(0, cfg.steps - int(model.num_timesteps))
+    model.learn(total_timesteps=remaining, callback=CallbackList(callbacks),
+                reset_num_timesteps=not cfg.resume, progress_bar=cfg.progress)
+    final = out / "final.zip"
+    model.save(final)
+    env.close()
+    wall = wall_before + time.perf_counter() - t0
+    info = {"final": str(final), "best": str(out / "best.zip"),
+            "timesteps": int(model.num_timesteps), "wall_s": round(wall, 1),
+            "config": cfg.as_dict()}
+    (out / "run.json").write_text(json.dumps(info, indent=2))
+    return info
