@@ -50,6 +50,15 @@ def _judge(ours: float, target: float, tol: float, same_direction: bool) -> str:
     return DIRECTION if same_direction else FAILS
 
 
+def _judge_order(ours: float, target: float, tol: float, order: bool) -> str:
+    """For a claim that is first an ordering (``order``), then a number."""
+    if math.isnan(ours):
+        return MISSING
+    if not order:
+        return FAILS
+    return HOLDS if abs(ours - target) <= tol else DIRECTION
+
+
 def _pct(x: float) -> str:
     return "-" if math.isnan(x) else f"{x:.0f}%"
 
@@ -171,7 +180,7 @@ def _further(t: Table, summary: Sequence[Mapping[str, Any]]) -> list[Claim]:
                                   else gains[a] <= min(others))
         claims.append(Claim("4.4, Fig. 4.7", f"{label(a)} gains {word} from 10, 15 and 20 "
                             "robots over 5 (12-24 tasks)", f"{target:.0f}%", _pct(gains[a]),
-                            _judge(gains[a], target, 10.0, order) if others else MISSING,
+                            _judge_order(gains[a], target, 10.0, order) if others else MISSING,
                             ", ".join(f"{label(b)} {_pct(v)}" for b, v in gains.items())))
     cr = competitive_ratios(summary)
     for m, target in ((15, 1.86), (20, 1.97)):

@@ -69,6 +69,8 @@ def _evaluate(args: argparse.Namespace) -> int:
         print(f"mrta evaluate: {exc}", file=sys.stderr)
         return 2
     out = Path(args.out or f"out/eval-{args.grid}")
+    if args.report_only:
+        return _report_only(out)
     jobs = args.jobs or os.cpu_count() or 1
     runs = len(spec.policies) * len(spec.robots) * len(spec.tasks) * spec.worlds
     print(f"{runs} runs: {', '.join(spec.policies)} x robots {list(spec.robots)} x tasks "
@@ -93,6 +95,22 @@ def _evaluate(args: argparse.Namespace) -> int:
     print(f"report: {outputs.report_md}")
     print(f"figures ({len(outputs.figures)}, PNG and SVG): {outputs.figures[0].parent}/"
           if outputs.figures else "figures: none")
+    return 0
+
+
+def _report_only(out: Path) -> int:
+    from .evaluate import write_outputs
+
+    runs_csv = out / "runs.csv"
+    if not runs_csv.is_file():
+        print(f"mrta evaluate: --report-only needs {runs_csv} from an earlier sweep",
+              file=sys.stderr)
+        return 2
+    summary_csv, summary_md, report, figures = write_outputs(
+        runs_csv, out, {"rebuilt from": f"{runs_csv} (no runs made)"})
+    print(summary_md.read_text(encoding="utf-8"))
+    print(f"summary: {summary_csv}, {summary_md}\nreport: {report}")
+    print(f"figures ({len(figures)}, PNG and SVG): {out / 'figures'}/")
     return 0
 
 
@@ -121,6 +139,8 @@ def add_evaluate(sub: argparse._SubParsersAction) -> None:
     ev.add_argument("--max-time", type=float, help="episode time limit in s (default 1800)")
     ev.add_argument("--out", help="output folder (default out/eval-GRID)")
     ev.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ev.add_argument("--report-only", action="store_true",
+                    help="run nothing: rebuild summary, figures and report from OUT/runs.csv")
     ev.set_defaults(handler=_evaluate)
 
 

@@ -79,7 +79,9 @@ def named_grid(name: str, **overrides: Any) -> GridSpec:
 @dataclass(frozen=True)
 class RunSpec:
     """One episode: ``allocator`` with ``robots`` robots on world file ``world_file``
-    (``tasks`` tasks, index ``world`` in its tier), reset with ``seed``."""
+    (``tasks`` tasks, index ``world`` in its tier), reset with ``seed``. ``task_specs`` holds
+    the file's tasks, so that a worker on another machine (Ray) needs no access to the file.
+    """
 
     allocator: str
     robots: int
@@ -90,6 +92,7 @@ class RunSpec:
     seed: int
     env: Mapping[str, Any] = field(default_factory=dict)
     code: str = ""
+    task_specs: tuple[Any, ...] = ()
 
     @property
     def key(self) -> str:
@@ -147,7 +150,10 @@ def expand(spec: GridSpec, code: str | None = None) -> list[RunSpec]:
     """Every run of the grid, largest teams and task loads first (better load balance).
     ``code``: the code fingerprint for the keys (None: :func:`code_fingerprint`)."""
     code = code_fingerprint() if code is None else code
+    from mrta_env.taskfile import read_task_file
+
     worlds = select_worlds(spec)
+    contents: dict[Path, tuple[Any, ...]] = {}
     runs = []
     for m in sorted(spec.robots, reverse=True):
         for n in sorted(spec.tasks, reverse=True):
@@ -156,9 +162,10 @@ def expand(spec: GridSpec, code: str | None = None) -> list[RunSpec]:
                 index = parsed[1] if parsed else k
                 digest = file_hash(path)
                 seed = episode_seed(spec.seed, m, n, index)
+                tasks = contents.setdefault(path, tuple(read_task_file(path)))
                 for name in spec.policies:
                     runs.append(RunSpec(name, int(m), int(n), index, str(path), digest, seed,
-                                        dict(spec.env), code))
+                                        dict(spec.env), code, tasks))
     return runs
 
 

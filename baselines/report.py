@@ -99,7 +99,7 @@ def _diagnostics(runs: Sequence[Mapping[str, Any]], summary: Sequence[Mapping[st
         if a in names and b in names:
             same, total = same_choices(runs, a, b)
             lines.append(f"- {label(a)} and {label(b)} had identical episodes (same "
-                         f"completion time and team distance) in {same} of {total} worlds.")
+                         f"completion time and team distance) in {same} of {total} episodes.")
     cr = competitive_ratios(summary)
     if cr:
         lines += ["", "### Competitive ratio per grid point (Fig. 4.10)", "",

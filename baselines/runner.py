@@ -39,8 +39,9 @@ def run_one(spec: RunSpec) -> Result:
 
     start, cpu = time.perf_counter(), time.process_time()
     try:
-        env = mrta_env.parallel_env(num_robots=spec.robots, task_file=spec.world_file,
-                                    **dict(spec.env))
+        world = ({"tasks": list(spec.task_specs)} if spec.task_specs
+                 else {"task_file": spec.world_file})
+        env = mrta_env.parallel_env(num_robots=spec.robots, **world, **dict(spec.env))
         allocator = policies.make_allocator(spec.allocator)
         metrics = policies.rollout(env, allocator, seed=spec.seed)
         env.close()

@@ -72,6 +72,17 @@ def test_direction_only_when_the_sign_is_right_but_not_the_size():
     assert {c.verdict for c in main if "sooner than DG" in c.text} == {DIRECTION}
 
 
+def test_an_ordering_claim_fails_when_the_order_is_wrong_even_if_the_number_fits():
+    def ct(a, m, n):  # DG gains 35% with more robots, as claimed, but TM gains more
+        if m == 5:
+            return 100.0
+        return 55.0 if a == "spatial_queue" else 65.0
+
+    _, further = check_claims(summarize(rows(ct=ct)))
+    (dg,) = [c for c in further if c.text.startswith("DG gains the most")]
+    assert (dg.ours, dg.verdict) == ("35%", FAILS)
+
+
 def test_claims_outside_the_grid_are_not_measured():
     main, _ = check_claims(summarize(rows(robots=(5,), tasks=(6,))))
     verdict = {c.text: c.verdict for c in main}

@@ -94,6 +94,10 @@ def test_evaluate_on_a_worlds_dir_writes_everything(tmp_path, capsys):
     for name in ("robots.csv", "config.json", "summary.csv", "summary.md", "report.md"):
         assert (out / name).stat().st_size > 0
     assert (out / "figures" / "fig4_4_completion_robots_fixed.png").exists()
+    (out / "report.md").unlink()
+    assert main(["evaluate", "--report-only", "--out", str(out)]) == 0
+    assert "rebuilt from" in (out / "report.md").read_text()
+    assert main(["evaluate", "--report-only", "--out", str(tmp_path / "none")]) == 2
 
 
 def test_bench_and_demo_are_still_wired():

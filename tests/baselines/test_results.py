@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -66,9 +67,13 @@ def test_a_failing_allocator_becomes_an_error_row_not_an_exception(tmp_path):
     assert back["error"] == run["error"] and math.isnan(back["completion_time"])
 
 
-def test_same_seed_and_config_give_the_same_rows():
+def test_same_seed_and_config_give_the_same_rows_with_or_without_the_file(tmp_path):
     spec = expand(GridSpec(policies=("greedy",), robots=(5,), tasks=(6,), worlds=1))[0]
-    (a, ra), (b, rb) = run_one(spec), run_one(spec)
+    assert len(spec.task_specs) == 6
+    # a worker elsewhere (Ray) gets the tasks in the spec and needs no world file
+    elsewhere = dataclasses.replace(spec, world_file=str(tmp_path / "absent" / "t06_w00.csv"))
+    from_file = dataclasses.replace(spec, task_specs=())
+    (a, ra), (b, rb) = run_one(elsewhere), run_one(from_file)
     for row in (a, b):
         row.pop("wall_time"), row.pop("cpu_time")
     assert a == b and ra == rb
