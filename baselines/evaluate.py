@@ -74,7 +74,7 @@ def evaluate(spec: GridSpec, out_dir: str | os.PathLike[str], jobs: int = 1,
     runs = read_csv(sweep.runs_csv)
     cpu = sum(r["cpu_time"] for r in runs if r["cpu_time"] == r["cpu_time"])
     context = {"mrta version": package_version(),
-               "runs this call": f"{sweep.ran} run, {sweep.skipped} already done "
+               "runs this call": f"{sweep.ran} new, {sweep.skipped} already done "
                                  f"(resumed), {sweep.failed} failed",
                "sweep wall time": f"{wall:.0f} s with {jobs} job(s), backend {backend}",
                "CPU time of all runs listed": f"{cpu:.0f} s ({cpu / jobs:.0f} s over {jobs} "
