@@ -12,7 +12,7 @@ import argparse
 import csv
 import time
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -51,11 +51,12 @@ def file_cases(robots: Iterable[int], tasks: Iterable[int], per_point: int,
 def generated_cases(robots: Iterable[int], tasks: Iterable[int], per_point: int, seed: int
                     ) -> list[Case]:
     """``per_point`` worlds per task count drawn by the thesis's rules from ``seed`` (the
-    same worlds for every team size)."""
+    same worlds for every team size; inspections capped at the team size)."""
     rng = np.random.default_rng(seed)
     worlds = {n: [sample_tasks(rng, int(n)) for _ in range(per_point)] for n in tasks}
-    return [Case(m, n, f"gen{seed}_t{n:02d}_{k}", {"num_robots": m, "tasks": w})
-            for m in robots for n, ws in worlds.items() for k, w in enumerate(ws)]
+    return [Case(m, n, f"gen{seed}_t{n:02d}_{k}", {"num_robots": m, "tasks": [
+        replace(t, inspections=min(t.inspections, m)) for t in w]})
+        for m in robots for n, ws in worlds.items() for k, w in enumerate(ws)]
 
 
 def evaluate(factories: dict[str, Callable[[], Any]], cases: Sequence[Case], seed: int = 0,

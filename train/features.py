@@ -205,9 +205,11 @@ class FeatureBuilder:
         return out.reshape(m, -1)
 
     @staticmethod
-    def to_env_actions(slot_actions: np.ndarray, features: Features) -> np.ndarray:
+    def to_env_actions(slot_actions: np.ndarray, features: Features, invalid: str = "raise"
+                       ) -> np.ndarray:
         """Env actions (m,) from policy slot actions (m,): 0 stays 0, slot j claims task
-        ``slots[:, j - 1]`` (env action ``task + 1``). A masked slot raises ``ValueError``."""
+        ``slots[:, j - 1]`` (env action ``task + 1``). A masked slot raises ``ValueError``
+        (``invalid="raise"``) or counts as 0, no new assignment (``invalid="wait"``)."""
         a = np.asarray(slot_actions, dtype=np.int64).reshape(-1)
         m = len(features.slots)
         if a.shape != (m,) or (a < 0).any() or (a >= features.masks.shape[1]).any():
@@ -215,7 +217,10 @@ class FeatureBuilder:
                              f" got {a.tolist()}")
         bad = ~features.masks[np.arange(m), a]
         if bad.any():
-            raise ValueError(f"masked slot action(s) for robot(s) {np.flatnonzero(bad).tolist()}")
+            if invalid != "wait":
+                raise ValueError(f"masked slot action(s) {a[bad].tolist()} for robot(s) "
+                                 f"{np.flatnonzero(bad).tolist()}")
+            a = np.where(bad, 0, a)
         out = np.zeros(m, dtype=np.int64)
         go = a > 0
         out[go] = features.slots[np.flatnonzero(go), a[go] - 1] + 1

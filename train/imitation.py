@@ -118,8 +118,8 @@ def fit(model: Any, data: dict[str, np.ndarray], epochs: int = 20, batch: int = 
             loss.backward()
             th.nn.utils.clip_grad_norm_(policy.parameters(), 0.5)
             opt.step()
-            tot_pi += float(pi_loss) * len(idx)
-            tot_v += float(v_loss) * len(idx)
+            tot_pi += float(pi_loss.detach()) * len(idx)
+            tot_v += float(v_loss.detach()) * len(idx)
         stats = {"pi_loss": tot_pi / n, "v_loss": tot_v / n}
         if log:
             log(f"[bc] epoch {epoch + 1}/{epochs}: policy {stats['pi_loss']:.4f}, "

@@ -115,6 +115,21 @@ def references(cfg: TrainConfig, cases: list, out: Path) -> dict[str, dict]:
     return ref
 
 
+def git_commit(repo: Path | None = None) -> str:
+    """The checked-out commit (``-dirty`` when tracked files differ), or ``unknown``."""
+    import subprocess
+
+    repo = repo or Path(__file__).resolve().parents[1]
+    try:
+        head = subprocess.run(["git", "-C", str(repo), "rev-parse", "HEAD"], check=True,
+                              capture_output=True, text=True).stdout.strip()
+        dirty = subprocess.run(["git", "-C", str(repo), "diff", "--quiet", "HEAD", "--",
+                                "train", "policies", "mrta_env"], capture_output=True)
+        return head + ("-dirty" if dirty.returncode else "")
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
 def train(cfg: TrainConfig) -> dict[str, Any]:
     """Run (or resume) training; returns paths, timesteps and wall time (s)."""
     import torch
@@ -124,6 +139,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     from .evaluate import generated_cases
 
     t0 = time.perf_counter()
+    commit = git_commit()
     torch.set_num_threads(cfg.threads)
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -158,7 +174,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     model.save(final)
     env.close()
     wall = wall_before + time.perf_counter() - t0
-    info = {"final": str(final), "best": str(out / "best.zip"),
+    info = {"final": str(final), "best": str(out / "best.zip"), "git_commit": commit,
             "timesteps": int(model.num_timesteps), "wall_s": round(wall, 1),
             "config": cfg.as_dict()}
     (out / "run.json").write_text(json.dumps(info, indent=2))

@@ -34,7 +34,8 @@ from mrta_env.placement import sample_tasks
 
 from .features import CLIP, FeatureBuilder, FeatureConfig, Features, observe
 
-__all__ = ["DEFAULT_REWARDS", "MRTAVecEnv", "TeamRunner", "WorldSampler", "spaces_for"]
+__all__ = ["DEFAULT_REWARDS", "MRTAVecEnv", "SingleRobotEnv", "TeamRunner", "WorldSampler",
+           "make_samplers", "spaces_for"]
 
 # Team reward weights for training: the completion time is what counts, so the main term is
 # -0.01 per simulated second while work remains (an episode of 120 s returns about -1.2);
@@ -47,13 +48,15 @@ TRAIN_MAX_TIME = 900.0  # s: training episodes stop here (a jammed team does not
 @dataclass(frozen=True)
 class WorldSampler:
     """Draws one episode's env for a team of ``num_robots``: ``task_counts`` tasks (one drawn
-    uniformly per episode) placed by the thesis's rules, or a task file of that count from
-    ``worlds_dir``. ``env_kwargs`` go to :func:`mrta_env.parallel_env`."""
+    uniformly per episode) placed by the thesis's rules with ``inspections`` (low, high) each
+    (capped at the team size: every inspection needs a distinct robot), or a task file of that
+    count from ``worlds_dir``. ``env_kwargs`` go to :func:`mrta_env.parallel_env`."""
 
     num_robots: int
     task_counts: tuple[int, ...] = (6, 12, 18, 24)
     worlds_dir: str | None = None
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
+    inspections: tuple[int, int] = (3, 5)
 
     def __post_init__(self) -> None:
         if self.num_robots < 1 or not self.task_counts or min(self.task_counts) < 1:
@@ -73,7 +76,8 @@ class WorldSampler:
             files = self._files[n]  # type: ignore[attr-defined]
             kwargs["task_file"] = files[int(rng.integers(len(files)))]
         else:
-            kwargs["tasks"] = sample_tasks(rng, n)
+            lo, hi = (min(k, self.num_robots) for k in self.inspections)
+            kwargs["tasks"] = sample_tasks(rng, n, inspections_range=(lo, hi))
         return mrta_env.parallel_env(**kwargs)
 
 
@@ -81,7 +85,11 @@ class TeamRunner:
     """One env copy: draws worlds, builds features, maps slot actions to env actions and
     resets itself when an episode ends. Arrays are (num_robots, ...)."""
 
-    def __init__(self, sampler: WorldSampler, builder: FeatureBuilder) -> None:
+    def __init__(self, sampler: WorldSampler, builder: FeatureBuilder,
+                 invalid: str = "raise") -> None:
+        if invalid not in ("raise", "wait"):
+            raise ValueError(f"invalid must be 'raise' or 'wait', got {invalid!r}")
+        self.invalid = invalid
         self.sampler = sampler
         self.builder = builder
         self.m = sampler.num_robots
@@ -116,7 +124,7 @@ class TeamRunner:
         terminal observations and the caller resets the copy."""
         env, feats = self.env, self.features
         assert env is not None and feats is not None
-        actions = self.builder.to_env_actions(slot_actions, feats)
+        actions = self.builder.to_env_actions(slot_actions, feats, self.invalid)
         acting = list(env.agents)
         obs, rewards, _, _, infos = env.step(
             {a: int(actions[env.agent_index[a]]) for a in acting})
@@ -252,6 +260,41 @@ class MRTAVecEnv(VecEnv):
     def env_is_wrapped(self, wrapper_class: type[gymnasium.Wrapper],
                        indices: VecEnvIndices = None) -> list[bool]:
         return [False] * len(list(self._get_indices(indices)))
+
+
+class SingleRobotEnv(gymnasium.Env):
+    """A one-robot team as a plain Gymnasium env with the same features, actions, rewards
+    and ``action_masks()``: for SB3's ``check_env`` and single-agent tools. ``invalid``: a
+    masked action counts as 0, no new assignment (``"wait"``, the default, so that tools
+    that sample without masks work) or raises ``ValueError`` (``"raise"``)."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, sampler: WorldSampler, features: FeatureConfig | None = None,
+                 invalid: str = "wait") -> None:
+        if sampler.num_robots != 1:
+            raise ValueError(f"SingleRobotEnv needs a one-robot sampler, got "
+                             f"{sampler.num_robots} robots")
+        self.feature_config = features or FeatureConfig()
+        self.runner = TeamRunner(sampler, FeatureBuilder(self.feature_config), invalid)
+        self.observation_space, self.action_space = spaces_for(self.feature_config)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None
+              ) -> tuple[np.ndarray, dict]:
+        super().reset(seed=seed)
+        if seed is not None:
+            self.runner.seed(seed)
+        return self.runner.reset()[0].copy(), {}
+
+    def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict]:
+        obs, r, done, truncated = self.runner.step(np.array([int(action)]))
+        info = {"metrics": MRTAVecEnv._summary(self.runner)} if done else {}
+        return obs[0].copy(), float(r[0]), done and not truncated, truncated, info
+
+    def action_masks(self) -> np.ndarray:
+        """(n_actions,) bool mask of the current observation."""
+        assert self.runner.features is not None
+        return self.runner.features.masks[0].copy()
 
 
 def make_samplers(robots: Sequence[int], tasks: Sequence[int], worlds_dir: str | Path | None,
