@@ -2,8 +2,9 @@
 
 Subcommands: ``run`` (one episode of an allocator), ``evaluate`` (a grid of runs, summary,
 figures, report), ``make-worlds`` (a new set of thesis worlds), ``demo`` (one rendered episode
-with random valid claims), ``bench env`` and ``bench allocators`` (speed benchmarks). Run
-``mrta <command> --help`` for the options.
+with random valid claims), ``bench env`` and ``bench allocators`` (speed benchmarks) and
+``train`` (the learned allocator, extra ``[train]``). Run ``mrta <command> --help`` for the
+options.
 """
 
 from __future__ import annotations
@@ -108,6 +109,16 @@ def _bench(args: argparse.Namespace) -> int:
     return bench_allocators(rest)
 
 
+def _train(args: argparse.Namespace) -> int:
+    try:
+        from train.cli import main as train_main
+    except ImportError as exc:
+        print(f"mrta train needs the training extra (pip install torch==2.13.0, then "
+              f"pip install 'mrta[train]'): {exc}", file=sys.stderr)
+        return 2
+    return train_main(list(args.rest))
+
+
 def _existing_file(text: str) -> str:
     if not Path(text).is_file():
         raise argparse.ArgumentTypeError(f"expected an existing task file (CSV), got {text!r}")
@@ -179,10 +190,20 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("what", choices=["env", "allocators"])
     bench.add_argument("rest", nargs=argparse.REMAINDER, help="options of the benchmark")
     bench.set_defaults(handler=_bench)
+
+    train = sub.add_parser("train", add_help=False,
+                           help="train the learned allocator (MaskablePPO; extra [train])",
+                           description="Train the learned allocator; mrta train --help lists "
+                           "its options.")
+    train.add_argument("rest", nargs=argparse.REMAINDER, help="options of mrta train")
+    train.set_defaults(handler=_train)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["train"]:  # every option, --help included, belongs to mrta train
+        return _train(argparse.Namespace(rest=argv[1:]))
     parser = build_parser()
     args = parser.parse_args(argv)
     handler: Handler = args.handler
