@@ -26,9 +26,15 @@ class CollisionPrediction:
     * blocked path: the teammate sits within ``safety_distance`` (m) of the path ahead,
       nearer than the goal (parked robots, head-on and parallel paths, which have no
       crossing). The robot steers away from the teammate's side (right on a tie), so two
-      robots meeting head on both keep right.
+      robots meeting head on both keep right;
+    * side by side: a moving teammate beside me, within ``safety_distance`` (m), heading
+      within 60 degrees of my heading. Two such robots whose goals lie across each other's
+      paths would keep steering into each other while their obstacle avoidance keeps
+      steering them apart, and drift along together; the robot with the higher index stops
+      until the other has moved on.
 
-    Evasive action: slow to 30 % of top speed and turn away at half the top spin rate.
+    Evasive action: slow to 30 % of top speed and turn away at half the top spin rate; giving
+    way to a teammate that is too close: stand still.
     """
 
     def __init__(self, cfg: ControllerConfig, drive: SkidSteer) -> None:
@@ -101,10 +107,16 @@ class CollisionPrediction:
                      & (np.abs(lateral) < cfg.safety_distance))
         cross_risk = near & self._crossing_risk(pose, speed, other, j, rx, ry, ux, uy,
                                                 goal_dist)
-        active = cross_risk | path_risk
+        # side by side: the teammate is beside me (not ahead), heading my way (within 60 deg)
+        beside = np.abs(lateral) > np.abs(ahead)
+        parallel = (ux * np.cos(other[:, 2]) + uy * np.sin(other[:, 2])) > 0.5
+        wait = (near & (dist < cfg.safety_distance) & (np.abs(other[:, 3]) > MIN_SPEED)
+                & beside & parallel & (j < np.arange(m)))
+        active = cross_risk | path_risk | wait
         veer_left = path_risk & (lateral < 0)  # teammate on my right: veer left
-        left = np.where(veer_left, self.left[0][0], self.right[0][0])
-        right = np.where(veer_left, self.left[1][0], self.right[1][0])
+        go = ~wait
+        left = np.where(veer_left, self.left[0][0], self.right[0][0]) * go
+        right = np.where(veer_left, self.left[1][0], self.right[1][0]) * go
         return Proposal(left, right, active)
 
     def _crossing_risk(self, pose: np.ndarray, speed: np.ndarray, other: np.ndarray,

@@ -163,6 +163,16 @@ class TestCollisionPrediction:
         p = self._run([(0.0, 0.0, 0.0), (1.0, 0.1, 0.0)], [0.5, 0.0], goal=(1.2, 0.0))
         assert not p.active[0]
 
+    def test_side_by_side_the_higher_index_waits(self):
+        # two robots 0.4 m apart, driving south-east side by side: robot 1 stops
+        p = self._run([(0.0, 0.0, -0.8), (-0.25, 0.3, -0.9)], [0.1, 0.1])
+        assert p.active[1] and p.left[1] == 0 and p.right[1] == 0
+        assert not (p.active[0] and p.left[0] == 0 and p.right[0] == 0)
+
+    def test_side_by_side_but_opposite_directions_no_wait(self):
+        p = self._run([(0.0, 0.0, 0.0), (0.0, 0.4, np.pi)], [0.3, 0.3])
+        assert not ((p.left == 0) & (p.right == 0) & p.active).any()
+
     def test_nobody_close(self):
         p = self._run([(0.0, 0.0, 0.0), (8.0, 8.0, 0.0)], [0.5, 0.5])
         assert not p.active.any()
