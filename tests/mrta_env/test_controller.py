@@ -165,7 +165,7 @@ class TestCollisionPrediction:
 
     def test_side_by_side_the_higher_index_waits(self):
         # two robots 0.4 m apart, driving south-east side by side: robot 1 stops
-        p = self._run([(0.0, 0.0, -0.8), (-0.25, 0.3, -0.9)], [0.1, 0.1])
+        p = self._run([(0.0, 0.0, -0.8), (0.29, 0.28, -0.9)], [0.1, 0.1])
         assert p.active[1] and p.left[1] == 0 and p.right[1] == 0
         assert not (p.active[0] and p.left[0] == 0 and p.right[0] == 0)
 
