@@ -101,6 +101,10 @@ class EnvConfig:
         _positive("control_period", self.control_period)
         _positive("fixed_period", self.fixed_period)
         _positive("redecide_after", self.redecide_after)
+        every = self.controller.predict_period / self.control_period
+        _check(abs(every - round(every)) < 1e-6 and round(every) >= 1,
+               f"controller.predict_period ({self.controller.predict_period}) must be a whole "
+               f"number of control_period ({self.control_period})")
         periods = self.fixed_period / self.control_period
         _check(abs(periods - round(periods)) < 1e-6,
                f"fixed_period ({self.fixed_period}) must be a whole number of control_period "

@@ -13,7 +13,9 @@ ties a point of the ground body to the robot's centre and a gear joint ties thei
 their forces are capped by the floor friction ``lateral_friction * m * g``. So between control
 updates the robot follows the commanded arc exactly, in C, with no sideways slide, while a
 collision can still shove it once the friction limit is exceeded. Straight motion
-(``|w| < STRAIGHT_YAW_RATE``) moves the ground body in a straight line instead.
+(``|w| < STRAIGHT_YAW_RATE``, 0.02 rad/s) moves the ground body in a straight line instead
+while it still turns at ``w``: over one 0.1 s control period the path then differs from the
+arc by at most ``v * w * dt^2 / 2`` (0.05 mm at full speed), and the pivot anchor need not move.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ import numpy as np
 from .config import RobotConfig
 
 G = 9.81
-STRAIGHT_YAW_RATE = 1e-4  # rad/s; below this a command is a straight line
+STRAIGHT_YAW_RATE = 0.02  # rad/s; below this a command is a straight line (see above)
 
 
 class SkidSteer:

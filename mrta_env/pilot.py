@@ -18,6 +18,7 @@ from .controller import (
     BumperReflex,
     CollisionPrediction,
     GoalSeeking,
+    Proposal,
     Subsumption,
 )
 from .dynamics import SkidSteer
@@ -38,6 +39,7 @@ class Pilot:
         self.predict_layer = CollisionPrediction(cfg.controller, drive)
         self.bump_layer = BumperReflex(cfg.controller, drive, angles)
         self.arbiter = Subsumption()
+        self.predict_every = int(round(cfg.controller.predict_period / cfg.control_period))
         margin = cfg.robot.radius + 0.05
         hw, hh = cfg.arena.width / 2 - margin, cfg.arena.height / 2 - margin
         self._low, self._high = np.array([-hw, -hh]), np.array([hw, hh])
@@ -49,6 +51,8 @@ class Pilot:
         self.park_until = np.zeros(m)
         self.time = 0.0
         self.layer = np.zeros(m, dtype=np.int64)
+        self.ticks = 0
+        self._prediction: Proposal | None = None
         self.bump_layer.reset(m)
         self.predict_layer.reset()
 
@@ -102,11 +106,16 @@ class Pilot:
             driving = driving | self.parking
         goal_dist = np.hypot(goal[:, 0] - pose[:, 0], goal[:, 1] - pose[:, 1])
         goal_dist[~driving] = np.inf
+        if self._prediction is None or self.ticks % self.predict_every == 0:
+            self._prediction = self.predict_layer.propose(pose, speed, known, known_time, time,
+                                                          goal, goal_dist, driving, version)
+        self.ticks += 1
+        held = self._prediction
+        prediction = Proposal(held.left, held.right, held.active & driving)
         proposals = [
             self.goal_layer.propose(pose, goal, driving),
             self.avoid_layer.propose(ir, goal_dist, driving),
-            self.predict_layer.propose(pose, speed, known, known_time, time, goal, goal_dist,
-                                       driving, version),
+            prediction,
             self.bump_layer.propose(bumpers, ir, driving, self.cfg.control_period),
         ]
         left, right, self.layer = self.arbiter.combine(proposals)

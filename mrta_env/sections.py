@@ -206,7 +206,9 @@ class ControllerConfig:
     likely when both reach the crossing of their straight-line paths within ``predict_horizon``
     (s) and within ``predict_window`` (s) of each other, or when a teammate sits within
     ``safety_distance`` (m) of the path ahead. A free robot that a moving teammate pushes
-    gives way: it drives ``yield_distance`` (m) away from that teammate.
+    gives way: it drives ``yield_distance`` (m) away from that teammate. Collision
+    prediction runs every ``predict_period`` (s, a whole number of control periods; teammates'
+    poses arrive every ``radio.pose_period`` anyway) and its decision holds in between.
     """
 
     heading_gain: float = 2.5
@@ -219,6 +221,7 @@ class ControllerConfig:
     predict_window: float = 1.5
     safety_distance: float = 0.7
     yield_distance: float = 0.8
+    predict_period: float = 0.2
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
