@@ -32,6 +32,10 @@ def test_unknown_task_key_is_named():
     ({"radio": {"loss": 1.0}}, "radio.loss"),
     ({"sensors": {"ir_range": math.inf}}, "sensors.ir_range"),
     ({"arrivals": {"mode": "random"}}, "arrivals.mode"),
+    ({"controller": {"predict_period": 0.15}}, "predict_period"),
+    ({"fixed_period": 0.25}, "fixed_period"),
+    ({"observation": "everything"}, "observation"),
+    ({"retired_robots": "vanish"}, "retired_robots"),
 ])
 def test_bad_values_are_named(kwargs, fragment):
     with pytest.raises(ConfigError, match=fragment):
