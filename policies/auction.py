@@ -25,7 +25,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .base import Allocator, Decision, round_messages
+from .base import Allocator, Decision
 from .matching import distances
 
 __all__ = ["EPSILON", "AuctionAllocator", "AuctionResult", "auction_assign", "run_auction"]
@@ -115,17 +115,11 @@ class AuctionAllocator(Allocator):
         snap = self._snapshot(observations, infos)
         if snap is None:
             return Decision()
-        m = len(snap.agents)
-        assignment = np.full(m, -1, dtype=np.int64)
-        bids = np.zeros(m, dtype=np.int64)
-        robots = np.flatnonzero(snap.eligible.any(axis=1))
-        if len(robots):
-            tasks = np.flatnonzero(snap.eligible.any(axis=0))
-            res = auction_assign(snap.robot_xy[robots], snap.task_xy[tasks],
-                                 snap.eligible[np.ix_(robots, tasks)], self.epsilon,
-                                 self.min_distance)
-            assignment[robots] = np.where(res.assignment >= 0, tasks[res.assignment], -1)
-            bids[robots] = res.bids
-            self.last = res
-        msgs = snap.performed() + round_messages(snap.agents, bids, assignment)
-        return Decision(actions=snap.actions(assignment), messages=msgs)
+
+        def core(robot_xy: np.ndarray, task_xy: np.ndarray, eligible: np.ndarray
+                 ) -> AuctionResult:
+            self.last = auction_assign(robot_xy, task_xy, eligible, self.epsilon,
+                                       self.min_distance)
+            return self.last
+
+        return snap.decision(*snap.solve(core))

@@ -14,13 +14,18 @@ returned in the :class:`Decision`, and the caller counts them through ``env.broa
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
 
 from mrta_env import BoardView, Status
+
+from .matching import RoundResult
+
+# an array-level decision core: (robot_xy, task_xy, eligible) -> RoundResult-like or assignment
+Core = Callable[[np.ndarray, np.ndarray, np.ndarray], "RoundResult | np.ndarray"]
 
 __all__ = ["Allocator", "Decision", "Message", "Snapshot", "TeamSpec", "round_messages", "snapshot"]
 
@@ -106,6 +111,34 @@ class Snapshot:
     def actions(self, assignment: np.ndarray) -> dict[str, int]:
         """``{agent: task + 1}`` for every robot with ``assignment >= 0``."""
         return {self.agents[r]: int(assignment[r]) + 1 for r in np.flatnonzero(assignment >= 0)}
+
+    def solve(self, core: Core) -> tuple[np.ndarray, np.ndarray]:
+        """Run an array-level decision core ``core(robot_xy, task_xy, eligible)`` on the
+        robots and tasks that have an eligible pair; returns ``(assignment, bids)``, both
+        (m,) over the snapshot's agents (task ids or -1; BID counts, zeros when the core
+        returns a bare assignment)."""
+        m = len(self.agents)
+        assignment = np.full(m, -1, dtype=np.int64)
+        bids = np.zeros(m, dtype=np.int64)
+        robots = np.flatnonzero(self.eligible.any(axis=1))
+        if len(robots):
+            tasks = np.flatnonzero(self.eligible.any(axis=0))
+            res = core(self.robot_xy[robots], self.task_xy[tasks],
+                       self.eligible[np.ix_(robots, tasks)])
+            counted = hasattr(res, "bids")  # a RoundResult-like tuple, or a bare assignment
+            sub = res.assignment if counted else np.asarray(res)
+            assignment[robots] = np.where(sub >= 0, tasks[sub], -1)
+            if counted:
+                bids[robots] = res.bids
+        return assignment, bids
+
+    def decision(self, assignment: np.ndarray, bids: np.ndarray | None = None) -> Decision:
+        """The claims of ``assignment`` with this round's messages: the task-performed
+        broadcasts, ``bids`` BIDs per robot and one ACCEPT per claim."""
+        bids = np.zeros(len(self.agents), dtype=np.int64) if bids is None else bids
+        return Decision(actions=self.actions(assignment),
+                        messages=self.performed() + round_messages(self.agents, bids,
+                                                                   assignment))
 
 
 def snapshot(agents: Sequence[str], observations: Mapping[str, Any],

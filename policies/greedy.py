@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from .base import Allocator, Decision, round_messages
+from .base import Allocator, Decision
 from .matching import RoundResult, distances, greedy_matching
 
 __all__ = ["GreedyAllocator", "greedy_assign"]
@@ -40,15 +40,4 @@ class GreedyAllocator(Allocator):
         snap = self._snapshot(observations, infos)
         if snap is None:
             return Decision()
-        m = len(snap.agents)
-        assignment = np.full(m, -1, dtype=np.int64)
-        bids = np.zeros(m, dtype=np.int64)
-        robots = np.flatnonzero(snap.eligible.any(axis=1))
-        if len(robots):
-            tasks = np.flatnonzero(snap.eligible.any(axis=0))
-            res = greedy_assign(snap.robot_xy[robots], snap.task_xy[tasks],
-                                snap.eligible[np.ix_(robots, tasks)])
-            assignment[robots] = np.where(res.assignment >= 0, tasks[res.assignment], -1)
-            bids[robots] = res.bids
-        msgs = snap.performed() + round_messages(snap.agents, bids, assignment)
-        return Decision(actions=snap.actions(assignment), messages=msgs)
+        return snap.decision(*snap.solve(greedy_assign))

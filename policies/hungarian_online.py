@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from .base import Allocator, Decision, Message
+from .base import Allocator, Decision
 from .matching import distances, hungarian_assign
 
 __all__ = ["HungarianOnlineAllocator", "hungarian_online_assign"]
@@ -37,12 +37,4 @@ class HungarianOnlineAllocator(Allocator):
         snap = self._snapshot(observations, infos)
         if snap is None:
             return Decision()
-        assignment = np.full(len(snap.agents), -1, dtype=np.int64)
-        robots = np.flatnonzero(snap.eligible.any(axis=1))
-        if len(robots):
-            tasks = np.flatnonzero(snap.eligible.any(axis=0))
-            sub = hungarian_online_assign(snap.robot_xy[robots], snap.task_xy[tasks],
-                                          snap.eligible[np.ix_(robots, tasks)])
-            assignment[robots] = np.where(sub >= 0, tasks[sub], -1)
-        accepts = tuple(Message(snap.agents[r], "ACCEPT") for r in np.flatnonzero(assignment >= 0))
-        return Decision(actions=snap.actions(assignment), messages=snap.performed() + accepts)
+        return snap.decision(*snap.solve(hungarian_online_assign))

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from .base import Allocator, Decision, Message
+from .base import Allocator, Decision
 from .matching import greedy_matching
 
 __all__ = ["RandomAllocator", "random_assign"]
@@ -36,6 +36,4 @@ class RandomAllocator(Allocator):
         snap = self._snapshot(observations, infos)
         if snap is None:
             return Decision()
-        assignment = random_assign(snap.eligible, self.rng)
-        accepts = tuple(Message(snap.agents[r], "ACCEPT") for r in np.flatnonzero(assignment >= 0))
-        return Decision(actions=snap.actions(assignment), messages=snap.performed() + accepts)
+        return snap.decision(random_assign(snap.eligible, self.rng))
