@@ -16,17 +16,9 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from .cli_types import existing_file, positive_float, positive_int
+
 Handler = Callable[[argparse.Namespace], int]
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
-    return value
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -119,22 +111,6 @@ def _train(args: argparse.Namespace) -> int:
     return train_main(list(args.rest))
 
 
-def _existing_file(text: str) -> str:
-    if not Path(text).is_file():
-        raise argparse.ArgumentTypeError(f"expected an existing task file (CSV), got {text!r}")
-    return text
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return value
-
-
 def _add_run(sub: argparse._SubParsersAction) -> None:
     from policies import ALLOCATORS
 
@@ -144,15 +120,15 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
                          "messages, ...).")
     run.add_argument("--policy", required=True, choices=ALLOCATORS, metavar="NAME",
                      help=f"allocator: {', '.join(ALLOCATORS)}")
-    run.add_argument("--robots", type=_positive_int, required=True, help="team size")
-    run.add_argument("--task-file", type=_existing_file, required=True,
+    run.add_argument("--robots", type=positive_int, required=True, help="team size")
+    run.add_argument("--task-file", type=existing_file, required=True,
                      help="task CSV (x,y,inspections), e.g. baselines/worlds/t12_w00.csv")
     run.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
     run.add_argument("--render", action="store_true", help="show the episode in a window")
     run.add_argument("--video", help="record the episode to this GIF or MP4 file")
-    run.add_argument("--every", type=_positive_int, default=1,
+    run.add_argument("--every", type=positive_int, default=1,
                      help="video: keep every k-th frame (default 1)")
-    run.add_argument("--frame-period", type=_positive_float, metavar="SECONDS",
+    run.add_argument("--frame-period", type=positive_float, metavar="SECONDS",
                      help="render/video: fixed decision steps of this length instead of "
                      "events, for smoother frames (changes the episode)")
     run.add_argument("--json", action="store_true", help="print the metrics as JSON")
@@ -173,12 +149,12 @@ def build_parser() -> argparse.ArgumentParser:
     demo = sub.add_parser("demo", help="one rendered episode with random valid claims",
                           description="Run one episode with random valid claims, print its "
                           "metrics and (by default) save it as a video.")
-    demo.add_argument("--robots", type=_positive_int, default=5, help="team size (default 5)")
+    demo.add_argument("--robots", type=positive_int, default=5, help="team size (default 5)")
     demo.add_argument("--task-file", help="task CSV (default: the shipped world t12_w00)")
     demo.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
     demo.add_argument("--video", default="out/demo.gif",
                       help="GIF or MP4 to write (default out/demo.gif; '' for none)")
-    demo.add_argument("--every", type=_positive_int, default=2,
+    demo.add_argument("--every", type=positive_int, default=2,
                       help="keep every k-th frame, one frame per simulated second (default 2)")
     demo.add_argument("--json", action="store_true", help="print the metrics as JSON")
     demo.set_defaults(handler=_demo)

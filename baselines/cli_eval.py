@@ -9,6 +9,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from .cli_types import positive_int
 from .grid import GRIDS, GridSpec, named_grid, parse_int_list, parse_name_list
 from .worlds import SHIPPED_SEED, TIERS, WORLDS_PER_TIER, find_worlds, generate_worlds
 
@@ -27,16 +28,6 @@ def _policies(text: str) -> tuple[str, ...]:
     from policies import ALLOCATORS
 
     return parse_name_list(text, ALLOCATORS)
-
-
-def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
-    return value
 
 
 def _directory(text: str) -> str:
@@ -128,10 +119,10 @@ def add_evaluate(sub: argparse._SubParsersAction) -> None:
     ev.add_argument("--policies", type=_typed(_policies), help="comma-separated allocators")
     ev.add_argument("--robots", type=_typed(parse_int_list), help="team sizes, e.g. 5,10")
     ev.add_argument("--tasks", type=_typed(parse_int_list), help="task tiers, e.g. 6,12")
-    ev.add_argument("--worlds", type=_count, help="worlds per tier")
+    ev.add_argument("--worlds", type=positive_int, help="worlds per tier")
     ev.add_argument("--worlds-dir", type=_directory,
                     help="folder of task files to use instead of the shipped worlds")
-    ev.add_argument("--jobs", type=_count, help="worker processes (default: all cores)")
+    ev.add_argument("--jobs", type=positive_int, help="worker processes (default: all cores)")
     ev.add_argument("--backend", choices=("process", "ray", "serial"), default="process",
                     help="process pool (default), a Ray cluster, or this process")
     ev.add_argument("--address", help="Ray cluster address (default: a local Ray)")
@@ -164,6 +155,6 @@ def add_make_worlds(sub: argparse._SubParsersAction) -> None:
                     help=f"seed (default {SHIPPED_SEED}, the shipped worlds)")
     mw.add_argument("--tiers", type=_typed(parse_int_list), default=TIERS,
                     help="task counts, default 6,12,18,24")
-    mw.add_argument("--per-tier", type=_count, default=WORLDS_PER_TIER,
+    mw.add_argument("--per-tier", type=positive_int, default=WORLDS_PER_TIER,
                     help=f"worlds per tier (default {WORLDS_PER_TIER})")
     mw.set_defaults(handler=_make_worlds)
