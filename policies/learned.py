@@ -66,8 +66,9 @@ def feature_config_for(model: Any, path: str | os.PathLike[str] | None = None) -
     there is one, else inferred from its observation and action sizes."""
     if path is not None:
         meta = Path(path).with_suffix(".json")
-        if meta.is_file():
-            cfg = FeatureConfig(**json.loads(meta.read_text())["features"])
+        found = json.loads(meta.read_text()).get("features") if meta.is_file() else None
+        if isinstance(found, dict):
+            cfg = FeatureConfig(**found)
             _check_sizes(model, cfg)
             return cfg
     k = int(model.action_space.n) - 1

@@ -17,7 +17,7 @@ from .evaluate import Case, evaluate, means
 from .features import FeatureConfig
 from .vec_env import TRAIN_MAX_TIME
 
-__all__ = ["EVAL_ENV", "EpisodeLog", "Validation"]
+__all__ = ["EVAL_ENV", "EpisodeLog", "TimeBudget", "Validation"]
 
 EVAL_ENV = {"max_time": TRAIN_MAX_TIME}  # validation episodes stop there too (s)
 
@@ -91,6 +91,8 @@ class Validation(BaseCallback):
 
     def _on_training_start(self) -> None:
         self.next_at = (self.num_timesteps // self.every + 1) * self.every
+        if self.num_timesteps == 0:  # the starting point (after any warm start) is a point too
+            self.run()
 
     def _on_step(self) -> bool:
         if self.num_timesteps >= self.next_at:
@@ -125,3 +127,19 @@ class Validation(BaseCallback):
             print(f"[eval] {self.num_timesteps} steps: " +
                   ", ".join(f"{k} {v:.3f}" for k, v in out.items()), flush=True)
         return out
+
+
+class TimeBudget(BaseCallback):
+    """Stop training (the model is then saved as usual) once ``seconds`` of wall time have
+    passed since ``start`` (a ``time.perf_counter()`` value)."""
+
+    def __init__(self, seconds: float, start: float) -> None:
+        super().__init__()
+        self.seconds, self.start = float(seconds), float(start)
+
+    def _on_step(self) -> bool:
+        if time.perf_counter() - self.start < self.seconds:
+            return True
+        print(f"[time] wall-time budget of {self.seconds:.0f} s reached at "
+              f"{self.num_timesteps} steps", flush=True)
+        return False

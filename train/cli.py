@@ -77,7 +77,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--checkpoint-every", type=int, default=d.checkpoint_every)
     p.add_argument("--bc-episodes", type=int, default=d.bc_episodes,
                    help="teacher episodes for a behaviour-cloning warm start (0: none)")
-    p.add_argument("--teacher", default=d.teacher, help="scripted allocator to imitate")
+    p.add_argument("--teacher", default=d.teacher,
+                   help="allocator(s) to imitate: a name, or per team size "
+                   f"'5:name,15:name,default' (default {d.teacher})")
+    p.add_argument("--max-minutes", type=float, default=None,
+                   help="stop training after this much wall time (the run is saved)")
     p.add_argument("--threads", type=int, default=d.threads, help="torch threads (default 1)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--verbose", type=int, default=d.verbose)
@@ -98,7 +102,7 @@ def config_from_args(args: argparse.Namespace) -> object:
         eval_every=args.eval_every, eval_worlds=args.eval_worlds,
         checkpoint_every=args.checkpoint_every, resume=args.resume, threads=args.threads,
         progress=not args.no_progress, verbose=args.verbose, bc_episodes=args.bc_episodes,
-        teacher=args.teacher)
+        teacher=args.teacher, max_minutes=args.max_minutes)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

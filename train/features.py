@@ -85,6 +85,7 @@ class FeatureConfig:
 
 
 OWN, TASK, MATE = 10, 9, 6
+SLOT_NEARER = 5  # index in a task slot: free robots nearer than me, / 4
 
 
 @dataclass(frozen=True)

@@ -19,10 +19,48 @@ import numpy as np
 
 from mrta_env import MRTAParallelEnv
 
-from .features import FeatureBuilder, observe
+from .features import OWN, SLOT_NEARER, TASK, FeatureBuilder, observe
 from .vec_env import make_samplers
 
-__all__ = ["collect", "fit", "pretrain"]
+__all__ = ["NearestUncontested", "collect", "fit", "make_teacher", "pretrain"]
+
+
+class NearestUncontested:
+    """A rule over the slot features, usable as a teacher: claim the nearest task for which
+    no free robot that may claim it is nearer; if there is none, the nearest task (never
+    wait). It has SB3's ``predict`` so that :class:`policies.learned.LearnedAllocator` runs
+    it."""
+
+    def predict(self, observation: np.ndarray, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True, action_masks: np.ndarray | None = None
+                ) -> tuple[np.ndarray, None]:
+        obs = np.asarray(observation)
+        masks = np.asarray(action_masks, dtype=bool)
+        k = masks.shape[1] - 1
+        nearer = obs[:, OWN + TASK * np.arange(k) + SLOT_NEARER]
+        uncontested = masks[:, 1:] & (nearer == 0)
+        first_free = np.where(uncontested.any(axis=1), uncontested.argmax(axis=1),
+                              masks[:, 1:].argmax(axis=1))
+        return np.where(masks[:, 1:].any(axis=1), first_free + 1, 0), None
+
+
+def make_teacher(spec: str, num_robots: int, features: Any) -> Any:
+    """The teacher for a team of ``num_robots`` from ``spec``: an allocator name
+    (``greedy``, ``auction``, ... or ``nearest_uncontested``) or per team size
+    ``"5:nearest_uncontested,15:auction,auction"`` (an entry without a size is the default)."""
+    import policies
+    from policies.learned import LearnedAllocator
+
+    table: dict[int | None, str] = {}
+    for part in spec.split(","):
+        size, _, name = part.strip().rpartition(":")
+        table[int(size) if size else None] = name
+    name = table.get(num_robots, table.get(None))
+    if name is None:
+        raise ValueError(f"teacher spec {spec!r} names no teacher for {num_robots} robots")
+    if name == "nearest_uncontested":
+        return LearnedAllocator(model=NearestUncontested(), features=features)
+    return policies.make_allocator(name)
 
 
 def _labels(feats: Any, agents: tuple[str, ...], actions: dict[str, int]) -> np.ndarray:
@@ -72,15 +110,15 @@ def collect(cfg: Any, episodes: int, log: Callable[[str], None] | None = None
             ) -> dict[str, np.ndarray]:
     """Teacher data from ``episodes`` episodes over the training team sizes (in turn) on
     generated worlds drawn from ``cfg.seed + 1``."""
-    import policies
-
     samplers = make_samplers(cfg.robots, cfg.tasks, cfg.worlds_dir)
     builder = FeatureBuilder(cfg.features)
     rng = np.random.default_rng(cfg.seed + 1)
     parts = []
     for k in range(episodes):
-        env = samplers[k % len(samplers)].make(rng)
-        parts.append(_episode(env, policies.make_allocator(cfg.teacher), builder,
+        sampler = samplers[k % len(samplers)]
+        env = sampler.make(rng)
+        teacher = make_teacher(cfg.teacher, sampler.num_robots, cfg.features)
+        parts.append(_episode(env, teacher, builder,
                               int(rng.integers(2**31 - 1)), cfg.gamma))
         env.close()
         if log and (k + 1) % 20 == 0:

@@ -29,7 +29,7 @@ REFERENCE = ("greedy",)
 class TrainConfig:
     """Everything a training run needs; ``steps`` counts robot decisions (sub-env steps)."""
 
-    steps: int = 1_000_000
+    steps: int = 1_500_000
     robots: tuple[int, ...] = (5, 10, 15, 20)
     tasks: tuple[int, ...] = (6, 12, 18, 24)
     worlds_dir: str | None = None
@@ -40,21 +40,22 @@ class TrainConfig:
     n_steps: int = 64
     batch_size: int = 800
     n_epochs: int = 5
-    learning_rate: float = 3e-4
+    learning_rate: float = 1e-4
     gamma: float = 0.995
     gae_lambda: float = 0.95
-    ent_coef: float = 0.01
+    ent_coef: float = 0.001
     clip_range: float = 0.2
     net_arch: tuple[int, ...] = (64, 64)
-    eval_every: int = 100_000
-    eval_worlds: int = 1
-    checkpoint_every: int = 100_000
+    eval_every: int = 200_000
+    eval_worlds: int = 2
+    checkpoint_every: int = 200_000
     resume: str | None = None
     threads: int = 1
     progress: bool = True
     verbose: int = 0
-    bc_episodes: int = 0
-    teacher: str = "greedy"
+    bc_episodes: int = 80
+    teacher: str = "5:nearest_uncontested,10:nearest_uncontested,auction"
+    max_minutes: float | None = None
 
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -135,7 +136,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     import torch
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 
-    from .callbacks import EpisodeLog, Validation
+    from .callbacks import EpisodeLog, TimeBudget, Validation
     from .evaluate import generated_cases
 
     t0 = time.perf_counter()
@@ -163,6 +164,8 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     if cfg.checkpoint_every > 0:
         callbacks.append(CheckpointCallback(max(1, cfg.checkpoint_every // env.num_envs),
                                             str(out / "checkpoints"), name_prefix="ckpt"))
+    if cfg.max_minutes:
+        callbacks.append(TimeBudget(cfg.max_minutes * 60.0 - wall_before, t0))
     if cfg.bc_episodes and not cfg.resume:
         from .imitation import pretrain
 

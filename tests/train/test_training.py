@@ -16,13 +16,13 @@ from train.features import FeatureConfig  # noqa: E402
 from train.train import TrainConfig, train  # noqa: E402
 
 SMALL = {"robots": (2, 3), "tasks": (3,), "n_steps": 32, "batch_size": 80, "n_epochs": 2,
-         "features": FeatureConfig(k_tasks=3, k_mates=2), "progress": False}
+         "features": FeatureConfig(k_tasks=3, k_mates=2), "progress": False, "bc_episodes": 0}
 
 
 def test_train_save_reload_and_resume(tmp_path):
     out = tmp_path / "run"
     cfg = TrainConfig(steps=320, out=str(out), eval_every=160, eval_worlds=1,
-                      checkpoint_every=160, bc_episodes=2, **SMALL)
+                      checkpoint_every=160, **{**SMALL, "bc_episodes": 2})
     info = train(cfg)
     assert info["timesteps"] >= 320
     for name in ("final.zip", "best.zip", "episodes.csv", "eval.csv", "run.json"):
@@ -48,7 +48,8 @@ def test_cli_trains_and_plots(tmp_path):
     out = tmp_path / "cli"
     rc = main(["--steps", "160", "--robots", "2,3", "--tasks", "3", "--seed", "4", "--out",
                str(out), "--n-steps", "32", "--batch-size", "80", "--eval-every", "0",
-               "--checkpoint-every", "0", "--k-tasks", "3", "--k-mates", "2", "--no-progress"])
+               "--checkpoint-every", "0", "--k-tasks", "3", "--k-mates", "2", "--no-progress",
+               "--bc-episodes", "0", "--max-minutes", "5"])
     assert rc == 0
     run = json.loads((out / "run.json").read_text())
     assert run["command"].startswith("mrta train --steps 160")
