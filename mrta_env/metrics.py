@@ -18,22 +18,23 @@ def robot_metrics(world: World, names: list[str]) -> list[dict[str, Any]]:
     """One dict per robot: times (s), distance (m), energy (J), battery left (fraction),
     radio counts, inspections and collisions."""
     r = world.radio.counts
+    led = world.ledger
     capacity = world.cfg.robot.battery_capacity * JOULES_PER_WH
     out = []
     for i, name in enumerate(names):
-        coll = {k: int(v[i]) for k, v in world.collisions.items()}
+        coll = {k: int(v[i]) for k, v in led.collisions.items()}
         out.append({
             "agent": name,
-            "sim_time": float(world.sim_time[i]),
-            "idle_time": float(world.idle_time[i]),
-            "distance": float(world.distance[i]),
-            "energy": float(world.energy[i]),
-            "battery_left": float(max(0.0, 1.0 - world.energy[i] / capacity)),
+            "sim_time": float(led.sim_time[i]),
+            "idle_time": float(led.idle_time[i]),
+            "distance": float(led.distance[i]),
+            "energy": float(led.energy[i]),
+            "battery_left": float(max(0.0, 1.0 - led.energy[i] / capacity)),
             "messages_sent": int(r.sent_messages[i]),
             "messages_received": int(r.received_messages[i]),
             "bytes_sent": int(r.sent_bytes[i]),
             "bytes_received": int(r.received_bytes[i]),
-            "inspections": int(world.inspections_done[i]),
+            "inspections": int(led.inspections[i]),
             "collisions": int(sum(coll.values())),
             **{f"collisions_{k}": v for k, v in coll.items()},
         })
@@ -51,7 +52,7 @@ def episode_metrics(world: World, names: list[str]) -> dict[str, Any]:
 
     m = len(robots)
     return {
-        "completion_time": float(np.max(world.sim_time)) if m else 0.0,
+        "completion_time": float(np.max(world.ledger.sim_time)) if m else 0.0,
         "all_tasks_complete": bool(world.finished and not board.active.any()),
         "truncated": bool(world.truncated and board.active.any()),
         "time": float(world.time),

@@ -24,8 +24,8 @@ from .arena import COLLISION_NAMES, ROBOT, Arena
 from .arrivals import make_arrivals
 from .comms import Radio
 from .config import EnvConfig
-from .controller.base import wrap_angle
-from .dynamics import SkidSteer, arc_length, electrical_power
+from .dynamics import SkidSteer
+from .ledger import Ledger
 from .pilot import Pilot
 from .robot import Team
 from .scenario import build_scenario
@@ -86,17 +86,11 @@ class World:
         self.task = np.full(m, UNASSIGNED, dtype=np.int64)
         self.dwell_left = np.zeros(m)
         self.retire_pending = np.zeros(m, dtype=bool)
-        self.sim_time = np.zeros(m)
-        self.idle_ticks = np.zeros(m, dtype=np.int64)
-        self.distance = np.zeros(m)
-        self.energy = np.zeros(m)
-        self.inspections_done = np.zeros(m, dtype=np.int64)
-        self.collisions = {name: np.zeros(m, dtype=np.int64) for name in COLLISION_NAMES.values()}
+        self.ledger = Ledger(m, cfg.robot, cfg.control_period)
         self.v_cmd = np.zeros(m)
         self.w_cmd = np.zeros(m)
         self.wheels = np.zeros((m, 2))
         self.wheel_override: np.ndarray | None = None
-        self._speed_prev = np.zeros(m)
         self.events: list[Event] = []
         self.inspections: list[tuple[float, int, int]] = []
         self._pending_events: list[Event] = []
@@ -132,11 +126,6 @@ class World:
             complete=board.complete.copy(), assigned=board.assigned.copy(),
             inspection_radius=self.cfg.inspection.radius,
         )
-
-    @property
-    def idle_time(self) -> np.ndarray:
-        """(m,) seconds each robot spent free while in play."""
-        return self.idle_ticks * self.cfg.control_period
 
     @property
     def alive(self) -> np.ndarray:
@@ -212,7 +201,7 @@ class World:
         self.pilot.stop(robot)
         if self.cfg.retired_robots == "remove":
             self.team.lift(robot)
-        self.sim_time[robot] = self.time
+        self.ledger.sim_time[robot] = self.time
         self._log("retire", robot, -1)
 
     def set_wheels(self, wheels: np.ndarray) -> None:
@@ -274,7 +263,8 @@ class World:
         self.time = self.ticks * cfg.control_period
         self._pending_events.clear()
         self._sense()
-        self._account(alive, idle, pos_before, angle_before)
+        self.ledger.account(self.time, alive, idle, pos_before, angle_before, team.pos,
+                            team.angle, self.speed)
         self._radio_tick()
         self._arrive()
         self._inspect()
@@ -286,22 +276,6 @@ class World:
         self._control()
         return {e.kind for e in self._pending_events}
 
-    def _account(self, alive: np.ndarray, idle: np.ndarray, pos_before: np.ndarray,
-                 angle_before: np.ndarray) -> None:
-        """Distance, energy, idle time and clocks over the tick that just ended."""
-        period = self.cfg.control_period
-        team = self.team
-        chord = np.hypot(*(team.pos - pos_before).T)
-        dtheta = wrap_angle(team.angle - angle_before)
-        travelled = arc_length(chord, dtheta)
-        power = electrical_power(self.cfg.robot, travelled / period, np.abs(dtheta) / period,
-                                 (self.speed - self._speed_prev) / period)
-        self._speed_prev = self.speed
-        self.distance += travelled * alive
-        self.energy += power * (period * alive)
-        self.idle_ticks += alive & idle
-        self.sim_time[alive] = self.time
-
     # ----------------------------------------------------------------- internals
     def _log(self, kind: str, robot: int, task: int) -> None:
         ev = Event(self.time, kind, robot, task)
@@ -312,7 +286,7 @@ class World:
         index = self.team.index_of_shape
         for mine, other in ((a, b), (b, a)):
             if mine.collision_type == ROBOT and mine in index:
-                self.collisions[COLLISION_NAMES[other.collision_type]][index[mine]] += 1
+                self.ledger.collision(index[mine], COLLISION_NAMES[other.collision_type])
 
     def _sense(self) -> None:
         team = self.team
@@ -365,7 +339,7 @@ class World:
         task = int(self.task[robot])
         completed = self.board.record_inspection(robot, task, self.time)
         self.inspections.append((self.time, robot, task))
-        self.inspections_done[robot] += 1
+        self.ledger.inspections[robot] += 1
         self.status[robot] = FREE
         self.task[robot] = UNASSIGNED
         self.pilot.back_off(robot, self.gps[robot], self.board.xy[task])
