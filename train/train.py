@@ -22,7 +22,7 @@ from .vec_env import MRTAVecEnv, make_samplers
 __all__ = ["TrainConfig", "train"]
 
 VALIDATION_SEED = 777  # generated validation worlds (the shipped worlds use 2013)
-REFERENCE = ("greedy",)
+REFERENCE = ("greedy", "hungarian_online")  # validation ratios; the best model: vs greedy
 
 
 @dataclass
@@ -53,8 +53,8 @@ class TrainConfig:
     threads: int = 1
     progress: bool = True
     verbose: int = 0
-    bc_episodes: int = 80
-    teacher: str = "5:nearest_uncontested,10:nearest_uncontested,auction"
+    bc_episodes: int = 120
+    teacher: str = "hungarian_online"
     max_minutes: float | None = None
 
     def as_dict(self) -> dict[str, Any]:
