@@ -29,7 +29,7 @@ from train.features import MATE, OWN, TASK, FeatureBuilder, FeatureConfig, obser
 
 from .base import Allocator, Decision, Message
 
-__all__ = ["DEFAULT_MODEL", "LearnedAllocator", "load_model", "make_allocator"]
+__all__ = ["DEFAULT_MODEL", "LearnedAllocator", "load_model", "make_allocator", "rebid"]
 
 DEFAULT_MODEL = Path(__file__).resolve().parent / "models" / "learned.zip"
 INSTALL_HINT = ("the learned allocator needs torch and stable-baselines3 with sb3-contrib: "
@@ -92,14 +92,25 @@ class LearnedAllocator(Allocator):
     """Acts with a trained policy. ``model``: anything with SB3's masked ``predict``
     (default: loaded from ``path``, default the model that ships in ``policies/models``);
     ``features``: the feature config (default: the model's). ``deterministic=False`` samples
-    the policy instead, from a generator seeded by ``reset``."""
+    the policy instead, from a generator seeded by ``reset``.
+
+    ``conflicts``: ``"env"`` (default): every robot takes its most likely slot and the env
+    settles collisions (the losers stay free until the next decision), exactly as in
+    training. ``"rebid"`` (deterministic mode with an SB3 policy): each robot's valid slots
+    are ranked by the policy's probabilities; when robots pick the same task, the nearest
+    keeps it (the env's own rule) and the others move to their next most likely valid slot
+    until no two robots claim one task (:func:`rebid`; one BID broadcast per proposal)."""
 
     name = "learned"
 
     def __init__(self, path: str | os.PathLike[str] | None = None,
                  model: Predictor | None = None, features: FeatureConfig | None = None,
-                 deterministic: bool = True, threads: int | None = 1) -> None:
+                 deterministic: bool = True, threads: int | None = 1,
+                 conflicts: str = "env") -> None:
         super().__init__()
+        if conflicts not in ("rebid", "env"):
+            raise ValueError(f"conflicts must be 'rebid' or 'env', got {conflicts!r}")
+        self.conflicts = conflicts
         if model is None:
             path = DEFAULT_MODEL if path is None else Path(path)
             model = load_model(path, threads)
@@ -125,19 +136,72 @@ class LearnedAllocator(Allocator):
         feats = observe(self.builder, agents, self.team.max_tasks, observations, infos,
                         in_play)
         slots = np.zeros(m, dtype=np.int64)
+        bids = np.zeros(m, dtype=np.int64)
         choose = np.flatnonzero(feats.masks[:, 1:].any(axis=1))
-        if len(choose):
+        probs = self._probabilities(feats.obs[choose], feats.masks[choose]) \
+            if len(choose) else None
+        if probs is not None:
+            xy, txy = snap.board.poses[choose, :2], snap.board.task_xy
+            dist = np.hypot(xy[:, None, 0] - txy[None, :, 0], xy[:, None, 1] - txy[None, :, 1])
+            slots[choose], bids[choose] = rebid(probs, feats.slots[choose], dist, choose)
+        elif len(choose):
             act, _ = self.model.predict(feats.obs[choose], deterministic=self.deterministic,
                                         action_masks=feats.masks[choose])
             slots[choose] = np.asarray(act, dtype=np.int64).reshape(-1)
         env_actions = self.builder.to_env_actions(slots, feats)
         actions = {agents[i]: int(env_actions[i]) for i in np.flatnonzero(env_actions > 0)}
-        accepts = tuple(Message(a, "ACCEPT") for a in actions)
-        return Decision(actions=actions, messages=snap.performed() + accepts)
+        msgs = tuple(Message(agents[i], "BID", int(bids[i])) for i in np.flatnonzero(bids > 0))
+        msgs += tuple(Message(a, "ACCEPT") for a in actions)
+        return Decision(actions=actions, messages=snap.performed() + msgs)
+
+    def _probabilities(self, obs: np.ndarray, masks: np.ndarray) -> np.ndarray | None:
+        """(c, n_actions) action probabilities of an SB3 policy (masked slots 0), or None
+        when rebidding is off or the model has no SB3 policy."""
+        policy = getattr(self.model, "policy", None)
+        if self.conflicts != "rebid" or not self.deterministic or policy is None:
+            return None
+        import torch
+
+        with torch.no_grad():
+            dist = policy.get_distribution(torch.as_tensor(obs, dtype=torch.float32),
+                                           action_masks=masks)
+            return dist.distribution.probs.numpy().astype(float)
 
     def __repr__(self) -> str:
         return f"LearnedAllocator(path={str(self.path)!r})" if self.path else \
             "LearnedAllocator(model=...)"
+
+
+def rebid(probs: np.ndarray, slot_tasks: np.ndarray, dist: np.ndarray, robots: np.ndarray
+          ) -> tuple[np.ndarray, np.ndarray]:
+    """Settle colliding claims before acting (deferred acceptance).
+
+    ``probs`` (c, k + 1) each robot's slot probabilities (0 = wait; masked slots 0),
+    ``slot_tasks`` (c, k) the task in each slot (-1 empty), ``dist`` (c, n) robot-task
+    distances (m), ``robots`` (c,) robot indices (for ties). Every robot proposes its most
+    likely slot still open to it; a task claimed by several goes to the nearest (ties to the
+    lower robot index); the others close that slot and propose again. Returns the slots (c,)
+    and the proposals (BIDs) each robot made; waiting is always open, so it ends.
+    """
+    pref = np.where(probs > 0, probs, -1.0)
+    pref[:, 0] = np.maximum(probs[:, 0], 0.0)
+    choice = pref.argmax(axis=1)
+    bids = (choice > 0).astype(np.int64)
+    rows = np.arange(len(pref))
+    while True:
+        task = np.where(choice > 0, slot_tasks[rows, np.maximum(choice - 1, 0)], -1)
+        losers = []
+        for t in np.unique(task[task >= 0]):
+            claim = np.flatnonzero(task == t)
+            if len(claim) > 1:
+                win = min(claim, key=lambda r, t=t: (dist[r, t], robots[r]))
+                losers += [r for r in claim if r != win]
+        if not losers:
+            return choice, bids
+        for r in losers:
+            pref[r, choice[r]] = -1.0
+            choice[r] = int(pref[r].argmax())
+            bids[r] += int(choice[r] > 0)
 
 
 def make_allocator(path: str | os.PathLike[str] | None = None, **kwargs: Any

@@ -79,22 +79,28 @@ def _labels(feats: Any, agents: tuple[str, ...], actions: dict[str, int]) -> np.
 
 
 def _episode(env: MRTAParallelEnv, teacher: Any, builder: FeatureBuilder, seed: int,
-             gamma: float) -> dict[str, np.ndarray]:
-    """One teacher episode; (steps * robots) rows of obs, masks, labels, returns."""
+             gamma: float, student: Any = None) -> dict[str, np.ndarray]:
+    """One episode labelled by the teacher; (steps * robots) rows of obs, masks, labels,
+    returns. With a ``student`` allocator, the student acts (DAgger: the teacher labels the
+    states the student visits); the returns are then the student's."""
     from policies import TeamSpec, apply_decision
 
     observations, infos = env.reset(seed=seed)
     teacher.reset(TeamSpec.from_env(env), seed=seed)
+    if student is not None:
+        student.reset(TeamSpec.from_env(env), seed=seed)
     agents = tuple(env.possible_agents)
     obs, masks, labels, rewards = [], [], [], []
     while env.agents:
         feats = observe(builder, agents, env.max_tasks, observations, infos, env.agents)
         decision = teacher.decide(observations, infos)
+        labels.append(_labels(feats, agents, decision.actions))
+        if student is not None:
+            decision = student.decide(observations, infos)
         acting = set(env.agents)
         observations, rew, _, _, infos = apply_decision(env, decision)
         obs.append(feats.obs)
         masks.append(feats.masks)
-        labels.append(_labels(feats, agents, decision.actions))
         rewards.append(np.array([rew.get(a, 0.0) if a in acting else 0.0 for a in agents]))
     r = np.array(rewards)
     ret = np.zeros_like(r)
@@ -106,20 +112,21 @@ def _episode(env: MRTAParallelEnv, teacher: Any, builder: FeatureBuilder, seed: 
             "labels": np.concatenate(labels), "returns": ret.reshape(-1)}
 
 
-def collect(cfg: Any, episodes: int, log: Callable[[str], None] | None = None
-            ) -> dict[str, np.ndarray]:
-    """Teacher data from ``episodes`` episodes over the training team sizes (in turn) on
-    generated worlds drawn from ``cfg.seed + 1``."""
+def collect(cfg: Any, episodes: int, log: Callable[[str], None] | None = None,
+            student: Any = None, seed_offset: int = 1) -> dict[str, np.ndarray]:
+    """Teacher-labelled data from ``episodes`` episodes over the training team sizes (in
+    turn) on generated worlds drawn from ``cfg.seed + seed_offset``; ``student`` acts when
+    given (DAgger)."""
     samplers = make_samplers(cfg.robots, cfg.tasks, cfg.worlds_dir)
     builder = FeatureBuilder(cfg.features)
-    rng = np.random.default_rng(cfg.seed + 1)
+    rng = np.random.default_rng(cfg.seed + seed_offset)
     parts = []
     for k in range(episodes):
         sampler = samplers[k % len(samplers)]
         env = sampler.make(rng)
         teacher = make_teacher(cfg.teacher, sampler.num_robots, cfg.features)
-        parts.append(_episode(env, teacher, builder,
-                              int(rng.integers(2**31 - 1)), cfg.gamma))
+        parts.append(_episode(env, teacher, builder, int(rng.integers(2**31 - 1)), cfg.gamma,
+                              student))
         env.close()
         if log and (k + 1) % 20 == 0:
             log(f"[bc] {k + 1}/{episodes} teacher episodes")

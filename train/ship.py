@@ -3,7 +3,8 @@
     python -m train.ship RUN_DIR [--model best|final|PATH]
 
 Writes ``policies/models/learned.zip``, ``learned.json`` (the exact training command, wall
-time, seed, git commit, feature config, timesteps, which model was picked and why) and
+time, seed, git commit, feature config, the PPO steps of the picked model and of the whole
+run, which model was picked and why) and
 ``learned_curve.png``.
 """
 
@@ -36,7 +37,8 @@ def ship(run_dir: str | Path, model: str = "best", dest: str | Path = MODELS,
     meta: dict[str, Any] = {
         "command": info.get("command", ""),
         "wall_s": info["wall_s"],
-        "timesteps": info["timesteps"],
+        "timesteps": info["timesteps"],  # PPO steps the model had (set below for best.zip)
+        "run_timesteps": info["timesteps"],
         "seed": info["config"]["seed"],
         "git_commit": info.get("git_commit", "unknown"),
         "features": info["config"]["features"],
@@ -47,6 +49,8 @@ def ship(run_dir: str | Path, model: str = "best", dest: str | Path = MODELS,
     best = run / "best.json"
     if best.is_file():
         meta["validation_best"] = json.loads(best.read_text())
+        if model == "best":
+            meta["timesteps"] = meta["validation_best"]["timesteps"]
     shutil.copyfile(src, dest / "learned.zip")
     (dest / "learned.json").write_text(json.dumps(meta, indent=2) + "\n")
     plot_curve(run, dest / "learned_curve.png")
