@@ -126,7 +126,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     info = train(cfg)  # type: ignore[arg-type]
     info["command"] = command
     Path(args.out, "run.json").write_text(json.dumps(info, indent=2))
-    curve = plot_curve(args.out)
+    try:
+        curve: object = plot_curve(args.out)
+    except ImportError as exc:  # matplotlib is in the [eval] extra
+        curve = f"not drawn ({exc}; pip install matplotlib, then python -m train.plot)"
     print(f"trained {info['timesteps']} steps in {info['wall_s']:.0f} s; final model "
           f"{info['final']}, curve {curve}")
     return 0
