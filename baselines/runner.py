@@ -17,7 +17,7 @@ import platform
 import sys
 import time
 import traceback
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass
 from importlib import metadata
 from pathlib import Path
@@ -214,8 +214,3 @@ def run_grid(spec: GridSpec, out_dir: str | os.PathLike[str], jobs: int = 1,
     return SweepResult(runs_csv, robots_csv, config_path, len(runs), len(runs) - len(todo),
                        ran, failed)
 
-
-def rows_for(spec: GridSpec, out_dir: str | os.PathLike[str]) -> Iterable[dict[str, Any]]:
-    """The run rows of ``spec`` stored in ``out_dir``."""
-    runs, _ = ResultStore(out_dir).load(r.key for r in expand(spec))
-    return runs

@@ -82,18 +82,6 @@ class Arena:
             self.space.add(shape)
             self.obstacles.append(shape)
 
-    def contains(self, x: float, y: float, margin: float = 0.0) -> bool:
-        """True when ``(x, y)`` lies inside the floor, ``margin`` (m) away from the walls."""
-        return abs(x) <= self.half_width - margin and abs(y) <= self.half_height - margin
-
-    def inside_obstacle(self, x: float, y: float, margin: float = 0.0) -> bool:
-        """True when ``(x, y)`` lies within ``margin`` (m) of an obstacle."""
-        for shape in self.obstacles:
-            info = shape.point_query((x, y))
-            if info.distance <= margin:
-                return True
-        return False
-
     def step(self, dt: float) -> None:
         """Advance the physics by ``dt`` seconds."""
         self.space.step(dt)

@@ -140,7 +140,6 @@ class MRTAParallelEnv(ParallelEnv):
         self._renderer = None
         self.agents: list[str] = []
         self._seed: int | None = None
-        self._rng = np.random.default_rng()
 
     # ----------------------------------------------------------------- spaces
     @functools.cache  # noqa: B019 - one cache entry per agent, env-lifetime

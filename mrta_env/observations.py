@@ -68,7 +68,6 @@ class ObservationBuilder:
         self.noisy = cfg.sensors.gps_noise > 0
         hw, hh = cfg.arena.width / 2, cfg.arena.height / 2
         margin = 1.0 + 6.0 * cfg.sensors.gps_noise
-        self.half = np.array([hw + margin, hh + margin])
         self.low, self.high = self._bounds(cfg.max_time, cfg.sensors.ir_range, hw, hh, margin)
         # mate slot k of robot i is robot mates[i, k]
         idx = np.arange(self.m)

@@ -7,6 +7,7 @@ are robots (each inspection needs a distinct robot), an empty task list.
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass
 
@@ -27,8 +28,6 @@ class Scenario:
 
 
 def _obstacle_contains(cfg: EnvConfig, x: float, y: float) -> bool:
-    import math
-
     for ob in cfg.arena.obstacles:
         c, s = math.cos(-ob.angle), math.sin(-ob.angle)
         lx = c * (x - ob.x) - s * (y - ob.y)

@@ -85,10 +85,6 @@ class TaskBoard:
             raise AllocationRuleError(f"robot {robot} already inspected task {task}")
         self.assigned[task] = robot
 
-    def release(self, task: int) -> None:
-        """Free ``task`` without an inspection (its robot gave up or retired)."""
-        self.assigned[task] = UNASSIGNED
-
     def record_inspection(self, robot: int, task: int, time: float) -> bool:
         """Count an inspection of ``task`` by ``robot`` at ``time`` (s); True when it completes
         the task. The task is released either way."""

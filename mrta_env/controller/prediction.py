@@ -11,10 +11,6 @@ from .base import Proposal
 MIN_SPEED = 0.02  # m/s; slower robots are treated as standing still
 
 
-def _cross(ax: np.ndarray, ay: np.ndarray, bx: np.ndarray, by: np.ndarray) -> np.ndarray:
-    return ax * by - ay * bx
-
-
 class CollisionPrediction:
     """The highest layer. Each robot looks at its closest teammate (from the last pose that
     teammate broadcast, dead-reckoned to now) within ``predict_radius`` (m):
