@@ -1,0 +1,17 @@
+"""Baseline evaluation: the thesis's experiment grid (4.3) and its metrics and figures (4.4),
+and the ``mrta`` command line.
+
+The layer above :mod:`policies`: may import :mod:`mrta_env` and :mod:`policies`; never
+:mod:`train` (the ``mrta train`` command imports it lazily, inside :mod:`baselines.cli`).
+
+| module | holds |
+|--------|-------|
+| ``grid`` | grid and run specifications, seeds, keys, the code fingerprint |
+| ``runner`` | one episode per run, in parallel (process pool or Ray), resumable |
+| ``results`` | the row schema, atomic shards, ``runs.csv`` / ``robots.csv`` |
+| ``summary``, ``versus``, ``figures``, ``claims``, ``explain``, ``report`` | tables, figures and the report |
+| ``evaluate`` | the pipeline: run, then write every output |
+| ``episode`` | one episode of a named allocator, optionally rendered (``mrta run``) |
+| ``worlds`` | the shipped worlds (re-exported from :mod:`mrta_env.worlds`) |
+| ``cli``, ``cli_eval``, ``cli_types`` | the ``mrta`` command line |
+"""

@@ -29,9 +29,12 @@ def _run(args: argparse.Namespace) -> int:
               "other; give one", file=sys.stderr)
         return 2
     try:
+        if args.model is not None and args.policy != "learned":
+            raise ValueError("--model is the learned allocator's model: give --policy learned")
+        options = {"path": args.model} if args.model is not None else {}
         episode = run_episode(args.policy, args.robots, args.task_file, seed=args.seed,
                               render=args.render, video=args.video, every=args.every,
-                              frame_period=args.frame_period)
+                              frame_period=args.frame_period, options=options)
     except (ImportError, FileNotFoundError, ValueError) as exc:
         print(f"mrta run: {exc}", file=sys.stderr)
         return 2
@@ -51,11 +54,9 @@ def _demo(args: argparse.Namespace) -> int:
     import numpy as np
 
     import mrta_env
-    from mrta_env.video import EpisodeRecorder
+    from mrta_env.render.video import EpisodeRecorder
 
-    from .worlds import SHIPPED_DIR
-
-    world = Path(args.task_file) if args.task_file else SHIPPED_DIR / "t12_w00.csv"
+    world = Path(args.task_file) if args.task_file else mrta_env.worlds.path("t12_w00")
     env = mrta_env.parallel_env(render_mode="rgb_array" if args.video else None,
                                 num_robots=args.robots, task_file=str(world),
                                 decision_mode="fixed", fixed_period=1.0)
@@ -105,8 +106,9 @@ def _train(args: argparse.Namespace) -> int:
     try:
         from train.cli import main as train_main
     except ImportError as exc:
-        print(f"mrta train needs the training extra (pip install torch==2.13.0, then "
-              f"pip install 'mrta[train]'): {exc}", file=sys.stderr)
+        from policies import TRAIN_INSTALL_HINT
+
+        print(f"mrta train: {TRAIN_INSTALL_HINT} ({exc})", file=sys.stderr)
         return 2
     return train_main(list(args.rest))
 
@@ -122,7 +124,8 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
                      help=f"allocator: {', '.join(ALLOCATORS)}")
     run.add_argument("--robots", type=positive_int, required=True, help="team size")
     run.add_argument("--task-file", type=existing_file, required=True,
-                     help="task CSV (x,y,inspections), e.g. baselines/worlds/t12_w00.csv")
+                     help="task CSV (x,y,inspections), e.g. one of the shipped worlds: "
+                     "python -c 'import mrta_env; print(mrta_env.worlds.path(\"t12_w00\"))'")
     run.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
     run.add_argument("--render", action="store_true", help="show the episode in a window")
     run.add_argument("--video", help="record the episode to this GIF or MP4 file")
@@ -131,6 +134,9 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
     run.add_argument("--frame-period", type=positive_float, metavar="SECONDS",
                      help="render/video: fixed decision steps of this length instead of "
                      "events, for smoother frames (changes the episode)")
+    run.add_argument("--model", type=existing_file, metavar="ZIP",
+                     help="learned allocator: its model (default: the one that ships); "
+                     "loading a model unpickles it, so only load models you trust")
     run.add_argument("--json", action="store_true", help="print the metrics as JSON")
     run.set_defaults(handler=_run)
 

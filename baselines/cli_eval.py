@@ -9,7 +9,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from .cli_types import positive_int
+from .cli_types import existing_file, positive_int
 from .grid import GRIDS, GridSpec, named_grid, parse_int_list, parse_name_list
 from .worlds import SHIPPED_SEED, TIERS, WORLDS_PER_TIER, find_worlds, generate_worlds
 
@@ -47,8 +47,17 @@ def grid_from_args(args: argparse.Namespace) -> GridSpec:
         tasks = tasks or tuple(found)
         worlds = worlds or min(len(found[n]) for n in tasks)
     env = {"max_time": args.max_time} if args.max_time is not None else {}
-    return named_grid(args.grid, policies=args.policies, robots=args.robots, tasks=tasks,
+    spec = named_grid(args.grid, policies=args.policies, robots=args.robots, tasks=tasks,
                       worlds=worlds, worlds_dir=args.worlds_dir, seed=args.seed, env=env)
+    if args.model is not None:
+        if "learned" not in spec.policies:
+            raise ValueError("--model is the learned allocator's model: add learned to "
+                             "--policies")
+        spec = named_grid(args.grid, policies=spec.policies, robots=spec.robots,
+                          tasks=spec.tasks, worlds=spec.worlds, worlds_dir=spec.worlds_dir,
+                          seed=spec.seed, env=spec.env,
+                          options={"learned": {"path": str(Path(args.model).resolve())}})
+    return spec
 
 
 def _evaluate(args: argparse.Namespace) -> int:
@@ -128,6 +137,10 @@ def add_evaluate(sub: argparse._SubParsersAction) -> None:
     ev.add_argument("--address", help="Ray cluster address (default: a local Ray)")
     ev.add_argument("--seed", type=int, default=0, help="grid seed for the episodes")
     ev.add_argument("--max-time", type=float, help="episode time limit in s (default 1800)")
+    ev.add_argument("--model", type=existing_file, metavar="ZIP",
+                    help="model of the learned allocator (default: the one that ships); its "
+                    "content is part of the run keys. Loading a model unpickles it: only load "
+                    "models you trust")
     ev.add_argument("--out", help="output folder (default out/eval-GRID)")
     ev.add_argument("--no-progress", action="store_true", help="no progress bar")
     ev.add_argument("--report-only", action="store_true",

@@ -32,5 +32,5 @@ def positive_float(text: str) -> float:
 def existing_file(text: str) -> str:
     """The path of an existing file."""
     if not Path(text).is_file():
-        raise argparse.ArgumentTypeError(f"expected an existing task file (CSV), got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected an existing file, got {text!r}")
     return text

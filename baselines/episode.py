@@ -41,14 +41,15 @@ class Episode:
 def run_episode(policy: str, robots: int, task_file: str | os.PathLike[str], seed: int = 0,
                 render: bool = False, video: str | os.PathLike[str] | None = None,
                 every: int = 1, frame_period: float | None = None,
-                **env_config: Any) -> Episode:
+                options: dict[str, Any] | None = None, **env_config: Any) -> Episode:
     """Run ``policy`` with ``robots`` robots on ``task_file`` from ``reset(seed)``.
 
     ``render`` shows a pygame window (``render_mode="human"``) at every decision step;
     ``video`` records off-screen frames (every ``every``-th decision step) to a GIF or MP4.
     Decision steps are events (the same episode as in the grid), seconds apart; a
     ``frame_period`` (s) switches to fixed decision steps of that length for a smoother
-    picture, which changes the timing of the claims and so the episode.
+    picture, which changes the timing of the claims and so the episode. ``options`` go to
+    the allocator's constructor (``{"path": "model.zip"}`` for ``learned``).
     """
     import mrta_env
     import policies
@@ -61,11 +62,11 @@ def run_episode(policy: str, robots: int, task_file: str | os.PathLike[str], see
         env_config = {**env_config, "decision_mode": "fixed", "fixed_period": frame_period}
     env = mrta_env.parallel_env(render_mode=mode, num_robots=robots, task_file=str(task_file),
                                 **env_config)
-    allocator = policies.make_allocator(policy)
+    allocator = policies.make_allocator(policy, **(options or {}))
     recorder = None
     target: Any = env
     if video:
-        from mrta_env.video import EpisodeRecorder
+        from mrta_env.render.video import EpisodeRecorder
 
         recorder = EpisodeRecorder(env, every=every)
         target = _Recorded(env, recorder)

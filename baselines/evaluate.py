@@ -79,7 +79,7 @@ def evaluate(spec: GridSpec, out_dir: str | os.PathLike[str], jobs: int = 1,
                "sweep wall time": f"{wall:.0f} s with {jobs} job(s), backend {backend}",
                "CPU time of all runs listed": f"{cpu:.0f} s ({cpu / jobs:.0f} s over {jobs} "
                                               "busy cores)",
-               "worlds": spec.worlds_dir or "the shipped worlds (baselines/worlds, seed 2013)",
+               "worlds": spec.worlds_dir or "the shipped worlds (mrta_env/worlds/data, seed 2013)",
                "config": "config.json beside this report"}
     csv_path, md_path, report, figures = write_outputs(sweep.runs_csv, out, context)
     return Outputs(sweep, csv_path, md_path, report, figures, time.perf_counter() - start)

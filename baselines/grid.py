@@ -2,9 +2,9 @@
 
 A :class:`GridSpec` says what to run; :func:`expand` turns it into one :class:`RunSpec` per
 episode. Every team of a given size starts at the same default deployment
-(:mod:`mrta_env.deployment`), and the same worlds serve every allocator and robot count. The
-episode seed depends on the grid seed, the robot count, the tier and the world, not on the
-allocator, so all allocators see the same episode.
+(:mod:`mrta_env.sim.deployment`), and the same worlds serve every allocator and robot count.
+The episode seed depends on the grid seed, the robot count, the tier and the world, not on
+the allocator, so all allocators see the same episode.
 """
 
 from __future__ import annotations
@@ -18,15 +18,21 @@ from typing import Any
 
 import numpy as np
 
-from .worlds import find_worlds, parse_world_name
+from mrta_env.sim.taskfile import read_task_file
+from mrta_env.worlds import find_worlds, parse_world_name
+from policies import GRID
 
-SCRIPTED = ("spatial_queue", "greedy", "auction", "hungarian", "hungarian_online")
 ROBOTS = (5, 10, 15, 20)
 TASKS = (6, 12, 18, 24)
 GRIDS: dict[str, dict[str, Any]] = {
-    "small": {"policies": SCRIPTED, "robots": (5, 10), "tasks": (6, 12), "worlds": 2},
-    "thesis": {"policies": SCRIPTED, "robots": ROBOTS, "tasks": TASKS, "worlds": 10},
+    "small": {"policies": GRID, "robots": (5, 10), "tasks": (6, 12), "worlds": 2},
+    "thesis": {"policies": GRID, "robots": ROBOTS, "tasks": TASKS, "worlds": 10},
 }
+# what a run's result depends on, besides its world and seed (both in its key): every file of
+# these packages, and these modules of baselines (run_one and the row schema)
+FINGERPRINT_PACKAGES = ("mrta_env", "policies")
+FINGERPRINT_MODULES = ("baselines/runner.py", "baselines/results.py")
+FINGERPRINT_SUFFIXES = (".py", ".zip", ".json", ".csv")
 
 
 @dataclass(frozen=True)
@@ -35,13 +41,14 @@ class GridSpec:
     ``worlds_dir`` None means the shipped worlds; ``env`` holds extra
     :class:`mrta_env.EnvConfig` keys (for example ``{"max_time": 900}``) given to every run."""
 
-    policies: tuple[str, ...] = SCRIPTED
+    policies: tuple[str, ...] = GRID
     robots: tuple[int, ...] = ROBOTS
     tasks: tuple[int, ...] = TASKS
     worlds: int = 10
     worlds_dir: str | None = None
     seed: int = 0
     env: Mapping[str, Any] = field(default_factory=dict)
+    options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not self.policies:
@@ -55,6 +62,9 @@ class GridSpec:
         for key in ("num_robots", "task_file", "tasks"):
             if key in self.env:
                 raise ValueError(f"env override {key!r} is set by the grid itself")
+        unknown = sorted(set(self.options) - set(self.policies))
+        if unknown:
+            raise ValueError(f"allocator options for {unknown}, which the grid does not run")
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict (lists instead of tuples)."""
@@ -62,6 +72,7 @@ class GridSpec:
         for key in ("policies", "robots", "tasks"):
             d[key] = list(d[key])
         d["env"] = dict(self.env)
+        d["options"] = {k: dict(v) for k, v in self.options.items()}
         return d
 
 
@@ -81,6 +92,8 @@ class RunSpec:
     """One episode: ``allocator`` with ``robots`` robots on world file ``world_file``
     (``tasks`` tasks, index ``world`` in its tier), reset with ``seed``. ``task_specs`` holds
     the file's tasks, so that a worker on another machine (Ray) needs no access to the file.
+    ``options`` go to the allocator's constructor (for example ``{"path": "model.zip"}`` for
+    ``learned``); ``options_hash`` identifies them and the content of any file they name.
     """
 
     allocator: str
@@ -93,6 +106,8 @@ class RunSpec:
     env: Mapping[str, Any] = field(default_factory=dict)
     code: str = ""
     task_specs: tuple[Any, ...] = ()
+    options: Mapping[str, Any] = field(default_factory=dict)
+    options_hash: str = ""
 
     @property
     def key(self) -> str:
@@ -102,29 +117,67 @@ class RunSpec:
             blob = repr(sorted(self.env.items())).encode()
             extra = "-e" + hashlib.sha1(blob).hexdigest()[:8]
         code = f"-c{self.code[:8]}" if self.code else ""
+        opts = f"-o{self.options_hash[:8]}" if self.options_hash else ""
         return (f"{self.allocator}-r{self.robots:02d}-t{self.tasks:02d}-w{self.world:02d}"
-                f"-s{self.seed}-{self.world_hash}{extra}{code}")
+                f"-s{self.seed}-{self.world_hash}{extra}{opts}{code}")
 
 
-def code_fingerprint() -> str:
-    """SHA-1 (12 hex digits) of the mrta version and of the env's and the allocators' source
-    and model files: runs of other code get other keys."""
+def source_root() -> Path:
+    """The folder that holds the ``mrta_env``, ``policies`` and ``baselines`` packages (the
+    clone, or site-packages for an installed wheel)."""
     import mrta_env
-    import policies
 
+    return Path(mrta_env.__file__).resolve().parents[1]
+
+
+def fingerprint_files(root: str | os.PathLike[str] | None = None) -> list[Path]:
+    """Every file the code fingerprint covers, relative to ``root`` (default
+    :func:`source_root`), sorted: the source, model and data files of
+    :data:`FINGERPRINT_PACKAGES` and the modules :data:`FINGERPRINT_MODULES`. The learned
+    allocator's features live in ``mrta_env`` and its models in ``policies``, so every file a
+    run's behaviour depends on is among them (a test checks this against what a run
+    imports)."""
+    base = source_root() if root is None else Path(root)
+    files = []
+    for package in FINGERPRINT_PACKAGES:
+        folder = base / package
+        if not folder.is_dir():
+            raise FileNotFoundError(f"package folder {folder} not found")
+        files += [p.relative_to(base) for p in folder.rglob("*")
+                  if p.is_file() and p.suffix in FINGERPRINT_SUFFIXES
+                  and "__pycache__" not in p.parts]
+    files += [Path(m) for m in FINGERPRINT_MODULES if (base / m).is_file()]
+    return sorted(files)
+
+
+def code_fingerprint(root: str | os.PathLike[str] | None = None) -> str:
+    """SHA-1 (12 hex digits) of the mrta version and of every file of
+    :func:`fingerprint_files` (names and bytes): runs of other code get other keys."""
+    import mrta_env
+
+    base = source_root() if root is None else Path(root)
     digest = hashlib.sha1(mrta_env.__version__.encode())
-    for package in (mrta_env, policies):
-        root = Path(package.__file__).parent
-        for path in sorted(p for p in root.rglob("*") if p.is_file()
-                           and p.suffix in (".py", ".zip", ".json")):
-            digest.update(str(path.relative_to(root)).encode())
-            digest.update(path.read_bytes())
+    for rel in fingerprint_files(base):
+        digest.update(rel.as_posix().encode())
+        digest.update((base / rel).read_bytes())
     return digest.hexdigest()[:12]
 
 
 def file_hash(path: str | os.PathLike[str]) -> str:
     """First 10 hex digits of the SHA-1 of a file's bytes."""
     return hashlib.sha1(Path(path).read_bytes()).hexdigest()[:10]
+
+
+def options_digest(options: Mapping[str, Any]) -> str:
+    """10 hex digits identifying allocator ``options`` and the content of every file an
+    option names (so a retrained model at the same path is a new run); empty for none."""
+    if not options:
+        return ""
+    digest = hashlib.sha1(repr(sorted(options.items())).encode())
+    for _, value in sorted(options.items()):
+        if isinstance(value, (str, os.PathLike)) and Path(value).is_file():
+            digest.update(Path(value).read_bytes())
+    return digest.hexdigest()[:10]
 
 
 def episode_seed(base: int, robots: int, tasks: int, world: int) -> int:
@@ -150,9 +203,9 @@ def expand(spec: GridSpec, code: str | None = None) -> list[RunSpec]:
     """Every run of the grid, largest teams and task loads first (better load balance).
     ``code``: the code fingerprint for the keys (None: :func:`code_fingerprint`)."""
     code = code_fingerprint() if code is None else code
-    from mrta_env.taskfile import read_task_file
-
     worlds = select_worlds(spec)
+    options = {name: dict(spec.options.get(name, {})) for name in spec.policies}
+    options_hash = {name: options_digest(opts) for name, opts in options.items()}
     contents: dict[Path, tuple[Any, ...]] = {}
     runs = []
     for m in sorted(spec.robots, reverse=True):
@@ -165,7 +218,8 @@ def expand(spec: GridSpec, code: str | None = None) -> list[RunSpec]:
                 tasks = contents.setdefault(path, tuple(read_task_file(path)))
                 for name in spec.policies:
                     runs.append(RunSpec(name, int(m), int(n), index, str(path), digest, seed,
-                                        dict(spec.env), code, tasks))
+                                        dict(spec.env), code, tasks, options[name],
+                                        options_hash[name]))
     return runs
 
 
@@ -190,3 +244,21 @@ def parse_name_list(text: str, known: Sequence[str]) -> tuple[str, ...]:
         raise ValueError(f"expected comma-separated policy names from {', '.join(known)}; "
                          f"got {text!r}")
     return names
+
+
+def task_list_runs(allocator: str, robots: int, worlds: Mapping[str, Sequence[Any]],
+                   seed: int = 0, env: Mapping[str, Any] | None = None,
+                   options: Mapping[str, Any] | None = None, code: str = ""
+                   ) -> list[RunSpec]:
+    """One run of ``allocator`` with ``robots`` robots per task list of ``worlds`` (a label ->
+    list of :class:`mrta_env.TaskSpec`), each reset with ``seed``: generated worlds (training
+    validation, for example) go through the same runner as the grid's task files."""
+    runs = []
+    opts = dict(options or {})
+    digest = options_digest(opts)
+    for index, (label, tasks) in enumerate(worlds.items()):
+        specs = tuple(tasks)
+        world_hash = hashlib.sha1(repr(specs).encode()).hexdigest()[:10]
+        runs.append(RunSpec(allocator, int(robots), len(specs), index, label, world_hash,
+                            int(seed), dict(env or {}), code, specs, opts, digest))
+    return runs

@@ -14,6 +14,11 @@ from typing import Any
 from .claims import DIRECTION, FAILS, Claim, check_claims, tally
 from .explain import explain, same_choices
 from .summary import allocator_order, competitive_ratios, label, to_markdown
+from .versus import versus_markdown, versus_rows
+
+# allocators beyond the thesis's get a table against the best of others: subject -> those
+# others (None: every other allocator of the grid)
+VERSUS_SUBJECTS: dict[str, tuple[str, ...] | None] = {"learned": None}
 
 
 def _claims_table(claims: Sequence[Claim]) -> list[str]:
@@ -113,6 +118,21 @@ def _diagnostics(runs: Sequence[Mapping[str, Any]], summary: Sequence[Mapping[st
     return lines
 
 
+def _versus(summary: Sequence[Mapping[str, Any]]) -> list[str]:
+    lines: list[str] = []
+    present = sorted({s["allocator"] for s in summary})
+    for subject, against in VERSUS_SUBJECTS.items():
+        if subject not in present:
+            continue
+        others = tuple(a for a in present if a != subject) if against is None else against
+        rows = versus_rows(summary, subject, others)
+        if rows:
+            names = ", ".join(label(a) for a in allocator_order(others))
+            lines += ["", f"## {label(subject)} against the best of {names}", "",
+                      *versus_markdown(rows)]
+    return lines
+
+
 def build_report(runs: Sequence[Mapping[str, Any]], summary: Sequence[Mapping[str, Any]],
                  figures: Sequence[os.PathLike[str] | str] = (), title: str = "",
                  context: Mapping[str, Any] | None = None) -> str:
@@ -137,7 +157,7 @@ def build_report(runs: Sequence[Mapping[str, Any]], summary: Sequence[Mapping[st
               "sign or ordering, another size; 'not measured' = the grid lacks the points.",
               "", *_claims_table(main), "", "### Further numbers of 4.4", "",
               *_claims_table(further), "", *explain(runs, summary),
-              *_diagnostics(runs, summary), "",
+              *_diagnostics(runs, summary), *_versus(summary), "",
               "## Summary (mean ± standard deviation over worlds)", "", to_markdown(summary)]
     if figures:
         lines += ["## Figures", ""]

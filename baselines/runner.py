@@ -42,7 +42,7 @@ def run_one(spec: RunSpec) -> Result:
         world = ({"tasks": list(spec.task_specs)} if spec.task_specs
                  else {"task_file": spec.world_file})
         env = mrta_env.parallel_env(num_robots=spec.robots, **world, **dict(spec.env))
-        allocator = policies.make_allocator(spec.allocator)
+        allocator = policies.make_allocator(spec.allocator, **dict(spec.options))
         metrics = policies.rollout(env, allocator, seed=spec.seed)
         env.close()
     except Exception as exc:  # noqa: BLE001 - recorded in the row, the sweep goes on

@@ -1,13 +1,25 @@
 """mrta_env: a PettingZoo arena of Coroware Corobots for multi-robot task allocation.
 
 >>> import mrta_env
->>> env = mrta_env.parallel_env(num_robots=5, task_file="tasks.csv")  # doctest: +SKIP
+>>> env = mrta_env.parallel_env(num_robots=5, task_file=mrta_env.worlds.path("t12_w00"))
+
+The package is the lowest layer of mrta: it imports nothing of :mod:`policies`,
+:mod:`baselines` or :mod:`train`. Inside it, the layers are
+
+- :mod:`mrta_env.config`: frozen, validated configuration dataclasses (imports nothing else);
+- :mod:`mrta_env.sim`: the simulation (world, arena, robots, controller, tasks, radio), no
+  gymnasium/PettingZoo/pygame;
+- :mod:`mrta_env.api`: the PettingZoo ParallelEnv, observations, features, rewards, metrics;
+- :mod:`mrta_env.render`: pygame frames and videos (loaded only when rendering);
+- :mod:`mrta_env.worlds`: the thesis's 40 shipped task files and their accessor.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
+from . import worlds
+from .api.env import MRTAParallelEnv
 from .config import (
     ArenaConfig,
     ArrivalConfig,
@@ -15,6 +27,7 @@ from .config import (
     ControllerConfig,
     EnvConfig,
     InspectionConfig,
+    ObservationBounds,
     Obstacle,
     RadioConfig,
     RewardConfig,
@@ -23,9 +36,10 @@ from .config import (
     TaskSpec,
     make_config,
 )
-from .env import BoardView, MRTAParallelEnv
-from .taskfile import TaskFileError, read_task_file, write_task_file
-from .world import Event, Status, World
+from .sim.records import Event, Status
+from .sim.taskfile import TaskFileError, read_task_file, write_task_file
+from .sim.views import BoardView
+from .sim.world import World
 
 __version__ = "0.1.0"
 
@@ -44,7 +58,8 @@ def env(render_mode: str | None = None, **config: Any):  # noqa: ANN201 - Pettin
 
 __all__ = [
     "ArenaConfig", "ArrivalConfig", "BoardView", "ConfigError", "ControllerConfig",
-    "EnvConfig", "Event", "InspectionConfig", "MRTAParallelEnv", "Obstacle", "RadioConfig",
-    "RewardConfig", "RobotConfig", "SensorConfig", "Status", "TaskFileError", "TaskSpec",
-    "World", "env", "make_config", "parallel_env", "read_task_file", "write_task_file",
+    "EnvConfig", "Event", "InspectionConfig", "MRTAParallelEnv", "ObservationBounds",
+    "Obstacle", "RadioConfig", "RewardConfig", "RobotConfig", "SensorConfig", "Status",
+    "TaskFileError", "TaskSpec", "World", "env", "make_config", "parallel_env",
+    "read_task_file", "write_task_file", "worlds",
 ]

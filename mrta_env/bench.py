@@ -21,17 +21,18 @@ from __future__ import annotations
 import argparse
 import math
 import time
-from pathlib import Path
 
 import numpy as np
 import pymunk
 
+from .api.env import MRTAParallelEnv
 from .config import EnvConfig, make_config
-from .deployment import default_poses
-from .env import MRTAParallelEnv
-from .sensors import _edge_offsets
+from .sim.deployment import default_poses
+from .sim.geometry import distances
+from .sim.sensors import edge_offsets
+from .worlds import path as world_path
 
-WORLD = Path(__file__).resolve().parents[1] / "baselines" / "worlds" / "t24_w00.csv"
+WORLD = world_path("t24_w00")
 
 
 def nearest_claims(obs: dict, infos: dict) -> dict[str, int]:
@@ -46,7 +47,7 @@ def nearest_claims(obs: dict, infos: dict) -> dict[str, int]:
         if taken:
             mask[list(taken)] = False
         if mask.any():
-            d = np.hypot(*(board.task_xy - infos[agent]["pose"][:2]).T)
+            d = distances(infos[agent]["pose"][:2], board.task_xy)[0]
             j = int(np.argmin(np.where(mask, d, np.inf)))
             actions[agent] = j + 1
             taken.add(j)
@@ -104,7 +105,7 @@ def bench_raw(cfg: EnvConfig, steps: int) -> float:
     """Physics steps/s of raw pymunk with the same bodies and ray casts."""
     space, bodies = build_raw(cfg)
     angles = np.asarray(cfg.sensors.ir_angles)
-    offsets = _edge_offsets(angles, cfg.robot.length / 2, cfg.robot.width / 2).tolist()
+    offsets = edge_offsets(angles, cfg.robot.length / 2, cfg.robot.width / 2).tolist()
     rng = cfg.sensors.ir_range
     filt = pymunk.ShapeFilter()
     sub, dt = cfg.substeps, cfg.physics_dt

@@ -20,18 +20,17 @@ PERFORMED per inspection.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 
-from .base import Allocator, Decision
-from .matching import distances
+from .interface import Decision
+from .matching import MIN_DISTANCE, inverse_distances
+from .snapshot import Snapshot, SnapshotAllocator
 
 __all__ = ["EPSILON", "AuctionAllocator", "AuctionResult", "auction_assign", "run_auction"]
 
 EPSILON = 1e-3  # 1/m: the minimum price increment of a bid
-MIN_DISTANCE = 0.1  # m
 
 
 class AuctionResult(NamedTuple):
@@ -94,11 +93,11 @@ def auction_assign(robot_xy: np.ndarray, task_xy: np.ndarray, eligible: np.ndarr
                    ) -> AuctionResult:
     """One auction of Algorithm 3: robots (m, 2), tasks (n, 2) in metres, values the inverse
     distances."""
-    values = 1.0 / np.maximum(distances(robot_xy, task_xy), min_distance)
+    values = inverse_distances(robot_xy, task_xy, min_distance)
     return run_auction(values, eligible, epsilon)
 
 
-class AuctionAllocator(Allocator):
+class AuctionAllocator(SnapshotAllocator):
     """Algorithm 3 over the environment; ``epsilon`` (1/m) is the bid increment."""
 
     name = "auction"
@@ -111,11 +110,7 @@ class AuctionAllocator(Allocator):
         self.epsilon, self.min_distance = float(epsilon), float(min_distance)
         self.last: AuctionResult | None = None
 
-    def decide(self, observations: Mapping[str, Any], infos: Mapping[str, Any]) -> Decision:
-        snap = self._snapshot(observations, infos)
-        if snap is None:
-            return Decision()
-
+    def _decide(self, snap: Snapshot) -> Decision:
         def core(robot_xy: np.ndarray, task_xy: np.ndarray, eligible: np.ndarray
                  ) -> AuctionResult:
             self.last = auction_assign(robot_xy, task_xy, eligible, self.epsilon,

@@ -13,13 +13,11 @@ when its task was taken, not after every ACCEPT it hears.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import Any
-
 import numpy as np
 
-from .base import Allocator, Decision
+from .interface import Decision
 from .matching import RoundResult, distances, greedy_matching
+from .snapshot import Snapshot, SnapshotAllocator
 
 __all__ = ["GreedyAllocator", "greedy_assign"]
 
@@ -31,13 +29,10 @@ def greedy_assign(robot_xy: np.ndarray, task_xy: np.ndarray, eligible: np.ndarra
     return greedy_matching(distances(robot_xy, task_xy), eligible)
 
 
-class GreedyAllocator(Allocator):
+class GreedyAllocator(SnapshotAllocator):
     """Algorithm 2 over the environment."""
 
     name = "greedy"
 
-    def decide(self, observations: Mapping[str, Any], infos: Mapping[str, Any]) -> Decision:
-        snap = self._snapshot(observations, infos)
-        if snap is None:
-            return Decision()
+    def _decide(self, snap: Snapshot) -> Decision:
         return snap.decision(*snap.solve(greedy_assign))

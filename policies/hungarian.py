@@ -26,16 +26,15 @@ Messages: one ACCEPT per claim (occupancy), one PERFORMED per inspection; no bid
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
 from mrta_env import Status
 
-from .base import Allocator, Decision, Message, Snapshot, TeamSpec
+from .interface import Decision, Message, TeamSpec
 from .matching import distances, hungarian_assign
+from .snapshot import Snapshot, SnapshotAllocator
 
 __all__ = ["HungarianAllocator", "Schedule", "Visit", "plan_schedule"]
 
@@ -139,7 +138,7 @@ def plan_schedule(robot_xy: np.ndarray, task_xy: np.ndarray, remaining: np.ndarr
                     unscheduled=np.maximum(need, 0))
 
 
-class HungarianAllocator(Allocator):
+class HungarianAllocator(SnapshotAllocator):
     """Executes offline Hungarian schedules; re-plans the remainder when tasks arrive."""
 
     name = "hungarian"
@@ -183,17 +182,14 @@ class HungarianAllocator(Allocator):
                 return v
         return None
 
-    def decide(self, observations: Mapping[str, Any], infos: Mapping[str, Any]) -> Decision:
-        snap = self._snapshot(observations, infos)
-        if snap is None:
-            return Decision()
+    def _decide(self, snap: Snapshot) -> Decision:
         b = snap.board
         if self.schedule is None or not set(np.flatnonzero(b.on_board).tolist()) <= self._known:
             self._plan(snap)
         wants: dict[int, tuple[float, int]] = {}  # task -> (planned depart, robot)
         retire = []
         for r in np.flatnonzero(b.status == Status.FREE).tolist():
-            if snap.agents[r] not in observations:
+            if not snap.reported[r]:
                 continue
             v = self.next_visit(snap, r)
             if v is None:

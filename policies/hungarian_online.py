@@ -10,13 +10,11 @@ task (telling the team the task is occupied), one PERFORMED per inspection.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import Any
-
 import numpy as np
 
-from .base import Allocator, Decision
+from .interface import Decision
 from .matching import distances, hungarian_assign
+from .snapshot import Snapshot, SnapshotAllocator
 
 __all__ = ["HungarianOnlineAllocator", "hungarian_online_assign"]
 
@@ -28,13 +26,10 @@ def hungarian_online_assign(robot_xy: np.ndarray, task_xy: np.ndarray, eligible:
     return hungarian_assign(distances(robot_xy, task_xy), eligible)
 
 
-class HungarianOnlineAllocator(Allocator):
+class HungarianOnlineAllocator(SnapshotAllocator):
     """Re-solves the assignment of the free robots at every decision point."""
 
     name = "hungarian_online"
 
-    def decide(self, observations: Mapping[str, Any], infos: Mapping[str, Any]) -> Decision:
-        snap = self._snapshot(observations, infos)
-        if snap is None:
-            return Decision()
+    def _decide(self, snap: Snapshot) -> Decision:
         return snap.decision(*snap.solve(hungarian_online_assign))

@@ -5,35 +5,39 @@
 >>> allocator = policies.make_allocator("learned", path="runs/x/final.zip")  # doctest: +SKIP
 
 At each decision every robot builds the count-independent features of
-:mod:`train.features` from the shared board (its own pose, the nearest tasks it may claim, the
-nearest teammates) and the shared policy picks a slot (wait, or one of those tasks) with its
-deterministic (most likely valid) action; the slot is mapped back to the env's action. Masks
-are respected: a slot that is not a claimable task is never chosen. Every robot decides on
-its own from the same board, so there are no bids; claims that collide are settled by the env
-(the nearest robot wins). Messages per decision: one ACCEPT per claim, one PERFORMED per
-inspection. torch and stable-baselines3 are imported only when a model is loaded (install
-them with ``pip install 'mrta[train]'``).
+:mod:`mrta_env.api.features` from the shared board (its own pose, the nearest tasks it may
+claim, the nearest teammates) and the shared policy picks a slot (wait, or one of those
+tasks) with its deterministic (most likely valid) action; the slot is mapped back to the
+env's action. Masks are respected: a slot that is not a claimable task is never chosen.
+Every robot decides on its own from the same board, so there are no bids; claims that
+collide are settled by the env (the nearest robot wins). Messages per decision: one ACCEPT
+per claim, one PERFORMED per inspection. torch and stable-baselines3 are imported only when
+a model is loaded (see :data:`policies.registry.TRAIN_INSTALL_HINT` for how to install
+them).
 """
 
 from __future__ import annotations
 
 import json
 import os
-from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
 
-from train.features import MATE, OWN, TASK, FeatureBuilder, FeatureConfig, observe
+from mrta_env import Status
+from mrta_env.api.features import MATE, OWN, TASK, FeatureBuilder, FeatureConfig
+from mrta_env.sim.geometry import distances
 
-from .base import Allocator, Decision, Message
+from .interface import Decision, Message
+from .registry import TRAIN_INSTALL_HINT
+from .snapshot import Snapshot, SnapshotAllocator
 
-__all__ = ["DEFAULT_MODEL", "LearnedAllocator", "load_model", "make_allocator", "rebid"]
+__all__ = ["DEFAULT_MODEL", "MODELS_DIR", "LearnedAllocator", "load_model", "make_allocator",
+           "rebid"]
 
-DEFAULT_MODEL = Path(__file__).resolve().parent / "models" / "learned.zip"
-INSTALL_HINT = ("the learned allocator needs torch and stable-baselines3 with sb3-contrib: "
-                "pip install torch==2.13.0, then pip install 'mrta[train]'")
+MODELS_DIR = Path(__file__).resolve().parent / "models"  # the models that ship with mrta
+DEFAULT_MODEL = MODELS_DIR / "learned.zip"
 
 
 class Predictor(Protocol):
@@ -55,7 +59,7 @@ def load_model(path: str | os.PathLike[str], threads: int | None = 1) -> Any:
         import torch
         from sb3_contrib import MaskablePPO
     except ImportError as exc:
-        raise ImportError(f"{INSTALL_HINT} ({exc})") from None
+        raise ImportError(f"{TRAIN_INSTALL_HINT} ({exc})") from None
     if threads is not None:
         torch.set_num_threads(int(threads))
     return MaskablePPO.load(str(path), device="cpu")
@@ -88,7 +92,7 @@ def _check_sizes(model: Any, cfg: FeatureConfig) -> None:
                          f"not match features {cfg} (size {cfg.size}, {cfg.n_actions} actions)")
 
 
-class LearnedAllocator(Allocator):
+class LearnedAllocator(SnapshotAllocator):
     """Acts with a trained policy. ``model``: anything with SB3's masked ``predict``
     (default: loaded from ``path``, default the model that ships in ``policies/models``);
     ``features``: the feature config (default: the model's). ``deterministic=False`` samples
@@ -125,16 +129,13 @@ class LearnedAllocator(Allocator):
         if not self.deterministic and hasattr(self.model, "set_random_seed"):
             self.model.set_random_seed(0 if seed is None else int(seed))
 
-    def decide(self, observations: Mapping[str, Any], infos: Mapping[str, Any]) -> Decision:
-        snap = self._snapshot(observations, infos)
-        if snap is None:
-            return Decision()
-        assert self.team is not None
-        agents = self.team.agents
+    def _decide(self, snap: Snapshot) -> Decision:
+        agents = snap.agents
         m = len(agents)
-        in_play = [a for a in observations if infos.get(a, {}).get("status") != "retired"]
-        feats = observe(self.builder, agents, self.team.max_tasks, observations, infos,
-                        in_play)
+        in_play = snap.reported & (snap.board.status != Status.RETIRED)
+        masks = np.ones((m, snap.eligible.shape[1] + 1), dtype=bool)
+        masks[:, 1:] = snap.eligible
+        feats = self.builder.build(snap.board, masks, in_play)
         slots = np.zeros(m, dtype=np.int64)
         bids = np.zeros(m, dtype=np.int64)
         choose = np.flatnonzero(feats.masks[:, 1:].any(axis=1))
@@ -142,7 +143,7 @@ class LearnedAllocator(Allocator):
             if len(choose) else None
         if probs is not None:
             xy, txy = snap.board.poses[choose, :2], snap.board.task_xy
-            dist = np.hypot(xy[:, None, 0] - txy[None, :, 0], xy[:, None, 1] - txy[None, :, 1])
+            dist = distances(xy, txy)
             slots[choose], bids[choose] = rebid(probs, feats.slots[choose], dist, choose)
         elif len(choose):
             act, _ = self.model.predict(feats.obs[choose], deterministic=self.deterministic,

@@ -11,9 +11,13 @@ from typing import NamedTuple
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
-from scipy.spatial.distance import cdist
 
-__all__ = ["RoundResult", "distances", "greedy_matching", "hungarian_assign"]
+from mrta_env.sim.geometry import distances
+
+__all__ = ["MIN_DISTANCE", "RoundResult", "distances", "greedy_matching", "hungarian_assign",
+           "inverse_distances"]
+
+MIN_DISTANCE = 0.1  # m: distances below this count as this, so inverse distances are finite
 
 
 class RoundResult(NamedTuple):
@@ -24,13 +28,10 @@ class RoundResult(NamedTuple):
     bids: np.ndarray
 
 
-def distances(a_xy: np.ndarray, b_xy: np.ndarray) -> np.ndarray:
-    """(len(a), len(b)) Euclidean distances (m) between two point sets (k, 2)."""
-    a = np.asarray(a_xy, dtype=float).reshape(-1, 2)
-    b = np.asarray(b_xy, dtype=float).reshape(-1, 2)
-    if len(a) == 0 or len(b) == 0:
-        return np.zeros((len(a), len(b)))
-    return cdist(a, b)
+def inverse_distances(a_xy: np.ndarray, b_xy: np.ndarray, min_distance: float = MIN_DISTANCE
+                      ) -> np.ndarray:
+    """(len(a), len(b)) inverse distances (1/m), distances floored at ``min_distance`` (m)."""
+    return 1.0 / np.maximum(distances(a_xy, b_xy), min_distance)
 
 
 def greedy_matching(key: np.ndarray, eligible: np.ndarray, maximize: bool = False

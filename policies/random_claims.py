@@ -8,13 +8,11 @@ signals any team needs); no bids.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import Any
-
 import numpy as np
 
-from .base import Allocator, Decision
+from .interface import Decision
 from .matching import greedy_matching
+from .snapshot import Snapshot, SnapshotAllocator
 
 __all__ = ["RandomAllocator", "random_assign"]
 
@@ -27,13 +25,10 @@ def random_assign(eligible: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return greedy_matching(keys, eligible).assignment
 
 
-class RandomAllocator(Allocator):
+class RandomAllocator(SnapshotAllocator):
     """Uniformly random valid claims."""
 
     name = "random"
 
-    def decide(self, observations: Mapping[str, Any], infos: Mapping[str, Any]) -> Decision:
-        snap = self._snapshot(observations, infos)
-        if snap is None:
-            return Decision()
+    def _decide(self, snap: Snapshot) -> Decision:
         return snap.decision(random_assign(snap.eligible, self.rng))

@@ -2,20 +2,24 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from .base import Decision, TeamSpec
+from .interface import Allocator, Decision, TeamSpec
+
+if TYPE_CHECKING:
+    from mrta_env import MRTAParallelEnv
 
 __all__ = ["apply_decision", "rollout"]
 
 
-def send(env: Any, decision: Decision) -> None:
+def send(env: MRTAParallelEnv, decision: Decision) -> None:
     """Count the decision's protocol messages through ``env.broadcast``."""
     for msg in decision.messages:
         env.broadcast(msg.sender, msg.kind, msg.copies)
 
 
-def apply_decision(env: Any, decision: Decision) -> tuple[dict, dict, dict, dict, dict]:
+def apply_decision(env: MRTAParallelEnv, decision: Decision
+                   ) -> tuple[dict, dict, dict, dict, dict]:
     """Broadcast the messages, retire the agents, then ``env.step`` the actions."""
     send(env, decision)
     for agent in decision.retire:
@@ -23,7 +27,7 @@ def apply_decision(env: Any, decision: Decision) -> tuple[dict, dict, dict, dict
     return env.step(decision.actions)
 
 
-def rollout(env: Any, allocator: Any, seed: int | None = None,
+def rollout(env: MRTAParallelEnv, allocator: Allocator, seed: int | None = None,
             max_steps: int | None = None) -> dict[str, Any]:
     """Run one episode of ``allocator`` (anything with ``reset(team, seed)`` and
     ``decide(observations, infos)``) in ``env`` from ``env.reset(seed=seed)``; returns

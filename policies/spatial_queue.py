@@ -30,25 +30,23 @@ task-performed signal).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import Any
-
 import numpy as np
 
-from .base import Allocator, Decision, round_messages
-from .matching import RoundResult, distances, greedy_matching
+from .interface import Decision
+from .matching import MIN_DISTANCE, RoundResult, greedy_matching, inverse_distances
+from .snapshot import Snapshot, SnapshotAllocator, round_messages
 
-__all__ = ["MIN_DISTANCE", "SpatialQueueAllocator", "inverse_distances", "spatial_queue_assign",
-           "state_vector", "task_scores", "transition_matrix"]
+__all__ = ["SpatialQueueAllocator", "spatial_queue_assign", "state_vector",
+           "task_inverse_distances", "task_scores", "transition_matrix"]
 
-MIN_DISTANCE = 0.1  # m: distances below this count as this (finite inverse distances)
 TIE_BREAK = 1e-9  # bids are scores + TIE_BREAK * V: equal scores go to the nearer task
 
 
-def inverse_distances(task_xy: np.ndarray, min_distance: float = MIN_DISTANCE) -> np.ndarray:
+def task_inverse_distances(task_xy: np.ndarray, min_distance: float = MIN_DISTANCE
+                           ) -> np.ndarray:
     """(n, n) inverse task-task distances (1/m), zero diagonal."""
     xy = np.asarray(task_xy, dtype=float).reshape(-1, 2)
-    inv = 1.0 / np.maximum(distances(xy, xy), min_distance)
+    inv = inverse_distances(xy, xy, min_distance)
     np.fill_diagonal(inv, 0.0)
     return inv
 
@@ -59,7 +57,7 @@ def transition_matrix(task_xy: np.ndarray, min_distance: float = MIN_DISTANCE) -
     Row i is ``1 / d_ij`` normalised over ``j != i``; the diagonal is zero. A single task
     gives ``[[0.]]``, no tasks a (0, 0) matrix.
     """
-    inv = inverse_distances(task_xy, min_distance)
+    inv = task_inverse_distances(task_xy, min_distance)
     if len(inv) <= 1:
         return np.zeros_like(inv)
     return inv / inv.sum(axis=1, keepdims=True)
@@ -69,7 +67,7 @@ def state_vector(robot_xy: np.ndarray, task_xy: np.ndarray,
                  min_distance: float = MIN_DISTANCE) -> np.ndarray:
     """Equation 3.1: raw inverse distances (1/m) from each robot (m, 2) to each task (n, 2),
     shape (m, n)."""
-    return 1.0 / np.maximum(distances(robot_xy, task_xy), min_distance)
+    return inverse_distances(robot_xy, task_xy, min_distance)
 
 
 def task_scores(robot_xy: np.ndarray, task_xy: np.ndarray, in_matrix: np.ndarray | None = None,
@@ -95,7 +93,7 @@ def task_scores(robot_xy: np.ndarray, task_xy: np.ndarray, in_matrix: np.ndarray
         scores = np.zeros((m, n))
         scores[:, keep] = V[:, keep] @ transition_matrix(T[keep], min_distance) + V[:, keep]
     else:
-        W = inverse_distances(T, min_distance)
+        W = task_inverse_distances(T, min_distance)
         D = K.astype(float) @ W  # D[r, i] = sum over j in K_r of W_ij (W is symmetric)
         X = np.divide(V, D, out=np.zeros_like(V), where=D > 0)
         scores = np.where(K, X @ W + V, 0.0)
@@ -116,7 +114,7 @@ def spatial_queue_assign(robot_xy: np.ndarray, task_xy: np.ndarray, eligible: np
     return greedy_matching(scores + TIE_BREAK * V, eligible, maximize=True)
 
 
-class SpatialQueueAllocator(Allocator):
+class SpatialQueueAllocator(SnapshotAllocator):
     """Algorithm 1 over the environment; ``min_distance`` (m) floors the distances."""
 
     name = "spatial_queue"
@@ -127,10 +125,7 @@ class SpatialQueueAllocator(Allocator):
             raise ValueError(f"min_distance must be > 0 m, got {min_distance}")
         self.min_distance = float(min_distance)
 
-    def decide(self, observations: Mapping[str, Any], infos: Mapping[str, Any]) -> Decision:
-        snap = self._snapshot(observations, infos)
-        if snap is None:
-            return Decision()
+    def _decide(self, snap: Snapshot) -> Decision:
         b = snap.board
         m = len(snap.agents)
         assignment = np.full(m, -1, dtype=np.int64)

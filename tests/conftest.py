@@ -11,13 +11,13 @@ from pathlib import Path  # noqa: E402
 
 import pytest  # noqa: E402
 
-WORLDS = Path(__file__).resolve().parents[1] / "baselines" / "worlds"
+import mrta_env  # noqa: E402
 
 
 @pytest.fixture
 def world_file() -> Path:
     """A shipped 6-task world."""
-    return WORLDS / "t06_w00.csv"
+    return mrta_env.worlds.path("t06_w00")
 
 
 @pytest.fixture

@@ -1,20 +1,25 @@
 """Reinforcement learning for mrta: the learned allocator's training stack (stable-baselines3).
 
-- :mod:`train.features`: the count-independent observation (own state, the ``k_tasks``
-  nearest claimable tasks with their competition, the ``k_mates`` nearest teammates) and the
-  slot action (0 = wait, j = claim the task in slot j - 1), mapped back to the env's action.
+The top layer: may import :mod:`mrta_env`, :mod:`policies` and :mod:`baselines`; nothing
+imports it but the ``mrta train`` command (lazily). Needs the ``train`` extra (torch first:
+see :data:`policies.TRAIN_INSTALL_HINT`).
+
+- The observation is :mod:`mrta_env.api.features` (count-independent: own state, the
+  ``k_tasks`` nearest claimable tasks with their competition, the ``k_mates`` nearest
+  teammates) with a slot action (0 = wait, j = claim the task in slot j - 1).
 - :mod:`train.vec_env`: :class:`~train.vec_env.MRTAVecEnv`, an SB3 ``VecEnv`` in which every
   robot of every env copy is one sub-env (one shared policy), masks through
   ``env_method("action_masks")``, SB3 seeding, resets inside ``step_wait``; and a one-robot
   Gymnasium view for SB3's ``check_env``.
 - :mod:`train.imitation`: behaviour-cloning warm start from scripted teachers.
 - :mod:`train.train`, :mod:`train.callbacks`, :mod:`train.cli`: MaskablePPO training
-  (``mrta train``): CSV and TensorBoard logs, validation on held-out generated worlds,
-  checkpoints, resume, a wall-time budget.
-- :mod:`train.plot`, :mod:`train.ship`, :mod:`train.evaluate`: the curve PNG, shipping a
-  model into ``policies/models``, the grid comparison of ``train/RESULTS.md``.
+  (``mrta train``): CSV and TensorBoard logs, checkpoints, resume, a wall-time budget.
+- :mod:`train.validation`: validation on held-out generated worlds through the evaluation
+  runner of :mod:`baselines` (one episode path for the whole library).
+- :mod:`train.plot`, :mod:`train.ship`: the curve PNG; shipping a model into the folder of
+  shipped models (:data:`policies.learned.MODELS_DIR`).
 
-Only :mod:`train.features` is imported by :mod:`policies.learned` at import time; it needs
-numpy alone. Everything else needs ``pip install 'mrta[train]'`` (torch installed first).
-The design choices (features, reward, teachers, why) are written up in ``train/RESULTS.md``.
+Comparisons against the scripted allocators go through ``mrta evaluate --policies
+learned,... --model PATH``. The design choices (features, reward, teachers, why) are written
+up in ``train/RESULTS.md``.
 """

@@ -13,8 +13,9 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
-from .evaluate import Case, evaluate, means
-from .features import FeatureConfig
+from mrta_env.api.features import FeatureConfig
+
+from .validation import ValidationWorlds, completion_means
 from .vec_env import TRAIN_MAX_TIME
 
 __all__ = ["EVAL_ENV", "EpisodeLog", "TimeBudget", "Validation"]
@@ -67,18 +68,19 @@ class EpisodeLog(BaseCallback):
 
 
 class Validation(BaseCallback):
-    """Every ``every`` timesteps, the deterministic policy runs the ``cases`` (held-out
-    generated worlds); ``eval.csv`` gets the mean completion time, its ratio to the reference
-    allocators' per grid point means (``reference``: name -> {(robots, tasks): s}), and the
-    best model so far (lowest mean ratio to ``target``) is saved as ``best.zip``."""
+    """Every ``every`` timesteps, the deterministic policy runs the held-out generated
+    ``worlds`` (through :func:`train.validation.completion_means`, the evaluation runner);
+    ``eval.csv`` gets the mean completion time, its ratio to the reference allocators' per
+    grid point means (``reference``: name -> {(robots, tasks): s}), and the best model so far
+    (lowest mean ratio to ``target``) is saved as ``best.zip``."""
 
-    def __init__(self, out: Path, cases: Sequence[Case], reference: dict[str, dict],
+    def __init__(self, out: Path, worlds: ValidationWorlds, reference: dict[str, dict],
                  features: FeatureConfig, every: int, target: str = "greedy",
                  wall_offset: float = 0.0, best_ratio: float = float("inf"),
                  verbose: int = 0) -> None:
         super().__init__(verbose)
         self.out = Path(out)
-        self.cases = list(cases)
+        self.worlds = worlds
         self.reference = reference
         self.features = features
         self.every = int(every)
@@ -102,11 +104,8 @@ class Validation(BaseCallback):
 
     def run(self) -> dict[str, float]:
         """Evaluate now; returns the logged values."""
-        from policies.learned import LearnedAllocator
-
-        alloc = LearnedAllocator(model=self.model, features=self.features)
-        rows = evaluate({"learned": lambda: alloc}, self.cases, env_kwargs=EVAL_ENV)
-        got = {k: v["learned"] for k, v in means(rows).items()}
+        options = {"model": self.model, "features": self.features}
+        got = completion_means(self.worlds.runs("learned", EVAL_ENV, options))
         out: dict[str, float] = {"mean_completion_time": float(np.mean(list(got.values())))}
         for name, ref in self.reference.items():
             out[f"ratio_{name}"] = float(np.mean([got[k] / ref[k] for k in got]))

@@ -90,7 +90,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def config_from_args(args: argparse.Namespace) -> object:
     """The :class:`train.train.TrainConfig` of parsed arguments."""
-    from .features import FeatureConfig
+    from mrta_env.api.features import FeatureConfig
+
     from .train import TrainConfig
 
     return TrainConfig(

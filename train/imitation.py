@@ -18,8 +18,8 @@ from typing import Any
 import numpy as np
 
 from mrta_env import MRTAParallelEnv
+from mrta_env.api.features import OWN, SLOT_NEARER, TASK, FeatureBuilder, observe
 
-from .features import OWN, SLOT_NEARER, TASK, FeatureBuilder, observe
 from .vec_env import make_samplers
 
 __all__ = ["NearestUncontested", "collect", "fit", "make_teacher", "pretrain"]

@@ -1,8 +1,9 @@
-"""Copy a trained model into ``policies/models`` with its metadata and training curve.
+"""Copy a trained model into the folder of shipped models (:data:`policies.learned.MODELS_DIR`,
+by default) with its metadata and training curve.
 
-    python -m train.ship RUN_DIR [--model best|final|PATH]
+    python -m train.ship RUN_DIR [--model best|final|PATH] [--dest FOLDER]
 
-Writes ``policies/models/learned.zip``, ``learned.json`` (the exact training command, wall
+Writes ``learned.zip``, ``learned.json`` (the exact training command, wall
 time, seed, git commit, feature config, the PPO steps of the picked model and of the whole
 run, which model was picked and why) and
 ``learned_curve.png``.
@@ -19,10 +20,10 @@ from typing import Any
 
 __all__ = ["main", "ship"]
 
-MODELS = Path(__file__).resolve().parents[1] / "policies" / "models"
+from policies.learned import MODELS_DIR
 
 
-def ship(run_dir: str | Path, model: str = "best", dest: str | Path = MODELS,
+def ship(run_dir: str | Path, model: str = "best", dest: str | Path = MODELS_DIR,
          note: str = "") -> dict[str, Any]:
     """Copy ``run_dir``'s ``best.zip`` / ``final.zip`` (or the zip at ``model``) to
     ``dest/learned.zip`` with ``learned.json`` and ``learned_curve.png``; returns the
@@ -62,7 +63,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m train.ship", description=__doc__)
     p.add_argument("run_dir")
     p.add_argument("--model", default="best", help="best, final or a zip path")
-    p.add_argument("--dest", default=str(MODELS))
+    p.add_argument("--dest", default=str(MODELS_DIR),
+                   help="folder to write into (default: the shipped models)")
     p.add_argument("--note", default="", help="free text stored in learned.json")
     args = p.parse_args(argv)
     meta = ship(args.run_dir, args.model, args.dest, args.note)

@@ -16,12 +16,12 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .features import FeatureConfig
+from mrta_env.api.features import FeatureConfig
+
 from .vec_env import MRTAVecEnv, make_samplers
 
 __all__ = ["TrainConfig", "train"]
 
-VALIDATION_SEED = 777  # generated validation worlds (the shipped worlds use 2013)
 REFERENCE = ("greedy", "hungarian_online")  # validation ratios; the best model: vs greedy
 
 
@@ -93,29 +93,6 @@ def make_model(cfg: TrainConfig, env: Any, logdir: Path) -> Any:
     return model
 
 
-def references(cfg: TrainConfig, cases: list, out: Path) -> dict[str, dict]:
-    """Per grid point means of the reference allocators on the validation cases (cached in
-    ``out/reference.json``)."""
-    from .evaluate import evaluate, means
-
-    path = out / "reference.json"
-    if path.is_file():
-        raw = json.loads(path.read_text())
-        return {a: {tuple(int(x) for x in k.split("x")): v for k, v in d.items()}
-                for a, d in raw.items()}
-    import policies
-
-    from .callbacks import EVAL_ENV
-
-    rows = evaluate({a: (lambda a=a: policies.make_allocator(a)) for a in REFERENCE}, cases,
-                    env_kwargs=EVAL_ENV)
-    table = means(rows)
-    ref = {a: {k: v[a] for k, v in table.items()} for a in REFERENCE}
-    path.write_text(json.dumps({a: {f"{m}x{n}": v for (m, n), v in d.items()}
-                                for a, d in ref.items()}, indent=2))
-    return ref
-
-
 def git_commit(repo: Path | None = None) -> str:
     """The checked-out commit (``-dirty`` when tracked files differ), or ``unknown``."""
     import subprocess
@@ -136,8 +113,8 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     import torch
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 
-    from .callbacks import EpisodeLog, TimeBudget, Validation
-    from .evaluate import generated_cases
+    from .callbacks import EVAL_ENV, EpisodeLog, TimeBudget, Validation
+    from .validation import reference_means, validation_worlds
 
     t0 = time.perf_counter()
     commit = git_commit()
@@ -154,11 +131,11 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
         env.seed(cfg.seed)
     callbacks: list[Any] = [EpisodeLog(out, wall_offset=wall_before)]
     if cfg.eval_every > 0:
-        cases = generated_cases(cfg.robots, cfg.tasks, cfg.eval_worlds, VALIDATION_SEED)
-        ref = references(cfg, cases, out)
+        worlds = validation_worlds(cfg.robots, cfg.tasks, cfg.eval_worlds)
+        ref = reference_means(worlds, REFERENCE, EVAL_ENV, cache=out / "reference.json")
         best = json.loads((out / "best.json").read_text()).get("ratio_greedy", float("inf")) \
             if cfg.resume and (out / "best.json").is_file() else float("inf")
-        callbacks.append(Validation(out, cases, ref, cfg.features, cfg.eval_every,
+        callbacks.append(Validation(out, worlds, ref, cfg.features, cfg.eval_every,
                                     wall_offset=wall_before, best_ratio=best,
                                     verbose=1))
     if cfg.checkpoint_every > 0:

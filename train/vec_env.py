@@ -8,7 +8,7 @@ seeds come through SB3's ``VecEnv.seed`` (``_seeds``), consumed at the next ``re
 whose episode ends is reset inside ``step_wait`` and the last observation of each of its
 robots is kept in ``infos[i]["terminal_observation"]``.
 
-Observations and actions are those of :mod:`train.features`: a fixed-size vector per robot
+Observations and actions are those of :mod:`mrta_env.api.features`: a fixed-size vector per robot
 and a slot action (0 = no new assignment, j = claim the task in slot j - 1). A robot that
 retired (left ``env.agents``) stays a zero observation whose only valid action is 0, with
 reward 0, until its copy's episode ends.
@@ -30,9 +30,8 @@ import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
 import mrta_env
-from mrta_env.placement import sample_tasks
-
-from .features import CLIP, FeatureBuilder, FeatureConfig, Features, observe
+from mrta_env.api.features import CLIP, FeatureBuilder, FeatureConfig, Features, observe
+from mrta_env.sim.placement import sample_tasks
 
 __all__ = ["DEFAULT_REWARDS", "MRTAVecEnv", "SingleRobotEnv", "TeamRunner", "WorldSampler",
            "make_samplers", "spaces_for"]
@@ -62,7 +61,7 @@ class WorldSampler:
         if self.num_robots < 1 or not self.task_counts or min(self.task_counts) < 1:
             raise ValueError(f"bad world sampler {self}")
         if self.worlds_dir is not None:
-            from baselines.worlds import find_worlds
+            from mrta_env.worlds import find_worlds
 
             found = find_worlds(self.worlds_dir, self.task_counts)
             object.__setattr__(self, "_files", {n: [str(p) for p in v] for n, v in found.items()})

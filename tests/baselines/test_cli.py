@@ -27,7 +27,7 @@ def test_help_on_every_command(command, capsys):
     (["run", "--policy", "greedy", "--robots", "0", "--task-file", WORLD],
      "expected a positive integer"),
     (["run", "--policy", "greedy", "--robots", "5", "--task-file", "missing.csv"],
-     "expected an existing task file"),
+     "expected an existing file"),
     (["evaluate", "--robots", "5,ten"], "expected comma-separated positive integers"),
     (["evaluate", "--grid", "huge"], "invalid choice"),
     (["evaluate", "--policies", "greedy,nope"], "expected comma-separated policy names"),

@@ -5,7 +5,6 @@ from __future__ import annotations
 import pytest
 
 from baselines.grid import (
-    SCRIPTED,
     GridSpec,
     episode_seed,
     expand,
@@ -14,6 +13,7 @@ from baselines.grid import (
     parse_name_list,
 )
 from baselines.worlds import SHIPPED_DIR, generate_worlds
+from policies import GRID as SCRIPTED
 
 
 def test_thesis_grid_is_800_runs_of_the_five_scripted_allocators():

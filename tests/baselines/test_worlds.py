@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from baselines.worlds import SHIPPED_DIR, TIERS, find_worlds, generate_worlds
-from mrta_env.taskfile import read_task_file
+from mrta_env.sim.taskfile import read_task_file
 
 
 def _check_rules(path: Path, n: int) -> None:

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from mrta_env.arrivals import ListArrivals, PoissonArrivals
 from mrta_env.config import ArrivalConfig, TaskSpec
-from mrta_env.placement import PlacementError, sample_tasks
+from mrta_env.sim.arrivals import ListArrivals, PoissonArrivals
+from mrta_env.sim.placement import PlacementError, sample_tasks
 
 
 def test_static_all_at_zero_scheduled_at_their_times():

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from mrta_env.comms import MESSAGE_BYTES, Radio
 from mrta_env.config import RadioConfig
+from mrta_env.sim.radio import MESSAGE_BYTES, Radio
 
 
 def test_counts_per_robot():

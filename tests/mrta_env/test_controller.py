@@ -6,15 +6,16 @@ import numpy as np
 import pytest
 
 from mrta_env.config import ControllerConfig, RobotConfig, SensorConfig
-from mrta_env.controller import (
+from mrta_env.sim.controller import (
     BraitenbergAvoidance,
     BumperReflex,
     CollisionPrediction,
     GoalSeeking,
+    Perception,
     Proposal,
     Subsumption,
 )
-from mrta_env.dynamics import SkidSteer
+from mrta_env.sim.dynamics import SkidSteer
 
 CTRL = ControllerConfig()
 DRIVE = SkidSteer(RobotConfig())
@@ -22,28 +23,47 @@ ANGLES = np.asarray(SensorConfig().ir_angles)
 RANGE = SensorConfig().ir_range
 
 
+def perceive(pose, *, goal=None, driving=None, goal_dist=None, ir=None, bumpers=None,
+             speed=None, known=None, known_time=None, time=0.0, dt=0.1):
+    """A Perception of robots at ``pose`` (m, 3); unset fields are neutral (clear IR, no
+    contact, standing still, no teammate heard, goal 5 m ahead)."""
+    pose = np.asarray(pose, float).reshape(-1, 3)
+    m = len(pose)
+    goal = pose[:, :2] + [5.0, 0.0] if goal is None else np.asarray(goal, float).reshape(m, 2)
+    driving = np.ones(m, bool) if driving is None else np.asarray(driving, bool)
+    if goal_dist is None:
+        goal_dist = np.where(driving, np.hypot(*(goal - pose[:, :2]).T), np.inf)
+    ir = np.full((m, len(ANGLES)), RANGE) if ir is None else np.asarray(ir, float)
+    bumpers = np.zeros((m, 2), bool) if bumpers is None else np.asarray(bumpers, bool)
+    return Perception(
+        time=time, dt=dt, pose=pose, speed=np.zeros(m) if speed is None else np.asarray(
+            speed, float), ir=ir.reshape(m, -1), bumpers=bumpers.reshape(m, 2), goal=goal,
+        goal_dist=np.asarray(goal_dist, float).reshape(m), driving=driving,
+        known_pose=np.zeros((m, m, 5)) if known is None else known,
+        known_time=np.full((m, m), -np.inf) if known_time is None else known_time,
+        deliveries=0)
+
+
 def _twist(p: Proposal):
-    return DRIVE.wheels_to_twist(p.left, p.right)
+    return p.v, p.w
 
 
 class TestGoalSeeking:
     layer = GoalSeeking(CTRL, DRIVE)
 
     def test_goal_ahead_full_speed_straight(self):
-        p = self.layer.propose(np.array([[0.0, 0.0, 0.0]]), np.array([[5.0, 0.0]]),
-                               np.array([True]))
+        p = self.layer.propose(perceive([[0.0, 0.0, 0.0]], goal=[[5.0, 0.0]]))
         v, w = _twist(p)
         assert v[0] == pytest.approx(DRIVE.cfg.max_wheel_speed)
         assert w[0] == pytest.approx(0.0)
 
     def test_goal_to_the_left_turns_left(self):
-        p = self.layer.propose(np.array([[0.0, 0.0, 0.0]]), np.array([[3.0, 3.0]]),
-                               np.array([True]))
-        assert p.right[0] > p.left[0]  # positive differential right - left veers left
+        p = self.layer.propose(perceive([[0.0, 0.0, 0.0]], goal=[[3.0, 3.0]]))
+        left, right = DRIVE.twist_to_wheels(p.v, p.w)
+        assert right[0] > left[0]  # positive differential right - left veers left
 
     def test_goal_behind_turns_in_place(self):
-        p = self.layer.propose(np.array([[0.0, 0.0, 0.0]]), np.array([[-3.0, -0.1]]),
-                               np.array([True]))
+        p = self.layer.propose(perceive([[0.0, 0.0, 0.0]], goal=[[-3.0, -0.1]]))
         v, w = _twist(p)
         assert v[0] == pytest.approx(0.0, abs=1e-9)
         assert w[0] < 0  # shorter way round is clockwise
@@ -51,19 +71,19 @@ class TestGoalSeeking:
     def test_slows_smoothly_near_the_goal(self):
         poses = np.zeros((3, 3))
         goals = np.array([[2.0, 0], [0.3, 0], [0.1, 0]])
-        v, _ = _twist(self.layer.propose(poses, goals, np.ones(3, bool)))
+        v, _ = _twist(self.layer.propose(perceive(poses, goal=goals)))
         assert v[0] > v[1] > v[2] > 0
 
     def test_no_goal_no_proposal(self):
-        p = self.layer.propose(np.zeros((1, 3)), np.array([[5.0, 0.0]]), np.array([False]))
-        assert not p.active[0] and p.left[0] == 0 and p.right[0] == 0
+        p = self.layer.propose(perceive(np.zeros((1, 3)), goal=[[5.0, 0.0]], driving=[False]))
+        assert not p.active[0] and p.v[0] == 0 and p.w[0] == 0
 
 
 class TestBraitenberg:
     layer = BraitenbergAvoidance(CTRL, DRIVE, ANGLES)
 
     def _propose(self, ir, goal_dist=5.0):
-        return self.layer.propose(np.array([ir]), np.array([goal_dist]), np.array([True]))
+        return self.layer.propose(perceive(np.zeros((1, 3)), ir=[ir], goal_dist=[goal_dist]))
 
     def test_clear_readings_inactive(self):
         assert not self._propose([RANGE] * 4).active[0]
@@ -96,28 +116,27 @@ class TestBumperReflex:
     def test_left_bumper_backs_off_for_the_backoff_time(self):
         layer = self._layer()
         clear = np.full((1, 4), RANGE)
-        p = layer.propose(np.array([[True, False]]), clear, np.array([True]), 0.1)
+        p = layer.propose(perceive(np.zeros((1, 3)), bumpers=[[True, False]], ir=clear))
         v, w = _twist(p)
         assert p.active[0] and v[0] < 0 and w[0] < 0  # reverse, front swings right
         steps = 0
-        while layer.propose(np.zeros((1, 2), bool), clear, np.array([True]), 0.1).active[0]:
+        while layer.propose(perceive(np.zeros((1, 3)), ir=clear)).active[0]:
             steps += 1
         assert steps == round(CTRL.bump_backoff / 0.1) - 1
 
     def test_right_bumper_turns_the_other_way(self):
-        p = self._layer().propose(np.array([[False, True]]), np.full((1, 4), RANGE),
-                                  np.array([True]), 0.1)
+        p = self._layer().propose(perceive(np.zeros((1, 3)), bumpers=[[False, True]]))
         assert _twist(p)[1][0] > 0
 
     def test_blocked_behind_only_turns(self):
         ir = np.array([[RANGE, RANGE, 0.1, RANGE]])
-        p = self._layer().propose(np.array([[True, True]]), ir, np.array([True]), 0.1)
+        p = self._layer().propose(perceive(np.zeros((1, 3)), bumpers=[[True, True]], ir=ir))
         v, w = _twist(p)
         assert v[0] == pytest.approx(0.0) and w[0] != 0
 
     def test_parked_robots_ignore_bumps(self):
-        p = self._layer().propose(np.array([[True, True]]), np.full((1, 4), RANGE),
-                                  np.array([False]), 0.1)
+        p = self._layer().propose(perceive(np.zeros((1, 3)), bumpers=[[True, True]],
+                                           driving=[False]))
         assert not p.active[0]
 
 
@@ -131,9 +150,10 @@ class TestCollisionPrediction:
             for j in range(m):
                 known[i, j] = [*poses[j], speeds[j], 0.0]
         known_time = np.zeros((m, m))
-        return self.layer.propose(np.array(poses), np.array(speeds, float), known, known_time,
-                                  0.0, np.tile(goal, (m, 1)), np.full(m, goal_dist),
-                                  np.ones(m, bool))
+        self.layer.reset()
+        return self.layer.propose(perceive(poses, speed=speeds, known=known,
+                                           known_time=known_time, goal=np.tile(goal, (m, 1)),
+                                           goal_dist=np.full(m, goal_dist)))
 
     def test_crossing_paths_later_robot_gives_way(self):
         # paths cross at (1.5, 0): robot 0 gets there in 3 s, robot 1 in 2.4 s
@@ -166,27 +186,54 @@ class TestCollisionPrediction:
     def test_side_by_side_the_higher_index_waits(self):
         # two robots 0.4 m apart, driving south-east side by side: robot 1 stops
         p = self._run([(0.0, 0.0, -0.8), (0.29, 0.28, -0.9)], [0.1, 0.1])
-        assert p.active[1] and p.left[1] == 0 and p.right[1] == 0
-        assert not (p.active[0] and p.left[0] == 0 and p.right[0] == 0)
+        assert p.active[1] and p.v[1] == 0 and p.w[1] == 0
+        assert not (p.active[0] and p.v[0] == 0 and p.w[0] == 0)
 
     def test_side_by_side_but_opposite_directions_no_wait(self):
         p = self._run([(0.0, 0.0, 0.0), (0.0, 0.4, np.pi)], [0.3, 0.3])
-        assert not ((p.left == 0) & (p.right == 0) & p.active).any()
+        assert not ((p.v == 0) & (p.w == 0) & p.active).any()
 
     def test_nobody_close(self):
         p = self._run([(0.0, 0.0, 0.0), (8.0, 8.0, 0.0)], [0.5, 0.5])
         assert not p.active.any()
 
 
-def test_arbiter_priority():
+class _Named:
+    def __init__(self, name):
+        self.name = name
+
+    def propose(self, p):  # pragma: no cover - the arbiter never calls it
+        raise AssertionError
+
+
+def test_arbiter_priority_and_names():
     m = 4
     goal = Proposal(np.full(m, 0.1), np.full(m, 0.1), np.array([True, True, True, True]))
     avoid = Proposal(np.full(m, 0.2), np.full(m, 0.2), np.array([False, True, True, True]))
     predict = Proposal(np.full(m, 0.3), np.full(m, 0.3), np.array([False, False, True, True]))
     bump = Proposal(np.full(m, -0.4), np.full(m, 0.4), np.array([False, False, False, True]))
-    left, right, layer = Subsumption().combine([goal, avoid, predict, bump])
-    np.testing.assert_allclose(left, [0.1, 0.2, 0.3, -0.4])
+    arbiter = Subsumption([_Named(n) for n in ("goal", "avoid", "predict", "bump")])
+    assert arbiter.names == ("stop", "goal", "avoid", "predict", "bump")
+    v, w, layer = arbiter.combine([goal, avoid, predict, bump])
+    np.testing.assert_allclose(v, [0.1, 0.2, 0.3, -0.4])
     np.testing.assert_array_equal(layer, [1, 2, 3, 4])
     idle = Proposal.idle(m)
-    left, _, layer = Subsumption().combine([idle, idle, idle, idle])
-    assert (left == 0).all() and (layer == 0).all()
+    v, _, layer = arbiter.combine([idle, idle, idle, idle])
+    assert (v == 0).all() and (layer == 0).all()
+    with pytest.raises(ValueError, match="expected 4 proposals"):
+        arbiter.combine([idle])
+
+
+def test_arbiter_rejects_duplicate_or_reserved_names():
+    with pytest.raises(ValueError, match="distinct"):
+        Subsumption([_Named("goal"), _Named("goal")])
+    with pytest.raises(ValueError, match="stop"):
+        Subsumption([_Named("stop")])
+
+
+def test_the_pilot_names_its_layers_in_priority_order():
+    from mrta_env.config import make_config
+    from mrta_env.sim.controller import Pilot
+
+    cfg = make_config(tasks=[{"x": 0.0, "y": 0.0, "inspections": 1}])
+    assert Pilot(cfg, DRIVE).layer_names == ("stop", "goal", "avoid", "predict", "bump")

@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from mrta_env.arena import Arena
 from mrta_env.config import ArenaConfig, RobotConfig
-from mrta_env.dynamics import SkidSteer, arc_length, icr_setpoints
-from mrta_env.robot import Team
+from mrta_env.sim.arena import Arena
+from mrta_env.sim.dynamics import SkidSteer, arc_length, icr_setpoints
+from mrta_env.sim.robot import Team
 
 CFG = RobotConfig()
 DRIVE = SkidSteer(CFG)
@@ -63,7 +63,7 @@ def _drive(v: float, w: float, seconds: float, heading: float = 0.0):
         dist += float(vc[0]) * 0.1
         turn += float(wc[0]) * 0.1
         for _ in range(6):
-            arena.step(1 / 60)
+            arena.space.step(1 / 60)
     team.read()
     return team, dist, turn
 

@@ -16,7 +16,7 @@ from pettingzoo.test import render_test  # noqa: E402
 from pettingzoo.utils.conversions import parallel_to_aec  # noqa: E402
 
 import mrta_env  # noqa: E402
-from mrta_env.rendering import (  # noqa: E402
+from mrta_env.render.renderer import (  # noqa: E402
     FLOOR,
     STATUS_COLOURS,
     TASK_DONE,
@@ -24,10 +24,10 @@ from mrta_env.rendering import (  # noqa: E402
     TASK_WAITING,
     Renderer,
 )
-from mrta_env.video import EpisodeRecorder, save_video  # noqa: E402
-from mrta_env.world import Status  # noqa: E402
+from mrta_env.render.video import EpisodeRecorder, save_video  # noqa: E402
+from mrta_env.sim.world import Status  # noqa: E402
 
-WORLD = Path(__file__).resolve().parents[2] / "baselines" / "worlds" / "t06_w00.csv"
+WORLD = mrta_env.worlds.path("t06_w00")
 # Tasks and robots off the metre grid lines and away from the HUD corners.
 TASKS = [{"x": 3.5, "y": 2.5, "inspections": 2}, {"x": -5.5, "y": -2.5, "inspections": 1}]
 POSES = [(2.3, -3.3, 0.0), (-4.3, 4.7, math.pi / 2)]
@@ -42,6 +42,11 @@ def _env(render_mode="rgb_array", **kw):
 
 def _state(env, **changes):
     return dataclasses.replace(env.world.render_state(), **changes)
+
+
+def _board(state, **changes):
+    """``state`` with its board view's fields replaced."""
+    return dataclasses.replace(state, board=dataclasses.replace(state.board, **changes))
 
 
 def _at(frame, renderer, xy):
@@ -90,7 +95,7 @@ def test_world_to_pixel_maps_the_floor_corners_and_flips_y():
         env = _env(arena=arena, tasks=[TASKS[1]], start_poses=[(0, 0, 0), (1, 1, 0)])
         r = Renderer(env.config)
         hx, hy = arena["width"] / 2, arena["height"] / 2
-        m = r.layout.margin
+        m = r.viewport.margin
         h, w, _ = r.shape
         corners = r.world_to_pixel(np.array([[-hx, hy], [hx, -hy], [0.0, 0.0]]))
         assert corners[0] == pytest.approx([m, m], abs=1)
@@ -140,7 +145,7 @@ def test_status_and_task_state_colours():
     r = Renderer(env.config)
     state = env.world.render_state()
     status = np.array([Status.RETIRED, Status.INSPECTING])
-    frame = r.render(dataclasses.replace(state, status=status))
+    frame = r.render(_board(state, status=status))
     assert _at(frame, r, _behind(POSES[0])) == STATUS_COLOURS[Status.RETIRED]
     assert _at(frame, r, _behind(POSES[1])) == STATUS_COLOURS[Status.INSPECTING]
     # task 0 held, task 1 complete; then task 0 not yet arrived (hidden)
@@ -148,13 +153,13 @@ def test_status_and_task_state_colours():
     t0 = (TASKS[0]["x"] - edge, TASKS[0]["y"])
     t1 = (TASKS[1]["x"] - edge, TASKS[1]["y"])
     tints = Renderer(env.config, hud=False)
-    frame = tints.render(dataclasses.replace(state, assigned=np.array([0, -1]),
-                                             complete=np.array([False, True]),
-                                             on_board=np.array([True, False])))
+    frame = tints.render(_board(state, assigned=np.array([0, -1]),
+                                complete=np.array([False, True]),
+                                on_board=np.array([True, False])))
     held, done = _at(frame, tints, t0), _at(frame, tints, t1)
     assert np.argmax(held) == np.argmax(TASK_HELD) and held != FLOOR
     assert max(done) - min(done) < 8 and done != FLOOR and TASK_DONE != FLOOR
-    frame = tints.render(dataclasses.replace(state, on_board=np.array([False, True])))
+    frame = tints.render(_board(state, on_board=np.array([False, True])))
     assert _at(frame, tints, t0) == FLOOR
 
 

@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from mrta_env.arena import Arena
 from mrta_env.config import ArenaConfig, Obstacle, RobotConfig, SensorConfig
-from mrta_env.robot import Team
-from mrta_env.sensors import Bumpers, Gps, InfraredArray
+from mrta_env.sim.arena import Arena
+from mrta_env.sim.robot import Team
+from mrta_env.sim.sensors import Bumpers, Gps, InfraredArray
 
 ROBOT = RobotConfig()
 
@@ -67,7 +67,7 @@ def test_bumpers_close_on_front_contact():
     for _ in range(60):
         team.read()
         team.command(np.array([0.3]), np.array([0.0]))
-        arena.step(1 / 60)
+        arena.space.step(1 / 60)
     team.read()
     pressed = bumpers.read(team.pos, team.angle)
     assert pressed[0].all()
@@ -75,7 +75,7 @@ def test_bumpers_close_on_front_contact():
 
 def test_bumpers_open_in_free_space():
     arena, team, _ = _setup([(0.0, 0.0, 0.0)])
-    arena.step(1 / 60)
+    arena.space.step(1 / 60)
     assert not Bumpers(ROBOT, arena.space, team.bodies).read(team.pos, team.angle).any()
 
 

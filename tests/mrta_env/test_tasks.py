@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from mrta_env.config import TaskSpec
-from mrta_env.tasks import AllocationRuleError, TaskBoard
+from mrta_env.sim.tasks import AllocationRuleError, TaskBoard
 
 
 def _board():

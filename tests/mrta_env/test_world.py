@@ -113,7 +113,7 @@ def test_a_parked_robot_gives_way():
         env.step({})
     assert env.inspections and env.inspections[0][1] == "corobot_0"
     assert env.inspections[0][0] < 30.0
-    assert env.world.ledger.collisions["robot"][1] >= 1
+    assert env.world.accounts.collisions["robot"][1] >= 1
     assert np.hypot(*(env.world.team.pos[1] - start)) > 0.3
 
 

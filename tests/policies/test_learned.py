@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,7 +15,7 @@ import mrta_env  # noqa: E402
 import policies  # noqa: E402
 from policies.learned import DEFAULT_MODEL, LearnedAllocator, load_model  # noqa: E402
 
-WORLDS = Path(__file__).resolve().parents[2] / "baselines" / "worlds"
+WORLDS = mrta_env.worlds.SHIPPED_DIR
 MODELS = DEFAULT_MODEL.parent
 
 
@@ -73,7 +72,7 @@ def test_shipped_files_describe_the_model():
 def test_other_model_by_path_and_features_from_its_spaces(tmp_path):
     from sb3_contrib import MaskablePPO
 
-    from train.features import FeatureConfig
+    from mrta_env.api.features import FeatureConfig
     from train.vec_env import MRTAVecEnv, WorldSampler
 
     cfg = FeatureConfig(k_tasks=2, k_mates=1)
@@ -99,7 +98,7 @@ def test_errors(monkeypatch, tmp_path):
     with pytest.raises(FileNotFoundError):
         policies.make_allocator("learned", path=tmp_path / "missing.zip")
     monkeypatch.setitem(sys.modules, "sb3_contrib", None)
-    with pytest.raises(ImportError, match=r"mrta\[train\]"):
+    with pytest.raises(ImportError, match=r"torch==2\.13\.0.*pip install -e '\.\[train\]'"):
         load_model(DEFAULT_MODEL)
 
 
@@ -108,7 +107,7 @@ def test_predict_is_not_called_when_nobody_may_claim():
         def predict(self, *args, **kwargs):
             raise AssertionError("predict called")
 
-    from train.features import FeatureConfig
+    from mrta_env.api.features import FeatureConfig
 
     alloc = LearnedAllocator(model=Boom(), features=FeatureConfig())
     team = policies.TeamSpec(agents=("corobot_0",), max_tasks=1)

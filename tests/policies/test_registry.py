@@ -31,12 +31,6 @@ def test_unknown_name_lists_the_known_ones():
         policies.make_allocator("nope")
 
 
-def test_learned_is_lazy_and_says_when_it_does_not_exist(monkeypatch):
-    monkeypatch.setitem(sys.modules, "policies.learned", None)  # as if the file were absent
-    with pytest.raises(ImportError, match="policies/learned.py, which does not exist yet"):
-        policies.make_allocator("learned")
-
-
 def test_learned_dispatches_to_its_module(monkeypatch):
     fake = types.ModuleType("policies.learned")
     fake.make_allocator = lambda **kw: ("learned", kw)

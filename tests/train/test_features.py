@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from mrta_env import BoardView, Status
-from train.features import OWN, TASK, FeatureBuilder, FeatureConfig
+from mrta_env.api.features import OWN, TASK, FeatureBuilder, FeatureConfig
 
 
 def board(robot_xy, task_xy, status=None, remaining=None):

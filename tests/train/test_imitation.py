@@ -8,7 +8,7 @@ import pytest
 pytest.importorskip("sb3_contrib")
 
 import policies  # noqa: E402
-from train.features import OWN, SLOT_NEARER, TASK, FeatureConfig  # noqa: E402
+from mrta_env.api.features import OWN, SLOT_NEARER, TASK, FeatureConfig  # noqa: E402
 from train.imitation import NearestUncontested, collect, make_teacher  # noqa: E402
 from train.train import TrainConfig  # noqa: E402
 

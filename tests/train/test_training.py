@@ -11,8 +11,8 @@ pytest.importorskip("sb3_contrib")
 
 import mrta_env  # noqa: E402
 import policies  # noqa: E402
+from mrta_env.api.features import FeatureConfig  # noqa: E402
 from train.cli import main, parse_counts  # noqa: E402
-from train.features import FeatureConfig  # noqa: E402
 from train.train import TrainConfig, train  # noqa: E402
 
 SMALL = {"robots": (2, 3), "tasks": (3,), "n_steps": 32, "batch_size": 80, "n_epochs": 2,

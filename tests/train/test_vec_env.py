@@ -10,7 +10,7 @@ pytest.importorskip("stable_baselines3")
 from stable_baselines3.common.env_checker import check_env  # noqa: E402
 from stable_baselines3.common.vec_env import VecCheckNan, VecEnv, VecMonitor  # noqa: E402
 
-from train.features import FeatureConfig  # noqa: E402
+from mrta_env.api.features import FeatureConfig  # noqa: E402
 from train.vec_env import MRTAVecEnv, SingleRobotEnv, WorldSampler  # noqa: E402
 
 SAMPLERS = (WorldSampler(2, (3,)), WorldSampler(3, (2, 4)))

@@ -1,0 +1,86 @@
+"""Episode and per-robot metrics (thesis 4.4), computed from the world's per-robot
+accounts and its logs.
+
+All values are plain Python numbers so that the result serialises to JSON as is.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..sim.world import World
+
+JOULES_PER_WH = 3600.0
+
+
+def robot_metrics(world: World, names: list[str]) -> list[dict[str, Any]]:
+    """One dict per robot: times (s), distance (m), energy (J), battery left (fraction),
+    radio counts, inspections and collisions."""
+    r = world.radio.counts
+    led = world.accounts
+    capacity = world.cfg.robot.battery_capacity * JOULES_PER_WH
+    out = []
+    for i, name in enumerate(names):
+        coll = {k: int(v[i]) for k, v in led.collisions.items()}
+        out.append({
+            "agent": name,
+            "sim_time": float(led.sim_time[i]),
+            "idle_time": float(led.idle_time[i]),
+            "distance": float(led.distance[i]),
+            "energy": float(led.energy[i]),
+            "battery_left": float(max(0.0, 1.0 - led.energy[i] / capacity)),
+            "messages_sent": int(r.sent_messages[i]),
+            "messages_received": int(r.received_messages[i]),
+            "bytes_sent": int(r.sent_bytes[i]),
+            "bytes_received": int(r.received_bytes[i]),
+            "inspections": int(led.inspections[i]),
+            "collisions": int(sum(coll.values())),
+            **{f"collisions_{k}": v for k, v in coll.items()},
+        })
+    return out
+
+
+def task_metrics(world: World) -> list[dict[str, Any]]:
+    """One dict per task that arrived: its id, required inspections, arrival time (s) and
+    completion time (s, None while incomplete)."""
+    b = world.board
+    return [{"task": int(j), "inspections": int(b.required[j]),
+             "arrival_time": float(b.arrival_time[j]),
+             "completion_time": float(b.completion_time[j]) if b.complete[j] else None}
+            for j in np.flatnonzero(b.arrived)]
+
+
+def episode_metrics(world: World, names: list[str]) -> dict[str, Any]:
+    """Completion time (the largest robot simulation time, s) and team totals, plus the
+    per-robot list under ``"robots"`` and the per-task list under ``"tasks"``."""
+    robots = robot_metrics(world, names)
+    board = world.board
+
+    def total(key: str) -> float:
+        return float(sum(rm[key] for rm in robots))
+
+    m = len(robots)
+    return {
+        "completion_time": float(np.max(world.accounts.sim_time)) if m else 0.0,
+        "all_tasks_complete": bool(world.finished and not board.active.any()),
+        "truncated": bool(world.truncated and board.active.any()),
+        "time": float(world.time),
+        "tasks_arrived": int(board.arrived.sum()),
+        "tasks_completed": int(board.complete.sum()),
+        "inspections": len(world.inspections),
+        "mean_sim_time": total("sim_time") / m,
+        "total_distance": total("distance"),
+        "mean_distance": total("distance") / m,
+        "total_idle_time": total("idle_time"),
+        "mean_idle_time": total("idle_time") / m,
+        "total_energy": total("energy"),
+        "messages_sent": int(total("messages_sent")),
+        "messages_received": int(total("messages_received")),
+        "bytes_sent": int(total("bytes_sent")),
+        "bytes_received": int(total("bytes_received")),
+        "collisions": int(total("collisions")),
+        "robots": robots,
+        "tasks": task_metrics(world),
+    }

@@ -1,0 +1,156 @@
+"""Flat per-robot observation vectors, built for all robots at once.
+
+The layout (documented in the :class:`mrta_env.api.env.MRTAParallelEnv` docstring) is: an own
+block, one block per task slot, one block per teammate. Values are SI (metres, seconds,
+radians); every value is clipped into the declared bounds of the Box (GPS noise or a hard
+collision can push a position or a speed past them).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..sim.records import Status
+from ..sim.world import World
+
+TASK_FEATURES = ("dx", "dy", "distance", "remaining", "on_board", "claimable", "mine",
+                 "occupied", "inspected_by_me")
+MATE_FEATURES = ("dx", "dy", "age", "known")
+SPEED_BOUND = 5.0  # m/s
+YAW_BOUND = 20.0  # rad/s
+
+
+@dataclass(frozen=True)
+class ObservationLayout:
+    """Where each block of the flat observation vector starts: the own block (``own_names``),
+    ``n_tasks`` task slots and ``n_mates`` teammate slots."""
+
+    own_names: tuple[str, ...]
+    n_tasks: int
+    n_mates: int
+
+    @property
+    def own_size(self) -> int:
+        return len(self.own_names)
+
+    @property
+    def task_offset(self) -> int:
+        return self.own_size
+
+    @property
+    def mate_offset(self) -> int:
+        return self.own_size + self.n_tasks * len(TASK_FEATURES)
+
+    @property
+    def size(self) -> int:
+        return self.mate_offset + self.n_mates * len(MATE_FEATURES)
+
+
+def own_feature_names(n_ir: int) -> tuple[str, ...]:
+    return (("x", "y", "cos_heading", "sin_heading", "speed", "yaw_rate")
+            + tuple(f"ir_{i}" for i in range(n_ir))
+            + ("bumper_left", "bumper_right", "free", "assigned", "inspecting",
+               "task_dx", "task_dy", "time"))
+
+
+class ObservationBuilder:
+    """Builds the (m, size) observation matrix of a world and its bounds."""
+
+    def __init__(self, world: World) -> None:
+        cfg = world.cfg
+        self.world = world
+        self.m = world.m
+        self.n = world.capacity
+        self.n_ir = len(cfg.sensors.ir_angles)
+        full = cfg.observation == "full"
+        self.layout = ObservationLayout(own_feature_names(self.n_ir), self.n if full else 0,
+                             self.m - 1 if full else 0)
+        self.noisy = cfg.sensors.gps_noise > 0
+        hw, hh = cfg.arena.width / 2, cfg.arena.height / 2
+        bounds = cfg.observation_bounds
+        margin = bounds.margin + bounds.gps_sigmas * cfg.sensors.gps_noise
+        self.low, self.high = self._bounds(cfg.max_time, cfg.sensors.ir_range, hw, hh, margin)
+        # mate slot k of robot i is robot mates[i, k]
+        idx = np.arange(self.m)
+        self.mates = np.array([np.delete(idx, i) for i in idx]).reshape(self.m, self.m - 1)
+
+    def _bounds(self, max_time: float, ir_range: float, hw: float, hh: float,
+                margin: float) -> tuple[np.ndarray, np.ndarray]:
+        lay = self.layout
+        span_x, span_y = 2 * (hw + margin), 2 * (hh + margin)
+        own_low = [-(hw + margin), -(hh + margin), -1, -1, -SPEED_BOUND, -YAW_BOUND]
+        own_high = [hw + margin, hh + margin, 1, 1, SPEED_BOUND, YAW_BOUND]
+        own_low += [0.0] * self.n_ir + [0, 0, 0, 0, 0, -span_x, -span_y, 0]
+        own_high += [ir_range] * self.n_ir + [1, 1, 1, 1, 1, span_x, span_y, max_time]
+        max_insp = float(self.m)
+        diag = float(np.hypot(span_x, span_y))
+        task_low = [-span_x, -span_y, 0, 0, 0, 0, 0, 0, 0]
+        task_high = [span_x, span_y, diag, max_insp, 1, 1, 1, 1, 1]
+        mate_low = [-span_x, -span_y, 0, 0]
+        mate_high = [span_x, span_y, max_time, 1]
+        low = np.array(own_low + task_low * lay.n_tasks + mate_low * lay.n_mates, np.float32)
+        high = np.array(own_high + task_high * lay.n_tasks + mate_high * lay.n_mates,
+                        np.float32)
+        return low, high
+
+    def build(self, claimable: np.ndarray) -> np.ndarray:
+        """(m, size) float32 observations of every robot (retired ones included)."""
+        m, lay = self.m, self.layout
+        out = np.zeros((m, lay.size), dtype=np.float32)
+        own = out[:, :lay.own_size]
+        self._own(own)
+        np.clip(own, self.low[:lay.own_size], self.high[:lay.own_size], out=own)
+        if lay.n_tasks:
+            self._tasks(out[:, lay.task_offset:lay.mate_offset].reshape(m, lay.n_tasks, -1),
+                        claimable)
+        if lay.n_mates:
+            self._mates(out[:, lay.mate_offset:].reshape(m, lay.n_mates, -1))
+        if self.noisy:  # GPS noise can push relative positions past the bounds
+            np.clip(out, self.low, self.high, out=out)
+        return out
+
+    def _own(self, own: np.ndarray) -> None:
+        w = self.world
+        gps = w.gps
+        own[:, 0:2] = gps[:, :2]
+        own[:, 2] = np.cos(gps[:, 2])
+        own[:, 3] = np.sin(gps[:, 2])
+        own[:, 4] = w.speed
+        own[:, 5] = w.team.omega
+        k = 6 + self.n_ir
+        own[:, 6:k] = w.ir_readings
+        own[:, k:k + 2] = w.bumpers
+        own[:, k + 2] = w.status == Status.FREE
+        own[:, k + 3] = w.status == Status.ASSIGNED
+        own[:, k + 4] = w.status == Status.INSPECTING
+        holding = w.task >= 0
+        target = w.board.xy[w.task * holding]
+        own[:, k + 5:k + 7] = (target - gps[:, :2]) * holding[:, None]
+        own[:, k + 7] = w.time
+
+    def _tasks(self, tasks: np.ndarray, claimable: np.ndarray) -> None:
+        w = self.world
+        board, gps = w.board, w.gps
+        on_board = board.active
+        rel = (board.xy[None, :, :] - gps[:, None, :2]) * on_board[None, :, None]
+        tasks[:, :, 0:2] = rel
+        tasks[:, :, 2] = np.hypot(rel[..., 0], rel[..., 1])
+        tasks[:, :, 3] = board.remaining[None, :]
+        tasks[:, :, 4] = on_board[None, :]
+        tasks[:, :, 5] = claimable
+        mine = board.assigned[None, :] == np.arange(self.m)[:, None]
+        tasks[:, :, 6] = mine
+        tasks[:, :, 7] = (board.assigned[None, :] >= 0) & ~mine
+        tasks[:, :, 8] = board.inspected
+
+    def _mates(self, mates: np.ndarray) -> None:
+        w = self.world
+        rows = np.arange(self.m)[:, None]
+        known_t = w.radio.known_time[rows, self.mates]
+        known = np.isfinite(known_t)
+        rel = w.radio.known_pose[rows, self.mates, :2] - w.gps[:, None, :2]
+        mates[:, :, 0:2] = rel * known[..., None]
+        mates[:, :, 2] = (w.time - np.where(known, known_t, w.time))
+        mates[:, :, 3] = known

@@ -1,0 +1,36 @@
+"""The team reward: named terms times weights from :class:`mrta_env.config.RewardConfig`.
+
+| term         | counts                                                      |
+|--------------|-------------------------------------------------------------|
+| ``time``     | simulated seconds that passed in the step while work remained |
+| ``inspection``| inspections performed in the step                           |
+| ``completion``| tasks completed in the step                                 |
+| ``invalid``  | masked claims ignored in the step (``invalid_action="ignore"``) |
+
+Every robot in play receives the same team reward, ``sum(weight[t] * count[t])``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+from ..config import RewardConfig
+from ..sim.records import Event
+
+TERMS = ("time", "inspection", "completion", "invalid")
+
+
+def reward_terms(events: Iterable[Event], elapsed: float, invalid: int) -> dict[str, float]:
+    """Raw counts of each term for one step (``elapsed`` in seconds)."""
+    counts = {"time": float(elapsed), "inspection": 0.0, "completion": 0.0,
+              "invalid": float(invalid)}
+    for ev in events:
+        if ev.kind in ("inspection", "completion"):
+            counts[ev.kind] += 1.0
+    return counts
+
+
+def team_reward(counts: dict[str, float], weights: RewardConfig) -> float:
+    """Weighted sum of the term counts."""
+    w = weights.as_dict()
+    return float(sum(w[name] * counts[name] for name in TERMS))

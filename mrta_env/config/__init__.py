@@ -1,0 +1,34 @@
+"""Configuration: frozen dataclasses that validate themselves, and a strict builder.
+
+Imports nothing of the rest of mrta (no pymunk, no files): every other layer may import it.
+SI units everywhere (metres, seconds, radians, kilograms).
+
+| module | holds |
+|--------|-------|
+| ``episode`` | :class:`EnvConfig` (everything that defines an episode), :func:`make_config` |
+| ``arena`` | :class:`ArenaConfig`, :class:`Obstacle` |
+| ``robot`` | :class:`RobotConfig` (body, drive, energy), :class:`SensorConfig` |
+| ``controller`` | :class:`ControllerConfig` (subsumption gains) |
+| ``radio`` | :class:`RadioConfig` |
+| ``tasks`` | :class:`TaskSpec`, :class:`ArrivalConfig`, :class:`InspectionConfig` |
+| ``rewards`` | :class:`RewardConfig` |
+| ``observation`` | :class:`ObservationBounds` |
+| ``checks`` | :class:`ConfigError` and the validators |
+"""
+
+from .arena import ArenaConfig, Obstacle
+from .checks import ConfigError
+from .controller import ControllerConfig
+from .episode import ACTION_MODES, DECISION_MODES, INVALID_ACTIONS, EnvConfig, make_config
+from .observation import ObservationBounds
+from .radio import RadioConfig
+from .rewards import RewardConfig
+from .robot import RobotConfig, SensorConfig
+from .tasks import ARRIVAL_MODES, ArrivalConfig, InspectionConfig, TaskSpec
+
+__all__ = [
+    "ACTION_MODES", "ARRIVAL_MODES", "DECISION_MODES", "INVALID_ACTIONS", "ArenaConfig",
+    "ArrivalConfig", "ConfigError", "ControllerConfig", "EnvConfig", "InspectionConfig",
+    "ObservationBounds", "Obstacle", "RadioConfig", "RewardConfig", "RobotConfig",
+    "SensorConfig", "TaskSpec", "make_config",
+]

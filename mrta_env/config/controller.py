@@ -1,0 +1,78 @@
+"""The controller section: gains and thresholds of the subsumption motion controller."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+from .checks import check, positive
+
+# fields that are fractions of the robot's top speed or top spin rate: they must lie in (0, 1]
+_FRACTIONS = ("avoid_tie", "bump_reverse_speed", "bump_turn_rate", "bump_rear_clearance",
+              "evade_speed", "evade_turn_rate", "parallel_cos")
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Gains and thresholds of the subsumption controller (thesis 4.1); none comes from the
+    thesis, which gives no numbers: they are our documented choices.
+
+    Goal seeking: turn rate ``heading_gain * heading_error`` (1/s), forward speed reduced by
+    ``cos(heading_error)`` and within ``slow_radius`` (m) of the goal in proportion to the
+    distance.
+
+    Obstacle avoidance (Braitenberg): reacts to IR readings below ``avoid_distance`` (m); the
+    turn rate is ``avoid_gain`` times the left-right activation difference times the top spin
+    rate, and a difference below ``avoid_tie`` (activation, 0..1) counts as a wall straight
+    ahead (turn right, at half the strongest activation).
+
+    Bumper reflex: after a front-bumper contact the robot reverses at ``bump_reverse_speed``
+    (fraction of the top speed) for ``bump_backoff`` (s) while turning at ``bump_turn_rate``
+    (fraction of the top spin rate); it only turns while a rear IR beam reads less than
+    ``bump_rear_clearance`` times ``avoid_distance``.
+
+    Collision prediction: watches the closest teammate within ``predict_radius`` (m); a
+    collision is likely when both reach the crossing of their straight-line paths within
+    ``predict_horizon`` (s) and within ``predict_window`` (s) of each other, or when a teammate
+    sits within ``safety_distance`` (m) of the path ahead; evasive action drives at
+    ``evade_speed`` (fraction of the top speed) turning at ``evade_turn_rate`` (fraction of the
+    top spin rate). Two robots side by side count as parallel when the cosine of their heading
+    difference exceeds ``parallel_cos`` (0.5: within 60 degrees). Collision prediction runs
+    every ``predict_period`` (s, a whole number of control periods; teammates' poses arrive
+    every ``radio.pose_period`` anyway) and its decision holds in between.
+
+    Parking: a free robot that a moving teammate pushes gives way, driving ``yield_distance``
+    (m) away from that teammate; a robot backing off or giving way stops within
+    ``parked_within`` (m) of its parking goal and gives up after ``park_timeout`` (s); parking
+    goals keep ``park_wall_margin`` (m) beyond the robot's radius from the walls.
+    """
+
+    heading_gain: float = 2.5
+    slow_radius: float = 0.6
+    avoid_distance: float = 0.6
+    avoid_gain: float = 1.0
+    avoid_tie: float = 0.1
+    bump_backoff: float = 0.6
+    bump_reverse_speed: float = 0.5
+    bump_turn_rate: float = 0.5
+    bump_rear_clearance: float = 0.5
+    predict_radius: float = 3.0
+    predict_horizon: float = 4.0
+    predict_window: float = 1.5
+    safety_distance: float = 0.7
+    evade_speed: float = 0.3
+    evade_turn_rate: float = 0.5
+    parallel_cos: float = 0.5
+    yield_distance: float = 0.8
+    predict_period: float = 0.2
+    parked_within: float = 0.1
+    park_timeout: float = 10.0
+    park_wall_margin: float = 0.05
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            positive(f"controller.{f.name}", getattr(self, f.name))
+        for name in _FRACTIONS:
+            check(getattr(self, name) <= 1.0,
+                  f"controller.{name} is a fraction and must lie in (0, 1], got "
+                  f"{getattr(self, name)!r}")

@@ -1,0 +1,185 @@
+"""The configuration of a whole episode, :class:`EnvConfig`, and its strict builder.
+
+:class:`EnvConfig` is built from plain keyword arguments or a nested dict by
+:meth:`EnvConfig.from_dict` / :func:`make_config`, which reject unknown keys by name; its
+sections (arena, robot, sensors, ...) are the dataclasses of the sibling modules.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, TypeVar
+
+from .arena import ArenaConfig
+from .checks import ConfigError, check, finite, positive
+from .controller import ControllerConfig
+from .observation import ObservationBounds
+from .radio import RadioConfig
+from .rewards import RewardConfig
+from .robot import RobotConfig, SensorConfig
+from .tasks import ArrivalConfig, InspectionConfig, TaskSpec
+
+__all__ = ["ACTION_MODES", "DECISION_MODES", "INVALID_ACTIONS", "EnvConfig", "make_config"]
+
+T = TypeVar("T")
+
+DECISION_MODES = ("event", "fixed")
+ACTION_MODES = ("allocate", "wheels")
+INVALID_ACTIONS = ("raise", "ignore")
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Everything that defines an episode.
+
+    ``num_robots`` Corobots start at ``start_poses`` (``(x, y, heading)`` tuples, m and rad) or at
+    the default deployment (``mrta_env.deployment``). Tasks come from ``task_file`` (CSV) or
+    ``tasks`` (a list of :class:`TaskSpec` or dicts) and arrive as ``arrivals`` says. Physics
+    steps every ``physics_dt`` (s); sensing, radio, controller and task events run every
+    ``control_period`` (s), a whole number of physics steps. ``decision_mode`` ``"event"``
+    returns from ``step`` when a decision is due, or after ``redecide_after`` (s) while a free
+    robot that was given no task has a claimable one; ``"fixed"`` after ``fixed_period`` (s).
+    ``action_mode`` ``"allocate"`` (claim tasks) or ``"wheels"`` (two wheel speeds, controller
+    bypassed). ``invalid_action`` ``"raise"`` (ValueError) or ``"ignore"`` (the masked claim is
+    dropped, counted in ``infos`` and penalised by ``rewards.invalid``). Truncation at
+    ``max_time`` (s). ``retired_robots``: ``"remove"`` (default) lifts a retired robot off the
+    floor, so that a finished robot never blocks a task; ``"stay"`` leaves it standing as an
+    obstacle, as a robot that stopped its controller in Webots would. ``observation``:
+    ``"full"`` (own block, task slots, teammates) or ``"own"`` (the own block only, for large
+    teams whose allocators read ``infos[agent]["board"]``: the full vector grows with
+    robots x tasks); ``observation_bounds`` how far past the walls its Box reaches.
+    """
+
+    num_robots: int = 5
+    task_file: str | None = None
+    tasks: tuple[TaskSpec, ...] | None = None
+    arrivals: ArrivalConfig = field(default_factory=ArrivalConfig)
+    start_poses: tuple[tuple[float, float, float], ...] | None = None
+    max_time: float = 1800.0
+    physics_dt: float = 1.0 / 60.0
+    control_period: float = 0.1
+    decision_mode: str = "event"
+    redecide_after: float = 10.0
+    fixed_period: float = 1.0
+    action_mode: str = "allocate"
+    invalid_action: str = "raise"
+    retired_robots: str = "remove"
+    observation: str = "full"
+    observation_bounds: ObservationBounds = field(default_factory=ObservationBounds)
+    arena: ArenaConfig = field(default_factory=ArenaConfig)
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    sensors: SensorConfig = field(default_factory=SensorConfig)
+    radio: RadioConfig = field(default_factory=RadioConfig)
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    inspection: InspectionConfig = field(default_factory=InspectionConfig)
+    rewards: RewardConfig = field(default_factory=RewardConfig)
+
+    def __post_init__(self) -> None:
+        check(isinstance(self.num_robots, int) and not isinstance(self.num_robots, bool)
+               and self.num_robots >= 1,
+               f"num_robots must be an integer >= 1, got {self.num_robots!r}")
+        positive("max_time", self.max_time)
+        positive("physics_dt", self.physics_dt)
+        positive("control_period", self.control_period)
+        positive("fixed_period", self.fixed_period)
+        positive("redecide_after", self.redecide_after)
+        every = self.controller.predict_period / self.control_period
+        check(abs(every - round(every)) < 1e-6 and round(every) >= 1,
+               f"controller.predict_period ({self.controller.predict_period}) must be a whole "
+               f"number of control_period ({self.control_period})")
+        periods = self.fixed_period / self.control_period
+        check(abs(periods - round(periods)) < 1e-6,
+               f"fixed_period ({self.fixed_period}) must be a whole number of control_period "
+               f"({self.control_period})")
+        substeps = self.control_period / self.physics_dt
+        check(abs(substeps - round(substeps)) < 1e-6,
+               f"control_period ({self.control_period}) must be a whole number of physics_dt "
+               f"({self.physics_dt})")
+        check(self.decision_mode in DECISION_MODES,
+               f"decision_mode must be one of {DECISION_MODES}, got {self.decision_mode!r}")
+        check(self.action_mode in ACTION_MODES,
+               f"action_mode must be one of {ACTION_MODES}, got {self.action_mode!r}")
+        check(self.observation in ("full", "own"),
+               f"observation must be 'full' or 'own', got {self.observation!r}")
+        check(self.retired_robots in ("remove", "stay"),
+               f"retired_robots must be 'remove' or 'stay', got {self.retired_robots!r}")
+        check(self.invalid_action in INVALID_ACTIONS,
+               f"invalid_action must be one of {INVALID_ACTIONS}, got {self.invalid_action!r}")
+        check(not (self.task_file is not None and self.tasks is not None),
+               "give either task_file or tasks, not both")
+        if self.arrivals.mode != "poisson":
+            check(self.task_file is not None or self.tasks is not None,
+                   f"arrivals mode {self.arrivals.mode!r} needs task_file or tasks "
+                   "(only 'poisson' generates its own tasks)")
+        if self.start_poses is not None:
+            check(len(self.start_poses) == self.num_robots,
+                   f"start_poses has {len(self.start_poses)} poses for {self.num_robots} robots")
+            for pose in self.start_poses:
+                check(len(pose) == 3, f"a start pose is (x, y, heading), got {pose!r}")
+                for v in pose:
+                    finite("start_poses entry", v)
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per control period."""
+        return int(round(self.control_period / self.physics_dt))
+
+    @classmethod
+    def from_dict(cls, values: Mapping[str, Any]) -> EnvConfig:
+        """Build from a (nested) dict of plain values; an unknown key raises ConfigError."""
+        return _build(cls, values, "")
+
+
+def _build(cls: type[T], values: Any, path: str) -> T:
+    if isinstance(values, cls):
+        return values
+    if not isinstance(values, Mapping):
+        raise ConfigError(f"{path or cls.__name__} must be a mapping, got {type(values).__name__}")
+    hints = typing.get_type_hints(cls)
+    fields_by_name = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(values) - set(fields_by_name))
+    if unknown:
+        where = f" in {path}" if path else ""
+        raise ConfigError(
+            f"unknown config key{'s' if len(unknown) > 1 else ''}{where}: "
+            f"{', '.join(map(repr, unknown))}; known keys: {', '.join(sorted(fields_by_name))}"
+        )
+    kwargs = {}
+    for name, raw in values.items():
+        kwargs[name] = _convert(hints[name], raw, f"{path}.{name}" if path else name)
+    try:
+        return cls(**kwargs)
+    except TypeError as exc:  # pragma: no cover - defensive, dataclass signature mismatch
+        raise ConfigError(f"{path or cls.__name__}: {exc}") from exc
+
+
+def _convert(hint: Any, raw: Any, path: str) -> Any:
+    """Convert a plain value to the annotated type: nested dataclasses, tuples of them."""
+    if raw is None:
+        return None
+    origin = typing.get_origin(hint)
+    if origin in (typing.Union, types.UnionType):
+        options = [a for a in typing.get_args(hint) if a is not type(None)]
+        return _convert(options[0], raw, path) if len(options) == 1 else raw
+    if dataclasses.is_dataclass(hint):
+        return _build(hint, raw, path)
+    if origin is tuple and isinstance(raw, Sequence) and not isinstance(raw, str):
+        args = typing.get_args(hint)
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_convert(args[0], item, f"{path}[{i}]") for i, item in enumerate(raw))
+        return tuple(raw)
+    return raw
+
+
+def make_config(**kwargs: Any) -> EnvConfig:
+    """Build an :class:`EnvConfig` from keyword arguments (nested sections as dicts).
+
+    ``arrivals`` may also be given as a mode string, for example ``arrivals="scheduled"``.
+    """
+    if isinstance(kwargs.get("arrivals"), str):
+        kwargs["arrivals"] = {"mode": kwargs["arrivals"]}
+    return EnvConfig.from_dict(kwargs)

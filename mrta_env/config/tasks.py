@@ -1,0 +1,88 @@
+"""The task sections: one task of a task list, how tasks arrive, and what an inspection is."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .checks import check, finite, non_negative, positive
+
+
+@dataclass(frozen=True)
+class InspectionConfig:
+    """An inspection happens when the assigned robot's centre comes within ``radius`` (m) of the
+    task's centroid (the thesis: "arrive at the centroid"; 0.5 m is about a robot length) and
+    stays there for ``dwell_time`` (s). Afterwards a robot that gets no new task backs off to
+    ``clearance`` (m) from the centroid so that the next inspector can reach it (0: stay)."""
+
+    radius: float = 0.5
+    dwell_time: float = 0.0
+    clearance: float = 1.0
+
+    def __post_init__(self) -> None:
+        positive("inspection.radius", self.radius)
+        non_negative("inspection.dwell_time", self.dwell_time)
+        non_negative("inspection.clearance", self.clearance)
+
+
+ARRIVAL_MODES = ("static", "scheduled", "poisson")
+
+
+@dataclass(frozen=True)
+class ArrivalConfig:
+    """How tasks arrive.
+
+    ``static``: every task of the task list at t = 0 (the thesis's setup). ``scheduled``: each
+    task at its ``arrival_time``. ``poisson``: ``max_tasks`` tasks arrive as a Poisson process of
+    ``rate`` tasks per second, placed by the thesis's rules: at least ``wall_margin`` (m) from
+    the walls, at least ``min_separation`` (m) from every other task, ``inspections`` drawn
+    uniformly from ``inspections_range`` (inclusive), coordinates rounded to the hundredths.
+    ``initial`` tasks are placed at t = 0 before the process starts.
+    """
+
+    mode: str = "static"
+    rate: float = 0.05
+    max_tasks: int = 24
+    initial: int = 0
+    inspections_range: tuple[int, int] = (3, 5)
+    wall_margin: float = 1.0
+    min_separation: float = 2.0
+
+    def __post_init__(self) -> None:
+        check(self.mode in ARRIVAL_MODES, f"arrivals.mode must be one of {ARRIVAL_MODES}, got "
+               f"{self.mode!r}")
+        positive("arrivals.rate", self.rate)
+        check(isinstance(self.max_tasks, int) and self.max_tasks >= 1,
+               f"arrivals.max_tasks must be an integer >= 1, got {self.max_tasks!r}")
+        check(isinstance(self.initial, int) and 0 <= self.initial <= self.max_tasks,
+               f"arrivals.initial must be an integer in [0, max_tasks], got {self.initial!r}")
+        lo, hi = self.inspections_range
+        check(isinstance(lo, int) and isinstance(hi, int) and 1 <= lo <= hi,
+               f"arrivals.inspections_range must be integers 1 <= lo <= hi, got "
+               f"{self.inspections_range!r}")
+        non_negative("arrivals.wall_margin", self.wall_margin)
+        non_negative("arrivals.min_separation", self.min_separation)
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """One task of a task list: centroid ``(x, y)`` (m), required ``inspections`` (distinct
+    robots), ``arrival_time`` (s), optional ``deadline`` (s, informational) and ``priority``."""
+
+    x: float
+    y: float
+    inspections: int
+    arrival_time: float = 0.0
+    deadline: float | None = None
+    priority: float = 1.0
+
+    def __post_init__(self) -> None:
+        finite("task.x", self.x)
+        finite("task.y", self.y)
+        check(isinstance(self.inspections, int) and not isinstance(self.inspections, bool)
+               and self.inspections >= 1,
+               f"task.inspections must be an integer >= 1, got {self.inspections!r}")
+        non_negative("task.arrival_time", self.arrival_time)
+        if self.deadline is not None:
+            finite("task.deadline", self.deadline)
+            check(self.deadline >= self.arrival_time, "task.deadline must be >= arrival_time")
+        finite("task.priority", self.priority)

@@ -1,0 +1,61 @@
+"""Braitenberg obstacle avoidance on the IR readings."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...config import ControllerConfig
+from ..dynamics import SkidSteer
+from .perception import Perception, Proposal
+
+
+class BraitenbergAvoidance:
+    """Overrides goal seeking when an IR beam sees something nearer than ``avoid_distance``
+    (m) and nearer than the goal, or a bumper closes.
+
+    Each beam's activation is ``1 - reading / avoid_distance`` (0 when clear). Crossed
+    connections turn the robot away from the stronger side (turn rate ``avoid_gain`` times the
+    activation difference times the top spin rate) and slow it with the strongest front
+    activation. When both front sides fire about equally (activations within ``avoid_tie``:
+    a wall straight ahead) the robot turns right, so that the reaction is deterministic.
+    """
+
+    name = "avoid"
+
+    def __init__(self, cfg: ControllerConfig, drive: SkidSteer, ir_angles: np.ndarray) -> None:
+        self.cfg = cfg
+        self.drive = drive
+        angles = np.asarray(ir_angles, dtype=float)
+        front = np.cos(angles) > 1e-9
+        left, right = np.sin(angles) > 1e-9, np.sin(angles) < -1e-9
+        self._front_left = np.flatnonzero(front & left)
+        self._front_right = np.flatnonzero(front & right)
+
+    def _side(self, act: np.ndarray, columns: np.ndarray) -> np.ndarray:
+        if len(columns) == 0:
+            return np.zeros(len(act))
+        if len(columns) == 1:
+            return act[:, columns[0]]
+        return act[:, columns].max(axis=1)
+
+    def propose(self, p: Perception) -> Proposal:
+        """Turn driving robots away from what their front IR beams see."""
+        cfg = self.cfg
+        ir, goal_dist, moving = p.ir, p.goal_dist, p.driving
+        close = ir < np.minimum(goal_dist, cfg.avoid_distance)[:, None]
+        close &= moving[:, None]
+        if not close.any():
+            return Proposal.idle(len(ir))
+        top = self.drive.cfg.max_wheel_speed
+        spin = self.drive.cfg.max_angular_speed
+        act = (1.0 - ir * (1.0 / cfg.avoid_distance)) * close
+        fl = self._side(act, self._front_left)
+        fr = self._side(act, self._front_right)
+        strongest = np.maximum(fl, fr)
+        diff = fl - fr
+        # a near-tie (wall straight ahead) turns right, deterministically
+        tie = np.abs(diff) < cfg.avoid_tie
+        w = (-cfg.avoid_gain * spin) * (diff + tie * (0.5 * strongest - diff))
+        v = top * (1.0 - strongest)
+        v, w = self.drive.feasible(v, w)
+        return Proposal(v, w, strongest > 0)

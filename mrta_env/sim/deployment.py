@@ -1,0 +1,52 @@
+"""Where the robots start. The thesis deploys statically: the same poses every run.
+
+Default layout for ``m`` robots: rows parallel to the south wall, ``spacing`` (m) apart along
+the row and between rows, the first row ``margin`` (m) north of the south wall, each row
+centred on x = 0 and filled west to east, every robot heading north (pi / 2). A 20 x 20 m
+arena holds 19 robots per row at the default spacing of 1 m.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..config import ArenaConfig, ConfigError, RobotConfig
+
+Pose = tuple[float, float, float]
+
+
+def default_poses(m: int, arena: ArenaConfig, robot: RobotConfig, spacing: float = 1.0,
+                  margin: float = 0.8) -> list[Pose]:
+    """Start poses (x, y, heading) in metres and radians for ``m`` robots."""
+    spacing = max(spacing, 2 * robot.radius + 0.05)
+    usable = arena.width - 2 * margin
+    per_row = max(1, int(math.floor(usable / spacing)) + 1)
+    rows = math.ceil(m / per_row)
+    if margin + (rows - 1) * spacing > arena.height - margin:
+        raise ConfigError(f"{m} robots do not fit the default deployment of a "
+                          f"{arena.width} x {arena.height} m arena; give start_poses")
+    poses: list[Pose] = []
+    for i in range(m):
+        row, col = divmod(i, per_row)
+        in_row = min(per_row, m - row * per_row)
+        x = (col - (in_row - 1) / 2) * spacing
+        y = -arena.height / 2 + margin + row * spacing
+        poses.append((round(x, 6), round(y, 6), math.pi / 2))
+    return poses
+
+
+def validate_poses(poses: list[Pose], arena: ArenaConfig, robot: RobotConfig) -> None:
+    """Raise ConfigError when a pose leaves the floor or two robots overlap."""
+    r = robot.radius
+    for i, (x, y, _) in enumerate(poses):
+        if abs(x) > arena.width / 2 - r or abs(y) > arena.height / 2 - r:
+            raise ConfigError(f"start pose {i} at ({x}, {y}) is not inside the arena "
+                              f"(robots need {r:.2f} m from the walls)")
+    xy = np.array([p[:2] for p in poses], dtype=float).reshape(-1, 2)
+    d2 = ((xy[:, None, :] - xy[None, :, :]) ** 2).sum(-1)
+    d2[np.tril_indices(len(xy))] = np.inf
+    if len(xy) > 1 and d2.min() < (2 * r) ** 2:
+        i, j = np.unravel_index(np.argmin(d2), d2.shape)
+        raise ConfigError(f"start poses {i} and {j} overlap (closer than {2 * r:.2f} m)")

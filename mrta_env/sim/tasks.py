@@ -1,0 +1,104 @@
+"""The task board: tasks, their inspections and the rules of chapter 3 (MR-ST-TA).
+
+A task is a point that needs ``required`` inspections by distinct robots, one robot at a time.
+At most one robot is assigned to a task at any time; a robot never inspects a task twice; a
+task with all its inspections is complete and leaves the board. The board is a set of numpy
+arrays indexed by task id (0 .. capacity - 1, in arrival order; for a task list, its order).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..config import TaskSpec
+
+UNASSIGNED = -1
+
+
+class AllocationRuleError(ValueError):
+    """An operation would break a task-allocation rule; the message names the robot and task."""
+
+
+class TaskBoard:
+    """Arrays describing every task slot (``capacity`` of them) for ``num_robots`` robots.
+
+    ``xy`` (n, 2) m, ``required`` and ``done`` inspections, ``arrival_time`` and
+    ``completion_time`` (s; inf / NaN until then), ``arrived``, ``complete``, ``assigned``
+    (robot index or -1), ``inspected`` (m, n) bool. A task's deadline and priority (see
+    :class:`~mrta_env.config.TaskSpec`) are informational and not kept here.
+    """
+
+    def __init__(self, capacity: int, num_robots: int) -> None:
+        self.capacity = capacity
+        self.num_robots = num_robots
+        self.xy = np.zeros((capacity, 2))
+        self.required = np.zeros(capacity, dtype=np.int64)
+        self.done = np.zeros(capacity, dtype=np.int64)
+        self.arrival_time = np.full(capacity, np.inf)
+        self.arrived = np.zeros(capacity, dtype=bool)
+        self.complete = np.zeros(capacity, dtype=bool)
+        self.completion_time = np.full(capacity, np.nan)
+        self.assigned = np.full(capacity, UNASSIGNED, dtype=np.int64)
+        self.inspected = np.zeros((num_robots, capacity), dtype=bool)
+
+    # ------------------------------------------------------------------ queries
+    @property
+    def remaining(self) -> np.ndarray:
+        """Inspections still needed per slot (0 for complete or not yet arrived)."""
+        return np.where(self.arrived, self.required - self.done, 0)
+
+    @property
+    def active(self) -> np.ndarray:
+        """Tasks on the board: arrived and not complete."""
+        return self.arrived & ~self.complete
+
+    def claimable(self, free: np.ndarray) -> np.ndarray:
+        """(num_robots, capacity) bool: robot i may claim task j now.
+
+        A task is claimable by a robot when it has arrived, is not complete, is not assigned to
+        another robot, was not inspected by this robot before, and the robot is ``free``.
+        """
+        open_tasks = self.active & (self.assigned == UNASSIGNED)
+        return free[:, None] & open_tasks[None, :] & ~self.inspected
+
+    def can_contribute(self) -> np.ndarray:
+        """(num_robots,) bool: the robot could still inspect some task now on the board."""
+        return (self.active[None, :] & ~self.inspected).any(axis=1)
+
+    # ------------------------------------------------------------------ updates
+    def add(self, task_id: int, spec: TaskSpec, time: float) -> None:
+        """Put task ``task_id`` on the board at ``time`` (s)."""
+        if self.arrived[task_id]:
+            raise AllocationRuleError(f"task {task_id} arrived twice")
+        self.xy[task_id] = (spec.x, spec.y)
+        self.required[task_id] = spec.inspections
+        self.arrival_time[task_id] = time
+        self.arrived[task_id] = True
+
+    def assign(self, robot: int, task: int) -> None:
+        """Assign ``task`` to ``robot``, enforcing the chapter 3 rules."""
+        if not self.arrived[task] or self.complete[task]:
+            raise AllocationRuleError(
+                f"robot {robot} cannot claim task {task}: it is not on the board")
+        if self.assigned[task] != UNASSIGNED:
+            raise AllocationRuleError(
+                f"robot {robot} cannot claim task {task}: robot {self.assigned[task]} holds it")
+        if self.inspected[robot, task]:
+            raise AllocationRuleError(f"robot {robot} already inspected task {task}")
+        self.assigned[task] = robot
+
+    def record_inspection(self, robot: int, task: int, time: float) -> bool:
+        """Count an inspection of ``task`` by ``robot`` at ``time`` (s); True when it completes
+        the task. The task is released either way."""
+        if self.assigned[task] != robot:
+            raise AllocationRuleError(f"robot {robot} inspected task {task} without holding it")
+        if self.inspected[robot, task]:
+            raise AllocationRuleError(f"robot {robot} inspected task {task} twice")
+        self.inspected[robot, task] = True
+        self.done[task] += 1
+        self.assigned[task] = UNASSIGNED
+        if self.done[task] >= self.required[task]:
+            self.complete[task] = True
+            self.completion_time[task] = time
+            return True
+        return False

@@ -1,0 +1,110 @@
+"""The thesis's worlds (section 4.3): tiers of 6, 12, 18 and 24 tasks, 10 worlds per tier.
+
+Coordinates to the hundredths, at least 1 m from the walls of the 20 x 20 m arena, tasks at
+least 2 m apart, 3 to 5 inspections each. The 40 worlds that ship with the library (task
+files ``t06_w00.csv`` ... ``t24_w09.csv`` in this package's ``data`` folder) were written by
+``mrta make-worlds --seed 2013``; the same 40 serve every combination of allocator and robot
+count, as in the thesis. This is their one home; every layer reaches them through
+:func:`path` (one world by name) or :func:`find_worlds` (by tier):
+
+>>> import mrta_env
+>>> env = mrta_env.parallel_env(num_robots=5, task_file=mrta_env.worlds.path("t12_w00"))
+
+Imports only :mod:`mrta_env.sim` (task files, placement rules).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from collections.abc import Iterable
+from pathlib import Path
+
+import numpy as np
+
+from ..sim.placement import sample_tasks
+from ..sim.taskfile import read_task_file, write_task_file
+
+__all__ = ["SHIPPED_DIR", "SHIPPED_SEED", "TIERS", "WORLDS_PER_TIER", "find_worlds",
+           "generate_worlds", "names", "parse_world_name", "path", "world_name"]
+
+TIERS = (6, 12, 18, 24)
+WORLDS_PER_TIER = 10
+SHIPPED_SEED = 2013
+SHIPPED_DIR = Path(__file__).resolve().parent / "data"
+_NAME = re.compile(r"^t(\d+)_w(\d+)\.csv$")
+
+
+def path(name: str) -> Path:
+    """The file of the shipped world ``name`` (``"t12_w00"``, with or without ``.csv``);
+    FileNotFoundError lists the names when there is no such world."""
+    stem = name[:-4] if name.endswith(".csv") else name
+    found = SHIPPED_DIR / f"{stem}.csv"
+    if not _NAME.match(found.name) or not found.is_file():
+        raise FileNotFoundError(f"no shipped world {name!r}; the shipped worlds are "
+                                f"{names()[0]} .. {names()[-1]} (tNN_wKK: NN tasks, world KK)")
+    return found
+
+
+def names() -> list[str]:
+    """Names of the shipped worlds, sorted (``t06_w00`` .. ``t24_w09``)."""
+    return sorted(p.stem for p in SHIPPED_DIR.glob("*.csv") if _NAME.match(p.name))
+
+
+def world_name(tasks: int, index: int) -> str:
+    """File name of world ``index`` of the ``tasks`` tier, e.g. ``t06_w03.csv``."""
+    return f"t{tasks:02d}_w{index:02d}.csv"
+
+
+def parse_world_name(file: str | os.PathLike[str]) -> tuple[int, int] | None:
+    """``(tasks, index)`` from a world file name, or None for other names."""
+    match = _NAME.match(Path(file).name)
+    return (int(match.group(1)), int(match.group(2))) if match else None
+
+
+def generate_worlds(out_dir: str | os.PathLike[str], seed: int = SHIPPED_SEED,
+                    tiers: Iterable[int] = TIERS, per_tier: int = WORLDS_PER_TIER,
+                    half_extent: tuple[float, float] = (10.0, 10.0)) -> list[Path]:
+    """Write ``per_tier`` worlds for each tier into ``out_dir``; returns their paths.
+
+    Each world draws from its own child of ``numpy.random.SeedSequence(seed)``, so a world
+    does not change when other tiers are added.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    tiers = list(tiers)
+    if any(int(n) < 1 for n in tiers) or per_tier < 1:
+        raise ValueError(f"tiers and per_tier must be positive, got {tiers}, {per_tier}")
+    paths = []
+    for n in tiers:
+        children = np.random.SeedSequence([seed, int(n)]).spawn(per_tier)
+        for k, child in enumerate(children):
+            tasks = sample_tasks(np.random.default_rng(child), int(n), half_extent)
+            path = out / world_name(int(n), k)
+            write_task_file(path, tasks)
+            paths.append(path)
+    return paths
+
+
+def find_worlds(directory: str | os.PathLike[str] | None = None,
+                tasks: Iterable[int] | None = None) -> dict[int, list[Path]]:
+    """World files by tier, sorted by index: the shipped ones, or those in ``directory``.
+
+    Files named ``tNN_wKK.csv`` are grouped by NN; any other ``*.csv`` goes under its task
+    count as read from the file. ``tasks`` keeps only those tiers.
+    """
+    base = SHIPPED_DIR if directory is None else Path(directory)
+    if not base.is_dir():
+        raise FileNotFoundError(f"worlds directory {base} does not exist")
+    found: dict[int, list[Path]] = {}
+    for path in sorted(base.glob("*.csv")):
+        parsed = parse_world_name(path)
+        n = parsed[0] if parsed else len(read_task_file(path))
+        found.setdefault(n, []).append(path)
+    if tasks is not None:
+        wanted = set(int(n) for n in tasks)
+        missing = sorted(wanted - set(found))
+        if missing:
+            raise FileNotFoundError(f"no worlds with {missing} tasks in {base}")
+        found = {n: p for n, p in found.items() if n in wanted}
+    return dict(sorted(found.items()))

@@ -1,0 +1,82 @@
+"""The allocator interface: one decision method, in the spirit of stable-baselines3's
+``predict``.
+
+An allocator is any object with ``reset(team, seed)`` and ``decide(observations, infos) ->
+Decision`` (the :class:`Allocator` protocol); scripted and learned allocators are
+interchangeable, and :func:`policies.rollout` only calls these two methods.
+
+An allocator sees only what the robots would know: the observations (with their action masks),
+and ``infos[agent]["board"]``, the shared task list and the robots' GPS poses (each robot's
+own, standing for the poses teammates broadcast; a bidder only ever uses its own). It never
+touches ``env.world``. The protocol messages it would send are returned in the
+:class:`Decision`, and the caller counts them through ``env.broadcast``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, Protocol, runtime_checkable
+
+__all__ = ["Allocator", "Decision", "Message", "TeamSpec"]
+
+
+@dataclass(frozen=True)
+class Message:
+    """``copies`` broadcasts of protocol message ``kind`` (BID, ACCEPT, PERFORMED, TASK, PRICE;
+    see :mod:`mrta_env.sim.radio`) sent by agent ``sender``."""
+
+    sender: str
+    kind: str
+    copies: int = 1
+
+
+@dataclass(frozen=True)
+class Decision:
+    """What an allocator decided at one decision point.
+
+    ``actions``: ``{agent: action}`` (0 = no new assignment, k = claim task k - 1); agents left
+    out take action 0. ``messages``: the protocol broadcasts this decision cost. ``retire``:
+    free agents whose controller terminates now (their schedule is done).
+    """
+
+    actions: dict[str, int] = field(default_factory=dict)
+    messages: tuple[Message, ...] = ()
+    retire: tuple[str, ...] = ()
+
+    def message_counts(self) -> dict[str, int]:
+        """Total copies per message kind."""
+        out: dict[str, int] = {}
+        for msg in self.messages:
+            out[msg.kind] = out.get(msg.kind, 0) + msg.copies
+        return out
+
+
+@dataclass(frozen=True)
+class TeamSpec:
+    """What an allocator may know before an episode: the agent names, the task capacity, the
+    robots' top speed (m/s) and the inspection dwell time (s)."""
+
+    agents: tuple[str, ...]
+    max_tasks: int
+    speed: float = 0.5
+    dwell_time: float = 0.0
+
+    @classmethod
+    def from_env(cls, env: Any) -> TeamSpec:
+        """Read the public attributes of an :class:`mrta_env.MRTAParallelEnv`."""
+        cfg = env.config
+        return cls(agents=tuple(env.possible_agents), max_tasks=int(env.max_tasks),
+                   speed=float(cfg.robot.max_wheel_speed),
+                   dwell_time=float(cfg.inspection.dwell_time))
+
+
+@runtime_checkable
+class Allocator(Protocol):
+    """What :func:`policies.rollout` and the evaluation need of an allocator."""
+
+    def reset(self, team: TeamSpec, seed: int | None = None) -> None:
+        """Start an episode with ``team``; the same seed gives the same decisions."""
+
+    def decide(self, observations: Mapping[str, Any], infos: Mapping[str, Any]) -> Decision:
+        """The claims, messages and retirements for this decision point."""

@@ -1,0 +1,148 @@
+"""The arrays a scripted decision works on, extracted from one step's observations and infos,
+and the template every scripted allocator follows (:class:`SnapshotAllocator`).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from mrta_env import BoardView, Status
+
+from .interface import Decision, Message, TeamSpec
+from .matching import RoundResult
+
+# an array-level decision core: (robot_xy, task_xy, eligible) -> RoundResult-like or assignment
+Core = Callable[[np.ndarray, np.ndarray, np.ndarray], "RoundResult | np.ndarray"]
+
+__all__ = ["SnapshotAllocator", "Snapshot", "round_messages", "snapshot"]
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """The arrays a decision works on (m robots, n task slots).
+
+    ``robot_xy`` (m, 2) m, ``task_xy`` (n, 2) m, ``eligible`` (m, n) bool: the action masks of
+    the free robots still in play (robot free; task on the board, unheld, not inspected by
+    it). ``inspections``: ``(robot, task)`` of the inspections since the previous step.
+    ``reported`` (m,) bool: the agents that have an observation this step (in play).
+    """
+
+    board: BoardView
+    agents: tuple[str, ...]
+    robot_xy: np.ndarray
+    task_xy: np.ndarray
+    eligible: np.ndarray
+    inspections: tuple[tuple[int, int], ...]
+    reported: np.ndarray
+
+    @property
+    def free(self) -> np.ndarray:
+        """(m,) bool: robots free and in play."""
+        return self.board.status == Status.FREE
+
+    def performed(self) -> tuple[Message, ...]:
+        """One task-performed broadcast per inspection since the previous step, from the
+        robot that performed it."""
+        return tuple(Message(self.agents[r], "PERFORMED") for r, _ in self.inspections)
+
+    def actions(self, assignment: np.ndarray) -> dict[str, int]:
+        """``{agent: task + 1}`` for every robot with ``assignment >= 0``."""
+        return {self.agents[r]: int(assignment[r]) + 1 for r in np.flatnonzero(assignment >= 0)}
+
+    def solve(self, core: Core) -> tuple[np.ndarray, np.ndarray]:
+        """Run an array-level decision core ``core(robot_xy, task_xy, eligible)`` on the
+        robots and tasks that have an eligible pair; returns ``(assignment, bids)``, both
+        (m,) over the snapshot's agents (task ids or -1; BID counts, zeros when the core
+        returns a bare assignment)."""
+        m = len(self.agents)
+        assignment = np.full(m, -1, dtype=np.int64)
+        bids = np.zeros(m, dtype=np.int64)
+        robots = np.flatnonzero(self.eligible.any(axis=1))
+        if len(robots):
+            tasks = np.flatnonzero(self.eligible.any(axis=0))
+            res = core(self.robot_xy[robots], self.task_xy[tasks],
+                       self.eligible[np.ix_(robots, tasks)])
+            counted = hasattr(res, "bids")  # a RoundResult-like tuple, or a bare assignment
+            sub = res.assignment if counted else np.asarray(res)
+            assignment[robots] = np.where(sub >= 0, tasks[sub], -1)
+            if counted:
+                bids[robots] = res.bids
+        return assignment, bids
+
+    def decision(self, assignment: np.ndarray, bids: np.ndarray | None = None) -> Decision:
+        """The claims of ``assignment`` with this round's messages: the task-performed
+        broadcasts, ``bids`` BIDs per robot and one ACCEPT per claim."""
+        bids = np.zeros(len(self.agents), dtype=np.int64) if bids is None else bids
+        return Decision(actions=self.actions(assignment),
+                        messages=self.performed() + round_messages(self.agents, bids,
+                                                                   assignment))
+
+
+def snapshot(agents: Sequence[str], observations: Mapping[str, Any],
+             infos: Mapping[str, Any]) -> Snapshot | None:
+    """Extract the decision arrays from one step's observations and infos; None when no agent
+    reported (the episode is over)."""
+    if not infos:
+        return None
+    board: BoardView = next(iter(infos.values()))["board"]
+    m, n = len(agents), len(board.required)
+    eligible = np.zeros((m, n), dtype=bool)
+    reported = np.zeros(m, dtype=bool)
+    free = board.status == Status.FREE
+    for i, agent in enumerate(agents):
+        obs = observations.get(agent)
+        reported[i] = obs is not None
+        if obs is not None and free[i]:
+            eligible[i] = np.asarray(obs["action_mask"][1:], dtype=bool)
+    inspections = tuple((e.robot, e.task) for e in board.events if e.kind == "inspection")
+    return Snapshot(board=board, agents=tuple(agents), robot_xy=board.poses[:, :2],
+                    task_xy=board.task_xy, eligible=eligible, inspections=inspections,
+                    reported=reported)
+
+
+class SnapshotAllocator(ABC):
+    """Base class of the allocators that decide from a :class:`Snapshot` (every scripted one
+    and the learned one): :meth:`decide` extracts the snapshot
+    (no decision when no agent reported: the episode is over) and hands it to
+    :meth:`_decide`, which subclasses implement. :meth:`reset` stores the team and seeds
+    ``self.rng`` (call ``super().reset`` when overriding)."""
+
+    name: ClassVar[str] = "allocator"
+
+    def __init__(self) -> None:
+        self.team: TeamSpec | None = None
+        self.rng = np.random.default_rng()
+
+    def reset(self, team: TeamSpec, seed: int | None = None) -> None:
+        """Start an episode with ``team``; the same seed gives the same decisions."""
+        self.team = team
+        self.rng = np.random.default_rng(seed)
+
+    def decide(self, observations: Mapping[str, Any], infos: Mapping[str, Any]) -> Decision:
+        """The claims, messages and retirements for this decision point."""
+        if self.team is None:
+            raise RuntimeError(f"{type(self).__name__}.reset(team) must be called before "
+                               "decide()")
+        snap = snapshot(self.team.agents, observations, infos)
+        return Decision() if snap is None else self._decide(snap)
+
+    @abstractmethod
+    def _decide(self, snap: Snapshot) -> Decision:
+        """The decision at a point where some agent reported."""
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}()"
+
+
+def round_messages(agents: Sequence[str], bids: np.ndarray, assignment: np.ndarray
+                   ) -> tuple[Message, ...]:
+    """The BID broadcasts (``bids[r]`` copies from robot r) and one ACCEPT per winner of an
+    allocation round; ``bids`` and ``assignment`` are (m,) over ``agents``."""
+    out = [Message(agents[r], "BID", int(bids[r])) for r in np.flatnonzero(bids > 0)]
+    out += [Message(agents[r], "ACCEPT") for r in np.flatnonzero(assignment >= 0)]
+    return tuple(out)
