@@ -26,6 +26,7 @@ from .arena import COLLISION_NAMES, ROBOT, Arena
 from .arrivals import make_arrivals
 from .controller import Pilot, Senses
 from .dynamics import SkidSteer
+from .geometry import distances
 from .radio import Radio
 from .records import ASSIGNED, DECISION_EVENTS, FREE, INSPECTING, RETIRED, Event, Status
 from .robot import Team
@@ -329,8 +330,7 @@ class World:
         claimable = self.claimable()
         if not claimable.any():
             return
-        d = np.hypot(self.team.pos[:, None, 0] - self.board.xy[None, :, 0],
-                     self.team.pos[:, None, 1] - self.board.xy[None, :, 1])
+        d = distances(self.team.pos, self.board.xy)
         reach = claimable & (d <= self.cfg.inspection.radius)
         for robot in np.flatnonzero(reach.any(axis=1)).tolist():
             options = np.flatnonzero(reach[robot] & (self.board.assigned == UNASSIGNED))

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -30,38 +30,22 @@ class Senses:
 
 
 @dataclass(frozen=True)
-class Perception:
-    """What every layer of every robot perceives at one control tick (arrays over m robots).
+class Perception(Senses):
+    """The :class:`Senses` of every robot and where it drives: ``goal`` (m, 2) m (ignored
+    where ``driving`` is False), ``goal_dist`` (m,) m (inf where not driving), ``driving``
+    (m,) bool robots that have somewhere to go. Every controller layer reads this one
+    record."""
 
-    ``time`` (s) and ``dt`` (s, the control period); ``pose`` (m, 3) own GPS pose x, y (m),
-    heading (rad); ``speed`` (m,) forward speed (m/s); ``ir`` (m, k) IR ranges (m); ``bumpers``
-    (m, 2) bool (left, right); ``goal`` (m, 2) m where each robot drives (ignored where
-    ``driving`` is False); ``goal_dist`` (m,) m (inf where not driving); ``driving`` (m,) bool
-    robots that have somewhere to go; ``known_pose`` (m, m, 5) the last pose broadcast each
-    robot received from each teammate (x, y, heading, speed, yaw rate), sent at
-    ``known_time`` (m, m) s (-inf: none yet); ``deliveries`` counts pose deliveries so far.
-    """
-
-    time: float
-    dt: float
-    pose: np.ndarray
-    speed: np.ndarray
-    ir: np.ndarray
-    bumpers: np.ndarray
     goal: np.ndarray
     goal_dist: np.ndarray
     driving: np.ndarray
-    known_pose: np.ndarray
-    known_time: np.ndarray
-    deliveries: int
 
     @classmethod
     def of(cls, senses: Senses, goal: np.ndarray, goal_dist: np.ndarray,
            driving: np.ndarray) -> Perception:
         """The senses with where each robot drives."""
-        return cls(senses.time, senses.dt, senses.pose, senses.speed, senses.ir, senses.bumpers,
-                   goal, goal_dist, driving, senses.known_pose, senses.known_time,
-                   senses.deliveries)
+        return cls(**{f.name: getattr(senses, f.name) for f in fields(Senses)}, goal=goal,
+                   goal_dist=goal_dist, driving=driving)
 
 
 @dataclass
