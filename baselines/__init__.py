@@ -9,7 +9,8 @@ The layer above :mod:`policies`: may import :mod:`mrta_env` and :mod:`policies`;
 | ``grid`` | grid and run specifications, seeds, keys, the code fingerprint |
 | ``runner`` | one episode per run, in parallel (process pool or Ray), resumable |
 | ``results`` | the row schema, atomic shards, ``runs.csv`` / ``robots.csv`` |
-| ``summary``, ``versus``, ``figures``, ``claims``, ``explain``, ``report`` | tables, figures and the report |
+| ``summary``, ``versus``, ``figures`` | tables and the thesis's figures |
+| ``claims``, ``explain``, ``report`` | the report: claims of 4.4, verdicts, diagnostics |
 | ``evaluate`` | the pipeline: run, then write every output |
 | ``episode`` | one episode of a named allocator, optionally rendered (``mrta run``) |
 | ``worlds`` | the shipped worlds (re-exported from :mod:`mrta_env.worlds`) |
