@@ -132,6 +132,19 @@ def test_no_text_is_clipped_and_the_legend_covers_no_panel(figures, kind):
         assert not any(_overlap(t.get_window_extent(renderer), box) for t in fig.texts)
 
 
+@pytest.mark.parametrize("robots, tasks", [([5], [6]), ([5, 10], [6, 12])])
+def test_competitive_ratio_title_fits_a_narrow_figure(robots, tasks):
+    # the small grids give Fig. 4.10 its narrowest width, where its title used to be cut
+    summary = summarize(rows(robots=robots, tasks=tasks))
+    fig = fig_competitive_ratio(summary, allocator_order(ALL[:4]), robots, tasks)
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    assert all(_inside(t.get_window_extent(renderer), fig.bbox)
+               for t in list(fig.texts) + [ax.title for ax in fig.axes])
+    assert _inside(fig.legends[0].get_window_extent(renderer), fig.bbox)
+    plt.close(fig)
+
+
 @pytest.mark.parametrize("kind", KINDS)
 def test_every_figure_states_n_and_spells_out_the_abbreviations(figures, kind):
     fig = figures[kind]
