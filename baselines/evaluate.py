@@ -55,7 +55,7 @@ def write_outputs(runs_csv: Path, out: Path, context: Mapping[str, Any] | None =
     if not runs:
         raise RuntimeError(f"{runs_csv} has no rows: nothing to summarise")
     summary, csv_path, md_path = write_summary(runs, out)
-    figures = write_figures(summary, out / "figures")
+    figures = write_figures(summary, out / "figures", runs=runs)
     report = out / "report.md"
     atomic_write_text(report, build_report(runs, summary, figures, context=context))
     return csv_path, md_path, report, figures
