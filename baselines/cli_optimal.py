@@ -1,0 +1,121 @@
+"""``mrta optimal``: the optimal makespan of one instance, or of the whole thesis grid.
+
+    mrta optimal --task-file F --robots N [--speed V] [--dwell D] [--time-limit S] [--json]
+    mrta optimal --grid thesis --out CSV [--time-limit S] [--jobs J]
+
+Start poses are the default deployment. Wire it in with ``add_optimal(subparsers)``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from .cli_types import existing_file, positive_float, positive_int
+
+
+def _non_negative(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}") from None
+    if not value >= 0:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
+    return value
+
+
+def _one(args: argparse.Namespace) -> int:
+    from .optimal import solve
+    from .optimal.grid import _environment
+
+    read, starts, top_speed = _environment()
+    xy, k = read(args.task_file)
+    speed = args.speed if args.speed is not None else top_speed
+    res = solve(xy, k, starts(args.robots), speed, dwell=args.dwell,
+                time_limit_s=args.time_limit, solver=args.solver)
+    if args.json:
+        print(json.dumps({"task_file": args.task_file, "robots": args.robots, "speed_m_s": speed,
+                          "dwell_s": args.dwell, "time_limit_s": args.time_limit,
+                          "status": res.status, "makespan_s": res.makespan,
+                          "lower_bound_s": res.lower_bound, "gap": res.gap,
+                          "solver": res.solver, "wall_time_s": res.wall_time_s,
+                          "schedule": [[list(v) for v in visits] for visits in res.schedule]},
+                         indent=2))
+        return 0
+    print(f"{args.task_file}, {args.robots} robots, {speed} m/s, dwell {args.dwell} s")
+    print(f"status {res.status} ({res.solver}, {res.wall_time_s:.1f} s of "
+          f"{args.time_limit:g} s)")
+    print(f"makespan {res.makespan:.3f} s, lower bound {res.lower_bound:.3f} s, "
+          f"gap {100 * res.gap:.2f} %")
+    for i, visits in enumerate(res.schedule):
+        stops = ", ".join(f"{j}@{t:.2f}" for j, t in visits) or "-"
+        print(f"  robot {i}: {stops}")
+    return 0
+
+
+def _grid(args: argparse.Namespace) -> int:
+    from .optimal import solve_grid, thesis_instances
+
+    points = thesis_instances()
+
+    def show(row: dict[str, object]) -> None:
+        print(f"{row['robots']:>2} robots {row['world_file']}: {row['status']:<8} "
+              f"makespan {float(row['makespan_s']):8.3f} s  bound "
+              f"{float(row['lower_bound_s']):8.3f} s  ({float(row['wall_time_s']):.1f} s)",
+              flush=True)
+
+    rows = solve_grid(args.out, time_limit_s=args.time_limit, jobs=args.jobs,
+                      solver=args.solver, points=points, dwell=args.dwell, progress=show)
+    optimal = sum(1 for r in rows if r["status"] == "optimal")
+    print(f"{len(rows)} instances in {args.out}, {optimal} solved to optimality")
+    return 0
+
+
+def _optimal(args: argparse.Namespace) -> int:
+    if (args.grid is None) == (args.task_file is None):
+        print("mrta optimal: give either --task-file with --robots, or --grid thesis",
+              file=sys.stderr)
+        return 2
+    if args.grid is None:
+        if args.robots is None:
+            print("mrta optimal: --task-file needs --robots", file=sys.stderr)
+            return 2
+        handler = _one
+    else:
+        if args.out is None:
+            print("mrta optimal: --grid needs --out CSV", file=sys.stderr)
+            return 2
+        handler = _grid
+    try:
+        return handler(args)
+    except (ImportError, ValueError) as exc:
+        print(f"mrta optimal: {exc}", file=sys.stderr)
+        return 2
+
+
+def add_optimal(sub: argparse._SubParsersAction) -> None:
+    """The ``optimal`` subcommand."""
+    op = sub.add_parser("optimal", help="optimal makespan and proven lower bound (offline)",
+                        description="Minimise the makespan of the planning model (straight "
+                        "lines at constant speed, distinct robots per task, one inspection at "
+                        "a time) from the default deployment, with CP-SAT (extra [optimal]) "
+                        "or HiGHS, and print status, makespan, lower bound, gap and schedule; "
+                        "or solve the thesis grid into a CSV (resumable).")
+    op.add_argument("--task-file", type=existing_file, help="task CSV of one instance")
+    op.add_argument("--robots", type=positive_int, help="team size")
+    op.add_argument("--grid", choices=("thesis",),
+                    help="the thesis grid: 40 shipped worlds x 5, 10, 15, 20 robots")
+    op.add_argument("--out", help="grid CSV to write (appended as instances finish)")
+    op.add_argument("--jobs", type=positive_int, default=1,
+                    help="grid worker processes, one solver thread each (default 1)")
+    op.add_argument("--speed", type=positive_float,
+                    help="m/s (default: the robots' top wheel speed, 0.5)")
+    op.add_argument("--dwell", type=_non_negative, default=0.0,
+                    help="s per inspection (default 0)")
+    op.add_argument("--time-limit", type=positive_float, default=60.0, metavar="S",
+                    help="solver time limit per instance in s (default 60)")
+    op.add_argument("--solver", choices=("auto", "cpsat", "highs"), default="auto",
+                    help="auto (default): CP-SAT when OR-Tools is installed, else HiGHS")
+    op.add_argument("--json", action="store_true", help="print the result as JSON")
+    op.set_defaults(handler=_optimal)

@@ -1,0 +1,98 @@
+"""A cheap, proven lower bound on the optimal makespan (s)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .instance import Instance
+
+
+def _mst_weight(points: np.ndarray) -> float:
+    """Weight (m) of a Euclidean minimum spanning tree (Prim); coincident points cost 0."""
+    count = points.shape[0]
+    if count <= 1:
+        return 0.0
+    best = np.sqrt(((points - points[0]) ** 2).sum(-1))
+    inside = np.zeros(count, dtype=bool)
+    inside[0] = True
+    total = 0.0
+    for _ in range(count - 1):
+        candidates = np.where(inside, np.inf, best)
+        k = int(np.argmin(candidates))
+        total += float(candidates[k])
+        inside[k] = True
+        best = np.minimum(best, np.sqrt(((points - points[k]) ** 2).sum(-1)))
+    return total
+
+
+def task_bound(instance: Instance) -> float:
+    """Bound (a): each task's nearest distinct robots, inspecting one after the other (s)."""
+    if instance.n_tasks == 0:
+        return 0.0
+    arrive = np.sort(instance.start_time, axis=0)  # (m, n), column j ascending
+    best = 0.0
+    for j, k in enumerate(instance.inspections):
+        tail = (k - np.arange(k)) * instance.dwell  # inspections still to do from l on
+        best = max(best, float(np.max(arrive[:k, j] + tail)))
+    return best
+
+
+def work_bound(instance: Instance) -> float:
+    """Bound (b): total travel and dwell shared over all robots (s)."""
+    n, m = instance.n_tasks, instance.n_robots
+    if n == 0:
+        return 0.0
+    cs, ct = instance.start_time, instance.task_time
+    nearest = np.where(np.eye(n, dtype=bool), np.inf, ct).min(axis=0) if n > 1 else [np.inf]
+    entry = np.sort(np.minimum(cs, np.asarray(nearest)[None, :]), axis=0)
+    by_arcs = sum(float(entry[:k, j].sum()) for j, k in enumerate(instance.inspections))
+    by_tree = (_mst_weight(np.vstack([instance.task_xy, instance.start_xy]))
+               - _mst_weight(instance.start_xy)) / instance.speed
+    work = max(by_arcs, by_tree) + instance.dwell * float(instance.inspections.sum())
+    return work / m
+
+
+def forced_bound(instance: Instance) -> float:
+    """Bound (c): tasks that need every robot, toured by each robot (s)."""
+    forced = instance.task_xy[instance.inspections == instance.n_robots]
+    if forced.shape[0] == 0:
+        return 0.0
+    tours = [_mst_weight(np.vstack([forced, s[None, :]])) for s in instance.start_xy]
+    return max(tours) / instance.speed + instance.dwell * forced.shape[0]
+
+
+def lower_bound_of(instance: Instance) -> float:
+    """The largest of bounds (a), (b), (c) for a validated instance (s)."""
+    return max(task_bound(instance), work_bound(instance), forced_bound(instance))
+
+
+def lower_bound(task_xy: object, inspections: object, start_xy: object, speed: float,
+                dwell: float = 0.0) -> float:
+    """A lower bound (s) on the optimal makespan; the largest of three proven bounds.
+
+    Write ``a_ij`` for robot i's straight-line travel time from its start to task j, ``D``
+    for the dwell, ``k_j`` for task j's inspections, ``T`` for the optimal makespan.
+
+    (a) Per task. Task j is inspected by ``k_j`` distinct robots, none before it arrives; the
+    l-th smallest arrival time among the chosen robots is at least ``a_(l)j``, the l-th
+    smallest over all robots. The inspections at j do not overlap, so those starting at or
+    after ``a_(l)j`` (at least ``k_j - l + 1`` of them) end no sooner than
+    ``a_(l)j + (k_j - l + 1) D``; hence ``T >= max_j max_l a_(l)j + (k_j - l + 1) D``
+    (for ``D = 0``: the ``k_j``-th nearest robot's travel time).
+
+    (b) Total work. Every robot's finish time is at least its travel plus ``D`` per visit,
+    so ``m T >= W + D sum_j k_j`` with W the total travel time. Every inspection (i, j) is
+    entered from robot i's start or from another task, so its entering leg costs at least
+    ``min(a_ij, e_j)`` with ``e_j`` the travel time from j's nearest other task; as the
+    ``k_j`` visitors are distinct, the legs into j cost at least the sum of the ``k_j``
+    smallest ``min(a_ij, e_j)`` over i. Independently, the robots' paths together with a
+    spanning tree of the starts connect all tasks and starts, so
+    ``W >= (MST(tasks + starts) - MST(starts)) / speed``. W is bounded by the larger.
+
+    (c) Forced tasks. A task with ``k_j = m`` is visited by every robot. Robot i's path from
+    its start through all such tasks F spans ``F + {start_i}``, so it is no shorter than their
+    minimum spanning tree: ``T >= max_i MST(F + start_i) / speed + |F| D``.
+
+    Coincident points are allowed (zero-length edges). Raises ``ValueError`` on bad input.
+    """
+    return lower_bound_of(Instance.create(task_xy, inspections, start_xy, speed, dwell))

@@ -1,0 +1,207 @@
+"""The CP-SAT backend (OR-Tools, extra ``[optimal]``).
+
+One circuit per robot over its start node 0 and the tasks 1..n (``AddCircuit``): the arc
+0 -> j is the first leg, j -> 0 closes the path at no cost (paths are open), a self-loop on j
+means "robot skips task j" and one on 0 means "robot stays home". CP-SAT's circuit constraint
+forbids subtours natively, so it is exact even when two tasks coincide with dwell 0.
+
+Times are integers in units of ``1 / scale`` s, each travel time and the dwell rounded DOWN:
+the integer model is a relaxation of the real one (every real schedule maps to an integer one
+no longer), so its proven bound is a valid bound on the real optimum. The returned paths are
+retimed in floating point, so the real makespan exceeds the model's by less than one unit
+per rounded term on the critical path (at most ``(2 n + 1) / scale`` s).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from .instance import Instance, Schedule, SolverOutput
+
+
+def available() -> bool:
+    """Whether OR-Tools is installed."""
+    try:
+        import ortools.sat.python.cp_model  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def _int_times(instance: Instance, hint: Schedule, cs: np.ndarray, ct: np.ndarray,
+               dq: int) -> list[list[int]]:
+    """Integer start times of ``hint`` in the rounded model, same orders as ``hint``, never
+    before the rounded direct travel time (so the hint obeys every pruning of the model)."""
+    order = sorted((t, p, i, j) for i, visits in enumerate(hint)
+                   for p, (j, t) in enumerate(visits))
+    ready, free = [0] * instance.n_robots, [0] * instance.n_tasks
+    where: list[int | None] = [None] * instance.n_robots
+    out: list[list[int]] = [[] for _ in range(instance.n_robots)]
+    for _, _, i, j in order:
+        travel = int(cs[i, j] if where[i] is None else ct[where[i], j])
+        start = max(ready[i] + travel, int(cs[i, j]), free[j] if dq > 0 else 0)
+        out[i].append(start)
+        ready[i] = free[j] = start + dq
+        where[i] = j
+    return out
+
+
+class _Model:
+    """The CP-SAT model of one instance, with a hint and bounds on the makespan."""
+
+    def __init__(self, instance: Instance, hint: Schedule, lower: float, scale: float) -> None:
+        from ortools.sat.python import cp_model
+
+        self.instance, self.m = instance, cp_model.CpModel()
+        self.cs = np.floor(instance.start_time * scale).astype(np.int64)
+        self.ct = np.floor(instance.task_time * scale).astype(np.int64)
+        self.dq = int(math.floor(instance.dwell * scale))
+        self.hint = self._sorted_hint(hint)
+        self.hint_t = _int_times(instance, self.hint, self.cs, self.ct, self.dq)
+        self.horizon = max([t[-1] + self.dq for t in self.hint_t if t] + [0])
+        self.T = self.m.NewIntVar(min(int(math.floor(lower * scale)), self.horizon),
+                                  self.horizon, "T")
+        self.travel: list = []
+        self.first: dict = {}
+        self.arcs: dict = {}
+        self.visit: dict = {}
+        self.start: dict = {}
+        for i in range(instance.n_robots):
+            self._robot(i)
+        self._tasks()
+        self._symmetry()
+        self.m.Minimize(self.T)
+
+    def _hint_travel(self, i: int, visits: Sequence[tuple[int, float]]) -> int:
+        seq = [j for j, _ in visits]
+        if not seq:
+            return 0
+        legs = sum(int(self.ct[a, b]) for a, b in zip(seq[:-1], seq[1:]))
+        return int(self.cs[i, seq[0]]) + legs + self.dq * len(seq)
+
+    def _sorted_hint(self, hint: Schedule) -> Schedule:
+        """The hint with each run of robots sharing a start sorted by travel, descending (as
+        :meth:`_symmetry` demands); such robots are interchangeable, so it stays feasible."""
+        xy, out, i = self.instance.start_xy, list(hint), 0
+        while i < len(out):
+            end = i + 1
+            while end < len(out) and np.array_equal(xy[end], xy[i]):
+                end += 1
+            first = i
+            out[i:end] = sorted(out[i:end], key=lambda v: -self._hint_travel(first, v))
+            i = end
+        return tuple(out)
+
+    def _robot(self, i: int) -> None:
+        n, m, dq = self.instance.n_tasks, self.m, self.dq
+        used = m.NewBoolVar(f"u{i}")
+        arcs = [(0, 0, used.Not())]
+        for j in range(n):
+            y = self.visit[i, j] = m.NewBoolVar(f"y{i}_{j}")
+            if self.cs[i, j] + dq > self.horizon:
+                m.Add(y == 0)  # cannot finish within the incumbent's makespan
+            m.AddImplication(y, used)
+            self.first[i, j] = m.NewBoolVar(f"f{i}_{j}")
+            arcs += [(0, j + 1, self.first[i, j]), (j + 1, 0, m.NewBoolVar(f"e{i}_{j}")),
+                     (j + 1, j + 1, y.Not())]
+            m.Add(int(self.cs[i, j]) + dq <= self.T).OnlyEnforceIf(y)
+            for k in range(n):
+                if k != j and self.cs[i, j] + self.ct[j, k] + 2 * dq <= self.horizon:
+                    self.arcs[i, j, k] = m.NewBoolVar(f"x{i}_{j}_{k}")
+                    arcs.append((j + 1, k + 1, self.arcs[i, j, k]))
+        m.AddCircuit(arcs)
+        m.Add(sum(self.first[i, j] for j in range(n)) == used)
+        legs = [(self.first[i, j], int(self.cs[i, j])) for j in range(n)]
+        legs += [(lit, int(self.ct[j, k])) for (r, j, k), lit in self.arcs.items() if r == i]
+        travel = sum(c * lit for lit, c in legs) + dq * sum(self.visit[i, j] for j in range(n))
+        self.travel.append(travel)
+        m.Add(travel <= self.T)
+        if dq > 0:
+            self._timing(i)
+
+    def _timing(self, i: int) -> None:
+        """Start times (dwell > 0): chained along the path, bounded by the makespan."""
+        m, dq = self.m, self.dq
+        for j in range(self.instance.n_tasks):
+            t = self.start[i, j] = m.NewIntVar(int(min(self.cs[i, j], self.horizon)),
+                                              self.horizon, f"t{i}_{j}")
+            m.Add(t + dq <= self.T).OnlyEnforceIf(self.visit[i, j])
+        for (r, j, k), lit in self.arcs.items():
+            if r == i:
+                m.Add(self.start[i, k] >= self.start[i, j] + dq + int(self.ct[j, k])
+                      ).OnlyEnforceIf(lit)
+
+    def _tasks(self) -> None:
+        """Distinct visitors per task; one inspection at a time (dwell > 0)."""
+        inst, m = self.instance, self.m
+        for j in range(inst.n_tasks):
+            m.Add(sum(self.visit[i, j] for i in range(inst.n_robots))
+                  == int(inst.inspections[j]))
+            if self.dq > 0:
+                m.AddNoOverlap([m.NewOptionalFixedSizeIntervalVar(
+                    self.start[i, j], self.dq, self.visit[i, j], f"iv{i}_{j}")
+                    for i in range(inst.n_robots)])
+
+    def _symmetry(self) -> None:
+        """Robots with the same start are interchangeable: order them by travel."""
+        xy = self.instance.start_xy
+        for i in range(1, self.instance.n_robots):
+            if np.array_equal(xy[i], xy[i - 1]):
+                self.m.Add(self.travel[i - 1] >= self.travel[i])
+
+    def add_hint(self) -> None:
+        """The heuristic schedule as a complete solution hint."""
+        m = self.m
+        for i, visits in enumerate(self.hint):
+            seq = [j for j, _ in visits]
+            on = set(seq)
+            pairs = set(zip(seq[:-1], seq[1:]))
+            for j in range(self.instance.n_tasks):
+                m.AddHint(self.visit[i, j], j in on)
+                m.AddHint(self.first[i, j], bool(seq) and seq[0] == j)
+                for k in range(self.instance.n_tasks):
+                    if (i, j, k) in self.arcs:
+                        m.AddHint(self.arcs[i, j, k], (j, k) in pairs)
+            if self.dq > 0:
+                for (j, _), t in zip(visits, self.hint_t[i]):
+                    m.AddHint(self.start[i, j], t)
+        m.AddHint(self.T, self.horizon)
+
+
+def solve_cpsat(instance: Instance, hint: Schedule, lower: float, time_limit_s: float,
+                seed: int = 0, workers: int = 1, scale: float = 1000.0) -> SolverOutput:
+    """Solve with CP-SAT from the feasible ``hint``; ``lower`` (s) is a known lower bound."""
+    from ortools.sat.python import cp_model
+
+    model = _Model(instance, hint, lower, scale)
+    model.add_hint()
+    solver = cp_model.CpSolver()
+    solver.parameters.max_time_in_seconds = float(time_limit_s)
+    solver.parameters.num_workers = int(workers)
+    solver.parameters.random_seed = int(seed)
+    solver.parameters.linearization_level = 2  # circuit cuts: much stronger bounds
+    code = solver.Solve(model.m)
+    if code == cp_model.INFEASIBLE or code == cp_model.MODEL_INVALID:
+        raise RuntimeError(f"CP-SAT says {solver.StatusName(code)} for a model with a "
+                           "feasible hint: a bug in baselines.optimal.cpsat")
+    bound = solver.BestObjectiveBound() / scale
+    if code not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+        return SolverOutput("none", None, None, bound)
+    sequences, keys = [], []
+    n = instance.n_tasks
+    for i in range(instance.n_robots):
+        seq = [j for j in range(n) if solver.BooleanValue(model.first[i, j])]
+        while seq:
+            nxt = [k for k in range(n) if (i, seq[-1], k) in model.arcs
+                   and solver.BooleanValue(model.arcs[i, seq[-1], k])]
+            if not nxt:
+                break
+            seq.append(nxt[0])
+        sequences.append(tuple(seq))
+        keys.append(tuple(float(solver.Value(model.start[i, j])) if model.dq > 0
+                          else float(p) for p, j in enumerate(seq)))
+    status = "optimal" if code == cp_model.OPTIMAL else "feasible"
+    return SolverOutput(status, tuple(sequences), tuple(keys), bound)

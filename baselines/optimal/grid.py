@@ -1,0 +1,170 @@
+"""The thesis grid: every shipped world x 5, 10, 15, 20 robots, solved into a tidy CSV.
+
+Start poses are the default deployment, the speed is the robots' top wheel speed (0.5 m/s),
+dwell 0. Rows are appended as instances finish, so an interrupted run resumes where it
+stopped; the finished file is sorted by (robots, tasks, world) and a JSON file beside it
+records the configuration and versions.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import multiprocessing
+import os
+import platform
+import re
+from collections.abc import Callable, Iterable
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+WORLDS_DIR = Path(__file__).resolve().parent.parent / "worlds"
+THESIS_ROBOTS = (5, 10, 15, 20)
+GRID_COLUMNS = ("robots", "tasks", "world", "world_file", "status", "makespan_s",
+                "lower_bound_s", "gap", "time_limit_s", "dwell_s", "solver", "wall_time_s")
+_WORLD = re.compile(r"^t(\d+)_w(\d+)\.csv$")
+
+
+def _environment() -> tuple[Callable[[Path], tuple[np.ndarray, np.ndarray]],
+                            Callable[[int], np.ndarray], float]:
+    """The only imports of ``mrta_env``: a task-file reader returning ``(xy m, inspections)``,
+    the default start positions (m) of ``m`` robots, and the robots' top speed (m/s)."""
+    from mrta_env.config import ArenaConfig, RobotConfig
+    from mrta_env.deployment import default_poses
+    from mrta_env.taskfile import read_task_file
+
+    def read(path: Path) -> tuple[np.ndarray, np.ndarray]:
+        tasks = read_task_file(path)
+        return (np.array([(t.x, t.y) for t in tasks], dtype=float).reshape(-1, 2),
+                np.array([t.inspections for t in tasks], dtype=int))
+
+    def starts(m: int) -> np.ndarray:
+        return np.array([p[:2] for p in default_poses(m, ArenaConfig(), RobotConfig())])
+
+    return read, starts, float(RobotConfig().max_wheel_speed)
+
+
+@dataclass(frozen=True)
+class GridPoint:
+    """One instance of the grid: a team size and a world file."""
+
+    robots: int
+    tasks: int
+    world: int
+    path: Path
+
+
+def thesis_instances(worlds_dir: str | os.PathLike[str] | None = None,
+                     robots: Iterable[int] = THESIS_ROBOTS) -> list[GridPoint]:
+    """Every ``tNN_wKK.csv`` world of ``worlds_dir`` (default: the shipped 40) x ``robots``,
+    ordered by (robots, tasks, world)."""
+    folder = Path(worlds_dir) if worlds_dir is not None else WORLDS_DIR
+    worlds = []
+    for path in sorted(folder.iterdir()):
+        match = _WORLD.match(path.name)
+        if match:
+            worlds.append((int(match.group(1)), int(match.group(2)), path))
+    if not worlds:
+        raise ValueError(f"no world files named tNN_wKK.csv in {folder}")
+    return [GridPoint(m, n, w, p) for m in robots for n, w, p in sorted(worlds)]
+
+
+def solve_point(point: GridPoint, time_limit_s: float, solver: str = "auto",
+                dwell: float = 0.0) -> dict[str, object]:
+    """Solve one grid point; the CSV row as a dict."""
+    from .solve import solve
+
+    read, starts, speed = _environment()
+    xy, k = read(point.path)
+    res = solve(xy, k, starts(point.robots), speed, dwell=dwell, time_limit_s=time_limit_s,
+                solver=solver)
+    return {"robots": point.robots, "tasks": point.tasks, "world": point.world,
+            "world_file": point.path.name, "status": res.status,
+            "makespan_s": round(res.makespan, 6), "lower_bound_s": round(res.lower_bound, 6),
+            "gap": round(res.gap, 6), "time_limit_s": time_limit_s, "dwell_s": dwell,
+            "solver": res.solver, "wall_time_s": round(res.wall_time_s, 3)}
+
+
+def _read_rows(path: Path) -> list[dict[str, str]]:
+    if not path.exists():
+        return []
+    with path.open(newline="", encoding="utf-8") as fh:
+        return list(csv.DictReader(fh))
+
+
+def _write_rows(path: Path, rows: list[dict[str, object]]) -> None:
+    with path.open("w", newline="", encoding="utf-8") as fh:
+        writer = csv.DictWriter(fh, fieldnames=GRID_COLUMNS)
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def _config(path: Path, time_limit_s: float, solver: str, dwell: float, jobs: int) -> None:
+    import scipy
+
+    from .solve import default_solver
+
+    versions = {"numpy": np.__version__, "scipy": scipy.__version__}
+    try:
+        import ortools
+
+        versions["ortools"] = ortools.__version__
+    except ImportError:
+        pass
+    config = {"grid": "thesis", "time_limit_s": time_limit_s, "dwell_s": dwell,
+              "solver": default_solver() if solver == "auto" else solver,
+              "threads_per_solve": 1, "jobs": jobs, "start_poses": "default deployment",
+              "speed_m_s": _environment()[2], "versions": versions,
+              "python": platform.python_version(), "machine": platform.machine(),
+              "cpus": os.cpu_count(), "load_average_at_start": list(os.getloadavg())}
+    path.with_suffix(".json").write_text(json.dumps(config, indent=2) + "\n", encoding="utf-8")
+
+
+def solve_grid(out_csv: str | os.PathLike[str], time_limit_s: float = 60.0, jobs: int = 1,
+               solver: str = "auto", points: list[GridPoint] | None = None,
+               dwell: float = 0.0,
+               progress: Callable[[dict[str, object]], None] | None = None
+               ) -> list[dict[str, object]]:
+    """Solve every grid point (default: :func:`thesis_instances`) into ``out_csv``.
+
+    ``time_limit_s`` per instance, ``jobs`` worker processes (one solver thread each).
+    Resumable: rows already in ``out_csv`` for the same time limit and dwell are kept and
+    not solved again; rows of another configuration raise ``ValueError``. Returns all rows,
+    sorted by (robots, tasks, world).
+    """
+    out = Path(out_csv)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    points = thesis_instances() if points is None else points
+    rows: list[dict[str, object]] = list(_read_rows(out))
+    for row in rows:
+        if float(row["time_limit_s"]) != time_limit_s or float(row["dwell_s"]) != dwell:
+            raise ValueError(f"{out} holds results for another time limit or dwell "
+                             f"({row['time_limit_s']} s, {row['dwell_s']} s); use a new file")
+    done = {(int(r["robots"]), str(r["world_file"])) for r in rows}
+    todo = [p for p in points if (p.robots, p.path.name) not in done]
+    _config(out, time_limit_s, solver, dwell, jobs)
+    if not out.exists():
+        _write_rows(out, [])
+
+    def record(row: dict[str, object]) -> None:
+        rows.append(row)
+        with out.open("a", newline="", encoding="utf-8") as fh:
+            csv.DictWriter(fh, fieldnames=GRID_COLUMNS).writerow(row)
+        if progress is not None:
+            progress(row)
+
+    if jobs <= 1:
+        for p in todo:
+            record(solve_point(p, time_limit_s, solver, dwell))
+    else:
+        ctx = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+            futures = [pool.submit(solve_point, p, time_limit_s, solver, dwell) for p in todo]
+            for fut in as_completed(futures):
+                record(fut.result())
+    rows.sort(key=lambda r: (int(r["robots"]), int(r["tasks"]), int(r["world"])))
+    _write_rows(out, rows)
+    return rows

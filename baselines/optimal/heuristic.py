@@ -1,0 +1,107 @@
+"""A quick feasible schedule: the solvers' first incumbent and upper bound.
+
+Greedy: repeatedly give the (robot, task) pair whose inspection would end earliest to that
+robot (a robot inspects a task at most once; the task must still need inspections). With
+dwell 0 each robot's path is then shortened by 2-opt, and visits of the robot that finishes
+last are moved to other robots while that lowers the larger of the two finish times.
+Deterministic; always feasible (a task that still needs inspections has fewer than
+``inspections <= robots`` visitors, so some robot can still take it).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .instance import Instance, Schedule, evaluate_schedule, retime
+
+
+def greedy_visits(instance: Instance) -> list[list[tuple[int, float]]]:
+    """Per robot its ``(task, start time s)`` visits by the earliest-finish greedy rule."""
+    cs, ct, dwell = instance.start_time, instance.task_time, instance.dwell
+    m, n = instance.n_robots, instance.n_tasks
+    need = instance.inspections.astype(int).copy()
+    done = np.zeros((m, n), dtype=bool)
+    ready, free = np.zeros(m), np.zeros(n)
+    travel = cs.copy()  # (m, n) from each robot's current place
+    visits: list[list[tuple[int, float]]] = [[] for _ in range(m)]
+    for _ in range(int(need.sum())):
+        start = np.maximum(ready[:, None] + travel, free[None, :])
+        start[done | (need == 0)[None, :]] = np.inf
+        i, j = np.unravel_index(int(np.argmin(start)), start.shape)
+        visits[i].append((int(j), float(start[i, j])))
+        done[i, j] = True
+        need[j] -= 1
+        ready[i] = free[j] = start[i, j] + dwell
+        travel[i] = ct[j]
+    return visits
+
+
+def path_length(instance: Instance, robot: int, seq: list[int]) -> float:
+    """Travel time (s) of robot ``robot`` along ``seq`` from its start (no return)."""
+    if not seq:
+        return 0.0
+    ct = instance.task_time
+    legs = sum(float(ct[a, b]) for a, b in zip(seq[:-1], seq[1:]))
+    return float(instance.start_time[robot, seq[0]]) + legs
+
+
+def two_opt(instance: Instance, robot: int, seq: list[int]) -> list[int]:
+    """Shorten an open path by segment reversals until none helps."""
+    best, best_len = list(seq), path_length(instance, robot, seq)
+    improved = True
+    while improved:
+        improved = False
+        for p in range(len(best) - 1):
+            for q in range(p + 1, len(best)):
+                cand = best[:p] + best[p:q + 1][::-1] + best[q + 1:]
+                cand_len = path_length(instance, robot, cand)
+                if cand_len < best_len - 1e-9:
+                    best, best_len, improved = cand, cand_len, True
+    return best
+
+
+def _best_insertion(instance: Instance, robot: int, seq: list[int],
+                    task: int) -> tuple[float, list[int]]:
+    options = [seq[:p] + [task] + seq[p:] for p in range(len(seq) + 1)]
+    lengths = [path_length(instance, robot, s) for s in options]
+    p = int(np.argmin(lengths))
+    return lengths[p], options[p]
+
+
+def relocate(instance: Instance, seqs: list[list[int]], rounds: int = 200) -> list[list[int]]:
+    """Move visits off the last-finishing robot while that lowers the pair's larger finish
+    time (dwell 0 only: finish time = path length)."""
+    seqs = [list(s) for s in seqs]
+    for _ in range(rounds):
+        lengths = [path_length(instance, i, s) for i, s in enumerate(seqs)]
+        worst = int(np.argmax(lengths))
+        move = None
+        for p, task in enumerate(seqs[worst]):
+            rest = seqs[worst][:p] + seqs[worst][p + 1:]
+            rest_len = path_length(instance, worst, rest)
+            for other in range(instance.n_robots):
+                if other == worst or task in seqs[other]:
+                    continue
+                new_len, new_seq = _best_insertion(instance, other, seqs[other], task)
+                gain = lengths[worst] - max(rest_len, new_len)
+                if gain > 1e-9 and (move is None or gain > move[0]):
+                    move = (gain, rest, other, new_seq)
+        if move is None:
+            break
+        _, rest, other, new_seq = move
+        seqs[worst], seqs[other] = rest, two_opt(instance, other, new_seq)
+    return seqs
+
+
+def heuristic_schedule(instance: Instance) -> tuple[Schedule, float]:
+    """A feasible schedule and its makespan (s)."""
+    greedy = greedy_visits(instance)
+    seqs = [[j for j, _ in visits] for visits in greedy]
+    keys = None
+    if instance.dwell == 0:
+        seqs = [two_opt(instance, i, s) for i, s in enumerate(seqs)]
+        seqs = relocate(instance, seqs)
+    else:  # keep the greedy's order at each task: its start times are the keys
+        keys = [[t for _, t in visits] for visits in greedy]
+    schedule = retime(instance, seqs, keys)
+    return schedule, evaluate_schedule(instance, schedule)

@@ -1,0 +1,209 @@
+"""The planning model of :mod:`baselines.optimal`: a validated instance, schedules, and the
+independent check of a schedule.
+
+Model: robot ``i`` starts at ``start_xy[i]`` (m) at time 0 and moves in straight lines at
+``speed`` (m/s), and may wait anywhere. Task ``j`` at ``task_xy[j]`` (m) needs
+``inspections[j]`` inspections, each by a distinct robot; an inspection takes ``dwell`` (s) at
+the task and at most one robot inspects a task at a time. A robot's finish time is the end of
+its last inspection (0 for a robot with nothing to do); the makespan is the largest finish.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+Visit = tuple[int, float]
+"""One inspection of a robot: ``(task index, start time of the inspection in s)``."""
+Schedule = tuple[tuple[Visit, ...], ...]
+"""Per robot (in robot order), its visits in the order it makes them."""
+
+
+class ScheduleError(ValueError):
+    """A schedule breaks a rule of the model; the message says which and where."""
+
+
+def _points(name: str, value: object, allow_empty: bool) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.size == 0 and allow_empty:
+        return arr.reshape(0, 2)
+    if arr.ndim != 2 or arr.shape[1] != 2:
+        raise ValueError(f"{name} must have shape (count, 2) of x, y in metres, "
+                         f"got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        bad = int(np.argwhere(~np.isfinite(arr))[0][0])
+        raise ValueError(f"{name}[{bad}] is not finite (NaN or inf): {arr[bad].tolist()}")
+    return arr
+
+
+def _inspections(value: object, n: int, m: int) -> np.ndarray:
+    raw = np.asarray(value)
+    if raw.size == 0:
+        raw = raw.reshape(0)
+    if raw.ndim != 1 or raw.shape[0] != n:
+        raise ValueError(f"inspections must have one entry per task ({n}), got shape "
+                         f"{raw.shape}")
+    if raw.dtype == bool or not (np.issubdtype(raw.dtype, np.integer)
+                                 or np.issubdtype(raw.dtype, np.floating)):
+        raise ValueError(f"inspections must be integers, got dtype {raw.dtype}")
+    as_float = raw.astype(float)
+    for j, k in enumerate(as_float):
+        if not math.isfinite(k) or k != math.floor(k):
+            raise ValueError(f"inspections[{j}] must be an integer, got {raw[j]!r}")
+        if k < 1:
+            raise ValueError(f"inspections[{j}] must be >= 1, got {int(k)}")
+        if k > m:
+            raise ValueError(f"inspections[{j}] = {int(k)} needs more distinct robots than "
+                             f"the {m} there are")
+    return as_float.astype(int)
+
+
+def _non_negative(name: str, value: object) -> float:
+    try:
+        number = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(number) or number < 0:
+        raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
+    return number
+
+
+@dataclass(frozen=True, eq=False)
+class Instance:
+    """A validated instance: ``task_xy`` (n, 2) m, ``inspections`` (n,), ``start_xy`` (m, 2) m,
+    ``speed`` (m/s, > 0), ``dwell`` (s, >= 0). Build it with :meth:`create`."""
+
+    task_xy: np.ndarray
+    inspections: np.ndarray
+    start_xy: np.ndarray
+    speed: float
+    dwell: float
+
+    @classmethod
+    def create(cls, task_xy: object, inspections: object, start_xy: object, speed: float,
+               dwell: float = 0.0) -> Instance:
+        """Check the inputs; raises ``ValueError`` naming the first problem found."""
+        speed = _non_negative("speed", speed)
+        if speed <= 0:
+            raise ValueError(f"speed must be > 0 m/s, got {speed}")
+        dwell = _non_negative("dwell", dwell)
+        starts = _points("start_xy", start_xy, allow_empty=False)
+        if starts.shape[0] == 0:
+            raise ValueError("start_xy holds no robots; give at least one start position")
+        tasks = _points("task_xy", task_xy, allow_empty=True)
+        k = _inspections(inspections, tasks.shape[0], starts.shape[0])
+        for arr in (tasks, starts, k):
+            arr.setflags(write=False)
+        return cls(tasks, k, starts, speed, dwell)
+
+    @property
+    def n_tasks(self) -> int:
+        """Number of tasks."""
+        return int(self.task_xy.shape[0])
+
+    @property
+    def n_robots(self) -> int:
+        """Number of robots."""
+        return int(self.start_xy.shape[0])
+
+    @cached_property
+    def start_time(self) -> np.ndarray:
+        """(m, n) travel times in s from each robot's start to each task (read-only)."""
+        d = self.start_xy[:, None, :] - self.task_xy[None, :, :]
+        out = np.sqrt((d ** 2).sum(-1)) / self.speed
+        out.setflags(write=False)
+        return out
+
+    @cached_property
+    def task_time(self) -> np.ndarray:
+        """(n, n) travel times in s between tasks, 0 on the diagonal (read-only)."""
+        d = self.task_xy[:, None, :] - self.task_xy[None, :, :]
+        out = np.sqrt((d ** 2).sum(-1)) / self.speed
+        out.setflags(write=False)
+        return out
+
+
+def retime(instance: Instance, sequences: Sequence[Sequence[int]],
+           keys: Sequence[Sequence[float]] | None = None) -> Schedule:
+    """Earliest start times (s) for given visit orders.
+
+    ``sequences[i]`` is robot ``i``'s task order. With dwell > 0 the order of robots at a task
+    follows ``keys`` (one number per visit, e.g. a solver's start times; default: the position
+    in the sequence), ties broken by the position in the robot's own sequence; each inspection
+    then starts as soon as its robot has arrived and the previous inspection there has ended.
+    """
+    cs, ct = instance.start_time, instance.task_time
+    order = []
+    for i, seq in enumerate(sequences):
+        for p, j in enumerate(seq):
+            key = float(keys[i][p]) if keys is not None else float(p)
+            order.append((key, p, i, int(j)))
+    order.sort()
+    free = np.zeros(instance.n_tasks)
+    ready = [0.0] * instance.n_robots
+    where: list[int | None] = [None] * instance.n_robots
+    visits: list[list[Visit]] = [[] for _ in range(instance.n_robots)]
+    for _, _, i, j in order:
+        travel = cs[i, j] if where[i] is None else ct[where[i], j]
+        start = max(ready[i] + travel, free[j]) if instance.dwell > 0 else ready[i] + travel
+        visits[i].append((j, float(start)))
+        ready[i] = start + instance.dwell
+        free[j] = start + instance.dwell
+        where[i] = j
+    return tuple(tuple(v) for v in visits)
+
+
+def evaluate_schedule(instance: Instance, schedule: Sequence[Sequence[Visit]],
+                      tol: float = 1e-6) -> float:
+    """The makespan (s) of ``schedule`` after checking every rule of the model.
+
+    Checks: one entry per robot; valid task indices; no robot visits a task twice; each
+    start is no earlier than the robot can get there (previous end + travel, ``tol`` s slack);
+    every task gets exactly its number of inspections; inspections at one task do not overlap.
+    Raises :class:`ScheduleError` on the first broken rule.
+    """
+    if len(schedule) != instance.n_robots:
+        raise ScheduleError(f"schedule has {len(schedule)} robots, the instance "
+                            f"{instance.n_robots}")
+    cs, ct = instance.start_time, instance.task_time
+    at_task: list[list[float]] = [[] for _ in range(instance.n_tasks)]
+    makespan = 0.0
+    for i, visits in enumerate(schedule):
+        ready, where = 0.0, None
+        for j, start in visits:
+            if not 0 <= j < instance.n_tasks:
+                raise ScheduleError(f"robot {i} visits task {j}, which does not exist")
+            travel = cs[i, j] if where is None else ct[where, j]
+            if not start >= ready + travel - tol:
+                raise ScheduleError(f"robot {i} starts task {j} at {start:.6f} s but cannot "
+                                    f"be there before {ready + travel:.6f} s")
+            at_task[j].append(float(start))
+            ready, where = float(start) + instance.dwell, j
+        if len({j for j, _ in visits}) != len(visits):
+            raise ScheduleError(f"robot {i} inspects a task more than once")
+        makespan = max(makespan, ready)
+    for j, starts in enumerate(at_task):
+        if len(starts) != instance.inspections[j]:
+            raise ScheduleError(f"task {j} gets {len(starts)} inspections, needs "
+                                f"{instance.inspections[j]}")
+        gaps = np.diff(np.sort(starts))
+        if instance.dwell > 0 and gaps.size and gaps.min() < instance.dwell - tol:
+            raise ScheduleError(f"inspections at task {j} overlap (starts {sorted(starts)}, "
+                                f"dwell {instance.dwell} s)")
+    return makespan
+
+
+@dataclass(frozen=True)
+class SolverOutput:
+    """What a backend hands back: ``status`` ("optimal", "feasible" or "none" when it found
+    no schedule), each robot's task order, keys ordering robots at a task (s, or None), and
+    the solver's proven lower bound (s) on the makespan."""
+
+    status: str
+    sequences: tuple[tuple[int, ...], ...] | None
+    keys: tuple[tuple[float, ...], ...] | None
+    bound: float

@@ -1,0 +1,110 @@
+"""``solve``: the optimal makespan of an instance, or a schedule with a proven lower bound."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from . import cpsat
+from .bounds import lower_bound_of
+from .heuristic import heuristic_schedule
+from .instance import Instance, Schedule, SolverOutput, Visit, evaluate_schedule, retime
+from .milp import solve_milp
+
+SOLVERS = ("auto", "cpsat", "highs")
+CPSAT_SCALE = 1000.0
+"""CP-SAT time resolution: units per second (1 ms)."""
+
+
+@dataclass(frozen=True, eq=False)
+class OptimalResult:
+    """The outcome of :func:`solve`.
+
+    ``status``: ``"optimal"`` (the solver proved it) or ``"feasible"`` (the time limit stopped
+    it; ``lower_bound`` is still proven). ``"infeasible"`` never happens: with valid inputs
+    every instance has a schedule (robots may wait, there are no deadlines). ``makespan`` (s)
+    is that of ``schedule``, re-evaluated in floating point. When optimal, ``makespan -
+    lower_bound`` is within the tolerance: CP-SAT rounds travel times and the dwell down to
+    whole milliseconds, so at most ``(2 n + 1)`` ms (n tasks), in practice a few ms; HiGHS
+    stops at a relative gap of 1e-6. ``schedule[i]``: robot i's visits ``(task, start s)`` in
+    order. ``solver``: ``"cpsat"``, ``"highs"`` or ``"heuristic"`` (the solver found nothing
+    better than the first incumbent, or there was nothing to solve); ``wall_time_s``: total.
+    """
+
+    status: str
+    makespan: float
+    lower_bound: float
+    schedule: Schedule
+    solver: str
+    wall_time_s: float
+    instance: Instance
+
+    @property
+    def gap(self) -> float:
+        """Relative optimality gap ``(makespan - lower_bound) / makespan`` (0 if makespan 0)."""
+        return (self.makespan - self.lower_bound) / self.makespan if self.makespan > 0 else 0.0
+
+    def evaluate_schedule(self, schedule: Sequence[Sequence[Visit]] | None = None,
+                          tol: float = 1e-6) -> float:
+        """Makespan (s) of ``schedule`` (default: this result's) on this instance, after
+        checking every rule; raises :class:`ScheduleError` when one is broken."""
+        return evaluate_schedule(self.instance, self.schedule if schedule is None else schedule,
+                                 tol)
+
+
+def default_solver() -> str:
+    """``"cpsat"`` when OR-Tools is installed, else ``"highs"``."""
+    return "cpsat" if cpsat.available() else "highs"
+
+
+def _run_backend(name: str, instance: Instance, hint: Schedule, upper: float, lower: float,
+                 time_limit_s: float, seed: int) -> SolverOutput:
+    if name == "cpsat":
+        return cpsat.solve_cpsat(instance, hint, lower, time_limit_s, seed=seed,
+                                 scale=CPSAT_SCALE)
+    return solve_milp(instance, upper, lower, time_limit_s)
+
+
+def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
+          dwell: float = 0.0, time_limit_s: float = 60.0, solver: str = "auto",
+          seed: int = 0) -> OptimalResult:
+    """Minimise the makespan (s) of an instance (metres, m/s, seconds).
+
+    ``task_xy`` (n, 2) m, ``inspections`` (n,) distinct robots per task, ``start_xy`` (m, 2) m,
+    ``speed`` m/s, ``dwell`` s per inspection. ``solver``: ``"auto"`` (CP-SAT if OR-Tools is
+    installed, else HiGHS), ``"cpsat"`` or ``"highs"``; one thread, ``seed`` fixed, so a
+    solve that finishes is reproducible (one stopped by ``time_limit_s`` may depend on the
+    machine's speed). Raises ``ValueError`` on bad input, ``ImportError`` for ``"cpsat"``
+    without OR-Tools.
+    """
+    began = time.perf_counter()
+    instance = Instance.create(task_xy, inspections, start_xy, speed, dwell)
+    if solver not in SOLVERS:
+        raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
+    if not time_limit_s > 0:
+        raise ValueError(f"time_limit_s must be > 0, got {time_limit_s!r}")
+    name = default_solver() if solver == "auto" else solver
+    if name == "cpsat" and not cpsat.available():
+        raise ImportError("solver 'cpsat' needs OR-Tools: pip install 'mrta[optimal]'")
+    lower = lower_bound_of(instance)
+    hint, upper = heuristic_schedule(instance)
+    status, used, schedule, makespan = "feasible", "heuristic", hint, upper
+    if instance.n_tasks == 0 or upper <= lower:
+        status = "optimal"
+    else:
+        left = max(time_limit_s - (time.perf_counter() - began), 1e-3)
+        out = _run_backend(name, instance, hint, upper, lower, left, seed)
+        lower = max(lower, out.bound)
+        if out.sequences is not None:
+            found = retime(instance, out.sequences, out.keys)
+            found_makespan = evaluate_schedule(instance, found)
+            if found_makespan < makespan:
+                schedule, makespan, used = found, found_makespan, name
+            if out.status == "optimal":
+                status, used = "optimal", name
+    if lower > makespan + 1e-6 * max(1.0, makespan):
+        raise RuntimeError(f"lower bound {lower} s above the makespan {makespan} s: a bug")
+    lower = min(lower, makespan)
+    return OptimalResult(status, makespan, lower, schedule, used,
+                         time.perf_counter() - began, instance)
