@@ -10,6 +10,8 @@ coincide and dwell is 0. See :func:`solve_milp` for the constraint list.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.optimize import Bounds, LinearConstraint, milp
 from scipy.sparse import coo_matrix
@@ -164,7 +166,8 @@ def solve_milp(instance: Instance, upper: float, lower: float,
                constraints=rows.constraint(ix.size),
                options={"time_limit": float(time_limit_s), "mip_rel_gap": 1e-6,
                         "disp": False, "presolve": True})
-    bound = float(getattr(res, "mip_dual_bound", None) or lower)
+    dual = getattr(res, "mip_dual_bound", None)
+    bound = float(dual) if dual is not None and math.isfinite(dual) else lower
     if res.x is None:
         return SolverOutput("none", None, None, bound)
     x = res.x
