@@ -1,7 +1,7 @@
 """``mrta optimal``: the optimal makespan of one instance, or of the whole thesis grid.
 
     mrta optimal --task-file F --robots N [--speed V] [--dwell D] [--time-limit S] [--json]
-    mrta optimal --grid thesis --out CSV [--time-limit S] [--jobs J]
+    mrta optimal --grid thesis --out CSV [--time-limit S] [--work-limit W] [--jobs J]
 
 Start poses are the default deployment. Wire it in with ``add_optimal(subparsers)``.
 """
@@ -33,11 +33,12 @@ def _one(args: argparse.Namespace) -> int:
     xy, k = read(args.task_file)
     speed = args.speed if args.speed is not None else top_speed
     res = solve(xy, k, starts(args.robots), speed, dwell=args.dwell,
-                time_limit_s=args.time_limit, solver=args.solver)
+                time_limit_s=args.time_limit, solver=args.solver, work_limit=args.work_limit)
     if args.json:
         print(json.dumps({"task_file": args.task_file, "robots": args.robots, "speed_m_s": speed,
                           "dwell_s": args.dwell, "time_limit_s": args.time_limit,
-                          "status": res.status, "makespan_s": res.makespan,
+                          "work_limit": args.work_limit, "status": res.status,
+                          "stopped_by": res.stopped_by, "makespan_s": res.makespan,
                           "lower_bound_s": res.lower_bound, "gap": res.gap,
                           "solver": res.solver, "wall_time_s": res.wall_time_s,
                           "schedule": [[list(v) for v in visits] for visits in res.schedule]},
@@ -66,7 +67,8 @@ def _grid(args: argparse.Namespace) -> int:
               flush=True)
 
     rows = solve_grid(args.out, time_limit_s=args.time_limit, jobs=args.jobs,
-                      solver=args.solver, points=points, dwell=args.dwell, progress=show)
+                      solver=args.solver, points=points, dwell=args.dwell,
+                      work_limit=args.work_limit, progress=show)
     optimal = sum(1 for r in rows if r["status"] == "optimal")
     print(f"{len(rows)} instances in {args.out}, {optimal} solved to optimality")
     return 0
@@ -115,6 +117,9 @@ def add_optimal(sub: argparse._SubParsersAction) -> None:
                     help="s per inspection (default 0)")
     op.add_argument("--time-limit", type=positive_float, default=60.0, metavar="S",
                     help="solver time limit per instance in s (default 60)")
+    op.add_argument("--work-limit", type=positive_float, metavar="W",
+                    help="CP-SAT deterministic work limit per instance: results that do not "
+                    "depend on the machine's load (default: none, the time limit rules)")
     op.add_argument("--solver", choices=("auto", "cpsat", "highs"), default="auto",
                     help="auto (default): CP-SAT when OR-Tools is installed, else HiGHS")
     op.add_argument("--json", action="store_true", help="print the result as JSON")

@@ -172,8 +172,12 @@ class _Model:
 
 
 def solve_cpsat(instance: Instance, hint: Schedule, lower: float, time_limit_s: float,
-                seed: int = 0, workers: int = 1, scale: float = 1000.0) -> SolverOutput:
-    """Solve with CP-SAT from the feasible ``hint``; ``lower`` (s) is a known lower bound."""
+                work_limit: float | None = None, seed: int = 0, workers: int = 1,
+                scale: float = 1000.0) -> SolverOutput:
+    """Solve with CP-SAT from the feasible ``hint``; ``lower`` (s) is a known lower bound.
+
+    ``work_limit``: CP-SAT's deterministic time limit (its own work units, independent of
+    the machine's load); with one worker a solve it stops is reproducible."""
     from ortools.sat.python import cp_model
 
     model = _Model(instance, hint, lower, scale)
@@ -183,13 +187,20 @@ def solve_cpsat(instance: Instance, hint: Schedule, lower: float, time_limit_s: 
     solver.parameters.num_workers = int(workers)
     solver.parameters.random_seed = int(seed)
     solver.parameters.linearization_level = 2  # circuit cuts: much stronger bounds
+    if work_limit is not None:
+        solver.parameters.max_deterministic_time = float(work_limit)
     code = solver.Solve(model.m)
+    stopped_by = None
+    if code != cp_model.OPTIMAL:
+        worked = solver.response_proto.deterministic_time
+        stopped_by = ("work_limit" if work_limit is not None and worked >= 0.999 * work_limit
+                      else "time_limit")
     if code == cp_model.INFEASIBLE or code == cp_model.MODEL_INVALID:
         raise RuntimeError(f"CP-SAT says {solver.StatusName(code)} for a model with a "
                            "feasible hint: a bug in baselines.optimal.cpsat")
     bound = solver.BestObjectiveBound() / scale
     if code not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
-        return SolverOutput("none", None, None, bound)
+        return SolverOutput("none", None, None, bound, stopped_by)
     sequences, keys = [], []
     n = instance.n_tasks
     for i in range(instance.n_robots):
@@ -204,4 +215,4 @@ def solve_cpsat(instance: Instance, hint: Schedule, lower: float, time_limit_s: 
         keys.append(tuple(float(solver.Value(model.start[i, j])) if model.dq > 0
                           else float(p) for p, j in enumerate(seq)))
     status = "optimal" if code == cp_model.OPTIMAL else "feasible"
-    return SolverOutput(status, tuple(sequences), tuple(keys), bound)
+    return SolverOutput(status, tuple(sequences), tuple(keys), bound, stopped_by)

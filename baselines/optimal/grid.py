@@ -24,7 +24,8 @@ import numpy as np
 WORLDS_DIR = Path(__file__).resolve().parent.parent / "worlds"
 THESIS_ROBOTS = (5, 10, 15, 20)
 GRID_COLUMNS = ("robots", "tasks", "world", "world_file", "status", "makespan_s",
-                "lower_bound_s", "gap", "time_limit_s", "dwell_s", "solver", "wall_time_s")
+                "lower_bound_s", "gap", "time_limit_s", "work_limit", "stopped_by", "dwell_s",
+                "solver", "wall_time_s")
 _WORLD = re.compile(r"^t(\d+)_w(\d+)\.csv$")
 
 
@@ -73,18 +74,20 @@ def thesis_instances(worlds_dir: str | os.PathLike[str] | None = None,
 
 
 def solve_point(point: GridPoint, time_limit_s: float, solver: str = "auto",
-                dwell: float = 0.0) -> dict[str, object]:
+                dwell: float = 0.0, work_limit: float | None = None) -> dict[str, object]:
     """Solve one grid point; the CSV row as a dict."""
     from .solve import solve
 
     read, starts, speed = _environment()
     xy, k = read(point.path)
     res = solve(xy, k, starts(point.robots), speed, dwell=dwell, time_limit_s=time_limit_s,
-                solver=solver)
+                solver=solver, work_limit=work_limit)
     return {"robots": point.robots, "tasks": point.tasks, "world": point.world,
             "world_file": point.path.name, "status": res.status,
             "makespan_s": round(res.makespan, 6), "lower_bound_s": round(res.lower_bound, 6),
-            "gap": round(res.gap, 6), "time_limit_s": time_limit_s, "dwell_s": dwell,
+            "gap": round(res.gap, 6), "time_limit_s": time_limit_s,
+            "work_limit": "" if work_limit is None else work_limit,
+            "stopped_by": res.stopped_by or "", "dwell_s": dwell,
             "solver": res.solver, "wall_time_s": round(res.wall_time_s, 3)}
 
 
@@ -102,7 +105,7 @@ def _write_rows(path: Path, rows: list[dict[str, object]]) -> None:
         writer.writerows(rows)
 
 
-def _config(path: Path, time_limit_s: float, solver: str, dwell: float, jobs: int) -> None:
+def _config(path: Path, run: dict[str, object], jobs: int) -> None:
     import scipy
 
     from .solve import default_solver
@@ -114,8 +117,8 @@ def _config(path: Path, time_limit_s: float, solver: str, dwell: float, jobs: in
         versions["ortools"] = ortools.__version__
     except ImportError:
         pass
-    config = {"grid": "thesis", "time_limit_s": time_limit_s, "dwell_s": dwell,
-              "solver": default_solver() if solver == "auto" else solver,
+    solver = run["solver"]
+    config = {"grid": "thesis", **run, "solver": default_solver() if solver == "auto" else solver,
               "threads_per_solve": 1, "jobs": jobs, "start_poses": "default deployment",
               "speed_m_s": _environment()[2], "versions": versions,
               "python": platform.python_version(), "machine": platform.machine(),
@@ -123,29 +126,40 @@ def _config(path: Path, time_limit_s: float, solver: str, dwell: float, jobs: in
     path.with_suffix(".json").write_text(json.dumps(config, indent=2) + "\n", encoding="utf-8")
 
 
+def _check_resumable(out: Path, rows: list[dict[str, str]], run: dict[str, object]) -> None:
+    for row in rows:
+        work = float(row["work_limit"]) if row.get("work_limit") else None
+        if (float(row["time_limit_s"]), work, float(row["dwell_s"])) != (
+                run["time_limit_s"], run["work_limit"], run["dwell"]):
+            raise ValueError(f"{out} holds results for another time limit, work limit or "
+                             f"dwell ({row['time_limit_s']} s, {row.get('work_limit')}, "
+                             f"{row['dwell_s']} s); use a new file")
+
+
 def solve_grid(out_csv: str | os.PathLike[str], time_limit_s: float = 60.0, jobs: int = 1,
                solver: str = "auto", points: list[GridPoint] | None = None,
-               dwell: float = 0.0,
+               dwell: float = 0.0, work_limit: float | None = None,
                progress: Callable[[dict[str, object]], None] | None = None
                ) -> list[dict[str, object]]:
     """Solve every grid point (default: :func:`thesis_instances`) into ``out_csv``.
 
-    ``time_limit_s`` per instance, ``jobs`` worker processes (one solver thread each).
-    Resumable: rows already in ``out_csv`` for the same time limit and dwell are kept and
-    not solved again; rows of another configuration raise ``ValueError``. Returns all rows,
-    sorted by (robots, tasks, world).
+    ``time_limit_s`` (wall clock) and ``work_limit`` (CP-SAT deterministic work, see
+    :func:`~baselines.optimal.solve`) per instance, ``jobs`` worker processes (one solver
+    thread each). Resumable: rows already in ``out_csv`` for the same limits and dwell are
+    kept and not solved again; rows of another configuration raise ``ValueError``. Returns
+    all rows, sorted by (robots, tasks, world).
     """
     out = Path(out_csv)
     out.parent.mkdir(parents=True, exist_ok=True)
     points = thesis_instances() if points is None else points
-    rows: list[dict[str, object]] = list(_read_rows(out))
-    for row in rows:
-        if float(row["time_limit_s"]) != time_limit_s or float(row["dwell_s"]) != dwell:
-            raise ValueError(f"{out} holds results for another time limit or dwell "
-                             f"({row['time_limit_s']} s, {row['dwell_s']} s); use a new file")
-    done = {(int(r["robots"]), str(r["world_file"])) for r in rows}
+    run: dict[str, object] = {"time_limit_s": float(time_limit_s), "work_limit": work_limit,
+                              "dwell": float(dwell), "solver": solver}
+    old = _read_rows(out)
+    _check_resumable(out, old, run)
+    rows: list[dict[str, object]] = list(old)
+    done = {(int(r["robots"]), str(r["world_file"])) for r in old}
     todo = [p for p in points if (p.robots, p.path.name) not in done]
-    _config(out, time_limit_s, solver, dwell, jobs)
+    _config(out, run, jobs)
     if not out.exists():
         _write_rows(out, [])
 
@@ -156,13 +170,14 @@ def solve_grid(out_csv: str | os.PathLike[str], time_limit_s: float = 60.0, jobs
         if progress is not None:
             progress(row)
 
+    args = (time_limit_s, solver, dwell, work_limit)
     if jobs <= 1:
         for p in todo:
-            record(solve_point(p, time_limit_s, solver, dwell))
+            record(solve_point(p, *args))
     else:
         ctx = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
-            futures = [pool.submit(solve_point, p, time_limit_s, solver, dwell) for p in todo]
+            futures = [pool.submit(solve_point, p, *args) for p in todo]
             for fut in as_completed(futures):
                 record(fut.result())
     rows.sort(key=lambda r: (int(r["robots"]), int(r["tasks"]), int(r["world"])))

@@ -201,9 +201,11 @@ def evaluate_schedule(instance: Instance, schedule: Sequence[Sequence[Visit]],
 class SolverOutput:
     """What a backend hands back: ``status`` ("optimal", "feasible" or "none" when it found
     no schedule), each robot's task order, keys ordering robots at a task (s, or None), and
-    the solver's proven lower bound (s) on the makespan."""
+    the solver's proven lower bound (s) on the makespan; ``stopped_by``: "time_limit",
+    "work_limit" or None (it finished)."""
 
     status: str
     sequences: tuple[tuple[int, ...], ...] | None
     keys: tuple[tuple[float, ...], ...] | None
     bound: float
+    stopped_by: str | None = None

@@ -169,7 +169,7 @@ def solve_milp(instance: Instance, upper: float, lower: float,
     dual = getattr(res, "mip_dual_bound", None)
     bound = float(dual) if dual is not None and math.isfinite(dual) else lower
     if res.x is None:
-        return SolverOutput("none", None, None, bound)
+        return SolverOutput("none", None, None, bound, "time_limit")
     x = res.x
     seqs, keys = [], []
     for i in range(ix.m):
@@ -183,4 +183,5 @@ def solve_milp(instance: Instance, upper: float, lower: float,
         keys.append(tuple(float(x[ix.t[i, j]]) if timed else float(p)
                           for p, j in enumerate(seq)))
     status = "optimal" if res.status == 0 else "feasible"
-    return SolverOutput(status, tuple(seqs), tuple(keys), bound)
+    return SolverOutput(status, tuple(seqs), tuple(keys), bound,
+                        None if res.status == 0 else "time_limit")

@@ -29,7 +29,8 @@ class OptimalResult:
     whole milliseconds, so at most ``(2 n + 1)`` ms (n tasks), in practice a few ms; HiGHS
     stops at a relative gap of 1e-6. ``schedule[i]``: robot i's visits ``(task, start s)`` in
     order. ``solver``: ``"cpsat"``, ``"highs"`` or ``"heuristic"`` (the solver found nothing
-    better than the first incumbent, or there was nothing to solve); ``wall_time_s``: total.
+    better than the first incumbent, or there was nothing to solve); ``wall_time_s``: total;
+    ``stopped_by``: ``"time_limit"``, ``"work_limit"`` or None (the solver finished).
     """
 
     status: str
@@ -39,6 +40,7 @@ class OptimalResult:
     solver: str
     wall_time_s: float
     instance: Instance
+    stopped_by: str | None = None
 
     @property
     def gap(self) -> float:
@@ -59,24 +61,26 @@ def default_solver() -> str:
 
 
 def _run_backend(name: str, instance: Instance, hint: Schedule, upper: float, lower: float,
-                 time_limit_s: float, seed: int) -> SolverOutput:
+                 time_limit_s: float, work_limit: float | None, seed: int) -> SolverOutput:
     if name == "cpsat":
-        return cpsat.solve_cpsat(instance, hint, lower, time_limit_s, seed=seed,
-                                 scale=CPSAT_SCALE)
+        return cpsat.solve_cpsat(instance, hint, lower, time_limit_s, work_limit=work_limit,
+                                 seed=seed, scale=CPSAT_SCALE)
     return solve_milp(instance, upper, lower, time_limit_s)
 
 
 def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
           dwell: float = 0.0, time_limit_s: float = 60.0, solver: str = "auto",
-          seed: int = 0) -> OptimalResult:
+          work_limit: float | None = None, seed: int = 0) -> OptimalResult:
     """Minimise the makespan (s) of an instance (metres, m/s, seconds).
 
     ``task_xy`` (n, 2) m, ``inspections`` (n,) distinct robots per task, ``start_xy`` (m, 2) m,
     ``speed`` m/s, ``dwell`` s per inspection. ``solver``: ``"auto"`` (CP-SAT if OR-Tools is
     installed, else HiGHS), ``"cpsat"`` or ``"highs"``; one thread, ``seed`` fixed, so a
-    solve that finishes is reproducible (one stopped by ``time_limit_s`` may depend on the
-    machine's speed). Raises ``ValueError`` on bad input, ``ImportError`` for ``"cpsat"``
-    without OR-Tools.
+    solve that finishes is reproducible. ``time_limit_s`` is wall-clock time for the whole
+    call (model building adds a little), so where it stops the solver the result depends on
+    the machine and its load; ``work_limit`` (CP-SAT only, ignored by HiGHS) stops CP-SAT
+    after that much deterministic work instead, which gives the same result on any load.
+    Raises ``ValueError`` on bad input, ``ImportError`` for ``"cpsat"`` without OR-Tools.
     """
     began = time.perf_counter()
     instance = Instance.create(task_xy, inspections, start_xy, speed, dwell)
@@ -84,18 +88,20 @@ def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
         raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
     if not time_limit_s > 0:
         raise ValueError(f"time_limit_s must be > 0, got {time_limit_s!r}")
+    if work_limit is not None and not work_limit > 0:
+        raise ValueError(f"work_limit must be > 0 or None, got {work_limit!r}")
     name = default_solver() if solver == "auto" else solver
     if name == "cpsat" and not cpsat.available():
         raise ImportError("solver 'cpsat' needs OR-Tools: pip install 'mrta[optimal]'")
     lower = lower_bound_of(instance)
     hint, upper = heuristic_schedule(instance)
-    status, used, schedule, makespan = "feasible", "heuristic", hint, upper
+    status, used, schedule, makespan, stopped = "feasible", "heuristic", hint, upper, None
     if instance.n_tasks == 0 or upper <= lower:
         status = "optimal"
     else:
         left = max(time_limit_s - (time.perf_counter() - began), 1e-3)
-        out = _run_backend(name, instance, hint, upper, lower, left, seed)
-        lower = max(lower, out.bound)
+        out = _run_backend(name, instance, hint, upper, lower, left, work_limit, seed)
+        lower, stopped = max(lower, out.bound), out.stopped_by
         if out.sequences is not None:
             found = retime(instance, out.sequences, out.keys)
             found_makespan = evaluate_schedule(instance, found)
@@ -107,4 +113,5 @@ def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
         raise RuntimeError(f"lower bound {lower} s above the makespan {makespan} s: a bug")
     lower = min(lower, makespan)
     return OptimalResult(status, makespan, lower, schedule, used,
-                         time.perf_counter() - began, instance)
+                         time.perf_counter() - began, instance,
+                         None if status == "optimal" else stopped)

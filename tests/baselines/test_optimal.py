@@ -245,6 +245,8 @@ def test_bad_solver_options() -> None:
         solve(**GOOD, solver="gurobi")
     with pytest.raises(ValueError, match="time_limit_s"):
         solve(**GOOD, time_limit_s=0)
+    with pytest.raises(ValueError, match="work_limit"):
+        solve(**GOOD, work_limit=-1.0)
 
 
 def test_evaluate_schedule_rejects_broken_rules() -> None:
@@ -306,6 +308,17 @@ def test_time_limit_gives_a_feasible_schedule_and_a_bound(solver: str) -> None:
     assert res.wall_time_s < 10
 
 
+@pytest.mark.skipif(not HAS_ORTOOLS, reason="ortools absent")
+def test_work_limit_gives_the_same_result_under_any_load() -> None:
+    rng = np.random.default_rng(4)
+    xy, starts = rng.uniform(-9, 9, (12, 2)), rng.uniform(-9, 9, (5, 2))
+    k = rng.integers(3, 6, 12)
+    a, b = (solve(xy, k, starts, 0.5, time_limit_s=60, work_limit=0.5, solver="cpsat")
+            for _ in range(2))
+    assert a.status == "feasible" and a.stopped_by == "work_limit"
+    assert (a.schedule, a.makespan, a.lower_bound) == (b.schedule, b.makespan, b.lower_bound)
+
+
 # ---- grid and command line ---------------------------------------------------------------
 
 def _world(folder: Path, name: str, rows: list[tuple[float, float, int]]) -> Path:
@@ -339,8 +352,9 @@ def test_solve_grid_is_incremental(tmp_path: Path) -> None:
     assert tuple(table[0]) == GRID_COLUMNS and len(table) == 2
     assert all(r["status"] == "optimal" for r in table)
     assert json.loads(out.with_suffix(".json").read_text())["time_limit_s"] == 5
-    with pytest.raises(ValueError, match="another time limit"):
-        solve_grid(out, time_limit_s=7, points=[GridPoint(2, 2, 0, a)])
+    for change in (dict(time_limit_s=7), dict(time_limit_s=5, work_limit=3.0)):
+        with pytest.raises(ValueError, match="another time limit"):
+            solve_grid(out, points=[GridPoint(2, 2, 0, a)], **change)
 
 
 def _parser() -> argparse.ArgumentParser:
