@@ -26,13 +26,11 @@ def _non_negative(text: str) -> float:
 
 
 def _one(args: argparse.Namespace) -> int:
-    from .optimal import solve
-    from .optimal.grid import _environment
+    from .optimal import load_instance, solve
 
-    read, starts, top_speed = _environment()
-    xy, k = read(args.task_file)
-    speed = args.speed if args.speed is not None else top_speed
-    res = solve(xy, k, starts(args.robots), speed, dwell=args.dwell,
+    inst = load_instance(args.task_file, args.robots, speed=args.speed, dwell=args.dwell)
+    speed = inst.speed
+    res = solve(inst.task_xy, inst.inspections, inst.start_xy, speed, dwell=args.dwell,
                 time_limit_s=args.time_limit, solver=args.solver, work_limit=args.work_limit)
     if args.json:
         print(json.dumps({"task_file": args.task_file, "robots": args.robots, "speed_m_s": speed,
@@ -57,6 +55,7 @@ def _one(args: argparse.Namespace) -> int:
 
 def _grid(args: argparse.Namespace) -> int:
     from .optimal import solve_grid, thesis_instances
+    from .optimal.grid import format_summary, grid_summary
 
     points = thesis_instances()
 
@@ -70,6 +69,7 @@ def _grid(args: argparse.Namespace) -> int:
                       solver=args.solver, points=points, dwell=args.dwell,
                       work_limit=args.work_limit, progress=show)
     optimal = sum(1 for r in rows if r["status"] == "optimal")
+    print(format_summary(grid_summary(rows)))
     print(f"{len(rows)} instances in {args.out}, {optimal} solved to optimality")
     return 0
 

@@ -7,10 +7,10 @@ HiGHS through ``scipy.optimize.milp``; ``lower_bound`` is a cheap proven bound;
 """
 
 from .bounds import lower_bound
-from .grid import GRID_COLUMNS, solve_grid, thesis_instances
+from .grid import GRID_COLUMNS, load_instance, solve_grid, thesis_instances
 from .instance import Instance, Schedule, ScheduleError, Visit, evaluate_schedule
 from .solve import SOLVERS, OptimalResult, default_solver, solve
 
 __all__ = ["GRID_COLUMNS", "SOLVERS", "Instance", "OptimalResult", "Schedule", "ScheduleError",
-           "Visit", "default_solver", "evaluate_schedule", "lower_bound", "solve",
+           "Visit", "default_solver", "evaluate_schedule", "load_instance", "lower_bound", "solve",
            "solve_grid", "thesis_instances"]

@@ -21,6 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .instance import Instance
+
 WORLDS_DIR = Path(__file__).resolve().parent.parent / "worlds"
 THESIS_ROBOTS = (5, 10, 15, 20)
 GRID_COLUMNS = ("robots", "tasks", "world", "world_file", "status", "makespan_s",
@@ -73,15 +75,23 @@ def thesis_instances(worlds_dir: str | os.PathLike[str] | None = None,
     return [GridPoint(m, n, w, p) for m in robots for n, w, p in sorted(worlds)]
 
 
+def load_instance(task_file: str | os.PathLike[str], robots: int, speed: float | None = None,
+                  dwell: float = 0.0) -> Instance:
+    """The instance of a task file with ``robots`` robots at the default deployment; ``speed``
+    (m/s) defaults to the robots' top wheel speed, ``dwell`` in s."""
+    read, starts, top_speed = _environment()
+    xy, k = read(Path(task_file))
+    return Instance.create(xy, k, starts(robots), top_speed if speed is None else speed, dwell)
+
+
 def solve_point(point: GridPoint, time_limit_s: float, solver: str = "auto",
                 dwell: float = 0.0, work_limit: float | None = None) -> dict[str, object]:
     """Solve one grid point; the CSV row as a dict."""
     from .solve import solve
 
-    read, starts, speed = _environment()
-    xy, k = read(point.path)
-    res = solve(xy, k, starts(point.robots), speed, dwell=dwell, time_limit_s=time_limit_s,
-                solver=solver, work_limit=work_limit)
+    inst = load_instance(point.path, point.robots, dwell=dwell)
+    res = solve(inst.task_xy, inst.inspections, inst.start_xy, inst.speed, dwell=dwell,
+                time_limit_s=time_limit_s, solver=solver, work_limit=work_limit)
     return {"robots": point.robots, "tasks": point.tasks, "world": point.world,
             "world_file": point.path.name, "status": res.status,
             "makespan_s": round(res.makespan, 6), "lower_bound_s": round(res.lower_bound, 6),
@@ -183,3 +193,31 @@ def solve_grid(out_csv: str | os.PathLike[str], time_limit_s: float = 60.0, jobs
     rows.sort(key=lambda r: (int(r["robots"]), int(r["tasks"]), int(r["world"])))
     _write_rows(out, rows)
     return rows
+
+
+def grid_summary(rows: Iterable[dict[str, object]]) -> list[dict[str, object]]:
+    """Per (robots, tasks) point: instances, how many optimal, mean makespan (s), mean lower
+    bound (s), mean and max gap."""
+    groups: dict[tuple[int, int], list[dict[str, object]]] = {}
+    for r in rows:
+        groups.setdefault((int(r["robots"]), int(r["tasks"])), []).append(r)
+    out = []
+    for (m, n), rs in sorted(groups.items()):
+        gaps = [float(r["gap"]) for r in rs]
+        out.append({"robots": m, "tasks": n, "instances": len(rs),
+                    "optimal": sum(1 for r in rs if r["status"] == "optimal"),
+                    "mean_makespan_s": float(np.mean([float(r["makespan_s"]) for r in rs])),
+                    "mean_lower_bound_s": float(np.mean([float(r["lower_bound_s"]) for r in rs])),
+                    "mean_gap": float(np.mean(gaps)), "max_gap": float(np.max(gaps))})
+    return out
+
+
+def format_summary(summary: list[dict[str, object]]) -> str:
+    """The summary as a Markdown table."""
+    lines = ["| robots | tasks | optimal | mean makespan (s) | mean lower bound (s) | mean gap "
+             "| max gap |", "|---:|---:|---:|---:|---:|---:|---:|"]
+    for s in summary:
+        lines.append(f"| {s['robots']} | {s['tasks']} | {s['optimal']}/{s['instances']} | "
+                     f"{s['mean_makespan_s']:.2f} | {s['mean_lower_bound_s']:.2f} | "
+                     f"{100 * float(s['mean_gap']):.2f} % | {100 * float(s['max_gap']):.2f} % |")
+    return "\n".join(lines)

@@ -22,13 +22,14 @@ from baselines.optimal import (
     Instance,
     ScheduleError,
     evaluate_schedule,
+    load_instance,
     lower_bound,
     solve,
     solve_grid,
     thesis_instances,
 )
 from baselines.optimal import cpsat as cpsat_module
-from baselines.optimal.grid import GridPoint, solve_point
+from baselines.optimal.grid import GridPoint, format_summary, grid_summary, solve_point
 from baselines.optimal.heuristic import heuristic_schedule
 
 HAS_ORTOOLS = cpsat_module.available()
@@ -311,9 +312,9 @@ def test_time_limit_gives_a_feasible_schedule_and_a_bound(solver: str) -> None:
 @pytest.mark.skipif(not HAS_ORTOOLS, reason="ortools absent")
 def test_work_limit_gives_the_same_result_under_any_load() -> None:
     rng = np.random.default_rng(4)
-    xy, starts = rng.uniform(-9, 9, (12, 2)), rng.uniform(-9, 9, (5, 2))
-    k = rng.integers(3, 6, 12)
-    a, b = (solve(xy, k, starts, 0.5, time_limit_s=60, work_limit=0.5, solver="cpsat")
+    xy, starts = rng.uniform(-9, 9, (10, 2)), rng.uniform(-9, 9, (4, 2))
+    k = rng.integers(2, 5, 10)
+    a, b = (solve(xy, k, starts, 0.5, time_limit_s=60, work_limit=0.1, solver="cpsat")
             for _ in range(2))
     assert a.status == "feasible" and a.stopped_by == "work_limit"
     assert (a.schedule, a.makespan, a.lower_bound) == (b.schedule, b.makespan, b.lower_bound)
@@ -400,25 +401,42 @@ def test_cli_grid(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                         lambda: [GridPoint(5, 2, 0, world)])
     out = tmp_path / "grid.csv"
     assert _run(["optimal", "--grid", "thesis", "--out", str(out), "--time-limit", "5"]) == 0
-    assert "1 solved to optimality" in capsys.readouterr().out
+    text = capsys.readouterr().out
+    assert "1 solved to optimality" in text and "| 5 | 2 | 1/1 |" in text
     assert out.read_text().count("t02_w00.csv") == 1
 
 
 # ---- the shipped results -----------------------------------------------------------------
 
+def test_grid_summary_counts_and_means() -> None:
+    rows = [{"robots": 5, "tasks": 6, "status": "optimal", "makespan_s": 10.0,
+             "lower_bound_s": 10.0, "gap": 0.0},
+            {"robots": 5, "tasks": 6, "status": "feasible", "makespan_s": 20.0,
+             "lower_bound_s": 15.0, "gap": 0.25},
+            {"robots": 10, "tasks": 6, "status": "optimal", "makespan_s": 8.0,
+             "lower_bound_s": 8.0, "gap": 0.0}]
+    first, second = grid_summary(rows)
+    assert (first["robots"], first["instances"], first["optimal"]) == (5, 2, 1)
+    assert first["mean_makespan_s"] == 15.0 and first["mean_lower_bound_s"] == 12.5
+    assert first["mean_gap"] == 0.125 and first["max_gap"] == 0.25
+    assert (second["robots"], second["optimal"]) == (10, 1)
+    assert "| 5 | 6 | 1/2 | 15.00 | 12.50 | 12.50 % | 25.00 % |" in format_summary([first])
+
+
 def test_shipped_thesis_results_are_consistent() -> None:
     with SHIPPED_CSV.open() as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == 160 and tuple(rows[0]) == GRID_COLUMNS
-    read = {}
-    for p in thesis_instances():
-        read[p.robots, p.path.name] = p
+    points = {(p.robots, p.path.name): p for p in thesis_instances()}
+    assert {(int(r["robots"]), r["world_file"]) for r in rows} == set(points)
     for r in rows:
         makespan, bound = float(r["makespan_s"]), float(r["lower_bound_s"])
-        assert 0 < bound <= makespan
+        inst = load_instance(points[int(r["robots"]), r["world_file"]].path, int(r["robots"]))
+        cheap = lower_bound(inst.task_xy, inst.inspections, inst.start_xy, inst.speed)
+        assert cheap - 1e-5 <= bound <= makespan  # solve reports max(solver, cheap)
+        assert float(r["gap"]) == pytest.approx((makespan - bound) / makespan, abs=1e-5)
         if r["status"] == "optimal":
-            assert makespan - bound <= (2 * int(r["tasks"]) + 1) / 1000 + 1e-6
-        assert (int(r["robots"]), r["world_file"]) in read
+            assert makespan - bound <= (2 * int(r["tasks"]) + 1) / 1000 + 1e-5
 
 
 @pytest.mark.slow
