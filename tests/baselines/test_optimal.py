@@ -149,6 +149,17 @@ def test_coincident_tasks_without_dwell(solver: str) -> None:
     _check_against(res, enumerate_optimum(xy, k, starts, 1.0), solver)
 
 
+@pytest.mark.parametrize("solver", SOLVERS)
+@pytest.mark.parametrize("dwell", [0.0, 3.0])
+def test_robots_sharing_a_start(solver: str, dwell: float) -> None:
+    """Interchangeable robots get ordered by travel (CP-SAT): no optimum may be lost."""
+    xy = np.array([[2.0, 1.0], [-1.0, 3.0], [0.5, -2.0]])
+    starts = np.array([[0.0, 0.0], [0.0, 0.0], [4.0, 0.0]])[: 3 if dwell == 0 else 2]
+    k = [2, 1, 2] if dwell == 0 else [2, 1, 1]
+    res = solve(xy, k, starts, 1.0, dwell=dwell, solver=solver)
+    _check_against(res, enumerate_optimum(xy, k, starts, 1.0, dwell), solver)
+
+
 def test_hand_example_meets_the_task_bound() -> None:
     """One task 5, 10, 10 s away from three robots, two inspections of 3 s: 5-8, 10-13."""
     xy, starts, k = [[10.0, 0.0]], [[0.0, 0.0], [5.0, 0.0], [20.0, 0.0]], [2]
