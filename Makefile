@@ -27,7 +27,7 @@ $(VENV)/.core: pyproject.toml | $(PY)
 # everything the tests need: torch first, then the train extra and dev tools
 $(VENV)/.full: pyproject.toml | $(PY)
 	$(PIP) install -q '$(TORCH)'
-	$(PIP) install -q -e '.[eval,video,train,ray,dev]'
+	$(PIP) install -q -e '.[eval,video,train,ray,dev,optimal]'
 	touch $(VENV)/.core $@
 
 # the small grid (5 allocators x robots 5,10 x tasks 6,12 x 2 worlds = 40 runs); prints the

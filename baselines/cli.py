@@ -148,9 +148,11 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
     _add_run(sub)
     from .cli_eval import add_evaluate, add_make_worlds
+    from .cli_optimal import add_optimal
 
     add_evaluate(sub)
     add_make_worlds(sub)
+    add_optimal(sub)
 
     demo = sub.add_parser("demo", help="one rendered episode with random valid claims",
                           description="Run one episode with random valid claims, print its "
