@@ -15,6 +15,7 @@ from ..sim.records import Status
 from ..sim.tasks import AllocationRuleError
 from ..sim.views import BoardView
 from ..sim.world import World
+from .actions import wheel_action
 from .metrics import episode_metrics
 from .observations import MATE_FEATURES, TASK_FEATURES, ObservationBuilder
 from .rewards import reward_terms, team_reward
@@ -290,16 +291,7 @@ class MRTAParallelEnv(ParallelEnv):
         top = self.config.robot.max_wheel_speed
         wheels = np.zeros((self.world.m, 2))
         for agent, action in actions.items():
-            a = np.asarray(action, dtype=float)
-            if a.shape != (2,):
-                raise ValueError(f"wheel action for {agent} must have shape (2,), got "
-                                 f"{a.shape}")
-            if not np.isfinite(a).all():
-                raise ValueError(f"wheel action for {agent} is not finite: {a.tolist()}")
-            if (np.abs(a) > top + 1e-6).any():
-                raise ValueError(f"wheel action for {agent} {a.tolist()} exceeds the wheel "
-                                 f"speed limit of {top} m/s")
-            wheels[self.agent_index[agent]] = a
+            wheels[self.agent_index[agent]] = wheel_action(agent, action, top)
         return wheels
 
     # ----------------------------------------------------------------- public extras
@@ -317,7 +309,10 @@ class MRTAParallelEnv(ParallelEnv):
         see :mod:`mrta_env.sim.radio`) from ``agent`` to every teammate in play, for the message
         and byte counts of the metrics."""
         self._check_agent(agent)
-        self.world.radio.broadcast(kind, self.agent_index[agent], self.world.alive, copies)
+        try:
+            self.world.radio.broadcast(kind, self.agent_index[agent], self.world.alive, copies)
+        except ValueError as exc:
+            raise ValueError(f"broadcast from {agent}: {exc}") from None
 
     def metrics(self) -> dict[str, Any]:
         """Completion time and per-robot metrics of the episode so far (see

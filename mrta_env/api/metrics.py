@@ -54,7 +54,12 @@ def task_metrics(world: World) -> list[dict[str, Any]]:
 
 def episode_metrics(world: World, names: list[str]) -> dict[str, Any]:
     """Completion time (the largest robot simulation time, s) and team totals, plus the
-    per-robot list under ``"robots"`` and the per-task list under ``"tasks"``."""
+    per-robot list under ``"robots"`` and the per-task list under ``"tasks"``.
+
+    ``truncated`` is the env's truncation: the clock reached ``max_time`` before the episode
+    finished (work left on the board, or tasks still to arrive). ``all_tasks_complete``:
+    the episode finished with every task complete and none left to arrive.
+    ``arrivals_deferred``: Poisson arrivals that waited for room on a full board."""
     robots = robot_metrics(world, names)
     board = world.board
 
@@ -65,7 +70,8 @@ def episode_metrics(world: World, names: list[str]) -> dict[str, Any]:
     return {
         "completion_time": float(np.max(world.accounts.sim_time)) if m else 0.0,
         "all_tasks_complete": bool(world.finished and not board.active.any()),
-        "truncated": bool(world.truncated and board.active.any()),
+        "truncated": bool(world.truncated and not world.finished),
+        "arrivals_deferred": int(getattr(world.arrivals, "deferred", 0)),
         "time": float(world.time),
         "tasks_arrived": int(board.arrived.sum()),
         "tasks_completed": int(board.complete.sum()),

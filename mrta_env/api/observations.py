@@ -4,6 +4,11 @@ The layout (documented in the :class:`mrta_env.api.env.MRTAParallelEnv` docstrin
 block, one block per task slot, one block per teammate. Values are SI (metres, seconds,
 radians); every value is clipped into the declared bounds of the Box (GPS noise or a hard
 collision can push a position or a speed past them).
+
+Times (the clock, the age of a teammate's last broadcast) are bounded by ``max_time`` plus one
+``control_period``: the clock advances in whole control ticks and stops at the first tick at
+or past ``max_time``, so it can overshoot ``max_time`` by less than one tick (``max_time=10.05``
+ends at 10.1 s).
 """
 
 from __future__ import annotations
@@ -71,7 +76,8 @@ class ObservationBuilder:
         hw, hh = cfg.arena.width / 2, cfg.arena.height / 2
         bounds = cfg.observation_bounds
         margin = bounds.margin + bounds.gps_sigmas * cfg.sensors.gps_noise
-        self.low, self.high = self._bounds(cfg.max_time, cfg.sensors.ir_range, hw, hh, margin)
+        last_tick = cfg.max_time + cfg.control_period  # the clock's overshoot, see above
+        self.low, self.high = self._bounds(last_tick, cfg.sensors.ir_range, hw, hh, margin)
         # mate slot k of robot i is robot mates[i, k]
         idx = np.arange(self.m)
         self.mates = np.array([np.delete(idx, i) for i in idx]).reshape(self.m, self.m - 1)

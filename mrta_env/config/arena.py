@@ -25,6 +25,13 @@ class Obstacle:
         positive("obstacle.width", self.width)
         positive("obstacle.height", self.height)
 
+    @property
+    def half_extent(self) -> tuple[float, float]:
+        """Half sizes (m) of the axis-aligned box around the rotated rectangle."""
+        c, s = abs(math.cos(self.angle)), abs(math.sin(self.angle))
+        hw, hh = self.width / 2, self.height / 2
+        return hw * c + hh * s, hw * s + hh * c
+
 
 @dataclass(frozen=True)
 class ArenaConfig:
@@ -45,8 +52,10 @@ class ArenaConfig:
         for ob in self.obstacles:
             check(isinstance(ob, Obstacle),
                    f"arena.obstacles entries must be Obstacle, got {ob!r}")
-            reach = math.hypot(ob.width, ob.height) / 2
+            ex, ey = ob.half_extent  # the rotated rectangle's corners, not its circle
             check(
-                abs(ob.x) + reach <= self.width / 2 and abs(ob.y) + reach <= self.height / 2,
-                f"obstacle at ({ob.x}, {ob.y}) does not fit inside the arena",
+                abs(ob.x) + ex <= self.width / 2 + 1e-9
+                and abs(ob.y) + ey <= self.height / 2 + 1e-9,
+                f"obstacle at ({ob.x}, {ob.y}) of {ob.width} x {ob.height} m rotated by "
+                f"{ob.angle} rad does not fit inside the {self.width} x {self.height} m arena",
             )

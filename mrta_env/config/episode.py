@@ -10,14 +10,15 @@ from __future__ import annotations
 import dataclasses
 import types
 import typing
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
 from .arena import ArenaConfig
-from .checks import ConfigError, check, finite, positive
+from .checks import ConfigError, as_float, as_int, as_sequence, as_str, check, finite, positive
 from .controller import ControllerConfig
 from .observation import ObservationBounds
+from .physics import check_physics
 from .radio import RadioConfig
 from .rewards import RewardConfig
 from .robot import RobotConfig, SensorConfig
@@ -52,6 +53,10 @@ class EnvConfig:
     ``"full"`` (own block, task slots, teammates) or ``"own"`` (the own block only, for large
     teams whose allocators read ``infos[agent]["board"]``: the full vector grows with
     robots x tasks); ``observation_bounds`` how far past the walls its Box reaches.
+
+    Values are type-checked by :meth:`from_dict` (numpy scalars become Python numbers) and
+    physically checked by :func:`mrta_env.config.physics.check_physics` (time steps against
+    the robot's speed and time constants, floor friction).
     """
 
     num_robots: int = 5
@@ -122,6 +127,7 @@ class EnvConfig:
                 check(len(pose) == 3, f"a start pose is (x, y, heading), got {pose!r}")
                 for v in pose:
                     finite("start_poses entry", v)
+        check_physics(self)
 
     @property
     def substeps(self) -> int:
@@ -158,7 +164,9 @@ def _build(cls: type[T], values: Any, path: str) -> T:
 
 
 def _convert(hint: Any, raw: Any, path: str) -> Any:
-    """Convert a plain value to the annotated type: nested dataclasses, tuples of them."""
+    """Convert a plain value to the annotated type: nested dataclasses, tuples of them, and
+    numbers and strings through :mod:`.checks` (numpy scalars become Python numbers; a wrong
+    type is a ConfigError naming ``path``)."""
     if raw is None:
         return None
     origin = typing.get_origin(hint)
@@ -167,12 +175,21 @@ def _convert(hint: Any, raw: Any, path: str) -> Any:
         return _convert(options[0], raw, path) if len(options) == 1 else raw
     if dataclasses.is_dataclass(hint):
         return _build(hint, raw, path)
-    if origin is tuple and isinstance(raw, Sequence) and not isinstance(raw, str):
+    if origin is tuple:
+        items = as_sequence(path, raw)
         args = typing.get_args(hint)
         if len(args) == 2 and args[1] is Ellipsis:
-            return tuple(_convert(args[0], item, f"{path}[{i}]") for i, item in enumerate(raw))
-        return tuple(raw)
-    return raw
+            return tuple(_convert(args[0], item, f"{path}[{i}]") for i, item in enumerate(items))
+        if len(items) != len(args):
+            raise ConfigError(f"{path} must have {len(args)} entries, got {len(items)}: "
+                              f"{raw!r}")
+        return tuple(_convert(a, item, f"{path}[{i}]")
+                     for i, (a, item) in enumerate(zip(args, items)))
+    leaf = _LEAVES.get(hint)
+    return raw if leaf is None else leaf(path, raw)
+
+
+_LEAVES = {int: as_int, float: as_float, str: as_str}
 
 
 def make_config(**kwargs: Any) -> EnvConfig:

@@ -27,6 +27,13 @@ class RobotConfig:
     Energy (the thesis's "estimated battery life"): electrical power
     ``base_power + (rolling_resistance*m*g*|v| + turn_resistance*m*g*|w|*track_width/2
     + max(0, m*a*v)) / drive_efficiency`` (W), drawn from ``battery_capacity`` (Wh).
+
+    Checked ranges (per episode, by :mod:`mrta_env.config.physics`): ``lateral_friction > 0``
+    (the drive pushes with at most ``lateral_friction * m * g``); ``max_wheel_speed`` times
+    ``physics_dt`` at most half of ``min(wall_thickness, width)`` (no passing through walls);
+    ``physics_dt`` at most a tenth of ``min(max_wheel_speed / max_acceleration,
+    1 / max_angular_speed)``; ``max_wheel_speed * control_period`` at most twice the
+    inspection radius. A warning when ``lateral_friction * g < max_acceleration``.
     """
 
     length: float = 0.40

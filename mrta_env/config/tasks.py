@@ -55,6 +55,9 @@ class ArrivalConfig:
                f"arrivals.max_tasks must be an integer >= 1, got {self.max_tasks!r}")
         check(isinstance(self.initial, int) and 0 <= self.initial <= self.max_tasks,
                f"arrivals.initial must be an integer in [0, max_tasks], got {self.initial!r}")
+        check(isinstance(self.inspections_range, tuple) and len(self.inspections_range) == 2,
+              f"arrivals.inspections_range must be a pair (lo, hi), got "
+              f"{self.inspections_range!r}")
         lo, hi = self.inspections_range
         check(isinstance(lo, int) and isinstance(hi, int) and 1 <= lo <= hi,
                f"arrivals.inspections_range must be integers 1 <= lo <= hi, got "

@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from ..config import ArenaConfig, ConfigError, RobotConfig
+from .reach import obstacle_distance
 
 Pose = tuple[float, float, float]
 
@@ -37,13 +38,22 @@ def default_poses(m: int, arena: ArenaConfig, robot: RobotConfig, spacing: float
     return poses
 
 
-def validate_poses(poses: list[Pose], arena: ArenaConfig, robot: RobotConfig) -> None:
-    """Raise ConfigError when a pose leaves the floor or two robots overlap."""
+def validate_poses(poses: list[Pose], arena: ArenaConfig, robot: RobotConfig,
+                   given: bool = True) -> None:
+    """Raise ConfigError when a pose leaves the floor, lies inside or against an obstacle, or
+    two robots overlap. A robot counts as its circumscribed disk (``robot.radius``), so that
+    it fits in any heading; ``given`` False words the message for the default deployment."""
     r = robot.radius
+    hint = "" if given else " (the default deployment; give start_poses)"
     for i, (x, y, _) in enumerate(poses):
         if abs(x) > arena.width / 2 - r or abs(y) > arena.height / 2 - r:
             raise ConfigError(f"start pose {i} at ({x}, {y}) is not inside the arena "
-                              f"(robots need {r:.2f} m from the walls)")
+                              f"(robots need {r:.2f} m from the walls){hint}")
+        for k, ob in enumerate(arena.obstacles):
+            d = float(obstacle_distance(np.array([[x, y]]), ob)[0])
+            if d < r - 1e-9:
+                raise ConfigError(f"start pose {i} at ({x}, {y}) is {d:.3g} m from obstacle "
+                                  f"{k}: robots need {r:.2f} m (their radius){hint}")
     xy = np.array([p[:2] for p in poses], dtype=float).reshape(-1, 2)
     d2 = ((xy[:, None, :] - xy[None, :, :]) ** 2).sum(-1)
     d2[np.tril_indices(len(xy))] = np.inf

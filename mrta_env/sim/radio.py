@@ -18,6 +18,7 @@ a 4-byte header: kind (uint8), sender id (uint16), sequence number (uint8). Payl
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -95,8 +96,9 @@ class Radio:
             raise ValueError(f"unknown message kind {kind!r}; known: {sorted(MESSAGE_BYTES)}")
         if not 0 <= sender < self.m:
             raise ValueError(f"sender {sender} is not a robot index in [0, {self.m})")
-        if copies < 0:
-            raise ValueError(f"copies must be >= 0, got {copies}")
+        if isinstance(copies, bool) or not isinstance(copies, numbers.Integral) or copies < 0:
+            raise ValueError(f"copies must be a whole number >= 0, got {copies!r}")
+        copies = int(copies)
         if copies == 0:
             return
         senders = np.array([sender])

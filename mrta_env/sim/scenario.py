@@ -1,55 +1,70 @@
 """Turn a config into a checked scenario: the task list, the start poses, the task capacity.
 
-Every impossible world is refused here, at construction, with a message that names the task:
-a task outside the floor or inside an obstacle, a task needing more inspections than there
-are robots (each inspection needs a distinct robot), an empty task list.
+Every impossible world is refused here, at construction, with a message that names the task
+(its file and line for a task file, its index for a task list): a task outside the floor, one
+a robot cannot reach (closer than the robot's radius to a wall or an obstacle, or walled off
+by obstacles: see :mod:`mrta_env.sim.reach`), a task needing more inspections than there are
+robots (each inspection needs a distinct robot), an empty task list; start poses off the
+floor, inside an obstacle or overlapping; Poisson arrivals with no reachable room, or more
+initial tasks than fit at once (see :class:`PoissonPlan`).
 """
 
 from __future__ import annotations
 
-import math
 import warnings
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..config import ConfigError, EnvConfig, TaskSpec
 from .deployment import Pose, default_poses, validate_poses
-from .taskfile import read_task_file
+from .placement import packing_bound
+from .reach import Reachability
+from .taskfile import read_task_rows
+
+
+@dataclass(frozen=True)
+class PoissonPlan:
+    """Where Poisson arrivals may be placed: the thesis's rules of
+    :class:`~mrta_env.config.ArrivalConfig` plus :attr:`reach`, so that every task drawn is
+    one a robot can reach. ``fits_at_once`` (:func:`~mrta_env.sim.placement.packing_bound`)
+    bounds how many tasks can be on the board together; arrivals beyond what fits wait for
+    room (see :class:`~mrta_env.sim.arrivals.PoissonArrivals`)."""
+
+    reach: Reachability
+    fits_at_once: int
 
 
 @dataclass(frozen=True)
 class Scenario:
-    """What a world is built from: the task list (None for Poisson arrivals, which draw their
-    own), the start poses (x, y, heading in m and rad) and the number of task slots."""
+    """What a world is built from: the task list (for Poisson arrivals, the
+    :class:`PoissonPlan` that places them), the start poses (x, y, heading in m and rad) and
+    the number of task slots."""
 
-    tasks: tuple[TaskSpec, ...] | None
+    tasks: tuple[TaskSpec, ...] | PoissonPlan
     start_poses: tuple[Pose, ...]
     capacity: int
 
 
-def _obstacle_contains(cfg: EnvConfig, x: float, y: float) -> bool:
-    for ob in cfg.arena.obstacles:
-        c, s = math.cos(-ob.angle), math.sin(-ob.angle)
-        lx = c * (x - ob.x) - s * (y - ob.y)
-        ly = s * (x - ob.x) + c * (y - ob.y)
-        if abs(lx) <= ob.width / 2 and abs(ly) <= ob.height / 2:
-            return True
-    return False
-
-
-def check_tasks(tasks: tuple[TaskSpec, ...], cfg: EnvConfig, source: str) -> None:
-    """Raise ConfigError naming the first task that makes the world impossible."""
+def check_tasks(tasks: tuple[TaskSpec, ...], cfg: EnvConfig, source: str,
+                reach: Reachability, lines: tuple[int, ...] | None = None) -> None:
+    """Raise ConfigError naming the first task that makes the world impossible; ``lines``
+    (the task file's line of each task) puts ``source:line`` in the message."""
     if not tasks:
         raise ConfigError(f"{source}: the task list is empty")
     hw, hh = cfg.arena.width / 2, cfg.arena.height / 2
     for i, t in enumerate(tasks):
+        where = f"{source}:{lines[i]}" if lines else source
         if not (abs(t.x) < hw and abs(t.y) < hh):
-            raise ConfigError(f"{source}: task {i} at ({t.x}, {t.y}) lies outside the "
+            raise ConfigError(f"{where}: task {i} at ({t.x}, {t.y}) lies outside the "
                               f"{cfg.arena.width} x {cfg.arena.height} m arena")
-        if _obstacle_contains(cfg, t.x, t.y):
-            raise ConfigError(f"{source}: task {i} at ({t.x}, {t.y}) lies inside an obstacle")
+        why = reach.why_not(t.x, t.y)
+        if why is not None:
+            raise ConfigError(f"{where}: task {i} at ({t.x}, {t.y}) {why}; it could never be "
+                              "inspected")
         if t.inspections > cfg.num_robots:
             raise ConfigError(
-                f"{source}: task {i} needs {t.inspections} inspections but there are only "
+                f"{where}: task {i} needs {t.inspections} inspections but there are only "
                 f"{cfg.num_robots} robots (each inspection needs a distinct robot)")
     if cfg.arrivals.mode == "static" and any(t.arrival_time > 0 for t in tasks):
         warnings.warn(f"{source}: arrivals mode 'static' puts every task at t = 0 and ignores "
@@ -57,31 +72,56 @@ def check_tasks(tasks: tuple[TaskSpec, ...], cfg: EnvConfig, source: str) -> Non
                       stacklevel=3)
 
 
+def poisson_plan(cfg: EnvConfig, reach: Reachability) -> PoissonPlan:
+    """Check that Poisson arrivals can be placed and return where; ConfigError otherwise."""
+    arr = cfg.arrivals
+    lo, hi = arr.inspections_range
+    if hi > cfg.num_robots:
+        raise ConfigError(f"arrivals.inspections_range goes up to {hi} inspections but "
+                          f"there are only {cfg.num_robots} robots")
+    margin = max(arr.wall_margin, reach.radius)
+    hw, hh = cfg.arena.width / 2, cfg.arena.height / 2
+    if margin >= min(hw, hh):
+        raise ConfigError(f"arrivals.wall_margin ({arr.wall_margin} m; robots need "
+                          f"{reach.radius:.3g} m) leaves no room for tasks in the arena")
+    room = _grid(hw - margin, hh - margin)
+    if not reach.reachable(room).any():
+        raise ConfigError("poisson arrivals: obstacles leave no room a robot can reach for "
+                          f"tasks ({arr.wall_margin} m from the walls)")
+    bound = packing_bound((hw, hh), margin, arr.min_separation)
+    if arr.initial > bound:
+        raise ConfigError(
+            f"arrivals.initial ({arr.initial}) tasks cannot be on the board at once: at most "
+            f"{bound} fit {arr.min_separation} m apart in the {cfg.arena.width} x "
+            f"{cfg.arena.height} m arena (Oler's packing bound)")
+    return PoissonPlan(reach=reach, fits_at_once=bound)
+
+
+def _grid(hx: float, hy: float, n: int = 81) -> np.ndarray:
+    xs, ys = np.linspace(-hx, hx, n), np.linspace(-hy, hy, n)
+    gx, gy = np.meshgrid(xs, ys)
+    return np.column_stack([gx.ravel(), gy.ravel()])
+
+
 def build_scenario(cfg: EnvConfig) -> Scenario:
     """Load and check the tasks and start poses of a config."""
-    tasks: tuple[TaskSpec, ...] | None
-    if cfg.task_file is not None:
-        source = str(cfg.task_file)
-        tasks = tuple(read_task_file(cfg.task_file))
-    elif cfg.tasks is not None:
-        source = "tasks"
-        tasks = tuple(cfg.tasks)
-    else:
-        source, tasks = "poisson arrivals", None
-    if tasks is not None:
-        check_tasks(tasks, cfg, source)
-        capacity = len(tasks)
-    else:
-        lo, hi = cfg.arrivals.inspections_range
-        if hi > cfg.num_robots:
-            raise ConfigError(f"arrivals.inspections_range goes up to {hi} inspections but "
-                              f"there are only {cfg.num_robots} robots")
-        if cfg.arrivals.wall_margin >= min(cfg.arena.width, cfg.arena.height) / 2:
-            raise ConfigError("arrivals.wall_margin leaves no room for tasks in the arena")
-        capacity = cfg.arrivals.max_tasks
     if cfg.start_poses is not None:
         poses = tuple(tuple(float(v) for v in p) for p in cfg.start_poses)
     else:
         poses = tuple(default_poses(cfg.num_robots, cfg.arena, cfg.robot))
-    validate_poses(list(poses), cfg.arena, cfg.robot)
+    validate_poses(list(poses), cfg.arena, cfg.robot, given=cfg.start_poses is not None)
+    reach = Reachability(cfg.arena, cfg.robot.radius, [p[:2] for p in poses])
+    tasks: tuple[TaskSpec, ...] | PoissonPlan
+    if cfg.task_file is not None:
+        rows = read_task_rows(cfg.task_file)
+        tasks = tuple(spec for _, spec in rows)
+        check_tasks(tasks, cfg, str(cfg.task_file), reach, tuple(n for n, _ in rows))
+        capacity = len(tasks)
+    elif cfg.tasks is not None:
+        tasks = tuple(cfg.tasks)
+        check_tasks(tasks, cfg, "tasks", reach)
+        capacity = len(tasks)
+    else:
+        tasks = poisson_plan(cfg, reach)
+        capacity = cfg.arrivals.max_tasks
     return Scenario(tasks=tasks, start_poses=poses, capacity=capacity)

@@ -3,6 +3,12 @@
 
 Rows are tasks in id order (task id = data row index, starting at 0). Blank lines and lines
 starting with ``#`` are skipped. Every error names the file and the line.
+
+The file is UTF-8 text; a leading byte-order mark (as Excel writes) is ignored. Numbers follow
+a strict grammar (ASCII digits, an optional sign, decimal point and exponent: ``-1.5``,
+``.25``, ``2e3``), so that ``1_0`` (which Python's ``float`` reads as 10) or other digit
+scripts are errors rather than surprises; inspections are plain integers. Files written by
+:func:`write_task_file` read back to exactly the same numbers.
 """
 
 from __future__ import annotations
@@ -10,6 +16,7 @@ from __future__ import annotations
 import csv
 import math
 import os
+import re
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -19,37 +26,60 @@ REQUIRED_COLUMNS = ("x", "y", "inspections")
 OPTIONAL_COLUMNS = ("arrival_time", "deadline", "priority")
 
 
-class TaskFileError(ValueError):
-    """A task file cannot be read; the message names the file and the line."""
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?", re.ASCII)
+_INTEGER = re.compile(r"[+-]?[0-9]+", re.ASCII)
+_NON_FINITE = frozenset({"nan", "+nan", "-nan", "inf", "+inf", "-inf", "infinity",
+                         "+infinity", "-infinity"})
+
+
+class TaskFileError(ConfigError):
+    """A task file cannot be read; the message names the file and the line. A
+    :class:`~mrta_env.config.ConfigError` (and so a ``ValueError``)."""
 
 
 def _number(text: str, column: str, where: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise TaskFileError(f"{where}: column {column!r} must be a number, got {text!r}") from None
+    if text.lower() in _NON_FINITE:
+        raise TaskFileError(f"{where}: column {column!r} must be finite, got {text!r}")
+    if not _NUMBER.fullmatch(text):
+        raise TaskFileError(f"{where}: column {column!r} must be a number such as 1.5 or "
+                            f"-2e3, got {text!r}")
+    value = float(text)
     if not math.isfinite(value):
         raise TaskFileError(f"{where}: column {column!r} must be finite, got {text!r}")
     return value
 
 
 def _integer(text: str, column: str, where: str) -> int:
+    if not _INTEGER.fullmatch(text):
+        raise TaskFileError(f"{where}: column {column!r} must be an integer, got {text!r}")
+    return int(text)
+
+
+def _read_text(path: Path) -> str:
+    """The file as text: UTF-8 with an optional byte-order mark; TaskFileError names the
+    line of the first byte that is not UTF-8."""
     try:
-        value = int(text)
-    except ValueError:
-        raise TaskFileError(
-            f"{where}: column {column!r} must be an integer, got {text!r}"
-        ) from None
-    return value
+        data = path.read_bytes()
+    except OSError as exc:
+        raise TaskFileError(f"{path}: cannot read task file: {exc.strerror or exc}") from exc
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = data[:exc.start].count(b"\n") + 1
+        column = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
+        raise TaskFileError(f"{path}:{line}: not UTF-8 text (byte 0x{data[exc.start]:02x} at "
+                            f"column {column}); save the file as UTF-8") from None
 
 
 def read_task_file(path: str | os.PathLike[str]) -> list[TaskSpec]:
     """Read a task file; raises :class:`TaskFileError` naming ``file:line`` on any problem."""
+    return [spec for _, spec in read_task_rows(path)]
+
+
+def read_task_rows(path: str | os.PathLike[str]) -> list[tuple[int, TaskSpec]]:
+    """Like :func:`read_task_file`, with the line number (from 1) of each task."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise TaskFileError(f"{path}: cannot read task file: {exc.strerror or exc}") from exc
+    text = _read_text(path)
     lines = [(i + 1, line) for i, line in enumerate(text.splitlines())
              if line.strip() and not line.lstrip().startswith("#")]
     if not lines:
@@ -87,7 +117,7 @@ def read_task_file(path: str | os.PathLike[str]) -> list[TaskSpec]:
         if row.get("priority", "") != "":
             kwargs["priority"] = _number(row["priority"], "priority", where)
         try:
-            tasks.append(TaskSpec(**kwargs))
+            tasks.append((line_no, TaskSpec(**kwargs)))
         except ConfigError as exc:
             raise TaskFileError(f"{where}: {exc}") from None
     if not tasks:
@@ -95,8 +125,17 @@ def read_task_file(path: str | os.PathLike[str]) -> list[TaskSpec]:
     return tasks
 
 
+def _exact(value: float) -> str:
+    """The shortest text that reads back as exactly ``value``: ``%g`` when that is exact
+    (``3``, ``-2.25``: what earlier versions wrote), else ``repr`` (``1.2345678``)."""
+    value = float(value)
+    short = f"{value:g}"
+    return short if float(short) == value else repr(value)
+
+
 def write_task_file(path: str | os.PathLike[str], tasks: Iterable[TaskSpec]) -> None:
     """Write tasks as CSV; optional columns are written only when some task uses them.
+    Numbers are written exactly (:func:`read_task_file` returns equal tasks).
 
     The file is written to a temporary name and renamed, so it is never half written.
     """
@@ -113,13 +152,13 @@ def write_task_file(path: str | os.PathLike[str], tasks: Iterable[TaskSpec]) -> 
         header.append("priority")
     lines = [",".join(header)]
     for t in tasks:
-        cells = [f"{t.x:g}", f"{t.y:g}", str(t.inspections)]
+        cells = [_exact(t.x), _exact(t.y), str(t.inspections)]
         if "arrival_time" in header:
-            cells.append(f"{t.arrival_time:g}")
+            cells.append(_exact(t.arrival_time))
         if "deadline" in header:
-            cells.append("" if t.deadline is None else f"{t.deadline:g}")
+            cells.append("" if t.deadline is None else _exact(t.deadline))
         if "priority" in header:
-            cells.append(f"{t.priority:g}")
+            cells.append(_exact(t.priority))
         lines.append(",".join(cells))
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp")

@@ -66,5 +66,7 @@ def test_sample_tasks_hundredths():
 
 
 def test_overcrowded_placement_fails_clearly():
-    with pytest.raises(PlacementError, match="could not place"):
+    with pytest.raises(PlacementError, match="at most 112 do"):  # no placement exists
         sample_tasks(np.random.default_rng(0), 200)
+    with pytest.raises(PlacementError, match="could not place"):  # random placement jams
+        sample_tasks(np.random.default_rng(0), 100)
