@@ -16,7 +16,7 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from .cli_types import existing_file, positive_float, positive_int
+from .cli_types import existing_file, positive_float, positive_int, video_file
 
 Handler = Callable[[argparse.Namespace], int]
 
@@ -31,7 +31,15 @@ def _run(args: argparse.Namespace) -> int:
     try:
         if args.model is not None and args.policy != "learned":
             raise ValueError("--model is the learned allocator's model: give --policy learned")
-        options = {"path": args.model} if args.model is not None else {}
+        options: dict[str, object] = {}
+        if args.model is not None:
+            from policies.model_trust import verify_model
+
+            try:  # before the episode: a model is unpickled on load
+                verify_model(args.model, trust=args.trust_model)
+            except ValueError as exc:
+                raise ValueError(f"--model {exc}") from None
+            options = {"path": args.model, "trust": args.trust_model}
         episode = run_episode(args.policy, args.robots, args.task_file, seed=args.seed,
                               render=args.render, video=args.video, every=args.every,
                               frame_period=args.frame_period, options=options)
@@ -128,15 +136,21 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
                      "python -c 'import mrta_env; print(mrta_env.worlds.path(\"t12_w00\"))'")
     run.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
     run.add_argument("--render", action="store_true", help="show the episode in a window")
-    run.add_argument("--video", help="record the episode to this GIF or MP4 file")
+    run.add_argument("--video", type=video_file,
+                     help="record the episode to this GIF or MP4 file (its folder is checked "
+                     "before the episode)")
     run.add_argument("--every", type=positive_int, default=1,
                      help="video: keep every k-th frame (default 1)")
     run.add_argument("--frame-period", type=positive_float, metavar="SECONDS",
                      help="render/video: fixed decision steps of this length instead of "
                      "events, for smoother frames (changes the episode)")
     run.add_argument("--model", type=existing_file, metavar="ZIP",
-                     help="learned allocator: its model (default: the one that ships); "
-                     "loading a model unpickles it, so only load models you trust")
+                     help="learned allocator: its model (default: the one that ships). "
+                     "Loading a model unpickles it and can run any code in it: it must match "
+                     "the SHA-256 recorded beside it (ZIP.sha256)")
+    run.add_argument("--trust-model", action="store_true",
+                     help="load --model even without a matching recorded SHA-256 (only for "
+                     "files you trust)")
     run.add_argument("--json", action="store_true", help="print the metrics as JSON")
     run.set_defaults(handler=_run)
 

@@ -1,16 +1,24 @@
-"""``mrta evaluate`` and ``mrta make-worlds``: the evaluation side of the command line."""
+"""``mrta evaluate`` and ``mrta make-worlds``: the evaluation side of the command line.
+
+Every argument is checked before any run starts, and a bad one gets one line naming it: paths
+(``--out`` must be a folder that can be written, ``--worlds-dir`` a folder whose every task
+file reads and makes a possible world), values (``--max-time`` finite and positive), the
+model (its recorded SHA-256, see :mod:`policies.model_trust`).
+"""
 
 from __future__ import annotations
 
 import argparse
+import hashlib
+import json
 import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from .cli_types import existing_file, positive_int
-from .grid import GRIDS, GridSpec, named_grid, parse_int_list, parse_name_list
+from .cli_types import existing_file, finite_positive_float, output_folder, positive_int
+from .grid import GRIDS, GridSpec, expand, named_grid, parse_int_list, parse_name_list
 from .worlds import SHIPPED_SEED, TIERS, WORLDS_PER_TIER, find_worlds, generate_worlds
 
 
@@ -37,6 +45,14 @@ def _directory(text: str) -> str:
     return text
 
 
+def default_out(spec: GridSpec, grid: str) -> Path:
+    """The default ``--out`` of a grid: ``out/eval-<grid>-<hash>``, the hash (8 hex digits)
+    of everything the grid holds, so that two different grids never share a folder and the
+    same command always finds its own."""
+    blob = json.dumps(spec.to_dict(), sort_keys=True, default=str).encode()
+    return Path("out") / f"eval-{grid}-{hashlib.sha1(blob).hexdigest()[:8]}"
+
+
 def grid_from_args(args: argparse.Namespace) -> GridSpec:
     """The grid the flags describe: ``--grid`` defaults, then each flag given."""
     tasks, worlds = args.tasks, args.worlds
@@ -53,39 +69,79 @@ def grid_from_args(args: argparse.Namespace) -> GridSpec:
         if "learned" not in spec.policies:
             raise ValueError("--model is the learned allocator's model: add learned to "
                              "--policies")
+        from policies.model_trust import verify_model
+
+        try:
+            verify_model(args.model, trust=args.trust_model)
+        except ValueError as exc:
+            raise ValueError(f"--model {exc}") from None
+        options: dict[str, Any] = {"path": str(Path(args.model).resolve())}
+        if args.trust_model:
+            options["trust"] = True
         spec = named_grid(args.grid, policies=spec.policies, robots=spec.robots,
                           tasks=spec.tasks, worlds=spec.worlds, worlds_dir=spec.worlds_dir,
-                          seed=spec.seed, env=spec.env,
-                          options={"learned": {"path": str(Path(args.model).resolve())}})
+                          seed=spec.seed, env=spec.env, options={"learned": options})
     return spec
+
+
+def check_grid(spec: GridSpec) -> int:
+    """Read every world of ``spec`` and check it for every team size (ValueError naming the
+    file and line); returns the number of runs."""
+    from .runner import preflight
+
+    runs = expand(spec)
+    preflight(runs)
+    return len(runs)
 
 
 def _evaluate(args: argparse.Namespace) -> int:
     from .evaluate import evaluate
+    from .runner import check_same_grid
+    from .workers import SweepTerminated, terminate_on_sigterm
 
     try:
         spec = grid_from_args(args)
+        out = Path(args.out) if args.out is not None else default_out(spec, args.grid)
+        if args.report_only:
+            return _report_only(out)
+        runs = check_grid(spec)
+        check_same_grid(out, spec, args.force)
     except (FileNotFoundError, ValueError) as exc:
         print(f"mrta evaluate: {exc}", file=sys.stderr)
         return 2
-    out = Path(args.out or f"out/eval-{args.grid}")
-    if args.report_only:
-        return _report_only(out)
     jobs = args.jobs or os.cpu_count() or 1
-    runs = len(spec.policies) * len(spec.robots) * len(spec.tasks) * spec.worlds
     print(f"{runs} runs: {', '.join(spec.policies)} x robots {list(spec.robots)} x tasks "
           f"{list(spec.tasks)} x {spec.worlds} worlds; {jobs} job(s), backend {args.backend}; "
           f"results in {out}/", file=sys.stderr)
     try:
-        outputs = evaluate(spec, out, jobs=jobs, backend=args.backend, address=args.address,
-                           progress=not args.no_progress)
-    except (ImportError, RuntimeError, FileNotFoundError) as exc:
+        with terminate_on_sigterm():
+            outputs = evaluate(spec, out, jobs=jobs, backend=args.backend,
+                               address=args.address, progress=not args.no_progress,
+                               force=args.force)
+    except (ImportError, RuntimeError, FileNotFoundError, ValueError) as exc:
         print(f"mrta evaluate: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(f"\ninterrupted: finished runs are kept in {out}/runs; run the same command "
-              "again to resume", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        term = isinstance(exc, SweepTerminated)
+        done = _rows_kept(out)
+        print(f"\n{'terminated (SIGTERM)' if term else 'interrupted'}: {done} finished runs "
+              f"kept in {out}/runs and listed in {out}/runs.csv; run the same command again "
+              "to resume", file=sys.stderr)
+        return 143 if term else 130
+    _print_outputs(outputs)
+    return 0
+
+
+def _rows_kept(out: Path) -> int:
+    from .results import read_csv
+
+    try:
+        return len(read_csv(out / "runs.csv"))
+    except (OSError, ValueError):
+        return 0
+
+
+def _print_outputs(outputs: Any) -> None:
     print(outputs.summary_md.read_text(encoding="utf-8"))
     s = outputs.sweep
     print(f"{s.ran} runs done, {s.skipped} resumed from earlier, {s.failed} failed, in "
@@ -95,19 +151,20 @@ def _evaluate(args: argparse.Namespace) -> int:
     print(f"report: {outputs.report_md}")
     print(f"figures ({len(outputs.figures)}, PNG and SVG): {outputs.figures[0].parent}/"
           if outputs.figures else "figures: none")
-    return 0
 
 
 def _report_only(out: Path) -> int:
     from .evaluate import write_outputs
+    from .lock import output_lock
 
     runs_csv = out / "runs.csv"
     if not runs_csv.is_file():
         print(f"mrta evaluate: --report-only needs {runs_csv} from an earlier sweep",
               file=sys.stderr)
         return 2
-    summary_csv, summary_md, report, figures = write_outputs(
-        runs_csv, out, {"rebuilt from": f"{runs_csv} (no runs made)"})
+    with output_lock(out):
+        summary_csv, summary_md, report, figures = write_outputs(
+            runs_csv, out, {"rebuilt from": f"{runs_csv} (no runs made)"})
     print(summary_md.read_text(encoding="utf-8"))
     print(f"summary: {summary_csv}, {summary_md}\nreport: {report}")
     print(f"figures ({len(figures)}, PNG and SVG): {out / 'figures'}/")
@@ -136,12 +193,22 @@ def add_evaluate(sub: argparse._SubParsersAction) -> None:
                     help="process pool (default), a Ray cluster, or this process")
     ev.add_argument("--address", help="Ray cluster address (default: a local Ray)")
     ev.add_argument("--seed", type=int, default=0, help="grid seed for the episodes")
-    ev.add_argument("--max-time", type=float, help="episode time limit in s (default 1800)")
+    ev.add_argument("--max-time", type=finite_positive_float,
+                    help="episode time limit in s (default 1800)")
     ev.add_argument("--model", type=existing_file, metavar="ZIP",
                     help="model of the learned allocator (default: the one that ships); its "
-                    "content is part of the run keys. Loading a model unpickles it: only load "
-                    "models you trust")
-    ev.add_argument("--out", help="output folder (default out/eval-GRID)")
+                    "content is part of the run keys. Loading a model unpickles it and can "
+                    "run any code in it: it must match the SHA-256 recorded beside it "
+                    "(ZIP.sha256)")
+    ev.add_argument("--trust-model", action="store_true",
+                    help="load --model even without a matching recorded SHA-256 (only for "
+                    "files you trust)")
+    ev.add_argument("--out", type=output_folder,
+                    help="output folder (default out/eval-GRID-HASH, HASH from the grid's "
+                    "content, so that different grids never share a folder)")
+    ev.add_argument("--force", action="store_true",
+                    help="run into an --out that holds another grid (its runs.csv, summary "
+                    "and figures then describe only this grid)")
     ev.add_argument("--no-progress", action="store_true", help="no progress bar")
     ev.add_argument("--report-only", action="store_true",
                     help="run nothing: rebuild summary, figures and report from OUT/runs.csv")
@@ -149,8 +216,23 @@ def add_evaluate(sub: argparse._SubParsersAction) -> None:
 
 
 def _make_worlds(args: argparse.Namespace) -> int:
-    paths = generate_worlds(args.out, seed=args.seed, tiers=args.tiers,
-                            per_tier=args.per_tier)
+    from mrta_env.sim.placement import packing_bound
+
+    bound = packing_bound((10.0, 10.0), 1.0, 2.0)
+    too_many = [n for n in args.tiers if n > bound]
+    if too_many:
+        print(f"mrta make-worlds: --tiers {','.join(map(str, too_many))}: at most {bound} "
+              "tasks fit the thesis's 20 x 20 m arena 2 m apart and 1 m from the walls "
+              "(Oler's packing bound), and random placement gets stuck before that",
+              file=sys.stderr)
+        return 2
+    try:
+        paths = generate_worlds(args.out, seed=args.seed, tiers=args.tiers,
+                                per_tier=args.per_tier)
+    except ValueError as exc:
+        print(f"mrta make-worlds: --tiers {','.join(map(str, args.tiers))}: {exc}",
+              file=sys.stderr)
+        return 2
     print(f"{len(paths)} worlds written to {args.out}/ ({paths[0].name} .. {paths[-1].name}), "
           f"seed {args.seed}")
     return 0
@@ -163,7 +245,8 @@ def add_make_worlds(sub: argparse._SubParsersAction) -> None:
                         "coordinates to the hundredths, at least 1 m from the walls, at "
                         "least 2 m apart, 3 to 5 inspections; one file per world, named "
                         "tNN_wKK.csv. The shipped worlds are --seed 2013.")
-    mw.add_argument("--out", required=True, help="folder to write into (created)")
+    mw.add_argument("--out", required=True, type=output_folder,
+                    help="folder to write into (created)")
     mw.add_argument("--seed", type=int, default=SHIPPED_SEED,
                     help=f"seed (default {SHIPPED_SEED}, the shipped worlds)")
     mw.add_argument("--tiers", type=_typed(parse_int_list), default=TIERS,

@@ -5,7 +5,10 @@
 >>> outputs = evaluate(named_grid("small"), "out/eval-small", jobs=2)  # doctest: +SKIP
 
 Everything lands in the output folder: ``runs.csv``, ``robots.csv``, ``config.json``,
-``summary.csv``, ``summary.md``, ``report.md`` and ``figures/*.png|svg``.
+``summary.csv``, ``summary.md``, ``report.md`` and ``figures/*.png|svg``. The folder is
+locked for the whole call (:mod:`baselines.lock`), and figures that the current grid does not
+draw (left by an earlier grid in the same folder) are removed, so that every file there
+describes the same runs.
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from .grid import GridSpec
+from .lock import output_lock
 from .results import atomic_write_text, read_csv, to_csv
 from .runner import SweepResult, package_version, run_grid
 from .summary import SUMMARY_COLUMNS, summarize, to_markdown
@@ -56,20 +60,43 @@ def write_outputs(runs_csv: Path, out: Path, context: Mapping[str, Any] | None =
         raise RuntimeError(f"{runs_csv} has no rows: nothing to summarise")
     summary, csv_path, md_path = write_summary(runs, out)
     figures = write_figures(summary, out / "figures")
+    remove_stale_figures(out / "figures", figures)
     report = out / "report.md"
     atomic_write_text(report, build_report(runs, summary, figures, context=context))
     return csv_path, md_path, report, figures
 
 
+def remove_stale_figures(folder: Path, drawn: Sequence[Path]) -> list[Path]:
+    """Delete the PNG and SVG files of the thesis's figures in ``folder`` that are not in
+    ``drawn`` (PNG paths), left by an earlier grid; other files are not touched. Returns the
+    paths deleted."""
+    from .figures import FIGURES
+
+    keep = {p.stem for p in drawn}
+    gone = []
+    for path in sorted(folder.glob("*")):
+        if path.suffix in (".png", ".svg") and path.stem in FIGURES and path.stem not in keep:
+            path.unlink()
+            gone.append(path)
+    return gone
+
+
 def evaluate(spec: GridSpec, out_dir: str | os.PathLike[str], jobs: int = 1,
              backend: str = "process", address: str | None = None,
-             progress: bool = True) -> Outputs:
+             progress: bool = True, force: bool = False) -> Outputs:
     """Run (or resume) ``spec`` into ``out_dir`` and write every table, figure and the
-    report."""
+    report. ``force``: run into a folder that holds another grid (see
+    :func:`baselines.runner.run_grid`)."""
     out = Path(out_dir)
+    with output_lock(out):
+        return _evaluate(spec, out, jobs, backend, address, progress, force)
+
+
+def _evaluate(spec: GridSpec, out: Path, jobs: int, backend: str, address: str | None,
+              progress: bool, force: bool) -> Outputs:
     start = time.perf_counter()
     sweep = run_grid(spec, out, jobs=jobs, backend=backend, address=address,
-                     progress=progress)
+                     progress=progress, force=force)
     wall = time.perf_counter() - start
     runs = read_csv(sweep.runs_csv)
     cpu = sum(r["cpu_time"] for r in runs if r["cpu_time"] == r["cpu_time"])

@@ -168,9 +168,14 @@ def file_hash(path: str | os.PathLike[str]) -> str:
     return hashlib.sha1(Path(path).read_bytes()).hexdigest()[:10]
 
 
+NOT_IN_KEY = frozenset({"trust"})  # allocator options that do not change a run's result
+
+
 def options_digest(options: Mapping[str, Any]) -> str:
     """10 hex digits identifying allocator ``options`` and the content of every file an
-    option names (so a retrained model at the same path is a new run); empty for none."""
+    option names (so a retrained model at the same path is a new run); empty for none.
+    Options of :data:`NOT_IN_KEY` (``trust``: skip the model's hash check) are left out."""
+    options = {k: v for k, v in options.items() if k not in NOT_IN_KEY}
     if not options:
         return ""
     digest = hashlib.sha1(repr(sorted(options.items())).encode())

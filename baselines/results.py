@@ -5,6 +5,12 @@ rows), written under a temporary name and renamed into place, so a shard is eith
 absent. ``runs.csv`` (one row per run) and ``robots.csv`` (one row per robot per run) are
 rebuilt from the shards, also atomically. Resuming a sweep means skipping the keys that
 already have a shard, so every run appears exactly once.
+
+A shard damaged after the fact (truncated, garbage, empty, or JSON that does not follow the
+row schema: a missing column, a wrong type, a key that is not its file name) is never
+trusted: :meth:`ResultStore.done` checks every shard (:func:`check_shard`), moves a bad one
+to ``runs/bad/<name>.<reason>``, says which file and why on stderr, and leaves its run to be
+done again.
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ import json
 import math
 import os
 import secrets
+import sys
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -49,6 +56,7 @@ INT_COLUMNS = frozenset({"robots", "tasks", "world", "seed", "tasks_completed", 
 BOOL_COLUMNS = frozenset({"all_tasks_complete", "truncated"})
 TEXT_COLUMNS = frozenset({"key", "allocator", "world_file", "agent", "error"})
 RUNS_CSV, ROBOTS_CSV, SHARDS = "runs.csv", "robots.csv", "runs"
+BAD_SHARDS = "bad"  # under SHARDS: damaged shards moved aside
 
 
 def id_fields(spec: RunSpec) -> dict[str, Any]:
@@ -127,6 +135,74 @@ def read_csv(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
         return [{c: _parse(c, v) for c, v in row.items()} for row in csv.DictReader(fh)]
 
 
+class ShardError(ValueError):
+    """A shard that cannot be trusted; ``reason`` is a short tag for its file name."""
+
+    def __init__(self, reason: str, message: str) -> None:
+        super().__init__(message)
+        self.reason = reason
+
+
+def _column_error(col: str, value: Any) -> str | None:
+    """Why ``value`` cannot be column ``col`` of a row (None when it can)."""
+    if col in TEXT_COLUMNS:
+        ok = isinstance(value, str)
+        want = "a string"
+    elif col in BOOL_COLUMNS:
+        ok = isinstance(value, bool)
+        want = "true or false"
+    elif col in INT_COLUMNS:  # NaN where the run failed
+        ok = (isinstance(value, int) and not isinstance(value, bool)) or \
+            (isinstance(value, float) and math.isnan(value))
+        want = "an integer"
+    else:
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+        want = "a number"
+    return None if ok else f"is {value!r} ({type(value).__name__}), expected {want}"
+
+
+def _check_row(row: Any, columns: Sequence[str], what: str) -> None:
+    if not isinstance(row, dict):
+        raise ShardError("schema", f"the {what} is {type(row).__name__}, expected an object")
+    missing = [c for c in columns if c not in row]
+    if missing:
+        raise ShardError("schema", f"the {what} lacks field(s) {', '.join(missing)}")
+    for col in columns:
+        why = _column_error(col, row[col])
+        if why:
+            raise ShardError("schema", f"field {col!r} of the {what} {why}")
+
+
+def check_shard(path: Path) -> dict[str, Any]:
+    """The content of shard ``path`` (``{"run": row, "robots": [rows]}``) after checking it
+    against the row schema; :class:`ShardError` says what is wrong."""
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise ShardError("unreadable", f"cannot be read ({exc.strerror or exc})") from None
+    if not data.strip():
+        raise ShardError("empty", "is empty")
+    try:
+        blob = json.loads(data.decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ShardError("not-json", f"is not valid JSON (truncated or overwritten?): "
+                         f"{exc}") from None
+    if not isinstance(blob, dict) or set(blob) != {"run", "robots"}:
+        raise ShardError("schema", "is not a shard: expected an object with 'run' and "
+                         "'robots'")
+    _check_row(blob["run"], RUN_COLUMNS, "run row")
+    if blob["run"]["key"] != path.stem:
+        raise ShardError("key", f"holds run {blob['run']['key']!r}, not the run its file "
+                         "name says")
+    if not isinstance(blob["robots"], list):
+        raise ShardError("schema", "field 'robots' is not a list of robot rows")
+    for k, row in enumerate(blob["robots"]):
+        _check_row(row, ROBOT_COLUMNS, f"robot row {k}")
+        if row["key"] != path.stem:
+            raise ShardError("key", f"robot row {k} belongs to run {row['key']!r}")
+    return blob
+
+
 class ResultStore:
     """The shards and CSV files of one output folder."""
 
@@ -136,8 +212,34 @@ class ResultStore:
         self.shards.mkdir(parents=True, exist_ok=True)
 
     def done(self) -> set[str]:
-        """Keys of the runs that have a shard (finished, possibly with an error)."""
-        return {p.stem for p in self.shards.glob("*.json")}
+        """Keys of the runs that have a sound shard (finished, possibly with an error); a
+        damaged shard is moved aside (:meth:`quarantine`) and its run counts as not done."""
+        return set(self._sound())
+
+    def _sound(self, keys: Iterable[str] | None = None) -> dict[str, dict[str, Any]]:
+        wanted = None if keys is None else set(keys)
+        found = {}
+        for path in sorted(self.shards.glob("*.json")):
+            if wanted is not None and path.stem not in wanted:
+                continue
+            try:
+                found[path.stem] = check_shard(path)
+            except ShardError as exc:
+                self.quarantine(path, exc)
+        return found
+
+    def quarantine(self, path: Path, why: ShardError) -> Path:
+        """Move a damaged shard to ``runs/bad/<name>.<reason>`` and say so on stderr."""
+        bad = self.shards / BAD_SHARDS
+        bad.mkdir(exist_ok=True)
+        dest = bad / f"{path.name}.{why.reason}"
+        n = 1
+        while dest.exists():
+            dest, n = bad / f"{path.name}.{why.reason}.{n}", n + 1
+        os.replace(path, dest)
+        print(f"mrta: damaged shard {path}: {why}; moved to {dest}, its run will be done "
+              "again", file=sys.stderr)
+        return dest
 
     def save(self, run: Mapping[str, Any], robots: Sequence[Mapping[str, Any]]) -> None:
         """Write one run's shard atomically."""
@@ -146,13 +248,9 @@ class ResultStore:
 
     def load(self, keys: Iterable[str] | None = None
              ) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
-        """Run rows and robot rows of the shards (of ``keys`` only, when given), by key."""
-        wanted = None if keys is None else set(keys)
+        """Run rows and robot rows of the sound shards (of ``keys`` only, when given)."""
         runs, robots = [], []
-        for path in sorted(self.shards.glob("*.json")):
-            if wanted is not None and path.stem not in wanted:
-                continue
-            data = json.loads(path.read_text(encoding="utf-8"))
+        for _, data in sorted(self._sound(keys).items()):
             runs.append(data["run"])
             robots.extend(data["robots"])
         return runs, robots

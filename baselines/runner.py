@@ -7,10 +7,18 @@ SIGKILL, a lost node) keeps every finished run and loses only the runs in flight
 same grid into the same folder again skips what is done. A run's key names everything that
 makes it (allocator, grid point, world content, seed, env overrides, the code of the env and
 the allocators), so runs of changed code are run afresh, never mixed with stale ones.
+
+Before any run starts, :func:`run_grid` checks the whole grid (:func:`preflight`: every world
+file reads and makes a possible world for every team size), takes the output folder's lock
+(:mod:`baselines.lock`: a second sweep into the same folder is refused), and refuses a grid
+that differs from the one the folder's ``config.json`` records unless ``force``
+(:class:`GridMismatchError`). Pool workers end with their parent, and an interrupted sweep
+(Ctrl-C, SIGTERM) stops its workers and still writes ``runs.csv`` (:mod:`baselines.workers`).
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import platform
@@ -100,6 +108,55 @@ def write_config(out: Path, spec: GridSpec, runs: Sequence[RunSpec]) -> Path:
     return path
 
 
+class GridMismatchError(ValueError):
+    """The output folder holds the results of another grid."""
+
+
+def _plain(value: Any) -> Any:
+    return json.loads(json.dumps(value, default=str))
+
+
+def check_same_grid(out: Path, spec: GridSpec, force: bool = False) -> None:
+    """Refuse to run ``spec`` into ``out`` when the folder's ``config.json`` records another
+    grid, unless ``force`` (then ``runs.csv`` and the summary list only this grid's runs;
+    the other grid's shards stay in ``runs/`` and are reused where keys match)."""
+    path = out / CONFIG_JSON
+    if force or not path.is_file():
+        return
+    try:
+        there = json.loads(path.read_text(encoding="utf-8"))["grid"]
+    except (OSError, ValueError, KeyError, TypeError):
+        raise GridMismatchError(f"{path} cannot be read, so it is unknown which grid {out} "
+                                "holds; give another --out, or --force to run this grid "
+                                "there") from None
+    here = _plain(spec.to_dict())
+    differ = [k for k in sorted(set(here) | set(there)) if here.get(k) != there.get(k)]
+    if differ:
+        what = "; ".join(f"{k}: {there.get(k)!r} there, {here.get(k)!r} here" for k in differ)
+        raise GridMismatchError(f"{out} holds the results of another grid ({what}); give "
+                                "another --out, or --force to run this grid there (its "
+                                "runs.csv then lists only this grid's runs)")
+
+
+def preflight(runs: Sequence[RunSpec]) -> None:
+    """Check every world of ``runs`` for every team size before any run starts: the env
+    config of each run is built and its scenario checked (tasks reachable, inspections
+    possible, start poses free), so that an impossible world is a
+    :class:`mrta_env.ConfigError` naming its file and line now, not an error row later."""
+    import mrta_env
+    from mrta_env.sim.scenario import build_scenario
+
+    seen = set()
+    for r in runs:
+        ident = (r.world_file, r.world_hash, r.robots, repr(sorted(r.env.items())))
+        if ident in seen:
+            continue
+        seen.add(ident)
+        world: dict[str, Any] = {"task_file": r.world_file} if Path(r.world_file).is_file() \
+            else {"tasks": list(r.task_specs)}
+        build_scenario(mrta_env.make_config(num_robots=r.robots, **world, **dict(r.env)))
+
+
 def _serial(specs: Sequence[RunSpec], jobs: int, address: str | None) -> Iterator[Result]:
     for spec in specs:
         yield run_one(spec)
@@ -108,7 +165,11 @@ def _serial(specs: Sequence[RunSpec], jobs: int, address: str | None) -> Iterato
 def _process(specs: Sequence[RunSpec], jobs: int, address: str | None) -> Iterator[Result]:
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-    pool = ProcessPoolExecutor(max_workers=jobs)
+    from .workers import init_worker, stop_workers  # the sweep's, not part of a run's result
+
+    pool = ProcessPoolExecutor(max_workers=jobs, initializer=init_worker,
+                               initargs=(os.getpid(),))
+    finished_cleanly = False
     try:
         pending = set()
         todo = iter(specs)
@@ -123,8 +184,12 @@ def _process(specs: Sequence[RunSpec], jobs: int, address: str | None) -> Iterat
                 nxt = next(todo, None)
                 if nxt is not None:
                     pending.add(pool.submit(run_one, nxt))
+        finished_cleanly = True
     finally:
-        pool.shutdown(wait=False, cancel_futures=True)
+        if finished_cleanly:
+            pool.shutdown(wait=True)
+        else:  # interrupted (Ctrl-C, SIGTERM, an error): the runs in flight are dropped
+            stop_workers(pool)
 
 
 def _ray(specs: Sequence[RunSpec], jobs: int, address: str | None) -> Iterator[Result]:
@@ -177,18 +242,34 @@ def _progress(total: int, initial: int, enabled: bool) -> Any:
 
 def run_grid(spec: GridSpec, out_dir: str | os.PathLike[str], jobs: int = 1,
              backend: str = "process", address: str | None = None, progress: bool = True,
-             on_result: Callable[[Result], None] | None = None) -> SweepResult:
-    """Run every run of ``spec`` that has no shard in ``out_dir`` yet, then write
+             on_result: Callable[[Result], None] | None = None,
+             force: bool = False) -> SweepResult:
+    """Run every run of ``spec`` that has no sound shard in ``out_dir`` yet, then write
     ``runs.csv``, ``robots.csv`` and ``config.json`` there. ``jobs``: worker processes
     (``process``) or CPUs for a local Ray instance. The tables are rewritten even when the
-    sweep is interrupted, with the runs finished so far."""
+    sweep is interrupted, with the runs finished so far.
+
+    Raises, before any run: :class:`mrta_env.ConfigError` for an impossible world
+    (:func:`preflight`), :class:`baselines.lock.OutputLockedError` when another sweep holds
+    ``out_dir``, :class:`GridMismatchError` when ``out_dir`` holds another grid and not
+    ``force``."""
     if backend not in _BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; expected one of {', '.join(BACKENDS)}")
     if jobs < 1:
         raise ValueError(f"jobs must be >= 1, got {jobs}")
+    from .lock import output_lock  # the sweep's, not part of a run's result
+
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     runs = expand(spec)
+    preflight(runs)
+    with output_lock(out):
+        check_same_grid(out, spec, force)
+        return _sweep(spec, runs, out, jobs, backend, address, progress, on_result)
+
+
+def _sweep(spec: GridSpec, runs: list[RunSpec], out: Path, jobs: int, backend: str,
+           address: str | None, progress: bool,
+           on_result: Callable[[Result], None] | None) -> SweepResult:
     keys = [r.key for r in runs]
     store = ResultStore(out)
     config_path = write_config(out, spec, runs)
@@ -199,18 +280,18 @@ def run_grid(spec: GridSpec, out_dir: str | os.PathLike[str], jobs: int = 1,
     bar = _progress(len(runs), len(runs) - len(todo), progress)
     failed = ran = 0
     try:
-        for run_row, robot_rows in _BACKENDS[backend](todo, jobs, address):
-            store.save(run_row, robot_rows)
-            ran += 1
-            failed += bool(run_row["error"])
-            if on_result is not None:
-                on_result((run_row, robot_rows))
-            if bar is not None:
-                bar.update(1)
+        with contextlib.closing(_BACKENDS[backend](todo, jobs, address)) as results:
+            for run_row, robot_rows in results:
+                store.save(run_row, robot_rows)
+                ran += 1
+                failed += bool(run_row["error"])
+                if on_result is not None:
+                    on_result((run_row, robot_rows))
+                if bar is not None:
+                    bar.update(1)
     finally:
         if bar is not None:
             bar.close()
         runs_csv, robots_csv = store.write_tables(keys)
     return SweepResult(runs_csv, robots_csv, config_path, len(runs), len(runs) - len(todo),
                        ran, failed)
-

@@ -14,6 +14,13 @@ collide are settled by the env (the nearest robot wins). Messages per decision: 
 per claim, one PERFORMED per inspection. torch and stable-baselines3 are imported only when
 a model is loaded (see :data:`policies.registry.TRAIN_INSTALL_HINT` for how to install
 them).
+
+**Loading a model runs code.** A model zip is unpickled on load, so a model from a stranger
+can run anything on your machine. Every model is checked against the SHA-256 recorded beside
+it (``model.zip.sha256``, written by ``mrta train`` and ``train.ship``; the shipped model has
+one) before it is loaded; a missing or different hash is refused with
+:class:`~policies.model_trust.UntrustedModelError` unless ``trust=True`` (see
+:mod:`policies.model_trust`).
 """
 
 from __future__ import annotations
@@ -30,6 +37,7 @@ from mrta_env.api.features import MATE, OWN, TASK, FeatureBuilder, FeatureConfig
 from mrta_env.sim.geometry import distances
 
 from .interface import Decision, Message
+from .model_trust import verify_model
 from .registry import TRAIN_INSTALL_HINT
 from .snapshot import Snapshot, SnapshotAllocator
 
@@ -48,13 +56,18 @@ class Predictor(Protocol):
                 ) -> tuple[np.ndarray, Any]: ...
 
 
-def load_model(path: str | os.PathLike[str], threads: int | None = 1) -> Any:
+def load_model(path: str | os.PathLike[str], threads: int | None = 1,
+               trust: bool = False) -> Any:
     """Load a MaskablePPO zip on the CPU. ``threads`` sets ``torch.set_num_threads`` (1 by
     default: on small machines torch's default thread pool spins and runs many times slower;
-    None leaves it)."""
+    None leaves it).
+
+    Loading unpickles the file, which can run any code in it: the file is first checked
+    against its recorded SHA-256 (:func:`~policies.model_trust.verify_model`), and
+    :class:`~policies.model_trust.UntrustedModelError` is raised when the record is missing
+    or differs, unless ``trust`` is true."""
     path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"no model at {path}")
+    verify_model(path, trust=trust)
     try:
         import torch
         from sb3_contrib import MaskablePPO
@@ -103,21 +116,24 @@ class LearnedAllocator(SnapshotAllocator):
     training. ``"rebid"`` (deterministic mode with an SB3 policy): each robot's valid slots
     are ranked by the policy's probabilities; when robots pick the same task, the nearest
     keeps it (the env's own rule) and the others move to their next most likely valid slot
-    until no two robots claim one task (:func:`rebid`; one BID broadcast per proposal)."""
+    until no two robots claim one task (:func:`rebid`; one BID broadcast per proposal).
+
+    ``trust``: load ``path`` even when its recorded SHA-256 is missing or differs. Loading a
+    model unpickles it and can run any code in it; see :func:`load_model`."""
 
     name = "learned"
 
     def __init__(self, path: str | os.PathLike[str] | None = None,
                  model: Predictor | None = None, features: FeatureConfig | None = None,
                  deterministic: bool = True, threads: int | None = 1,
-                 conflicts: str = "env") -> None:
+                 conflicts: str = "env", trust: bool = False) -> None:
         super().__init__()
         if conflicts not in ("rebid", "env"):
             raise ValueError(f"conflicts must be 'rebid' or 'env', got {conflicts!r}")
         self.conflicts = conflicts
         if model is None:
             path = DEFAULT_MODEL if path is None else Path(path)
-            model = load_model(path, threads)
+            model = load_model(path, threads, trust=trust)
             features = features or feature_config_for(model, path)
         self.model = model
         self.path = None if path is None else Path(path)
@@ -207,7 +223,11 @@ def rebid(probs: np.ndarray, slot_tasks: np.ndarray, dist: np.ndarray, robots: n
 
 def make_allocator(path: str | os.PathLike[str] | None = None, **kwargs: Any
                    ) -> LearnedAllocator:
-    """``make_allocator("learned")`` loads the model that ships; ``path=`` another zip."""
+    """``make_allocator("learned")`` loads the model that ships; ``path=`` another zip.
+
+    A model zip is unpickled on load and can run any code in it: only load models you trust.
+    The zip must match the SHA-256 recorded beside it (``path + ".sha256"``); otherwise it is
+    refused (:class:`~policies.model_trust.UntrustedModelError`) unless ``trust=True``."""
     return LearnedAllocator(path=path, **kwargs)
 
 

@@ -11,14 +11,15 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
 
 from mrta_env.api.features import FeatureConfig
+from policies.model_trust import record_digest
 
 from .validation import ValidationWorlds, completion_means
 from .vec_env import TRAIN_MAX_TIME
 
-__all__ = ["EVAL_ENV", "EpisodeLog", "TimeBudget", "Validation"]
+__all__ = ["EVAL_ENV", "EpisodeLog", "HashedCheckpoints", "TimeBudget", "Validation"]
 
 EVAL_ENV = {"max_time": TRAIN_MAX_TIME}  # validation episodes stop there too (s)
 
@@ -114,6 +115,7 @@ class Validation(BaseCallback):
         if is_best:
             self.best = ratio
             self.model.save(self.out / "best.zip")
+            record_digest(self.out / "best.zip")
             (self.out / "best.json").write_text(json.dumps(
                 {"timesteps": self.num_timesteps, **out, "per_point": {
                     f"{m}x{n}": v for (m, n), v in got.items()}}, indent=2))
@@ -142,3 +144,16 @@ class TimeBudget(BaseCallback):
         print(f"[time] wall-time budget of {self.seconds:.0f} s reached at "
               f"{self.num_timesteps} steps", flush=True)
         return False
+
+
+class HashedCheckpoints(CheckpointCallback):
+    """SB3's checkpoints, each with its SHA-256 recorded beside it
+    (:func:`policies.model_trust.record_digest`), so that ``mrta train --resume`` can check
+    a checkpoint before unpickling it."""
+
+    def _on_step(self) -> bool:
+        saving = self.n_calls % self.save_freq == 0
+        going_on = super()._on_step()
+        if saving:
+            record_digest(self._checkpoint_path(extension="zip"))
+        return going_on

@@ -8,6 +8,11 @@ worlds), ``checkpoints/``, ``episodes.csv``, ``eval.csv``, SB3's ``logs/progress
 TensorBoard events (``tensorboard --logdir OUT``), ``run.json`` (the config, timesteps and
 wall time) and ``curve.png``. ``torch.set_num_threads(1)`` unless ``--threads`` says
 otherwise: on 2-core machines torch's default threads spin and run 5 to 60 times slower.
+
+``--resume`` unpickles the checkpoint, and unpickling runs any code the file holds: only
+resume from checkpoints you trust. The checkpoint must match the SHA-256 recorded beside it
+(``ckpt.zip.sha256``, which training writes for every model); ``--trust-model`` skips that
+check.
 """
 
 from __future__ import annotations
@@ -60,7 +65,12 @@ def build_parser() -> argparse.ArgumentParser:
                    "the shipped evaluation worlds)")
     p.add_argument("--seed", type=int, default=d.seed, help="seed (default 0)")
     p.add_argument("--out", default=d.out, help=f"output folder (default {d.out})")
-    p.add_argument("--resume", default=None, help="checkpoint zip to resume from")
+    p.add_argument("--resume", default=None,
+                   help="checkpoint zip to resume from; loading unpickles it (it can run "
+                   "code), so it must match its recorded SHA-256")
+    p.add_argument("--trust-model", action="store_true",
+                   help="resume from a checkpoint whose recorded SHA-256 is missing or "
+                   "differs (only for files you trust)")
     p.add_argument("--copies", type=int, default=d.copies, help="env copies per team size")
     p.add_argument("--k-tasks", type=int, default=d.features.k_tasks, help="task slots")
     p.add_argument("--k-mates", type=int, default=d.features.k_mates, help="teammate slots")
@@ -103,7 +113,7 @@ def config_from_args(args: argparse.Namespace) -> object:
         eval_every=args.eval_every, eval_worlds=args.eval_worlds,
         checkpoint_every=args.checkpoint_every, resume=args.resume, threads=args.threads,
         progress=not args.no_progress, verbose=args.verbose, bc_episodes=args.bc_episodes,
-        teacher=args.teacher, max_minutes=args.max_minutes)
+        teacher=args.teacher, max_minutes=args.max_minutes, trust_model=args.trust_model)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -119,6 +129,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.resume and not Path(args.resume).is_file():
         print(f"mrta train: no checkpoint at {args.resume}", file=sys.stderr)
         return 2
+    if args.resume:
+        from policies.model_trust import UntrustedModelError, verify_model
+
+        try:
+            verify_model(args.resume, trust=args.trust_model)
+        except UntrustedModelError as exc:
+            print(f"mrta train: --resume {exc}", file=sys.stderr)
+            return 2
     from .plot import plot_curve
     from .train import train
 

@@ -5,7 +5,11 @@ mode; every copy draws a fresh generated world (never the shipped evaluation wor
 of the ``tasks`` counts each episode, or a file from ``worlds_dir``. Logs go to ``out``: SB3's
 ``logs*/progress.csv`` and TensorBoard events, ``episodes.csv`` (one row per training
 episode), ``eval.csv`` (validation on held-out generated worlds), checkpoints in
-``checkpoints/``, ``best.zip`` (best validation) and ``final.zip``.
+``checkpoints/``, ``best.zip`` (best validation) and ``final.zip``, each model with its
+SHA-256 in ``<model>.zip.sha256`` (:mod:`policies.model_trust`).
+
+Resuming (``resume``) unpickles the checkpoint, which can run any code in it: the checkpoint
+must match its recorded SHA-256 unless ``trust_model`` is set.
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from mrta_env.api.features import FeatureConfig
+from policies.model_trust import record_digest, verify_model
 
 from .vec_env import MRTAVecEnv, make_samplers
 
@@ -56,6 +61,7 @@ class TrainConfig:
     bc_episodes: int = 120
     teacher: str = "hungarian_online"
     max_minutes: float | None = None
+    trust_model: bool = False  # resume from a checkpoint without a matching SHA-256
 
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -78,6 +84,7 @@ def make_model(cfg: TrainConfig, env: Any, logdir: Path) -> Any:
     from stable_baselines3.common.logger import configure
 
     if cfg.resume:
+        verify_model(cfg.resume, trust=cfg.trust_model)  # loading unpickles: check it first
         model = MaskablePPO.load(cfg.resume, env=env, device="cpu")
         model.set_random_seed(cfg.seed + int(model.num_timesteps))
     else:
@@ -111,9 +118,9 @@ def git_commit(repo: Path | None = None) -> str:
 def train(cfg: TrainConfig) -> dict[str, Any]:
     """Run (or resume) training; returns paths, timesteps and wall time (s)."""
     import torch
-    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+    from stable_baselines3.common.callbacks import CallbackList
 
-    from .callbacks import EVAL_ENV, EpisodeLog, TimeBudget, Validation
+    from .callbacks import EVAL_ENV, EpisodeLog, HashedCheckpoints, TimeBudget, Validation
     from .validation import reference_means, validation_worlds
 
     t0 = time.perf_counter()
@@ -139,8 +146,8 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
                                     wall_offset=wall_before, best_ratio=best,
                                     verbose=1))
     if cfg.checkpoint_every > 0:
-        callbacks.append(CheckpointCallback(max(1, cfg.checkpoint_every // env.num_envs),
-                                            str(out / "checkpoints"), name_prefix="ckpt"))
+        callbacks.append(HashedCheckpoints(max(1, cfg.checkpoint_every // env.num_envs),
+                                           str(out / "checkpoints"), name_prefix="ckpt"))
     if cfg.max_minutes:
         callbacks.append(TimeBudget(cfg.max_minutes * 60.0 - wall_before, t0))
     if cfg.bc_episodes and not cfg.resume:
@@ -152,6 +159,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
                 reset_num_timesteps=not cfg.resume, progress_bar=cfg.progress)
     final = out / "final.zip"
     model.save(final)
+    record_digest(final)
     env.close()
     wall = wall_before + time.perf_counter() - t0
     info = {"final": str(final), "best": str(out / "best.zip"), "git_commit": commit,

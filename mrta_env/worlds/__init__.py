@@ -68,22 +68,24 @@ def generate_worlds(out_dir: str | os.PathLike[str], seed: int = SHIPPED_SEED,
     """Write ``per_tier`` worlds for each tier into ``out_dir``; returns their paths.
 
     Each world draws from its own child of ``numpy.random.SeedSequence(seed)``, so a world
-    does not change when other tiers are added.
+    does not change when other tiers are added. Every world is drawn before any is written,
+    so a tier that cannot be placed (:class:`~mrta_env.sim.placement.PlacementError`) leaves
+    ``out_dir`` untouched.
     """
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     tiers = list(tiers)
     if any(int(n) < 1 for n in tiers) or per_tier < 1:
         raise ValueError(f"tiers and per_tier must be positive, got {tiers}, {per_tier}")
-    paths = []
+    worlds = []
     for n in tiers:
         children = np.random.SeedSequence([seed, int(n)]).spawn(per_tier)
         for k, child in enumerate(children):
             tasks = sample_tasks(np.random.default_rng(child), int(n), half_extent)
-            path = out / world_name(int(n), k)
-            write_task_file(path, tasks)
-            paths.append(path)
-    return paths
+            worlds.append((out / world_name(int(n), k), tasks))
+    out.mkdir(parents=True, exist_ok=True)
+    for path, tasks in worlds:
+        write_task_file(path, tasks)
+    return [path for path, _ in worlds]
 
 
 def find_worlds(directory: str | os.PathLike[str] | None = None,

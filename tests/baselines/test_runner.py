@@ -97,10 +97,10 @@ def test_other_env_config_or_code_gets_other_keys_and_is_run_afresh(tmp_path, mo
     first = run_grid(small, tmp_path, jobs=1, progress=False)
     other = GridSpec(policies=("hungarian",), robots=(5,), tasks=(6,), worlds=1,
                      env={"max_time": 900.0})
-    res = run_grid(other, tmp_path, jobs=1, progress=False)
+    res = run_grid(other, tmp_path, jobs=1, progress=False, force=True)  # another grid
     assert (first.ran, res.ran, res.skipped) == (1, 1, 0)
     monkeypatch.setattr("baselines.grid.code_fingerprint", lambda: "bbbbbbbbbbbb")
-    res = run_grid(small, tmp_path, jobs=1, progress=False)
+    res = run_grid(small, tmp_path, jobs=1, progress=False, force=True)
     assert (res.ran, res.skipped) == (1, 0)
     runs = _rows(tmp_path)[0]
     assert len(runs) == 1 and runs[0]["key"].endswith("-cbbbbbbbb")
@@ -112,7 +112,7 @@ def test_a_smaller_grid_in_the_same_folder_reuses_runs_and_lists_only_its_own(tm
                                                                                 fixed_code):
     run_grid(GRID, tmp_path, jobs=1, backend="serial", progress=False)
     sub = GridSpec(policies=("hungarian",), robots=(5,), tasks=(6,), worlds=2)
-    res = run_grid(sub, tmp_path, jobs=1, backend="serial", progress=False)
+    res = run_grid(sub, tmp_path, jobs=1, backend="serial", progress=False, force=True)
     assert (res.ran, res.skipped) == (0, 2)
     assert {r["allocator"] for r in _rows(tmp_path)[0]} == {"hungarian"}
 

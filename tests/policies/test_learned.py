@@ -73,12 +73,14 @@ def test_other_model_by_path_and_features_from_its_spaces(tmp_path):
     from sb3_contrib import MaskablePPO
 
     from mrta_env.api.features import FeatureConfig
+    from policies.model_trust import record_digest
     from train.vec_env import MRTAVecEnv, WorldSampler
 
     cfg = FeatureConfig(k_tasks=2, k_mates=1)
     model = MaskablePPO("MlpPolicy", MRTAVecEnv([WorldSampler(2, (3,))], cfg), n_steps=8,
                         batch_size=16, device="cpu", seed=0)
     model.save(tmp_path / "tiny.zip")
+    record_digest(tmp_path / "tiny.zip")  # a model saved by hand needs its hash recorded
     alloc = policies.make_allocator("learned", path=tmp_path / "tiny.zip")
     assert alloc.builder.config == cfg
     env = mrta_env.parallel_env(num_robots=2, tasks=[{"x": 2.0, "y": 0.0, "inspections": 1}])

@@ -12,7 +12,9 @@ pytest.importorskip("sb3_contrib")
 import mrta_env  # noqa: E402
 import policies  # noqa: E402
 from mrta_env.api.features import FeatureConfig  # noqa: E402
+from policies.model_trust import verify_model  # noqa: E402
 from train.cli import main, parse_counts  # noqa: E402
+from train.ship import ship  # noqa: E402
 from train.train import TrainConfig, train  # noqa: E402
 
 SMALL = {"robots": (2, 3), "tasks": (3,), "n_steps": 32, "batch_size": 80, "n_epochs": 2,
@@ -31,6 +33,11 @@ def test_train_save_reload_and_resume(tmp_path):
     assert ckpts
     assert list((out / "logs").glob("events.out.tfevents.*"))  # TensorBoard
     assert (out / "logs" / "progress.csv").is_file()
+    # every model written carries its SHA-256 (checked on load), shipped copies too
+    for model in (out / "final.zip", out / "best.zip", *ckpts):
+        verify_model(model)
+    ship(out, "final", tmp_path / "shipped")
+    verify_model(tmp_path / "shipped" / "learned.zip")
 
     alloc = policies.make_allocator("learned", path=out / "final.zip")
     env = mrta_env.parallel_env(num_robots=3, tasks=[
