@@ -167,9 +167,12 @@ def _convert(hint: Any, raw: Any, path: str) -> Any:
     """Convert a plain value to the annotated type: nested dataclasses, tuples of them, and
     numbers and strings through :mod:`.checks` (numpy scalars become Python numbers; a wrong
     type is a ConfigError naming ``path``)."""
-    if raw is None:
-        return None
     origin = typing.get_origin(hint)
+    optional = origin in (typing.Union, types.UnionType) and type(None) in typing.get_args(hint)
+    if raw is None:
+        if optional:
+            return None
+        raise ConfigError(f"{path} must not be None")
     if origin in (typing.Union, types.UnionType):
         options = [a for a in typing.get_args(hint) if a is not type(None)]
         return _convert(options[0], raw, path) if len(options) == 1 else raw

@@ -26,7 +26,7 @@ def default_poses(m: int, arena: ArenaConfig, robot: RobotConfig, spacing: float
     per_row = max(1, int(math.floor(usable / spacing)) + 1)
     rows = math.ceil(m / per_row)
     if margin + (rows - 1) * spacing > arena.height - margin:
-        raise ConfigError(f"{m} robots do not fit the default deployment of a "
+        raise ConfigError(f"{m} robots (num_robots) do not fit the default deployment of a "
                           f"{arena.width} x {arena.height} m arena; give start_poses")
     poses: list[Pose] = []
     for i in range(m):
@@ -44,19 +44,22 @@ def validate_poses(poses: list[Pose], arena: ArenaConfig, robot: RobotConfig,
     two robots overlap. A robot counts as its circumscribed disk (``robot.radius``), so that
     it fits in any heading; ``given`` False words the message for the default deployment."""
     r = robot.radius
-    hint = "" if given else " (the default deployment; give start_poses)"
+    name = "start_poses" if given else "default start pose"
+    hint = "" if given else " (give start_poses)"
     for i, (x, y, _) in enumerate(poses):
         if abs(x) > arena.width / 2 - r or abs(y) > arena.height / 2 - r:
-            raise ConfigError(f"start pose {i} at ({x}, {y}) is not inside the arena "
+            raise ConfigError(f"{name}[{i}] at ({x}, {y}) is not inside the arena "
                               f"(robots need {r:.2f} m from the walls){hint}")
         for k, ob in enumerate(arena.obstacles):
             d = float(obstacle_distance(np.array([[x, y]]), ob)[0])
             if d < r - 1e-9:
-                raise ConfigError(f"start pose {i} at ({x}, {y}) is {d:.3g} m from obstacle "
-                                  f"{k}: robots need {r:.2f} m (their radius){hint}")
+                raise ConfigError(f"{name}[{i}] at ({x}, {y}) is {d:.3g} m from "
+                                  f"arena.obstacles[{k}]: robots need {r:.2f} m (their "
+                                  f"radius){hint}")
     xy = np.array([p[:2] for p in poses], dtype=float).reshape(-1, 2)
     d2 = ((xy[:, None, :] - xy[None, :, :]) ** 2).sum(-1)
     d2[np.tril_indices(len(xy))] = np.inf
     if len(xy) > 1 and d2.min() < (2 * r) ** 2:
         i, j = np.unravel_index(np.argmin(d2), d2.shape)
-        raise ConfigError(f"start poses {i} and {j} overlap (closer than {2 * r:.2f} m)")
+        raise ConfigError(f"{name}[{i}] and [{j}] overlap (closer than {2 * r:.2f} m, "
+                          f"twice the robot's radius){hint}")

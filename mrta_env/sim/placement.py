@@ -17,6 +17,7 @@ import numpy as np
 from ..config import ConfigError, TaskSpec
 
 MAX_TRIES_PER_TASK = 10_000
+UNBOUNDED = 2**31  # what packing_bound answers for "no practical limit"
 Allowed = Callable[[np.ndarray], np.ndarray]  # (k, 2) positions (m) -> (k,) bool
 
 
@@ -31,13 +32,14 @@ def packing_bound(half_extent: tuple[float, float], wall_margin: float,
     Oler's inequality (1961) for a convex region of area ``A`` and perimeter ``P``,
     ``n <= 2 A / (sqrt(3) d^2) + P / (2 d) + 1``. The thesis's 20 x 20 m arena (1 m margin,
     2 m apart) holds at most 112; a 6 x 6 m one at most 9, which a 3 x 3 lattice reaches.
-    Returns a large number (``2**31``) for ``min_separation == 0``."""
+    Capped at ``2**31`` (also the answer for a separation under a micron)."""
     a = max(0.0, 2 * (half_extent[0] - wall_margin))
     b = max(0.0, 2 * (half_extent[1] - wall_margin))
     d = float(min_separation)
-    if d <= 0:
-        return 2**31
-    return int(math.floor(2 * a * b / (math.sqrt(3) * d * d) + (a + b) / d + 1 + 1e-9))
+    if d < 1e-6:
+        return UNBOUNDED
+    bound = 2 * a * b / (math.sqrt(3) * d * d) + (a + b) / d + 1 + 1e-9
+    return int(min(math.floor(bound), UNBOUNDED))
 
 
 def find_position(

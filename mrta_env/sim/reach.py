@@ -99,7 +99,7 @@ class Reachability:
         for d, k in sorted(near):
             if d < r - 1e-9:
                 where = "inside" if d == 0 else f"{d:.3g} m from"
-                return (f"lies {where} obstacle {k}: a robot's centre stays at least "
+                return (f"lies {where} arena.obstacles[{k}]: a robot's centre stays at least "
                         f"{r:.3g} m (its radius) from an obstacle")
         if not self.reachable(p)[0]:
             return ("is walled off by obstacles: no path wide enough for a robot leads there "

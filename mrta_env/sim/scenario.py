@@ -65,7 +65,7 @@ def check_tasks(tasks: tuple[TaskSpec, ...], cfg: EnvConfig, source: str,
         if t.inspections > cfg.num_robots:
             raise ConfigError(
                 f"{where}: task {i} needs {t.inspections} inspections but there are only "
-                f"{cfg.num_robots} robots (each inspection needs a distinct robot)")
+                f"{cfg.num_robots} robots (num_robots; each inspection needs a distinct robot)")
     if cfg.arrivals.mode == "static" and any(t.arrival_time > 0 for t in tasks):
         warnings.warn(f"{source}: arrivals mode 'static' puts every task at t = 0 and ignores "
                       "the arrival_time column; use arrivals='scheduled' to honour it",
@@ -78,7 +78,8 @@ def poisson_plan(cfg: EnvConfig, reach: Reachability) -> PoissonPlan:
     lo, hi = arr.inspections_range
     if hi > cfg.num_robots:
         raise ConfigError(f"arrivals.inspections_range goes up to {hi} inspections but "
-                          f"there are only {cfg.num_robots} robots")
+                          f"there are only {cfg.num_robots} robots (num_robots; each "
+                          "inspection needs a distinct robot)")
     margin = max(arr.wall_margin, reach.radius)
     hw, hh = cfg.arena.width / 2, cfg.arena.height / 2
     if margin >= min(hw, hh):

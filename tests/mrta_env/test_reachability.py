@@ -71,13 +71,13 @@ def test_a_task_walled_off_by_obstacles_is_refused():
 def test_start_poses_inside_an_obstacle_or_overlapping_are_refused():
     ob = {"x": 0.0, "y": 0.0, "width": 2.0, "height": 2.0}
     tasks = [{"x": 5.0, "y": 5.0, "inspections": 1}]
-    with pytest.raises(ConfigError, match="start pose 1 .*obstacle"):
+    with pytest.raises(ConfigError, match=r"start_poses\[1\] .*obstacle"):
         _env(tasks=tasks, arena={"obstacles": [ob]},
              start_poses=[(-5.0, -5.0, 0.0), (0.5, 1.1, 0.0)])
-    with pytest.raises(ConfigError, match="start poses 0 and 1 overlap"):
+    with pytest.raises(ConfigError, match=r"start_poses\[0\] and \[1\] overlap"):
         _env(tasks=tasks, start_poses=[(-5.0, -5.0, 0.0), (-5.0, -4.7, 0.0)])
     # the default deployment along the south wall under an obstacle
-    with pytest.raises(ConfigError, match="start pose 0 .*obstacle.*start_poses"):
+    with pytest.raises(ConfigError, match=r"default start pose\[0\] .*obstacle.*give start_poses"):
         _env(tasks=tasks, arena={"obstacles": [
             {"x": 0.0, "y": -9.0, "width": 4.0, "height": 1.0}]})
 
