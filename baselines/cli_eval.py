@@ -49,7 +49,7 @@ def default_out(spec: GridSpec, grid: str) -> Path:
     """The default ``--out`` of a grid: ``out/eval-<grid>-<hash>``, the hash (8 hex digits)
     of everything the grid holds, so that two different grids never share a folder and the
     same command always finds its own."""
-    blob = json.dumps(spec.to_dict(), sort_keys=True, default=str).encode()
+    blob = json.dumps(spec.identity(), sort_keys=True, default=str).encode()
     return Path("out") / f"eval-{grid}-{hashlib.sha1(blob).hexdigest()[:8]}"
 
 

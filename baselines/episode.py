@@ -49,7 +49,9 @@ def run_episode(policy: str, robots: int, task_file: str | os.PathLike[str], see
     Decision steps are events (the same episode as in the grid), seconds apart; a
     ``frame_period`` (s) switches to fixed decision steps of that length for a smoother
     picture, which changes the timing of the claims and so the episode. ``options`` go to
-    the allocator's constructor (``{"path": "model.zip"}`` for ``learned``).
+    the allocator's constructor (``{"path": "model.zip"}`` for ``learned``; loading a model
+    unpickles it and can run any code in it, so it must match its recorded SHA-256 unless
+    ``"trust": True``, see :mod:`policies.model_trust`).
     """
     import mrta_env
     import policies

@@ -33,6 +33,8 @@ GRIDS: dict[str, dict[str, Any]] = {
 FINGERPRINT_PACKAGES = ("mrta_env", "policies")
 FINGERPRINT_MODULES = ("baselines/runner.py", "baselines/results.py")
 FINGERPRINT_SUFFIXES = (".py", ".zip", ".json", ".csv")
+# allocator options that do not change a run's result (``trust``: skip a model's hash check)
+NOT_IN_KEY = frozenset({"trust"})
 
 
 @dataclass(frozen=True)
@@ -73,6 +75,14 @@ class GridSpec:
             d[key] = list(d[key])
         d["env"] = dict(self.env)
         d["options"] = {k: dict(v) for k, v in self.options.items()}
+        return d
+
+    def identity(self) -> dict[str, Any]:
+        """:meth:`to_dict` without the allocator options that do not change a result
+        (:data:`NOT_IN_KEY`): what makes two grids the same grid."""
+        d = self.to_dict()
+        d["options"] = {name: {k: v for k, v in opts.items() if k not in NOT_IN_KEY}
+                        for name, opts in d["options"].items()}
         return d
 
 
@@ -166,9 +176,6 @@ def code_fingerprint(root: str | os.PathLike[str] | None = None) -> str:
 def file_hash(path: str | os.PathLike[str]) -> str:
     """First 10 hex digits of the SHA-1 of a file's bytes."""
     return hashlib.sha1(Path(path).read_bytes()).hexdigest()[:10]
-
-
-NOT_IN_KEY = frozenset({"trust"})  # allocator options that do not change a run's result
 
 
 def options_digest(options: Mapping[str, Any]) -> str:

@@ -31,7 +31,7 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-from .grid import GridSpec, RunSpec, code_fingerprint, expand
+from .grid import NOT_IN_KEY, GridSpec, RunSpec, code_fingerprint, expand
 from .results import ResultStore, atomic_write_text, make_rows
 
 BACKENDS = ("serial", "process", "ray")
@@ -125,11 +125,13 @@ def check_same_grid(out: Path, spec: GridSpec, force: bool = False) -> None:
         return
     try:
         there = json.loads(path.read_text(encoding="utf-8"))["grid"]
-    except (OSError, ValueError, KeyError, TypeError):
+        there["options"] = {name: {k: v for k, v in opts.items() if k not in NOT_IN_KEY}
+                            for name, opts in there.get("options", {}).items()}
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
         raise GridMismatchError(f"{path} cannot be read, so it is unknown which grid {out} "
                                 "holds; give another --out, or --force to run this grid "
                                 "there") from None
-    here = _plain(spec.to_dict())
+    here = _plain(spec.identity())
     differ = [k for k in sorted(set(here) | set(there)) if here.get(k) != there.get(k)]
     if differ:
         what = "; ".join(f"{k}: {there.get(k)!r} there, {here.get(k)!r} here" for k in differ)

@@ -35,8 +35,12 @@ class ArrivalConfig:
     task at its ``arrival_time``. ``poisson``: ``max_tasks`` tasks arrive as a Poisson process of
     ``rate`` tasks per second, placed by the thesis's rules: at least ``wall_margin`` (m) from
     the walls, at least ``min_separation`` (m) from every other task, ``inspections`` drawn
-    uniformly from ``inspections_range`` (inclusive), coordinates rounded to the hundredths.
-    ``initial`` tasks are placed at t = 0 before the process starts.
+    uniformly from ``inspections_range`` (inclusive), coordinates rounded to the hundredths,
+    and only where a robot can reach (see :mod:`mrta_env.sim.reach`). ``initial`` tasks are
+    placed at t = 0 before the process starts; more than fit the arena at once is an error.
+    When the board is full (no room ``min_separation`` from the tasks on it), an arrival
+    waits until a task completes and frees room, and is counted in the metrics'
+    ``arrivals_deferred``.
     """
 
     mode: str = "static"

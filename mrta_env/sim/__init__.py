@@ -16,7 +16,7 @@ pygame, nor :mod:`mrta_env.api` or :mod:`mrta_env.render`.
 | ``tasks`` | the task board and its rules (MR-ST-TA) |
 | ``arrivals``, ``placement`` | arrival processes; the thesis's placement rules |
 | ``taskfile`` | task-file CSV I/O |
-| ``scenario``, ``deployment`` | checked scenarios; start poses |
+| ``scenario``, ``deployment``, ``reach`` | checked scenarios; start poses; reachability |
 | ``accounts`` | per-robot accounting (times, distance, energy, counts) |
 | ``records``, ``views`` | status codes and events; board and render snapshots |
 | ``geometry`` | pairwise distances, angle wrapping |

@@ -19,7 +19,7 @@ from baselines.cli import main as mrta
 from baselines.evaluate import write_outputs
 from baselines.grid import GridSpec
 from baselines.lock import OutputLockedError, output_lock
-from baselines.results import SHARDS, read_csv, to_csv
+from baselines.results import SHARDS, make_rows, read_csv, to_csv
 from baselines.runner import GridMismatchError, run_grid
 
 from .synthetic import rows
@@ -27,6 +27,21 @@ from .synthetic import rows
 ROOT = Path(__file__).resolve().parents[2]
 GRID = GridSpec(policies=("hungarian",), robots=(5,), tasks=(6,), worlds=2)
 ENV = {**os.environ, "MPLBACKEND": "Agg", "PYTHONPATH": str(ROOT)}
+
+
+@pytest.fixture
+def quick_runs(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Runs that take no time: the harness is under test here, not the episodes (the
+    serial backend calls ``baselines.runner.run_one``)."""
+
+    def fake(spec):
+        robots = [{"agent": f"corobot_{i}", "sim_time": 1.0, "inspections": 1}
+                  for i in range(spec.robots)]
+        metrics = {"completion_time": 1.0, "all_tasks_complete": True, "truncated": False,
+                   "tasks_completed": spec.tasks, "robots": robots}
+        return make_rows(spec, metrics, 0.0, cpu_time=0.0)
+
+    monkeypatch.setattr("baselines.runner.run_one", fake)
 
 
 # ------------------------------------------------------------------ damaged shards
@@ -39,7 +54,8 @@ DAMAGE = {
 }
 
 
-def test_damaged_shards_are_moved_aside_named_and_rerun(tmp_path, fixed_code, capsys):
+def test_damaged_shards_are_moved_aside_named_and_rerun(tmp_path, fixed_code, quick_runs,
+                                                        capsys):
     grid = GridSpec(policies=("hungarian", "greedy", "random"), robots=(5,), tasks=(6,),
                     worlds=2)
     run_grid(grid, tmp_path, jobs=1, backend="serial", progress=False)
@@ -61,7 +77,8 @@ def test_damaged_shards_are_moved_aside_named_and_rerun(tmp_path, fixed_code, ca
     assert len(runs) == 6 and all(r["error"] == "" for r in runs)
 
 
-def test_a_shard_whose_key_differs_from_its_name_is_moved_aside(tmp_path, fixed_code, capsys):
+def test_a_shard_whose_key_differs_from_its_name_is_moved_aside(tmp_path, fixed_code,
+                                                                quick_runs, capsys):
     run_grid(GRID, tmp_path, jobs=1, backend="serial", progress=False)
     a, b = sorted((tmp_path / SHARDS).glob("*.json"))
     a.write_text(b.read_text())  # a copy under the wrong name
@@ -74,7 +91,8 @@ HOLD = ("import sys, time\nfrom baselines.lock import output_lock\n"
         "with output_lock(sys.argv[1]):\n    print('held', flush=True)\n    time.sleep(60)\n")
 
 
-def test_a_locked_folder_is_refused_and_a_killed_holder_leaves_no_lock(tmp_path, fixed_code):
+def test_a_locked_folder_is_refused_and_a_killed_holder_leaves_no_lock(tmp_path, fixed_code,
+                                                                       quick_runs):
     holder = subprocess.Popen([sys.executable, "-c", HOLD, str(tmp_path)], cwd=ROOT, env=ENV,
                               stdout=subprocess.PIPE, text=True)
     try:
@@ -102,7 +120,8 @@ def test_the_lock_is_reentrant_in_one_process_and_exclusive_across(tmp_path):
     assert probe.stdout.strip() == "OutputLockedError"
 
 
-def test_another_grid_in_the_same_folder_is_refused_unless_forced(tmp_path, fixed_code):
+def test_another_grid_in_the_same_folder_is_refused_unless_forced(tmp_path, fixed_code,
+                                                                   quick_runs):
     run_grid(GRID, tmp_path, jobs=1, backend="serial", progress=False)
     other = GridSpec(policies=("greedy",), robots=(5,), tasks=(6,), worlds=2)
     with pytest.raises(GridMismatchError, match="policies.*--force"):
@@ -114,7 +133,8 @@ def test_another_grid_in_the_same_folder_is_refused_unless_forced(tmp_path, fixe
     assert config["grid"]["policies"] == ["greedy"]
 
 
-def test_the_cli_names_force_when_the_grid_differs(tmp_path, capsys):
+def test_the_cli_names_force_when_the_grid_differs(tmp_path, quick_runs, capsys, monkeypatch):
+    monkeypatch.setattr("baselines.figures.write_figures", lambda summary, out: [])  # speed
     base = ["evaluate", "--robots", "5", "--tasks", "6", "--worlds", "1", "--jobs", "1",
             "--no-progress", "--out", str(tmp_path)]
     assert mrta([*base, "--policies", "hungarian"]) == 0
@@ -141,13 +161,27 @@ def test_default_out_folders_differ_between_grids_and_stay_put_for_one(capsys):
     assert str(b) in err
 
 
+def test_trusting_a_model_does_not_make_another_grid(tmp_path):
+    from baselines.cli_eval import default_out
+    from baselines.grid import expand, named_grid
+
+    model = str(ROOT / "policies" / "models" / "learned.zip")
+    plain, trusted = (named_grid("small", policies=("learned",), robots=(5,), tasks=(6,),
+                                 worlds=1, options={"learned": opts})
+                      for opts in ({"path": model}, {"path": model, "trust": True}))
+    assert plain.identity() == trusted.identity()
+    assert default_out(plain, "small") == default_out(trusted, "small")
+    assert [r.key for r in expand(plain)] == [r.key for r in expand(trusted)]
+
+
 def test_figures_of_an_earlier_grid_are_removed(tmp_path):
     wide = tmp_path / "wide.csv"
-    wide.write_text(to_csv(rows(robots=(5, 10), tasks=(6,)), list(rows()[0])))
+    two = ("greedy", "hungarian")
+    wide.write_text(to_csv(rows(robots=(5, 10), tasks=(6,), methods=two), list(rows()[0])))
     _, _, _, figures = write_outputs(wide, tmp_path)
     assert "fig4_7_ratio_to_fewest_robots" in {p.stem for p in figures}
     narrow = tmp_path / "narrow.csv"
-    narrow.write_text(to_csv(rows(robots=(5,), tasks=(6, 12)), list(rows()[0])))
+    narrow.write_text(to_csv(rows(robots=(5,), tasks=(6,), methods=two), list(rows()[0])))
     _, _, _, figures = write_outputs(narrow, tmp_path)
     on_disk = {p.name for p in (tmp_path / "figures").iterdir()}
     assert on_disk == {f"{p.stem}{s}" for p in figures for s in (".png", ".svg")}
