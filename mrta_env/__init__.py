@@ -12,6 +12,10 @@ The package is the lowest layer of mrta: it imports nothing of :mod:`policies`,
 - :mod:`mrta_env.api`: the PettingZoo ParallelEnv, observations, features, rewards, metrics;
 - :mod:`mrta_env.render`: pygame frames and videos (loaded only when rendering);
 - :mod:`mrta_env.worlds`: the thesis's 40 shipped task files and their accessor.
+
+Importing the package registers the single-robot Gymnasium view as ``mrta/SingleRobot-v0``
+(:mod:`mrta_env.api.single`; ``gymnasium.make("mrta/SingleRobot-v0")``), and does nothing
+else.
 """
 
 from __future__ import annotations
@@ -20,12 +24,14 @@ from typing import Any
 
 from . import worlds
 from .api.env import MRTAParallelEnv
+from .api.single import register as _register_gymnasium
 from .config import (
     ArenaConfig,
     ArrivalConfig,
     ConfigError,
     ControllerConfig,
     EnvConfig,
+    FeatureConfig,
     InspectionConfig,
     ObservationBounds,
     Obstacle,
@@ -43,6 +49,8 @@ from .sim.world import World
 
 __version__ = "0.1.0"
 
+_register_gymnasium()
+
 
 def parallel_env(render_mode: str | None = None, **config: Any) -> MRTAParallelEnv:
     """The ParallelEnv; ``config`` takes any :class:`EnvConfig` key (see its docstring)."""
@@ -58,8 +66,8 @@ def env(render_mode: str | None = None, **config: Any):  # noqa: ANN201 - Pettin
 
 __all__ = [
     "ArenaConfig", "ArrivalConfig", "BoardView", "ConfigError", "ControllerConfig",
-    "EnvConfig", "Event", "InspectionConfig", "MRTAParallelEnv", "ObservationBounds",
-    "Obstacle", "RadioConfig", "RewardConfig", "RobotConfig", "SensorConfig", "Status",
+    "EnvConfig", "Event", "FeatureConfig", "InspectionConfig", "MRTAParallelEnv",
+    "ObservationBounds", "Obstacle", "RadioConfig", "RewardConfig", "RobotConfig", "SensorConfig", "Status",
     "TaskFileError", "TaskSpec", "World", "env", "make_config", "parallel_env",
     "read_task_file", "write_task_file", "worlds",
 ]

@@ -9,7 +9,15 @@ from .interface import Allocator, Decision, TeamSpec
 if TYPE_CHECKING:
     from mrta_env import MRTAParallelEnv
 
-__all__ = ["apply_decision", "rollout"]
+__all__ = ["apply_decision", "rollout", "with_boards"]
+
+
+def with_boards(env: MRTAParallelEnv, infos: dict[str, dict]) -> dict[str, dict]:
+    """``infos`` as the allocators read them: with ``infos="numeric"`` the env's infos carry
+    no board, so each agent's gets ``"board": env.board_view(agent)``; others pass as is."""
+    if all("board" in info for info in infos.values()):
+        return infos
+    return {a: {**info, "board": env.board_view(a)} for a, info in infos.items()}
 
 
 def send(env: MRTAParallelEnv, decision: Decision) -> None:
@@ -31,7 +39,8 @@ def rollout(env: MRTAParallelEnv, allocator: Allocator, seed: int | None = None,
             max_steps: int | None = None) -> dict[str, Any]:
     """Run one episode of ``allocator`` (anything with ``reset(team, seed)`` and
     ``decide(observations, infos)``) in ``env`` from ``env.reset(seed=seed)``; returns
-    ``env.metrics()``. After the last step the allocator decides once more so that the
+    ``env.metrics()``. The allocator's infos carry each agent's board in either infos mode
+    (:func:`with_boards`). After the last step the allocator decides once more so that the
     broadcasts of the final events (the last task-performed signals) are counted; its actions
     are dropped. ``max_steps`` bounds the decision steps (None: until the episode ends).
     """
@@ -39,9 +48,9 @@ def rollout(env: MRTAParallelEnv, allocator: Allocator, seed: int | None = None,
     allocator.reset(TeamSpec.from_env(env), seed=seed)
     steps = 0
     while env.agents and (max_steps is None or steps < max_steps):
-        decision = allocator.decide(observations, infos)
+        decision = allocator.decide(observations, with_boards(env, infos))
         observations, _, _, _, infos = apply_decision(env, decision)
         steps += 1
     if not env.agents:
-        send(env, allocator.decide(observations, infos))
+        send(env, allocator.decide(observations, with_boards(env, infos)))
     return env.metrics()

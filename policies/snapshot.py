@@ -89,7 +89,12 @@ def snapshot(agents: Sequence[str], observations: Mapping[str, Any],
     reported (the episode is over)."""
     if not infos:
         return None
-    board: BoardView = next(iter(infos.values()))["board"]
+    first = next(iter(infos.values()))
+    if "board" not in first:
+        raise KeyError("infos carry no 'board' (the env runs with infos='numeric'): give each "
+                       "agent's info env.board_view(agent), as policies.rollout does "
+                       "(policies.rollout.with_boards)")
+    board: BoardView = first["board"]
     m, n = len(agents), len(board.required)
     eligible = np.zeros((m, n), dtype=bool)
     reported = np.zeros(m, dtype=bool)

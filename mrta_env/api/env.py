@@ -1,5 +1,5 @@
 """The PettingZoo ParallelEnv over :class:`mrta_env.sim.world.World` (a thin layer: spaces,
-observations, rewards, terminations, rendering)."""
+observations, rewards, terminations, infos, rendering)."""
 
 from __future__ import annotations
 
@@ -11,13 +11,17 @@ import numpy as np
 from pettingzoo import ParallelEnv
 
 from ..config import EnvConfig, make_config
-from ..sim.records import Status
 from ..sim.tasks import AllocationRuleError
 from ..sim.views import BoardView
 from ..sim.world import World
+from .actions import claims_of, wheel_commands
+from .features import FEATURE_MATE_NAMES, FEATURE_OWN_NAMES, FEATURE_TASK_NAMES
+from .infos import agent_infos
 from .metrics import episode_metrics
-from .observations import MATE_FEATURES, TASK_FEATURES, ObservationBuilder
+from .modes import FeatureMode, make_mode
+from .observations import MATE_FEATURES, TASK_FEATURES
 from .rewards import reward_terms, team_reward
+from .spaces import SpaceBook
 
 
 class MRTAParallelEnv(ParallelEnv):
@@ -46,6 +50,11 @@ class MRTAParallelEnv(ParallelEnv):
     others stay free (``infos[agent]["claim_lost"]``). Agents missing from the action dict
     take action 0.
 
+    With ``observation="features"`` the actions are *slot actions*, ``Discrete(k_tasks + 1)``
+    whatever the team and task count: ``0`` = no new assignment, ``j >= 1`` = claim the task
+    in slot ``j - 1`` of the agent's last observation (``infos[agent]["slots"]`` names it);
+    the mask allows exactly the filled slots (and 0).
+
     ``action_mode="wheels"``: ``Box(-max_wheel_speed, max_wheel_speed, (2,), float32)``, the
     left and right wheel rim speeds (m/s); the controller is bypassed and a free robot that
     drives onto a claimable task claims and inspects it. NaN, infinite or out-of-range wheel
@@ -53,9 +62,10 @@ class MRTAParallelEnv(ParallelEnv):
 
     ## Observation Space
 
-    ``Dict(observation=Box(float32, (D,)), action_mask=Box(int8 0/1, (max_tasks + 1,)))``
-    (in wheels mode the mask key is ``claimable``). ``D = 14 + k + 9 * max_tasks +
-    4 * (num_robots - 1)`` with ``k`` IR sensors (4 by default):
+    ``Dict(observation=Box(float32, (D,)), action_mask=Box(int8 0/1, (A,)))`` with ``A`` the
+    number of actions (in wheels mode the mask key is ``claimable``, ``A = max_tasks + 1``).
+    ``observation="full"`` (default): ``D = 14 + k + 9 * max_tasks + 4 * (num_robots - 1)``
+    with ``k`` IR sensors (4 by default); ``"own"``: the own block only, ``D = 14 + k``:
 
     | index | element | unit |
     |-------|---------|------|
@@ -77,16 +87,57 @@ class MRTAParallelEnv(ParallelEnv):
     Slots of tasks not on the board (not yet arrived, or complete) hold zeros apart from the
     remaining count and the flags. Values are clipped into the Box bounds.
 
-    ``infos[agent]`` holds ``pose`` (own GPS pose), ``status``, ``task``, ``board`` (a
-    :class:`BoardView` shared by all agents), ``reward_terms``, and after a step
-    ``invalid_action`` and ``claim_lost``.
+    ``observation="features"``: the count-independent vector of :mod:`mrta_env.api.features`
+    (the learned allocator's), ``Box(-10, 10, (10 + 9 * k_tasks + 6 * k_mates,))``, 82 numbers
+    with the default ``features={"k_tasks": 6, "k_mates": 3}``; scaled, dimensionless:
+
+    | block | element | scale |
+    |-------|---------|-------|
+    | own (10) | free (may claim now) | 0/1 |
+    | | own GPS x, y | / half_extent (10 m) |
+    | | tasks I may claim | / 24 |
+    | | free robots in play; robots in play | / 20 |
+    | | tasks on the board | / 24 |
+    | | inspections left on the board | / 100 |
+    | | simulation time | / 300 s |
+    | | more tasks will arrive | 0/1 |
+    | task slot (9 each, the ``k_tasks`` nearest tasks I may claim) | filled | 0/1 |
+    | | dx, dy to the task; distance | / 10 m; / 20 m |
+    | | inspections left | / 5 |
+    | | free robots that may claim it and are nearer than me (at most 4) | / 4 |
+    | | my distance minus the nearest other such robot's | / 10 m |
+    | | free robots that may claim it | / 20 |
+    | | density: sum of 1 / max(d, 1 m) over the other tasks on the board | / 5 |
+    | teammate slot (6 each, the ``k_mates`` nearest in play) | filled | 0/1 |
+    | | dx, dy to it; distance | / 10 m; / 20 m |
+    | | free | 0/1 |
+    | | its distance to the nearest task it may claim (40 m if none) | / 20 m |
+
+    A robot out of play (retired; see Episode End) observes zeros and may only take action 0.
+
+    ## Infos
+
+    ``infos="full"`` (default): ``pose`` (own GPS pose), ``status`` (a word), ``task``,
+    ``in_play``, ``time``, ``board`` (a :class:`BoardView`, the same object for every agent),
+    ``reward_terms`` (a dict), ``invalid_action``, ``claim_lost`` and, with features,
+    ``slots``. ``infos="numeric"``: the same keys without ``board``, every value a number or
+    a fixed-shape array (status as its code, ``reward_terms`` an array), as TorchRL needs;
+    see :mod:`mrta_env.api.infos`. In either mode :meth:`board_view` gives an agent's view of
+    the task board (what scripted allocators read; :func:`policies.rollout` fetches it when
+    the infos have none).
+
+    ## State
+
+    :meth:`state` is every robot's observation vector (the ``observation`` entry, zeros for
+    robots out of play) concatenated in index order; :attr:`state_space` is its
+    ``Box(float32, (num_robots * D,))``, for centralized critics.
 
     ## Rewards
 
-    A team reward, the same for every agent: named terms times weights from ``rewards``
-    (see :mod:`mrta_env.api.rewards`): ``time`` (-1 per simulated second while work remains),
-    ``inspection`` (+1 each), ``completion`` (+5 per completed task), ``invalid`` (-1 per
-    ignored masked claim).
+    A team reward, the same for every agent in play: named terms times weights from
+    ``rewards`` (see :mod:`mrta_env.api.rewards`): ``time`` (-1 per simulated second while
+    work remains), ``inspection`` (+1 each), ``completion`` (+5 per completed task),
+    ``invalid`` (-1 per ignored masked claim). A robot already out of play gets 0.
 
     ## Starting State
 
@@ -97,8 +148,13 @@ class MRTAParallelEnv(ParallelEnv):
 
     Termination when every task is complete and no more will arrive (every agent terminates).
     A robot whose controller terminates (it is free and can inspect no task on the board and
-    no more tasks will arrive, or the allocator retired it with :meth:`retire`) terminates
-    alone: it leaves ``agents`` and its clock stops. Truncation at ``max_time`` seconds.
+    no more tasks will arrive, or the allocator retired it with :meth:`retire`) is out of
+    play and its clock stops. ``agent_set="shrinking"`` (default): it terminates alone and
+    leaves ``agents``. ``agent_set="constant"``: it stays in ``agents`` until the episode ends,
+    observing zeros, only action 0 valid, reward 0, never terminated before the end (what
+    SuperSuit's vector envs and TorchRL's fixed agent groups need). Truncation at
+    ``max_time`` seconds. The observation returned by the step that ends the episode is a real
+    one for every robot that was in play when the step began.
 
     ## Stepping
 
@@ -114,10 +170,12 @@ class MRTAParallelEnv(ParallelEnv):
     example ``num_robots``, ``task_file`` or ``tasks``, ``arrivals`` (``"static"``,
     ``"scheduled"``, ``"poisson"`` or a dict of :class:`ArrivalConfig` keys), ``max_time``,
     ``decision_mode``, ``action_mode``, ``invalid_action``, ``start_poses``, ``observation``
-    (``"full"`` or ``"own"``: the own block only, for large teams) and the sections
-    ``arena``, ``robot``, ``sensors``, ``radio``, ``controller``, ``inspection``, ``rewards``
-    as dicts. An unknown key raises ``ConfigError`` naming it. ``render_mode``: ``"human"``
-    (pygame window) or ``"rgb_array"``.
+    (``"full"``, ``"own"`` or ``"features"``), ``features`` (``k_tasks``, ``k_mates``,
+    ``half_extent``), ``infos`` (``"full"`` or ``"numeric"``), ``agent_set``
+    (``"shrinking"`` or ``"constant"``) and the sections ``arena``, ``robot``, ``sensors``,
+    ``radio``, ``controller``, ``inspection``, ``rewards`` as dicts. An unknown key raises
+    ``ConfigError`` naming it. ``render_mode``: ``"human"`` (pygame window) or
+    ``"rgb_array"``.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "name": "mrta_v0",
@@ -133,42 +191,40 @@ class MRTAParallelEnv(ParallelEnv):
                              f"None, got {render_mode!r}")
         self.render_mode = render_mode
         self.world = World(self.config)
-        self.possible_agents = [f"corobot_{i}" for i in range(self.world.m)]
+        m = self.world.m
+        self.possible_agents = [f"corobot_{i}" for i in range(m)]
         self.agent_index = {a: i for i, a in enumerate(self.possible_agents)}
         self.max_tasks = self.world.capacity
-        self._obs_builder = ObservationBuilder(self.world)
+        self._mode = make_mode(self.world)
+        self._spaces = SpaceBook(self.config, self._mode, m)
         self._renderer = None
         self.agents: list[str] = []
         self._seed: int | None = None
-        # one space object per agent, as PettingZoo's API test expects; kept on the instance
-        # (a functools.cache on the method would keep every env alive)
-        self._observation_spaces: dict[str, gymnasium.spaces.Space] = {}
-        self._action_spaces: dict[str, gymnasium.spaces.Space] = {}
+        self._board: BoardView | None = None
+        self._observed = np.zeros(m, dtype=bool)  # robots in play at the last observation
+        self._obs = np.zeros((m, self._mode.box.shape[0]), dtype=np.float32)
+        self._masks = np.zeros((m, self._mode.n_actions), dtype=np.int8)
 
     # ----------------------------------------------------------------- spaces
     def observation_space(self, agent: str) -> gymnasium.spaces.Space:
-        space = self._observation_spaces.get(agent)
-        if space is None:
-            self._check_agent(agent)
-            b = self._obs_builder
-            mask_key = "action_mask" if self.config.action_mode == "allocate" else "claimable"
-            space = self._observation_spaces[agent] = gymnasium.spaces.Dict({
-                "observation": gymnasium.spaces.Box(b.low, b.high, dtype=np.float32),
-                mask_key: gymnasium.spaces.Box(0, 1, (self.max_tasks + 1,), dtype=np.int8),
-            })
-        return space
+        self._check_agent(agent)
+        return self._spaces.observation(agent)
 
     def action_space(self, agent: str) -> gymnasium.spaces.Space:
-        space = self._action_spaces.get(agent)
-        if space is None:
-            self._check_agent(agent)
-            if self.config.action_mode == "wheels":
-                top = self.config.robot.max_wheel_speed
-                space = gymnasium.spaces.Box(-top, top, (2,), dtype=np.float32)
-            else:
-                space = gymnasium.spaces.Discrete(self.max_tasks + 1)
-            self._action_spaces[agent] = space
-        return space
+        self._check_agent(agent)
+        return self._spaces.action(agent)
+
+    @property
+    def state_space(self) -> gymnasium.spaces.Box:
+        """The space of :meth:`state`: ``Box(float32, (num_robots * D,))``."""
+        return self._spaces.state
+
+    def state(self) -> np.ndarray:
+        """Global state (float32, ``(num_robots * D,)``): every robot's current observation
+        vector in index order, zeros for robots out of play; inside :attr:`state_space`."""
+        if self._board is None:
+            raise RuntimeError("call reset() before state()")
+        return self._obs.reshape(-1).copy()
 
     def _check_agent(self, agent: str) -> None:
         if agent not in self.agent_index:
@@ -177,11 +233,18 @@ class MRTAParallelEnv(ParallelEnv):
 
     @property
     def observation_layout(self) -> dict[str, Any]:
-        """Names and offsets of the flat observation, for users who slice it."""
-        lay = self._obs_builder.layout
+        """Names and offsets of the observation vector, for users who slice it."""
+        if isinstance(self._mode, FeatureMode):
+            cfg, own = self._mode.config, len(FEATURE_OWN_NAMES)
+            return {"own": FEATURE_OWN_NAMES, "task_offset": own,
+                    "task_features": FEATURE_TASK_NAMES, "n_task_slots": cfg.k_tasks,
+                    "mate_offset": own + len(FEATURE_TASK_NAMES) * cfg.k_tasks,
+                    "mate_features": FEATURE_MATE_NAMES, "size": cfg.size}
+        lay = self._mode.builder.layout
         return {"own": lay.own_names, "task_offset": lay.task_offset,
-                "task_features": TASK_FEATURES, "mate_offset": lay.mate_offset,
-                "mate_features": MATE_FEATURES, "size": lay.size}
+                "task_features": TASK_FEATURES, "n_task_slots": lay.n_tasks,
+                "mate_offset": lay.mate_offset, "mate_features": MATE_FEATURES,
+                "size": lay.size}
 
     # ----------------------------------------------------------------- API
     def reset(self, seed: int | None = None, options: dict | None = None
@@ -192,14 +255,17 @@ class MRTAParallelEnv(ParallelEnv):
             self._seed = int(np.random.SeedSequence().generate_state(1)[0])
         else:  # a fresh episode from the seeded stream, as Gymnasium envs do
             self._seed = int(np.random.SeedSequence(self._seed).generate_state(1)[0])
-        self.world.reset(self._seed)
-        self.agents = [a for a, i in self.agent_index.items() if self.world.alive[i]]
-        reset_events = tuple(self.world.events)
+        w = self.world
+        w.reset(self._seed)
+        constant = self.config.agent_set == "constant"
+        self.agents = [a for a, i in self.agent_index.items() if constant or w.alive[i]]
+        reset_events = tuple(w.events)
         self._events_seen = len(reset_events)
-        if self.world.wheel_override is None and self.config.action_mode == "wheels":
-            self.world.set_wheels(np.zeros((self.world.m, 2)))
+        if w.wheel_override is None and self.config.action_mode == "wheels":
+            w.set_wheels(np.zeros((w.m, 2)))
+        self._publish(w.board_view(reset_events), w.alive.copy())
         obs = self._observations(self.agents)
-        infos = self._infos(self.agents, self.world.board_view(reset_events), {}, {}, [])
+        infos = self._infos(self.agents, {}, {}, [])
         if self.render_mode == "human":
             self.render()
         return obs, infos
@@ -215,15 +281,17 @@ class MRTAParallelEnv(ParallelEnv):
         if dead:
             raise ValueError(f"actions for agent(s) no longer in play: {dead}")
         acting = list(self.agents)
-        t0 = w.time
-        work_before = not w.finished
+        live_before = self._observed.copy()
+        t0, work_before = w.time, not w.finished
         invalid: dict[str, int] = {}
         lost: list[int] = []
         if self.config.action_mode == "wheels":
-            w.set_wheels(self._wheel_commands(actions))
+            w.set_wheels(wheel_commands(actions, self.agent_index, w.m,
+                                        self.config.robot.max_wheel_speed))
             w.advance("duration", self.config.control_period)
         else:
-            claims = self._claims(actions, invalid)
+            claims = claims_of(actions, self.agent_index, w, self._mode,
+                               self.config.invalid_action == "raise", invalid)
             lost = w.resolve_claims(claims)
             if self.config.decision_mode == "event":
                 w.advance("event")
@@ -231,81 +299,54 @@ class MRTAParallelEnv(ParallelEnv):
                 w.advance("duration", self.config.fixed_period)
         events = tuple(w.events[self._events_seen:])
         self._events_seen = len(w.events)
-        elapsed = (w.time - t0) if work_before else 0.0
-        counts = reward_terms(events, elapsed, sum(invalid.values()))
+        counts = reward_terms(events, (w.time - t0) if work_before else 0.0,
+                              sum(invalid.values()))
         reward = team_reward(counts, self.config.rewards)
-        finished, truncated = w.finished, w.truncated and not w.finished
-        terminations = {a: bool(finished or not w.alive[self.agent_index[a]]) for a in acting}
-        truncations = {a: bool(truncated and not terminations[a]) for a in acting}
+        terminations, truncations = self._ends(acting)
+        over = w.finished or w.truncated
         self.agents = [a for a in acting if not (terminations[a] or truncations[a])]
+        self._publish(w.board_view(events), live_before if over else w.alive.copy())
         obs = self._observations(acting)
-        infos = self._infos(acting, self.world.board_view(events), counts, invalid, lost)
-        rewards = dict.fromkeys(acting, reward)
+        infos = self._infos(acting, counts, invalid, lost)
+        rewards = {a: reward if live_before[self.agent_index[a]] else 0.0 for a in acting}
         if self.render_mode == "human":
             self.render()
         return obs, rewards, terminations, truncations, infos
 
-    # ----------------------------------------------------------------- actions
-    def _claims(self, actions: Mapping[str, Any], invalid: dict[str, int]) -> dict[int, int]:
-        space = self.action_space(self.possible_agents[0])
-        claimable = self.world.claimable()
-        claims: dict[int, int] = {}
-        for agent, action in actions.items():
-            if isinstance(action, (bool, np.bool_)) or not isinstance(
-                    action, (int, np.integer)) and not (
-                    isinstance(action, np.ndarray) and action.shape == () and
-                    np.issubdtype(action.dtype, np.integer)):
-                raise ValueError(f"action for {agent} must be an integer in [0, "
-                                 f"{space.n - 1}], got {action!r}")
-            a = int(action)
-            if not 0 <= a < space.n:
-                raise ValueError(f"action {a} for {agent} is outside Discrete({space.n})")
-            if a == 0:
-                continue
-            i = self.agent_index[agent]
-            if not claimable[i, a - 1]:
-                if self.config.invalid_action == "raise":
-                    raise ValueError(self._why_masked(agent, a))
-                invalid[agent] = invalid.get(agent, 0) + 1
-                continue
-            claims[i] = a - 1
-        return claims
-
-    def _why_masked(self, agent: str, action: int) -> str:
-        i, task = self.agent_index[agent], action - 1
-        w, b = self.world, self.world.board
-        if w.status[i] != Status.FREE:
-            why = f"the robot is {Status(w.status[i]).name.lower()} (holds task {w.task[i]})"
-        elif not b.arrived[task]:
-            why = "the task has not arrived"
-        elif b.complete[task]:
-            why = "the task is complete"
-        elif b.assigned[task] >= 0:
-            why = f"robot {b.assigned[task]} holds the task"
+    def _ends(self, acting: list[str]) -> tuple[dict[str, bool], dict[str, bool]]:
+        """Terminations and truncations of ``acting`` after a step (see Episode End)."""
+        w = self.world
+        finished, truncated = w.finished, w.truncated and not w.finished
+        if self.config.agent_set == "constant":
+            term = dict.fromkeys(acting, bool(finished))
         else:
-            why = "the robot already inspected the task"
-        return f"masked action {action} (claim task {task}) for {agent}: {why}"
+            term = {a: bool(finished or not w.alive[self.agent_index[a]]) for a in acting}
+        return term, {a: bool(truncated and not term[a]) for a in acting}
 
-    def _wheel_commands(self, actions: Mapping[str, Any]) -> np.ndarray:
-        top = self.config.robot.max_wheel_speed
-        wheels = np.zeros((self.world.m, 2))
-        for agent, action in actions.items():
-            a = np.asarray(action, dtype=float)
-            if a.shape != (2,):
-                raise ValueError(f"wheel action for {agent} must have shape (2,), got "
-                                 f"{a.shape}")
-            if not np.isfinite(a).all():
-                raise ValueError(f"wheel action for {agent} is not finite: {a.tolist()}")
-            if (np.abs(a) > top + 1e-6).any():
-                raise ValueError(f"wheel action for {agent} {a.tolist()} exceeds the wheel "
-                                 f"speed limit of {top} m/s")
-            wheels[self.agent_index[agent]] = a
-        return wheels
+    def _publish(self, board: BoardView, observed: np.ndarray) -> None:
+        """Observe every robot (``observed``: those in play) and keep the board view."""
+        self._board = board
+        self._observed = observed
+        self._obs, self._masks = self._mode.observe(board, observed)
 
     # ----------------------------------------------------------------- public extras
+    def board_view(self, agent: str) -> BoardView:
+        """What ``agent`` knows of the task board at the current decision: task positions,
+        remaining inspections, holders, who inspected what, every robot's GPS pose and
+        status, the events since the previous step (see :class:`BoardView`).
+
+        With today's ideal coordination every agent's view is the truth and the same object;
+        a distributed coordination mode will return each robot's own belief, so ask per
+        agent and do not assume two agents' views are equal."""
+        self._check_agent(agent)
+        if self._board is None:
+            raise RuntimeError("call reset() before board_view()")
+        return self._board
+
     def retire(self, agent: str) -> None:
-        """Terminate a free robot's controller (its schedule is done): it leaves ``agents``
-        at the next step and its clock stops now."""
+        """Terminate a free robot's controller (its schedule is done): it is out of play at
+        the next step (with ``agent_set="shrinking"`` it leaves ``agents`` there) and its
+        clock stops now."""
         self._check_agent(agent)
         try:
             self.world.retire(self.agent_index[agent])
@@ -331,29 +372,16 @@ class MRTAParallelEnv(ParallelEnv):
 
     # ----------------------------------------------------------------- observations
     def _observations(self, agents: list[str]) -> dict[str, dict[str, np.ndarray]]:
-        w = self.world
-        claimable = w.claimable()
-        flat = self._obs_builder.build(claimable)
-        masks = np.zeros((w.m, self.max_tasks + 1), dtype=np.int8)
-        masks[:, 0] = 1
-        masks[:, 1:] = claimable
-        key = "action_mask" if self.config.action_mode == "allocate" else "claimable"
-        out = {}
-        for a in agents:
-            i = self.agent_index[a]
-            out[a] = {"observation": flat[i], key: masks[i]}
-        return out
+        key = self._spaces.mask_key
+        return {a: {"observation": self._obs[i], key: self._masks[i]}
+                for a in agents for i in (self.agent_index[a],)}
 
-    def _infos(self, agents: list[str], board: BoardView, counts: dict[str, float],
-               invalid: dict[str, int], lost: list[int]) -> dict[str, dict]:
-        w = self.world
-        out = {}
-        for a in agents:
-            i = self.agent_index[a]
-            out[a] = {"pose": board.poses[i], "status": Status(w.status[i]).name.lower(),
-                      "task": int(w.task[i]), "board": board, "reward_terms": counts,
-                      "invalid_action": invalid.get(a, 0), "claim_lost": i in lost}
-        return out
+    def _infos(self, agents: list[str], counts: dict[str, float], invalid: dict[str, int],
+               lost: list[int]) -> dict[str, dict]:
+        assert self._board is not None
+        slots = self._mode.slots if isinstance(self._mode, FeatureMode) else None
+        return agent_infos(agents, self.agent_index, self._board, counts, invalid, lost,
+                           self.config.infos == "numeric", slots)
 
     # ----------------------------------------------------------------- rendering
     def render(self) -> np.ndarray | None:
@@ -373,7 +401,3 @@ class MRTAParallelEnv(ParallelEnv):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
-
-    def state(self) -> np.ndarray:
-        """Global state: every robot's observation vector, concatenated."""
-        return self._obs_builder.build(self.world.claimable()).reshape(-1)

@@ -44,49 +44,29 @@ the policy prefer tasks that keep robots busy and finish the long tasks first.
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from ..config.observation import FEATURE_MATE, FEATURE_OWN, FEATURE_TASK, FeatureConfig
 from ..sim.geometry import distances
 from ..sim.records import Status
 from ..sim.views import BoardView
 
-__all__ = ["FeatureBuilder", "FeatureConfig", "Features", "observe"]
+__all__ = ["FEATURE_MATE_NAMES", "FEATURE_OWN_NAMES", "FEATURE_TASK_NAMES", "FeatureBuilder",
+           "FeatureConfig", "Features", "observe"]
 
 FAR = 40.0  # m: stands in for "no such robot" in distance features (> the 28 m diagonal)
 CLIP = 10.0  # every feature is clipped into [-CLIP, CLIP]
 
-
-@dataclass(frozen=True)
-class FeatureConfig:
-    """Sizes and scales of the observation: ``k_tasks`` task slots, ``k_mates`` teammate
-    slots, ``half_extent`` (m) the arena's half size for position scaling."""
-
-    k_tasks: int = 6
-    k_mates: int = 3
-    half_extent: float = 10.0
-
-    def __post_init__(self) -> None:
-        if self.k_tasks < 1 or self.k_mates < 0 or not self.half_extent > 0:
-            raise ValueError(f"bad feature config {self}")
-
-    @property
-    def size(self) -> int:
-        """Length of the observation vector."""
-        return OWN + TASK * self.k_tasks + MATE * self.k_mates
-
-    @property
-    def n_actions(self) -> int:
-        """Policy actions: wait plus one per task slot."""
-        return self.k_tasks + 1
-
-    def as_dict(self) -> dict[str, Any]:
-        return asdict(self)
-
-
-OWN, TASK, MATE = 10, 9, 6
+OWN, TASK, MATE = FEATURE_OWN, FEATURE_TASK, FEATURE_MATE
+# element names of each block, in the order of the table above
+FEATURE_OWN_NAMES = ("free", "x", "y", "claimable_tasks", "free_robots", "robots",
+                     "tasks_on_board", "inspections_left", "time", "more_arrivals")
+FEATURE_TASK_NAMES = ("filled", "dx", "dy", "distance", "remaining", "nearer_free_robots",
+                      "distance_gap", "contenders", "density")
+FEATURE_MATE_NAMES = ("filled", "dx", "dy", "distance", "free", "nearest_task_distance")
 SLOT_NEARER = 5  # index in a task slot: free robots nearer than me, / 4
 
 

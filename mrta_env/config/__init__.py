@@ -12,23 +12,33 @@ SI units everywhere (metres, seconds, radians, kilograms).
 | ``radio`` | :class:`RadioConfig` |
 | ``tasks`` | :class:`TaskSpec`, :class:`ArrivalConfig`, :class:`InspectionConfig` |
 | ``rewards`` | :class:`RewardConfig` |
-| ``observation`` | :class:`ObservationBounds` |
+| ``observation`` | :class:`ObservationBounds`, :class:`FeatureConfig` |
 | ``checks`` | :class:`ConfigError` and the validators |
 """
 
 from .arena import ArenaConfig, Obstacle
 from .checks import ConfigError
 from .controller import ControllerConfig
-from .episode import ACTION_MODES, DECISION_MODES, INVALID_ACTIONS, EnvConfig, make_config
-from .observation import ObservationBounds
+from .episode import (
+    ACTION_MODES,
+    AGENT_SETS,
+    DECISION_MODES,
+    INFOS,
+    INVALID_ACTIONS,
+    OBSERVATIONS,
+    EnvConfig,
+    make_config,
+)
+from .observation import FeatureConfig, ObservationBounds
 from .radio import RadioConfig
 from .rewards import RewardConfig
 from .robot import RobotConfig, SensorConfig
 from .tasks import ARRIVAL_MODES, ArrivalConfig, InspectionConfig, TaskSpec
 
 __all__ = [
-    "ACTION_MODES", "ARRIVAL_MODES", "DECISION_MODES", "INVALID_ACTIONS", "ArenaConfig",
-    "ArrivalConfig", "ConfigError", "ControllerConfig", "EnvConfig", "InspectionConfig",
+    "ACTION_MODES", "AGENT_SETS", "ARRIVAL_MODES", "DECISION_MODES", "INFOS",
+    "INVALID_ACTIONS", "OBSERVATIONS", "ArenaConfig", "ArrivalConfig", "ConfigError",
+    "ControllerConfig", "EnvConfig", "FeatureConfig", "InspectionConfig",
     "ObservationBounds", "Obstacle", "RadioConfig", "RewardConfig", "RobotConfig",
     "SensorConfig", "TaskSpec", "make_config",
 ]

@@ -17,19 +17,23 @@ from typing import Any, TypeVar
 from .arena import ArenaConfig
 from .checks import ConfigError, check, finite, positive
 from .controller import ControllerConfig
-from .observation import ObservationBounds
+from .observation import FeatureConfig, ObservationBounds
 from .radio import RadioConfig
 from .rewards import RewardConfig
 from .robot import RobotConfig, SensorConfig
 from .tasks import ArrivalConfig, InspectionConfig, TaskSpec
 
-__all__ = ["ACTION_MODES", "DECISION_MODES", "INVALID_ACTIONS", "EnvConfig", "make_config"]
+__all__ = ["ACTION_MODES", "AGENT_SETS", "DECISION_MODES", "INFOS", "INVALID_ACTIONS",
+           "OBSERVATIONS", "EnvConfig", "make_config"]
 
 T = TypeVar("T")
 
 DECISION_MODES = ("event", "fixed")
 ACTION_MODES = ("allocate", "wheels")
 INVALID_ACTIONS = ("raise", "ignore")
+OBSERVATIONS = ("full", "own", "features")
+INFOS = ("full", "numeric")
+AGENT_SETS = ("shrinking", "constant")
 
 
 @dataclass(frozen=True)
@@ -51,7 +55,12 @@ class EnvConfig:
     obstacle, as a robot that stopped its controller in Webots would. ``observation``:
     ``"full"`` (own block, task slots, teammates) or ``"own"`` (the own block only, for large
     teams whose allocators read ``infos[agent]["board"]``: the full vector grows with
-    robots x tasks); ``observation_bounds`` how far past the walls its Box reaches.
+    robots x tasks) or ``"features"`` (the count-independent vector of ``features``, with slot
+    actions); ``observation_bounds`` how far past the walls the flat Box reaches. ``infos``
+    ``"full"`` (with the board view and strings) or ``"numeric"`` (numbers and fixed-shape
+    arrays only). ``agent_set`` ``"shrinking"`` (a retired robot leaves ``agents``) or
+    ``"constant"`` (it stays, observing zeros, until the episode ends). The API layer's
+    manual (:class:`mrta_env.MRTAParallelEnv`) details the last four.
     """
 
     num_robots: int = 5
@@ -70,6 +79,9 @@ class EnvConfig:
     retired_robots: str = "remove"
     observation: str = "full"
     observation_bounds: ObservationBounds = field(default_factory=ObservationBounds)
+    features: FeatureConfig = field(default_factory=FeatureConfig)
+    infos: str = "full"
+    agent_set: str = "shrinking"
     arena: ArenaConfig = field(default_factory=ArenaConfig)
     robot: RobotConfig = field(default_factory=RobotConfig)
     sensors: SensorConfig = field(default_factory=SensorConfig)
@@ -103,8 +115,12 @@ class EnvConfig:
                f"decision_mode must be one of {DECISION_MODES}, got {self.decision_mode!r}")
         check(self.action_mode in ACTION_MODES,
                f"action_mode must be one of {ACTION_MODES}, got {self.action_mode!r}")
-        check(self.observation in ("full", "own"),
-               f"observation must be 'full' or 'own', got {self.observation!r}")
+        for name, allowed in (("observation", OBSERVATIONS), ("infos", INFOS),
+                              ("agent_set", AGENT_SETS)):
+            check(getattr(self, name) in allowed,
+                  f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
+        check(not (self.observation == "features" and self.action_mode == "wheels"),
+              "observation='features' has slot actions; it needs action_mode='allocate'")
         check(self.retired_robots in ("remove", "stay"),
                f"retired_robots must be 'remove' or 'stay', got {self.retired_robots!r}")
         check(self.invalid_action in INVALID_ACTIONS,

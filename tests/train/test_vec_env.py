@@ -112,7 +112,7 @@ def test_masked_action_raises_and_nan_check_passes():
 
 
 def test_single_robot_env_passes_sb3_check_env():
-    env = SingleRobotEnv(WorldSampler(1, (2,)), FEATURES)
+    env = SingleRobotEnv(sampler=WorldSampler(1, (2,)), features=FEATURES)
     check_env(env, warn=True)
     obs, _ = env.reset(seed=3)
     total, done = 0.0, False

@@ -1,0 +1,98 @@
+"""Checking the env's actions and turning them into claims or wheel commands.
+
+An allocate-mode action is an integer in ``[0, n)``: ``0`` = no new assignment, any other
+value claims the task it names in the observation mode (:mod:`mrta_env.api.modes`: a task id
++ 1 for the flat observations, a slot + 1 for the features). A claim is valid only when the
+robot may claim that task now; a masked claim raises ``ValueError`` naming the agent, the
+action and why (``invalid_action="ignore"`` drops and counts it instead).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from ..sim.records import Status
+from ..sim.world import World
+from .modes import FeatureMode, FlatMode
+
+__all__ = ["claims_of", "wheel_commands"]
+
+
+def _as_int(agent: str, action: Any, n: int) -> int:
+    """The action as an int in ``[0, n)``; ``ValueError`` otherwise."""
+    integral = isinstance(action, (int, np.integer)) or (
+        isinstance(action, np.ndarray) and action.shape == ()
+        and np.issubdtype(action.dtype, np.integer))
+    if isinstance(action, (bool, np.bool_)) or not integral:
+        raise ValueError(f"action for {agent} must be an integer in [0, {n - 1}], got "
+                         f"{action!r}")
+    a = int(action)
+    if not 0 <= a < n:
+        raise ValueError(f"action {a} for {agent} is outside Discrete({n})")
+    return a
+
+
+def claims_of(actions: Mapping[str, Any], index: Mapping[str, int], world: World,
+              mode: FlatMode | FeatureMode, raise_masked: bool, invalid: dict[str, int]
+              ) -> dict[int, int]:
+    """``{robot: task}`` of the valid non-zero actions. A masked one raises ``ValueError``
+    (``raise_masked``) or is counted in ``invalid[agent]`` and dropped."""
+    claimable = world.claimable()
+    claims: dict[int, int] = {}
+    for agent, action in actions.items():
+        a = _as_int(agent, action, mode.n_actions)
+        if a == 0:
+            continue
+        i = index[agent]
+        task = mode.task_of(i, a)
+        if task < 0 or not claimable[i, task]:
+            if raise_masked:
+                raise ValueError(why_masked(world, mode, agent, i, a, task))
+            invalid[agent] = invalid.get(agent, 0) + 1
+            continue
+        claims[i] = task
+    return claims
+
+
+def why_masked(world: World, mode: FlatMode | FeatureMode, agent: str, robot: int,
+               action: int, task: int) -> str:
+    """The message of a masked action ``action`` of ``agent`` (robot index ``robot``) that
+    would claim ``task`` (-1: an empty or masked feature slot)."""
+    b, i = world.board, robot
+    what = (f"claim task {task}" if isinstance(mode, FlatMode)
+            else f"task slot {action - 1}" + (f", task {task}" if task >= 0 else ""))
+    if world.status[i] != Status.FREE:
+        held = f" (holds task {world.task[i]})" if world.task[i] >= 0 else ""
+        why = f"the robot is {Status(world.status[i]).name.lower()}{held}"
+    elif task < 0:
+        why = "the slot holds no task this robot may claim"
+    elif not b.arrived[task]:
+        why = "the task has not arrived"
+    elif b.complete[task]:
+        why = "the task is complete"
+    elif b.assigned[task] >= 0:
+        why = f"robot {b.assigned[task]} holds the task"
+    else:
+        why = "the robot already inspected the task"
+    return f"masked action {action} ({what}) for {agent}: {why}"
+
+
+def wheel_commands(actions: Mapping[str, Any], index: Mapping[str, int], m: int,
+                   top: float) -> np.ndarray:
+    """(m, 2) left and right wheel speeds (m/s) from wheels-mode actions; robots without an
+    action stand still. Wrong shapes, NaN, infinite or over-``top`` speeds raise."""
+    wheels = np.zeros((m, 2))
+    for agent, action in actions.items():
+        a = np.asarray(action, dtype=float)
+        if a.shape != (2,):
+            raise ValueError(f"wheel action for {agent} must have shape (2,), got {a.shape}")
+        if not np.isfinite(a).all():
+            raise ValueError(f"wheel action for {agent} is not finite: {a.tolist()}")
+        if (np.abs(a) > top + 1e-6).any():
+            raise ValueError(f"wheel action for {agent} {a.tolist()} exceeds the wheel speed "
+                             f"limit of {top} m/s")
+        wheels[index[agent]] = a
+    return wheels

@@ -1,0 +1,66 @@
+"""The per-agent ``infos`` of the env, in its two forms (``infos="full"`` or ``"numeric"``).
+
+``"full"`` (default) is for people and scripted allocators: the status as a word, the shared
+:class:`~mrta_env.sim.views.BoardView` and the reward terms as a dict. ``"numeric"`` is for
+libraries that turn infos into tensors (TorchRL builds specs from the first reset's infos):
+every value is a number or a numpy array whose shape never changes during an episode, and
+the keys are the same at every reset and step.
+
+| key | full | numeric | meaning, unit |
+|-----|------|---------|---------------|
+| ``pose`` | (3,) float | (3,) float | own GPS x, y (m), heading (rad) |
+| ``status`` | word: free, assigned, inspecting, retired | int code 0-3 | :class:`Status` |
+| ``task`` | int | int | task id held, -1 none |
+| ``in_play`` | bool | bool | the robot has not retired |
+| ``time`` | float | float | simulation time, s |
+| ``reward_terms`` | dict term -> count | (4,) float, :data:`REWARD_TERMS` order | s, count |
+| ``invalid_action`` | int | int | masked claims ignored this step |
+| ``claim_lost`` | bool | bool | a nearer robot won this robot's claim |
+| ``board`` | :class:`BoardView` | absent: ``env.board_view(agent)`` | the task board |
+| ``slots`` | (k_tasks,) int | (k_tasks,) int | features only: task id per slot, -1 empty |
+
+(:class:`Status` is :class:`mrta_env.sim.records.Status`.)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from ..sim.records import Status
+from ..sim.views import BoardView
+from .rewards import TERMS
+
+__all__ = ["REWARD_TERMS", "agent_infos"]
+
+REWARD_TERMS = TERMS  # order of the numeric ``reward_terms`` array
+
+
+def agent_infos(agents: Sequence[str], index: Mapping[str, int], board: BoardView,
+                counts: Mapping[str, float], invalid: Mapping[str, int], lost: Sequence[int],
+                numeric: bool, slots: np.ndarray | None = None) -> dict[str, dict[str, Any]]:
+    """The infos of ``agents`` for one reset or step (see the module table). ``counts``: the
+    step's reward-term counts (empty at reset); ``invalid`` masked claims per agent; ``lost``
+    robot indices whose claim a nearer robot won; ``slots`` (m, k) in features mode."""
+    terms = np.array([float(counts.get(t, 0.0)) for t in REWARD_TERMS])
+    lost_set = set(lost)
+    out: dict[str, dict[str, Any]] = {}
+    for agent in agents:
+        i = index[agent]
+        status = int(board.status[i])
+        info: dict[str, Any] = {
+            "pose": board.poses[i].copy(),
+            "status": status if numeric else Status(status).name.lower(),
+            "task": int(board.task[i]), "in_play": status != Status.RETIRED,
+            "time": float(board.time),
+            "reward_terms": terms.copy() if numeric else dict(counts),
+            "invalid_action": int(invalid.get(agent, 0)), "claim_lost": i in lost_set,
+        }
+        if not numeric:
+            info["board"] = board
+        if slots is not None:
+            info["slots"] = slots[i].copy()
+        out[agent] = info
+    return out

@@ -1,0 +1,105 @@
+"""Observation modes of the env: what an agent observes, its action space and its action mask,
+and how its actions become claims.
+
+Two modes share one interface (:class:`ObservationMode`):
+
+- :class:`FlatMode` (``observation="full"`` or ``"own"``): the flat SI vectors of
+  :mod:`mrta_env.api.observations`; actions are env actions (0 = no new assignment,
+  k = claim task id k - 1) over ``Discrete(max_tasks + 1)``.
+- :class:`FeatureMode` (``observation="features"``): the count-independent vectors of
+  :mod:`mrta_env.api.features`; actions are slot actions (0 = no new assignment, j = claim
+  the task in slot j - 1) over ``Discrete(k_tasks + 1)``, whatever the team and task count.
+
+Every mode builds the observations of all m robots at once; a robot that is not observed
+(out of play) gets a zero vector whose mask allows only action 0.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import gymnasium
+import numpy as np
+
+from ..sim.views import BoardView
+from ..sim.world import World
+from .features import CLIP, FeatureBuilder, Features
+from .observations import ObservationBuilder
+
+__all__ = ["FeatureMode", "FlatMode", "ObservationMode", "make_mode"]
+
+
+class ObservationMode(Protocol):
+    """What the env needs of an observation mode."""
+
+    box: gymnasium.spaces.Box  # one robot's observation vector
+    n_actions: int  # Discrete(n_actions); also the action mask's length
+
+    def observe(self, board: BoardView, observed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(obs (m, D) float32, masks (m, n_actions) int8)`` of every robot; rows of robots
+        not ``observed`` are zeros with only action 0 allowed."""
+
+    def task_of(self, robot: int, action: int) -> int:
+        """The task id that a non-zero action of ``robot`` names under the last observation,
+        or -1 when it names none (an empty or masked feature slot); the env then checks that
+        the robot may claim that task now."""
+
+
+class FlatMode:
+    """The flat SI observation (``"full"`` or ``"own"``) with env actions."""
+
+    def __init__(self, world: World) -> None:
+        self.world = world
+        self.builder = ObservationBuilder(world)
+        self.box = gymnasium.spaces.Box(self.builder.low, self.builder.high, dtype=np.float32)
+        self.n_actions = world.capacity + 1
+
+    def observe(self, board: BoardView, observed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        claimable = self.world.claimable() & observed[:, None]
+        obs = self.builder.build(claimable)
+        obs[~observed] = 0.0
+        masks = np.zeros((self.world.m, self.n_actions), dtype=np.int8)
+        masks[:, 0] = 1
+        masks[:, 1:] = claimable
+        return obs, masks
+
+    def task_of(self, robot: int, action: int) -> int:
+        return action - 1  # the env checks that the robot may claim it now
+
+
+class FeatureMode:
+    """The count-independent features with slot actions."""
+
+    def __init__(self, world: World) -> None:
+        self.world = world
+        self.config = world.cfg.features
+        self.builder = FeatureBuilder(self.config)
+        self.box = gymnasium.spaces.Box(-CLIP, CLIP, (self.config.size,), dtype=np.float32)
+        self.n_actions = self.config.n_actions
+        self.features: Features | None = None
+
+    def observe(self, board: BoardView, observed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        w = self.world
+        env_masks = np.zeros((w.m, w.capacity + 1), dtype=bool)
+        env_masks[:, 0] = True
+        env_masks[:, 1:] = w.claimable()
+        self.features = self.builder.build(board, env_masks, observed)
+        return self.features.obs, self.features.masks.astype(np.int8)
+
+    def task_of(self, robot: int, action: int) -> int:
+        feats = self.features
+        if feats is None or not feats.masks[robot, action]:
+            return -1
+        return int(feats.slots[robot, action - 1])
+
+    @property
+    def slots(self) -> np.ndarray:
+        """(m, k_tasks) task id in each slot of the last observation, -1 when empty."""
+        if self.features is None:
+            return np.full((self.world.m, self.config.k_tasks), -1, dtype=np.int64)
+        return self.features.slots
+
+
+def make_mode(world: World) -> FlatMode | FeatureMode:
+    """The observation mode of ``world.cfg.observation``."""
+    return FeatureMode(world) if world.cfg.observation == "features" else FlatMode(world)
