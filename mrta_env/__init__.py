@@ -67,7 +67,7 @@ def env(render_mode: str | None = None, **config: Any):  # noqa: ANN201 - Pettin
 __all__ = [
     "ArenaConfig", "ArrivalConfig", "BoardView", "ConfigError", "ControllerConfig",
     "EnvConfig", "Event", "FeatureConfig", "InspectionConfig", "MRTAParallelEnv",
-    "ObservationBounds", "Obstacle", "RadioConfig", "RewardConfig", "RobotConfig", "SensorConfig", "Status",
-    "TaskFileError", "TaskSpec", "World", "env", "make_config", "parallel_env",
-    "read_task_file", "write_task_file", "worlds",
+    "ObservationBounds", "Obstacle", "RadioConfig", "RewardConfig", "RobotConfig",
+    "SensorConfig", "Status", "TaskFileError", "TaskSpec", "World", "env", "make_config",
+    "parallel_env", "read_task_file", "worlds", "write_task_file",
 ]
