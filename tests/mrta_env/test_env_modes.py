@@ -194,7 +194,7 @@ def test_envs_are_freed_space_caches_included(world_file):
         env = mrta_env.parallel_env(num_robots=2, tasks=RETIRE_TASKS[1:])
         env.observation_space("corobot_0")
         env.action_space("corobot_1")
-        assert env.state_space.shape == (2 * 18,)
+        assert env.state_space.shape == (2 * 31,)  # 18 own + 9 task + 4 mate each
         refs.append(weakref.ref(env))
     del env
     gc.collect()
