@@ -1,7 +1,9 @@
 # mrta: the two commands of the README, plus benchmarks and lint.
-#   make run    - the main job (small defaults)
-#   make test   - the test suite
-# Each creates .venv when missing and installs what it needs, idempotently.
+#   make run        - the main job (small defaults)
+#   make test       - the test suite (the TorchRL and SuperSuit integrations and the wheel
+#                     check included)
+#   make test-rllib - the RLlib integration, in .venv-rllib (ray[rllib] pins gymnasium 1.2.2)
+# Each creates its venv when missing and installs what it needs, idempotently.
 
 PYTHON ?= python3
 VENV ?= .venv
@@ -13,7 +15,9 @@ TORCH ?= torch==2.13.0
 export SDL_VIDEODRIVER ?= dummy
 export MPLBACKEND ?= Agg
 
-.PHONY: run test test-all bench lint clean
+RLLIB_VENV ?= .venv-rllib
+
+.PHONY: run test test-all test-rllib bench lint wheel clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -24,11 +28,20 @@ $(VENV)/.core: pyproject.toml | $(PY)
 	$(PIP) install -q -e '.[eval,video]'
 	touch $@
 
-# everything the tests need: torch first, then the train extra and dev tools
+# everything the tests need: torch first, then the extras that use it (they find it installed
+# and leave it alone), the integrations and the dev tools
 $(VENV)/.full: pyproject.toml | $(PY)
 	$(PIP) install -q '$(TORCH)'
-	$(PIP) install -q -e '.[eval,video,train,ray,dev]'
+	$(PIP) install -q -e '.[eval,video,train,ray,torchrl,supersuit,dev]'
 	touch $(VENV)/.core $@
+
+# RLlib in a venv of its own: torch first, then ray[rllib] (which moves gymnasium to 1.2.2)
+$(RLLIB_VENV)/.rllib: pyproject.toml
+	$(PYTHON) -m venv $(RLLIB_VENV)
+	$(RLLIB_VENV)/bin/python -m pip --disable-pip-version-check install -q --upgrade pip
+	$(RLLIB_VENV)/bin/python -m pip --disable-pip-version-check install -q '$(TORCH)'
+	$(RLLIB_VENV)/bin/python -m pip --disable-pip-version-check install -q -e '.[rllib,dev]'
+	touch $@
 
 # the small grid (5 allocators x robots 5,10 x tasks 6,12 x 2 worlds = 40 runs); prints the
 # summary table and where the report and figures are. Resumable: rerun after an interrupt.
@@ -41,6 +54,13 @@ test: $(VENV)/.full
 test-all: $(VENV)/.full
 	$(PY) -m pytest -q -n 2 -m ''
 
+test-rllib: $(RLLIB_VENV)/.rllib
+	$(RLLIB_VENV)/bin/python -m pytest -q -m slow tests/integrations/test_rllib.py
+
+# the wheel and sdist in dist/ (tests/test_wheel.py installs the wheel into a fresh venv)
+wheel: $(VENV)/.full
+	$(PY) -m build --no-isolation --outdir dist .
+
 bench: $(VENV)/.core
 	$(VENV)/bin/mrta bench env
 	$(VENV)/bin/mrta bench allocators
@@ -49,4 +69,4 @@ lint: $(VENV)/.full
 	$(VENV)/bin/ruff check .
 
 clean:
-	rm -rf $(VENV) build *.egg-info .pytest_cache .ruff_cache
+	rm -rf $(VENV) $(RLLIB_VENV) build dist *.egg-info .pytest_cache .ruff_cache
