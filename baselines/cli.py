@@ -74,13 +74,10 @@ def _demo(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(metrics, indent=2))
     else:
+        from .episode import format_metrics
+
         print(f"world {world.name}, {args.robots} robots, random valid claims, seed {args.seed}")
-        for key in ("completion_time", "all_tasks_complete", "tasks_completed", "inspections",
-                    "mean_distance", "mean_idle_time", "total_energy", "messages_sent",
-                    "bytes_sent", "collisions"):
-            value = metrics[key]
-            print(f"  {key:20s} {value:.2f}" if isinstance(value, float)
-                  else f"  {key:20s} {value}")
+        print(format_metrics(metrics))
     if recorder:
         path = recorder.save(args.video)
         print(f"video written to {path}")

@@ -5,9 +5,12 @@ mode draws on an off-screen ``pygame.Surface`` (no display needed) and returns a
 ``H x W x 3`` uint8 array; ``human`` mode shows the same picture in a window, paced at
 ``fps`` frames per second, and returns None.
 
-The picture keeps the arena's aspect ratio: ``size`` (px) is the longer side, the floor is
-scaled uniformly (px per metre) and framed by the walls. :meth:`Renderer.world_to_pixel`
-is the one world (m, y north) to pixel (x right, y down) transform.
+The picture keeps the arena's aspect ratio: ``size`` (px) is the longer side of the arena
+picture, the floor is scaled uniformly (px per metre) and framed by the walls. With ``hud``
+on, a header band above the arena (:mod:`mrta_env.render.hud`) holds the status panel, a scale
+bar in metres and the legend, so that nothing on the floor covers them; the picture is then
+taller than the arena by the band's height. :meth:`Renderer.world_to_pixel` is the one world
+(m, y north) to pixel (x right, y down) transform.
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ import pygame.gfxdraw  # noqa: E402
 from ..config import EnvConfig  # noqa: E402
 from ..sim.records import Status  # noqa: E402
 from ..sim.views import RenderState  # noqa: E402
+from .hud import Hud, Rows, status_template  # noqa: E402
 
 RENDER_MODES = ("rgb_array", "human")
 Colour = tuple[int, int, int]
@@ -47,13 +51,19 @@ STATUS_COLOURS: dict[int, Colour] = {
 STATUS_LABELS = {Status.FREE: "free", Status.ASSIGNED: "to task",
                  Status.INSPECTING: "inspecting", Status.RETIRED: "retired"}
 TASK_WAITING: Colour = (213, 94, 0)
-TASK_HELD: Colour = (0, 114, 178)
+TASK_HELD: Colour = (204, 121, 167)  # not the blue of a robot on its way ("to task")
 TASK_DONE: Colour = (180, 180, 180)
 BEAM_CLEAR: Colour = (182, 192, 204)
 BEAM_HIT: Colour = (235, 30, 80)
 # Colour of a robot's heading mark by the controller layer that drove it.
 LAYER_COLOURS: dict[str, Colour] = {"stop": WHITE, "goal": WHITE, "bump": (255, 140, 0),
                                     "avoid": (255, 222, 60), "predict": (204, 40, 200)}
+LEGEND: Rows = [
+    [("robot", None)] + [(STATUS_LABELS[s], c) for s, c in STATUS_COLOURS.items()],
+    [("task", None), ("waiting", TASK_WAITING), ("held", TASK_HELD), ("done", TASK_DONE)],
+    [("heading", None), ("avoid", LAYER_COLOURS["avoid"]), ("predict", LAYER_COLOURS["predict"]),
+     ("bump", LAYER_COLOURS["bump"]), ("IR hit", BEAM_HIT)],
+]
 
 
 def _tint(colour: Colour, amount: float) -> Colour:
@@ -63,7 +73,9 @@ def _tint(colour: Colour, amount: float) -> Colour:
 
 @dataclass(frozen=True)
 class Viewport:
-    """Picture geometry: ``scale`` (px/m), wall ``margin`` (px), arena half extents (m)."""
+    """Picture geometry: ``scale`` (px/m), wall ``margin`` (px), arena half extents (m), the
+    picture's ``width`` and ``height`` (px) and the header band's height ``top`` (px) above
+    the arena."""
 
     scale: float
     margin: int
@@ -71,15 +83,17 @@ class Viewport:
     hy: float
     width: int
     height: int
+    top: int = 0
 
     @classmethod
-    def fit(cls, hx: float, hy: float, size: int, wall: float) -> Viewport:
-        """Fit a ``2hx x 2hy`` m arena with ``wall`` m walls so the longer side is ``size``."""
+    def fit(cls, hx: float, hy: float, size: int, wall: float, top: int = 0) -> Viewport:
+        """Fit a ``2hx x 2hy`` m arena with ``wall`` m walls so the longer side is ``size``,
+        below a band of ``top`` px."""
         margin = max(4, int(round(size * wall / (2 * max(hx, hy)))))
         scale = (size - 2 * margin) / (2 * max(hx, hy))
         width = int(round(2 * hx * scale)) + 2 * margin
-        height = int(round(2 * hy * scale)) + 2 * margin
-        return cls(scale, margin, hx, hy, width, height)
+        height = int(round(2 * hy * scale)) + 2 * margin + top
+        return cls(scale, margin, hx, hy, width, height, top)
 
 
 def world_to_pixel(xy: np.ndarray, viewport: Viewport) -> np.ndarray:
@@ -88,7 +102,7 @@ def world_to_pixel(xy: np.ndarray, viewport: Viewport) -> np.ndarray:
     xy = np.asarray(xy, dtype=float)
     px = np.empty_like(xy)
     px[..., 0] = viewport.margin + (xy[..., 0] + viewport.hx) * viewport.scale
-    px[..., 1] = viewport.margin + (viewport.hy - xy[..., 1]) * viewport.scale
+    px[..., 1] = viewport.top + viewport.margin + (viewport.hy - xy[..., 1]) * viewport.scale
     return px
 
 
@@ -96,8 +110,8 @@ class Renderer:
     """Draws render states of one arena (see the module docstring).
 
     ``cfg`` fixes the arena size; ``mode`` is ``"rgb_array"`` or ``"human"``; ``size`` is the
-    longer side of the picture (px); ``fps`` paces the window in human mode; ``hud`` toggles
-    the time/count panel and the legend; ``labels`` toggles robot ids.
+    longer side of the arena picture (px); ``fps`` paces the window in human mode; ``hud``
+    toggles the header band (status panel, scale bar, legend); ``labels`` toggles robot ids.
     """
 
     def __init__(self, cfg: EnvConfig, mode: str = "rgb_array", size: int = 720,
@@ -108,15 +122,18 @@ class Renderer:
             raise ValueError(f"size must be at least 64 px, got {size}")
         self.mode, self.fps, self.hud, self.labels = mode, fps, hud, labels
         hx, hy = cfg.arena.width / 2, cfg.arena.height / 2
-        self.viewport = Viewport.fit(hx, hy, size, cfg.arena.wall_thickness)
+        arena = Viewport.fit(hx, hy, size, cfg.arena.wall_thickness)
         ui = max(size, 240) / 720
         pygame.font.init()
         self._font = pygame.font.Font(None, max(10, round(21 * ui)))
         self._small = pygame.font.Font(None, max(9, round(16 * ui)))
         self._ui = ui
+        self._hud = Hud(ui, arena.scale, arena.width,
+                        status_template(cfg.num_robots, cfg.max_time), LEGEND) if hud else None
+        self.viewport = Viewport.fit(hx, hy, size, cfg.arena.wall_thickness,
+                                     self._hud.height if self._hud else 0)
         self._canvas = pygame.Surface((self.viewport.width, self.viewport.height))
         self._background: tuple[tuple, pygame.Surface] | None = None
-        self._legend: pygame.Surface | None = None
         self._text_cache: dict[tuple, pygame.Surface] = {}
         self._window: pygame.Surface | None = None
         self._clock: pygame.time.Clock | None = None
@@ -127,6 +144,11 @@ class Renderer:
         """Shape of the arrays :meth:`render` returns: (height, width, 3) px."""
         return self.viewport.height, self.viewport.width, 3
 
+    @property
+    def scale_bar_m(self) -> float | None:
+        """Length of the header band's scale bar (m); None without the HUD."""
+        return None if self._hud is None else self._hud.bar_m
+
     def world_to_pixel(self, xy: np.ndarray) -> np.ndarray:
         """World points ``(..., 2)`` (m) to pixel coordinates ``(..., 2)`` of the picture."""
         return world_to_pixel(xy, self.viewport)
@@ -136,8 +158,9 @@ class Renderer:
         """Draw ``state``; an ``(H, W, 3)`` uint8 array in rgb_array mode, None in human mode."""
         canvas = self._canvas
         canvas.blit(self._static(state.obstacles), (0, 0))
-        if self.hud:  # under the world's contents, which stay visible
-            self._draw_hud(canvas, state)
+        if self._hud is not None:  # in its own band: the floor never covers it
+            self._hud.draw_status(canvas.subsurface((0, 0, self.viewport.width,
+                                                     self.viewport.top)), state)
         self._draw_tasks(canvas, state)
         self._draw_assignments(canvas, state)
         self._draw_beams(canvas, state)
@@ -197,14 +220,14 @@ class Renderer:
 
     # ----------------------------------------------------------------- static layer
     def _static(self, obstacles: tuple) -> pygame.Surface:
-        """Floor, metre grid, walls, obstacles and legend, drawn once per obstacle set."""
+        """Band, floor, metre grid, walls, obstacles, drawn once per obstacle set."""
         if self._background is not None and self._background[0] == obstacles:
             return self._background[1]
         lay = self.viewport
         surf = pygame.Surface((lay.width, lay.height))
         surf.fill(WALL)
-        floor = pygame.Rect(lay.margin, lay.margin, lay.width - 2 * lay.margin,
-                            lay.height - 2 * lay.margin)
+        floor = pygame.Rect(lay.margin, lay.top + lay.margin, lay.width - 2 * lay.margin,
+                            lay.height - lay.top - 2 * lay.margin)
         surf.fill(FLOOR, floor)
         for axis, half in ((0, lay.hx), (1, lay.hy)):
             for k in range(-int(np.floor(half)), int(np.floor(half)) + 1):
@@ -217,9 +240,8 @@ class Renderer:
             pts = [tuple(p) for p in np.round(self.world_to_pixel(np.asarray(poly))).astype(int)]
             pygame.gfxdraw.filled_polygon(surf, pts, OBSTACLE)
             pygame.gfxdraw.aapolygon(surf, pts, WALL)
-        if self.hud:
-            legend = self._legend_surface()
-            surf.blit(legend, (lay.width - legend.get_width() - self._px(10), self._px(10)))
+        if self._hud is not None:
+            self._hud.draw_static(surf.subsurface((0, 0, lay.width, lay.top)))
         self._background = (obstacles, surf)
         return surf
 
@@ -323,63 +345,6 @@ class Renderer:
                 ink = tuple(int(c * 0.6) for c in colour)  # robot ids in their colour
                 self._blit_centred(canvas, self._text(str(i), ink, small=True),
                                    centres[i] + label_off)
-
-    # ----------------------------------------------------------------- HUD
-    def _panel(self, rows: list[list[tuple[str, Colour | None]]]) -> pygame.Surface:
-        """A translucent panel: a grid of cells, each (text, swatch colour or None), with the
-        columns aligned across rows."""
-        pad, gap, sw, sgap = self._px(7), self._px(12), self._px(11), self._px(4)
-        cells = [[(self._text(t, TEXT, small=True), c) for t, c in row] for row in rows]
-        row_h = max(s.get_height() for row in cells for s, _ in row) + self._px(4)
-        n_cols = max(len(row) for row in cells)
-        col_w = [max((row[k][0].get_width() + (sw + sgap if row[k][1] else 0)
-                      for row in cells if k < len(row)), default=0) for k in range(n_cols)]
-        width = sum(col_w) + gap * (n_cols - 1) + 2 * pad
-        panel = pygame.Surface((width, row_h * len(cells) + 2 * pad - self._px(4)),
-                               pygame.SRCALPHA)
-        panel.fill((255, 255, 255, 200))
-        pygame.draw.rect(panel, (*GRID_MAJOR, 255), panel.get_rect(), 1)
-        for r, row in enumerate(cells):
-            x, y = pad, pad + r * row_h
-            for k, (surf, colour) in enumerate(row):
-                cx = x
-                if colour is not None:
-                    top = y + (surf.get_height() - sw) // 2
-                    pygame.draw.rect(panel, colour, (cx, top, sw, sw))
-                    pygame.draw.rect(panel, WALL, (cx, top, sw, sw), 1)
-                    cx += sw + sgap
-                panel.blit(surf, (cx, y))
-                x += col_w[k] + gap
-        return panel
-
-    def _legend_surface(self) -> pygame.Surface:
-        if self._legend is None:
-            robots = [("robot", None)] + [(STATUS_LABELS[s], c) for s, c in
-                                          STATUS_COLOURS.items()]
-            tasks = [("task", None), ("waiting", TASK_WAITING), ("held", TASK_HELD),
-                     ("done", TASK_DONE)]
-            marks = [("heading", None), ("avoid", LAYER_COLOURS["avoid"]),
-                     ("predict", LAYER_COLOURS["predict"]), ("bump", LAYER_COLOURS["bump"]),
-                     ("IR hit", BEAM_HIT)]
-            self._legend = self._panel([robots, tasks, marks])
-        return self._legend
-
-    def _draw_hud(self, canvas: pygame.Surface, state: RenderState) -> None:
-        """Time, tasks done / arrived, inspections done / required, robots by status."""
-        arrived = state.board.on_board | state.board.complete
-        need = int(state.board.required[arrived].sum())
-        done = need - int(state.board.remaining[arrived].sum())
-        counts = np.bincount(state.board.status.astype(int), minlength=4)
-        busy = int(counts[Status.ASSIGNED] + counts[Status.INSPECTING])
-        lines = [
-            [("time", None), (f"{state.time:.1f} s", None)],
-            [("tasks done", None),
-             (f"{int(state.board.complete.sum())} / {int(arrived.sum())}", None)],
-            [("inspections", None), (f"{done} / {need}", None)],
-            [("robots", None), (f"{int(counts[Status.FREE])} free, {busy} busy, "
-                                f"{int(counts[Status.RETIRED])} retired", None)],
-        ]
-        canvas.blit(self._panel(lines), (self._px(10), self._px(10)))
 
 
 def _ensure_video_driver() -> None:

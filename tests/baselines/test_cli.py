@@ -100,6 +100,18 @@ def test_evaluate_on_a_worlds_dir_writes_everything(tmp_path, capsys):
     assert main(["evaluate", "--report-only", "--out", str(tmp_path / "none")]) == 2
 
 
+def test_demo_prints_metrics_with_units_like_run(tmp_path, capsys):
+    pytest.importorskip("PIL")
+    video = tmp_path / "demo.gif"
+    assert main(["demo", "--robots", "5", "--task-file", WORLD, "--video", str(video),
+                 "--every", "20"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    shown = {line.split()[0]: line.split()[1:] for line in out if line.startswith("  ")}
+    assert shown["completion_time"][-1] == "s" and shown["mean_distance"][-1] == "m"
+    assert shown["total_energy"][-1] == "J" and shown["mean_idle_time"][-1] == "s"
+    assert video.stat().st_size > 0 and out[-1] == f"video written to {video}"
+
+
 def test_bench_and_demo_are_still_wired():
     parser = build_parser()
     args = parser.parse_args(["bench", "env", "--help-me"])

@@ -64,12 +64,15 @@ def _behind(pose, d=0.12):
 def test_rgb_array_is_uint8_hxwx3_with_the_arenas_aspect():
     env = _env()
     frame = env.render()
-    assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape == (720, 720, 3)
+    top = Renderer(env.config).viewport.top  # the header band above the arena
+    assert 40 < top < 120 and Renderer(env.config, hud=False).viewport.top == 0
+    assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape == (720 + top, 720, 3)
     wide = _env(arena={"width": 30.0, "height": 10.0}, tasks=[TASKS[1]],
                 start_poses=[(2.3, -3.3, 0.0), (-4.3, 3.7, 0.0)])
     frame = wide.render()
     h, w, _ = frame.shape
-    assert w == 720 and w / h == pytest.approx(3.0, rel=0.05)
+    top = Renderer(wide.config).viewport.top
+    assert w == 720 and w / (h - top) == pytest.approx(3.0, rel=0.05)
 
 
 def test_frame_is_not_blank_and_shows_robots_and_tasks():
@@ -94,12 +97,12 @@ def test_world_to_pixel_maps_the_floor_corners_and_flips_y():
         env = _env(arena=arena, tasks=[TASKS[1]], start_poses=[(0, 0, 0), (1, 1, 0)])
         r = Renderer(env.config)
         hx, hy = arena["width"] / 2, arena["height"] / 2
-        m = r.viewport.margin
+        m, top = r.viewport.margin, r.viewport.top
         h, w, _ = r.shape
         corners = r.world_to_pixel(np.array([[-hx, hy], [hx, -hy], [0.0, 0.0]]))
-        assert corners[0] == pytest.approx([m, m], abs=1)
+        assert corners[0] == pytest.approx([m, top + m], abs=1)
         assert corners[1] == pytest.approx([w - m, h - m], abs=1)
-        assert corners[2] == pytest.approx([w / 2, h / 2], abs=1)
+        assert corners[2] == pytest.approx([w / 2, top + (h - top) / 2], abs=1)
 
 
 @pytest.mark.parametrize("arena", [{"width": 20.0, "height": 20.0},
@@ -160,6 +163,52 @@ def test_status_and_task_state_colours():
     assert max(done) - min(done) < 8 and done != FLOOR and TASK_DONE != FLOOR
     frame = tints.render(_board(state, on_board=np.array([False, True])))
     assert _at(frame, tints, t0) == FLOOR
+
+
+def test_tasks_at_the_top_wall_never_touch_the_header_band():
+    # the same counts with the tasks in mid-floor or right under the top wall (y = 9.5 m)
+    top_tasks = [{"x": -8.5, "y": 9.5, "inspections": 2}, {"x": 8.5, "y": 9.5,
+                                                          "inspections": 1}]
+    low, high = _env(), _env(tasks=top_tasks)
+    r = Renderer(low.config)
+    a, b = r.render(low.world.render_state()), r.render(high.world.render_state())
+    band = r.viewport.top
+    np.testing.assert_array_equal(a[:band], b[:band])
+    for task in top_tasks:  # the whole disc is drawn, its top edge included
+        x, y = task["x"], task["y"] + 0.85 * low.config.inspection.radius
+        assert _at(b, r, (x, y)) != FLOOR and _at(a, r, (x, y)) == FLOOR
+
+
+def test_held_tasks_and_robots_on_their_way_have_distinct_colours():
+    legend = [STATUS_COLOURS[s] for s in Status] + [TASK_WAITING, TASK_HELD, TASK_DONE]
+    far = np.linalg.norm(np.subtract(TASK_HELD, STATUS_COLOURS[Status.ASSIGNED]))
+    assert far > 120
+    assert len(set(legend)) == len(legend)
+
+
+def test_scale_bar_is_as_long_as_its_label_says():
+    env = _env()
+    r = Renderer(env.config)
+    frame = r.render(env.world.render_state())
+    assert r.scale_bar_m == 2.0  # the longest 1-2-5 bar that fits between the panels
+    ink = np.all(frame[:r.viewport.top] == (55, 58, 68), axis=-1).astype(int)
+    edges = [np.diff(np.r_[0, row, 0]) for row in ink]  # +1 where a run starts, -1 after
+    longest = max((np.flatnonzero(e < 0) - np.flatnonzero(e > 0)).max(initial=0)
+                  for e in edges)
+    assert longest == pytest.approx(2.0 * r.viewport.scale, abs=2)
+    assert Renderer(env.config, hud=False).scale_bar_m is None
+
+
+def test_narrow_arenas_wrap_the_band_inside_the_picture():
+    env = _env(arena={"width": 8.0, "height": 24.0}, tasks=[{"x": 1.0, "y": 5.0, "inspections": 1}],
+               start_poses=[(2.3, -3.3, 0.0), (-2.3, 4.7, 0.0)])
+    r = Renderer(env.config)
+    frame = r.render(env.world.render_state())
+    band = frame[:r.viewport.top]
+    assert r.viewport.top > 150 and frame.shape[1] == r.viewport.width < 300
+    # the panels' white reaches neither side edge: nothing is cut off
+    white = np.all(band == (255, 255, 255), axis=-1)
+    assert white.any() and not white[:, :3].any() and not white[:, -3:].any()
 
 
 def test_twenty_robot_frame_renders_in_a_few_milliseconds():
@@ -278,7 +327,7 @@ def test_episode_recorder_keeps_every_kth_frame_and_saves(tmp_path):
                             for a in env.agents})
         kept.append(record.capture())
     assert kept == [k % 3 == 0 for k in range(8)]
-    assert len(record.frames) == 3 and record.frames[0].shape == (720, 720, 3)
+    assert len(record.frames) == 3 and record.frames[0].shape == env.render().shape
     path = record.save(tmp_path / "ep.gif")
     assert path.is_file() and path.stat().st_size > 0
     record.clear()
