@@ -43,48 +43,57 @@ def parse_counts(text: str) -> tuple[int, ...]:
     return tuple(sorted(out))
 
 
+class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """Every option's default after its help; the description as written."""
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .train import TrainConfig
 
     d = TrainConfig()
+    counts = ",".join
     p = argparse.ArgumentParser(prog="mrta train", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--steps", type=int, default=d.steps,
-                   help=f"robot decisions to train for, in total (default {d.steps})")
-    p.add_argument("--robots", type=parse_counts, default=d.robots,
-                   help="team sizes, one env copy each (default 5,10,15,20)")
-    p.add_argument("--tasks", type=parse_counts, default=d.tasks,
-                   help="task counts drawn per episode (default 6,12,18,24)")
-    p.add_argument("--worlds-dir", default=None,
-                   help="train on these task files (default: fresh generated worlds; never "
-                   "the shipped evaluation worlds)")
-    p.add_argument("--seed", type=int, default=d.seed, help="seed (default 0)")
-    p.add_argument("--out", default=d.out, help=f"output folder (default {d.out})")
-    p.add_argument("--resume", default=None, help="checkpoint zip to resume from")
-    p.add_argument("--copies", type=int, default=d.copies, help="env copies per team size")
-    p.add_argument("--k-tasks", type=int, default=d.features.k_tasks, help="task slots")
-    p.add_argument("--k-mates", type=int, default=d.features.k_mates, help="teammate slots")
-    p.add_argument("--n-steps", type=int, default=d.n_steps, help="PPO rollout length")
-    p.add_argument("--batch-size", type=int, default=d.batch_size)
-    p.add_argument("--n-epochs", type=int, default=d.n_epochs)
-    p.add_argument("--lr", type=float, default=d.learning_rate, help="learning rate")
-    p.add_argument("--gamma", type=float, default=d.gamma)
-    p.add_argument("--ent-coef", type=float, default=d.ent_coef)
-    p.add_argument("--eval-every", type=int, default=d.eval_every,
-                   help="validation period in steps (0: none)")
-    p.add_argument("--eval-worlds", type=int, default=d.eval_worlds,
-                   help="validation worlds per grid point")
-    p.add_argument("--checkpoint-every", type=int, default=d.checkpoint_every)
-    p.add_argument("--bc-episodes", type=int, default=d.bc_episodes,
-                   help="teacher episodes for a behaviour-cloning warm start (0: none)")
-    p.add_argument("--teacher", default=d.teacher,
-                   help="allocator(s) to imitate: a name, or per team size "
-                   f"'5:name,15:name,default' (default {d.teacher})")
-    p.add_argument("--max-minutes", type=float, default=None,
-                   help="stop training after this much wall time (the run is saved)")
-    p.add_argument("--threads", type=int, default=d.threads, help="torch threads (default 1)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("--verbose", type=int, default=d.verbose)
+                                formatter_class=_Formatter)
+    add = p.add_argument
+    add("--steps", type=int, default=d.steps, help="robot decisions to train for, in total "
+        "(rounded up to whole PPO rollouts: --n-steps x robots of all env copies)")
+    add("--robots", type=parse_counts, default=counts(map(str, d.robots)),
+        help="team sizes, one env copy each (e.g. 5,10 or 5-8)")
+    add("--tasks", type=parse_counts, default=counts(map(str, d.tasks)),
+        help="task counts, one drawn per training episode")
+    add("--worlds-dir", default=None, help="train on the task files of this folder instead "
+        "of fresh generated worlds (never the shipped evaluation worlds)")
+    add("--seed", type=int, default=d.seed, help="seed of the worlds, the policy and PPO")
+    add("--out", default=d.out, help="output folder (models, logs, curve)")
+    add("--resume", default=None, metavar="ZIP", help="checkpoint to resume from")
+    add("--copies", type=int, default=d.copies, help="env copies per team size")
+    add("--k-tasks", type=int, default=d.features.k_tasks,
+        help="task slots of the observation (the policy's claim actions)")
+    add("--k-mates", type=int, default=d.features.k_mates,
+        help="teammate slots of the observation")
+    add("--n-steps", type=int, default=d.n_steps,
+        help="PPO rollout length, in steps of every robot")
+    add("--batch-size", type=int, default=d.batch_size, help="PPO minibatch size (samples)")
+    add("--n-epochs", type=int, default=d.n_epochs, help="PPO epochs per rollout")
+    add("--lr", type=float, default=d.learning_rate, help="learning rate")
+    add("--gamma", type=float, default=d.gamma, help="discount per decision step")
+    add("--ent-coef", type=float, default=d.ent_coef, help="entropy bonus coefficient")
+    add("--eval-every", type=int, default=d.eval_every,
+        help="validation period in steps (0: none)")
+    add("--eval-worlds", type=int, default=d.eval_worlds,
+        help="validation worlds per grid point")
+    add("--checkpoint-every", type=int, default=d.checkpoint_every,
+        help="checkpoint period in steps (0: none)")
+    add("--bc-episodes", type=int, default=d.bc_episodes,
+        help="teacher episodes for a behaviour-cloning warm start (0: none)")
+    add("--teacher", default=d.teacher, help="allocator(s) to imitate: a name, or per team "
+        "size '5:name,15:name,default'")
+    add("--max-minutes", type=float, default=None,
+        help="stop training after this much wall time (the run is saved)")
+    add("--threads", type=int, default=d.threads, help="torch threads")
+    add("--no-progress", action="store_true", help="no progress bars")
+    add("--verbose", type=int, default=d.verbose,
+        help="0: quiet; 1: SB3's training log and the warm start's losses")
     return p
 
 
@@ -112,8 +121,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         import sb3_contrib  # noqa: F401
         import torch  # noqa: F401
     except ImportError as exc:
-        print(f"mrta train needs torch and stable-baselines3: pip install torch==2.13.0, then "
-              f"pip install 'mrta[train]' ({exc})", file=sys.stderr)
+        from policies import TRAIN_INSTALL_HINT
+
+        print(f"mrta train: {TRAIN_INSTALL_HINT} ({exc})", file=sys.stderr)
         return 2
     args = build_parser().parse_args(argv)
     if args.resume and not Path(args.resume).is_file():

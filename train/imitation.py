@@ -113,14 +113,18 @@ def _episode(env: MRTAParallelEnv, teacher: Any, builder: FeatureBuilder, seed: 
 
 
 def collect(cfg: Any, episodes: int, log: Callable[[str], None] | None = None,
-            student: Any = None, seed_offset: int = 1) -> dict[str, np.ndarray]:
+            student: Any = None, seed_offset: int = 1, progress: bool = False
+            ) -> dict[str, np.ndarray]:
     """Teacher-labelled data from ``episodes`` episodes over the training team sizes (in
     turn) on generated worlds drawn from ``cfg.seed + seed_offset``; ``student`` acts when
-    given (DAgger)."""
+    given (DAgger); ``progress`` shows a bar of the episodes."""
+    from .progress import bar
+
     samplers = make_samplers(cfg.robots, cfg.tasks, cfg.worlds_dir)
     builder = FeatureBuilder(cfg.features)
     rng = np.random.default_rng(cfg.seed + seed_offset)
     parts = []
+    pbar = bar(episodes, "[bc] teacher episodes", "episode", progress)
     for k in range(episodes):
         sampler = samplers[k % len(samplers)]
         env = sampler.make(rng)
@@ -128,17 +132,24 @@ def collect(cfg: Any, episodes: int, log: Callable[[str], None] | None = None,
         parts.append(_episode(env, teacher, builder, int(rng.integers(2**31 - 1)), cfg.gamma,
                               student))
         env.close()
+        if pbar is not None:
+            pbar.update(1)
         if log and (k + 1) % 20 == 0:
             log(f"[bc] {k + 1}/{episodes} teacher episodes")
+    if pbar is not None:
+        pbar.close()
     return {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
 
 
 def fit(model: Any, data: dict[str, np.ndarray], epochs: int = 20, batch: int = 256,
-        lr: float = 1e-3, seed: int = 0, log: Callable[[str], None] | None = None
-        ) -> dict[str, float]:
+        lr: float = 1e-3, seed: int = 0, log: Callable[[str], None] | None = None,
+        progress: bool = False) -> dict[str, float]:
     """Fit the policy to the labels and the value head to the returns; returns the last
-    epoch's losses and the slot accuracy on the labelled samples."""
+    epoch's losses and the slot accuracy on the labelled samples; ``progress`` shows a bar
+    of the epochs with the losses."""
     import torch as th
+
+    from .progress import bar
 
     policy = model.policy
     opt = th.optim.Adam(policy.parameters(), lr=lr)
@@ -150,6 +161,7 @@ def fit(model: Any, data: dict[str, np.ndarray], epochs: int = 20, batch: int = 
     gen = th.Generator().manual_seed(seed)
     n = len(obs)
     stats: dict[str, float] = {}
+    pbar = bar(epochs, "[bc] fitting", "epoch", progress)
     for epoch in range(epochs):
         tot_pi = tot_v = 0.0
         for idx in th.randperm(n, generator=gen).split(batch):
@@ -166,9 +178,14 @@ def fit(model: Any, data: dict[str, np.ndarray], epochs: int = 20, batch: int = 
             tot_pi += float(pi_loss.detach()) * len(idx)
             tot_v += float(v_loss.detach()) * len(idx)
         stats = {"pi_loss": tot_pi / n, "v_loss": tot_v / n}
+        if pbar is not None:
+            pbar.set_postfix(policy=f"{stats['pi_loss']:.3f}", value=f"{stats['v_loss']:.3f}")
+            pbar.update(1)
         if log:
             log(f"[bc] epoch {epoch + 1}/{epochs}: policy {stats['pi_loss']:.4f}, "
                 f"value {stats['v_loss']:.4f}")
+    if pbar is not None:
+        pbar.close()
     with th.no_grad():
         sel = np.flatnonzero(data["labels"] >= 0)
         pred, _ = model.predict(data["obs"][sel], deterministic=True,
@@ -177,11 +194,12 @@ def fit(model: Any, data: dict[str, np.ndarray], epochs: int = 20, batch: int = 
     return stats
 
 
-def pretrain(model: Any, cfg: Any, log: Callable[[str], None] | None = None
-             ) -> dict[str, float]:
-    """Collect ``cfg.bc_episodes`` teacher episodes and fit ``model`` to them."""
-    data = collect(cfg, cfg.bc_episodes, log)
-    stats = fit(model, data, seed=cfg.seed, log=log)
+def pretrain(model: Any, cfg: Any, log: Callable[[str], None] | None = None,
+             progress: bool = False) -> dict[str, float]:
+    """Collect ``cfg.bc_episodes`` teacher episodes and fit ``model`` to them; ``progress``
+    shows bars of both."""
+    data = collect(cfg, cfg.bc_episodes, log, progress=progress)
+    stats = fit(model, data, seed=cfg.seed, log=log, progress=progress)
     stats["samples"] = float((data["labels"] >= 0).sum())
     if log:
         log(f"[bc] {int(stats['samples'])} labelled samples, accuracy "

@@ -11,6 +11,7 @@ episode), ``eval.csv`` (validation on held-out generated worlds), checkpoints in
 from __future__ import annotations
 
 import json
+import sys
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -114,6 +115,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 
     from .callbacks import EVAL_ENV, EpisodeLog, TimeBudget, Validation
+    from .progress import PpoProgress, planned_steps
     from .validation import reference_means, validation_worlds
 
     t0 = time.perf_counter()
@@ -146,10 +148,17 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     if cfg.bc_episodes and not cfg.resume:
         from .imitation import pretrain
 
-        pretrain(model, cfg, log=print if cfg.verbose else None)
+        pretrain(model, cfg, log=print if cfg.verbose else None, progress=cfg.progress)
     remaining = max(0, cfg.steps - int(model.num_timesteps))
+    rollout = cfg.n_steps * env.num_envs
+    planned = planned_steps(remaining, rollout)
+    if cfg.progress:
+        rounded = (f" (--steps rounded up to whole PPO rollouts of {cfg.n_steps} steps x "
+                   f"{env.num_envs} robots)" if planned != remaining else "")
+        print(f"training {planned} robot decisions{rounded}", file=sys.stderr, flush=True)
+        callbacks.append(PpoProgress(planned))
     model.learn(total_timesteps=remaining, callback=CallbackList(callbacks),
-                reset_num_timesteps=not cfg.resume, progress_bar=cfg.progress)
+                reset_num_timesteps=not cfg.resume)
     final = out / "final.zip"
     model.save(final)
     env.close()

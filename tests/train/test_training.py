@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -44,18 +45,39 @@ def test_train_save_reload_and_resume(tmp_path):
     assert json.loads((out / "run.json").read_text())["wall_s"] >= info["wall_s"]
 
 
-def test_cli_trains_and_plots(tmp_path):
+def test_cli_trains_shows_progress_and_plots(tmp_path, capsys):
     out = tmp_path / "cli"
-    rc = main(["--steps", "160", "--robots", "2,3", "--tasks", "3", "--seed", "4", "--out",
+    rc = main(["--steps", "100", "--robots", "2,3", "--tasks", "3", "--seed", "4", "--out",
                str(out), "--n-steps", "32", "--batch-size", "80", "--eval-every", "0",
-               "--checkpoint-every", "0", "--k-tasks", "3", "--k-mates", "2", "--no-progress",
-               "--bc-episodes", "0", "--max-minutes", "5"])
+               "--checkpoint-every", "0", "--k-tasks", "3", "--k-mates", "2",
+               "--bc-episodes", "2", "--max-minutes", "5"])
     assert rc == 0
+    err = capsys.readouterr().err.replace("\r", "\n")
+    # the warm start's bars, then the PPO bar, which ends at the announced step count:
+    # 100 steps rounded up to one rollout of 32 steps x 5 robots
+    assert "[bc] teacher episodes: 100%" in err and "2/2" in err
+    assert "[bc] fitting: 100%" in err and "20/20" in err
+    assert "training 160 robot decisions (--steps rounded up" in err
+    counts = [int(n) for n in re.findall(r"PPO:.*?(\d+)/160", err)]
+    assert counts and counts[-1] == 160 and max(counts) == 160
     run = json.loads((out / "run.json").read_text())
-    assert run["command"].startswith("mrta train --steps 160")
+    assert run["timesteps"] == 160
+    assert run["command"].startswith("mrta train --steps 100")
     assert run["config"]["seed"] == 4 and run["config"]["robots"] == [2, 3]
     png = (out / "curve.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_every_option_has_help_and_shows_its_default():
+    from train.cli import build_parser
+
+    text = build_parser().format_help().split("options:", 1)[1]
+    blocks = re.split(r"\n(?=  -)", text.strip("\n"))
+    assert len(blocks) == 26  # -h and 25 options
+    for block in blocks[1:]:
+        words = " ".join(block.split())
+        assert "(default: " in words and len(words.split()) > 4, block
+    assert "(default: 1500000)" in text and "(default: 5,10,15,20)" in text
 
 
 def test_cli_rejects_missing_checkpoint(tmp_path, capsys):
