@@ -131,7 +131,7 @@ def _ray(specs: Sequence[RunSpec], jobs: int, address: str | None) -> Iterator[R
     try:
         import ray
     except ImportError:
-        raise ImportError("the ray backend needs Ray: pip install 'mrta[ray]'") from None
+        raise ImportError("the ray backend needs Ray: pip install -e '.[ray]'") from None
     if not ray.is_initialized():
         if address:
             ray.init(address=address, log_to_driver=False)

@@ -8,8 +8,8 @@
 ...     obs, *_ = env.step(actions); record.capture()
 >>> record.save("episode.gif")  # doctest: +SKIP
 
-The format follows the file suffix. Both writers need the optional ``video`` extra
-(``pip install 'mrta[video]'``). Files are written under a temporary name in the target
+The format follows the file suffix. Both writers need the optional ``video`` extra (from the
+clone: ``pip install -e '.[video]'``). Files are written under a temporary name in the target
 folder and renamed into place, so a reader never sees a half-written video.
 """
 
@@ -26,7 +26,7 @@ import numpy as np
 GIF_SUFFIXES = (".gif",)
 MP4_SUFFIXES = (".mp4",)
 SUFFIXES = GIF_SUFFIXES + MP4_SUFFIXES
-INSTALL_HINT = "pip install 'mrta[video]'"
+INSTALL_HINT = "from the clone: pip install -e '.[video]'"
 
 
 class RenderingEnv(Protocol):

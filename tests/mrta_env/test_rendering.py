@@ -309,7 +309,7 @@ def test_bad_frames_are_refused(tmp_path):
 def test_missing_pillow_names_the_video_extra(tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "PIL", None)
     monkeypatch.setitem(sys.modules, "PIL.Image", None)
-    with pytest.raises(ImportError, match=r"mrta\[video\]"):
+    with pytest.raises(ImportError, match=r"pip install -e '\.\[video\]'"):
         save_video(_frames(1), tmp_path / "ep.gif")
     assert not list(tmp_path.iterdir())
 
