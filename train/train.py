@@ -109,14 +109,39 @@ def git_commit(repo: Path | None = None) -> str:
         return "unknown"
 
 
-def train(cfg: TrainConfig) -> dict[str, Any]:
-    """Run (or resume) training; returns paths, timesteps and wall time (s)."""
-    import torch
-    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+def _callbacks(cfg: TrainConfig, out: Path, num_envs: int, wall_before: float, t0: float
+               ) -> list[Any]:
+    """Episode log, validation, checkpoints and the wall-time budget, as ``cfg`` asks."""
+    from stable_baselines3.common.callbacks import CheckpointCallback
 
     from .callbacks import EVAL_ENV, EpisodeLog, TimeBudget, Validation
-    from .progress import PpoProgress, planned_steps
     from .validation import reference_means, validation_worlds
+
+    callbacks: list[Any] = [EpisodeLog(out, wall_offset=wall_before)]
+    if cfg.eval_every > 0:
+        worlds = validation_worlds(cfg.robots, cfg.tasks, cfg.eval_worlds)
+        ref = reference_means(worlds, REFERENCE, EVAL_ENV, cache=out / "reference.json")
+        best = json.loads((out / "best.json").read_text()).get("ratio_greedy", float("inf")) \
+            if cfg.resume and (out / "best.json").is_file() else float("inf")
+        callbacks.append(Validation(out, worlds, ref, cfg.features, cfg.eval_every,
+                                    wall_offset=wall_before, best_ratio=best,
+                                    verbose=1))
+    if cfg.checkpoint_every > 0:
+        callbacks.append(CheckpointCallback(max(1, cfg.checkpoint_every // num_envs),
+                                            str(out / "checkpoints"), name_prefix="ckpt"))
+    if cfg.max_minutes:
+        callbacks.append(TimeBudget(cfg.max_minutes * 60.0 - wall_before, t0))
+    return callbacks
+
+
+def train(cfg: TrainConfig) -> dict[str, Any]:
+    """Run (or resume) training; returns paths, timesteps and wall time (s). With
+    ``cfg.progress``, bars show the warm start and the PPO steps (``cfg.steps`` rounded up to
+    whole rollouts, announced first)."""
+    import torch
+    from stable_baselines3.common.callbacks import CallbackList
+
+    from .progress import PpoProgress, planned_steps
 
     t0 = time.perf_counter()
     commit = git_commit()
@@ -131,27 +156,13 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     model = make_model(cfg, env, logdir)
     if not cfg.resume:
         env.seed(cfg.seed)
-    callbacks: list[Any] = [EpisodeLog(out, wall_offset=wall_before)]
-    if cfg.eval_every > 0:
-        worlds = validation_worlds(cfg.robots, cfg.tasks, cfg.eval_worlds)
-        ref = reference_means(worlds, REFERENCE, EVAL_ENV, cache=out / "reference.json")
-        best = json.loads((out / "best.json").read_text()).get("ratio_greedy", float("inf")) \
-            if cfg.resume and (out / "best.json").is_file() else float("inf")
-        callbacks.append(Validation(out, worlds, ref, cfg.features, cfg.eval_every,
-                                    wall_offset=wall_before, best_ratio=best,
-                                    verbose=1))
-    if cfg.checkpoint_every > 0:
-        callbacks.append(CheckpointCallback(max(1, cfg.checkpoint_every // env.num_envs),
-                                            str(out / "checkpoints"), name_prefix="ckpt"))
-    if cfg.max_minutes:
-        callbacks.append(TimeBudget(cfg.max_minutes * 60.0 - wall_before, t0))
+    callbacks = _callbacks(cfg, out, env.num_envs, wall_before, t0)
     if cfg.bc_episodes and not cfg.resume:
         from .imitation import pretrain
 
         pretrain(model, cfg, log=print if cfg.verbose else None, progress=cfg.progress)
     remaining = max(0, cfg.steps - int(model.num_timesteps))
-    rollout = cfg.n_steps * env.num_envs
-    planned = planned_steps(remaining, rollout)
+    planned = planned_steps(remaining, cfg.n_steps * env.num_envs)
     if cfg.progress:
         rounded = (f" (--steps rounded up to whole PPO rollouts of {cfg.n_steps} steps x "
                    f"{env.num_envs} robots)" if planned != remaining else "")

@@ -15,11 +15,9 @@ from ..sim.tasks import AllocationRuleError
 from ..sim.views import BoardView
 from ..sim.world import World
 from .actions import claims_of, wheel_commands
-from .features import FEATURE_MATE_NAMES, FEATURE_OWN_NAMES, FEATURE_TASK_NAMES
 from .infos import agent_infos
 from .metrics import episode_metrics
 from .modes import FeatureMode, make_mode
-from .observations import MATE_FEATURES, TASK_FEATURES
 from .rewards import reward_terms, team_reward
 from .spaces import SpaceBook
 
@@ -233,18 +231,10 @@ class MRTAParallelEnv(ParallelEnv):
 
     @property
     def observation_layout(self) -> dict[str, Any]:
-        """Names and offsets of the observation vector, for users who slice it."""
-        if isinstance(self._mode, FeatureMode):
-            cfg, own = self._mode.config, len(FEATURE_OWN_NAMES)
-            return {"own": FEATURE_OWN_NAMES, "task_offset": own,
-                    "task_features": FEATURE_TASK_NAMES, "n_task_slots": cfg.k_tasks,
-                    "mate_offset": own + len(FEATURE_TASK_NAMES) * cfg.k_tasks,
-                    "mate_features": FEATURE_MATE_NAMES, "size": cfg.size}
-        lay = self._mode.builder.layout
-        return {"own": lay.own_names, "task_offset": lay.task_offset,
-                "task_features": TASK_FEATURES, "n_task_slots": lay.n_tasks,
-                "mate_offset": lay.mate_offset, "mate_features": MATE_FEATURES,
-                "size": lay.size}
+        """Names and offsets of the observation vector, for users who slice it: ``own``
+        names, ``task_offset``, ``task_features``, ``n_task_slots``, ``mate_offset``,
+        ``mate_features``, ``size``."""
+        return self._mode.layout()
 
     # ----------------------------------------------------------------- API
     def reset(self, seed: int | None = None, options: dict | None = None

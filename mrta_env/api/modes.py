@@ -16,15 +16,22 @@ Every mode builds the observations of all m robots at once; a robot that is not 
 
 from __future__ import annotations
 
-from typing import Protocol
+from typing import Any, Protocol
 
 import gymnasium
 import numpy as np
 
 from ..sim.views import BoardView
 from ..sim.world import World
-from .features import CLIP, FeatureBuilder, Features
-from .observations import ObservationBuilder
+from .features import (
+    CLIP,
+    FEATURE_MATE_NAMES,
+    FEATURE_OWN_NAMES,
+    FEATURE_TASK_NAMES,
+    FeatureBuilder,
+    Features,
+)
+from .observations import MATE_FEATURES, TASK_FEATURES, ObservationBuilder
 
 __all__ = ["FeatureMode", "FlatMode", "ObservationMode", "make_mode"]
 
@@ -43,6 +50,9 @@ class ObservationMode(Protocol):
         """The task id that a non-zero action of ``robot`` names under the last observation,
         or -1 when it names none (an empty or masked feature slot); the env then checks that
         the robot may claim that task now."""
+
+    def layout(self) -> dict[str, Any]:
+        """Names and offsets of the observation vector's blocks."""
 
 
 class FlatMode:
@@ -65,6 +75,13 @@ class FlatMode:
 
     def task_of(self, robot: int, action: int) -> int:
         return action - 1  # the env checks that the robot may claim it now
+
+    def layout(self) -> dict[str, Any]:
+        lay = self.builder.layout
+        return {"own": lay.own_names, "task_offset": lay.task_offset,
+                "task_features": TASK_FEATURES, "n_task_slots": lay.n_tasks,
+                "mate_offset": lay.mate_offset, "mate_features": MATE_FEATURES,
+                "size": lay.size}
 
 
 class FeatureMode:
@@ -91,6 +108,13 @@ class FeatureMode:
         if feats is None or not feats.masks[robot, action]:
             return -1
         return int(feats.slots[robot, action - 1])
+
+    def layout(self) -> dict[str, Any]:
+        cfg, own = self.config, len(FEATURE_OWN_NAMES)
+        return {"own": FEATURE_OWN_NAMES, "task_offset": own,
+                "task_features": FEATURE_TASK_NAMES, "n_task_slots": cfg.k_tasks,
+                "mate_offset": own + len(FEATURE_TASK_NAMES) * cfg.k_tasks,
+                "mate_features": FEATURE_MATE_NAMES, "size": cfg.size}
 
     @property
     def slots(self) -> np.ndarray:

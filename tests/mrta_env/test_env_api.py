@@ -22,6 +22,8 @@ def test_parallel_seed(world_file):
                                                      invalid_action="ignore"), num_cycles=50)
 
 
+# a robot that retires observes zeros (by design), which PettingZoo's AEC test flags
+@pytest.mark.filterwarnings("ignore:Observation numpy array is all zeros")
 def test_aec_api(world_file):
     env = mrta_env.env(num_robots=5, task_file=str(world_file))
     api_test(env, num_cycles=100)
