@@ -162,6 +162,13 @@ class MRTAParallelEnv(ParallelEnv):
     some free robot has a claimable task) or the episode ends. ``decision_mode="fixed"``: one
     ``step`` lasts ``fixed_period`` seconds. Wheels mode steps one control period.
 
+    ## Integrations
+
+    TorchRL's ``PettingZooWrapper``: ``infos="numeric"``, ``agent_set="constant"``. SuperSuit:
+    ``agent_set="constant"``. RLlib's ``ParallelPettingZooEnv``: as is, with the masking RLModule
+    of ``train.rllib``. One robot as a Gymnasium env: ``gymnasium.make("mrta/SingleRobot-v0")``
+    (:mod:`mrta_env.api.single`). The README has an example of each.
+
     ## Arguments
 
     ``mrta_env.parallel_env(render_mode=None, **config)``: any :class:`EnvConfig` key, for
@@ -231,9 +238,7 @@ class MRTAParallelEnv(ParallelEnv):
 
     @property
     def observation_layout(self) -> dict[str, Any]:
-        """Names and offsets of the observation vector, for users who slice it: ``own``
-        names, ``task_offset``, ``task_features``, ``n_task_slots``, ``mate_offset``,
-        ``mate_features``, ``size``."""
+        """Names and offsets of the observation vector's blocks, for users who slice it."""
         return self._mode.layout()
 
     # ----------------------------------------------------------------- API
