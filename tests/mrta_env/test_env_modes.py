@@ -199,3 +199,13 @@ def test_envs_are_freed_space_caches_included(world_file):
     del env
     gc.collect()
     assert sum(r() is not None for r in refs) == 0
+
+
+@pytest.mark.parametrize("bad, names", [({"infos": "text"}, "infos"),
+                                        ({"agent_set": "fixed"}, "agent_set"),
+                                        ({"observation": "pixels"}, "observation"),
+                                        ({"features": {"k_tasks": 0}}, "k_tasks"),
+                                        ({"features": {"slots": 3}}, "'slots'")])
+def test_bad_mode_keys_are_refused_by_name(bad, names):
+    with pytest.raises(mrta_env.ConfigError, match=names):
+        mrta_env.parallel_env(num_robots=2, tasks=RETIRE_TASKS[1:], **bad)
