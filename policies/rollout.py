@@ -9,7 +9,7 @@ from .interface import Allocator, Decision, TeamSpec
 if TYPE_CHECKING:
     from mrta_env import MRTAParallelEnv
 
-__all__ = ["apply_decision", "rollout", "with_boards"]
+__all__ = ["apply_decision", "check_task_actions", "rollout", "with_boards"]
 
 
 def with_boards(env: MRTAParallelEnv, infos: dict[str, dict]) -> dict[str, dict]:
@@ -26,9 +26,20 @@ def send(env: MRTAParallelEnv, decision: Decision) -> None:
         env.broadcast(msg.sender, msg.kind, msg.copies)
 
 
+def check_task_actions(env: MRTAParallelEnv) -> None:
+    """Refuse an env whose actions are not task ids: the allocators' ``Decision.actions`` claim
+    task ``a - 1``, which ``observation="features"`` would read as a feature slot."""
+    if env.config.action_mode == "allocate" and env.config.observation == "features":
+        raise ValueError("the allocators of policies claim tasks by id (action = task + 1); "
+                         "observation='features' reads actions as feature slots: build the env "
+                         "with observation='full' or 'own' to run them")
+
+
 def apply_decision(env: MRTAParallelEnv, decision: Decision
                    ) -> tuple[dict, dict, dict, dict, dict]:
-    """Broadcast the messages, retire the agents, then ``env.step`` the actions."""
+    """Broadcast the messages, retire the agents, then ``env.step`` the actions (task ids + 1;
+    an env in the features observation is refused, see :func:`check_task_actions`)."""
+    check_task_actions(env)
     send(env, decision)
     for agent in decision.retire:
         env.retire(agent)
@@ -44,6 +55,7 @@ def rollout(env: MRTAParallelEnv, allocator: Allocator, seed: int | None = None,
     broadcasts of the final events (the last task-performed signals) are counted; its actions
     are dropped. ``max_steps`` bounds the decision steps (None: until the episode ends).
     """
+    check_task_actions(env)
     observations, infos = env.reset(seed=seed)
     allocator.reset(TeamSpec.from_env(env), seed=seed)
     steps = 0

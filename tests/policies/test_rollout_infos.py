@@ -29,3 +29,12 @@ def test_snapshot_without_a_board_says_where_to_get_it(world_file):
         snapshot(env.possible_agents, obs, infos)
     snap = snapshot(env.possible_agents, obs, with_boards(env, infos))
     assert snap is not None and snap.eligible.any()
+
+
+def test_features_mode_is_refused_by_name(world_file):
+    # the allocators claim task ids; the features mode reads an action as a slot, so running
+    # them there would silently claim other tasks
+    env = mrta_env.parallel_env(num_robots=5, task_file=str(world_file),
+                                observation="features")
+    with pytest.raises(ValueError, match="observation='features'"):
+        policies.rollout(env, policies.make_allocator("greedy"))
