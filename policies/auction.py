@@ -16,6 +16,10 @@ task frees up (an inspection), completes, or arrives. Values use distances floor
 Messages per decision: one BID per bid (every rebid counts; a BID carries the task id and the
 price, so no separate PRICE broadcast), one ACCEPT per winner once the auction is stable, one
 PERFORMED per inspection.
+
+When robots stop (``retire=``, see :class:`~policies.snapshot.SnapshotAllocator`): by default
+``"at_end"``: Algorithm 3 loops "while an incomplete task exists" (line 2), so a robot keeps
+its controller (and its clock) running, idle, until all work is done.
 """
 
 from __future__ import annotations
@@ -98,12 +102,15 @@ def auction_assign(robot_xy: np.ndarray, task_xy: np.ndarray, eligible: np.ndarr
 
 
 class AuctionAllocator(SnapshotAllocator):
-    """Algorithm 3 over the environment; ``epsilon`` (1/m) is the bid increment."""
+    """Algorithm 3 over the environment; ``epsilon`` (1/m) is the bid increment; ``retire``
+    as in :class:`~policies.snapshot.SnapshotAllocator` (default ``"at_end"``)."""
 
     name = "auction"
+    default_retire = "at_end"
 
-    def __init__(self, epsilon: float = EPSILON, min_distance: float = MIN_DISTANCE) -> None:
-        super().__init__()
+    def __init__(self, epsilon: float = EPSILON, min_distance: float = MIN_DISTANCE,
+                 retire: str | None = None) -> None:
+        super().__init__(retire=retire)
         if not epsilon > 0 or not min_distance > 0:
             raise ValueError(f"epsilon and min_distance must be > 0, got {epsilon}, "
                              f"{min_distance}")

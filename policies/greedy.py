@@ -9,6 +9,10 @@ signal and bid again at the next decision.
 Messages per decision: one BID per bid (first bid and every rebid), one ACCEPT per robot
 awarded a task, one PERFORMED per inspection. As in the thesis's text, a robot rebids only
 when its task was taken, not after every ACCEPT it hears.
+
+When robots stop (``retire=``, see :class:`~policies.snapshot.SnapshotAllocator`): by default
+``"at_end"``: Algorithm 2 loops "while an incomplete task exists" (line 2), so a robot keeps
+its controller (and its clock) running, idle, until all work is done.
 """
 
 from __future__ import annotations
@@ -30,9 +34,11 @@ def greedy_assign(robot_xy: np.ndarray, task_xy: np.ndarray, eligible: np.ndarra
 
 
 class GreedyAllocator(SnapshotAllocator):
-    """Algorithm 2 over the environment."""
+    """Algorithm 2 over the environment; ``retire`` as in
+    :class:`~policies.snapshot.SnapshotAllocator` (default ``"at_end"``)."""
 
     name = "greedy"
+    default_retire = "at_end"
 
     def _decide(self, snap: Snapshot) -> Decision:
         return snap.decision(*snap.solve(greedy_assign))

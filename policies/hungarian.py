@@ -12,8 +12,12 @@ inspection is scheduled and closed. The result is one schedule per robot, with i
 
 Execution: each robot claims the tasks of its schedule in order; when its next task is held by
 another robot it waits (two robots wanting the same task at once: the earlier planned visit
-goes first). A robot whose schedule is done retires (``Decision.retire``). That rigidity is
-the thesis's finding and is kept: the plan does not react to the physics.
+goes first). A robot whose schedule is done retires (``Decision.retire``): "Since the robots
+in the Hungarian implementation are following a schedule they can terminate immediately upon
+completing their assigned tasks" (4.4). That is ``retire="when_useless"``, the default (a
+robot that can inspect nothing more has its schedule done, and the env retires it at once);
+``retire="at_end"`` keeps every robot running until all work is done. That rigidity is the
+thesis's finding and is kept: the plan does not react to the physics.
 
 Late arrivals: the plan only knows the tasks on the board (it must not know the future). When
 tasks arrive that the plan does not cover, the whole unexecuted remainder is re-planned from
@@ -139,12 +143,14 @@ def plan_schedule(robot_xy: np.ndarray, task_xy: np.ndarray, remaining: np.ndarr
 
 
 class HungarianAllocator(SnapshotAllocator):
-    """Executes offline Hungarian schedules; re-plans the remainder when tasks arrive."""
+    """Executes offline Hungarian schedules; re-plans the remainder when tasks arrive;
+    ``retire`` as in :class:`~policies.snapshot.SnapshotAllocator` (default
+    ``"when_useless"``: a robot whose schedule is done retires)."""
 
     name = "hungarian"
 
-    def __init__(self) -> None:
-        super().__init__()
+    def __init__(self, retire: str | None = None) -> None:
+        super().__init__(retire=retire)
         self.schedule: Schedule | None = None
         self.plans = 0
         self._known: frozenset[int] = frozenset()
@@ -193,7 +199,7 @@ class HungarianAllocator(SnapshotAllocator):
                 continue
             v = self.next_visit(snap, r)
             if v is None:
-                if not b.more_arrivals:
+                if not b.more_arrivals and self.retire == "when_useless":
                     retire.append(snap.agents[r])
             elif snap.eligible[r, v.task] and (v.task not in wants
                                                or (v.depart, r) < wants[v.task]):

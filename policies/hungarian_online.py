@@ -6,6 +6,13 @@ waits for the next decision point.
 Every robot can solve the same problem locally (positions from the pose broadcasts, tasks from
 the shared list), so there are no bids. Messages per decision: one ACCEPT per robot given a
 task (telling the team the task is occupied), one PERFORMED per inspection.
+
+When robots stop (``retire=``, see :class:`~policies.snapshot.SnapshotAllocator`): by default
+``"when_useless"``. The thesis has no online Hungarian, so no text to follow; a robot that
+can inspect nothing more is never given a task again and answers no bids (there are none), so
+keeping it running adds only idle time and an obstacle; this is the rule of the thesis's own
+online method (Algorithm 1, "from the perspective of an individual"), and it keeps this
+reference allocator's rows (and the learned allocator's comparison against it) as they were.
 """
 
 from __future__ import annotations
@@ -27,7 +34,8 @@ def hungarian_online_assign(robot_xy: np.ndarray, task_xy: np.ndarray, eligible:
 
 
 class HungarianOnlineAllocator(SnapshotAllocator):
-    """Re-solves the assignment of the free robots at every decision point."""
+    """Re-solves the assignment of the free robots at every decision point; ``retire`` as in
+    :class:`~policies.snapshot.SnapshotAllocator` (default ``"when_useless"``)."""
 
     name = "hungarian_online"
 

@@ -2,14 +2,32 @@
 
 from __future__ import annotations
 
+import warnings
 from typing import TYPE_CHECKING, Any
 
 from .interface import Allocator, Decision, TeamSpec
+from .registry import env_options
 
 if TYPE_CHECKING:
     from mrta_env import MRTAParallelEnv
 
-__all__ = ["apply_decision", "rollout"]
+__all__ = ["RuleWarning", "apply_decision", "check_env", "rollout"]
+
+
+class RuleWarning(UserWarning):
+    """The env is configured against a rule of the allocator (for example it retires useless
+    robots while the allocator keeps them running to the end)."""
+
+
+def check_env(env: MRTAParallelEnv, allocator: Allocator) -> list[str]:
+    """The env config keys that differ from what ``allocator`` needs
+    (:func:`policies.env_options`), each as ``"key: env has X, allocator needs Y"``."""
+    out = []
+    for key, want in env_options(allocator).items():
+        have = getattr(env.config, key, want)
+        if have != want:
+            out.append(f"{key}: the env has {have!r}, {allocator!r} needs {want!r}")
+    return out
 
 
 def send(env: MRTAParallelEnv, decision: Decision) -> None:
@@ -34,7 +52,15 @@ def rollout(env: MRTAParallelEnv, allocator: Allocator, seed: int | None = None,
     ``env.metrics()``. After the last step the allocator decides once more so that the
     broadcasts of the final events (the last task-performed signals) are counted; its actions
     are dropped. ``max_steps`` bounds the decision steps (None: until the episode ends).
+
+    An env configured against the allocator's rules (see :func:`check_env`; build it with
+    :func:`policies.make_env`) gets a :class:`RuleWarning`: for example greedy keeps its
+    robots running to the end (``retire="at_end"``), which an env with ``auto_retire=True``
+    does not allow.
     """
+    for problem in check_env(env, allocator):
+        warnings.warn(f"{problem}; build the env with policies.make_env(allocator, ...)",
+                      RuleWarning, stacklevel=2)
     observations, infos = env.reset(seed=seed)
     allocator.reset(TeamSpec.from_env(env), seed=seed)
     steps = 0

@@ -1,12 +1,13 @@
 """The arrays a scripted decision works on, extracted from one step's observations and infos,
-and the template every scripted allocator follows (:class:`SnapshotAllocator`).
+and the template every scripted allocator follows (:class:`SnapshotAllocator`): its retire
+rule (when robots stop), the env options the rule needs, and its decision statistics.
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, ClassVar
 
 import numpy as np
@@ -15,11 +16,16 @@ from mrta_env import BoardView, Status
 
 from .interface import Decision, Message, TeamSpec
 from .matching import RoundResult
+from .stats import DecisionStats, assignment_of
 
 # an array-level decision core: (robot_xy, task_xy, eligible) -> RoundResult-like or assignment
 Core = Callable[[np.ndarray, np.ndarray, np.ndarray], "RoundResult | np.ndarray"]
 
-__all__ = ["SnapshotAllocator", "Snapshot", "round_messages", "snapshot"]
+__all__ = ["RETIRE_RULES", "SnapshotAllocator", "Snapshot", "round_messages", "snapshot"]
+
+# when a robot's controller terminates: as soon as it can inspect nothing more (no task on the
+# board it has not inspected, and no more arrivals), or only when the whole episode ends
+RETIRE_RULES = ("when_useless", "at_end")
 
 
 @dataclass(frozen=True)
@@ -110,18 +116,54 @@ class SnapshotAllocator(ABC):
     and the learned one): :meth:`decide` extracts the snapshot
     (no decision when no agent reported: the episode is over) and hands it to
     :meth:`_decide`, which subclasses implement. :meth:`reset` stores the team and seeds
-    ``self.rng`` (call ``super().reset`` when overriding)."""
+    ``self.rng`` (call ``super().reset`` when overriding).
+
+    **When robots stop**, ``retire`` (default: the class's ``default_retire``, what the
+    thesis's text says for that allocator): ``"when_useless"``, a robot's controller
+    terminates as soon as it can inspect nothing more (every task on the board inspected by
+    it, and no more arrivals); ``"at_end"``, every robot keeps its controller (and its clock)
+    running until all work is done, idle. The env carries the rule out
+    (:meth:`env_options`: ``auto_retire`` retires useless robots at the control tick their
+    last task-performed signal arrives); if the env does not retire them itself, a
+    ``"when_useless"`` allocator retires them at its next decision point.
+
+    **Statistics**: every decision is logged (:class:`policies.stats.DecisionStats`: claims
+    with the claimer's distances to the claimed, nearest eligible and nearest free task;
+    agreement with the greedy assignment on the same snapshot); :meth:`stats` summarises the
+    episode so far.
+    """
 
     name: ClassVar[str] = "allocator"
+    default_retire: ClassVar[str] = "when_useless"
 
-    def __init__(self) -> None:
+    def __init__(self, retire: str | None = None) -> None:
+        retire = self.default_retire if retire is None else retire
+        if retire not in RETIRE_RULES:
+            raise ValueError(f"unknown retire {retire!r} for {self.name}; expected one of "
+                             f"{', '.join(RETIRE_RULES)}")
+        self.retire = retire
         self.team: TeamSpec | None = None
         self.rng = np.random.default_rng()
+        self.decision_stats = DecisionStats()
 
     def reset(self, team: TeamSpec, seed: int | None = None) -> None:
         """Start an episode with ``team``; the same seed gives the same decisions."""
         self.team = team
         self.rng = np.random.default_rng(seed)
+        self.decision_stats = DecisionStats()
+
+    def env_options(self) -> dict[str, Any]:
+        """The :class:`mrta_env.EnvConfig` keys this allocator's rules need: ``auto_retire``
+        (the env retires useless robots itself) for ``retire="when_useless"`` only.
+        :func:`policies.make_env` and the evaluation build their envs with them."""
+        return {"auto_retire": self.retire == "when_useless"}
+
+    def stats(self) -> dict[str, float | int]:
+        """The decisions since :meth:`reset` in plain numbers
+        (:data:`policies.stats.STAT_COLUMNS`): claims, the share that skip the claimer's
+        nearest free task, rounds, and the shares of rounds and claims identical to the
+        greedy assignment on the same snapshot."""
+        return self.decision_stats.summary()
 
     def decide(self, observations: Mapping[str, Any], infos: Mapping[str, Any]) -> Decision:
         """The claims, messages and retirements for this decision point."""
@@ -129,14 +171,31 @@ class SnapshotAllocator(ABC):
             raise RuntimeError(f"{type(self).__name__}.reset(team) must be called before "
                                "decide()")
         snap = snapshot(self.team.agents, observations, infos)
-        return Decision() if snap is None else self._decide(snap)
+        if snap is None:
+            return Decision()
+        decision = self._retire_useless(snap, self._decide(snap))
+        self.decision_stats.record(snap, assignment_of(decision.actions, snap.agents))
+        return decision
+
+    def _retire_useless(self, snap: Snapshot, decision: Decision) -> Decision:
+        """Add the free robots that can inspect nothing more to ``decision.retire`` under
+        ``"when_useless"`` (they are only there when the env does not retire them itself)."""
+        b = snap.board
+        if self.retire != "when_useless" or b.more_arrivals:
+            return decision
+        useless = (snap.free & snap.reported
+                   & ~(b.on_board[None, :] & ~b.inspected).any(axis=1))
+        extra = tuple(snap.agents[r] for r in np.flatnonzero(useless)
+                      if snap.agents[r] not in decision.retire
+                      and snap.agents[r] not in decision.actions)
+        return replace(decision, retire=decision.retire + extra) if extra else decision
 
     @abstractmethod
     def _decide(self, snap: Snapshot) -> Decision:
         """The decision at a point where some agent reported."""
 
     def __repr__(self) -> str:
-        return f"{type(self).__name__}()"
+        return f"{type(self).__name__}(retire={self.retire!r})"
 
 
 def round_messages(agents: Sequence[str], bids: np.ndarray, assignment: np.ndarray

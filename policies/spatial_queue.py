@@ -1,19 +1,53 @@
 """Spatial queuing with a transition matrix (thesis chapter 3, Algorithm 1).
 
-Every robot holds a transition matrix ``M_{t, r}`` (Figure 3.1, equation 3.2) over the tasks
-still in play for it: on the board, not complete and not inspected by it (a task it has
-performed, or one completed by others, is removed and its probabilities are spread over the
-rest; tasks held by others stay, they free up later). ``pi_ij = (1 / d_ij) / sum_{k != i}
-(1 / d_ik)`` over those tasks, zero diagonal: row i is the probability of visiting task j
-after task i. All robots share the first matrix; they diverge as they inspect. The state
-vector ``V`` holds the raw (not normalised) inverse distances from the robot to those tasks
-(equation 3.1), and the task scores are ``V M + V`` (equation 3.2): one step of look-ahead
-plus the present. The queue is the scores of the tasks it may take now (also not held by
-another robot) sorted descending. Each free robot bids its queue head; the highest bid is
-awarded first, then the chain reaction: a robot whose task went to a higher bid moves down its
-queue and rebids; a robot whose queue empties waits for a task-performed signal. Matrices are
-rebuilt at every decision point from the board, which covers every change (an inspection, a
-completion, an arrival).
+A transition matrix ``M_t`` (Figure 3.1) over a set of tasks holds ``pi_ij = (1 / d_ij) /
+sum_{k != i} (1 / d_ik)``, zero diagonal: row i is the probability of visiting task j after
+task i. A task leaving the matrix has its probabilities set to zero and spread over the rest
+(the matrix is rebuilt without it). A robot's state vector ``V`` holds the raw (not
+normalised) inverse distances from the robot to the tasks of its matrix (equation 3.1), and the
+task scores are ``V M + V`` (equation 3.2): one step of look-ahead plus the present. The queue
+is the scores of the tasks it may take now (eligible: on the board, not held by another
+robot, not inspected by it) sorted descending. Each free robot bids its queue head; the
+highest bid is awarded first, then the chain reaction: a robot whose task went to a higher
+bid moves down its queue and rebids; a robot whose queue empties waits for a task-performed
+signal. Matrices are rebuilt at every decision point from the board, which covers every
+change (an inspection, a completion, an arrival).
+
+Which tasks are in the matrix: the thesis can be read two ways, both offered (``matrix=``).
+
+``"incomplete"`` (default): one matrix over every incomplete task on the board, shared by all
+robots (tasks a robot inspected and tasks held by others stay in it and in its state vector);
+eligibility filters only the queue. The thesis's text for it:
+
+- chapter 3: "Figure 3.2 graphically displays the initial transition matrix, as all robots see
+  it, for the first of our six task environments."
+- chapter 3: "The results of the computation are then filtered, to remove occupied or
+  completed tasks, and sorted producing the final preference queue."
+- Algorithm 1, line 8: "Remove tasks completed by me or occupied by other robots" (from the
+  queue; redundant if the matrix had already left out the tasks this robot inspected).
+- Algorithm 1, lines 12-13 and 34-35: "if a performed task is now complete then / Rebuild
+  transition matrix M_t" (the matrix changes when a task completes).
+
+``"own"``: each robot's matrix ``M_{t, r}`` and state vector over the tasks on the board that
+it has not inspected (a task it performed, or one completed by others, leaves its matrix;
+tasks held by others stay): all robots share the first matrix and diverge as they inspect.
+The thesis's text for it:
+
+- chapter 3: "each robot recalculates the matrix whenever they complete a task, or when the
+  required number of inspections for a task have been fulfilled by other robots. At this
+  point the completed task can be removed from consideration, hence transitional
+  probabilities referencing this task are set to zero and redistributed among all remaining
+  tasks."
+- Algorithm 1, lines 24-25: "Execute task / Rebuild transition matrix M_t" (after every task
+  the robot executes, not only when a task completes).
+
+``"incomplete"`` is the default because it is the reading that leaves no line of Algorithm 1
+redundant.
+
+When robots stop (``retire=``, see :class:`~policies.snapshot.SnapshotAllocator`): by default
+``"when_useless"``: Algorithm 1 loops "while an eligible task remains" (line 4), and "Once all
+tasks have been completed, either from the perspective of an individual, or as a whole, they
+terminate their controller" (chapter 3).
 
 Edge cases (distances are floored at ``min_distance``, 0.1 m by default, so every value is
 finite): a single task has no successor, ``M = [[0]]`` and its score is just ``V``; a robot
@@ -36,9 +70,10 @@ from .interface import Decision
 from .matching import MIN_DISTANCE, RoundResult, greedy_matching, inverse_distances
 from .snapshot import Snapshot, SnapshotAllocator, round_messages
 
-__all__ = ["SpatialQueueAllocator", "spatial_queue_assign", "state_vector",
+__all__ = ["MATRICES", "SpatialQueueAllocator", "spatial_queue_assign", "state_vector",
            "task_inverse_distances", "task_scores", "transition_matrix"]
 
+MATRICES = ("incomplete", "own")  # which tasks a robot's transition matrix holds
 TIE_BREAK = 1e-9  # bids are scores + TIE_BREAK * V: equal scores go to the nearer task
 
 
@@ -115,15 +150,24 @@ def spatial_queue_assign(robot_xy: np.ndarray, task_xy: np.ndarray, eligible: np
 
 
 class SpatialQueueAllocator(SnapshotAllocator):
-    """Algorithm 1 over the environment; ``min_distance`` (m) floors the distances."""
+    """Algorithm 1 over the environment. ``min_distance`` (m) floors the distances;
+    ``matrix`` is ``"incomplete"`` (one matrix over every incomplete task, shared) or
+    ``"own"`` (each robot's matrix over the tasks it has not inspected), see the module
+    docstring; ``retire`` as in :class:`~policies.snapshot.SnapshotAllocator`."""
 
     name = "spatial_queue"
+    default_retire = "when_useless"
 
-    def __init__(self, min_distance: float = MIN_DISTANCE) -> None:
-        super().__init__()
+    def __init__(self, min_distance: float = MIN_DISTANCE, matrix: str = "incomplete",
+                 retire: str | None = None) -> None:
+        super().__init__(retire=retire)
         if not min_distance > 0:
             raise ValueError(f"min_distance must be > 0 m, got {min_distance}")
+        if matrix not in MATRICES:
+            raise ValueError(f"unknown matrix {matrix!r} for spatial_queue; expected one of "
+                             f"{', '.join(MATRICES)}")
         self.min_distance = float(min_distance)
+        self.matrix = matrix
 
     def _decide(self, snap: Snapshot) -> Decision:
         b = snap.board
@@ -132,12 +176,18 @@ class SpatialQueueAllocator(SnapshotAllocator):
         bids = np.zeros(m, dtype=np.int64)
         robots = np.flatnonzero(snap.eligible.any(axis=1))
         if len(robots):
-            play = np.flatnonzero(b.on_board)
-            mine = ~b.inspected[np.ix_(robots, play)]  # each robot's matrix: not done by it
+            play = np.flatnonzero(b.on_board)  # arrived, not complete
+            # "own": each robot's matrix leaves out the tasks it inspected; "incomplete": one
+            # matrix over every incomplete task (None: the same tasks for every robot)
+            in_matrix = (~b.inspected[np.ix_(robots, play)] if self.matrix == "own"
+                         else None)
             res = spatial_queue_assign(snap.robot_xy[robots], snap.task_xy[play],
-                                       snap.eligible[np.ix_(robots, play)], mine,
+                                       snap.eligible[np.ix_(robots, play)], in_matrix,
                                        self.min_distance)
             assignment[robots] = np.where(res.assignment >= 0, play[res.assignment], -1)
             bids[robots] = res.bids
         msgs = snap.performed() + round_messages(snap.agents, bids, assignment)
         return Decision(actions=snap.actions(assignment), messages=msgs)
+
+    def __repr__(self) -> str:
+        return f"SpatialQueueAllocator(matrix={self.matrix!r}, retire={self.retire!r})"

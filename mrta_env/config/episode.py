@@ -48,7 +48,11 @@ class EnvConfig:
     dropped, counted in ``infos`` and penalised by ``rewards.invalid``). Truncation at
     ``max_time`` (s). ``retired_robots``: ``"remove"`` (default) lifts a retired robot off the
     floor, so that a finished robot never blocks a task; ``"stay"`` leaves it standing as an
-    obstacle, as a robot that stopped its controller in Webots would. ``observation``:
+    obstacle, as a robot that stopped its controller in Webots would. ``auto_retire``: True
+    (default) retires a free robot as soon as it can inspect nothing more (no task on the board
+    it has not inspected, and no more arrivals); False leaves that to the allocator
+    (``env.retire``), so robots may stay in play, idle, until the episode ends (the thesis's
+    Algorithms 2 and 3 run "while an incomplete task exists"). ``observation``:
     ``"full"`` (own block, task slots, teammates) or ``"own"`` (the own block only, for large
     teams whose allocators read ``infos[agent]["board"]``: the full vector grows with
     robots x tasks); ``observation_bounds`` how far past the walls its Box reaches.
@@ -68,6 +72,7 @@ class EnvConfig:
     action_mode: str = "allocate"
     invalid_action: str = "raise"
     retired_robots: str = "remove"
+    auto_retire: bool = True
     observation: str = "full"
     observation_bounds: ObservationBounds = field(default_factory=ObservationBounds)
     arena: ArenaConfig = field(default_factory=ArenaConfig)
@@ -107,6 +112,8 @@ class EnvConfig:
                f"observation must be 'full' or 'own', got {self.observation!r}")
         check(self.retired_robots in ("remove", "stay"),
                f"retired_robots must be 'remove' or 'stay', got {self.retired_robots!r}")
+        check(isinstance(self.auto_retire, bool),
+               f"auto_retire must be True or False, got {self.auto_retire!r}")
         check(self.invalid_action in INVALID_ACTIONS,
                f"invalid_action must be one of {INVALID_ACTIONS}, got {self.invalid_action!r}")
         check(not (self.task_file is not None and self.tasks is not None),

@@ -10,7 +10,8 @@ Robot life cycle: ``FREE`` (no task; stands still) -> ``ASSIGNED`` (driving to i
 ``INSPECTING`` (within the inspection radius, for the dwell time) -> ``FREE`` ... ->
 ``RETIRED`` (its controller terminated: it stands still, still a physical obstacle, and its
 clock stops). A free robot retires by itself when no more tasks will arrive and it cannot
-inspect any task left on the board (it inspected all of them); an allocator may also retire
+inspect any task left on the board (it inspected all of them), unless ``auto_retire`` is
+False; an allocator may also retire
 a free robot whose schedule is done (:meth:`World.retire`).
 """
 
@@ -338,7 +339,7 @@ class World:
                 self.claim(robot, int(options[np.argmin(d[robot, options])]))
 
     def _retire_finished(self) -> None:
-        if not math.isinf(self.arrivals.next_time):
+        if not self.cfg.auto_retire or not math.isinf(self.arrivals.next_time):
             return
         useless = self.free & ~self.board.can_contribute()
         for robot in np.flatnonzero(useless).tolist():

@@ -47,8 +47,9 @@ class Checked:
 
 
 def run(name, seed=0, **env_kwargs):
-    env = mrta_env.parallel_env(**env_kwargs)
-    alloc = Checked(policies.make_allocator(name))
+    inner = policies.make_allocator(name)
+    env = policies.make_env(inner, **env_kwargs)  # with the allocator's retire rule
+    alloc = Checked(inner)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         metrics = policies.rollout(env, alloc, seed=seed)

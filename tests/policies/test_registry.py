@@ -83,7 +83,8 @@ def test_rollout_with_a_duck_typed_allocator():
 
 
 def test_rollout_max_steps_stops_early():
-    env = mrta_env.parallel_env(num_robots=2, tasks=[{"x": 2, "y": -6, "inspections": 2},
-                                                     {"x": -2, "y": 6, "inspections": 2}])
-    metrics = policies.rollout(env, policies.make_allocator("greedy"), seed=0, max_steps=1)
+    alloc = policies.make_allocator("greedy")
+    env = policies.make_env(alloc, num_robots=2, tasks=[{"x": 2, "y": -6, "inspections": 2},
+                                                        {"x": -2, "y": 6, "inspections": 2}])
+    metrics = policies.rollout(env, alloc, seed=0, max_steps=1)
     assert not metrics["all_tasks_complete"]

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from policies.spatial_queue import (
+    MATRICES,
     SpatialQueueAllocator,
     spatial_queue_assign,
     task_scores,
@@ -115,7 +116,8 @@ def test_allocator_claims_messages_and_waits(kit):
 
 
 def test_each_robot_drops_the_tasks_it_inspected(kit):
-    """After robot 0 inspected tau0, its matrix holds tau1 and tau2 only: [[0, 1], [1, 0]],
+    """``matrix="own"``: after robot 0 inspected tau0, its matrix holds tau1 and tau2 only:
+    [[0, 1], [1, 0]],
     so both score V1 + V2 = 1/4 + 1/3 and the tie goes to the nearer tau2 (3 m; tau1 is 4 m
     away). Robot 1, far off at (-20, -20), keeps the full matrix of the three tasks."""
     both = task_scores(np.array([ROBOT, [-20.0, -20.0]]), TASKS,
@@ -124,8 +126,80 @@ def test_each_robot_drops_the_tasks_it_inspected(kit):
     np.testing.assert_allclose(both[1], task_scores(np.array([-20.0, -20.0]), TASKS))
     obs, infos, team = kit.board_point([ROBOT, [-20.0, -20.0]], TASKS,
                                        inspected=[[1, 0, 0], [0, 0, 0]])
-    d = kit.decide(SpatialQueueAllocator(), obs, infos, team)
+    d = kit.decide(SpatialQueueAllocator(matrix="own"), obs, infos, team)
     assert d.actions["corobot_0"] == 3
+
+
+# The two readings of which tasks the matrix holds, on the 3-4-5 triangle. The robot at
+# (3, 4) has inspected tau2 (the board still needs tau2 from others).
+#
+# matrix="incomplete": one matrix over every incomplete task, tau2 included, shared by all
+# robots: M = M_HAND, V = (1/5, 1/4, 1/3), scores = SCORES_HAND = (0.541435, 0.512434,
+# 0.512798). The queue drops tau2 (inspected by me, Algorithm 1 line 8): tau0 (0.5414) before
+# tau1 (0.5124); the robot claims tau0 (action 1), the farther task, pulled by tau2's row of M
+# (pi20 = 5/9 > pi21 = 4/9) and by its own V2 = 1/3 in the look-ahead.
+#
+# matrix="own": the robot's matrix leaves tau2 out: over {tau0, tau1} it is [[0, 1], [1, 0]]
+# and V = (1/5, 1/4), so (V M)_0 = V1 = 1/4 and (V M)_1 = V0 = 1/5: both score
+# 1/5 + 1/4 = 9/20 = 0.45. The tie goes to the nearer task, tau1 (4 m; tau0 is 5 m away):
+# action 2.
+INSPECTED_TAU2 = [[0, 0, 1]]
+
+
+def test_incomplete_matrix_keeps_the_tasks_i_inspected(kit):
+    np.testing.assert_allclose(task_scores(ROBOT, TASKS), SCORES_HAND, rtol=1e-12)
+    obs, infos, team = kit.board_point([ROBOT], TASKS, inspected=INSPECTED_TAU2)
+    d = kit.decide(SpatialQueueAllocator(matrix="incomplete"), obs, infos, team)
+    assert d.actions == {"corobot_0": 1}
+    assert kit.decide(SpatialQueueAllocator(), obs, infos, team).actions == d.actions  # default
+
+
+def test_own_matrix_drops_the_tasks_i_inspected(kit):
+    own = task_scores(ROBOT, TASKS, in_matrix=[True, True, False])
+    np.testing.assert_allclose(own, [9 / 20, 9 / 20, 0.0], rtol=1e-12)
+    obs, infos, team = kit.board_point([ROBOT], TASKS, inspected=INSPECTED_TAU2)
+    d = kit.decide(SpatialQueueAllocator(matrix="own"), obs, infos, team)
+    assert d.actions == {"corobot_0": 2}
+
+
+def test_incomplete_matrix_is_shared_by_all_robots(kit):
+    """Robot 0 at (3, 4) inspected tau2, robot 1 at (0, -1) inspected tau0 and tau1. With one
+    shared matrix each robot's scores are V_r M_HAND + V_r, whatever it inspected; robot 1
+    may only take tau2, robot 0 takes the head of its queue, tau0 (0.5414, as above). With
+    "own" robot 1's matrix is tau2 alone ([[0]], no look-ahead) and robot 0 takes tau1 as
+    above."""
+    robots = [ROBOT, [0.0, -1.0]]
+    obs, infos, team = kit.board_point(robots, TASKS, inspected=[[0, 0, 1], [1, 1, 0]])
+    assert kit.decide(SpatialQueueAllocator(), obs, infos, team).actions == {
+        "corobot_0": 1, "corobot_1": 3}
+    assert kit.decide(SpatialQueueAllocator(matrix="own"), obs, infos, team).actions == {
+        "corobot_0": 2, "corobot_1": 3}
+
+
+@pytest.mark.parametrize("matrix", MATRICES)
+def test_a_complete_task_leaves_either_matrix(kit, matrix):
+    """tau2 is complete (off the board; lines 12-13 rebuild the matrix): in both readings the
+    matrix is [[0, 1], [1, 0]] over tau0 and tau1, both score 1/5 + 1/4 and the nearer tau1
+    (4 m) wins."""
+    obs, infos, team = kit.board_point([ROBOT], TASKS, [1, 1, 0])
+    d = kit.decide(SpatialQueueAllocator(matrix=matrix), obs, infos, team)
+    assert d.actions == {"corobot_0": 2}
+
+
+@pytest.mark.parametrize("matrix", MATRICES)
+def test_a_held_task_stays_in_either_matrix(kit, matrix):
+    """tau0 is held by robot 1 (it frees up later): it stays in the matrix and pulls the
+    look-ahead, but not in the queue. Robot 0 scores tau1 0.512434 and tau2 0.512798 (the
+    full matrix, SCORES_HAND) and claims tau2 (action 3) in both readings."""
+    obs, infos, team = kit.board_point([ROBOT, [0.0, 0.5]], TASKS, status=[0, 1],
+                                       task=[-1, 0], assigned=[1, -1, -1])
+    d = kit.decide(SpatialQueueAllocator(matrix=matrix), obs, infos, team)
+    assert d.actions == {"corobot_0": 3}
+
+
+def test_unknown_matrix_is_an_error_naming_it():
+    with pytest.raises(ValueError, match="unknown matrix 'mine'.*incomplete, own"):
+        SpatialQueueAllocator(matrix="mine")
 
 
 @pytest.mark.parametrize("seed", range(4))
