@@ -11,7 +11,6 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-import mrta_env
 import policies
 from baselines.worlds import find_worlds
 
