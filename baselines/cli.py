@@ -29,7 +29,7 @@ def _run(args: argparse.Namespace) -> int:
               "other; give one", file=sys.stderr)
         return 2
     try:
-        if args.model is not None and args.policy != "learned":
+        if args.model is not None and args.policy.split("[")[0] != "learned":
             raise ValueError("--model is the learned allocator's model: give --policy learned")
         options = {"path": args.model} if args.model is not None else {}
         episode = run_episode(args.policy, args.robots, args.task_file, seed=args.seed,
@@ -113,6 +113,21 @@ def _train(args: argparse.Namespace) -> int:
     return train_main(list(args.rest))
 
 
+def _policy_name(text: str) -> str:
+    """An allocator name or variant for ``--policy``, checked (argparse error otherwise)."""
+    from policies import ALLOCATORS
+
+    from .grid import parse_name_list
+
+    try:
+        names = parse_name_list(text, ALLOCATORS)
+        if len(names) != 1:
+            raise ValueError("give one allocator")
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"invalid choice {text!r}: {exc}") from None
+    return names[0]
+
+
 def _add_run(sub: argparse._SubParsersAction) -> None:
     from policies import ALLOCATORS
 
@@ -120,8 +135,9 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
                          description="Run one episode of an allocator on a task file and "
                          "print its metrics (completion time, distances, idle time, "
                          "messages, ...).")
-    run.add_argument("--policy", required=True, choices=ALLOCATORS, metavar="NAME",
-                     help=f"allocator: {', '.join(ALLOCATORS)}")
+    run.add_argument("--policy", required=True, type=_policy_name, metavar="NAME",
+                     help=f"allocator: {', '.join(ALLOCATORS)}, or a variant such as "
+                     "spatial_queue[matrix=own] or greedy[retire=when_useless]")
     run.add_argument("--robots", type=positive_int, required=True, help="team size")
     run.add_argument("--task-file", type=existing_file, required=True,
                      help="task CSV (x,y,inspections), e.g. one of the shipped worlds: "

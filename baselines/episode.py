@@ -42,7 +42,9 @@ def run_episode(policy: str, robots: int, task_file: str | os.PathLike[str], see
                 render: bool = False, video: str | os.PathLike[str] | None = None,
                 every: int = 1, frame_period: float | None = None,
                 options: dict[str, Any] | None = None, **env_config: Any) -> Episode:
-    """Run ``policy`` with ``robots`` robots on ``task_file`` from ``reset(seed)``.
+    """Run ``policy`` (a name or variant, see :func:`policies.make_allocator`) with
+    ``robots`` robots on ``task_file`` from ``reset(seed)``, in an env built with what the
+    allocator's rules need (:func:`policies.make_env`).
 
     ``render`` shows a pygame window (``render_mode="human"``) at every decision step;
     ``video`` records off-screen frames (every ``every``-th decision step) to a GIF or MP4.
@@ -51,7 +53,6 @@ def run_episode(policy: str, robots: int, task_file: str | os.PathLike[str], see
     picture, which changes the timing of the claims and so the episode. ``options`` go to
     the allocator's constructor (``{"path": "model.zip"}`` for ``learned``).
     """
-    import mrta_env
     import policies
 
     if render and video:
@@ -60,9 +61,9 @@ def run_episode(policy: str, robots: int, task_file: str | os.PathLike[str], see
     mode = "human" if render else ("rgb_array" if video else None)
     if frame_period is not None:
         env_config = {**env_config, "decision_mode": "fixed", "fixed_period": frame_period}
-    env = mrta_env.parallel_env(render_mode=mode, num_robots=robots, task_file=str(task_file),
-                                **env_config)
     allocator = policies.make_allocator(policy, **(options or {}))
+    env = policies.make_env(allocator, render_mode=mode, num_robots=robots,
+                            task_file=str(task_file), **env_config)
     recorder = None
     target: Any = env
     if video:

@@ -5,12 +5,19 @@ episode. Every team of a given size starts at the same default deployment
 (:mod:`mrta_env.sim.deployment`), and the same worlds serve every allocator and robot count.
 The episode seed depends on the grid seed, the robot count, the tier and the world, not on
 the allocator, so all allocators see the same episode.
+
+Allocators are named as :func:`policies.make_allocator` takes them, variants included
+(``"spatial_queue[matrix=own]"``); a grid keeps each in its canonical form
+(:func:`policies.canonical_name`: options sorted, defaults dropped), so one configuration has
+one name and one run key. The thesis grid runs the thesis's four and the online Hungarian
+(their defaults follow the thesis's text) and :data:`policies.VARIANTS`, the other readings.
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -20,26 +27,30 @@ import numpy as np
 
 from mrta_env.sim.taskfile import read_task_file
 from mrta_env.worlds import find_worlds, parse_world_name
-from policies import GRID
+from policies import GRID, SCRIPTED, VARIANTS, canonical_name, make_allocator
+from policies.variants import parse_name, split_names
 
 ROBOTS = (5, 10, 15, 20)
 TASKS = (6, 12, 18, 24)
 GRIDS: dict[str, dict[str, Any]] = {
     "small": {"policies": GRID, "robots": (5, 10), "tasks": (6, 12), "worlds": 2},
-    "thesis": {"policies": GRID, "robots": ROBOTS, "tasks": TASKS, "worlds": 10},
+    "thesis": {"policies": (*GRID, *VARIANTS), "robots": ROBOTS, "tasks": TASKS,
+               "worlds": 10},
 }
 # what a run's result depends on, besides its world and seed (both in its key): every file of
 # these packages, and these modules of baselines (run_one and the row schema)
 FINGERPRINT_PACKAGES = ("mrta_env", "policies")
-FINGERPRINT_MODULES = ("baselines/runner.py", "baselines/results.py")
+FINGERPRINT_MODULES = ("baselines/runner.py", "baselines/results.py", "baselines/measures.py")
 FINGERPRINT_SUFFIXES = (".py", ".zip", ".json", ".csv")
 
 
 @dataclass(frozen=True)
 class GridSpec:
-    """What to run. ``worlds`` is the number of worlds per tier (the first ones by index);
+    """What to run. ``policies``: allocator names, variants included (kept in canonical
+    form); ``worlds`` is the number of worlds per tier (the first ones by index);
     ``worlds_dir`` None means the shipped worlds; ``env`` holds extra
-    :class:`mrta_env.EnvConfig` keys (for example ``{"max_time": 900}``) given to every run."""
+    :class:`mrta_env.EnvConfig` keys (for example ``{"max_time": 900}``) given to every run;
+    ``options`` constructor options per allocator name."""
 
     policies: tuple[str, ...] = GRID
     robots: tuple[int, ...] = ROBOTS
@@ -53,6 +64,12 @@ class GridSpec:
     def __post_init__(self) -> None:
         if not self.policies:
             raise ValueError("a grid needs at least one policy")
+        names = tuple(_canonical(n) for n in self.policies)
+        twice = sorted({n for n in names if names.count(n) > 1})
+        if twice:
+            raise ValueError(f"allocators listed twice (in canonical form): {twice}")
+        object.__setattr__(self, "policies", names)
+        object.__setattr__(self, "options", {_canonical(k): v for k, v in self.options.items()})
         for name, values in (("robots", self.robots), ("tasks", self.tasks)):
             if not values or any(int(v) < 1 for v in values):
                 raise ValueError(f"{name} must be a non-empty list of positive integers, "
@@ -111,15 +128,49 @@ class RunSpec:
 
     @property
     def key(self) -> str:
-        """A file-name-safe identity: the same key means the same episode."""
+        """A file-name-safe identity: the same key means the same episode. A variant's name
+        is written ``base~key=value~...`` (no brackets or commas in file names)."""
         extra = ""
         if self.env:
             blob = repr(sorted(self.env.items())).encode()
             extra = "-e" + hashlib.sha1(blob).hexdigest()[:8]
         code = f"-c{self.code[:8]}" if self.code else ""
         opts = f"-o{self.options_hash[:8]}" if self.options_hash else ""
-        return (f"{self.allocator}-r{self.robots:02d}-t{self.tasks:02d}-w{self.world:02d}"
+        return (f"{key_name(self.allocator)}-r{self.robots:02d}-t{self.tasks:02d}"
+                f"-w{self.world:02d}"
                 f"-s{self.seed}-{self.world_hash}{extra}{opts}{code}")
+
+
+def _canonical(name: str) -> str:
+    """:func:`policies.canonical_name`; a name it cannot read stays as it is (its runs
+    become error rows that say why, as for any allocator that fails)."""
+    try:
+        return canonical_name(name)
+    except (TypeError, ValueError):
+        return name.strip()
+
+
+def check_allocator(name: str) -> str:
+    """The canonical form of ``name`` once a scripted allocator of that name and options
+    could be built (``learned`` is not loaded); ValueError naming what is wrong."""
+    try:
+        canonical = canonical_name(name)
+        if parse_name(canonical)[0] in SCRIPTED:
+            make_allocator(canonical)
+    except TypeError as exc:
+        raise ValueError(str(exc)) from None
+    return canonical
+
+
+def key_name(allocator: str) -> str:
+    """The allocator part of a run key: the name itself, or for a variant
+    ``base~key=value~key=value`` (``spatial_queue[matrix=own]`` -> ``spatial_queue~matrix=own``;
+    characters other than letters, digits and ``_.=~-`` in a malformed name become ``_``)."""
+    try:
+        base, options = parse_name(allocator)
+    except ValueError:
+        return re.sub(r"[^A-Za-z0-9_.=~-]", "_", allocator)
+    return "~".join([base, *(f"{k}={v}" for k, v in sorted(options.items()))])
 
 
 def source_root() -> Path:
@@ -237,13 +288,21 @@ def parse_int_list(text: str) -> tuple[int, ...]:
 
 
 def parse_name_list(text: str, known: Sequence[str]) -> tuple[str, ...]:
-    """``"greedy,auction"`` -> names, each checked against ``known``."""
-    names = tuple(v.strip() for v in text.split(",") if v.strip())
-    unknown = [n for n in names if n not in known]
-    if not names or unknown:
+    """``"greedy,spatial_queue[matrix=own]"`` -> canonical names (commas inside brackets stay
+    with their name), each a name of ``known`` or a variant of one with options its
+    constructor takes; ValueError naming what is wrong."""
+    names = split_names(text)
+    if not names:
         raise ValueError(f"expected comma-separated policy names from {', '.join(known)}; "
                          f"got {text!r}")
-    return names
+    out = []
+    for name in names:
+        base = parse_name(name)[0]
+        if base not in known:
+            raise ValueError(f"expected comma-separated policy names from {', '.join(known)} "
+                             f"(or variants such as spatial_queue[matrix=own]); got {name!r}")
+        out.append(check_allocator(name))
+    return tuple(out)
 
 
 def task_list_runs(allocator: str, robots: int, worlds: Mapping[str, Sequence[Any]],

@@ -35,6 +35,19 @@ RUN_COLUMNS = ID_COLUMNS + (
     "messages_sent", "messages_received", "bytes_sent", "bytes_received",
     "total_energy",        # J
     "collisions",
+    # the decisions (the allocator's stats(), policies.stats); NaN for allocators without it
+    "claims",              # claims made
+    "skip_share",          # share of claims skipping the claimer's nearest free task
+    "rounds",              # decision points where some robot had an eligible task
+    "rounds_as_greedy",    # share of rounds with exactly the greedy assignment's claims
+    "claims_as_greedy",    # share of claims the greedy assignment makes too
+    # the paths (baselines.measures: straight lines between the points visited)
+    "last_leg",            # m, mean length of each robot's final leg
+    "endgame_leg",         # m, mean length of the legs ending with 3 or fewer tasks left
+    "endgame_time",        # s, from 3 or fewer tasks left to the last completion
+    "tour_excess",         # mean over robots with 2+ tasks of actual / best order - 1
+    "tour_extra",          # m per robot, actual path minus the best order's
+    "tour_heuristic",      # robots whose best order is a bound (more than 12 tasks)
     "wall_time",           # s of real time for the run
     "cpu_time",            # s of CPU time of the worker process for the run
     "error",               # exception text, empty when the run finished
@@ -45,7 +58,7 @@ ROBOT_METRICS = ("sim_time", "idle_time", "distance", "energy", "battery_left",
 ROBOT_COLUMNS = ID_COLUMNS + ("agent",) + ROBOT_METRICS
 INT_COLUMNS = frozenset({"robots", "tasks", "world", "seed", "tasks_completed", "inspections",
                          "messages_sent", "messages_received", "bytes_sent", "bytes_received",
-                         "collisions"})
+                         "collisions", "claims", "rounds", "tour_heuristic"})
 BOOL_COLUMNS = frozenset({"all_tasks_complete", "truncated"})
 TEXT_COLUMNS = frozenset({"key", "allocator", "world_file", "agent", "error"})
 RUNS_CSV, ROBOTS_CSV, SHARDS = "runs.csv", "robots.csv", "runs"

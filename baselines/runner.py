@@ -34,17 +34,22 @@ Result = tuple[dict[str, Any], list[dict[str, Any]]]
 def run_one(spec: RunSpec) -> Result:
     """Run one episode and return its run row and robot rows. An exception in the env or
     the allocator becomes a row with ``error`` set (never raised)."""
-    import mrta_env
     import policies
+
+    from .measures import episode_measures
 
     start, cpu = time.perf_counter(), time.process_time()
     try:
         world = ({"tasks": list(spec.task_specs)} if spec.task_specs
                  else {"task_file": spec.world_file})
-        env = mrta_env.parallel_env(num_robots=spec.robots, **world, **dict(spec.env))
         allocator = policies.make_allocator(spec.allocator, **dict(spec.options))
+        # the env carries out the allocator's rules (auto_retire), then the grid's overrides
+        env = policies.make_env(allocator, num_robots=spec.robots, **world, **dict(spec.env))
         metrics = policies.rollout(env, allocator, seed=spec.seed)
         env.close()
+        # extra columns: the allocator's decision stats and the episode's path measures
+        metrics = {**metrics, **policies.allocator_stats(allocator),
+                   **episode_measures(metrics)}
     except Exception as exc:  # noqa: BLE001 - recorded in the row, the sweep goes on
         last = traceback.extract_tb(exc.__traceback__)[-1]
         where = f"{Path(last.filename).name}:{last.lineno}"

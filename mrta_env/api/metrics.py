@@ -17,10 +17,14 @@ JOULES_PER_WH = 3600.0
 
 def robot_metrics(world: World, names: list[str]) -> list[dict[str, Any]]:
     """One dict per robot: times (s), distance (m), energy (J), battery left (fraction),
-    radio counts, inspections and collisions."""
+    radio counts, inspections and collisions; ``start``, its start pose ``[x, y, heading]``
+    (m, rad), and ``visits``, its inspections in order as ``[task id, time s]`` pairs."""
     r = world.radio.counts
     led = world.accounts
     capacity = world.cfg.robot.battery_capacity * JOULES_PER_WH
+    visits: list[list[list[float | int]]] = [[] for _ in names]
+    for t, robot, task in world.inspections:
+        visits[robot].append([int(task), float(t)])
     out = []
     for i, name in enumerate(names):
         coll = {k: int(v[i]) for k, v in led.collisions.items()}
@@ -38,15 +42,18 @@ def robot_metrics(world: World, names: list[str]) -> list[dict[str, Any]]:
             "inspections": int(led.inspections[i]),
             "collisions": int(sum(coll.values())),
             **{f"collisions_{k}": v for k, v in coll.items()},
+            "start": [float(v) for v in world.scenario.start_poses[i]],
+            "visits": visits[i],
         })
     return out
 
 
 def task_metrics(world: World) -> list[dict[str, Any]]:
-    """One dict per task that arrived: its id, required inspections, arrival time (s) and
-    completion time (s, None while incomplete)."""
+    """One dict per task that arrived: its id, position ``x``, ``y`` (m), required
+    inspections, arrival time (s) and completion time (s, None while incomplete)."""
     b = world.board
-    return [{"task": int(j), "inspections": int(b.required[j]),
+    return [{"task": int(j), "x": float(b.xy[j, 0]), "y": float(b.xy[j, 1]),
+             "inspections": int(b.required[j]),
              "arrival_time": float(b.arrival_time[j]),
              "completion_time": float(b.completion_time[j]) if b.complete[j] else None}
             for j in np.flatnonzero(b.arrived)]

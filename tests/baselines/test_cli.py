@@ -31,6 +31,9 @@ def test_help_on_every_command(command, capsys):
     (["evaluate", "--robots", "5,ten"], "expected comma-separated positive integers"),
     (["evaluate", "--grid", "huge"], "invalid choice"),
     (["evaluate", "--policies", "greedy,nope"], "expected comma-separated policy names"),
+    (["evaluate", "--policies", "spatial_queue[matrix=mine]"], "unknown matrix 'mine'"),
+    (["run", "--policy", "greedy[retire=never]", "--robots", "5", "--task-file", WORLD],
+     "unknown retire 'never' for greedy"),
     (["evaluate", "--jobs", "0"], "expected a positive integer"),
     (["evaluate", "--backend", "mpi"], "invalid choice"),
     (["evaluate", "--worlds-dir", "/no/such/dir"], "expected a folder of task files"),
@@ -59,6 +62,17 @@ def test_run_text_output_and_video(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "completion_time" in out and " s" in out and f"video written to {video}" in out
     assert video.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+
+
+def test_run_takes_a_variant_and_its_retire_rule(capsys):
+    assert main(["run", "--policy", "greedy[retire=when_useless]", "--robots", "5",
+                 "--task-file", WORLD, "--json"]) == 0
+    useless = json.loads(capsys.readouterr().out)
+    assert main(["run", "--policy", "greedy", "--robots", "5", "--task-file", WORLD,
+                 "--json"]) == 0
+    at_end = json.loads(capsys.readouterr().out)
+    assert at_end["mean_sim_time"] == at_end["completion_time"]  # every robot to the end
+    assert useless["mean_sim_time"] < useless["completion_time"]
 
 
 def test_run_refuses_render_with_video(capsys):

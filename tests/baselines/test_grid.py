@@ -14,18 +14,41 @@ from baselines.grid import (
 )
 from baselines.worlds import SHIPPED_DIR, generate_worlds
 from policies import GRID as SCRIPTED
+from policies import VARIANTS
 
 
-def test_thesis_grid_is_800_runs_of_the_five_scripted_allocators():
+def test_thesis_grid_is_1440_runs_of_the_five_scripted_allocators_and_four_variants():
     runs = expand(named_grid("thesis"))
-    assert len(runs) == 800
-    assert {r.allocator for r in runs} == set(SCRIPTED)
+    assert len(runs) == 1440
+    assert {r.allocator for r in runs} == set(SCRIPTED) | set(VARIANTS)
+    assert {"spatial_queue[matrix=own]", "greedy[retire=when_useless]",
+            "auction[retire=when_useless]", "spatial_queue[retire=at_end]"} <= set(VARIANTS)
     assert {(r.robots, r.tasks) for r in runs} == {(m, n) for m in (5, 10, 15, 20)
                                                     for n in (6, 12, 18, 24)}
-    assert len({r.key for r in runs}) == 800
+    assert len({r.key for r in runs}) == 1440
     # the same 40 shipped worlds serve every allocator and robot count
     files = {r.world_file for r in runs}
     assert len(files) == 40 and all(f.startswith(str(SHIPPED_DIR)) for f in files)
+
+
+def test_variant_names_are_canonical_and_keys_distinct_and_stable(fixed_code):
+    spec = GridSpec(policies=("spatial_queue", "spatial_queue[retire=at_end,matrix=own]",
+                              "greedy[retire=when_useless]", "greedy[retire=at_end]"),
+                    robots=(5,), tasks=(6,), worlds=1)
+    assert spec.policies == ("spatial_queue", "spatial_queue[matrix=own,retire=at_end]",
+                             "greedy[retire=when_useless]", "greedy")
+    keys = [r.key for r in expand(spec)]
+    assert len(set(keys)) == 4
+    assert keys == [r.key for r in expand(spec)]  # stable
+    assert keys[1].startswith("spatial_queue~matrix=own~retire=at_end-r05-t06-w00-s")
+    assert keys[3].startswith("greedy-r05-t06-w00-s")  # a plain name keeps its old key
+    assert not any(c in k for k in keys for c in "[],")
+    with pytest.raises(ValueError, match="listed twice"):
+        GridSpec(policies=("greedy", "greedy[retire=at_end]"))
+    # a name that cannot be built stays as given: its runs become error rows
+    assert GridSpec(policies=("greedy[matrix=own]",)).policies == ("greedy[matrix=own]",)
+    with pytest.raises(ValueError, match="greedy has no option 'matrix'"):
+        parse_name_list("greedy[matrix=own]", SCRIPTED)
 
 
 def test_every_allocator_sees_the_same_episode_seed_and_world():
@@ -74,3 +97,7 @@ def test_list_parsers_say_what_they_expect():
     assert parse_name_list("greedy,auction", SCRIPTED) == ("greedy", "auction")
     with pytest.raises(ValueError, match="expected comma-separated policy names"):
         parse_name_list("greedy,nope", SCRIPTED)
+    assert parse_name_list("spatial_queue[matrix=own,retire=at_end],greedy[retire=at_end]",
+                           SCRIPTED) == ("spatial_queue[matrix=own,retire=at_end]", "greedy")
+    with pytest.raises(ValueError, match="unknown matrix 'x'"):
+        parse_name_list("spatial_queue[matrix=x]", SCRIPTED)
