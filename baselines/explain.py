@@ -1,6 +1,15 @@
-"""Sentences computed from the rows that help say why our numbers differ from the thesis's.
+"""Sentences and tables computed from the rows that help say why our numbers differ from the
+thesis's.
 
 Every sentence states a measured fact (counts, shares, ratios); none is written in advance.
+Besides the episode-level comparisons, the run rows carry per-episode measurements
+(:mod:`policies.stats` for the decisions, :mod:`baselines.measures` for the paths), reported
+per allocator and grid point (:data:`MEASURED`): the share of claims that skip the claimer's
+nearest free task, the share of decisions identical to greedy's on the same snapshot, each
+robot's tour excess over the best visiting order of its own tasks, the mean final leg, and
+the endgame (3 or fewer tasks left). Then every reading of the algorithms against the claims
+(:mod:`baselines.readings`) and the check of the offline Hungarian schedule against the
+optimum on tiny worlds (:mod:`baselines.hungarian_check`).
 """
 
 from __future__ import annotations
@@ -11,7 +20,8 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from .claims import DISTANCES, RATIOS
-from .summary import label, lookup
+from .readings import readings_section
+from .summary import allocator_order, label, lookup
 
 Rows = Sequence[Mapping[str, Any]]
 
@@ -137,10 +147,116 @@ def _ratio_levels(summary: Rows) -> list[str]:
     return ["- Mean competitive ratio by team size: " + "; ".join(parts) + "." + tail]
 
 
+# run column (or "endgame_share": endgame_time / completion_time) -> (what, format)
+MEASURED = {
+    "skip_share": ("share of claims skipping the claimer's nearest free task", "pct"),
+    "rounds_as_greedy": ("share of decisions identical to greedy's on the same snapshot",
+                         "pct"),
+    "tour_excess": ("tour excess: each robot's straight-line path over the best order of "
+                    "its own tasks, minus 1 (mean over robots with 2+ tasks)", "pct"),
+    "last_leg": ("mean final leg of each robot (m)", "m"),
+    "endgame_time": ("endgame: from 3 or fewer tasks left to the last completion (s)", "s"),
+    "endgame_share": ("endgame share of the completion time", "pct"),
+}
+
+
+def _value(row: Mapping[str, Any], col: str) -> float:
+    if col == "endgame_share":
+        ct = float(row.get("completion_time", math.nan))
+        return float(row.get("endgame_time", math.nan)) / ct if ct > 0 else math.nan
+    v = row.get(col, math.nan)
+    return math.nan if v is None or v == "" else float(v)
+
+
+def point_means(runs: Rows, col: str) -> dict[tuple[str, int, int], float]:
+    """Mean over worlds of ``col`` per (allocator, robots, tasks), NaN values left out."""
+    acc: dict[tuple[str, int, int], list[float]] = defaultdict(list)
+    for r in runs:
+        v = _value(r, col)
+        if not r.get("error") and not math.isnan(v):
+            acc[(r["allocator"], int(r["robots"]), int(r["tasks"]))].append(v)
+    return {k: sum(v) / len(v) for k, v in acc.items()}
+
+
+def overall_means(runs: Rows, col: str) -> dict[str, float]:
+    """Mean over every run of each allocator of ``col`` (NaN values left out)."""
+    acc: dict[str, list[float]] = defaultdict(list)
+    for r in runs:
+        v = _value(r, col)
+        if not r.get("error") and not math.isnan(v):
+            acc[r["allocator"]].append(v)
+    return {a: sum(v) / len(v) for a, v in acc.items()}
+
+
+def _fmt(v: float, kind: str) -> str:
+    if math.isnan(v):
+        return "-"
+    return {"pct": f"{100 * v:.0f}%", "m": f"{v:.2f}", "s": f"{v:.0f}"}[kind]
+
+
+def measurement_tables(runs: Rows) -> list[str]:
+    """Markdown lines: one table per measurement of :data:`MEASURED`, allocators by grid
+    point (empty when the rows lack the columns)."""
+    points = sorted({(int(r["robots"]), int(r["tasks"])) for r in runs})
+    lines: list[str] = []
+    for col, (what, kind) in MEASURED.items():
+        means = point_means(runs, col)
+        if not means:
+            continue
+        lines += [f"#### {what[0].upper()}{what[1:]}", "",
+                  "| method | " + " | ".join(f"{m}-{n}" for m, n in points) + " | all |",
+                  "|---|" + "---|" * (len(points) + 1)]
+        overall = overall_means(runs, col)
+        for a in allocator_order({k[0] for k in means}):
+            cells = [_fmt(means.get((a, m, n), math.nan), kind) for m, n in points]
+            lines.append(f"| {label(a)} | " + " | ".join(cells)
+                         + f" | {_fmt(overall.get(a, math.nan), kind)} |")
+        lines.append("")
+    return lines
+
+
+def _headlines(runs: Rows) -> list[str]:
+    out = []
+    for col, (what, kind) in MEASURED.items():
+        means = overall_means(runs, col)
+        if means:
+            parts = ", ".join(f"{label(a)} {_fmt(means[a], kind)}"
+                              for a in allocator_order(means))
+            out.append(f"- {what[0].upper()}{what[1:]}, over all runs: {parts}.")
+    by_team: dict[int, list[float]] = defaultdict(list)
+    for (a, m, _), v in point_means(runs, "rounds_as_greedy").items():
+        if a == "auction":
+            by_team[m].append(v)
+    if by_team:
+        out.append("- RA's decisions are greedy's on the same snapshot in "
+                   + ", ".join(f"{100 * sum(v) / len(v):.0f}% of rounds with {m} robots"
+                               for m, v in sorted(by_team.items()))
+                   + ": where they agree RA cannot do better than DG.")
+    return out
+
+
+def _hungarian_optimum() -> list[str]:
+    from .hungarian_check import compare
+
+    check = compare(30, 1)
+    return ["### The thesis's Hungarian schedule is not an optimum", "",
+            "4.2.1 calls the offline Hungarian schedule \"an optimal schedule\". It is not: "
+            f"{check.sentence()} (`baselines.hungarian_check.compare(30, 1)`, checked by "
+            "`tests/baselines/test_hungarian_check.py`; the optimum by exhaustive "
+            "enumeration in the schedule's own planning model).", ""]
+
+
 def explain(runs: Rows, summary: Rows) -> list[str]:
     """Markdown lines: the measured facts behind the differences from the thesis."""
     lines = [*_greedy_vs_auction(runs), *_spatial_queue(runs, summary),
              *_hungarian(runs, summary), *_distance_scale(summary), *_ratio_levels(summary)]
     if not lines:
         return []
-    return ["## Why ours differ (from the rows)", "", *lines, ""]
+    out = ["## Why ours differ (from the rows)", "", *lines, ""]
+    tables = measurement_tables(runs)
+    if tables:
+        out += ["### Measured in every episode", "", *_headlines(runs), "", *tables]
+    out += readings_section(summary)
+    if any(r["allocator"] == "hungarian" for r in runs):
+        out += _hungarian_optimum()
+    return out

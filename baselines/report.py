@@ -133,6 +133,18 @@ def _versus(summary: Sequence[Mapping[str, Any]]) -> list[str]:
     return lines
 
 
+def _variants(runs: Sequence[Mapping[str, Any]]) -> list[str]:
+    """The line explaining variant labels, when the grid runs variants."""
+    if not any("[" in r["allocator"] for r in runs):
+        return []
+    return ["A label with values in brackets is a variant (`policies.VARIANTS`): TM(own) "
+            "gives each robot its own transition matrix over the tasks it has not inspected "
+            "(TM: one matrix over every incomplete task, shared); X(at_end) keeps every robot "
+            "running until all work is done, X(when_useless) stops a robot once it can "
+            "inspect nothing more. Unbracketed labels follow the thesis's text: TM and H "
+            "stop robots when they can do nothing more, DG and RA run them to the end."]
+
+
 def build_report(runs: Sequence[Mapping[str, Any]], summary: Sequence[Mapping[str, Any]],
                  figures: Sequence[os.PathLike[str] | str] = (), title: str = "",
                  context: Mapping[str, Any] | None = None) -> str:
@@ -148,7 +160,8 @@ def build_report(runs: Sequence[Mapping[str, Any]], summary: Sequence[Mapping[st
              f"Grid: allocators {names}; "
              f"robots {robots}; tasks {tasks}; worlds: {worlds}; {len(runs)} runs.",
              "Labels: DG = greedy, RA = auction, TM = spatial queue, H = offline Hungarian, "
-             "H-online = Hungarian re-planned online (not in the thesis).", ""]
+             "H-online = Hungarian re-planned online (not in the thesis).", *_variants(runs),
+             ""]
     for key, value in (context or {}).items():
         lines.append(f"- {key}: {value}")
     lines += ["", "## Claims of section 4.4", "",

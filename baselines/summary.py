@@ -15,6 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from policies.variants import parse_name, variant_suffix
+
 LABELS = {"greedy": "DG", "auction": "RA", "spatial_queue": "TM", "hungarian": "H",
           "hungarian_online": "H-online"}
 ORDER = ("greedy", "auction", "spatial_queue", "hungarian", "hungarian_online")
@@ -30,15 +32,34 @@ SUMMARY_COLUMNS = ("allocator", "label", "robots", "tasks", "runs", "errors", "t
     tuple(f"{stem}_{stat}" for stem in METRICS for stat in ("mean", "std"))
 
 
+def base_name(name: str) -> str:
+    """The registry name of an allocator or variant (``"spatial_queue[matrix=own]"`` ->
+    ``"spatial_queue"``); a name it cannot read is its own base."""
+    try:
+        return parse_name(name)[0]
+    except ValueError:
+        return name
+
+
 def label(name: str) -> str:
-    """The thesis's label of an allocator (DG, RA, TM, H), or its own name."""
-    return LABELS.get(name, name)
+    """The thesis's label of an allocator (DG, RA, TM, H), or its own name; a variant adds
+    its option values: ``TM(own)`` for ``spatial_queue[matrix=own]``, ``DG(when_useless)``
+    for ``greedy[retire=when_useless]``."""
+    base = base_name(name)
+    if base == name:
+        return LABELS.get(name, name)
+    return LABELS.get(base, base) + variant_suffix(name)
 
 
 def allocator_order(names: Iterable[str]) -> list[str]:
-    """Allocators in the thesis's legend order (DG, RA, TM, H), then the others by name."""
-    names = set(names)
-    return [n for n in ORDER if n in names] + sorted(names - set(ORDER))
+    """Allocators in the thesis's legend order (DG, RA, TM, H), then the others by name;
+    each variant right after its allocator."""
+    def key(name: str) -> tuple[int, str, bool, str]:
+        base = base_name(name)
+        rank = ORDER.index(base) if base in ORDER else len(ORDER)
+        return rank, base, name != base, name
+
+    return sorted(set(names), key=key)
 
 
 def _mean_std(values: Sequence[float]) -> tuple[float, float]:
