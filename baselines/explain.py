@@ -21,7 +21,7 @@ from typing import Any
 
 from .claims import DISTANCES, RATIOS
 from .readings import readings_section
-from .summary import allocator_order, label, lookup
+from .summary import allocator_order, base_name, label, lookup
 
 Rows = Sequence[Mapping[str, Any]]
 
@@ -235,6 +235,45 @@ def _headlines(runs: Rows) -> list[str]:
     return out
 
 
+EVIDENCE_POINTS = ((5, 12), (5, 18), (5, 24), (10, 18), (10, 24), (15, 24))  # Fig. 4.6 claims
+THESIS_BASES = ("greedy", "auction", "spatial_queue")
+
+
+def evidence_table(runs: Rows) -> list[str]:
+    """Markdown lines: at the grid points of the thesis's gains over DG (and 5 x 6 for its
+    growth), every reading's completion time, its change against DG, and what its decisions
+    and paths measured: why a gain is there or not."""
+    names = {r["allocator"] for r in runs}
+    readings = [a for a in allocator_order(names) if base_name(a) in THESIS_BASES]
+    cols = {c: point_means(runs, c) for c in ("completion_time", "skip_share",
+                                              "rounds_as_greedy", "tour_excess",
+                                              "endgame_time")}
+    if not cols["skip_share"] or "greedy" not in names:
+        return []
+    lines = ["| point | reading | completion time (s) | vs DG | skips nearest | decisions as "
+             "greedy's | tour excess | endgame (s) |", "|---|---|---|---|---|---|---|---|"]
+    for m, n in ((5, 6), *EVIDENCE_POINTS):
+        dg = cols["completion_time"].get(("greedy", m, n))
+        for a in readings:
+            ct = cols["completion_time"].get((a, m, n))
+            if ct is None or dg is None:
+                continue
+            get = {c: v.get((a, m, n), math.nan) for c, v in cols.items()}
+            lines.append(f"| {m}x{n} | {label(a)} | {ct:.1f} | {100 * (ct - dg) / dg:+.1f}% | "
+                         f"{_fmt(get['skip_share'], 'pct')} | "
+                         f"{_fmt(get['rounds_as_greedy'], 'pct')} | "
+                         f"{_fmt(get['tour_excess'], 'pct')} | "
+                         f"{_fmt(get['endgame_time'], 's')} |")
+    if len(lines) == 2:
+        return []
+    return ["The evidence behind those verdicts, at the grid points of the claims (means over "
+            "worlds; 'vs DG' is against the thesis's DG, whose robots run to the end; the "
+            "tour excess compares each robot's straight-line path with the best order of its "
+            "own tasks, ignoring that a task may be held by another robot: reordering its "
+            "tasks alone could not save more; above 12 tasks per robot the best order is a "
+            "local-search bound, see `baselines.measures`):", "", *lines, ""]
+
+
 def _hungarian_optimum() -> list[str]:
     from .hungarian_check import compare
 
@@ -256,7 +295,8 @@ def explain(runs: Rows, summary: Rows) -> list[str]:
     tables = measurement_tables(runs)
     if tables:
         out += ["### Measured in every episode", "", *_headlines(runs), "", *tables]
-    out += readings_section(summary)
+    section = readings_section(summary)
+    out += section + (evidence_table(runs) if section else [])
     if any(r["allocator"] == "hungarian" for r in runs):
         out += _hungarian_optimum()
     return out

@@ -99,3 +99,17 @@ def test_report_states_the_hungarian_schedule_is_not_an_optimum():
     assert "The thesis's Hungarian schedule is not an optimum" in text
     assert "only 7 of 30 tiny worlds" in text
     assert "A label with values in brackets is a variant" in text
+
+
+def test_evidence_table_at_the_claims_points():
+    data = [run("greedy", 5, 24, 0, completion_time=200.0, skip_share=0.0,
+                rounds_as_greedy=1.0, tour_excess=0.2, endgame_time=20.0),
+            run("spatial_queue[matrix=own]", 5, 24, 0, completion_time=230.0, skip_share=0.2,
+                rounds_as_greedy=0.75, tour_excess=0.3, endgame_time=50.0),
+            run("hungarian", 5, 24, 0, completion_time=220.0)]
+    from baselines.explain import evidence_table
+
+    text = "\n".join(evidence_table(data))
+    assert "| 5x24 | DG | 200.0 | +0.0% | 0% | 100% | 20% | 20 |" in text
+    assert "| 5x24 | TM(own) | 230.0 | +15.0% | 20% | 75% | 30% | 50 |" in text
+    assert "H |" not in text  # only readings of the thesis's DG, RA and TM
