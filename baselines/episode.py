@@ -42,7 +42,9 @@ def run_episode(policy: str, robots: int, task_file: str | os.PathLike[str], see
                 render: bool = False, video: str | os.PathLike[str] | None = None,
                 every: int = 1, frame_period: float | None = None,
                 options: dict[str, Any] | None = None, **env_config: Any) -> Episode:
-    """Run ``policy`` with ``robots`` robots on ``task_file`` from ``reset(seed)``.
+    """Run ``policy`` (a name or variant, see :func:`policies.make_allocator`) with
+    ``robots`` robots on ``task_file`` from ``reset(seed)``, in an env built with what the
+    allocator's rules need (:func:`policies.make_env`).
 
     ``render`` shows a pygame window (``render_mode="human"``) at every decision step;
     ``video`` records off-screen frames (every ``every``-th decision step) to a GIF or MP4.
@@ -53,7 +55,6 @@ def run_episode(policy: str, robots: int, task_file: str | os.PathLike[str], see
     unpickles it and can run any code in it, so it must match its recorded SHA-256 unless
     ``"trust": True``, see :mod:`policies.model_trust`).
     """
-    import mrta_env
     import policies
 
     if render and video:
@@ -62,9 +63,9 @@ def run_episode(policy: str, robots: int, task_file: str | os.PathLike[str], see
     mode = "human" if render else ("rgb_array" if video else None)
     if frame_period is not None:
         env_config = {**env_config, "decision_mode": "fixed", "fixed_period": frame_period}
-    env = mrta_env.parallel_env(render_mode=mode, num_robots=robots, task_file=str(task_file),
-                                **env_config)
     allocator = policies.make_allocator(policy, **(options or {}))
+    env = policies.make_env(allocator, render_mode=mode, num_robots=robots,
+                            task_file=str(task_file), **env_config)
     recorder = None
     target: Any = env
     if video:

@@ -11,7 +11,6 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-import mrta_env
 import policies
 from baselines.worlds import find_worlds
 
@@ -47,8 +46,9 @@ class Checked:
 
 
 def run(name, seed=0, **env_kwargs):
-    env = mrta_env.parallel_env(**env_kwargs)
-    alloc = Checked(policies.make_allocator(name))
+    inner = policies.make_allocator(name)
+    env = policies.make_env(inner, **env_kwargs)  # with the allocator's retire rule
+    alloc = Checked(inner)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         metrics = policies.rollout(env, alloc, seed=seed)

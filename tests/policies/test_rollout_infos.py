@@ -15,8 +15,9 @@ from policies.snapshot import snapshot
 def test_same_episode_whatever_the_infos(name, world_file):
     runs = []
     for kw in ({}, {"infos": "numeric"}, {"infos": "numeric", "agent_set": "constant"}):
-        env = mrta_env.parallel_env(num_robots=5, task_file=str(world_file), **kw)
-        met = policies.rollout(env, policies.make_allocator(name), seed=2)
+        alloc = policies.make_allocator(name)
+        env = policies.make_env(alloc, num_robots=5, task_file=str(world_file), **kw)
+        met = policies.rollout(env, alloc, seed=2)
         runs.append((met["completion_time"], met["messages_sent"], env.inspections))
     assert runs[0] == runs[1] == runs[2]
     assert runs[0][0] > 0
