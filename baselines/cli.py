@@ -94,6 +94,10 @@ def _bench(args: argparse.Namespace) -> int:
         from mrta_env.bench import main as bench_env
 
         return bench_env(rest)
+    if args.what == "motion":
+        from mrta_env.bench_motion import main as bench_motion
+
+        return bench_motion(rest)
     try:
         from policies.bench import main as bench_allocators
     except ImportError as exc:  # pragma: no cover - policies always ship with mrta
@@ -165,11 +169,11 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--json", action="store_true", help="print the metrics as JSON")
     demo.set_defaults(handler=_demo)
 
-    bench = sub.add_parser("bench", help="speed benchmarks: env, allocators",
+    bench = sub.add_parser("bench", help="speed benchmarks: env, motion, allocators",
                            description="Speed benchmarks that print ratios measured side by "
                            "side in one run. Extra options go to the benchmark "
                            "(mrta bench env --help).")
-    bench.add_argument("what", choices=["env", "allocators"])
+    bench.add_argument("what", choices=["env", "motion", "allocators"])
     bench.add_argument("rest", nargs=argparse.REMAINDER, help="options of the benchmark")
     bench.set_defaults(handler=_bench)
 

@@ -1,4 +1,4 @@
-"""The PettingZoo ParallelEnv over :class:`mrta_env.sim.world.World` (a thin layer: spaces,
+"""The PettingZoo ParallelEnv over a world of :mod:`mrta_env.sim` (a thin layer: spaces,
 observations, rewards, terminations, rendering)."""
 
 from __future__ import annotations
@@ -11,13 +11,15 @@ import numpy as np
 from pettingzoo import ParallelEnv
 
 from ..config import EnvConfig, make_config
+from ..sim import make_world
 from ..sim.records import Status
 from ..sim.tasks import AllocationRuleError
 from ..sim.views import BoardView
-from ..sim.world import World
 from .metrics import episode_metrics
 from .observations import MATE_FEATURES, TASK_FEATURES, ObservationBuilder
 from .rewards import reward_terms, team_reward
+
+STATUS_NAMES = tuple(s.name.lower() for s in Status)  # by status code
 
 
 class MRTAParallelEnv(ParallelEnv):
@@ -132,7 +134,7 @@ class MRTAParallelEnv(ParallelEnv):
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or "
                              f"None, got {render_mode!r}")
         self.render_mode = render_mode
-        self.world = World(self.config)
+        self.world = make_world(self.config)
         self.possible_agents = [f"corobot_{i}" for i in range(self.world.m)]
         self.agent_index = {a: i for i, a in enumerate(self.possible_agents)}
         self.max_tasks = self.world.capacity
@@ -350,7 +352,7 @@ class MRTAParallelEnv(ParallelEnv):
         out = {}
         for a in agents:
             i = self.agent_index[a]
-            out[a] = {"pose": board.poses[i], "status": Status(w.status[i]).name.lower(),
+            out[a] = {"pose": board.poses[i], "status": STATUS_NAMES[w.status[i]],
                       "task": int(w.task[i]), "board": board, "reward_terms": counts,
                       "invalid_action": invalid.get(a, 0), "claim_lost": i in lost}
         return out

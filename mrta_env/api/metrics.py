@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from ..sim.world import World
+from ..sim.core import WorldCore as World
 
 JOULES_PER_WH = 3600.0
 

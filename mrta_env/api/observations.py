@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..sim.core import WorldCore as World
 from ..sim.records import Status
-from ..sim.world import World
 
 TASK_FEATURES = ("dx", "dy", "distance", "remaining", "on_board", "claimable", "mine",
                  "occupied", "inspected_by_me")
@@ -118,7 +118,7 @@ class ObservationBuilder:
         own[:, 2] = np.cos(gps[:, 2])
         own[:, 3] = np.sin(gps[:, 2])
         own[:, 4] = w.speed
-        own[:, 5] = w.team.omega
+        own[:, 5] = w.omega
         k = 6 + self.n_ir
         own[:, 6:k] = w.ir_readings
         own[:, k:k + 2] = w.bumpers

@@ -13,13 +13,15 @@ SI units everywhere (metres, seconds, radians, kilograms).
 | ``tasks`` | :class:`TaskSpec`, :class:`ArrivalConfig`, :class:`InspectionConfig` |
 | ``rewards`` | :class:`RewardConfig` |
 | ``observation`` | :class:`ObservationBounds` |
+| ``motion`` | :class:`KinematicConfig` (the straight-line motion model) |
 | ``checks`` | :class:`ConfigError` and the validators |
 """
 
 from .arena import ArenaConfig, Obstacle
 from .checks import ConfigError
 from .controller import ControllerConfig
-from .episode import ACTION_MODES, DECISION_MODES, INVALID_ACTIONS, EnvConfig, make_config
+from .episode import ACTION_MODES, DECISION_MODES, INVALID_ACTIONS, MOTIONS, EnvConfig, make_config
+from .motion import KinematicConfig
 from .observation import ObservationBounds
 from .radio import RadioConfig
 from .rewards import RewardConfig
@@ -29,6 +31,7 @@ from .tasks import ARRIVAL_MODES, ArrivalConfig, InspectionConfig, TaskSpec
 __all__ = [
     "ACTION_MODES", "ARRIVAL_MODES", "DECISION_MODES", "INVALID_ACTIONS", "ArenaConfig",
     "ArrivalConfig", "ConfigError", "ControllerConfig", "EnvConfig", "InspectionConfig",
+    "KinematicConfig", "MOTIONS",
     "ObservationBounds", "Obstacle", "RadioConfig", "RewardConfig", "RobotConfig",
     "SensorConfig", "TaskSpec", "make_config",
 ]

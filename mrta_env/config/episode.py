@@ -17,17 +17,20 @@ from typing import Any, TypeVar
 from .arena import ArenaConfig
 from .checks import ConfigError, check, finite, positive
 from .controller import ControllerConfig
+from .motion import KinematicConfig
 from .observation import ObservationBounds
 from .radio import RadioConfig
 from .rewards import RewardConfig
 from .robot import RobotConfig, SensorConfig
 from .tasks import ArrivalConfig, InspectionConfig, TaskSpec
 
-__all__ = ["ACTION_MODES", "DECISION_MODES", "INVALID_ACTIONS", "EnvConfig", "make_config"]
+__all__ = ["ACTION_MODES", "DECISION_MODES", "INVALID_ACTIONS", "MOTIONS", "EnvConfig",
+           "make_config"]
 
 T = TypeVar("T")
 
 DECISION_MODES = ("event", "fixed")
+MOTIONS = ("physics", "kinematic")
 ACTION_MODES = ("allocate", "wheels")
 INVALID_ACTIONS = ("raise", "ignore")
 
@@ -35,6 +38,10 @@ INVALID_ACTIONS = ("raise", "ignore")
 @dataclass(frozen=True)
 class EnvConfig:
     """Everything that defines an episode.
+
+    ``motion``: ``"physics"`` (default: pymunk bodies, sensors and the subsumption controller)
+    or ``"kinematic"`` (straight lines at constant speed, exact event times; see
+    :mod:`mrta_env.sim.kinematic` and the ``kinematic`` section).
 
     ``num_robots`` Corobots start at ``start_poses`` (``(x, y, heading)`` tuples, m and rad) or at
     the default deployment (``mrta_env.deployment``). Tasks come from ``task_file`` (CSV) or
@@ -70,6 +77,7 @@ class EnvConfig:
     retired_robots: str = "remove"
     observation: str = "full"
     observation_bounds: ObservationBounds = field(default_factory=ObservationBounds)
+    motion: str = "physics"
     arena: ArenaConfig = field(default_factory=ArenaConfig)
     robot: RobotConfig = field(default_factory=RobotConfig)
     sensors: SensorConfig = field(default_factory=SensorConfig)
@@ -77,6 +85,7 @@ class EnvConfig:
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     inspection: InspectionConfig = field(default_factory=InspectionConfig)
     rewards: RewardConfig = field(default_factory=RewardConfig)
+    kinematic: KinematicConfig = field(default_factory=KinematicConfig)
 
     def __post_init__(self) -> None:
         check(isinstance(self.num_robots, int) and not isinstance(self.num_robots, bool)
@@ -101,6 +110,10 @@ class EnvConfig:
                f"({self.physics_dt})")
         check(self.decision_mode in DECISION_MODES,
                f"decision_mode must be one of {DECISION_MODES}, got {self.decision_mode!r}")
+        check(self.motion in MOTIONS, f"motion must be one of {MOTIONS}, got {self.motion!r}")
+        check(not (self.motion == "kinematic" and self.action_mode == "wheels"),
+              "action_mode='wheels' drives the physics model's wheels: it needs "
+              "motion='physics'")
         check(self.action_mode in ACTION_MODES,
                f"action_mode must be one of {ACTION_MODES}, got {self.action_mode!r}")
         check(self.observation in ("full", "own"),

@@ -6,7 +6,9 @@ pygame, nor :mod:`mrta_env.api` or :mod:`mrta_env.render`.
 
 | module | holds |
 |--------|-------|
-| ``world`` | :class:`World`: one episode, stepped by control ticks |
+| ``core`` | :class:`WorldCore`: the rules and bookkeeping every motion model shares |
+| ``world`` | :class:`World`: the physics model, stepped by control ticks |
+| ``kinematic`` | :class:`KinematicWorld`: straight lines at constant speed, event to event |
 | ``arena`` | the only ``pymunk.Space``: walls, obstacles, collision callbacks |
 | ``robot`` | ``Team``: the bodies and batched state |
 | ``dynamics`` | skid-steer kinematics, command ramps, drive, energy |
@@ -22,8 +24,17 @@ pygame, nor :mod:`mrta_env.api` or :mod:`mrta_env.render`.
 | ``geometry`` | pairwise distances, angle wrapping |
 """
 
+from ..config import EnvConfig
+from .core import WorldCore
+from .kinematic import KinematicWorld
 from .records import Event, Status
 from .views import BoardView, RenderState
 from .world import World
 
-__all__ = ["BoardView", "Event", "RenderState", "Status", "World"]
+__all__ = ["BoardView", "Event", "KinematicWorld", "RenderState", "Status", "World",
+           "WorldCore", "make_world"]
+
+
+def make_world(cfg: EnvConfig) -> WorldCore:
+    """The world of ``cfg.motion``: :class:`World` (physics) or :class:`KinematicWorld`."""
+    return KinematicWorld(cfg) if cfg.motion == "kinematic" else World(cfg)

@@ -27,6 +27,7 @@ class RobotAccounts:
         self.period = period
         self.sim_time = np.zeros(m)
         self.idle_ticks = np.zeros(m, dtype=np.int64)
+        self.idle_seconds = np.zeros(m)  # idle time accounted in spans (kinematic model)
         self.distance = np.zeros(m)
         self.energy = np.zeros(m)
         self.inspections = np.zeros(m, dtype=np.int64)
@@ -36,7 +37,7 @@ class RobotAccounts:
     @property
     def idle_time(self) -> np.ndarray:
         """(m,) seconds each robot spent free while in play."""
-        return self.idle_ticks * self.period
+        return self.idle_ticks * self.period + self.idle_seconds
 
     def account(self, time: float, alive: np.ndarray, idle: np.ndarray,
                 pos_before: np.ndarray, angle_before: np.ndarray, pos: np.ndarray,
@@ -53,6 +54,17 @@ class RobotAccounts:
         self.distance += travelled * alive
         self.energy += power * (period * alive)
         self.idle_ticks += alive & idle
+        self.sim_time[alive] = time
+
+    def account_span(self, time: float, span: float, alive: np.ndarray, idle: np.ndarray,
+                     travelled: np.ndarray, turned: np.ndarray, power: np.ndarray) -> None:
+        """Add an interval of ``span`` seconds that ended at ``time`` (s), for a motion model
+        without a fixed period: robots ``alive`` travelled ``travelled`` (m,) metres and
+        turned ``turned`` (m,) radians, drawing a mean ``power`` (m,) W; ``idle`` robots were
+        free during it."""
+        self.distance += travelled * alive
+        self.energy += power * (span * alive)
+        self.idle_seconds += span * (alive & idle)
         self.sim_time[alive] = time
 
     def stop_clock(self, robot: int, time: float) -> None:

@@ -7,12 +7,12 @@ by the skid-steer traction model (``mrta_env.dynamics``), not by pymunk.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 
 import pymunk
 
 from ..config import ArenaConfig
+from .geometry import obstacle_vertices
 
 ROBOT = 1
 WALL = 2
@@ -69,12 +69,7 @@ class Arena:
     def _add_obstacles(self) -> None:
         body = self.space.static_body
         for ob in self.cfg.obstacles:
-            c, s = math.cos(ob.angle), math.sin(ob.angle)
-            verts = []
-            for dx, dy in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
-                lx, ly = dx * ob.width / 2, dy * ob.height / 2
-                verts.append((ob.x + c * lx - s * ly, ob.y + s * lx + c * ly))
-            shape = pymunk.Poly(body, verts)
+            shape = pymunk.Poly(body, obstacle_vertices(ob))
             shape.friction = 0.5
             shape.collision_type = OBSTACLE
             self.space.add(shape)

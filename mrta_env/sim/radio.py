@@ -72,7 +72,8 @@ class Radio:
 
     def _receivers(self, senders: np.ndarray, alive: np.ndarray) -> np.ndarray:
         """(len(senders), m) bool: which robots receive each sender's copy."""
-        recv = np.broadcast_to(alive, (len(senders), self.m)).copy()
+        recv = np.empty((len(senders), self.m), dtype=bool)
+        recv[:] = alive
         recv[np.arange(len(senders)), senders] = False
         if self.cfg.loss > 0:
             recv &= self.rng.random(recv.shape) >= self.cfg.loss
@@ -81,9 +82,10 @@ class Radio:
     def _count(self, kind: str, senders: np.ndarray, recv: np.ndarray, copies: int = 1) -> None:
         size = MESSAGE_BYTES[kind]
         c = self.counts
-        np.add.at(c.sent_messages, senders, copies)
-        np.add.at(c.sent_bytes, senders, copies * size)
-        np.add.at(c.sent_by_kind[kind], senders, copies)
+        # senders are distinct (one sender, or each robot once): plain fancy-index adds
+        c.sent_messages[senders] += copies
+        c.sent_bytes[senders] += copies * size
+        c.sent_by_kind[kind][senders] += copies
         got = recv.sum(axis=0) * copies
         c.received_messages += got
         c.received_bytes += got * size
@@ -102,13 +104,24 @@ class Radio:
         senders = np.array([sender])
         self._count(kind, senders, self._receivers(senders, alive), copies)
 
+    @property
+    def ideal(self) -> bool:
+        """No loss and no latency: every copy arrives at once."""
+        return self.cfg.loss == 0 and self.cfg.latency == 0
+
     def broadcast_poses(self, time: float, senders: np.ndarray, poses: np.ndarray,
-                        alive: np.ndarray) -> None:
-        """Every robot in ``senders`` (indices) broadcasts its pose row of ``poses`` (m, 5)."""
+                        alive: np.ndarray, repeats: int = 1) -> None:
+        """Every robot in ``senders`` (indices) broadcasts its pose row of ``poses`` (m, 5).
+        ``repeats`` > 1 (only on an :attr:`ideal` radio) stands for that many broadcasts by
+        the same senders, of which this is the last: all are counted, the last is what the
+        receivers know."""
         if len(senders) == 0:
             return
+        if repeats != 1 and not self.ideal:
+            raise ValueError("repeated pose broadcasts need a radio without loss or latency")
         recv = self._receivers(senders, alive)
-        self._count("POSE", senders, recv)
+        self._count("POSE", senders, recv, repeats)
+        self.deliveries += repeats - 1
         payload = poses[senders].copy()
         if self.cfg.latency > 0:
             self._pending.append((time + self.cfg.latency, senders, recv, payload))
@@ -122,6 +135,11 @@ class Radio:
         self.known_pose[r_idx, s_idx] = payload[s_pos]
         self.known_time[r_idx, s_idx] = sent
         self.deliveries += 1
+
+    @property
+    def next_delivery(self) -> float:
+        """Arrival time (s) of the next delayed delivery, ``inf`` when none is pending."""
+        return min((arrival for arrival, *_ in self._pending), default=float("inf"))
 
     def deliver_due(self, time: float) -> None:
         """Deliver every delayed pose broadcast whose arrival time has come."""

@@ -15,7 +15,7 @@ import numpy as np
 from .records import Event
 
 if TYPE_CHECKING:  # the world builds the views; no import cycle at run time
-    from .world import World
+    from .core import WorldCore as World
 
 __all__ = ["BoardView", "RenderState", "board_view", "render_state"]
 
@@ -99,17 +99,14 @@ def board_view(world: World, events: tuple[Event, ...] = ()) -> BoardView:
 
 
 def render_state(world: World) -> RenderState:
-    """What the renderer needs, copied out of ``world``."""
-    team = world.team
-    start, end = world.ir.beams(team.pos, team.angle)
-    frac = (world.ir_readings / world.ir.range)[..., None]
+    """What the renderer needs, copied out of ``world`` (any motion model)."""
+    pos, angle = world.true_pose()
+    ir_start, ir_end, ir_hit = world.ir_beams()
     return RenderState(
-        board=board_view(world), half_extent=(world.arena.half_width, world.arena.half_height),
-        obstacles=tuple(tuple((float(v.x), float(v.y)) for v in s.get_vertices())
-                        for s in world.arena.obstacles),
-        robot_length=world.cfg.robot.length, robot_width=world.cfg.robot.width,
-        pos=team.pos.copy(), angle=team.angle.copy(), layer=world.layer.copy(),
-        layer_names=world.pilot.layer_names, ir_start=start,
-        ir_end=start + (end - start) * frac, ir_hit=world.ir_readings < world.ir.range,
-        inspection_radius=world.cfg.inspection.radius,
+        board=board_view(world), half_extent=(world.cfg.arena.width / 2,
+                                              world.cfg.arena.height / 2),
+        obstacles=world.obstacle_outlines(), robot_length=world.cfg.robot.length,
+        robot_width=world.cfg.robot.width, pos=pos.copy(), angle=angle.copy(),
+        layer=world.layer.copy(), layer_names=world.layer_names, ir_start=ir_start,
+        ir_end=ir_end, ir_hit=ir_hit, inspection_radius=world.cfg.inspection.radius,
     )

@@ -1,94 +1,62 @@
-"""The simulation: arena, Corobots, task board, radio, clock and event log. No PettingZoo here.
+"""The physics world: pymunk arena, Corobots, sensors and the subsumption controller, over the
+shared rules and bookkeeping of :class:`~mrta_env.sim.core.WorldCore`. No PettingZoo here.
 
 One control tick (``control_period`` seconds) runs ``substeps`` physics steps of
-``physics_dt`` with the wheel commands held, then senses (GPS, IR, bumpers), delivers and
-sends radio broadcasts, adds arriving tasks, checks inspections, retires robots that have
-nothing left to do, and runs the subsumption controller for the next tick. Task events are
-therefore detected at the control rate.
-
-Robot life cycle: ``FREE`` (no task; stands still) -> ``ASSIGNED`` (driving to its task) ->
-``INSPECTING`` (within the inspection radius, for the dwell time) -> ``FREE`` ... ->
-``RETIRED`` (its controller terminated: it stands still, still a physical obstacle, and its
-clock stops). A free robot retires by itself when no more tasks will arrive and it cannot
-inspect any task left on the board (it inspected all of them); an allocator may also retire
-a free robot whose schedule is done (:meth:`World.retire`).
+``physics_dt`` with the commands held, then senses (GPS, IR, bumpers), delivers and sends
+radio broadcasts, adds arriving tasks, checks inspections (a robot inspects when its centre
+is within ``inspection.radius`` of its task), retires robots that have nothing left to do,
+and runs the subsumption controller for the next tick. Task events are therefore detected at
+the control rate. A retired robot stands still, still a physical obstacle with
+``retired_robots="stay"``, or lifted off the floor (the default).
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ..config import EnvConfig
-from .accounts import RobotAccounts
 from .arena import COLLISION_NAMES, ROBOT, Arena
-from .arrivals import make_arrivals
 from .controller import Pilot, Senses
+from .core import WorldCore
 from .dynamics import SkidSteer
 from .geometry import distances
-from .radio import Radio
-from .records import ASSIGNED, DECISION_EVENTS, FREE, INSPECTING, RETIRED, Event, Status
+from .records import ASSIGNED, DECISION_EVENTS, INSPECTING, Event, Status
 from .robot import Team
-from .scenario import build_scenario
 from .sensors import Bumpers, Gps, InfraredArray
-from .tasks import UNASSIGNED, AllocationRuleError, TaskBoard
-from .views import BoardView, RenderState, board_view, render_state
+from .tasks import UNASSIGNED
 
 __all__ = ["DECISION_EVENTS", "Event", "Status", "World"]
 
 
-class World:
-    """A whole MRTA simulation, usable without PettingZoo.
+class World(WorldCore):
+    """A whole MRTA simulation in pymunk physics, usable without PettingZoo.
 
     Typical use: ``w = World(cfg); w.reset(seed); w.claim(0, 3); w.advance("event")``.
     """
 
+    motion = "physics"
+
     def __init__(self, cfg: EnvConfig) -> None:
-        self.cfg = cfg
-        self.scenario = build_scenario(cfg)
-        self.m = cfg.num_robots
-        self.capacity = self.scenario.capacity
+        super().__init__(cfg)
         self.drive = SkidSteer(cfg.robot)
         self.pilot = Pilot(cfg, self.drive)
         self.ticks = 0
-        self._ready = False
 
     # ----------------------------------------------------------------- set-up
-    def reset(self, seed: int | None = None) -> None:
-        """Build a fresh arena and put every robot at its start pose; tasks due at t = 0
-        arrive. The same seed gives the same episode, bit for bit."""
+    def _build(self) -> None:
         cfg, m = self.cfg, self.m
-        seq = np.random.SeedSequence(seed)
-        rng_arrivals, rng_sensors, rng_radio = (np.random.default_rng(s) for s in seq.spawn(3))
-        self.rng_sensors = rng_sensors
         self.arena = Arena(cfg.arena, on_contact=self._on_contact)
         self.team = Team(self.arena, cfg.robot, self.scenario.start_poses)
         self.ir = InfraredArray(cfg.sensors, cfg.robot, self.arena)
         self.bumper_sensor = Bumpers(cfg.robot, self.arena.space, self.team.bodies)
         self.gps_sensor = Gps(cfg.sensors)
-        self.radio = Radio(cfg.radio, m)
-        self.radio.reset(rng_radio)
-        self.board = TaskBoard(self.capacity, m)
-        half = (cfg.arena.width / 2, cfg.arena.height / 2)
-        self.arrivals = make_arrivals(cfg.arrivals, self.scenario.tasks, half)
-        self.arrivals.reset(rng_arrivals)
         self.pilot.reset(m)
-
-        self.status = np.full(m, FREE, dtype=np.int64)
-        self.task = np.full(m, UNASSIGNED, dtype=np.int64)
-        self.dwell_left = np.zeros(m)
-        self.retire_pending = np.zeros(m, dtype=bool)
-        self.accounts = RobotAccounts(m, cfg.robot, cfg.control_period)
         self.v_cmd = np.zeros(m)
         self.w_cmd = np.zeros(m)
         self.wheel_override: np.ndarray | None = None
-        self.events: list[Event] = []
-        self.inspections: list[tuple[float, int, int]] = []
-        self._pending_events: list[Event] = []
         self.ticks = 0
-        self._ready = True
-        self.time = 0.0
+
+    def _start(self) -> None:
         self._sense()
         self._radio_tick()
         self._arrive()
@@ -96,95 +64,48 @@ class World:
         self._control()
 
     @property
-    def ready(self) -> bool:
-        """True once :meth:`reset` has been called."""
-        return self._ready
+    def omega(self) -> np.ndarray:
+        """(m,) yaw rates (rad/s)."""
+        return self.team.omega
 
-    def render_state(self) -> RenderState:
-        """What the renderer needs, copied out of the world."""
-        return render_state(self)
+    def true_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """True positions (m, 2) m and headings (m,) rad (not the GPS readings)."""
+        return self.team.pos, self.team.angle
 
-    def board_view(self, events: tuple[Event, ...] = ()) -> BoardView:
-        """What every robot knows of the shared task list now (``events``: those since the
-        previous decision)."""
-        return board_view(self, events)
+    def ir_beams(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every IR beam as read in the last tick: start and end points (m, k, 2) m, and
+        whether it hit something (m, k)."""
+        start, end = self.ir.beams(self.team.pos, self.team.angle)
+        frac = (self.ir_readings / self.ir.range)[..., None]
+        return start, start + (end - start) * frac, self.ir_readings < self.ir.range
 
-    @property
-    def alive(self) -> np.ndarray:
-        """(m,) bool: robots still in play (not retired)."""
-        return self.status != RETIRED
-
-    @property
-    def free(self) -> np.ndarray:
-        """(m,) bool: robots without a task, still in play."""
-        return self.status == FREE
-
-    def claimable(self) -> np.ndarray:
-        """(m, capacity) bool: which robot may claim which task now."""
-        return self.board.claimable(self.free)
+    def obstacle_outlines(self) -> tuple[tuple[tuple[float, float], ...], ...]:
+        """Vertices (m) of every obstacle."""
+        return tuple(tuple((float(v.x), float(v.y)) for v in s.get_vertices())
+                     for s in self.arena.obstacles)
 
     @property
-    def finished(self) -> bool:
-        """Every task is complete and no more will arrive, or every robot retired."""
-        no_work = math.isinf(self.arrivals.next_time) and not self.board.active.any()
-        return no_work or not self.alive.any()
-
-    @property
-    def truncated(self) -> bool:
-        """The clock reached ``max_time``."""
-        return self.time >= self.cfg.max_time - 1e-9
+    def layer_names(self) -> tuple[str, ...]:
+        """Names of the controller layers indexed by :attr:`layer`."""
+        return self.pilot.layer_names
 
     # ----------------------------------------------------------------- commands
-    def claim(self, robot: int, task: int) -> None:
-        """Assign ``task`` to free ``robot``; raises AllocationRuleError if the rules forbid it."""
-        if self.status[robot] != FREE:
-            raise AllocationRuleError(f"robot {robot} is not free (status "
-                                f"{Status(self.status[robot]).name})")
-        self.board.assign(robot, task)
+    def _on_claim(self, robot: int) -> None:
         self.pilot.stop(robot)
-        self.retire_pending[robot] = False
-        self.status[robot] = ASSIGNED
-        self.task[robot] = task
-        self._log("claim", robot, task)
 
-    def resolve_claims(self, claims: dict[int, int]) -> list[int]:
-        """Apply simultaneous claims ``{robot: task}``; returns the robots that lost a conflict.
+    def _after_claims(self) -> None:
+        self._control()
 
-        When several robots claim one task in the same step, the robot nearest to it (by its
-        GPS position) wins, ties going to the lower robot index; the others stay free.
-        """
-        by_task: dict[int, list[int]] = {}
-        for robot, task in sorted(claims.items()):
-            by_task.setdefault(task, []).append(robot)
-        losers: list[int] = []
-        for task, robots in sorted(by_task.items()):
-            d = [float(np.hypot(*(self.gps[r, :2] - self.board.xy[task]))) for r in robots]
-            order = sorted(range(len(robots)), key=lambda k: (d[k], robots[k]))
-            self.claim(robots[order[0]], task)
-            losers.extend(robots[k] for k in order[1:])
-        if claims:
-            self._control()
-        return sorted(losers)
+    def _defer_retire(self, robot: int) -> bool:
+        return self.cfg.retired_robots == "stay" and bool(self.pilot.parking[robot])
 
-    def retire(self, robot: int) -> None:
-        """Terminate a free robot's controller: it leaves play and its clock stops. With
-        ``retired_robots="stay"`` a robot still backing off from the task it just inspected
-        first finishes backing off (so that it does not stay parked on the task)."""
-        if self.status[robot] == RETIRED:
-            return
-        if self.status[robot] != FREE:
-            raise AllocationRuleError(f"robot {robot} cannot retire while it holds task "
-                                f"{self.task[robot]}")
-        if self.cfg.retired_robots == "stay" and self.pilot.parking[robot]:
-            self.retire_pending[robot] = True
-            return
-        self.retire_pending[robot] = False
-        self.status[robot] = RETIRED
+    def _on_retire(self, robot: int) -> None:
         self.pilot.stop(robot)
         if self.cfg.retired_robots == "remove":
             self.team.lift(robot)
-        self.accounts.stop_clock(robot, self.time)
-        self._log("retire", robot, -1)
+
+    def _after_inspection(self, robot: int, task: int) -> None:
+        self.pilot.back_off(robot, self.gps[robot], self.board.xy[task])
 
     def set_wheels(self, wheels: np.ndarray) -> None:
         """Drive every robot directly with wheel rim speeds (m, 2) (left, right) in m/s,
@@ -255,11 +176,6 @@ class World:
         return {e.kind for e in self._pending_events}
 
     # ----------------------------------------------------------------- internals
-    def _log(self, kind: str, robot: int, task: int) -> None:
-        ev = Event(self.time, kind, robot, task)
-        self.events.append(ev)
-        self._pending_events.append(ev)
-
     def _on_contact(self, a, b) -> None:  # noqa: ANN001 - pymunk shapes
         index = self.team.index_of_shape
         for mine, other in ((a, b), (b, a)):
@@ -280,16 +196,8 @@ class World:
         radio = self.radio
         radio.deliver_due(self.time)
         if self.time + 1e-9 >= radio.next_pose_time:
-            senders = np.flatnonzero(self.alive)
-            poses = np.column_stack([self.gps, self.speed, self.team.omega])
-            radio.broadcast_poses(self.time, senders, poses, self.alive)
+            self._broadcast_poses(self.time)
             radio.next_pose_time += self.cfg.radio.pose_period
-
-    def _arrive(self) -> None:
-        active_xy = self.board.xy[self.board.active]
-        for task_id, spec in self.arrivals.pop_due(self.time + 1e-9, active_xy):
-            self.board.add(task_id, spec, self.time)
-            self._log("arrival", -1, task_id)
 
     def _inspect(self) -> None:
         board = self.board
@@ -313,18 +221,6 @@ class World:
             if self.dwell_left[robot] <= 1e-9:
                 self._finish_inspection(robot)
 
-    def _finish_inspection(self, robot: int) -> None:
-        task = int(self.task[robot])
-        completed = self.board.record_inspection(robot, task, self.time)
-        self.inspections.append((self.time, robot, task))
-        self.accounts.inspected(robot)
-        self.status[robot] = FREE
-        self.task[robot] = UNASSIGNED
-        self.pilot.back_off(robot, self.gps[robot], self.board.xy[task])
-        self._log("inspection", robot, task)
-        if completed:
-            self._log("completion", -1, task)
-
     def _auto_claim(self) -> None:
         """Wheels mode: a free robot that drives onto a claimable task claims it."""
         claimable = self.claimable()
@@ -336,13 +232,6 @@ class World:
             options = np.flatnonzero(reach[robot] & (self.board.assigned == UNASSIGNED))
             if len(options):
                 self.claim(robot, int(options[np.argmin(d[robot, options])]))
-
-    def _retire_finished(self) -> None:
-        if not math.isinf(self.arrivals.next_time):
-            return
-        useless = self.free & ~self.board.can_contribute()
-        for robot in np.flatnonzero(useless).tolist():
-            self.retire(robot)
 
     @property
     def layer(self) -> np.ndarray:

@@ -1,0 +1,121 @@
+"""``mrta bench motion``: the kinematic motion model beside the physics model, in one run.
+
+* **speed-up**: the same episode of the 20-robot, 24-task thesis world (``t24_w00``) in both
+  motion models, alternating ``--repeats`` times, driven by the same nearest-free-task claimer
+  (a few microseconds per decision, not timed). Reported as the ratio of the physics model's
+  wall time to the kinematic model's, twice: for the whole ``env.step`` (the simulation plus
+  the PettingZoo layer: observations, infos, rewards, the same work in both models) and for
+  the world alone (``World.advance``: physics substeps, sensing and control, against
+  straight-line legs from event to event). ``--observation own`` measures the env with the
+  own block only (the scripted allocators read the board, not the flat vector).
+* **large team**: 1,000 robots in a 200 x 200 m arena with Poisson tasks in the kinematic
+  model, ``observation="own"``: simulated seconds per wall second.
+
+The last lines are ``kinematic/physics speed-up: X (env.step), Y (world)`` and
+``1000 robots, kinematic: Z x real time``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from typing import Any
+
+from .api.env import MRTAParallelEnv
+from .bench import nearest_claims
+from .config import EnvConfig, make_config
+from .worlds import path as world_path
+
+
+def timed_episode(cfg: EnvConfig, seed: int = 0, max_wall: float = 120.0) -> dict[str, Any]:
+    """One episode: wall seconds in ``env.step`` and in the world's ``advance``, simulated
+    seconds, completion time."""
+    env = MRTAParallelEnv(config=cfg)
+    obs, infos = env.reset(seed=seed)
+    world = env.world
+    advance = world.advance
+    spent = {"world": 0.0}
+
+    def timed_advance(*args: Any, **kwargs: Any) -> None:
+        t0 = time.perf_counter()
+        advance(*args, **kwargs)
+        spent["world"] += time.perf_counter() - t0
+
+    world.advance = timed_advance  # type: ignore[method-assign]
+    step = 0.0
+    while env.agents and step < max_wall:
+        actions = nearest_claims(obs, infos)
+        t0 = time.perf_counter()
+        obs, _, _, _, infos = env.step(actions)
+        step += time.perf_counter() - t0
+    return {"step": step, "world": spent["world"], "sim_time": world.time,
+            "completion_time": env.metrics()["completion_time"]}
+
+
+def speed_up(repeats: int = 3, seed: int = 0, observation: str = "full") -> list[str]:
+    """Alternate physics and kinematic episodes of t24_w00 with 20 robots; medians."""
+    base = {"num_robots": 20, "task_file": str(world_path("t24_w00")),
+            "observation": observation}
+    runs: dict[str, list[dict[str, Any]]] = {"physics": [], "kinematic": []}
+    for _ in range(repeats):
+        for motion in runs:
+            runs[motion].append(timed_episode(make_config(**base, motion=motion), seed))
+
+    def median(motion: str, key: str) -> float:
+        values = sorted(r[key] for r in runs[motion])
+        return values[len(values) // 2]
+
+    ratio_step = sorted(p["step"] / k["step"] for p, k in zip(runs["physics"],
+                                                              runs["kinematic"]))
+    ratio_world = sorted(p["world"] / k["world"] for p, k in zip(runs["physics"],
+                                                                 runs["kinematic"]))
+    mid = len(ratio_step) // 2
+    lines = [f"world: 20 robots, 24 tasks (t24_w00), {observation} observations; "
+             f"{repeats} alternating runs, medians"]
+    for motion in runs:
+        lines.append(f"{motion}: env.step {median(motion, 'step'):.4f} s, world "
+                     f"{median(motion, 'world'):.4f} s for {median(motion, 'sim_time'):.1f} "
+                     f"s simulated (completion {median(motion, 'completion_time'):.1f} s)")
+    lines.append("per-run speed-ups (env.step): " + ", ".join(f"{r:.1f}" for r in ratio_step))
+    lines.append(f"kinematic/physics speed-up: {ratio_step[mid]:.1f} (env.step), "
+                 f"{ratio_world[mid]:.1f} (world)")
+    return lines
+
+
+def large_team(robots: int = 1000, arena: float = 200.0, sim_seconds: float = 120.0,
+               seed: int = 0) -> list[str]:
+    """Simulated seconds per wall second of a large kinematic team on Poisson tasks."""
+    cfg = make_config(num_robots=robots, arena={"width": arena, "height": arena},
+                      arrivals={"mode": "poisson", "rate": robots / 20.0,
+                                "max_tasks": robots, "initial": robots // 2},
+                      max_time=sim_seconds, observation="own", motion="kinematic")
+    run = timed_episode(cfg, seed, max_wall=600.0)
+    factor = run["sim_time"] / max(run["step"], 1e-9)
+    return [f"{robots} robots, {arena:g} x {arena:g} m, Poisson tasks, own observations: "
+            f"{run['sim_time']:.1f} s simulated in {run['step']:.2f} s of env.step",
+            f"{robots} robots, kinematic: {factor:.0f}x real time"]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="mrta bench motion",
+                                     description=__doc__.split("\n")[0])
+    parser.add_argument("--repeats", type=int, default=3,
+                        help="alternating physics/kinematic episodes (default 3)")
+    parser.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
+    parser.add_argument("--observation", choices=("full", "own"), default="full",
+                        help="observation mode of both envs (default full)")
+    parser.add_argument("--robots", type=int, default=1000,
+                        help="team size of the large-team line (default 1000; 0 skips it)")
+    args = parser.parse_args(argv)
+    if args.repeats < 1 or args.robots < 0:
+        parser.error("--repeats must be >= 1 and --robots >= 0")
+    for line in speed_up(args.repeats, args.seed, args.observation):
+        print(line, flush=True)
+    if args.robots:
+        for line in large_team(args.robots):
+            print(line, flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,275 @@
+"""The kinematic motion model: robots drive straight to their goals at constant speed.
+
+``motion="kinematic"`` replaces the physics, the sensors and the subsumption controller by
+the planning model of the allocators (and of :mod:`baselines.optimal`): a robot that holds a
+task turns in place toward it (only when ``kinematic.turn_in_place`` is set: at the top spin
+rate ``RobotConfig.max_angular_speed``), then drives along the straight line to the task's
+centroid at ``kinematic.speed`` (default: the top wheel speed, 0.5 m/s) and inspects it on
+arrival, for the dwell time. There are no collisions, no obstacle avoidance (obstacles are
+not in the way: robots pass through them) and no sensing: IR beams read their full range,
+bumpers stay open, GPS noise applies as configured. A free robot stands still; a retired one
+stands still and stays out of the way (nothing collides).
+
+Time is continuous: :meth:`KinematicWorld.advance` jumps from event to event (a robot reaches
+its task or ends its dwell, a task arrives, a pose broadcast or radio delivery is due, the
+step's end, ``max_time``) with every robot moved along its leg in one vectorised update, so
+events happen at their exact times, not on the control-period grid of the physics model. The
+tasks, decisions, events, rewards, observations and metrics are those of the physics model:
+every allocator and the learner run unchanged. Energy: the power model of
+:class:`~mrta_env.config.RobotConfig` at constant speed (no acceleration terms); distance:
+the straight-line length driven.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..config import EnvConfig
+from .core import WorldCore
+from .dynamics import electrical_power
+from .geometry import obstacle_vertices, wrap_angle
+from .records import ASSIGNED, DECISION_EVENTS, INSPECTING, Event, Status
+
+__all__ = ["DECISION_EVENTS", "Event", "KinematicWorld", "Status"]
+
+EPS = 1e-9  # s: times this close count as equal
+
+
+class KinematicWorld(WorldCore):
+    """A whole MRTA simulation in the kinematic model (see the module docstring)."""
+
+    motion = "kinematic"
+
+    def __init__(self, cfg: EnvConfig) -> None:
+        super().__init__(cfg)
+        kin = cfg.kinematic
+        self.v_top = float(kin.speed if kin.speed is not None else cfg.robot.max_wheel_speed)
+        self.turns = bool(kin.turn_in_place)
+        self.spin = float(cfg.robot.max_angular_speed) if self.turns else math.inf
+        self.k_ir = len(cfg.sensors.ir_angles)
+        # electrical power (W) driving at top speed and turning in place at the top spin rate
+        self.p_drive = float(electrical_power(cfg.robot, np.array(self.v_top), np.array(0.0),
+                                              np.array(0.0)))
+        self.p_turn = float(electrical_power(cfg.robot, np.array(0.0), np.array(
+            float(cfg.robot.max_angular_speed)), np.array(0.0)))
+
+    # ----------------------------------------------------------------- set-up
+    def _build(self) -> None:
+        m = self.m
+        poses = np.asarray(self.scenario.start_poses, dtype=float).reshape(m, 3)
+        self.pos = poses[:, :2].copy()
+        self.angle = poses[:, 2].copy()
+        self.leg_from = self.pos.copy()  # each robot's current leg: start point (m)
+        self.leg_to = self.pos.copy()  # end point (m)
+        self.leg_t0 = np.zeros(m)  # s: leg start
+        self.turn_end = np.zeros(m)  # s: turning in place until then
+        self.leg_t1 = np.full(m, np.inf)  # s: arrival at the task (inf: not driving)
+        self.dwell_end = np.full(m, np.inf)  # s: end of the inspection under way
+        self.heading_to = self.angle.copy()  # rad: heading of the leg
+        self.leg_delta = np.zeros((m, 2))  # m: leg_to - leg_from
+        self.leg_rate = np.zeros(m)  # 1/s: the fraction of the leg driven per second
+        self._zeros = np.zeros(m)
+        self._no_layer = np.zeros(m, dtype=np.int64)
+        self.speed = np.zeros(m)
+        self.omega = np.zeros(m)
+        self.ir_readings = np.full((m, self.k_ir), float(self.cfg.sensors.ir_range))
+        self.bumpers = np.zeros((m, 2), dtype=bool)
+        self.layer = np.zeros(m, dtype=np.int64)
+        self.gps = np.zeros((m, 3))
+
+    def _start(self) -> None:
+        self._sense()
+        self._radio_due()
+        self._arrive()
+        self._retire_finished()
+
+    # ----------------------------------------------------------------- what renders
+    def true_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """True positions (m, 2) m and headings (m,) rad."""
+        return self.pos, self.angle
+
+    def ir_beams(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """No beams in the kinematic model: empty (m, 0, 2) arrays."""
+        empty = np.zeros((self.m, 0, 2))
+        return empty, empty.copy(), np.zeros((self.m, 0), dtype=bool)
+
+    def obstacle_outlines(self) -> tuple[tuple[tuple[float, float], ...], ...]:
+        """Vertices (m) of every obstacle (drawn, but not in the robots' way)."""
+        return tuple(tuple(obstacle_vertices(ob)) for ob in self.cfg.arena.obstacles)
+
+    @property
+    def layer_names(self) -> tuple[str, ...]:
+        """``stop`` (standing) and ``drive`` (on a straight leg) for :attr:`layer`."""
+        return ("stop", "drive")
+
+    # ----------------------------------------------------------------- motion hooks
+    def _after_claims(self) -> None:
+        """Start the leg of every robot that just got a task."""
+        starting = np.flatnonzero((self.status == ASSIGNED) & np.isinf(self.leg_t1))
+        if len(starting) == 0:
+            return
+        goal = self.board.xy[self.task[starting]]
+        delta = goal - self.pos[starting]
+        dist = np.hypot(delta[:, 0], delta[:, 1])
+        heading = np.where(dist > 0, np.arctan2(delta[:, 1], delta[:, 0]), self.angle[starting])
+        turn = np.abs(wrap_angle(heading - self.angle[starting])) / self.spin
+        self.leg_from[starting] = self.pos[starting]
+        self.leg_to[starting] = goal
+        self.leg_delta[starting] = delta
+        self.leg_rate[starting] = np.where(dist > 0, self.v_top / np.maximum(dist, 1e-300),
+                                           np.inf)
+        self.leg_t0[starting] = self.time
+        self.turn_end[starting] = self.time + turn
+        self.leg_t1[starting] = self.time + turn + dist / self.v_top
+        self.heading_to[starting] = heading
+
+    def _after_inspection(self, robot: int, task: int) -> None:
+        self.dwell_end[robot] = np.inf
+
+    # ----------------------------------------------------------------- stepping
+    def advance(self, until: str = "event", duration: float | None = None) -> None:
+        """Jump from event to event. ``until="event"``: until a decision is due (an arrival,
+        inspection or completion after which some free robot has a claimable task, or
+        ``redecide_after`` seconds while a free robot has a claimable task it was not given);
+        ``"duration"``: for ``duration`` seconds. Always stops when the episode finishes or
+        is truncated."""
+        if not self._ready:
+            raise RuntimeError("call reset() before advance()")
+        self._after_claims()  # claims made outside resolve_claims start their legs too
+        if until == "duration":
+            if duration is None:
+                raise ValueError("advance(until='duration') needs a duration")
+            span = duration
+        elif until == "event":
+            span = self.cfg.redecide_after
+        else:
+            raise ValueError(f"until must be 'event' or 'duration', got {until!r}")
+        deadline = min(self.time + max(span, EPS), self.cfg.max_time)
+        can_claim = bool(self.claimable().any())
+        while not (self.finished or self.truncated):
+            kinds = self._jump(deadline)
+            if until == "duration":
+                if self.time >= deadline - EPS:
+                    break
+                continue
+            if kinds:
+                can_claim = bool(self.claimable().any())
+                if can_claim and kinds & DECISION_EVENTS:
+                    break
+            if can_claim and self.time >= deadline - EPS:
+                break
+            if self.time >= deadline - EPS and until == "event" and not can_claim:
+                deadline = min(self.time + self.cfg.redecide_after, self.cfg.max_time)
+
+    def _next_time(self, deadline: float) -> float:
+        """The time of the next event, at most ``deadline`` (s). Pose broadcasts are not
+        events: they are sent, at their own times, when the clock passes them."""
+        t = min(deadline, float(self.leg_t1.min()), float(self.dwell_end.min()),
+                self.arrivals.next_time)
+        return max(t, self.time)
+
+    def _jump(self, deadline: float) -> set[str]:
+        """Move to the next event and process it; returns the kinds of events produced."""
+        t = self._next_time(deadline)
+        self._pending_events.clear()
+        self._broadcast_until(t)
+        self._move(t)
+        self.time = t
+        self._sense()
+        self._radio_due()
+        if self.arrivals.next_time <= t + EPS:
+            self._arrive()
+        self._inspect()
+        if self._pending_events:
+            self._retire_finished()
+        return {e.kind for e in self._pending_events}
+
+    def _move(self, t: float, account: bool = True) -> None:
+        """Move every robot along its leg to time ``t`` (s) and (with ``account``) account
+        for the interval since the clock's time. Robots off a leg have ``leg_from ==
+        leg_to`` at their position and ``leg_t1 = inf``."""
+        t_prev = self.time
+        t1, turn_end = self.leg_t1, self.turn_end
+        driving = t1 < np.inf
+        if driving.any():
+            rolling = driving & (t > turn_end)
+            frac = np.minimum((t - turn_end) * self.leg_rate, 1.0) * rolling
+            self.pos = self.leg_from + self.leg_delta * frac[:, None]
+            if self.turns:
+                self.angle = np.where(rolling, self.heading_to, self.angle)
+            else:
+                self.angle = np.where(driving, self.heading_to, self.angle)
+            self.speed = self.v_top * (rolling & (t < t1 - EPS))
+            self.layer = driving.view(np.int8).astype(np.int64)
+            if account:
+                moved = np.maximum(np.minimum(t, t1) - np.maximum(t_prev, turn_end), 0.0)
+                moved *= self.v_top * driving
+                turned = (np.maximum(np.minimum(t, turn_end) - t_prev, 0.0) * self.spin
+                          * driving) if self.turns else self._zeros
+        else:
+            self.speed = self._zeros
+            self.layer = self._no_layer
+            moved = turned = self._zeros
+        span = t - t_prev
+        if account and span > 0:
+            drive_s = moved * (1.0 / self.v_top)
+            turn_s = turned / self.spin if self.turns else turned
+            still_s = np.maximum(span - drive_s - turn_s, 0.0)
+            power = (self.p_drive * drive_s + self.p_turn * turn_s
+                     + self.cfg.robot.base_power * still_s) * (1.0 / span)
+            self.accounts.account_span(t, span, self.alive, self.free, moved, turned, power)
+
+    def _sense(self) -> None:
+        gps = np.empty((self.m, 3))
+        gps[:, :2] = self.pos
+        gps[:, 2] = self.angle
+        noise = self.cfg.sensors
+        if noise.gps_noise > 0:
+            gps[:, :2] += self.rng_sensors.normal(0.0, noise.gps_noise, (self.m, 2))
+        if noise.gps_heading_noise > 0:
+            gps[:, 2] += self.rng_sensors.normal(0.0, noise.gps_heading_noise, self.m)
+        self.gps = gps
+
+    def _broadcast_until(self, t: float) -> None:
+        """Send the pose broadcasts due before ``t`` (s), each with the robots' poses at its
+        own time (legs are straight lines between events, so those poses are exact). On an
+        ideal radio (no loss, no latency) only the last of them can matter to a receiver:
+        it is sent standing for all of them, which gives the same counts and knowledge."""
+        radio, period = self.radio, self.cfg.radio.pose_period
+        due = int(math.floor((t - EPS - radio.next_pose_time) / period)) + 1
+        if due <= 0:
+            return
+        batch = radio.ideal and self.cfg.sensors.gps_noise == 0 \
+            and self.cfg.sensors.gps_heading_noise == 0
+        times = [radio.next_pose_time + k * period for k in range(due)]
+        saved = self.pos, self.angle, self.speed, self.layer
+        for tb in times[-1:] if batch else times:
+            self._move(tb, account=False)
+            self._sense()
+            self._broadcast_poses(tb, repeats=due if batch else 1)
+        self.pos, self.angle, self.speed, self.layer = saved
+        radio.next_pose_time = times[-1] + period
+
+    def _radio_due(self) -> None:
+        radio = self.radio
+        radio.deliver_due(self.time)
+        if self.time + EPS >= radio.next_pose_time:
+            self._broadcast_poses(self.time)
+            radio.next_pose_time += self.cfg.radio.pose_period
+
+    def _inspect(self) -> None:
+        now = self.time
+        arrived = np.flatnonzero((self.status == ASSIGNED) & (self.leg_t1 <= now + EPS))
+        dwell = self.cfg.inspection.dwell_time
+        if len(arrived):
+            self.pos[arrived] = self.leg_to[arrived]
+            self.leg_from[arrived] = self.leg_to[arrived]
+            self.leg_delta[arrived] = 0.0
+            self.leg_t1[arrived] = np.inf
+            self.status[arrived] = INSPECTING
+            self.dwell_end[arrived] = now + dwell
+        done = np.flatnonzero((self.status == INSPECTING) & (self.dwell_end <= now + EPS))
+        for robot in done.tolist():
+            self._finish_inspection(robot)

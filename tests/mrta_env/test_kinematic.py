@@ -1,0 +1,159 @@
+"""The kinematic motion model: straight lines at constant speed, exact event times."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from pettingzoo.test import parallel_api_test
+
+import mrta_env
+import policies
+from mrta_env.config import ConfigError, RobotConfig
+
+TOP = RobotConfig().max_wheel_speed  # 0.5 m/s
+START = (0.0, -9.2, math.pi / 2)  # the default pose of a one-robot team
+
+
+def _env(tasks, **kw):
+    kw.setdefault("start_poses", [START])
+    kw.setdefault("num_robots", len(kw["start_poses"]))
+    return mrta_env.parallel_env(tasks=tasks, motion="kinematic", **kw)
+
+
+def test_straight_line_timing_distance_and_energy_by_hand():
+    # 3 m east and 4 m north of the start: 5 m at 0.5 m/s = 10 s
+    env = _env([{"x": 3.0, "y": -5.2, "inspections": 1}], start_poses=[(0.0, -9.2, 0.0)])
+    env.reset(seed=0)
+    env.step({"corobot_0": 1})
+    dist = math.hypot(3.0, -5.2 + 9.2)
+    (t, agent, task), = env.inspections
+    assert agent == "corobot_0" and task == 0
+    assert t == pytest.approx(dist / TOP, abs=1e-12)
+    metrics = env.metrics()
+    robot = metrics["robots"][0]
+    assert robot["distance"] == pytest.approx(dist, abs=1e-12)
+    cfg = RobotConfig()
+    drive_w = cfg.base_power + cfg.rolling_resistance * cfg.mass * 9.81 * TOP / cfg.drive_efficiency
+    assert robot["energy"] == pytest.approx(drive_w * dist / TOP, rel=1e-12)
+    assert metrics["completion_time"] == pytest.approx(dist / TOP, abs=1e-12)
+    assert metrics["all_tasks_complete"] and robot["idle_time"] == 0.0
+
+
+def test_turn_in_place_adds_the_turn_at_the_top_spin_rate():
+    # heading north, task due east: a quarter turn first
+    task = [{"x": 4.0, "y": -9.2, "inspections": 1}]
+    env = _env(task, kinematic={"turn_in_place": True})
+    env.reset(seed=0)
+    env.step({"corobot_0": 1})
+    spin = RobotConfig().max_angular_speed
+    assert env.inspections[0][0] == pytest.approx((math.pi / 2) / spin + 4.0 / TOP, abs=1e-9)
+    plain = _env(task)
+    plain.reset(seed=0)
+    plain.step({"corobot_0": 1})
+    assert plain.inspections[0][0] == pytest.approx(4.0 / TOP, abs=1e-12)
+
+
+def test_dwell_and_a_tour_of_two_tasks_with_idle_time():
+    tasks = [{"x": 0.0, "y": -8.2, "inspections": 1}, {"x": 0.0, "y": -6.2, "inspections": 1}]
+    env = _env(tasks, inspection={"dwell_time": 1.5}, decision_mode="fixed", fixed_period=5.0)
+    env.reset(seed=0)
+    env.step({"corobot_0": 1})  # 1 m: arrives at 2 s, inspected at 3.5 s, idle to 5 s
+    assert env.world.time == pytest.approx(5.0)
+    assert env.inspections[0][0] == pytest.approx(3.5)
+    env.step({"corobot_0": 2})  # 2 m: arrives at 9 s, inspected at 10.5 s
+    while env.agents:
+        env.step({})
+    assert env.inspections[1][0] == pytest.approx(10.5)
+    robot = env.metrics()["robots"][0]
+    assert robot["idle_time"] == pytest.approx(1.5)
+    assert robot["distance"] == pytest.approx(3.0)
+
+
+def test_speed_option():
+    env = _env([{"x": 0.0, "y": -7.2, "inspections": 1}], kinematic={"speed": 2.0})
+    env.reset(seed=0)
+    env.step({"corobot_0": 1})
+    assert env.inspections[0][0] == pytest.approx(1.0)
+
+
+def test_truncation_stops_the_clock_at_max_time_exactly():
+    env = _env([{"x": 0.0, "y": 9.0, "inspections": 1}], max_time=7.3)
+    env.reset(seed=0)
+    _, _, term, trunc, _ = env.step({"corobot_0": 1})
+    assert trunc["corobot_0"] and not term["corobot_0"]
+    assert env.world.time == pytest.approx(7.3)
+    assert env.metrics()["robots"][0]["distance"] == pytest.approx(7.3 * TOP)
+
+
+@pytest.mark.parametrize("name", sorted(policies.SCRIPTED))
+def test_every_scripted_allocator_completes_a_thesis_world(name):
+    env = mrta_env.parallel_env(num_robots=5, task_file=mrta_env.worlds.path("t12_w03"),
+                                motion="kinematic")
+    metrics = policies.rollout(env, policies.make_allocator(name), seed=1)
+    assert metrics["all_tasks_complete"] and not metrics["truncated"]
+    assert metrics["inspections"] == sum(t["inspections"] for t in metrics["tasks"])
+    assert metrics["collisions"] == 0
+
+
+def test_same_seed_same_episode_bit_for_bit():
+    def run():
+        env = mrta_env.parallel_env(num_robots=10, task_file=mrta_env.worlds.path("t18_w01"),
+                                    motion="kinematic", sensors={"gps_noise": 0.05},
+                                    radio={"loss": 0.2})
+        metrics = policies.rollout(env, policies.make_allocator("auction"), seed=3)
+        return env.inspections, metrics
+    assert run() == run()
+
+
+def test_pose_broadcasts_are_counted_as_in_the_physics_model():
+    env = _env([{"x": 0.0, "y": 0.0, "inspections": 2}],
+               start_poses=[(-1.0, -9.0, 0.0), (1.0, -9.0, 0.0)])
+    env.reset(seed=0)
+    env.step({"corobot_0": 1})
+    t = env.world.time
+    counts = env.world.radio.counts.sent_by_kind["POSE"]
+    # one broadcast per robot at t = 0, 0.5, 1.0, ... up to the clock
+    assert counts.tolist() == [math.floor(t / 0.5 + 1e-9) + 1] * 2
+    seen = env.world.radio.known_time[0, 1]
+    assert seen == pytest.approx(math.floor(t / 0.5 + 1e-9) * 0.5)
+
+
+def test_observations_stay_in_their_spaces_and_the_api_holds():
+    env = mrta_env.parallel_env(num_robots=5, task_file=mrta_env.worlds.path("t06_w02"),
+                                motion="kinematic", invalid_action="ignore")
+    parallel_api_test(env, num_cycles=200)
+    obs, infos = env.reset(seed=0)
+    alloc = policies.make_allocator("greedy")
+    alloc.reset(policies.TeamSpec.from_env(env), 0)
+    while env.agents:
+        for agent, o in obs.items():
+            assert env.observation_space(agent).contains(o), agent
+        obs, *_, infos = env.step(alloc.decide(obs, infos).actions)
+
+
+def test_poisson_arrivals_and_rendering_work_too():
+    import os
+
+    os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+    env = mrta_env.parallel_env(render_mode="rgb_array", num_robots=3, motion="kinematic",
+                                arrivals={"mode": "poisson", "rate": 0.2, "max_tasks": 4,
+                                          "inspections_range": (1, 2)}, max_time=300.0)
+    metrics = policies.rollout(env, policies.make_allocator("greedy"), seed=2)
+    assert metrics["tasks_arrived"] == 4 and metrics["all_tasks_complete"]
+    frame = env.render()
+    assert frame.dtype == np.uint8 and frame.ndim == 3
+    env.close()
+
+
+@pytest.mark.parametrize("config, message", [
+    ({"motion": "teleport"}, "motion must be one of"),
+    ({"motion": "kinematic", "action_mode": "wheels"}, "needs motion='physics'"),
+    ({"motion": "kinematic", "kinematic": {"speed": -1.0}}, "kinematic.speed"),
+    ({"motion": "kinematic", "kinematic": {"turn_in_place": "yes"}}, "turn_in_place"),
+])
+def test_bad_motion_configs_name_the_problem(config, message):
+    with pytest.raises(ConfigError, match=message):
+        mrta_env.parallel_env(num_robots=1, tasks=[{"x": 0, "y": 0, "inspections": 1}],
+                              **config)
