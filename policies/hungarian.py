@@ -15,6 +15,9 @@ another robot it waits (two robots wanting the same task at once: the earlier pl
 goes first). A robot whose schedule is done retires (``Decision.retire``). That rigidity is
 the thesis's finding and is kept: the plan does not react to the physics.
 
+Lost teammates: when a robot that still had visits to make is out of play (it failed), the
+whole unexecuted remainder is re-planned over the robots still in play, as for late arrivals.
+
 Late arrivals: the plan only knows the tasks on the board (it must not know the future). When
 tasks arrive that the plan does not cover, the whole unexecuted remainder is re-planned from
 the current state (robots at their GPS positions, a robot holding a task finishes it first,
@@ -156,7 +159,7 @@ class HungarianAllocator(SnapshotAllocator):
     def _plan(self, snap: Snapshot) -> None:
         b, team = snap.board, self.team
         assert team is not None
-        alive = b.status != Status.RETIRED
+        alive = b.status <= Status.INSPECTING
         holding = np.where((b.status == Status.ASSIGNED) | (b.status == Status.INSPECTING),
                            b.task, -1)
         self.schedule = plan_schedule(snap.robot_xy, snap.task_xy, b.remaining,
@@ -173,6 +176,12 @@ class HungarianAllocator(SnapshotAllocator):
         visited = {v.task for vs in schedule.visits for v in vs}
         self._known = frozenset(visited if known is None else known)
 
+    def _lost_teammate(self, snap: Snapshot) -> bool:
+        """A robot out of play (failed) still had visits to make: the remainder must be
+        re-planned around it."""
+        out = np.flatnonzero(snap.board.status > Status.INSPECTING)
+        return any(self.next_visit(snap, int(r)) is not None for r in out)
+
     def next_visit(self, snap: Snapshot, robot: int) -> Visit | None:
         """The first visit of ``robot``'s schedule it has not performed yet."""
         assert self.schedule is not None
@@ -184,7 +193,8 @@ class HungarianAllocator(SnapshotAllocator):
 
     def _decide(self, snap: Snapshot) -> Decision:
         b = snap.board
-        if self.schedule is None or not set(np.flatnonzero(b.on_board).tolist()) <= self._known:
+        if (self.schedule is None or not set(np.flatnonzero(b.on_board).tolist()) <= self._known
+                or self._lost_teammate(snap)):
             self._plan(snap)
         wants: dict[int, tuple[float, int]] = {}  # task -> (planned depart, robot)
         retire = []

@@ -132,7 +132,7 @@ class LearnedAllocator(SnapshotAllocator):
     def _decide(self, snap: Snapshot) -> Decision:
         agents = snap.agents
         m = len(agents)
-        in_play = snap.reported & (snap.board.status != Status.RETIRED)
+        in_play = snap.reported & (snap.board.status <= Status.INSPECTING)
         masks = np.ones((m, snap.eligible.shape[1] + 1), dtype=bool)
         masks[:, 1:] = snap.eligible
         feats = self.builder.build(snap.board, masks, in_play)

@@ -314,6 +314,17 @@ class MRTAParallelEnv(ParallelEnv):
         except AllocationRuleError as exc:
             raise ValueError(f"{agent}: {exc}") from None
 
+    def fail(self, agent: str) -> None:
+        """Break ``agent``'s robot down now (a failure, as the ``faults`` section schedules
+        them): it stops, sends nothing and leaves ``agents`` at the next step; in the ideal
+        mode the task it held is released at once, in the distributed mode when its
+        teammates miss its heartbeat."""
+        self._check_agent(agent)
+        try:
+            self.world.fail(self.agent_index[agent])
+        except AllocationRuleError as exc:
+            raise ValueError(f"{agent}: {exc}") from None
+
     def broadcast(self, agent: str, kind: str, copies: int = 1) -> None:
         """Send ``copies`` protocol messages of ``kind`` (BID, ACCEPT, PERFORMED, TASK, PRICE;
         see :mod:`mrta_env.sim.radio`) from ``agent`` to every teammate in play, for the message

@@ -20,6 +20,7 @@ def robot_metrics(world: World, names: list[str]) -> list[dict[str, Any]]:
     radio counts, inspections and collisions."""
     r = world.radio.counts
     led = world.accounts
+    failed = {robot: t for t, robot, _ in world.failures}
     capacity = world.cfg.robot.battery_capacity * JOULES_PER_WH
     out = []
     for i, name in enumerate(names):
@@ -36,6 +37,12 @@ def robot_metrics(world: World, names: list[str]) -> list[dict[str, Any]]:
             "bytes_sent": int(r.sent_bytes[i]),
             "bytes_received": int(r.received_bytes[i]),
             "inspections": int(led.inspections[i]),
+            "messages_lost": int(r.lost[i]),
+            "conflicts": int(world.conflicts[i]),
+            "refusals": int(world.refusals[i]),
+            "wasted_travel": float(world.wasted[i]),
+            "rebids": int(world.rebids[i]),
+            "failed_at": failed.get(i),
             "collisions": int(sum(coll.values())),
             **{f"collisions_{k}": v for k, v in coll.items()},
         })
@@ -69,6 +76,7 @@ def episode_metrics(world: World, names: list[str]) -> dict[str, Any]:
         "time": float(world.time),
         "tasks_arrived": int(board.arrived.sum()),
         "tasks_completed": int(board.complete.sum()),
+        "tasks_stranded": int(world.stranded.sum()),
         "inspections": len(world.inspections),
         "mean_sim_time": total("sim_time") / m,
         "total_distance": total("distance"),
@@ -81,6 +89,15 @@ def episode_metrics(world: World, names: list[str]) -> dict[str, Any]:
         "bytes_sent": int(total("bytes_sent")),
         "bytes_received": int(total("bytes_received")),
         "collisions": int(total("collisions")),
+        "messages_lost": int(total("messages_lost")),
+        "conflicts": int(total("conflicts")),
+        "refusals": int(total("refusals")),
+        "wasted_travel": total("wasted_travel"),
+        "rebids": int(total("rebids")),
+        "failures": [{"robot": names[r], "time": float(t), "reason": why}
+                     for t, r, why in world.failures],
+        "tasks_released": [{"task": int(j), "holder": names[h], "time": float(t)}
+                           for t, j, h in world.releases],
         "robots": robots,
         "tasks": task_metrics(world),
     }

@@ -14,12 +14,14 @@ SI units everywhere (metres, seconds, radians, kilograms).
 | ``rewards`` | :class:`RewardConfig` |
 | ``observation`` | :class:`ObservationBounds` |
 | ``motion`` | :class:`KinematicConfig` (the straight-line motion model) |
+| ``coordination`` | :class:`DistributedConfig`, :class:`FaultConfig` |
 | ``checks`` | :class:`ConfigError` and the validators |
 """
 
 from .arena import ArenaConfig, Obstacle
 from .checks import ConfigError
 from .controller import ControllerConfig
+from .coordination import COORDINATION_MODES, DistributedConfig, FaultConfig
 from .episode import ACTION_MODES, DECISION_MODES, INVALID_ACTIONS, MOTIONS, EnvConfig, make_config
 from .motion import KinematicConfig
 from .observation import ObservationBounds
@@ -30,7 +32,8 @@ from .tasks import ARRIVAL_MODES, ArrivalConfig, InspectionConfig, TaskSpec
 
 __all__ = [
     "ACTION_MODES", "ARRIVAL_MODES", "DECISION_MODES", "INVALID_ACTIONS", "ArenaConfig",
-    "ArrivalConfig", "ConfigError", "ControllerConfig", "EnvConfig", "InspectionConfig",
+    "ArrivalConfig", "COORDINATION_MODES", "ConfigError", "ControllerConfig",
+    "DistributedConfig", "FaultConfig", "EnvConfig", "InspectionConfig",
     "KinematicConfig", "MOTIONS",
     "ObservationBounds", "Obstacle", "RadioConfig", "RewardConfig", "RobotConfig",
     "SensorConfig", "TaskSpec", "make_config",

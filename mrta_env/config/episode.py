@@ -17,6 +17,7 @@ from typing import Any, TypeVar
 from .arena import ArenaConfig
 from .checks import ConfigError, check, finite, positive
 from .controller import ControllerConfig
+from .coordination import COORDINATION_MODES, DistributedConfig, FaultConfig
 from .motion import KinematicConfig
 from .observation import ObservationBounds
 from .radio import RadioConfig
@@ -38,6 +39,11 @@ INVALID_ACTIONS = ("raise", "ignore")
 @dataclass(frozen=True)
 class EnvConfig:
     """Everything that defines an episode.
+
+    ``coordination``: ``"ideal"`` (default: every robot knows the truth of the task board; the
+    allocators' messages are only counted) or ``"distributed"`` (each robot acts on its own
+    belief, built from the messages it received; see :mod:`mrta_env.sim.distributed` and the
+    ``distributed`` section). ``faults``: robot failures (:class:`FaultConfig`).
 
     ``motion``: ``"physics"`` (default: pymunk bodies, sensors and the subsumption controller)
     or ``"kinematic"`` (straight lines at constant speed, exact event times; see
@@ -78,6 +84,7 @@ class EnvConfig:
     observation: str = "full"
     observation_bounds: ObservationBounds = field(default_factory=ObservationBounds)
     motion: str = "physics"
+    coordination: str = "ideal"
     arena: ArenaConfig = field(default_factory=ArenaConfig)
     robot: RobotConfig = field(default_factory=RobotConfig)
     sensors: SensorConfig = field(default_factory=SensorConfig)
@@ -86,6 +93,8 @@ class EnvConfig:
     inspection: InspectionConfig = field(default_factory=InspectionConfig)
     rewards: RewardConfig = field(default_factory=RewardConfig)
     kinematic: KinematicConfig = field(default_factory=KinematicConfig)
+    distributed: DistributedConfig = field(default_factory=DistributedConfig)
+    faults: FaultConfig = field(default_factory=FaultConfig)
 
     def __post_init__(self) -> None:
         check(isinstance(self.num_robots, int) and not isinstance(self.num_robots, bool)
@@ -111,6 +120,14 @@ class EnvConfig:
         check(self.decision_mode in DECISION_MODES,
                f"decision_mode must be one of {DECISION_MODES}, got {self.decision_mode!r}")
         check(self.motion in MOTIONS, f"motion must be one of {MOTIONS}, got {self.motion!r}")
+        check(self.coordination in COORDINATION_MODES,
+              f"coordination must be one of {COORDINATION_MODES}, got {self.coordination!r}")
+        check(not (self.coordination == "distributed" and self.action_mode == "wheels"),
+              "action_mode='wheels' has no allocator to coordinate: use coordination='ideal'")
+        for t, robot in self.faults.schedule:
+            check(robot < self.num_robots,
+                  f"faults.schedule names robot {robot}, but robots are 0 .. "
+                  f"{self.num_robots - 1}")
         check(not (self.motion == "kinematic" and self.action_mode == "wheels"),
               "action_mode='wheels' drives the physics model's wheels: it needs "
               "motion='physics'")

@@ -10,14 +10,19 @@ from .checks import non_negative, positive, probability
 @dataclass(frozen=True)
 class RadioConfig:
     """The broadcast channel. Every robot broadcasts its pose every ``pose_period`` (s); each
-    copy of any message is lost independently with probability ``loss`` and delivered after
-    ``latency`` (s)."""
+    copy of any message is lost independently with probability ``loss``, is not heard beyond
+    ``range`` (m, from where the sender is; ``None``: unlimited) and is delivered after
+    ``latency`` (s). Loss, latency and range apply to the pose broadcasts in both
+    coordination modes, and to the protocol messages in ``coordination="distributed"``."""
 
     pose_period: float = 0.5
     loss: float = 0.0
     latency: float = 0.0
+    range: float | None = None
 
     def __post_init__(self) -> None:
         positive("radio.pose_period", self.pose_period)
         probability("radio.loss", self.loss)
         non_negative("radio.latency", self.latency)
+        if self.range is not None:
+            positive("radio.range", self.range)

@@ -8,10 +8,21 @@ a motion model subclasses it and moves the robots: :class:`~mrta_env.sim.world.W
 
 Robot life cycle: ``FREE`` (no task; stands still) -> ``ASSIGNED`` (driving to its task) ->
 ``INSPECTING`` (at the task, for the dwell time) -> ``FREE`` ... -> ``RETIRED`` (its
-controller terminated: it stands still and its clock stops). A free robot retires by itself
-when no more tasks will arrive and it cannot inspect any task left on the board (it inspected
-all of them); an allocator may also retire a free robot whose schedule is done
+controller terminated: it stands still and its clock stops), or ``FAILED`` at any time (it
+broke down: it stops and sends nothing; :meth:`WorldCore.fail`). In the ideal coordination
+mode a free robot retires by itself when no more tasks will arrive and it cannot inspect any
+task left on the board; an allocator may also retire a free robot whose schedule is done
 (:meth:`WorldCore.retire`).
+
+The physical rules hold in both coordination modes, whatever the robots believe: at most
+one robot inspects a task at a time, no robot inspects a task twice, a complete task takes no
+more inspections. In the ideal mode claims are exclusive (the board knows who holds what). In
+``coordination="distributed"`` a robot claims by its own belief (see
+:mod:`mrta_env.sim.distributed`); when its belief was wrong, it finds out at the task: a
+complete task refuses it, and a teammate inspecting there is seen (``refused`` events: it
+learns the fact and is free to re-decide); a robot that learns by radio that the task it is
+driving to is complete gives it up (``abandon``). The distance it drove toward such a task is
+its wasted travel.
 """
 
 from __future__ import annotations
@@ -24,8 +35,10 @@ import numpy as np
 from ..config import EnvConfig
 from .accounts import RobotAccounts
 from .arrivals import make_arrivals
+from .distributed import DistributedLayer
+from .faults import FaultClock
 from .radio import Radio
-from .records import ASSIGNED, FREE, RETIRED, Event, Status
+from .records import ASSIGNED, FAILED, FREE, IN_PLAY, INSPECTING, RETIRED, Event, Status
 from .scenario import build_scenario
 from .tasks import UNASSIGNED, AllocationRuleError, TaskBoard
 from .views import BoardView, RenderState, board_view, render_state
@@ -59,7 +72,8 @@ class WorldCore:
         The same seed gives the same episode, bit for bit."""
         cfg, m = self.cfg, self.m
         seq = np.random.SeedSequence(seed)
-        rng_arrivals, rng_sensors, rng_radio = (np.random.default_rng(s) for s in seq.spawn(3))
+        rng_arrivals, rng_sensors, rng_radio, rng_faults = (np.random.default_rng(s)
+                                                            for s in seq.spawn(4))
         self.rng_sensors = rng_sensors
         self._build()
         self.radio = Radio(cfg.radio, m)
@@ -73,6 +87,18 @@ class WorldCore:
         self.dwell_left = np.zeros(m)
         self.retire_pending = np.zeros(m, dtype=bool)
         self.accounts = RobotAccounts(m, cfg.robot, cfg.control_period)
+        self.faults = FaultClock(cfg.faults, m, cfg.robot.battery_capacity)
+        self.faults.reset(rng_faults)
+        self.failures: list[tuple[float, int, str]] = []  # (time s, robot, reason)
+        self.releases: list[tuple[float, int, int]] = []  # (time s, task, failed holder)
+        self.conflicts = np.zeros(m, dtype=np.int64)
+        self.refusals = np.zeros(m, dtype=np.int64)
+        self.wasted = np.zeros(m)  # m driven toward tasks taken or complete before arrival
+        self._claimed_at = np.zeros(m)  # odometer (m) when each robot made its claim
+        self.rebids = np.zeros(m, dtype=np.int64)
+        self.net = (DistributedLayer(cfg, m, self.capacity, self.radio)
+                    if cfg.coordination == "distributed" else None)
+        self._tick_inspected: dict[int, int] = {}  # task -> robot, inspected this instant
         self.events: list[Event] = []
         self.inspections: list[tuple[float, int, int]] = []
         self._pending_events: list[Event] = []
@@ -105,22 +131,45 @@ class WorldCore:
     # ----------------------------------------------------------------- queries
     @property
     def alive(self) -> np.ndarray:
-        """(m,) bool: robots still in play (not retired)."""
-        return self.status != RETIRED
+        """(m,) bool: robots still in play (not retired, not failed)."""
+        return self.status <= IN_PLAY
 
     @property
     def free(self) -> np.ndarray:
         """(m,) bool: robots without a task, still in play."""
         return self.status == FREE
 
+    @property
+    def distributed(self) -> bool:
+        """Whether the robots coordinate by their own beliefs."""
+        return self.net is not None
+
     def claimable(self) -> np.ndarray:
-        """(m, capacity) bool: which robot may claim which task now."""
-        return self.board.claimable(self.free)
+        """(m, capacity) bool: which robot may claim which task now: by the truth of the
+        board (ideal mode), or by each robot's belief (distributed mode; nothing before the
+        initialisation phase ends)."""
+        if self.net is None:
+            return self.board.claimable(self.free)
+        if self.time < self.net.started - 1e-9:
+            return np.zeros((self.m, self.capacity), dtype=bool)
+        return self.net.beliefs.claimable(self.free, self.board.inspected)
+
+    @property
+    def stranded(self) -> np.ndarray:
+        """(n,) bool: tasks on the board that can never complete: they need more inspections
+        than there are robots in play that have not inspected them (after failures)."""
+        board = self.board
+        able = (self.alive[:, None] & ~board.inspected).sum(axis=0)
+        return board.active & (board.remaining > able)
 
     @property
     def finished(self) -> bool:
-        """Every task is complete and no more will arrive, or every robot retired."""
-        no_work = math.isinf(self.arrivals.next_time) and not self.board.active.any()
+        """Every task is complete (or stranded by failures) and no more will arrive, or
+        every robot is out of play."""
+        active = self.board.active
+        if self.failures:
+            active = active & ~self.stranded
+        no_work = math.isinf(self.arrivals.next_time) and not active.any()
         return no_work or not self.alive.any()
 
     @property
@@ -130,17 +179,54 @@ class WorldCore:
 
     # ----------------------------------------------------------------- commands
     def claim(self, robot: int, task: int) -> None:
-        """Assign ``task`` to free ``robot``; raises AllocationRuleError if the rules forbid it."""
+        """Assign ``task`` to free ``robot``; raises AllocationRuleError if the rules forbid it
+        (distributed mode: the robot must know the task and not have inspected it; others
+        may be heading there too, which counts as a conflict)."""
         if self.status[robot] != FREE:
             raise AllocationRuleError(f"robot {robot} is not free (status "
                                       f"{Status(self.status[robot]).name})")
-        self.board.assign(robot, task)
+        if self.net is None:
+            self.board.assign(robot, task)
+        else:
+            self._claim_by_belief(robot, task)
         self._on_claim(robot)
         self.retire_pending[robot] = False
         self.status[robot] = ASSIGNED
         self.task[robot] = task
+        self._claimed_at[robot] = self.accounts.distance[robot]
         self._log("claim", robot, task)
+        if self.net is not None:
+            self._send("ACCEPT", robot, (task,))
 
+    def _claim_by_belief(self, robot: int, task: int) -> None:
+        if not (0 <= task < self.capacity and self.net.beliefs.known[robot, task]):
+            raise AllocationRuleError(f"robot {robot} cannot claim task {task}: it does not "
+                                      "know that task")
+        if self.board.inspected[robot, task]:
+            raise AllocationRuleError(f"robot {robot} already inspected task {task}")
+        others = (self.task == task) & ((self.status == ASSIGNED) | (self.status == INSPECTING))
+        if others.any():
+            self.conflicts[robot] += 1
+
+    def fail(self, robot: int, reason: str = "commanded") -> None:
+        """``robot`` breaks down now: it stops, sends nothing, leaves play and its clock
+        stops. In the ideal mode the task it held is released at once; in the distributed
+        mode its teammates release it in their beliefs when they miss its heartbeat."""
+        if self.status[robot] > IN_PLAY:
+            raise AllocationRuleError(f"robot {robot} is already out of play (status "
+                                      f"{Status(self.status[robot]).name})")
+        task = int(self.task[robot])
+        self.status[robot] = FAILED
+        self.task[robot] = UNASSIGNED
+        self.retire_pending[robot] = False
+        self._on_fail(robot)
+        self.accounts.stop_clock(robot, self.time)
+        self.failures.append((self.time, robot, reason))
+        self._log("failure", robot, task)
+        if task >= 0 and self.net is None:
+            self.board.release(task)
+            self.releases.append((self.time, task, robot))
+            self._log("release", robot, task)
     def resolve_claims(self, claims: dict[int, int]) -> list[int]:
         """Apply simultaneous claims ``{robot: task}``; returns the robots that lost a conflict.
 
@@ -195,6 +281,13 @@ class WorldCore:
     def _after_inspection(self, robot: int, task: int) -> None:
         """``robot`` just inspected ``task``."""
 
+    def _on_fail(self, robot: int) -> None:
+        """``robot`` broke down: stop it."""
+
+    def _positions(self) -> np.ndarray:
+        """(m, 2) m: where the robots are (for the radio's range)."""
+        return self.gps[:, :2]
+
     # ----------------------------------------------------------------- shared internals
     def _log(self, kind: str, robot: int, task: int) -> None:
         ev = Event(self.time, kind, robot, task)
@@ -208,15 +301,98 @@ class WorldCore:
         poses = np.column_stack([self.gps, self.speed, self.omega])
         self.radio.broadcast_poses(time, senders, poses, self.alive, repeats)
 
+    def _send(self, kind: str, robot: int, payload: tuple) -> None:
+        """``robot``'s software broadcasts a real message (distributed mode)."""
+        self.net.send(kind, robot, payload, self.time, self.alive, self._positions())
+
     def _arrive(self) -> None:
         active_xy = self.board.xy[self.board.active]
+        new = []
         for task_id, spec in self.arrivals.pop_due(self.time + 1e-9, active_xy):
             self.board.add(task_id, spec, self.time)
             self._log("arrival", -1, task_id)
+            new.append(task_id)
+        if new and self.net is not None and self.time > 0:
+            self.net.announce(self.net.announcer(self.alive), np.array(new), self.time,
+                              self.alive, self._positions(), self.board.xy,
+                              self.board.required)
+
+    def _coordinate(self) -> None:
+        """Distributed mode, after the radio delivered: start-up, beliefs, re-announcements,
+        tasks given up because the robot learned they are complete."""
+        net = self.net
+        if net is None:
+            return
+        alive, b = self.alive, net.beliefs
+        b.heard = np.maximum(b.heard, self.radio.known_time)
+        before = len(b.released)
+        net.deliver(self.time, alive)
+        self._log_releases(b.released[before:])
+        net.reannounce_due(self.time, alive, self._positions(), self.board.xy,
+                           self.board.required)
+        going = np.flatnonzero(self.status == ASSIGNED)
+        for robot in going.tolist():
+            task = int(self.task[robot])
+            if b.left[robot, task] <= 0:
+                self._refuse(robot, task, "complete", kind="abandon")
+
+    def _begin_coordination(self) -> None:
+        """At t = 0, after the first tasks arrived: the distributed mode's start-up."""
+        if self.net is not None:
+            self.net.start(self.time, self.alive, self._positions(), self.board.xy,
+                           self.board.required, self.board.arrived)
+
+    def _log_releases(self, released: list[tuple[float, int, int, int]]) -> None:
+        """Count the first release, by any believer, of a task whose holder really failed."""
+        failed = {r for _, r, _ in self.failures}
+        done = {(task, holder) for _, task, holder in self.releases}
+        for time, _, task, holder in released:
+            if holder in failed and (task, holder) not in done:
+                self.releases.append((time, task, holder))
+                done.add((task, holder))
+                self._log("release", holder, task)
+
+    def _check_faults(self) -> None:
+        """Fail the robots whose failure time (or empty battery) has come."""
+        for robot, reason in self.faults.due(self.time, self.alive, self.accounts.energy):
+            if self.status[robot] <= IN_PLAY:
+                self.fail(robot, reason)
+
+    def _refusal(self, robot: int, task: int) -> str:
+        """Why ``robot`` may not inspect ``task`` on arriving there ('' when it may): only in
+        the distributed mode, where claims are not exclusive."""
+        if self.net is None:
+            return ""
+        if self.board.complete[task]:
+            return "complete"
+        if task in self._tick_inspected:  # one inspection per task per instant
+            return f"occupied:{self._tick_inspected[task]}"
+        inspecting = np.flatnonzero((self.task == task) & (self.status == INSPECTING))
+        inspecting = inspecting[inspecting != robot]
+        return f"occupied:{int(inspecting[0])}" if len(inspecting) else ""
+
+    def _refuse(self, robot: int, task: int, why: str, kind: str = "refused") -> None:
+        """``robot`` gives up ``task`` (it learned ``why``): free again, its travel wasted."""
+        self.status[robot] = FREE
+        self.task[robot] = UNASSIGNED
+        self.refusals[robot] += kind == "refused"
+        self.wasted[robot] += self.accounts.distance[robot] - self._claimed_at[robot]
+        beliefs = self.net.beliefs
+        if why == "complete":
+            beliefs.learn_complete(robot, task)
+        elif why.startswith("occupied:"):
+            beliefs.learn_holder(robot, task, int(why.split(":")[1]))
+        self._after_refusal(robot, task)
+        self._log(kind, robot, task)
+
+    def _after_refusal(self, robot: int, task: int) -> None:
+        """``robot`` stopped going to ``task`` (distributed mode)."""
 
     def _finish_inspection(self, robot: int) -> None:
         task = int(self.task[robot])
-        completed = self.board.record_inspection(robot, task, self.time)
+        completed = self.board.record_inspection(robot, task, self.time,
+                                                 held=self.net is None)
+        self._tick_inspected[task] = robot
         self.inspections.append((self.time, robot, task))
         self.accounts.inspected(robot)
         self.status[robot] = FREE
@@ -225,9 +401,15 @@ class WorldCore:
         self._log("inspection", robot, task)
         if completed:
             self._log("completion", -1, task)
+        if self.net is not None:
+            left = int(self.board.required[task] - self.board.done[task])
+            self.net.beliefs.learn_own_inspection(robot, task, left)
+            self._send("PERFORMED", robot, (task, left))
 
     def _retire_finished(self) -> None:
-        if not math.isinf(self.arrivals.next_time):
+        # distributed mode: a robot cannot know that the task list is really done (it may
+        # have missed announcements), so it keeps going until the team is done
+        if self.net is not None or not math.isinf(self.arrivals.next_time):
             return
         useless = self.free & ~self.board.can_contribute()
         for robot in np.flatnonzero(useless).tolist():

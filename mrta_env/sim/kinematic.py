@@ -83,6 +83,8 @@ class KinematicWorld(WorldCore):
         self._sense()
         self._radio_due()
         self._arrive()
+        self._begin_coordination()
+        self._coordinate()
         self._retire_finished()
 
     # ----------------------------------------------------------------- what renders
@@ -128,6 +130,35 @@ class KinematicWorld(WorldCore):
     def _after_inspection(self, robot: int, task: int) -> None:
         self.dwell_end[robot] = np.inf
 
+    def _stop_leg(self, robot: int) -> None:
+        """``robot`` stops where it is now."""
+        self.leg_from[robot] = self.pos[robot]
+        self.leg_to[robot] = self.pos[robot]
+        self.leg_delta[robot] = 0.0
+        self.leg_t1[robot] = np.inf
+        self.dwell_end[robot] = np.inf
+
+    def _on_fail(self, robot: int) -> None:
+        self._stop_leg(robot)
+
+    def _after_refusal(self, robot: int, task: int) -> None:
+        self._stop_leg(robot)
+
+    def _refuse_at_arrival(self, arrived: np.ndarray) -> np.ndarray:
+        """Distributed mode: refuse the arrivals the task rules forbid (in index order);
+        returns the robots that may inspect."""
+        allowed = []
+        for robot in arrived.tolist():
+            task = int(self.task[robot])
+            self.pos[robot] = self.leg_to[robot]
+            why = self._refusal(robot, task)
+            if why:
+                self._refuse(robot, task, why)
+            else:
+                allowed.append(robot)
+                self._tick_inspected.setdefault(task, robot)
+        return np.array(allowed, dtype=np.int64)
+
     # ----------------------------------------------------------------- stepping
     def advance(self, until: str = "event", duration: float | None = None) -> None:
         """Jump from event to event. ``until="event"``: until a decision is due (an arrival,
@@ -165,10 +196,24 @@ class KinematicWorld(WorldCore):
 
     def _next_time(self, deadline: float) -> float:
         """The time of the next event, at most ``deadline`` (s). Pose broadcasts are not
-        events: they are sent, at their own times, when the clock passes them."""
+        events: they are sent, at their own times, when the clock passes them (in the
+        distributed mode, where they are heartbeats, they are events too)."""
         t = min(deadline, float(self.leg_t1.min()), float(self.dwell_end.min()),
-                self.arrivals.next_time)
+                self.arrivals.next_time, self.faults.next_time, self._battery_time())
+        if self.net is not None:
+            t = min(t, self.net.next_event(), self.radio.next_delivery,
+                    self.radio.next_pose_time)
         return max(t, self.time)
+
+    def _battery_time(self) -> float:
+        """When the next battery runs empty at the current power draw (s; battery_stop)."""
+        if not self.cfg.faults.battery_stop:
+            return math.inf
+        alive = self.alive
+        power = np.where(self.speed > 0, self.p_drive, self.cfg.robot.base_power)
+        left = self.faults.capacity_j - self.accounts.energy
+        t = np.where(alive, self.time + np.maximum(left, 0.0) / power, np.inf)
+        return float(t.min()) if len(t) else math.inf
 
     def _jump(self, deadline: float) -> set[str]:
         """Move to the next event and process it; returns the kinds of events produced."""
@@ -178,7 +223,9 @@ class KinematicWorld(WorldCore):
         self._move(t)
         self.time = t
         self._sense()
+        self._check_faults()
         self._radio_due()
+        self._coordinate()
         if self.arrivals.next_time <= t + EPS:
             self._arrive()
         self._inspect()
@@ -254,7 +301,7 @@ class KinematicWorld(WorldCore):
 
     def _radio_due(self) -> None:
         radio = self.radio
-        radio.deliver_due(self.time)
+        radio.deliver_due(self.time, self.alive)
         if self.time + EPS >= radio.next_pose_time:
             self._broadcast_poses(self.time)
             radio.next_pose_time += self.cfg.radio.pose_period
@@ -263,6 +310,9 @@ class KinematicWorld(WorldCore):
         now = self.time
         arrived = np.flatnonzero((self.status == ASSIGNED) & (self.leg_t1 <= now + EPS))
         dwell = self.cfg.inspection.dwell_time
+        self._tick_inspected.clear()
+        if len(arrived) and self.net is not None:
+            arrived = self._refuse_at_arrival(arrived)
         if len(arrived):
             self.pos[arrived] = self.leg_to[arrived]
             self.leg_from[arrived] = self.leg_to[arrived]

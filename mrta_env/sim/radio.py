@@ -1,19 +1,32 @@
-"""The broadcast radio: message and byte counts per robot, optional loss and latency.
+"""The broadcast radio: messages, their loss, latency and range, and the counts per robot.
 
-Every message is a broadcast to all other robots still in play. Each receiver's copy is lost
-independently with probability ``loss`` (seeded) and arrives ``latency`` seconds later.
+Every message is a broadcast to all other robots in play. Each receiver's copy is lost
+independently with probability ``loss`` (seeded), is not heard beyond ``range`` metres from
+the sender (its position when it sends; ``None``: unlimited) and arrives ``latency`` seconds
+later. The radio carries bytes: it knows sizes, loss, latency and range, never what a message
+means (that is :mod:`mrta_env.sim.beliefs` and the allocators' protocols).
+
+Pose broadcasts (every ``pose_period`` s from every robot in play) update
+``known_pose[receiver, sender]`` and ``known_time[receiver, sender]``; they are also the
+heartbeat by which teammates know a robot is alive. Protocol messages are either only counted
+(:meth:`Radio.broadcast`, the ideal coordination mode, where allocators share the truth) or
+sent as real messages (:meth:`Radio.send`, the distributed mode) that land in each
+receiver's :attr:`Radio.inbox`.
 
 Message encoding (bytes on air; used for the byte counts of thesis 4.4). Every message has
-a 4-byte header: kind (uint8), sender id (uint16), sequence number (uint8). Payloads:
+a 4-byte header: kind (uint8), sender id (uint16), sequence number (uint8; for ``BID`` the
+bidding round, modulo 256). Payloads:
 
 | kind        | payload                                              | bytes |
 |-------------|------------------------------------------------------|-------|
 | ``POSE``    | x, y, heading, speed, yaw rate (5 x float32)         | 24    |
+| ``HELLO``   | none (a robot announces itself at start-up)          | 4     |
+| ``TASK``    | task id (uint16), x, y (2 x float32), inspections (uint8) | 15 |
 | ``BID``     | task id (uint16), bid value (float32)                | 10    |
 | ``ACCEPT``  | task id (uint16)                                     | 6     |
 | ``PERFORMED``| task id (uint16), inspections left (uint8)          | 7     |
-| ``TASK``    | task id (uint16), x, y (2 x float32), inspections (uint8) | 15 |
 | ``PRICE``   | task id (uint16), price (float32)                    | 10    |
+| ``PLAN``    | robot id (uint16), count (uint8), task ids (uint16 each) | 7 + 2 per task |
 """
 
 from __future__ import annotations
@@ -25,9 +38,40 @@ import numpy as np
 from ..config import RadioConfig
 
 HEADER_BYTES = 4
-PAYLOAD_BYTES = {"POSE": 20, "BID": 6, "ACCEPT": 2, "PERFORMED": 3, "TASK": 11, "PRICE": 6}
+PAYLOAD_BYTES = {"POSE": 20, "BID": 6, "ACCEPT": 2, "PERFORMED": 3, "TASK": 11, "PRICE": 6,
+                 "HELLO": 0, "PLAN": 3}
 MESSAGE_BYTES = {kind: HEADER_BYTES + n for kind, n in PAYLOAD_BYTES.items()}
 POSE_FIELDS = 5  # x, y, heading, speed, yaw rate
+# what each kind's payload holds, in order (the sizes above; PLAN adds 2 bytes per task id)
+PAYLOADS: dict[str, tuple[str, ...]] = {
+    "HELLO": (), "TASK": ("task", "x", "y", "inspections"), "BID": ("task", "value"),
+    "ACCEPT": ("task",), "PERFORMED": ("task", "left"), "PRICE": ("task", "price"),
+    "PLAN": ("robot", "tasks"),
+}
+
+
+@dataclass(frozen=True)
+class Message:
+    """One protocol message as a receiver gets it: ``kind`` (see the table above), the
+    ``sender``'s robot index, the time it was ``sent`` (s), its ``seq`` number (the bidding
+    round for ``BID``) and its ``payload`` (the fields of :data:`PAYLOADS` in order; ``PLAN``
+    carries ``(robot, (task, ...))``)."""
+
+    kind: str
+    sender: int
+    sent: float
+    payload: tuple
+    seq: int = 0
+
+    @property
+    def size(self) -> int:
+        """Bytes on air."""
+        extra = 2 * len(self.payload[1]) if self.kind == "PLAN" else 0
+        return MESSAGE_BYTES[self.kind] + extra
+
+    def field(self, name: str) -> object:
+        """The payload field ``name``."""
+        return self.payload[PAYLOADS[self.kind].index(name)]
 
 
 @dataclass
@@ -39,6 +83,7 @@ class RadioCounts:
     received_messages: np.ndarray
     received_bytes: np.ndarray
     sent_by_kind: dict[str, np.ndarray]
+    lost: np.ndarray  # copies addressed to each robot that it did not get (loss or range)
 
 
 class Radio:
@@ -63,20 +108,34 @@ class Radio:
             received_messages=np.zeros(m, dtype=np.int64),
             received_bytes=np.zeros(m, dtype=np.int64),
             sent_by_kind={k: np.zeros(m, dtype=np.int64) for k in MESSAGE_BYTES},
+            lost=np.zeros(m, dtype=np.int64),
         )
+        self.inbox: list[list[Message]] = [[] for _ in range(m)]
+        self._mail: list[tuple[float, np.ndarray, Message]] = []
         self.known_pose = np.zeros((m, m, POSE_FIELDS))
         self.known_time = np.full((m, m), -np.inf)
         self.deliveries = 0  # bumped whenever pose broadcasts are delivered
         self._pending: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []
         self.next_pose_time = 0.0
 
-    def _receivers(self, senders: np.ndarray, alive: np.ndarray) -> np.ndarray:
-        """(len(senders), m) bool: which robots receive each sender's copy."""
+    def _receivers(self, senders: np.ndarray, alive: np.ndarray,
+                   positions: np.ndarray | None = None) -> np.ndarray:
+        """(len(senders), m) bool: which robots receive each sender's copy (in play, not the
+        sender, within range of the sender's ``positions`` row when a range is set, not
+        lost); lost copies are counted per receiver."""
         recv = np.empty((len(senders), self.m), dtype=bool)
         recv[:] = alive
         recv[np.arange(len(senders)), senders] = False
+        if self.cfg.range is not None and positions is not None:
+            d = np.hypot(positions[senders, None, 0] - positions[None, :, 0],
+                         positions[senders, None, 1] - positions[None, :, 1])
+            addressed = recv.copy()
+            recv &= d <= self.cfg.range
+            self.counts.lost += (addressed & ~recv).sum(axis=0)
         if self.cfg.loss > 0:
-            recv &= self.rng.random(recv.shape) >= self.cfg.loss
+            heard = recv & (self.rng.random(recv.shape) >= self.cfg.loss)
+            self.counts.lost += (recv & ~heard).sum(axis=0)
+            recv = heard
         return recv
 
     def _count(self, kind: str, senders: np.ndarray, recv: np.ndarray, copies: int = 1) -> None:
@@ -106,8 +165,40 @@ class Radio:
 
     @property
     def ideal(self) -> bool:
-        """No loss and no latency: every copy arrives at once."""
-        return self.cfg.loss == 0 and self.cfg.latency == 0
+        """No loss, no latency, no range limit: every copy arrives at once."""
+        return self.cfg.loss == 0 and self.cfg.latency == 0 and self.cfg.range is None
+
+    def send(self, message: Message, alive: np.ndarray, positions: np.ndarray) -> None:
+        """Broadcast a real protocol ``message`` to the ``alive`` robots (bool mask, m);
+        ``positions`` (m, 2) m are the robots' positions now (for the range). Each copy
+        lands in its receiver's :attr:`inbox` after the latency."""
+        if message.kind not in MESSAGE_BYTES:
+            raise ValueError(f"unknown message kind {message.kind!r}; known: "
+                             f"{sorted(MESSAGE_BYTES)}")
+        senders = np.array([message.sender])
+        recv = self._receivers(senders, alive, positions)
+        size = message.size
+        c = self.counts
+        c.sent_messages[senders] += 1
+        c.sent_bytes[senders] += size
+        c.sent_by_kind[message.kind][senders] += 1
+        got = recv[0]
+        c.received_messages += got
+        c.received_bytes += got * size
+        receivers = np.flatnonzero(got)
+        if self.cfg.latency > 0:
+            self._mail.append((message.sent + self.cfg.latency, receivers, message))
+        else:
+            for r in receivers.tolist():
+                self.inbox[r].append(message)
+
+    def take(self, robot: int) -> tuple[Message, ...]:
+        """The messages delivered to ``robot`` since the last call (oldest first)."""
+        box = self.inbox[robot]
+        if not box:
+            return ()
+        self.inbox[robot] = []
+        return tuple(box)
 
     def broadcast_poses(self, time: float, senders: np.ndarray, poses: np.ndarray,
                         alive: np.ndarray, repeats: int = 1) -> None:
@@ -119,7 +210,7 @@ class Radio:
             return
         if repeats != 1 and not self.ideal:
             raise ValueError("repeated pose broadcasts need a radio without loss or latency")
-        recv = self._receivers(senders, alive)
+        recv = self._receivers(senders, alive, poses[:, :2])
         self._count("POSE", senders, recv, repeats)
         self.deliveries += repeats - 1
         payload = poses[senders].copy()
@@ -139,10 +230,22 @@ class Radio:
     @property
     def next_delivery(self) -> float:
         """Arrival time (s) of the next delayed delivery, ``inf`` when none is pending."""
-        return min((arrival for arrival, *_ in self._pending), default=float("inf"))
+        return min(min((arrival for arrival, *_ in self._pending), default=float("inf")),
+                   min((arrival for arrival, *_ in self._mail), default=float("inf")))
 
-    def deliver_due(self, time: float) -> None:
-        """Deliver every delayed pose broadcast whose arrival time has come."""
+    def deliver_due(self, time: float, alive: np.ndarray | None = None) -> None:
+        """Deliver every delayed message whose arrival time has come (protocol messages only
+        to receivers still in play, ``alive``)."""
+        if self._mail:
+            keep = []
+            for arrival, receivers, message in self._mail:
+                if arrival <= time + 1e-9:
+                    for r in receivers.tolist():
+                        if alive is None or alive[r]:
+                            self.inbox[r].append(message)
+                else:
+                    keep.append((arrival, receivers, message))
+            self._mail = keep
         if not self._pending:
             return
         keep = []

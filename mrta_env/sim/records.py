@@ -7,21 +7,27 @@ from enum import IntEnum
 
 
 class Status(IntEnum):
-    """Robot status codes."""
+    """Robot status codes: in play (free, assigned, inspecting), out of play (retired: its
+    controller terminated; failed: it broke down)."""
 
     FREE = 0
     ASSIGNED = 1
     INSPECTING = 2
     RETIRED = 3
+    FAILED = 4
 
 
-FREE, ASSIGNED, INSPECTING, RETIRED = (int(s) for s in Status)  # plain ints: fast compares
+FREE, ASSIGNED, INSPECTING, RETIRED, FAILED = (int(s) for s in Status)  # plain ints
+IN_PLAY = INSPECTING  # status codes up to this one are in play
 
 
 @dataclass(frozen=True)
 class Event:
     """Something that happened at ``time`` (s): ``kind`` is one of ``arrival``, ``claim``,
-    ``inspection``, ``completion``, ``retire``; ``robot`` / ``task`` are -1 when not involved."""
+    ``inspection``, ``completion``, ``retire``, ``failure``, ``refused`` (a robot reached a
+    task that was complete or being inspected by another: distributed mode), ``abandon`` (a
+    robot gave up a task it learned was complete: distributed mode), ``release`` (a failed
+    robot's task was freed); ``robot`` / ``task`` are -1 when not involved."""
 
     time: float
     kind: str
@@ -29,4 +35,5 @@ class Event:
     task: int
 
 
-DECISION_EVENTS = frozenset({"arrival", "inspection", "completion"})
+DECISION_EVENTS = frozenset({"arrival", "inspection", "completion", "failure", "refused",
+                             "abandon", "release"})

@@ -87,16 +87,24 @@ class TaskBoard:
             raise AllocationRuleError(f"robot {robot} already inspected task {task}")
         self.assigned[task] = robot
 
-    def record_inspection(self, robot: int, task: int, time: float) -> bool:
+    def release(self, task: int) -> None:
+        """Nobody holds ``task`` any more (its holder failed)."""
+        self.assigned[task] = UNASSIGNED
+
+    def record_inspection(self, robot: int, task: int, time: float, held: bool = True) -> bool:
         """Count an inspection of ``task`` by ``robot`` at ``time`` (s); True when it completes
-        the task. The task is released either way."""
-        if self.assigned[task] != robot:
+        the task. With ``held`` (the ideal mode's exclusive claims) the robot must hold the
+        task, which is released either way."""
+        if held and self.assigned[task] != robot:
             raise AllocationRuleError(f"robot {robot} inspected task {task} without holding it")
+        if self.complete[task]:
+            raise AllocationRuleError(f"robot {robot} inspected task {task}, which is complete")
         if self.inspected[robot, task]:
             raise AllocationRuleError(f"robot {robot} inspected task {task} twice")
         self.inspected[robot, task] = True
         self.done[task] += 1
-        self.assigned[task] = UNASSIGNED
+        if held:
+            self.assigned[task] = UNASSIGNED
         if self.done[task] >= self.required[task]:
             self.complete[task] = True
             self.completion_time[task] = time

@@ -60,6 +60,8 @@ class World(WorldCore):
         self._sense()
         self._radio_tick()
         self._arrive()
+        self._begin_coordination()
+        self._coordinate()
         self._retire_finished()
         self._control()
 
@@ -103,6 +105,14 @@ class World(WorldCore):
         self.pilot.stop(robot)
         if self.cfg.retired_robots == "remove":
             self.team.lift(robot)
+
+    def _on_fail(self, robot: int) -> None:
+        self.pilot.stop(robot)
+        if self.cfg.faults.failed_robots == "remove":
+            self.team.lift(robot)
+
+    def _after_refusal(self, robot: int, task: int) -> None:
+        self.pilot.back_off(robot, self.gps[robot], self.board.xy[task])
 
     def _after_inspection(self, robot: int, task: int) -> None:
         self.pilot.back_off(robot, self.gps[robot], self.board.xy[task])
@@ -164,7 +174,9 @@ class World(WorldCore):
         self._sense()
         self.accounts.account(self.time, alive, idle, pos_before, angle_before, team.pos,
                             team.angle, self.speed)
+        self._check_faults()
         self._radio_tick()
+        self._coordinate()
         self._arrive()
         self._inspect()
         if self._pending_events:
@@ -194,7 +206,7 @@ class World(WorldCore):
 
     def _radio_tick(self) -> None:
         radio = self.radio
-        radio.deliver_due(self.time)
+        radio.deliver_due(self.time, self.alive)
         if self.time + 1e-9 >= radio.next_pose_time:
             self._broadcast_poses(self.time)
             radio.next_pose_time += self.cfg.radio.pose_period
@@ -209,11 +221,16 @@ class World(WorldCore):
             return
         d = np.hypot(*(self.team.pos[holding] - board.xy[self.task[holding]]).T)
         within = d <= self.cfg.inspection.radius
+        self._tick_inspected.clear()
         for robot, inside in zip(holding.tolist(), within.tolist()):
             if not inside:
                 self.status[robot] = ASSIGNED
                 continue
             if self.status[robot] == ASSIGNED:
+                why = self._refusal(robot, int(self.task[robot]))
+                if why:
+                    self._refuse(robot, int(self.task[robot]), why)
+                    continue
                 self.status[robot] = INSPECTING
                 self.dwell_left[robot] = self.cfg.inspection.dwell_time
             else:

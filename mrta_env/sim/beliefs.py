@@ -1,0 +1,156 @@
+"""What each robot believes in ``coordination="distributed"``: the task list and its
+teammates, built only from what the robot sensed itself and the messages it received.
+
+A robot's belief changes only through (see :meth:`Beliefs.receive` and the ``learn_*``
+methods):
+
+| source | what the robot learns |
+|--------|-----------------------|
+| ``TASK`` (task, x, y, inspections) | the task exists, where, how many inspections |
+| ``ACCEPT`` (task) from s | s holds the task (and is busy) |
+| ``PERFORMED`` (task, left) from s | s inspected it (and is free); ``left`` inspections remain (0: complete) |
+| any message from s (``POSE`` included: the heartbeat) | s was alive when it sent it |
+| its own inspection | it inspected the task; how many inspections are left (the task tells it) |
+| arriving at a complete task | the task is complete (the task refuses it) |
+| arriving where a teammate is inspecting | that teammate holds the task |
+| silence | a teammate not heard for ``distributed.heartbeat_timeout`` s is believed failed: the task it held is free again in this robot's belief |
+
+The positions of the tasks a robot knows are exact (they come in the TASK message), and
+each robot knows its own state exactly. Teammates' positions are their last pose broadcast
+(``Radio.known_pose``). Whether more tasks will arrive later is known to all (the task
+source's schedule is public; its tasks are not).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .radio import Message
+from .records import ASSIGNED, FREE, RETIRED
+
+__all__ = ["Beliefs"]
+
+
+class Beliefs:
+    """The beliefs of ``m`` robots about ``n`` task slots (arrays indexed by believer first).
+
+    ``known`` (m, n) bool: the believer knows the task; ``required`` (n,) inspections of each
+    task (the same wherever known); ``left`` (m, n) inspections the believer thinks remain;
+    ``done_by`` (m, n, m) bool: the believer thinks robot s inspected task j;
+    ``holder`` (m, n) robot the believer thinks holds the task (-1: none); ``heard`` (m, m)
+    s: when the believer last heard from each teammate (-inf: never; its own entry is the
+    clock); ``mate_task`` (m, m) task the believer thinks each teammate holds (-1 none).
+    """
+
+    def __init__(self, m: int, n: int, heartbeat_timeout: float) -> None:
+        self.m, self.n = m, n
+        self.timeout = float(heartbeat_timeout)
+        self.known = np.zeros((m, n), dtype=bool)
+        self.required = np.zeros(n, dtype=np.int64)
+        self.left = np.zeros((m, n), dtype=np.int64)
+        self.done_by = np.zeros((m, n, m), dtype=bool)
+        self.holder = np.full((m, n), -1, dtype=np.int64)
+        self.heard = np.full((m, m), -np.inf)
+        self.mate_task = np.full((m, m), -1, dtype=np.int64)
+        self.released: list[tuple[float, int, int, int]] = []  # (time, believer, task, holder)
+
+    # ----------------------------------------------------------------- updates
+    def learn_task(self, robot: int, task: int, inspections: int) -> None:
+        """``robot`` learns that ``task`` exists and needs ``inspections`` inspections."""
+        if not self.known[robot, task]:
+            self.known[robot, task] = True
+            self.required[task] = inspections
+            self.left[robot, task] = inspections - int(self.done_by[robot, task].sum())
+
+    def receive(self, robot: int, message: Message) -> None:
+        """Update ``robot``'s belief with one received message."""
+        s = message.sender
+        self.heard[robot, s] = max(self.heard[robot, s], message.sent)
+        kind = message.kind
+        if kind == "TASK":
+            task, _, _, inspections = message.payload
+            self.learn_task(robot, int(task), int(inspections))
+        elif kind == "ACCEPT":
+            task = int(message.payload[0])
+            self.holder[robot, task] = s
+            self.mate_task[robot, s] = task
+        elif kind == "PERFORMED":
+            task, left = int(message.payload[0]), int(message.payload[1])
+            self._performed(robot, s, task, left)
+
+    def _performed(self, robot: int, by: int, task: int, left: int) -> None:
+        self.done_by[robot, task, by] = True
+        if self.holder[robot, task] == by:
+            self.holder[robot, task] = -1
+        if self.mate_task[robot, by] == task:
+            self.mate_task[robot, by] = -1
+        if self.known[robot, task]:
+            self.left[robot, task] = min(self.left[robot, task], max(left, 0))
+        else:
+            self.left[robot, task] = max(left, 0)
+
+    def learn_own_inspection(self, robot: int, task: int, left: int) -> None:
+        """``robot`` inspected ``task``; ``left`` inspections remain (the task tells it)."""
+        self._performed(robot, robot, task, left)
+
+    def learn_complete(self, robot: int, task: int) -> None:
+        """``robot`` found ``task`` complete (it arrived and the task refused it)."""
+        self.left[robot, task] = 0
+        if self.holder[robot, task] >= 0:
+            self.mate_task[robot, self.holder[robot, task]] = -1
+        self.holder[robot, task] = -1
+
+    def learn_holder(self, robot: int, task: int, holder: int) -> None:
+        """``robot`` found ``holder`` inspecting ``task`` when it got there."""
+        self.holder[robot, task] = holder
+        self.mate_task[robot, holder] = task
+
+    def hear_poses(self, receivers: np.ndarray, senders: np.ndarray, time: float) -> None:
+        """Pose broadcasts sent at ``time`` (s) reached ``receivers`` from ``senders`` (pairs
+        of index arrays): the heartbeat."""
+        if len(receivers):
+            np.maximum.at(self.heard, (receivers, senders), time)
+
+    def expire(self, time: float, alive: np.ndarray) -> None:
+        """Release, in every believer's view, the tasks held by teammates silent for longer
+        than the heartbeat timeout at ``time`` (s); ``alive`` (m,) are the believers still in
+        play. Each release is logged in :attr:`released`."""
+        lost = self.believed_lost(time)
+        held = (self.holder >= 0) & alive[:, None]
+        if not held.any():
+            return
+        rows, tasks = np.nonzero(held)
+        holders = self.holder[rows, tasks]
+        gone = lost[rows, holders]
+        for r, j, h in zip(rows[gone].tolist(), tasks[gone].tolist(), holders[gone].tolist()):
+            self.holder[r, j] = -1
+            self.mate_task[r, h] = -1
+            self.released.append((time, r, j, h))
+
+    # ----------------------------------------------------------------- queries
+    def believed_lost(self, time: float) -> np.ndarray:
+        """(m, m) bool: the believer has not heard from the teammate for longer than the
+        heartbeat timeout (never itself)."""
+        lost = time - self.heard > self.timeout
+        np.fill_diagonal(lost, False)
+        return lost
+
+    def complete(self) -> np.ndarray:
+        """(m, n) bool: believed complete (known and no inspection left)."""
+        return self.known & (self.left <= 0)
+
+    def claimable(self, free: np.ndarray, inspected: np.ndarray) -> np.ndarray:
+        """(m, n) bool: what each free robot may claim by its belief: a known task, believed
+        incomplete and unheld, that it has not inspected (``inspected`` (m, n), the truth
+        about itself)."""
+        open_tasks = self.known & (self.left > 0) & (self.holder < 0)
+        return free[:, None] & open_tasks & ~inspected
+
+    def mate_status(self, robot: int, time: float, status: np.ndarray) -> np.ndarray:
+        """(m,) the status codes ``robot`` believes its teammates have: its own truly
+        (``status``), RETIRED for teammates it believes lost, ASSIGNED for those it believes
+        hold a task, else FREE."""
+        out = np.where(self.mate_task[robot] >= 0, ASSIGNED, FREE).astype(np.int64)
+        out[self.believed_lost(time)[robot]] = RETIRED
+        out[robot] = status[robot]
+        return out

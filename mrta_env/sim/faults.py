@@ -1,0 +1,53 @@
+"""When robots fail: the scheduled failures, seeded random lifetimes and empty batteries of
+:class:`~mrta_env.config.FaultConfig`."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..config import FaultConfig
+
+__all__ = ["FaultClock"]
+
+SECONDS_PER_HOUR = 3600.0
+JOULES_PER_WH = 3600.0
+
+
+class FaultClock:
+    """The failure time of each of ``m`` robots (s; inf: none), drawn at :meth:`reset`."""
+
+    def __init__(self, cfg: FaultConfig, m: int, battery_wh: float) -> None:
+        self.cfg = cfg
+        self.m = m
+        self.capacity_j = battery_wh * JOULES_PER_WH
+        self.fail_at = np.full(m, np.inf)
+        self.reason = ["" for _ in range(m)]
+
+    def reset(self, rng: np.random.Generator) -> None:
+        """Scheduled times and, with a failure rate, one exponential lifetime per robot."""
+        self.fail_at = np.full(self.m, np.inf)
+        self.reason = ["" for _ in range(self.m)]
+        if self.cfg.rate > 0:
+            lifetimes = rng.exponential(SECONDS_PER_HOUR / self.cfg.rate, size=self.m)
+            self.fail_at = lifetimes
+            self.reason = ["random"] * self.m
+        for t, robot in self.cfg.schedule:
+            if t < self.fail_at[robot]:
+                self.fail_at[robot] = float(t)
+                self.reason[robot] = "scheduled"
+
+    def due(self, time: float, alive: np.ndarray, energy: np.ndarray) -> list[tuple[int, str]]:
+        """``(robot, reason)`` of the robots in play whose failure has come at ``time`` (s):
+        their time is due, or (with ``battery_stop``) their ``energy`` (J) used up the
+        battery."""
+        out = [(int(r), self.reason[r]) for r in np.flatnonzero(alive & (self.fail_at
+                                                                          <= time + 1e-9))]
+        if self.cfg.battery_stop:
+            empty = alive & (energy >= self.capacity_j) & ~(self.fail_at <= time + 1e-9)
+            out += [(int(r), "battery") for r in np.flatnonzero(empty)]
+        return out
+
+    @property
+    def next_time(self) -> float:
+        """The earliest scheduled or random failure time (s) still ahead."""
+        return float(self.fail_at.min()) if self.m else float("inf")
