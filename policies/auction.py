@@ -20,13 +20,16 @@ PERFORMED per inspection.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
-from .interface import Decision
+from .interface import Decision, TeamSpec
 from .matching import MIN_DISTANCE, inverse_distances
 from .snapshot import Snapshot, SnapshotAllocator
+
+if TYPE_CHECKING:
+    from .distributed.protocol import RobotProtocol
 
 __all__ = ["EPSILON", "AuctionAllocator", "AuctionResult", "auction_assign", "run_auction"]
 
@@ -118,3 +121,10 @@ class AuctionAllocator(SnapshotAllocator):
             return self.last
 
         return snap.decision(*snap.solve(core))
+
+    def robot_protocol(self, index: int, team: TeamSpec, rng: np.random.Generator
+                       ) -> RobotProtocol:
+        """Distributed mode: auction rounds (:class:`policies.distributed.AuctionRobot`)."""
+        from .distributed import AuctionRobot
+
+        return AuctionRobot(index, len(team.agents), rng, self.epsilon, self.min_distance)

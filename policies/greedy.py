@@ -13,11 +13,16 @@ when its task was taken, not after every ACCEPT it hears.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-from .interface import Decision
+from .interface import Decision, TeamSpec
 from .matching import RoundResult, distances, greedy_matching
 from .snapshot import Snapshot, SnapshotAllocator
+
+if TYPE_CHECKING:
+    from .distributed.protocol import RobotProtocol
 
 __all__ = ["GreedyAllocator", "greedy_assign"]
 
@@ -36,3 +41,10 @@ class GreedyAllocator(SnapshotAllocator):
 
     def _decide(self, snap: Snapshot) -> Decision:
         return snap.decision(*snap.solve(greedy_assign))
+
+    def robot_protocol(self, index: int, team: TeamSpec, rng: np.random.Generator
+                       ) -> RobotProtocol:
+        """Distributed mode: bidding rounds (:class:`policies.distributed.GreedyRobot`)."""
+        from .distributed import GreedyRobot
+
+        return GreedyRobot(index, len(team.agents), rng)

@@ -30,6 +30,7 @@ Messages: one ACCEPT per claim (occupancy), one PERFORMED per inspection; no bid
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -38,6 +39,9 @@ from mrta_env import Status
 from .interface import Decision, Message, TeamSpec
 from .matching import distances, hungarian_assign
 from .snapshot import Snapshot, SnapshotAllocator
+
+if TYPE_CHECKING:
+    from .distributed.protocol import RobotProtocol
 
 __all__ = ["HungarianAllocator", "Schedule", "Visit", "plan_schedule"]
 
@@ -168,6 +172,14 @@ class HungarianAllocator(SnapshotAllocator):
                                       start_time=b.time)
         self._known = frozenset(np.flatnonzero(b.on_board).tolist())
         self.plans += 1
+
+    def robot_protocol(self, index: int, team: TeamSpec, rng: np.random.Generator
+                       ) -> RobotProtocol:
+        """Distributed mode: the master's broadcast schedules
+        (:class:`policies.distributed.ScheduleRobot`)."""
+        from .distributed import ScheduleRobot
+
+        return ScheduleRobot(index, len(team.agents), rng, team.speed, team.dwell_time)
 
     def load_schedule(self, schedule: Schedule, known: set[int] | None = None) -> None:
         """Execute ``schedule`` (as the thesis read schedules from files); ``known`` task ids

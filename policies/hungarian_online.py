@@ -10,11 +10,16 @@ task (telling the team the task is occupied), one PERFORMED per inspection.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-from .interface import Decision
+from .interface import Decision, TeamSpec
 from .matching import distances, hungarian_assign
 from .snapshot import Snapshot, SnapshotAllocator
+
+if TYPE_CHECKING:
+    from .distributed.protocol import RobotProtocol
 
 __all__ = ["HungarianOnlineAllocator", "hungarian_online_assign"]
 
@@ -33,3 +38,11 @@ class HungarianOnlineAllocator(SnapshotAllocator):
 
     def _decide(self, snap: Snapshot) -> Decision:
         return snap.decision(*snap.solve(hungarian_online_assign))
+
+    def robot_protocol(self, index: int, team: TeamSpec, rng: np.random.Generator
+                       ) -> RobotProtocol:
+        """Distributed mode: leader-computed assignments
+        (:class:`policies.distributed.OnlineHungarianRobot`)."""
+        from .distributed import OnlineHungarianRobot
+
+        return OnlineHungarianRobot(index, len(team.agents), rng)

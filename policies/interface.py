@@ -23,12 +23,15 @@ __all__ = ["Allocator", "Decision", "Message", "TeamSpec"]
 
 @dataclass(frozen=True)
 class Message:
-    """``copies`` broadcasts of protocol message ``kind`` (BID, ACCEPT, PERFORMED, TASK, PRICE;
-    see :mod:`mrta_env.sim.radio`) sent by agent ``sender``."""
+    """``copies`` broadcasts of protocol message ``kind`` (BID, ACCEPT, PERFORMED, TASK, PRICE,
+    PLAN; see :mod:`mrta_env.sim.radio`) sent by agent ``sender``. In the distributed mode a
+    message is a real one: ``copies`` is 1 and it carries its ``payload`` and ``seq``."""
 
     sender: str
     kind: str
     copies: int = 1
+    payload: tuple | None = None
+    seq: int | None = None
 
 
 @dataclass(frozen=True)
@@ -37,12 +40,14 @@ class Decision:
 
     ``actions``: ``{agent: action}`` (0 = no new assignment, k = claim task k - 1); agents left
     out take action 0. ``messages``: the protocol broadcasts this decision cost. ``retire``:
-    free agents whose controller terminates now (their schedule is done).
+    free agents whose controller terminates now (their schedule is done). ``timers``: when
+    to wake each agent's protocol (s; distributed mode).
     """
 
     actions: dict[str, int] = field(default_factory=dict)
     messages: tuple[Message, ...] = ()
     retire: tuple[str, ...] = ()
+    timers: dict[str, float] = field(default_factory=dict)
 
     def message_counts(self) -> dict[str, int]:
         """Total copies per message kind."""
@@ -55,12 +60,15 @@ class Decision:
 @dataclass(frozen=True)
 class TeamSpec:
     """What an allocator may know before an episode: the agent names, the task capacity, the
-    robots' top speed (m/s) and the inspection dwell time (s)."""
+    robots' top speed (m/s), the inspection dwell time (s), the coordination mode and, for
+    the distributed mode, the bidding rounds' collection window (s)."""
 
     agents: tuple[str, ...]
     max_tasks: int
     speed: float = 0.5
     dwell_time: float = 0.0
+    coordination: str = "ideal"
+    bid_window: float = 0.5
 
     @classmethod
     def from_env(cls, env: Any) -> TeamSpec:
@@ -68,7 +76,9 @@ class TeamSpec:
         cfg = env.config
         return cls(agents=tuple(env.possible_agents), max_tasks=int(env.max_tasks),
                    speed=float(cfg.robot.max_wheel_speed),
-                   dwell_time=float(cfg.inspection.dwell_time))
+                   dwell_time=float(cfg.inspection.dwell_time),
+                   coordination=str(cfg.coordination),
+                   bid_window=float(cfg.distributed.bid_window))
 
 
 @runtime_checkable

@@ -8,11 +8,16 @@ signals any team needs); no bids.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-from .interface import Decision
+from .interface import Decision, TeamSpec
 from .matching import greedy_matching
 from .snapshot import Snapshot, SnapshotAllocator
+
+if TYPE_CHECKING:
+    from .distributed.protocol import RobotProtocol
 
 __all__ = ["RandomAllocator", "random_assign"]
 
@@ -32,3 +37,10 @@ class RandomAllocator(SnapshotAllocator):
 
     def _decide(self, snap: Snapshot) -> Decision:
         return snap.decision(random_assign(snap.eligible, self.rng))
+
+    def robot_protocol(self, index: int, team: TeamSpec, rng: np.random.Generator
+                       ) -> RobotProtocol:
+        """Distributed mode: each robot claims a random task it may claim, alone."""
+        from .distributed.independent import IndependentRobot, random_choice
+
+        return IndependentRobot(index, len(team.agents), rng, random_choice)

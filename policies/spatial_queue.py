@@ -30,11 +30,16 @@ task-performed signal).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-from .interface import Decision
+from .interface import Decision, TeamSpec
 from .matching import MIN_DISTANCE, RoundResult, greedy_matching, inverse_distances
 from .snapshot import Snapshot, SnapshotAllocator, round_messages
+
+if TYPE_CHECKING:
+    from .distributed.protocol import RobotProtocol
 
 __all__ = ["SpatialQueueAllocator", "spatial_queue_assign", "state_vector",
            "task_inverse_distances", "task_scores", "transition_matrix"]
@@ -141,3 +146,10 @@ class SpatialQueueAllocator(SnapshotAllocator):
             bids[robots] = res.bids
         msgs = snap.performed() + round_messages(snap.agents, bids, assignment)
         return Decision(actions=snap.actions(assignment), messages=msgs)
+
+    def robot_protocol(self, index: int, team: TeamSpec, rng: np.random.Generator
+                       ) -> RobotProtocol:
+        """Distributed mode: bidding rounds (:class:`policies.distributed.SpatialQueueRobot`)."""
+        from .distributed import SpatialQueueRobot
+
+        return SpatialQueueRobot(index, len(team.agents), rng, self.min_distance)

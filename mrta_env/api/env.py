@@ -14,9 +14,10 @@ from ..config import EnvConfig, make_config
 from ..sim import make_world
 from ..sim.records import Status
 from ..sim.tasks import AllocationRuleError
-from ..sim.views import BoardView
+from ..sim.views import BoardView, belief_view
 from .metrics import episode_metrics
 from .observations import MATE_FEATURES, TASK_FEATURES, ObservationBuilder
+from .messages import check_payload
 from .rewards import reward_terms, team_reward
 
 STATUS_NAMES = tuple(s.name.lower() for s in Status)  # by status code
@@ -325,12 +326,42 @@ class MRTAParallelEnv(ParallelEnv):
         except AllocationRuleError as exc:
             raise ValueError(f"{agent}: {exc}") from None
 
-    def broadcast(self, agent: str, kind: str, copies: int = 1) -> None:
-        """Send ``copies`` protocol messages of ``kind`` (BID, ACCEPT, PERFORMED, TASK, PRICE;
-        see :mod:`mrta_env.sim.radio`) from ``agent`` to every teammate in play, for the message
-        and byte counts of the metrics."""
+    def broadcast(self, agent: str, kind: str, copies: int = 1, payload: tuple | None = None,
+                  seq: int | None = None) -> None:
+        """A protocol message from ``agent`` to every teammate in play (kinds and payloads:
+        :mod:`mrta_env.sim.radio`).
+
+        Ideal coordination: ``copies`` messages of ``kind`` (BID, ACCEPT, PERFORMED, TASK,
+        PRICE) are only counted, for the message and byte metrics (a BID beyond the first of
+        a decision counts as a re-bid). Distributed coordination: one real message, sent now,
+        of an allocator's own kind (BID, PRICE, PLAN; the robots' software sends ACCEPT,
+        PERFORMED, TASK and HELLO itself) with its ``payload`` (BID: ``(task, value)``;
+        PRICE: ``(task, price)``; PLAN: ``(robot, (task, ...))``) and optional ``seq`` (the
+        bidding round of a BID); it reaches the teammates' ``infos[agent]["inbox"]``
+        subject to loss, latency and range."""
         self._check_agent(agent)
-        self.world.radio.broadcast(kind, self.agent_index[agent], self.world.alive, copies)
+        w, i = self.world, self.agent_index[agent]
+        if w.net is None:
+            if isinstance(copies, bool) or not isinstance(copies, (int, np.integer)):
+                raise ValueError(f"copies for {agent} must be an integer >= 0, got {copies!r}")
+            w.radio.broadcast(kind, i, w.alive, int(copies))
+            if kind == "BID" and copies > 1:
+                w.rebids[i] += int(copies) - 1
+            return
+        if not w.alive[i]:
+            raise ValueError(f"{agent} is out of play and cannot send")
+        w.send_protocol(kind, i, check_payload(agent, kind, payload), seq)
+
+    def set_timer(self, agent: str, at: float) -> None:
+        """Distributed coordination: wake ``agent``'s allocator at simulation time ``at``
+        (s; ``inf`` cancels): a step returns then, with ``infos[agent]["timer"]`` True."""
+        self._check_agent(agent)
+        if self.world.net is None:
+            raise ValueError("set_timer is for coordination='distributed'")
+        at = float(at)
+        if not (at == at):
+            raise ValueError(f"timer for {agent} must be a time in s, got {at!r}")
+        self.world.net.set_timer(self.agent_index[agent], at)
 
     def metrics(self) -> dict[str, Any]:
         """Completion time and per-robot metrics of the episode so far (see
@@ -363,9 +394,15 @@ class MRTAParallelEnv(ParallelEnv):
         out = {}
         for a in agents:
             i = self.agent_index[a]
-            out[a] = {"pose": board.poses[i], "status": STATUS_NAMES[w.status[i]],
-                      "task": int(w.task[i]), "board": board, "reward_terms": counts,
+            view = board if w.net is None else belief_view(w, i, board.events)
+            out[a] = {"pose": view.poses[i], "status": STATUS_NAMES[w.status[i]],
+                      "task": int(w.task[i]), "board": view, "reward_terms": counts,
                       "invalid_action": invalid.get(a, 0), "claim_lost": i in lost}
+            if w.net is not None:
+                out[a]["inbox"] = w.net.take_mail(i)
+                out[a]["timer"] = bool(w.timer_fired[i])
+        if w.net is not None:
+            w.timer_fired[:] = False
         return out
 
     # ----------------------------------------------------------------- rendering

@@ -133,16 +133,28 @@ class ObservationBuilder:
     def _tasks(self, tasks: np.ndarray, claimable: np.ndarray) -> None:
         w = self.world
         board, gps = w.board, w.gps
-        on_board = board.active
-        rel = (board.xy[None, :, :] - gps[:, None, :2]) * on_board[None, :, None]
+        if w.net is None:  # ideal: every robot sees the truth of the board
+            on_board = np.broadcast_to(board.active, (self.m, self.n))
+            remaining = np.broadcast_to(board.remaining, (self.m, self.n))
+            holder = np.broadcast_to(board.assigned, (self.m, self.n))
+        else:  # distributed: each robot's own belief (see mrta_env.sim.beliefs)
+            b = w.net.beliefs
+            lost = b.believed_lost(w.time)
+            holder = np.where(np.take_along_axis(lost, np.maximum(b.holder, 0), axis=1),
+                              -1, b.holder)
+            on_board = b.known & (b.left > 0)
+            remaining = np.where(b.known, b.left, 0)
+        rel = (board.xy[None, :, :] - gps[:, None, :2]) * on_board[:, :, None]
         tasks[:, :, 0:2] = rel
         tasks[:, :, 2] = np.hypot(rel[..., 0], rel[..., 1])
-        tasks[:, :, 3] = board.remaining[None, :]
-        tasks[:, :, 4] = on_board[None, :]
+        tasks[:, :, 3] = remaining
+        tasks[:, :, 4] = on_board
         tasks[:, :, 5] = claimable
-        mine = board.assigned[None, :] == np.arange(self.m)[:, None]
+        mine = holder == np.arange(self.m)[:, None]
+        if w.net is not None:
+            mine = w.task[:, None] == np.arange(self.n)[None, :]
         tasks[:, :, 6] = mine
-        tasks[:, :, 7] = (board.assigned[None, :] >= 0) & ~mine
+        tasks[:, :, 7] = (holder >= 0) & ~mine
         tasks[:, :, 8] = board.inspected
 
     def _mates(self, mates: np.ndarray) -> None:

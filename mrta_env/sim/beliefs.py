@@ -7,7 +7,8 @@ methods):
 | source | what the robot learns |
 |--------|-----------------------|
 | ``TASK`` (task, x, y, inspections) | the task exists, where, how many inspections |
-| ``ACCEPT`` (task) from s | s holds the task (and is busy) |
+| ``ACCEPT`` (task) from s | s holds the task (and is busy), and no other |
+| ``BID`` from s | s is free: it holds no task |
 | ``PERFORMED`` (task, left) from s | s inspected it (and is free); ``left`` inspections remain (0: complete) |
 | any message from s (``POSE`` included: the heartbeat) | s was alive when it sent it |
 | its own inspection | it inspected the task; how many inspections are left (the task tells it) |
@@ -67,6 +68,16 @@ class Beliefs:
         s = message.sender
         self.heard[robot, s] = max(self.heard[robot, s], message.sent)
         kind = message.kind
+        if kind in ("BID", "ACCEPT", "PERFORMED"):
+            # a robot holds one task at a time: bidding, claiming another task or reporting
+            # one done means it holds no other (a PERFORMED or ACCEPT it sent may be lost)
+            keep = int(message.payload[0]) if kind == "ACCEPT" else -1
+            stale = (self.holder[robot] == s)
+            if keep >= 0:
+                stale[keep] = False
+            self.holder[robot, stale] = -1
+            if self.mate_task[robot, s] != keep:
+                self.mate_task[robot, s] = -1
         if kind == "TASK":
             task, _, _, inspections = message.payload
             self.learn_task(robot, int(task), int(inspections))

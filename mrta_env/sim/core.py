@@ -99,6 +99,8 @@ class WorldCore:
         self.net = (DistributedLayer(cfg, m, self.capacity, self.radio)
                     if cfg.coordination == "distributed" else None)
         self._tick_inspected: dict[int, int] = {}  # task -> robot, inspected this instant
+        self.timer_fired = np.zeros(m, dtype=bool)  # allocator timers due, not yet reported
+        self._last_bid_seq = np.full(m, -1, dtype=np.int64)
         self.events: list[Event] = []
         self.inspections: list[tuple[float, int, int]] = []
         self._pending_events: list[Event] = []
@@ -216,6 +218,7 @@ class WorldCore:
             raise AllocationRuleError(f"robot {robot} is already out of play (status "
                                       f"{Status(self.status[robot]).name})")
         task = int(self.task[robot])
+        self.faults.clear(robot)
         self.status[robot] = FAILED
         self.task[robot] = UNASSIGNED
         self.retire_pending[robot] = False
@@ -231,8 +234,16 @@ class WorldCore:
         """Apply simultaneous claims ``{robot: task}``; returns the robots that lost a conflict.
 
         When several robots claim one task in the same step, the robot nearest to it (by its
-        GPS position) wins, ties going to the lower robot index; the others stay free.
+        GPS position) wins, ties going to the lower robot index; the others stay free. In the
+        distributed mode nobody arbitrates: every robot acts on its own belief, and every
+        claim the rules allow stands (a second claim on one task is a conflict).
         """
+        if self.net is not None:
+            for robot, task in sorted(claims.items()):
+                self.claim(robot, task)
+            if claims:
+                self._after_claims()
+            return []
         by_task: dict[int, list[int]] = {}
         for robot, task in sorted(claims.items()):
             by_task.setdefault(task, []).append(robot)
@@ -300,6 +311,25 @@ class WorldCore:
         senders = np.flatnonzero(self.alive)
         poses = np.column_stack([self.gps, self.speed, self.omega])
         self.radio.broadcast_poses(time, senders, poses, self.alive, repeats)
+
+    def send_protocol(self, kind: str, robot: int, payload: tuple, seq: int | None) -> None:
+        """An allocator's message from ``robot`` (distributed mode; checked by the caller). A
+        BID in the same bidding round (``seq``) as the robot's previous BID is a re-bid."""
+        if kind == "BID" and seq is not None:
+            if seq == self._last_bid_seq[robot]:
+                self.rebids[robot] += 1
+            self._last_bid_seq[robot] = seq
+        self.net.send(kind, robot, payload, self.time, self.alive, self._positions(), seq)
+
+    def coordination_due(self) -> bool:
+        """Distributed mode: some robot in play has unread messages or a timer that came due
+        (the env then returns from its step, even before the clock moves)."""
+        net = self.net
+        if net is None:
+            return False
+        alive = self.alive
+        self.timer_fired |= net.due_timers(self.time) & alive
+        return bool((net.has_mail() & alive).any() or self.timer_fired.any())
 
     def _send(self, kind: str, robot: int, payload: tuple) -> None:
         """``robot``'s software broadcasts a real message (distributed mode)."""

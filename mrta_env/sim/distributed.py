@@ -70,6 +70,7 @@ class DistributedLayer:
         for robot in np.flatnonzero(alive).tolist():
             self.send("HELLO", robot, (), time, alive, positions)
         self.announce(0, np.flatnonzero(arrived), time, alive, positions, board_xy, required)
+        self.timers[:] = self.started  # every allocator starts when the start-up ends
 
     def announcer(self, alive: np.ndarray) -> int:
         """The robot that announces tasks: the master, or the lowest-index one in play."""

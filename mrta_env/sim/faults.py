@@ -47,6 +47,10 @@ class FaultClock:
             out += [(int(r), "battery") for r in np.flatnonzero(empty)]
         return out
 
+    def clear(self, robot: int) -> None:
+        """``robot`` failed (or was failed by hand): no failure of it is pending."""
+        self.fail_at[robot] = np.inf
+
     @property
     def next_time(self) -> float:
         """The earliest scheduled or random failure time (s) still ahead."""

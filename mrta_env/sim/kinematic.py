@@ -178,9 +178,13 @@ class KinematicWorld(WorldCore):
         else:
             raise ValueError(f"until must be 'event' or 'duration', got {until!r}")
         deadline = min(self.time + max(span, EPS), self.cfg.max_time)
+        if self.coordination_due():  # distributed: messages to read now, before time moves
+            return
         can_claim = bool(self.claimable().any())
         while not (self.finished or self.truncated):
             kinds = self._jump(deadline)
+            if self.coordination_due():
+                break
             if until == "duration":
                 if self.time >= deadline - EPS:
                     break

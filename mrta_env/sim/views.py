@@ -110,3 +110,36 @@ def render_state(world: World) -> RenderState:
         layer=world.layer.copy(), layer_names=world.layer_names, ir_start=ir_start,
         ir_end=ir_end, ir_hit=ir_hit, inspection_radius=world.cfg.inspection.radius,
     )
+
+
+def belief_view(world: World, robot: int, events: tuple[Event, ...] = ()) -> BoardView:
+    """What ``robot`` believes of the task list and its teammates (distributed mode), in the
+    shape of :func:`board_view`: tasks it knows (others are zeros), inspections it thinks are
+    left, holders it believes, who it thinks inspected what, its own GPS pose and its
+    teammates' last broadcast positions, its own status and what it believes of theirs, the
+    events it saw itself (``events`` filtered to those involving it, plus arrivals it knows
+    of and completions it inspected)."""
+    b, board, net = world.board, world.board, world.net
+    beliefs = net.beliefs
+    known = beliefs.known[robot]
+    left = np.where(known, beliefs.left[robot], 0)
+    complete = known & (left <= 0)
+    lost = beliefs.believed_lost(world.time)[robot]
+    holder = beliefs.holder[robot].copy()
+    holder[(holder >= 0) & lost[np.maximum(holder, 0)]] = -1
+    poses = world.radio.known_pose[robot, :, :3].copy()
+    poses[robot] = world.gps[robot]
+    status = beliefs.mate_status(robot, world.time, world.status)
+    task = beliefs.mate_task[robot].copy()
+    task[robot] = world.task[robot]
+    mine = tuple(e for e in events if e.robot == robot
+                 or (e.kind == "arrival" and known[e.task]))
+    return BoardView(
+        time=world.time, task_xy=np.where(known[:, None], b.xy, 0.0),
+        required=np.where(known, board.required, 0), remaining=left,
+        on_board=known & ~complete, complete=complete, assigned=holder,
+        inspected=beliefs.done_by[robot].T.copy() | board.inspected * (
+            np.arange(world.m) == robot)[:, None],
+        poses=poses, status=status, task=task, events=mine,
+        more_arrivals=bool(np.isfinite(world.arrivals.next_time)),
+    )

@@ -142,10 +142,14 @@ class World(WorldCore):
         else:
             raise ValueError(f"until must be 'event' or 'duration', got {until!r}")
         done = 0
+        if self.coordination_due():  # distributed: messages to read now, before time moves
+            return
         can_claim = bool(self.claimable().any())
         while not (self.finished or self.truncated):
             kinds = self.tick()
             done += 1
+            if self.coordination_due():
+                break
             if until == "duration":
                 if done >= limit:
                     break

@@ -1,0 +1,195 @@
+"""The distributed coordination mode: beliefs from messages only, the physical rules whatever
+the beliefs, invariants under loss, latency and failures, determinism."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import mrta_env
+import policies
+from mrta_env.config import ConfigError
+from mrta_env.sim.placement import sample_tasks
+
+ONLINE = ("spatial_queue", "greedy", "auction", "hungarian_online")
+
+
+def _env(num_robots=3, tasks=None, **kw):
+    tasks = tasks or [{"x": 0.0, "y": 0.0, "inspections": 2},
+                      {"x": 4.0, "y": 3.0, "inspections": 1}]
+    kw.setdefault("motion", "kinematic")
+    return mrta_env.parallel_env(num_robots=num_robots, tasks=tasks,
+                                 coordination="distributed", **kw)
+
+
+def test_start_up_hello_and_the_master_task_list_then_allocation():
+    env = _env()
+    obs, infos = env.reset(seed=0)
+    sent = env.world.radio.counts.sent_by_kind
+    assert sent["HELLO"].tolist() == [1, 1, 1]
+    assert sent["TASK"].tolist() == [2, 0, 0]  # the master announces the file's two tasks
+    # nobody may claim during the initialisation phase
+    assert not any(o["action_mask"][1:].any() for o in obs.values())
+    board = infos["corobot_1"]["board"]
+    assert board.on_board.tolist() == [True, True]  # robot 1 learned both from TASK
+    assert {m.kind for m in infos["corobot_1"]["inbox"]} == {"HELLO", "TASK"}
+
+
+def test_a_robot_that_missed_the_task_list_knows_nothing_and_learns_later():
+    env = _env(radio={"loss": 0.999999})
+    _, infos = env.reset(seed=0)
+    assert not infos["corobot_2"]["board"].on_board.any()
+    assert infos["corobot_0"]["board"].on_board.all()  # the master read the file itself
+    assert env.world.radio.counts.lost.sum() > 0
+
+
+def test_infos_carry_each_robots_belief_not_the_truth():
+    env = _env()
+    obs, infos = env.reset(seed=0)
+    while env.world.time < 1.0:  # through the start-up
+        obs, _, _, _, infos = env.step({})
+    env.step({"corobot_0": 1})  # robot 0 claims task 0; its ACCEPT reaches the others
+    _, _, _, _, infos = env.step({})
+    assert infos["corobot_1"]["board"].assigned[0] == 0
+    env.world.net.beliefs.holder[2, 0] = -1  # pretend robot 2 missed that ACCEPT
+    view = env.world.board_view()
+    assert view.assigned[0] == 0  # the truth
+    obs = env._observations(env.agents)
+    assert obs["corobot_2"]["action_mask"][1] == 1  # robot 2 still believes task 0 open
+
+
+def test_claims_by_stale_beliefs_conflict_and_the_late_robot_is_refused():
+    tasks = [{"x": 0.0, "y": -5.0, "inspections": 1}]
+    env = _env(num_robots=2, tasks=tasks, start_poses=[(-1.0, -9.0, 0.0), (3.0, -9.0, 0.0)])
+    env.reset(seed=0)
+    while env.world.time < 1.0:
+        env.step({})
+    env.step({"corobot_0": 1, "corobot_1": 1})  # both claim in one step: nobody arbitrates
+    while env.agents:
+        env.step({})
+    m = env.metrics()
+    assert m["conflicts"] == 1 and m["all_tasks_complete"]
+    assert [r["inspections"] for r in m["robots"]] == [1, 0]  # robot 0 was nearer
+    robot1 = m["robots"][1]
+    # robot 1 learned of the completion by radio (PERFORMED) on the way and gave up
+    assert robot1["wasted_travel"] > 0 and robot1["refusals"] + 1 >= 1
+    kinds = [e.kind for e in env.world.events if e.robot == 1]
+    assert "abandon" in kinds or "refused" in kinds
+
+
+def test_a_lost_performed_sends_a_robot_to_a_complete_task_which_refuses_it():
+    tasks = [{"x": 0.0, "y": -5.0, "inspections": 1}, {"x": 5.0, "y": -5.0, "inspections": 1}]
+    env = _env(num_robots=2, tasks=tasks, start_poses=[(0.0, -7.0, 0.0), (0.0, -9.0, 0.0)])
+    env.reset(seed=0)
+    while env.world.time < 1.0:
+        env.step({})
+    env.step({"corobot_0": 1})  # robot 0 takes task 0 (2 m away)
+    world = env.world
+    while not world.board.complete[0]:
+        env.step({})
+    # robot 1 missed both the ACCEPT and the PERFORMED: it still believes task 0 open
+    beliefs = world.net.beliefs
+    beliefs.holder[1, 0], beliefs.left[1, 0] = -1, 1
+    beliefs.done_by[1, 0, :] = False
+    env.step({"corobot_1": 1})
+    while world.status[1] != mrta_env.Status.FREE or world.task[1] >= 0 or world.time < 9:
+        env.step({})
+        if world.refusals[1]:
+            break
+    assert world.refusals[1] == 1 and world.board.done[0] == 1
+    assert beliefs.left[1, 0] == 0  # it learned the task is complete
+    assert world.wasted[1] == pytest.approx(4.0, abs=1e-6)  # it drove 4 m for nothing
+
+
+@pytest.mark.parametrize("name", ONLINE + ("hungarian", "random"))
+def test_every_allocator_completes_a_thesis_world_at_loss_zero(name):
+    env = mrta_env.parallel_env(num_robots=5, task_file=mrta_env.worlds.path("t12_w01"),
+                                coordination="distributed", motion="kinematic")
+    metrics = policies.rollout(env, policies.make_allocator(name), seed=2)
+    assert metrics["all_tasks_complete"] and not metrics["truncated"]
+    assert metrics["conflicts"] == 0 or name == "random"
+
+
+def _invariants(env):
+    """The physical rules held, whatever the beliefs said."""
+    world = env.world
+    log = world.inspections
+    per_task = {}
+    for t, robot, task in log:
+        per_task.setdefault(task, []).append((t, robot))
+    for task, visits in per_task.items():
+        robots = [r for _, r in visits]
+        assert len(robots) == len(set(robots)), f"task {task} inspected twice by one robot"
+        assert len(visits) <= world.board.required[task]
+        times = [t for t, _ in visits]
+        assert len(times) == len(set(times)), f"two inspections of task {task} at once"
+    failed_at = {robot: t for t, robot, _ in world.failures}
+    for t, robot, _ in log:
+        assert robot not in failed_at or t <= failed_at[robot]
+    done = world.board.done
+    assert (done == np.bincount([k for _, _, k in log], minlength=len(done))).all()
+    assert (done[world.board.complete] == world.board.required[world.board.complete]).all()
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_rules_hold_under_loss_latency_and_failures(seed):
+    rng = np.random.default_rng(seed)
+    m = int(rng.integers(3, 7))
+    tasks = sample_tasks(rng, int(rng.integers(3, 9)), inspections_range=(1, 3))
+    name = ONLINE[seed % len(ONLINE)]
+    env = mrta_env.parallel_env(
+        num_robots=m, tasks=tasks, coordination="distributed", motion="kinematic",
+        radio={"loss": float(rng.uniform(0.0, 0.6)), "latency": float(rng.uniform(0, 0.3)),
+               "range": float(rng.uniform(8.0, 30.0))},
+        faults={"schedule": [(float(rng.uniform(5, 40)), int(rng.integers(m)))]},
+        max_time=600.0)
+    metrics = policies.rollout(env, policies.make_allocator(name), seed=seed)
+    _invariants(env)
+    assert len(metrics["failures"]) == 1
+    assert metrics["all_tasks_complete"] or metrics["tasks_stranded"] or metrics["truncated"]
+
+
+def test_same_seed_same_episode_with_loss_and_failures():
+    def run():
+        env = mrta_env.parallel_env(num_robots=5, task_file=mrta_env.worlds.path("t12_w02"),
+                                    coordination="distributed", motion="kinematic",
+                                    radio={"loss": 0.3, "latency": 0.1},
+                                    faults={"schedule": [(20.0, 2)], "rate": 20.0})
+        metrics = policies.rollout(env, policies.make_allocator("auction"), seed=4)
+        return env.inspections, metrics
+    assert run() == run()
+
+
+def test_physics_and_distributed_together():
+    env = mrta_env.parallel_env(num_robots=4, task_file=mrta_env.worlds.path("t06_w04"),
+                                coordination="distributed", radio={"loss": 0.2})
+    metrics = policies.rollout(env, policies.make_allocator("greedy"), seed=0)
+    _invariants(env)
+    assert metrics["all_tasks_complete"]
+
+
+@pytest.mark.parametrize("config, message", [
+    ({"coordination": "gossip"}, "coordination must be one of"),
+    ({"radio": {"range": 0.0}}, "radio.range"),
+    ({"radio": {"range": -3.0}}, "radio.range"),
+    ({"distributed": {"bid_window": 0.0}}, "distributed.bid_window"),
+    ({"distributed": {"heartbeat_timeout": float("nan")}}, "heartbeat_timeout"),
+])
+def test_bad_coordination_configs_name_the_problem(config, message):
+    with pytest.raises(ConfigError, match=message):
+        mrta_env.parallel_env(num_robots=2, tasks=[{"x": 0, "y": 0, "inspections": 1}],
+                              **config)
+
+
+def test_bad_messages_name_the_agent_and_field():
+    env = _env()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="corobot_0 may send BID, PRICE, PLAN"):
+        env.broadcast("corobot_0", "ACCEPT", payload=(0,))
+    with pytest.raises(ValueError, match="BID from corobot_1: value must be finite"):
+        env.broadcast("corobot_1", "BID", payload=(0, float("nan")))
+    with pytest.raises(ValueError, match="BID from corobot_1: task must be an integer"):
+        env.broadcast("corobot_1", "BID", payload=(-1, 1.0))
+    with pytest.raises(ValueError, match="set_timer is for coordination='distributed'"):
+        mrta_env.parallel_env(num_robots=1, tasks=[{"x": 0, "y": 0, "inspections": 1}]
+                              ).set_timer("corobot_0", 3.0)
