@@ -19,6 +19,9 @@ robot that can inspect nothing more has its schedule done, and the env retires i
 ``retire="at_end"`` keeps every robot running until all work is done. That rigidity is the
 thesis's finding and is kept: the plan does not react to the physics.
 
+Lost teammates: when a robot that still had visits to make is out of play (it failed), the
+whole unexecuted remainder is re-planned over the robots still in play, as for late arrivals.
+
 Late arrivals: the plan only knows the tasks on the board (it must not know the future). When
 tasks arrive that the plan does not cover, the whole unexecuted remainder is re-planned from
 the current state (robots at their GPS positions, a robot holding a task finishes it first,
@@ -31,6 +34,7 @@ Messages: one ACCEPT per claim (occupancy), one PERFORMED per inspection; no bid
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -39,6 +43,9 @@ from mrta_env import Status
 from .interface import Decision, Message, TeamSpec
 from .matching import distances, hungarian_assign
 from .snapshot import Snapshot, SnapshotAllocator
+
+if TYPE_CHECKING:
+    from .distributed.protocol import RobotProtocol
 
 __all__ = ["HungarianAllocator", "Schedule", "Visit", "plan_schedule"]
 
@@ -162,7 +169,7 @@ class HungarianAllocator(SnapshotAllocator):
     def _plan(self, snap: Snapshot) -> None:
         b, team = snap.board, self.team
         assert team is not None
-        alive = b.status != Status.RETIRED
+        alive = b.status <= Status.INSPECTING
         holding = np.where((b.status == Status.ASSIGNED) | (b.status == Status.INSPECTING),
                            b.task, -1)
         self.schedule = plan_schedule(snap.robot_xy, snap.task_xy, b.remaining,
@@ -172,12 +179,26 @@ class HungarianAllocator(SnapshotAllocator):
         self._known = frozenset(np.flatnonzero(b.on_board).tolist())
         self.plans += 1
 
+    def robot_protocol(self, index: int, team: TeamSpec, rng: np.random.Generator
+                       ) -> RobotProtocol:
+        """Distributed mode: the master's broadcast schedules
+        (:class:`policies.distributed.ScheduleRobot`)."""
+        from .distributed import ScheduleRobot
+
+        return ScheduleRobot(index, len(team.agents), rng, team.speed, team.dwell_time)
+
     def load_schedule(self, schedule: Schedule, known: set[int] | None = None) -> None:
         """Execute ``schedule`` (as the thesis read schedules from files); ``known`` task ids
         (default: those it visits) do not trigger a re-plan when on the board."""
         self.schedule = schedule
         visited = {v.task for vs in schedule.visits for v in vs}
         self._known = frozenset(visited if known is None else known)
+
+    def _lost_teammate(self, snap: Snapshot) -> bool:
+        """A robot out of play (failed) still had visits to make: the remainder must be
+        re-planned around it."""
+        out = np.flatnonzero(snap.board.status > Status.INSPECTING)
+        return any(self.next_visit(snap, int(r)) is not None for r in out)
 
     def next_visit(self, snap: Snapshot, robot: int) -> Visit | None:
         """The first visit of ``robot``'s schedule it has not performed yet."""
@@ -190,7 +211,8 @@ class HungarianAllocator(SnapshotAllocator):
 
     def _decide(self, snap: Snapshot) -> Decision:
         b = snap.board
-        if self.schedule is None or not set(np.flatnonzero(b.on_board).tolist()) <= self._known:
+        if (self.schedule is None or not set(np.flatnonzero(b.on_board).tolist()) <= self._known
+                or self._lost_teammate(snap)):
             self._plan(snap)
         wants: dict[int, tuple[float, int]] = {}  # task -> (planned depart, robot)
         retire = []

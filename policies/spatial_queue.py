@@ -64,11 +64,16 @@ task-performed signal).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-from .interface import Decision
+from .interface import Decision, TeamSpec
 from .matching import MIN_DISTANCE, RoundResult, greedy_matching, inverse_distances
 from .snapshot import Snapshot, SnapshotAllocator, round_messages
+
+if TYPE_CHECKING:
+    from .distributed.protocol import RobotProtocol
 
 __all__ = ["MATRICES", "SpatialQueueAllocator", "spatial_queue_assign", "state_vector",
            "task_inverse_distances", "task_scores", "transition_matrix"]
@@ -191,3 +196,9 @@ class SpatialQueueAllocator(SnapshotAllocator):
 
     def __repr__(self) -> str:
         return f"SpatialQueueAllocator(matrix={self.matrix!r}, retire={self.retire!r})"
+    def robot_protocol(self, index: int, team: TeamSpec, rng: np.random.Generator
+                       ) -> RobotProtocol:
+        """Distributed mode: bidding rounds (:class:`policies.distributed.SpatialQueueRobot`)."""
+        from .distributed import SpatialQueueRobot
+
+        return SpatialQueueRobot(index, len(team.agents), rng, self.min_distance)

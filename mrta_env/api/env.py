@@ -1,4 +1,4 @@
-"""The PettingZoo ParallelEnv over :class:`mrta_env.sim.world.World` (a thin layer: spaces,
+"""The PettingZoo ParallelEnv over a world of :mod:`mrta_env.sim` (a thin layer: spaces,
 observations, rewards, terminations, infos, rendering)."""
 
 from __future__ import annotations
@@ -11,11 +11,12 @@ import numpy as np
 from pettingzoo import ParallelEnv
 
 from ..config import EnvConfig, make_config
+from ..sim import make_world
 from ..sim.tasks import AllocationRuleError
-from ..sim.views import BoardView
-from ..sim.world import World
+from ..sim.views import BoardView, belief_view
 from .actions import claims_of, wheel_commands
 from .infos import agent_infos
+from .messages import check_payload
 from .metrics import episode_metrics
 from .modes import FeatureMode, make_mode
 from .rewards import reward_terms, team_reward
@@ -195,7 +196,7 @@ class MRTAParallelEnv(ParallelEnv):
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or "
                              f"None, got {render_mode!r}")
         self.render_mode = render_mode
-        self.world = World(self.config)
+        self.world = make_world(self.config)
         m = self.world.m
         self.possible_agents = [f"corobot_{i}" for i in range(m)]
         self.agent_index = {a: i for i, a in enumerate(self.possible_agents)}
@@ -319,10 +320,20 @@ class MRTAParallelEnv(ParallelEnv):
         return term, {a: bool(truncated and not term[a]) for a in acting}
 
     def _publish(self, board: BoardView, observed: np.ndarray) -> None:
-        """Observe every robot (``observed``: those in play) and keep the board view."""
+        """Observe every robot (``observed``: those in play) and keep the board view (the
+        truth; in the distributed mode each robot's belief is built from it on demand)."""
         self._board = board
+        self._beliefs: dict[int, BoardView] = {}
         self._observed = observed
-        self._obs, self._masks = self._mode.observe(board, observed)
+        view = None if self.world.net is None else self._belief_of
+        self._obs, self._masks = self._mode.observe(board, observed, view)
+
+    def _belief_of(self, robot: int) -> BoardView:
+        """``robot``'s belief view at this decision (distributed mode), built once."""
+        assert self._board is not None
+        if robot not in self._beliefs:
+            self._beliefs[robot] = belief_view(self.world, robot, self._board.events)
+        return self._beliefs[robot]
 
     # ----------------------------------------------------------------- public extras
     def board_view(self, agent: str) -> BoardView:
@@ -330,13 +341,17 @@ class MRTAParallelEnv(ParallelEnv):
         remaining inspections, holders, who inspected what, every robot's GPS pose and
         status, the events since the previous step (see :class:`BoardView`).
 
-        With today's ideal coordination every agent's view is the truth and the same object;
-        a distributed coordination mode will return each robot's own belief, so ask per
-        agent and do not assume two agents' views are equal."""
+        With ``coordination="ideal"`` every agent's view is the truth and the same object;
+        with ``coordination="distributed"`` it is the robot's own belief
+        (:func:`mrta_env.sim.views.belief_view`: the tasks it heard of, the holders and
+        inspections it was told, its teammates' last broadcast poses), so ask per agent and
+        do not assume two agents' views are equal."""
         self._check_agent(agent)
         if self._board is None:
             raise RuntimeError("call reset() before board_view()")
-        return self._board
+        if self.world.net is None:
+            return self._board
+        return self._belief_of(self.agent_index[agent])
 
     def retire(self, agent: str) -> None:
         """Terminate a free robot's controller (its schedule is done): it is out of play at
@@ -348,15 +363,56 @@ class MRTAParallelEnv(ParallelEnv):
         except AllocationRuleError as exc:
             raise ValueError(f"{agent}: {exc}") from None
 
-    def broadcast(self, agent: str, kind: str, copies: int = 1) -> None:
-        """Send ``copies`` protocol messages of ``kind`` (BID, ACCEPT, PERFORMED, TASK, PRICE;
-        see :mod:`mrta_env.sim.radio`) from ``agent`` to every teammate in play, for the message
-        and byte counts of the metrics."""
+    def fail(self, agent: str) -> None:
+        """Break ``agent``'s robot down now (a failure, as the ``faults`` section schedules
+        them): it stops, sends nothing and leaves ``agents`` at the next step; in the ideal
+        mode the task it held is released at once, in the distributed mode when its
+        teammates miss its heartbeat."""
         self._check_agent(agent)
         try:
-            self.world.radio.broadcast(kind, self.agent_index[agent], self.world.alive, copies)
-        except ValueError as exc:
-            raise ValueError(f"broadcast from {agent}: {exc}") from None
+            self.world.fail(self.agent_index[agent])
+        except AllocationRuleError as exc:
+            raise ValueError(f"{agent}: {exc}") from None
+
+    def broadcast(self, agent: str, kind: str, copies: int = 1, payload: tuple | None = None,
+                  seq: int | None = None) -> None:
+        """A protocol message from ``agent`` to every teammate in play (kinds and payloads:
+        :mod:`mrta_env.sim.radio`).
+
+        Ideal coordination: ``copies`` messages of ``kind`` (BID, ACCEPT, PERFORMED, TASK,
+        PRICE) are only counted, for the message and byte metrics (a BID beyond the first of
+        a decision counts as a re-bid). Distributed coordination: one real message, sent now,
+        of an allocator's own kind (BID, PRICE, PLAN; the robots' software sends ACCEPT,
+        PERFORMED, TASK and HELLO itself) with its ``payload`` (BID: ``(task, value)``;
+        PRICE: ``(task, price)``; PLAN: ``(robot, (task, ...))``) and optional ``seq`` (the
+        bidding round of a BID); it reaches the teammates' ``infos[agent]["inbox"]``
+        subject to loss, latency and range."""
+        self._check_agent(agent)
+        w, i = self.world, self.agent_index[agent]
+        if w.net is None:
+            if isinstance(copies, bool) or not isinstance(copies, (int, np.integer)):
+                raise ValueError(f"copies for {agent} must be an integer >= 0, got {copies!r}")
+            try:
+                w.radio.broadcast(kind, i, w.alive, int(copies))
+            except ValueError as exc:
+                raise ValueError(f"broadcast from {agent}: {exc}") from None
+            if kind == "BID" and copies > 1:
+                w.rebids[i] += int(copies) - 1
+            return
+        if not w.alive[i]:
+            raise ValueError(f"{agent} is out of play and cannot send")
+        w.send_protocol(kind, i, check_payload(agent, kind, payload), seq)
+
+    def set_timer(self, agent: str, at: float) -> None:
+        """Distributed coordination: wake ``agent``'s allocator at simulation time ``at``
+        (s; ``inf`` cancels): a step returns then, with ``infos[agent]["timer"]`` True."""
+        self._check_agent(agent)
+        if self.world.net is None:
+            raise ValueError("set_timer is for coordination='distributed'")
+        at = float(at)
+        if not (at == at):
+            raise ValueError(f"timer for {agent} must be a time in s, got {at!r}")
+        self.world.net.set_timer(self.agent_index[agent], at)
 
     def metrics(self) -> dict[str, Any]:
         """Completion time and per-robot metrics of the episode so far (see
@@ -377,9 +433,18 @@ class MRTAParallelEnv(ParallelEnv):
     def _infos(self, agents: list[str], counts: dict[str, float], invalid: dict[str, int],
                lost: list[int]) -> dict[str, dict]:
         assert self._board is not None
+        w = self.world
         slots = self._mode.slots if isinstance(self._mode, FeatureMode) else None
-        return agent_infos(agents, self.agent_index, self._board, counts, invalid, lost,
-                           self.config.infos == "numeric", slots)
+        views = {a: self.board_view(a) for a in agents}
+        out = agent_infos(agents, self.agent_index, views, counts, invalid, lost,
+                          self.config.infos == "numeric", slots)
+        if w.net is not None:
+            for a in agents:
+                i = self.agent_index[a]
+                out[a]["inbox"] = w.net.take_mail(i)
+                out[a]["timer"] = bool(w.timer_fired[i])
+            w.timer_fired[:] = False
+        return out
 
     # ----------------------------------------------------------------- rendering
     def render(self) -> np.ndarray | None:

@@ -9,15 +9,20 @@ the keys are the same at every reset and step.
 | key | full | numeric | meaning, unit |
 |-----|------|---------|---------------|
 | ``pose`` | (3,) float | (3,) float | own GPS x, y (m), heading (rad) |
-| ``status`` | word: free, assigned, inspecting, retired | int code 0-3 | :class:`Status` |
+| ``status`` | word: free, assigned, inspecting, retired, failed | int code 0-4 | :class:`Status` |
 | ``task`` | int | int | task id held, -1 none |
-| ``in_play`` | bool | bool | the robot has not retired |
+| ``in_play`` | bool | bool | the robot has neither retired nor failed |
 | ``time`` | float | float | simulation time, s |
 | ``reward_terms`` | dict term -> count | (4,) float, :data:`REWARD_TERMS` order | s, count |
 | ``invalid_action`` | int | int | masked claims ignored this step |
 | ``claim_lost`` | bool | bool | a nearer robot won this robot's claim |
-| ``board`` | :class:`BoardView` | absent: ``env.board_view(agent)`` | the task board |
+| ``board`` | :class:`BoardView` | absent: ``env.board_view(agent)`` | the task board (1) |
 | ``slots`` | (k_tasks,) int | (k_tasks,) int | features only: task id per slot, -1 empty |
+| ``inbox`` | tuple of ``Message`` | (refused) | distributed only: messages received (2) |
+| ``timer`` | bool | (refused) | distributed only: the robot's timer fired this step |
+
+(1) in ``coordination="distributed"``, the robot's own belief. (2) since the last step,
+:class:`mrta_env.sim.radio.Message`; the distributed mode needs ``infos="full"``.
 
 (:class:`Status` is :class:`mrta_env.sim.records.Status`.)
 """
@@ -29,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from ..sim.records import Status
+from ..sim.records import IN_PLAY, Status
 from ..sim.views import BoardView
 from .rewards import TERMS
 
@@ -38,22 +43,23 @@ __all__ = ["REWARD_TERMS", "agent_infos"]
 REWARD_TERMS = TERMS  # order of the numeric ``reward_terms`` array
 
 
-def agent_infos(agents: Sequence[str], index: Mapping[str, int], board: BoardView,
+def agent_infos(agents: Sequence[str], index: Mapping[str, int], views: Mapping[str, BoardView],
                 counts: Mapping[str, float], invalid: Mapping[str, int], lost: Sequence[int],
                 numeric: bool, slots: np.ndarray | None = None) -> dict[str, dict[str, Any]]:
-    """The infos of ``agents`` for one reset or step (see the module table). ``counts``: the
+    """The infos of ``agents`` for one reset or step (see the module table). ``views``: each
+    agent's board view (the same truth for all in the ideal mode); ``counts``: the
     step's reward-term counts (empty at reset); ``invalid`` masked claims per agent; ``lost``
     robot indices whose claim a nearer robot won; ``slots`` (m, k) in features mode."""
     terms = np.array([float(counts.get(t, 0.0)) for t in REWARD_TERMS])
     lost_set = set(lost)
     out: dict[str, dict[str, Any]] = {}
     for agent in agents:
-        i = index[agent]
+        i, board = index[agent], views[agent]
         status = int(board.status[i])
         info: dict[str, Any] = {
             "pose": board.poses[i].copy(),
             "status": status if numeric else Status(status).name.lower(),
-            "task": int(board.task[i]), "in_play": status != Status.RETIRED,
+            "task": int(board.task[i]), "in_play": status <= IN_PLAY,
             "time": float(board.time),
             "reward_terms": terms.copy() if numeric else dict(counts),
             "invalid_action": int(invalid.get(agent, 0)), "claim_lost": i in lost_set,

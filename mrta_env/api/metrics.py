@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from ..sim.world import World
+from ..sim.core import WorldCore as World
 
 JOULES_PER_WH = 3600.0
 
@@ -21,6 +21,7 @@ def robot_metrics(world: World, names: list[str]) -> list[dict[str, Any]]:
     (m, rad), and ``visits``, its inspections in order as ``[task id, time s]`` pairs."""
     r = world.radio.counts
     led = world.accounts
+    failed = {robot: t for t, robot, _ in world.failures}
     capacity = world.cfg.robot.battery_capacity * JOULES_PER_WH
     visits: list[list[list[float | int]]] = [[] for _ in names]
     for t, robot, task in world.inspections:
@@ -40,6 +41,12 @@ def robot_metrics(world: World, names: list[str]) -> list[dict[str, Any]]:
             "bytes_sent": int(r.sent_bytes[i]),
             "bytes_received": int(r.received_bytes[i]),
             "inspections": int(led.inspections[i]),
+            "messages_lost": int(r.lost[i]),
+            "conflicts": int(world.conflicts[i]),
+            "refusals": int(world.refusals[i]),
+            "wasted_travel": float(world.wasted[i]),
+            "rebids": int(world.rebids[i]),
+            "failed_at": failed.get(i),
             "collisions": int(sum(coll.values())),
             **{f"collisions_{k}": v for k, v in coll.items()},
             "start": [float(v) for v in world.scenario.start_poses[i]],
@@ -82,6 +89,7 @@ def episode_metrics(world: World, names: list[str]) -> dict[str, Any]:
         "time": float(world.time),
         "tasks_arrived": int(board.arrived.sum()),
         "tasks_completed": int(board.complete.sum()),
+        "tasks_stranded": int(world.stranded.sum()),
         "inspections": len(world.inspections),
         "mean_sim_time": total("sim_time") / m,
         "total_distance": total("distance"),
@@ -94,6 +102,15 @@ def episode_metrics(world: World, names: list[str]) -> dict[str, Any]:
         "bytes_sent": int(total("bytes_sent")),
         "bytes_received": int(total("bytes_received")),
         "collisions": int(total("collisions")),
+        "messages_lost": int(total("messages_lost")),
+        "conflicts": int(total("conflicts")),
+        "refusals": int(total("refusals")),
+        "wasted_travel": total("wasted_travel"),
+        "rebids": int(total("rebids")),
+        "failures": [{"robot": names[r], "time": float(t), "reason": why}
+                     for t, r, why in world.failures],
+        "tasks_released": [{"task": int(j), "holder": names[h], "time": float(t)}
+                           for t, j, h in world.releases],
         "robots": robots,
         "tasks": task_metrics(world),
     }

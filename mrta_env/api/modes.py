@@ -16,11 +16,13 @@ Every mode builds the observations of all m robots at once; a robot that is not 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any, Protocol
 
 import gymnasium
 import numpy as np
 
+from ..sim.records import IN_PLAY
 from ..sim.views import BoardView
 from ..sim.world import World
 from .features import (
@@ -42,9 +44,13 @@ class ObservationMode(Protocol):
     box: gymnasium.spaces.Box  # one robot's observation vector
     n_actions: int  # Discrete(n_actions); also the action mask's length
 
-    def observe(self, board: BoardView, observed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def observe(self, board: BoardView, observed: np.ndarray,
+                belief: Callable[[int], BoardView] | None = None
+                ) -> tuple[np.ndarray, np.ndarray]:
         """``(obs (m, D) float32, masks (m, n_actions) int8)`` of every robot; rows of robots
-        not ``observed`` are zeros with only action 0 allowed."""
+        not ``observed`` are zeros with only action 0 allowed. ``belief`` (distributed mode)
+        gives robot i's own view, from which its row is built instead of the truth
+        ``board``."""
 
     def task_of(self, robot: int, action: int) -> int:
         """The task id that a non-zero action of ``robot`` names under the last observation,
@@ -64,7 +70,10 @@ class FlatMode:
         self.box = gymnasium.spaces.Box(self.builder.low, self.builder.high, dtype=np.float32)
         self.n_actions = world.capacity + 1
 
-    def observe(self, board: BoardView, observed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def observe(self, board: BoardView, observed: np.ndarray,
+                belief: Callable[[int], BoardView] | None = None
+                ) -> tuple[np.ndarray, np.ndarray]:
+        # the builder reads the world, and each robot's belief there in the distributed mode
         claimable = self.world.claimable() & observed[:, None]
         obs = self.builder.build(claimable)
         obs[~observed] = 0.0
@@ -95,13 +104,34 @@ class FeatureMode:
         self.n_actions = self.config.n_actions
         self.features: Features | None = None
 
-    def observe(self, board: BoardView, observed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def observe(self, board: BoardView, observed: np.ndarray,
+                belief: Callable[[int], BoardView] | None = None
+                ) -> tuple[np.ndarray, np.ndarray]:
         w = self.world
         env_masks = np.zeros((w.m, w.capacity + 1), dtype=bool)
         env_masks[:, 0] = True
         env_masks[:, 1:] = w.claimable()
-        self.features = self.builder.build(board, env_masks, observed)
-        return self.features.obs, self.features.masks.astype(np.int8)
+        feats = self.builder.build(board, env_masks, observed) if belief is None else \
+            self._from_beliefs(env_masks, observed, belief)
+        self.features = feats
+        return feats.obs, feats.masks.astype(np.int8)
+
+    def _from_beliefs(self, env_masks: np.ndarray, observed: np.ndarray,
+                      belief: Callable[[int], BoardView]) -> Features:
+        """Each observed robot's row built from its own belief (teammates it believes in
+        play, tasks it knows of); the others are zeros."""
+        m, cfg = self.world.m, self.config
+        out = Features(obs=np.zeros((m, cfg.size), dtype=np.float32),
+                       slots=np.full((m, cfg.k_tasks), -1, dtype=np.int64),
+                       masks=np.zeros((m, cfg.n_actions), dtype=bool))
+        out.masks[:, 0] = True
+        for i in np.flatnonzero(observed).tolist():
+            view = belief(i)
+            alive = np.asarray(view.status) <= IN_PLAY
+            alive[i] = True
+            row = self.builder.build(view, env_masks, alive)
+            out.obs[i], out.slots[i], out.masks[i] = row.obs[i], row.slots[i], row.masks[i]
+        return out
 
     def task_of(self, robot: int, action: int) -> int:
         feats = self.features

@@ -13,22 +13,27 @@ SI units everywhere (metres, seconds, radians, kilograms).
 | ``tasks`` | :class:`TaskSpec`, :class:`ArrivalConfig`, :class:`InspectionConfig` |
 | ``rewards`` | :class:`RewardConfig` |
 | ``observation`` | :class:`ObservationBounds`, :class:`FeatureConfig` |
+| ``motion`` | :class:`KinematicConfig` (the straight-line motion model) |
+| ``coordination`` | :class:`DistributedConfig`, :class:`FaultConfig` |
 | ``checks`` | :class:`ConfigError` and the validators |
 """
 
 from .arena import ArenaConfig, Obstacle
 from .checks import ConfigError
 from .controller import ControllerConfig
+from .coordination import COORDINATION_MODES, DistributedConfig, FaultConfig
 from .episode import (
     ACTION_MODES,
     AGENT_SETS,
     DECISION_MODES,
     INFOS,
     INVALID_ACTIONS,
+    MOTIONS,
     OBSERVATIONS,
     EnvConfig,
     make_config,
 )
+from .motion import KinematicConfig
 from .observation import FeatureConfig, ObservationBounds
 from .radio import RadioConfig
 from .rewards import RewardConfig
@@ -36,9 +41,10 @@ from .robot import RobotConfig, SensorConfig
 from .tasks import ARRIVAL_MODES, ArrivalConfig, InspectionConfig, TaskSpec
 
 __all__ = [
-    "ACTION_MODES", "AGENT_SETS", "ARRIVAL_MODES", "DECISION_MODES", "INFOS",
-    "INVALID_ACTIONS", "OBSERVATIONS", "ArenaConfig", "ArrivalConfig", "ConfigError",
-    "ControllerConfig", "EnvConfig", "FeatureConfig", "InspectionConfig",
+    "ACTION_MODES", "AGENT_SETS", "ARRIVAL_MODES", "COORDINATION_MODES", "DECISION_MODES",
+    "INFOS", "INVALID_ACTIONS", "MOTIONS", "OBSERVATIONS", "ArenaConfig", "ArrivalConfig",
+    "ConfigError", "ControllerConfig", "DistributedConfig", "EnvConfig", "FaultConfig",
+    "FeatureConfig", "InspectionConfig", "KinematicConfig",
     "ObservationBounds", "Obstacle", "RadioConfig", "RewardConfig", "RobotConfig",
     "SensorConfig", "TaskSpec", "make_config",
 ]

@@ -17,6 +17,8 @@ from typing import Any, TypeVar
 from .arena import ArenaConfig
 from .checks import ConfigError, as_float, as_int, as_sequence, as_str, check, finite, positive
 from .controller import ControllerConfig
+from .coordination import COORDINATION_MODES, DistributedConfig, FaultConfig
+from .motion import KinematicConfig
 from .observation import FeatureConfig, ObservationBounds
 from .physics import check_physics
 from .radio import RadioConfig
@@ -25,11 +27,12 @@ from .robot import RobotConfig, SensorConfig
 from .tasks import ArrivalConfig, InspectionConfig, TaskSpec
 
 __all__ = ["ACTION_MODES", "AGENT_SETS", "DECISION_MODES", "INFOS", "INVALID_ACTIONS",
-           "OBSERVATIONS", "EnvConfig", "make_config"]
+           "MOTIONS", "OBSERVATIONS", "EnvConfig", "make_config"]
 
 T = TypeVar("T")
 
 DECISION_MODES = ("event", "fixed")
+MOTIONS = ("physics", "kinematic")
 ACTION_MODES = ("allocate", "wheels")
 INVALID_ACTIONS = ("raise", "ignore")
 OBSERVATIONS = ("full", "own", "features")
@@ -40,6 +43,15 @@ AGENT_SETS = ("shrinking", "constant")
 @dataclass(frozen=True)
 class EnvConfig:
     """Everything that defines an episode.
+
+    ``coordination``: ``"ideal"`` (default: every robot knows the truth of the task board; the
+    allocators' messages are only counted) or ``"distributed"`` (each robot acts on its own
+    belief, built from the messages it received; see :mod:`mrta_env.sim.distributed` and the
+    ``distributed`` section). ``faults``: robot failures (:class:`FaultConfig`).
+
+    ``motion``: ``"physics"`` (default: pymunk bodies, sensors and the subsumption controller)
+    or ``"kinematic"`` (straight lines at constant speed, exact event times; see
+    :mod:`mrta_env.sim.kinematic` and the ``kinematic`` section).
 
     ``num_robots`` Corobots start at ``start_poses`` (``(x, y, heading)`` tuples, m and rad) or at
     the default deployment (``mrta_env.deployment``). Tasks come from ``task_file`` (CSV) or
@@ -92,6 +104,8 @@ class EnvConfig:
     features: FeatureConfig = field(default_factory=FeatureConfig)
     infos: str = "full"
     agent_set: str = "shrinking"
+    motion: str = "physics"
+    coordination: str = "ideal"
     arena: ArenaConfig = field(default_factory=ArenaConfig)
     robot: RobotConfig = field(default_factory=RobotConfig)
     sensors: SensorConfig = field(default_factory=SensorConfig)
@@ -99,6 +113,9 @@ class EnvConfig:
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     inspection: InspectionConfig = field(default_factory=InspectionConfig)
     rewards: RewardConfig = field(default_factory=RewardConfig)
+    kinematic: KinematicConfig = field(default_factory=KinematicConfig)
+    distributed: DistributedConfig = field(default_factory=DistributedConfig)
+    faults: FaultConfig = field(default_factory=FaultConfig)
 
     def __post_init__(self) -> None:
         check(isinstance(self.num_robots, int) and not isinstance(self.num_robots, bool)
@@ -123,6 +140,21 @@ class EnvConfig:
                f"({self.physics_dt})")
         check(self.decision_mode in DECISION_MODES,
                f"decision_mode must be one of {DECISION_MODES}, got {self.decision_mode!r}")
+        check(self.motion in MOTIONS, f"motion must be one of {MOTIONS}, got {self.motion!r}")
+        check(self.coordination in COORDINATION_MODES,
+              f"coordination must be one of {COORDINATION_MODES}, got {self.coordination!r}")
+        check(not (self.coordination == "distributed" and self.action_mode == "wheels"),
+              "action_mode='wheels' has no allocator to coordinate: use coordination='ideal'")
+        check(not (self.coordination == "distributed" and self.infos == "numeric"),
+              "coordination='distributed' delivers radio messages in infos[agent]['inbox'], "
+              "which infos='numeric' cannot carry: use infos='full'")
+        for _, robot in self.faults.schedule:
+            check(robot < self.num_robots,
+                  f"faults.schedule names robot {robot}, but robots are 0 .. "
+                  f"{self.num_robots - 1}")
+        check(not (self.motion == "kinematic" and self.action_mode == "wheels"),
+              "action_mode='wheels' drives the physics model's wheels: it needs "
+              "motion='physics'")
         check(self.action_mode in ACTION_MODES,
                f"action_mode must be one of {ACTION_MODES}, got {self.action_mode!r}")
         for name, allowed in (("observation", OBSERVATIONS), ("infos", INFOS),

@@ -15,7 +15,7 @@ import numpy as np
 from .records import Event
 
 if TYPE_CHECKING:  # the world builds the views; no import cycle at run time
-    from .world import World
+    from .core import WorldCore as World
 
 __all__ = ["BoardView", "RenderState", "board_view", "render_state"]
 
@@ -99,17 +99,47 @@ def board_view(world: World, events: tuple[Event, ...] = ()) -> BoardView:
 
 
 def render_state(world: World) -> RenderState:
-    """What the renderer needs, copied out of ``world``."""
-    team = world.team
-    start, end = world.ir.beams(team.pos, team.angle)
-    frac = (world.ir_readings / world.ir.range)[..., None]
+    """What the renderer needs, copied out of ``world`` (any motion model)."""
+    pos, angle = world.true_pose()
+    ir_start, ir_end, ir_hit = world.ir_beams()
     return RenderState(
-        board=board_view(world), half_extent=(world.arena.half_width, world.arena.half_height),
-        obstacles=tuple(tuple((float(v.x), float(v.y)) for v in s.get_vertices())
-                        for s in world.arena.obstacles),
-        robot_length=world.cfg.robot.length, robot_width=world.cfg.robot.width,
-        pos=team.pos.copy(), angle=team.angle.copy(), layer=world.layer.copy(),
-        layer_names=world.pilot.layer_names, ir_start=start,
-        ir_end=start + (end - start) * frac, ir_hit=world.ir_readings < world.ir.range,
-        inspection_radius=world.cfg.inspection.radius,
+        board=board_view(world), half_extent=(world.cfg.arena.width / 2,
+                                              world.cfg.arena.height / 2),
+        obstacles=world.obstacle_outlines(), robot_length=world.cfg.robot.length,
+        robot_width=world.cfg.robot.width, pos=pos.copy(), angle=angle.copy(),
+        layer=world.layer.copy(), layer_names=world.layer_names, ir_start=ir_start,
+        ir_end=ir_end, ir_hit=ir_hit, inspection_radius=world.cfg.inspection.radius,
+    )
+
+
+def belief_view(world: World, robot: int, events: tuple[Event, ...] = ()) -> BoardView:
+    """What ``robot`` believes of the task list and its teammates (distributed mode), in the
+    shape of :func:`board_view`: tasks it knows (others are zeros), inspections it thinks are
+    left, holders it believes, who it thinks inspected what, its own GPS pose and its
+    teammates' last broadcast positions, its own status and what it believes of theirs, the
+    events it saw itself (``events`` filtered to those involving it, plus arrivals it knows
+    of and completions it inspected)."""
+    b, board, net = world.board, world.board, world.net
+    beliefs = net.beliefs
+    known = beliefs.known[robot]
+    left = np.where(known, beliefs.left[robot], 0)
+    complete = known & (left <= 0)
+    lost = beliefs.believed_lost(world.time)[robot]
+    holder = beliefs.holder[robot].copy()
+    holder[(holder >= 0) & lost[np.maximum(holder, 0)]] = -1
+    poses = world.radio.known_pose[robot, :, :3].copy()
+    poses[robot] = world.gps[robot]
+    status = beliefs.mate_status(robot, world.time, world.status)
+    task = beliefs.mate_task[robot].copy()
+    task[robot] = world.task[robot]
+    mine = tuple(e for e in events if e.robot == robot
+                 or (e.kind == "arrival" and known[e.task]))
+    return BoardView(
+        time=world.time, task_xy=np.where(known[:, None], b.xy, 0.0),
+        required=np.where(known, board.required, 0), remaining=left,
+        on_board=known & ~complete, complete=complete, assigned=holder,
+        inspected=beliefs.done_by[robot].T.copy() | board.inspected * (
+            np.arange(world.m) == robot)[:, None],
+        poses=poses, status=status, task=task, events=mine,
+        more_arrivals=bool(np.isfinite(world.arrivals.next_time)),
     )
