@@ -26,6 +26,7 @@ def robot_metrics(world: World, names: list[str]) -> list[dict[str, Any]]:
     visits: list[list[list[float | int]]] = [[] for _ in names]
     for t, robot, task in world.inspections:
         visits[robot].append([int(task), float(t)])
+    wasted = world.wasted_travel
     out = []
     for i, name in enumerate(names):
         coll = {k: int(v[i]) for k, v in led.collisions.items()}
@@ -44,7 +45,7 @@ def robot_metrics(world: World, names: list[str]) -> list[dict[str, Any]]:
             "messages_lost": int(r.lost[i]),
             "conflicts": int(world.conflicts[i]),
             "refusals": int(world.refusals[i]),
-            "wasted_travel": float(world.wasted[i]),
+            "wasted_travel": float(wasted[i]),
             "rebids": int(world.rebids[i]),
             "failed_at": failed.get(i),
             "collisions": int(sum(coll.values())),

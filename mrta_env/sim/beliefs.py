@@ -10,6 +10,7 @@ methods):
 - ``PERFORMED`` (task, left) from s: s inspected it (and is free); ``left`` inspections
   remain (0: complete);
 - any message from s (``POSE`` included: the heartbeat): s was alive when it sent it;
+- ``POSE`` from s (it carries the task s holds, -1 none): s holds that task and no other;
 - its own inspection: it inspected the task; how many inspections are left (the task tells
   it);
 - arriving at a complete task: the task is complete (the task refuses it);
@@ -117,11 +118,25 @@ class Beliefs:
         self.holder[robot, task] = holder
         self.mate_task[robot, holder] = task
 
-    def hear_poses(self, receivers: np.ndarray, senders: np.ndarray, time: float) -> None:
-        """Pose broadcasts sent at ``time`` (s) reached ``receivers`` from ``senders`` (pairs
-        of index arrays): the heartbeat."""
-        if len(receivers):
-            np.maximum.at(self.heard, (receivers, senders), time)
+    def hear_beacons(self, fresh: np.ndarray, held: np.ndarray) -> None:
+        """Pose broadcasts newer than anything heard before (``fresh`` (m, m) bool, believer
+        x sender) said which task each sender holds (``held`` (m, m), -1: none): the believer
+        drops the sender as holder of any other task (a PERFORMED it missed) and takes it as
+        the holder of that one (an ACCEPT it missed). Call before the messages of the same
+        instant, which are newer."""
+        np.fill_diagonal(fresh, False)
+        if not fresh.any():
+            return
+        rows, senders = np.nonzero(fresh)
+        tasks = held[rows, senders].astype(np.int64)
+        for r, s, j in zip(rows.tolist(), senders.tolist(), tasks.tolist()):
+            stale = self.holder[r] == s
+            if j >= 0:
+                stale[j] = False
+                if self.known[r, j] and self.left[r, j] > 0:
+                    self.holder[r, j] = s
+            self.holder[r, stale] = -1
+            self.mate_task[r, s] = j
 
     def expire(self, time: float, alive: np.ndarray) -> None:
         """Release, in every believer's view, the tasks held by teammates silent for longer

@@ -58,6 +58,7 @@ class WorldCore:
 
     motion: ClassVar[str] = ""
     wheel_override: np.ndarray | None = None  # wheel speeds driving the robots directly
+    net: DistributedLayer | None = None  # the distributed mode's layer (set by reset)
 
     def __init__(self, cfg: EnvConfig) -> None:
         self.cfg = cfg
@@ -76,7 +77,7 @@ class WorldCore:
                                                             for s in seq.spawn(4))
         self.rng_sensors = rng_sensors
         self._build()
-        self.radio = Radio(cfg.radio, m)
+        self.radio = Radio(cfg.radio, m, task_beacon=cfg.coordination == "distributed")
         self.radio.reset(rng_radio)
         self.board = TaskBoard(self.capacity, m)
         half = (cfg.arena.width / 2, cfg.arena.height / 2)
@@ -173,6 +174,17 @@ class WorldCore:
             active = active & ~self.stranded
         no_work = math.isinf(self.arrivals.next_time) and not active.any()
         return no_work or not self.alive.any()
+
+    @property
+    def wasted_travel(self) -> np.ndarray:
+        """(m,) m driven for nothing: toward tasks that refused the robot or that it gave up
+        (distributed mode), plus, for a robot still driving to a task that is complete (the
+        episode ended before it found out), the distance since its claim."""
+        out = self.wasted.copy()
+        driving = (self.status == ASSIGNED) & (self.task >= 0)
+        late = driving & self.board.complete[np.maximum(self.task, 0)]
+        out[late] += self.accounts.distance[late] - self._claimed_at[late]
+        return out
 
     @property
     def truncated(self) -> bool:
@@ -306,10 +318,11 @@ class WorldCore:
         self._pending_events.append(ev)
 
     def _broadcast_poses(self, time: float, repeats: int = 1) -> None:
-        """Every robot in play broadcasts its GPS pose, speed and yaw rate (sent at ``time``,
-        s; ``repeats``: see :meth:`Radio.broadcast_poses`)."""
+        """Every robot in play broadcasts its GPS pose, speed and yaw rate (and, in the
+        distributed mode, the task it holds; sent at ``time``, s; ``repeats``: see
+        :meth:`Radio.broadcast_poses`)."""
         senders = np.flatnonzero(self.alive)
-        poses = np.column_stack([self.gps, self.speed, self.omega])
+        poses = np.column_stack([self.gps, self.speed, self.omega, self.task])
         self.radio.broadcast_poses(time, senders, poses, self.alive, repeats)
 
     def send_protocol(self, kind: str, robot: int, payload: tuple, seq: int | None) -> None:
@@ -354,7 +367,9 @@ class WorldCore:
         if net is None:
             return
         alive, b = self.alive, net.beliefs
-        b.heard = np.maximum(b.heard, self.radio.known_time)
+        known_time = self.radio.known_time
+        b.hear_beacons(known_time > b.heard, self.radio.known_pose[:, :, 5])
+        b.heard = np.maximum(b.heard, known_time)
         before = len(b.released)
         net.deliver(self.time, alive)
         self._log_releases(b.released[before:])

@@ -213,11 +213,17 @@ class KinematicWorld(WorldCore):
         """When the next battery runs empty at the current power draw (s; battery_stop)."""
         if not self.cfg.faults.battery_stop:
             return math.inf
-        alive = self.alive
-        power = np.where(self.speed > 0, self.p_drive, self.cfg.robot.base_power)
+        # the power each robot draws from now to its next change (a leg's turn ends or the
+        # leg ends: those times bound the result, so the draw is constant up to it)
+        now = self.time + EPS
+        on_leg = self.leg_t1 > now
+        turning = on_leg & (self.turn_end > now)
+        power = np.where(turning, self.p_turn,
+                         np.where(on_leg, self.p_drive, self.cfg.robot.base_power))
         left = self.faults.capacity_j - self.accounts.energy
-        t = np.where(alive, self.time + np.maximum(left, 0.0) / power, np.inf)
-        return float(t.min()) if len(t) else math.inf
+        t = np.where(self.alive, self.time + np.maximum(left, 0.0) / power, np.inf)
+        change = np.where(turning, self.turn_end, np.where(on_leg, self.leg_t1, np.inf))
+        return float(np.minimum(t, change).min()) if len(t) else math.inf
 
     def _jump(self, deadline: float) -> set[str]:
         """Move to the next event and process it; returns the kinds of events produced."""

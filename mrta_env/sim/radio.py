@@ -42,7 +42,8 @@ HEADER_BYTES = 4
 PAYLOAD_BYTES = {"POSE": 20, "BID": 6, "ACCEPT": 2, "PERFORMED": 3, "TASK": 11, "PRICE": 6,
                  "HELLO": 0, "PLAN": 3}
 MESSAGE_BYTES = {kind: HEADER_BYTES + n for kind, n in PAYLOAD_BYTES.items()}
-POSE_FIELDS = 5  # x, y, heading, speed, yaw rate
+POSE_FIELDS = 6  # x, y, heading, speed, yaw rate, the task held (-1: none)
+TASK_BEACON_BYTES = 2  # the held task in a distributed-mode pose broadcast (an int16)
 # what each kind's payload holds, in order (the sizes above; PLAN adds 2 bytes per task id)
 PAYLOADS: dict[str, tuple[str, ...]] = {
     "HELLO": (), "TASK": ("task", "x", "y", "inspections"), "BID": ("task", "value"),
@@ -90,15 +91,19 @@ class RadioCounts:
 class Radio:
     """Broadcast channel for ``m`` robots.
 
-    Pose broadcasts update ``known_pose[receiver, sender]`` (x, y, heading, speed, yaw rate)
-    and ``known_time[receiver, sender]`` (the send time, -inf before the first); protocol
-    messages (BID, ACCEPT, ...) are only counted, the allocators that send them keep their own
-    state.
+    Pose broadcasts update ``known_pose[receiver, sender]`` (x, y, heading, speed, yaw rate,
+    held task) and ``known_time[receiver, sender]`` (the send time, -inf before the first);
+    protocol messages (BID, ACCEPT, ...) are only counted, the allocators that send them keep
+    their own state. ``task_beacon``: the pose broadcasts also carry the task the sender
+    holds (the distributed mode's heartbeat; :data:`TASK_BEACON_BYTES` more per broadcast);
+    without it that field is not part of the message and stays -1 on the receivers' side.
     """
 
-    def __init__(self, cfg: RadioConfig, m: int) -> None:
+    def __init__(self, cfg: RadioConfig, m: int, task_beacon: bool = False) -> None:
         self.cfg = cfg
         self.m = m
+        self.task_beacon = task_beacon
+        self.pose_bytes = MESSAGE_BYTES["POSE"] + (TASK_BEACON_BYTES if task_beacon else 0)
         self.reset(np.random.default_rng(0))
 
     def reset(self, rng: np.random.Generator) -> None:
@@ -114,6 +119,7 @@ class Radio:
         self.inbox: list[list[Message]] = [[] for _ in range(m)]
         self._mail: list[tuple[float, np.ndarray, Message]] = []
         self.known_pose = np.zeros((m, m, POSE_FIELDS))
+        self.known_pose[:, :, 5] = -1
         self.known_time = np.full((m, m), -np.inf)
         self.deliveries = 0  # bumped whenever pose broadcasts are delivered
         self._pending: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []
@@ -140,7 +146,7 @@ class Radio:
         return recv
 
     def _count(self, kind: str, senders: np.ndarray, recv: np.ndarray, copies: int = 1) -> None:
-        size = MESSAGE_BYTES[kind]
+        size = self.pose_bytes if kind == "POSE" else MESSAGE_BYTES[kind]
         c = self.counts
         # senders are distinct (one sender, or each robot once): plain fancy-index adds
         c.sent_messages[senders] += copies
@@ -204,7 +210,7 @@ class Radio:
 
     def broadcast_poses(self, time: float, senders: np.ndarray, poses: np.ndarray,
                         alive: np.ndarray, repeats: int = 1) -> None:
-        """Every robot in ``senders`` (indices) broadcasts its pose row of ``poses`` (m, 5).
+        """Every robot in ``senders`` (indices) broadcasts its pose row of ``poses`` (m, 6).
         ``repeats`` > 1 (only on an :attr:`ideal` radio) stands for that many broadcasts by
         the same senders, of which this is the last: all are counted, the last is what the
         receivers know."""
@@ -216,6 +222,8 @@ class Radio:
         self._count("POSE", senders, recv, repeats)
         self.deliveries += repeats - 1
         payload = poses[senders].copy()
+        if not self.task_beacon:
+            payload[:, 5] = -1
         if self.cfg.latency > 0:
             self._pending.append((time + self.cfg.latency, senders, recv, payload))
         else:

@@ -52,10 +52,9 @@ def test_infos_carry_each_robots_belief_not_the_truth():
     _, _, _, _, infos = env.step({})
     assert infos["corobot_1"]["board"].assigned[0] == 0
     env.world.net.beliefs.holder[2, 0] = -1  # pretend robot 2 missed that ACCEPT
-    view = env.world.board_view()
-    assert view.assigned[0] == 0  # the truth
-    obs = env._observations(env.agents)
-    assert obs["corobot_2"]["action_mask"][1] == 1  # robot 2 still believes task 0 open
+    assert env.world.task[0] == 0  # the truth
+    # robot 2 still believes task 0 open: its claim mask (the next observation's) allows it
+    assert env.world.claimable()[2, 0] and not env.world.claimable()[1, 0]
 
 
 def test_claims_by_stale_beliefs_conflict_and_the_late_robot_is_refused():
@@ -71,10 +70,10 @@ def test_claims_by_stale_beliefs_conflict_and_the_late_robot_is_refused():
     assert m["conflicts"] == 1 and m["all_tasks_complete"]
     assert [r["inspections"] for r in m["robots"]] == [1, 0]  # robot 0 was nearer
     robot1 = m["robots"][1]
-    # robot 1 learned of the completion by radio (PERFORMED) on the way and gave up
-    assert robot1["wasted_travel"] > 0 and robot1["refusals"] + 1 >= 1
-    kinds = [e.kind for e in env.world.events if e.robot == 1]
-    assert "abandon" in kinds or "refused" in kinds
+    # the episode ended with the completion, robot 1 still on its way: 8.25 s of driving
+    # at 0.5 m/s toward a complete task
+    assert robot1["distance"] > 4.0
+    assert robot1["wasted_travel"] == pytest.approx(robot1["distance"])
 
 
 def test_a_lost_performed_sends_a_robot_to_a_complete_task_which_refuses_it():
@@ -91,6 +90,7 @@ def test_a_lost_performed_sends_a_robot_to_a_complete_task_which_refuses_it():
     beliefs = world.net.beliefs
     beliefs.holder[1, 0], beliefs.left[1, 0] = -1, 1
     beliefs.done_by[1, 0, :] = False
+    world.radio.inbox[1] = []  # the PERFORMED in its inbox is lost too
     env.step({"corobot_1": 1})
     while world.status[1] != mrta_env.Status.FREE or world.task[1] >= 0 or world.time < 9:
         env.step({})
@@ -161,7 +161,7 @@ def test_same_seed_same_episode_with_loss_and_failures():
 
 
 def test_physics_and_distributed_together():
-    env = mrta_env.parallel_env(num_robots=4, task_file=mrta_env.worlds.path("t06_w04"),
+    env = mrta_env.parallel_env(num_robots=5, task_file=mrta_env.worlds.path("t06_w04"),
                                 coordination="distributed", radio={"loss": 0.2})
     metrics = policies.rollout(env, policies.make_allocator("greedy"), seed=0)
     _invariants(env)

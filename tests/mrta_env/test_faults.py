@@ -8,11 +8,13 @@ import pytest
 
 import mrta_env
 import policies
+import policies.distributed
+from policies.rollout import send
 from mrta_env.config import ConfigError
 
 
 def test_a_scheduled_failure_stops_the_robot_and_its_clock():
-    env = mrta_env.parallel_env(num_robots=3, task_file=mrta_env.worlds.path("t06_w01"),
+    env = mrta_env.parallel_env(num_robots=5, task_file=mrta_env.worlds.path("t06_w01"),
                                 faults={"schedule": [(12.0, 1)]})
     metrics = policies.rollout(env, policies.make_allocator("greedy"), seed=0)
     assert metrics["failures"] == [{"robot": "corobot_1", "time": pytest.approx(12.0),
@@ -23,13 +25,13 @@ def test_a_scheduled_failure_stops_the_robot_and_its_clock():
 
 
 def test_ideal_mode_releases_the_failed_holders_task_and_others_complete_it():
-    env = mrta_env.parallel_env(num_robots=4, task_file=mrta_env.worlds.path("t06_w03"),
+    env = mrta_env.parallel_env(num_robots=5, task_file=mrta_env.worlds.path("t06_w03"),
                                 motion="kinematic")
     obs, infos = env.reset(seed=0)
     alloc = policies.make_allocator("greedy")
     alloc.reset(policies.TeamSpec.from_env(env), 0)
     obs, _, _, _, infos = env.step(alloc.decide(obs, infos).actions)
-    holder = next(i for i in range(4) if env.world.task[i] >= 0)
+    holder = next(i for i in range(5) if env.world.task[i] >= 0)
     task = int(env.world.task[holder])
     env.fail(f"corobot_{holder}")
     assert env.world.board.assigned[task] == -1  # released at once
@@ -42,7 +44,7 @@ def test_ideal_mode_releases_the_failed_holders_task_and_others_complete_it():
 
 
 def test_distributed_teammates_release_a_silent_holders_task_after_the_timeout():
-    env = mrta_env.parallel_env(num_robots=3, task_file=mrta_env.worlds.path("t06_w03"),
+    env = mrta_env.parallel_env(num_robots=5, task_file=mrta_env.worlds.path("t06_w03"),
                                 motion="kinematic", coordination="distributed",
                                 distributed={"heartbeat_timeout": 2.0})
     policies_team = policies.distributed.as_distributed(policies.make_allocator("greedy"))
@@ -51,16 +53,16 @@ def test_distributed_teammates_release_a_silent_holders_task_after_the_timeout()
     world = env.world
     while not (world.task >= 0).any():
         decision = policies_team.decide(obs, infos)
-        policies.rollout.send(env, decision)
+        send(env, decision)
         obs, _, _, _, infos = env.step(decision.actions)
-    holder = int(next(i for i in range(3) if world.task[i] >= 0))
+    holder = int(next(i for i in range(5) if world.task[i] >= 0))
     task = int(world.task[holder])
     failed_at = world.time
     env.fail(f"corobot_{holder}")
-    assert world.net.beliefs.holder[(holder + 1) % 3, task] == holder  # not noticed yet
+    assert world.net.beliefs.holder[(holder + 1) % 5, task] == holder  # not noticed yet
     while env.agents:
         decision = policies_team.decide(obs, infos)
-        policies.rollout.send(env, decision)
+        send(env, decision)
         obs, _, _, _, infos = env.step(decision.actions)
     m = env.metrics()
     release = [r for r in m["tasks_released"] if r["task"] == task]
@@ -70,7 +72,7 @@ def test_distributed_teammates_release_a_silent_holders_task_after_the_timeout()
 
 
 def test_battery_stop_with_a_tiny_battery_stops_the_robot():
-    env = mrta_env.parallel_env(num_robots=2, task_file=mrta_env.worlds.path("t06_w00"),
+    env = mrta_env.parallel_env(num_robots=5, task_file=mrta_env.worlds.path("t06_w00"),
                                 robot={"battery_capacity": 0.01}, faults={"battery_stop": True},
                                 motion="kinematic", max_time=300.0)
     metrics = policies.rollout(env, policies.make_allocator("greedy"), seed=0)
@@ -104,7 +106,7 @@ def test_failing_the_only_robot_that_can_finish_a_task_strands_it():
     ({"schedule": [(-1.0, 0)]}, "faults.schedule time must be >= 0"),
     ({"schedule": [(math.nan, 0)]}, "faults.schedule time must be a finite number"),
     ({"schedule": [(5.0, 7)]}, "names robot 7"),
-    ({"schedule": [(5.0,)]}, "pairs"),
+    ({"schedule": [(5.0,)]}, "must have 2 entries"),
     ({"rate": -1.0}, "faults.rate"),
     ({"failed_robots": "vanish"}, "faults.failed_robots"),
 ])

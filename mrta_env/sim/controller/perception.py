@@ -13,7 +13,7 @@ class Senses:
 
     ``time`` (s) and ``dt`` (s, the control period); ``pose`` (m, 3) own GPS pose x, y (m),
     heading (rad); ``speed`` (m,) forward speed (m/s); ``ir`` (m, k) IR ranges (m); ``bumpers``
-    (m, 2) bool (left, right); ``known_pose`` (m, m, 5) the last pose broadcast each robot
+    (m, 2) bool (left, right); ``known_pose`` (m, m, 6) the last pose broadcast each robot
     received from each teammate (x, y, heading, speed, yaw rate), sent at ``known_time``
     (m, m) s (-inf: none yet); ``deliveries`` counts pose deliveries so far.
     """
