@@ -201,4 +201,4 @@ class SpatialQueueAllocator(SnapshotAllocator):
         """Distributed mode: bidding rounds (:class:`policies.distributed.SpatialQueueRobot`)."""
         from .distributed import SpatialQueueRobot
 
-        return SpatialQueueRobot(index, len(team.agents), rng, self.min_distance)
+        return SpatialQueueRobot(index, len(team.agents), rng, self.min_distance, self.matrix)

@@ -120,8 +120,9 @@ class KinematicWorld(WorldCore):
         self.leg_from[starting] = self.pos[starting]
         self.leg_to[starting] = goal
         self.leg_delta[starting] = delta
+        # fraction of the leg per second (1/s); 0 marks a leg of length 0 (already there)
         self.leg_rate[starting] = np.where(dist > 0, self.v_top / np.maximum(dist, 1e-300),
-                                           np.inf)
+                                           0.0)
         self.leg_t0[starting] = self.time
         self.turn_end[starting] = self.time + turn
         self.leg_t1[starting] = self.time + turn + dist / self.v_top
@@ -252,7 +253,10 @@ class KinematicWorld(WorldCore):
         driving = t1 < np.inf
         if driving.any():
             rolling = driving & (t > turn_end)
-            frac = np.minimum((t - turn_end) * self.leg_rate, 1.0) * rolling
+            # robots not rolling stay at leg_from; a leg of length 0 is done at once
+            rate = self.leg_rate
+            frac = np.where(rolling, np.where(rate > 0, np.minimum(
+                (t - turn_end) * rate, 1.0), 1.0), 0.0)
             self.pos = self.leg_from + self.leg_delta * frac[:, None]
             if self.turns:
                 self.angle = np.where(rolling, self.heading_to, self.angle)

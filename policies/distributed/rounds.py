@@ -209,7 +209,7 @@ class SpatialQueueRobot(BidRounds):
     maximize = True
 
     def __init__(self, index: int, m: int, rng: np.random.Generator,
-                 min_distance: float = MIN_DISTANCE, matrix: str = "own") -> None:
+                 min_distance: float = MIN_DISTANCE, matrix: str = "incomplete") -> None:
         super().__init__(index, m, rng)
         self.min_distance = min_distance
         self.matrix = matrix

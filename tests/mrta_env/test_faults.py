@@ -9,8 +9,8 @@ import pytest
 import mrta_env
 import policies
 import policies.distributed
-from policies.rollout import send
 from mrta_env.config import ConfigError
+from policies.rollout import send
 
 
 def test_a_scheduled_failure_stops_the_robot_and_its_clock():

@@ -41,6 +41,25 @@ def test_straight_line_timing_distance_and_energy_by_hand():
     assert metrics["all_tasks_complete"] and robot["idle_time"] == 0.0
 
 
+def test_a_leg_of_length_zero_is_done_at_once_and_nobody_goes_nan():
+    # robot 0 claims the task it stands on while robot 1 drives; moving the clock to that
+    # same instant once made robot 0's position NaN (0 s x an infinite leg rate)
+    tasks = [{"x": -3.0, "y": -5.0, "inspections": 1}, {"x": 3.0, "y": -1.0, "inspections": 1}]
+    env = _env(tasks, start_poses=[(-3.0, -5.0, 0.0), (3.0, -5.0, math.pi / 2)])
+    env.reset(seed=0)
+    w = env.world
+    w.claim(1, 1)
+    w._after_claims()
+    w.claim(0, 0)
+    w._after_claims()
+    w._move(w.time)
+    assert np.isfinite(w.pos).all()
+    while env.agents:
+        env.step({})
+    assert [(a, k) for _, a, k in env.inspections] == [("corobot_0", 0), ("corobot_1", 1)]
+    assert env.metrics()["completion_time"] == pytest.approx(4.0 / TOP, abs=1e-12)
+
+
 def test_turn_in_place_adds_the_turn_at_the_top_spin_rate():
     # heading north, task due east: a quarter turn first
     task = [{"x": 4.0, "y": -9.2, "inspections": 1}]
