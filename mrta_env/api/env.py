@@ -391,7 +391,8 @@ class MRTAParallelEnv(ParallelEnv):
         w, i = self.world, self.agent_index[agent]
         if w.net is None:
             if isinstance(copies, bool) or not isinstance(copies, (int, np.integer)):
-                raise ValueError(f"copies for {agent} must be an integer >= 0, got {copies!r}")
+                raise ValueError(f"broadcast from {agent}: copies must be a whole number >= 0, "
+                                 f"got {copies!r}")
             try:
                 w.radio.broadcast(kind, i, w.alive, int(copies))
             except ValueError as exc:

@@ -47,6 +47,7 @@ def robot_metrics(world: World, names: list[str]) -> list[dict[str, Any]]:
             "refusals": int(world.refusals[i]),
             "wasted_travel": float(wasted[i]),
             "rebids": int(world.rebids[i]),
+            "given_up": int(world.given_up[i]),
             "failed_at": failed.get(i),
             "collisions": int(sum(coll.values())),
             **{f"collisions_{k}": v for k, v in coll.items()},
@@ -108,6 +109,7 @@ def episode_metrics(world: World, names: list[str]) -> dict[str, Any]:
         "refusals": int(total("refusals")),
         "wasted_travel": total("wasted_travel"),
         "rebids": int(total("rebids")),
+        "tasks_given_up": int(total("given_up")),
         "failures": [{"robot": names[r], "time": float(t), "reason": why}
                      for t, r, why in world.failures],
         "tasks_released": [{"task": int(j), "holder": names[h], "time": float(t)}

@@ -12,16 +12,28 @@ class InspectionConfig:
     """An inspection happens when the assigned robot's centre comes within ``radius`` (m) of the
     task's centroid (the thesis: "arrive at the centroid"; 0.5 m is about a robot length) and
     stays there for ``dwell_time`` (s). Afterwards a robot that gets no new task backs off to
-    ``clearance`` (m) from the centroid so that the next inspector can reach it (0: stay)."""
+    ``clearance`` (m) from the centroid so that the next inspector can reach it (0: stay).
+
+    Physics model only (the kinematic model has no jams): with ``retired_robots="stay"`` a
+    robot that retires within ``park_clearance`` (m) of a task still to be done first parks
+    at the nearest spot at least that far from every such task (its clock has stopped; 0:
+    retire where it stands). ``give_up_after`` (s; 0: off, the default) is a progress
+    watchdog: a holder whose distance to its task has not shrunk by 0.1 m for that long
+    gives the task up (a ``give_up`` event, counted in ``metrics()["tasks_given_up"]``),
+    drives ``controller.yield_distance`` away from it and is free to re-decide."""
 
     radius: float = 0.5
     dwell_time: float = 0.0
     clearance: float = 1.0
+    park_clearance: float = 1.5
+    give_up_after: float = 0.0
 
     def __post_init__(self) -> None:
         positive("inspection.radius", self.radius)
         non_negative("inspection.dwell_time", self.dwell_time)
         non_negative("inspection.clearance", self.clearance)
+        non_negative("inspection.park_clearance", self.park_clearance)
+        non_negative("inspection.give_up_after", self.give_up_after)
 
 
 ARRIVAL_MODES = ("static", "scheduled", "poisson")

@@ -32,7 +32,7 @@ def status_template(robots: int, max_time: float) -> Rows:
     return [[("time", None), (f"{t}.8 s", None)],
             [("tasks done", None), ("888 / 888", None)],
             [("inspections", None), ("8888 / 8888", None)],
-            [("robots", None), (f"{r} free, {r} busy, {r} retired", None)]]
+            [("robots", None), (f"{r} free, {r} busy, {r} out", None)]]
 
 
 def nice_length(max_m: float) -> float:
@@ -175,13 +175,14 @@ class Hud:
         arrived = b.on_board | b.complete
         need = int(b.required[arrived].sum())
         done = need - int(b.remaining[arrived].sum())
-        counts = np.bincount(b.status.astype(int), minlength=4)
+        counts = np.bincount(b.status.astype(int), minlength=len(Status))
         busy = int(counts[Status.ASSIGNED] + counts[Status.INSPECTING])
+        out = int(counts[Status.RETIRED] + counts[Status.FAILED])  # retired or failed
         rows: Rows = [
             [("time", None), (f"{state.time:.1f} s", None)],
             [("tasks done", None), (f"{int(b.complete.sum())} / {int(arrived.sum())}", None)],
             [("inspections", None), (f"{done} / {need}", None)],
             [("robots", None), (f"{int(counts[Status.FREE])} free, {busy} busy, "
-                                f"{int(counts[Status.RETIRED])} retired", None)],
+                                f"{out} out", None)],
         ]
         band.blit(self.panel(rows, self.status_size), self.places[0])

@@ -47,9 +47,11 @@ STATUS_COLOURS: dict[int, Colour] = {
     Status.ASSIGNED: (0, 114, 178),
     Status.INSPECTING: (230, 159, 0),
     Status.RETIRED: (165, 165, 165),
+    Status.FAILED: (70, 70, 70),
 }
 STATUS_LABELS = {Status.FREE: "free", Status.ASSIGNED: "to task",
-                 Status.INSPECTING: "inspecting", Status.RETIRED: "retired"}
+                 Status.INSPECTING: "inspecting", Status.RETIRED: "retired",
+                 Status.FAILED: "failed"}
 TASK_WAITING: Colour = (213, 94, 0)
 TASK_HELD: Colour = (204, 121, 167)  # not the blue of a robot on its way ("to task")
 TASK_DONE: Colour = (180, 180, 180)
@@ -300,7 +302,7 @@ class Renderer:
     # ----------------------------------------------------------------- robots
     def _draw_beams(self, canvas: pygame.Surface, state: RenderState) -> None:
         """IR beams of robots in play: faint when clear, bright up to the hit point."""
-        alive = state.board.status != Status.RETIRED
+        alive = state.board.status <= Status.INSPECTING
         start = self.world_to_pixel(state.ir_start[alive])
         end = self.world_to_pixel(state.ir_end[alive])
         hit = state.ir_hit[alive]
@@ -336,7 +338,7 @@ class Renderer:
             colour = STATUS_COLOURS.get(status, STATUS_COLOURS[Status.FREE])
             pygame.gfxdraw.filled_polygon(canvas, body, colour)
             pygame.gfxdraw.aapolygon(canvas, body, WALL)
-            layer = (state.layer_names[int(state.layer[i])] if status != Status.RETIRED
+            layer = (state.layer_names[int(state.layer[i])] if status <= Status.INSPECTING
                      else "stop")
             mark = LAYER_COLOURS.get(layer, WHITE)
             pygame.gfxdraw.filled_polygon(canvas, nose, mark)

@@ -97,6 +97,7 @@ class WorldCore:
         self.wasted = np.zeros(m)  # m driven toward tasks taken or complete before arrival
         self._claimed_at = np.zeros(m)  # odometer (m) when each robot made its claim
         self.rebids = np.zeros(m, dtype=np.int64)
+        self.given_up = np.zeros(m, dtype=np.int64)  # tasks dropped by the progress watchdog
         self.net = (DistributedLayer(cfg, m, self.capacity, self.radio)
                     if cfg.coordination == "distributed" else None)
         self._tick_inspected: dict[int, int] = {}  # task -> robot, inspected this instant
@@ -286,6 +287,23 @@ class WorldCore:
         self._on_retire(robot)
         self.accounts.stop_clock(robot, self.time)
         self._log("retire", robot, -1)
+
+    def give_up(self, robot: int) -> None:
+        """``robot`` drops the task it is driving to (the progress watchdog): free again, the
+        task open to others (in the distributed mode its heartbeat tells the teammates)."""
+        task = int(self.task[robot])
+        if self.status[robot] != ASSIGNED or task < 0:
+            raise AllocationRuleError(f"robot {robot} is not driving to a task")
+        self.status[robot] = FREE
+        self.task[robot] = UNASSIGNED
+        if self.net is None:
+            self.board.release(task)
+        self.given_up[robot] += 1
+        self._after_give_up(robot, task)
+        self._log("give_up", robot, task)
+
+    def _after_give_up(self, robot: int, task: int) -> None:
+        """``robot`` gave ``task`` up (physics: it drives away from it)."""
 
     # ----------------------------------------------------------------- motion hooks
     def _on_claim(self, robot: int) -> None:

@@ -36,4 +36,4 @@ class Event:
 
 
 DECISION_EVENTS = frozenset({"arrival", "inspection", "completion", "failure", "refused",
-                             "abandon", "release"})
+                             "abandon", "release", "give_up"})

@@ -24,6 +24,7 @@ from .records import ASSIGNED, DECISION_EVENTS, INSPECTING, Event, Status
 from .robot import Team
 from .sensors import Bumpers, Gps, InfraredArray
 from .tasks import UNASSIGNED
+from .unjam import ProgressWatch, clear_spot
 
 __all__ = ["DECISION_EVENTS", "Event", "Status", "World"]
 
@@ -51,6 +52,8 @@ class World(WorldCore):
         self.bumper_sensor = Bumpers(cfg.robot, self.arena.space, self.team.bodies)
         self.gps_sensor = Gps(cfg.sensors)
         self.pilot.reset(m)
+        self.watch = ProgressWatch(m, cfg.inspection.give_up_after)
+        self._cleared = np.zeros(m, dtype=bool)  # parked clear of the tasks before retiring
         self.v_cmd = np.zeros(m)
         self.w_cmd = np.zeros(m)
         self.wheel_override: np.ndarray | None = None
@@ -94,12 +97,28 @@ class World(WorldCore):
     # ----------------------------------------------------------------- commands
     def _on_claim(self, robot: int) -> None:
         self.pilot.stop(robot)
+        self.watch.start(robot, self.time)
+        self._cleared[robot] = False
 
     def _after_claims(self) -> None:
         self._control()
 
     def _defer_retire(self, robot: int) -> bool:
-        return self.cfg.retired_robots == "stay" and bool(self.pilot.parking[robot])
+        if self.cfg.retired_robots != "stay":
+            return False
+        if not self._cleared[robot] and not self.pilot.parking[robot]:
+            self._cleared[robot] = True  # one try: park clear of the tasks still to do
+            todo = self.board.active
+            others = np.flatnonzero(self.team.solid & (np.arange(self.m) != robot))
+            goal = clear_spot(self.team.pos[robot], self.board.xy[todo],
+                              self.team.pos[others], self.cfg.arena, self.cfg.robot.radius,
+                              self.cfg.inspection.park_clearance)
+            if goal is not None:
+                self.pilot.park(robot, goal)
+        return bool(self.pilot.parking[robot])
+
+    def _after_give_up(self, robot: int, task: int) -> None:
+        self.pilot.give_way_from(robot, self.gps[robot], self.board.xy[task])
 
     def _on_retire(self, robot: int) -> None:
         self.pilot.stop(robot)
@@ -183,6 +202,8 @@ class World(WorldCore):
         self._coordinate()
         self._arrive()
         self._inspect()
+        if self.watch.timeout > 0:
+            self._watch_progress()
         if self._pending_events:
             self._retire_finished()
         if self.retire_pending.any():
@@ -214,6 +235,15 @@ class World(WorldCore):
         if self.time + 1e-9 >= radio.next_pose_time:
             self._broadcast_poses(self.time)
             radio.next_pose_time += self.cfg.radio.pose_period
+
+    def _watch_progress(self) -> None:
+        """The progress watchdog (``inspection.give_up_after``): stuck holders give up."""
+        going = np.flatnonzero(self.status == ASSIGNED)
+        if len(going) == 0:
+            return
+        dist = np.hypot(*(self.team.pos[going] - self.board.xy[self.task[going]]).T)
+        for robot in self.watch.stuck(going, dist, self.time).tolist():
+            self.give_up(robot)
 
     def _inspect(self) -> None:
         board = self.board
@@ -274,7 +304,9 @@ class World(WorldCore):
                             radio.deliveries)
             goal = self.board.xy[self.task * (self.task >= 0)]
             v_goal, w_goal = self.pilot.steer(senses, self.status, goal)
-            v_goal, w_goal = v_goal * alive, w_goal * alive
+            # robots in play, and parked ones making way (retired_robots="stay")
+            moving = alive | self.pilot.parking
+            v_goal, w_goal = v_goal * moving, w_goal * moving
         self.v_cmd, self.w_cmd = self.drive.ramp(self.v_cmd, self.w_cmd, v_goal, w_goal,
                                                  self.cfg.control_period)
         self.team.command(self.v_cmd, self.w_cmd)

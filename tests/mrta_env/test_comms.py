@@ -20,15 +20,15 @@ def test_counts_per_robot():
 
 def test_unknown_kind_and_sender():
     r = Radio(RadioConfig(), 2)
-    with pytest.raises(ValueError, match="unknown message kind 'HELLO'"):
-        r.broadcast("HELLO", 0, np.ones(2, bool))
+    with pytest.raises(ValueError, match="unknown message kind 'GOSSIP'"):
+        r.broadcast("GOSSIP", 0, np.ones(2, bool))
     with pytest.raises(ValueError, match="sender 5"):
         r.broadcast("BID", 5, np.ones(2, bool))
 
 
 def test_pose_broadcast_and_latency():
     r = Radio(RadioConfig(latency=0.25), 2)
-    poses = np.array([[1.0, 2.0, 0.0, 0.5, 0.0], [3.0, 4.0, 1.0, 0.0, 0.0]])
+    poses = np.array([[1.0, 2.0, 0.0, 0.5, 0.0, -1], [3.0, 4.0, 1.0, 0.0, 0.0, -1]])
     r.broadcast_poses(1.0, np.array([0, 1]), poses, np.ones(2, bool))
     assert np.isinf(r.known_time).all()
     r.deliver_due(1.2)

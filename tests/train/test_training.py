@@ -80,7 +80,7 @@ def test_every_option_has_help_and_shows_its_default():
 
     text = build_parser().format_help().split("options:", 1)[1]
     blocks = re.split(r"\n(?=  -)", text.strip("\n"))
-    assert len(blocks) == 26  # -h and 25 options
+    assert len(blocks) == 27  # -h and 26 options
     for block in blocks[1:]:
         words = " ".join(block.split())
         assert "(default: " in words and len(words.split()) > 4, block

@@ -20,7 +20,7 @@ import numpy as np
 
 from ...config import EnvConfig
 from ..dynamics import SkidSteer
-from ..records import ASSIGNED, FREE
+from ..records import ASSIGNED, FREE, RETIRED
 from .arbiter import Subsumption
 from .avoidance import BraitenbergAvoidance
 from .bumper import BumperReflex
@@ -64,10 +64,20 @@ class Pilot:
         self.bump_layer.reset(m)
         self.predict_layer.reset()
 
-    def _park(self, robot: int, goal: np.ndarray) -> None:
+    def park(self, robot: int, goal: np.ndarray) -> None:
+        """Drive free ``robot`` to ``goal`` (m, kept off the walls) and stop there (or give
+        up after ``controller.park_timeout`` s)."""
         self.park_goal[robot] = np.clip(goal, self._low, self._high)
         self.parking[robot] = True
         self.park_until[robot] = self.time + self.cfg.controller.park_timeout
+
+    def give_way_from(self, robot: int, pose: np.ndarray, xy: np.ndarray) -> None:
+        """Drive ``controller.yield_distance`` (m) straight away from the point ``xy``."""
+        away = pose[:2] - xy
+        norm = float(np.hypot(*away))
+        if norm < 1e-6:
+            away, norm = -np.array([np.cos(pose[2]), np.sin(pose[2])]), 1.0
+        self.park(robot, pose[:2] + away / norm * self.cfg.controller.yield_distance)
 
     def back_off(self, robot: int, pose: np.ndarray, task_xy: np.ndarray) -> None:
         """After inspecting the task at ``task_xy`` (m), back off to the clearance distance,
@@ -79,19 +89,28 @@ class Pilot:
         norm = float(np.hypot(*away))
         if norm < 1e-6:
             away, norm = -np.array([np.cos(pose[2]), np.sin(pose[2])]), 1.0
-        self._park(robot, task_xy + away / norm * clearance)
+        self.park(robot, task_xy + away / norm * clearance)
 
     def give_way(self, touching: list[tuple[int, int]], status: np.ndarray,
                  poses: np.ndarray) -> None:
-        """Free robots in ``touching`` pairs with a moving teammate drive away from it."""
+        """Free robots in ``touching`` pairs with a moving teammate drive away from it (and
+        retired ones that stay on the floor: parked robots make way too)."""
         moving = (status == ASSIGNED) | self.parking
         step = self.cfg.controller.yield_distance
+        yielding = self.yielding(status)
         for a, b in touching:
             for me, other in ((a, b), (b, a)):
-                if status[me] == FREE and not self.parking[me] and moving[other]:
+                if yielding[me] and not self.parking[me] and moving[other]:
                     away = poses[me, :2] - poses[other, :2]
                     norm = max(float(np.hypot(*away)), 1e-6)
-                    self._park(me, poses[me, :2] + away / norm * step)
+                    self.park(me, poses[me, :2] + away / norm * step)
+
+    def yielding(self, status: np.ndarray) -> np.ndarray:
+        """(m,) bool: robots that give way and may park: the free ones, and the retired ones
+        when ``retired_robots="stay"``."""
+        if self.cfg.retired_robots == "stay":
+            return (status == FREE) | (status == RETIRED)
+        return status == FREE
 
     def stop(self, robot: int) -> None:
         """Forget a robot's parking goal (it got a task, or retired)."""
@@ -110,7 +129,7 @@ class Pilot:
         if self.parking.any():
             parked = (np.hypot(*(self.park_goal - pose[:, :2]).T)
                       < self.cfg.controller.parked_within)
-            self.parking &= (status == FREE) & ~parked & (self.park_until > time)
+            self.parking &= self.yielding(status) & ~parked & (self.park_until > time)
             goal = goal.copy()
             goal[self.parking] = self.park_goal[self.parking]
             driving = driving | self.parking
