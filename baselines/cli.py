@@ -2,9 +2,9 @@
 
 Subcommands: ``run`` (one episode of an allocator), ``evaluate`` (a grid of runs, summary,
 figures, report), ``make-worlds`` (a new set of thesis worlds), ``demo`` (one rendered episode
-with random valid claims), ``bench env`` and ``bench allocators`` (speed benchmarks) and
-``train`` (the learned allocator, extra ``[train]``). Run ``mrta <command> --help`` for the
-options.
+with random valid claims), ``bench env|motion|coordination|allocators`` (speed benchmarks),
+``optimal`` (the optimal makespan of a world) and ``train`` (the learned allocator, extra
+``[train]``). Run ``mrta <command> --help`` for the options.
 """
 
 from __future__ import annotations
@@ -103,6 +103,10 @@ def _bench(args: argparse.Namespace) -> int:
         from mrta_env.bench_motion import main as bench_motion
 
         return bench_motion(rest)
+    if args.what == "coordination":
+        from policies.bench_coordination import main as bench_coordination
+
+        return bench_coordination(rest)
     try:
         from policies.bench import main as bench_allocators
     except ImportError as exc:  # pragma: no cover - policies always ship with mrta
@@ -198,11 +202,12 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--json", action="store_true", help="print the metrics as JSON")
     demo.set_defaults(handler=_demo)
 
-    bench = sub.add_parser("bench", help="speed benchmarks: env, motion, allocators",
+    bench = sub.add_parser("bench", help="speed benchmarks: env, motion, coordination, "
+                           "allocators",
                            description="Speed benchmarks that print ratios measured side by "
                            "side in one run. Extra options go to the benchmark "
                            "(mrta bench env --help).")
-    bench.add_argument("what", choices=["env", "motion", "allocators"])
+    bench.add_argument("what", choices=["env", "motion", "coordination", "allocators"])
     bench.add_argument("rest", nargs=argparse.REMAINDER, help="options of the benchmark")
     bench.set_defaults(handler=_bench)
 

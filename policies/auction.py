@@ -20,6 +20,14 @@ PERFORMED per inspection.
 When robots stop (``retire=``, see :class:`~policies.snapshot.SnapshotAllocator`): by default
 ``"at_end"``: Algorithm 3 loops "while an incomplete task exists" (line 2), so a robot keeps
 its controller (and its clock) running, idle, until all work is done.
+
+Distributed mode (``coordination="distributed"``, :class:`policies.distributed.AuctionRobot`):
+each robot keeps its own prices, tracked from the bids it hears ("tracked individually via
+broadcast communication", 4.2.3). It bids ``BID (task, price)`` with price + best utility -
+second utility + epsilon for its best task (utility 1/d - price); outbid, it re-bids at the new
+prices; with no positive utility it passes (``BID (n, 0)``). When every bidder it holds owns
+a task or passed, or its ``bid_window`` closes, owners claim (``ACCEPT``). Message by message,
+with timeouts: :mod:`policies.distributed.rounds`.
 """
 
 from __future__ import annotations

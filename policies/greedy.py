@@ -13,6 +13,15 @@ when its task was taken, not after every ACCEPT it hears.
 When robots stop (``retire=``, see :class:`~policies.snapshot.SnapshotAllocator`): by default
 ``"at_end"``: Algorithm 2 loops "while an incomplete task exists" (line 2), so a robot keeps
 its controller (and its clock) running, idle, until all work is done.
+
+Distributed mode (``coordination="distributed"``, :class:`policies.distributed.GreedyRobot`):
+each robot runs Algorithm 2 alone on its belief. Free with a task it may claim, it broadcasts
+``BID (task, distance)`` for its nearest open task and waits up to ``bid_window`` s (or until
+it has heard every teammate it believes free and in play); the bids it holds resolve nearest
+first (ties to the lower robot index); the winner claims and its robot broadcasts ``ACCEPT
+(task)``, a loser re-bids its next nearest task. On an ACCEPT for its task it re-bids at once;
+a free robot with nothing to bid answers a round once with a pass ``BID (n, 0)``. Message by
+message, with timeouts: :mod:`policies.distributed.rounds`.
 """
 
 from __future__ import annotations

@@ -29,6 +29,15 @@ inspections already done count). While more arrivals are expected, a robot whose
 done waits instead of retiring, so a re-plan can use it.
 
 Messages: one ACCEPT per claim (occupancy), one PERFORMED per inspection; no bids.
+
+Distributed mode (``coordination="distributed"``, :class:`policies.distributed.ScheduleRobot`):
+the master (robot 0, or the lowest-index robot it believes in play) plans from its belief when
+the start-up ends and broadcasts one ``PLAN (robot, (task, ...))`` per robot; each robot
+executes the newest plan it holds (the next task of its schedule it believes open). A robot
+without a plan asks every ``bid_window`` with a pass ``BID (n, 0)`` and the master re-sends its
+plan; when the master believes a teammate with visits left has failed (heartbeat timeout) or
+hears of tasks its plan lacks, it re-plans the remainder and broadcasts the new plans.
+Message by message: :mod:`policies.distributed.plans`.
 """
 
 from __future__ import annotations

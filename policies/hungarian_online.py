@@ -13,6 +13,14 @@ can inspect nothing more is never given a task again and answers no bids (there 
 keeping it running adds only idle time and an obstacle; this is the rule of the thesis's own
 online method (Algorithm 1, "from the perspective of an individual"), and it keeps this
 reference allocator's rows (and the learned allocator's comparison against it) as they were.
+
+Distributed mode (``coordination="distributed"``,
+:class:`policies.distributed.OnlineHungarianRobot`): leader-computed. A free robot with a task
+it may claim broadcasts ``BID (task, distance)`` ("I am available"); the lowest-index bidder
+it heard leads the round: after hearing every teammate it believes free (or when
+``bid_window`` closes) it solves the assignment over the bidders and the tasks open in its
+belief and broadcasts one ``PLAN (robot, (task,))`` per bidder; bidders claim their planned
+task. Message by message, with timeouts: :mod:`policies.distributed.plans`.
 """
 
 from __future__ import annotations

@@ -60,6 +60,15 @@ scores plus ``1e-9 V``).
 Messages per decision: one BID per bid (first bid and every rebid) of each free robot with a
 non-empty queue, one ACCEPT per robot awarded a task, one PERFORMED per inspection (the
 task-performed signal).
+
+Distributed mode (``coordination="distributed"``,
+:class:`policies.distributed.SpatialQueueRobot`): each robot builds the matrix of its
+``matrix`` reading over the tasks of its own belief (its queue: the tasks it believes open
+and has not inspected), bids ``BID (task, score)`` for the head of its queue and waits up to
+``bid_window`` s (or until it has heard every teammate it believes free and in play); bids
+resolve highest score first; a winner claims (its robot broadcasts ``ACCEPT``), a loser
+re-bids the next entry of its queue (Algorithm 1, lines 18-24). Message by message, with
+timeouts: :mod:`policies.distributed.rounds`.
 """
 
 from __future__ import annotations

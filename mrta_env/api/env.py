@@ -13,7 +13,7 @@ from pettingzoo import ParallelEnv
 from ..config import EnvConfig, make_config
 from ..sim import make_world
 from ..sim.tasks import AllocationRuleError
-from ..sim.views import BoardView, belief_view
+from ..sim.views import BoardView, belief_views
 from .actions import claims_of, wheel_commands
 from .infos import agent_infos
 from .messages import check_payload
@@ -323,16 +323,17 @@ class MRTAParallelEnv(ParallelEnv):
         """Observe every robot (``observed``: those in play) and keep the board view (the
         truth; in the distributed mode each robot's belief is built from it on demand)."""
         self._board = board
-        self._beliefs: dict[int, BoardView] = {}
+        self._beliefs: list[BoardView] = []
         self._observed = observed
         view = None if self.world.net is None else self._belief_of
         self._obs, self._masks = self._mode.observe(board, observed, view)
 
     def _belief_of(self, robot: int) -> BoardView:
-        """``robot``'s belief view at this decision (distributed mode), built once."""
+        """``robot``'s belief view at this decision (distributed mode; every robot's is
+        built at the first ask)."""
         assert self._board is not None
-        if robot not in self._beliefs:
-            self._beliefs[robot] = belief_view(self.world, robot, self._board.events)
+        if not self._beliefs:
+            self._beliefs = belief_views(self.world, self._board.events)
         return self._beliefs[robot]
 
     # ----------------------------------------------------------------- public extras

@@ -129,14 +129,17 @@ class Beliefs:
             return
         rows, senders = np.nonzero(fresh)
         tasks = held[rows, senders].astype(np.int64)
-        for r, s, j in zip(rows.tolist(), senders.tolist(), tasks.tolist()):
-            stale = self.holder[r] == s
-            if j >= 0:
-                stale[j] = False
-                if self.known[r, j] and self.left[r, j] > 0:
-                    self.holder[r, j] = s
-            self.holder[r, stale] = -1
-            self.mate_task[r, s] = j
+        holds = tasks >= 0
+        # each pair clears the believer's entries naming the sender (other senders' entries
+        # are untouched, so the pairs of one believer do not interfere), then sets its task
+        stale = self.holder[rows] == senders[:, None]
+        stale[np.flatnonzero(holds), tasks[holds]] = False
+        pair, task = np.nonzero(stale)
+        self.holder[rows[pair], task] = -1
+        r, s, j = rows[holds], senders[holds], tasks[holds]
+        open_ = self.known[r, j] & (self.left[r, j] > 0)
+        self.holder[r[open_], j[open_]] = s[open_]
+        self.mate_task[rows, senders] = tasks
 
     def expire(self, time: float, alive: np.ndarray) -> None:
         """Release, in every believer's view, the tasks held by teammates silent for longer
@@ -173,11 +176,18 @@ class Beliefs:
         open_tasks = self.known & (self.left > 0) & (self.holder < 0)
         return free[:, None] & open_tasks & ~inspected
 
+    def lost_by(self, robot: int, time: float) -> np.ndarray:
+        """(m,) bool: the teammates ``robot`` believes lost at ``time`` (s); one row of
+        :meth:`believed_lost`."""
+        lost = time - self.heard[robot] > self.timeout
+        lost[robot] = False
+        return lost
+
     def mate_status(self, robot: int, time: float, status: np.ndarray) -> np.ndarray:
         """(m,) the status codes ``robot`` believes its teammates have: its own truly
         (``status``), RETIRED for teammates it believes lost, ASSIGNED for those it believes
         hold a task, else FREE."""
         out = np.where(self.mate_task[robot] >= 0, ASSIGNED, FREE).astype(np.int64)
-        out[self.believed_lost(time)[robot]] = RETIRED
+        out[self.lost_by(robot, time)] = RETIRED
         out[robot] = status[robot]
         return out

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .records import Event
+from .records import ASSIGNED, FREE, RETIRED, Event
 
 if TYPE_CHECKING:  # the world builds the views; no import cycle at run time
     from .core import WorldCore as World
@@ -112,34 +112,49 @@ def render_state(world: World) -> RenderState:
     )
 
 
+def belief_views(world: World, events: tuple[Event, ...] = ()) -> list[BoardView]:
+    """Every robot's :func:`belief_view` at once (distributed mode): the arrays are built for
+    the whole team in a few vectorised operations and sliced per robot."""
+    board, beliefs, m = world.board, world.net.beliefs, world.m
+    eye = np.eye(m, dtype=bool)
+    known = beliefs.known
+    left = np.where(known, beliefs.left, 0)
+    complete = known & (left <= 0)
+    lost = beliefs.believed_lost(world.time)  # (m, m), False on the diagonal
+    holder = beliefs.holder
+    rows = np.arange(m)[:, None]
+    holder = np.where((holder >= 0) & lost[rows, np.maximum(holder, 0)], -1, holder)
+    poses = world.radio.known_pose[:, :, :3].copy()
+    poses[eye] = world.gps
+    status = np.where(beliefs.mate_task >= 0, ASSIGNED, FREE).astype(np.int64)
+    status[lost] = RETIRED
+    status[eye] = world.status
+    task = beliefs.mate_task.copy()
+    task[eye] = world.task
+    task_xy = np.where(known[:, :, None], board.xy[None], 0.0)
+    required = np.where(known, board.required[None], 0)
+    on_board = known & ~complete
+    inspected = beliefs.done_by.transpose(0, 2, 1).copy()  # (believer, robot, task)
+    inspected[eye] |= board.inspected
+    more = bool(np.isfinite(world.arrivals.next_time))
+    views = []
+    for r in range(m):
+        mine = tuple(e for e in events if e.robot == r
+                     or (e.kind == "arrival" and known[r, e.task]))
+        views.append(BoardView(
+            time=world.time, task_xy=task_xy[r], required=required[r], remaining=left[r],
+            on_board=on_board[r], complete=complete[r], assigned=holder[r],
+            inspected=inspected[r], poses=poses[r], status=status[r], task=task[r],
+            events=mine, more_arrivals=more))
+    return views
+
+
 def belief_view(world: World, robot: int, events: tuple[Event, ...] = ()) -> BoardView:
     """What ``robot`` believes of the task list and its teammates (distributed mode), in the
     shape of :func:`board_view`: tasks it knows (others are zeros), inspections it thinks are
-    left, holders it believes, who it thinks inspected what, its own GPS pose and its
-    teammates' last broadcast positions, its own status and what it believes of theirs, the
-    events it saw itself (``events`` filtered to those involving it, plus arrivals it knows
-    of and completions it inspected)."""
-    b, board, net = world.board, world.board, world.net
-    beliefs = net.beliefs
-    known = beliefs.known[robot]
-    left = np.where(known, beliefs.left[robot], 0)
-    complete = known & (left <= 0)
-    lost = beliefs.believed_lost(world.time)[robot]
-    holder = beliefs.holder[robot].copy()
-    holder[(holder >= 0) & lost[np.maximum(holder, 0)]] = -1
-    poses = world.radio.known_pose[robot, :, :3].copy()
-    poses[robot] = world.gps[robot]
-    status = beliefs.mate_status(robot, world.time, world.status)
-    task = beliefs.mate_task[robot].copy()
-    task[robot] = world.task[robot]
-    mine = tuple(e for e in events if e.robot == robot
-                 or (e.kind == "arrival" and known[e.task]))
-    return BoardView(
-        time=world.time, task_xy=np.where(known[:, None], b.xy, 0.0),
-        required=np.where(known, board.required, 0), remaining=left,
-        on_board=known & ~complete, complete=complete, assigned=holder,
-        inspected=beliefs.done_by[robot].T.copy() | board.inspected * (
-            np.arange(world.m) == robot)[:, None],
-        poses=poses, status=status, task=task, events=mine,
-        more_arrivals=bool(np.isfinite(world.arrivals.next_time)),
-    )
+    left, holders it believes (not those it believes lost), who it thinks inspected what,
+    its own GPS pose and its teammates' last broadcast positions, its own status and what it
+    believes of theirs (assigned when it believes them holding a task, retired when it
+    believes them lost, else free), the events it saw itself (``events`` filtered to those
+    involving it, plus arrivals it knows of). One robot's entry of :func:`belief_views`."""
+    return belief_views(world, events)[robot]
