@@ -240,7 +240,21 @@ class AuctionRobot(BidRounds):
         super()._leave()
         self.price = {}
 
+    def _expire_prices(self, view: RobotView) -> None:
+        """Forget the price of a task that no live bid backs any more (its owner claimed it,
+        or the bids are older than two windows or from teammates not believed free): a new
+        auction of it starts at 0. Without this a robot that missed the end of an auction
+        kept its last price for ever and never bid for that task again."""
+        free = view.teammates_free()
+        recent = view.time - 2.0 * view.bid_window - 1e-9
+        live = {b.task for s, b in self.bids.items()
+                if b.task >= 0 and free[s] and b.time >= recent}
+        if self.mine is not None and self.mine.task >= 0:
+            live.add(self.mine.task)
+        self.price = {t: p for t, p in self.price.items() if t in live}
+
     def values(self, view: RobotView) -> np.ndarray:
+        self._expire_prices(view)
         worth = 1.0 / np.maximum(distances(view.xy, view.board.task_xy)[0], self.min_distance)
         price = np.zeros(len(worth))
         for task, p in self.price.items():
