@@ -4,7 +4,8 @@ A :class:`GridSpec` says what to run; :func:`expand` turns it into one :class:`R
 episode. Every team of a given size starts at the same default deployment
 (:mod:`mrta_env.sim.deployment`), and the same worlds serve every allocator and robot count.
 The episode seed depends on the grid seed, the robot count, the tier and the world, not on
-the allocator, so all allocators see the same episode.
+the allocator or the scenario axes (:mod:`baselines.axes`: motion, coordination, radio,
+failures), so all allocators and settings see the same episode.
 
 Allocators are named as :func:`policies.make_allocator` takes them, variants included
 (``"spatial_queue[matrix=own]"``); a grid keeps each in its canonical form
@@ -30,6 +31,9 @@ from mrta_env.worlds import find_worlds, parse_world_name
 from policies import GRID, SCRIPTED, VARIANTS, canonical_name, make_allocator
 from policies.variants import parse_name, split_names
 
+from . import axes as ax
+from .axes import DEFAULT_FAILURE_TIME, Setting
+
 ROBOTS = (5, 10, 15, 20)
 TASKS = (6, 12, 18, 24)
 GRIDS: dict[str, dict[str, Any]] = {
@@ -40,7 +44,8 @@ GRIDS: dict[str, dict[str, Any]] = {
 # what a run's result depends on, besides its world and seed (both in its key): every file of
 # these packages, and these modules of baselines (run_one and the row schema)
 FINGERPRINT_PACKAGES = ("mrta_env", "policies")
-FINGERPRINT_MODULES = ("baselines/runner.py", "baselines/results.py", "baselines/measures.py")
+FINGERPRINT_MODULES = ("baselines/runner.py", "baselines/results.py", "baselines/measures.py",
+                       "baselines/axes.py")
 FINGERPRINT_SUFFIXES = (".py", ".zip", ".json", ".csv")
 # allocator options that do not change a run's result (``trust``: skip a model's hash check)
 NOT_IN_KEY = frozenset({"trust"})
@@ -52,7 +57,15 @@ class GridSpec:
     form); ``worlds`` is the number of worlds per tier (the first ones by index);
     ``worlds_dir`` None means the shipped worlds; ``env`` holds extra
     :class:`mrta_env.EnvConfig` keys (for example ``{"max_time": 900}``) given to every run;
-    ``options`` constructor options per allocator name."""
+    ``options`` constructor options per allocator name.
+
+    The scenario axes (:mod:`baselines.axes`), each a list of values run as a cartesian
+    product with the rest: ``motion`` (``physics``, ``kinematic``), ``coordination``
+    (``ideal``, ``distributed``: every allocator needs a distributed protocol),
+    ``radio_loss`` (probabilities in [0, 1)), ``radio_latency`` (s), ``radio_range`` (m,
+    None: unlimited) and ``failures`` (robots 1 .. k fail at ``failure_time`` s). Their
+    defaults leave a run, its key and the grid's :meth:`identity` as they were before the
+    axes existed."""
 
     policies: tuple[str, ...] = GRID
     robots: tuple[int, ...] = ROBOTS
@@ -62,6 +75,13 @@ class GridSpec:
     seed: int = 0
     env: Mapping[str, Any] = field(default_factory=dict)
     options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    motion: tuple[str, ...] = ("physics",)
+    coordination: tuple[str, ...] = ("ideal",)
+    radio_loss: tuple[float, ...] = (0.0,)
+    radio_latency: tuple[float, ...] = (0.0,)
+    radio_range: tuple[float | None, ...] = (None,)
+    failures: tuple[int, ...] = (0,)
+    failure_time: float = DEFAULT_FAILURE_TIME
 
     def __post_init__(self) -> None:
         if not self.policies:
@@ -84,11 +104,43 @@ class GridSpec:
         unknown = sorted(set(self.options) - set(self.policies))
         if unknown:
             raise ValueError(f"allocator options for {unknown}, which the grid does not run")
+        self._check_axes()
+
+    def _check_axes(self) -> None:
+        """Normalise and check the axes (:class:`baselines.axes.AxisError` naming the
+        field)."""
+        set_ = object.__setattr__
+        set_(self, "motion", ax.check_choices("motion", self.motion, ax.MOTIONS))
+        set_(self, "coordination", ax.check_choices("coordination", self.coordination,
+                                                    ax.COORDINATIONS))
+        set_(self, "radio_loss", ax.check_loss(self.radio_loss))
+        set_(self, "radio_latency", ax.check_latency(self.radio_latency))
+        set_(self, "radio_range", ax.check_range(self.radio_range))
+        set_(self, "failures", ax.check_failures(self.failures, self.robots))
+        set_(self, "failure_time", ax.check_failure_time(self.failure_time))
+        taken = ax.env_conflicts(self.env)
+        if taken:
+            raise ValueError(f"env override(s) {', '.join(taken)} are set by the grid's axes "
+                             "(motion, coordination, radio_loss, radio_latency, radio_range, "
+                             "failures); give them there")
+        if "distributed" in self.coordination:
+            lacking = [n for n in self.policies if not has_protocol(n)]
+            if lacking:
+                raise ax.AxisError("coordination", f"distributed needs allocators with a "
+                                   f"distributed protocol; {', '.join(lacking)} has none (it "
+                                   "runs only with coordination ideal): leave it out of the "
+                                   "policies or evaluate it in a grid of its own")
+
+    def settings(self) -> list[Setting]:
+        """Every combination of the axes (:func:`baselines.axes.settings`)."""
+        return ax.settings(self.motion, self.coordination, self.radio_loss,
+                           self.radio_latency, self.radio_range, self.failures,
+                           self.failure_time)
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict (lists instead of tuples)."""
         d = asdict(self)
-        for key in ("policies", "robots", "tasks"):
+        for key in ("policies", "robots", "tasks", *ax.AXES):
             d[key] = list(d[key])
         d["env"] = dict(self.env)
         d["options"] = {k: dict(v) for k, v in self.options.items()}
@@ -96,11 +148,39 @@ class GridSpec:
 
     def identity(self) -> dict[str, Any]:
         """:meth:`to_dict` without the allocator options that do not change a result
-        (:data:`NOT_IN_KEY`): what makes two grids the same grid."""
-        d = self.to_dict()
-        d["options"] = {name: {k: v for k, v in opts.items() if k not in NOT_IN_KEY}
-                        for name, opts in d["options"].items()}
-        return d
+        (:data:`NOT_IN_KEY`) and without the axes at their defaults (so that a grid that
+        does not use them is the grid it was before they existed): what makes two grids the
+        same grid."""
+        return grid_identity(self.to_dict())
+
+
+def grid_identity(d: Mapping[str, Any]) -> dict[str, Any]:
+    """The identity (:meth:`GridSpec.identity`) of a grid given as :meth:`GridSpec.to_dict`
+    gives it, for example read back from a ``config.json``, older ones (without the axes)
+    included."""
+    out = dict(d)
+    out["options"] = {name: {k: v for k, v in opts.items() if k not in NOT_IN_KEY}
+                      for name, opts in dict(out.get("options", {})).items()}
+    for axis in ax.AXES:
+        if axis in out and list(out[axis]) == [ax.DEFAULTS[axis]]:
+            del out[axis]
+    if "failure_time" in out and ("failures" not in out
+                                  or out["failure_time"] == DEFAULT_FAILURE_TIME):
+        del out["failure_time"]
+    return out
+
+
+def has_protocol(name: str) -> bool:
+    """Whether allocator ``name`` has a distributed protocol (``robot_protocol``): every
+    scripted allocator that defines one; ``learned`` has none; a name that cannot be read
+    passes (its runs become error rows)."""
+    try:
+        base = parse_name(name)[0]
+    except ValueError:
+        return True
+    if base in SCRIPTED:
+        return callable(getattr(SCRIPTED[base], "robot_protocol", None))
+    return base != "learned"
 
 
 def named_grid(name: str, **overrides: Any) -> GridSpec:
@@ -135,11 +215,18 @@ class RunSpec:
     task_specs: tuple[Any, ...] = ()
     options: Mapping[str, Any] = field(default_factory=dict)
     options_hash: str = ""
+    setting: Setting = field(default_factory=Setting)
+
+    def run_env(self) -> dict[str, Any]:
+        """The env overrides of the run: the grid's ``env`` with the setting's axes."""
+        return self.setting.env(self.env)
 
     @property
     def key(self) -> str:
         """A file-name-safe identity: the same key means the same episode. A variant's name
-        is written ``base~key=value~...`` (no brackets or commas in file names)."""
+        is written ``base~key=value~...`` (no brackets or commas in file names). The
+        scenario axes add :meth:`baselines.axes.Setting.key_suffix` (nothing at their
+        defaults)."""
         extra = ""
         if self.env:
             blob = repr(sorted(self.env.items())).encode()
@@ -148,7 +235,8 @@ class RunSpec:
         opts = f"-o{self.options_hash[:8]}" if self.options_hash else ""
         return (f"{key_name(self.allocator)}-r{self.robots:02d}-t{self.tasks:02d}"
                 f"-w{self.world:02d}"
-                f"-s{self.seed}-{self.world_hash}{extra}{opts}{code}")
+                f"-s{self.seed}-{self.world_hash}{extra}{self.setting.key_suffix()}"
+                f"{opts}{code}")
 
 
 def _canonical(name: str) -> str:
@@ -263,13 +351,15 @@ def select_worlds(spec: GridSpec) -> dict[int, list[Path]]:
 
 
 def expand(spec: GridSpec, code: str | None = None) -> list[RunSpec]:
-    """Every run of the grid, largest teams and task loads first (better load balance).
-    ``code``: the code fingerprint for the keys (None: :func:`code_fingerprint`)."""
+    """Every run of the grid, largest teams and task loads first (better load balance),
+    each world under every setting of the axes (:meth:`GridSpec.settings`) with the same
+    seed. ``code``: the code fingerprint for the keys (None: :func:`code_fingerprint`)."""
     code = code_fingerprint() if code is None else code
     worlds = select_worlds(spec)
     options = {name: dict(spec.options.get(name, {})) for name in spec.policies}
     options_hash = {name: options_digest(opts) for name, opts in options.items()}
     contents: dict[Path, tuple[Any, ...]] = {}
+    settings = spec.settings()
     runs = []
     for m in sorted(spec.robots, reverse=True):
         for n in sorted(spec.tasks, reverse=True):
@@ -279,10 +369,11 @@ def expand(spec: GridSpec, code: str | None = None) -> list[RunSpec]:
                 digest = file_hash(path)
                 seed = episode_seed(spec.seed, m, n, index)
                 tasks = contents.setdefault(path, tuple(read_task_file(path)))
-                for name in spec.policies:
-                    runs.append(RunSpec(name, int(m), int(n), index, str(path), digest, seed,
-                                        dict(spec.env), code, tasks, options[name],
-                                        options_hash[name]))
+                for setting in settings:
+                    for name in spec.policies:
+                        runs.append(RunSpec(name, int(m), int(n), index, str(path), digest,
+                                            seed, dict(spec.env), code, tasks, options[name],
+                                            options_hash[name], setting))
     return runs
 
 

@@ -11,6 +11,10 @@ row schema: a missing column, a wrong type, a key that is not its file name) is 
 trusted: :meth:`ResultStore.done` checks every shard (:func:`check_shard`), moves a bad one
 to ``runs/bad/<name>.<reason>``, says which file and why on stderr, and leaves its run to be
 done again.
+
+Rows written before the scenario axes and the coordination metrics existed lack their
+columns; they are read as runs at the axes' defaults (physics, ideal, no loss, no failures)
+with NaN for the missing metrics (:func:`upgrade_row`), not as damaged.
 """
 
 from __future__ import annotations
@@ -28,7 +32,26 @@ from typing import Any
 
 from .grid import RunSpec
 
-ID_COLUMNS = ("key", "allocator", "robots", "tasks", "world", "world_file", "seed")
+# the scenario axes of a run (baselines.axes.Setting.columns)
+AXIS_COLUMNS = ("motion", "coordination",
+                "radio_loss",     # loss probability of each copy of a message
+                "radio_latency",  # s
+                "radio_range",    # m, inf: unlimited
+                "failures",       # robots scheduled to fail (robots 1 .. failures)
+                "failure_time")   # s, NaN when none fails
+ID_COLUMNS = ("key", "allocator", "robots", "tasks", "world", "world_file", "seed") + \
+    AXIS_COLUMNS
+# the coordination metrics (env.metrics()), team totals
+COORDINATION_COLUMNS = (
+    "messages_lost",   # copies of messages not delivered (loss or out of range)
+    "conflicts",       # claims of a task another robot was heading to or inspecting
+    "refusals",        # arrivals at a task found complete or occupied (distributed mode)
+    "wasted_travel",   # m driven toward tasks given up, refused or complete on arrival
+    "rebids",          # bids repeated in the same bidding round
+    "robots_failed",   # robots that failed (any reason) before the episode ended
+    "tasks_released",  # releases of a task held by a failed robot
+    "tasks_stranded",  # tasks left that can never complete after failures (at the end)
+)
 RUN_COLUMNS = ID_COLUMNS + (
     "completion_time",     # s, largest robot simulation time
     "all_tasks_complete",  # bool
@@ -42,6 +65,7 @@ RUN_COLUMNS = ID_COLUMNS + (
     "messages_sent", "messages_received", "bytes_sent", "bytes_received",
     "total_energy",        # J
     "collisions",
+    *COORDINATION_COLUMNS,
     # the decisions (the allocator's stats(), policies.stats); NaN for allocators without it
     "claims",              # claims made
     "skip_share",          # share of claims skipping the claimer's nearest free task
@@ -61,22 +85,37 @@ RUN_COLUMNS = ID_COLUMNS + (
 )
 ROBOT_METRICS = ("sim_time", "idle_time", "distance", "energy", "battery_left",
                  "messages_sent", "messages_received", "bytes_sent", "bytes_received",
-                 "inspections", "collisions")
+                 "inspections", "collisions", "messages_lost", "conflicts", "refusals",
+                 "wasted_travel", "rebids",
+                 "failed_at")  # s, NaN when the robot did not fail
 ROBOT_COLUMNS = ID_COLUMNS + ("agent",) + ROBOT_METRICS
 INT_COLUMNS = frozenset({"robots", "tasks", "world", "seed", "tasks_completed", "inspections",
                          "messages_sent", "messages_received", "bytes_sent", "bytes_received",
-                         "collisions", "claims", "rounds", "tour_heuristic"})
+                         "collisions", "claims", "rounds", "tour_heuristic", "failures",
+                         "messages_lost", "conflicts", "refusals", "rebids", "robots_failed",
+                         "tasks_released", "tasks_stranded"})
 BOOL_COLUMNS = frozenset({"all_tasks_complete", "truncated"})
-TEXT_COLUMNS = frozenset({"key", "allocator", "world_file", "agent", "error"})
+TEXT_COLUMNS = frozenset({"key", "allocator", "world_file", "agent", "error", "motion",
+                          "coordination"})
+# columns that rows written before the axes lack, and what such a row means by them
+LEGACY_DEFAULTS: dict[str, Any] = {
+    "motion": "physics", "coordination": "ideal", "radio_loss": 0.0, "radio_latency": 0.0,
+    "radio_range": math.inf, "failures": 0, "failure_time": math.nan,
+    **{c: math.nan for c in COORDINATION_COLUMNS},
+    **{c: math.nan for c in ("messages_lost", "conflicts", "refusals", "wasted_travel",
+                             "rebids", "failed_at")}}
+# run columns taken as the length of a list in env.metrics(): column -> metrics key
+COUNTED = {"robots_failed": "failures", "tasks_released": "tasks_released"}
 RUNS_CSV, ROBOTS_CSV, SHARDS = "runs.csv", "robots.csv", "runs"
 BAD_SHARDS = "bad"  # under SHARDS: damaged shards moved aside
 
 
 def id_fields(spec: RunSpec) -> dict[str, Any]:
-    """The identity columns of a run."""
+    """The identity columns of a run, its scenario axes included."""
     return {"key": spec.key, "allocator": spec.allocator, "robots": spec.robots,
             "tasks": spec.tasks, "world": spec.world,
-            "world_file": Path(spec.world_file).name, "seed": spec.seed}
+            "world_file": Path(spec.world_file).name, "seed": spec.seed,
+            **spec.setting.columns()}
 
 
 def make_rows(spec: RunSpec, metrics: Mapping[str, Any] | None, wall_time: float,
@@ -87,7 +126,12 @@ def make_rows(spec: RunSpec, metrics: Mapping[str, Any] | None, wall_time: float
     ids = id_fields(spec)
     run: dict[str, Any] = dict(ids)
     for col in RUN_COLUMNS[len(ID_COLUMNS):]:
-        run[col] = math.nan if metrics is None else metrics.get(col, math.nan)
+        if metrics is None:
+            run[col] = math.nan
+        elif col in COUNTED:
+            run[col] = len(metrics.get(COUNTED[col], ()))
+        else:
+            run[col] = metrics.get(col, math.nan)
     if metrics is None:
         run["all_tasks_complete"], run["truncated"] = False, False
     run["wall_time"], run["cpu_time"], run["error"] = float(wall_time), float(cpu_time), error
@@ -95,7 +139,8 @@ def make_rows(spec: RunSpec, metrics: Mapping[str, Any] | None, wall_time: float
     for rm in (metrics or {}).get("robots", []):
         row = dict(ids)
         row["agent"] = rm["agent"]
-        row.update({col: rm.get(col, math.nan) for col in ROBOT_METRICS})
+        row.update({col: math.nan if rm.get(col) is None else rm[col]
+                    for col in ROBOT_METRICS})
         robots.append(row)
     return run, robots
 
@@ -143,9 +188,24 @@ def _parse(col: str, text: str) -> Any:
 
 
 def read_csv(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
-    """Rows of a ``runs.csv`` or ``robots.csv`` with their columns typed back."""
+    """Rows of a ``runs.csv`` or ``robots.csv`` with their columns typed back (an older
+    file's rows through :func:`upgrade_row`)."""
     with open(path, encoding="utf-8", newline="") as fh:
-        return [{c: _parse(c, v) for c, v in row.items()} for row in csv.DictReader(fh)]
+        return [upgrade_row({c: _parse(c, v) for c, v in row.items()})
+                for row in csv.DictReader(fh)]
+
+
+def upgrade_row(row: dict[str, Any]) -> dict[str, Any]:
+    """``row`` (a run row, or a robot row: one with ``agent``) with the columns that rows
+    written before the scenario axes lack (:data:`LEGACY_DEFAULTS`) filled in, in place:
+    the axes at their defaults, NaN metrics. A row that has them is returned as it is."""
+    if "key" not in row:
+        return row
+    columns = ROBOT_COLUMNS if "agent" in row else RUN_COLUMNS
+    for col in columns:
+        if col not in row and col in LEGACY_DEFAULTS:
+            row[col] = LEGACY_DEFAULTS[col]
+    return row
 
 
 class ShardError(ValueError):
@@ -203,6 +263,8 @@ def check_shard(path: Path) -> dict[str, Any]:
     if not isinstance(blob, dict) or set(blob) != {"run", "robots"}:
         raise ShardError("schema", "is not a shard: expected an object with 'run' and "
                          "'robots'")
+    if isinstance(blob["run"], dict):
+        upgrade_row(blob["run"])
     _check_row(blob["run"], RUN_COLUMNS, "run row")
     if blob["run"]["key"] != path.stem:
         raise ShardError("key", f"holds run {blob['run']['key']!r}, not the run its file "
@@ -210,6 +272,8 @@ def check_shard(path: Path) -> dict[str, Any]:
     if not isinstance(blob["robots"], list):
         raise ShardError("schema", "field 'robots' is not a list of robot rows")
     for k, row in enumerate(blob["robots"]):
+        if isinstance(row, dict):
+            upgrade_row(row)
         _check_row(row, ROBOT_COLUMNS, f"robot row {k}")
         if row["key"] != path.stem:
             raise ShardError("key", f"robot row {k} belongs to run {row['key']!r}")
@@ -281,7 +345,10 @@ class ResultStore:
 
 
 def sorted_keys(runs: Iterable[Mapping[str, Any]]) -> list[str]:
-    """Run keys in table order: allocator, robots, tasks, world."""
-    rows = sorted(runs, key=lambda r: (r["allocator"], r["robots"], r["tasks"], r["world"],
-                                       r["key"]))
+    """Run keys in table order: allocator, robots, tasks, the axes, world."""
+    def order(r: Mapping[str, Any]) -> tuple[Any, ...]:
+        axes = tuple(r.get(c, LEGACY_DEFAULTS[c]) for c in AXIS_COLUMNS[:-1])
+        return (r["allocator"], r["robots"], r["tasks"], *axes, r["world"], r["key"])
+
+    rows = sorted(runs, key=order)
     return [r["key"] for r in rows]

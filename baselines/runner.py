@@ -31,7 +31,7 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-from .grid import NOT_IN_KEY, GridSpec, RunSpec, code_fingerprint, expand
+from .grid import GridSpec, RunSpec, code_fingerprint, expand, grid_identity
 from .results import ResultStore, atomic_write_text, make_rows
 
 BACKENDS = ("serial", "process", "ray")
@@ -52,7 +52,8 @@ def run_one(spec: RunSpec) -> Result:
                  else {"task_file": spec.world_file})
         allocator = policies.make_allocator(spec.allocator, **dict(spec.options))
         # the env carries out the allocator's rules (auto_retire), then the grid's overrides
-        env = policies.make_env(allocator, num_robots=spec.robots, **world, **dict(spec.env))
+        # and the run's scenario axes (motion, coordination, radio, failures)
+        env = policies.make_env(allocator, num_robots=spec.robots, **world, **spec.run_env())
         metrics = policies.rollout(env, allocator, seed=spec.seed)
         env.close()
         # extra columns: the allocator's decision stats and the episode's path measures
@@ -79,7 +80,9 @@ def package_version() -> str:
 
 
 def env_config(spec: GridSpec) -> dict[str, Any]:
-    """The full :class:`mrta_env.EnvConfig` of the grid's runs (robots and tasks aside)."""
+    """The full :class:`mrta_env.EnvConfig` of the grid's runs (robots and tasks aside) at
+    the axes' defaults; each run's setting of the axes (``grid`` in ``config.json``, and the
+    row) overrides ``motion``, ``coordination``, ``radio`` and ``faults.schedule``."""
     import mrta_env
 
     cfg = mrta_env.make_config(num_robots=1, tasks=[{"x": 0.0, "y": 0.0, "inspections": 1}],
@@ -129,9 +132,7 @@ def check_same_grid(out: Path, spec: GridSpec, force: bool = False) -> None:
     if force or not path.is_file():
         return
     try:
-        there = json.loads(path.read_text(encoding="utf-8"))["grid"]
-        there["options"] = {name: {k: v for k, v in opts.items() if k not in NOT_IN_KEY}
-                            for name, opts in there.get("options", {}).items()}
+        there = grid_identity(json.loads(path.read_text(encoding="utf-8"))["grid"])
     except (OSError, ValueError, KeyError, TypeError, AttributeError):
         raise GridMismatchError(f"{path} cannot be read, so it is unknown which grid {out} "
                                 "holds; give another --out, or --force to run this grid "
@@ -155,13 +156,14 @@ def preflight(runs: Sequence[RunSpec]) -> None:
 
     seen = set()
     for r in runs:
-        ident = (r.world_file, r.world_hash, r.robots, repr(sorted(r.env.items())))
+        env = r.run_env()
+        ident = (r.world_file, r.world_hash, r.robots, repr(sorted(env.items())))
         if ident in seen:
             continue
         seen.add(ident)
         world: dict[str, Any] = {"task_file": r.world_file} if Path(r.world_file).is_file() \
             else {"tasks": list(r.task_specs)}
-        build_scenario(mrta_env.make_config(num_robots=r.robots, **world, **dict(r.env)))
+        build_scenario(mrta_env.make_config(num_robots=r.robots, **world, **env))
 
 
 def _serial(specs: Sequence[RunSpec], jobs: int, address: str | None) -> Iterator[Result]:
