@@ -197,17 +197,19 @@ def check_range(values: Any) -> tuple[float | None, ...]:
 
 
 def check_failures(values: Any, robots: Sequence[int]) -> tuple[int, ...]:
-    """Counts of failing robots, each >= 0 and below the smallest team of ``robots``."""
+    """Counts of failing robots, each >= 0 and below the smallest team of ``robots`` (not
+    checked against teams when ``robots`` is empty)."""
     out = []
     for v in _list("failures", values):
         if isinstance(v, bool) or not float(_real("failures", v)).is_integer():
             raise AxisError("failures", f"expected a whole number of robots, got {v!r}")
         out.append(int(float(v)))
-    fewest = min(robots) if robots else 1
     for v in out:
         if v < 0:
             raise AxisError("failures", f"a number of failing robots must be >= 0, got {v}")
-        if v >= fewest:
+    fewest = min(robots) if robots else None
+    for v in out:
+        if fewest is not None and v >= fewest:
             raise AxisError("failures", f"{v} failing robots leave none of the smallest team "
                             f"({fewest} robots) to finish the work; the count must be below "
                             "every team size")

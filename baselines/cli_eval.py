@@ -3,7 +3,9 @@
 Every argument is checked before any run starts, and a bad one gets one line naming it: paths
 (``--out`` must be a folder that can be written, ``--worlds-dir`` a folder whose every task
 file reads and makes a possible world), values (``--max-time`` finite and positive), the
-model (its recorded SHA-256, see :mod:`policies.model_trust`).
+model (its recorded SHA-256, see :mod:`policies.model_trust`), the scenario axes
+(``--motion``, ``--coordination``, ``--radio-loss``, ``--radio-latency``, ``--radio-range``,
+``--failures``, ``--failure-time``; see :mod:`baselines.axes`).
 """
 
 from __future__ import annotations
@@ -17,6 +19,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from . import axes as ax
+from .axes import AxisError
 from .cli_types import existing_file, finite_positive_float, output_folder, positive_int
 from .grid import GRIDS, GridSpec, expand, named_grid, parse_int_list, parse_name_list
 from .worlds import SHIPPED_SEED, TIERS, WORLDS_PER_TIER, find_worlds, generate_worlds
@@ -36,6 +40,101 @@ def _policies(text: str) -> tuple[str, ...]:
     from policies import ALLOCATORS
 
     return parse_name_list(text, ALLOCATORS)
+
+
+def _items(text: str) -> list[str]:
+    items = [v.strip() for v in text.split(",")]
+    if not text.strip() or any(not v for v in items):
+        raise ValueError(f"expected a comma-separated list, got {text!r}")
+    return items
+
+
+def _numbers(text: str, example: str, unlimited: bool = False) -> list[float | None]:
+    out: list[float | None] = []
+    for item in _items(text):
+        if unlimited and item.lower() in ("inf", "unlimited", "none"):
+            out.append(None)
+            continue
+        try:
+            out.append(float(item))
+        except ValueError:
+            raise ValueError(f"expected comma-separated numbers such as {example}, got "
+                             f"{text!r}") from None
+    return out
+
+
+def _axis(check: Callable[[Any], Any]) -> Callable[[Callable[[str], Any]], Any]:
+    """An argparse type: ``read`` the text, then ``check`` the values (the AxisError's
+    detail as the message)."""
+    def wrap(read: Callable[[str], Any]) -> Callable[[str], Any]:
+        def convert(text: str) -> Any:
+            try:
+                return check(read(text))
+            except AxisError as exc:
+                raise argparse.ArgumentTypeError(exc.detail) from None
+            except ValueError as exc:
+                raise argparse.ArgumentTypeError(str(exc)) from None
+        convert.__name__ = read.__name__
+        return convert
+    return wrap
+
+
+@_axis(lambda v: ax.check_choices("motion", v, ax.MOTIONS))
+def motion_list(text: str) -> list[str]:
+    """``physics,kinematic``."""
+    return _items(text)
+
+
+@_axis(lambda v: ax.check_choices("coordination", v, ax.COORDINATIONS))
+def coordination_list(text: str) -> list[str]:
+    """``ideal,distributed``."""
+    return _items(text)
+
+
+@_axis(ax.check_loss)
+def loss_list(text: str) -> list[float | None]:
+    """``0,0.1,0.2``: loss probabilities in [0, 1)."""
+    return _numbers(text, "0,0.1,0.2")
+
+
+@_axis(ax.check_latency)
+def latency_list(text: str) -> list[float | None]:
+    """``0,0.5``: latencies in s, >= 0."""
+    return _numbers(text, "0,0.5")
+
+
+@_axis(ax.check_range)
+def range_list(text: str) -> list[float | None]:
+    """``8,inf``: ranges in m, > 0; ``inf`` (or ``unlimited``) for no limit."""
+    return _numbers(text, "8,16,inf", unlimited=True)
+
+
+def _whole(values: list[float | None]) -> list[int]:
+    out = []
+    for v in values:
+        if v is None or not float(v).is_integer():
+            raise AxisError("failures", f"expected whole numbers of robots such as 0,1, got "
+                            f"{v}")
+        if v < 0:
+            raise AxisError("failures", f"a number of failing robots must be >= 0, got "
+                            f"{int(v)}")
+        out.append(int(v))
+    return out
+
+
+@_axis(lambda v: ax.check_failures(_whole(v), ()))
+def failures_list(text: str) -> list[float | None]:
+    """``0,1``: numbers of robots that fail (checked against the team sizes later)."""
+    return _numbers(text, "0,1")
+
+
+@_axis(ax.check_failure_time)
+def failure_time(text: str) -> float:
+    """A time in s, >= 0."""
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(f"expected a time in s such as 30, got {text!r}") from None
 
 
 def _directory(text: str) -> str:
@@ -63,8 +162,13 @@ def grid_from_args(args: argparse.Namespace) -> GridSpec:
         tasks = tasks or tuple(found)
         worlds = worlds or min(len(found[n]) for n in tasks)
     env = {"max_time": args.max_time} if args.max_time is not None else {}
+    axes = {"motion": args.motion, "coordination": args.coordination,
+            "radio_loss": args.radio_loss, "radio_latency": args.radio_latency,
+            "radio_range": args.radio_range, "failures": args.failures,
+            "failure_time": args.failure_time}
     spec = named_grid(args.grid, policies=args.policies, robots=args.robots, tasks=tasks,
-                      worlds=worlds, worlds_dir=args.worlds_dir, seed=args.seed, env=env)
+                      worlds=worlds, worlds_dir=args.worlds_dir, seed=args.seed, env=env,
+                      **axes)
     if args.model is not None:
         if "learned" not in spec.policies:
             raise ValueError("--model is the learned allocator's model: add learned to "
@@ -80,7 +184,8 @@ def grid_from_args(args: argparse.Namespace) -> GridSpec:
             options["trust"] = True
         spec = named_grid(args.grid, policies=spec.policies, robots=spec.robots,
                           tasks=spec.tasks, worlds=spec.worlds, worlds_dir=spec.worlds_dir,
-                          seed=spec.seed, env=spec.env, options={"learned": options})
+                          seed=spec.seed, env=spec.env, options={"learned": options},
+                          **axes)
     return spec
 
 
@@ -106,13 +211,16 @@ def _evaluate(args: argparse.Namespace) -> int:
             return _report_only(out)
         runs = check_grid(spec)
         check_same_grid(out, spec, args.force)
+    except AxisError as exc:
+        print(f"mrta evaluate: {exc.flag}: {exc.detail}", file=sys.stderr)
+        return 2
     except (FileNotFoundError, ValueError) as exc:
         print(f"mrta evaluate: {exc}", file=sys.stderr)
         return 2
     jobs = args.jobs or os.cpu_count() or 1
     print(f"{runs} runs: {', '.join(spec.policies)} x robots {list(spec.robots)} x tasks "
-          f"{list(spec.tasks)} x {spec.worlds} worlds; {jobs} job(s), backend {args.backend}; "
-          f"results in {out}/", file=sys.stderr)
+          f"{list(spec.tasks)} x {spec.worlds} worlds{_axes_text(spec)}; {jobs} job(s), "
+          f"backend {args.backend}; results in {out}/", file=sys.stderr)
     try:
         with terminate_on_sigterm():
             outputs = evaluate(spec, out, jobs=jobs, backend=args.backend,
@@ -130,6 +238,19 @@ def _evaluate(args: argparse.Namespace) -> int:
         return 143 if term else 130
     _print_outputs(outputs)
     return 0
+
+
+def _axes_text(spec: GridSpec) -> str:
+    """`` x motion [...] x ...`` for each axis with more than its default value."""
+    parts = []
+    for axis in ax.AXES:
+        values = list(getattr(spec, axis))
+        if values != [ax.DEFAULTS[axis]]:
+            shown = ["unlimited" if v is None else v for v in values]
+            parts.append(f" x {axis.replace('_', ' ')} {shown}")
+    if any(spec.failures):
+        parts.append(f" (robots 1..k fail at {spec.failure_time:g} s)")
+    return "".join(parts)
 
 
 def _rows_kept(out: Path) -> int:
@@ -195,6 +316,27 @@ def add_evaluate(sub: argparse._SubParsersAction) -> None:
     ev.add_argument("--seed", type=int, default=0, help="grid seed for the episodes")
     ev.add_argument("--max-time", type=finite_positive_float,
                     help="episode time limit in s (default 1800)")
+    ev.add_argument("--motion", type=motion_list, metavar="M[,M]",
+                    help="motion models, an axis: physics (default; pymunk) and/or kinematic "
+                    "(straight lines at constant speed, 20-50x faster)")
+    ev.add_argument("--coordination", type=coordination_list, metavar="C[,C]",
+                    help="coordination modes, an axis: ideal (default; every robot knows the "
+                    "truth) and/or distributed (each robot runs its own allocator on its own "
+                    "belief, over the radio; every allocator needs a distributed protocol, "
+                    "learned has none)")
+    ev.add_argument("--radio-loss", type=loss_list, metavar="P[,P...]",
+                    help="radio loss probabilities in [0, 1), an axis (default 0)")
+    ev.add_argument("--radio-latency", type=latency_list, metavar="S[,S...]",
+                    help="radio latencies in s, an axis (default 0)")
+    ev.add_argument("--radio-range", type=range_list, metavar="M[,M...]",
+                    help="radio ranges in m, an axis; inf = unlimited (default)")
+    ev.add_argument("--failures", type=failures_list, metavar="K[,K...]",
+                    help="robots that fail, an axis (default 0): with K, robots 1..K "
+                    "(corobot_1 .. corobot_K) fail at --failure-time; K must be below every "
+                    "team size")
+    ev.add_argument("--failure-time", type=failure_time, metavar="S",
+                    help=f"when the --failures robots fail, s (default "
+                    f"{ax.DEFAULT_FAILURE_TIME:g})")
     ev.add_argument("--model", type=existing_file, metavar="ZIP",
                     help="model of the learned allocator (default: the one that ships); its "
                     "content is part of the run keys. Loading a model unpickles it and can "

@@ -24,7 +24,7 @@ from .grid import GridSpec
 from .lock import output_lock
 from .results import atomic_write_text, read_csv, to_csv
 from .runner import SweepResult, package_version, run_grid
-from .summary import SUMMARY_COLUMNS, summarize, to_markdown
+from .summary import SUMMARY_COLUMNS, at_reference, summarize, to_markdown
 
 
 @dataclass
@@ -51,31 +51,41 @@ def write_summary(runs: Sequence[Mapping[str, Any]], out: Path
 
 def write_outputs(runs_csv: Path, out: Path, context: Mapping[str, Any] | None = None
                   ) -> tuple[Path, Path, Path, list[Path]]:
-    """Summary, figures and report from an existing ``runs.csv``."""
+    """Summary, figures and report from an existing ``runs.csv`` (and the ``config.json``
+    beside it, which says whether the runs match the optimal makespans' instances). The
+    thesis's figures draw the runs at the reference setting of the axes
+    (:func:`baselines.summary.at_reference`); the scenario figures the others."""
+    from .axes_report import read_config
     from .figures import write_figures
+    from .figures_axes import write_axes_figures
     from .report import build_report
 
     runs = read_csv(runs_csv)
     if not runs:
         raise RuntimeError(f"{runs_csv} has no rows: nothing to summarise")
     summary, csv_path, md_path = write_summary(runs, out)
-    figures = write_figures(summary, out / "figures", runs=runs)
+    reference = at_reference(runs)
+    figures = write_figures(summarize(reference), out / "figures", runs=reference)
+    figures += write_axes_figures(runs, out / "figures")
     remove_stale_figures(out / "figures", figures)
     report = out / "report.md"
-    atomic_write_text(report, build_report(runs, summary, figures, context=context))
+    atomic_write_text(report, build_report(runs, summary, figures, context=context,
+                                           config=read_config(out)))
     return csv_path, md_path, report, figures
 
 
 def remove_stale_figures(folder: Path, drawn: Sequence[Path]) -> list[Path]:
-    """Delete the PNG and SVG files of the thesis's figures in ``folder`` that are not in
-    ``drawn`` (PNG paths), left by an earlier grid; other files are not touched. Returns the
-    paths deleted."""
+    """Delete the PNG and SVG files of the thesis's (and the axes') figures in ``folder``
+    that are not in ``drawn`` (PNG paths), left by an earlier grid; other files are not
+    touched. Returns the paths deleted."""
     from .figures import FIGURES
+    from .figures_axes import AXES_FIGURES
 
     keep = {p.stem for p in drawn}
+    ours = set(FIGURES) | set(AXES_FIGURES)
     gone = []
     for path in sorted(folder.glob("*")):
-        if path.suffix in (".png", ".svg") and path.stem in FIGURES and path.stem not in keep:
+        if path.suffix in (".png", ".svg") and path.stem in ours and path.stem not in keep:
             path.unlink()
             gone.append(path)
     return gone

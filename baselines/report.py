@@ -11,9 +11,20 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from .axes_report import axes_line, axes_sections
 from .claims import DIRECTION, FAILS, Claim, check_claims, tally
 from .explain import explain, same_choices
-from .summary import allocator_order, competitive_ratios, label, to_markdown
+from .summary import (
+    allocator_order,
+    at_reference,
+    competitive_ratios,
+    describe_setting,
+    label,
+    reference_setting,
+    settings_in,
+    summarize,
+    to_markdown,
+)
 from .versus import versus_markdown, versus_rows
 
 # allocators beyond the thesis's get a table against the best of others: subject -> those
@@ -147,31 +158,51 @@ def _variants(runs: Sequence[Mapping[str, Any]]) -> list[str]:
 
 def build_report(runs: Sequence[Mapping[str, Any]], summary: Sequence[Mapping[str, Any]],
                  figures: Sequence[os.PathLike[str] | str] = (), title: str = "",
-                 context: Mapping[str, Any] | None = None) -> str:
-    """The report's Markdown text."""
+                 context: Mapping[str, Any] | None = None,
+                 config: Mapping[str, Any] | None = None) -> str:
+    """The report's Markdown text. With several settings of the scenario axes, the thesis's
+    claims and diagnostics read the runs at the reference setting
+    (:func:`baselines.summary.reference_setting`), and sections on distributed coordination,
+    physics against kinematic motion and the optimality gap follow
+    (:func:`baselines.axes_report.axes_sections`; the gap needs ``config``, the grid's
+    ``config.json``)."""
+    all_runs, full_summary = runs, summary
+    several = len(settings_in(runs)) > 1
+    if several:
+        runs = at_reference(all_runs)
+        summary = summarize(runs)
     main, further = check_claims(summary)
     counts = tally(main)
-    robots = sorted({s["robots"] for s in summary})
-    tasks = sorted({s["tasks"] for s in summary})
-    per_tier = {n: len({r["world"] for r in runs if r["tasks"] == n}) for n in tasks}
+    robots = sorted({s["robots"] for s in full_summary})
+    tasks = sorted({s["tasks"] for s in full_summary})
+    per_tier = {n: len({r["world"] for r in all_runs if r["tasks"] == n}) for n in tasks}
     worlds = ", ".join(f"{k} with {n} tasks" for n, k in per_tier.items())
-    names = ", ".join(label(a) for a in allocator_order(r["allocator"] for r in runs))
+    names = ", ".join(label(a) for a in allocator_order(r["allocator"] for r in all_runs))
     lines = [f"# {title or 'Evaluation against Lenagh (2013), section 4.4'}", "",
              f"Grid: allocators {names}; "
-             f"robots {robots}; tasks {tasks}; worlds: {worlds}; {len(runs)} runs.",
+             f"robots {robots}; tasks {tasks}; worlds: {worlds}{axes_line(all_runs)}; "
+             f"{len(all_runs)} runs.",
              "Labels: DG = greedy, RA = auction, TM = spatial queue, H = offline Hungarian, "
              "H-online = Hungarian re-planned online (not in the thesis).", *_variants(runs),
              ""]
     for key, value in (context or {}).items():
         lines.append(f"- {key}: {value}")
+    setting = reference_setting(all_runs)
+    if several and setting is not None:
+        lines += ["", f"The grid runs {len(settings_in(all_runs))} settings of the scenario "
+                  f"axes; the claims, diagnostics and figures 4.4-4.10 read the "
+                  f"{len(runs)} runs at the reference setting ({describe_setting(setting)}); "
+                  "the summary at the end and the sections after the claims read them all."]
     lines += ["", "## Claims of section 4.4", "",
               f"Verdicts: {', '.join(f'{v} {k}' for k, v in counts.items())}. "
               "'holds' = within the tolerance in the detail column; 'direction only' = same "
               "sign or ordering, another size; 'not measured' = the grid lacks the points.",
               "", *_claims_table(main), "", "### Further numbers of 4.4", "",
               *_claims_table(further), "", *explain(runs, summary),
-              *_diagnostics(runs, summary), *_versus(summary), "",
-              "## Summary (mean ± standard deviation over worlds)", "", to_markdown(summary)]
+              *_diagnostics(runs, summary), *_versus(summary),
+              *axes_sections(all_runs, config), "",
+              "## Summary (mean ± standard deviation over worlds)", "",
+              to_markdown(full_summary)]
     if figures:
         lines += ["## Figures", ""]
         lines += [f"- `{Path(f).name}` (and `.svg`)" for f in figures]
