@@ -34,6 +34,15 @@ def read_config(out: str | Path) -> dict[str, Any] | None:
         return None
 
 
+def with_axes(runs: Iterable[Row]) -> list[Row]:
+    """The rows with the columns that older rows (or hand-made ones) lack filled in as
+    :func:`baselines.results.upgrade_row` does: the axes at their defaults, NaN metrics."""
+    from .results import LEGACY_DEFAULTS
+
+    return [r if all(c in r for c in LEGACY_DEFAULTS) else {**LEGACY_DEFAULTS, **r}
+            for r in runs]
+
+
 def _ok(runs: Iterable[Row]) -> list[Row]:
     return [r for r in runs if not r.get("error")]
 
@@ -360,4 +369,5 @@ def axes_line(runs: Sequence[Row]) -> str:
 
 def axes_sections(runs: Sequence[Row], config: Mapping[str, Any] | None = None) -> list[str]:
     """The three sections, each where the rows allow it (Markdown lines)."""
+    runs = with_axes(runs)
     return [*distributed_section(runs), *motion_section(runs), *gap_section(runs, config)]

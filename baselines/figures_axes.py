@@ -24,6 +24,7 @@ import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
+from .axes_report import with_axes  # noqa: E402
 from .figures import _frame, _label, _panels, _styles  # noqa: E402
 from .summary import allocator_order, describe_setting, reference_setting, setting_of  # noqa: E402
 
@@ -34,7 +35,7 @@ Row = Mapping[str, Any]
 def _loss_slice(runs: Sequence[Row]) -> tuple[list[Row], list[Row], str]:
     """The distributed runs that the figure draws (one value of each axis but the loss:
     the reference one), the ideal runs at loss 0 of the same slice, and the slice's text."""
-    ok = [r for r in runs if not r.get("error")]
+    ok = [r for r in with_axes(runs) if not r.get("error")]
     dist = [r for r in ok if r["coordination"] == "distributed"]
     ref = reference_setting(dist)
     if ref is None:

@@ -134,7 +134,7 @@ def test_another_grid_in_the_same_folder_is_refused_unless_forced(tmp_path, fixe
 
 
 def test_the_cli_names_force_when_the_grid_differs(tmp_path, quick_runs, capsys, monkeypatch):
-    monkeypatch.setattr("baselines.figures.write_figures", lambda summary, out: [])  # speed
+    monkeypatch.setattr("baselines.figures.write_figures", lambda summary, out, **kw: [])  # speed
     base = ["evaluate", "--robots", "5", "--tasks", "6", "--worlds", "1", "--jobs", "1",
             "--no-progress", "--out", str(tmp_path)]
     assert mrta([*base, "--policies", "hungarian"]) == 0
