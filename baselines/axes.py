@@ -116,12 +116,12 @@ class Setting:
 
     def columns(self) -> dict[str, Any]:
         """The row columns: the axes, ``radio_range`` inf for unlimited, ``failure_time``
-        NaN when no robot fails."""
+        inf when no robot fails (never; not NaN, so that equal rows compare equal)."""
         return {"motion": self.motion, "coordination": self.coordination,
                 "radio_loss": float(self.radio_loss), "radio_latency": float(self.radio_latency),
                 "radio_range": math.inf if self.radio_range is None else float(self.radio_range),
                 "failures": int(self.failures),
-                "failure_time": float(self.failure_time) if self.failures else math.nan}
+                "failure_time": float(self.failure_time) if self.failures else math.inf}
 
 
 def _list(field: str, values: Any) -> list[Any]:

@@ -38,7 +38,7 @@ AXIS_COLUMNS = ("motion", "coordination",
                 "radio_latency",  # s
                 "radio_range",    # m, inf: unlimited
                 "failures",       # robots scheduled to fail (robots 1 .. failures)
-                "failure_time")   # s, NaN when none fails
+                "failure_time")   # s, inf when none fails
 ID_COLUMNS = ("key", "allocator", "robots", "tasks", "world", "world_file", "seed") + \
     AXIS_COLUMNS
 # the coordination metrics (env.metrics()), team totals
@@ -87,7 +87,7 @@ ROBOT_METRICS = ("sim_time", "idle_time", "distance", "energy", "battery_left",
                  "messages_sent", "messages_received", "bytes_sent", "bytes_received",
                  "inspections", "collisions", "messages_lost", "conflicts", "refusals",
                  "wasted_travel", "rebids",
-                 "failed_at")  # s, NaN when the robot did not fail
+                 "failed_at")  # s, inf when the robot did not fail
 ROBOT_COLUMNS = ID_COLUMNS + ("agent",) + ROBOT_METRICS
 INT_COLUMNS = frozenset({"robots", "tasks", "world", "seed", "tasks_completed", "inspections",
                          "messages_sent", "messages_received", "bytes_sent", "bytes_received",
@@ -100,10 +100,10 @@ TEXT_COLUMNS = frozenset({"key", "allocator", "world_file", "agent", "error", "m
 # columns that rows written before the axes lack, and what such a row means by them
 LEGACY_DEFAULTS: dict[str, Any] = {
     "motion": "physics", "coordination": "ideal", "radio_loss": 0.0, "radio_latency": 0.0,
-    "radio_range": math.inf, "failures": 0, "failure_time": math.nan,
+    "radio_range": math.inf, "failures": 0, "failure_time": math.inf,
     **{c: math.nan for c in COORDINATION_COLUMNS},
     **{c: math.nan for c in ("messages_lost", "conflicts", "refusals", "wasted_travel",
-                             "rebids", "failed_at")}}
+                             "rebids")}, "failed_at": math.inf}
 # run columns taken as the length of a list in env.metrics(): column -> metrics key
 COUNTED = {"robots_failed": "failures", "tasks_released": "tasks_released"}
 RUNS_CSV, ROBOTS_CSV, SHARDS = "runs.csv", "robots.csv", "runs"
@@ -139,8 +139,8 @@ def make_rows(spec: RunSpec, metrics: Mapping[str, Any] | None, wall_time: float
     for rm in (metrics or {}).get("robots", []):
         row = dict(ids)
         row["agent"] = rm["agent"]
-        row.update({col: math.nan if rm.get(col) is None else rm[col]
-                    for col in ROBOT_METRICS})
+        row.update({col: rm.get(col, math.nan) for col in ROBOT_METRICS})
+        row["failed_at"] = math.inf if rm.get("failed_at") is None else rm["failed_at"]
         robots.append(row)
     return run, robots
 

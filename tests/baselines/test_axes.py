@@ -159,7 +159,7 @@ def test_rows_carry_the_axes_and_the_coordination_metrics(tmp_path):
         "radio_latency": 0.0, "radio_range": math.inf, "failures": 1, "failure_time": 30.0}
     assert (run["messages_lost"], run["robots_failed"], run["tasks_released"],
             run["tasks_stranded"], run["wasted_travel"]) == (7, 1, 2, 1, 3.5)
-    assert rows[1]["failed_at"] == 30.0 and math.isnan(rows[0]["failed_at"])
+    assert rows[1]["failed_at"] == 30.0 and rows[0]["failed_at"] == math.inf
     store = ResultStore(tmp_path)
     store.save(run, rows)
     store.write_tables()
