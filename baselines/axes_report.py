@@ -299,7 +299,13 @@ def gap_section(runs: Sequence[Row], config: Mapping[str, Any] | None,
               "the solver proved the optimum the gap is exact; elsewhere it is measured "
               "against the proven lower bound, so the true gap is at most that, and at least "
               "the gap to the best schedule the solver found (last column). Mean over worlds; "
-              "runs that failed are left out, truncated ones count at `max_time`.", "",
+              "runs that failed are left out, truncated ones count at `max_time`. The motion "
+              "and speed are the same in both, but the planning model lets several robots "
+              "drive to one task at once (only inspections take turns), while the ideal mode "
+              "holds a task for one robot from its claim to its inspection (the thesis's "
+              "rule; the distributed mode does not enforce it), so the optimum is a "
+              "relaxation for these runs: part of every gap is that rule, not the "
+              "allocator.", "",
               "| " + " | ".join(heads) + " |", "|" + "---|" * len(heads)]
     key = lambda r: (r["allocator"], r["robots"], r["tasks"], *(r[c] for c in others))  # noqa: E731,E501
     below = []
