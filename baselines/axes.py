@@ -242,3 +242,19 @@ def env_conflicts(env: Mapping[str, Any]) -> list[str]:
         if head in env and (not tail or (isinstance(env[head], Mapping) and tail in env[head])):
             found.append(dotted)
     return found
+
+
+def has_protocol(name: str) -> bool:
+    """Whether allocator ``name`` has a distributed protocol (``robot_protocol``): every
+    scripted allocator that defines one; ``learned`` has none; a name that cannot be read
+    passes (its runs become error rows)."""
+    from policies import SCRIPTED
+    from policies.variants import parse_name
+
+    try:
+        base = parse_name(name)[0]
+    except ValueError:
+        return True
+    if base in SCRIPTED:
+        return callable(getattr(SCRIPTED[base], "robot_protocol", None))
+    return base != "learned"

@@ -124,7 +124,7 @@ class GridSpec:
                              "(motion, coordination, radio_loss, radio_latency, radio_range, "
                              "failures); give them there")
         if "distributed" in self.coordination:
-            lacking = [n for n in self.policies if not has_protocol(n)]
+            lacking = [n for n in self.policies if not ax.has_protocol(n)]
             if lacking:
                 raise ax.AxisError("coordination", f"distributed needs allocators with a "
                                    f"distributed protocol; {', '.join(lacking)} has none (it "
@@ -168,19 +168,6 @@ def grid_identity(d: Mapping[str, Any]) -> dict[str, Any]:
                                   or out["failure_time"] == DEFAULT_FAILURE_TIME):
         del out["failure_time"]
     return out
-
-
-def has_protocol(name: str) -> bool:
-    """Whether allocator ``name`` has a distributed protocol (``robot_protocol``): every
-    scripted allocator that defines one; ``learned`` has none; a name that cannot be read
-    passes (its runs become error rows)."""
-    try:
-        base = parse_name(name)[0]
-    except ValueError:
-        return True
-    if base in SCRIPTED:
-        return callable(getattr(SCRIPTED[base], "robot_protocol", None))
-    return base != "learned"
 
 
 def named_grid(name: str, **overrides: Any) -> GridSpec:
