@@ -138,6 +138,19 @@ def test_auction_owner_claims_once_everyone_owns_or_passes():
     assert act.claim == 0
 
 
+def test_auction_forgets_a_price_that_no_live_bid_backs():
+    # robot 0 is outbid for the only task (price 5: it passes), then misses robot 1's ACCEPT;
+    # once that bid is older than two windows the price is gone and robot 0 bids again
+    one = [[1.0, 0.0]]
+    robot = AuctionRobot(0, 2, rng())
+    robot.act(view(0, ROBOTS, one, timer=True))
+    passed = robot.act(view(0, ROBOTS, one, time=1.1, inbox=[bid(1, 0, 5.0, time=1.1)]))
+    assert [payload[0] for _, payload, _ in passed.messages] == [1]  # a pass (task id n)
+    later = robot.act(view(0, ROBOTS, one, time=9.0, timer=True))
+    assert 0 not in robot.price
+    assert [payload[0] for _, payload, _ in later.messages] == [0]
+
+
 def test_online_hungarian_leader_plans_for_the_bidders():
     leader = OnlineHungarianRobot(0, 2, rng())
     first = leader.act(view(0, ROBOTS, TASKS, timer=True))
