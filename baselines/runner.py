@@ -55,10 +55,13 @@ def run_one(spec: RunSpec) -> Result:
         # and the run's scenario axes (motion, coordination, radio, failures)
         env = policies.make_env(allocator, num_robots=spec.robots, **world, **spec.run_env())
         metrics = policies.rollout(env, allocator, seed=spec.seed)
+        ideal = env.config.coordination == "ideal"
         env.close()
-        # extra columns: the allocator's decision stats and the episode's path measures
-        metrics = {**metrics, **policies.allocator_stats(allocator),
-                   **episode_measures(metrics)}
+        # extra columns: the allocator's decision stats (the team-wide allocator's; in the
+        # distributed mode per-robot protocols decide, so they are left empty) and the
+        # episode's path measures
+        stats = policies.allocator_stats(allocator) if ideal else {}
+        metrics = {**metrics, **stats, **episode_measures(metrics)}
     except Exception as exc:  # noqa: BLE001 - recorded in the row, the sweep goes on
         last = traceback.extract_tb(exc.__traceback__)[-1]
         where = f"{Path(last.filename).name}:{last.lineno}"

@@ -13,8 +13,10 @@ class KinematicConfig:
     straight lines to their goals at ``speed`` (m/s; None: ``robot.max_wheel_speed``, the
     physics model's top speed), without collisions or sensing. With ``turn_in_place`` a
     robot first turns toward its goal at the top spin rate ``robot.max_angular_speed``
-    (rad/s); without it (the default) the model is exactly the planning model of the
-    allocators and of :mod:`baselines.optimal` (straight lines at constant speed)."""
+    (rad/s); without it (the default) robots move as in the planning model of the
+    allocators and of :mod:`baselines.optimal` (straight lines at constant speed; that
+    module's schedules may send several robots to one task at once, which the env's claim
+    rule does not allow)."""
 
     speed: float | None = None
     turn_in_place: bool = False

@@ -25,7 +25,10 @@ handlers:
     (prices are tracked from the bids, starting at 0 in each auction). An outbid robot
     re-bids with the new prices (price + best utility - second utility + epsilon; utility =
     1/d - price, the idle alternative worth 0), or passes when no utility is positive. When
-    every bidder it holds owns a task or passed, the allocation is stable: owners claim.
+    every bidder it holds owns a task or passed, the allocation is stable: owners claim. An
+    owner whose round does not look stable repeats its bid every window and claims anyway
+    after :data:`PATIENCE` windows (with lost bids a round may never look stable to anyone).
+    A task's price is forgotten when no live bid backs it (an auction that ended unseen).
 - **on its own inspection, a refusal or abandonment**: it is free again and opens a round.
 
 A robot that misses messages decides on fewer bids than its teammates: two robots may then
@@ -43,7 +46,9 @@ from ..matching import MIN_DISTANCE, distances
 from ..spatial_queue import TIE_BREAK, task_scores
 from .protocol import RobotAct, RobotProtocol, RobotView
 
-__all__ = ["AuctionRobot", "BidRounds", "GreedyRobot", "SpatialQueueRobot"]
+__all__ = ["AuctionRobot", "BidRounds", "GreedyRobot", "PATIENCE", "SpatialQueueRobot"]
+
+PATIENCE = 4  # windows an owner waits for a round to look stable before it claims anyway
 
 
 @dataclass
@@ -68,6 +73,7 @@ class BidRounds(RobotProtocol):
         self.decided_at = -math.inf
         self.passed = False
         self.in_round = False
+        self.owner_since: float | None = None  # when this robot became an unstable owner
 
     # ----------------------------------------------------------------- valuation
     def values(self, view: RobotView) -> np.ndarray:
@@ -113,6 +119,7 @@ class BidRounds(RobotProtocol):
 
     def _leave(self) -> None:
         self.mine, self.in_round, self.passed = None, False, False
+        self.owner_since = None
         self.bids.clear()
         self.decided_at = -math.inf
 
@@ -172,7 +179,17 @@ class BidRounds(RobotProtocol):
             self._leave()
             return RobotAct(claim=me.task, wake=math.inf)
         if me.task >= 0 and winners.get(me.task) == self.index:
-            return RobotAct(wake=self.later(view, view.bid_window))  # owner, not stable yet
+            # the owner of a round that is not stable yet: it repeats its bid every window (a
+            # teammate may have lost it), and after PATIENCE windows it claims anyway (lost
+            # bids can keep a round from ever looking stable; the world sorts out a conflict)
+            if self.owner_since is None:
+                self.owner_since = view.time
+            if view.time - self.owner_since >= PATIENCE * view.bid_window - 1e-9:
+                self._leave()
+                return RobotAct(claim=me.task, wake=math.inf)
+            return RobotAct(messages=[("BID", (me.task, me.value), self.round)],
+                            wake=self.later(view, view.bid_window))
+        self.owner_since = None
         taken = {t for t, r in winners.items() if r != self.index}
         return self._rebid(view, bids, taken)
 

@@ -151,6 +151,24 @@ def test_auction_forgets_a_price_that_no_live_bid_backs():
     assert [payload[0] for _, payload, _ in later.messages] == [0]
 
 
+def test_auction_owner_repeats_its_bid_then_claims_after_its_patience():
+    # robot 0 owns task 0, but robot 1 (outbid for it, believed free) never re-bids: its
+    # re-bid is lost. Robot 0 repeats its bid every window and claims after PATIENCE windows.
+    from policies.distributed.rounds import PATIENCE
+
+    robot = AuctionRobot(0, 2, rng())
+    robot.act(view(0, ROBOTS, TASKS, timer=True))  # bids 1.0 + eps for task 0
+    t, act = 1.0, robot.act(view(0, ROBOTS, TASKS, time=1.0, inbox=[bid(1, 0, 0.5)]))
+    repeats = 0
+    while act.claim < 0:
+        assert [k for k, _, _ in act.messages] == ["BID"] and act.messages[0][1][0] == 0
+        repeats += 1
+        t += WINDOW
+        act = robot.act(view(0, ROBOTS, TASKS, time=t, timer=True))
+        assert repeats <= PATIENCE + 1
+    assert act.claim == 0 and repeats >= PATIENCE - 1
+
+
 def test_online_hungarian_leader_plans_for_the_bidders():
     leader = OnlineHungarianRobot(0, 2, rng())
     first = leader.act(view(0, ROBOTS, TASKS, timer=True))
