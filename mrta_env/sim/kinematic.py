@@ -4,8 +4,9 @@
 the motion of the allocators' planning model (the motion of :mod:`baselines.optimal` too,
 whose schedules are not bound by the env's claim rule: there several robots may drive to one
 task at once and only the inspections take turns, so its optimum bounds what the env can
-reach from below): a robot that holds a task turns in place toward it (only when ``kinematic.turn_in_place`` is set: at the top spin
-rate ``RobotConfig.max_angular_speed``), then drives along the straight line to the task's
+reach from below): a robot that holds a task turns in place toward it (only when
+``kinematic.turn_in_place`` is set: at the top spin rate ``RobotConfig.max_angular_speed``),
+then drives along the straight line to the task's
 centroid at ``kinematic.speed`` (default: the top wheel speed, 0.5 m/s) and inspects it on
 arrival, for the dwell time. There are no collisions, no obstacle avoidance (obstacles are
 not in the way: robots pass through them) and no sensing: IR beams read their full range,
