@@ -8,6 +8,7 @@
 | ``hungarian`` | thesis | 4.2.1: offline Hungarian schedules (H) |
 | ``hungarian_online`` | reference | the Hungarian method re-solved at every decision |
 | ``random`` | sanity | random valid claims |
+| ``lookahead`` | planner | plans the rest of the episode in the kinematic model at every decision |
 | ``learned`` | learned | a trained MaskablePPO policy (needs the ``train`` extra) |
 
 :data:`THESIS` are the thesis's four, :data:`GRID` the allocators of the evaluation grids
@@ -38,6 +39,7 @@ from .greedy import GreedyAllocator
 from .hungarian import HungarianAllocator
 from .hungarian_online import HungarianOnlineAllocator
 from .interface import Allocator
+from .lookahead import LookaheadAllocator
 from .random_claims import RandomAllocator
 from .snapshot import SnapshotAllocator
 from .spatial_queue import SpatialQueueAllocator
@@ -54,6 +56,7 @@ SCRIPTED: dict[str, type[SnapshotAllocator]] = {
     "hungarian": HungarianAllocator,
     "hungarian_online": HungarianOnlineAllocator,
     "random": RandomAllocator,
+    "lookahead": LookaheadAllocator,
 }
 THESIS: tuple[str, ...] = ("spatial_queue", "greedy", "auction", "hungarian")
 GRID: tuple[str, ...] = (*THESIS, "hungarian_online")
