@@ -10,7 +10,8 @@ Allocators are named as :func:`policies.make_allocator` takes them, variants inc
 (``"spatial_queue[matrix=own]"``); a grid keeps each in its canonical form
 (:func:`policies.canonical_name`: options sorted, defaults dropped), so one configuration has
 one name and one run key. The thesis grid runs the thesis's four and the online Hungarian
-(their defaults follow the thesis's text) and :data:`policies.VARIANTS`, the other readings.
+(their defaults follow the thesis's text), the look-ahead planner (:mod:`policies.lookahead`)
+and :data:`policies.VARIANTS`, the other readings.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ ROBOTS = (5, 10, 15, 20)
 TASKS = (6, 12, 18, 24)
 GRIDS: dict[str, dict[str, Any]] = {
     "small": {"policies": GRID, "robots": (5, 10), "tasks": (6, 12), "worlds": 2},
-    "thesis": {"policies": (*GRID, *VARIANTS), "robots": ROBOTS, "tasks": TASKS,
+    "thesis": {"policies": (*GRID, "lookahead", *VARIANTS), "robots": ROBOTS, "tasks": TASKS,
                "worlds": 10},
 }
 # what a run's result depends on, besides its world and seed (both in its key): every file of

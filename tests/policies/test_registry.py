@@ -14,7 +14,7 @@ from policies import Allocator, Decision, Message, TeamSpec
 
 def test_every_scripted_name_builds_an_allocator():
     assert set(policies.ALLOCATORS) == {"spatial_queue", "greedy", "auction", "hungarian",
-                                        "hungarian_online", "random", "learned"}
+                                        "hungarian_online", "random", "lookahead", "learned"}
     for name in policies.SCRIPTED:
         alloc = policies.make_allocator(name)
         assert isinstance(alloc, Allocator) and alloc.name == name
