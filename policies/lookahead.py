@@ -39,11 +39,19 @@ Snapshot`; never the world or future arrivals):
 ``(candidates + 1)`` greedy completions per free robot per planned event (first decision
 and re-plans only), plus ``plan_iterations`` or ``iterations`` plan simulations, each
 linear in the inspections left. Measured here (one core of a shared 2-core machine, pure
-Python, defaults): on the 20-robot, 24-task world ``t24_w00`` (102 inspections) in the
-kinematic model, mean 22 ms and max 1.35 s per decision (the first decision builds the
-plan); 5 robots x 6 tasks: mean 6 ms, max 0.15 s. The annealing draws from a
+Python, defaults): on the 20-robot, 24-task world ``t24_w00`` (102 inspections), 87
+decisions in the kinematic model: mean 34 ms, median 28 ms, max 1.0 s per decision (the
+first, which builds the plan); in physics 91 decisions, mean 36 ms, max 0.76 s; 5 robots x
+``t06_w00``: mean 5 ms, max 41 ms. Over the whole thesis grid in the kinematic model the
+slowest decision took 1.4 s (20 x 18 and 20 x 24). The annealing draws from a
 ``random.Random`` seeded from ``reset(seed)``: the same seed gives the same episode, bit for
 bit.
+
+**Measured** (``bench/lookahead_targets.py``, 10 worlds per point, mean completion time):
+in the kinematic model 11 to 23% below the best of spatial_queue, greedy, auction and
+hungarian at 11 of the 16 thesis points, 4.5 to 9.8% at 10 x 6, 15 x 6, 20 x 6, 20 x 12 and
+20 x 18, where it is within 6 to 13% of a lower bound of the env's one-holder rule (see the
+bench); in physics 14 to 22% at the four 5-robot points, 9.2% at 20 x 24.
 
 **Messages**, as the online Hungarian (every robot can compute the same plan from the shared
 board and the shared seed, so there are no bids): one ACCEPT per claim, one PERFORMED per
