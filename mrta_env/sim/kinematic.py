@@ -182,7 +182,10 @@ class KinematicWorld(WorldCore):
         else:
             raise ValueError(f"until must be 'event' or 'duration', got {until!r}")
         deadline = min(self.time + max(span, EPS), self.cfg.max_time)
-        if self.coordination_due():  # distributed: messages to read now, before time moves
+        # distributed: messages sent this instant without latency are delivered now, and
+        # the step returns before the clock moves when some robot has mail or a timer
+        self._coordinate()
+        if self.coordination_due():
             return
         can_claim = bool(self.claimable().any())
         while not (self.finished or self.truncated):

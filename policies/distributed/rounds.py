@@ -74,6 +74,7 @@ class BidRounds(RobotProtocol):
         self.passed = False
         self.in_round = False
         self.owner_since: float | None = None  # when this robot became an unstable owner
+        self.passed_at = -math.inf  # when this robot last passed (s)
 
     # ----------------------------------------------------------------- valuation
     def values(self, view: RobotView) -> np.ndarray:
@@ -98,12 +99,14 @@ class BidRounds(RobotProtocol):
             return RobotAct(wake=math.inf)
         act = RobotAct()
         if not view.mask.any():
-            if not self.passed and self._open_bids(view):
+            # nothing to bid for: pass once per round, i.e. again when a bid newer than my
+            # last pass opens one (a pass counts only for the round it answers)
+            if self._open_bids(view, after=self.passed_at):
                 act.messages.append(("BID", (n, 0.0), self.round))
-                self.passed = True
+                self.passed, self.passed_at = True, view.time
             self.mine = None
             return act
-        self.passed = False
+        self.passed, self.passed_at = False, -math.inf
         if self.mine is not None and self.mine.task >= 0 and not view.mask[self.mine.task]:
             self.mine = None  # taken (an ACCEPT) or no longer open: re-bid
         if self.mine is None:
@@ -119,12 +122,14 @@ class BidRounds(RobotProtocol):
 
     def _leave(self) -> None:
         self.mine, self.in_round, self.passed = None, False, False
-        self.owner_since = None
+        self.owner_since, self.passed_at = None, -math.inf
         self.bids.clear()
         self.decided_at = -math.inf
 
-    def _open_bids(self, view: RobotView) -> bool:
-        return any(b.time >= view.time - view.bid_window and b.task >= 0
+    def _open_bids(self, view: RobotView, after: float = -math.inf) -> bool:
+        """Whether a teammate's bid for a task, sent within the last window and after
+        ``after`` (s), is waiting for an answer."""
+        return any(b.time >= view.time - view.bid_window and b.time > after and b.task >= 0
                    for b in self.bids.values())
 
     def _bid(self, view: RobotView, taken: set[int]) -> RobotAct:
@@ -152,11 +157,20 @@ class BidRounds(RobotProtocol):
         if window_closed:
             return True
         assert self.mine is not None
-        since = self.mine.time - view.bid_window
+        # a teammate's bid counts when it belongs to this round: sent within the window
+        # before my bid (the bids :meth:`_current` resolves), not before my last decision,
+        # and for a task still open in my belief (a bid for a task taken since will be
+        # replaced by a re-bid: wait for it)
+        since = self.mine.time - view.bid_window - 1e-9
+        b_open = view.board.on_board & (view.board.assigned < 0)
         for s in np.flatnonzero(view.teammates_free()).tolist():
             b = self.bids.get(s)
-            if b is None or not (b.time >= self.decided_at or (b.task < 0 and b.time >= since)):
+            if b is None or b.time < since:
                 return False
+            if b.task >= 0 and (b.time < self.decided_at or not b_open[b.task]):
+                return False
+            if b.task < 0 and b.time < self.mine.time - 1e-9:
+                return False  # a pass from before my bid answered an earlier round
         return True
 
     def _current(self, view: RobotView) -> dict[int, Bid]:

@@ -193,3 +193,17 @@ def test_bad_messages_name_the_agent_and_field():
     with pytest.raises(ValueError, match="set_timer is for coordination='distributed'"):
         mrta_env.parallel_env(num_robots=1, tasks=[{"x": 0, "y": 0, "inspections": 1}]
                               ).set_timer("corobot_0", 3.0)
+
+
+def test_without_latency_a_bidding_round_resolves_in_the_instant_it_opens():
+    # messages sent at t arrive at t: the first round (when the start-up ends, at 1 s) and
+    # its re-bids resolve at 1 s, not one bid window later
+    alloc = policies.make_allocator("greedy")
+    env = policies.make_env(alloc, num_robots=3, tasks=[
+        {"x": 0.0, "y": -5.0, "inspections": 1}, {"x": 5.0, "y": -5.0, "inspections": 1},
+        {"x": -5.0, "y": -5.0, "inspections": 1}], motion="kinematic",
+        coordination="distributed")
+    policies.rollout(env, alloc, seed=0)
+    claims = [e for e in env.world.events if e.kind == "claim"]
+    assert len(claims) == 3 and {e.time for e in claims} == {1.0}
+    assert env.metrics()["conflicts"] == 0
