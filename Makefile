@@ -63,6 +63,8 @@ wheel: $(VENV)/.full
 
 bench: $(VENV)/.core
 	$(VENV)/bin/mrta bench env
+	$(VENV)/bin/mrta bench motion
+	$(VENV)/bin/mrta bench coordination
 	$(VENV)/bin/mrta bench allocators
 
 lint: $(VENV)/.full
