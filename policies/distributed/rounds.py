@@ -107,6 +107,14 @@ class BidRounds(RobotProtocol):
             self.mine = None
             return act
         self.passed, self.passed_at = False, -math.inf
+        if self.mine is not None and self.mine.task < 0:
+            # I passed in this round (every task I may claim went to a better bid): wait
+            # for a change (a claim, an inspection, a new task) or the end of my window
+            news = view.timer or any(msg.kind in ("ACCEPT", "PERFORMED", "TASK")
+                                     for msg in view.inbox)
+            if not news:
+                return act
+            self.mine = None
         if self.mine is not None and self.mine.task >= 0 and not view.mask[self.mine.task]:
             self.mine = None  # taken (an ACCEPT) or no longer open: re-bid
         if self.mine is None:

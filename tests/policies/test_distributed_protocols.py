@@ -104,6 +104,22 @@ def test_greedy_without_an_open_task_passes_once():
     assert robot.act(view(0, ROBOTS, TASKS, inbox=[bid(1, 0, 3.0)], mask=none)).messages == []
 
 
+def test_a_robot_that_passed_waits_for_news_instead_of_passing_again():
+    # robot 1 is nearer task 0 (the only one): robot 0 loses, has nothing left and passes;
+    # teammates' passes of the same instant must not start another round (they once did,
+    # for ever, without the clock moving)
+    three = [[0.0, 0.0], [4.0, 0.0], [9.0, 0.0]]
+    robot = GreedyRobot(0, 3, rng())
+    robot.act(view(0, three, [[3.0, 0.0]], timer=True))
+    lost = robot.act(view(0, three, [[3.0, 0.0]], inbox=[bid(1, 0, 1.0), bid(2, 1, 0.0)]))
+    assert [payload[0] for _, payload, _ in lost.messages] == [1]  # a pass (task id n)
+    again = robot.act(view(0, three, [[3.0, 0.0]], inbox=[bid(2, 1, 0.0)]))
+    assert again.messages == [] and again.claim == -1
+    # its window closed and, by its belief, nobody took task 0 after all: it bids again
+    news = robot.act(view(0, three, [[3.0, 0.0]], time=1.6, timer=True))
+    assert [payload[0] for _, payload, _ in news.messages] == [0]
+
+
 def test_a_pass_counts_as_heard():
     robot = GreedyRobot(0, 2, rng())
     robot.act(view(0, ROBOTS, TASKS, timer=True))
