@@ -22,6 +22,8 @@ from .modes import FeatureMode, make_mode
 from .rewards import reward_terms, team_reward
 from .spaces import SpaceBook
 
+MAX_STILL_STEPS = 10_000  # steps in a row without the clock moving before a livelock error
+
 
 class MRTAParallelEnv(ParallelEnv):
     """
@@ -207,6 +209,7 @@ class MRTAParallelEnv(ParallelEnv):
         self.agents: list[str] = []
         self._seed: int | None = None
         self._board: BoardView | None = None
+        self._still_steps = 0  # steps in a row without the clock moving (distributed mode)
         self._observed = np.zeros(m, dtype=bool)  # robots in play at the last observation
         self._obs = np.zeros((m, self._mode.box.shape[0]), dtype=np.float32)
         self._masks = np.zeros((m, self._mode.n_actions), dtype=np.int8)
@@ -255,6 +258,7 @@ class MRTAParallelEnv(ParallelEnv):
         w.reset(self._seed)
         constant = self.config.agent_set == "constant"
         self.agents = [a for a, i in self.agent_index.items() if constant or w.alive[i]]
+        self._still_steps = 0
         reset_events = tuple(w.events)
         self._events_seen = len(reset_events)
         if w.wheel_override is None and self.config.action_mode == "wheels":
@@ -293,6 +297,7 @@ class MRTAParallelEnv(ParallelEnv):
                 w.advance("event")
             else:
                 w.advance("duration", self.config.fixed_period)
+        self._check_livelock(t0)
         events = tuple(w.events[self._events_seen:])
         self._events_seen = len(w.events)
         counts = reward_terms(events, (w.time - t0) if work_before else 0.0,
@@ -308,6 +313,19 @@ class MRTAParallelEnv(ParallelEnv):
         if self.render_mode == "human":
             self.render()
         return obs, rewards, terminations, truncations, infos
+
+    def _check_livelock(self, t0: float) -> None:
+        """Distributed mode: steps return without the clock moving while robots have mail; an
+        allocator protocol that answers every message with messages would never let time
+        move. Raise after :data:`MAX_STILL_STEPS` such steps in a row."""
+        if self.world.time > t0:
+            self._still_steps = 0
+            return
+        self._still_steps += 1
+        if self._still_steps > MAX_STILL_STEPS:
+            raise RuntimeError(f"{MAX_STILL_STEPS} steps in a row at t = {t0:.3f} s without "
+                               "the clock moving: the allocators' messages answer each other "
+                               "for ever (a protocol livelock)")
 
     def _ends(self, acting: list[str]) -> tuple[dict[str, bool], dict[str, bool]]:
         """Terminations and truncations of ``acting`` after a step (see Episode End)."""

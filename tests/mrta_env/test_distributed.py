@@ -207,3 +207,17 @@ def test_without_latency_a_bidding_round_resolves_in_the_instant_it_opens():
     claims = [e for e in env.world.events if e.kind == "claim"]
     assert len(claims) == 3 and {e.time for e in claims} == {1.0}
     assert env.metrics()["conflicts"] == 0
+
+
+def test_a_protocol_that_answers_every_message_for_ever_is_a_clear_error(monkeypatch):
+    # every robot bids at every step, so some robot always has mail and the clock never moves
+    monkeypatch.setattr("mrta_env.api.env.MAX_STILL_STEPS", 50)
+    env = _env(num_robots=2)
+    env.reset(seed=0)
+    while env.world.time < 1.0:
+        env.step({})
+    with pytest.raises(RuntimeError, match="livelock"):
+        for _ in range(200):
+            for agent in env.agents:
+                env.broadcast(agent, "BID", payload=(0, 1.0))
+            env.step({})
