@@ -204,13 +204,17 @@ class BidRounds(RobotProtocol):
             # the owner of a round that is not stable yet: it repeats its bid every window (a
             # teammate may have lost it), and after PATIENCE windows it claims anyway (lost
             # bids can keep a round from ever looking stable; the world sorts out a conflict)
-            if self.owner_since is None:
+            first = self.owner_since is None
+            if first:
                 self.owner_since = view.time
             if view.time - self.owner_since >= PATIENCE * view.bid_window - 1e-9:
                 self._leave()
                 return RobotAct(claim=me.task, wake=math.inf)
-            return RobotAct(messages=[("BID", (me.task, me.value), self.round)],
-                            wake=self.later(view, view.bid_window))
+            if view.timer:  # my window closed on an unstable round: say my bid again
+                return RobotAct(messages=[("BID", (me.task, me.value), self.round)],
+                                wake=self.later(view, view.bid_window))
+            # woken by mail: wait for my window (answering mail with bids would loop)
+            return RobotAct(wake=self.later(view, view.bid_window)) if first else RobotAct()
         self.owner_since = None
         taken = {t for t, r in winners.items() if r != self.index}
         return self._rebid(view, bids, taken)

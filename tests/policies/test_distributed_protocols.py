@@ -174,7 +174,11 @@ def test_auction_owner_repeats_its_bid_then_claims_after_its_patience():
 
     robot = AuctionRobot(0, 2, rng())
     robot.act(view(0, ROBOTS, TASKS, timer=True))  # bids 1.0 + eps for task 0
-    t, act = 1.0, robot.act(view(0, ROBOTS, TASKS, time=1.0, inbox=[bid(1, 0, 0.5)]))
+    first = robot.act(view(0, ROBOTS, TASKS, time=1.0, inbox=[bid(1, 0, 0.5)]))
+    assert first.messages == [] and first.wake == 1.0 + WINDOW  # mail: wait for the window
+    assert robot.act(view(0, ROBOTS, TASKS, time=1.0, inbox=[bid(1, 0, 0.5)])).messages == []
+    t = 1.0 + WINDOW
+    act = robot.act(view(0, ROBOTS, TASKS, time=t, timer=True))
     repeats = 0
     while act.claim < 0:
         assert [k for k, _, _ in act.messages] == ["BID"] and act.messages[0][1][0] == 0
