@@ -257,7 +257,8 @@ class MRTAParallelEnv(ParallelEnv):
         w = self.world
         w.reset(self._seed)
         constant = self.config.agent_set == "constant"
-        self.agents = [a for a, i in self.agent_index.items() if constant or w.alive[i]]
+        alive = w.alive
+        self.agents = [a for a, i in self.agent_index.items() if constant or alive[i]]
         self._still_steps = 0
         reset_events = tuple(w.events)
         self._events_seen = len(reset_events)
@@ -330,11 +331,13 @@ class MRTAParallelEnv(ParallelEnv):
     def _ends(self, acting: list[str]) -> tuple[dict[str, bool], dict[str, bool]]:
         """Terminations and truncations of ``acting`` after a step (see Episode End)."""
         w = self.world
-        finished, truncated = w.finished, w.truncated and not w.finished
+        finished = w.finished
+        truncated = w.truncated and not finished
         if self.config.agent_set == "constant":
             term = dict.fromkeys(acting, bool(finished))
         else:
-            term = {a: bool(finished or not w.alive[self.agent_index[a]]) for a in acting}
+            alive = w.alive
+            term = {a: bool(finished or not alive[self.agent_index[a]]) for a in acting}
         return term, {a: bool(truncated and not term[a]) for a in acting}
 
     def _publish(self, board: BoardView, observed: np.ndarray) -> None:

@@ -145,9 +145,7 @@ class ObservationBuilder:
             holder = np.broadcast_to(board.assigned, (self.m, self.n))
         else:  # distributed: each robot's own belief (see mrta_env.sim.beliefs)
             b = w.net.beliefs
-            lost = b.believed_lost(w.time)
-            holder = np.where(np.take_along_axis(lost, np.maximum(b.holder, 0), axis=1),
-                              -1, b.holder)
+            holder = b.live_holders(w.time)
             on_board = b.known & (b.left > 0)
             remaining = np.where(b.known, b.left, 0)
         rel = (board.xy[None, :, :] - gps[:, None, :2]) * on_board[:, :, None]

@@ -176,18 +176,19 @@ class Beliefs:
         open_tasks = self.known & (self.left > 0) & (self.holder < 0)
         return free[:, None] & open_tasks & ~inspected
 
-    def lost_by(self, robot: int, time: float) -> np.ndarray:
-        """(m,) bool: the teammates ``robot`` believes lost at ``time`` (s); one row of
-        :meth:`believed_lost`."""
-        lost = time - self.heard[robot] > self.timeout
-        lost[robot] = False
-        return lost
+    def live_holders(self, time: float) -> np.ndarray:
+        """(m, n) the holder each believer believes each task has at ``time`` (s), -1 for
+        none or for a holder it believes lost."""
+        lost = self.believed_lost(time)
+        rows = np.arange(self.m)[:, None]
+        return np.where((self.holder >= 0) & lost[rows, np.maximum(self.holder, 0)], -1,
+                        self.holder)
 
-    def mate_status(self, robot: int, time: float, status: np.ndarray) -> np.ndarray:
-        """(m,) the status codes ``robot`` believes its teammates have: its own truly
-        (``status``), RETIRED for teammates it believes lost, ASSIGNED for those it believes
-        hold a task, else FREE."""
-        out = np.where(self.mate_task[robot] >= 0, ASSIGNED, FREE).astype(np.int64)
-        out[self.lost_by(robot, time)] = RETIRED
-        out[robot] = status[robot]
+    def mate_statuses(self, time: float, status: np.ndarray) -> np.ndarray:
+        """(m, m) the status codes each believer believes its teammates have at ``time``
+        (s): its own truly (``status``), RETIRED for teammates it believes lost, ASSIGNED for
+        those it believes hold a task, else FREE."""
+        out = np.where(self.mate_task >= 0, ASSIGNED, FREE).astype(np.int64)
+        out[self.believed_lost(time)] = RETIRED
+        np.fill_diagonal(out, status)
         return out

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .records import ASSIGNED, FREE, RETIRED, Event
+from .records import Event
 
 if TYPE_CHECKING:  # the world builds the views; no import cycle at run time
     from .core import WorldCore as World
@@ -120,15 +120,10 @@ def belief_views(world: World, events: tuple[Event, ...] = ()) -> list[BoardView
     known = beliefs.known
     left = np.where(known, beliefs.left, 0)
     complete = known & (left <= 0)
-    lost = beliefs.believed_lost(world.time)  # (m, m), False on the diagonal
-    holder = beliefs.holder
-    rows = np.arange(m)[:, None]
-    holder = np.where((holder >= 0) & lost[rows, np.maximum(holder, 0)], -1, holder)
+    holder = beliefs.live_holders(world.time)
     poses = world.radio.known_pose[:, :, :3].copy()
     poses[eye] = world.gps
-    status = np.where(beliefs.mate_task >= 0, ASSIGNED, FREE).astype(np.int64)
-    status[lost] = RETIRED
-    status[eye] = world.status
+    status = beliefs.mate_statuses(world.time, world.status)
     task = beliefs.mate_task.copy()
     task[eye] = world.task
     task_xy = np.where(known[:, :, None], board.xy[None], 0.0)
