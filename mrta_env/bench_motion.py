@@ -8,11 +8,16 @@
   the world alone (``World.advance``: physics substeps, sensing and control, against
   straight-line legs from event to event). ``--observation own`` measures the env with the
   own block only (the scripted allocators read the board, not the flat vector).
-* **large team**: 1,000 robots in a 200 x 200 m arena with Poisson tasks in the kinematic
-  model, ``observation="own"``: simulated seconds per wall second.
+* **large team**: 1,000 robots in a 200 x 200 m arena with Poisson tasks (500 at the
+  start, 500 more at 50 per second) in the kinematic model, ``observation="own"``, 120 s
+  simulated: simulated seconds per wall second of ``env.step`` and of the world alone, with
+  a decision step every second and with one at every event (a task arrival, an inspection:
+  about 4 steps per simulated second here, each building the PettingZoo dicts of 1,000
+  agents, which then costs more than the world).
 
 The last lines are ``kinematic/physics speed-up: X (env.step), Y (world)`` and
-``1000 robots, kinematic: Z x real time``.
+``1000 robots, kinematic: Z x (decisions every 1 s), W x (a decision at every event) real
+time (env.step)``.
 """
 
 from __future__ import annotations
@@ -29,7 +34,7 @@ from .worlds import path as world_path
 
 def timed_episode(cfg: EnvConfig, seed: int = 0, max_wall: float = 120.0) -> dict[str, Any]:
     """One episode: wall seconds in ``env.step`` and in the world's ``advance``, simulated
-    seconds, completion time."""
+    seconds, env steps, completion time."""
     env = MRTAParallelEnv(config=cfg)
     obs, infos = env.reset(seed=seed)
     world = env.world
@@ -42,13 +47,14 @@ def timed_episode(cfg: EnvConfig, seed: int = 0, max_wall: float = 120.0) -> dic
         spent["world"] += time.perf_counter() - t0
 
     world.advance = timed_advance  # type: ignore[method-assign]
-    step = 0.0
+    step, steps = 0.0, 0
     while env.agents and step < max_wall:
         actions = nearest_claims(obs, infos)
         t0 = time.perf_counter()
         obs, _, _, _, infos = env.step(actions)
         step += time.perf_counter() - t0
-    return {"step": step, "world": spent["world"], "sim_time": world.time,
+        steps += 1
+    return {"step": step, "world": spent["world"], "sim_time": world.time, "steps": steps,
             "completion_time": env.metrics()["completion_time"]}
 
 
@@ -84,16 +90,29 @@ def speed_up(repeats: int = 3, seed: int = 0, observation: str = "full") -> list
 
 def large_team(robots: int = 1000, arena: float = 200.0, sim_seconds: float = 120.0,
                seed: int = 0) -> list[str]:
-    """Simulated seconds per wall second of a large kinematic team on Poisson tasks."""
-    cfg = make_config(num_robots=robots, arena={"width": arena, "height": arena},
-                      arrivals={"mode": "poisson", "rate": robots / 20.0,
-                                "max_tasks": robots, "initial": robots // 2},
-                      max_time=sim_seconds, observation="own", motion="kinematic")
-    run = timed_episode(cfg, seed, max_wall=600.0)
-    factor = run["sim_time"] / max(run["step"], 1e-9)
-    return [f"{robots} robots, {arena:g} x {arena:g} m, Poisson tasks, own observations: "
-            f"{run['sim_time']:.1f} s simulated in {run['step']:.2f} s of env.step",
-            f"{robots} robots, kinematic: {factor:.0f}x real time"]
+    """Simulated seconds per wall second of a large kinematic team on Poisson tasks, with a
+    decision step every second (``decision_mode="fixed"``, ``fixed_period=1``) and with one
+    at every event (``decision_mode="event"``, the default: with 1,000 robots a step every
+    few simulated milliseconds, each building 1,000 agents' dicts)."""
+    lines, rates = [], []
+    for label, extra in (("decisions every 1 s", {"decision_mode": "fixed",
+                                                    "fixed_period": 1.0}),
+                         ("a decision at every event", {"decision_mode": "event"})):
+        cfg = make_config(num_robots=robots, arena={"width": arena, "height": arena},
+                          arrivals={"mode": "poisson", "rate": robots / 20.0,
+                                    "max_tasks": robots, "initial": robots // 2},
+                          max_time=sim_seconds, observation="own", motion="kinematic",
+                          **extra)
+        run = timed_episode(cfg, seed, max_wall=600.0)
+        step_rate = run["sim_time"] / max(run["step"], 1e-9)
+        world_rate = run["sim_time"] / max(run["world"], 1e-9)
+        rates.append(f"{step_rate:.0f}x ({label})")
+        lines.append(f"{robots} robots, {arena:g} x {arena:g} m, Poisson tasks, own "
+                     f"observations, {label}: {run['sim_time']:.1f} s simulated in "
+                     f"{run['step']:.2f} s of env.step in {run['steps']} steps (world alone "
+                     f"{run['world']:.2f} s: {world_rate:.0f}x real time)")
+    lines.append(f"{robots} robots, kinematic: " + ", ".join(rates) + " real time (env.step)")
+    return lines
 
 
 def main(argv: list[str] | None = None) -> int:

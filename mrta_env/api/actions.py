@@ -40,7 +40,6 @@ def claims_of(actions: Mapping[str, Any], index: Mapping[str, int], world: World
               ) -> dict[int, int]:
     """``{robot: task}`` of the valid non-zero actions. A masked one raises ``ValueError``
     (``raise_masked``) or is counted in ``invalid[agent]`` and dropped."""
-    claimable = world.claimable()
     claims: dict[int, int] = {}
     for agent, action in actions.items():
         a = _as_int(agent, action, mode.n_actions)
@@ -48,7 +47,7 @@ def claims_of(actions: Mapping[str, Any], index: Mapping[str, int], world: World
             continue
         i = index[agent]
         task = mode.task_of(i, a)
-        if task < 0 or not claimable[i, task]:
+        if task < 0 or not world.may_claim(i, task):
             if raise_masked:
                 raise ValueError(why_masked(world, mode, agent, i, a, task))
             invalid[agent] = invalid.get(agent, 0) + 1

@@ -278,7 +278,8 @@ class MRTAParallelEnv(ParallelEnv):
         unknown = [a for a in actions if a not in self.agent_index]
         if unknown:
             raise ValueError(f"actions for unknown agent(s) {unknown}")
-        dead = [a for a in actions if a not in self.agents]
+        in_play = set(self.agents)
+        dead = [a for a in actions if a not in in_play]
         if dead:
             raise ValueError(f"actions for agent(s) no longer in play: {dead}")
         acting = list(self.agents)
@@ -306,11 +307,16 @@ class MRTAParallelEnv(ParallelEnv):
         reward = team_reward(counts, self.config.rewards)
         terminations, truncations = self._ends(acting)
         over = w.finished or w.truncated
-        self.agents = [a for a in acting if not (terminations[a] or truncations[a])]
+        self.agents = [a for a in acting if not (terminations[a] or truncations[a])] \
+            if any(terminations.values()) or any(truncations.values()) else acting
         self._publish(w.board_view(events), live_before if over else w.alive.copy())
         obs = self._observations(acting)
         infos = self._infos(acting, counts, invalid, lost)
-        rewards = {a: reward if live_before[self.agent_index[a]] else 0.0 for a in acting}
+        if live_before.all():
+            rewards = dict.fromkeys(acting, reward)
+        else:
+            live, index = live_before.tolist(), self.agent_index
+            rewards = {a: reward if live[index[a]] else 0.0 for a in acting}
         if self.render_mode == "human":
             self.render()
         return obs, rewards, terminations, truncations, infos
@@ -333,12 +339,14 @@ class MRTAParallelEnv(ParallelEnv):
         w = self.world
         finished = w.finished
         truncated = w.truncated and not finished
-        if self.config.agent_set == "constant":
+        if self.config.agent_set == "constant" or finished:
             term = dict.fromkeys(acting, bool(finished))
         else:
-            alive = w.alive
-            term = {a: bool(finished or not alive[self.agent_index[a]]) for a in acting}
-        return term, {a: bool(truncated and not term[a]) for a in acting}
+            alive, index = w.alive.tolist(), self.agent_index
+            term = {a: not alive[index[a]] for a in acting}
+        if not truncated:
+            return term, dict.fromkeys(acting, False)
+        return term, {a: not term[a] for a in acting}
 
     def _publish(self, board: BoardView, observed: np.ndarray) -> None:
         """Observe every robot (``observed``: those in play) and keep the board view (the
@@ -449,16 +457,19 @@ class MRTAParallelEnv(ParallelEnv):
 
     # ----------------------------------------------------------------- observations
     def _observations(self, agents: list[str]) -> dict[str, dict[str, np.ndarray]]:
-        key = self._spaces.mask_key
-        return {a: {"observation": self._obs[i], key: self._masks[i]}
-                for a in agents for i in (self.agent_index[a],)}
+        key, index = self._spaces.mask_key, self.agent_index
+        obs, masks = list(self._obs), list(self._masks)  # row views, made in one C loop
+        return {a: {"observation": obs[i], key: masks[i]}
+                for a, i in zip(agents, [index[a] for a in agents])}
 
     def _infos(self, agents: list[str], counts: dict[str, float], invalid: dict[str, int],
                lost: list[int]) -> dict[str, dict]:
         assert self._board is not None
         w = self.world
         slots = self._mode.slots if isinstance(self._mode, FeatureMode) else None
-        views = {a: self.board_view(a) for a in agents}
+        # ideal mode: one view, the truth, shared by every agent
+        views = self._board if w.net is None else {
+            a: self._belief_of(self.agent_index[a]) for a in agents}
         out = agent_infos(agents, self.agent_index, views, counts, invalid, lost,
                           self.config.infos == "numeric", slots)
         if w.net is not None:

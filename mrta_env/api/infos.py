@@ -38,35 +38,66 @@ from ..sim.records import IN_PLAY, Status
 from ..sim.views import BoardView
 from .rewards import TERMS
 
-__all__ = ["REWARD_TERMS", "agent_infos"]
+__all__ = ["REWARD_TERMS", "STATUS_WORDS", "agent_infos"]
 
 REWARD_TERMS = TERMS  # order of the numeric ``reward_terms`` array
 
 
-def agent_infos(agents: Sequence[str], index: Mapping[str, int], views: Mapping[str, BoardView],
-                counts: Mapping[str, float], invalid: Mapping[str, int], lost: Sequence[int],
-                numeric: bool, slots: np.ndarray | None = None) -> dict[str, dict[str, Any]]:
-    """The infos of ``agents`` for one reset or step (see the module table). ``views``: each
-    agent's board view (the same truth for all in the ideal mode); ``counts``: the
-    step's reward-term counts (empty at reset); ``invalid`` masked claims per agent; ``lost``
-    robot indices whose claim a nearer robot won; ``slots`` (m, k) in features mode."""
+STATUS_WORDS = tuple(s.name.lower() for s in sorted(Status))  # by status code
+
+
+def agent_infos(agents: Sequence[str], index: Mapping[str, int],
+                views: BoardView | Mapping[str, BoardView], counts: Mapping[str, float],
+                invalid: Mapping[str, int], lost: Sequence[int], numeric: bool,
+                slots: np.ndarray | None = None) -> dict[str, dict[str, Any]]:
+    """The infos of ``agents`` for one reset or step (see the module table). ``views``: the
+    one board view every agent shares (the truth, ideal mode) or each agent's own (a
+    mapping, distributed mode); ``counts``: the step's reward-term counts (empty at reset);
+    ``invalid`` masked claims per agent; ``lost`` robot indices whose claim a nearer robot
+    won; ``slots`` (m, k) in features mode."""
     terms = np.array([float(counts.get(t, 0.0)) for t in REWARD_TERMS])
     lost_set = set(lost)
+    rows = [index[a] for a in agents]
+    slot_rows = None if slots is None else list(slots.copy())
+    term_rows = list(np.tile(terms, (len(agents), 1))) if numeric else None
     out: dict[str, dict[str, Any]] = {}
-    for agent in agents:
-        i, board = index[agent], views[agent]
-        status = int(board.status[i])
-        info: dict[str, Any] = {
-            "pose": board.poses[i].copy(),
-            "status": status if numeric else Status(status).name.lower(),
-            "task": int(board.task[i]), "in_play": status <= IN_PLAY,
-            "time": float(board.time),
-            "reward_terms": terms.copy() if numeric else dict(counts),
-            "invalid_action": int(invalid.get(agent, 0)), "claim_lost": i in lost_set,
-        }
-        if not numeric:
-            info["board"] = board
-        if slots is not None:
-            info["slots"] = slots[i].copy()
-        out[agent] = info
+    if not isinstance(views, BoardView):  # distributed: each agent's own view
+        for k, (agent, i) in enumerate(zip(agents, rows)):
+            board = views[agent]
+            code = int(board.status[i])
+            info: dict[str, Any] = {
+                "pose": board.poses[i].copy(), "status": code if numeric else STATUS_WORDS[code],
+                "task": int(board.task[i]), "in_play": code <= IN_PLAY,
+                "time": float(board.time),
+                "reward_terms": term_rows[k] if term_rows is not None else dict(counts),
+                "invalid_action": int(invalid.get(agent, 0)), "claim_lost": i in lost_set}
+            if not numeric:
+                info["board"] = board
+            out[agent] = info
+    else:  # ideal: the team-wide arrays of the one shared view are read once
+        board = views
+        poses = list(board.poses.copy())
+        codes = board.status.tolist()
+        held = board.task.tolist()
+        time = float(board.time)
+        bad = invalid.get if invalid else (lambda agent, default: default)
+        if numeric:
+            for k, (agent, i) in enumerate(zip(agents, rows)):
+                code = codes[i]
+                out[agent] = {"pose": poses[i], "status": code, "task": held[i],
+                              "in_play": code <= IN_PLAY, "time": time,
+                              "reward_terms": term_rows[k],  # type: ignore[index]
+                              "invalid_action": int(bad(agent, 0)),
+                              "claim_lost": i in lost_set}
+        else:
+            copy = dict(counts).copy  # each agent gets its own dict of the step's counts
+            for agent, i in zip(agents, rows):
+                code = codes[i]
+                out[agent] = {"pose": poses[i], "status": STATUS_WORDS[code], "task": held[i],
+                              "in_play": code <= IN_PLAY, "time": time,
+                              "reward_terms": copy(), "invalid_action": int(bad(agent, 0)),
+                              "claim_lost": i in lost_set, "board": board}
+    if slot_rows is not None:
+        for agent, i in zip(agents, rows):
+            out[agent]["slots"] = slot_rows[i]
     return out

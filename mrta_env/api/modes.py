@@ -74,10 +74,12 @@ class FlatMode:
                 belief: Callable[[int], BoardView] | None = None
                 ) -> tuple[np.ndarray, np.ndarray]:
         # the builder reads the world, and each robot's belief there in the distributed mode
-        claimable = self.world.claimable() & observed[:, None]
+        claimable = self.world.claimable()
+        claimable &= observed[:, None]
         obs = self.builder.build(claimable)
-        obs[~observed] = 0.0
-        masks = np.zeros((self.world.m, self.n_actions), dtype=np.int8)
+        if not observed.all():
+            obs[~observed] = 0.0
+        masks = np.empty((self.world.m, self.n_actions), dtype=np.int8)
         masks[:, 0] = 1
         masks[:, 1:] = claimable
         return obs, masks

@@ -81,6 +81,7 @@ class ObservationBuilder:
         # mate slot k of robot i is robot mates[i, k]
         idx = np.arange(self.m)
         self.mates = np.array([np.delete(idx, i) for i in idx]).reshape(self.m, self.m - 1)
+        self._mate_cells = idx[:, None] * self.m + self.mates  # flat (receiver, sender) cells
 
     def _bounds(self, max_time: float, ir_range: float, hw: float, hh: float,
                 margin: float) -> tuple[np.ndarray, np.ndarray]:
@@ -102,71 +103,90 @@ class ObservationBuilder:
         return low, high
 
     def build(self, claimable: np.ndarray) -> np.ndarray:
-        """(m, size) float32 observations of every robot (retired ones included)."""
+        """(m, size) float32 observations of every robot (retired ones included). Each block
+        is built feature by feature in a contiguous (features, ...) buffer and written into
+        its slots in one transposed copy."""
         m, lay = self.m, self.layout
-        out = np.zeros((m, lay.size), dtype=np.float32)
+        out = np.empty((m, lay.size), dtype=np.float32)
         own = out[:, :lay.own_size]
-        self._own(own)
+        own[:] = self._own().T
         np.clip(own, self.low[:lay.own_size], self.high[:lay.own_size], out=own)
         if lay.n_tasks:
-            self._tasks(out[:, lay.task_offset:lay.mate_offset].reshape(m, lay.n_tasks, -1),
-                        claimable)
+            out[:, lay.task_offset:lay.mate_offset].reshape(m, lay.n_tasks, -1)[:] = \
+                self._tasks(claimable).transpose(1, 2, 0)
         if lay.n_mates:
-            self._mates(out[:, lay.mate_offset:].reshape(m, lay.n_mates, -1))
+            out[:, lay.mate_offset:].reshape(m, lay.n_mates, -1)[:] = \
+                self._mates().transpose(1, 2, 0)
         if self.noisy:  # GPS noise can push relative positions past the bounds
             np.clip(out, self.low, self.high, out=out)
         return out
 
-    def _own(self, own: np.ndarray) -> None:
+    def _own(self) -> np.ndarray:
+        """(own features, m) float32."""
         w = self.world
-        gps = w.gps
-        own[:, 0:2] = gps[:, :2]
-        own[:, 2] = np.cos(gps[:, 2])
-        own[:, 3] = np.sin(gps[:, 2])
-        own[:, 4] = w.speed
-        own[:, 5] = w.omega
+        gps, status = w.gps, w.status
+        own = np.empty((self.layout.own_size, self.m), dtype=np.float32)
+        own[0] = gps[:, 0]
+        own[1] = gps[:, 1]
+        own[2] = np.cos(gps[:, 2])
+        own[3] = np.sin(gps[:, 2])
+        own[4] = w.speed
+        own[5] = w.omega
         k = 6 + self.n_ir
-        own[:, 6:k] = w.ir_readings
-        own[:, k:k + 2] = w.bumpers
-        own[:, k + 2] = w.status == Status.FREE
-        own[:, k + 3] = w.status == Status.ASSIGNED
-        own[:, k + 4] = w.status == Status.INSPECTING
+        own[6:k] = w.ir_readings.T
+        own[k:k + 2] = w.bumpers.T
+        own[k + 2] = status == Status.FREE
+        own[k + 3] = status == Status.ASSIGNED
+        own[k + 4] = status == Status.INSPECTING
         holding = w.task >= 0
         target = w.board.xy[w.task * holding]
-        own[:, k + 5:k + 7] = (target - gps[:, :2]) * holding[:, None]
-        own[:, k + 7] = w.time
+        own[k + 5] = (target[:, 0] - gps[:, 0]) * holding
+        own[k + 6] = (target[:, 1] - gps[:, 1]) * holding
+        own[k + 7] = w.time
+        return own
 
-    def _tasks(self, tasks: np.ndarray, claimable: np.ndarray) -> None:
+    def _tasks(self, claimable: np.ndarray) -> np.ndarray:
+        """(task features, m, n) float32."""
         w = self.world
         board, gps = w.board, w.gps
         if w.net is None:  # ideal: every robot sees the truth of the board
             on_board = np.broadcast_to(board.active, (self.m, self.n))
-            remaining = np.broadcast_to(board.remaining, (self.m, self.n))
+            remaining = board.remaining
             holder = np.broadcast_to(board.assigned, (self.m, self.n))
         else:  # distributed: each robot's own belief (see mrta_env.sim.beliefs)
             b = w.net.beliefs
             holder = b.live_holders(w.time)
             on_board = b.known & (b.left > 0)
             remaining = np.where(b.known, b.left, 0)
-        rel = (board.xy[None, :, :] - gps[:, None, :2]) * on_board[:, :, None]
-        tasks[:, :, 0:2] = rel
-        tasks[:, :, 2] = np.hypot(rel[..., 0], rel[..., 1])
-        tasks[:, :, 3] = remaining
-        tasks[:, :, 4] = on_board
-        tasks[:, :, 5] = claimable
-        mine = holder == np.arange(self.m)[:, None]
-        if w.net is not None:
+        tasks = np.empty((len(TASK_FEATURES), self.m, self.n), dtype=np.float32)
+        dx = (board.xy[None, :, 0] - gps[:, None, 0]) * on_board
+        dy = (board.xy[None, :, 1] - gps[:, None, 1]) * on_board
+        tasks[0] = dx
+        tasks[1] = dy
+        tasks[2] = np.hypot(dx, dy)
+        tasks[3] = remaining
+        tasks[4] = on_board
+        tasks[5] = claimable
+        if w.net is None:
+            mine = holder == np.arange(self.m)[:, None]
+        else:
             mine = w.task[:, None] == np.arange(self.n)[None, :]
-        tasks[:, :, 6] = mine
-        tasks[:, :, 7] = (holder >= 0) & ~mine
-        tasks[:, :, 8] = board.inspected
+        tasks[6] = mine
+        tasks[7] = (holder >= 0) & ~mine
+        tasks[8] = board.inspected
+        return tasks
 
-    def _mates(self, mates: np.ndarray) -> None:
+    def _mates(self) -> np.ndarray:
+        """(mate features, m, m - 1) float32."""
         w = self.world
-        rows = np.arange(self.m)[:, None]
-        known_t = w.radio.known_time[rows, self.mates]
+        m = self.m
+        flat = self._mate_cells
+        known_t = w.radio.known_time.reshape(-1)[flat]
         known = np.isfinite(known_t)
-        rel = w.radio.known_pose[rows, self.mates, :2] - w.gps[:, None, :2]
-        mates[:, :, 0:2] = rel * known[..., None]
-        mates[:, :, 2] = (w.time - np.where(known, known_t, w.time))
-        mates[:, :, 3] = known
+        pose = w.radio.known_pose.reshape(m * m, -1)[flat]
+        mates = np.empty((len(MATE_FEATURES), m, m - 1), dtype=np.float32)
+        mates[0] = (pose[..., 0] - w.gps[:, None, 0]) * known
+        mates[1] = (pose[..., 1] - w.gps[:, None, 1]) * known
+        mates[2] = (w.time - np.where(known, known_t, w.time))
+        mates[3] = known
+        return mates

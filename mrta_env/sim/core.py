@@ -46,6 +46,9 @@ from .views import BoardView, RenderState, board_view, render_state
 __all__ = ["WorldCore"]
 
 
+SMALL_BOARD = 4096  # robots x tasks up to which whole-matrix queries beat index gathering
+
+
 class WorldCore:
     """A whole MRTA simulation but for how robots move (see the subclasses).
 
@@ -157,6 +160,38 @@ class WorldCore:
         if self.time < self.net.started - 1e-9:
             return np.zeros((self.m, self.capacity), dtype=bool)
         return self.net.beliefs.claimable(self.free, self.board.inspected)
+
+    def may_claim(self, robot: int, task: int) -> bool:
+        """Whether ``robot`` may claim ``task`` (an index in ``[0, capacity)``) now: the
+        entry ``claimable()[robot, task]``, without building the whole matrix."""
+        if self.status[robot] != FREE:
+            return False
+        if self.net is not None:
+            if self.time < self.net.started - 1e-9:
+                return False
+            b = self.net.beliefs
+            return bool(b.known[robot, task] and b.left[robot, task] > 0
+                        and b.holder[robot, task] < 0 and not self.board.inspected[robot, task])
+        board = self.board
+        return bool(board.arrived[task] and not board.complete[task]
+                    and board.assigned[task] == UNASSIGNED and not board.inspected[robot, task])
+
+    def any_claimable(self) -> bool:
+        """Whether some robot may claim some task now (``claimable().any()``, reading only
+        the free robots' rows and the open tasks' columns in the ideal mode)."""
+        free = self.status == FREE
+        if not np.count_nonzero(free):  # every claim needs a free robot, in either mode
+            return False
+        if self.net is not None:
+            return bool(np.count_nonzero(self.claimable()))
+        board = self.board
+        open_tasks = board.arrived & ~board.complete & (board.assigned == UNASSIGNED)
+        if not np.count_nonzero(open_tasks):
+            return False
+        if self.m * self.capacity <= SMALL_BOARD:
+            return bool(np.count_nonzero(free[:, None] & open_tasks[None, :]
+                                         & ~board.inspected))
+        return not board.inspected[np.ix_(free.nonzero()[0], open_tasks.nonzero()[0])].all()
 
     @property
     def stranded(self) -> np.ndarray:
@@ -475,6 +510,9 @@ class WorldCore:
         if (self.net is not None or not self.cfg.auto_retire
                 or not math.isinf(self.arrivals.next_time)):
             return
-        useless = self.free & ~self.board.can_contribute()
-        for robot in np.flatnonzero(useless).tolist():
+        free = self.free.nonzero()[0]
+        if not len(free):
+            return
+        useless = free[~self.board.can_contribute(free)]
+        for robot in useless.tolist():
             self.retire(robot)

@@ -40,6 +40,8 @@ class FaultClock:
         """``(robot, reason)`` of the robots in play whose failure has come at ``time`` (s):
         their time is due, or (with ``battery_stop``) their ``energy`` (J) used up the
         battery."""
+        if not self.cfg.battery_stop and self.next_time > time + 1e-9:
+            return []  # nothing due (the common case: one comparison, not m)
         out = [(int(r), self.reason[r]) for r in np.flatnonzero(alive & (self.fail_at
                                                                           <= time + 1e-9))]
         if self.cfg.battery_stop:
@@ -54,4 +56,4 @@ class FaultClock:
     @property
     def next_time(self) -> float:
         """The earliest scheduled or random failure time (s) still ahead."""
-        return float(self.fail_at.min()) if self.m else float("inf")
+        return float(self.fail_at[self.fail_at.argmin()]) if self.m else float("inf")

@@ -33,7 +33,7 @@ from ..config import EnvConfig
 from .core import WorldCore
 from .dynamics import electrical_power
 from .geometry import obstacle_vertices, wrap_angle
-from .records import ASSIGNED, DECISION_EVENTS, INSPECTING, Event, Status
+from .records import ASSIGNED, DECISION_EVENTS, FREE, IN_PLAY, INSPECTING, Event, Status
 
 __all__ = ["DECISION_EVENTS", "Event", "KinematicWorld", "Status"]
 
@@ -112,7 +112,7 @@ class KinematicWorld(WorldCore):
     # ----------------------------------------------------------------- motion hooks
     def _after_claims(self) -> None:
         """Start the leg of every robot that just got a task."""
-        starting = np.flatnonzero((self.status == ASSIGNED) & np.isinf(self.leg_t1))
+        starting = ((self.status == ASSIGNED) & np.isinf(self.leg_t1)).nonzero()[0]
         if len(starting) == 0:
             return
         goal = self.board.xy[self.task[starting]]
@@ -187,7 +187,7 @@ class KinematicWorld(WorldCore):
         self._coordinate()
         if self.coordination_due():
             return
-        can_claim = bool(self.claimable().any())
+        can_claim = self.any_claimable()
         while not (self.finished or self.truncated):
             kinds = self._jump(deadline)
             if self.coordination_due():
@@ -197,7 +197,7 @@ class KinematicWorld(WorldCore):
                     break
                 continue
             if kinds:
-                can_claim = bool(self.claimable().any())
+                can_claim = self.any_claimable()
                 if can_claim and kinds & DECISION_EVENTS:
                     break
             if can_claim and self.time >= deadline - EPS:
@@ -209,7 +209,8 @@ class KinematicWorld(WorldCore):
         """The time of the next event, at most ``deadline`` (s). Pose broadcasts are not
         events: they are sent, at their own times, when the clock passes them (in the
         distributed mode, where they are heartbeats, they are events too)."""
-        t = min(deadline, float(self.leg_t1.min()), float(self.dwell_end.min()),
+        t1, dwell = self.leg_t1, self.dwell_end
+        t = min(deadline, float(t1[t1.argmin()]), float(dwell[dwell.argmin()]),
                 self.arrivals.next_time, self.faults.next_time, self._battery_time())
         if self.net is not None:
             t = min(t, self.net.next_event(), self.radio.next_delivery,
@@ -250,25 +251,30 @@ class KinematicWorld(WorldCore):
             self._retire_finished()
         return {e.kind for e in self._pending_events}
 
+    def _at(self, t: float, driving: np.ndarray) -> tuple[np.ndarray, np.ndarray,
+                                                          np.ndarray, np.ndarray]:
+        """Where the ``driving`` robots' legs put every robot at time ``t`` (s): positions
+        (m, 2) m, headings (m,) rad, forward speeds (m,) m/s and which robots roll (past
+        their turn). Robots off a leg have ``leg_from == leg_to`` at their position."""
+        t1, turn_end = self.leg_t1, self.turn_end
+        rolling = driving & (t > turn_end)
+        # robots not rolling stay at leg_from; a leg of length 0 is done at once
+        rate = self.leg_rate
+        frac = np.where(rolling, np.where(rate > 0, np.minimum(
+            (t - turn_end) * rate, 1.0), 1.0), 0.0)
+        pos = self.leg_from + self.leg_delta * frac[:, None]
+        angle = np.where(rolling if self.turns else driving, self.heading_to, self.angle)
+        speed = self.v_top * (rolling & (t < t1 - EPS))
+        return pos, angle, speed, rolling
+
     def _move(self, t: float, account: bool = True) -> None:
         """Move every robot along its leg to time ``t`` (s) and (with ``account``) account
-        for the interval since the clock's time. Robots off a leg have ``leg_from ==
-        leg_to`` at their position and ``leg_t1 = inf``."""
+        for the interval since the clock's time."""
         t_prev = self.time
         t1, turn_end = self.leg_t1, self.turn_end
         driving = t1 < np.inf
-        if driving.any():
-            rolling = driving & (t > turn_end)
-            # robots not rolling stay at leg_from; a leg of length 0 is done at once
-            rate = self.leg_rate
-            frac = np.where(rolling, np.where(rate > 0, np.minimum(
-                (t - turn_end) * rate, 1.0), 1.0), 0.0)
-            self.pos = self.leg_from + self.leg_delta * frac[:, None]
-            if self.turns:
-                self.angle = np.where(rolling, self.heading_to, self.angle)
-            else:
-                self.angle = np.where(driving, self.heading_to, self.angle)
-            self.speed = self.v_top * (rolling & (t < t1 - EPS))
+        if np.count_nonzero(driving):
+            self.pos, self.angle, self.speed, _ = self._at(t, driving)
             self.layer = driving.view(np.int8).astype(np.int64)
             if account:
                 moved = np.maximum(np.minimum(t, t1) - np.maximum(t_prev, turn_end), 0.0)
@@ -282,17 +288,24 @@ class KinematicWorld(WorldCore):
         span = t - t_prev
         if account and span > 0:
             drive_s = moved * (1.0 / self.v_top)
-            turn_s = turned / self.spin if self.turns else turned
-            still_s = np.maximum(span - drive_s - turn_s, 0.0)
-            power = (self.p_drive * drive_s + self.p_turn * turn_s
-                     + self.cfg.robot.base_power * still_s) * (1.0 / span)
-            self.accounts.account_span(t, span, self.alive, self.free, moved, turned, power)
+            base = self.cfg.robot.base_power
+            if self.turns:
+                turn_s = turned / self.spin
+                still_s = np.maximum(span - drive_s - turn_s, 0.0)
+                power = (self.p_drive * drive_s + self.p_turn * turn_s
+                         + base * still_s) * (1.0 / span)
+            else:  # no turning time: the same sums without their zero terms
+                still_s = np.maximum(span - drive_s, 0.0)
+                power = (self.p_drive * drive_s + base * still_s) * (1.0 / span)
+            status = self.status
+            self.accounts.account_span(t, span, status <= IN_PLAY, status == FREE, moved,
+                                       turned, power)
 
     def _sense(self) -> None:
+        noise = self.cfg.sensors
         gps = np.empty((self.m, 3))
         gps[:, :2] = self.pos
         gps[:, 2] = self.angle
-        noise = self.cfg.sensors
         if noise.gps_noise > 0:
             gps[:, :2] += self.rng_sensors.normal(0.0, noise.gps_noise, (self.m, 2))
         if noise.gps_heading_noise > 0:
@@ -308,16 +321,26 @@ class KinematicWorld(WorldCore):
         due = int(math.floor((t - EPS - radio.next_pose_time) / period)) + 1
         if due <= 0:
             return
-        batch = radio.ideal and self.cfg.sensors.gps_noise == 0 \
-            and self.cfg.sensors.gps_heading_noise == 0
+        sensors = self.cfg.sensors
         times = [radio.next_pose_time + k * period for k in range(due)]
-        saved = self.pos, self.angle, self.speed, self.layer
-        for tb in times[-1:] if batch else times:
+        radio.next_pose_time = times[-1] + period
+        if radio.ideal and sensors.gps_noise == 0 and sensors.gps_heading_noise == 0:
+            # noise-free GPS reads the true pose: the last broadcast's poses, computed once
+            driving = self.leg_t1 < np.inf
+            if np.count_nonzero(driving):
+                pos, angle, speed, _ = self._at(times[-1], driving)
+            else:
+                pos, angle, speed = self.pos, self.angle, self._zeros
+            poses = np.column_stack([pos, angle, speed, self.omega, self.task])
+            self.radio.broadcast_poses(times[-1], np.flatnonzero(self.alive), poses,
+                                       self.alive, due)
+            return
+        saved = self.pos, self.angle, self.speed, self.layer, self.gps
+        for tb in times:
             self._move(tb, account=False)
             self._sense()
-            self._broadcast_poses(tb, repeats=due if batch else 1)
-        self.pos, self.angle, self.speed, self.layer = saved
-        radio.next_pose_time = times[-1] + period
+            self._broadcast_poses(tb)
+        self.pos, self.angle, self.speed, self.layer, self.gps = saved
 
     def _radio_due(self) -> None:
         radio = self.radio
@@ -328,7 +351,7 @@ class KinematicWorld(WorldCore):
 
     def _inspect(self) -> None:
         now = self.time
-        arrived = np.flatnonzero((self.status == ASSIGNED) & (self.leg_t1 <= now + EPS))
+        arrived = ((self.status == ASSIGNED) & (self.leg_t1 <= now + EPS)).nonzero()[0]
         dwell = self.cfg.inspection.dwell_time
         self._tick_inspected.clear()
         if len(arrived) and self.net is not None:
@@ -340,6 +363,6 @@ class KinematicWorld(WorldCore):
             self.leg_t1[arrived] = np.inf
             self.status[arrived] = INSPECTING
             self.dwell_end[arrived] = now + dwell
-        done = np.flatnonzero((self.status == INSPECTING) & (self.dwell_end <= now + EPS))
+        done = ((self.status == INSPECTING) & (self.dwell_end <= now + EPS)).nonzero()[0]
         for robot in done.tolist():
             self._finish_inspection(robot)

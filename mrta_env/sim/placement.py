@@ -17,6 +17,7 @@ import numpy as np
 from ..config import ConfigError, TaskSpec
 
 MAX_TRIES_PER_TASK = 10_000
+CHECK_CHUNK = 4  # candidates checked together (the first passing one wins: same answer)
 UNBOUNDED = 2**31  # what packing_bound answers for "no practical limit"
 Allowed = Callable[[np.ndarray], np.ndarray]  # (k, 2) positions (m) -> (k,) bool
 
@@ -53,27 +54,33 @@ def find_position(
 ) -> tuple[float, float] | None:
     """One position (m) at least ``wall_margin`` from the walls of an arena with half sizes
     ``half_extent``, ``min_separation`` from every row of ``existing`` (k x 2) and passing
-    ``allowed``; None when no position is found in ``tries`` draws (drawn in batches of 64
-    and checked with numpy)."""
+    ``allowed`` (which judges each point on its own); None when no position is found in
+    ``tries`` draws (drawn in batches of 64, checked with numpy a few at a time, in order:
+    the first that passes is the answer)."""
     hx, hy = half_extent[0] - wall_margin, half_extent[1] - wall_margin
     if hx < 0 or hy < 0:
         raise PlacementError(f"wall margin {wall_margin} m leaves no room in the arena")
     existing = np.asarray(existing, dtype=float).reshape(-1, 2)
+    ex, ey = existing[:, 0].copy(), existing[:, 1].copy()
     drawn = 0
     while drawn < tries:
         cand = np.round(rng.uniform((-hx, -hy), (hx, hy), size=(64, 2)), 2)
         cand = np.clip(cand, (-hx, -hy), (hx, hy))
         drawn += 64
-        ok = np.ones(len(cand), dtype=bool)
-        if len(existing):
-            d2 = ((cand[:, None, :] - existing[None, :, :]) ** 2).sum(-1).min(axis=1)
-            ok &= d2 >= min_separation**2 - 1e-12
-        if allowed is not None and ok.any():
-            ok &= allowed(cand)
-        hits = np.flatnonzero(ok)
-        if len(hits):
-            x, y = cand[hits[0]]
-            return float(x), float(y)
+        for lo in range(0, len(cand), CHECK_CHUNK):
+            chunk = cand[lo:lo + CHECK_CHUNK]
+            ok = np.ones(len(chunk), dtype=bool)
+            if len(existing):
+                dx = chunk[:, 0, None] - ex[None, :]
+                dy = chunk[:, 1, None] - ey[None, :]
+                d2 = (dx * dx + dy * dy).min(axis=1)
+                ok &= d2 >= min_separation**2 - 1e-12
+            if allowed is not None and ok.any():
+                ok &= allowed(chunk)
+            hits = np.flatnonzero(ok)
+            if len(hits):
+                x, y = chunk[hits[0]]
+                return float(x), float(y)
     return None
 
 

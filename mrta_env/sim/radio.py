@@ -118,12 +118,53 @@ class Radio:
         )
         self.inbox: list[list[Message]] = [[] for _ in range(m)]
         self._mail: list[tuple[float, np.ndarray, Message]] = []
-        self.known_pose = np.zeros((m, m, POSE_FIELDS))
-        self.known_pose[:, :, 5] = -1
-        self.known_time = np.full((m, m), -np.inf)
+        self._known_pose = np.zeros((m, m, POSE_FIELDS))
+        self._known_pose[:, :, 5] = -1
+        self._known_time = np.full((m, m), -np.inf)
+        # ideal-radio pose broadcasts not yet written into the (m, m) tables: (time, senders,
+        # receivers in play, payload); written when the tables are read (see known_pose)
+        self._unwritten: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []
         self.deliveries = 0  # bumped whenever pose broadcasts are delivered
         self._pending: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []
         self.next_pose_time = 0.0
+
+    @property
+    def known_pose(self) -> np.ndarray:
+        """(m, m, 6) the last pose broadcast each robot received from each teammate (x, y m,
+        heading rad, speed m/s, yaw rate rad/s, the task held or -1); read-only."""
+        if self._unwritten:
+            self._write_unwritten()
+        return self._known_pose
+
+    @property
+    def known_time(self) -> np.ndarray:
+        """(m, m) s: when the pose in :attr:`known_pose` was sent (-inf: none yet)."""
+        if self._unwritten:
+            self._write_unwritten()
+        return self._known_time
+
+    def _write_unwritten(self) -> None:
+        """Write the ideal-radio pose broadcasts held back into the tables, in order (a robot
+        never hears itself: the diagonal keeps its value)."""
+        for sent, senders, receivers, payload in self._unwritten:
+            if len(senders) == self.m and receivers.all():  # the whole team: plain slices
+                keep_pose = self._known_pose[senders, senders].copy()
+                keep_time = self._known_time[senders, senders].copy()
+                self._known_pose[:] = payload[None, :, :]
+                self._known_time[:] = sent
+                self._known_pose[senders, senders] = keep_pose
+                self._known_time[senders, senders] = keep_time
+                continue
+            rows = np.flatnonzero(receivers)
+            own = np.intersect1d(rows, senders, assume_unique=True)
+            keep_pose = self._known_pose[own, own].copy()
+            keep_time = self._known_time[own, own].copy()
+            grid = np.ix_(rows, senders)
+            self._known_pose[grid] = payload[None, :, :]
+            self._known_time[grid] = sent
+            self._known_pose[own, own] = keep_pose
+            self._known_time[own, own] = keep_time
+        self._unwritten = []
 
     def _receivers(self, senders: np.ndarray, alive: np.ndarray,
                    positions: np.ndarray | None = None) -> np.ndarray:
@@ -218,6 +259,9 @@ class Radio:
             return
         if repeats != 1 and not self.ideal:
             raise ValueError("repeated pose broadcasts need a radio without loss or latency")
+        if self.ideal:  # every robot in play but the sender hears it: no (m, m) work now
+            self._pose_ideal(time, senders, poses, alive, repeats)
+            return
         recv = self._receivers(senders, alive, poses[:, :2])
         self._count("POSE", senders, recv, repeats)
         self.deliveries += repeats - 1
@@ -229,12 +273,38 @@ class Radio:
         else:
             self._deliver(time, senders, recv, payload)
 
+    def _pose_ideal(self, time: float, senders: np.ndarray, poses: np.ndarray,
+                    alive: np.ndarray, repeats: int) -> None:
+        """:meth:`broadcast_poses` on an :attr:`ideal` radio: the same counts and knowledge,
+        with the tables written only when read (a broadcast that a later one with the same
+        senders and receivers overwrites is never written)."""
+        size, c = self.pose_bytes, self.counts
+        c.sent_messages[senders] += repeats
+        c.sent_bytes[senders] += repeats * size
+        c.sent_by_kind["POSE"][senders] += repeats
+        is_sender = np.zeros(self.m, dtype=np.int64)
+        is_sender[senders] = 1
+        got = (len(senders) - is_sender) * alive * repeats
+        c.received_messages += got
+        c.received_bytes += got * size
+        self.deliveries += repeats
+        payload = poses[senders].copy()
+        if not self.task_beacon:
+            payload[:, 5] = -1
+        receivers = np.asarray(alive, dtype=bool).copy()
+        if self._unwritten:
+            _, last_senders, last_receivers, _ = self._unwritten[-1]
+            if (len(last_senders) == len(senders) and last_senders.tobytes() == senders.tobytes()
+                    and last_receivers.tobytes() == receivers.tobytes()):
+                self._unwritten.pop()
+        self._unwritten.append((time, senders.copy(), receivers, payload))
+
     def _deliver(self, sent: float, senders: np.ndarray, recv: np.ndarray,
                  payload: np.ndarray) -> None:
         r_idx, s_pos = np.nonzero(recv.T)  # receiver index, position in senders
         s_idx = senders[s_pos]
-        self.known_pose[r_idx, s_idx] = payload[s_pos]
-        self.known_time[r_idx, s_idx] = sent
+        self._known_pose[r_idx, s_idx] = payload[s_pos]
+        self._known_time[r_idx, s_idx] = sent
         self.deliveries += 1
 
     @property

@@ -59,11 +59,16 @@ class TaskBoard:
         another robot, was not inspected by this robot before, and the robot is ``free``.
         """
         open_tasks = self.active & (self.assigned == UNASSIGNED)
-        return free[:, None] & open_tasks[None, :] & ~self.inspected
+        out = ~self.inspected  # in place from here: one (m, n) array, no temporaries
+        out &= open_tasks[None, :]
+        out &= free[:, None]
+        return out
 
-    def can_contribute(self) -> np.ndarray:
-        """(num_robots,) bool: the robot could still inspect some task now on the board."""
-        return (self.active[None, :] & ~self.inspected).any(axis=1)
+    def can_contribute(self, robots: np.ndarray | None = None) -> np.ndarray:
+        """(num_robots,) bool: the robot could still inspect some task now on the board
+        (``robots``: only those rows, in that order)."""
+        inspected = self.inspected if robots is None else self.inspected[robots]
+        return (self.active[None, :] & ~inspected).any(axis=1)
 
     # ------------------------------------------------------------------ updates
     def add(self, task_id: int, spec: TaskSpec, time: float) -> None:

@@ -166,7 +166,7 @@ class World(WorldCore):
         self._coordinate()
         if self.coordination_due():
             return
-        can_claim = bool(self.claimable().any())
+        can_claim = self.any_claimable()
         while not (self.finished or self.truncated):
             kinds = self.tick()
             done += 1
@@ -177,7 +177,7 @@ class World(WorldCore):
                     break
                 continue
             if kinds:  # claimability changes only at events
-                can_claim = bool(self.claimable().any())
+                can_claim = self.any_claimable()
                 if can_claim and kinds & DECISION_EVENTS:
                     break
             if can_claim and done >= limit:
