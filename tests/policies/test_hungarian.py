@@ -198,3 +198,23 @@ def test_late_arrivals_are_planned_when_they_come():
     assert len(late) == 2 and all(t > 20 for t, _ in late)
     retire = [e.time for e in env.world.events if e.kind == "retire"]
     assert len(retire) == 3 and min(retire) >= 20
+
+
+@pytest.mark.parametrize("robots,world", [(5, "t12_w00"), (20, "t24_w03")])
+def test_in_the_kinematic_model_the_schedule_is_what_online_re_solving_does(robots, world):
+    """``plan_schedule`` simulates straight legs at the top speed and solves the free robots'
+    assignment at every closure, which is what the online Hungarian does at every decision;
+    in the kinematic model the legs take exactly the planned time, so both make the same
+    inspections at the same times (they differ in when robots retire: schedule done against
+    useless). In physics the legs take longer than planned and the two part."""
+    import policies
+    from mrta_env.worlds import path
+
+    logs = []
+    for name in ("hungarian", "hungarian_online"):
+        alloc = policies.make_allocator(name)
+        env = policies.make_env(alloc, num_robots=robots, task_file=str(path(world)),
+                                motion="kinematic")
+        policies.rollout(env, alloc, seed=0)
+        logs.append(env.inspections)
+    assert logs[0] == logs[1] and len(logs[0]) > 40
