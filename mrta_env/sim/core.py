@@ -208,8 +208,8 @@ class WorldCore:
         active = self.board.active
         if self.failures:
             active = active & ~self.stranded
-        no_work = math.isinf(self.arrivals.next_time) and not active.any()
-        return no_work or not self.alive.any()
+        no_work = math.isinf(self.arrivals.next_time) and not np.count_nonzero(active)
+        return no_work or not np.count_nonzero(self.alive)
 
     @property
     def wasted_travel(self) -> np.ndarray:

@@ -147,11 +147,11 @@ class Radio:
         """Write the ideal-radio pose broadcasts held back into the tables, in order (a robot
         never hears itself: the diagonal keeps its value)."""
         for sent, senders, receivers, payload in self._unwritten:
-            if len(senders) == self.m and receivers.all():  # the whole team: plain slices
+            if len(senders) == self.m and receivers.all():  # the whole team: every row
                 keep_pose = self._known_pose[senders, senders].copy()
                 keep_time = self._known_time[senders, senders].copy()
-                self._known_pose[:] = payload[None, :, :]
-                self._known_time[:] = sent
+                self._known_pose[:, senders] = payload[None, :, :]
+                self._known_time[:, senders] = sent
                 self._known_pose[senders, senders] = keep_pose
                 self._known_time[senders, senders] = keep_time
                 continue

@@ -117,3 +117,15 @@ def test_placement_in_chunks_picks_the_candidate_the_plain_rule_picks(count):
         want = _first_passing(np.random.default_rng(seed), (10.0, 10.0), 1.0, 1.5, existing,
                               allowed)
         assert got == want
+
+
+def test_ideal_radio_tables_do_not_depend_on_the_senders_order():
+    poses = _poses(np.random.default_rng(1), 4)
+    alive = np.ones(4, dtype=bool)
+    tables = []
+    for order in ([0, 1, 2, 3], [2, 0, 3, 1]):
+        r = Radio(RadioConfig(), 4, task_beacon=True)
+        r.broadcast_poses(2.0, np.array(order), poses, alive)
+        tables.append(r.known_pose.copy())
+    np.testing.assert_array_equal(tables[0], tables[1])
+    assert tables[0][0, 2].tolist() == poses[2].tolist()
