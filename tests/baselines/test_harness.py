@@ -263,7 +263,9 @@ def test_workers_end_when_the_parent_is_killed(tmp_path):
                          ids=["sigterm", "ctrl-c"])
 def test_sigterm_and_ctrl_c_write_what_is_done_and_exit_cleanly(tmp_path, sig, code):
     out = tmp_path / "stopped"
-    proc = _sweep(out, "--policies", "greedy,hungarian", "--robots", "5", "--tasks", "6",
+    # 24-task worlds (a second or more per run): the 12 runs cannot all end between the
+    # first shard and the signal, even while this process waits for a loaded CPU
+    proc = _sweep(out, "--policies", "greedy,hungarian", "--robots", "5", "--tasks", "24",
                   "--worlds", "6")
     try:
         assert _wait_for(lambda: any((out / SHARDS).glob("*.json")), 120)
