@@ -60,44 +60,27 @@ def agent_infos(agents: Sequence[str], index: Mapping[str, int],
     rows = [index[a] for a in agents]
     slot_rows = None if slots is None else list(slots.copy())
     term_rows = list(np.tile(terms, (len(agents), 1))) if numeric else None
+    shared = views if isinstance(views, BoardView) else None
+    if shared is not None:  # ideal: the one view's team arrays are read once, not per agent
+        poses = list(shared.poses.copy())
+        codes, held, time = shared.status.tolist(), shared.task.tolist(), float(shared.time)
+    step_counts = dict(counts)
     out: dict[str, dict[str, Any]] = {}
-    if not isinstance(views, BoardView):  # distributed: each agent's own view
-        for k, (agent, i) in enumerate(zip(agents, rows)):
-            board = views[agent]
-            code = int(board.status[i])
-            info: dict[str, Any] = {
-                "pose": board.poses[i].copy(), "status": code if numeric else STATUS_WORDS[code],
-                "task": int(board.task[i]), "in_play": code <= IN_PLAY,
-                "time": float(board.time),
-                "reward_terms": term_rows[k] if term_rows is not None else dict(counts),
-                "invalid_action": int(invalid.get(agent, 0)), "claim_lost": i in lost_set}
-            if not numeric:
-                info["board"] = board
-            out[agent] = info
-    else:  # ideal: the team-wide arrays of the one shared view are read once
-        board = views
-        poses = list(board.poses.copy())
-        codes = board.status.tolist()
-        held = board.task.tolist()
-        time = float(board.time)
-        bad = invalid.get if invalid else (lambda agent, default: default)
-        if numeric:
-            for k, (agent, i) in enumerate(zip(agents, rows)):
-                code = codes[i]
-                out[agent] = {"pose": poses[i], "status": code, "task": held[i],
-                              "in_play": code <= IN_PLAY, "time": time,
-                              "reward_terms": term_rows[k],  # type: ignore[index]
-                              "invalid_action": int(bad(agent, 0)),
-                              "claim_lost": i in lost_set}
+    for k, (agent, i) in enumerate(zip(agents, rows)):
+        if shared is None:  # distributed: the agent's own view
+            board = views[agent]  # type: ignore[index]
+            code, task = int(board.status[i]), int(board.task[i])
+            pose, t = board.poses[i].copy(), float(board.time)
         else:
-            copy = dict(counts).copy  # each agent gets its own dict of the step's counts
-            for agent, i in zip(agents, rows):
-                code = codes[i]
-                out[agent] = {"pose": poses[i], "status": STATUS_WORDS[code], "task": held[i],
-                              "in_play": code <= IN_PLAY, "time": time,
-                              "reward_terms": copy(), "invalid_action": int(bad(agent, 0)),
-                              "claim_lost": i in lost_set, "board": board}
-    if slot_rows is not None:
-        for agent, i in zip(agents, rows):
-            out[agent]["slots"] = slot_rows[i]
+            board, code, task, pose, t = shared, codes[i], held[i], poses[i], time
+        info: dict[str, Any] = {
+            "pose": pose, "status": code if numeric else STATUS_WORDS[code], "task": task,
+            "in_play": code <= IN_PLAY, "time": t,
+            "reward_terms": term_rows[k] if term_rows is not None else step_counts.copy(),
+            "invalid_action": int(invalid.get(agent, 0)), "claim_lost": i in lost_set}
+        if not numeric:
+            info["board"] = board
+        if slot_rows is not None:
+            info["slots"] = slot_rows[i]
+        out[agent] = info
     return out

@@ -176,6 +176,12 @@ class Beliefs:
         open_tasks = self.known & (self.left > 0) & (self.holder < 0)
         return free[:, None] & open_tasks & ~inspected
 
+    def may_claim(self, robot: int, task: int, inspected: bool) -> bool:
+        """The entry ``claimable(free, inspected)[robot, task]`` for a free ``robot``, alone
+        (``inspected``: whether it inspected ``task``)."""
+        return bool(self.known[robot, task] and self.left[robot, task] > 0
+                    and self.holder[robot, task] < 0 and not inspected)
+
     def live_holders(self, time: float) -> np.ndarray:
         """(m, n) the holder each believer believes each task has at ``time`` (s), -1 for
         none or for a holder it believes lost."""

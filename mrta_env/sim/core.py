@@ -46,9 +46,6 @@ from .views import BoardView, RenderState, board_view, render_state
 __all__ = ["WorldCore"]
 
 
-SMALL_BOARD = 4096  # robots x tasks up to which whole-matrix queries beat index gathering
-
-
 class WorldCore:
     """A whole MRTA simulation but for how robots move (see the subclasses).
 
@@ -166,32 +163,18 @@ class WorldCore:
         entry ``claimable()[robot, task]``, without building the whole matrix."""
         if self.status[robot] != FREE:
             return False
-        if self.net is not None:
-            if self.time < self.net.started - 1e-9:
-                return False
-            b = self.net.beliefs
-            return bool(b.known[robot, task] and b.left[robot, task] > 0
-                        and b.holder[robot, task] < 0 and not self.board.inspected[robot, task])
-        board = self.board
-        return bool(board.arrived[task] and not board.complete[task]
-                    and board.assigned[task] == UNASSIGNED and not board.inspected[robot, task])
+        if self.net is None:
+            return self.board.may_claim(robot, task)
+        if self.time < self.net.started - 1e-9:
+            return False
+        return self.net.beliefs.may_claim(robot, task, bool(self.board.inspected[robot, task]))
 
     def any_claimable(self) -> bool:
-        """Whether some robot may claim some task now (``claimable().any()``, reading only
-        the free robots' rows and the open tasks' columns in the ideal mode)."""
-        free = self.status == FREE
-        if not np.count_nonzero(free):  # every claim needs a free robot, in either mode
-            return False
-        if self.net is not None:
-            return bool(np.count_nonzero(self.claimable()))
-        board = self.board
-        open_tasks = board.arrived & ~board.complete & (board.assigned == UNASSIGNED)
-        if not np.count_nonzero(open_tasks):
-            return False
-        if self.m * self.capacity <= SMALL_BOARD:
-            return bool(np.count_nonzero(free[:, None] & open_tasks[None, :]
-                                         & ~board.inspected))
-        return not board.inspected[np.ix_(free.nonzero()[0], open_tasks.nonzero()[0])].all()
+        """Whether some robot may claim some task now (``claimable().any()``; in the ideal
+        mode without the whole matrix on a large board)."""
+        if self.net is None:
+            return self.board.any_claimable(self.free)
+        return bool(np.count_nonzero(self.free)) and bool(np.count_nonzero(self.claimable()))
 
     @property
     def stranded(self) -> np.ndarray:
@@ -370,12 +353,15 @@ class WorldCore:
         self.events.append(ev)
         self._pending_events.append(ev)
 
-    def _broadcast_poses(self, time: float, repeats: int = 1) -> None:
+    def _broadcast_poses(self, time: float, repeats: int = 1, gps: np.ndarray | None = None,
+                         speed: np.ndarray | None = None) -> None:
         """Every robot in play broadcasts its GPS pose, speed and yaw rate (and, in the
         distributed mode, the task it holds; sent at ``time``, s; ``repeats``: see
-        :meth:`Radio.broadcast_poses`)."""
+        :meth:`Radio.broadcast_poses`). ``gps`` (m, 3) and ``speed`` (m,) stand for the
+        current readings when given (a motion model that knows the poses at ``time``)."""
         senders = np.flatnonzero(self.alive)
-        poses = np.column_stack([self.gps, self.speed, self.omega, self.task])
+        poses = np.column_stack([self.gps if gps is None else gps,
+                                 self.speed if speed is None else speed, self.omega, self.task])
         self.radio.broadcast_poses(time, senders, poses, self.alive, repeats)
 
     def send_protocol(self, kind: str, robot: int, payload: tuple, seq: int | None) -> None:

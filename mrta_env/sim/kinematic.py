@@ -331,9 +331,8 @@ class KinematicWorld(WorldCore):
                 pos, angle, speed, _ = self._at(times[-1], driving)
             else:
                 pos, angle, speed = self.pos, self.angle, self._zeros
-            poses = np.column_stack([pos, angle, speed, self.omega, self.task])
-            self.radio.broadcast_poses(times[-1], np.flatnonzero(self.alive), poses,
-                                       self.alive, due)
+            self._broadcast_poses(times[-1], due, gps=np.column_stack([pos, angle]),
+                                  speed=speed)
             return
         saved = self.pos, self.angle, self.speed, self.layer, self.gps
         for tb in times:

@@ -147,19 +147,15 @@ class Radio:
         """Write the ideal-radio pose broadcasts held back into the tables, in order (a robot
         never hears itself: the diagonal keeps its value)."""
         for sent, senders, receivers, payload in self._unwritten:
-            if len(senders) == self.m and receivers.all():  # the whole team: every row
-                keep_pose = self._known_pose[senders, senders].copy()
-                keep_time = self._known_time[senders, senders].copy()
-                self._known_pose[:, senders] = payload[None, :, :]
-                self._known_time[:, senders] = sent
-                self._known_pose[senders, senders] = keep_pose
-                self._known_time[senders, senders] = keep_time
-                continue
-            rows = np.flatnonzero(receivers)
-            own = np.intersect1d(rows, senders, assume_unique=True)
+            if receivers.all():  # every row: a slice, no index grid
+                grid: tuple = (slice(None), senders)
+                own = senders
+            else:
+                rows = np.flatnonzero(receivers)
+                grid = np.ix_(rows, senders)
+                own = np.intersect1d(rows, senders, assume_unique=True)
             keep_pose = self._known_pose[own, own].copy()
             keep_time = self._known_time[own, own].copy()
-            grid = np.ix_(rows, senders)
             self._known_pose[grid] = payload[None, :, :]
             self._known_time[grid] = sent
             self._known_pose[own, own] = keep_pose

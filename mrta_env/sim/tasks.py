@@ -13,6 +13,7 @@ import numpy as np
 from ..config import TaskSpec
 
 UNASSIGNED = -1
+SMALL_BOARD = 4096  # robots x tasks up to which whole-matrix queries beat index gathering
 
 
 class AllocationRuleError(ValueError):
@@ -58,11 +59,30 @@ class TaskBoard:
         A task is claimable by a robot when it has arrived, is not complete, is not assigned to
         another robot, was not inspected by this robot before, and the robot is ``free``.
         """
-        open_tasks = self.active & (self.assigned == UNASSIGNED)
         out = ~self.inspected  # in place from here: one (m, n) array, no temporaries
-        out &= open_tasks[None, :]
+        out &= self.open_tasks[None, :]
         out &= free[:, None]
         return out
+
+    @property
+    def open_tasks(self) -> np.ndarray:
+        """(capacity,) bool: on the board and held by nobody."""
+        return self.active & (self.assigned == UNASSIGNED)
+
+    def may_claim(self, robot: int, task: int) -> bool:
+        """The entry ``claimable(free)[robot, task]`` for a free ``robot``, alone."""
+        return bool(self.arrived[task] and not self.complete[task]
+                    and self.assigned[task] == UNASSIGNED and not self.inspected[robot, task])
+
+    def any_claimable(self, free: np.ndarray) -> bool:
+        """``claimable(free).any()``, reading only the free rows and the open columns on a
+        large board."""
+        open_tasks = self.open_tasks
+        if not np.count_nonzero(free) or not np.count_nonzero(open_tasks):
+            return False
+        if free.size * open_tasks.size <= SMALL_BOARD:
+            return bool(np.count_nonzero(self.claimable(free)))
+        return not self.inspected[np.ix_(free.nonzero()[0], open_tasks.nonzero()[0])].all()
 
     def can_contribute(self, robots: np.ndarray | None = None) -> np.ndarray:
         """(num_robots,) bool: the robot could still inspect some task now on the board
