@@ -14,10 +14,10 @@ import pytest
 
 from baselines.axes import AxisError, Setting
 from baselines.axes_report import motion_section, read_config, with_axes
-from baselines.gap_report import gap_section
 from baselines.cli import main
 from baselines.cli_eval import default_out, failures_list, loss_list, range_list
 from baselines.evaluate import Outputs, evaluate
+from baselines.gap_report import gap_section
 from baselines.grid import GridSpec, expand, named_grid
 from baselines.results import (
     AXIS_COLUMNS,
