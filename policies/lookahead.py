@@ -31,9 +31,19 @@ Snapshot`; never the world or future arrivals):
    + 0.02 x the mean planned inspection time; the best plan seen is kept): ``plan_iterations``
    steps after a new plan, ``iterations`` steps at every other decision.
 4. Every free robot whose next planned task is claimable claims it (at most one claim per
-   task: the nearest robot, the env's rule); the others wait. Under ``retire="when_useless"``
-   (the default) a free robot whose list is empty while no more tasks are expected retires
-   (its schedule is done; it cannot shorten the episode), as the Hungarian schedules do.
+   task: the nearest robot, the env's rule); the others wait. With ``uncross=True`` (the
+   default) two of these claims whose straight legs cross are swapped when each robot may
+   take the other's task (repeated until no pair crosses: each swap shortens the two legs'
+   sum, so it ends); the rest of each robot's list is kept, and the next decision re-plans
+   if the swap left it wrong. The planning model has no collisions, so a plan may send two
+   robots across each other's path; the physics model makes them avoid each other, and a
+   matching that minimises the sum of distances (the Hungarian's) never crosses. Measured
+   on the 16 thesis points (10 worlds each; lookahead with against without it): physics
+   completion -10.9 to +0.8% (mean -4.7%), kinematic -3.5 to +3.4% (mean +0.5%); without
+   it (``uncross=False``) the planner is that of earlier versions. Under
+   ``retire="when_useless"`` (the default) a free robot whose list is empty while no more
+   tasks are expected retires (its schedule is done; it cannot shorten the episode), as the
+   Hungarian schedules do.
 
 **Time budget per decision**, deterministic (no clock is read): one rollout of at most
 ``(candidates + 1)`` greedy completions per free robot per planned event (first decision
@@ -47,11 +57,13 @@ slowest decision took 1.4 s (20 x 18 and 20 x 24). The annealing draws from a
 ``random.Random`` seeded from ``reset(seed)``: the same seed gives the same episode, bit for
 bit.
 
-**Measured** (``bench/lookahead_targets.py``, 10 worlds per point, mean completion time):
-in the kinematic model 11 to 23% below the best of spatial_queue, greedy, auction and
-hungarian at 11 of the 16 thesis points, 4.5 to 9.8% at 10 x 6, 15 x 6, 20 x 6, 20 x 12 and
-20 x 18, where it is within 6 to 13% of a lower bound of the env's one-holder rule (see the
-bench); in physics 14 to 22% at the four 5-robot points, 9.2% at 20 x 24.
+**Measured** (``mrta evaluate --grid thesis``, 10 worlds per point, mean completion time;
+the README has the tables): in physics below the best of spatial_queue, greedy, auction and
+hungarian at all 16 thesis points, by 10.9 to 22.2% at 10 of them and by 2.9 to 6.6% at
+10 x 6, 15 x 6, 15 x 12, 20 x 6, 20 x 12 and 20 x 18; in the kinematic model by 11.6 to
+22.9% at 12 points and 4.2 to 8.1% at 10 x 6, 15 x 6, 20 x 6 and 20 x 12, where the best
+schedules of the env's one-holder rule (``baselines.optimal``, ``hold="claim"``) leave less
+room than 10% (the README's optimality-gap table).
 
 **Messages**, as the online Hungarian (every robot can compute the same plan from the shared
 board and the shared seed, so there are no bids): one ACCEPT per claim, one PERFORMED per
@@ -83,13 +95,40 @@ def _positive_int(name: str, value: object, allow_zero: bool = False) -> int:
     return int(value)
 
 
+def _crosses(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -> bool:
+    """Whether the segments a-b and c-d (m) cross at a point inside both."""
+    def side(p: np.ndarray, q: np.ndarray, r: np.ndarray) -> float:
+        return float((q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]))
+    return (side(a, b, c) * side(a, b, d) < 0) and (side(c, d, a) * side(c, d, b) < 0)
+
+
+def _uncrossed(claims: list[tuple[int, int]], robot_xy: np.ndarray, task_xy: np.ndarray,
+               eligible: np.ndarray) -> list[tuple[int, int]]:
+    """The claims (robot, task) with every pair of crossing legs swapped where both robots
+    may take the other's task (each swap shortens the two legs' sum, so this ends)."""
+    claims = list(claims)
+    for _ in range(len(claims) ** 2 + 1):
+        swapped = False
+        for x in range(len(claims)):
+            for y in range(x + 1, len(claims)):
+                (ra, ja), (rb, jb) = claims[x], claims[y]
+                if (eligible[ra, jb] and eligible[rb, ja]
+                        and _crosses(robot_xy[ra], task_xy[ja], robot_xy[rb], task_xy[jb])):
+                    claims[x], claims[y] = (ra, jb), (rb, ja)
+                    swapped = True
+        if not swapped:
+            break
+    return claims
+
+
 class LookaheadAllocator(SnapshotAllocator):
     """Plans the remaining episode in the kinematic model at every decision (rollout over
     greedy, then simulated annealing) and carries out its first claims (see the module
     docstring). Options: ``candidates`` (nearest tasks tried per free robot in a rollout,
     >= 1), ``plan_iterations`` (annealing steps after a new plan, >= 0), ``iterations``
     (annealing steps at the other decisions, >= 0), ``start`` (``"rollout"`` or
-    ``"greedy"``: how a new plan is built), ``retire`` as in
+    ``"greedy"``: how a new plan is built), ``uncross`` (swap crossing claims, step 4 of
+    the module docstring), ``retire`` as in
     :class:`~policies.snapshot.SnapshotAllocator` (default ``"when_useless"``: a robot
     whose plan is empty retires)."""
 
@@ -97,8 +136,11 @@ class LookaheadAllocator(SnapshotAllocator):
 
     def __init__(self, candidates: int = 4, plan_iterations: int = 3000,
                  iterations: int = 300, start: str = "rollout",
-                 retire: str | None = None) -> None:
+                 retire: str | None = None, uncross: bool = True) -> None:
         super().__init__(retire=retire)
+        if not isinstance(uncross, (bool, np.bool_)):
+            raise ValueError(f"lookahead option uncross must be True or False, got {uncross!r}")
+        self.uncross = bool(uncross)
         self.candidates = _positive_int("candidates", candidates)
         self.plan_iterations = _positive_int("plan_iterations", plan_iterations, True)
         self.iterations = _positive_int("iterations", iterations, True)
@@ -162,7 +204,11 @@ class LookaheadAllocator(SnapshotAllocator):
             if j not in wants or key < wants[j]:
                 wants[j] = key
         assignment = np.full(len(snap.agents), -1, dtype=np.int64)
-        for j, (_, r) in wants.items():
+        claims = [(r, j) for j, (_, r) in wants.items()]
+        if self.uncross:
+            claims = _uncrossed(claims, np.asarray(snap.robot_xy, dtype=float),
+                                np.asarray(b.task_xy, dtype=float), snap.eligible)
+        for r, j in claims:
             assignment[r] = j
             lists[r] = lists[r][1:]
         self.plan = lists
@@ -174,4 +220,4 @@ class LookaheadAllocator(SnapshotAllocator):
     def __repr__(self) -> str:
         return (f"LookaheadAllocator(candidates={self.candidates}, "
                 f"plan_iterations={self.plan_iterations}, iterations={self.iterations}, "
-                f"start={self.start!r}, retire={self.retire!r})")
+                f"start={self.start!r}, uncross={self.uncross!r}, retire={self.retire!r})")

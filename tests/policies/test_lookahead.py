@@ -12,6 +12,8 @@ from mrta_env import Status
 from policies.distributed import as_distributed
 from policies.lookahead import (
     LookaheadAllocator,
+    _crosses,
+    _uncrossed,
     greedy_completion,
     plan_state,
     simulate,
@@ -116,6 +118,8 @@ def test_holders_and_retirement(kit):
     ("lookahead[iterations=2.5]", "iterations"),
     ("lookahead[start=best]", "start"),
     ("lookahead[retire=never]", "retire"),
+    ("lookahead[uncross=yes]", "uncross"),
+    ("lookahead[uncross=1]", "uncross"),
 ])
 def test_bad_options_are_refused_by_name(name, match):
     with pytest.raises(ValueError, match=match):
@@ -139,3 +143,44 @@ def test_state_reads_holders_and_inspections(kit):
     assert state.ready == [0.0, 2.0] and state.holding == [-1, 0]
     assert 0 in state.banned[1] and not state.banned[0]
     assert np.isclose(simulate(state, [[0, 1], []])[0], 2.0 + 2.0 + np.hypot(3, 2))
+
+
+def test_crossing_legs_by_hand():
+    p = lambda x, y: np.array([x, y], dtype=float)  # noqa: E731
+    assert _crosses(p(0, 0), p(2, 2), p(2, 0), p(0, 2))  # an X
+    assert not _crosses(p(0, 0), p(0, 2), p(2, 0), p(2, 2))  # parallel
+    assert not _crosses(p(0, 0), p(1, 1), p(2, 0), p(1.5, 0.5))  # would meet beyond the ends
+    assert not _crosses(p(0, 0), p(1, 1), p(1, 1), p(2, 0))  # touch at an end: no swap
+
+
+def test_crossing_claims_are_swapped_only_where_both_may_take_the_other_task():
+    robots = np.array([[0.0, 0.0], [2.0, 0.0], [5.0, 0.0]])
+    tasks = np.array([[2.0, 2.0], [0.0, 2.0], [5.0, 3.0]])
+    every = np.ones((3, 3), dtype=bool)
+    claims = [(0, 0), (1, 1), (2, 2)]  # robots 0 and 1 cross; robot 2 drives apart
+    assert _uncrossed(claims, robots, tasks, every) == [(0, 1), (1, 0), (2, 2)]
+    before = sum(np.hypot(*(robots[r] - tasks[j])) for r, j in claims)
+    after = sum(np.hypot(*(robots[r] - tasks[j])) for r, j in _uncrossed(claims, robots,
+                                                                         tasks, every))
+    assert after < before
+    inspected = every.copy()
+    inspected[1, 0] = False  # robot 1 inspected task 0 already: no swap
+    assert _uncrossed(claims, robots, tasks, inspected) == claims
+    # a chain: three robots in a row, tasks in the mirrored order; ends with no crossing
+    robots3 = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])
+    tasks3 = np.array([[2.0, 3.0], [1.0, 3.0], [0.0, 3.0]])
+    out = _uncrossed([(0, 0), (1, 1), (2, 2)], robots3, tasks3, every)
+    for x in range(3):
+        for y in range(x + 1, 3):
+            (ra, ja), (rb, jb) = out[x], out[y]
+            assert not _crosses(robots3[ra], tasks3[ja], robots3[rb], tasks3[jb])
+    assert sorted(j for _, j in out) == [0, 1, 2]
+
+
+def test_uncross_option_changes_only_the_claims_not_their_validity():
+    a, _ = _episode(LookaheadAllocator(plan_iterations=300, iterations=30, uncross=False),
+                    robots=10, world="t12_w01", seed=7)
+    b, _ = _episode(LookaheadAllocator(plan_iterations=300, iterations=30), robots=10,
+                    world="t12_w01", seed=7)
+    assert a["all_tasks_complete"] and b["all_tasks_complete"]
+    assert "uncross=True" in repr(LookaheadAllocator())
