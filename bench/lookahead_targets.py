@@ -1,34 +1,38 @@
 """Issue 10, section 3: does ``lookahead`` beat the thesis's four at every grid point?
 
 For each grid point (robots x tasks) and the thesis grid's worlds (``t{tasks}_w00`` ..
-``w09``, the first ten of each tier, with the grid's episode seeds) it runs spatial_queue,
-greedy, auction, hungarian and lookahead in the chosen motion model and prints, per point:
-the best of the four (mean completion time, which one), lookahead's mean, the improvement,
-lookahead's gap to the section 4 optimum (``baselines/data/optimal_thesis.csv``: the
-makespan of the best schedule found, optimal or not, and its proven lower bound; dwell 0,
-0.5 m/s, the default start poses, the same model as ``motion="kinematic"``) and to the
-**hold bound**, and whether the target is met (>= 10% below the best of the four, or
-within 3% of the optimum / lower bound).
+``w09``, the first ten of each tier, with the grid's episode seeds) it takes the mean
+completion time of spatial_queue, greedy, auction, hungarian and lookahead in the chosen
+motion model, either from a thesis grid's ``runs.csv`` (``--runs``: ideal mode, no
+failures) or by running the episodes, and prints per point: the best of the four (mean,
+which one), lookahead's mean, the improvement, and lookahead's gap to two optima in the
+kinematic model (mean over worlds of the gap to each world's optimum where proven, else to
+its proven lower bound):
 
-The hold bound is a proven lower bound under the env's rules, which section 4's model
-leaves out: a task has one holder at a time, so its k inspections are sequential, and the
-robot of each later inspection claims it only after the previous inspection, from where it
-stands (its start pose or a task it inspected; at most k_Y robots ever stand at task Y).
-So task X's last inspection is at least ``(d(nearest start, X) + the k_X - 1 smallest of
-{d(Y, X) repeated k_Y times, Y != X} and {d(s, X), every start s}) / speed``; the bound
-is the largest over the tasks, and per instance the larger of it and section 4's bound.
+* **section 4** (``baselines/data/optimal_thesis.csv``, ``hold="inspection"``, dwell 0,
+  0.5 m/s, default start poses): only inspections take turns at a task, so with dwell 0
+  several robots may drive to one task at once, which the env forbids;
+* **env rule** (``baselines/data/optimal_thesis_hold.csv``, ``hold="claim"``): a task has one
+  holder from its claim to the end of its inspection and a free robot waits where it stands,
+  the ideal mode's rule, so no allocator's kinematic run can finish below it. Where that
+  CSV lacks an instance, the proven hold bound of :func:`baselines.optimal.lower_bound`
+  (``hold="claim"``) stands in.
 
-    PYTHONPATH=. python bench/lookahead_targets.py                     # kinematic, all 16
-    PYTHONPATH=. python bench/lookahead_targets.py --motion physics --points 5x6,20x24
-    PYTHONPATH=. python bench/lookahead_targets.py --worlds 3 --policies lookahead,greedy
+A point meets the target when lookahead is >= 10% below the best of the four; else, in the
+kinematic model, the table says whether it is within 3% of either optimum (or bound).
 
-Run it with ``nice``, one at a time (each episode is one process-free rollout).
+    PYTHONPATH=. python bench/lookahead_targets.py --runs out/eval-thesis/runs.csv
+    PYTHONPATH=. python bench/lookahead_targets.py --runs out/eval-thesis/runs.csv --motion physics
+    PYTHONPATH=. python bench/lookahead_targets.py --points 5x6,20x24 --worlds 3   # runs episodes
+
+Without ``--runs`` each episode is run here (one process; run it with ``nice``).
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import math
 import sys
 import time
 from pathlib import Path
@@ -42,40 +46,51 @@ if str(ROOT) not in sys.path:
 import mrta_env  # noqa: E402
 import policies  # noqa: E402
 from baselines.grid import ROBOTS, TASKS, episode_seed  # noqa: E402
-from mrta_env.config import ArenaConfig, RobotConfig  # noqa: E402
-from mrta_env.sim.deployment import default_poses  # noqa: E402
-from mrta_env.sim.taskfile import read_task_file  # noqa: E402
+from baselines.optimal import load_instance, lower_bound  # noqa: E402
 from policies.variants import split_names  # noqa: E402
 
 FOUR = ("spatial_queue", "greedy", "auction", "hungarian")
 OPTIMA = ROOT / "baselines" / "data" / "optimal_thesis.csv"
+HOLD_OPTIMA = ROOT / "baselines" / "data" / "optimal_thesis_hold.csv"
 
 
-def hold_bound(task_file: Path, robots: int, speed: float = 0.5) -> float:
-    """The hold bound (s) of one instance (see the module docstring)."""
-    tasks = read_task_file(task_file)
-    xy = np.array([(t.x, t.y) for t in tasks])
-    k = np.array([t.inspections for t in tasks])
-    starts = np.array([p[:2] for p in default_poses(robots, ArenaConfig(), RobotConfig())])
-    best = 0.0
-    for j in range(len(xy)):
-        from_starts = np.sort(np.hypot(*(starts - xy[j]).T))
-        slots = list(from_starts)
-        for y in range(len(xy)):
-            if y != j:
-                slots += [float(np.hypot(*(xy[y] - xy[j])))] * int(k[y])
-        slots.sort()
-        best = max(best, from_starts[0] + sum(slots[: k[j] - 1]))
-    return best / speed
-
-
-def optima() -> dict[tuple[int, int, int], tuple[float, float]]:
-    """(robots, tasks, world) -> (makespan_s, lower_bound_s) of section 4."""
+def optima(path: Path) -> dict[tuple[int, int, int], tuple[float, float, bool]]:
+    """(robots, tasks, world) -> (best makespan s, proven lower bound s, proven optimal)."""
     out = {}
-    with OPTIMA.open() as fh:
+    if not path.is_file():
+        return out
+    with path.open() as fh:
         for row in csv.DictReader(fh):
             out[int(row["robots"]), int(row["tasks"]), int(row["world"])] = (
-                float(row["makespan_s"]), float(row["lower_bound_s"]))
+                float(row["makespan_s"]), float(row["lower_bound_s"]),
+                row["status"] == "optimal")
+    return out
+
+
+def hold_bound(robots: int, tasks: int, world: int) -> float:
+    """The proven lower bound (s) of the env's one-holder rule, without a solver."""
+    inst = load_instance(mrta_env.worlds.path(f"t{tasks:02d}_w{world:02d}"), robots,
+                         hold="claim")
+    return lower_bound(inst.task_xy, inst.inspections, inst.start_xy, inst.speed,
+                       hold="claim")
+
+
+def gap(ct: float, ref: tuple[float, float, bool]) -> tuple[float, str]:
+    """Per cent of ``ct`` over the optimum (if proven) or the lower bound, and which."""
+    best, low, proven = ref
+    against = best if proven else low
+    return 100 * (ct / against - 1), ("opt" if proven else "LB")
+
+
+def from_runs(path: Path, motion: str) -> dict[tuple[str, int, int, int], float]:
+    """(allocator, robots, tasks, world) -> completion time s of a grid's ideal runs."""
+    out = {}
+    with path.open() as fh:
+        for row in csv.DictReader(fh):
+            if (row["motion"] == motion and row["coordination"] == "ideal"
+                    and int(row["failures"]) == 0 and not row.get("error")):
+                out[row["allocator"], int(row["robots"]), int(row["tasks"]),
+                    int(row["world"])] = float(row["completion_time"])
     return out
 
 
@@ -108,54 +123,80 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--worlds", type=int, default=10, help="worlds per point (default 10)")
     ap.add_argument("--policies", default=",".join((*FOUR, "lookahead")),
                     help="allocators (the best of those other than lookahead is the bar)")
+    ap.add_argument("--runs", type=Path, help="a thesis grid's runs.csv to read instead of "
+                    "running the episodes")
     ap.add_argument("--csv", type=Path, help="also write every episode to this CSV")
     args = ap.parse_args(argv)
     names = split_names(args.policies)
     if "lookahead" not in names:
         ap.error("--policies must include lookahead")
+    if args.runs is not None and not args.runs.is_file():
+        ap.error(f"--runs {args.runs}: no such file")
     others = [n for n in names if n != "lookahead"]
     points = [tuple(int(v) for v in p.split("x")) for p in args.points.split(",")]
-    opt = optima()
+    section4, held = optima(OPTIMA), optima(HOLD_OPTIMA)
+    grid = from_runs(args.runs, args.motion) if args.runs is not None else None
     rows = []
     print(f"motion={args.motion}, worlds per point={args.worlds}; completion time means in s")
-    head = (f"{'point':>6} {'best of four':>22} {'lookahead':>9} {'impr %':>7} "
-            f"{'gap opt %':>9} {'gap LB %':>8} {'gap hold %':>10} {'target':>6} "
-            f"{'ms/dec max':>10}")
-    print(head)
+    print(f"{'point':>6} {'best of four':>20} {'lookahead':>9} {'below %':>7} "
+          f"{'gap s4 %':>12} {'gap env rule %':>16} {'10%':>4} {'3% s4':>5} {'3% env':>6}")
+    met = {"10": 0, "s4": 0, "env": 0}
     for m, n in points:
-        means, worst = {}, 0.0
+        values: dict[str, list[float]] = {}
         for name in names:
             vals = []
             for w in range(args.worlds):
-                ct, wall, dec = episode(name, m, n, w, args.motion)
+                if grid is not None:
+                    if (name, m, n, w) not in grid:
+                        ap.error(f"--runs lacks {name} at {m} robots x {n} tasks, world {w}")
+                    ct = grid[name, m, n, w]
+                else:
+                    ct, wall, dec = episode(name, m, n, w, args.motion)
+                    rows.append({"motion": args.motion, "robots": m, "tasks": n, "world": w,
+                                 "allocator": name, "completion_time": ct, "wall_s": wall,
+                                 "max_decision_s": dec})
                 vals.append(ct)
-                rows.append({"motion": args.motion, "robots": m, "tasks": n, "world": w,
-                             "allocator": name, "completion_time": ct, "wall_s": wall,
-                             "max_decision_s": dec})
-                if name == "lookahead":
-                    worst = max(worst, dec)
-            means[name] = float(np.mean(vals))
+            values[name] = vals
+        means = {k: float(np.mean(v)) for k, v in values.items()}
         best = min(others, key=lambda k: means[k]) if others else None
         la = means["lookahead"]
-        o = float(np.mean([opt[m, n, w][0] for w in range(args.worlds)]))
-        lbs = [opt[m, n, w][1] for w in range(args.worlds)]
-        holds = [hold_bound(mrta_env.worlds.path(f"t{n:02d}_w{w:02d}"), m)
-                 for w in range(args.worlds)]
-        lb = float(np.mean(lbs))
-        best_lb = float(np.mean(np.maximum(lbs, holds)))
         impr = 100 * (1 - la / means[best]) if best else float("nan")
-        gap_o, gap_l, gap_h = (100 * (la / v - 1) for v in (o, lb, best_lb))
-        met = (impr >= 10) or (args.motion == "kinematic" and min(gap_o, gap_l) <= 3)
-        bar = f"{means[best]:.1f} ({best})" if best else "-"
-        print(f"{m:>3}x{n:<2} {bar:>22} {la:>9.1f} {impr:>7.1f} {gap_o:>9.1f} {gap_l:>8.1f} "
-              f"{gap_h:>10.1f} {'yes' if met else 'NO':>6} {1000 * worst:>10.0f}", flush=True)
-    if args.csv:
+        cells = []
+        for table in (section4, held):
+            gaps, kinds = [], set()
+            for w, ct in enumerate(values["lookahead"]):
+                ref = table.get((m, n, w))
+                if ref is None and table is held:
+                    ref = (math.inf, hold_bound(m, n, w), False)
+                if ref is None:
+                    gaps = []
+                    break
+                g, kind = gap(ct, ref)
+                gaps.append(g)
+                kinds.add(kind)
+            cells.append((float(np.mean(gaps)), "/".join(sorted(kinds))) if gaps
+                         else (math.nan, "-"))
+        ok10 = impr >= 10
+        ok_s4 = args.motion == "kinematic" and cells[0][0] <= 3
+        ok_env = args.motion == "kinematic" and cells[1][0] <= 3
+        met["10"] += ok10
+        met["s4"] += ok10 or ok_s4
+        met["env"] += ok10 or ok_env
+        bar = f"{means[best]:.1f} ({best[:12]})" if best else "-"
+        yes = lambda b: "yes" if b else "no"  # noqa: E731
+        print(f"{m:>3}x{n:<2} {bar:>20} {la:>9.1f} {impr:>7.1f} "
+              f"{cells[0][0]:>6.1f} ({cells[0][1]:>3}) {cells[1][0]:>8.1f} ({cells[1][1]:>5}) "
+              f"{yes(ok10):>4} {yes(ok_s4):>5} {yes(ok_env):>6}", flush=True)
+    if args.csv and rows:
         with args.csv.open("w", newline="") as fh:
             writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
             writer.writeheader()
             writer.writerows(rows)
-    print("gap opt: to section 4's best makespan; gap LB: to its proven lower bound; gap hold:"
-          " to the larger of that and the hold bound (the env's one-holder rule)")
+    print(f"points >= 10% below the best of the four: {met['10']} of {len(points)}; with the "
+          f"3% rule against section 4: {met['s4']}; against the env rule: {met['env']}")
+    print("gap s4 / env rule: mean over worlds of lookahead's gap to each world's optimum "
+          "(opt) where proven, else to its proven lower bound (LB); the 3% rule applies in "
+          "the kinematic model only")
     return 0
 
 
