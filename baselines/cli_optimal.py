@@ -1,7 +1,9 @@
 """``mrta optimal``: the optimal makespan of one instance, or of the whole thesis grid.
 
     mrta optimal --task-file F --robots N [--speed V] [--dwell D] [--time-limit S] [--json]
+                 [--hold {inspection,claim}]
     mrta optimal --grid thesis --out CSV [--time-limit S] [--work-limit W] [--jobs J]
+                 [--hold {inspection,claim}] [--tasks 6,12]
 
 Start poses are the default deployment. Wire it in with ``add_optimal(subparsers)``.
 """
@@ -28,13 +30,16 @@ def _non_negative(text: str) -> float:
 def _one(args: argparse.Namespace) -> int:
     from .optimal import load_instance, solve
 
-    inst = load_instance(args.task_file, args.robots, speed=args.speed, dwell=args.dwell)
+    inst = load_instance(args.task_file, args.robots, speed=args.speed, dwell=args.dwell,
+                         hold=args.hold)
     speed = inst.speed
     res = solve(inst.task_xy, inst.inspections, inst.start_xy, speed, dwell=args.dwell,
-                time_limit_s=args.time_limit, solver=args.solver, work_limit=args.work_limit)
+                time_limit_s=args.time_limit, solver=args.solver, work_limit=args.work_limit,
+                hold=args.hold)
     if args.json:
         print(json.dumps({"task_file": args.task_file, "robots": args.robots, "speed_m_s": speed,
-                          "dwell_s": args.dwell, "time_limit_s": args.time_limit,
+                          "dwell_s": args.dwell, "hold": args.hold,
+                          "time_limit_s": args.time_limit,
                           "work_limit": args.work_limit, "status": res.status,
                           "stopped_by": res.stopped_by, "makespan_s": res.makespan,
                           "lower_bound_s": res.lower_bound, "gap": res.gap,
@@ -42,7 +47,8 @@ def _one(args: argparse.Namespace) -> int:
                           "schedule": [[list(v) for v in visits] for visits in res.schedule]},
                          indent=2))
         return 0
-    print(f"{args.task_file}, {args.robots} robots, {speed} m/s, dwell {args.dwell} s")
+    print(f"{args.task_file}, {args.robots} robots, {speed} m/s, dwell {args.dwell} s, "
+          f"hold {args.hold}")
     print(f"status {res.status} ({res.solver}, {res.wall_time_s:.1f} s of "
           f"{args.time_limit:g} s)")
     print(f"makespan {res.makespan:.3f} s, lower bound {res.lower_bound:.3f} s, "
@@ -58,6 +64,12 @@ def _grid(args: argparse.Namespace) -> int:
     from .optimal.grid import format_summary, grid_summary
 
     points = thesis_instances()
+    if args.tasks is not None:
+        present = sorted({p.tasks for p in points})
+        missing = sorted(set(args.tasks) - set(present))
+        if missing:
+            raise ValueError(f"--tasks {missing}: the grid has task counts {present}")
+        points = [p for p in points if p.tasks in args.tasks]
 
     def show(row: dict[str, object]) -> None:
         print(f"{row['robots']:>2} robots {row['world_file']}: {row['status']:<8} "
@@ -67,11 +79,22 @@ def _grid(args: argparse.Namespace) -> int:
 
     rows = solve_grid(args.out, time_limit_s=args.time_limit, jobs=args.jobs,
                       solver=args.solver, points=points, dwell=args.dwell,
-                      work_limit=args.work_limit, progress=show)
+                      work_limit=args.work_limit, hold=args.hold, progress=show)
     optimal = sum(1 for r in rows if r["status"] == "optimal")
     print(format_summary(grid_summary(rows)))
     print(f"{len(rows)} instances in {args.out}, {optimal} solved to optimality")
     return 0
+
+
+def _task_counts(text: str) -> tuple[int, ...]:
+    try:
+        counts = tuple(sorted({int(v) for v in text.split(",")}))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected task counts like 6,12, got {text!r}"
+                                         ) from None
+    if not counts or min(counts) < 1:
+        raise argparse.ArgumentTypeError(f"expected positive task counts, got {text!r}")
+    return counts
 
 
 def _optimal(args: argparse.Namespace) -> int:
@@ -82,6 +105,9 @@ def _optimal(args: argparse.Namespace) -> int:
     if args.grid is None:
         if args.robots is None:
             print("mrta optimal: --task-file needs --robots", file=sys.stderr)
+            return 2
+        if args.tasks is not None:
+            print("mrta optimal: --tasks restricts --grid thesis", file=sys.stderr)
             return 2
         handler = _one
     else:
@@ -122,5 +148,11 @@ def add_optimal(sub: argparse._SubParsersAction) -> None:
                     "depend on the machine's load (default: none, the time limit rules)")
     op.add_argument("--solver", choices=("auto", "cpsat", "highs"), default="auto",
                     help="auto (default): CP-SAT when OR-Tools is installed, else HiGHS")
+    op.add_argument("--hold", choices=("inspection", "claim"), default="inspection",
+                    help="task rule: inspection (default; one robot inspects a task at a "
+                    "time) or claim (the simulator's: one holder per task from its claim to "
+                    "the end of its inspection; the optimum bounds the simulator from below)")
+    op.add_argument("--tasks", type=_task_counts, metavar="N[,N...]",
+                    help="with --grid: only the worlds with these task counts, e.g. 6,12")
     op.add_argument("--json", action="store_true", help="print the result as JSON")
     op.set_defaults(handler=_optimal)

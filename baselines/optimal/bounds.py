@@ -61,14 +61,59 @@ def forced_bound(instance: Instance) -> float:
     return max(tours) / instance.speed + instance.dwell * forced.shape[0]
 
 
+def hold_bound(instance: Instance) -> float:
+    """Bound (d), valid under ``hold="claim"`` only: the hold chain of each task (s).
+
+    Let task X need ``k`` inspections, by distinct robots ``r_1 .. r_k`` in the order of
+    their exclusive intervals (which are disjoint, so the last ends no sooner than the first
+    starts plus the sum of their lengths). The interval of ``r_l`` lasts at least its travel
+    ``d(P_l, X) / speed`` plus the dwell ``D``, ``P_l`` being where ``r_l`` stood when it
+    claimed X. First inspector: it claims at ``c_1 >= 0``; if it stood at its start,
+    ``c_1 + travel >= d(s_r1, X) / speed``; if it stood at a task Y it had inspected, it got
+    to Y from its start by time ``c_1``, so ``c_1 + travel >= (d(s_r1, Y) + d(Y, X)) / speed
+    >= d(s_r1, X) / speed`` (triangle inequality). Later inspectors ``l >= 2`` stand at their
+    own start (each robot's start serves at most the one robot, and never ``r_1``, which is
+    not among them) or at a task ``Y != X`` they inspected (at most ``k_Y`` distinct robots
+    ever stand at Y). So their travels are distinct members of the multiset ``M_r1 = {d(s_i,
+    X): robots i != r_1} + {d(Y, X) repeated k_Y times: Y != X}``, and their sum is at least
+    the sum ``S(M_r1)`` of its ``k - 1`` smallest. Hence the last inspection of X ends no
+    sooner than ``min_r (d(s_r, X) + S(M_r)) / speed + k D``, the minimum over the unknown
+    first inspector r. (Excluding r's own start from the multiset is needed for this form;
+    the version of ``bench/lookahead_targets.py``, ``d(nearest start, X) + k - 1 smallest of
+    the multiset with every start``, is also valid, as dropping a member of a multiset never
+    lowers the sum of its smallest members, but it is weaker.) The bound is the largest over
+    the tasks. With ``k = 1`` it is bound (a) for that task.
+    """
+    n, m = instance.n_tasks, instance.n_robots
+    if n == 0:
+        return 0.0
+    cs, ct, k = instance.start_time, instance.task_time, instance.inspections
+    best = 0.0
+    for x in range(n):
+        need = int(k[x]) - 1
+        from_tasks = np.repeat(np.delete(ct[:, x], x), np.delete(k, x))
+        chain = np.inf
+        for r in range(m):
+            slots = np.sort(np.concatenate([np.delete(cs[:, x], r), from_tasks]))
+            chain = min(chain, float(cs[r, x]) + float(slots[:need].sum()))
+        best = max(best, chain + int(k[x]) * instance.dwell)
+    return best
+
+
 def lower_bound_of(instance: Instance) -> float:
-    """The largest of bounds (a), (b), (c) for a validated instance (s)."""
-    return max(task_bound(instance), work_bound(instance), forced_bound(instance))
+    """The largest of bounds (a), (b), (c) for a validated instance (s); under
+    ``hold="claim"`` also (d), :func:`hold_bound` (the rule only restricts the schedules, so
+    (a) to (c) stay valid)."""
+    best = max(task_bound(instance), work_bound(instance), forced_bound(instance))
+    if instance.hold == "claim":
+        best = max(best, hold_bound(instance))
+    return best
 
 
 def lower_bound(task_xy: object, inspections: object, start_xy: object, speed: float,
-                dwell: float = 0.0) -> float:
-    """A lower bound (s) on the optimal makespan; the largest of three proven bounds.
+                dwell: float = 0.0, hold: str = "inspection") -> float:
+    """A lower bound (s) on the optimal makespan; the largest of three proven bounds (four
+    under ``hold="claim"``, see :func:`hold_bound`).
 
     Write ``a_ij`` for robot i's straight-line travel time from its start to task j, ``D``
     for the dwell, ``k_j`` for task j's inspections, ``T`` for the optimal makespan.
@@ -95,4 +140,4 @@ def lower_bound(task_xy: object, inspections: object, start_xy: object, speed: f
 
     Coincident points are allowed (zero-length edges). Raises ``ValueError`` on bad input.
     """
-    return lower_bound_of(Instance.create(task_xy, inspections, start_xy, speed, dwell))
+    return lower_bound_of(Instance.create(task_xy, inspections, start_xy, speed, dwell, hold))

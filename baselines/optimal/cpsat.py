@@ -10,6 +10,17 @@ the integer model is a relaxation of the real one (every real schedule maps to a
 no longer), so its proven bound is a valid bound on the real optimum. The returned paths are
 retimed in floating point, so the real makespan exceeds the model's by less than one unit
 per rounded term on the critical path (at most ``(2 n + 1) / scale`` s).
+
+Under ``hold="claim"`` the model has start times even with dwell 0: per robot i and task j a
+start ``s_ij``, chained along the arcs (``s_ik >= s_ij + dwell + travel_jk`` when i goes j ->
+k, ``s_ij >= travel from the start``), a claim ``c_ij = s_ij - in_ij`` with ``in_ij`` the
+incoming travel (the arc literals into j times their travel times, a linear sum), and per task
+a NoOverlap of the optional intervals ``[c_ij, s_ij + dwell)`` present when i visits j. The
+rounding stays a relaxation: map a real schedule to ``s' = floor(scale s)``; chains hold as
+``floor(a + b + c) >= floor(a) + floor(b) + floor(c)``, and if robot a's interval ends before
+robot b's claim at a task, ``S_b - T_b >= S_a + D`` (real), then ``floor(scale S_b) -
+floor(scale T_b) >= floor(scale (S_b - T_b)) >= floor(scale S_a) + floor(scale D)``, i.e. the
+integer claim is no earlier than the integer end, so the integer intervals are disjoint too.
 """
 
 from __future__ import annotations
@@ -34,7 +45,11 @@ def available() -> bool:
 def _int_times(instance: Instance, hint: Schedule, cs: np.ndarray, ct: np.ndarray,
                dq: int) -> list[list[int]]:
     """Integer start times of ``hint`` in the rounded model, same orders as ``hint``, never
-    before the rounded direct travel time (so the hint obeys every pruning of the model)."""
+    before the rounded direct travel time (so the hint obeys every pruning of the model).
+    Under ``hold="claim"`` a visit is claimed when its robot and the task are both free and
+    starts one (rounded) travel time later, or at the direct travel time if that is later
+    (its claim, start - travel, is then later still, so the intervals stay disjoint)."""
+    claim_rule = instance.hold == "claim"
     order = sorted((t, p, i, j) for i, visits in enumerate(hint)
                    for p, (j, t) in enumerate(visits))
     ready, free = [0] * instance.n_robots, [0] * instance.n_tasks
@@ -42,7 +57,10 @@ def _int_times(instance: Instance, hint: Schedule, cs: np.ndarray, ct: np.ndarra
     out: list[list[int]] = [[] for _ in range(instance.n_robots)]
     for _, _, i, j in order:
         travel = int(cs[i, j] if where[i] is None else ct[where[i], j])
-        start = max(ready[i] + travel, int(cs[i, j]), free[j] if dq > 0 else 0)
+        if claim_rule:
+            start = max(max(ready[i], free[j]) + travel, int(cs[i, j]))
+        else:
+            start = max(ready[i] + travel, int(cs[i, j]), free[j] if dq > 0 else 0)
         out[i].append(start)
         ready[i] = free[j] = start + dq
         where[i] = j
@@ -59,6 +77,8 @@ class _Model:
         self.cs = np.floor(instance.start_time * scale).astype(np.int64)
         self.ct = np.floor(instance.task_time * scale).astype(np.int64)
         self.dq = int(math.floor(instance.dwell * scale))
+        self.claim = instance.hold == "claim"
+        self.timed = self.dq > 0 or self.claim  # start-time variables in the model
         self.hint = self._sorted_hint(hint)
         self.hint_t = _int_times(instance, self.hint, self.cs, self.ct, self.dq)
         self.horizon = max([t[-1] + self.dq for t in self.hint_t if t] + [0])
@@ -69,6 +89,10 @@ class _Model:
         self.arcs: dict = {}
         self.visit: dict = {}
         self.start: dict = {}
+        self.claim_at: dict = {}
+        self.size_of: dict = {}
+        self.into: dict = {}
+        self.min_into: dict = {}
         for i in range(instance.n_robots):
             self._robot(i)
         self._tasks()
@@ -119,13 +143,14 @@ class _Model:
         travel = sum(c * lit for lit, c in legs) + dq * sum(self.visit[i, j] for j in range(n))
         self.travel.append(travel)
         m.Add(travel <= self.T)
-        if dq > 0:
+        if self.timed:
             self._timing(i)
 
     def _timing(self, i: int) -> None:
-        """Start times (dwell > 0): chained along the path, bounded by the makespan."""
-        m, dq = self.m, self.dq
-        for j in range(self.instance.n_tasks):
+        """Start times (dwell > 0 or ``hold="claim"``): chained along the path, bounded by
+        the makespan; under the claim rule also the claim ``start - incoming travel``."""
+        m, dq, n = self.m, self.dq, self.instance.n_tasks
+        for j in range(n):
             t = self.start[i, j] = m.NewIntVar(int(min(self.cs[i, j], self.horizon)),
                                               self.horizon, f"t{i}_{j}")
             m.Add(t + dq <= self.T).OnlyEnforceIf(self.visit[i, j])
@@ -133,14 +158,37 @@ class _Model:
             if r == i:
                 m.Add(self.start[i, k] >= self.start[i, j] + dq + int(self.ct[j, k])
                       ).OnlyEnforceIf(lit)
+        if not self.claim:
+            return
+        for j in range(n):
+            into = [(self.first[i, j], int(self.cs[i, j]))]
+            into += [(lit, int(self.ct[k, j])) for (r, k, to), lit in self.arcs.items()
+                     if r == i and to == j]
+            c = self.claim_at[i, j] = m.NewIntVar(0, self.horizon, f"c{i}_{j}")
+            self.into[i, j] = sum(w * lit for lit, w in into)
+            self.min_into[i, j] = min(w for _, w in into)
+            m.Add(c == self.start[i, j] - self.into[i, j]).OnlyEnforceIf(self.visit[i, j])
 
     def _tasks(self) -> None:
-        """Distinct visitors per task; one inspection at a time (dwell > 0)."""
+        """Distinct visitors per task; one inspection at a time (dwell > 0), or one holder
+        at a time from claim to end of inspection (``hold="claim"``)."""
         inst, m = self.instance, self.m
         for j in range(inst.n_tasks):
             m.Add(sum(self.visit[i, j] for i in range(inst.n_robots))
                   == int(inst.inspections[j]))
-            if self.dq > 0:
+            if self.claim:
+                held = []
+                for i in range(inst.n_robots):
+                    low = min(self.min_into[i, j] + self.dq, self.horizon)  # shortest way in
+                    size = self.size_of[i, j] = m.NewIntVar(low, self.horizon, f"h{i}_{j}")
+                    held.append(m.NewOptionalIntervalVar(
+                        self.claim_at[i, j], size, self.start[i, j] + self.dq,
+                        self.visit[i, j], f"hold{i}_{j}"))
+                m.AddNoOverlap(held)
+                # redundant, for the LP: the disjoint intervals fit in [0, T]
+                m.Add(sum(self.into[i, j] + self.dq * self.visit[i, j]
+                          for i in range(inst.n_robots)) <= self.T)
+            elif self.dq > 0:
                 m.AddNoOverlap([m.NewOptionalFixedSizeIntervalVar(
                     self.start[i, j], self.dq, self.visit[i, j], f"iv{i}_{j}")
                     for i in range(inst.n_robots)])
@@ -165,9 +213,15 @@ class _Model:
                 for k in range(self.instance.n_tasks):
                     if (i, j, k) in self.arcs:
                         m.AddHint(self.arcs[i, j, k], (j, k) in pairs)
-            if self.dq > 0:
+            if self.timed:
+                where: int | None = None
                 for (j, _), t in zip(visits, self.hint_t[i]):
                     m.AddHint(self.start[i, j], t)
+                    if self.claim:
+                        into = int(self.cs[i, j] if where is None else self.ct[where, j])
+                        m.AddHint(self.claim_at[i, j], t - into)
+                        m.AddHint(self.size_of[i, j], t + self.dq - (t - into))
+                    where = j
         m.AddHint(self.T, self.horizon)
 
 
@@ -212,7 +266,7 @@ def solve_cpsat(instance: Instance, hint: Schedule, lower: float, time_limit_s: 
                 break
             seq.append(nxt[0])
         sequences.append(tuple(seq))
-        keys.append(tuple(float(solver.Value(model.start[i, j])) if model.dq > 0
+        keys.append(tuple(float(solver.Value(model.start[i, j])) if model.timed
                           else float(p) for p, j in enumerate(seq)))
     status = "optimal" if code == cp_model.OPTIMAL else "feasible"
     return SolverOutput(status, tuple(sequences), tuple(keys), bound, stopped_by)

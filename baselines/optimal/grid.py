@@ -1,9 +1,10 @@
 """The thesis grid: every shipped world x 5, 10, 15, 20 robots, solved into a tidy CSV.
 
 Start poses are the default deployment, the speed is the robots' top wheel speed (0.5 m/s),
-dwell 0. Rows are appended as instances finish, so an interrupted run resumes where it
-stopped; the finished file is sorted by (robots, tasks, world) and a JSON file beside it
-records the configuration and versions.
+dwell 0, and ``hold`` the task rule (``"inspection"``, default, or ``"claim"``, the
+simulator's; see :mod:`baselines.optimal.instance`). Rows are appended as instances finish,
+so an interrupted run resumes where it stopped; the finished file is sorted by (robots,
+tasks, world) and a JSON file beside it records the configuration and versions.
 """
 
 from __future__ import annotations
@@ -23,13 +24,16 @@ import numpy as np
 
 from mrta_env.worlds import SHIPPED_DIR
 
-from .instance import Instance
+from .instance import HOLDS, Instance
 
 WORLDS_DIR = SHIPPED_DIR  # the shipped thesis worlds
 THESIS_ROBOTS = (5, 10, 15, 20)
 GRID_COLUMNS = ("robots", "tasks", "world", "world_file", "status", "makespan_s",
                 "lower_bound_s", "gap", "time_limit_s", "work_limit", "stopped_by", "dwell_s",
-                "solver", "wall_time_s")
+                "solver", "wall_time_s", "hold")
+LEGACY_GRID_COLUMNS = GRID_COLUMNS[:-1]
+"""The columns of grids written before ``hold`` existed (``optimal_thesis.csv``): a row
+without ``hold`` is read as ``hold="inspection"``."""
 _WORLD = re.compile(r"^t(\d+)_w(\d+)\.csv$")
 
 
@@ -63,9 +67,11 @@ class GridPoint:
 
 
 def thesis_instances(worlds_dir: str | os.PathLike[str] | None = None,
-                     robots: Iterable[int] = THESIS_ROBOTS) -> list[GridPoint]:
+                     robots: Iterable[int] = THESIS_ROBOTS,
+                     tasks: Iterable[int] | None = None) -> list[GridPoint]:
     """Every ``tNN_wKK.csv`` world of ``worlds_dir`` (default: the shipped 40) x ``robots``,
-    ordered by (robots, tasks, world)."""
+    ordered by (robots, tasks, world); ``tasks``: keep only these task counts (each must
+    occur among the worlds, else ``ValueError``)."""
     folder = Path(worlds_dir) if worlds_dir is not None else WORLDS_DIR
     worlds = []
     for path in sorted(folder.iterdir()):
@@ -74,33 +80,42 @@ def thesis_instances(worlds_dir: str | os.PathLike[str] | None = None,
             worlds.append((int(match.group(1)), int(match.group(2)), path))
     if not worlds:
         raise ValueError(f"no world files named tNN_wKK.csv in {folder}")
+    if tasks is not None:
+        wanted, present = set(tasks), {n for n, _, _ in worlds}
+        missing = sorted(wanted - present)
+        if missing or not wanted:
+            raise ValueError(f"task counts {missing or '(none)'} not among the worlds' "
+                             f"{sorted(present)}")
+        worlds = [w for w in worlds if w[0] in wanted]
     return [GridPoint(m, n, w, p) for m in robots for n, w, p in sorted(worlds)]
 
 
 def load_instance(task_file: str | os.PathLike[str], robots: int, speed: float | None = None,
-                  dwell: float = 0.0) -> Instance:
+                  dwell: float = 0.0, hold: str = "inspection") -> Instance:
     """The instance of a task file with ``robots`` robots at the default deployment; ``speed``
-    (m/s) defaults to the robots' top wheel speed, ``dwell`` in s."""
+    (m/s) defaults to the robots' top wheel speed, ``dwell`` in s, ``hold`` the task rule."""
     read, starts, top_speed = _environment()
     xy, k = read(Path(task_file))
-    return Instance.create(xy, k, starts(robots), top_speed if speed is None else speed, dwell)
+    return Instance.create(xy, k, starts(robots), top_speed if speed is None else speed, dwell,
+                           hold)
 
 
 def solve_point(point: GridPoint, time_limit_s: float, solver: str = "auto",
-                dwell: float = 0.0, work_limit: float | None = None) -> dict[str, object]:
+                dwell: float = 0.0, work_limit: float | None = None,
+                hold: str = "inspection") -> dict[str, object]:
     """Solve one grid point; the CSV row as a dict."""
     from .solve import solve
 
-    inst = load_instance(point.path, point.robots, dwell=dwell)
+    inst = load_instance(point.path, point.robots, dwell=dwell, hold=hold)
     res = solve(inst.task_xy, inst.inspections, inst.start_xy, inst.speed, dwell=dwell,
-                time_limit_s=time_limit_s, solver=solver, work_limit=work_limit)
+                time_limit_s=time_limit_s, solver=solver, work_limit=work_limit, hold=hold)
     return {"robots": point.robots, "tasks": point.tasks, "world": point.world,
             "world_file": point.path.name, "status": res.status,
             "makespan_s": round(res.makespan, 6), "lower_bound_s": round(res.lower_bound, 6),
             "gap": round(res.gap, 6), "time_limit_s": time_limit_s,
             "work_limit": "" if work_limit is None else work_limit,
             "stopped_by": res.stopped_by or "", "dwell_s": dwell,
-            "solver": res.solver, "wall_time_s": round(res.wall_time_s, 3)}
+            "solver": res.solver, "wall_time_s": round(res.wall_time_s, 3), "hold": hold}
 
 
 def _read_rows(path: Path) -> list[dict[str, str]]:
@@ -112,7 +127,7 @@ def _read_rows(path: Path) -> list[dict[str, str]]:
 
 def _write_rows(path: Path, rows: list[dict[str, object]]) -> None:
     with path.open("w", newline="", encoding="utf-8") as fh:
-        writer = csv.DictWriter(fh, fieldnames=GRID_COLUMNS)
+        writer = csv.DictWriter(fh, fieldnames=GRID_COLUMNS)  # a missing hold stays empty
         writer.writeheader()
         writer.writerows(rows)
 
@@ -140,6 +155,10 @@ def _config(path: Path, run: dict[str, object], jobs: int) -> None:
 
 def _check_resumable(out: Path, rows: list[dict[str, str]], run: dict[str, object]) -> None:
     for row in rows:
+        hold = row.get("hold") or "inspection"  # grids without the column: the old rule
+        if hold != run["hold"]:
+            raise ValueError(f"{out} holds results for hold={hold!r}, this run is "
+                             f"hold={run['hold']!r}; use a new file")
         work = float(row["work_limit"]) if row.get("work_limit") else None
         if (float(row["time_limit_s"]), work, float(row["dwell_s"])) != (
                 run["time_limit_s"], run["work_limit"], run["dwell"]):
@@ -150,24 +169,29 @@ def _check_resumable(out: Path, rows: list[dict[str, str]], run: dict[str, objec
 
 def solve_grid(out_csv: str | os.PathLike[str], time_limit_s: float = 60.0, jobs: int = 1,
                solver: str = "auto", points: list[GridPoint] | None = None,
-               dwell: float = 0.0, work_limit: float | None = None,
+               dwell: float = 0.0, work_limit: float | None = None, hold: str = "inspection",
                progress: Callable[[dict[str, object]], None] | None = None
                ) -> list[dict[str, object]]:
     """Solve every grid point (default: :func:`thesis_instances`) into ``out_csv``.
 
     ``time_limit_s`` (wall clock) and ``work_limit`` (CP-SAT deterministic work, see
     :func:`~baselines.optimal.solve`) per instance, ``jobs`` worker processes (one solver
-    thread each). Resumable: rows already in ``out_csv`` for the same limits and dwell are
-    kept and not solved again; rows of another configuration raise ``ValueError``. Returns
+    thread each), ``hold`` the task rule. Resumable: rows already in ``out_csv`` for the
+    same limits, dwell and hold are kept and not solved again; rows of another configuration
+    raise ``ValueError`` (a row without ``hold`` counts as ``"inspection"``). Returns
     all rows, sorted by (robots, tasks, world).
     """
     out = Path(out_csv)
     out.parent.mkdir(parents=True, exist_ok=True)
     points = thesis_instances() if points is None else points
     run: dict[str, object] = {"time_limit_s": float(time_limit_s), "work_limit": work_limit,
-                              "dwell": float(dwell), "solver": solver}
+                              "dwell": float(dwell), "solver": solver, "hold": hold}
+    if hold not in HOLDS:
+        raise ValueError(f"hold must be one of {HOLDS}, got {hold!r}")
     old = _read_rows(out)
     _check_resumable(out, old, run)
+    for r in old:
+        r["hold"] = r.get("hold") or "inspection"
     rows: list[dict[str, object]] = list(old)
     done = {(int(r["robots"]), str(r["world_file"])) for r in old}
     todo = [p for p in points if (p.robots, p.path.name) not in done]
@@ -182,7 +206,7 @@ def solve_grid(out_csv: str | os.PathLike[str], time_limit_s: float = 60.0, jobs
         if progress is not None:
             progress(row)
 
-    args = (time_limit_s, solver, dwell, work_limit)
+    args = (time_limit_s, solver, dwell, work_limit, hold)
     if jobs <= 1:
         for p in todo:
             record(solve_point(p, *args))

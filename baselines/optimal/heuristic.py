@@ -5,7 +5,10 @@ robot (a robot inspects a task at most once; the task must still need inspection
 dwell 0 each robot's path is then shortened by 2-opt, and visits of the robot that finishes
 last are moved to other robots while that lowers the larger of the two finish times.
 Deterministic; always feasible (a task that still needs inspections has fewer than
-``inspections <= robots`` visitors, so some robot can still take it).
+``inspections <= robots`` visitors, so some robot can still take it). Under ``hold="claim"``
+the greedy claims a task when both the robot and the task are free (start = claim + travel),
+and the result is the better of the greedy's schedule and, with dwell 0, its 2-opt/relocated
+paths retimed under the claim rule (:func:`~baselines.optimal.instance.retime`).
 """
 
 from __future__ import annotations
@@ -16,7 +19,8 @@ from .instance import Instance, Schedule, evaluate_schedule, retime
 
 
 def greedy_visits(instance: Instance) -> list[list[tuple[int, float]]]:
-    """Per robot its ``(task, start time s)`` visits by the earliest-finish greedy rule."""
+    """Per robot its ``(task, start time s)`` visits by the earliest-finish greedy rule (under
+    the instance's ``hold`` rule)."""
     cs, ct, dwell = instance.start_time, instance.task_time, instance.dwell
     m, n = instance.n_robots, instance.n_tasks
     need = instance.inspections.astype(int).copy()
@@ -25,7 +29,10 @@ def greedy_visits(instance: Instance) -> list[list[tuple[int, float]]]:
     travel = cs.copy()  # (m, n) from each robot's current place
     visits: list[list[tuple[int, float]]] = [[] for _ in range(m)]
     for _ in range(int(need.sum())):
-        start = np.maximum(ready[:, None] + travel, free[None, :])
+        if instance.hold == "claim":  # claim when robot and task are free, then travel
+            start = np.maximum(ready[:, None], free[None, :]) + travel
+        else:
+            start = np.maximum(ready[:, None] + travel, free[None, :])
         start[done | (need == 0)[None, :]] = np.inf
         i, j = np.unravel_index(int(np.argmin(start)), start.shape)
         visits[i].append((int(j), float(start[i, j])))
@@ -94,8 +101,10 @@ def relocate(instance: Instance, seqs: list[list[int]], rounds: int = 200) -> li
 
 
 def heuristic_schedule(instance: Instance) -> tuple[Schedule, float]:
-    """A feasible schedule and its makespan (s)."""
+    """A feasible schedule (under the instance's ``hold`` rule) and its makespan (s)."""
     greedy = greedy_visits(instance)
+    if instance.hold == "claim":
+        return _claim_schedule(instance, greedy)
     seqs = [[j for j, _ in visits] for visits in greedy]
     keys = None
     if instance.dwell == 0:
@@ -105,3 +114,20 @@ def heuristic_schedule(instance: Instance) -> tuple[Schedule, float]:
         keys = [[t for _, t in visits] for visits in greedy]
     schedule = retime(instance, seqs, keys)
     return schedule, evaluate_schedule(instance, schedule)
+
+
+def _claim_schedule(instance: Instance, greedy: list[list[tuple[int, float]]]
+                    ) -> tuple[Schedule, float]:
+    """The heuristic under ``hold="claim"``: the greedy as it is (its start times order the
+    robots at each task) or, with dwell 0, its improved paths retimed; the shorter."""
+    seqs = [[j for j, _ in visits] for visits in greedy]
+    keys = [[t for _, t in visits] for visits in greedy]
+    best = retime(instance, seqs, keys)
+    best_makespan = evaluate_schedule(instance, best)
+    if instance.dwell == 0:
+        short = relocate(instance, [two_opt(instance, i, s) for i, s in enumerate(seqs)])
+        other = retime(instance, short)
+        other_makespan = evaluate_schedule(instance, other)
+        if other_makespan < best_makespan:
+            best, best_makespan = other, other_makespan
+    return best, best_makespan

@@ -4,8 +4,27 @@ independent check of a schedule.
 Model: robot ``i`` starts at ``start_xy[i]`` (m) at time 0 and moves in straight lines at
 ``speed`` (m/s), and may wait anywhere. Task ``j`` at ``task_xy[j]`` (m) needs
 ``inspections[j]`` inspections, each by a distinct robot; an inspection takes ``dwell`` (s) at
-the task and at most one robot inspects a task at a time. A robot's finish time is the end of
-its last inspection (0 for a robot with nothing to do); the makespan is the largest finish.
+the task. A robot's finish time is the end of its last inspection (0 for a robot with nothing
+to do); the makespan is the largest finish. Who may be at a task when is set by ``hold``:
+
+``hold="inspection"`` (the default): at most one robot *inspects* a task at a time, i.e. the
+intervals ``[start, start + dwell]`` (s) of different robots at one task do not overlap
+(touching allowed); with dwell 0 the rule is vacuous and robots travel freely.
+
+``hold="claim"`` (the simulator's rule): a task has one *holder* at a time, from the claim to
+the end of the inspection, and a free robot waits where it stands until it claims. Robot i's
+visit of task j starting its inspection at ``start`` (s) holds j over the exclusive interval
+``[start - travel, start + dwell]``, ``travel`` (s) being the straight-line time from where i
+stood before (its start position, or its previous task): i waits at its previous place, leaves
+at ``start - travel`` (its claim time, which must be >= the end of its previous inspection, or
+>= 0) and inspects on arrival. Exclusive intervals of different robots at one task must not
+overlap (touching allowed; "overlap" means an intersection of positive length, so an interval
+of length 0 conflicts with nothing). Every schedule the simulator's kinematic model can
+produce is feasible here (a real robot's hold lasts at least this long: it travels no faster
+than the straight line at top speed, and it does not move before it claims), so the optimum
+under ``"claim"`` is a lower bound on the simulator's completion time. ``"claim"`` only
+restricts ``"inspection"`` (its intervals contain the inspections), so its optimum is never
+below that of ``"inspection"``.
 """
 
 from __future__ import annotations
@@ -21,6 +40,10 @@ Visit = tuple[int, float]
 """One inspection of a robot: ``(task index, start time of the inspection in s)``."""
 Schedule = tuple[tuple[Visit, ...], ...]
 """Per robot (in robot order), its visits in the order it makes them."""
+
+
+HOLDS = ("inspection", "claim")
+"""The exclusivity rules of a task (see the module docstring)."""
 
 
 class ScheduleError(ValueError):
@@ -75,18 +98,22 @@ def _non_negative(name: str, value: object) -> float:
 @dataclass(frozen=True, eq=False)
 class Instance:
     """A validated instance: ``task_xy`` (n, 2) m, ``inspections`` (n,), ``start_xy`` (m, 2) m,
-    ``speed`` (m/s, > 0), ``dwell`` (s, >= 0). Build it with :meth:`create`."""
+    ``speed`` (m/s, > 0), ``dwell`` (s, >= 0), ``hold`` (one of :data:`HOLDS`). Build it with
+    :meth:`create`."""
 
     task_xy: np.ndarray
     inspections: np.ndarray
     start_xy: np.ndarray
     speed: float
     dwell: float
+    hold: str = "inspection"
 
     @classmethod
     def create(cls, task_xy: object, inspections: object, start_xy: object, speed: float,
-               dwell: float = 0.0) -> Instance:
+               dwell: float = 0.0, hold: str = "inspection") -> Instance:
         """Check the inputs; raises ``ValueError`` naming the first problem found."""
+        if not isinstance(hold, str) or hold not in HOLDS:
+            raise ValueError(f"hold must be one of {HOLDS}, got {hold!r}")
         speed = _non_negative("speed", speed)
         if speed <= 0:
             raise ValueError(f"speed must be > 0 m/s, got {speed}")
@@ -98,7 +125,7 @@ class Instance:
         k = _inspections(inspections, tasks.shape[0], starts.shape[0])
         for arr in (tasks, starts, k):
             arr.setflags(write=False)
-        return cls(tasks, k, starts, speed, dwell)
+        return cls(tasks, k, starts, speed, dwell, hold)
 
     @property
     def n_tasks(self) -> int:
@@ -129,13 +156,21 @@ class Instance:
 
 def retime(instance: Instance, sequences: Sequence[Sequence[int]],
            keys: Sequence[Sequence[float]] | None = None) -> Schedule:
-    """Earliest start times (s) for given visit orders.
+    """Earliest start times (s) for given visit orders, under the instance's ``hold`` rule.
 
-    ``sequences[i]`` is robot ``i``'s task order. With dwell > 0 the order of robots at a task
-    follows ``keys`` (one number per visit, e.g. a solver's start times; default: the position
-    in the sequence), ties broken by the position in the robot's own sequence; each inspection
-    then starts as soon as its robot has arrived and the previous inspection there has ended.
+    ``sequences[i]`` is robot ``i``'s task order. The order of robots at a task follows
+    ``keys`` (one number per visit, e.g. a solver's start times), ties broken by the position
+    in the robot's own sequence. ``hold="inspection"``: with dwell > 0 each inspection starts
+    as soon as its robot has arrived and the previous inspection there has ended (default
+    keys: the position in the sequence; with dwell 0 robots do not interact).
+    ``hold="claim"``: each visit is claimed as soon as its robot has ended its previous
+    inspection and the previous holder of the task has ended its inspection, and starts one
+    travel time later; without ``keys`` the visits are taken one at a time, always the one
+    that can be claimed earliest among every robot's next visit (ties: lower robot index),
+    as the simulator would with these sequences.
     """
+    if instance.hold == "claim":
+        return _retime_claim(instance, sequences, keys)
     cs, ct = instance.start_time, instance.task_time
     order = []
     for i, seq in enumerate(sequences):
@@ -157,13 +192,55 @@ def retime(instance: Instance, sequences: Sequence[Sequence[int]],
     return tuple(tuple(v) for v in visits)
 
 
+def _retime_claim(instance: Instance, sequences: Sequence[Sequence[int]],
+                  keys: Sequence[Sequence[float]] | None) -> Schedule:
+    """:func:`retime` under ``hold="claim"``: claim = max(robot free, task free) (s)."""
+    cs, ct, dwell = instance.start_time, instance.task_time, instance.dwell
+    m = instance.n_robots
+    seqs = [[int(j) for j in seq] for seq in sequences]
+    free = np.zeros(instance.n_tasks)  # end (s) of the last inspection at each task
+    ready = [0.0] * m  # end (s) of each robot's last inspection
+    where: list[int | None] = [None] * m
+    visits: list[list[Visit]] = [[] for _ in range(m)]
+
+    def take(i: int, j: int) -> None:
+        travel = cs[i, j] if where[i] is None else ct[where[i], j]
+        start = max(ready[i], free[j]) + travel
+        visits[i].append((j, float(start)))
+        ready[i] = free[j] = start + dwell
+        where[i] = j
+
+    if keys is not None:
+        order = sorted((float(keys[i][p]), p, i, j) for i, seq in enumerate(seqs)
+                       for p, j in enumerate(seq))
+        for _, _, i, j in order:
+            take(i, j)
+        return tuple(tuple(v) for v in visits)
+    pos = [0] * m
+    for _ in range(sum(len(s) for s in seqs)):
+        best = None
+        for i in range(m):
+            if pos[i] < len(seqs[i]):
+                claim = max(ready[i], free[seqs[i][pos[i]]])
+                if best is None or claim < best[0]:
+                    best = (claim, i)
+        assert best is not None
+        i = best[1]
+        take(i, seqs[i][pos[i]])
+        pos[i] += 1
+    return tuple(tuple(v) for v in visits)
+
+
 def evaluate_schedule(instance: Instance, schedule: Sequence[Sequence[Visit]],
                       tol: float = 1e-6) -> float:
     """The makespan (s) of ``schedule`` after checking every rule of the model.
 
     Checks: one entry per robot; valid task indices; no robot visits a task twice; each
-    start is no earlier than the robot can get there (previous end + travel, ``tol`` s slack);
-    every task gets exactly its number of inspections; inspections at one task do not overlap.
+    start is no earlier than the robot can get there (previous end + travel, ``tol`` s slack;
+    under ``hold="claim"`` this is the claim time ``start - travel`` >= the previous end);
+    every task gets exactly its number of inspections; inspections at one task do not overlap
+    (``"inspection"``), or the exclusive intervals ``[start - travel, start + dwell]`` of
+    different robots at one task do not overlap by more than ``tol`` s (``"claim"``).
     Raises :class:`ScheduleError` on the first broken rule.
     """
     if len(schedule) != instance.n_robots:
@@ -171,6 +248,7 @@ def evaluate_schedule(instance: Instance, schedule: Sequence[Sequence[Visit]],
                             f"{instance.n_robots}")
     cs, ct = instance.start_time, instance.task_time
     at_task: list[list[float]] = [[] for _ in range(instance.n_tasks)]
+    held: list[list[tuple[float, float, int]]] = [[] for _ in range(instance.n_tasks)]
     makespan = 0.0
     for i, visits in enumerate(schedule):
         ready, where = 0.0, None
@@ -182,6 +260,7 @@ def evaluate_schedule(instance: Instance, schedule: Sequence[Sequence[Visit]],
                 raise ScheduleError(f"robot {i} starts task {j} at {start:.6f} s but cannot "
                                     f"be there before {ready + travel:.6f} s")
             at_task[j].append(float(start))
+            held[j].append((float(start) - float(travel), float(start) + instance.dwell, i))
             ready, where = float(start) + instance.dwell, j
         if len({j for j, _ in visits}) != len(visits):
             raise ScheduleError(f"robot {i} inspects a task more than once")
@@ -194,7 +273,21 @@ def evaluate_schedule(instance: Instance, schedule: Sequence[Sequence[Visit]],
         if instance.dwell > 0 and gaps.size and gaps.min() < instance.dwell - tol:
             raise ScheduleError(f"inspections at task {j} overlap (starts {sorted(starts)}, "
                                 f"dwell {instance.dwell} s)")
+        if instance.hold == "claim":
+            _check_claims(j, held[j], tol)
     return makespan
+
+
+def _check_claims(task: int, held: list[tuple[float, float, int]], tol: float) -> None:
+    """Raise :class:`ScheduleError` when two exclusive intervals ``(claim s, end s, robot)``
+    at ``task`` overlap by more than ``tol`` s."""
+    for p, (c1, e1, r1) in enumerate(held):
+        for c2, e2, r2 in held[p + 1:]:
+            if min(e1, e2) - max(c1, c2) > tol:
+                raise ScheduleError(
+                    f"robots {r1} and {r2} hold task {task} at the same time: robot {r1} "
+                    f"from its claim at {c1:.6f} s to {e1:.6f} s, robot {r2} from "
+                    f"{c2:.6f} s to {e2:.6f} s (hold='claim')")
 
 
 @dataclass(frozen=True)

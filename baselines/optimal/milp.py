@@ -2,7 +2,8 @@
 
 Variables per robot i: ``y[i,j]`` (i inspects j), ``u[i]`` (i leaves its start), arcs
 ``x0[i,j]`` (start -> j) and ``x[i,j,l]`` (j -> l), flows ``f0``/``f`` on those arcs, the
-makespan ``T``; with dwell > 0 also start times ``t[i,j]`` and order bits ``z[j,i,r]``.
+makespan ``T``; with dwell > 0 or ``hold="claim"`` also start times ``t[i,j]`` and order
+bits ``z[j,i,r]``.
 Subtours are cut by a single-commodity flow per robot (the start sends one unit per visit,
 each visited task keeps one), which, unlike time-based (MTZ) cuts, stays exact when two tasks
 coincide and dwell is 0. See :func:`solve_milp` for the constraint list.
@@ -96,11 +97,22 @@ def _routing_rows(rows: _Rows, ix: _Index, inst: Instance) -> None:
                              -np.inf, 0)
 
 
+def _into(ix: _Index, inst: Instance, i: int, j: int) -> tuple[list[int], list[float]]:
+    """Columns and travel times (s) of robot i's arcs into task j: the incoming travel."""
+    cols = [int(ix.x0[i, j])] + [int(ix.x[i, k, j]) for k in range(ix.n) if k != j]
+    vals = [float(inst.start_time[i, j])] + [float(inst.task_time[k, j])
+                                             for k in range(ix.n) if k != j]
+    return cols, vals
+
+
 def _timing_rows(rows: _Rows, ix: _Index, inst: Instance, horizon: float) -> None:
-    """Start times along each path and one inspection at a time per task (dwell > 0)."""
+    """Start times along each path and one inspection at a time per task (dwell > 0), or
+    one holder at a time from claim (start - incoming travel) to end (``hold="claim"``)."""
     m, n, d = ix.m, ix.n, inst.dwell
     ct = inst.task_time
-    big = horizon + d + float(ct.max(initial=0.0))
+    claim = inst.hold == "claim"
+    longest = max(float(ct.max(initial=0.0)), float(inst.start_time.max(initial=0.0)))
+    big = horizon + d + longest
     for i in range(m):
         for j in range(n):
             rows.add([ix.T, ix.t[i, j], ix.y[i, j]], [1.0, -1.0, -big], d - big, np.inf)
@@ -112,6 +124,16 @@ def _timing_rows(rows: _Rows, ix: _Index, inst: Instance, horizon: float) -> Non
         for i in range(m):
             for r in range(i + 1, m):  # z = 1: i before r at j
                 both = [ix.y[i, j], ix.y[r, j]]
+                if claim:  # claim of the later one >= end of the earlier one
+                    in_i, w_i = _into(ix, inst, i, j)
+                    in_r, w_r = _into(ix, inst, r, j)
+                    rows.add([ix.t[r, j], ix.t[i, j], ix.z[j, i, r]] + both + in_r,
+                             [1.0, -1.0, -big, -big, -big] + [-w for w in w_r],
+                             d - 3 * big, np.inf)
+                    rows.add([ix.t[i, j], ix.t[r, j], ix.z[j, i, r]] + both + in_i,
+                             [1.0, -1.0, big, -big, -big] + [-w for w in w_i],
+                             d - 2 * big, np.inf)
+                    continue
                 rows.add([ix.t[r, j], ix.t[i, j], ix.z[j, i, r]] + both,
                          [1.0, -1.0, -big, -big, -big], d - 3 * big, np.inf)
                 rows.add([ix.t[i, j], ix.t[r, j], ix.z[j, i, r]] + both,
@@ -151,9 +173,12 @@ def solve_milp(instance: Instance, upper: float, lower: float,
     upper``, and ``y_ij = 0`` / ``x_ijl = 0`` where robot i cannot finish j (go from j to l)
     by ``upper`` even on the straight line from its start. With dwell > 0:
     big-M chains of start times along arcs, ``T >= t_ij + dwell`` for visits, and a pair of
-    big-M disjunctions per task and robot pair for one inspection at a time.
+    big-M disjunctions per task and robot pair for one inspection at a time. Under
+    ``hold="claim"`` (even with dwell 0) the same chains, and the disjunctions say that the
+    later robot's claim ``t - (incoming travel, linear in x0 and x)`` is no earlier than the
+    earlier robot's end ``t + dwell``.
     """
-    timed = instance.dwell > 0
+    timed = instance.dwell > 0 or instance.hold == "claim"
     ix = _Index(instance.n_robots, instance.n_tasks, timed)
     rows = _Rows()
     _routing_rows(rows, ix, instance)

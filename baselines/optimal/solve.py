@@ -70,7 +70,8 @@ def _run_backend(name: str, instance: Instance, hint: Schedule, upper: float, lo
 
 def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
           dwell: float = 0.0, time_limit_s: float = 60.0, solver: str = "auto",
-          work_limit: float | None = None, seed: int = 0) -> OptimalResult:
+          work_limit: float | None = None, seed: int = 0,
+          hold: str = "inspection") -> OptimalResult:
     """Minimise the makespan (s) of an instance (metres, m/s, seconds).
 
     ``task_xy`` (n, 2) m, ``inspections`` (n,) distinct robots per task, ``start_xy`` (m, 2) m,
@@ -80,10 +81,14 @@ def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
     call (model building adds a little), so where it stops the solver the result depends on
     the machine and its load; ``work_limit`` (CP-SAT only, ignored by HiGHS) stops CP-SAT
     after that much deterministic work instead, which gives the same result on any load.
+    ``hold``: ``"inspection"`` (default; one robot inspects a task at a time) or ``"claim"``
+    (the simulator's rule: one holder per task from its claim to the end of its inspection,
+    robots wait where they stand until they claim; the optimum is then a lower bound on the
+    simulator's completion time). See :mod:`baselines.optimal.instance`.
     Raises ``ValueError`` on bad input, ``ImportError`` for ``"cpsat"`` without OR-Tools.
     """
     began = time.perf_counter()
-    instance = Instance.create(task_xy, inspections, start_xy, speed, dwell)
+    instance = Instance.create(task_xy, inspections, start_xy, speed, dwell, hold)
     if solver not in SOLVERS:
         raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
     if not time_limit_s > 0:

@@ -29,7 +29,13 @@ from baselines.optimal import (
     thesis_instances,
 )
 from baselines.optimal import cpsat as cpsat_module
-from baselines.optimal.grid import GridPoint, format_summary, grid_summary, solve_point
+from baselines.optimal.grid import (
+    LEGACY_GRID_COLUMNS,
+    GridPoint,
+    format_summary,
+    grid_summary,
+    solve_point,
+)
 from baselines.optimal.heuristic import heuristic_schedule
 
 HAS_ORTOOLS = cpsat_module.available()
@@ -437,7 +443,8 @@ def test_grid_summary_counts_and_means() -> None:
 def test_shipped_thesis_results_are_consistent() -> None:
     with SHIPPED_CSV.open() as fh:
         rows = list(csv.DictReader(fh))
-    assert len(rows) == 160 and tuple(rows[0]) == GRID_COLUMNS
+    # written before the hold column existed: read as hold="inspection"
+    assert len(rows) == 160 and tuple(rows[0]) == LEGACY_GRID_COLUMNS
     points = {(p.robots, p.path.name): p for p in thesis_instances()}
     assert {(int(r["robots"]), r["world_file"]) for r in rows} == set(points)
     for r in rows:
