@@ -227,11 +227,16 @@ class _Model:
 
 def solve_cpsat(instance: Instance, hint: Schedule, lower: float, time_limit_s: float,
                 work_limit: float | None = None, seed: int = 0, workers: int = 1,
-                scale: float = 1000.0) -> SolverOutput:
+                scale: float = 1000.0, linearization: int | None = None) -> SolverOutput:
     """Solve with CP-SAT from the feasible ``hint``; ``lower`` (s) is a known lower bound.
 
     ``work_limit``: CP-SAT's deterministic time limit (its own work units, independent of
-    the machine's load); with one worker a solve it stops is reproducible."""
+    the machine's load); with one worker a solve it stops is reproducible.
+    ``linearization``: CP-SAT's ``linearization_level``; default 2 under
+    ``hold="inspection"`` (circuit cuts: much stronger bounds) and 0 under ``"claim"``, where
+    the LP barely helps (the claim intervals are disjunctive) and slows the search: on
+    t06_w00 with 5 robots level 0 proved the claim optimum in 7 s, level 1 in 103 s and
+    level 2 in 195 s (one worker, work limit 80)."""
     from ortools.sat.python import cp_model
 
     model = _Model(instance, hint, lower, scale)
@@ -240,7 +245,8 @@ def solve_cpsat(instance: Instance, hint: Schedule, lower: float, time_limit_s: 
     solver.parameters.max_time_in_seconds = float(time_limit_s)
     solver.parameters.num_workers = int(workers)
     solver.parameters.random_seed = int(seed)
-    solver.parameters.linearization_level = 2  # circuit cuts: much stronger bounds
+    solver.parameters.linearization_level = (2 if instance.hold == "inspection" else 0
+                                             if linearization is None else int(linearization))
     if work_limit is not None:
         solver.parameters.max_deterministic_time = float(work_limit)
     code = solver.Solve(model.m)
