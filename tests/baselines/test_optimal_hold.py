@@ -356,3 +356,27 @@ def test_cli_grid_tasks_and_hold(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
     assert _run(["optimal", "--grid", "thesis", "--out", str(out), "--tasks", "2"]) == 2
     assert "hold='claim'" in capsys.readouterr().err  # refuses to mix the rules
     assert _run(["optimal", "--task-file", str(a), "--robots", "2", "--tasks", "2"]) == 2
+
+
+@pytest.mark.skipif(not HAS_ORTOOLS, reason="ortools absent")
+@pytest.mark.parametrize("dwell", [0.0, 1.5])
+def test_cpsat_hint_obeys_the_rounded_claim_model(dwell: float) -> None:
+    """The heuristic's integer hint (``_int_times``) is a solution of the rounded model:
+    CP-SAT with every variable fixed to its hint finds it, at the hint's makespan."""
+    from ortools.sat.python import cp_model
+
+    from baselines.optimal import load_instance
+
+    point = thesis_instances(robots=(5,), tasks=(6,))[2]
+    plain = load_instance(point.path, 5, dwell=dwell)
+    inst = Instance.create(plain.task_xy, plain.inspections, plain.start_xy, plain.speed,
+                           dwell, hold="claim")
+    hint, _ = heuristic_schedule(inst)
+    model = cpsat_module._Model(inst, hint, lower_bound_of(inst), 1000.0)
+    model.add_hint()
+    solver = cp_model.CpSolver()
+    solver.parameters.num_workers = 1
+    solver.parameters.fix_variables_to_their_hinted_value = True
+    solver.parameters.max_time_in_seconds = 20.0
+    assert solver.Solve(model.m) in (cp_model.OPTIMAL, cp_model.FEASIBLE)
+    assert solver.Value(model.T) == model.horizon
