@@ -380,3 +380,25 @@ def test_cpsat_hint_obeys_the_rounded_claim_model(dwell: float) -> None:
     solver.parameters.max_time_in_seconds = 20.0
     assert solver.Solve(model.m) in (cp_model.OPTIMAL, cp_model.FEASIBLE)
     assert solver.Value(model.T) == model.horizon
+
+
+def test_shipped_claim_results_are_consistent() -> None:
+    """``optimal_thesis_hold.csv``: the 6- and 12-task tiers under the claim rule."""
+    from baselines.optimal import load_instance
+
+    path = SHIPPED_CSV.with_name("optimal_thesis_hold.csv")
+    with path.open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 80 and tuple(rows[0]) == GRID_COLUMNS
+    config = json.loads(path.with_suffix(".json").read_text())
+    assert config["hold"] == "claim" and config["work_limit"] == 10.0
+    points = {(p.robots, p.path.name): p for p in thesis_instances(tasks=(6, 12))}
+    assert {(int(r["robots"]), r["world_file"]) for r in rows} == set(points)
+    for r in rows:
+        assert r["hold"] == "claim"
+        makespan, bound = float(r["makespan_s"]), float(r["lower_bound_s"])
+        inst = load_instance(points[int(r["robots"]), r["world_file"]].path, int(r["robots"]),
+                             hold="claim")
+        assert lower_bound_of(inst) - 1e-5 <= bound <= makespan
+        if r["status"] == "optimal":
+            assert makespan - bound <= (2 * int(r["tasks"]) + 1) / 1000 + 1e-5
