@@ -3,7 +3,7 @@
     mrta optimal --task-file F --robots N [--speed V] [--dwell D] [--time-limit S] [--json]
                  [--hold {inspection,claim}]
     mrta optimal --grid thesis --out CSV [--time-limit S] [--work-limit W] [--jobs J]
-                 [--hold {inspection,claim}] [--tasks 6,12]
+                 [--hold {inspection,claim}] [--tasks 6,12] [--refine]
 
 Start poses are the default deployment. Wire it in with ``add_optimal(subparsers)``.
 """
@@ -61,7 +61,7 @@ def _one(args: argparse.Namespace) -> int:
 
 def _grid(args: argparse.Namespace) -> int:
     from .optimal import solve_grid, thesis_instances
-    from .optimal.grid import format_summary, grid_summary
+    from .optimal.grid import format_summary, grid_summary, refine_grid
 
     points = thesis_instances()
     if args.tasks is not None:
@@ -77,9 +77,14 @@ def _grid(args: argparse.Namespace) -> int:
               f"{float(row['lower_bound_s']):8.3f} s  ({float(row['wall_time_s']):.1f} s)",
               flush=True)
 
-    rows = solve_grid(args.out, time_limit_s=args.time_limit, jobs=args.jobs,
-                      solver=args.solver, points=points, dwell=args.dwell,
-                      work_limit=args.work_limit, hold=args.hold, progress=show)
+    if args.refine:
+        rows = refine_grid(args.out, time_limit_s=args.time_limit, jobs=args.jobs,
+                           solver=args.solver, work_limit=args.work_limit, tasks=args.tasks,
+                           progress=show)
+    else:
+        rows = solve_grid(args.out, time_limit_s=args.time_limit, jobs=args.jobs,
+                          solver=args.solver, points=points, dwell=args.dwell,
+                          work_limit=args.work_limit, hold=args.hold, progress=show)
     optimal = sum(1 for r in rows if r["status"] == "optimal")
     print(format_summary(grid_summary(rows)))
     print(f"{len(rows)} instances in {args.out}, {optimal} solved to optimality")
@@ -106,8 +111,8 @@ def _optimal(args: argparse.Namespace) -> int:
         if args.robots is None:
             print("mrta optimal: --task-file needs --robots", file=sys.stderr)
             return 2
-        if args.tasks is not None:
-            print("mrta optimal: --tasks restricts --grid thesis", file=sys.stderr)
+        if args.tasks is not None or args.refine:
+            print("mrta optimal: --tasks and --refine are for --grid thesis", file=sys.stderr)
             return 2
         handler = _one
     else:
@@ -154,5 +159,9 @@ def add_optimal(sub: argparse._SubParsersAction) -> None:
                     "the end of its inspection; the optimum bounds the simulator from below)")
     op.add_argument("--tasks", type=_task_counts, metavar="N[,N...]",
                     help="with --grid: only the worlds with these task counts, e.g. 6,12")
+    op.add_argument("--refine", action="store_true",
+                    help="with --grid: solve again, with --time-limit and --work-limit, the "
+                    "rows of --out not proven optimal (of --tasks only, when given), each with "
+                    "its own dwell and hold; the rows record their limits")
     op.add_argument("--json", action="store_true", help="print the result as JSON")
     op.set_defaults(handler=_optimal)

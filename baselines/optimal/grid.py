@@ -221,6 +221,75 @@ def solve_grid(out_csv: str | os.PathLike[str], time_limit_s: float = 60.0, jobs
     return rows
 
 
+def refine_grid(out_csv: str | os.PathLike[str], time_limit_s: float, jobs: int = 1,
+                solver: str = "auto", work_limit: float | None = None,
+                tasks: Iterable[int] | None = None,
+                progress: Callable[[dict[str, object]], None] | None = None,
+                worlds_dir: str | os.PathLike[str] | None = None) -> list[dict[str, object]]:
+    """Solve again, with the given (larger) limits, every row of ``out_csv`` that is not
+    proven optimal (only those of ``tasks`` when given), keeping each row's dwell and hold;
+    the worlds are read from ``worlds_dir`` (default: the shipped ones).
+    A new row replaces the old one; its limits are recorded in the row (the CSV then holds
+    rows of several limits) and the JSON beside it lists each refinement. Raises
+    ``ValueError`` when the file has no rows, or a new solve is worse than the old one on
+    both its makespan and its bound (a solver with the same seed and a larger limit should
+    never be)."""
+    out = Path(out_csv)
+    rows = _read_rows(out)
+    if not rows:
+        raise ValueError(f"{out} has no rows to refine")
+    wanted = None if tasks is None else set(tasks)
+    todo = [i for i, r in enumerate(rows) if r["status"] != "optimal"
+            and (wanted is None or int(r["tasks"]) in wanted)]
+    points = {}
+    for i in todo:
+        r = rows[i]
+        path = Path(worlds_dir or WORLDS_DIR) / r["world_file"]
+        match = _WORLD.match(r["world_file"])
+        if match is None or not path.is_file():
+            raise ValueError(f"{out}: row {i + 1} names {r['world_file']!r}, not a world "
+                             f"file tNN_wKK.csv of {path.parent}")
+        points[i] = GridPoint(int(r["robots"]), int(match.group(1)), int(match.group(2)),
+                              path)
+
+    def solved(i: int) -> dict[str, object]:
+        r = rows[i]
+        return solve_point(points[i], time_limit_s, solver, float(r["dwell_s"]), work_limit,
+                           r.get("hold") or "inspection")
+
+    def record(i: int, new: dict[str, object]) -> None:
+        old = rows[i]
+        if (float(new["makespan_s"]) > float(old["makespan_s"]) + 1e-6
+                and float(new["lower_bound_s"]) < float(old["lower_bound_s"]) - 1e-6):
+            raise ValueError(f"refining {old['robots']} robots {old['world_file']} gave a "
+                             "worse schedule and a weaker bound than before")
+        rows[i] = new
+        _write_rows(out, rows)  # after every instance: an interrupted refinement keeps it
+        if progress is not None:
+            progress(new)
+
+    if jobs <= 1:
+        for i in todo:
+            record(i, solved(i))
+    else:
+        ctx = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+            futures = {pool.submit(solve_point, points[i], time_limit_s, solver,
+                                   float(rows[i]["dwell_s"]), work_limit,
+                                   rows[i].get("hold") or "inspection"): i for i in todo}
+            for fut in as_completed(futures):
+                record(futures[fut], fut.result())
+    meta_path = out.with_suffix(".json")
+    if meta_path.is_file():
+        meta = json.loads(meta_path.read_text(encoding="utf-8"))
+        meta.setdefault("refinements", []).append(
+            {"time_limit_s": float(time_limit_s), "work_limit": work_limit,
+             "tasks": None if wanted is None else sorted(wanted), "rows": len(todo),
+             "load_average_at_start": list(os.getloadavg())})
+        meta_path.write_text(json.dumps(meta, indent=2) + "\n", encoding="utf-8")
+    return rows
+
+
 def grid_summary(rows: Iterable[dict[str, object]]) -> list[dict[str, object]]:
     """Per (robots, tasks) point: instances, how many optimal, mean makespan (s), mean lower
     bound (s), mean and max gap."""

@@ -23,6 +23,7 @@ from baselines.optimal.grid import (
     GRID_COLUMNS,
     LEGACY_GRID_COLUMNS,
     GridPoint,
+    refine_grid,
     solve_grid,
     thesis_instances,
 )
@@ -356,6 +357,13 @@ def test_cli_grid_tasks_and_hold(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
     assert _run(["optimal", "--grid", "thesis", "--out", str(out), "--tasks", "2"]) == 2
     assert "hold='claim'" in capsys.readouterr().err  # refuses to mix the rules
     assert _run(["optimal", "--task-file", str(a), "--robots", "2", "--tasks", "2"]) == 2
+    assert _run(["optimal", "--task-file", str(a), "--robots", "2", "--refine"]) == 2
+    assert "--refine are for --grid" in capsys.readouterr().err
+    # every row is proven: a refinement has nothing to do and keeps the file as it was
+    before = out.read_text()
+    assert _run(["optimal", "--grid", "thesis", "--out", str(out), "--refine",
+                 "--work-limit", "20"]) == 0
+    assert out.read_text() == before
 
 
 @pytest.mark.skipif(not HAS_ORTOOLS, reason="ortools absent")
@@ -402,3 +410,37 @@ def test_shipped_claim_results_are_consistent() -> None:
         assert lower_bound_of(inst) - 1e-5 <= bound <= makespan
         if r["status"] == "optimal":
             assert makespan - bound <= (2 * int(r["tasks"]) + 1) / 1000 + 1e-5
+
+
+def test_refine_solves_again_only_the_unproven_rows_and_records_the_limits(
+        tmp_path: Path) -> None:
+    folder = tmp_path / "w"
+    a = _world(folder, "t02_w00.csv", [(0.0, 0.0, 2), (3.0, 1.0, 1)])
+    b = _world(folder, "t03_w00.csv", [(1.0, 0.0, 2), (-2.0, 1.0, 1), (0.0, 3.0, 2)])
+    out = tmp_path / "g.csv"
+    rows = solve_grid(out, time_limit_s=5, points=[GridPoint(2, 2, 0, a), GridPoint(2, 3, 0, b)],
+                      hold="claim")
+    assert [r["status"] for r in rows] == ["optimal", "optimal"]
+    # pretend the second was stopped early: a worse schedule and a weaker bound
+    table = [dict(r) for r in rows]
+    true_makespan = float(table[1]["makespan_s"])
+    table[1].update(status="feasible", makespan_s=true_makespan + 5.0, lower_bound_s=1.0,
+                    stopped_by="work_limit", work_limit=0.001)
+    with out.open("w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=GRID_COLUMNS)
+        writer.writeheader()
+        writer.writerows(table)
+    first = dict(table[0])
+    refined = refine_grid(out, time_limit_s=5, work_limit=50.0, worlds_dir=folder)
+    assert {k: str(v) for k, v in refined[0].items()} == {k: str(v) for k, v in first.items()}
+    assert refined[1]["status"] == "optimal" and refined[1]["hold"] == "claim"
+    assert float(refined[1]["makespan_s"]) == pytest.approx(true_makespan, abs=1e-6)
+    assert float(refined[1]["work_limit"]) == 50.0
+    meta = json.loads(out.with_suffix(".json").read_text())
+    assert meta["refinements"][-1]["rows"] == 1 and meta["hold"] == "claim"
+    with out.open() as fh:
+        assert [r["status"] for r in csv.DictReader(fh)] == ["optimal", "optimal"]
+    empty = tmp_path / "empty.csv"
+    empty.write_text(",".join(GRID_COLUMNS) + "\n")
+    with pytest.raises(ValueError, match="no rows"):
+        refine_grid(empty, time_limit_s=5)
