@@ -38,17 +38,10 @@ from baselines.optimal.grid import (
 )
 from baselines.optimal.heuristic import heuristic_schedule
 
-HAS_ORTOOLS = cpsat_module.available()
-SOLVERS = [pytest.param("cpsat", marks=pytest.mark.skipif(not HAS_ORTOOLS,
-                                                          reason="ortools absent")), "highs"]
-SHIPPED_CSV = Path(__file__).resolve().parents[2] / "baselines" / "data" / "optimal_thesis.csv"
-
+from .optimal_common import HAS_ORTOOLS, SHIPPED_CSV, SOLVERS
+from .optimal_common import dist as _dist
 
 # ---- the reference: exhaustive enumeration -------------------------------------------------
-
-def _dist(a, b) -> float:
-    return math.hypot(a[0] - b[0], a[1] - b[1])
-
 
 def _earliest(xy, starts, speed, dwell, orders, task_orders) -> float | None:
     """Makespan of earliest starts for fixed robot and task orders; None if they conflict."""

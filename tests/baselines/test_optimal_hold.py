@@ -30,17 +30,10 @@ from baselines.optimal.grid import (
 from baselines.optimal.heuristic import heuristic_schedule
 from baselines.optimal.instance import retime
 
-HAS_ORTOOLS = cpsat_module.available()
-SOLVERS = [pytest.param("cpsat", marks=pytest.mark.skipif(not HAS_ORTOOLS,
-                                                          reason="ortools absent")), "highs"]
-SHIPPED_CSV = Path(__file__).resolve().parents[2] / "baselines" / "data" / "optimal_thesis.csv"
-
+from .optimal_common import HAS_ORTOOLS, SHIPPED_CSV, SOLVERS
+from .optimal_common import dist as _dist
 
 # ---- the reference: exhaustive enumeration under the claim rule ----------------------------
-
-def _dist(a, b) -> float:
-    return math.hypot(a[0] - b[0], a[1] - b[1])
-
 
 def _claim_earliest(xy, starts, speed, dwell, orders, task_orders) -> float | None:
     """Makespan (s) of the earliest claim-rule times for fixed robot orders and visitor
