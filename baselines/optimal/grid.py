@@ -229,8 +229,9 @@ def refine_grid(out_csv: str | os.PathLike[str], time_limit_s: float, jobs: int 
     """Solve again, with the given (larger) limits, every row of ``out_csv`` that is not
     proven optimal (only those of ``tasks`` when given), keeping each row's dwell and hold;
     the worlds are read from ``worlds_dir`` (default: the shipped ones).
-    A new row replaces the old one; its limits are recorded in the row (the CSV then holds
-    rows of several limits) and the JSON beside it lists each refinement. Raises
+    A new row replaces the old one as soon as it is solved; its limits are recorded in the
+    row (the CSV then holds rows of several limits) and the JSON beside it lists each
+    refinement with the rows it was to solve and those done (an interrupted one says so). Raises
     ``ValueError`` when the file has no rows, or a new solve is worse than the old one on
     both its makespan and its bound (a solver with the same seed and a larger limit should
     never be)."""
@@ -257,6 +258,19 @@ def refine_grid(out_csv: str | os.PathLike[str], time_limit_s: float, jobs: int 
         return solve_point(points[i], time_limit_s, solver, float(r["dwell_s"]), work_limit,
                            r.get("hold") or "inspection")
 
+    meta_path = out.with_suffix(".json")
+    meta = (json.loads(meta_path.read_text(encoding="utf-8")) if meta_path.is_file()
+            else {})
+    entry = {"time_limit_s": float(time_limit_s), "work_limit": work_limit,
+             "tasks": None if wanted is None else sorted(wanted), "rows": len(todo),
+             "done": 0, "load_average_at_start": list(os.getloadavg())}
+    meta.setdefault("refinements", []).append(entry)
+
+    def save_meta() -> None:
+        meta_path.write_text(json.dumps(meta, indent=2) + "\n", encoding="utf-8")
+
+    save_meta()
+
     def record(i: int, new: dict[str, object]) -> None:
         old = rows[i]
         if (float(new["makespan_s"]) > float(old["makespan_s"]) + 1e-6
@@ -265,6 +279,8 @@ def refine_grid(out_csv: str | os.PathLike[str], time_limit_s: float, jobs: int 
                              "worse schedule and a weaker bound than before")
         rows[i] = new
         _write_rows(out, rows)  # after every instance: an interrupted refinement keeps it
+        entry["done"] = int(entry["done"]) + 1
+        save_meta()
         if progress is not None:
             progress(new)
 
@@ -279,14 +295,6 @@ def refine_grid(out_csv: str | os.PathLike[str], time_limit_s: float, jobs: int 
                                    rows[i].get("hold") or "inspection"): i for i in todo}
             for fut in as_completed(futures):
                 record(futures[fut], fut.result())
-    meta_path = out.with_suffix(".json")
-    if meta_path.is_file():
-        meta = json.loads(meta_path.read_text(encoding="utf-8"))
-        meta.setdefault("refinements", []).append(
-            {"time_limit_s": float(time_limit_s), "work_limit": work_limit,
-             "tasks": None if wanted is None else sorted(wanted), "rows": len(todo),
-             "load_average_at_start": list(os.getloadavg())})
-        meta_path.write_text(json.dumps(meta, indent=2) + "\n", encoding="utf-8")
     return rows
 
 

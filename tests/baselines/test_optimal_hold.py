@@ -430,7 +430,8 @@ def test_refine_solves_again_only_the_unproven_rows_and_records_the_limits(
     assert float(refined[1]["makespan_s"]) == pytest.approx(true_makespan, abs=1e-6)
     assert float(refined[1]["work_limit"]) == 50.0
     meta = json.loads(out.with_suffix(".json").read_text())
-    assert meta["refinements"][-1]["rows"] == 1 and meta["hold"] == "claim"
+    assert meta["refinements"][-1]["rows"] == meta["refinements"][-1]["done"] == 1
+    assert meta["hold"] == "claim"
     with out.open() as fh:
         assert [r["status"] for r in csv.DictReader(fh)] == ["optimal", "optimal"]
     empty = tmp_path / "empty.csv"
