@@ -60,10 +60,11 @@ bit.
 **Measured** (``mrta evaluate --grid thesis``, 10 worlds per point, mean completion time;
 the README has the tables): in physics below the best of spatial_queue, greedy, auction and
 hungarian at all 16 thesis points, by 10.9 to 22.2% at 10 of them and by 2.9 to 6.6% at
-10 x 6, 15 x 6, 15 x 12, 20 x 6, 20 x 12 and 20 x 18; in the kinematic model by 11.6 to
-22.9% at 12 points and 4.2 to 8.1% at 10 x 6, 15 x 6, 20 x 6 and 20 x 12, where the best
-schedules of the env's one-holder rule (``baselines.optimal``, ``hold="claim"``) leave less
-room than 10% (the README's optimality-gap table).
+10 x 6, 15 x 6, 15 x 12, 20 x 6, 20 x 12 and 20 x 18; in the kinematic model by 11.7 to
+22.9% at 12 points and 4.2 to 8.1% at 10 x 6, 15 x 6, 20 x 6 and 20 x 12, where the env's
+one-holder rule leaves little room: its best known schedules (``baselines.optimal``,
+``hold="claim"``) are 4.8 to 6.6% below the best of the four at the three 6-task points and
+10.7% at 20 x 12, and lookahead is 0.4 to 3.0% above them (the README's kinematic table).
 
 **Messages**, as the online Hungarian (every robot can compute the same plan from the shared
 board and the shared seed, so there are no bids): one ACCEPT per claim, one PERFORMED per
