@@ -102,13 +102,15 @@ def load_instance(task_file: str | os.PathLike[str], robots: int, speed: float |
 
 def solve_point(point: GridPoint, time_limit_s: float, solver: str = "auto",
                 dwell: float = 0.0, work_limit: float | None = None,
-                hold: str = "inspection") -> dict[str, object]:
+                hold: str = "inspection", linearization: int | None = None
+                ) -> dict[str, object]:
     """Solve one grid point; the CSV row as a dict."""
     from .solve import solve
 
     inst = load_instance(point.path, point.robots, dwell=dwell, hold=hold)
     res = solve(inst.task_xy, inst.inspections, inst.start_xy, inst.speed, dwell=dwell,
-                time_limit_s=time_limit_s, solver=solver, work_limit=work_limit, hold=hold)
+                time_limit_s=time_limit_s, solver=solver, work_limit=work_limit, hold=hold,
+                linearization=linearization)
     return {"robots": point.robots, "tasks": point.tasks, "world": point.world,
             "world_file": point.path.name, "status": res.status,
             "makespan_s": round(res.makespan, 6), "lower_bound_s": round(res.lower_bound, 6),
@@ -221,20 +223,36 @@ def solve_grid(out_csv: str | os.PathLike[str], time_limit_s: float = 60.0, jobs
     return rows
 
 
+def merged_row(old: dict[str, object], new: dict[str, object]) -> dict[str, object]:
+    """The row of a new solve of ``old``'s instance, keeping the better of the two: the lower
+    makespan (a schedule of it was found, by one solve or the other) and the larger proven
+    bound; ``status`` optimal when either solve proved it or the two meet. The limits,
+    solver and wall time are the new solve's."""
+    makespan = min(float(old["makespan_s"]), float(new["makespan_s"]))
+    bound = max(float(old["lower_bound_s"]), float(new["lower_bound_s"]))
+    out = dict(new)
+    out["makespan_s"], out["lower_bound_s"] = round(makespan, 6), round(bound, 6)
+    out["gap"] = round((makespan - bound) / makespan, 6) if makespan > 0 else 0.0
+    if old["status"] == "optimal" or new["status"] == "optimal" or makespan - bound <= 1e-3:
+        out["status"], out["stopped_by"] = "optimal", ""
+    return out
+
+
 def refine_grid(out_csv: str | os.PathLike[str], time_limit_s: float, jobs: int = 1,
                 solver: str = "auto", work_limit: float | None = None,
                 tasks: Iterable[int] | None = None,
                 progress: Callable[[dict[str, object]], None] | None = None,
-                worlds_dir: str | os.PathLike[str] | None = None) -> list[dict[str, object]]:
+                worlds_dir: str | os.PathLike[str] | None = None,
+                linearization: int | None = None) -> list[dict[str, object]]:
     """Solve again, with the given (larger) limits, every row of ``out_csv`` that is not
     proven optimal (only those of ``tasks`` when given), keeping each row's dwell and hold;
-    the worlds are read from ``worlds_dir`` (default: the shipped ones).
-    A new row replaces the old one as soon as it is solved; its limits are recorded in the
-    row (the CSV then holds rows of several limits) and the JSON beside it lists each
-    refinement with the rows it was to solve and those done (an interrupted one says so). Raises
-    ``ValueError`` when the file has no rows, or a new solve is worse than the old one on
-    both its makespan and its bound (a solver with the same seed and a larger limit should
-    never be)."""
+    the worlds are read from ``worlds_dir`` (default: the shipped ones); ``linearization``
+    as in :func:`~baselines.optimal.solve` (recorded in the JSON).
+    A new solve replaces its row as soon as it ends, merged with the old one
+    (:func:`merged_row`: the better makespan and the larger bound of the two); its limits
+    are recorded in the row (the CSV then holds rows of several limits) and the JSON beside
+    it lists each refinement with the rows it was to solve and those done (an interrupted
+    one says so). Raises ``ValueError`` when the file has no rows."""
     out = Path(out_csv)
     rows = _read_rows(out)
     if not rows:
@@ -256,14 +274,15 @@ def refine_grid(out_csv: str | os.PathLike[str], time_limit_s: float, jobs: int 
     def solved(i: int) -> dict[str, object]:
         r = rows[i]
         return solve_point(points[i], time_limit_s, solver, float(r["dwell_s"]), work_limit,
-                           r.get("hold") or "inspection")
+                           r.get("hold") or "inspection", linearization)
 
     meta_path = out.with_suffix(".json")
     meta = (json.loads(meta_path.read_text(encoding="utf-8")) if meta_path.is_file()
             else {})
     entry = {"time_limit_s": float(time_limit_s), "work_limit": work_limit,
              "tasks": None if wanted is None else sorted(wanted), "rows": len(todo),
-             "done": 0, "load_average_at_start": list(os.getloadavg())}
+             "linearization": linearization, "done": 0,
+             "load_average_at_start": list(os.getloadavg())}
     meta.setdefault("refinements", []).append(entry)
 
     def save_meta() -> None:
@@ -272,12 +291,7 @@ def refine_grid(out_csv: str | os.PathLike[str], time_limit_s: float, jobs: int 
     save_meta()
 
     def record(i: int, new: dict[str, object]) -> None:
-        old = rows[i]
-        if (float(new["makespan_s"]) > float(old["makespan_s"]) + 1e-6
-                and float(new["lower_bound_s"]) < float(old["lower_bound_s"]) - 1e-6):
-            raise ValueError(f"refining {old['robots']} robots {old['world_file']} gave a "
-                             "worse schedule and a weaker bound than before")
-        rows[i] = new
+        rows[i] = merged_row(rows[i], new)
         _write_rows(out, rows)  # after every instance: an interrupted refinement keeps it
         entry["done"] = int(entry["done"]) + 1
         save_meta()
@@ -292,7 +306,8 @@ def refine_grid(out_csv: str | os.PathLike[str], time_limit_s: float, jobs: int 
         with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
             futures = {pool.submit(solve_point, points[i], time_limit_s, solver,
                                    float(rows[i]["dwell_s"]), work_limit,
-                                   rows[i].get("hold") or "inspection"): i for i in todo}
+                                   rows[i].get("hold") or "inspection", linearization): i
+                       for i in todo}
             for fut in as_completed(futures):
                 record(futures[fut], fut.result())
     return rows

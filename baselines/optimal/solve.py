@@ -61,17 +61,18 @@ def default_solver() -> str:
 
 
 def _run_backend(name: str, instance: Instance, hint: Schedule, upper: float, lower: float,
-                 time_limit_s: float, work_limit: float | None, seed: int) -> SolverOutput:
+                 time_limit_s: float, work_limit: float | None, seed: int,
+                 linearization: int | None = None) -> SolverOutput:
     if name == "cpsat":
         return cpsat.solve_cpsat(instance, hint, lower, time_limit_s, work_limit=work_limit,
-                                 seed=seed, scale=CPSAT_SCALE)
+                                 seed=seed, scale=CPSAT_SCALE, linearization=linearization)
     return solve_milp(instance, upper, lower, time_limit_s)
 
 
 def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
           dwell: float = 0.0, time_limit_s: float = 60.0, solver: str = "auto",
           work_limit: float | None = None, seed: int = 0,
-          hold: str = "inspection") -> OptimalResult:
+          hold: str = "inspection", linearization: int | None = None) -> OptimalResult:
     """Minimise the makespan (s) of an instance (metres, m/s, seconds).
 
     ``task_xy`` (n, 2) m, ``inspections`` (n,) distinct robots per task, ``start_xy`` (m, 2) m,
@@ -85,6 +86,10 @@ def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
     (the simulator's rule: one holder per task from its claim to the end of its inspection,
     robots wait where they stand until they claim; the optimum is then a lower bound on the
     simulator's completion time). See :mod:`baselines.optimal.instance`.
+    ``linearization``: CP-SAT's ``linearization_level`` (0, 1 or 2; ignored by HiGHS);
+    default 2 under ``"inspection"`` and 0 under ``"claim"``, which is fast on most thesis
+    instances, while level 2 proves some that level 0 leaves open (20 robots x t06_w09: level
+    2 in 11 s at work limit 30, level 0 not at work limit 100).
     Raises ``ValueError`` on bad input, ``ImportError`` for ``"cpsat"`` without OR-Tools.
     """
     began = time.perf_counter()
@@ -95,6 +100,8 @@ def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
         raise ValueError(f"time_limit_s must be > 0, got {time_limit_s!r}")
     if work_limit is not None and not work_limit > 0:
         raise ValueError(f"work_limit must be > 0 or None, got {work_limit!r}")
+    if linearization is not None and linearization not in (0, 1, 2):
+        raise ValueError(f"linearization must be 0, 1, 2 or None, got {linearization!r}")
     name = default_solver() if solver == "auto" else solver
     if name == "cpsat" and not cpsat.available():
         raise ImportError("solver 'cpsat' needs OR-Tools: pip install 'mrta[optimal]'")
@@ -105,7 +112,8 @@ def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
         status = "optimal"
     else:
         left = max(time_limit_s - (time.perf_counter() - began), 1e-3)
-        out = _run_backend(name, instance, hint, upper, lower, left, work_limit, seed)
+        out = _run_backend(name, instance, hint, upper, lower, left, work_limit, seed,
+                           linearization)
         lower, stopped = max(lower, out.bound), out.stopped_by
         if out.sequences is not None:
             found = retime(instance, out.sequences, out.keys)

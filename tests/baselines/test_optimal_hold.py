@@ -438,3 +438,33 @@ def test_refine_solves_again_only_the_unproven_rows_and_records_the_limits(
     empty.write_text(",".join(GRID_COLUMNS) + "\n")
     with pytest.raises(ValueError, match="no rows"):
         refine_grid(empty, time_limit_s=5)
+
+
+@pytest.mark.skipif(not HAS_ORTOOLS, reason="ortools absent")
+def test_every_linearization_level_finds_the_same_claim_optimum() -> None:
+    xy, k, starts, speed = _tiny(20, 3, 3, 3)
+    found = {lin: solve(xy, k, starts, speed, hold="claim", solver="cpsat", time_limit_s=20,
+                        linearization=lin) for lin in (0, 1, 2)}
+    assert {r.status for r in found.values()} == {"optimal"}
+    assert max(r.makespan for r in found.values()) - min(
+        r.makespan for r in found.values()) < 0.01
+    for bad in (3, -1, 1.5):
+        with pytest.raises(ValueError, match="linearization"):
+            solve(xy, k, starts, speed, hold="claim", linearization=bad)
+
+
+def test_a_refined_row_keeps_the_better_makespan_and_the_larger_bound() -> None:
+    from baselines.optimal.grid import merged_row
+
+    old = {"status": "feasible", "makespan_s": 70.2, "lower_bound_s": 59.7, "gap": 0.15,
+           "work_limit": 10.0, "stopped_by": "work_limit"}
+    worse = {**old, "makespan_s": 70.3, "lower_bound_s": 61.0, "work_limit": 30.0}
+    row = merged_row(old, worse)
+    assert (row["makespan_s"], row["lower_bound_s"], row["work_limit"]) == (70.2, 61.0, 30.0)
+    assert row["status"] == "feasible"
+    assert row["gap"] == pytest.approx((70.2 - 61.0) / 70.2, abs=1e-6)
+    proven = {**old, "status": "optimal", "makespan_s": 70.2, "lower_bound_s": 70.199,
+              "stopped_by": ""}
+    assert merged_row(old, proven)["status"] == "optimal"
+    meets = {**worse, "lower_bound_s": 70.2}
+    assert merged_row(old, meets)["status"] == "optimal"
