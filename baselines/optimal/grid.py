@@ -19,6 +19,7 @@ from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -157,7 +158,7 @@ def _config(path: Path, run: dict[str, object], jobs: int) -> None:
 
 def _check_resumable(out: Path, rows: list[dict[str, str]], run: dict[str, object]) -> None:
     for row in rows:
-        hold = row.get("hold") or "inspection"  # grids without the column: the old rule
+        hold = _row_hold(row)
         if hold != run["hold"]:
             raise ValueError(f"{out} holds results for hold={hold!r}, this run is "
                              f"hold={run['hold']!r}; use a new file")
@@ -167,6 +168,26 @@ def _check_resumable(out: Path, rows: list[dict[str, str]], run: dict[str, objec
             raise ValueError(f"{out} holds results for another time limit, work limit or "
                              f"dwell ({row['time_limit_s']} s, {row.get('work_limit')}, "
                              f"{row['dwell_s']} s); use a new file")
+
+
+def _row_hold(row: dict[str, object]) -> str:
+    """A row's task rule; rows of grids written before the column existed: the old rule."""
+    return str(row.get("hold") or "inspection")
+
+
+def _solve_all(calls: list[tuple[Any, tuple]], jobs: int,
+               record: Callable[[Any, dict[str, object]], None]) -> None:
+    """Run :func:`solve_point` on each ``(key, args)`` of ``calls``, in this process or in
+    ``jobs`` worker processes, and ``record(key, row)`` each result as it comes."""
+    if jobs <= 1:
+        for key, args in calls:
+            record(key, solve_point(*args))
+        return
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+        futures = {pool.submit(solve_point, *args): key for key, args in calls}
+        for fut in as_completed(futures):
+            record(futures[fut], fut.result())
 
 
 def solve_grid(out_csv: str | os.PathLike[str], time_limit_s: float = 60.0, jobs: int = 1,
@@ -193,7 +214,7 @@ def solve_grid(out_csv: str | os.PathLike[str], time_limit_s: float = 60.0, jobs
     old = _read_rows(out)
     _check_resumable(out, old, run)
     for r in old:
-        r["hold"] = r.get("hold") or "inspection"
+        r["hold"] = _row_hold(r)
     rows: list[dict[str, object]] = list(old)
     done = {(int(r["robots"]), str(r["world_file"])) for r in old}
     todo = [p for p in points if (p.robots, p.path.name) not in done]
@@ -208,16 +229,8 @@ def solve_grid(out_csv: str | os.PathLike[str], time_limit_s: float = 60.0, jobs
         if progress is not None:
             progress(row)
 
-    args = (time_limit_s, solver, dwell, work_limit, hold)
-    if jobs <= 1:
-        for p in todo:
-            record(solve_point(p, *args))
-    else:
-        ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
-            futures = [pool.submit(solve_point, p, *args) for p in todo]
-            for fut in as_completed(futures):
-                record(fut.result())
+    _solve_all([(p, (p, time_limit_s, solver, dwell, work_limit, hold)) for p in todo], jobs,
+               lambda _, row: record(row))
     rows.sort(key=lambda r: (int(r["robots"]), int(r["tasks"]), int(r["world"])))
     _write_rows(out, rows)
     return rows
@@ -271,11 +284,6 @@ def refine_grid(out_csv: str | os.PathLike[str], time_limit_s: float, jobs: int 
         points[i] = GridPoint(int(r["robots"]), int(match.group(1)), int(match.group(2)),
                               path)
 
-    def solved(i: int) -> dict[str, object]:
-        r = rows[i]
-        return solve_point(points[i], time_limit_s, solver, float(r["dwell_s"]), work_limit,
-                           r.get("hold") or "inspection", linearization)
-
     meta_path = out.with_suffix(".json")
     meta = (json.loads(meta_path.read_text(encoding="utf-8")) if meta_path.is_file()
             else {})
@@ -298,18 +306,8 @@ def refine_grid(out_csv: str | os.PathLike[str], time_limit_s: float, jobs: int 
         if progress is not None:
             progress(new)
 
-    if jobs <= 1:
-        for i in todo:
-            record(i, solved(i))
-    else:
-        ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
-            futures = {pool.submit(solve_point, points[i], time_limit_s, solver,
-                                   float(rows[i]["dwell_s"]), work_limit,
-                                   rows[i].get("hold") or "inspection", linearization): i
-                       for i in todo}
-            for fut in as_completed(futures):
-                record(futures[fut], fut.result())
+    _solve_all([(i, (points[i], time_limit_s, solver, float(rows[i]["dwell_s"]), work_limit,
+                     _row_hold(rows[i]), linearization)) for i in todo], jobs, record)
     return rows
 
 
