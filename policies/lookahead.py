@@ -136,7 +136,7 @@ class LookaheadAllocator(SnapshotAllocator):
     name = "lookahead"
 
     def __init__(self, candidates: int = 4, plan_iterations: int = 3000,
-                 iterations: int = 300, start: str = "rollout",
+                 iterations: int = 1000, start: str = "rollout",
                  retire: str | None = None, uncross: bool = True) -> None:
         super().__init__(retire=retire)
         if not isinstance(uncross, (bool, np.bool_)):

@@ -10,6 +10,7 @@ from .checks import check, positive
 # fields that are fractions of the robot's top speed or top spin rate: they must lie in (0, 1]
 _FRACTIONS = ("avoid_tie", "bump_reverse_speed", "bump_turn_rate", "bump_rear_clearance",
               "evade_speed", "evade_turn_rate", "parallel_cos")
+HEAD_ON_FRAMES = ("shared", "own")  # controller.head_on_frame
 
 
 @dataclass(frozen=True)
@@ -39,7 +40,11 @@ class ControllerConfig:
     top spin rate). Two robots side by side count as parallel when the cosine of their heading
     difference exceeds ``parallel_cos`` (0.5: within 60 degrees). Collision prediction runs
     every ``predict_period`` (s, a whole number of control periods; teammates' poses arrive
-    every ``radio.pose_period`` anyway) and its decision holds in between.
+    every ``radio.pose_period`` anyway) and its decision holds in between. ``head_on_frame``
+    is the frame in which a robot with a teammate on its path decides which side to steer
+    to: ``"shared"`` (default) for an oncoming teammate the difference of the two travel
+    directions, which both see alike, so that both keep right; ``"own"`` its own heading,
+    the rule of earlier versions (see :class:`mrta_env.sim.controller.CollisionPrediction`).
 
     Parking: a free robot that a moving teammate pushes gives way, driving ``yield_distance``
     (m) away from that teammate; a robot backing off or giving way stops within
@@ -68,10 +73,15 @@ class ControllerConfig:
     parked_within: float = 0.1
     park_timeout: float = 10.0
     park_wall_margin: float = 0.05
+    head_on_frame: str = "shared"
 
     def __post_init__(self) -> None:
+        check(self.head_on_frame in HEAD_ON_FRAMES,
+              f"controller.head_on_frame must be one of {', '.join(HEAD_ON_FRAMES)}, got "
+              f"{self.head_on_frame!r}")
         for f in dataclasses.fields(self):
-            positive(f"controller.{f.name}", getattr(self, f.name))
+            if f.name != "head_on_frame":
+                positive(f"controller.{f.name}", getattr(self, f.name))
         for name in _FRACTIONS:
             check(getattr(self, name) <= 1.0,
                   f"controller.{name} is a fraction and must lie in (0, 1], got "

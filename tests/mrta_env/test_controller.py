@@ -1,11 +1,12 @@
 """Each subsumption layer alone, and their arbitration."""
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from mrta_env.config import ControllerConfig, RobotConfig, SensorConfig
+from mrta_env.config import ConfigError, ControllerConfig, RobotConfig, SensorConfig
 from mrta_env.sim.controller import (
     BraitenbergAvoidance,
     BumperReflex,
@@ -169,6 +170,33 @@ class TestCollisionPrediction:
         assert p.active.all()
         w = _twist(p)[1]
         assert (w < 0).all()
+
+    def test_tilted_head_on_both_keep_right(self):
+        # measured in physics (15 robots, t12_w06): two robots exchanging tasks 4.6 m apart,
+        # headings tilted towards their goals. In its own frame robot 0 sees robot 1 on its
+        # right and robot 1 sees robot 0 on its left, so under the old rule both turned north
+        # and drifted along together; in the shared frame both keep right
+        poses = [(0.0, 0.0, 0.33), (1.57, 0.21, 2.94)]
+        p = self._run(poses, [0.5, 0.5])
+        assert p.active.all()
+        assert (_twist(p)[1] < 0).all()
+        old = CollisionPrediction(dataclasses.replace(CTRL, head_on_frame="own"), DRIVE)
+        layer, self.layer = self.layer, old
+        try:
+            q = self._run(poses, [0.5, 0.5])
+        finally:
+            self.layer = layer
+        assert q.active.all()
+        assert q.w[0] > 0 > q.w[1]  # the old rule: robot 0 veers left, robot 1 right
+
+    def test_head_on_frame_leaves_a_parked_teammate_to_the_own_frame(self):
+        # a teammate standing still is not oncoming: steer away from its side as before
+        p = self._run([(0.0, 0.0, 0.3), (1.0, 0.45, 0.0)], [0.5, 0.0])
+        assert p.active[0] and _twist(p)[1][0] < 0  # it is on my left: steer right
+
+    def test_head_on_frame_is_validated(self):
+        with pytest.raises(ConfigError, match="head_on_frame"):
+            ControllerConfig(head_on_frame="left")
 
     def test_parked_teammate_on_the_path_is_avoided(self):
         p = self._run([(0.0, 0.0, 0.0), (1.0, 0.1, 0.0)], [0.5, 0.0])

@@ -21,8 +21,16 @@ class CollisionPrediction:
       robot that would arrive later (on a tie, the higher index) gives way;
     * blocked path: the teammate sits within ``safety_distance`` (m) of the path ahead,
       nearer than the goal (parked robots, head-on and parallel paths, which have no
-      crossing). The robot steers away from the teammate's side (right on a tie), so two
-      robots meeting head on both keep right;
+      crossing). The robot steers away from the teammate's side (right on a tie). For an
+      oncoming teammate (moving, travel directions more than 90 degrees apart) the side is
+      taken in a frame both robots share, along the difference of their travel directions:
+      both then find the other on the same side and turn the same way in their own frames,
+      so two robots meeting head on both keep right (or both keep left), also when their
+      headings are tilted. (Each robot's own heading as the frame, the rule of earlier
+      versions, can make one see the other on its left and the other on its right when the
+      headings are tilted: both then turn towards the same side of the arena and drift
+      along together, measured here to cost 13-19 s on a 4.6 m exchange of two tasks.)
+      ``head_on_frame="own"`` in :class:`~mrta_env.config.ControllerConfig` restores it;
     * side by side: a moving teammate beside me, within ``safety_distance`` (m), heading
       within 60 degrees of my heading. Two such robots whose goals lie across each other's
       paths would keep steering into each other while their obstacle avoidance keeps
@@ -109,11 +117,27 @@ class CollisionPrediction:
         wait = (near & (dist < cfg.safety_distance) & (np.abs(other[:, 3]) > MIN_SPEED)
                 & beside & parallel & (j < np.arange(m)))
         active = cross_risk | path_risk | wait
-        veer_left = path_risk & (lateral < 0)  # teammate on my right: veer left
+        veer_left = path_risk & (self._side(pose, speed, other, rx, ry, lateral) < 0)
         go = ~wait
         v = np.where(veer_left, self.veer_left[0][0], self.veer_right[0][0]) * go
         w = np.where(veer_left, self.veer_left[1][0], self.veer_right[1][0]) * go
         return Proposal(v, w, active)
+
+    def _side(self, pose: np.ndarray, speed: np.ndarray, other: np.ndarray, rx: np.ndarray,
+              ry: np.ndarray, lateral: np.ndarray) -> np.ndarray:
+        """Which side the teammate is on (> 0 left, < 0 right, 0 dead ahead): in my own
+        frame (``lateral``), or for an oncoming teammate with ``head_on_frame="shared"``
+        along the difference of the two travel directions, which both robots see with the
+        same sign."""
+        if self.cfg.head_on_frame == "own":
+            return lateral
+        me = np.where(speed < 0, -1.0, 1.0)
+        it = np.where(other[:, 3] < 0, -1.0, 1.0)
+        mx, my = me * np.cos(pose[:, 2]), me * np.sin(pose[:, 2])
+        ix, iy = it * np.cos(other[:, 2]), it * np.sin(other[:, 2])
+        oncoming = (np.abs(other[:, 3]) > MIN_SPEED) & (mx * ix + my * iy < 0)
+        dx, dy = mx - ix, my - iy
+        return np.where(oncoming, dx * ry - dy * rx, lateral)
 
     def _crossing_risk(self, pose: np.ndarray, speed: np.ndarray, other: np.ndarray,
                        j: np.ndarray, rx: np.ndarray, ry: np.ndarray, ux: np.ndarray,
