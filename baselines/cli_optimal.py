@@ -1,9 +1,10 @@
 """``mrta optimal``: the optimal makespan of one instance, or of the whole thesis grid.
 
     mrta optimal --task-file F --robots N [--speed V] [--dwell D] [--time-limit S] [--json]
-                 [--hold {inspection,claim}] [--linearization L]
+                 [--hold {inspection,claim}] [--linearization L] [--cluster 2[,3]]
     mrta optimal --grid thesis --out CSV [--time-limit S] [--work-limit W] [--jobs J]
-                 [--hold {inspection,claim}] [--tasks 6,12] [--refine [--linearization L]]
+                 [--hold {inspection,claim}] [--tasks 6,12]
+                 [--refine [--linearization L] [--cluster 2[,3]]]
 
 Start poses are the default deployment. Wire it in with ``add_optimal(subparsers)``.
 """
@@ -35,7 +36,8 @@ def _one(args: argparse.Namespace) -> int:
     speed = inst.speed
     res = solve(inst.task_xy, inst.inspections, inst.start_xy, speed, dwell=args.dwell,
                 time_limit_s=args.time_limit, solver=args.solver, work_limit=args.work_limit,
-                hold=args.hold, linearization=args.linearization)
+                hold=args.hold, linearization=args.linearization,
+                clusters=args.cluster or ())
     if args.json:
         print(json.dumps({"task_file": args.task_file, "robots": args.robots, "speed_m_s": speed,
                           "dwell_s": args.dwell, "hold": args.hold,
@@ -80,7 +82,8 @@ def _grid(args: argparse.Namespace) -> int:
     if args.refine:
         rows = refine_grid(args.out, time_limit_s=args.time_limit, jobs=args.jobs,
                            solver=args.solver, work_limit=args.work_limit, tasks=args.tasks,
-                           progress=show, linearization=args.linearization)
+                           progress=show, linearization=args.linearization,
+                           clusters=args.cluster or ())
     else:
         rows = solve_grid(args.out, time_limit_s=args.time_limit, jobs=args.jobs,
                           solver=args.solver, points=points, dwell=args.dwell,
@@ -119,9 +122,9 @@ def _optimal(args: argparse.Namespace) -> int:
         if args.out is None:
             print("mrta optimal: --grid needs --out CSV", file=sys.stderr)
             return 2
-        if args.linearization is not None and not args.refine:
-            print("mrta optimal: --linearization is for one instance or --refine",
-                  file=sys.stderr)
+        if (args.linearization is not None or args.cluster) and not args.refine:
+            print("mrta optimal: --linearization and --cluster are for one instance or "
+                  "--refine", file=sys.stderr)
             return 2
         handler = _grid
     try:
@@ -171,5 +174,9 @@ def add_optimal(sub: argparse._SubParsersAction) -> None:
                     help="one instance or --refine: CP-SAT's linearization level (default 2 under "
                     "--hold inspection, 0 under claim; 2 proves some claim instances that 0 "
                     "leaves open)")
+    op.add_argument("--cluster", type=_task_counts, metavar="K[,K...]",
+                    help="--hold claim, one instance or --refine: where the solve leaves a gap, "
+                    "raise the bound with relaxations restricted to every subset of K tasks "
+                    "(baselines.optimal.cluster; 2 proves 4 of the 7 open 6-task rows)")
     op.add_argument("--json", action="store_true", help="print the result as JSON")
     op.set_defaults(handler=_optimal)

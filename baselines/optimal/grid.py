@@ -103,15 +103,16 @@ def load_instance(task_file: str | os.PathLike[str], robots: int, speed: float |
 
 def solve_point(point: GridPoint, time_limit_s: float, solver: str = "auto",
                 dwell: float = 0.0, work_limit: float | None = None,
-                hold: str = "inspection", linearization: int | None = None
-                ) -> dict[str, object]:
-    """Solve one grid point; the CSV row as a dict."""
+                hold: str = "inspection", linearization: int | None = None,
+                clusters: tuple[int, ...] = ()) -> dict[str, object]:
+    """Solve one grid point; the CSV row as a dict (``clusters``: see
+    :func:`~baselines.optimal.solve`)."""
     from .solve import solve
 
     inst = load_instance(point.path, point.robots, dwell=dwell, hold=hold)
     res = solve(inst.task_xy, inst.inspections, inst.start_xy, inst.speed, dwell=dwell,
                 time_limit_s=time_limit_s, solver=solver, work_limit=work_limit, hold=hold,
-                linearization=linearization)
+                linearization=linearization, clusters=clusters)
     return {"robots": point.robots, "tasks": point.tasks, "world": point.world,
             "world_file": point.path.name, "status": res.status,
             "makespan_s": round(res.makespan, 6), "lower_bound_s": round(res.lower_bound, 6),
@@ -256,11 +257,13 @@ def refine_grid(out_csv: str | os.PathLike[str], time_limit_s: float, jobs: int 
                 tasks: Iterable[int] | None = None,
                 progress: Callable[[dict[str, object]], None] | None = None,
                 worlds_dir: str | os.PathLike[str] | None = None,
-                linearization: int | None = None) -> list[dict[str, object]]:
+                linearization: int | None = None, clusters: tuple[int, ...] = ()
+                ) -> list[dict[str, object]]:
     """Solve again, with the given (larger) limits, every row of ``out_csv`` that is not
     proven optimal (only those of ``tasks`` when given), keeping each row's dwell and hold;
     the worlds are read from ``worlds_dir`` (default: the shipped ones); ``linearization``
-    as in :func:`~baselines.optimal.solve` (recorded in the JSON).
+    and ``clusters`` (the subset sizes of the cluster bound, claim rows only) as in
+    :func:`~baselines.optimal.solve` (recorded in the JSON).
     A new solve replaces its row as soon as it ends, merged with the old one
     (:func:`merged_row`: the better makespan and the larger bound of the two); its limits
     are recorded in the row (the CSV then holds rows of several limits) and the JSON beside
@@ -290,6 +293,7 @@ def refine_grid(out_csv: str | os.PathLike[str], time_limit_s: float, jobs: int 
     entry = {"time_limit_s": float(time_limit_s), "work_limit": work_limit,
              "tasks": None if wanted is None else sorted(wanted), "rows": len(todo),
              "linearization": linearization, "done": 0,
+             **({"clusters": list(clusters)} if clusters else {}),
              "load_average_at_start": list(os.getloadavg())}
     meta.setdefault("refinements", []).append(entry)
 
@@ -307,7 +311,8 @@ def refine_grid(out_csv: str | os.PathLike[str], time_limit_s: float, jobs: int 
             progress(new)
 
     _solve_all([(i, (points[i], time_limit_s, solver, float(rows[i]["dwell_s"]), work_limit,
-                     _row_hold(rows[i]), linearization)) for i in todo], jobs, record)
+                     _row_hold(rows[i]), linearization, tuple(clusters))) for i in todo], jobs,
+               record)
     return rows
 
 

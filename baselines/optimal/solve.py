@@ -72,7 +72,8 @@ def _run_backend(name: str, instance: Instance, hint: Schedule, upper: float, lo
 def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
           dwell: float = 0.0, time_limit_s: float = 60.0, solver: str = "auto",
           work_limit: float | None = None, seed: int = 0,
-          hold: str = "inspection", linearization: int | None = None) -> OptimalResult:
+          hold: str = "inspection", linearization: int | None = None,
+          clusters: Sequence[int] = (), cluster_work: float = 5.0) -> OptimalResult:
     """Minimise the makespan (s) of an instance (metres, m/s, seconds).
 
     ``task_xy`` (n, 2) m, ``inspections`` (n,) distinct robots per task, ``start_xy`` (m, 2) m,
@@ -90,6 +91,13 @@ def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
     default 2 under ``"inspection"`` and 0 under ``"claim"``, which is fast on most thesis
     instances, while level 2 proves some that level 0 leaves open (20 robots x t06_w09: level
     2 in 11 s at work limit 30, level 0 not at work limit 100).
+    ``clusters`` (``hold="claim"``, CP-SAT only; default none, the old behaviour): when the
+    solve leaves a gap, raise the bound with the relaxations ``R(S)`` of
+    :mod:`baselines.optimal.cluster` over every task subset S of these sizes (e.g. ``(2,)``),
+    ``cluster_work`` CP-SAT work units per feasibility test; the status is then
+    ``"optimal"`` when the bound comes within the rounding tolerance ``(2 n + 1)`` ms of the
+    makespan (as for a CP-SAT proof). On the thesis grid, pairs proved 4 of the 7 six-task
+    rows that the full model left open at work limit 100 and level 2.
     Raises ``ValueError`` on bad input, ``ImportError`` for ``"cpsat"`` without OR-Tools.
     """
     began = time.perf_counter()
@@ -105,6 +113,10 @@ def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
     name = default_solver() if solver == "auto" else solver
     if name == "cpsat" and not cpsat.available():
         raise ImportError("solver 'cpsat' needs OR-Tools: pip install 'mrta[optimal]'")
+    if clusters and (name != "cpsat" or hold != "claim" or min(clusters) < 1
+                     or not cluster_work > 0):
+        raise ValueError(f"clusters (sizes >= 1, cluster_work > 0) are for hold='claim' "
+                         f"with the cpsat solver, got {tuple(clusters)}, {cluster_work!r}")
     lower = lower_bound_of(instance)
     hint, upper = heuristic_schedule(instance)
     status, used, schedule, makespan, stopped = "feasible", "heuristic", hint, upper, None
@@ -122,6 +134,15 @@ def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
                 schedule, makespan, used = found, found_makespan, name
             if out.status == "optimal":
                 status, used = "optimal", name
+    if clusters and status != "optimal":
+        from .cluster import best_cluster_bound
+
+        left = max(time_limit_s - (time.perf_counter() - began), 1e-3)
+        raised, _ = best_cluster_bound(instance, makespan, lower, clusters, cluster_work, left,
+                                       CPSAT_SCALE)
+        lower = max(lower, raised)
+        if makespan - lower <= (2 * instance.n_tasks + 1) / CPSAT_SCALE:
+            status = "optimal"
     if lower > makespan + 1e-6 * max(1.0, makespan):
         raise RuntimeError(f"lower bound {lower} s above the makespan {makespan} s: a bug")
     lower = min(lower, makespan)
