@@ -36,7 +36,16 @@ and each robot enters ``S`` from a given Y at most once, all robots together at 
   ``p_t``-th ends no sooner than the ``p_1``-th end plus the t - 1 hold lengths of
   ``p_2 .. p_t``, and the ``p_1``-th ends no sooner than ``A_Y + D``; the claim of j comes
   after the end at Y. Modelled as: for each t >= 2, at most t - 1 of these entries claim j
-  before that time (if t of them did, the t-th of them in Y's order would).
+  before that time (if t of them did, the t-th of them in Y's order would). The same holds
+  for the entries through Y into any task of S together, with the least ``e_Yj`` over S.
+* ``shadows``: each entry through Y gets a shadow of its hold at Y, an interval
+  ``[c_Y, e_Y)`` with ``e_Y <= c`` (the claim of j), ``e_Y - c_Y >= D + min(a_iY, d_ZY over
+  outside Z != Y)`` and ``e_Y >= a_iY + D`` when it comes from the start, ``c_Y >= s_p + D``,
+  ``e_Y >= s_p + 2 D + d_pY`` and ``e_Y - c_Y >= D + min(d_pY, d_ZY over outside Z != Y)``
+  when it comes from p, the shadows at one Y disjoint. Proof: the shadow is the robot's
+  real hold at Y, entered from its start or an outside task (before any visit of S) or from
+  p or an outside task visited after p; the next visit, of j, is claimed after it ends;
+  entries through Y are by distinct robots, whose holds at Y are disjoint.
 * ``pooled``: every robot gets the least start travel time to each task over all robots,
   and only ``min(m, sum of k_j over S)`` robots are kept, ordered by their first claim.
   Proof: the start travel times enter the model only as lower bounds (a start, claim or
@@ -99,7 +108,8 @@ def _floor(x: float, scale: float) -> int:
 
 
 def cluster_model(instance: Instance, tasks: Sequence[int], upper: float,
-                  scale: float = 1000.0, pooled: bool = True, ranks: bool = True):
+                  scale: float = 1000.0, pooled: bool = True, ranks: bool = True,
+                  shadows: bool = True):
     """The CP-SAT model of ``R(tasks)`` (see the module docstring) with the makespan at most
     ``upper`` (s; a known schedule's makespan keeps ``R`` feasible); returns ``(model, T)``."""
     from ortools.sat.python import cp_model
@@ -121,6 +131,7 @@ def cluster_model(instance: Instance, tasks: Sequence[int], upper: float,
     count: dict[int, list] = {j: [] for j in S}
     from_y: dict[int, list] = {y: [] for y in out}
     into: dict[tuple[int, int], list] = {(y, j): [] for y in out for j in S}
+    shade: dict[int, list] | None = {y: [] for y in out} if shadows else None
     firsts_claim = []
     for i in range(robots):
         used = m.NewBoolVar(f"u{i}")
@@ -143,25 +154,31 @@ def cluster_model(instance: Instance, tasks: Sequence[int], upper: float,
         firsts = []
         for q, j in enumerate(S):
             # entering j from the start, directly or through outside task y last
-            ways = [(None, _floor(cs[i, j], scale), 0, _floor(cs[i, j], scale))]
+            ways = [(None, _floor(cs[i, j], scale), 0, _floor(cs[i, j], scale), None)]
             ways += [(y, _floor(cs[i, y] + D + ct[y, j], scale),
-                      _floor(cs[i, y] + D, scale), _floor(ct[y, j], scale)) for y in out]
+                      _floor(cs[i, y] + D, scale), _floor(ct[y, j], scale),
+                      (0, _floor(cs[i, y] + D, scale),
+                       _floor(min([cs[i, y]] + [ct[z, y] for z in out if z != y]) + D, scale)))
+                     for y in out]
             arc = m.NewBoolVar(f"f{i}_{j}")
             firsts.append(arc)
             arcs.append((0, q + 1, arc))
-            _ways(m, arc, ways, None, start[j], claim[j], by_y, into, j, f"{i}_{j}")
+            _ways(m, arc, ways, None, start[j], claim[j], by_y, into, j, f"{i}_{j}", shade, hi)
             for r, p in enumerate(S):
                 if p == j:
                     continue
                 ways = [(None, _floor(D + ct[p, j], scale), _floor(D, scale),
-                         _floor(ct[p, j], scale))]
+                         _floor(ct[p, j], scale), None)]
                 ways += [(y, _floor(2 * D + ct[p, y] + ct[y, j], scale),
-                          _floor(2 * D + ct[p, y], scale), _floor(ct[y, j], scale))
+                          _floor(2 * D + ct[p, y], scale), _floor(ct[y, j], scale),
+                          (_floor(D, scale), _floor(2 * D + ct[p, y], scale),
+                           _floor(min([ct[p, y]] + [ct[z, y] for z in out if z != y]) + D,
+                                  scale)))
                          for y in out]
                 arc = m.NewBoolVar(f"x{i}_{p}_{j}")
                 arcs.append((r + 1, q + 1, arc))
                 _ways(m, arc, ways, start[p], start[j], claim[j], by_y, into, j,
-                      f"{i}_{p}_{j}")
+                      f"{i}_{p}_{j}", shade, hi)
         m.AddCircuit(arcs)
         m.Add(sum(firsts) == used)
         if pooled:  # identical robots: order them by their first claim, unused ones last
@@ -182,56 +199,78 @@ def cluster_model(instance: Instance, tasks: Sequence[int], upper: float,
     for y in out:
         if from_y[y]:
             m.Add(sum(from_y[y]) <= int(k[y]))  # only k_y robots ever stand at y
+    for held_y in (shade or {}).values():
+        m.AddNoOverlap(held_y)
     if ranks:
         for (y, j), entries in into.items():
-            _ranks(m, instance, y, j, entries, scale)
+            _ranks(m, instance, y, (j,), entries, scale)
+        if len(S) > 1:
+            for y in out:
+                _ranks(m, instance, y, tuple(S), [e for j in S for e in into[y, j]], scale)
     m.Minimize(T)
     return m, T
 
 
-def _ranks(m, instance: Instance, y: int, j: int, entries: list, scale: float) -> None:
-    """The t-th entry into j through y (in y's order) claims j no sooner than
-    ``A_y + D + (t - 1) (e_yj + D)`` (s): see the module docstring."""
+def _ranks(m, instance: Instance, y: int, into: tuple[int, ...], entries: list,
+           scale: float) -> None:
+    """The t-th entry into a task of ``into`` through y (in y's order) claims it no sooner
+    than ``A_y + D + (t - 1) (e + D)`` (s), e the least ``e_yj`` over j in ``into``: see the
+    module docstring."""
     cs, ct, D = instance.start_time, instance.task_time, instance.dwell
-    others = [ct[z, y] for z in range(instance.n_tasks) if z not in (y, j)]
-    e = min([float(cs[:, y].min())] + others)
-    first = float(cs[:, y].min()) + D
+    a_y = float(cs[:, y].min())
+    e = min(min([a_y] + [float(ct[z, y]) for z in range(instance.n_tasks) if z not in (y, j)])
+            for j in into)
     for t in range(2, min(int(instance.inspections[y]), len(entries)) + 1):
-        g = _floor(first + (t - 1) * (e + D), scale)
+        g = _floor(a_y + D + (t - 1) * (e + D), scale)
         early = []
         for q, (lit, claim) in enumerate(entries):
-            b = m.NewBoolVar(f"early{y}_{j}_{t}_{q}")
+            b = m.NewBoolVar(f"early{y}_{into}_{t}_{q}")
             m.Add(claim >= g).OnlyEnforceIf(lit, b.Not())
             early.append(b)
         m.Add(sum(early) <= t - 1)
 
 
-def _ways(m, arc, ways: list[tuple[int | None, int, int, int]], before, start, claim,
-          by_y: dict[int, list], into: dict, j: int, name: str) -> None:
+def _ways(m, arc, ways: list[tuple], before, start, claim, by_y: dict[int, list],
+          into: dict, j: int, name: str, shade: dict[int, list] | None, hi: int) -> None:
     """Exactly one way per arc used: ``(outside task y or None, start offset, claim offset,
-    least travel)`` in integer units, offsets from ``before`` (the previous S visit's start)
-    or from 0 when it is None; the entries through y are recorded for :func:`_ranks`."""
+    least travel, shadow)`` in integer units, offsets from ``before`` (the previous S
+    visit's start) or from 0 when it is None; the entries through y are recorded for
+    :func:`_ranks`. ``shadow``: ``(claim offset, end offset, least size)`` of the hold at y
+    of an entry through y, added to ``shade[y]`` (the shadow holds) when it is not None."""
     lits = []
-    for y, s_off, c_off, hold in ways:
+    for y, s_off, c_off, hold, shadow in ways:
         lit = m.NewBoolVar(f"w{name}_{y}")
         lits.append(lit)
         base = 0 if before is None else before
         m.Add(start >= base + s_off).OnlyEnforceIf(lit)
         m.Add(claim >= base + c_off).OnlyEnforceIf(lit)
         m.Add(start - claim >= hold).OnlyEnforceIf(lit)
-        if y is not None:
-            by_y[y].append(lit)
-            into[y, j].append((lit, claim))
+        if y is None:
+            continue
+        by_y[y].append(lit)
+        into[y, j].append((lit, claim))
+        if shade is not None:
+            y_claim = m.NewIntVar(0, hi, f"yc{name}_{y}")
+            y_end = m.NewIntVar(0, hi, f"ye{name}_{y}")
+            size = m.NewIntVar(0, hi, f"yh{name}_{y}")
+            m.Add(size == y_end - y_claim)
+            m.Add(y_claim >= base + shadow[0]).OnlyEnforceIf(lit)
+            m.Add(y_end >= base + shadow[1]).OnlyEnforceIf(lit)
+            m.Add(size >= shadow[2]).OnlyEnforceIf(lit)
+            m.Add(y_end <= claim).OnlyEnforceIf(lit)
+            shade[y].append(m.NewOptionalIntervalVar(y_claim, size, y_end, lit,
+                                                     f"yhold{name}_{y}"))
     m.Add(sum(lits) == arc)
 
 
 def _infeasible_below(instance: Instance, tasks: Sequence[int], upper: float, limit: int,
                       work_limit: float, time_limit_s: float, scale: float,
-                      pooled: bool, ranks: bool, linearization: int = 1) -> str:
+                      pooled: bool, ranks: bool, linearization: int = 1,
+                      shadows: bool = True) -> str:
     """CP-SAT's status of ``R(tasks)`` with the integer makespan at most ``limit``."""
     from ortools.sat.python import cp_model
 
-    model, makespan = cluster_model(instance, tasks, upper, scale, pooled, ranks)
+    model, makespan = cluster_model(instance, tasks, upper, scale, pooled, ranks, shadows)
     model.Add(makespan <= limit)
     model.ClearObjective()
     solver = cp_model.CpSolver()
@@ -249,7 +288,8 @@ def _infeasible_below(instance: Instance, tasks: Sequence[int], upper: float, li
 def cluster_bound(instance: Instance, tasks: Sequence[int], upper: float, lower: float = 0.0,
                   work_limit: float = 10.0, time_limit_s: float = 600.0,
                   scale: float = 1000.0, pooled: bool = True, ranks: bool = True,
-                  resolution_s: float = 0.01) -> ClusterBound:
+                  resolution_s: float = 0.01, shadows: bool = True,
+                  top_only: bool = False) -> ClusterBound:
     """A proven lower bound (s) from ``R(tasks)``: the largest integer makespan that CP-SAT
     proves ``R`` cannot meet, plus one unit, found by bisection between ``lower`` (s, a
     known bound) and ``upper`` (s, a known schedule's makespan). It first tries ``upper``
@@ -257,7 +297,8 @@ def cluster_bound(instance: Instance, tasks: Sequence[int], upper: float, lower:
     halves the interval until it is under ``resolution_s``; a test that CP-SAT leaves open
     (``work_limit`` each, one worker) counts as feasible. ``status``: ``"closed"`` when the
     bound is within the tolerance of ``upper``, else ``"open"``. Raises ``RuntimeError`` if
-    ``R`` is infeasible below a known schedule (a bug)."""
+    ``R`` is infeasible below a known schedule (a bug). ``top_only``: the first test only.
+    ``pooled``, ``ranks``, ``shadows``: the restrictions of the module docstring."""
     began = time.perf_counter()
     lo = int(math.ceil(lower * scale))  # no test below lo: the makespan is known above it
     proved = float(lower)
@@ -270,7 +311,7 @@ def cluster_bound(instance: Instance, tasks: Sequence[int], upper: float, lower:
         if left <= 0 or limit < lo:
             break
         status = _infeasible_below(instance, tasks, upper, limit, work_limit, left, scale,
-                                   pooled, ranks)
+                                   pooled, ranks, shadows=shadows)
         if status == "INFEASIBLE":
             if limit >= hi:
                 raise RuntimeError(f"R({list(tasks)}) is infeasible at the makespan of a known "
@@ -279,7 +320,7 @@ def cluster_bound(instance: Instance, tasks: Sequence[int], upper: float, lower:
             proved = max(proved, lo / scale)
         else:
             hi = limit
-        if hi - lo > resolution_s * scale:
+        if hi - lo > resolution_s * scale and not top_only:
             tries.append((lo + hi) // 2)
     closed = upper - proved <= tol / scale + 1e-9
     return ClusterBound(tuple(int(j) for j in tasks), proved,
@@ -294,24 +335,26 @@ def subsets(n: int, sizes: Iterable[int]) -> list[tuple[int, ...]]:
 
 def best_cluster_bound(instance: Instance, upper: float, lower: float = 0.0,
                        sizes: Iterable[int] = (2,), work_limit: float = 5.0,
-                       time_limit_s: float = 600.0, scale: float = 1000.0
-                       ) -> tuple[float, list[ClusterBound]]:
+                       time_limit_s: float = 600.0, scale: float = 1000.0,
+                       resolution_s: float = 0.001) -> tuple[float, list[ClusterBound]]:
     """The largest bound (s) of :func:`cluster_bound` over every subset of the tasks of the
-    given sizes (each bisection starting from the best bound so far, ``lower`` s at first),
-    with each subset's result; stops once a subset closes the gap to ``upper`` (s) or the
-    ``time_limit_s`` runs out. The subset of all tasks is skipped (the full model)."""
+    given sizes but all of them (that is the full model), with each subset's result. First
+    one test per subset at ``upper`` (s) less the tolerance, stopping at the first that
+    closes the gap; if none does, a bisection per subset, each from the best bound so far
+    (``lower`` s at first). Stops when ``time_limit_s`` runs out."""
     results: list[ClusterBound] = []
     best = float(lower)
     began = time.perf_counter()
-    for tasks in subsets(instance.n_tasks, sizes):
-        left = time_limit_s - (time.perf_counter() - began)
-        if left <= 0:
-            break
-        if len(tasks) == instance.n_tasks:
-            continue
-        res = cluster_bound(instance, tasks, upper, best, work_limit, left, scale)
-        results.append(res)
-        best = max(best, res.bound)
-        if res.status == "closed":
-            break
+    todo = [t for t in subsets(instance.n_tasks, sizes) if len(t) < instance.n_tasks]
+    for top_only in (True, False):
+        for tasks in todo:
+            left = time_limit_s - (time.perf_counter() - began)
+            if left <= 0:
+                return best, results
+            res = cluster_bound(instance, tasks, upper, best, work_limit, left, scale,
+                                resolution_s=resolution_s, top_only=top_only)
+            results.append(res)
+            best = max(best, res.bound)
+            if res.status == "closed":
+                return best, results
     return best, results

@@ -240,14 +240,19 @@ def solve_grid(out_csv: str | os.PathLike[str], time_limit_s: float = 60.0, jobs
 def merged_row(old: dict[str, object], new: dict[str, object]) -> dict[str, object]:
     """The row of a new solve of ``old``'s instance, keeping the better of the two: the lower
     makespan (a schedule of it was found, by one solve or the other) and the larger proven
-    bound; ``status`` optimal when either solve proved it or the two meet. The limits,
-    solver and wall time are the new solve's."""
+    bound; ``status`` optimal when either solve proved it or the two meet within the
+    tolerance of a CP-SAT proof (travel times rounded down to ms: ``(2 n + 1)`` ms for a row
+    of n tasks, 1 ms for a row without ``tasks``), as where one solve's schedule and the
+    other's bound close the gap together. The limits, solver and wall time are the new
+    solve's."""
     makespan = min(float(old["makespan_s"]), float(new["makespan_s"]))
     bound = max(float(old["lower_bound_s"]), float(new["lower_bound_s"]))
     out = dict(new)
     out["makespan_s"], out["lower_bound_s"] = round(makespan, 6), round(bound, 6)
     out["gap"] = round((makespan - bound) / makespan, 6) if makespan > 0 else 0.0
-    if old["status"] == "optimal" or new["status"] == "optimal" or makespan - bound <= 1e-3:
+    tasks = new.get("tasks", old.get("tasks"))
+    tol = (2 * int(tasks) + 1) / 1000 if tasks not in (None, "") else 1e-3
+    if old["status"] == "optimal" or new["status"] == "optimal" or makespan - bound <= tol:
         out["status"], out["stopped_by"] = "optimal", ""
     return out
 

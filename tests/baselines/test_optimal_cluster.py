@@ -33,10 +33,10 @@ def test_no_relaxation_cuts_the_enumerated_optimum(dwell: float, seed: int, m: i
     inst = Instance.create(xy, k, starts, speed, dwell, hold="claim")
     limit = int(math.floor(opt * SCALE))  # the optimum's image fits under this
     for tasks in subsets(n, range(1, n + 1)):
-        for pooled in (True, False):
+        for pooled, shadows in ((True, True), (True, False), (False, True)):
             status = _infeasible_below(inst, tasks, opt, limit, 20.0, 60.0, SCALE, pooled,
-                                       True)
-            assert status != "INFEASIBLE", (tasks, pooled)
+                                       True, shadows=shadows)
+            assert status != "INFEASIBLE", (tasks, pooled, shadows)
         res = cluster_bound(inst, tasks, opt, 0.0, work_limit=5.0, resolution_s=0.001)
         assert 0.0 <= res.bound <= opt + 1e-9, (tasks, res)
     # all tasks, robots kept apart: R is the full model up to rounding, so it is tight
@@ -84,8 +84,23 @@ def test_pair_of_tasks_proves_a_thesis_row_the_full_model_leaves_open() -> None:
                              True) != "INFEASIBLE"
     assert _infeasible_below(inst, (3, 5), known, 69000, 10.0, 60.0, SCALE, True,
                              False) != "INFEASIBLE"
-    res = cluster_bound(inst, (3, 5), known, 69.0, work_limit=10.0)
+    res = cluster_bound(inst, (3, 5), known, 69.0, work_limit=10.0, top_only=True)
     assert res.status == "closed" and known - (2 * 6 + 1) / SCALE <= res.bound <= known
+
+
+def test_shadow_holds_prove_a_row_that_ranks_alone_leave_open() -> None:
+    """20 robots x t06_w07: R({0, 1}) proves 69.961 s against the schedule of 69.974 s with
+    the shadow holds at the outside tasks, not even 69 s without them."""
+    from baselines.optimal.grid import WORLDS_DIR, load_instance
+
+    inst = load_instance(WORLDS_DIR / "t06_w07.csv", 20, hold="claim")
+    known = 69.974186
+    assert _infeasible_below(inst, (0, 1), known, 69961, 10.0, 60.0, SCALE, True,
+                             True) == "INFEASIBLE"
+    assert _infeasible_below(inst, (0, 1), known, 69974, 10.0, 60.0, SCALE, True,
+                             True) != "INFEASIBLE"
+    assert _infeasible_below(inst, (0, 1), known, 69000, 10.0, 60.0, SCALE, True, True,
+                             shadows=False) != "INFEASIBLE"
 
 
 def test_refine_with_clusters_records_them(tmp_path: Path) -> None:

@@ -468,3 +468,7 @@ def test_a_refined_row_keeps_the_better_makespan_and_the_larger_bound() -> None:
     assert merged_row(old, proven)["status"] == "optimal"
     meets = {**worse, "lower_bound_s": 70.2}
     assert merged_row(old, meets)["status"] == "optimal"
+    # with the task count, the tolerance of a CP-SAT proof: (2 n + 1) ms
+    near = {**worse, "tasks": 6, "lower_bound_s": 70.19}
+    assert merged_row(old, near)["status"] == "optimal"
+    assert merged_row(old, {**near, "lower_bound_s": 70.18})["status"] == "feasible"
