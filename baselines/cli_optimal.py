@@ -177,6 +177,6 @@ def add_optimal(sub: argparse._SubParsersAction) -> None:
     op.add_argument("--cluster", type=_task_counts, metavar="K[,K...]",
                     help="--hold claim, one instance or --refine: where the solve leaves a gap, "
                     "raise the bound with relaxations restricted to every subset of K tasks "
-                    "(baselines.optimal.cluster; 2 proves 4 of the 7 open 6-task rows)")
+                    "(baselines.optimal.cluster; 2 proved the 7 6-task rows left open)")
     op.add_argument("--json", action="store_true", help="print the result as JSON")
     op.set_defaults(handler=_optimal)

@@ -2,9 +2,10 @@
 
 For a subset ``S`` of the tasks, the relaxation ``R(S)`` keeps only the visits of the tasks
 of ``S`` and forgets what happens at the other ("outside") tasks, except for the shortest
-ways into ``S`` through them. Its optimum (or CP-SAT's proven bound on it) is a lower bound
-on the claim optimum, and ``R(S)`` is much smaller than the full model when ``S`` has two or
-three tasks, so CP-SAT solves it exactly where the full model's bound does not move: the
+ways into ``S`` through them. Its optimum is a lower bound on the claim optimum, and
+``R(S)`` is much smaller than the full model when ``S`` has two or three tasks, so CP-SAT
+proves in seconds that it admits no makespan below a bound (a feasibility test per bound,
+by bisection: :func:`cluster_bound`) where the full model's bound does not move: the
 chain of holds at one task (:func:`~baselines.optimal.bounds.hold_bound`) is short only if
 robots come from a near task ``Y``, and those robots must first have held ``Y``, whose chain
 is then long; ``R({X, Y})`` sees both chains at once.
@@ -25,7 +26,7 @@ j in one of these ways, with these constraints:
   ``c >= s_p + 2 D + d_pY``, ``s - c >= d_Yj``;
 
 and each robot enters ``S`` from a given Y at most once, all robots together at most
-``k_Y`` times. Two more valid restrictions, both on by default:
+``k_Y`` times. Further valid restrictions, all on by default:
 
 * ``ranks``: the entries into j through Y, taken in the order of their holds at Y, claim j
   no sooner than ``A_Y + D + (t - 1) (e_Yj + D)`` for the t-th, with ``A_Y`` the least
@@ -59,9 +60,9 @@ and each robot enters ``S`` from a given Y at most once, all robots together at 
 Proof that ``R(S)`` cuts no schedule of the full model. Take a feasible schedule; give each
 robot its visits of ``S`` in its order, with their real starts and claims, and the way each
 is entered: the robot's previous place (its start, or the task it inspected just before) is
-its start or a task of S (the first two cases with no outside task, the third), or an
-outside task Y (the second or fourth case, Y being that task). The hold of a visit is
-``[start - travel, start + D]`` with travel the straight leg from the previous place, so
+its start (first case), a task p of S (third case), or an outside task Y (second case when
+the robot has no earlier visit of S, fourth case otherwise, p its last visit of S). The
+hold of a visit is ``[start - travel, start + D]``, travel the straight leg from there, so
 ``s - c`` is exactly ``a_ij``, ``d_pj`` or ``d_Yj``. The claim is no earlier than the end of
 the previous inspection (0 for the first), and a robot reaches any place no sooner than the
 straight line allows (triangle inequality over the legs it made, plus a dwell per inspection

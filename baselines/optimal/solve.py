@@ -96,8 +96,8 @@ def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
     :mod:`baselines.optimal.cluster` over every task subset S of these sizes (e.g. ``(2,)``),
     ``cluster_work`` CP-SAT work units per feasibility test; the status is then
     ``"optimal"`` when the bound comes within the rounding tolerance ``(2 n + 1)`` ms of the
-    makespan (as for a CP-SAT proof). On the thesis grid, pairs proved 4 of the 7 six-task
-    rows that the full model left open at work limit 100 and level 2.
+    makespan (as for a CP-SAT proof). On the thesis grid, pairs (``(2,)``) proved all 7
+    six-task rows that the full model left open at work limit 100 and at level 2.
     Raises ``ValueError`` on bad input, ``ImportError`` for ``"cpsat"`` without OR-Tools.
     """
     began = time.perf_counter()
