@@ -70,6 +70,19 @@ def test_clusters_are_for_the_claim_rule_with_cpsat() -> None:
         cluster_bound(Instance.create(xy, k, starts, speed), (0,), 10.0)
 
 
+def _closes_only_with(inst: Instance, tasks: tuple[int, ...], known: float, proven_ms: int,
+                      open_ms: int, **without: bool) -> None:
+    """R(tasks) admits no makespan of ``proven_ms`` ms, admits ``open_ms`` ms (the known
+    schedule's, rounded), and with the restriction of ``without`` turned off does not even
+    rule out 69 s."""
+    def status(limit: int, ranks: bool = True, shadows: bool = True) -> str:
+        return _infeasible_below(inst, tasks, known, limit, 10.0, 60.0, SCALE, True, ranks,
+                                 shadows=shadows)
+    assert status(proven_ms) == "INFEASIBLE"
+    assert status(open_ms) != "INFEASIBLE"
+    assert status(69000, **without) != "INFEASIBLE"
+
+
 def test_pair_of_tasks_proves_a_thesis_row_the_full_model_leaves_open() -> None:
     """15 robots x t06_w02 (claim rule): the full model's bound stays at the hold bound,
     59.49 s, at work limit 100 and linearization 2; R({3, 5}) proves 69.96 s against the
@@ -78,12 +91,7 @@ def test_pair_of_tasks_proves_a_thesis_row_the_full_model_leaves_open() -> None:
 
     inst = load_instance(WORLDS_DIR / "t06_w02.csv", 15, hold="claim")
     known = 69.971889
-    assert _infeasible_below(inst, (3, 5), known, 69960, 10.0, 60.0, SCALE, True,
-                             True) == "INFEASIBLE"
-    assert _infeasible_below(inst, (3, 5), known, 69972, 10.0, 60.0, SCALE, True,
-                             True) != "INFEASIBLE"
-    assert _infeasible_below(inst, (3, 5), known, 69000, 10.0, 60.0, SCALE, True,
-                             False) != "INFEASIBLE"
+    _closes_only_with(inst, (3, 5), known, 69960, 69972, ranks=False)
     res = cluster_bound(inst, (3, 5), known, 69.0, work_limit=10.0, top_only=True)
     assert res.status == "closed" and known - (2 * 6 + 1) / SCALE <= res.bound <= known
 
@@ -95,12 +103,7 @@ def test_shadow_holds_prove_a_row_that_ranks_alone_leave_open() -> None:
 
     inst = load_instance(WORLDS_DIR / "t06_w07.csv", 20, hold="claim")
     known = 69.974186
-    assert _infeasible_below(inst, (0, 1), known, 69961, 10.0, 60.0, SCALE, True,
-                             True) == "INFEASIBLE"
-    assert _infeasible_below(inst, (0, 1), known, 69974, 10.0, 60.0, SCALE, True,
-                             True) != "INFEASIBLE"
-    assert _infeasible_below(inst, (0, 1), known, 69000, 10.0, 60.0, SCALE, True, True,
-                             shadows=False) != "INFEASIBLE"
+    _closes_only_with(inst, (0, 1), known, 69961, 69974, shadows=False)
 
 
 def test_refine_with_clusters_records_them(tmp_path: Path) -> None:
