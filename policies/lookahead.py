@@ -48,23 +48,27 @@ Snapshot`; never the world or future arrivals):
 **Time budget per decision**, deterministic (no clock is read): one rollout of at most
 ``(candidates + 1)`` greedy completions per free robot per planned event (first decision
 and re-plans only), plus ``plan_iterations`` or ``iterations`` plan simulations, each
-linear in the inspections left. Measured here (one core of a shared 2-core machine, pure
-Python, defaults): on the 20-robot, 24-task world ``t24_w00`` (102 inspections), 87
-decisions in the kinematic model: mean 34 ms, median 28 ms, max 1.0 s per decision (the
-first, which builds the plan); in physics 91 decisions, mean 36 ms, max 0.76 s; 5 robots x
-``t06_w00``: mean 5 ms, max 41 ms. Over the whole thesis grid in the kinematic model the
-slowest decision took 1.4 s (20 x 18 and 20 x 24). The annealing draws from a
+linear in the inspections left. Measured here (2-core machine otherwise idle, pure
+Python, defaults): on the 20-robot, 24-task world ``t24_w00`` (102 inspections), 92
+decisions in the kinematic model: mean 90 ms, median 71 ms, max 0.74 s per decision (the
+first, which builds the plan); in physics 88 decisions, mean 96 ms, max 0.75 s; 5 robots x
+``t06_w00``: mean 12 ms, max 44 ms. (At the earlier default ``iterations=300``: mean 34 ms,
+max 1.0 s on ``t24_w00``.) The annealing draws from a
 ``random.Random`` seeded from ``reset(seed)``: the same seed gives the same episode, bit for
 bit.
 
 **Measured** (``mrta evaluate --grid thesis``, 10 worlds per point, mean completion time;
 the README has the tables): in physics below the best of spatial_queue, greedy, auction and
-hungarian at all 16 thesis points, by 10.9 to 22.2% at 10 of them and by 2.9 to 6.6% at
-10 x 6, 15 x 6, 15 x 12, 20 x 6, 20 x 12 and 20 x 18; in the kinematic model by 11.7 to
-22.9% at 12 points and 4.2 to 8.1% at 10 x 6, 15 x 6, 20 x 6 and 20 x 12, where the env's
-one-holder rule leaves little room: its best known schedules (``baselines.optimal``,
-``hold="claim"``) are 4.8 to 6.6% below the best of the four at the three 6-task points and
-10.7% at 20 x 12, and lookahead is 0.4 to 3.0% above them (the README's kinematic table).
+hungarian at all 16 thesis points, by 12.1 to 26.3% at 11 of them and by 3.8 to 7.0% at
+10 x 6, 15 x 6, 20 x 6, 20 x 12 and 20 x 18; in the kinematic model by 12.9 to 26.1% at 12
+points and 3.6 to 8.4% at 10 x 6, 15 x 6, 20 x 6 and 20 x 12. At the three 6-task points the
+env's one-holder rule leaves little room: its optima (``baselines.optimal``,
+``hold="claim"``, proven on every world) are 4.8 to 6.6% below the best of the four, and
+lookahead is 0.5 to 2.7% above them (mean over the worlds); at 20 x 12 the best known
+schedules are 10.7% below the best of the four. ``iterations=1000`` (the default; 300
+before) was chosen by measurement: with the controller of that time it lowered the physics
+completion time at 13 of the 16 points (20 x 12: 84.8 to 80.2 s, 20 x 18: 91.4 to 82.8 s)
+and the kinematic one at 15.
 
 **Messages**, as the online Hungarian (every robot can compute the same plan from the shared
 board and the shared seed, so there are no bids): one ACCEPT per claim, one PERFORMED per
