@@ -117,23 +117,23 @@ class CollisionPrediction:
         wait = (near & (dist < cfg.safety_distance) & (np.abs(other[:, 3]) > MIN_SPEED)
                 & beside & parallel & (j < np.arange(m)))
         active = cross_risk | path_risk | wait
-        veer_left = path_risk & (self._side(pose, speed, other, rx, ry, lateral) < 0)
+        veer_left = path_risk & (self._side(speed, other, rx, ry, ux, uy, lateral) < 0)
         go = ~wait
         v = np.where(veer_left, self.veer_left[0][0], self.veer_right[0][0]) * go
         w = np.where(veer_left, self.veer_left[1][0], self.veer_right[1][0]) * go
         return Proposal(v, w, active)
 
-    def _side(self, pose: np.ndarray, speed: np.ndarray, other: np.ndarray, rx: np.ndarray,
-              ry: np.ndarray, lateral: np.ndarray) -> np.ndarray:
+    def _side(self, speed: np.ndarray, other: np.ndarray, rx: np.ndarray, ry: np.ndarray,
+              ux: np.ndarray, uy: np.ndarray, lateral: np.ndarray) -> np.ndarray:
         """Which side the teammate is on (> 0 left, < 0 right, 0 dead ahead): in my own
-        frame (``lateral``), or for an oncoming teammate with ``head_on_frame="shared"``
-        along the difference of the two travel directions, which both robots see with the
-        same sign."""
+        frame (``lateral``; ``ux, uy`` my heading), or for an oncoming teammate with
+        ``head_on_frame="shared"`` along the difference of the two travel directions, which
+        both robots see with the same sign."""
         if self.cfg.head_on_frame == "own":
             return lateral
         me = np.where(speed < 0, -1.0, 1.0)
         it = np.where(other[:, 3] < 0, -1.0, 1.0)
-        mx, my = me * np.cos(pose[:, 2]), me * np.sin(pose[:, 2])
+        mx, my = me * ux, me * uy
         ix, iy = it * np.cos(other[:, 2]), it * np.sin(other[:, 2])
         oncoming = (np.abs(other[:, 3]) > MIN_SPEED) & (mx * ix + my * iy < 0)
         dx, dy = mx - ix, my - iy
