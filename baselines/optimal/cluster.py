@@ -90,6 +90,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .cpsat import rounding_units
 from .instance import Instance
 
 
@@ -304,7 +305,7 @@ def cluster_bound(instance: Instance, tasks: Sequence[int], upper: float, lower:
     lo = int(math.ceil(lower * scale))  # no test below lo: the makespan is known above it
     proved = float(lower)
     hi = int(math.floor(upper * scale))  # the known schedule fits at hi
-    tol = 2 * instance.n_tasks + 1
+    tol = rounding_units(instance.n_tasks)
     tries = [max(hi - tol, lo)]
     while tries:
         limit = tries.pop()

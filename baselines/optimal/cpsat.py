@@ -33,6 +33,14 @@ import numpy as np
 from .instance import Instance, Schedule, SolverOutput
 
 
+def rounding_units(n_tasks: int) -> int:
+    """How far a proven bound may lie below the makespan of an optimal schedule of ``n_tasks``
+    tasks, in time units of the model (``1 / scale`` s): travel times and the dwell are
+    rounded down to whole units, ``2 n + 1`` of them at most. A bound this close to a
+    schedule's makespan proves it optimal."""
+    return 2 * int(n_tasks) + 1
+
+
 def available() -> bool:
     """Whether OR-Tools is installed."""
     try:

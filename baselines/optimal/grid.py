@@ -250,8 +250,11 @@ def merged_row(old: dict[str, object], new: dict[str, object]) -> dict[str, obje
     out = dict(new)
     out["makespan_s"], out["lower_bound_s"] = round(makespan, 6), round(bound, 6)
     out["gap"] = round((makespan - bound) / makespan, 6) if makespan > 0 else 0.0
+    from .cpsat import rounding_units
+    from .solve import CPSAT_SCALE
+
     tasks = new.get("tasks", old.get("tasks"))
-    tol = (2 * int(tasks) + 1) / 1000 if tasks not in (None, "") else 1e-3
+    tol = rounding_units(int(tasks)) / CPSAT_SCALE if tasks not in (None, "") else 1e-3
     if old["status"] == "optimal" or new["status"] == "optimal" or makespan - bound <= tol:
         out["status"], out["stopped_by"] = "optimal", ""
     return out

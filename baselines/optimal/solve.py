@@ -141,7 +141,7 @@ def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
         raised, _ = best_cluster_bound(instance, makespan, lower, clusters, cluster_work, left,
                                        CPSAT_SCALE)
         lower = max(lower, raised)
-        if makespan - lower <= (2 * instance.n_tasks + 1) / CPSAT_SCALE:
+        if makespan - lower <= cpsat.rounding_units(instance.n_tasks) / CPSAT_SCALE:
             status = "optimal"
     if lower > makespan + 1e-6 * max(1.0, makespan):
         raise RuntimeError(f"lower bound {lower} s above the makespan {makespan} s: a bug")
