@@ -45,6 +45,12 @@ class ControllerConfig:
     to: ``"shared"`` (default) for an oncoming teammate the difference of the two travel
     directions, which both see alike, so that both keep right; ``"own"`` its own heading,
     the rule of earlier versions (see :class:`mrta_env.sim.controller.CollisionPrediction`).
+    A teammate whose last broadcast pose is older than ``predict_max_age`` (s; default 2.0,
+    four pose periods) is left out of collision prediction: robots that retired or failed
+    stop broadcasting, and one lifted off the floor (``retired_robots="remove"``) is not in
+    the way; IR avoidance and the bumpers still see what is physically there. ``inf``
+    restores the rule of earlier versions (every teammate ever heard is avoided, at its last
+    pose, dead-reckoned).
 
     Parking: a free robot that a moving teammate pushes gives way, driving ``yield_distance``
     (m) away from that teammate; a robot backing off or giving way stops within
@@ -74,13 +80,18 @@ class ControllerConfig:
     park_timeout: float = 10.0
     park_wall_margin: float = 0.05
     head_on_frame: str = "shared"
+    predict_max_age: float = 2.0
 
     def __post_init__(self) -> None:
         check(self.head_on_frame in HEAD_ON_FRAMES,
               f"controller.head_on_frame must be one of {', '.join(HEAD_ON_FRAMES)}, got "
               f"{self.head_on_frame!r}")
+        age = self.predict_max_age
+        check(isinstance(age, (int, float)) and not isinstance(age, bool) and age > 0,
+              f"controller.predict_max_age must be a time in s > 0 (inf: no limit), got "
+              f"{age!r}")
         for f in dataclasses.fields(self):
-            if f.name != "head_on_frame":
+            if f.name not in ("head_on_frame", "predict_max_age"):
                 positive(f"controller.{f.name}", getattr(self, f.name))
         for name in _FRACTIONS:
             check(getattr(self, name) <= 1.0,

@@ -221,6 +221,44 @@ class TestCollisionPrediction:
         p = self._run([(0.0, 0.0, 0.0), (0.0, 0.4, np.pi)], [0.3, 0.3])
         assert not ((p.v == 0) & (p.w == 0) & p.active).any()
 
+    def test_a_stale_teammate_is_left_out(self):
+        # a teammate parked on my path, last heard 3 s ago (it retired or failed): not
+        # predicted any more under the default predict_max_age of 2 s; the old rule (inf)
+        # still steers around its last pose
+        poses = [(0.0, 0.0, 0.0), (1.0, 0.1, 0.0)]
+        known = np.array([[[*poses[j], 0.0, 0.0] for j in range(2)] for _ in range(2)])
+        sent = np.full((2, 2), 7.0)
+        for age_limit, expect in ((CTRL.predict_max_age, False), (math.inf, True)):
+            layer = CollisionPrediction(dataclasses.replace(CTRL, predict_max_age=age_limit),
+                                        DRIVE)
+            p = layer.propose(perceive(poses, speed=[0.5, 0.0], known=known, known_time=sent,
+                                       time=10.0, goal=[[50.0, 50.0]] * 2))
+            assert p.active[0] == expect
+        fresh = CollisionPrediction(CTRL, DRIVE).propose(perceive(
+            poses, speed=[0.5, 0.0], known=known, known_time=np.full((2, 2), 8.5), time=10.0,
+            goal=[[50.0, 50.0]] * 2))
+        assert fresh.active[0]  # heard 1.5 s ago: still avoided
+
+    def test_a_stale_nearer_teammate_does_not_hide_a_fresh_one(self):
+        # teammate 1 (last heard 5 s ago) is nearest; teammate 2, heard now, is on my path
+        poses = [(0.0, 0.0, 0.0), (0.5, -0.6, 0.0), (1.2, 0.1, 0.0)]
+        known = np.array([[[*poses[j], 0.0, 0.0] for j in range(3)] for _ in range(3)])
+        sent = np.tile([10.0, 5.0, 10.0], (3, 1))
+        p = CollisionPrediction(CTRL, DRIVE).propose(perceive(
+            poses, speed=[0.5, 0.0, 0.0], known=known, known_time=sent, time=10.0,
+            goal=[[50.0, 50.0]] * 3, driving=[True, False, False]))
+        assert p.active[0] and p.w[0] < 0  # teammate 2 slightly left: steer right
+        old = CollisionPrediction(dataclasses.replace(CTRL, predict_max_age=math.inf), DRIVE)
+        q = old.propose(perceive(
+            poses, speed=[0.5, 0.0, 0.0], known=known, known_time=sent, time=10.0,
+            goal=[[50.0, 50.0]] * 3, driving=[True, False, False]))
+        assert q.active[0] and q.w[0] > 0  # the old rule: away from the stale one, leftwards
+
+    @pytest.mark.parametrize("bad", [0.0, -1.0, math.nan, "2", True])
+    def test_predict_max_age_is_validated(self, bad):
+        with pytest.raises(ConfigError, match="predict_max_age"):
+            ControllerConfig(predict_max_age=bad)
+
     def test_nobody_close(self):
         p = self._run([(0.0, 0.0, 0.0), (8.0, 8.0, 0.0)], [0.5, 0.5])
         assert not p.active.any()

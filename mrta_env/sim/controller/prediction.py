@@ -13,7 +13,13 @@ MIN_SPEED = 0.02  # m/s; slower robots are treated as standing still
 
 class CollisionPrediction:
     """The layer below the bumper reflex. Each robot looks at its closest teammate (from the
-    last pose that teammate broadcast, dead-reckoned to now) within ``predict_radius`` (m):
+    last pose that teammate broadcast, dead-reckoned to now) within ``predict_radius`` (m),
+    among those heard within the last ``predict_max_age`` (s): a teammate that stopped
+    broadcasting (it retired or failed) is left to the IR sensors and the bumpers, which see
+    it if it is still on the floor. (Earlier versions avoided every teammate ever heard at
+    its last pose, also one lifted off the floor: in a lookahead run at 20 robots on
+    ``t12_w07`` the robot with the last inspection crawled at ``evade_speed`` for 6 s past
+    the last poses of teammates that had retired there.) The cases:
 
     * crossing paths: the intersection of the two straight-line trajectories, and each robot's
       time to reach it at its current speed; a collision is likely when both times lie ahead,
@@ -73,7 +79,7 @@ class CollisionPrediction:
             j = cached[1]
         else:
             d2 = (known[:, :, 0] - pose[:, 0:1]) ** 2 + (known[:, :, 1] - pose[:, 1:2]) ** 2
-            d2[~np.isfinite(known_time)] = np.inf
+            d2[~np.isfinite(known_time) | (time - known_time > self.cfg.predict_max_age)] = np.inf
             d2.flat[:: m + 1] = np.inf
             j = np.argmin(d2, axis=1)
             if version is not None:
@@ -85,7 +91,7 @@ class CollisionPrediction:
         other[:, 0] += np.cos(other[:, 2]) * adv
         other[:, 1] += np.sin(other[:, 2]) * adv
         dist = np.hypot(other[:, 0] - pose[:, 0], other[:, 1] - pose[:, 1])
-        dist[~np.isfinite(sent) | (j == rows)] = np.inf
+        dist[~np.isfinite(sent) | (age > self.cfg.predict_max_age) | (j == rows)] = np.inf
         return j, other, dist
 
     def propose(self, p: Perception) -> Proposal:
