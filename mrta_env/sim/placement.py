@@ -62,10 +62,14 @@ def find_position(
         raise PlacementError(f"wall margin {wall_margin} m leaves no room in the arena")
     existing = np.asarray(existing, dtype=float).reshape(-1, 2)
     ex, ey = existing[:, 0].copy(), existing[:, 1].copy()
+    low, high = np.array([-hx, -hy]), np.array([hx, hy])
+    span = high - low
     drawn = 0
     while drawn < tries:
-        cand = np.round(rng.uniform((-hx, -hy), (hx, hy), size=(64, 2)), 2)
-        cand = np.clip(cand, (-hx, -hy), (hx, hy))
+        # rng.uniform(low, high, (64, 2)) computes low + (high - low) * random(): the same
+        # doubles, without its per-call argument broadcasting (a third of a placement's time)
+        cand = (low + span * rng.random((64, 2))).round(2)
+        cand.clip(low, high, out=cand)
         drawn += 64
         for lo in range(0, len(cand), CHECK_CHUNK):
             chunk = cand[lo:lo + CHECK_CHUNK]
