@@ -65,13 +65,12 @@ def _grid(args: argparse.Namespace) -> int:
     from .optimal import solve_grid, thesis_instances
     from .optimal.grid import format_summary, grid_summary, refine_grid
 
-    points = thesis_instances()
-    if args.tasks is not None:
-        present = sorted({p.tasks for p in points})
-        missing = sorted(set(args.tasks) - set(present))
-        if missing:
-            raise ValueError(f"--tasks {missing}: the grid has task counts {present}")
-        points = [p for p in points if p.tasks in args.tasks]
+    try:
+        points = thesis_instances(tasks=args.tasks)
+    except ValueError as exc:
+        if args.tasks is None:
+            raise
+        raise ValueError(f"--tasks: {exc}") from None
 
     def show(row: dict[str, object]) -> None:
         print(f"{row['robots']:>2} robots {row['world_file']}: {row['status']:<8} "

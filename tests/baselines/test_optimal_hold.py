@@ -335,9 +335,9 @@ def test_cli_hold_claim_on_a_shipped_world(capsys: pytest.CaptureFixture[str]) -
 def test_cli_grid_tasks_and_hold(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                  capsys: pytest.CaptureFixture[str]) -> None:
     a = _world(tmp_path / "w", "t02_w00.csv", [(0.0, 0.0, 2), (3.0, 1.0, 1)])
-    b = _world(tmp_path / "w", "t01_w00.csv", [(1.0, 0.0, 2)])
+    _world(tmp_path / "w", "t01_w00.csv", [(1.0, 0.0, 2)])
     monkeypatch.setattr("baselines.optimal.thesis_instances",
-                        lambda: [GridPoint(2, 2, 0, a), GridPoint(2, 1, 0, b)])
+                        lambda tasks=None: thesis_instances(tmp_path / "w", (2,), tasks))
     out = tmp_path / "grid.csv"
     assert _run(["optimal", "--grid", "thesis", "--out", str(out), "--time-limit", "5",
                  "--hold", "claim", "--tasks", "2"]) == 0
@@ -346,7 +346,8 @@ def test_cli_grid_tasks_and_hold(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
         table = list(csv.DictReader(fh))
     assert [(r["world_file"], r["hold"]) for r in table] == [("t02_w00.csv", "claim")]
     assert _run(["optimal", "--grid", "thesis", "--out", str(out), "--tasks", "3"]) == 2
-    assert "--tasks [3]" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "--tasks" in err and "[3]" in err and "[1, 2]" in err  # what is there, too
     assert _run(["optimal", "--grid", "thesis", "--out", str(out), "--tasks", "2"]) == 2
     assert "hold='claim'" in capsys.readouterr().err  # refuses to mix the rules
     assert _run(["optimal", "--task-file", str(a), "--robots", "2", "--tasks", "2"]) == 2
