@@ -126,11 +126,20 @@ def _optimal(args: argparse.Namespace) -> int:
                   "--refine", file=sys.stderr)
             return 2
         handler = _grid
+    from .workers import SweepTerminated, terminate_on_sigterm
+
     try:
-        return handler(args)
+        with terminate_on_sigterm():
+            return handler(args)
     except (ImportError, ValueError) as exc:
         print(f"mrta optimal: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt as exc:
+        term = isinstance(exc, SweepTerminated)
+        kept = f"; the rows finished so far are in {args.out}" if args.grid else ""
+        print(f"\nmrta optimal: {'terminated (SIGTERM)' if term else 'interrupted'}{kept}",
+              file=sys.stderr)
+        return 143 if term else 130
 
 
 def add_optimal(sub: argparse._SubParsersAction) -> None:

@@ -184,11 +184,23 @@ def _solve_all(calls: list[tuple[Any, tuple]], jobs: int,
         for key, args in calls:
             record(key, solve_point(*args))
         return
-    ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+    from ..workers import init_worker, stop_workers
+
+    # the evaluation sweep's workers: they end with this process (also when it is killed)
+    # and leave SIGINT to it; an interrupt or an error stops the solves in flight
+    pool = ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context(
+        "spawn"), initializer=init_worker, initargs=(os.getpid(),))
+    finished = False
+    try:
         futures = {pool.submit(solve_point, *args): key for key, args in calls}
         for fut in as_completed(futures):
             record(futures[fut], fut.result())
+        finished = True
+    finally:
+        if finished:
+            pool.shutdown(wait=True)
+        else:
+            stop_workers(pool)
 
 
 def solve_grid(out_csv: str | os.PathLike[str], time_limit_s: float = 60.0, jobs: int = 1,

@@ -292,6 +292,39 @@ def test_sigterm_and_ctrl_c_write_what_is_done_and_exit_cleanly(tmp_path, sig, c
     assert len(read_csv(out / "runs.csv")) == len(shards)
 
 
+def _optimal_grid(out: Path) -> subprocess.Popen:
+    """``mrta optimal --grid thesis`` on the 24-task worlds with 2 workers: each solve runs
+    for its whole 60 s time limit, so the workers are busy when the test stops the parent."""
+    cmd = [sys.executable, "-m", "baselines.cli", "optimal", "--grid", "thesis", "--tasks",
+           "24", "--time-limit", "60", "--jobs", "2", "--out", str(out)]
+    return subprocess.Popen(cmd, cwd=ROOT, env=ENV, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=_default_sigint)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL], ids=["sigterm", "kill"])
+def test_optimal_grid_solvers_end_with_their_parent(tmp_path, sig):
+    proc = _optimal_grid(tmp_path / "grid.csv")
+    workers: set[int] = set()
+    try:
+        assert _wait_for(lambda: len(_children(proc.pid)) >= 2, 120), "no workers started"
+        time.sleep(3.0)  # the workers have imported the solver and are solving
+        workers = _children(proc.pid)
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=30)
+        assert _wait_for(lambda: not _alive(workers), 4.0), f"orphans: {_alive(workers)}"
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        for pid in _alive(workers):  # clean up after a failure: only our own workers
+            os.kill(pid, signal.SIGKILL)
+    if sig == signal.SIGTERM:
+        assert proc.returncode == 143, err
+        assert "terminated (SIGTERM)" in err and "Traceback" not in err
+
+
 # ------------------------------------------------------------------ bad paths and values
 def _one_line_error(capsys, *argv: str) -> str:
     """The error line of a command that must fail with status 2 (argparse's usage line
