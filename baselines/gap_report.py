@@ -187,7 +187,7 @@ def gap_section(runs: Sequence[Row], config: Mapping[str, Any] | None,
     if below:
         lines += ["", f"**{len(below)} run(s) finished below the proven lower bound**, so their "
                   f"model differs from the planning model: {', '.join(below[:5])}"]
-    return lines + ["", *_solved_points(kin, table), ""]
+    return lines + ["", *_solved_points(kin, table), "", *_refinements(meta), ""]
 
 
 def gap_sections(runs: Sequence[Row], config: Mapping[str, Any] | None) -> list[str]:
@@ -196,6 +196,30 @@ def gap_sections(runs: Sequence[Row], config: Mapping[str, Any] | None) -> list[
     if OPTIMAL_HOLD_CSV.is_file():
         out += gap_section(runs, config, OPTIMAL_HOLD_CSV)
     return out
+
+
+def _refinements(meta: Mapping[str, Any]) -> list[str]:
+    """The CSV's refinements (``mrta optimal --refine``, recorded in the JSON beside it): the
+    limits, task tiers and options of each, the rows it was to solve and those it did."""
+    found = meta.get("refinements") or []
+    if not found:
+        return []
+    lines = ["Refinements of the CSV (`mrta optimal --refine`), in order:", ""]
+    for k, e in enumerate(found, 1):
+        tiers = ", ".join(str(t) for t in e["tasks"]) if e.get("tasks") else "all"
+        options = [f"linearization {e['linearization']}"] if e.get("linearization") else []
+        if e.get("clusters"):
+            options.append("cluster bounds on task subsets of size "
+                           + ", ".join(str(c) for c in e["clusters"]))
+        done = ""
+        if "done" in e:
+            cut = " (interrupted)" if int(e["done"]) < int(e.get("rows", 0)) else ""
+            done = f", {e['done']} done{cut}"
+        lines.append(f"{k}. {float(e['time_limit_s']):g} s time limit, work limit "
+                     f"{e.get('work_limit') or '-'}, {tiers}-task rows"
+                     f"{'; ' + ', '.join(options) if options else ''}: "
+                     f"{e.get('rows', '?')} row(s) to solve{done}")
+    return lines
 
 
 def _solved_points(runs: Sequence[Row], table: Mapping[tuple, Mapping[str, Any]]) -> list[str]:

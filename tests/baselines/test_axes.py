@@ -17,7 +17,7 @@ from baselines.axes_report import motion_section, read_config, with_axes
 from baselines.cli import main
 from baselines.cli_eval import default_out, failures_list, loss_list, range_list
 from baselines.evaluate import Outputs, evaluate
-from baselines.gap_report import gap_section
+from baselines.gap_report import OPTIMAL_HOLD_CSV, gap_section
 from baselines.grid import GridSpec, expand, named_grid
 from baselines.results import (
     AXIS_COLUMNS,
@@ -249,6 +249,13 @@ def test_a_tiny_distributed_grid_reports_coordination_and_draws_loss(axes_output
     assert figure in axes_outputs.figures
 
 
+def _refinement_lines(lines: list[str]) -> list[str]:
+    if "Refinements of the CSV (`mrta optimal --refine`), in order:" not in lines:
+        return []
+    start = lines.index("Refinements of the CSV (`mrta optimal --refine`), in order:") + 2
+    return [line for line in lines[start:] if line[:1].isdigit()]
+
+
 def test_gap_table_of_a_tiny_kinematic_grid(axes_outputs):
     out = axes_outputs.report_md.parent
     runs = read_csv(axes_outputs.sweep.runs_csv)
@@ -264,6 +271,16 @@ def test_gap_table_of_a_tiny_kinematic_grid(axes_outputs):
                if lines.index(line) > lines.index("Grid points solved to optimality on every "
                                                   "world run:"))
     assert "## Optimality gap (kinematic model)" in axes_outputs.report_md.read_text()
+    # each refinement the JSON records is listed with its options
+    assert _refinement_lines(lines) == []  # optimal_thesis.csv was never refined
+    hold = gap_section(runs, read_config(out), OPTIMAL_HOLD_CSV)
+    meta = json.loads(OPTIMAL_HOLD_CSV.with_suffix(".json").read_text())
+    listed = _refinement_lines(hold)
+    assert len(listed) == len(meta["refinements"])
+    assert sum("cluster bounds on task subsets of size 2" in line for line in listed) == sum(
+        bool(e.get("clusters")) for e in meta["refinements"])
+    assert sum("(interrupted)" in line for line in listed) == sum(
+        e.get("done", e["rows"]) < e["rows"] for e in meta["refinements"])
     # another dwell is another model: no gap
     config = read_config(out)
     config["env_config"]["inspection"]["dwell_time"] = 2.0
