@@ -408,7 +408,7 @@ def test_cli_grid(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                   capsys: pytest.CaptureFixture[str]) -> None:
     world = _world(tmp_path / "w", "t02_w00.csv", [(0.0, 0.0, 2), (3.0, 1.0, 1)])
     monkeypatch.setattr("baselines.optimal.thesis_instances",
-                        lambda: [GridPoint(5, 2, 0, world)])
+                        lambda tasks=None: [GridPoint(5, 2, 0, world)])
     out = tmp_path / "grid.csv"
     assert _run(["optimal", "--grid", "thesis", "--out", str(out), "--time-limit", "5"]) == 0
     text = capsys.readouterr().out
