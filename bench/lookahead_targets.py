@@ -18,8 +18,10 @@ its proven lower bound):
   CSV lacks an instance, the proven hold bound of :func:`baselines.optimal.lower_bound`
   (``hold="claim"``) stands in.
 
-A point meets the target when lookahead is >= 10% below the best of the four; else, in the
-kinematic model, the table says whether it is within 3% of either optimum (or bound).
+A point meets the target when lookahead is >= 10% below the best of the four; else the table
+says whether lookahead is within 3% of either optimum (or bound) in the kinematic model, as
+the issue measures it: with ``--motion physics --runs`` from the kinematic rows of the same
+file (a thesis grid run with ``--motion physics,kinematic`` has both).
 
     PYTHONPATH=. python bench/lookahead_targets.py --runs out/eval-thesis/runs.csv
     PYTHONPATH=. python bench/lookahead_targets.py --runs out/eval-thesis/runs.csv --motion physics
@@ -94,6 +96,29 @@ def from_runs(path: Path, motion: str) -> dict[tuple[str, int, int, int], float]
     return out
 
 
+def optimum_gaps(times: list[float], m: int, n: int, section4: dict, held: dict
+                 ) -> list[tuple[float, str]]:
+    """Mean gap (%) of lookahead's completion ``times`` (one per world) to section 4's
+    optimum and to the env rule's, with which references they were (opt, LB): NaN and "-"
+    where section 4's table lacks a world (the env rule's falls back to its hold bound)."""
+    cells = []
+    for table in (section4, held):
+        gaps, kinds = [], set()
+        for w, ct in enumerate(times):
+            ref = table.get((m, n, w))
+            if ref is None and table is held:
+                ref = (math.inf, hold_bound(m, n, w), False)
+            if ref is None:
+                gaps = []
+                break
+            g, kind = gap(ct, ref)
+            gaps.append(g)
+            kinds.add(kind)
+        cells.append((float(np.mean(gaps)), "/".join(sorted(kinds))) if gaps
+                     else (math.nan, "-"))
+    return cells
+
+
 def episode(name: str, robots: int, tasks: int, world: int, motion: str
             ) -> tuple[float, float, float]:
     """(completion time s, wall s, max wall s of one decision) of one grid episode."""
@@ -136,6 +161,9 @@ def main(argv: list[str] | None = None) -> int:
     points = [tuple(int(v) for v in p.split("x")) for p in args.points.split(",")]
     section4, held = optima(OPTIMA), optima(HOLD_OPTIMA)
     grid = from_runs(args.runs, args.motion) if args.runs is not None else None
+    # the 3% rule is measured in the kinematic model: in physics, from the same file's rows
+    kin = from_runs(args.runs, "kinematic") if grid is not None and args.motion == "physics" \
+        else None
     rows = []
     print(f"motion={args.motion}, worlds per point={args.worlds}; completion time means in s")
     print(f"{'point':>6} {'best of four':>20} {'lookahead':>9} {'below %':>7} "
@@ -161,24 +189,17 @@ def main(argv: list[str] | None = None) -> int:
         best = min(others, key=lambda k: means[k]) if others else None
         la = means["lookahead"]
         impr = 100 * (1 - la / means[best]) if best else float("nan")
-        cells = []
-        for table in (section4, held):
-            gaps, kinds = [], set()
-            for w, ct in enumerate(values["lookahead"]):
-                ref = table.get((m, n, w))
-                if ref is None and table is held:
-                    ref = (math.inf, hold_bound(m, n, w), False)
-                if ref is None:
-                    gaps = []
-                    break
-                g, kind = gap(ct, ref)
-                gaps.append(g)
-                kinds.add(kind)
-            cells.append((float(np.mean(gaps)), "/".join(sorted(kinds))) if gaps
-                         else (math.nan, "-"))
+        cells = optimum_gaps(values["lookahead"], m, n, section4, held)
+        if args.motion == "kinematic":
+            fallback = cells
+        elif kin is not None and all(("lookahead", m, n, w) in kin for w in range(args.worlds)):
+            fallback = optimum_gaps([kin["lookahead", m, n, w] for w in range(args.worlds)],
+                                    m, n, section4, held)
+        else:
+            fallback = None
         ok10 = impr >= 10
-        ok_s4 = args.motion == "kinematic" and cells[0][0] <= 3
-        ok_env = args.motion == "kinematic" and cells[1][0] <= 3
+        ok_s4 = fallback is not None and fallback[0][0] <= 3
+        ok_env = fallback is not None and fallback[1][0] <= 3
         met["10"] += ok10
         met["s4"] += ok10 or ok_s4
         met["env"] += ok10 or ok_env
@@ -195,8 +216,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"points >= 10% below the best of the four: {met['10']} of {len(points)}; with the "
           f"3% rule against section 4: {met['s4']}; against the env rule: {met['env']}")
     print("gap s4 / env rule: mean over worlds of lookahead's gap to each world's optimum "
-          "(opt) where proven, else to its proven lower bound (LB); the 3% rule applies in "
-          "the kinematic model only")
+          "(opt) where proven, else to its proven lower bound (LB), in the table's motion "
+          "model; the 3% rule is judged in the kinematic model (with --motion physics: on "
+          "the kinematic rows of --runs, where it has them)")
     return 0
 
 
