@@ -11,6 +11,7 @@ from .checks import check, positive
 _FRACTIONS = ("avoid_tie", "bump_reverse_speed", "bump_turn_rate", "bump_rear_clearance",
               "evade_speed", "evade_turn_rate", "parallel_cos")
 HEAD_ON_FRAMES = ("shared", "own")  # controller.head_on_frame
+STALE_AFTER_PERIODS = 4  # controller.predict_max_age=None: pose periods (plus the latency)
 
 
 @dataclass(frozen=True)
@@ -45,10 +46,13 @@ class ControllerConfig:
     to: ``"shared"`` (default) for an oncoming teammate the difference of the two travel
     directions, which both see alike, so that both keep right; ``"own"`` its own heading,
     the rule of earlier versions (see :class:`mrta_env.sim.controller.CollisionPrediction`).
-    A teammate whose last broadcast pose is older than ``predict_max_age`` (s; default 2.0,
-    four pose periods) is left out of collision prediction: robots that retired or failed
-    stop broadcasting, and one lifted off the floor (``retired_robots="remove"``) is not in
-    the way; IR avoidance and the bumpers still see what is physically there. ``inf``
+    A teammate whose last broadcast pose is older than ``predict_max_age`` (s) is left out of
+    collision prediction: robots that retired or failed stop broadcasting, and one lifted
+    off the floor (``retired_robots="remove"``) is not in the way; IR avoidance and the
+    bumpers still see what is physically there. ``None`` (default): four pose periods plus
+    the radio's latency (:data:`STALE_AFTER_PERIODS`; 2 s with the default radio), so that
+    a slower broadcast or a later delivery does not hide live teammates; a number must
+    exceed ``radio.pose_period + radio.latency`` (checked with the whole config). ``inf``
     restores the rule of earlier versions (every teammate ever heard is avoided, at its last
     pose, dead-reckoned).
 
@@ -80,16 +84,24 @@ class ControllerConfig:
     park_timeout: float = 10.0
     park_wall_margin: float = 0.05
     head_on_frame: str = "shared"
-    predict_max_age: float = 2.0
+    predict_max_age: float | None = None
+
+    def prediction_age_limit(self, pose_period: float, latency: float) -> float:
+        """How old (s) a teammate's last broadcast may be for collision prediction to use it,
+        with broadcasts every ``pose_period`` (s) delivered after ``latency`` (s)."""
+        if self.predict_max_age is not None:
+            return float(self.predict_max_age)
+        return STALE_AFTER_PERIODS * pose_period + latency
 
     def __post_init__(self) -> None:
         check(self.head_on_frame in HEAD_ON_FRAMES,
               f"controller.head_on_frame must be one of {', '.join(HEAD_ON_FRAMES)}, got "
               f"{self.head_on_frame!r}")
         age = self.predict_max_age
-        check(isinstance(age, (int, float)) and not isinstance(age, bool) and age > 0,
-              f"controller.predict_max_age must be a time in s > 0 (inf: no limit), got "
-              f"{age!r}")
+        check(age is None or (isinstance(age, (int, float)) and not isinstance(age, bool)
+                              and age > 0),
+              f"controller.predict_max_age must be None or a time in s > 0 (inf: no limit), "
+              f"got {age!r}")
         for f in dataclasses.fields(self):
             if f.name not in ("head_on_frame", "predict_max_age"):
                 positive(f"controller.{f.name}", getattr(self, f.name))

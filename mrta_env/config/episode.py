@@ -148,6 +148,11 @@ class EnvConfig:
         check(not (self.coordination == "distributed" and self.infos == "numeric"),
               "coordination='distributed' delivers radio messages in infos[agent]['inbox'], "
               "which infos='numeric' cannot carry: use infos='full'")
+        age, radio = self.controller.predict_max_age, self.radio
+        check(age is None or age > radio.pose_period + radio.latency,
+              f"controller.predict_max_age ({age} s) must exceed radio.pose_period + "
+              f"radio.latency ({radio.pose_period + radio.latency:g} s): live teammates "
+              "would drop out of collision prediction between two broadcasts")
         for _, robot in self.faults.schedule:
             check(robot < self.num_robots,
                   f"faults.schedule names robot {robot}, but robots are 0 .. "

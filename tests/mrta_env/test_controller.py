@@ -6,7 +6,13 @@ import math
 import numpy as np
 import pytest
 
-from mrta_env.config import ConfigError, ControllerConfig, RobotConfig, SensorConfig
+from mrta_env.config import (
+    ConfigError,
+    ControllerConfig,
+    RadioConfig,
+    RobotConfig,
+    SensorConfig,
+)
 from mrta_env.sim.controller import (
     BraitenbergAvoidance,
     BumperReflex,
@@ -223,12 +229,13 @@ class TestCollisionPrediction:
 
     def test_a_stale_teammate_is_left_out(self):
         # a teammate parked on my path, last heard 3 s ago (it retired or failed): not
-        # predicted any more under the default predict_max_age of 2 s; the old rule (inf)
-        # still steers around its last pose
+        # predicted any more under the default limit of 2 s (four pose periods of 0.5 s);
+        # the old rule (inf) still steers around its last pose
         poses = [(0.0, 0.0, 0.0), (1.0, 0.1, 0.0)]
         known = np.array([[[*poses[j], 0.0, 0.0] for j in range(2)] for _ in range(2)])
         sent = np.full((2, 2), 7.0)
-        for age_limit, expect in ((CTRL.predict_max_age, False), (math.inf, True)):
+        assert CollisionPrediction(CTRL, DRIVE).max_age == 2.0
+        for age_limit, expect in ((None, False), (2.5, False), (math.inf, True)):
             layer = CollisionPrediction(dataclasses.replace(CTRL, predict_max_age=age_limit),
                                         DRIVE)
             p = layer.propose(perceive(poses, speed=[0.5, 0.0], known=known, known_time=sent,
@@ -258,6 +265,19 @@ class TestCollisionPrediction:
     def test_predict_max_age_is_validated(self, bad):
         with pytest.raises(ConfigError, match="predict_max_age"):
             ControllerConfig(predict_max_age=bad)
+
+    def test_the_default_age_limit_follows_the_radio(self):
+        # slower broadcasts or a later delivery must not hide live teammates: a teammate
+        # heard 2.5 s ago, broadcasting every 3 s, is still on my path
+        slow = RadioConfig(pose_period=3.0)
+        assert CollisionPrediction(CTRL, DRIVE, slow).max_age == 12.0
+        assert CollisionPrediction(CTRL, DRIVE, RadioConfig(latency=1.0)).max_age == 3.0
+        poses = [(0.0, 0.0, 0.0), (1.0, 0.1, 0.0)]
+        known = np.array([[[*poses[j], 0.0, 0.0] for j in range(2)] for _ in range(2)])
+        p = CollisionPrediction(CTRL, DRIVE, slow).propose(perceive(
+            poses, speed=[0.5, 0.0], known=known, known_time=np.full((2, 2), 7.5), time=10.0,
+            goal=[[50.0, 50.0]] * 2))
+        assert p.active[0]
 
     def test_nobody_close(self):
         p = self._run([(0.0, 0.0, 0.0), (8.0, 8.0, 0.0)], [0.5, 0.5])

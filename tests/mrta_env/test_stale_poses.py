@@ -3,7 +3,10 @@ for ever at its last pose (``controller.predict_max_age``)."""
 
 import math
 
+import pytest
+
 import mrta_env
+from mrta_env.config import ConfigError
 
 
 def _drive_past_a_retired_teammate(**controller):
@@ -32,3 +35,13 @@ def test_a_retired_teammate_is_not_avoided_at_its_last_pose():
     old_spent, old_done = _drive_past_a_retired_teammate(predict_max_age=math.inf)
     assert old_spent > 1.0  # the old rule evades a robot that is no longer there
     assert done < old_done
+
+
+def test_an_age_limit_within_one_broadcast_is_refused_by_name():
+    tasks = [{"x": 5.0, "y": 0.0, "inspections": 1}]
+    with pytest.raises(ConfigError, match=r"controller.predict_max_age .*radio.pose_period"):
+        mrta_env.parallel_env(num_robots=2, tasks=tasks, controller={"predict_max_age": 1.0},
+                              radio={"pose_period": 0.5, "latency": 0.6})
+    env = mrta_env.parallel_env(num_robots=2, tasks=tasks, controller={"predict_max_age": 1.2},
+                                radio={"pose_period": 0.5, "latency": 0.6})  # 1.2 > 1.1
+    assert env.world.pilot.predict_layer.max_age == 1.2

@@ -36,7 +36,7 @@ class Pilot:
         self.cfg = cfg
         ctrl = cfg.controller
         angles = np.asarray(cfg.sensors.ir_angles)
-        self.predict_layer = CollisionPrediction(ctrl, drive)
+        self.predict_layer = CollisionPrediction(ctrl, drive, cfg.radio)
         self.bump_layer = BumperReflex(ctrl, drive, angles)
         self.arbiter = Subsumption([GoalSeeking(ctrl, drive),
                                     BraitenbergAvoidance(ctrl, drive, angles),

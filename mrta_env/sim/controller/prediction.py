@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...config import ControllerConfig
+from ...config import ControllerConfig, RadioConfig
 from ..dynamics import SkidSteer
 from .perception import Perception, Proposal
 
@@ -14,7 +14,8 @@ MIN_SPEED = 0.02  # m/s; slower robots are treated as standing still
 class CollisionPrediction:
     """The layer below the bumper reflex. Each robot looks at its closest teammate (from the
     last pose that teammate broadcast, dead-reckoned to now) within ``predict_radius`` (m),
-    among those heard within the last ``predict_max_age`` (s): a teammate that stopped
+    among those heard within the last :attr:`max_age` (s; ``controller.predict_max_age``,
+    by default four pose periods plus the radio's latency): a teammate that stopped
     broadcasting (it retired or failed) is left to the IR sensors and the bumpers, which see
     it if it is still on the floor. (Earlier versions avoided every teammate ever heard at
     its last pose, also one lifted off the floor: in a lookahead run at 20 robots on
@@ -50,9 +51,12 @@ class CollisionPrediction:
 
     name = "predict"
 
-    def __init__(self, cfg: ControllerConfig, drive: SkidSteer) -> None:
+    def __init__(self, cfg: ControllerConfig, drive: SkidSteer,
+                 radio: RadioConfig | None = None) -> None:
         self.cfg = cfg
         self.drive = drive
+        radio = RadioConfig() if radio is None else radio
+        self.max_age = cfg.prediction_age_limit(radio.pose_period, radio.latency)  # s
         top = drive.cfg.max_wheel_speed
         spin = cfg.evade_turn_rate * drive.cfg.max_angular_speed
         # the two evasive twists: veer right or veer left at evade_speed
@@ -79,7 +83,7 @@ class CollisionPrediction:
             j = cached[1]
         else:
             d2 = (known[:, :, 0] - pose[:, 0:1]) ** 2 + (known[:, :, 1] - pose[:, 1:2]) ** 2
-            d2[~np.isfinite(known_time) | (time - known_time > self.cfg.predict_max_age)] = np.inf
+            d2[~np.isfinite(known_time) | (time - known_time > self.max_age)] = np.inf
             d2.flat[:: m + 1] = np.inf
             j = np.argmin(d2, axis=1)
             if version is not None:
@@ -91,7 +95,7 @@ class CollisionPrediction:
         other[:, 0] += np.cos(other[:, 2]) * adv
         other[:, 1] += np.sin(other[:, 2]) * adv
         dist = np.hypot(other[:, 0] - pose[:, 0], other[:, 1] - pose[:, 1])
-        dist[~np.isfinite(sent) | (age > self.cfg.predict_max_age) | (j == rows)] = np.inf
+        dist[~np.isfinite(sent) | (age > self.max_age) | (j == rows)] = np.inf
         return j, other, dist
 
     def propose(self, p: Perception) -> Proposal:
