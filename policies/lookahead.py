@@ -59,8 +59,8 @@ bit.
 
 **Measured** (``mrta evaluate --grid thesis``, 10 worlds per point, mean completion time;
 the README has the tables): in physics below the best of spatial_queue, greedy, auction and
-hungarian at all 16 thesis points, by 12.1 to 26.3% at 11 of them and by 3.8 to 7.0% at
-10 x 6, 15 x 6, 20 x 6, 20 x 12 and 20 x 18; in the kinematic model by 12.9 to 26.1% at 12
+hungarian at all 16 thesis points, by 10.2 to 26.3% at 13 of them and by 3.3 to 6.1% at
+10 x 6, 15 x 6 and 20 x 6; in the kinematic model by 12.9 to 26.1% at 12
 points and 3.6 to 8.4% at 10 x 6, 15 x 6, 20 x 6 and 20 x 12. At the three 6-task points the
 env's one-holder rule leaves little room: its optima (``baselines.optimal``,
 ``hold="claim"``, proven on every world) are 4.8 to 6.6% below the best of the four, and
