@@ -140,7 +140,7 @@ def episode(name: str, robots: int, tasks: int, world: int, motion: str
     return float(metrics["completion_time"]), time.perf_counter() - t0, worst[0]
 
 
-def main(argv: list[str] | None = None) -> int:
+def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--motion", default="kinematic", choices=("kinematic", "physics"))
     ap.add_argument("--points", default=",".join(f"{m}x{n}" for m in ROBOTS for n in TASKS),
@@ -151,6 +151,24 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--runs", type=Path, help="a thesis grid's runs.csv to read instead of "
                     "running the episodes")
     ap.add_argument("--csv", type=Path, help="also write every episode to this CSV")
+    return ap
+
+
+def fallback_gaps(cells: list[tuple[float, str]], motion: str,
+                  kin: dict[tuple[str, int, int, int], float] | None, m: int, n: int,
+                  worlds: int, section4: dict, held: dict) -> list[tuple[float, str]] | None:
+    """The gaps the 3% rule is judged on: in the kinematic model the table's own ``cells``;
+    in physics those of the kinematic rows ``kin`` of the same runs (None without them)."""
+    if motion == "kinematic":
+        return cells
+    if kin is None or not all(("lookahead", m, n, w) in kin for w in range(worlds)):
+        return None
+    return optimum_gaps([kin["lookahead", m, n, w] for w in range(worlds)], m, n, section4,
+                        held)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = _parser()
     args = ap.parse_args(argv)
     names = split_names(args.policies)
     if "lookahead" not in names:
@@ -190,13 +208,7 @@ def main(argv: list[str] | None = None) -> int:
         la = means["lookahead"]
         impr = 100 * (1 - la / means[best]) if best else float("nan")
         cells = optimum_gaps(values["lookahead"], m, n, section4, held)
-        if args.motion == "kinematic":
-            fallback = cells
-        elif kin is not None and all(("lookahead", m, n, w) in kin for w in range(args.worlds)):
-            fallback = optimum_gaps([kin["lookahead", m, n, w] for w in range(args.worlds)],
-                                    m, n, section4, held)
-        else:
-            fallback = None
+        fallback = fallback_gaps(cells, args.motion, kin, m, n, args.worlds, section4, held)
         ok10 = impr >= 10
         ok_s4 = fallback is not None and fallback[0][0] <= 3
         ok_env = fallback is not None and fallback[1][0] <= 3
