@@ -37,7 +37,7 @@ from .accounts import RobotAccounts
 from .arrivals import make_arrivals
 from .distributed import DistributedLayer
 from .faults import FaultClock
-from .radio import Radio
+from .radio import POSE_FIELDS, Radio
 from .records import ASSIGNED, FAILED, FREE, IN_PLAY, INSPECTING, RETIRED, Event, Status
 from .scenario import build_scenario
 from .tasks import UNASSIGNED, AllocationRuleError, TaskBoard
@@ -188,11 +188,13 @@ class WorldCore:
     def finished(self) -> bool:
         """Every task is complete (or stranded by failures) and no more will arrive, or
         every robot is out of play."""
-        active = self.board.active
-        if self.failures:
-            active = active & ~self.stranded
-        no_work = math.isinf(self.arrivals.next_time) and not np.count_nonzero(active)
-        return no_work or not np.count_nonzero(self.alive)
+        if math.isinf(self.arrivals.next_time):  # no more tasks will arrive
+            active = self.board.active
+            if self.failures:
+                active = active & ~self.stranded
+            if not np.count_nonzero(active):
+                return True
+        return not np.count_nonzero(self.alive)
 
     @property
     def wasted_travel(self) -> np.ndarray:
@@ -353,16 +355,25 @@ class WorldCore:
         self.events.append(ev)
         self._pending_events.append(ev)
 
-    def _broadcast_poses(self, time: float, repeats: int = 1, gps: np.ndarray | None = None,
+    def _broadcast_poses(self, time: float, repeats: int = 1, xy: np.ndarray | None = None,
+                         heading: np.ndarray | None = None,
                          speed: np.ndarray | None = None) -> None:
         """Every robot in play broadcasts its GPS pose, speed and yaw rate (and, in the
         distributed mode, the task it holds; sent at ``time``, s; ``repeats``: see
-        :meth:`Radio.broadcast_poses`). ``gps`` (m, 3) and ``speed`` (m,) stand for the
-        current readings when given (a motion model that knows the poses at ``time``)."""
-        senders = np.flatnonzero(self.alive)
-        poses = np.column_stack([self.gps if gps is None else gps,
-                                 self.speed if speed is None else speed, self.omega, self.task])
-        self.radio.broadcast_poses(time, senders, poses, self.alive, repeats)
+        :meth:`Radio.broadcast_poses`). ``xy`` (m, 2) m, ``heading`` (m,) rad and ``speed``
+        (m,) m/s stand for the current GPS readings and speeds when given (a motion model that
+        knows the poses at ``time``)."""
+        alive = self.alive
+        poses = np.empty((self.m, POSE_FIELDS))
+        if xy is None:
+            poses[:, :3] = self.gps
+        else:
+            poses[:, :2] = xy
+            poses[:, 2] = heading
+        poses[:, 3] = self.speed if speed is None else speed
+        poses[:, 4] = self.omega
+        poses[:, 5] = self.task
+        self.radio.broadcast_poses(time, alive.nonzero()[0], poses, alive, repeats)
 
     def send_protocol(self, kind: str, robot: int, payload: tuple, seq: int | None) -> None:
         """An allocator's message from ``robot`` (distributed mode; checked by the caller). A
@@ -438,6 +449,9 @@ class WorldCore:
 
     def _check_faults(self) -> None:
         """Fail the robots whose failure time (or empty battery) has come."""
+        faults = self.faults
+        if not faults.cfg.battery_stop and faults.next_time > self.time + 1e-9:
+            return  # nothing due (the common case)
         for robot, reason in self.faults.due(self.time, self.alive, self.accounts.energy):
             if self.status[robot] <= IN_PLAY:
                 self.fail(robot, reason)

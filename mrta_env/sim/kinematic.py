@@ -81,6 +81,7 @@ class KinematicWorld(WorldCore):
         self.bumpers = np.zeros((m, 2), dtype=bool)
         self.layer = np.zeros(m, dtype=np.int64)
         self.gps = np.zeros((m, 3))
+        self._claimed = False  # a claim was made since the last _after_claims
 
     def _start(self) -> None:
         self._sense()
@@ -110,8 +111,14 @@ class KinematicWorld(WorldCore):
         return ("stop", "drive")
 
     # ----------------------------------------------------------------- motion hooks
+    def _on_claim(self, robot: int) -> None:
+        self._claimed = True
+
     def _after_claims(self) -> None:
-        """Start the leg of every robot that just got a task."""
+        """Start the leg of every robot that got a task since the last call."""
+        if not self._claimed:
+            return
+        self._claimed = False
         starting = ((self.status == ASSIGNED) & np.isinf(self.leg_t1)).nonzero()[0]
         if len(starting) == 0:
             return
@@ -255,16 +262,16 @@ class KinematicWorld(WorldCore):
                                                           np.ndarray, np.ndarray]:
         """Where the ``driving`` robots' legs put every robot at time ``t`` (s): positions
         (m, 2) m, headings (m,) rad, forward speeds (m,) m/s and which robots roll (past
-        their turn). Robots off a leg have ``leg_from == leg_to`` at their position."""
-        t1, turn_end = self.leg_t1, self.turn_end
+        their turn). Robots off a leg have ``leg_from == leg_to`` at their position and a
+        zero ``leg_delta``, as has a leg of length 0: whatever fraction of the leg the clock
+        gives them, they stay where they are."""
+        turn_end = self.turn_end
         rolling = driving & (t > turn_end)
-        # robots not rolling stay at leg_from; a leg of length 0 is done at once
-        rate = self.leg_rate
-        frac = np.where(rolling, np.where(rate > 0, np.minimum(
-            (t - turn_end) * rate, 1.0), 1.0), 0.0)
+        # the fraction of the leg driven: 0 while turning, 1 from the arrival on
+        frac = np.minimum(np.maximum((t - turn_end) * self.leg_rate, 0.0), 1.0)
         pos = self.leg_from + self.leg_delta * frac[:, None]
         angle = np.where(rolling if self.turns else driving, self.heading_to, self.angle)
-        speed = self.v_top * (rolling & (t < t1 - EPS))
+        speed = self.v_top * (rolling & (t < self.leg_t1 - EPS))
         return pos, angle, speed, rolling
 
     def _move(self, t: float, account: bool = True) -> None:
@@ -275,7 +282,7 @@ class KinematicWorld(WorldCore):
         driving = t1 < np.inf
         if np.count_nonzero(driving):
             self.pos, self.angle, self.speed, _ = self._at(t, driving)
-            self.layer = driving.view(np.int8).astype(np.int64)
+            self.layer = driving.astype(np.int64)
             if account:
                 moved = np.maximum(np.minimum(t, t1) - np.maximum(t_prev, turn_end), 0.0)
                 moved *= self.v_top * driving
@@ -331,8 +338,7 @@ class KinematicWorld(WorldCore):
                 pos, angle, speed, _ = self._at(times[-1], driving)
             else:
                 pos, angle, speed = self.pos, self.angle, self._zeros
-            self._broadcast_poses(times[-1], due, gps=np.column_stack([pos, angle]),
-                                  speed=speed)
+            self._broadcast_poses(times[-1], due, xy=pos, heading=angle, speed=speed)
             return
         saved = self.pos, self.angle, self.speed, self.layer, self.gps
         for tb in times:
@@ -343,7 +349,8 @@ class KinematicWorld(WorldCore):
 
     def _radio_due(self) -> None:
         radio = self.radio
-        radio.deliver_due(self.time, self.alive)
+        if radio.has_pending:
+            radio.deliver_due(self.time, self.alive)
         if self.time + EPS >= radio.next_pose_time:
             self._broadcast_poses(self.time)
             radio.next_pose_time += self.cfg.radio.pose_period

@@ -104,12 +104,14 @@ class Radio:
         self.m = m
         self.task_beacon = task_beacon
         self.pose_bytes = MESSAGE_BYTES["POSE"] + (TASK_BEACON_BYTES if task_beacon else 0)
+        # no loss, no latency, no range limit: every copy arrives at once (cfg is frozen)
+        self._ideal = cfg.loss == 0 and cfg.latency == 0 and cfg.range is None
         self.reset(np.random.default_rng(0))
 
     def reset(self, rng: np.random.Generator) -> None:
         m = self.m
         self.rng = rng
-        self.counts = RadioCounts(
+        self._counts = RadioCounts(
             sent_messages=np.zeros(m, dtype=np.int64), sent_bytes=np.zeros(m, dtype=np.int64),
             received_messages=np.zeros(m, dtype=np.int64),
             received_bytes=np.zeros(m, dtype=np.int64),
@@ -124,9 +126,35 @@ class Radio:
         # ideal-radio pose broadcasts not yet written into the (m, m) tables: (time, senders,
         # receivers in play, payload); written when the tables are read (see known_pose)
         self._unwritten: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []
+        # ideal-radio pose broadcasts not yet counted: [senders, receivers in play, repeats],
+        # consecutive ones with the same senders and receivers merged; added to the counts
+        # when they are read (integer sums: the same totals in any order)
+        self._tally: list[list] = []
         self.deliveries = 0  # bumped whenever pose broadcasts are delivered
         self._pending: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []
         self.next_pose_time = 0.0
+
+    @property
+    def counts(self) -> RadioCounts:
+        """The per-robot message and byte counts so far."""
+        if self._tally:
+            self._count_tally()
+        return self._counts
+
+    def _count_tally(self) -> None:
+        """Add the ideal-radio pose broadcasts held back in :attr:`_tally` to the counts: each
+        robot in play hears every sender but itself."""
+        size, c = self.pose_bytes, self._counts
+        for senders, receivers, repeats in self._tally:
+            c.sent_messages[senders] += repeats
+            c.sent_bytes[senders] += repeats * size
+            c.sent_by_kind["POSE"][senders] += repeats
+            is_sender = np.zeros(self.m, dtype=np.int64)
+            is_sender[senders] = 1
+            got = (len(senders) - is_sender) * receivers * repeats
+            c.received_messages += got
+            c.received_bytes += got * size
+        self._tally = []
 
     @property
     def known_pose(self) -> np.ndarray:
@@ -211,7 +239,7 @@ class Radio:
     @property
     def ideal(self) -> bool:
         """No loss, no latency, no range limit: every copy arrives at once."""
-        return self.cfg.loss == 0 and self.cfg.latency == 0 and self.cfg.range is None
+        return self._ideal
 
     def send(self, message: Message, alive: np.ndarray, positions: np.ndarray) -> None:
         """Broadcast a real protocol ``message`` to the ``alive`` robots (bool mask, m);
@@ -273,27 +301,21 @@ class Radio:
                     alive: np.ndarray, repeats: int) -> None:
         """:meth:`broadcast_poses` on an :attr:`ideal` radio: the same counts and knowledge,
         with the tables written only when read (a broadcast that a later one with the same
-        senders and receivers overwrites is never written)."""
-        size, c = self.pose_bytes, self.counts
-        c.sent_messages[senders] += repeats
-        c.sent_bytes[senders] += repeats * size
-        c.sent_by_kind["POSE"][senders] += repeats
-        is_sender = np.zeros(self.m, dtype=np.int64)
-        is_sender[senders] = 1
-        got = (len(senders) - is_sender) * alive * repeats
-        c.received_messages += got
-        c.received_bytes += got * size
+        senders and receivers overwrites is never written) and the counts added when read."""
         self.deliveries += repeats
-        payload = poses[senders].copy()
+        payload = poses[senders]  # a fancy index: a copy
         if not self.task_beacon:
             payload[:, 5] = -1
-        receivers = np.asarray(alive, dtype=bool).copy()
-        if self._unwritten:
-            _, last_senders, last_receivers, _ = self._unwritten[-1]
-            if (len(last_senders) == len(senders) and last_senders.tobytes() == senders.tobytes()
-                    and last_receivers.tobytes() == receivers.tobytes()):
-                self._unwritten.pop()
+        receivers = np.array(alive, dtype=bool)
+        key = senders.tobytes(), receivers.tobytes()
+        if self._unwritten and _same_pattern(self._unwritten[-1][1], self._unwritten[-1][2],
+                                             key):
+            self._unwritten.pop()
         self._unwritten.append((time, senders.copy(), receivers, payload))
+        if self._tally and _same_pattern(self._tally[-1][0], self._tally[-1][1], key):
+            self._tally[-1][2] += repeats
+        else:
+            self._tally.append([senders.copy(), receivers, repeats])
 
     def _deliver(self, sent: float, senders: np.ndarray, recv: np.ndarray,
                  payload: np.ndarray) -> None:
@@ -302,6 +324,11 @@ class Radio:
         self._known_pose[r_idx, s_idx] = payload[s_pos]
         self._known_time[r_idx, s_idx] = sent
         self.deliveries += 1
+
+    @property
+    def has_pending(self) -> bool:
+        """Whether delayed messages or pose broadcasts wait for delivery."""
+        return bool(self._mail or self._pending)
 
     @property
     def next_delivery(self) -> float:
@@ -331,3 +358,8 @@ class Radio:
             else:
                 keep.append((arrival, senders, recv, payload))
         self._pending = keep
+
+
+def _same_pattern(senders: np.ndarray, receivers: np.ndarray, key: tuple[bytes, bytes]) -> bool:
+    """Whether a held-back broadcast had the senders and receivers whose bytes are ``key``."""
+    return senders.tobytes() == key[0] and receivers.tobytes() == key[1]

@@ -21,10 +21,18 @@ def _poses(rng: np.random.Generator, m: int) -> np.ndarray:
     return poses
 
 
+def _assert_same_counts(lazy: Radio, eager: Radio) -> None:
+    for name in ("sent_messages", "sent_bytes", "received_messages", "received_bytes", "lost"):
+        np.testing.assert_array_equal(getattr(lazy.counts, name), getattr(eager.counts, name))
+    for kind, sent in eager.counts.sent_by_kind.items():
+        np.testing.assert_array_equal(lazy.counts.sent_by_kind[kind], sent)
+
+
 def test_ideal_radio_tables_equal_those_of_the_per_copy_path():
-    """An ideal radio (lazy tables) and one whose range (1 km) never bites, so that it takes
-    the per-copy path, end with the same tables and counts after broadcasts by changing
-    teams, read at random moments (reads force the writes in between)."""
+    """An ideal radio (lazy tables and counts) and one whose range (1 km) never bites, so
+    that it takes the per-copy path, end with the same tables and counts after broadcasts
+    (some standing for several) by changing teams, read at random moments (reads force the
+    writes and the counting in between)."""
     m = 7
     lazy = Radio(RadioConfig(), m, task_beacon=True)
     eager = Radio(RadioConfig(range=1000.0), m, task_beacon=True)
@@ -36,14 +44,17 @@ def test_ideal_radio_tables_equal_those_of_the_per_copy_path():
             alive[rng.integers(m)] = False  # a robot leaves play: its row freezes
         senders = np.flatnonzero(alive)
         poses = _poses(rng, m)
-        for radio in (lazy, eager):
-            radio.broadcast_poses(0.5 * k, senders, poses, alive)
+        repeats = int(rng.integers(1, 4))
+        lazy.broadcast_poses(0.5 * k, senders, poses, alive, repeats)
+        for _ in range(repeats):
+            eager.broadcast_poses(0.5 * k, senders, poses, alive)
         if rng.random() < 0.3:
             np.testing.assert_array_equal(lazy.known_pose, eager.known_pose)
+        if rng.random() < 0.3:
+            _assert_same_counts(lazy, eager)
     np.testing.assert_array_equal(lazy.known_pose, eager.known_pose)
     np.testing.assert_array_equal(lazy.known_time, eager.known_time)
-    for name in ("sent_messages", "sent_bytes", "received_messages", "received_bytes", "lost"):
-        np.testing.assert_array_equal(getattr(lazy.counts, name), getattr(eager.counts, name))
+    _assert_same_counts(lazy, eager)
     assert lazy.deliveries == eager.deliveries
     assert np.isinf(lazy.known_time[np.arange(m), np.arange(m)]).all()  # never hears itself
 
