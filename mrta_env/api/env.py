@@ -459,6 +459,8 @@ class MRTAParallelEnv(ParallelEnv):
     def _observations(self, agents: list[str]) -> dict[str, dict[str, np.ndarray]]:
         key, index = self._spaces.mask_key, self.agent_index
         obs, masks = list(self._obs), list(self._masks)  # row views, made in one C loop
+        if len(agents) == len(obs):  # every robot, in index order: row k is agents[k]'s
+            return {a: {"observation": o, key: k} for a, o, k in zip(agents, obs, masks)}
         return {a: {"observation": obs[i], key: masks[i]}
                 for a, i in zip(agents, [index[a] for a in agents])}
 

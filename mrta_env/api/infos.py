@@ -55,6 +55,8 @@ def agent_infos(agents: Sequence[str], index: Mapping[str, int],
     mapping, distributed mode); ``counts``: the step's reward-term counts (empty at reset);
     ``invalid`` masked claims per agent; ``lost`` robot indices whose claim a nearer robot
     won; ``slots`` (m, k) in features mode."""
+    if isinstance(views, BoardView) and not numeric and slots is None:
+        return _shared_full_infos(agents, index, views, counts, invalid, lost)
     terms = np.array([float(counts.get(t, 0.0)) for t in REWARD_TERMS])
     lost_set = set(lost)
     rows = [index[a] for a in agents]
@@ -83,4 +85,30 @@ def agent_infos(agents: Sequence[str], index: Mapping[str, int],
         if slot_rows is not None:
             info["slots"] = slot_rows[i]
         out[agent] = info
+    return out
+
+
+def _shared_full_infos(agents: Sequence[str], index: Mapping[str, int], board: BoardView,
+                       counts: Mapping[str, float], invalid: Mapping[str, int],
+                       lost: Sequence[int]) -> dict[str, dict[str, Any]]:
+    """:func:`agent_infos` of the ideal mode with ``infos="full"`` and no slots (the keys and
+    values of the general loop; the team's columns are turned into lists once)."""
+    poses = list(board.poses.copy())  # row views of one copy: each agent its own row
+    codes = board.status.tolist()
+    words = [STATUS_WORDS[c] for c in codes]
+    in_play = [c <= IN_PLAY for c in codes]
+    held, time = board.task.tolist(), float(board.time)
+    step_counts = dict(counts)
+    out = {a: {"pose": poses[i], "status": words[i], "task": held[i], "in_play": in_play[i],
+               "time": time, "reward_terms": step_counts.copy(), "invalid_action": 0,
+               "claim_lost": False, "board": board}
+           for a, i in zip(agents, [index[a] for a in agents])}
+    for agent, n in invalid.items():
+        if agent in out:
+            out[agent]["invalid_action"] = int(n)
+    if lost:
+        names = {index[a]: a for a in agents}
+        for robot in lost:
+            if robot in names:
+                out[names[robot]]["claim_lost"] = True
     return out

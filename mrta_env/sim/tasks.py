@@ -80,8 +80,11 @@ class TaskBoard:
         open_tasks = self.open_tasks
         if not np.count_nonzero(free) or not np.count_nonzero(open_tasks):
             return False
-        if free.size * open_tasks.size <= SMALL_BOARD:
-            return bool(np.count_nonzero(self.claimable(free)))
+        if free.size * open_tasks.size <= SMALL_BOARD:  # claimable(free), open_tasks reused
+            out = ~self.inspected
+            out &= open_tasks[None, :]
+            out &= free[:, None]
+            return bool(np.count_nonzero(out))
         return not self.inspected[np.ix_(free.nonzero()[0], open_tasks.nonzero()[0])].all()
 
     def can_contribute(self, robots: np.ndarray | None = None) -> np.ndarray:
