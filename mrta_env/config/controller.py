@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-from .checks import check, positive
+from .checks import check, non_negative, positive
 
 # fields that are fractions of the robot's top speed or top spin rate: they must lie in (0, 1]
 _FRACTIONS = ("avoid_tie", "bump_reverse_speed", "bump_turn_rate", "bump_rear_clearance",
@@ -26,7 +26,12 @@ class ControllerConfig:
     Obstacle avoidance (Braitenberg): reacts to IR readings below ``avoid_distance`` (m); the
     turn rate is ``avoid_gain`` times the left-right activation difference times the top spin
     rate, and a difference below ``avoid_tie`` (activation, 0..1) counts as a wall straight
-    ahead (turn right, at half the strongest activation).
+    ahead (turn right, at half the strongest activation). The forward speed falls with the
+    strongest front activation, to 0 at contact; when only one front side fires (no tie) it
+    stays at least ``avoid_creep`` (fraction of the top speed, 0..1) so that a robot whose
+    side is pressed against a teammate, and so cannot turn in place, slides clear along it
+    instead of standing still (0: the rule of earlier versions, under which two robots
+    pressed side to front could block each other for good).
 
     Bumper reflex: after a front-bumper contact the robot reverses at ``bump_reverse_speed``
     (fraction of the top speed) for ``bump_backoff`` (s) while turning at ``bump_turn_rate``
@@ -67,6 +72,7 @@ class ControllerConfig:
     avoid_distance: float = 0.6
     avoid_gain: float = 1.0
     avoid_tie: float = 0.1
+    avoid_creep: float = 0.2
     bump_backoff: float = 0.6
     bump_reverse_speed: float = 0.5
     bump_turn_rate: float = 0.5
@@ -102,8 +108,11 @@ class ControllerConfig:
                               and age > 0),
               f"controller.predict_max_age must be None or a time in s > 0 (inf: no limit), "
               f"got {age!r}")
+        non_negative("controller.avoid_creep", self.avoid_creep)
+        check(self.avoid_creep <= 1.0, "controller.avoid_creep is a fraction of the top speed "
+              f"and must lie in [0, 1], got {self.avoid_creep!r}")
         for f in dataclasses.fields(self):
-            if f.name not in ("head_on_frame", "predict_max_age"):
+            if f.name not in ("head_on_frame", "predict_max_age", "avoid_creep"):
                 positive(f"controller.{f.name}", getattr(self, f.name))
         for name in _FRACTIONS:
             check(getattr(self, name) <= 1.0,

@@ -113,6 +113,36 @@ class TestBraitenberg:
     def test_obstacle_beyond_the_goal_is_ignored(self):
         assert not self._propose([0.3, 0.3, RANGE, RANGE], goal_dist=0.2).active[0]
 
+    def test_contact_on_one_side_creeps_forward_while_turning_away(self):
+        """A teammate touching the front-right beam (reading 0): the robot turns left and
+        keeps creeping forward (it cannot turn in place against the contact); with
+        ``avoid_creep=0`` it stands, the rule of earlier versions."""
+        v, w = _twist(self._propose([RANGE, 0.0, RANGE, RANGE]))
+        assert w[0] > 0 and v[0] > 0
+        old = BraitenbergAvoidance(dataclasses.replace(CTRL, avoid_creep=0.0), DRIVE, ANGLES)
+        v0, w0 = _twist(old.propose(perceive(np.zeros((1, 3)), ir=[[RANGE, 0.0, RANGE, RANGE]],
+                                             goal_dist=[5.0])))
+        assert w0[0] > 0 and v0[0] == 0.0
+
+    def test_contact_straight_ahead_stops(self):
+        """Both front sides at contact (a wall ahead): no creeping into it."""
+        v, w = _twist(self._propose([0.0, 0.0, RANGE, RANGE]))
+        assert v[0] == 0.0 and w[0] < 0
+
+    def test_far_obstacle_slows_less_than_the_creep_floor(self):
+        """The floor only lifts speeds below it: a distant obstacle slows the robot as
+        before."""
+        v, _ = _twist(self._propose([RANGE, 0.55, RANGE, RANGE]))
+        old = BraitenbergAvoidance(dataclasses.replace(CTRL, avoid_creep=0.0), DRIVE, ANGLES)
+        v0, _ = _twist(old.propose(perceive(np.zeros((1, 3)), ir=[[RANGE, 0.55, RANGE, RANGE]],
+                                            goal_dist=[5.0])))
+        assert v[0] == v0[0] > CTRL.avoid_creep * DRIVE.cfg.max_wheel_speed
+
+    @pytest.mark.parametrize("bad", [-0.1, 1.5, float("nan"), "0.2", True])
+    def test_avoid_creep_must_be_a_fraction(self, bad):
+        with pytest.raises(ConfigError, match="avoid_creep"):
+            ControllerConfig(avoid_creep=bad)
+
 
 class TestBumperReflex:
     def _layer(self):

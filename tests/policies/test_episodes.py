@@ -120,15 +120,25 @@ def test_no_masked_action_on_random_worlds(scenario):
     assert metrics["all_tasks_complete"], (name, seed, kwargs, metrics)
 
 
-@pytest.mark.xfail(strict=True, reason="known physics jam, not fixed: four greedy robots "
-                   "among two tasks 1.35 m apart block each other and a holder never reaches "
-                   "its task (found by the random search above; the same with the controller "
-                   "rules of earlier versions)")
-def test_known_jam_of_four_robots_at_two_close_tasks():
-    tasks = [{"x": -4.57, "y": 6.62, "inspections": 2}, {"x": 0.0, "y": -3.85, "inspections": 1},
+JAM_TASKS = [{"x": -4.57, "y": 6.62, "inspections": 2}, {"x": 0.0, "y": -3.85, "inspections": 1},
              {"x": 1.3, "y": -4.0, "inspections": 3}]
-    _, _, metrics = run("greedy", seed=0, num_robots=4, max_time=300.0, tasks=tasks)
-    assert metrics["all_tasks_complete"], metrics
+
+
+def test_four_robots_at_two_close_tasks_do_not_jam():
+    """Found by the random search above: four greedy robots among two tasks 1.35 m apart.
+    A holder's front bumper pressed against a teammate's side, with a free robot behind it
+    (so it may not back off) and the teammate's turn in place blocked by the contact: both
+    stood still until max_time. With ``controller.avoid_creep`` the pressed teammate creeps
+    forward as it turns away, and the episode completes."""
+    _, _, metrics = run("greedy", seed=0, num_robots=4, max_time=300.0, tasks=JAM_TASKS)
+    assert metrics["all_tasks_complete"] and metrics["completion_time"] < 120.0, metrics
+
+
+def test_the_jam_comes_back_without_the_creep():
+    """``avoid_creep=0`` is the rule of earlier versions, and the jam above with it."""
+    _, _, metrics = run("greedy", seed=0, num_robots=4, max_time=300.0, tasks=JAM_TASKS,
+                        controller={"avoid_creep": 0.0})
+    assert metrics["truncated"] and not metrics["all_tasks_complete"], metrics
 
 
 SMALL = [{"x": 2.0, "y": -6.0, "inspections": 2}, {"x": -3.0, "y": -2.0, "inspections": 3},

@@ -18,6 +18,11 @@ class BraitenbergAvoidance:
     activation difference times the top spin rate) and slow it with the strongest front
     activation. When both front sides fire about equally (activations within ``avoid_tie``:
     a wall straight ahead) the robot turns right, so that the reaction is deterministic.
+    When only one side fires, the forward speed stays at least ``avoid_creep`` times the
+    top speed: a robot with a teammate pressed against its side cannot turn in place (the
+    contact holds its corners), and creeping forward while it turns away lets it slide
+    clear (without it, two robots pressed side to front stood still for good: the bumped
+    one may not back into a third robot behind it, and this one would not move).
     """
 
     name = "avoid"
@@ -56,6 +61,8 @@ class BraitenbergAvoidance:
         # a near-tie (wall straight ahead) turns right, deterministically
         tie = np.abs(diff) < cfg.avoid_tie
         w = (-cfg.avoid_gain * spin) * (diff + tie * (0.5 * strongest - diff))
-        v = top * (1.0 - strongest)
+        slow = 1.0 - strongest
+        v = top * (slow if cfg.avoid_creep == 0 else
+                   np.where(tie, slow, np.maximum(slow, cfg.avoid_creep)))
         v, w = self.drive.feasible(v, w)
         return Proposal(v, w, strongest > 0)
