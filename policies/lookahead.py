@@ -39,7 +39,7 @@ Snapshot`; never the world or future arrivals):
    robots across each other's path; the physics model makes them avoid each other, and a
    matching that minimises the sum of distances (the Hungarian's) never crosses. Measured
    on the 16 thesis points (10 worlds each; lookahead with against without it): physics
-   completion -10.9 to +0.8% (mean -4.7%), kinematic -3.5 to +3.4% (mean +0.5%); without
+   completion (with the controller of that time) -10.9 to +0.8% (mean -4.7%), kinematic -3.5 to +3.4% (mean +0.5%); without
    it (``uncross=False``) the planner is that of earlier versions. Under
    ``retire="when_useless"`` (the default) a free robot whose list is empty while no more
    tasks are expected retires (its schedule is done; it cannot shorten the episode), as the
@@ -57,11 +57,12 @@ max 1.0 s on ``t24_w00``.) The annealing draws from a
 ``random.Random`` seeded from ``reset(seed)``: the same seed gives the same episode, bit for
 bit.
 
-**Measured** (``mrta evaluate --grid thesis``, 10 worlds per point, mean completion time;
-the README has the tables): in physics below the best of spatial_queue, greedy, auction and
-hungarian at all 16 thesis points, by 10.2 to 26.3% at 13 of them and by 3.3 to 6.1% at
-10 x 6, 15 x 6 and 20 x 6; in the kinematic model by 12.9 to 26.1% at 12
-points and 3.6 to 8.4% at 10 x 6, 15 x 6, 20 x 6 and 20 x 12. At the three 6-task points the
+**Measured** (``mrta evaluate --grid thesis``, 10 worlds per point, mean completion time):
+in physics the README's tables give the figures of the final code (they move with every
+change of the physics controller); in the kinematic model, which has no controller, it is
+below the best of spatial_queue, greedy, auction and hungarian at all 16 thesis points, by
+12.9 to 26.1% at 12 of them and by 3.6 to 8.4% at 10 x 6, 15 x 6, 20 x 6 and 20 x 12. At
+the three 6-task points the
 env's one-holder rule leaves little room: its optima (``baselines.optimal``,
 ``hold="claim"``, proven on every world) are 4.8 to 6.6% below the best of the four, and
 lookahead is 0.5 to 2.7% above them (mean over the worlds); at 20 x 12 the best known
