@@ -39,8 +39,9 @@ Snapshot`; never the world or future arrivals):
    robots across each other's path; the physics model makes them avoid each other, and a
    matching that minimises the sum of distances (the Hungarian's) never crosses. Measured
    on the 16 thesis points (10 worlds each; lookahead with against without it): physics
-   completion (with the controller of that time) -10.9 to +0.8% (mean -4.7%), kinematic -3.5 to +3.4% (mean +0.5%); without
-   it (``uncross=False``) the planner is that of earlier versions. Under
+   completion (with the controller of that time) -10.9 to +0.8% (mean -4.7%), kinematic
+   -3.5 to +3.4% (mean +0.5%); without it (``uncross=False``) the planner is that of
+   earlier versions. Under
    ``retire="when_useless"`` (the default) a free robot whose list is empty while no more
    tasks are expected retires (its schedule is done; it cannot shorten the episode), as the
    Hungarian schedules do.
