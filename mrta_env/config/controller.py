@@ -31,12 +31,7 @@ class ControllerConfig:
     stays at least ``avoid_creep`` (fraction of the top speed, 0..1) so that a robot whose
     side is pressed against a teammate, and so cannot turn in place, slides clear along it
     instead of standing still (0: the rule of earlier versions, under which two robots
-    pressed side to front could block each other for good). Where the goal lies behind the
-    robot (more than 90 degrees off its heading) and the strongest front activation is
-    below ``avoid_yield`` (0..1; 0.5: nothing nearer than half of ``avoid_distance``),
-    avoidance yields to goal seeking, which turns the robot toward its goal: otherwise a
-    teammate driving beside it at the edge of the beams kept it going the wrong way (0: the
-    rule of earlier versions, avoidance always overrides).
+    pressed side to front could block each other for good).
 
     Bumper reflex: after a front-bumper contact the robot reverses at ``bump_reverse_speed``
     (fraction of the top speed) for ``bump_backoff`` (s) while turning at ``bump_turn_rate``
@@ -78,7 +73,6 @@ class ControllerConfig:
     avoid_gain: float = 1.0
     avoid_tie: float = 0.1
     avoid_creep: float = 0.2
-    avoid_yield: float = 0.5
     bump_backoff: float = 0.6
     bump_reverse_speed: float = 0.5
     bump_turn_rate: float = 0.5
@@ -117,11 +111,8 @@ class ControllerConfig:
         non_negative("controller.avoid_creep", self.avoid_creep)
         check(self.avoid_creep <= 1.0, "controller.avoid_creep is a fraction of the top speed "
               f"and must lie in [0, 1], got {self.avoid_creep!r}")
-        non_negative("controller.avoid_yield", self.avoid_yield)
-        check(self.avoid_yield <= 1.0, "controller.avoid_yield is an IR activation and must "
-              f"lie in [0, 1], got {self.avoid_yield!r}")
         for f in dataclasses.fields(self):
-            if f.name not in ("head_on_frame", "predict_max_age", "avoid_creep", "avoid_yield"):
+            if f.name not in ("head_on_frame", "predict_max_age", "avoid_creep"):
                 positive(f"controller.{f.name}", getattr(self, f.name))
         for name in _FRACTIONS:
             check(getattr(self, name) <= 1.0,

@@ -138,27 +138,10 @@ class TestBraitenberg:
                                             goal_dist=[5.0])))
         assert v[0] == v0[0] > CTRL.avoid_creep * DRIVE.cfg.max_wheel_speed
 
-    @pytest.mark.parametrize("key", ["avoid_creep", "avoid_yield"])
     @pytest.mark.parametrize("bad", [-0.1, 1.5, float("nan"), "0.2", True])
-    def test_avoid_fractions_are_checked(self, key, bad):
-        with pytest.raises(ConfigError, match=key):
-            ControllerConfig(**{key: bad})
-
-    def _towards(self, goal, ir, cfg=CTRL):
-        layer = BraitenbergAvoidance(cfg, DRIVE, ANGLES)
-        return layer.propose(perceive(np.zeros((1, 3)), goal=[goal], ir=[ir]))
-
-    def test_yields_to_a_goal_behind_while_nothing_is_near(self):
-        """Heading east, goal to the west, a teammate at the edge of the front-left beam
-        (0.5 m, activation 0.17): goal seeking turns the robot round; with
-        ``avoid_yield=0`` avoidance keeps it driving east."""
-        assert not self._towards([-5.0, 0.5], [0.5, RANGE, RANGE, RANGE]).active[0]
-        old = dataclasses.replace(CTRL, avoid_yield=0.0)
-        assert self._towards([-5.0, 0.5], [0.5, RANGE, RANGE, RANGE], old).active[0]
-
-    def test_a_near_obstacle_or_a_goal_ahead_keeps_avoidance_on(self):
-        assert self._towards([-5.0, 0.5], [0.1, RANGE, RANGE, RANGE]).active[0]  # 0.83
-        assert self._towards([5.0, 0.5], [0.5, RANGE, RANGE, RANGE]).active[0]  # goal ahead
+    def test_avoid_creep_must_be_a_fraction(self, bad):
+        with pytest.raises(ConfigError, match="avoid_creep"):
+            ControllerConfig(avoid_creep=bad)
 
 
 class TestBumperReflex:

@@ -134,11 +134,10 @@ def test_four_robots_at_two_close_tasks_do_not_jam():
     assert metrics["all_tasks_complete"] and metrics["completion_time"] < 120.0, metrics
 
 
-def test_the_jam_comes_back_with_the_avoidance_rules_before():
-    """``avoid_creep=0`` and ``avoid_yield=0`` are the rules of earlier versions, and the
-    jam above comes back with them."""
+def test_the_jam_comes_back_without_the_creep():
+    """``avoid_creep=0`` is the rule of earlier versions, and the jam above with it."""
     _, _, metrics = run("greedy", seed=0, num_robots=4, max_time=300.0, tasks=JAM_TASKS,
-                        controller={"avoid_creep": 0.0, "avoid_yield": 0.0})
+                        controller={"avoid_creep": 0.0})
     assert metrics["truncated"] and not metrics["all_tasks_complete"], metrics
 
 

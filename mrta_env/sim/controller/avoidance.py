@@ -6,7 +6,6 @@ import numpy as np
 
 from ...config import ControllerConfig
 from ..dynamics import SkidSteer
-from ..geometry import wrap_angle
 from .perception import Perception, Proposal
 
 
@@ -24,12 +23,6 @@ class BraitenbergAvoidance:
     contact holds its corners), and creeping forward while it turns away lets it slide
     clear (without it, two robots pressed side to front stood still for good: the bumped
     one may not back into a third robot behind it, and this one would not move).
-
-    Where the goal lies more than 90 degrees off the heading and the strongest front
-    activation is below ``avoid_yield``, the layer stays idle and goal seeking turns the
-    robot toward its goal (in place, as its goal is behind): without it a robot whose beam
-    just reached a teammate driving beside it kept driving along with it, away from its
-    own goal (one holder went 7 m the wrong way over 11 s, 15 robots x ``t12_w07``).
     """
 
     name = "avoid"
@@ -72,10 +65,4 @@ class BraitenbergAvoidance:
         v = top * (slow if cfg.avoid_creep == 0 else
                    np.where(tie, slow, np.maximum(slow, cfg.avoid_creep)))
         v, w = self.drive.feasible(v, w)
-        active = strongest > 0
-        if cfg.avoid_yield > 0:  # a goal behind and nothing near: goal seeking turns to it
-            pose, goal = p.pose, p.goal
-            err = wrap_angle(np.arctan2(goal[:, 1] - pose[:, 1], goal[:, 0] - pose[:, 0])
-                             - pose[:, 2])
-            active &= ~((np.abs(err) > 0.5 * np.pi) & (strongest < cfg.avoid_yield))
-        return Proposal(v, w, active)
+        return Proposal(v, w, strongest > 0)
