@@ -60,6 +60,18 @@ def test_a_leg_of_length_zero_is_done_at_once_and_nobody_goes_nan():
     assert env.metrics()["completion_time"] == pytest.approx(4.0 / TOP, abs=1e-12)
 
 
+def test_a_claim_made_on_the_world_directly_starts_its_leg_at_the_next_advance():
+    """``World.claim`` outside ``resolve_claims`` (as a script may call it): the leg starts
+    when the clock next moves, and the robot arrives at the straight-line time."""
+    task = [{"x": 4.0, "y": -9.2, "inspections": 1}]
+    env = _env(task)
+    env.reset(seed=0)
+    w = env.world
+    w.claim(0, 0)
+    w.advance("event")
+    assert env.inspections[0][0] == pytest.approx(4.0 / TOP, abs=1e-12)
+
+
 def test_turn_in_place_adds_the_turn_at_the_top_spin_rate():
     # heading north, task due east: a quarter turn first
     task = [{"x": 4.0, "y": -9.2, "inspections": 1}]
