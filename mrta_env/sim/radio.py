@@ -130,6 +130,8 @@ class Radio:
         # consecutive ones with the same senders and receivers merged; added to the counts
         # when they are read (integer sums: the same totals in any order)
         self._tally: list[list] = []
+        self._unwritten_key: tuple[bytes, bytes] = (b"", b"")
+        self._tally_key: tuple[bytes, bytes] = (b"", b"")
         self.deliveries = 0  # bumped whenever pose broadcasts are delivered
         self._pending: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []
         self.next_pose_time = 0.0
@@ -307,15 +309,18 @@ class Radio:
         if not self.task_beacon:
             payload[:, 5] = -1
         receivers = np.array(alive, dtype=bool)
+        # the senders and receivers as bytes: equal keys, the same pattern (kept with the
+        # last entry of each list, which the lists' emptiness guards)
         key = senders.tobytes(), receivers.tobytes()
-        if self._unwritten and _same_pattern(self._unwritten[-1][1], self._unwritten[-1][2],
-                                             key):
+        if self._unwritten and self._unwritten_key == key:
             self._unwritten.pop()
         self._unwritten.append((time, senders.copy(), receivers, payload))
-        if self._tally and _same_pattern(self._tally[-1][0], self._tally[-1][1], key):
+        self._unwritten_key = key
+        if self._tally and self._tally_key == key:
             self._tally[-1][2] += repeats
         else:
             self._tally.append([senders.copy(), receivers, repeats])
+            self._tally_key = key
 
     def _deliver(self, sent: float, senders: np.ndarray, recv: np.ndarray,
                  payload: np.ndarray) -> None:
@@ -359,7 +364,3 @@ class Radio:
                 keep.append((arrival, senders, recv, payload))
         self._pending = keep
 
-
-def _same_pattern(senders: np.ndarray, receivers: np.ndarray, key: tuple[bytes, bytes]) -> bool:
-    """Whether a held-back broadcast had the senders and receivers whose bytes are ``key``."""
-    return senders.tobytes() == key[0] and receivers.tobytes() == key[1]
