@@ -55,29 +55,19 @@ def agent_infos(agents: Sequence[str], index: Mapping[str, int],
     mapping, distributed mode); ``counts``: the step's reward-term counts (empty at reset);
     ``invalid`` masked claims per agent; ``lost`` robot indices whose claim a nearer robot
     won; ``slots`` (m, k) in features mode."""
-    if isinstance(views, BoardView) and not numeric and slots is None:
-        return _shared_full_infos(agents, index, views, counts, invalid, lost)
-    terms = np.array([float(counts.get(t, 0.0)) for t in REWARD_TERMS])
+    if isinstance(views, BoardView):
+        return _shared_infos(agents, index, views, counts, invalid, lost, numeric, slots)
     lost_set = set(lost)
-    rows = [index[a] for a in agents]
     slot_rows = None if slots is None else list(slots.copy())
-    term_rows = list(np.tile(terms, (len(agents), 1))) if numeric else None
-    shared = views if isinstance(views, BoardView) else None
-    if shared is not None:  # ideal: the one view's team arrays are read once, not per agent
-        poses = list(shared.poses.copy())
-        codes, held, time = shared.status.tolist(), shared.task.tolist(), float(shared.time)
+    term_rows = _term_rows(counts, len(agents)) if numeric else None
     step_counts = dict(counts)
     out: dict[str, dict[str, Any]] = {}
-    for k, (agent, i) in enumerate(zip(agents, rows)):
-        if shared is None:  # distributed: the agent's own view
-            board = views[agent]  # type: ignore[index]
-            code, task = int(board.status[i]), int(board.task[i])
-            pose, t = board.poses[i].copy(), float(board.time)
-        else:
-            board, code, task, pose, t = shared, codes[i], held[i], poses[i], time
+    for k, agent in enumerate(agents):  # distributed: each agent's own view
+        i, board = index[agent], views[agent]
+        code = int(board.status[i])
         info: dict[str, Any] = {
-            "pose": pose, "status": code if numeric else STATUS_WORDS[code], "task": task,
-            "in_play": code <= IN_PLAY, "time": t,
+            "pose": board.poses[i].copy(), "status": code if numeric else STATUS_WORDS[code],
+            "task": int(board.task[i]), "in_play": code <= IN_PLAY, "time": float(board.time),
             "reward_terms": term_rows[k] if term_rows is not None else step_counts.copy(),
             "invalid_action": int(invalid.get(agent, 0)), "claim_lost": i in lost_set}
         if not numeric:
@@ -88,27 +78,44 @@ def agent_infos(agents: Sequence[str], index: Mapping[str, int],
     return out
 
 
-def _shared_full_infos(agents: Sequence[str], index: Mapping[str, int], board: BoardView,
-                       counts: Mapping[str, float], invalid: Mapping[str, int],
-                       lost: Sequence[int]) -> dict[str, dict[str, Any]]:
-    """:func:`agent_infos` of the ideal mode with ``infos="full"`` and no slots (the keys and
-    values of the general loop; the team's columns are turned into lists once)."""
+def _term_rows(counts: Mapping[str, float], n: int) -> list[np.ndarray]:
+    """``n`` numeric ``reward_terms`` rows (:data:`REWARD_TERMS` order), each its own."""
+    terms = np.array([float(counts.get(t, 0.0)) for t in REWARD_TERMS])
+    return list(np.tile(terms, (n, 1)))
+
+
+def _shared_infos(agents: Sequence[str], index: Mapping[str, int], board: BoardView,
+                  counts: Mapping[str, float], invalid: Mapping[str, int], lost: Sequence[int],
+                  numeric: bool, slots: np.ndarray | None) -> dict[str, dict[str, Any]]:
+    """:func:`agent_infos` of the ideal mode, where every agent shares ``board``: the team's
+    columns are turned into lists once and each agent's dict is built in one comprehension
+    (the same keys, in the same order, as the distributed mode's loop)."""
+    rows = [index[a] for a in agents]
     poses = list(board.poses.copy())  # row views of one copy: each agent its own row
     codes = board.status.tolist()
-    words = [STATUS_WORDS[c] for c in codes]
+    status = codes if numeric else [STATUS_WORDS[c] for c in codes]
     in_play = [c <= IN_PLAY for c in codes]
     held, time = board.task.tolist(), float(board.time)
+    term_rows = _term_rows(counts, len(agents)) if numeric else None
     step_counts = dict(counts)
-    out = {a: {"pose": poses[i], "status": words[i], "task": held[i], "in_play": in_play[i],
-               "time": time, "reward_terms": step_counts.copy(), "invalid_action": 0,
-               "claim_lost": False, "board": board}
-           for a, i in zip(agents, [index[a] for a in agents])}
+    out = {a: {"pose": poses[i], "status": status[i], "task": held[i], "in_play": in_play[i],
+               "time": time,
+               "reward_terms": term_rows[k] if term_rows is not None else step_counts.copy(),
+               "invalid_action": 0, "claim_lost": False, "board": board}
+           for k, (a, i) in enumerate(zip(agents, rows))}
     for agent, n in invalid.items():
         if agent in out:
             out[agent]["invalid_action"] = int(n)
     if lost:
-        names = {index[a]: a for a in agents}
+        names = dict(zip(rows, agents))
         for robot in lost:
             if robot in names:
                 out[names[robot]]["claim_lost"] = True
+    if numeric:  # no board view in numeric infos (the keys before it keep their order)
+        for info in out.values():
+            del info["board"]
+    if slots is not None:
+        slot_rows = list(slots.copy())
+        for agent, i in zip(agents, rows):
+            out[agent]["slots"] = slot_rows[i]
     return out

@@ -449,9 +449,8 @@ class WorldCore:
 
     def _check_faults(self) -> None:
         """Fail the robots whose failure time (or empty battery) has come."""
-        faults = self.faults
-        if not faults.cfg.battery_stop and faults.next_time > self.time + 1e-9:
-            return  # nothing due (the common case)
+        if not self.faults.may_be_due(self.time):
+            return  # the common case: no alive mask to build
         for robot, reason in self.faults.due(self.time, self.alive, self.accounts.energy):
             if self.status[robot] <= IN_PLAY:
                 self.fail(robot, reason)

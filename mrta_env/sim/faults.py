@@ -40,14 +40,20 @@ class FaultClock:
         """``(robot, reason)`` of the robots in play whose failure has come at ``time`` (s):
         their time is due, or (with ``battery_stop``) their ``energy`` (J) used up the
         battery."""
-        if not self.cfg.battery_stop and self.next_time > time + 1e-9:
-            return []  # nothing due (the common case: one comparison, not m)
+        if not self.may_be_due(time):
+            return []
         out = [(int(r), self.reason[r]) for r in np.flatnonzero(alive & (self.fail_at
                                                                           <= time + 1e-9))]
         if self.cfg.battery_stop:
             empty = alive & (energy >= self.capacity_j) & ~(self.fail_at <= time + 1e-9)
             out += [(int(r), "battery") for r in np.flatnonzero(empty)]
         return out
+
+    def may_be_due(self, time: float) -> bool:
+        """Whether some failure may come at ``time`` (s): False is certain (no scheduled or
+        random failure time has come, and no battery runs out), the common case, decided
+        without the per-robot arrays."""
+        return self.cfg.battery_stop or self.next_time <= time + 1e-9
 
     def clear(self, robot: int) -> None:
         """``robot`` failed (or was failed by hand): no failure of it is pending."""

@@ -69,7 +69,6 @@ class KinematicWorld(WorldCore):
         self.leg_t0 = np.zeros(m)  # s: leg start
         self.turn_end = np.zeros(m)  # s: turning in place until then
         self.leg_t1 = np.full(m, np.inf)  # s: arrival at the task (inf: not driving)
-        self.driving = np.zeros(m, dtype=bool)  # on a leg: leg_t1 < inf, kept with it
         self.dwell_end = np.full(m, np.inf)  # s: end of the inspection under way
         self.heading_to = self.angle.copy()  # rad: heading of the leg
         self.leg_delta = np.zeros((m, 2))  # m: leg_to - leg_from
@@ -137,7 +136,6 @@ class KinematicWorld(WorldCore):
         self.leg_t0[starting] = self.time
         self.turn_end[starting] = self.time + turn
         self.leg_t1[starting] = self.time + turn + dist / self.v_top
-        self.driving[starting] = True
         self.heading_to[starting] = heading
 
     def _after_inspection(self, robot: int, task: int) -> None:
@@ -149,7 +147,6 @@ class KinematicWorld(WorldCore):
         self.leg_to[robot] = self.pos[robot]
         self.leg_delta[robot] = 0.0
         self.leg_t1[robot] = np.inf
-        self.driving[robot] = False
         self.dwell_end[robot] = np.inf
 
     def _on_fail(self, robot: int) -> None:
@@ -287,7 +284,7 @@ class KinematicWorld(WorldCore):
         for the interval since the clock's time."""
         t_prev = self.time
         t1, turn_end = self.leg_t1, self.turn_end
-        driving = self.driving
+        driving = t1 < np.inf
         if np.count_nonzero(driving):
             self.pos, self.angle, self.speed, _ = self._at(t, driving)
             self.layer = driving.astype(np.int64)
@@ -341,7 +338,7 @@ class KinematicWorld(WorldCore):
         radio.next_pose_time = times[-1] + period
         if radio.ideal and sensors.gps_noise == 0 and sensors.gps_heading_noise == 0:
             # noise-free GPS reads the true pose: the last broadcast's poses, computed once
-            driving = self.driving
+            driving = self.leg_t1 < np.inf
             if np.count_nonzero(driving):
                 pos, angle, speed, _ = self._at(times[-1], driving)
             else:
@@ -375,7 +372,6 @@ class KinematicWorld(WorldCore):
             self.leg_from[arrived] = self.leg_to[arrived]
             self.leg_delta[arrived] = 0.0
             self.leg_t1[arrived] = np.inf
-            self.driving[arrived] = False
             self.status[arrived] = INSPECTING
             self.dwell_end[arrived] = now + dwell
         done = ((self.status == INSPECTING) & (self.dwell_end <= now + EPS)).nonzero()[0]

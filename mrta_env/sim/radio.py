@@ -363,4 +363,3 @@ class Radio:
             else:
                 keep.append((arrival, senders, recv, payload))
         self._pending = keep
-

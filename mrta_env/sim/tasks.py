@@ -59,8 +59,12 @@ class TaskBoard:
         A task is claimable by a robot when it has arrived, is not complete, is not assigned to
         another robot, was not inspected by this robot before, and the robot is ``free``.
         """
+        return self._claimable(free, self.open_tasks)
+
+    def _claimable(self, free: np.ndarray, open_tasks: np.ndarray) -> np.ndarray:
+        """:meth:`claimable` with the open tasks already computed."""
         out = ~self.inspected  # in place from here: one (m, n) array, no temporaries
-        out &= self.open_tasks[None, :]
+        out &= open_tasks[None, :]
         out &= free[:, None]
         return out
 
@@ -80,11 +84,8 @@ class TaskBoard:
         open_tasks = self.open_tasks
         if not np.count_nonzero(free) or not np.count_nonzero(open_tasks):
             return False
-        if free.size * open_tasks.size <= SMALL_BOARD:  # claimable(free), open_tasks reused
-            out = ~self.inspected
-            out &= open_tasks[None, :]
-            out &= free[:, None]
-            return bool(np.count_nonzero(out))
+        if free.size * open_tasks.size <= SMALL_BOARD:
+            return bool(np.count_nonzero(self._claimable(free, open_tasks)))
         return not self.inspected[np.ix_(free.nonzero()[0], open_tasks.nonzero()[0])].all()
 
     def can_contribute(self, robots: np.ndarray | None = None) -> np.ndarray:

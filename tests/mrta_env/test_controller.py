@@ -89,8 +89,11 @@ class TestGoalSeeking:
 class TestBraitenberg:
     layer = BraitenbergAvoidance(CTRL, DRIVE, ANGLES)
 
-    def _propose(self, ir, goal_dist=5.0):
-        return self.layer.propose(perceive(np.zeros((1, 3)), ir=[ir], goal_dist=[goal_dist]))
+    def _propose(self, ir, goal_dist=5.0, layer=None):
+        layer = self.layer if layer is None else layer
+        return layer.propose(perceive(np.zeros((1, 3)), ir=[ir], goal_dist=[goal_dist]))
+
+    NO_CREEP = BraitenbergAvoidance(dataclasses.replace(CTRL, avoid_creep=0.0), DRIVE, ANGLES)
 
     def test_clear_readings_inactive(self):
         assert not self._propose([RANGE] * 4).active[0]
@@ -119,9 +122,7 @@ class TestBraitenberg:
         ``avoid_creep=0`` it stands, the rule of earlier versions."""
         v, w = _twist(self._propose([RANGE, 0.0, RANGE, RANGE]))
         assert w[0] > 0 and v[0] > 0
-        old = BraitenbergAvoidance(dataclasses.replace(CTRL, avoid_creep=0.0), DRIVE, ANGLES)
-        v0, w0 = _twist(old.propose(perceive(np.zeros((1, 3)), ir=[[RANGE, 0.0, RANGE, RANGE]],
-                                             goal_dist=[5.0])))
+        v0, w0 = _twist(self._propose([RANGE, 0.0, RANGE, RANGE], layer=self.NO_CREEP))
         assert w0[0] > 0 and v0[0] == 0.0
 
     def test_contact_straight_ahead_stops(self):
@@ -133,9 +134,7 @@ class TestBraitenberg:
         """The floor only lifts speeds below it: a distant obstacle slows the robot as
         before."""
         v, _ = _twist(self._propose([RANGE, 0.55, RANGE, RANGE]))
-        old = BraitenbergAvoidance(dataclasses.replace(CTRL, avoid_creep=0.0), DRIVE, ANGLES)
-        v0, _ = _twist(old.propose(perceive(np.zeros((1, 3)), ir=[[RANGE, 0.55, RANGE, RANGE]],
-                                            goal_dist=[5.0])))
+        v0, _ = _twist(self._propose([RANGE, 0.55, RANGE, RANGE], layer=self.NO_CREEP))
         assert v[0] == v0[0] > CTRL.avoid_creep * DRIVE.cfg.max_wheel_speed
 
     @pytest.mark.parametrize("bad", [-0.1, 1.5, float("nan"), "0.2", True])
