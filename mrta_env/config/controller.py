@@ -11,6 +11,7 @@ from .checks import check, non_negative, positive
 _FRACTIONS = ("avoid_tie", "bump_reverse_speed", "bump_turn_rate", "bump_rear_clearance",
               "evade_speed", "evade_turn_rate", "parallel_cos")
 HEAD_ON_FRAMES = ("shared", "own")  # controller.head_on_frame
+TIE_RULES = ("both_sides", "difference")  # controller.avoid_tie_rule
 STALE_AFTER_PERIODS = 4  # controller.predict_max_age=None: pose periods (plus the latency)
 
 
@@ -25,8 +26,14 @@ class ControllerConfig:
 
     Obstacle avoidance (Braitenberg): reacts to IR readings below ``avoid_distance`` (m); the
     turn rate is ``avoid_gain`` times the left-right activation difference times the top spin
-    rate, and a difference below ``avoid_tie`` (activation, 0..1) counts as a wall straight
-    ahead (turn right, at half the strongest activation). The forward speed falls with the
+    rate, and a difference below ``avoid_tie`` (activation, 0..1) while both front sides fire
+    counts as a wall straight ahead (turn right, at half the strongest activation).
+    ``avoid_tie_rule="difference"`` is the rule of earlier versions, under which the
+    difference alone decided: a faint reading on one side only was a "tie" too and turned the
+    robot right even when the obstacle was on its right, so a robot beside a wall on its
+    right locked onto the wall at the tie's edge and followed it for good, goal seeking
+    never getting control back (measured: 40 s along the east wall, away from its goal,
+    in one 20-robot episode). The forward speed falls with the
     strongest front activation, to 0 at contact; when only one front side fires (no tie) it
     stays at least ``avoid_creep`` (fraction of the top speed, 0..1) so that a robot whose
     side is pressed against a teammate, and so cannot turn in place, slides clear along it
@@ -36,7 +43,11 @@ class ControllerConfig:
     Bumper reflex: after a front-bumper contact the robot reverses at ``bump_reverse_speed``
     (fraction of the top speed) for ``bump_backoff`` (s) while turning at ``bump_turn_rate``
     (fraction of the top spin rate); it only turns while a rear IR beam reads less than
-    ``bump_rear_clearance`` times ``avoid_distance``.
+    ``bump_rear_clearance`` times ``avoid_distance``. With ``bump_flip`` (default ``True``) a
+    contact that lasts through a whole back-off turns the robot the other way, and back again
+    after every further ``bump_backoff`` of contact (a corner against a wall blocks the turn
+    away from the bumped side); ``False``: always away from the bumped side, the rule of
+    earlier versions.
 
     Collision prediction: watches the closest teammate within ``predict_radius`` (m); a
     collision is likely when both reach the crossing of their straight-line paths within
@@ -90,6 +101,8 @@ class ControllerConfig:
     park_timeout: float = 10.0
     park_wall_margin: float = 0.05
     head_on_frame: str = "shared"
+    avoid_tie_rule: str = "both_sides"
+    bump_flip: bool = True
     predict_max_age: float | None = None
 
     def prediction_age_limit(self, pose_period: float, latency: float) -> float:
@@ -100,6 +113,11 @@ class ControllerConfig:
         return STALE_AFTER_PERIODS * pose_period + latency
 
     def __post_init__(self) -> None:
+        check(self.avoid_tie_rule in TIE_RULES,
+              f"controller.avoid_tie_rule must be one of {', '.join(TIE_RULES)}, got "
+              f"{self.avoid_tie_rule!r}")
+        check(isinstance(self.bump_flip, bool),
+              f"controller.bump_flip must be True or False, got {self.bump_flip!r}")
         check(self.head_on_frame in HEAD_ON_FRAMES,
               f"controller.head_on_frame must be one of {', '.join(HEAD_ON_FRAMES)}, got "
               f"{self.head_on_frame!r}")
@@ -112,7 +130,8 @@ class ControllerConfig:
         check(self.avoid_creep <= 1.0, "controller.avoid_creep is a fraction of the top speed "
               f"and must lie in [0, 1], got {self.avoid_creep!r}")
         for f in dataclasses.fields(self):
-            if f.name not in ("head_on_frame", "predict_max_age", "avoid_creep"):
+            if f.name not in ("head_on_frame", "avoid_tie_rule", "bump_flip",
+                              "predict_max_age", "avoid_creep"):
                 positive(f"controller.{f.name}", getattr(self, f.name))
         for name in _FRACTIONS:
             check(getattr(self, name) <= 1.0,

@@ -137,6 +137,27 @@ class TestBraitenberg:
         v0, _ = _twist(self._propose([RANGE, 0.55, RANGE, RANGE], layer=self.NO_CREEP))
         assert v[0] == v0[0] > CTRL.avoid_creep * DRIVE.cfg.max_wheel_speed
 
+    def test_faint_reading_on_one_side_turns_away_from_it(self):
+        """A faint front-right reading alone (activation below ``avoid_tie``) is no wall
+        ahead: the robot turns left, away from it. Under ``avoid_tie_rule="difference"`` (the
+        rule of earlier versions) it counted as a tie and turned the robot right, into it."""
+        for ir, away in (([RANGE, 0.55, RANGE, RANGE], 1.0), ([0.55, RANGE, RANGE, RANGE], -1.0)):
+            _, w = _twist(self._propose(ir))
+            assert away * w[0] > 0
+        old = BraitenbergAvoidance(dataclasses.replace(CTRL, avoid_tie_rule="difference"),
+                                   DRIVE, ANGLES)
+        _, w = _twist(self._propose([RANGE, 0.55, RANGE, RANGE], layer=old))
+        assert w[0] < 0
+
+    def test_faint_equal_readings_on_both_sides_are_a_wall_ahead(self):
+        v, w = _twist(self._propose([0.56, 0.55, RANGE, RANGE]))
+        assert w[0] < 0 and v[0] < DRIVE.cfg.max_wheel_speed
+
+    @pytest.mark.parametrize("bad", ["both", "", None, 1])
+    def test_avoid_tie_rule_must_be_known(self, bad):
+        with pytest.raises(ConfigError, match="avoid_tie_rule"):
+            ControllerConfig(avoid_tie_rule=bad)
+
     @pytest.mark.parametrize("bad", [-0.1, 1.5, float("nan"), "0.2", True])
     def test_avoid_creep_must_be_a_fraction(self, bad):
         with pytest.raises(ConfigError, match="avoid_creep"):
@@ -169,6 +190,34 @@ class TestBumperReflex:
         p = self._layer().propose(perceive(np.zeros((1, 3)), bumpers=[[True, True]], ir=ir))
         v, w = _twist(p)
         assert v[0] == pytest.approx(0.0) and w[0] != 0
+
+    def test_a_lasting_contact_flips_the_turn(self):
+        """A left bumper closed without a break: clockwise for one back-off, then
+        counter-clockwise for the next, then clockwise again (a corner against a wall blocks
+        one of the two); ``bump_flip=False``, the rule before, always turns clockwise."""
+        per_period = round(CTRL.bump_backoff / 0.1)
+        for flip, expected in ((True, [-1, 1, -1]), (False, [-1, -1, -1])):
+            layer = BumperReflex(dataclasses.replace(CTRL, bump_flip=flip), DRIVE, ANGLES)
+            layer.reset(1)
+            signs = []
+            for _ in range(3):
+                for _ in range(per_period):
+                    p = layer.propose(perceive(np.zeros((1, 3)), bumpers=[[True, False]]))
+                signs.append(int(np.sign(_twist(p)[1][0])))
+            assert signs == expected, flip
+
+    def test_a_new_contact_turns_away_from_the_bumped_side_again(self):
+        layer = self._layer()
+        for _ in range(round(CTRL.bump_backoff / 0.1) + 1):  # into the flipped period
+            layer.propose(perceive(np.zeros((1, 3)), bumpers=[[True, False]]))
+        layer.propose(perceive(np.zeros((1, 3))))  # the contact breaks
+        p = layer.propose(perceive(np.zeros((1, 3)), bumpers=[[True, False]]))
+        assert _twist(p)[1][0] < 0
+
+    @pytest.mark.parametrize("bad", [None, 1, "yes"])
+    def test_bump_flip_must_be_a_bool(self, bad):
+        with pytest.raises(ConfigError, match="bump_flip"):
+            ControllerConfig(bump_flip=bad)
 
     def test_parked_robots_ignore_bumps(self):
         p = self._layer().propose(perceive(np.zeros((1, 3)), bumpers=[[True, True]],
@@ -352,3 +401,27 @@ def test_the_pilot_names_its_layers_in_priority_order():
 
     cfg = make_config(tasks=[{"x": 0.0, "y": 0.0, "inspections": 1}])
     assert Pilot(cfg, DRIVE).layer_names == ("stop", "goal", "avoid", "predict", "bump")
+
+
+def _pinned_holder(flip: bool) -> float:
+    """A holder with its front-left corner at the north wall, a free teammate right behind
+    it (so it may not reverse), its task to its right: seconds until it inspects (or the
+    40 s cut-off). From a 15-robot auction episode that stood still from 96 s to max_time."""
+    import mrta_env
+
+    env = mrta_env.parallel_env(num_robots=2, tasks=[{"x": 6.23, "y": 8.98, "inspections": 2}],
+                                start_poses=[(4.97, 9.75, 1.2132), (5.40, 9.37, 3.09)],
+                                auto_retire=False, controller={"bump_flip": flip})
+    env.reset(seed=0)
+    env.step({"corobot_0": 1, "corobot_1": 0})
+    while env.world.time < 40.0 and not env.inspections:
+        env.step({a: 0 for a in env.agents})
+    return env.world.time
+
+
+def test_a_holder_pinned_at_a_wall_turns_the_free_way():
+    assert _pinned_holder(True) < 20.0
+
+
+def test_the_pinned_holder_stands_still_with_the_bumper_rule_before():
+    assert _pinned_holder(False) >= 40.0

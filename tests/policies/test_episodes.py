@@ -3,6 +3,7 @@ action, no task inspected twice by one robot, determinism."""
 
 from __future__ import annotations
 
+import math
 import os
 import warnings
 
@@ -134,11 +135,36 @@ def test_four_robots_at_two_close_tasks_do_not_jam():
     assert metrics["all_tasks_complete"] and metrics["completion_time"] < 120.0, metrics
 
 
-def test_the_jam_comes_back_without_the_creep():
-    """``avoid_creep=0`` is the rule of earlier versions, and the jam above with it."""
+def test_the_jam_comes_back_with_the_contact_rules_before():
+    """``avoid_creep=0``, ``avoid_tie_rule="difference"`` and ``bump_flip=False`` are the
+    rules of earlier versions, and the jam above comes back with them."""
     _, _, metrics = run("greedy", seed=0, num_robots=4, max_time=300.0, tasks=JAM_TASKS,
-                        controller={"avoid_creep": 0.0})
+                        controller={"avoid_creep": 0.0, "avoid_tie_rule": "difference",
+                                    "bump_flip": False})
     assert metrics["truncated"] and not metrics["all_tasks_complete"], metrics
+
+
+def _beside_the_east_wall(rule):
+    """One robot heading north 0.62 m from the east wall, its task 5.6 m behind it."""
+    env, _, metrics = run("greedy", num_robots=1, max_time=120.0,
+                          tasks=[{"x": 8.73, "y": -7.56, "inspections": 1}],
+                          start_poses=[(9.38, -2.0, math.pi / 2)],
+                          controller={"avoid_tie_rule": rule})
+    return metrics["completion_time"], math.hypot(9.38 - 8.73, -2.0 + 7.56) / 0.5
+
+
+def test_a_robot_beside_a_wall_turns_back_to_its_goal():
+    """Found in a 20-robot lookahead episode: a faint front-right reading of the wall alone
+    counted as a wall straight ahead and turned the robot right, into the wall, which turned
+    it left again: it locked onto the wall and followed it for 40 s, away from its goal. Now
+    it turns round within seconds."""
+    time, straight = _beside_the_east_wall("both_sides")
+    assert time < straight + 3.0
+
+
+def test_the_wall_following_comes_back_with_the_tie_rule_before():
+    time, straight = _beside_the_east_wall("difference")
+    assert time > 3 * straight  # it follows the wall to the corner first
 
 
 SMALL = [{"x": 2.0, "y": -6.0, "inspections": 2}, {"x": -3.0, "y": -2.0, "inspections": 3},

@@ -17,7 +17,9 @@ class BraitenbergAvoidance:
     connections turn the robot away from the stronger side (turn rate ``avoid_gain`` times the
     activation difference times the top spin rate) and slow it with the strongest front
     activation. When both front sides fire about equally (activations within ``avoid_tie``:
-    a wall straight ahead) the robot turns right, so that the reaction is deterministic.
+    a wall straight ahead) the robot turns right, so that the reaction is deterministic; a
+    faint reading on one side alone is no tie (the robot turns away from it), unless
+    ``avoid_tie_rule="difference"``, the rule of earlier versions.
     When only one side fires, the forward speed stays at least ``avoid_creep`` times the
     top speed: a robot with a teammate pressed against its side cannot turn in place (the
     contact holds its corners), and creeping forward while it turns away lets it slide
@@ -60,6 +62,8 @@ class BraitenbergAvoidance:
         diff = fl - fr
         # a near-tie (wall straight ahead) turns right, deterministically
         tie = np.abs(diff) < cfg.avoid_tie
+        if cfg.avoid_tie_rule == "both_sides":
+            tie &= np.minimum(fl, fr) > 0
         w = (-cfg.avoid_gain * spin) * (diff + tie * (0.5 * strongest - diff))
         slow = 1.0 - strongest
         v = top * (slow if cfg.avoid_creep == 0 else
