@@ -38,7 +38,11 @@ class ControllerConfig:
     stays at least ``avoid_creep`` (fraction of the top speed, 0..1) so that a robot whose
     side is pressed against a teammate, and so cannot turn in place, slides clear along it
     instead of standing still (0: the rule of earlier versions, under which two robots
-    pressed side to front could block each other for good).
+    pressed side to front could block each other for good). With ``avoid_goal_speed``
+    (default ``True``) that speed is at most goal seeking's (above the creep floor): a
+    robot whose goal lies behind it turns away from what it sees without running on;
+    ``False``: the rule of earlier versions, under which a robot with a teammate at the edge
+    of its front beam drove on beside it at nearly full speed, away from its goal.
 
     Bumper reflex: after a front-bumper contact the robot reverses at ``bump_reverse_speed``
     (fraction of the top speed) for ``bump_backoff`` (s) while turning at ``bump_turn_rate``
@@ -103,6 +107,7 @@ class ControllerConfig:
     head_on_frame: str = "shared"
     avoid_tie_rule: str = "both_sides"
     bump_flip: bool = True
+    avoid_goal_speed: bool = True
     predict_max_age: float | None = None
 
     def prediction_age_limit(self, pose_period: float, latency: float) -> float:
@@ -116,8 +121,9 @@ class ControllerConfig:
         check(self.avoid_tie_rule in TIE_RULES,
               f"controller.avoid_tie_rule must be one of {', '.join(TIE_RULES)}, got "
               f"{self.avoid_tie_rule!r}")
-        check(isinstance(self.bump_flip, bool),
-              f"controller.bump_flip must be True or False, got {self.bump_flip!r}")
+        for name in ("bump_flip", "avoid_goal_speed"):
+            check(isinstance(getattr(self, name), bool),
+                  f"controller.{name} must be True or False, got {getattr(self, name)!r}")
         check(self.head_on_frame in HEAD_ON_FRAMES,
               f"controller.head_on_frame must be one of {', '.join(HEAD_ON_FRAMES)}, got "
               f"{self.head_on_frame!r}")
@@ -131,7 +137,7 @@ class ControllerConfig:
               f"and must lie in [0, 1], got {self.avoid_creep!r}")
         for f in dataclasses.fields(self):
             if f.name not in ("head_on_frame", "avoid_tie_rule", "bump_flip",
-                              "predict_max_age", "avoid_creep"):
+                              "avoid_goal_speed", "predict_max_age", "avoid_creep"):
                 positive(f"controller.{f.name}", getattr(self, f.name))
         for name in _FRACTIONS:
             check(getattr(self, name) <= 1.0,

@@ -149,6 +149,21 @@ class TestBraitenberg:
         _, w = _twist(self._propose([RANGE, 0.55, RANGE, RANGE], layer=old))
         assert w[0] < 0
 
+    def test_no_faster_than_the_goal_asks(self):
+        """A faint front-left reading while the goal lies behind: the robot turns away from
+        the reading at the creep floor instead of running on at nearly full speed (the rule
+        before, ``avoid_goal_speed=False``); with the goal ahead nothing changes."""
+        top = DRIVE.cfg.max_wheel_speed
+        ir = [[0.57, RANGE, RANGE, RANGE]]
+        old = BraitenbergAvoidance(dataclasses.replace(CTRL, avoid_goal_speed=False),
+                                   DRIVE, ANGLES)
+        for goal, new_v, old_v in (([-5.0, 0.0], CTRL.avoid_creep * top, 0.95 * top),
+                                   ([5.0, 0.0], 0.95 * top, 0.95 * top)):
+            p = perceive(np.zeros((1, 3)), ir=ir, goal=[goal])
+            (v, w), (v0, w0) = _twist(self.layer.propose(p)), _twist(old.propose(p))
+            assert v[0] == pytest.approx(new_v) and v0[0] == pytest.approx(old_v)
+            assert w[0] < 0 and w0[0] < 0  # away from the reading either way
+
     def test_faint_equal_readings_on_both_sides_are_a_wall_ahead(self):
         v, w = _twist(self._propose([0.56, 0.55, RANGE, RANGE]))
         assert w[0] < 0 and v[0] < DRIVE.cfg.max_wheel_speed
@@ -214,10 +229,11 @@ class TestBumperReflex:
         p = layer.propose(perceive(np.zeros((1, 3)), bumpers=[[True, False]]))
         assert _twist(p)[1][0] < 0
 
+    @pytest.mark.parametrize("name", ["bump_flip", "avoid_goal_speed"])
     @pytest.mark.parametrize("bad", [None, 1, "yes"])
-    def test_bump_flip_must_be_a_bool(self, bad):
-        with pytest.raises(ConfigError, match="bump_flip"):
-            ControllerConfig(bump_flip=bad)
+    def test_switches_must_be_bools(self, name, bad):
+        with pytest.raises(ConfigError, match=name):
+            ControllerConfig(**{name: bad})
 
     def test_parked_robots_ignore_bumps(self):
         p = self._layer().propose(perceive(np.zeros((1, 3)), bumpers=[[True, True]],

@@ -136,11 +136,12 @@ def test_four_robots_at_two_close_tasks_do_not_jam():
 
 
 def test_the_jam_comes_back_with_the_contact_rules_before():
-    """``avoid_creep=0``, ``avoid_tie_rule="difference"`` and ``bump_flip=False`` are the
-    rules of earlier versions, and the jam above comes back with them."""
+    """``avoid_creep=0``, ``avoid_tie_rule="difference"``, ``bump_flip=False`` and
+    ``avoid_goal_speed=False`` are the rules of earlier versions, and the jam above comes
+    back with them."""
     _, _, metrics = run("greedy", seed=0, num_robots=4, max_time=300.0, tasks=JAM_TASKS,
                         controller={"avoid_creep": 0.0, "avoid_tie_rule": "difference",
-                                    "bump_flip": False})
+                                    "bump_flip": False, "avoid_goal_speed": False})
     assert metrics["truncated"] and not metrics["all_tasks_complete"], metrics
 
 

@@ -10,6 +10,20 @@ from ..geometry import wrap_angle
 from .perception import Perception, Proposal
 
 
+def goal_speed(cfg: ControllerConfig, top: float, p: Perception
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Goal seeking's forward speed (m/s; ``top`` beyond ``slow_radius`` of the goal,
+    proportional inside it, times ``cos(error)``, 0 when the goal lies behind) and heading
+    error (rad), per robot."""
+    pose, goal = p.pose, p.goal
+    dx, dy = goal[:, 0] - pose[:, 0], goal[:, 1] - pose[:, 1]
+    dist = np.hypot(dx, dy)
+    err = wrap_angle(np.arctan2(dy, dx) - pose[:, 2])
+    v = (top / cfg.slow_radius) * np.minimum(dist, cfg.slow_radius)
+    v *= np.maximum(np.cos(err), 0.0)
+    return v, err
+
+
 class GoalSeeking:
     """The lowest layer. The wheel differential grows with the heading error (turn rate
     ``heading_gain * error``, rad/s) and the forward speed with the distance (full speed beyond
@@ -25,12 +39,7 @@ class GoalSeeking:
 
     def propose(self, p: Perception) -> Proposal:
         """Drive every robot that has a goal (``p.driving``) toward ``p.goal``."""
-        pose, goal, has_goal = p.pose, p.goal, p.driving
-        dx, dy = goal[:, 0] - pose[:, 0], goal[:, 1] - pose[:, 1]
-        dist = np.hypot(dx, dy)
-        err = wrap_angle(np.arctan2(dy, dx) - pose[:, 2])
-        top = self.drive.cfg.max_wheel_speed
-        v = (top / self.cfg.slow_radius) * np.minimum(dist, self.cfg.slow_radius)
-        v *= np.maximum(np.cos(err), 0.0)
+        has_goal = p.driving
+        v, err = goal_speed(self.cfg, self.drive.cfg.max_wheel_speed, p)
         v, w = self.drive.feasible(v, self.cfg.heading_gain * err)
         return Proposal(v * has_goal, w * has_goal, has_goal.copy())
