@@ -39,8 +39,9 @@ class ControllerConfig:
     side is pressed against a teammate, and so cannot turn in place, slides clear along it
     instead of standing still (0: the rule of earlier versions, under which two robots
     pressed side to front could block each other for good). With ``avoid_goal_speed``
-    (default ``True``) that speed is at most goal seeking's (above the creep floor): a
-    robot whose goal lies behind it turns away from what it sees without running on;
+    (default ``True``) that one-sided speed is at most goal seeking's (above the creep
+    floor): a robot whose goal lies behind it turns away from what it sees without running
+    on (a tie keeps its speed: pushing into a crowd of parked robots makes them give way);
     ``False``: the rule of earlier versions, under which a robot with a teammate at the edge
     of its front beam drove on beside it at nearly full speed, away from its goal.
 

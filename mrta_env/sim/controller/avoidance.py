@@ -26,10 +26,11 @@ class BraitenbergAvoidance:
     contact holds its corners), and creeping forward while it turns away lets it slide
     clear (without it, two robots pressed side to front stood still for good: the bumped
     one may not back into a third robot behind it, and this one would not move). With
-    ``avoid_goal_speed`` (the default) the forward speed is also at most goal seeking's
-    (above that floor): avoidance turns a robot away from what it sees but does not drive
-    it faster than its goal asks, so a robot whose goal lies behind it no longer runs on
-    at nearly full speed beside a teammate at the edge of its beam.
+    ``avoid_goal_speed`` (the default) that one-sided speed is also at most goal seeking's
+    (above the floor): avoidance turns a robot away from what it sees on one side but does
+    not drive it faster than its goal asks, so a robot whose goal lies behind it no longer
+    runs on at nearly full speed beside a teammate at the edge of its beam. A tie keeps its
+    speed: in a crowd of parked robots it is the push that makes them give way.
     """
 
     name = "avoid"
@@ -71,9 +72,9 @@ class BraitenbergAvoidance:
             tie &= np.minimum(fl, fr) > 0
         w = (-cfg.avoid_gain * spin) * (diff + tie * (0.5 * strongest - diff))
         slow = 1.0 - strongest
-        if cfg.avoid_goal_speed:
-            slow = np.minimum(slow, goal_speed(cfg, 1.0, p)[0])
-        v = top * (slow if cfg.avoid_creep == 0 else
-                   np.where(tie, slow, np.maximum(slow, cfg.avoid_creep)))
+        side = slow
+        if cfg.avoid_goal_speed:  # one side only: no faster than the goal asks
+            side = np.minimum(slow, goal_speed(cfg, 1.0, p)[0])
+        v = top * np.where(tie, slow, np.maximum(side, cfg.avoid_creep))
         v, w = self.drive.feasible(v, w)
         return Proposal(v, w, strongest > 0)
