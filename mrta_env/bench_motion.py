@@ -12,8 +12,8 @@
   start, 500 more at 50 per second) in the kinematic model, ``observation="own"``, 120 s
   simulated: simulated seconds per wall second of ``env.step`` and of the world alone, with
   a decision step every second and with one at every event (a task arrival, an inspection:
-  about 4 steps per simulated second here, each building the PettingZoo dicts of 1,000
-  agents, which then costs more than the world).
+  about 5 steps per simulated second here, 600 in 120 s, each building the PettingZoo dicts
+  of 1,000 agents, which then costs more than the world).
 
 The last lines are ``kinematic/physics speed-up: X (env.step), Y (world)`` and
 ``1000 robots, kinematic: Z x (decisions every 1 s), W x (a decision at every event) real
