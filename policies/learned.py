@@ -118,6 +118,13 @@ class LearnedAllocator(SnapshotAllocator):
     keeps it (the env's own rule) and the others move to their next most likely valid slot
     until no two robots claim one task (:func:`rebid`; one BID broadcast per proposal).
 
+    ``stall_guard`` (default ``True``): when the policy waits for every robot while nobody
+    holds a task and no task is still to arrive, nothing on the board can change again, so a
+    deterministic policy would wait until ``max_time``; the nearest robot-task pair then
+    claims, as greedy would (:meth:`_unstall`). Measured on the final code: the shipped model
+    stood with all 20 robots free from 53 s to 1800 s on the thesis world ``t06_w08``, 8
+    inspections left; ``False`` leaves the policy alone.
+
     ``trust``: load ``path`` even when its recorded SHA-256 is missing or differs. Loading a
     model unpickles it and can run any code in it; see :func:`load_model`."""
 
@@ -126,11 +133,15 @@ class LearnedAllocator(SnapshotAllocator):
     def __init__(self, path: str | os.PathLike[str] | None = None,
                  model: Predictor | None = None, features: FeatureConfig | None = None,
                  deterministic: bool = True, threads: int | None = 1,
-                 conflicts: str = "env", trust: bool = False) -> None:
+                 conflicts: str = "env", trust: bool = False, stall_guard: bool = True
+                 ) -> None:
         super().__init__()
         if conflicts not in ("rebid", "env"):
             raise ValueError(f"conflicts must be 'rebid' or 'env', got {conflicts!r}")
+        if not isinstance(stall_guard, (bool, np.bool_)):
+            raise ValueError(f"stall_guard must be True or False, got {stall_guard!r}")
         self.conflicts = conflicts
+        self.stall_guard = bool(stall_guard)
         if model is None:
             path = DEFAULT_MODEL if path is None else Path(path)
             model = load_model(path, threads, trust=trust)
@@ -167,9 +178,27 @@ class LearnedAllocator(SnapshotAllocator):
             slots[choose] = np.asarray(act, dtype=np.int64).reshape(-1)
         env_actions = self.builder.to_env_actions(slots, feats)
         actions = {agents[i]: int(env_actions[i]) for i in np.flatnonzero(env_actions > 0)}
+        if not actions and self.stall_guard and len(choose):
+            actions = self._unstall(snap, in_play)
         msgs = tuple(Message(agents[i], "BID", int(bids[i])) for i in np.flatnonzero(bids > 0))
         msgs += tuple(Message(a, "ACCEPT") for a in actions)
         return Decision(actions=actions, messages=snap.performed() + msgs)
+
+    def _unstall(self, snap: Snapshot, in_play: np.ndarray) -> dict[str, int]:
+        """The stall guard: when the policy waits everywhere, nobody holds a task and no
+        task is still to arrive, the board cannot change again and a deterministic policy
+        would wait until ``max_time``; then the nearest (robot, claimable task) pair claims,
+        as greedy would (ties: lower robot, then lower task). Otherwise nothing."""
+        b = snap.board
+        holding = (b.status == Status.ASSIGNED) | (b.status == Status.INSPECTING)
+        if b.more_arrivals or (holding & snap.reported).any():
+            return {}
+        able = snap.eligible & in_play[:, None]
+        dist = np.where(able, distances(b.poses[:, :2], b.task_xy), np.inf)
+        r, j = np.unravel_index(int(np.argmin(dist)), dist.shape)
+        assignment = np.full(len(snap.agents), -1, dtype=np.int64)
+        assignment[r] = j
+        return snap.actions(assignment)
 
     def _probabilities(self, obs: np.ndarray, masks: np.ndarray) -> np.ndarray | None:
         """(c, n_actions) action probabilities of an SB3 policy (masked slots 0), or None

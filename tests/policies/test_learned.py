@@ -140,3 +140,53 @@ def test_rebid_settles_collisions_nearest_keeps_the_task():
     choice, _ = rebid(np.array([[0.0, 1.0], [0.0, 1.0]]), np.array([[5], [5]]),
                       np.array([[0, 0, 0, 0, 0, 2.0], [0, 0, 0, 0, 0, 2.0]]), np.array([4, 3]))
     assert choice.tolist() == [0, 1]  # equal distances: the lower robot index (3) keeps it
+
+
+class _Waits:
+    """A model that always waits."""
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True,
+                action_masks=None):
+        return np.zeros(len(obs), dtype=np.int64), None
+
+
+@pytest.mark.parametrize("guard", [True, False])
+def test_the_stall_guard_claims_when_the_policy_waits_for_good(guard):
+    """A policy that waits everywhere: with the guard the nearest pair claims whenever nobody
+    holds a task (the episode completes, claims nearest first); without it the episode
+    stands until max_time."""
+    from mrta_env.api.features import FeatureConfig
+
+    alloc = LearnedAllocator(model=_Waits(), features=FeatureConfig(), stall_guard=guard)
+    tasks = [{"x": 0.0, "y": -7.0, "inspections": 2}, {"x": 4.0, "y": 2.0, "inspections": 1}]
+    env = policies.make_env(alloc, num_robots=2, tasks=tasks, motion="kinematic",
+                            max_time=300.0)
+    metrics = policies.rollout(env, alloc, seed=0)
+    if guard:
+        assert metrics["all_tasks_complete"] and metrics["completion_time"] < 100.0
+        assert [task for _, _, task in env.inspections][:2] == [0, 0]
+    else:
+        assert metrics["truncated"] and metrics["inspections"] == 0
+
+
+def test_the_stall_guard_waits_for_tasks_still_to_arrive():
+    """With a task still to arrive the board will change: the guard leaves the policy be
+    until then (the task on the board from the start is claimed only after the arrival)."""
+    from mrta_env.api.features import FeatureConfig
+
+    alloc = LearnedAllocator(model=_Waits(), features=FeatureConfig())
+    tasks = [{"x": 0.0, "y": -7.0, "inspections": 1},
+             {"x": 4.0, "y": 2.0, "inspections": 1, "arrival_time": 20.0}]
+    env = policies.make_env(alloc, num_robots=2, tasks=tasks, motion="kinematic",
+                            arrivals="scheduled", max_time=300.0)
+    metrics = policies.rollout(env, alloc, seed=0)
+    assert metrics["all_tasks_complete"]
+    assert min(t for t, _, _ in env.inspections) > 20.0
+
+
+@pytest.mark.parametrize("bad", [None, 1, "yes"])
+def test_stall_guard_must_be_a_bool(bad):
+    from mrta_env.api.features import FeatureConfig
+
+    with pytest.raises(ValueError, match="stall_guard"):
+        LearnedAllocator(model=_Waits(), features=FeatureConfig(), stall_guard=bad)
