@@ -3,7 +3,10 @@
 * **speed-up**: the same episode of the 20-robot, 24-task thesis world (``t24_w00``) in both
   motion models, alternating ``--repeats`` times, driven by the same nearest-free-task claimer
   (a few microseconds per decision, not timed). Reported as the ratio of the physics model's
-  wall time to the kinematic model's, twice: for the whole ``env.step`` (the simulation plus
+  wall time per simulated second to the kinematic model's (the physics episode may take
+  longer in simulated time: robots detour and slow down, and the allocator's choices follow
+  where they are; the ratio of whole episodes, also printed, grows with that and is no
+  measure of speed), twice: for the whole ``env.step`` (the simulation plus
   the PettingZoo layer: observations, infos, rewards, the same work in both models) and for
   the world alone (``World.advance``: physics substeps, sensing and control, against
   straight-line legs from event to event). ``--observation own`` measures the env with the
@@ -15,9 +18,9 @@
   about 5 steps per simulated second here, 600 in 120 s, each building the PettingZoo dicts
   of 1,000 agents, which then costs more than the world).
 
-The last lines are ``kinematic/physics speed-up: X (env.step), Y (world)`` and
-``1000 robots, kinematic: Z x (decisions every 1 s), W x (a decision at every event) real
-time (env.step)``.
+The last lines are ``kinematic/physics speed-up per simulated second: X (env.step), Y
+(world)`` and ``1000 robots, kinematic: Z x (decisions every 1 s), W x (a decision at every
+event) real time (env.step)``.
 """
 
 from __future__ import annotations
@@ -71,10 +74,16 @@ def speed_up(repeats: int = 3, seed: int = 0, observation: str = "full") -> list
         values = sorted(r[key] for r in runs[motion])
         return values[len(values) // 2]
 
-    ratio_step = sorted(p["step"] / k["step"] for p, k in zip(runs["physics"],
-                                                              runs["kinematic"]))
-    ratio_world = sorted(p["world"] / k["world"] for p, k in zip(runs["physics"],
-                                                                 runs["kinematic"]))
+    pairs = list(zip(runs["physics"], runs["kinematic"]))
+
+    def ratios(key: str, per_second: bool) -> list[float]:
+        """Physics wall time over kinematic wall time per run (per simulated second: the
+        two episodes need not last equally long in simulated time)."""
+        return sorted((p[key] / p["sim_time"]) / (k[key] / k["sim_time"]) if per_second
+                      else p[key] / k[key] for p, k in pairs)
+
+    ratio_step, ratio_world = ratios("step", True), ratios("world", True)
+    whole_step, whole_world = ratios("step", False), ratios("world", False)
     mid = len(ratio_step) // 2
     lines = [f"world: 20 robots, 24 tasks (t24_w00), {observation} observations; "
              f"{repeats} alternating runs, medians"]
@@ -82,9 +91,12 @@ def speed_up(repeats: int = 3, seed: int = 0, observation: str = "full") -> list
         lines.append(f"{motion}: env.step {median(motion, 'step'):.4f} s, world "
                      f"{median(motion, 'world'):.4f} s for {median(motion, 'sim_time'):.1f} "
                      f"s simulated (completion {median(motion, 'completion_time'):.1f} s)")
-    lines.append("per-run speed-ups (env.step): " + ", ".join(f"{r:.1f}" for r in ratio_step))
-    lines.append(f"kinematic/physics speed-up: {ratio_step[mid]:.1f} (env.step), "
-                 f"{ratio_world[mid]:.1f} (world)")
+    lines.append("per-run speed-ups per simulated second (env.step): "
+                 + ", ".join(f"{r:.1f}" for r in ratio_step))
+    lines.append(f"whole episodes (they differ in simulated length): {whole_step[mid]:.1f} "
+                 f"(env.step), {whole_world[mid]:.1f} (world)")
+    lines.append(f"kinematic/physics speed-up per simulated second: {ratio_step[mid]:.1f} "
+                 f"(env.step), {ratio_world[mid]:.1f} (world)")
     return lines
 
 
