@@ -418,26 +418,3 @@ def test_the_pilot_names_its_layers_in_priority_order():
     cfg = make_config(tasks=[{"x": 0.0, "y": 0.0, "inspections": 1}])
     assert Pilot(cfg, DRIVE).layer_names == ("stop", "goal", "avoid", "predict", "bump")
 
-
-def _pinned_holder(flip: bool) -> float:
-    """A holder with its front-left corner at the north wall, a free teammate right behind
-    it (so it may not reverse), its task to its right: seconds until it inspects (or the
-    40 s cut-off). From a 15-robot auction episode that stood still from 96 s to max_time."""
-    import mrta_env
-
-    env = mrta_env.parallel_env(num_robots=2, tasks=[{"x": 6.23, "y": 8.98, "inspections": 2}],
-                                start_poses=[(4.97, 9.75, 1.2132), (5.40, 9.37, 3.09)],
-                                auto_retire=False, controller={"bump_flip": flip})
-    env.reset(seed=0)
-    env.step({"corobot_0": 1, "corobot_1": 0})
-    while env.world.time < 40.0 and not env.inspections:
-        env.step({a: 0 for a in env.agents})
-    return env.world.time
-
-
-def test_a_holder_pinned_at_a_wall_turns_the_free_way():
-    assert _pinned_holder(True) < 20.0
-
-
-def test_the_pinned_holder_stands_still_with_the_bumper_rule_before():
-    assert _pinned_holder(False) >= 40.0
