@@ -149,10 +149,10 @@ class ObservationBuilder:
         """(task features, m, n) float32."""
         w = self.world
         board, gps = w.board, w.gps
-        if w.net is None:  # ideal: every robot sees the truth of the board
-            on_board = np.broadcast_to(board.active, (self.m, self.n))
+        if w.net is None:  # ideal: every robot sees the truth of the board, (n,) rows that
+            on_board = board.active  # broadcast over the robots below
             remaining = board.remaining
-            holder = np.broadcast_to(board.assigned, (self.m, self.n))
+            holder = board.assigned
         else:  # distributed: each robot's own belief (see mrta_env.sim.beliefs)
             b = w.net.beliefs
             holder = b.live_holders(w.time)

@@ -282,6 +282,9 @@ class WorldCore:
             by_task.setdefault(task, []).append(robot)
         losers: list[int] = []
         for task, robots in sorted(by_task.items()):
+            if len(robots) == 1:  # no conflict: nothing to measure
+                self.claim(robots[0], task)
+                continue
             d = [float(np.hypot(*(self.gps[r, :2] - self.board.xy[task]))) for r in robots]
             order = sorted(range(len(robots)), key=lambda k: (d[k], robots[k]))
             self.claim(robots[order[0]], task)

@@ -69,6 +69,7 @@ class KinematicWorld(WorldCore):
         self.leg_t0 = np.zeros(m)  # s: leg start
         self.turn_end = np.zeros(m)  # s: turning in place until then
         self.leg_t1 = np.full(m, np.inf)  # s: arrival at the task (inf: not driving)
+        self.leg_end = np.full(m, np.inf)  # s: leg_t1 - EPS, the last instant of rolling
         self.dwell_end = np.full(m, np.inf)  # s: end of the inspection under way
         self.heading_to = self.angle.copy()  # rad: heading of the leg
         self.leg_delta = np.zeros((m, 2))  # m: leg_to - leg_from
@@ -81,7 +82,10 @@ class KinematicWorld(WorldCore):
         self.bumpers = np.zeros((m, 2), dtype=bool)
         self.layer = np.zeros(m, dtype=np.int64)
         self.gps = np.zeros((m, 3))
-        self._claimed = False  # a claim was made since the last _after_claims
+        self._claimed: list[int] = []  # robots that claimed since the last _after_claims
+        # (t s, positions, headings, speeds) at the time of the move under way, computed with
+        # the pose broadcast before it (see _broadcast_until)
+        self._at_next: tuple[float, np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def _start(self) -> None:
         self._sense()
@@ -112,21 +116,27 @@ class KinematicWorld(WorldCore):
 
     # ----------------------------------------------------------------- motion hooks
     def _on_claim(self, robot: int) -> None:
-        self._claimed = True
+        self._claimed.append(robot)
 
     def _after_claims(self) -> None:
-        """Start the leg of every robot that got a task since the last call."""
+        """Start the leg of every robot that got a task since the last call (and still holds
+        it, not yet on its way)."""
         if not self._claimed:
             return
-        self._claimed = False
-        starting = ((self.status == ASSIGNED) & np.isinf(self.leg_t1)).nonzero()[0]
+        claimed, self._claimed = self._claimed, []
+        status, t1 = self.status, self.leg_t1
+        starting = np.array(sorted({r for r in claimed
+                                    if status[r] == ASSIGNED and t1[r] == np.inf}),
+                            dtype=np.int64)
         if len(starting) == 0:
             return
         goal = self.board.xy[self.task[starting]]
         delta = goal - self.pos[starting]
         dist = np.hypot(delta[:, 0], delta[:, 1])
         heading = np.where(dist > 0, np.arctan2(delta[:, 1], delta[:, 0]), self.angle[starting])
-        turn = np.abs(wrap_angle(heading - self.angle[starting])) / self.spin
+        # the time turning in place (s): none unless kinematic.turn_in_place
+        turn = (np.abs(wrap_angle(heading - self.angle[starting])) / self.spin if self.turns
+                else 0.0)
         self.leg_from[starting] = self.pos[starting]
         self.leg_to[starting] = goal
         self.leg_delta[starting] = delta
@@ -135,7 +145,9 @@ class KinematicWorld(WorldCore):
                                            0.0)
         self.leg_t0[starting] = self.time
         self.turn_end[starting] = self.time + turn
-        self.leg_t1[starting] = self.time + turn + dist / self.v_top
+        arrival = self.time + turn + dist / self.v_top
+        self.leg_t1[starting] = arrival
+        self.leg_end[starting] = arrival - EPS
         self.heading_to[starting] = heading
 
     def _after_inspection(self, robot: int, task: int) -> None:
@@ -147,6 +159,7 @@ class KinematicWorld(WorldCore):
         self.leg_to[robot] = self.pos[robot]
         self.leg_delta[robot] = 0.0
         self.leg_t1[robot] = np.inf
+        self.leg_end[robot] = np.inf
         self.dwell_end[robot] = np.inf
 
     def _on_fail(self, robot: int) -> None:
@@ -249,8 +262,9 @@ class KinematicWorld(WorldCore):
         """Move to the next event and process it; returns the kinds of events produced."""
         t = self._next_time(deadline)
         self._pending_events.clear()
-        self._broadcast_until(t)
-        self._move(t)
+        driving = self.leg_t1 < np.inf  # the legs change only at events, after the move
+        self._broadcast_until(t, driving)
+        self._move(t, driving=driving)
         self.time = t
         self._sense()
         self._check_faults()
@@ -263,33 +277,49 @@ class KinematicWorld(WorldCore):
             self._retire_finished()
         return {e.kind for e in self._pending_events}
 
-    def _at(self, t: float, driving: np.ndarray) -> tuple[np.ndarray, np.ndarray,
-                                                          np.ndarray, np.ndarray]:
+    def _at(self, t: float | np.ndarray, driving: np.ndarray
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Where the ``driving`` robots' legs put every robot at time ``t`` (s): positions
         (m, 2) m, headings (m,) rad, forward speeds (m,) m/s and which robots roll (past
         their turn). Robots off a leg have ``leg_from == leg_to`` at their position and a
         zero ``leg_delta``, as has a leg of length 0: whatever fraction of the leg the clock
-        gives them, they stay where they are."""
+        gives them, they stay where they are. ``t`` may be a (k, 1) column of times: then
+        the results have a leading axis of k (but for the headings without turning in
+        place, which are the same at every time: (m,))."""
         turn_end = self.turn_end
         rolling = driving & (t > turn_end)
-        # the fraction of the leg driven: 0 while turning, 1 from the arrival on
-        frac = np.minimum(np.maximum((t - turn_end) * self.leg_rate, 0.0), 1.0)
-        pos = self.leg_from + self.leg_delta * frac[:, None]
+        # the fraction of the leg driven: 0 while turning, 1 from the arrival on (without
+        # turning in place every leg starts at its claim, at or before t: no clip at 0)
+        frac = (t - turn_end) * self.leg_rate
+        if self.turns:
+            frac = np.maximum(frac, 0.0)
+        frac = np.minimum(frac, 1.0)
+        pos = self.leg_from + self.leg_delta * frac[..., None]
         angle = np.where(rolling if self.turns else driving, self.heading_to, self.angle)
-        speed = self.v_top * (rolling & (t < self.leg_t1 - EPS))
+        speed = self.v_top * (rolling & (t < self.leg_end))
         return pos, angle, speed, rolling
 
-    def _move(self, t: float, account: bool = True) -> None:
+    def _move(self, t: float, account: bool = True, driving: np.ndarray | None = None
+              ) -> None:
         """Move every robot along its leg to time ``t`` (s) and (with ``account``) account
-        for the interval since the clock's time."""
+        for the interval since the clock's time (``driving``: ``leg_t1 < inf``, when the
+        caller has it)."""
         t_prev = self.time
         t1, turn_end = self.leg_t1, self.turn_end
-        driving = t1 < np.inf
+        if driving is None:
+            driving = t1 < np.inf
         if np.count_nonzero(driving):
-            self.pos, self.angle, self.speed, _ = self._at(t, driving)
+            ahead, self._at_next = self._at_next, None
+            if ahead is not None and ahead[0] == t:  # computed with the last broadcast
+                _, self.pos, self.angle, self.speed = ahead
+            else:
+                self.pos, self.angle, self.speed, _ = self._at(t, driving)
             self.layer = driving.astype(np.int64)
             if account:
-                moved = np.maximum(np.minimum(t, t1) - np.maximum(t_prev, turn_end), 0.0)
+                # the time rolling in (t_prev, t]; without turning in place every leg began
+                # rolling at its claim, at or before t_prev
+                start = np.maximum(t_prev, turn_end) if self.turns else t_prev
+                moved = np.maximum(np.minimum(t, t1) - start, 0.0)
                 moved *= self.v_top * driving
                 turned = (np.maximum(np.minimum(t, turn_end) - t_prev, 0.0) * self.spin
                           * driving) if self.turns else self._zeros
@@ -324,7 +354,7 @@ class KinematicWorld(WorldCore):
             gps[:, 2] += self.rng_sensors.normal(0.0, noise.gps_heading_noise, self.m)
         self.gps = gps
 
-    def _broadcast_until(self, t: float) -> None:
+    def _broadcast_until(self, t: float, driving: np.ndarray) -> None:
         """Send the pose broadcasts due before ``t`` (s), each with the robots' poses at its
         own time (legs are straight lines between events, so those poses are exact). On an
         ideal radio (no loss, no latency) only the last of them can matter to a receiver:
@@ -337,10 +367,16 @@ class KinematicWorld(WorldCore):
         times = [radio.next_pose_time + k * period for k in range(due)]
         radio.next_pose_time = times[-1] + period
         if radio.ideal and sensors.gps_noise == 0 and sensors.gps_heading_noise == 0:
-            # noise-free GPS reads the true pose: the last broadcast's poses, computed once
-            driving = self.leg_t1 < np.inf
+            # noise-free GPS reads the true pose: the last broadcast's poses, computed once,
+            # with those at t, where the move that follows puts the robots (one pass)
             if np.count_nonzero(driving):
-                pos, angle, speed, _ = self._at(times[-1], driving)
+                pos, angle, speed, _ = self._at(np.array([[times[-1]], [t]]), driving)
+                if self.turns:
+                    self._at_next = (t, pos[1], angle[1], speed[1])
+                    angle = angle[0]
+                else:
+                    self._at_next = (t, pos[1], angle, speed[1])
+                pos, speed = pos[0], speed[0]
             else:
                 pos, angle, speed = self.pos, self.angle, self._zeros
             self._broadcast_poses(times[-1], due, xy=pos, heading=angle, speed=speed)
@@ -372,6 +408,11 @@ class KinematicWorld(WorldCore):
             self.leg_from[arrived] = self.leg_to[arrived]
             self.leg_delta[arrived] = 0.0
             self.leg_t1[arrived] = np.inf
+            self.leg_end[arrived] = np.inf
+            if dwell == 0:  # every inspection ends as it begins (and every earlier one ended)
+                for robot in arrived.tolist():
+                    self._finish_inspection(robot)
+                return
             self.status[arrived] = INSPECTING
             self.dwell_end[arrived] = now + dwell
         done = ((self.status == INSPECTING) & (self.dwell_end <= now + EPS)).nonzero()[0]
