@@ -189,10 +189,9 @@ class WorldCore:
         """Every task is complete (or stranded by failures) and no more will arrive, or
         every robot is out of play."""
         if math.isinf(self.arrivals.next_time):  # no more tasks will arrive
-            active = self.board.active
-            if self.failures:
-                active = active & ~self.stranded
-            if not np.count_nonzero(active):
+            if not self.board.n_active:
+                return True
+            if self.failures and not np.count_nonzero(self.board.active & ~self.stranded):
                 return True
         return not np.count_nonzero(self.alive)
 

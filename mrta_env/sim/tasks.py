@@ -25,7 +25,9 @@ class TaskBoard:
 
     ``xy`` (n, 2) m, ``required`` and ``done`` inspections, ``arrival_time`` and
     ``completion_time`` (s; inf / NaN until then), ``arrived``, ``complete``, ``assigned``
-    (robot index or -1), ``inspected`` (m, n) bool. A task's deadline and priority (see
+    (robot index or -1), ``inspected`` (m, n) bool; kept with every change: ``n_active``
+    tasks on the board and ``todo`` (m,), the tasks on the board each robot has not
+    inspected. A task's deadline and priority (see
     :class:`~mrta_env.config.TaskSpec`) are informational and not kept here.
     """
 
@@ -41,6 +43,10 @@ class TaskBoard:
         self.completion_time = np.full(capacity, np.nan)
         self.assigned = np.full(capacity, UNASSIGNED, dtype=np.int64)
         self.inspected = np.zeros((num_robots, capacity), dtype=bool)
+        # kept with every change (the simulators ask at every event): tasks on the board, and
+        # per robot the tasks on the board it has not inspected
+        self.n_active = 0
+        self.todo = np.zeros(num_robots, dtype=np.int64)
 
     # ------------------------------------------------------------------ queries
     @property
@@ -91,8 +97,8 @@ class TaskBoard:
     def can_contribute(self, robots: np.ndarray | None = None) -> np.ndarray:
         """(num_robots,) bool: the robot could still inspect some task now on the board
         (``robots``: only those rows, in that order)."""
-        inspected = self.inspected if robots is None else self.inspected[robots]
-        return (self.active[None, :] & ~inspected).any(axis=1)
+        todo = self.todo if robots is None else self.todo[robots]
+        return todo > 0
 
     # ------------------------------------------------------------------ updates
     def add(self, task_id: int, spec: TaskSpec, time: float) -> None:
@@ -103,6 +109,8 @@ class TaskBoard:
         self.required[task_id] = spec.inspections
         self.arrival_time[task_id] = time
         self.arrived[task_id] = True
+        self.n_active += 1
+        self.todo += 1  # nobody has inspected a new task
 
     def assign(self, robot: int, task: int) -> None:
         """Assign ``task`` to ``robot``, enforcing the chapter 3 rules."""
@@ -132,10 +140,13 @@ class TaskBoard:
             raise AllocationRuleError(f"robot {robot} inspected task {task} twice")
         self.inspected[robot, task] = True
         self.done[task] += 1
+        self.todo[robot] -= 1
         if held:
             self.assigned[task] = UNASSIGNED
         if self.done[task] >= self.required[task]:
             self.complete[task] = True
             self.completion_time[task] = time
+            self.n_active -= 1
+            self.todo -= ~self.inspected[:, task]  # off the list of those who had not
             return True
         return False

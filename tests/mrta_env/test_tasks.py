@@ -55,3 +55,28 @@ def test_inspection_needs_the_task():
     b = _board()
     with pytest.raises(AllocationRuleError, match="without holding it"):
         b.record_inspection(0, 1, 1.0)
+
+
+def test_kept_counts_follow_the_board():
+    """``n_active`` and ``todo`` (kept with each change) equal their definitions from the
+    arrays after every arrival, claim and inspection of a random run, held or not."""
+    rng = np.random.default_rng(3)
+    for held in (True, False):
+        b = TaskBoard(capacity=6, num_robots=4)
+        waiting = list(range(6))
+        for _ in range(60):
+            if waiting and rng.random() < 0.3:
+                task = waiting.pop(0)
+                b.add(task, TaskSpec(0.0, 0.0, int(rng.integers(1, 5))), 0.0)
+            else:
+                options = np.argwhere(b.claimable(np.ones(4, bool)))
+                if len(options):
+                    robot, task = options[rng.integers(len(options))]
+                    if held:
+                        b.assign(int(robot), int(task))
+                    b.record_inspection(int(robot), int(task), 1.0, held=held)
+            assert b.n_active == int(b.active.sum())
+            assert b.todo.tolist() == (b.active[None, :] & ~b.inspected).sum(axis=1).tolist()
+            assert b.can_contribute(np.array([2, 0])).tolist() == [b.todo[2] > 0,
+                                                                   b.todo[0] > 0]
+        assert b.complete.any()
