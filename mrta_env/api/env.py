@@ -312,7 +312,7 @@ class MRTAParallelEnv(ParallelEnv):
         self._publish(w.board_view(events), live_before if over else w.alive.copy())
         obs = self._observations(acting)
         infos = self._infos(acting, counts, invalid, lost)
-        if live_before.all():
+        if np.count_nonzero(live_before) == len(live_before):  # all (cheaper on a few)
             rewards = dict.fromkeys(acting, reward)
         else:
             live, index = live_before.tolist(), self.agent_index

@@ -77,7 +77,7 @@ class FlatMode:
         claimable = self.world.claimable()
         claimable &= observed[:, None]
         obs = self.builder.build(claimable)
-        if not observed.all():
+        if np.count_nonzero(observed) < len(observed):
             obs[~observed] = 0.0
         masks = np.empty((self.world.m, self.n_actions), dtype=np.int8)
         masks[:, 0] = 1

@@ -78,6 +78,8 @@ class ObservationBuilder:
         margin = bounds.margin + bounds.gps_sigmas * cfg.sensors.gps_noise
         last_tick = cfg.max_time + cfg.control_period  # the clock's overshoot, see above
         self.low, self.high = self._bounds(last_tick, cfg.sensors.ir_range, hw, hh, margin)
+        self._own_low = self.low[:self.layout.own_size]
+        self._own_high = self.high[:self.layout.own_size]
         # mate slot k of robot i is robot mates[i, k]
         idx = np.arange(self.m)
         self.mates = np.array([np.delete(idx, i) for i in idx]).reshape(self.m, self.m - 1)
@@ -110,7 +112,9 @@ class ObservationBuilder:
         out = np.empty((m, lay.size), dtype=np.float32)
         own = out[:, :lay.own_size]
         own[:] = self._own().T
-        np.clip(own, self.low[:lay.own_size], self.high[:lay.own_size], out=own)
+        # clipped into the bounds (two ufuncs: np.clip's wrapper costs more on this size)
+        np.maximum(own, self._own_low, out=own)
+        np.minimum(own, self._own_high, out=own)
         if lay.n_tasks:
             out[:, lay.task_offset:lay.mate_offset].reshape(m, lay.n_tasks, -1)[:] = \
                 self._tasks(claimable).transpose(1, 2, 0)
@@ -118,7 +122,8 @@ class ObservationBuilder:
             out[:, lay.mate_offset:].reshape(m, lay.n_mates, -1)[:] = \
                 self._mates().transpose(1, 2, 0)
         if self.noisy:  # GPS noise can push relative positions past the bounds
-            np.clip(out, self.low, self.high, out=out)
+            np.maximum(out, self.low, out=out)
+            np.minimum(out, self.high, out=out)
         return out
 
     def _own(self) -> np.ndarray:

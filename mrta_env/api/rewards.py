@@ -32,5 +32,4 @@ def reward_terms(events: Iterable[Event], elapsed: float, invalid: int) -> dict[
 
 def team_reward(counts: dict[str, float], weights: RewardConfig) -> float:
     """Weighted sum of the term counts."""
-    w = weights.as_dict()
-    return float(sum(w[name] * counts[name] for name in TERMS))
+    return float(sum(getattr(weights, name) * counts[name] for name in TERMS))

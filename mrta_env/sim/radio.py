@@ -177,7 +177,7 @@ class Radio:
         """Write the ideal-radio pose broadcasts held back into the tables, in order (a robot
         never hears itself: the diagonal keeps its value)."""
         for sent, senders, receivers, payload in self._unwritten:
-            if receivers.all():  # every row: a slice, no index grid
+            if np.count_nonzero(receivers) == self.m:  # every row: a slice, no index grid
                 grid: tuple = (slice(None), senders)
                 own = senders
             else:
