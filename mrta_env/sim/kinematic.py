@@ -38,6 +38,7 @@ from .records import ASSIGNED, DECISION_EVENTS, FREE, IN_PLAY, INSPECTING, Event
 __all__ = ["DECISION_EVENTS", "Event", "KinematicWorld", "Status"]
 
 EPS = 1e-9  # s: times this close count as equal
+FEW = 4  # robots up to which legs start and end one by one (cheaper than array indexing)
 
 
 class KinematicWorld(WorldCore):
@@ -125,11 +126,15 @@ class KinematicWorld(WorldCore):
             return
         claimed, self._claimed = self._claimed, []
         status, t1 = self.status, self.leg_t1
-        starting = np.array(sorted({r for r in claimed
-                                    if status[r] == ASSIGNED and t1[r] == np.inf}),
-                            dtype=np.int64)
-        if len(starting) == 0:
-            return
+        starting = sorted({r for r in claimed if status[r] == ASSIGNED and t1[r] == np.inf})
+        if len(starting) > FEW:
+            self._start_legs(np.array(starting, dtype=np.int64))
+        else:
+            for robot in starting:
+                self._start_leg(robot)
+
+    def _start_legs(self, starting: np.ndarray) -> None:
+        """Start the legs of the ``starting`` robots (indices) toward their tasks now."""
         goal = self.board.xy[self.task[starting]]
         delta = goal - self.pos[starting]
         dist = np.hypot(delta[:, 0], delta[:, 1])
@@ -149,6 +154,26 @@ class KinematicWorld(WorldCore):
         self.leg_t1[starting] = arrival
         self.leg_end[starting] = arrival - EPS
         self.heading_to[starting] = heading
+
+    def _start_leg(self, robot: int) -> None:
+        """:meth:`_start_legs` for one robot, on numpy scalars (the same ufuncs, so the same
+        bits; a few times cheaper than indexing with an array of one)."""
+        goal = self.board.xy[self.task[robot]]
+        delta = goal - self.pos[robot]
+        dist = np.hypot(delta[0], delta[1])
+        heading = np.arctan2(delta[1], delta[0]) if dist > 0 else self.angle[robot]
+        turn = (np.abs(wrap_angle(heading - self.angle[robot])) / self.spin if self.turns
+                else 0.0)
+        self.leg_from[robot] = self.pos[robot]
+        self.leg_to[robot] = goal
+        self.leg_delta[robot] = delta
+        self.leg_rate[robot] = self.v_top / np.maximum(dist, 1e-300) if dist > 0 else 0.0
+        self.leg_t0[robot] = self.time
+        self.turn_end[robot] = self.time + turn
+        arrival = self.time + turn + dist / self.v_top
+        self.leg_t1[robot] = arrival
+        self.leg_end[robot] = arrival - EPS
+        self.heading_to[robot] = heading
 
     def _after_inspection(self, robot: int, task: int) -> None:
         self.dwell_end[robot] = np.inf
@@ -396,6 +421,15 @@ class KinematicWorld(WorldCore):
             self._broadcast_poses(self.time)
             radio.next_pose_time += self.cfg.radio.pose_period
 
+    def _end_legs(self, robots: int | np.ndarray) -> None:
+        """The ``robots`` (an index or indices) reached the ends of their legs: they stand
+        there, off any leg."""
+        self.pos[robots] = self.leg_to[robots]
+        self.leg_from[robots] = self.leg_to[robots]
+        self.leg_delta[robots] = 0.0
+        self.leg_t1[robots] = np.inf
+        self.leg_end[robots] = np.inf
+
     def _inspect(self) -> None:
         now = self.time
         arrived = ((self.status == ASSIGNED) & (self.leg_t1 <= now + EPS)).nonzero()[0]
@@ -404,11 +438,11 @@ class KinematicWorld(WorldCore):
         if len(arrived) and self.net is not None:
             arrived = self._refuse_at_arrival(arrived)
         if len(arrived):
-            self.pos[arrived] = self.leg_to[arrived]
-            self.leg_from[arrived] = self.leg_to[arrived]
-            self.leg_delta[arrived] = 0.0
-            self.leg_t1[arrived] = np.inf
-            self.leg_end[arrived] = np.inf
+            if len(arrived) > FEW:
+                self._end_legs(arrived)
+            else:
+                for robot in arrived.tolist():
+                    self._end_legs(robot)
             if dwell == 0:  # every inspection ends as it begins (and every earlier one ended)
                 for robot in arrived.tolist():
                     self._finish_inspection(robot)

@@ -72,6 +72,40 @@ def test_a_claim_made_on_the_world_directly_starts_its_leg_at_the_next_advance()
     assert env.inspections[0][0] == pytest.approx(4.0 / TOP, abs=1e-12)
 
 
+@pytest.mark.parametrize("turns", [False, True])
+def test_legs_started_one_by_one_equal_legs_started_together(turns):
+    """A few claims start their legs robot by robot on numpy scalars, many as arrays: the
+    two paths give the same bits (100 legs, one of length zero in each world: math.atan2
+    instead of np.arctan2 would differ in about one leg in 13)."""
+    names = ("leg_from", "leg_to", "leg_delta", "leg_rate", "leg_t0", "turn_end", "leg_t1",
+             "leg_end", "heading_to")
+    m = 20
+    for seed in range(5):
+        rng = np.random.default_rng(seed)
+        tasks = [{"x": float(x), "y": float(y), "inspections": 1}
+                 for x, y in rng.uniform(-8.0, 8.0, (m, 2))]
+        lattice = [(-7.5 + 3.5 * (k % 5), -7.5 + 4.0 * (k // 5)) for k in range(m)]
+        starts = [(x + float(dx), y + float(dy), float(a)) for (x, y), dx, dy, a in
+                  zip(lattice, *rng.uniform(-1.0, 1.0, (2, m)), rng.uniform(-3, 3, m))]
+        tasks[2] = {"x": starts[2][0], "y": starts[2][1], "inspections": 1}
+        worlds = []
+        for _ in range(2):
+            env = _env(tasks, start_poses=starts, kinematic={"turn_in_place": turns})
+            env.reset(seed=0)
+            for robot in range(m):
+                env.world.claim(robot, robot)
+            env.world._claimed = []
+            worlds.append(env.world)
+        one_by_one, together = worlds
+        for robot in range(m):
+            one_by_one._start_leg(robot)
+        together._start_legs(np.arange(m))
+        for name in names:
+            a, b = getattr(one_by_one, name), getattr(together, name)
+            assert a.tobytes() == b.tobytes(), (seed, name)
+        assert one_by_one.leg_rate[2] == 0.0 and np.isfinite(one_by_one.leg_t1).all()
+
+
 def test_turn_in_place_adds_the_turn_at_the_top_spin_rate():
     # heading north, task due east: a quarter turn first
     task = [{"x": 4.0, "y": -9.2, "inspections": 1}]
