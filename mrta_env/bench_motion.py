@@ -8,9 +8,13 @@
   where they are; the ratio of whole episodes, also printed, grows with that and is no
   measure of speed), twice: for the whole ``env.step`` (the simulation plus
   the PettingZoo layer: observations, infos, rewards, the same work in both models) and for
-  the world alone (``World.advance``: physics substeps, sensing and control, against
-  straight-line legs from event to event). ``--observation own`` measures the env with the
-  own block only (the scripted allocators read the board, not the flat vector).
+  the world alone (``World.resolve_claims`` and ``World.advance``: the claims, with a
+  controller tick in physics and a leg's start in the kinematic model, then physics
+  substeps, sensing and control against straight-line legs from event to event; the
+  advance without the claims is printed too). Each episode starts after a garbage
+  collection, so that none pays for the previous one's garbage. ``--observation own``
+  measures the env with the own block only (the scripted allocators read the board, not
+  the flat vector).
 * **large team**: 1,000 robots in a 200 x 200 m arena with Poisson tasks (500 at the
   start, 500 more at 50 per second) in the kinematic model, ``observation="own"``, 120 s
   simulated: simulated seconds per wall second of ``env.step`` and of the world alone, with
@@ -26,6 +30,7 @@ event) real time (env.step)``.
 from __future__ import annotations
 
 import argparse
+import gc
 import time
 from typing import Any
 
@@ -36,20 +41,27 @@ from .worlds import path as world_path
 
 
 def timed_episode(cfg: EnvConfig, seed: int = 0, max_wall: float = 120.0) -> dict[str, Any]:
-    """One episode: wall seconds in ``env.step`` and in the world's ``advance``, simulated
-    seconds, env steps, completion time."""
+    """One episode: wall seconds in ``env.step``, in the world (its ``resolve_claims`` and
+    ``advance``) and in its ``advance`` alone, simulated seconds, env steps, completion
+    time."""
+    gc.collect()  # the previous episode's garbage is not this one's to collect
     env = MRTAParallelEnv(config=cfg)
     obs, infos = env.reset(seed=seed)
     world = env.world
-    advance = world.advance
-    spent = {"world": 0.0}
+    spent = {"claims": 0.0, "advance": 0.0}
 
-    def timed_advance(*args: Any, **kwargs: Any) -> None:
-        t0 = time.perf_counter()
-        advance(*args, **kwargs)
-        spent["world"] += time.perf_counter() - t0
+    def timed(method: Any, key: str) -> Any:
+        def run(*args: Any, **kwargs: Any) -> Any:
+            t0 = time.perf_counter()
+            out = method(*args, **kwargs)
+            spent[key] += time.perf_counter() - t0
+            return out
+        return run
 
-    world.advance = timed_advance  # type: ignore[method-assign]
+    # the world's share of a step: its claims (a leg's start; the physics controller's tick
+    # at the claim) and its advance to the next decision
+    world.resolve_claims = timed(world.resolve_claims, "claims")  # type: ignore[method-assign]
+    world.advance = timed(world.advance, "advance")  # type: ignore[method-assign]
     step, steps = 0.0, 0
     while env.agents and step < max_wall:
         actions = nearest_claims(obs, infos)
@@ -57,7 +69,8 @@ def timed_episode(cfg: EnvConfig, seed: int = 0, max_wall: float = 120.0) -> dic
         obs, _, _, _, infos = env.step(actions)
         step += time.perf_counter() - t0
         steps += 1
-    return {"step": step, "world": spent["world"], "sim_time": world.time, "steps": steps,
+    return {"step": step, "world": spent["claims"] + spent["advance"],
+            "advance": spent["advance"], "sim_time": world.time, "steps": steps,
             "completion_time": env.metrics()["completion_time"]}
 
 
@@ -91,8 +104,11 @@ def speed_up(repeats: int = 3, seed: int = 0, observation: str = "full") -> list
         lines.append(f"{motion}: env.step {median(motion, 'step'):.4f} s, world "
                      f"{median(motion, 'world'):.4f} s for {median(motion, 'sim_time'):.1f} "
                      f"s simulated (completion {median(motion, 'completion_time'):.1f} s)")
-    lines.append("per-run speed-ups per simulated second (env.step): "
-                 + ", ".join(f"{r:.1f}" for r in ratio_step))
+    lines.append("per-run speed-ups per simulated second: "
+                 + ", ".join(f"{r:.1f}" for r in ratio_step) + " (env.step); "
+                 + ", ".join(f"{r:.1f}" for r in ratio_world) + " (world)")
+    lines.append(f"the world's advance alone (without its claims), per simulated second: "
+                 f"{ratios('advance', True)[mid]:.1f}")
     lines.append(f"whole episodes (they differ in simulated length): {whole_step[mid]:.1f} "
                  f"(env.step), {whole_world[mid]:.1f} (world)")
     lines.append(f"kinematic/physics speed-up per simulated second: {ratio_step[mid]:.1f} "
