@@ -14,7 +14,9 @@ JOULES_PER_WH = 3600.0
 
 
 class FaultClock:
-    """The failure time of each of ``m`` robots (s; inf: none), drawn at :meth:`reset`."""
+    """The failure time of each of ``m`` robots (s; inf: none), drawn at :meth:`reset`;
+    ``fail_at`` changes only through :meth:`reset` and :meth:`clear`, which keep the
+    earliest of them (:attr:`next_time`, asked at every event)."""
 
     def __init__(self, cfg: FaultConfig, m: int, battery_wh: float) -> None:
         self.cfg = cfg
@@ -22,6 +24,10 @@ class FaultClock:
         self.capacity_j = battery_wh * JOULES_PER_WH
         self.fail_at = np.full(m, np.inf)
         self.reason = ["" for _ in range(m)]
+        self._next = float("inf")
+
+    def _earliest(self) -> float:
+        return float(self.fail_at[self.fail_at.argmin()]) if self.m else float("inf")
 
     def reset(self, rng: np.random.Generator) -> None:
         """Scheduled times and, with a failure rate, one exponential lifetime per robot."""
@@ -35,6 +41,7 @@ class FaultClock:
             if t < self.fail_at[robot]:
                 self.fail_at[robot] = float(t)
                 self.reason[robot] = "scheduled"
+        self._next = self._earliest()
 
     def due(self, time: float, alive: np.ndarray, energy: np.ndarray) -> list[tuple[int, str]]:
         """``(robot, reason)`` of the robots in play whose failure has come at ``time`` (s):
@@ -58,8 +65,9 @@ class FaultClock:
     def clear(self, robot: int) -> None:
         """``robot`` failed (or was failed by hand): no failure of it is pending."""
         self.fail_at[robot] = np.inf
+        self._next = self._earliest()
 
     @property
     def next_time(self) -> float:
         """The earliest scheduled or random failure time (s) still ahead."""
-        return float(self.fail_at[self.fail_at.argmin()]) if self.m else float("inf")
+        return self._next

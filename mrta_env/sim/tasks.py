@@ -25,7 +25,8 @@ class TaskBoard:
 
     ``xy`` (n, 2) m, ``required`` and ``done`` inspections, ``arrival_time`` and
     ``completion_time`` (s; inf / NaN until then), ``arrived``, ``complete``, ``assigned``
-    (robot index or -1), ``inspected`` (m, n) bool; kept with every change: ``n_active``
+    (robot index or -1), ``inspected`` (m, n) bool; kept with every change (the simulators
+    ask at every event): :attr:`active` and :attr:`open_tasks` (read-only views), ``n_active``
     tasks on the board and ``todo`` (m,), the tasks on the board each robot has not
     inspected. A task's deadline and priority (see
     :class:`~mrta_env.config.TaskSpec`) are informational and not kept here.
@@ -43,8 +44,14 @@ class TaskBoard:
         self.completion_time = np.full(capacity, np.nan)
         self.assigned = np.full(capacity, UNASSIGNED, dtype=np.int64)
         self.inspected = np.zeros((num_robots, capacity), dtype=bool)
-        # kept with every change (the simulators ask at every event): tasks on the board, and
-        # per robot the tasks on the board it has not inspected
+        # kept with every change (the simulators ask at every event): which tasks are on the
+        # board and which of those nobody holds, how many are on it, and per robot how many
+        # of them it has not inspected
+        self._active = np.zeros(capacity, dtype=bool)
+        self._open = np.zeros(capacity, dtype=bool)
+        self._active_view, self._open_view = self._active.view(), self._open.view()
+        self._active_view.flags.writeable = False
+        self._open_view.flags.writeable = False
         self.n_active = 0
         self.todo = np.zeros(num_robots, dtype=np.int64)
 
@@ -56,8 +63,9 @@ class TaskBoard:
 
     @property
     def active(self) -> np.ndarray:
-        """Tasks on the board: arrived and not complete."""
-        return self.arrived & ~self.complete
+        """Tasks on the board: arrived and not complete (a read-only view that follows the
+        board: copy it to keep it)."""
+        return self._active_view
 
     def claimable(self, free: np.ndarray) -> np.ndarray:
         """(num_robots, capacity) bool: robot i may claim task j now.
@@ -76,8 +84,9 @@ class TaskBoard:
 
     @property
     def open_tasks(self) -> np.ndarray:
-        """(capacity,) bool: on the board and held by nobody."""
-        return self.active & (self.assigned == UNASSIGNED)
+        """(capacity,) bool: on the board and held by nobody (a read-only view that follows
+        the board: copy it to keep it)."""
+        return self._open_view
 
     def may_claim(self, robot: int, task: int) -> bool:
         """The entry ``claimable(free)[robot, task]`` for a free ``robot``, alone."""
@@ -109,6 +118,8 @@ class TaskBoard:
         self.required[task_id] = spec.inspections
         self.arrival_time[task_id] = time
         self.arrived[task_id] = True
+        self._active[task_id] = True
+        self._open[task_id] = self.assigned[task_id] == UNASSIGNED
         self.n_active += 1
         self.todo += 1  # nobody has inspected a new task
 
@@ -123,10 +134,12 @@ class TaskBoard:
         if self.inspected[robot, task]:
             raise AllocationRuleError(f"robot {robot} already inspected task {task}")
         self.assigned[task] = robot
+        self._open[task] = False
 
     def release(self, task: int) -> None:
         """Nobody holds ``task`` any more (its holder failed)."""
         self.assigned[task] = UNASSIGNED
+        self._open[task] = self._active[task]
 
     def record_inspection(self, robot: int, task: int, time: float, held: bool = True) -> bool:
         """Count an inspection of ``task`` by ``robot`` at ``time`` (s); True when it completes
@@ -143,9 +156,11 @@ class TaskBoard:
         self.todo[robot] -= 1
         if held:
             self.assigned[task] = UNASSIGNED
+            self._open[task] = True
         if self.done[task] >= self.required[task]:
             self.complete[task] = True
             self.completion_time[task] = time
+            self._active[task] = self._open[task] = False
             self.n_active -= 1
             self.todo -= ~self.inspected[:, task]  # off the list of those who had not
             return True

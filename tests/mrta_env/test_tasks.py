@@ -58,8 +58,9 @@ def test_inspection_needs_the_task():
 
 
 def test_kept_counts_follow_the_board():
-    """``n_active`` and ``todo`` (kept with each change) equal their definitions from the
-    arrays after every arrival, claim and inspection of a random run, held or not."""
+    """``active``, ``open_tasks``, ``n_active`` and ``todo`` (kept with each change) equal
+    their definitions from the arrays after every arrival, claim, release and inspection of
+    a random run, held or not; ``active`` and ``open_tasks`` are read-only."""
     rng = np.random.default_rng(3)
     for held in (True, False):
         b = TaskBoard(capacity=6, num_robots=4)
@@ -71,12 +72,21 @@ def test_kept_counts_follow_the_board():
             else:
                 options = np.argwhere(b.claimable(np.ones(4, bool)))
                 if len(options):
-                    robot, task = options[rng.integers(len(options))]
+                    robot, task = (int(k) for k in options[rng.integers(len(options))])
                     if held:
-                        b.assign(int(robot), int(task))
-                    b.record_inspection(int(robot), int(task), 1.0, held=held)
-            assert b.n_active == int(b.active.sum())
-            assert b.todo.tolist() == (b.active[None, :] & ~b.inspected).sum(axis=1).tolist()
+                        b.assign(robot, task)
+                    if held and rng.random() < 0.2:  # its holder fails: released, to do
+                        b.release(task)
+                    else:
+                        b.record_inspection(robot, task, 1.0, held=held)
+            active = b.arrived & ~b.complete
+            assert b.active.tolist() == active.tolist()
+            assert b.open_tasks.tolist() == (active & (b.assigned == -1)).tolist()
+            assert b.n_active == int(active.sum())
+            assert b.todo.tolist() == (active[None, :] & ~b.inspected).sum(axis=1).tolist()
             assert b.can_contribute(np.array([2, 0])).tolist() == [b.todo[2] > 0,
                                                                    b.todo[0] > 0]
         assert b.complete.any()
+        for view in (b.active, b.open_tasks):
+            with pytest.raises(ValueError, match="read-only"):
+                view[0] = True
