@@ -69,6 +69,29 @@ def _run_backend(name: str, instance: Instance, hint: Schedule, upper: float, lo
     return solve_milp(instance, upper, lower, time_limit_s)
 
 
+def _solver_name(solver: str, time_limit_s: float, work_limit: float | None,
+                 linearization: int | None, hold: str, clusters: Sequence[int],
+                 cluster_work: float) -> str:
+    """The backend that :func:`solve`'s options name, once they are checked (ValueError,
+    or ImportError for CP-SAT without OR-Tools)."""
+    if solver not in SOLVERS:
+        raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
+    if not time_limit_s > 0:
+        raise ValueError(f"time_limit_s must be > 0, got {time_limit_s!r}")
+    if work_limit is not None and not work_limit > 0:
+        raise ValueError(f"work_limit must be > 0 or None, got {work_limit!r}")
+    if linearization is not None and linearization not in (0, 1, 2):
+        raise ValueError(f"linearization must be 0, 1, 2 or None, got {linearization!r}")
+    name = default_solver() if solver == "auto" else solver
+    if name == "cpsat" and not cpsat.available():
+        raise ImportError("solver 'cpsat' needs OR-Tools: pip install 'mrta[optimal]'")
+    if clusters and (name != "cpsat" or hold != "claim" or min(clusters) < 1
+                     or not cluster_work > 0):
+        raise ValueError(f"clusters (sizes >= 1, cluster_work > 0) are for hold='claim' "
+                         f"with the cpsat solver, got {tuple(clusters)}, {cluster_work!r}")
+    return name
+
+
 def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
           dwell: float = 0.0, time_limit_s: float = 60.0, solver: str = "auto",
           work_limit: float | None = None, seed: int = 0,
@@ -102,21 +125,8 @@ def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
     """
     began = time.perf_counter()
     instance = Instance.create(task_xy, inspections, start_xy, speed, dwell, hold)
-    if solver not in SOLVERS:
-        raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
-    if not time_limit_s > 0:
-        raise ValueError(f"time_limit_s must be > 0, got {time_limit_s!r}")
-    if work_limit is not None and not work_limit > 0:
-        raise ValueError(f"work_limit must be > 0 or None, got {work_limit!r}")
-    if linearization is not None and linearization not in (0, 1, 2):
-        raise ValueError(f"linearization must be 0, 1, 2 or None, got {linearization!r}")
-    name = default_solver() if solver == "auto" else solver
-    if name == "cpsat" and not cpsat.available():
-        raise ImportError("solver 'cpsat' needs OR-Tools: pip install 'mrta[optimal]'")
-    if clusters and (name != "cpsat" or hold != "claim" or min(clusters) < 1
-                     or not cluster_work > 0):
-        raise ValueError(f"clusters (sizes >= 1, cluster_work > 0) are for hold='claim' "
-                         f"with the cpsat solver, got {tuple(clusters)}, {cluster_work!r}")
+    name = _solver_name(solver, time_limit_s, work_limit, linearization, hold, clusters,
+                        cluster_work)
     lower = lower_bound_of(instance)
     hint, upper = heuristic_schedule(instance)
     status, used, schedule, makespan, stopped = "feasible", "heuristic", hint, upper, None
