@@ -49,11 +49,25 @@ class TaskBoard:
         # of them it has not inspected
         self._active = np.zeros(capacity, dtype=bool)
         self._open = np.zeros(capacity, dtype=bool)
+        self._views()
+        self.n_active = 0
+        self.todo = np.zeros(num_robots, dtype=np.int64)
+
+    def _views(self) -> None:
+        """The read-only views of the kept masks that :attr:`active` and :attr:`open_tasks`
+        return (made again after a copy or unpickling, which would cut a view loose)."""
         self._active_view, self._open_view = self._active.view(), self._open.view()
         self._active_view.flags.writeable = False
         self._open_view.flags.writeable = False
-        self.n_active = 0
-        self.todo = np.zeros(num_robots, dtype=np.int64)
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        del state["_active_view"], state["_open_view"]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._views()
 
     # ------------------------------------------------------------------ queries
     @property

@@ -222,3 +222,30 @@ def test_bad_motion_configs_name_the_problem(config, message):
     with pytest.raises(ConfigError, match=message):
         mrta_env.parallel_env(num_robots=1, tasks=[{"x": 0, "y": 0, "inspections": 1}],
                               **config)
+
+
+def test_a_deep_copy_mid_episode_goes_on_as_the_original():
+    """A planner may branch an episode with ``copy.deepcopy``: the copy's steps then give the
+    original's observations and metrics, bit for bit (the board's kept masks included)."""
+    import copy
+
+    from mrta_env.bench import nearest_claims
+    from mrta_env.worlds import path as world_path
+
+    env = mrta_env.parallel_env(num_robots=10, task_file=str(world_path("t12_w03")),
+                                motion="kinematic")
+    obs, infos = env.reset(seed=0)
+    for _ in range(5):
+        obs, _, _, _, infos = env.step(nearest_claims(obs, infos))
+    twin = copy.deepcopy(env)
+    steps = 0
+    while env.agents:
+        actions = nearest_claims(obs, infos)
+        obs, _, _, _, infos = env.step(actions)
+        twin_obs = twin.step(actions)[0]
+        assert obs.keys() == twin_obs.keys()
+        for agent in obs:
+            assert obs[agent]["observation"].tobytes() == twin_obs[agent]["observation"].tobytes()
+        steps += 1
+    assert steps > 5 and not twin.agents
+    assert env.metrics() == twin.metrics()

@@ -1,5 +1,8 @@
 """The chapter 3 rules on the task board."""
 
+import copy
+import pickle
+
 import numpy as np
 import pytest
 
@@ -90,3 +93,18 @@ def test_kept_counts_follow_the_board():
         for view in (b.active, b.open_tasks):
             with pytest.raises(ValueError, match="read-only"):
                 view[0] = True
+
+
+def test_a_copied_or_unpickled_board_keeps_its_views_in_step():
+    """``active`` and ``open_tasks`` are views of masks kept with every change; a deep copy
+    or a pickle round trip (a planner branching an episode) must not cut them loose."""
+    b = _board()
+    for other in (copy.deepcopy(b), pickle.loads(pickle.dumps(b))):
+        other.add(2, TaskSpec(2.0, 2.0, 1), 1.0)
+        other.assign(0, 0)
+        assert other.active.tolist() == [True, True, True]
+        assert other.open_tasks.tolist() == [False, True, True]
+        assert b.active.tolist() == [True, True, False]  # the original is its own
+        assert b.open_tasks.tolist() == [True, True, False]
+        with pytest.raises(ValueError, match="read-only"):
+            other.active[0] = False
