@@ -188,12 +188,15 @@ class LearnedAllocator(SnapshotAllocator):
         """The stall guard: when the policy waits everywhere, nobody holds a task and no
         task is still to arrive, the board cannot change again and a deterministic policy
         would wait until ``max_time``; then the nearest (robot, claimable task) pair claims,
-        as greedy would (ties: lower robot, then lower task). Otherwise nothing."""
+        as greedy would (ties: lower robot, then lower task). Otherwise, or when no pair is
+        claimable at all (a distributed robot's belief may leave it none), nothing."""
         b = snap.board
         holding = (b.status == Status.ASSIGNED) | (b.status == Status.INSPECTING)
         if b.more_arrivals or (holding & snap.reported).any():
             return {}
         able = snap.eligible & in_play[:, None]
+        if not able.any():  # argmin of all-inf would name robot 0 and task 0, masked
+            return {}
         dist = np.where(able, distances(b.poses[:, :2], b.task_xy), np.inf)
         r, j = np.unravel_index(int(np.argmin(dist)), dist.shape)
         assignment = np.full(len(snap.agents), -1, dtype=np.int64)

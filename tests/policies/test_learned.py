@@ -184,6 +184,26 @@ def test_the_stall_guard_waits_for_tasks_still_to_arrive():
     assert min(t for t, _, _ in env.inspections) > 20.0
 
 
+def test_the_stall_guard_claims_nothing_when_no_pair_is_claimable():
+    """Nobody holds a task and none is to arrive, but no robot may claim any (a distributed
+    robot's belief can say so): the guard must not invent a masked claim."""
+    from types import SimpleNamespace
+
+    from mrta_env.api.features import FeatureConfig
+    from mrta_env.sim.records import Status
+
+    alloc = LearnedAllocator(model=_Waits(), features=FeatureConfig())
+    board = SimpleNamespace(more_arrivals=False, status=np.full(2, int(Status.FREE)),
+                            poses=np.zeros((2, 3)), task_xy=np.ones((3, 2)))
+    snap = SimpleNamespace(board=board, reported=np.ones(2, bool),
+                           eligible=np.zeros((2, 3), bool), agents=["corobot_0", "corobot_1"],
+                           actions=lambda a: {f"corobot_{r}": int(a[r]) + 1
+                                              for r in np.flatnonzero(a >= 0)})
+    assert alloc._unstall(snap, np.ones(2, bool)) == {}
+    snap.eligible[1, 2] = True  # one claimable pair: that robot claims it
+    assert alloc._unstall(snap, np.ones(2, bool)) == {"corobot_1": 3}
+
+
 @pytest.mark.parametrize("bad", [None, 1, "yes"])
 def test_stall_guard_must_be_a_bool(bad):
     from mrta_env.api.features import FeatureConfig
