@@ -18,11 +18,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..sim.core import WorldCore as World
+from ..sim.radio import POSE_FIELDS
 from ..sim.records import Status
 
 TASK_FEATURES = ("dx", "dy", "distance", "remaining", "on_board", "claimable", "mine",
                  "occupied", "inspected_by_me")
 MATE_FEATURES = ("dx", "dy", "age", "known")
+_IN_PLAY_CODES = np.array([Status.FREE, Status.ASSIGNED, Status.INSPECTING])  # one-hot order
 SPEED_BOUND = 5.0  # m/s
 YAW_BOUND = 20.0  # rad/s
 
@@ -84,6 +86,12 @@ class ObservationBuilder:
         idx = np.arange(self.m)
         self.mates = np.array([np.delete(idx, i) for i in idx]).reshape(self.m, self.m - 1)
         self._mate_cells = idx[:, None] * self.m + self.mates  # flat (receiver, sender) cells
+        self._robot_column = idx[:, None]
+        self._task_row = np.arange(self.n)[None, :]
+        # flat indices of the x and y of each (receiver, mate slot) in the radio's
+        # (m, m, POSE_FIELDS) table of last broadcast poses
+        self._mate_x = self._mate_cells * POSE_FIELDS
+        self._mate_y = self._mate_x + 1
 
     def _bounds(self, max_time: float, ir_range: float, hw: float, hh: float,
                 margin: float) -> tuple[np.ndarray, np.ndarray]:
@@ -105,53 +113,48 @@ class ObservationBuilder:
         return low, high
 
     def build(self, claimable: np.ndarray) -> np.ndarray:
-        """(m, size) float32 observations of every robot (retired ones included). Each block
-        is built feature by feature in a contiguous (features, ...) buffer and written into
-        its slots in one transposed copy."""
+        """(m, size) float32 observations of every robot (retired ones included). The values
+        are computed in float64 straight into the slots of one (m, size) buffer, whole blocks
+        at a time, clipped into the bounds and rounded to float32 once at the end (rounding
+        is monotonic and the bounds are float32 numbers, so clipping before the rounding
+        gives the same floats as clipping after it)."""
         m, lay = self.m, self.layout
-        out = np.empty((m, lay.size), dtype=np.float32)
-        own = out[:, :lay.own_size]
-        own[:] = self._own().T
-        # clipped into the bounds (two ufuncs: np.clip's wrapper costs more on this size)
-        np.maximum(own, self._own_low, out=own)
-        np.minimum(own, self._own_high, out=own)
+        out = np.empty((m, lay.size))
+        self._own(out[:, :lay.own_size])
         if lay.n_tasks:
-            out[:, lay.task_offset:lay.mate_offset].reshape(m, lay.n_tasks, -1)[:] = \
-                self._tasks(claimable).transpose(1, 2, 0)
+            self._tasks(claimable, out[:, lay.task_offset:lay.mate_offset]
+                        .reshape(m, lay.n_tasks, len(TASK_FEATURES)))
         if lay.n_mates:
-            out[:, lay.mate_offset:].reshape(m, lay.n_mates, -1)[:] = \
-                self._mates().transpose(1, 2, 0)
-        if self.noisy:  # GPS noise can push relative positions past the bounds
-            np.maximum(out, self.low, out=out)
-            np.minimum(out, self.high, out=out)
-        return out
+            self._mates(out[:, lay.mate_offset:].reshape(m, lay.n_mates, len(MATE_FEATURES)))
+        # clipped into the bounds (two ufuncs: np.clip's wrapper costs more on this size);
+        # GPS noise can push the relative positions past theirs too
+        block = out if self.noisy else out[:, :lay.own_size]
+        low, high = (self.low, self.high) if self.noisy else (self._own_low, self._own_high)
+        np.maximum(block, low, out=block)
+        np.minimum(block, high, out=block)
+        return out.astype(np.float32)
 
-    def _own(self) -> np.ndarray:
-        """(own features, m) float32."""
+    def _own(self, own: np.ndarray) -> None:
+        """Write the own block, ``own`` (m, own features) float64."""
         w = self.world
-        gps, status = w.gps, w.status
-        own = np.empty((self.layout.own_size, self.m), dtype=np.float32)
-        own[0] = gps[:, 0]
-        own[1] = gps[:, 1]
-        own[2] = np.cos(gps[:, 2])
-        own[3] = np.sin(gps[:, 2])
-        own[4] = w.speed
-        own[5] = w.omega
+        gps = w.gps
         k = 6 + self.n_ir
-        own[6:k] = w.ir_readings.T
-        own[k:k + 2] = w.bumpers.T
-        own[k + 2] = status == Status.FREE
-        own[k + 3] = status == Status.ASSIGNED
-        own[k + 4] = status == Status.INSPECTING
+        own[:, 0:2] = gps[:, :2]
+        own[:, 2] = np.cos(gps[:, 2])
+        own[:, 3] = np.sin(gps[:, 2])
+        own[:, 4] = w.speed
+        own[:, 5] = w.omega
+        own[:, 6:k] = w.ir_readings
+        own[:, k:k + 2] = w.bumpers
+        own[:, k + 2:k + 5] = w.status[:, None] == _IN_PLAY_CODES
         holding = w.task >= 0
         target = w.board.xy[w.task * holding]
-        own[k + 5] = (target[:, 0] - gps[:, 0]) * holding
-        own[k + 6] = (target[:, 1] - gps[:, 1]) * holding
-        own[k + 7] = w.time
-        return own
+        np.subtract(target, gps[:, :2], out=own[:, k + 5:k + 7])
+        own[:, k + 5:k + 7] *= holding[:, None]
+        own[:, k + 7] = w.time
 
-    def _tasks(self, claimable: np.ndarray) -> np.ndarray:
-        """(task features, m, n) float32."""
+    def _tasks(self, claimable: np.ndarray, tasks: np.ndarray) -> None:
+        """Write the task slots, ``tasks`` (m, n, task features) float64."""
         w = self.world
         board, gps = w.board, w.gps
         if w.net is None:  # ideal: every robot sees the truth of the board, (n,) rows that
@@ -163,35 +166,36 @@ class ObservationBuilder:
             holder = b.live_holders(w.time)
             on_board = b.known & (b.left > 0)
             remaining = np.where(b.known, b.left, 0)
-        tasks = np.empty((len(TASK_FEATURES), self.m, self.n), dtype=np.float32)
-        dx = (board.xy[None, :, 0] - gps[:, None, 0]) * on_board
-        dy = (board.xy[None, :, 1] - gps[:, None, 1]) * on_board
-        tasks[0] = dx
-        tasks[1] = dy
-        tasks[2] = np.hypot(dx, dy)
-        tasks[3] = remaining
-        tasks[4] = on_board
-        tasks[5] = claimable
-        if w.net is None:
-            mine = holder == np.arange(self.m)[:, None]
-        else:
-            mine = w.task[:, None] == np.arange(self.n)[None, :]
-        tasks[6] = mine
-        tasks[7] = (holder >= 0) & ~mine
-        tasks[8] = board.inspected
-        return tasks
+        # (m, n) contiguous temporaries, each written into its strided slot feature once (an
+        # operation on the (m, n, 2) slot view itself runs in inner loops of 2 numbers)
+        dx = board.xy[:, 0] - gps[:, 0:1]
+        dx *= on_board
+        dy = board.xy[:, 1] - gps[:, 1:2]
+        dy *= on_board
+        tasks[..., 0] = dx
+        tasks[..., 1] = dy
+        tasks[..., 2] = np.hypot(dx, dy)
+        tasks[..., 3] = remaining
+        tasks[..., 4] = on_board
+        tasks[..., 5] = claimable
+        mine = (holder == self._robot_column if w.net is None  # held by me, (m, n)
+                else w.task[:, None] == self._task_row)
+        tasks[..., 6] = mine
+        tasks[..., 7] = (holder >= 0) & ~mine
+        tasks[..., 8] = board.inspected
 
-    def _mates(self) -> np.ndarray:
-        """(mate features, m, m - 1) float32."""
+    def _mates(self, mates: np.ndarray) -> None:
+        """Write the teammate slots, ``mates`` (m, m - 1, mate features) float64."""
         w = self.world
-        m = self.m
-        flat = self._mate_cells
-        known_t = w.radio.known_time.reshape(-1)[flat]
+        known_t = w.radio.known_time.reshape(-1)[self._mate_cells]
         known = np.isfinite(known_t)
-        pose = w.radio.known_pose.reshape(m * m, -1)[flat]
-        mates = np.empty((len(MATE_FEATURES), m, m - 1), dtype=np.float32)
-        mates[0] = (pose[..., 0] - w.gps[:, None, 0]) * known
-        mates[1] = (pose[..., 1] - w.gps[:, None, 1]) * known
-        mates[2] = (w.time - np.where(known, known_t, w.time))
-        mates[3] = known
-        return mates
+        pose = w.radio.known_pose.reshape(-1)  # (receiver, sender, field) flattened
+        dx = pose[self._mate_x] - w.gps[:, 0:1]
+        dx *= known
+        dy = pose[self._mate_y] - w.gps[:, 1:2]
+        dy *= known
+        mates[..., 0] = dx
+        mates[..., 1] = dy
+        mates[..., 2] = w.time - np.where(known, known_t, w.time)
+        mates[..., 3] = known
+
