@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..sim import fmath
 from ..sim.core import WorldCore as World
 from ..sim.radio import POSE_FIELDS
 from ..sim.records import Status
@@ -140,8 +141,8 @@ class ObservationBuilder:
         gps = w.gps
         k = 6 + self.n_ir
         own[:, 0:2] = gps[:, :2]
-        own[:, 2] = np.cos(gps[:, 2])
-        own[:, 3] = np.sin(gps[:, 2])
+        own[:, 2] = fmath.cos(gps[:, 2])
+        own[:, 3] = fmath.sin(gps[:, 2])
         own[:, 4] = w.speed
         own[:, 5] = w.omega
         own[:, 6:k] = w.ir_readings

@@ -23,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..config import RobotConfig
+from . import fmath
 
 G = 9.81
 STRAIGHT_YAW_RATE = 0.02  # rad/s; below this a command is a straight line (see above)
@@ -86,7 +87,7 @@ def icr_setpoints(pos: np.ndarray, angle: np.ndarray, v: np.ndarray, w: np.ndarr
     not translate; the anchor is the robot's centre. Straight robots: the ground body sits on
     the robot and translates at ``v`` along the heading.
     """
-    c, s = np.cos(angle), np.sin(angle)
+    c, s = fmath.cos(angle), fmath.sin(angle)
     turning = np.abs(w) >= STRAIGHT_YAW_RATE
     straight = ~turning
     radius = v / (w + straight) * turning
@@ -107,7 +108,7 @@ def icr_setpoints(pos: np.ndarray, angle: np.ndarray, v: np.ndarray, w: np.ndarr
 def arc_length(chord: np.ndarray, dtheta: np.ndarray) -> np.ndarray:
     """Length (m) of a circular arc with the given chord (m) and heading change (rad)."""
     half = np.maximum(np.abs(dtheta) * 0.5, 1e-6)
-    return chord * (half / np.sin(half))
+    return chord * (half / fmath.sin(half))
 
 
 def electrical_power(cfg: RobotConfig, v: np.ndarray, w: np.ndarray,

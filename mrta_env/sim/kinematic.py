@@ -30,6 +30,7 @@ import math
 import numpy as np
 
 from ..config import EnvConfig
+from . import fmath
 from .core import WorldCore
 from .dynamics import electrical_power
 from .geometry import obstacle_vertices, wrap_angle
@@ -138,7 +139,7 @@ class KinematicWorld(WorldCore):
         goal = self.board.xy[self.task[starting]]
         delta = goal - self.pos[starting]
         dist = np.hypot(delta[:, 0], delta[:, 1])
-        heading = np.where(dist > 0, np.arctan2(delta[:, 1], delta[:, 0]), self.angle[starting])
+        heading = np.where(dist > 0, fmath.arctan2(delta[:, 1], delta[:, 0]), self.angle[starting])
         # the time turning in place (s): none unless kinematic.turn_in_place
         turn = (np.abs(wrap_angle(heading - self.angle[starting])) / self.spin if self.turns
                 else 0.0)
@@ -161,7 +162,7 @@ class KinematicWorld(WorldCore):
         goal = self.board.xy[self.task[robot]]
         delta = goal - self.pos[robot]
         dist = np.hypot(delta[0], delta[1])
-        heading = np.arctan2(delta[1], delta[0]) if dist > 0 else self.angle[robot]
+        heading = fmath.arctan2(delta[1], delta[0]) if dist > 0 else self.angle[robot]
         turn = (np.abs(wrap_angle(heading - self.angle[robot])) / self.spin if self.turns
                 else 0.0)
         self.leg_from[robot] = self.pos[robot]

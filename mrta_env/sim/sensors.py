@@ -13,6 +13,7 @@ import pymunk
 from pymunk import batch
 
 from ..config import RobotConfig, SensorConfig
+from . import fmath
 from .arena import Arena
 
 _ARB = (batch.ArbiterFields.BODY_A_ID | batch.ArbiterFields.BODY_B_ID
@@ -24,7 +25,7 @@ _ARB = (batch.ArbiterFields.BODY_A_ID | batch.ArbiterFields.BODY_B_ID
 def edge_offsets(angles: np.ndarray, half_length: float, half_width: float) -> np.ndarray:
     """Where each beam leaves the footprint (k x 2, body frame, m): along the beam direction
     from the centre to the rectangle's edge."""
-    c, s = np.cos(angles), np.sin(angles)
+    c, s = fmath.cos(angles), fmath.sin(angles)
     with np.errstate(divide="ignore"):
         tx = np.where(np.abs(c) > 1e-12, half_length / np.abs(c), np.inf)
         ty = np.where(np.abs(s) > 1e-12, half_width / np.abs(s), np.inf)
@@ -58,12 +59,12 @@ class InfraredArray:
 
     def _beam_xy(self, pos: np.ndarray, angle: np.ndarray
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        c, s = np.cos(angle)[:, None], np.sin(angle)[:, None]
+        c, s = fmath.cos(angle)[:, None], fmath.sin(angle)[:, None]
         ox, oy = self.offsets[:, 0], self.offsets[:, 1]
         sx = pos[:, 0:1] + c * ox - s * oy
         sy = pos[:, 1:2] + s * ox + c * oy
         a = angle[:, None] + self.angles
-        return sx, sy, sx + self.range * np.cos(a), sy + self.range * np.sin(a)
+        return sx, sy, sx + self.range * fmath.cos(a), sy + self.range * fmath.sin(a)
 
     def candidates(self, pos: np.ndarray, angle: np.ndarray, solid: np.ndarray | None = None
                    ) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
@@ -173,7 +174,7 @@ class Bumpers:
                 robot = lookup.get(int(ints[row, id_col]))
                 if robot is None:
                     continue
-                c, s = np.cos(angle[robot]), np.sin(angle[robot])
+                c, s = fmath.cos(angle[robot]), fmath.sin(angle[robot])
                 for k in range(count):
                     col = points[k][side]
                     dx, dy = floats[row, col:col + 2] - pos[robot]

@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..config import ArenaConfig
+from . import fmath
 from .reach import obstacle_distance, wall_distance
 
 __all__ = ["PROGRESS_STEP", "ProgressWatch", "clear_spot"]
@@ -34,7 +35,7 @@ def clear_spot(xy: np.ndarray, tasks_xy: np.ndarray, others_xy: np.ndarray,
         return None
     ring = np.repeat(RINGS, len(BEARINGS))
     angle = np.tile(BEARINGS, len(RINGS))
-    cand = xy + np.column_stack([ring * np.cos(angle), ring * np.sin(angle)])
+    cand = xy + np.column_stack([ring * fmath.cos(angle), ring * fmath.sin(angle)])
     ok = wall_distance(cand, arena) >= 2.0 * radius
     for ob in arena.obstacles:
         ok &= obstacle_distance(cand, ob) >= 2.0 * radius

@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..config import EnvConfig
+from . import fmath
 from .arena import COLLISION_NAMES, ROBOT, Arena
 from .controller import Pilot, Senses
 from .core import WorldCore
@@ -228,7 +229,7 @@ class World(WorldCore):
         self.gps = self.gps_sensor.read(team.pos, team.angle, self.rng_sensors)
         self.ir_readings = self.ir.read(team.pos, team.angle, self.rng_sensors, team.solid)
         self.bumpers = self.bumper_sensor.read(team.pos, team.angle)
-        self.speed = np.cos(team.angle) * team.vel[:, 0] + np.sin(team.angle) * team.vel[:, 1]
+        self.speed = fmath.cos(team.angle) * team.vel[:, 0] + fmath.sin(team.angle) * team.vel[:, 1]
         if self.bumper_sensor.touching:
             self.pilot.give_way(self.bumper_sensor.touching, self.status, self.gps)
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...config import ControllerConfig
+from .. import fmath
 from ..dynamics import SkidSteer
 from .goal import goal_speed
 from .perception import Perception, Proposal
@@ -39,8 +40,8 @@ class BraitenbergAvoidance:
         self.cfg = cfg
         self.drive = drive
         angles = np.asarray(ir_angles, dtype=float)
-        front = np.cos(angles) > 1e-9
-        left, right = np.sin(angles) > 1e-9, np.sin(angles) < -1e-9
+        front = fmath.cos(angles) > 1e-9
+        left, right = fmath.sin(angles) > 1e-9, fmath.sin(angles) < -1e-9
         self._front_left = np.flatnonzero(front & left)
         self._front_right = np.flatnonzero(front & right)
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...config import ControllerConfig
+from .. import fmath
 from ..dynamics import SkidSteer
 from .perception import Perception, Proposal
 
@@ -29,7 +30,7 @@ class BumperReflex:
     def __init__(self, cfg: ControllerConfig, drive: SkidSteer, ir_angles: np.ndarray) -> None:
         self.cfg = cfg
         self.drive = drive
-        self._rear = np.flatnonzero(np.cos(np.asarray(ir_angles, dtype=float)) < -1e-9)
+        self._rear = np.flatnonzero(fmath.cos(np.asarray(ir_angles, dtype=float)) < -1e-9)
         self.reset(0)
 
     def reset(self, m: int) -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...config import ControllerConfig
+from .. import fmath
 from ..dynamics import SkidSteer
 from ..geometry import wrap_angle
 from .perception import Perception, Proposal
@@ -18,9 +19,9 @@ def goal_speed(cfg: ControllerConfig, top: float, p: Perception
     pose, goal = p.pose, p.goal
     dx, dy = goal[:, 0] - pose[:, 0], goal[:, 1] - pose[:, 1]
     dist = np.hypot(dx, dy)
-    err = wrap_angle(np.arctan2(dy, dx) - pose[:, 2])
+    err = wrap_angle(fmath.arctan2(dy, dx) - pose[:, 2])
     v = (top / cfg.slow_radius) * np.minimum(dist, cfg.slow_radius)
-    v *= np.maximum(np.cos(err), 0.0)
+    v *= np.maximum(fmath.cos(err), 0.0)
     return v, err
 
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...config import EnvConfig
+from .. import fmath
 from ..dynamics import SkidSteer
 from ..records import ASSIGNED, FREE, RETIRED
 from .arbiter import Subsumption
@@ -76,7 +77,7 @@ class Pilot:
         away = pose[:2] - xy
         norm = float(np.hypot(*away))
         if norm < 1e-6:
-            away, norm = -np.array([np.cos(pose[2]), np.sin(pose[2])]), 1.0
+            away, norm = -np.array([fmath.cos(pose[2]), fmath.sin(pose[2])]), 1.0
         self.park(robot, pose[:2] + away / norm * self.cfg.controller.yield_distance)
 
     def back_off(self, robot: int, pose: np.ndarray, task_xy: np.ndarray) -> None:
@@ -88,7 +89,7 @@ class Pilot:
         away = pose[:2] - task_xy
         norm = float(np.hypot(*away))
         if norm < 1e-6:
-            away, norm = -np.array([np.cos(pose[2]), np.sin(pose[2])]), 1.0
+            away, norm = -np.array([fmath.cos(pose[2]), fmath.sin(pose[2])]), 1.0
         self.park(robot, task_xy + away / norm * clearance)
 
     def give_way(self, touching: list[tuple[int, int]], status: np.ndarray,

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...config import ControllerConfig, RadioConfig
+from .. import fmath
 from ..dynamics import SkidSteer
 from .perception import Perception, Proposal
 
@@ -92,8 +93,8 @@ class CollisionPrediction:
         sent = known_time[rows, j]
         age = np.where(np.isfinite(sent), time - np.where(np.isfinite(sent), sent, time), 0.0)
         adv = other[:, 3] * age
-        other[:, 0] += np.cos(other[:, 2]) * adv
-        other[:, 1] += np.sin(other[:, 2]) * adv
+        other[:, 0] += fmath.cos(other[:, 2]) * adv
+        other[:, 1] += fmath.sin(other[:, 2]) * adv
         dist = np.hypot(other[:, 0] - pose[:, 0], other[:, 1] - pose[:, 1])
         dist[~np.isfinite(sent) | (age > self.max_age) | (j == rows)] = np.inf
         return j, other, dist
@@ -112,7 +113,7 @@ class CollisionPrediction:
         near = moving & (dist < cfg.predict_radius) & (at_goal > cfg.safety_distance)
         if not near.any():
             return Proposal.idle(m)
-        ux, uy = np.cos(pose[:, 2]), np.sin(pose[:, 2])
+        ux, uy = fmath.cos(pose[:, 2]), fmath.sin(pose[:, 2])
         rx, ry = other[:, 0] - pose[:, 0], other[:, 1] - pose[:, 1]
         ahead = rx * ux + ry * uy
         lateral = ux * ry - uy * rx
@@ -123,7 +124,7 @@ class CollisionPrediction:
                                                 goal_dist)
         # side by side: the teammate is beside me (not ahead), heading my way
         beside = np.abs(lateral) > np.abs(ahead)
-        parallel = (ux * np.cos(other[:, 2]) + uy * np.sin(other[:, 2])) > cfg.parallel_cos
+        parallel = (ux * fmath.cos(other[:, 2]) + uy * fmath.sin(other[:, 2])) > cfg.parallel_cos
         wait = (near & (dist < cfg.safety_distance) & (np.abs(other[:, 3]) > MIN_SPEED)
                 & beside & parallel & (j < np.arange(m)))
         active = cross_risk | path_risk | wait
@@ -144,7 +145,7 @@ class CollisionPrediction:
         me = np.where(speed < 0, -1.0, 1.0)
         it = np.where(other[:, 3] < 0, -1.0, 1.0)
         mx, my = me * ux, me * uy
-        ix, iy = it * np.cos(other[:, 2]), it * np.sin(other[:, 2])
+        ix, iy = it * fmath.cos(other[:, 2]), it * fmath.sin(other[:, 2])
         oncoming = (np.abs(other[:, 3]) > MIN_SPEED) & (mx * ix + my * iy < 0)
         dx, dy = mx - ix, my - iy
         return np.where(oncoming, dx * ry - dy * rx, lateral)
@@ -155,7 +156,7 @@ class CollisionPrediction:
         """Both robots reach the crossing of their straight paths soon and close together
         in time, and this robot gets there later (on a tie: has the higher index)."""
         cfg = self.cfg
-        ox, oy = np.cos(other[:, 2]), np.sin(other[:, 2])
+        ox, oy = fmath.cos(other[:, 2]), fmath.sin(other[:, 2])
         denom = ux * oy - uy * ox
         crossing = np.abs(denom) > 1e-3
         safe = np.where(crossing, denom, 1.0)
