@@ -89,6 +89,7 @@ __all__ = ["MATRICES", "SpatialQueueAllocator", "spatial_queue_assign", "state_v
 
 MATRICES = ("incomplete", "own")  # which tasks a robot's transition matrix holds
 TIE_BREAK = 1e-9  # bids are scores + TIE_BREAK * V: equal scores go to the nearer task
+FIXED_ORDER_MAX = 1_000_000  # multiply-adds up to which products keep a fixed summation order
 
 
 def task_inverse_distances(task_xy: np.ndarray, min_distance: float = MIN_DISTANCE
@@ -119,6 +120,20 @@ def state_vector(robot_xy: np.ndarray, task_xy: np.ndarray,
     return inverse_distances(robot_xy, task_xy, min_distance)
 
 
+def fixed_order_matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a @ b`` for 2-D ``a`` (m, k) and ``b`` (k, n), summed in a fixed order (numpy's
+    reduction of the products over k) up to :data:`FIXED_ORDER_MAX` multiply-adds, so that the
+    scores have the same bits on every host; BLAS (``@``) above it, for speed. BLAS sums in
+    the order of the CPU's kernel: with two OpenBLAS kernels of one CPU (``Prescott`` and
+    ``Zen``), 2 of the 320 kinematic runs of the thesis grid with ``spatial_queue`` and
+    ``spatial_queue[matrix=own]`` made other claims."""
+    m, k = a.shape
+    n = b.shape[1]
+    if m * k * n > FIXED_ORDER_MAX or k == 0:
+        return a @ b
+    return (a[:, :, None] * b[None, :, :]).sum(axis=1)
+
+
 def task_scores(robot_xy: np.ndarray, task_xy: np.ndarray, in_matrix: np.ndarray | None = None,
                 min_distance: float = MIN_DISTANCE) -> np.ndarray:
     """Equation 3.2, ``V M + V`` (1/m), each robot with its own transition matrix.
@@ -140,12 +155,13 @@ def task_scores(robot_xy: np.ndarray, task_xy: np.ndarray, in_matrix: np.ndarray
     if m == 0 or (K[0] == K).all():
         keep = np.flatnonzero(K[0]) if m else np.zeros(0, np.int64)
         scores = np.zeros((m, n))
-        scores[:, keep] = V[:, keep] @ transition_matrix(T[keep], min_distance) + V[:, keep]
+        scores[:, keep] = (fixed_order_matmul(V[:, keep], transition_matrix(T[keep], min_distance))
+                           + V[:, keep])
     else:
         W = task_inverse_distances(T, min_distance)
-        D = K.astype(float) @ W  # D[r, i] = sum over j in K_r of W_ij (W is symmetric)
+        D = fixed_order_matmul(K.astype(float), W)  # D[r, i] = sum_{j in K_r} W_ij (W symmetric)
         X = np.divide(V, D, out=np.zeros_like(V), where=D > 0)
-        scores = np.where(K, X @ W + V, 0.0)
+        scores = np.where(K, fixed_order_matmul(X, W) + V, 0.0)
     return scores[0] if single else scores
 
 
