@@ -91,10 +91,12 @@ def test_negative_settings_are_refused_by_name(key):
 def _pinned_holder(flip: bool) -> float:
     """A holder with its front-left corner at the north wall, a free teammate right behind
     it (so it may not reverse), its task to its right: seconds until it inspects (or the
-    40 s cut-off). From a 15-robot auction episode that stood still from 96 s to max_time."""
+    40 s cut-off, ``max_time``: no decision falls due while it stands, so one step runs to
+    the end). From a 15-robot auction episode that stood still from 96 s to max_time."""
     env = mrta_env.parallel_env(num_robots=2, tasks=[{"x": 6.23, "y": 8.98, "inspections": 2}],
                                 start_poses=[(4.97, 9.75, 1.2132), (5.40, 9.37, 3.09)],
-                                auto_retire=False, controller={"bump_flip": flip})
+                                auto_retire=False, controller={"bump_flip": flip},
+                                max_time=40.0)
     env.reset(seed=0)
     env.step({"corobot_0": 1, "corobot_1": 0})
     while env.world.time < 40.0 and not env.inspections:
