@@ -129,7 +129,7 @@ def fixed_order_matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     ``spatial_queue[matrix=own]`` made other claims."""
     m, k = a.shape
     n = b.shape[1]
-    if m * k * n > FIXED_ORDER_MAX or k == 0:
+    if m * k * n > FIXED_ORDER_MAX:
         return a @ b
     return (a[:, :, None] * b[None, :, :]).sum(axis=1)
 

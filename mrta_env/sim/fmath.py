@@ -35,23 +35,6 @@ __all__ = ["PROBE_SIZE", "ROUTE", "arctan2", "cos", "numpy_matches_libm", "sin"]
 PROBE_SIZE = 4096  # arguments of the import-time probe (rad; and y, x pairs for arctan2)
 
 
-def numpy_matches_libm(n: int = PROBE_SIZE, seed: int = 20131) -> bool:
-    """Whether ``np.sin``, ``np.cos`` and ``np.arctan2`` give the C library's bits on ``n``
-    random arguments (angles up to 4 pi, both signs, and small ones; vectors of every
-    direction)."""
-    rng = np.random.default_rng(seed)
-    x = np.concatenate([rng.uniform(-4 * np.pi, 4 * np.pi, n - n // 4),
-                        rng.uniform(-1e-3, 1e-3, n // 4)])
-    y = rng.standard_normal(n)
-    return (np.array_equal(np.sin(x), np.array([math.sin(v) for v in x.tolist()]))
-            and np.array_equal(np.cos(x), np.array([math.cos(v) for v in x.tolist()]))
-            and np.array_equal(np.arctan2(y, x),
-                               np.array(list(map(math.atan2, y.tolist(), x.tolist())))))
-
-
-ROUTE = "numpy" if numpy_matches_libm() else "libm"
-
-
 def _through_libm(fn: Callable[[float], float]) -> Callable[[Any], Any]:
     def each(x: Any) -> Any:
         if type(x) is np.ndarray:
@@ -72,10 +55,24 @@ def _atan2_through_libm(y: Any, x: Any) -> Any:
                     dtype=float).reshape(yb.shape)
 
 
-if ROUTE == "numpy":
-    sin, cos, arctan2 = np.sin, np.cos, np.arctan2
-else:
-    sin, cos = _through_libm(math.sin), _through_libm(math.cos)
-    arctan2 = _atan2_through_libm
+# the libm route, element by element through math (what the probe compares numpy with)
 LIBM = {"sin": _through_libm(math.sin), "cos": _through_libm(math.cos),
-        "arctan2": _atan2_through_libm}  # the libm route, whatever ROUTE is (for tests)
+        "arctan2": _atan2_through_libm}
+
+
+def numpy_matches_libm(n: int = PROBE_SIZE, seed: int = 20131) -> bool:
+    """Whether ``np.sin``, ``np.cos`` and ``np.arctan2`` give the C library's bits on ``n``
+    random arguments (angles up to 4 pi, both signs, and small ones; vectors of every
+    direction)."""
+    rng = np.random.default_rng(seed)
+    x = np.concatenate([rng.uniform(-4 * np.pi, 4 * np.pi, n - n // 4),
+                        rng.uniform(-1e-3, 1e-3, n // 4)])
+    y = rng.standard_normal(n)
+    return (np.array_equal(np.sin(x), LIBM["sin"](x))
+            and np.array_equal(np.cos(x), LIBM["cos"](x))
+            and np.array_equal(np.arctan2(y, x), LIBM["arctan2"](y, x)))
+
+
+ROUTE = "numpy" if numpy_matches_libm() else "libm"
+sin, cos, arctan2 = ((np.sin, np.cos, np.arctan2) if ROUTE == "numpy"
+                     else (LIBM["sin"], LIBM["cos"], LIBM["arctan2"]))

@@ -13,7 +13,7 @@ import pytest
 
 from mrta_env.sim import fmath
 
-LIBM = {"sin": math.sin, "cos": math.cos}
+MATH = {"sin": math.sin, "cos": math.cos}
 
 
 def _elementwise(fn, x: np.ndarray) -> np.ndarray:
@@ -29,9 +29,9 @@ def test_sin_cos_give_the_c_librarys_bits(route, name):
         x = rng.uniform(-30.0, 30.0, shape)
         got = fn(x)
         assert got.shape == x.shape and got.dtype == np.float64
-        np.testing.assert_array_equal(got, _elementwise(LIBM[name], x))
-    assert float(fn(0.25)) == LIBM[name](0.25)
-    np.testing.assert_array_equal(fn([0.5, -2.0]), [LIBM[name](0.5), LIBM[name](-2.0)])
+        np.testing.assert_array_equal(got, _elementwise(MATH[name], x))
+    assert float(fn(0.25)) == MATH[name](0.25)
+    np.testing.assert_array_equal(fn([0.5, -2.0]), [MATH[name](0.5), MATH[name](-2.0)])
 
 
 @pytest.mark.parametrize("route", ["chosen", "libm"])
