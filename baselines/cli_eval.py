@@ -318,8 +318,8 @@ def add_evaluate(sub: argparse._SubParsersAction) -> None:
                     help="episode time limit in s (default 1800)")
     ev.add_argument("--motion", type=motion_list, metavar="M[,M]",
                     help="motion models, an axis: physics (default; pymunk) and/or kinematic "
-                    "(straight lines at constant speed, about 20x faster per env step, about "
-                    "50x for the world alone, per simulated second: mrta bench motion)")
+                    "(straight lines at constant speed; per simulated second about 20-30x faster "
+                    "per env step and 50-70x for the world alone: mrta bench motion)")
     ev.add_argument("--coordination", type=coordination_list, metavar="C[,C]",
                     help="coordination modes, an axis: ideal (default; every robot knows the "
                     "truth) and/or distributed (each robot runs its own allocator on its own "
