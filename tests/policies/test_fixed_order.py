@@ -31,11 +31,27 @@ def test_products_are_summed_term_by_term_in_index_order(shape):
     assert got.tobytes() == sequential_product(a, b).tobytes()
 
 
+class _CountsMatmul(np.ndarray):
+    """An array that counts its ``@`` products (the BLAS route)."""
+
+    calls = 0
+
+    def __matmul__(self, other):
+        type(self).calls += 1
+        return np.asarray(self) @ other
+
+
 def test_large_products_go_to_blas(monkeypatch):
-    monkeypatch.setattr(spatial_queue, "FIXED_ORDER_MAX", 10)
     rng = np.random.default_rng(1)
     a, b = rng.random((4, 5)), rng.random((5, 6))
-    assert fixed_order_matmul(a, b).tobytes() == (a @ b).tobytes()
+    spy = a.view(_CountsMatmul)
+    _CountsMatmul.calls = 0
+    fixed_order_matmul(spy, b)  # 120 multiply-adds: the fixed order, no BLAS
+    assert _CountsMatmul.calls == 0
+    monkeypatch.setattr(spatial_queue, "FIXED_ORDER_MAX", 10)
+    got = fixed_order_matmul(spy, b)
+    assert _CountsMatmul.calls == 1
+    assert np.asarray(got).tobytes() == (a @ b).tobytes()
     assert FIXED_ORDER_MAX >= 20 * 24 * 24  # every thesis world sums in the fixed order
 
 
