@@ -12,9 +12,10 @@ from baselines.grid import FINGERPRINT_MODULES, code_fingerprint, fingerprint_fi
 
 ROOT = Path(__file__).resolve().parents[2]
 # imported by a run but not part of its behaviour: the run's identity (spec, key, seed: the
-# key holds the seed and the world's hash itself), the package's docstring, the re-export of
-# the worlds' accessor
-IDENTITY_ONLY = {"baselines/__init__.py", "baselines/grid.py", "baselines/worlds.py"}
+# key holds the seed and the world's hash itself; the fingerprint and digests in the key),
+# the package's docstring, the re-export of the worlds' accessor
+IDENTITY_ONLY = {"baselines/__init__.py", "baselines/grid.py", "baselines/fingerprint.py",
+                 "baselines/worlds.py"}
 
 
 def _copy_tree(dest: Path) -> Path:
