@@ -16,13 +16,9 @@ robot whose schedule is done (:meth:`WorldCore.retire`).
 
 The physical rules hold in both coordination modes, whatever the robots believe: at most
 one robot inspects a task at a time, no robot inspects a task twice, a complete task takes no
-more inspections. In the ideal mode claims are exclusive (the board knows who holds what). In
-``coordination="distributed"`` a robot claims by its own belief (see
-:mod:`mrta_env.sim.distributed`); when its belief was wrong, it finds out at the task: a
-complete task refuses it, and a teammate inspecting there is seen (``refused`` events: it
-learns the fact and is free to re-decide); a robot that learns by radio that the task it is
-driving to is complete gives it up (``abandon``). The distance it drove toward such a task is
-its wasted travel.
+more inspections. In the ideal mode claims are exclusive (the board knows who holds what); in
+``coordination="distributed"`` a robot claims by its own belief
+(:mod:`mrta_env.sim.coordination`).
 """
 
 from __future__ import annotations
@@ -35,10 +31,11 @@ import numpy as np
 from ..config import EnvConfig
 from .accounts import RobotAccounts
 from .arrivals import make_arrivals
+from .coordination import CoordinationMixin
 from .distributed import DistributedLayer
 from .faults import FaultClock
-from .radio import POSE_FIELDS, Radio
-from .records import ASSIGNED, FAILED, FREE, IN_PLAY, INSPECTING, RETIRED, Event, Status
+from .radio import Radio
+from .records import ASSIGNED, FAILED, FREE, IN_PLAY, RETIRED, Event, Status
 from .scenario import build_scenario
 from .tasks import UNASSIGNED, AllocationRuleError, TaskBoard
 from .views import BoardView, RenderState, board_view, render_state
@@ -46,7 +43,7 @@ from .views import BoardView, RenderState, board_view, render_state
 __all__ = ["WorldCore"]
 
 
-class WorldCore:
+class WorldCore(CoordinationMixin):
     """A whole MRTA simulation but for how robots move (see the subclasses).
 
     After :meth:`reset`, the public state is: ``time`` (s), ``status`` (m,) status codes,
@@ -232,16 +229,6 @@ class WorldCore:
         if self.net is not None:
             self._send("ACCEPT", robot, (task,))
 
-    def _claim_by_belief(self, robot: int, task: int) -> None:
-        if not (0 <= task < self.capacity and self.net.beliefs.known[robot, task]):
-            raise AllocationRuleError(f"robot {robot} cannot claim task {task}: it does not "
-                                      "know that task")
-        if self.board.inspected[robot, task]:
-            raise AllocationRuleError(f"robot {robot} already inspected task {task}")
-        others = (self.task == task) & ((self.status == ASSIGNED) | (self.status == INSPECTING))
-        if others.any():
-            self.conflicts[robot] += 1
-
     def fail(self, robot: int, reason: str = "commanded") -> None:
         """``robot`` breaks down now: it stops, sends nothing, leaves play and its clock
         stops. In the ideal mode the task it held is released at once; in the distributed
@@ -262,6 +249,7 @@ class WorldCore:
             self.board.release(task)
             self.releases.append((self.time, task, robot))
             self._log("release", robot, task)
+
     def resolve_claims(self, claims: dict[int, int]) -> list[int]:
         """Apply simultaneous claims ``{robot: task}``; returns the robots that lost a conflict.
 
@@ -357,49 +345,6 @@ class WorldCore:
         self.events.append(ev)
         self._pending_events.append(ev)
 
-    def _broadcast_poses(self, time: float, repeats: int = 1, xy: np.ndarray | None = None,
-                         heading: np.ndarray | None = None,
-                         speed: np.ndarray | None = None) -> None:
-        """Every robot in play broadcasts its GPS pose, speed and yaw rate (and, in the
-        distributed mode, the task it holds; sent at ``time``, s; ``repeats``: see
-        :meth:`Radio.broadcast_poses`). ``xy`` (m, 2) m, ``heading`` (m,) rad and ``speed``
-        (m,) m/s stand for the current GPS readings and speeds when given (a motion model that
-        knows the poses at ``time``)."""
-        alive = self.alive
-        poses = np.empty((self.m, POSE_FIELDS))
-        if xy is None:
-            poses[:, :3] = self.gps
-        else:
-            poses[:, :2] = xy
-            poses[:, 2] = heading
-        poses[:, 3] = self.speed if speed is None else speed
-        poses[:, 4] = self.omega
-        poses[:, 5] = self.task
-        self.radio.broadcast_poses(time, alive.nonzero()[0], poses, alive, repeats)
-
-    def send_protocol(self, kind: str, robot: int, payload: tuple, seq: int | None) -> None:
-        """An allocator's message from ``robot`` (distributed mode; checked by the caller). A
-        BID in the same bidding round (``seq``) as the robot's previous BID is a re-bid."""
-        if kind == "BID" and seq is not None:
-            if seq == self._last_bid_seq[robot]:
-                self.rebids[robot] += 1
-            self._last_bid_seq[robot] = seq
-        self.net.send(kind, robot, payload, self.time, self.alive, self._positions(), seq)
-
-    def coordination_due(self) -> bool:
-        """Distributed mode: some robot in play has unread messages or a timer that came due
-        (the env then returns from its step, even before the clock moves)."""
-        net = self.net
-        if net is None:
-            return False
-        alive = self.alive
-        self.timer_fired |= net.due_timers(self.time) & alive
-        return bool((net.has_mail() & alive).any() or self.timer_fired.any())
-
-    def _send(self, kind: str, robot: int, payload: tuple) -> None:
-        """``robot``'s software broadcasts a real message (distributed mode)."""
-        self.net.send(kind, robot, payload, self.time, self.alive, self._positions())
-
     def _arrive(self) -> None:
         active_xy = self.board.xy[self.board.active]
         new = []
@@ -412,43 +357,6 @@ class WorldCore:
                               self.alive, self._positions(), self.board.xy,
                               self.board.required)
 
-    def _coordinate(self) -> None:
-        """Distributed mode, after the radio delivered: start-up, beliefs, re-announcements,
-        tasks given up because the robot learned they are complete."""
-        net = self.net
-        if net is None:
-            return
-        alive, b = self.alive, net.beliefs
-        known_time = self.radio.known_time
-        b.hear_beacons(known_time > b.heard, self.radio.known_pose[:, :, 5])
-        b.heard = np.maximum(b.heard, known_time)
-        before = len(b.released)
-        net.deliver(self.time, alive)
-        self._log_releases(b.released[before:])
-        net.reannounce_due(self.time, alive, self._positions(), self.board.xy,
-                           self.board.required)
-        going = np.flatnonzero(self.status == ASSIGNED)
-        for robot in going.tolist():
-            task = int(self.task[robot])
-            if b.left[robot, task] <= 0:
-                self._refuse(robot, task, "complete", kind="abandon")
-
-    def _begin_coordination(self) -> None:
-        """At t = 0, after the first tasks arrived: the distributed mode's start-up."""
-        if self.net is not None:
-            self.net.start(self.time, self.alive, self._positions(), self.board.xy,
-                           self.board.required, self.board.arrived)
-
-    def _log_releases(self, released: list[tuple[float, int, int, int]]) -> None:
-        """Count the first release, by any believer, of a task whose holder really failed."""
-        failed = {r for _, r, _ in self.failures}
-        done = {(task, holder) for _, task, holder in self.releases}
-        for time, _, task, holder in released:
-            if holder in failed and (task, holder) not in done:
-                self.releases.append((time, task, holder))
-                done.add((task, holder))
-                self._log("release", holder, task)
-
     def _check_faults(self) -> None:
         """Fail the robots whose failure time (or empty battery) has come."""
         if not self.faults.may_be_due(self.time):
@@ -456,36 +364,6 @@ class WorldCore:
         for robot, reason in self.faults.due(self.time, self.alive, self.accounts.energy):
             if self.status[robot] <= IN_PLAY:
                 self.fail(robot, reason)
-
-    def _refusal(self, robot: int, task: int) -> str:
-        """Why ``robot`` may not inspect ``task`` on arriving there ('' when it may): only in
-        the distributed mode, where claims are not exclusive."""
-        if self.net is None:
-            return ""
-        if self.board.complete[task]:
-            return "complete"
-        if task in self._tick_inspected:  # one inspection per task per instant
-            return f"occupied:{self._tick_inspected[task]}"
-        inspecting = np.flatnonzero((self.task == task) & (self.status == INSPECTING))
-        inspecting = inspecting[inspecting != robot]
-        return f"occupied:{int(inspecting[0])}" if len(inspecting) else ""
-
-    def _refuse(self, robot: int, task: int, why: str, kind: str = "refused") -> None:
-        """``robot`` gives up ``task`` (it learned ``why``): free again, its travel wasted."""
-        self.status[robot] = FREE
-        self.task[robot] = UNASSIGNED
-        self.refusals[robot] += kind == "refused"
-        self.wasted[robot] += self.accounts.distance[robot] - self._claimed_at[robot]
-        beliefs = self.net.beliefs
-        if why == "complete":
-            beliefs.learn_complete(robot, task)
-        elif why.startswith("occupied:"):
-            beliefs.learn_holder(robot, task, int(why.split(":")[1]))
-        self._after_refusal(robot, task)
-        self._log(kind, robot, task)
-
-    def _after_refusal(self, robot: int, task: int) -> None:
-        """``robot`` stopped going to ``task`` (distributed mode)."""
 
     def _finish_inspection(self, robot: int) -> None:
         task = int(self.task[robot])
