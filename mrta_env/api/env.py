@@ -12,12 +12,11 @@ from pettingzoo import ParallelEnv
 
 from ..config import EnvConfig, make_config
 from ..sim import make_world
-from ..sim.tasks import AllocationRuleError
 from ..sim.views import BoardView, belief_views
 from .actions import claims_of, wheel_commands
+from .ends import episode_ends
+from .extras import EnvExtras
 from .infos import agent_infos
-from .messages import check_payload
-from .metrics import episode_metrics
 from .modes import FeatureMode, make_mode
 from .rewards import reward_terms, team_reward
 from .spaces import SpaceBook
@@ -25,7 +24,7 @@ from .spaces import SpaceBook
 MAX_STILL_STEPS = 10_000  # steps in a row without the clock moving before a livelock error
 
 
-class MRTAParallelEnv(ParallelEnv):
+class MRTAParallelEnv(EnvExtras, ParallelEnv):
     """
     ## Description
 
@@ -305,7 +304,8 @@ class MRTAParallelEnv(ParallelEnv):
         counts = reward_terms(events, (w.time - t0) if work_before else 0.0,
                               sum(invalid.values()))
         reward = team_reward(counts, self.config.rewards)
-        terminations, truncations = self._ends(acting)
+        terminations, truncations = episode_ends(w, acting, self.agent_index,
+                                                 self.config.agent_set)
         over = w.finished or w.truncated
         self.agents = [a for a in acting if not (terminations[a] or truncations[a])] \
             if any(terminations.values()) or any(truncations.values()) else acting
@@ -334,20 +334,6 @@ class MRTAParallelEnv(ParallelEnv):
                                "the clock moving: the allocators' messages answer each other "
                                "for ever (a protocol livelock)")
 
-    def _ends(self, acting: list[str]) -> tuple[dict[str, bool], dict[str, bool]]:
-        """Terminations and truncations of ``acting`` after a step (see Episode End)."""
-        w = self.world
-        finished = w.finished
-        truncated = w.truncated and not finished
-        if self.config.agent_set == "constant" or finished:
-            term = dict.fromkeys(acting, bool(finished))
-        else:
-            alive, index = w.alive.tolist(), self.agent_index
-            term = {a: not alive[index[a]] for a in acting}
-        if not truncated:
-            return term, dict.fromkeys(acting, False)
-        return term, {a: not term[a] for a in acting}
-
     def _publish(self, board: BoardView, observed: np.ndarray) -> None:
         """Observe every robot (``observed``: those in play) and keep the board view (the
         truth; in the distributed mode each robot's belief is built from it on demand)."""
@@ -364,96 +350,6 @@ class MRTAParallelEnv(ParallelEnv):
         if not self._beliefs:
             self._beliefs = belief_views(self.world, self._board.events)
         return self._beliefs[robot]
-
-    # ----------------------------------------------------------------- public extras
-    def board_view(self, agent: str) -> BoardView:
-        """What ``agent`` knows of the task board at the current decision: task positions,
-        remaining inspections, holders, who inspected what, every robot's GPS pose and
-        status, the events since the previous step (see :class:`BoardView`).
-
-        With ``coordination="ideal"`` every agent's view is the truth and the same object;
-        with ``coordination="distributed"`` it is the robot's own belief
-        (:func:`mrta_env.sim.views.belief_view`: the tasks it heard of, the holders and
-        inspections it was told, its teammates' last broadcast poses), so ask per agent and
-        do not assume two agents' views are equal."""
-        self._check_agent(agent)
-        if self._board is None:
-            raise RuntimeError("call reset() before board_view()")
-        if self.world.net is None:
-            return self._board
-        return self._belief_of(self.agent_index[agent])
-
-    def retire(self, agent: str) -> None:
-        """Terminate a free robot's controller (its schedule is done): it is out of play at
-        the next step (with ``agent_set="shrinking"`` it leaves ``agents`` there) and its
-        clock stops now."""
-        self._check_agent(agent)
-        try:
-            self.world.retire(self.agent_index[agent])
-        except AllocationRuleError as exc:
-            raise ValueError(f"{agent}: {exc}") from None
-
-    def fail(self, agent: str) -> None:
-        """Break ``agent``'s robot down now (a failure, as the ``faults`` section schedules
-        them): it stops, sends nothing and leaves ``agents`` at the next step; in the ideal
-        mode the task it held is released at once, in the distributed mode when its
-        teammates miss its heartbeat."""
-        self._check_agent(agent)
-        try:
-            self.world.fail(self.agent_index[agent])
-        except AllocationRuleError as exc:
-            raise ValueError(f"{agent}: {exc}") from None
-
-    def broadcast(self, agent: str, kind: str, copies: int = 1, payload: tuple | None = None,
-                  seq: int | None = None) -> None:
-        """A protocol message from ``agent`` to every teammate in play (kinds and payloads:
-        :mod:`mrta_env.sim.radio`).
-
-        Ideal coordination: ``copies`` messages of ``kind`` (BID, ACCEPT, PERFORMED, TASK,
-        PRICE) are only counted, for the message and byte metrics (a BID beyond the first of
-        a decision counts as a re-bid). Distributed coordination: one real message, sent now,
-        of an allocator's own kind (BID, PRICE, PLAN; the robots' software sends ACCEPT,
-        PERFORMED, TASK and HELLO itself) with its ``payload`` (BID: ``(task, value)``;
-        PRICE: ``(task, price)``; PLAN: ``(robot, (task, ...))``) and optional ``seq`` (the
-        bidding round of a BID); it reaches the teammates' ``infos[agent]["inbox"]``
-        subject to loss, latency and range."""
-        self._check_agent(agent)
-        w, i = self.world, self.agent_index[agent]
-        if w.net is None:
-            if isinstance(copies, bool) or not isinstance(copies, (int, np.integer)):
-                raise ValueError(f"broadcast from {agent}: copies must be a whole number >= 0, "
-                                 f"got {copies!r}")
-            try:
-                w.radio.broadcast(kind, i, w.alive, int(copies))
-            except ValueError as exc:
-                raise ValueError(f"broadcast from {agent}: {exc}") from None
-            if kind == "BID" and copies > 1:
-                w.rebids[i] += int(copies) - 1
-            return
-        if not w.alive[i]:
-            raise ValueError(f"{agent} is out of play and cannot send")
-        w.send_protocol(kind, i, check_payload(agent, kind, payload), seq)
-
-    def set_timer(self, agent: str, at: float) -> None:
-        """Distributed coordination: wake ``agent``'s allocator at simulation time ``at``
-        (s; ``inf`` cancels): a step returns then, with ``infos[agent]["timer"]`` True."""
-        self._check_agent(agent)
-        if self.world.net is None:
-            raise ValueError("set_timer is for coordination='distributed'")
-        at = float(at)
-        if not (at == at):
-            raise ValueError(f"timer for {agent} must be a time in s, got {at!r}")
-        self.world.net.set_timer(self.agent_index[agent], at)
-
-    def metrics(self) -> dict[str, Any]:
-        """Completion time and per-robot metrics of the episode so far (see
-        :mod:`mrta_env.api.metrics`)."""
-        return episode_metrics(self.world, self.possible_agents)
-
-    @property
-    def inspections(self) -> list[tuple[float, str, int]]:
-        """Log of inspections: ``(time s, agent, task id)`` in the order they happened."""
-        return [(t, self.possible_agents[r], k) for t, r, k in self.world.inspections]
 
     # ----------------------------------------------------------------- observations
     def _observations(self, agents: list[str]) -> dict[str, dict[str, np.ndarray]]:
