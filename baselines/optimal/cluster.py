@@ -90,6 +90,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .cluster_constraints import (
+    floor_units,
+    order_by_first_claim,
+    robot_entries,
+    robot_visits,
+    team_constraints,
+)
 from .cpsat import rounding_units
 from .instance import Instance
 
@@ -105,10 +112,6 @@ class ClusterBound:
     wall_time_s: float
 
 
-def _floor(x: float, scale: float) -> int:
-    return int(math.floor(x * scale))
-
-
 def cluster_model(instance: Instance, tasks: Sequence[int], upper: float,
                   scale: float = 1000.0, pooled: bool = True, ranks: bool = True,
                   shadows: bool = True):
@@ -120,149 +123,38 @@ def cluster_model(instance: Instance, tasks: Sequence[int], upper: float,
         raise ValueError("cluster bounds are for hold='claim'")
     S = [int(j) for j in tasks]
     out = [y for y in range(instance.n_tasks) if y not in S]
-    cs, ct, D = instance.start_time, instance.task_time, instance.dwell
+    cs = instance.start_time
     k = instance.inspections
     robots = instance.n_robots
     if pooled:
         robots = min(robots, int(sum(k[j] for j in S)))
         cs = np.repeat(cs.min(axis=0, keepdims=True), robots, axis=0)
     m = cp_model.CpModel()
-    hi = _floor(upper, scale) + 1
+    hi = floor_units(upper, scale) + 1
     T = m.NewIntVar(0, hi, "T")
     held: dict[int, list] = {j: [] for j in S}
     count: dict[int, list] = {j: [] for j in S}
     from_y: dict[int, list] = {y: [] for y in out}
     into: dict[tuple[int, int], list] = {(y, j): [] for y in out for j in S}
     shade: dict[int, list] | None = {y: [] for y in out} if shadows else None
-    firsts_claim = []
+    firsts_claim: list = []
     for i in range(robots):
-        used = m.NewBoolVar(f"u{i}")
-        arcs = [(0, 0, used.Not())]
-        start, claim, visit = {}, {}, {}
-        for q, j in enumerate(S):
-            visit[j] = m.NewBoolVar(f"y{i}_{j}")
-            start[j] = m.NewIntVar(min(_floor(cs[i, j], scale), hi), hi, f"s{i}_{j}")
-            claim[j] = m.NewIntVar(0, hi, f"c{i}_{j}")
-            arcs += [(q + 1, q + 1, visit[j].Not()), (q + 1, 0, m.NewBoolVar(f"e{i}_{j}"))]
-            m.AddImplication(visit[j], used)
-            m.Add(start[j] + _floor(D, scale) <= T).OnlyEnforceIf(visit[j])
-            size = m.NewIntVar(0, hi, f"h{i}_{j}")
-            m.Add(size == start[j] + _floor(D, scale) - claim[j])
-            held[j].append(m.NewOptionalIntervalVar(claim[j], size,
-                                                    start[j] + _floor(D, scale), visit[j],
-                                                    f"hold{i}_{j}"))
-            count[j].append(visit[j])
+        used, arcs, start, claim = robot_visits(m, instance, i, S, cs, T, hi, scale, held,
+                                                 count)
         by_y: dict[int, list] = {y: [] for y in out}
-        firsts = []
-        for q, j in enumerate(S):
-            # entering j from the start, directly or through outside task y last
-            ways = [(None, _floor(cs[i, j], scale), 0, _floor(cs[i, j], scale), None)]
-            ways += [(y, _floor(cs[i, y] + D + ct[y, j], scale),
-                      _floor(cs[i, y] + D, scale), _floor(ct[y, j], scale),
-                      (0, _floor(cs[i, y] + D, scale),
-                       _floor(min([cs[i, y]] + [ct[z, y] for z in out if z != y]) + D, scale)))
-                     for y in out]
-            arc = m.NewBoolVar(f"f{i}_{j}")
-            firsts.append(arc)
-            arcs.append((0, q + 1, arc))
-            _ways(m, arc, ways, None, start[j], claim[j], by_y, into, j, f"{i}_{j}", shade, hi)
-            for r, p in enumerate(S):
-                if p == j:
-                    continue
-                ways = [(None, _floor(D + ct[p, j], scale), _floor(D, scale),
-                         _floor(ct[p, j], scale), None)]
-                ways += [(y, _floor(2 * D + ct[p, y] + ct[y, j], scale),
-                          _floor(2 * D + ct[p, y], scale), _floor(ct[y, j], scale),
-                          (_floor(D, scale), _floor(2 * D + ct[p, y], scale),
-                           _floor(min([ct[p, y]] + [ct[z, y] for z in out if z != y]) + D,
-                                  scale)))
-                         for y in out]
-                arc = m.NewBoolVar(f"x{i}_{p}_{j}")
-                arcs.append((r + 1, q + 1, arc))
-                _ways(m, arc, ways, start[p], start[j], claim[j], by_y, into, j,
-                      f"{i}_{p}_{j}", shade, hi)
+        firsts = robot_entries(m, instance, i, S, out, cs, arcs, start, claim, by_y, into,
+                                shade, hi, scale)
         m.AddCircuit(arcs)
         m.Add(sum(firsts) == used)
         if pooled:  # identical robots: order them by their first claim, unused ones last
-            first = m.NewIntVar(0, hi, f"first{i}")
-            m.Add(first == hi).OnlyEnforceIf(used.Not())
-            for q, j in enumerate(S):
-                m.Add(first == claim[j]).OnlyEnforceIf(firsts[q])
-            if firsts_claim:
-                m.Add(firsts_claim[-1] <= first)
-            firsts_claim.append(first)
+            order_by_first_claim(m, i, used, claim, S, firsts, firsts_claim, hi)
         for y in out:
             if by_y[y]:
                 m.Add(sum(by_y[y]) <= 1)  # a robot inspects y once: one visit follows it
                 from_y[y] += by_y[y]
-    for j in S:
-        m.Add(sum(count[j]) == int(k[j]))
-        m.AddNoOverlap(held[j])
-    for y in out:
-        if from_y[y]:
-            m.Add(sum(from_y[y]) <= int(k[y]))  # only k_y robots ever stand at y
-    for held_y in (shade or {}).values():
-        m.AddNoOverlap(held_y)
-    if ranks:
-        for (y, j), entries in into.items():
-            _ranks(m, instance, y, (j,), entries, scale)
-        if len(S) > 1:
-            for y in out:
-                _ranks(m, instance, y, tuple(S), [e for j in S for e in into[y, j]], scale)
+    team_constraints(m, instance, S, out, held, count, from_y, into, shade, ranks, scale)
     m.Minimize(T)
     return m, T
-
-
-def _ranks(m, instance: Instance, y: int, into: tuple[int, ...], entries: list,
-           scale: float) -> None:
-    """The t-th entry into a task of ``into`` through y (in y's order) claims it no sooner
-    than ``A_y + D + (t - 1) (e + D)`` (s), e the least ``e_yj`` over j in ``into``: see the
-    module docstring."""
-    cs, ct, D = instance.start_time, instance.task_time, instance.dwell
-    a_y = float(cs[:, y].min())
-    e = min(min([a_y] + [float(ct[z, y]) for z in range(instance.n_tasks) if z not in (y, j)])
-            for j in into)
-    for t in range(2, min(int(instance.inspections[y]), len(entries)) + 1):
-        g = _floor(a_y + D + (t - 1) * (e + D), scale)
-        early = []
-        for q, (lit, claim) in enumerate(entries):
-            b = m.NewBoolVar(f"early{y}_{into}_{t}_{q}")
-            m.Add(claim >= g).OnlyEnforceIf(lit, b.Not())
-            early.append(b)
-        m.Add(sum(early) <= t - 1)
-
-
-def _ways(m, arc, ways: list[tuple], before, start, claim, by_y: dict[int, list],
-          into: dict, j: int, name: str, shade: dict[int, list] | None, hi: int) -> None:
-    """Exactly one way per arc used: ``(outside task y or None, start offset, claim offset,
-    least travel, shadow)`` in integer units, offsets from ``before`` (the previous S
-    visit's start) or from 0 when it is None; the entries through y are recorded for
-    :func:`_ranks`. ``shadow``: ``(claim offset, end offset, least size)`` of the hold at y
-    of an entry through y, added to ``shade[y]`` (the shadow holds) when it is not None."""
-    lits = []
-    for y, s_off, c_off, hold, shadow in ways:
-        lit = m.NewBoolVar(f"w{name}_{y}")
-        lits.append(lit)
-        base = 0 if before is None else before
-        m.Add(start >= base + s_off).OnlyEnforceIf(lit)
-        m.Add(claim >= base + c_off).OnlyEnforceIf(lit)
-        m.Add(start - claim >= hold).OnlyEnforceIf(lit)
-        if y is None:
-            continue
-        by_y[y].append(lit)
-        into[y, j].append((lit, claim))
-        if shade is not None:
-            y_claim = m.NewIntVar(0, hi, f"yc{name}_{y}")
-            y_end = m.NewIntVar(0, hi, f"ye{name}_{y}")
-            size = m.NewIntVar(0, hi, f"yh{name}_{y}")
-            m.Add(size == y_end - y_claim)
-            m.Add(y_claim >= base + shadow[0]).OnlyEnforceIf(lit)
-            m.Add(y_end >= base + shadow[1]).OnlyEnforceIf(lit)
-            m.Add(size >= shadow[2]).OnlyEnforceIf(lit)
-            m.Add(y_end <= claim).OnlyEnforceIf(lit)
-            shade[y].append(m.NewOptionalIntervalVar(y_claim, size, y_end, lit,
-                                                     f"yhold{name}_{y}"))
-    m.Add(sum(lits) == arc)
 
 
 def _infeasible_below(instance: Instance, tasks: Sequence[int], upper: float, limit: int,
