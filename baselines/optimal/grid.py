@@ -272,6 +272,24 @@ def merged_row(old: dict[str, object], new: dict[str, object]) -> dict[str, obje
     return out
 
 
+def _row_points(out: Path, rows: list[dict[str, str]], todo: list[int],
+                worlds_dir: str | os.PathLike[str] | None) -> dict[int, GridPoint]:
+    """The grid point of each row index of ``todo`` in ``rows`` (read from ``out``), its world
+    file in ``worlds_dir`` (default: the shipped worlds); ValueError naming a row that names
+    no world file there."""
+    points = {}
+    for i in todo:
+        r = rows[i]
+        path = Path(worlds_dir or WORLDS_DIR) / r["world_file"]
+        match = _WORLD.match(r["world_file"])
+        if match is None or not path.is_file():
+            raise ValueError(f"{out}: row {i + 1} names {r['world_file']!r}, not a world "
+                             f"file tNN_wKK.csv of {path.parent}")
+        points[i] = GridPoint(int(r["robots"]), int(match.group(1)), int(match.group(2)),
+                              path)
+    return points
+
+
 def refine_grid(out_csv: str | os.PathLike[str], time_limit_s: float, jobs: int = 1,
                 solver: str = "auto", work_limit: float | None = None,
                 tasks: Iterable[int] | None = None,
@@ -296,16 +314,7 @@ def refine_grid(out_csv: str | os.PathLike[str], time_limit_s: float, jobs: int 
     wanted = None if tasks is None else set(tasks)
     todo = [i for i, r in enumerate(rows) if r["status"] != "optimal"
             and (wanted is None or int(r["tasks"]) in wanted)]
-    points = {}
-    for i in todo:
-        r = rows[i]
-        path = Path(worlds_dir or WORLDS_DIR) / r["world_file"]
-        match = _WORLD.match(r["world_file"])
-        if match is None or not path.is_file():
-            raise ValueError(f"{out}: row {i + 1} names {r['world_file']!r}, not a world "
-                             f"file tNN_wKK.csv of {path.parent}")
-        points[i] = GridPoint(int(r["robots"]), int(match.group(1)), int(match.group(2)),
-                              path)
+    points = _row_points(out, rows, todo, worlds_dir)
 
     meta_path = out.with_suffix(".json")
     meta = (json.loads(meta_path.read_text(encoding="utf-8")) if meta_path.is_file()

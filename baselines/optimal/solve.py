@@ -145,13 +145,9 @@ def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
             if out.status == "optimal":
                 status, used = "optimal", name
     if clusters and status != "optimal":
-        from .cluster import best_cluster_bound
-
         left = max(time_limit_s - (time.perf_counter() - began), 1e-3)
-        raised, _ = best_cluster_bound(instance, makespan, lower, clusters, cluster_work, left,
-                                       CPSAT_SCALE)
-        lower = max(lower, raised)
-        if makespan - lower <= cpsat.rounding_units(instance.n_tasks) / CPSAT_SCALE:
+        lower, proven = _cluster_raise(instance, makespan, lower, clusters, cluster_work, left)
+        if proven:
             status = "optimal"
     if lower > makespan + 1e-6 * max(1.0, makespan):
         raise RuntimeError(f"lower bound {lower} s above the makespan {makespan} s: a bug")
@@ -159,3 +155,16 @@ def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
     return OptimalResult(status, makespan, lower, schedule, used,
                          time.perf_counter() - began, instance,
                          None if status == "optimal" else stopped)
+
+
+def _cluster_raise(instance: Instance, makespan: float, lower: float, clusters: Sequence[int],
+                   cluster_work: float, left: float) -> tuple[float, bool]:
+    """``lower`` (s) raised by the cluster bounds (:func:`~.cluster.best_cluster_bound`,
+    ``left`` s of wall-clock time) and whether it then proves ``makespan`` (s) optimal
+    (within the rounding tolerance, as a CP-SAT proof)."""
+    from .cluster import best_cluster_bound
+
+    raised, _ = best_cluster_bound(instance, makespan, lower, clusters, cluster_work, left,
+                                   CPSAT_SCALE)
+    lower = max(lower, raised)
+    return lower, makespan - lower <= cpsat.rounding_units(instance.n_tasks) / CPSAT_SCALE
