@@ -316,6 +316,23 @@ def add_evaluate(sub: argparse._SubParsersAction) -> None:
     ev.add_argument("--seed", type=int, default=0, help="grid seed for the episodes")
     ev.add_argument("--max-time", type=finite_positive_float,
                     help="episode time limit in s (default 1800)")
+    _add_axis_options(ev)
+    _add_model_options(ev)
+    ev.add_argument("--out", type=output_folder,
+                    help="output folder (default out/eval-GRID-HASH, HASH from the grid's "
+                    "content, so that different grids never share a folder)")
+    ev.add_argument("--force", action="store_true",
+                    help="run into an --out that holds another grid (its runs.csv, summary "
+                    "and figures then describe only this grid)")
+    ev.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ev.add_argument("--report-only", action="store_true",
+                    help="run nothing: rebuild summary, figures and report from OUT/runs.csv")
+    ev.set_defaults(handler=_evaluate)
+
+
+def _add_axis_options(ev: argparse.ArgumentParser) -> None:
+    """The scenario axes of ``evaluate`` (:mod:`baselines.axes`): motion, coordination,
+    radio loss, latency (s) and range (m), failures and their time (s)."""
     ev.add_argument("--motion", type=motion_list, metavar="M[,M]",
                     help="motion models, an axis: physics (default; pymunk) and/or kinematic "
                     "(straight lines at constant speed; per simulated second about 20-30x faster "
@@ -338,6 +355,10 @@ def add_evaluate(sub: argparse._SubParsersAction) -> None:
     ev.add_argument("--failure-time", type=failure_time, metavar="S",
                     help=f"when the --failures robots fail, s (default "
                     f"{ax.DEFAULT_FAILURE_TIME:g})")
+
+
+def _add_model_options(ev: argparse.ArgumentParser) -> None:
+    """The learned allocator's model of ``evaluate`` and whether to trust it."""
     ev.add_argument("--model", type=existing_file, metavar="ZIP",
                     help="model of the learned allocator (default: the one that ships); its "
                     "content is part of the run keys. Loading a model unpickles it and can "
@@ -346,16 +367,6 @@ def add_evaluate(sub: argparse._SubParsersAction) -> None:
     ev.add_argument("--trust-model", action="store_true",
                     help="load --model even without a matching recorded SHA-256 (only for "
                     "files you trust)")
-    ev.add_argument("--out", type=output_folder,
-                    help="output folder (default out/eval-GRID-HASH, HASH from the grid's "
-                    "content, so that different grids never share a folder)")
-    ev.add_argument("--force", action="store_true",
-                    help="run into an --out that holds another grid (its runs.csv, summary "
-                    "and figures then describe only this grid)")
-    ev.add_argument("--no-progress", action="store_true", help="no progress bar")
-    ev.add_argument("--report-only", action="store_true",
-                    help="run nothing: rebuild summary, figures and report from OUT/runs.csv")
-    ev.set_defaults(handler=_evaluate)
 
 
 def _make_worlds(args: argparse.Namespace) -> int:

@@ -167,6 +167,35 @@ def fallback_gaps(cells: list[tuple[float, str]], motion: str,
                         held)
 
 
+def _completion_times(ap: argparse.ArgumentParser, args: argparse.Namespace,
+                      grid: dict | None, rows: list[dict], name: str, m: int,
+                      n: int) -> list[float]:
+    """Allocator ``name``'s completion times (s) on worlds 0 .. args.worlds - 1 at ``m``
+    robots x ``n`` tasks: read from ``grid`` (the --runs file) when given, else run (each
+    run appended to ``rows``)."""
+    vals = []
+    for w in range(args.worlds):
+        if grid is not None:
+            if (name, m, n, w) not in grid:
+                ap.error(f"--runs lacks {name} at {m} robots x {n} tasks, world {w}")
+            ct = grid[name, m, n, w]
+        else:
+            ct, wall, dec = episode(name, m, n, w, args.motion)
+            rows.append({"motion": args.motion, "robots": m, "tasks": n, "world": w,
+                         "allocator": name, "completion_time": ct, "wall_s": wall,
+                         "max_decision_s": dec})
+        vals.append(ct)
+    return vals
+
+
+def _write_csv(path: Path, rows: list[dict]) -> None:
+    """``rows`` (one dict per run, the same keys) as a CSV file at ``path``."""
+    with path.open("w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = _parser()
     args = ap.parse_args(argv)
@@ -188,21 +217,7 @@ def main(argv: list[str] | None = None) -> int:
           f"{'gap s4 %':>12} {'gap env rule %':>16} {'10%':>4} {'3% s4':>5} {'3% env':>6}")
     met = {"10": 0, "s4": 0, "env": 0}
     for m, n in points:
-        values: dict[str, list[float]] = {}
-        for name in names:
-            vals = []
-            for w in range(args.worlds):
-                if grid is not None:
-                    if (name, m, n, w) not in grid:
-                        ap.error(f"--runs lacks {name} at {m} robots x {n} tasks, world {w}")
-                    ct = grid[name, m, n, w]
-                else:
-                    ct, wall, dec = episode(name, m, n, w, args.motion)
-                    rows.append({"motion": args.motion, "robots": m, "tasks": n, "world": w,
-                                 "allocator": name, "completion_time": ct, "wall_s": wall,
-                                 "max_decision_s": dec})
-                vals.append(ct)
-            values[name] = vals
+        values = {name: _completion_times(ap, args, grid, rows, name, m, n) for name in names}
         means = {k: float(np.mean(v)) for k, v in values.items()}
         best = min(others, key=lambda k: means[k]) if others else None
         la = means["lookahead"]
@@ -221,10 +236,7 @@ def main(argv: list[str] | None = None) -> int:
               f"{cells[0][0]:>6.1f} ({cells[0][1]:>3}) {cells[1][0]:>8.1f} ({cells[1][1]:>5}) "
               f"{yes(ok10):>4} {yes(ok_s4):>5} {yes(ok_env):>6}", flush=True)
     if args.csv and rows:
-        with args.csv.open("w", newline="") as fh:
-            writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-            writer.writeheader()
-            writer.writerows(rows)
+        _write_csv(args.csv, rows)
     print(f"points >= 10% below the best of the four: {met['10']} of {len(points)}; with the "
           f"3% rule against section 4: {met['s4']}; against the env rule: {met['env']}")
     print("gap s4 / env rule: mean over worlds of lookahead's gap to each world's optimum "

@@ -95,6 +95,22 @@ class Schedule:
         return idle
 
 
+def _plan_inputs(robot_xy: np.ndarray, task_xy: np.ndarray, remaining: np.ndarray,
+                 inspected: np.ndarray | None, holding: np.ndarray | None,
+                 alive: np.ndarray | None) -> tuple[np.ndarray, ...]:
+    """:func:`plan_schedule`'s inputs as fresh arrays it may change: robot positions (m, 2)
+    m, task positions (n, 2) m, inspected (m, n), held task (m,; -1 for a robot out of play),
+    alive (m,) and inspections still needed (n,)."""
+    pos = np.array(robot_xy, dtype=float).reshape(-1, 2)
+    txy = np.asarray(task_xy, dtype=float).reshape(-1, 2)
+    m, n = len(pos), len(txy)
+    done = np.zeros((m, n), bool) if inspected is None else np.array(inspected, dtype=bool)
+    busy = np.full(m, -1, np.int64) if holding is None else np.array(holding, dtype=np.int64)
+    alive = np.ones(m, bool) if alive is None else np.asarray(alive, dtype=bool)
+    busy[~alive] = -1
+    return pos, txy, done, busy, alive, np.array(remaining, dtype=np.int64)
+
+
 def plan_schedule(robot_xy: np.ndarray, task_xy: np.ndarray, remaining: np.ndarray,
                   inspected: np.ndarray | None = None, holding: np.ndarray | None = None,
                   alive: np.ndarray | None = None, speed: float = 0.5, dwell: float = 0.0,
@@ -109,14 +125,9 @@ def plan_schedule(robot_xy: np.ndarray, task_xy: np.ndarray, remaining: np.ndarr
     """
     if not speed > 0:
         raise ValueError(f"speed must be > 0 m/s, got {speed}")
-    pos = np.array(robot_xy, dtype=float).reshape(-1, 2)
-    txy = np.asarray(task_xy, dtype=float).reshape(-1, 2)
-    m, n = len(pos), len(txy)
-    done = np.zeros((m, n), bool) if inspected is None else np.array(inspected, dtype=bool)
-    busy = np.full(m, -1, np.int64) if holding is None else np.array(holding, dtype=np.int64)
-    alive = np.ones(m, bool) if alive is None else np.asarray(alive, dtype=bool)
-    busy[~alive] = -1
-    need = np.array(remaining, dtype=np.int64)
+    pos, txy, done, busy, alive, need = _plan_inputs(robot_xy, task_xy, remaining, inspected,
+                                                     holding, alive)
+    m, n = done.shape
     held = np.zeros(n, dtype=bool)
     finish = np.full(m, np.inf)
     visits: list[list[Visit]] = [[] for _ in range(m)]

@@ -157,11 +157,11 @@ def greedy_completion(state: PlanState, lists: list[list[int]] | None = None,
     (free now) sit out until the next event. Returns ``(makespan, sum of inspection times)``
     (inf when a robot waits for an event that never comes); appends the claims to
     ``lists`` when given."""
-    dist, inv, dwell, n = state.dist, 1.0 / state.speed, state.dwell, state.n
+    dist, inv, dwell = state.dist, 1.0 / state.speed, state.dwell
     place, cur, need = state.place[:], state.holding[:], state.need[:]
     banned = state.banned
     taken: list[set[int]] = [set() for _ in place]
-    held = [False] * n
+    held = [False] * state.n
     for j in cur:
         if j >= 0:
             held[j] = True
@@ -175,27 +175,15 @@ def greedy_completion(state: PlanState, lists: list[list[int]] | None = None,
     makespan, total = state.now, 0.0
     while True:
         if idle and left > 0:
-            pairs = []
-            for r in idle:
-                row, ban, mine = dist[place[r]], banned[r], taken[r]
-                pairs += [(row[j], r, j) for j in range(n)
-                          if need[j] > 0 and not held[j] and j not in ban and j not in mine]
-            if pairs:
-                pairs.sort()
-                used = set()
-                for d, r, j in pairs:
-                    if r in used or held[j]:
-                        continue
-                    used.add(r)
-                    held[j] = True
-                    need[j] -= 1
-                    left -= 1
-                    taken[r].add(j)
-                    place[r], cur[r] = j, j
-                    heapq.heappush(heap, (t + d * inv + dwell, r))
-                    if lists is not None:
-                        lists[r].append(j)
-                idle -= used
+            for d, r, j in _closest_pairs(dist, banned, idle, place, need, held, taken):
+                need[j] -= 1
+                left -= 1
+                taken[r].add(j)
+                place[r], cur[r] = j, j
+                heapq.heappush(heap, (t + d * inv + dwell, r))
+                if lists is not None:
+                    lists[r].append(j)
+                idle.discard(r)
         if sitting:
             if not heap:
                 return math.inf, math.inf
@@ -213,6 +201,29 @@ def greedy_completion(state: PlanState, lists: list[list[int]] | None = None,
             if not heap or heap[0][0] > t + TIE:
                 break
             t, r = heapq.heappop(heap)
+
+
+def _closest_pairs(dist: list[list[float]], banned: list[set[int]], idle: set[int],
+                   place: list[int], need: list[int], held: list[bool],
+                   taken: list[set[int]]) -> list[tuple[float, int, int]]:
+    """The free robots ``idle`` and the open tasks matched closest pair first (ties: lower
+    robot, then lower task): ``(metres, robot, task)`` per claim, in claim order. Marks the
+    claimed tasks in ``held``."""
+    pairs = []
+    for r in idle:
+        row, ban, mine = dist[place[r]], banned[r], taken[r]
+        pairs += [(row[j], r, j) for j in range(len(need))
+                  if need[j] > 0 and not held[j] and j not in ban and j not in mine]
+    pairs.sort()
+    used: set[int] = set()
+    claims = []
+    for d, r, j in pairs:
+        if r in used or held[j]:
+            continue
+        used.add(r)
+        held[j] = True
+        claims.append((d, r, j))
+    return claims
 
 
 def _claim(state: PlanState, r: int, j: int, t: float) -> None:

@@ -147,14 +147,18 @@ def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
     if clusters and status != "optimal":
         left = max(time_limit_s - (time.perf_counter() - began), 1e-3)
         lower, proven = _cluster_raise(instance, makespan, lower, clusters, cluster_work, left)
-        if proven:
-            status = "optimal"
-    if lower > makespan + 1e-6 * max(1.0, makespan):
-        raise RuntimeError(f"lower bound {lower} s above the makespan {makespan} s: a bug")
-    lower = min(lower, makespan)
-    return OptimalResult(status, makespan, lower, schedule, used,
+        status = "optimal" if proven else status
+    return OptimalResult(status, makespan, _checked_bound(lower, makespan), schedule, used,
                          time.perf_counter() - began, instance,
                          None if status == "optimal" else stopped)
+
+
+def _checked_bound(lower: float, makespan: float) -> float:
+    """The lower bound (s) as reported: at most the makespan (s), which it may pass only by
+    rounding (RuntimeError beyond a relative 1e-6: a bug)."""
+    if lower > makespan + 1e-6 * max(1.0, makespan):
+        raise RuntimeError(f"lower bound {lower} s above the makespan {makespan} s: a bug")
+    return min(lower, makespan)
 
 
 def _cluster_raise(instance: Instance, makespan: float, lower: float, clusters: Sequence[int],

@@ -118,6 +118,13 @@ class EnvConfig:
     faults: FaultConfig = field(default_factory=FaultConfig)
 
     def __post_init__(self) -> None:
+        self._check_timing()
+        self._check_modes()
+        self._check_inputs()
+        check_physics(self)
+
+    def _check_timing(self) -> None:
+        """The robot count and the periods (s): positive, and whole multiples of each other."""
         check(isinstance(self.num_robots, int) and not isinstance(self.num_robots, bool)
                and self.num_robots >= 1,
                f"num_robots must be an integer >= 1, got {self.num_robots!r}")
@@ -138,6 +145,9 @@ class EnvConfig:
         check(abs(substeps - round(substeps)) < 1e-6,
                f"control_period ({self.control_period}) must be a whole number of physics_dt "
                f"({self.physics_dt})")
+
+    def _check_modes(self) -> None:
+        """The named modes: known values, and only the combinations that work together."""
         check(self.decision_mode in DECISION_MODES,
                f"decision_mode must be one of {DECISION_MODES}, got {self.decision_mode!r}")
         check(self.motion in MOTIONS, f"motion must be one of {MOTIONS}, got {self.motion!r}")
@@ -174,6 +184,9 @@ class EnvConfig:
                f"auto_retire must be True or False, got {self.auto_retire!r}")
         check(self.invalid_action in INVALID_ACTIONS,
                f"invalid_action must be one of {INVALID_ACTIONS}, got {self.invalid_action!r}")
+
+    def _check_inputs(self) -> None:
+        """The task source and the start poses (m, m, rad)."""
         check(not (self.task_file is not None and self.tasks is not None),
                "give either task_file or tasks, not both")
         if self.arrivals.mode != "poisson":
@@ -187,7 +200,6 @@ class EnvConfig:
                 check(len(pose) == 3, f"a start pose is (x, y, heading), got {pose!r}")
                 for v in pose:
                     finite("start_poses entry", v)
-        check_physics(self)
 
     @property
     def substeps(self) -> int:
