@@ -17,7 +17,8 @@ from baselines.optimal.cluster import _infeasible_below, cluster_bound, subsets
 from baselines.optimal.grid import GRID_COLUMNS, GridPoint, refine_grid, solve_grid
 
 from .optimal_common import HAS_ORTOOLS
-from .test_optimal_hold import CASES, _case_optimum, _tiny, _world
+from .optimal_common import world as _world
+from .test_optimal_hold import CASES, _case_optimum, _tiny
 
 pytestmark = pytest.mark.skipif(not HAS_ORTOOLS, reason="ortools absent")
 
