@@ -29,7 +29,16 @@ Snapshot`; never the world or future arrivals):
 3. The plan is improved by simulated annealing over the lists (:func:`anneal`: move one
    planned inspection to another place in any robot's list, or swap two; cost = makespan
    + 0.02 x the mean planned inspection time; the best plan seen is kept): ``plan_iterations``
-   steps after a new plan, ``iterations`` steps at every other decision.
+   steps after a new plan, ``iterations`` steps at every other decision. With probability
+   ``focus`` (default 0.5) a step takes its inspection from the current plan's **critical
+   robot**, the one whose inspection ends last (the makespan waits for it), else from a
+   robot drawn uniformly; ``focus=0`` is the annealing of earlier versions, draw for draw.
+   Measured on the 16 thesis points (10 worlds each, the grid's seeds; ``focus=0.5``
+   against ``focus=0``, with the controller of 22 December): kinematic completion lower
+   at 14 of the 16 points, -6.1 to +1.6% per point (mean -1.8%; 5 x 6 is the one clearly
+   worse); physics lower at 11, -8.7 to +2.3% (mean -1.9%); 0.3 and 0.7 gave kinematic
+   means of -1.0 and -1.4%, and ``focus=0.5`` with ``plan_iterations=10000`` -1.8%
+   (physics -0.9%), so neither is the default. It costs about 3% more CPU per episode.
 4. Every free robot whose next planned task is claimable claims it (at most one claim per
    task: the nearest robot, the env's rule); the others wait. With ``uncross=True`` (the
    default) two of these claims whose straight legs cross are swapped when each robot may
@@ -49,28 +58,28 @@ Snapshot`; never the world or future arrivals):
 **Time budget per decision**, deterministic (no clock is read): one rollout of at most
 ``(candidates + 1)`` greedy completions per free robot per planned event (first decision
 and re-plans only), plus ``plan_iterations`` or ``iterations`` plan simulations, each
-linear in the inspections left. Measured here (2-core machine otherwise idle, pure
-Python, defaults): on the 20-robot, 24-task world ``t24_w00`` (102 inspections), 92
-decisions in the kinematic model: mean 90 ms, median 71 ms, max 0.74 s per decision (the
-first, which builds the plan); in physics 88 decisions, mean 96 ms, max 0.75 s; 5 robots x
-``t06_w00``: mean 12 ms, max 44 ms. (At the earlier default ``iterations=300``: mean 34 ms,
-max 1.0 s on ``t24_w00``.) The annealing draws from a
+linear in the inspections left. Measured here (22 December, 2-core host otherwise idle,
+pure Python, defaults, the grid's seed): on the 20-robot, 24-task world ``t24_w00`` (102
+inspections), 92 decisions in the kinematic model: mean 66 ms, median 58 ms, max 0.53 s
+per decision (the first, which builds the plan; with ``focus=0`` in the same run: 89
+decisions, mean 64 ms, max 0.63 s); in physics 93 decisions, mean 62 ms, max 0.58 s; 5
+robots x ``t06_w00``: mean 7 ms, max 31 ms. (Measured a session earlier with ``focus=0``,
+when this host ran slower: mean 90 ms, max 0.74 s on ``t24_w00``.) The annealing draws from a
 ``random.Random`` seeded from ``reset(seed)``: the same seed gives the same episode, bit for
 bit.
 
 **Measured** (``mrta evaluate --grid thesis``, 10 worlds per point, mean completion time):
-in physics the README's tables give the figures of the final code (they move with every
-change of the physics controller); in the kinematic model, which has no controller, it is
-below the best of spatial_queue, greedy, auction and hungarian at all 16 thesis points, by
-12.9 to 26.1% at 12 of them and by 3.6 to 8.4% at 10 x 6, 15 x 6, 20 x 6 and 20 x 12. At
-the three 6-task points the
-env's one-holder rule leaves little room: its optima (``baselines.optimal``,
-``hold="claim"``, proven on every world) are 4.8 to 6.6% below the best of the four, and
-lookahead is 0.5 to 2.7% above them (mean over the worlds); at 20 x 12 the best known
-schedules are 10.7% below the best of the four. ``iterations=1000`` (the default; 300
-before) was chosen by measurement: with the controller of that time it lowered the physics
-completion time at 13 of the 16 points (20 x 12: 84.8 to 80.2 s, 20 x 18: 91.4 to 82.8 s)
-and the kinematic one at 15.
+the README's tables give the figures of the final code in both models (the physics ones
+move with every change of the physics controller). In the kinematic model, which has no
+controller, it is below the best of spatial_queue, greedy, auction and hungarian at all 16
+thesis points, by less than 10% only at 10 x 6, 15 x 6, 20 x 6 and 20 x 12. At the three
+6-task points the env's one-holder rule leaves little room: its optima
+(``baselines.optimal``, ``hold="claim"``, proven on every world) are 4.8 to 6.6% below the
+best of the four, and lookahead is within about 2% of them (mean over the worlds); at 20 x
+12 the best known schedules are 10.7% below the best of the four. ``iterations=1000`` (the
+default; 300 before) was chosen by measurement: with the controller and ``focus=0`` of that
+time it lowered the physics completion time at 13 of the 16 points (20 x 12: 84.8 to 80.2
+s, 20 x 18: 91.4 to 82.8 s) and the kinematic one at 15.
 
 **Messages**, as the online Hungarian (every robot can compute the same plan from the shared
 board and the shared seed, so there are no bids): one ACCEPT per claim, one PERFORMED per
@@ -135,7 +144,8 @@ class LookaheadAllocator(SnapshotAllocator):
     >= 1), ``plan_iterations`` (annealing steps after a new plan, >= 0), ``iterations``
     (annealing steps at the other decisions, >= 0), ``start`` (``"rollout"`` or
     ``"greedy"``: how a new plan is built), ``uncross`` (swap crossing claims, step 4 of
-    the module docstring), ``retire`` as in
+    the module docstring), ``focus`` (0 to 1: the probability that an annealing step takes its
+    inspection from the critical robot, step 3), ``retire`` as in
     :class:`~policies.snapshot.SnapshotAllocator` (default ``"when_useless"``: a robot
     whose plan is empty retires)."""
 
@@ -143,8 +153,12 @@ class LookaheadAllocator(SnapshotAllocator):
 
     def __init__(self, candidates: int = 4, plan_iterations: int = 3000,
                  iterations: int = 1000, start: str = "rollout",
-                 retire: str | None = None, uncross: bool = True) -> None:
+                 retire: str | None = None, uncross: bool = True, focus: float = 0.5) -> None:
         super().__init__(retire=retire)
+        if not (isinstance(focus, (int, float)) and not isinstance(focus, bool)
+                and 0.0 <= focus <= 1.0):
+            raise ValueError(f"lookahead option focus must be a number in [0, 1], got {focus!r}")
+        self.focus = float(focus)
         if not isinstance(uncross, (bool, np.bool_)):
             raise ValueError(f"lookahead option uncross must be True or False, got {uncross!r}")
         self.uncross = bool(uncross)
@@ -193,9 +207,10 @@ class LookaheadAllocator(SnapshotAllocator):
         state = plan_state(snap, team.speed, team.dwell_time)
         lists = self._kept(state)
         if lists is None:
-            lists = anneal(state, self._new_plan(state), self.plan_iterations, self._rnd)
+            lists = anneal(state, self._new_plan(state), self.plan_iterations, self._rnd,
+                           self.focus)
         else:
-            lists = anneal(state, lists, self.iterations, self._rnd)
+            lists = anneal(state, lists, self.iterations, self._rnd, self.focus)
         b = snap.board
         wants: dict[int, tuple[float, int]] = {}  # task -> (distance, robot)
         retire = []
@@ -227,4 +242,5 @@ class LookaheadAllocator(SnapshotAllocator):
     def __repr__(self) -> str:
         return (f"LookaheadAllocator(candidates={self.candidates}, "
                 f"plan_iterations={self.plan_iterations}, iterations={self.iterations}, "
-                f"start={self.start!r}, uncross={self.uncross!r}, retire={self.retire!r})")
+                f"start={self.start!r}, uncross={self.uncross!r}, focus={self.focus!r}, "
+                f"retire={self.retire!r})")

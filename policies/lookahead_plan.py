@@ -103,6 +103,13 @@ def simulate(state: PlanState, lists: list[list[int]]) -> tuple[float, float]:
     ``state``; returns ``(makespan, sum of inspection times)`` in s. A free robot claims its
     next task when nobody holds it, else waits for it; robots waiting for one task: the
     nearer claims it (ties: lower index)."""
+    makespan, total, _ = _execute(state, lists)
+    return makespan, total
+
+
+def _execute(state: PlanState, lists: list[list[int]]) -> tuple[float, float, int]:
+    """:func:`simulate`, also returning the critical robot: the one whose inspection ends
+    last (the first to reach the makespan; -1 when nothing is inspected)."""
     dist, inv, dwell = state.dist, 1.0 / state.speed, state.dwell
     place = state.place[:]
     cur = state.holding[:]
@@ -118,14 +125,14 @@ def simulate(state: PlanState, lists: list[list[int]]) -> tuple[float, float]:
             first = dist[place[r]][lists[r][0]] if cur[r] < 0 and lists[r] else 0.0
             heap.append((t, first, r))
     heapq.heapify(heap)
-    makespan, total = state.now, 0.0
+    makespan, total, critical = state.now, 0.0, -1
     while heap:
         t, _, r = heapq.heappop(heap)
         j = cur[r]
         if j >= 0:
             total += t
             if t > makespan:
-                makespan = t
+                makespan, critical = t, r
             busy[j] = False
             cur[r] = -1
             queue = waiting.get(j)
@@ -147,7 +154,7 @@ def simulate(state: PlanState, lists: list[list[int]]) -> tuple[float, float]:
                 cur[r] = k
                 heapq.heappush(heap, (t + dist[place[r]][k] * inv + dwell, 0.0, r))
                 place[r] = k
-    return makespan, total
+    return makespan, total, critical
 
 
 def greedy_completion(state: PlanState, lists: list[list[int]] | None = None,
@@ -291,27 +298,41 @@ def rollout_plan(state: PlanState, candidates: int) -> list[list[int]]:
     return lists
 
 
-def _cost(state: PlanState, lists: list[list[int]], robots: int) -> tuple[float, float]:
-    makespan, total = simulate(state, lists)
-    return makespan + COST_WEIGHT * total / robots, makespan
+def _cost(state: PlanState, lists: list[list[int]], robots: int) -> tuple[float, float, int]:
+    """(cost, makespan s, critical robot) of a plan."""
+    makespan, total, critical = _execute(state, lists)
+    return makespan + COST_WEIGHT * total / robots, makespan, critical
+
+
+def _pick_source(robots: list[int], critical: int, focus: float, rnd: random.Random) -> int:
+    """The robot an annealing step takes an inspection from: the critical robot with
+    probability ``focus`` (when there is one, ``critical >= 0``), else one of ``robots``
+    drawn uniformly. With ``focus=0`` or no critical robot it makes exactly one draw,
+    ``rnd.randrange(len(robots))``."""
+    if focus > 0.0 and critical >= 0 and rnd.random() < focus:
+        return critical
+    return robots[rnd.randrange(len(robots))]
 
 
 def anneal(state: PlanState, lists: list[list[int]], iterations: int,
-           rnd: random.Random) -> list[list[int]]:
+           rnd: random.Random, focus: float = 0.0) -> list[list[int]]:
     """Improve ``lists`` by ``iterations`` steps of simulated annealing (move one planned
     inspection to any place of any robot's list that may take it, or swap two); returns
-    the best plan seen (``lists`` itself when nothing was better)."""
+    the best plan seen (``lists`` itself when nothing was better). With probability
+    ``focus`` (0 to 1) a step takes its inspection from the current plan's critical robot
+    (the one whose inspection ends last), else from a robot drawn uniformly; ``focus=0``
+    draws exactly as before the option existed."""
     robots = [r for r in range(state.m) if state.ready[r] < math.inf]
     if iterations <= 0 or len(robots) == 0 or not any(lists[r] for r in robots):
         return lists
     lists = [list(x) for x in lists]
-    cost, makespan = _cost(state, lists, len(robots))
+    cost, makespan, critical = _cost(state, lists, len(robots))
     best_cost, best = cost, [list(x) for x in lists]
     start = TEMPERATURE * max(makespan - state.now, 1e-6)
     banned = state.banned
     for it in range(iterations):
         temp = start * (1.0 - it / iterations)
-        a = robots[rnd.randrange(len(robots))]
+        a = _pick_source(robots, critical, focus, rnd)
         la = lists[a]
         if not la:
             continue
@@ -334,9 +355,9 @@ def anneal(state: PlanState, lists: list[list[int]], iterations: int,
             if k in la or j in lb or j in banned[b] or k in banned[a]:
                 continue
             la[p], lb[q] = k, j
-        new, _ = _cost(state, lists, len(robots))
+        new, _, crit = _cost(state, lists, len(robots))
         if new <= cost or (temp > 0 and rnd.random() < math.exp((cost - new) / temp)):
-            cost = new
+            cost, critical = new, crit
             if new < best_cost:
                 best_cost, best = new, [list(x) for x in lists]
         elif k < 0:
