@@ -31,18 +31,9 @@ class LegsMixin:
         # the time turning in place (s): none unless kinematic.turn_in_place
         turn = (np.abs(wrap_angle(heading - self.angle[starting])) / self.spin if self.turns
                 else 0.0)
-        self.leg_from[starting] = self.pos[starting]
-        self.leg_to[starting] = goal
-        self.leg_delta[starting] = delta
         # fraction of the leg per second (1/s); 0 marks a leg of length 0 (already there)
-        self.leg_rate[starting] = np.where(dist > 0, self.v_top / np.maximum(dist, 1e-300),
-                                           0.0)
-        self.leg_t0[starting] = self.time
-        self.turn_end[starting] = self.time + turn
-        arrival = self.time + turn + dist / self.v_top
-        self.leg_t1[starting] = arrival
-        self.leg_end[starting] = arrival - EPS
-        self.heading_to[starting] = heading
+        rate = np.where(dist > 0, self.v_top / np.maximum(dist, 1e-300), 0.0)
+        self._store_leg(starting, goal, delta, dist, rate, heading, turn)
 
     def _start_leg(self, robot: int) -> None:
         """:meth:`_start_legs` for one robot, on numpy scalars (the same ufuncs, so the same
@@ -53,16 +44,25 @@ class LegsMixin:
         heading = fmath.arctan2(delta[1], delta[0]) if dist > 0 else self.angle[robot]
         turn = (np.abs(wrap_angle(heading - self.angle[robot])) / self.spin if self.turns
                 else 0.0)
-        self.leg_from[robot] = self.pos[robot]
-        self.leg_to[robot] = goal
-        self.leg_delta[robot] = delta
-        self.leg_rate[robot] = self.v_top / np.maximum(dist, 1e-300) if dist > 0 else 0.0
-        self.leg_t0[robot] = self.time
-        self.turn_end[robot] = self.time + turn
+        rate = self.v_top / np.maximum(dist, 1e-300) if dist > 0 else 0.0
+        self._store_leg(robot, goal, delta, dist, rate, heading, turn)
+
+    def _store_leg(self, which: np.ndarray | int, goal: np.ndarray, delta: np.ndarray,
+                   dist: np.ndarray | float, rate: np.ndarray | float,
+                   heading: np.ndarray | float, turn: np.ndarray | float) -> None:
+        """Write the leg state of ``which`` (indices or one robot): from here to ``goal`` (m;
+        ``delta`` = goal - here, ``dist`` its length), ``rate`` (1/s), ``heading`` (rad),
+        after ``turn`` s turning in place, starting now."""
+        self.leg_from[which] = self.pos[which]
+        self.leg_to[which] = goal
+        self.leg_delta[which] = delta
+        self.leg_rate[which] = rate
+        self.leg_t0[which] = self.time
+        self.turn_end[which] = self.time + turn
         arrival = self.time + turn + dist / self.v_top
-        self.leg_t1[robot] = arrival
-        self.leg_end[robot] = arrival - EPS
-        self.heading_to[robot] = heading
+        self.leg_t1[which] = arrival
+        self.leg_end[which] = arrival - EPS
+        self.heading_to[which] = heading
 
     def _stop_leg(self, robot: int) -> None:
         """``robot`` stops where it is now."""
