@@ -1,0 +1,32 @@
+"""``bench/fmath_route.py``: both routes run the same physics episode on a host whose numpy
+agrees with the C library, and fmath's functions are put back afterwards."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+from mrta_env.sim import fmath
+
+ROOT = Path(__file__).resolve().parents[2]
+spec = importlib.util.spec_from_file_location("fmath_route", ROOT / "bench" / "fmath_route.py")
+fr = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(fr)
+
+
+def test_routes_alternate_and_fmath_is_restored(capsys):
+    before = fmath.sin, fmath.cos, fmath.arctan2
+    assert fr.main(["--repeats", "1"]) == 0
+    assert (fmath.sin, fmath.cos, fmath.arctan2) == before
+    out = capsys.readouterr().out
+    assert out.startswith(f"route picked at import: {fmath.ROUTE}\n")
+    assert "numpy: " in out and "libm: " in out and "libm route costs " in out
+    if fmath.ROUTE == "numpy":  # the same bits either way: the same episode
+        assert out.count("(132.4 s simulated)") == 2
+
+
+def test_bad_arguments_are_refused():
+    with pytest.raises(SystemExit):
+        fr.main(["--repeats", "0"])
