@@ -15,7 +15,7 @@ spec.loader.exec_module(sp)
 
 
 def test_phases_are_inside_env_step_and_the_episode_is_the_bench_one():
-    run = sp.episode("kinematic")
+    run = sp.episode()
     # the kinematic t24_w00 episode of `mrta bench motion`: 82 decisions, 110.3 s
     assert run["steps"] == 82
     assert run["simulated"] == pytest.approx(110.3, abs=0.05)
@@ -26,8 +26,8 @@ def test_phases_are_inside_env_step_and_the_episode_is_the_bench_one():
 def test_physics_episodes_are_spread_and_counted():
     kinematic, physical = sp.measure(episodes=2, physics=1, warmup=0)
     assert len(kinematic) == 2 and len(physical) == 1
-    assert physical[0]["simulated"] == pytest.approx(132.4, abs=0.05)  # bench motion's
-    assert all(physical[0][k] == 0.0 for k in sp.PHASES)  # timed whole, not wrapped
+    assert physical[0]["sim_time"] == pytest.approx(132.4, abs=0.05)  # bench motion's
+    assert physical[0]["steps"] == 76 and 0 < physical[0]["world"] <= physical[0]["step"]
 
 
 def test_main_prints_every_phase_and_the_50x_budget(capsys):
