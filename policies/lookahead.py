@@ -39,6 +39,14 @@ Snapshot`; never the world or future arrivals):
    worse); physics lower at 11, -8.7 to +2.3% (mean -1.9%); 0.3 and 0.7 gave kinematic
    means of -1.0 and -1.4%, and ``focus=0.5`` with ``plan_iterations=10000`` -1.8%
    (physics -0.9%), so neither is the default. It costs about 3% more CPU per episode.
+   Two informed moves are options, off by default (``targeted=0``, ``ruin=0``: the
+   annealing draws as without them): with probability ``ruin`` a step takes out the
+   inspection and the ``ruin_size - 1`` planned inspections of other tasks nearest to it
+   and puts each back where a cheap estimate (the robot's planned finish plus the dwell and
+   the detour of the insertion) has it end earliest; else with probability ``targeted`` it
+   moves the inspection to that best insertion in another robot's list (ruin and recreate,
+   and best insertion, as in vehicle-routing local search). Their measurements are in the
+   README (Results: tried and left out).
 4. Every free robot whose next planned task is claimable claims it (at most one claim per
    task: the nearest robot, the env's rule); the others wait. With ``uncross=True`` (the
    default) two of these claims whose straight legs cross are swapped when each robot may
@@ -145,7 +153,9 @@ class LookaheadAllocator(SnapshotAllocator):
     (annealing steps at the other decisions, >= 0), ``start`` (``"rollout"`` or
     ``"greedy"``: how a new plan is built), ``uncross`` (swap crossing claims, step 4 of
     the module docstring), ``focus`` (0 to 1: the probability that an annealing step takes its
-    inspection from the critical robot, step 3), ``retire`` as in
+    inspection from the critical robot, step 3), ``targeted``, ``ruin`` (0 to 1: the
+    shares of annealing steps that move an inspection to its best insertion, or ruin and
+    recreate ``ruin_size`` inspections, >= 1; step 3), ``retire`` as in
     :class:`~policies.snapshot.SnapshotAllocator` (default ``"when_useless"``: a robot
     whose plan is empty retires)."""
 
@@ -153,8 +163,17 @@ class LookaheadAllocator(SnapshotAllocator):
 
     def __init__(self, candidates: int = 4, plan_iterations: int = 3000,
                  iterations: int = 1000, start: str = "rollout",
-                 retire: str | None = None, uncross: bool = True, focus: float = 0.5) -> None:
+                 retire: str | None = None, uncross: bool = True, focus: float = 0.5,
+                 targeted: float = 0.0, ruin: float = 0.0, ruin_size: int = 3) -> None:
         super().__init__(retire=retire)
+        for name, share in (("targeted", targeted), ("ruin", ruin)):
+            if not (isinstance(share, (int, float)) and not isinstance(share, bool)
+                    and 0.0 <= share <= 1.0):
+                raise ValueError(f"lookahead option {name} must be a number in [0, 1], got "
+                                 f"{share!r}")
+        self.ruin = float(ruin)
+        self.ruin_size = _positive_int("ruin_size", ruin_size)
+        self.targeted = float(targeted)
         if not (isinstance(focus, (int, float)) and not isinstance(focus, bool)
                 and 0.0 <= focus <= 1.0):
             raise ValueError(f"lookahead option focus must be a number in [0, 1], got {focus!r}")
@@ -208,9 +227,10 @@ class LookaheadAllocator(SnapshotAllocator):
         lists = self._kept(state)
         if lists is None:
             lists = anneal(state, self._new_plan(state), self.plan_iterations, self._rnd,
-                           self.focus)
+                           self.focus, self.targeted, self.ruin, self.ruin_size)
         else:
-            lists = anneal(state, lists, self.iterations, self._rnd, self.focus)
+            lists = anneal(state, lists, self.iterations, self._rnd, self.focus,
+                           self.targeted, self.ruin, self.ruin_size)
         b = snap.board
         wants: dict[int, tuple[float, int]] = {}  # task -> (distance, robot)
         retire = []
@@ -243,4 +263,5 @@ class LookaheadAllocator(SnapshotAllocator):
         return (f"LookaheadAllocator(candidates={self.candidates}, "
                 f"plan_iterations={self.plan_iterations}, iterations={self.iterations}, "
                 f"start={self.start!r}, uncross={self.uncross!r}, focus={self.focus!r}, "
+                f"targeted={self.targeted!r}, ruin={self.ruin!r}, ruin_size={self.ruin_size!r}, "
                 f"retire={self.retire!r})")
