@@ -34,19 +34,25 @@ Snapshot`; never the world or future arrivals):
    robot**, the one whose inspection ends last (the makespan waits for it), else from a
    robot drawn uniformly; ``focus=0`` is the annealing of earlier versions, draw for draw.
    Measured on the 16 thesis points (10 worlds each, the grid's seeds; ``focus=0.5``
-   against ``focus=0``, with the controller of 22 December): kinematic completion lower
+   against ``focus=0``, both without the informed moves below, with the controller before
+   ``avoid_goal_turn``): kinematic completion lower
    at 14 of the 16 points, -6.1 to +1.6% per point (mean -1.8%; 5 x 6 is the one clearly
    worse); physics lower at 11, -8.7 to +2.3% (mean -1.9%); 0.3 and 0.7 gave kinematic
    means of -1.0 and -1.4%, and ``focus=0.5`` with ``plan_iterations=10000`` -1.8%
    (physics -0.9%), so neither is the default. It costs about 3% more CPU per episode.
-   Two informed moves are options, off by default (``targeted=0``, ``ruin=0``: the
-   annealing draws as without them): with probability ``ruin`` a step takes out the
-   inspection and the ``ruin_size - 1`` planned inspections of other tasks nearest to it
-   and puts each back where a cheap estimate (the robot's planned finish plus the dwell and
-   the detour of the insertion) has it end earliest; else with probability ``targeted`` it
-   moves the inspection to that best insertion in another robot's list (ruin and recreate,
-   and best insertion, as in vehicle-routing local search). Their measurements are in the
-   README (Results: tried and left out).
+   A step then changes the plan in one of three ways. With probability ``ruin`` (default
+   0.2) it takes out the inspection and the ``ruin_size - 1`` (default 4) planned
+   inspections of other tasks nearest to it and puts each back, in a random order, where a
+   cheap estimate (the robot's planned finish plus the dwell and the detour of the
+   insertion) has it end earliest (ruin and recreate); else with probability ``targeted``
+   (default 0.6) it moves the inspection to that best insertion in another robot's list;
+   else it moves the inspection to a random place of a random robot's list, or swaps it
+   with one of that robot's (with ``targeted=0`` and ``ruin=0`` the annealing draws as
+   before these moves existed). Measured on the 16 thesis points (10 worlds each, the
+   grid's seeds; the defaults against ``targeted=0, ruin=0``): kinematic completion lower
+   at 12 of the 16 points and never more than 0.6% higher, mean -3.7% (10 x 18: -7.5%);
+   physics (the controller with ``avoid_goal_turn``) lower at 11, -9.8 to +5.6% per point
+   (mean -3.0%), for 1.8x (physics) and 1.9x (kinematic) the CPU time per episode.
 4. Every free robot whose next planned task is claimable claims it (at most one claim per
    task: the nearest robot, the env's rule); the others wait. With ``uncross=True`` (the
    default) two of these claims whose straight legs cross are swapped when each robot may
@@ -65,14 +71,15 @@ Snapshot`; never the world or future arrivals):
 
 **Time budget per decision**, deterministic (no clock is read): one rollout of at most
 ``(candidates + 1)`` greedy completions per free robot per planned event (first decision
-and re-plans only), plus ``plan_iterations`` or ``iterations`` plan simulations, each
-linear in the inspections left. Measured here (22 December, 2-core host otherwise idle,
-pure Python, defaults, the grid's seed): on the 20-robot, 24-task world ``t24_w00`` (102
-inspections), 92 decisions in the kinematic model: mean 66 ms, median 58 ms, max 0.53 s
-per decision (the first, which builds the plan; with ``focus=0`` in the same run: 89
-decisions, mean 64 ms, max 0.63 s); in physics 93 decisions, mean 62 ms, max 0.58 s; 5
-robots x ``t06_w00``: mean 7 ms, max 31 ms. (Measured a session earlier with ``focus=0``,
-when this host ran slower: mean 90 ms, max 0.74 s on ``t24_w00``.) The annealing draws from a
+and re-plans only), plus ``plan_iterations`` or ``iterations`` annealing steps, each one
+plan simulation (linear in the inspections left) after at most ``ruin_size`` insertion
+searches (each linear in the inspections planned). Measured here (22 December, 2-core
+host otherwise idle, pure Python, defaults, the grid's seed; ``PYTHONPATH=. python
+bench/lookahead_decisions.py``): on the 20-robot, 24-task world ``t24_w00`` (102
+inspections), 98 decisions in the kinematic model: mean 100 ms, median 97 ms, max 0.94 s
+per decision (the first, which builds the plan; with ``targeted=0, ruin=0`` in the same
+run: 92 decisions, mean 61 ms, max 0.51 s); in physics 87 decisions, mean 111 ms, max
+0.73 s; 5 robots x ``t06_w00``: mean 23 ms, max 87 ms. The annealing draws from a
 ``random.Random`` seeded from ``reset(seed)``: the same seed gives the same episode, bit for
 bit.
 
@@ -164,7 +171,7 @@ class LookaheadAllocator(SnapshotAllocator):
     def __init__(self, candidates: int = 4, plan_iterations: int = 3000,
                  iterations: int = 1000, start: str = "rollout",
                  retire: str | None = None, uncross: bool = True, focus: float = 0.5,
-                 targeted: float = 0.0, ruin: float = 0.0, ruin_size: int = 3) -> None:
+                 targeted: float = 0.6, ruin: float = 0.2, ruin_size: int = 5) -> None:
         super().__init__(retire=retire)
         for name, share in (("targeted", targeted), ("ruin", ruin)):
             if not (isinstance(share, (int, float)) and not isinstance(share, bool)

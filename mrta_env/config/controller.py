@@ -43,7 +43,14 @@ class ControllerConfig:
     floor): a robot whose goal lies behind it turns away from what it sees without running
     on (a tie keeps its speed: pushing into a crowd of parked robots makes them give way);
     ``False``: the rule of earlier versions, under which a robot with a teammate at the edge
-    of its front beam drove on beside it at nearly full speed, away from its goal.
+    of its front beam drove on beside it at nearly full speed, away from its goal. With
+    ``avoid_goal_turn`` (default ``True``) a one-sided reaction turns at least as fast as
+    goal seeking would when goal seeking turns the same way, away from what the beam sees
+    (turning away from it is never toward it); ``False``: the rule of earlier versions,
+    under which a robot beside a wall at the edge of its front beam (activation near 0, so
+    a turn rate near 0) crept along the wall at the creep speed, its goal behind it on the
+    other side, goal seeking never getting control back (measured: 88 s along the south
+    wall in a 20-robot lookahead episode).
 
     Bumper reflex: after a front-bumper contact the robot reverses at ``bump_reverse_speed``
     (fraction of the top speed) for ``bump_backoff`` (s) while turning at ``bump_turn_rate``
@@ -109,6 +116,7 @@ class ControllerConfig:
     avoid_tie_rule: str = "both_sides"
     bump_flip: bool = True
     avoid_goal_speed: bool = True
+    avoid_goal_turn: bool = True
     predict_max_age: float | None = None
 
     def prediction_age_limit(self, pose_period: float, latency: float) -> float:
@@ -122,7 +130,7 @@ class ControllerConfig:
         check(self.avoid_tie_rule in TIE_RULES,
               f"controller.avoid_tie_rule must be one of {', '.join(TIE_RULES)}, got "
               f"{self.avoid_tie_rule!r}")
-        for name in ("bump_flip", "avoid_goal_speed"):
+        for name in ("bump_flip", "avoid_goal_speed", "avoid_goal_turn"):
             check(isinstance(getattr(self, name), bool),
                   f"controller.{name} must be True or False, got {getattr(self, name)!r}")
         check(self.head_on_frame in HEAD_ON_FRAMES,
@@ -138,7 +146,8 @@ class ControllerConfig:
               f"and must lie in [0, 1], got {self.avoid_creep!r}")
         for f in dataclasses.fields(self):
             if f.name not in ("head_on_frame", "avoid_tie_rule", "bump_flip",
-                              "avoid_goal_speed", "predict_max_age", "avoid_creep"):
+                              "avoid_goal_speed", "avoid_goal_turn", "predict_max_age",
+                              "avoid_creep"):
                 positive(f"controller.{f.name}", getattr(self, f.name))
         for name in _FRACTIONS:
             check(getattr(self, name) <= 1.0,

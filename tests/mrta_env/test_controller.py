@@ -118,14 +118,40 @@ class TestBraitenberg:
         before, ``avoid_goal_speed=False``); with the goal ahead nothing changes."""
         top = DRIVE.cfg.max_wheel_speed
         ir = [[0.57, RANGE, RANGE, RANGE]]
-        old = BraitenbergAvoidance(dataclasses.replace(CTRL, avoid_goal_speed=False),
+        speed_only = dataclasses.replace(CTRL, avoid_goal_turn=False)  # the turn rule below
+        new = BraitenbergAvoidance(speed_only, DRIVE, ANGLES)
+        old = BraitenbergAvoidance(dataclasses.replace(speed_only, avoid_goal_speed=False),
                                    DRIVE, ANGLES)
         for goal, new_v, old_v in (([-5.0, 0.0], CTRL.avoid_creep * top, 0.95 * top),
                                    ([5.0, 0.0], 0.95 * top, 0.95 * top)):
             p = perceive(np.zeros((1, 3)), ir=ir, goal=[goal])
-            (v, w), (v0, w0) = _twist(self.layer.propose(p)), _twist(old.propose(p))
+            (v, w), (v0, w0) = _twist(new.propose(p)), _twist(old.propose(p))
             assert v[0] == pytest.approx(new_v) and v0[0] == pytest.approx(old_v)
             assert w[0] < 0 and w0[0] < 0  # away from the reading either way
+
+    def test_turns_away_at_least_as_fast_as_the_goal_asks(self):
+        """A front-right reading at the edge of the beam (activation near 0, so a turn rate
+        near 0) while the goal lies behind on the left: avoidance turns left at goal
+        seeking's rate (the rule before, ``avoid_goal_turn=False``: barely at all); with
+        the goal to the right, toward the reading, avoidance's own turn stands."""
+        old = BraitenbergAvoidance(dataclasses.replace(CTRL, avoid_goal_turn=False),
+                                   DRIVE, ANGLES)
+        ir = [[RANGE, 0.599, RANGE, RANGE]]
+        behind_left = perceive(np.zeros((1, 3)), ir=ir, goal=[[-5.0, 3.0]])
+        (v, w), w0 = _twist(self.layer.propose(behind_left)), _twist(old.propose(behind_left))[1]
+        # goal seeking's turn, 2.5 x the heading error, at the creep speed, scaled into the
+        # wheel limit as every layer's twist is
+        err = np.arctan2(3.0, -5.0)
+        want_v, want_w = DRIVE.feasible(np.array([CTRL.avoid_creep * DRIVE.cfg.max_wheel_speed]),
+                                        np.array([CTRL.heading_gain * err]))
+        assert 0 < w0[0] < 0.01
+        assert w[0] == pytest.approx(want_w[0]) and v[0] == pytest.approx(want_v[0])
+        assert w[0] > 100 * w0[0] and v[0] > 0
+        right = perceive(np.zeros((1, 3)), ir=ir, goal=[[-5.0, -3.0]])
+        assert np.allclose(_twist(self.layer.propose(right)), _twist(old.propose(right)))
+        # a tie (a wall straight ahead) keeps its own turn
+        tie = perceive(np.zeros((1, 3)), ir=[[0.56, 0.55, RANGE, RANGE]], goal=[[-5.0, 3.0]])
+        assert np.allclose(_twist(self.layer.propose(tie)), _twist(old.propose(tie)))
 
     def test_faint_equal_readings_on_both_sides_are_a_wall_ahead(self):
         v, w = _twist(self._propose([0.56, 0.55, RANGE, RANGE]))
@@ -192,7 +218,7 @@ class TestBumperReflex:
         p = layer.propose(perceive(np.zeros((1, 3)), bumpers=[[True, False]]))
         assert _twist(p)[1][0] < 0
 
-    @pytest.mark.parametrize("name", ["bump_flip", "avoid_goal_speed"])
+    @pytest.mark.parametrize("name", ["bump_flip", "avoid_goal_speed", "avoid_goal_turn"])
     @pytest.mark.parametrize("bad", [None, 1, "yes"])
     def test_switches_must_be_bools(self, name, bad):
         with pytest.raises(ConfigError, match=name):

@@ -136,12 +136,13 @@ def test_four_robots_at_two_close_tasks_do_not_jam():
 
 
 def test_the_jam_comes_back_with_the_contact_rules_before():
-    """``avoid_creep=0``, ``avoid_tie_rule="difference"``, ``bump_flip=False`` and
-    ``avoid_goal_speed=False`` are the rules of earlier versions, and the jam above comes
-    back with them."""
+    """``avoid_creep=0``, ``avoid_tie_rule="difference"``, ``bump_flip=False``,
+    ``avoid_goal_speed=False`` and ``avoid_goal_turn=False`` are the rules of earlier
+    versions, and the jam above comes back with them."""
     _, _, metrics = run("greedy", seed=0, num_robots=4, max_time=300.0, tasks=JAM_TASKS,
                         controller={"avoid_creep": 0.0, "avoid_tie_rule": "difference",
-                                    "bump_flip": False, "avoid_goal_speed": False})
+                                    "bump_flip": False, "avoid_goal_speed": False,
+                                    "avoid_goal_turn": False})
     assert metrics["truncated"] and not metrics["all_tasks_complete"], metrics
 
 
@@ -166,6 +167,32 @@ def test_a_robot_beside_a_wall_turns_back_to_its_goal():
 def test_the_wall_following_comes_back_with_the_tie_rule_before():
     time, straight = _beside_the_east_wall("difference")
     assert time > 3 * straight  # it follows the wall to the corner first
+
+
+def _beside_the_south_wall(turn_rule: bool) -> tuple[float, float]:
+    """One robot heading east, slightly south, 0.7 m from the south wall, its task 10.7 m
+    away behind it on its left (the pose of a robot traced in a 20-robot lookahead episode)."""
+    env, _, metrics = run("greedy", num_robots=1, max_time=300.0,
+                          tasks=[{"x": -4.27, "y": -0.28, "inspections": 1}],
+                          start_poses=[(1.45, -9.30, -0.18)],
+                          controller={"avoid_goal_turn": turn_rule})
+    assert metrics["all_tasks_complete"], metrics
+    return metrics["completion_time"], math.hypot(1.45 + 4.27, -9.30 + 0.28) / 0.5
+
+
+def test_a_robot_at_the_edge_of_a_walls_beam_turns_to_its_goal():
+    """Found in a 20-robot lookahead episode (88 s lost): the wall at the edge of the
+    front-right beam (activation near 0) kept avoidance in control with a turn rate near 0,
+    so the robot crept east along the wall at the creep speed, its goal behind it on the
+    left. With ``controller.avoid_goal_turn`` avoidance turns it away from the wall at goal
+    seeking's rate, toward the goal: it gets there about as fast as a straight line."""
+    time, straight = _beside_the_south_wall(True)
+    assert time < straight + 3.0
+
+
+def test_the_creep_along_the_wall_comes_back_with_the_turn_rule_before():
+    time, straight = _beside_the_south_wall(False)
+    assert time > 3 * straight  # it creeps along the wall to the corner first
 
 
 SMALL = [{"x": 2.0, "y": -6.0, "inspections": 2}, {"x": -3.0, "y": -2.0, "inspections": 3},

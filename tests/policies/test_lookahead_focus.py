@@ -12,16 +12,17 @@ from policies.lookahead import LookaheadAllocator
 from policies.lookahead_plan import PlanState, _execute, _pick_source, anneal, simulate
 
 
-def _line_state() -> PlanState:
+def _line_state(need: list[int] | None = None) -> PlanState:
     """Three robots at x = 0, 10, 20 m and four tasks at x = 1, 2, 11, 30 m on one line
-    (speed 1 m/s, dwell 1 s), each task needing one inspection."""
+    (speed 1 m/s, dwell 1 s); ``need`` inspections per task (default one each)."""
     xs = [1.0, 2.0, 11.0, 30.0]
     robots = [0.0, 10.0, 20.0]
     places = xs + robots
     dist = [[abs(p - x) for x in xs] for p in places]
     n = len(xs)
     return PlanState(now=0.0, speed=1.0, dwell=1.0, dist=dist, place=[n, n + 1, n + 2],
-                     ready=[0.0, 0.0, 0.0], holding=[-1, -1, -1], need=[1, 1, 1, 1],
+                     ready=[0.0, 0.0, 0.0], holding=[-1, -1, -1],
+                     need=need if need is not None else [1] * n,
                      banned=[set(), set(), set()])
 
 

@@ -31,7 +31,11 @@ class BraitenbergAvoidance:
     (above the floor): avoidance turns a robot away from what it sees on one side but does
     not drive it faster than its goal asks, so a robot whose goal lies behind it no longer
     runs on at nearly full speed beside a teammate at the edge of its beam. A tie keeps its
-    speed: in a crowd of parked robots it is the push that makes them give way.
+    speed: in a crowd of parked robots it is the push that makes them give way. With
+    ``avoid_goal_turn`` (the default) a one-sided reaction turns at least at goal seeking's
+    rate when goal seeking turns the same way, away from the side that fires: the
+    activation, and so the turn, is near 0 at the edge of the beam, where a robot beside a
+    wall would otherwise creep along it for good with its goal behind it on the other side.
     """
 
     name = "avoid"
@@ -74,8 +78,14 @@ class BraitenbergAvoidance:
         w = (-cfg.avoid_gain * spin) * (diff + tie * (0.5 * strongest - diff))
         slow = 1.0 - strongest
         side = slow
-        if cfg.avoid_goal_speed:  # one side only: no faster than the goal asks
-            side = np.minimum(slow, goal_speed(cfg, 1.0, p)[0])
+        if cfg.avoid_goal_speed or cfg.avoid_goal_turn:
+            goal_v, err = goal_speed(cfg, 1.0, p)
+            if cfg.avoid_goal_speed:  # one side only: no faster than the goal asks
+                side = np.minimum(slow, goal_v)
+            if cfg.avoid_goal_turn:  # one side only: away from it at least as fast as the goal
+                goal_w = cfg.heading_gain * err
+                faster = ~tie & (goal_w * diff < 0) & (np.abs(goal_w) > np.abs(w))
+                w = np.where(faster, goal_w, w)
         v = top * np.where(tie, slow, np.maximum(side, cfg.avoid_creep))
         v, w = self.drive.feasible(v, w)
         return Proposal(v, w, strongest > 0)
