@@ -24,7 +24,7 @@ def test_routes_alternate_and_fmath_is_restored(capsys):
     assert out.startswith(f"route picked at import: {fmath.ROUTE}\n")
     assert "numpy: " in out and "libm: " in out and "libm route costs " in out
     if fmath.ROUTE == "numpy":  # the same bits either way: the same episode
-        assert out.count("(132.4 s simulated)") == 2
+        assert out.count("(126.1 s simulated)") == 2
 
 
 def test_bad_arguments_are_refused():

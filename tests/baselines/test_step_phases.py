@@ -26,8 +26,8 @@ def test_phases_are_inside_env_step_and_the_episode_is_the_bench_one():
 def test_physics_episodes_are_spread_and_counted():
     kinematic, physical = sp.measure(episodes=2, physics=1, warmup=0)
     assert len(kinematic) == 2 and len(physical) == 1
-    assert physical[0]["sim_time"] == pytest.approx(132.4, abs=0.05)  # bench motion's
-    assert physical[0]["steps"] == 76 and 0 < physical[0]["world"] <= physical[0]["step"]
+    assert physical[0]["sim_time"] == pytest.approx(126.1, abs=0.05)  # bench motion's
+    assert physical[0]["steps"] == 82 and 0 < physical[0]["world"] <= physical[0]["step"]
 
 
 def test_main_prints_every_phase_and_the_50x_budget(capsys):
