@@ -110,7 +110,8 @@ import random
 import numpy as np
 
 from .interface import Decision, Message, TeamSpec
-from .lookahead_plan import PlanState, anneal, greedy_completion, plan_state, rollout_plan, simulate
+from .lookahead_anneal import anneal
+from .lookahead_plan import PlanState, greedy_completion, plan_state, rollout_plan, simulate
 from .snapshot import Snapshot, SnapshotAllocator
 
 __all__ = ["LookaheadAllocator", "PlanState", "anneal", "greedy_completion", "plan_state",
@@ -124,6 +125,14 @@ def _positive_int(name: str, value: object, allow_zero: bool = False) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
         raise ValueError(f"lookahead option {name} must be an integer >= {low}, got {value!r}")
     return int(value)
+
+
+def _share(name: str, value: object) -> float:
+    """``value`` as a probability in [0, 1], else a ValueError naming option ``name``."""
+    if not (isinstance(value, (int, float)) and not isinstance(value, bool)
+            and 0.0 <= value <= 1.0):
+        raise ValueError(f"lookahead option {name} must be a number in [0, 1], got {value!r}")
+    return float(value)
 
 
 def _crosses(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -> bool:
@@ -173,18 +182,10 @@ class LookaheadAllocator(SnapshotAllocator):
                  retire: str | None = None, uncross: bool = True, focus: float = 0.5,
                  targeted: float = 0.6, ruin: float = 0.2, ruin_size: int = 5) -> None:
         super().__init__(retire=retire)
-        for name, share in (("targeted", targeted), ("ruin", ruin)):
-            if not (isinstance(share, (int, float)) and not isinstance(share, bool)
-                    and 0.0 <= share <= 1.0):
-                raise ValueError(f"lookahead option {name} must be a number in [0, 1], got "
-                                 f"{share!r}")
-        self.ruin = float(ruin)
+        self.focus = _share("focus", focus)
+        self.targeted = _share("targeted", targeted)
+        self.ruin = _share("ruin", ruin)
         self.ruin_size = _positive_int("ruin_size", ruin_size)
-        self.targeted = float(targeted)
-        if not (isinstance(focus, (int, float)) and not isinstance(focus, bool)
-                and 0.0 <= focus <= 1.0):
-            raise ValueError(f"lookahead option focus must be a number in [0, 1], got {focus!r}")
-        self.focus = float(focus)
         if not isinstance(uncross, (bool, np.bool_)):
             raise ValueError(f"lookahead option uncross must be True or False, got {uncross!r}")
         self.uncross = bool(uncross)

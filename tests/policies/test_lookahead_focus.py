@@ -9,7 +9,8 @@ import pytest
 
 import policies
 from policies.lookahead import LookaheadAllocator
-from policies.lookahead_plan import PlanState, _execute, _pick_source, anneal, simulate
+from policies.lookahead_anneal import _pick_source, anneal
+from policies.lookahead_plan import PlanState, _execute, simulate
 
 
 def _line_state(need: list[int] | None = None) -> PlanState:

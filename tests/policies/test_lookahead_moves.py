@@ -10,14 +10,8 @@ import pytest
 
 import policies
 from policies.lookahead import LookaheadAllocator
-from policies.lookahead_plan import (
-    PlanState,
-    _best_insertion,
-    _execute,
-    _ruin_recreate,
-    anneal,
-    simulate,
-)
+from policies.lookahead_anneal import _best_insertion, _ruin_recreate, anneal
+from policies.lookahead_plan import PlanState, _execute, simulate
 
 from .test_lookahead_focus import _line_state
 
