@@ -52,7 +52,7 @@ Snapshot`; never the world or future arrivals):
    grid's seeds; the defaults against ``targeted=0, ruin=0``): kinematic completion lower
    at 12 of the 16 points and never more than 0.6% higher, mean -3.7% (10 x 18: -7.5%);
    physics (the controller with ``avoid_goal_turn``) lower at 11, -9.8 to +5.6% per point
-   (mean -3.0%), for 1.8x (physics) and 1.9x (kinematic) the CPU time per episode.
+   (mean -3.0%), for about 1.7x (physics) and 1.8x (kinematic) the CPU time per episode.
 4. Every free robot whose next planned task is claimable claims it (at most one claim per
    task: the nearest robot, the env's rule); the others wait. With ``uncross=True`` (the
    default) two of these claims whose straight legs cross are swapped when each robot may
@@ -76,10 +76,10 @@ plan simulation (linear in the inspections left) after at most ``ruin_size`` ins
 searches (each linear in the inspections planned). Measured here (22 December, 2-core
 host otherwise idle, pure Python, defaults, the grid's seed; ``PYTHONPATH=. python
 bench/lookahead_decisions.py``): on the 20-robot, 24-task world ``t24_w00`` (102
-inspections), 98 decisions in the kinematic model: mean 100 ms, median 97 ms, max 0.94 s
+inspections), 98 decisions in the kinematic model: mean 97 ms, median 98 ms, max 0.72 s
 per decision (the first, which builds the plan; with ``targeted=0, ruin=0`` in the same
-run: 92 decisions, mean 61 ms, max 0.51 s); in physics 87 decisions, mean 111 ms, max
-0.73 s; 5 robots x ``t06_w00``: mean 23 ms, max 87 ms. The annealing draws from a
+run: 92 decisions, mean 58 ms, max 0.50 s); in physics 87 decisions, mean 103 ms, max
+0.72 s; 5 robots x ``t06_w00``: mean 23 ms, max 86 ms. The annealing draws from a
 ``random.Random`` seeded from ``reset(seed)``: the same seed gives the same episode, bit for
 bit.
 
