@@ -3,7 +3,7 @@
     mrta optimal --task-file F --robots N [--speed V] [--dwell D] [--time-limit S] [--json]
                  [--hold {inspection,claim}] [--linearization L] [--cluster 2[,3]]
     mrta optimal --grid thesis --out CSV [--time-limit S] [--work-limit W] [--jobs J]
-                 [--hold {inspection,claim}] [--tasks 6,12]
+                 [--hold {inspection,claim}] [--tasks 6,12] [--robots 5,10,15,20]
                  [--refine [--linearization L] [--cluster 2[,3]]]
 
 Start poses are the default deployment. Wire it in with ``add_optimal(subparsers)``.
@@ -31,7 +31,8 @@ def _non_negative(text: str) -> float:
 def _one(args: argparse.Namespace) -> int:
     from .optimal import load_instance, solve
 
-    inst = load_instance(args.task_file, args.robots, speed=args.speed, dwell=args.dwell,
+    robots = args.robots[0]
+    inst = load_instance(args.task_file, robots, speed=args.speed, dwell=args.dwell,
                          hold=args.hold)
     speed = inst.speed
     res = solve(inst.task_xy, inst.inspections, inst.start_xy, speed, dwell=args.dwell,
@@ -39,7 +40,7 @@ def _one(args: argparse.Namespace) -> int:
                 hold=args.hold, linearization=args.linearization,
                 clusters=args.cluster or ())
     if args.json:
-        print(json.dumps({"task_file": args.task_file, "robots": args.robots, "speed_m_s": speed,
+        print(json.dumps({"task_file": args.task_file, "robots": robots, "speed_m_s": speed,
                           "dwell_s": args.dwell, "hold": args.hold,
                           "time_limit_s": args.time_limit,
                           "work_limit": args.work_limit, "status": res.status,
@@ -49,7 +50,7 @@ def _one(args: argparse.Namespace) -> int:
                           "schedule": [[list(v) for v in visits] for visits in res.schedule]},
                          indent=2))
         return 0
-    print(f"{args.task_file}, {args.robots} robots, {speed} m/s, dwell {args.dwell} s, "
+    print(f"{args.task_file}, {robots} robots, {speed} m/s, dwell {args.dwell} s, "
           f"hold {args.hold}")
     print(f"status {res.status} ({res.solver}, {res.wall_time_s:.1f} s of "
           f"{args.time_limit:g} s)")
@@ -71,6 +72,12 @@ def _grid(args: argparse.Namespace) -> int:
         if args.tasks is None:
             raise
         raise ValueError(f"--tasks: {exc}") from None
+    if args.robots is not None:
+        unknown = sorted(set(args.robots) - {p.robots for p in points})
+        if unknown:
+            raise ValueError(f"--robots: team sizes {unknown} are not the thesis grid's "
+                             f"{sorted({p.robots for p in points})}")
+        points = [p for p in points if p.robots in args.robots]
 
     def show(row: dict[str, object]) -> None:
         print(f"{row['robots']:>2} robots {row['world_file']}: {row['status']:<8} "
@@ -82,7 +89,7 @@ def _grid(args: argparse.Namespace) -> int:
         rows = refine_grid(args.out, time_limit_s=args.time_limit, jobs=args.jobs,
                            solver=args.solver, work_limit=args.work_limit, tasks=args.tasks,
                            progress=show, linearization=args.linearization,
-                           clusters=args.cluster or ())
+                           clusters=args.cluster or (), robots=args.robots)
     else:
         rows = solve_grid(args.out, time_limit_s=args.time_limit, jobs=args.jobs,
                           solver=args.solver, points=points, dwell=args.dwell,
@@ -94,13 +101,14 @@ def _grid(args: argparse.Namespace) -> int:
 
 
 def _task_counts(text: str) -> tuple[int, ...]:
+    """Positive integers separated by commas (task counts, team sizes, subset sizes)."""
     try:
         counts = tuple(sorted({int(v) for v in text.split(",")}))
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected task counts like 6,12, got {text!r}"
+        raise argparse.ArgumentTypeError(f"expected counts like 6,12, got {text!r}"
                                          ) from None
     if not counts or min(counts) < 1:
-        raise argparse.ArgumentTypeError(f"expected positive task counts, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected positive counts, got {text!r}")
     return counts
 
 
@@ -110,8 +118,8 @@ def _optimal(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return 2
     if args.grid is None:
-        if args.robots is None:
-            print("mrta optimal: --task-file needs --robots", file=sys.stderr)
+        if args.robots is None or len(args.robots) != 1:
+            print("mrta optimal: --task-file needs one team size, --robots N", file=sys.stderr)
             return 2
         if args.tasks is not None or args.refine:
             print("mrta optimal: --tasks and --refine are for --grid thesis", file=sys.stderr)
@@ -151,7 +159,9 @@ def add_optimal(sub: argparse._SubParsersAction) -> None:
                         "or HiGHS, and print status, makespan, lower bound, gap and schedule; "
                         "or solve the thesis grid into a CSV (resumable).")
     op.add_argument("--task-file", type=existing_file, help="task CSV of one instance")
-    op.add_argument("--robots", type=positive_int, help="team size")
+    op.add_argument("--robots", type=_task_counts, metavar="N[,N...]",
+                    help="team size (with --task-file); with --grid: only these team sizes of "
+                    "the grid, e.g. 20 (with --refine: of the rows of --out)")
     op.add_argument("--grid", choices=("thesis",),
                     help="the thesis grid: 40 shipped worlds x 5, 10, 15, 20 robots")
     op.add_argument("--out", help="grid CSV to write (appended as instances finish)")

@@ -295,10 +295,11 @@ def refine_grid(out_csv: str | os.PathLike[str], time_limit_s: float, jobs: int 
                 tasks: Iterable[int] | None = None,
                 progress: Callable[[dict[str, object]], None] | None = None,
                 worlds_dir: str | os.PathLike[str] | None = None,
-                linearization: int | None = None, clusters: tuple[int, ...] = ()
-                ) -> list[dict[str, object]]:
+                linearization: int | None = None, clusters: tuple[int, ...] = (),
+                robots: Iterable[int] | None = None) -> list[dict[str, object]]:
     """Solve again, with the given (larger) limits, every row of ``out_csv`` that is not
-    proven optimal (only those of ``tasks`` when given), keeping each row's dwell and hold;
+    proven optimal (only those of ``tasks`` and of the team sizes ``robots`` when given;
+    ``ValueError`` when one of them is in no row), keeping each row's dwell and hold;
     the worlds are read from ``worlds_dir`` (default: the shipped ones); ``linearization``
     and ``clusters`` (the subset sizes of the cluster bound, claim rows only) as in
     :func:`~baselines.optimal.solve` (recorded in the JSON).
@@ -312,15 +313,24 @@ def refine_grid(out_csv: str | os.PathLike[str], time_limit_s: float, jobs: int 
     if not rows:
         raise ValueError(f"{out} has no rows to refine")
     wanted = None if tasks is None else set(tasks)
+    teams = None if robots is None else set(robots)
+    for name, chosen, column in (("task counts", wanted, "tasks"),
+                                 ("team sizes", teams, "robots")):
+        present = {int(r[column]) for r in rows}
+        if chosen is not None and (not chosen or chosen - present):
+            raise ValueError(f"{name} {sorted(chosen - present) or '(none)'} not among the "
+                             f"rows' {sorted(present)} in {out}")
     todo = [i for i, r in enumerate(rows) if r["status"] != "optimal"
-            and (wanted is None or int(r["tasks"]) in wanted)]
+            and (wanted is None or int(r["tasks"]) in wanted)
+            and (teams is None or int(r["robots"]) in teams)]
     points = _row_points(out, rows, todo, worlds_dir)
 
     meta_path = out.with_suffix(".json")
     meta = (json.loads(meta_path.read_text(encoding="utf-8")) if meta_path.is_file()
             else {})
     entry = {"time_limit_s": float(time_limit_s), "work_limit": work_limit,
-             "tasks": None if wanted is None else sorted(wanted), "rows": len(todo),
+             "tasks": None if wanted is None else sorted(wanted),
+             **({"robots": sorted(teams)} if teams is not None else {}), "rows": len(todo),
              "linearization": linearization, "done": 0,
              **({"clusters": list(clusters)} if clusters else {}),
              "load_average_at_start": list(os.getloadavg())}

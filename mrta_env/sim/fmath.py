@@ -4,11 +4,12 @@ numpy computes ``np.sin``, ``np.cos`` and ``np.arctan2`` of float64 arrays with 
 (AVX-512 code) on CPUs that have AVX-512 and with the C library's functions (what Python's
 :mod:`math` and pymunk's own C code call) elsewhere. The two differ in the last bit of many
 results, and the physics model's contacts grow such differences into other trajectories.
-With the same code, seed and config, the 20-robot, 24-task episode of ``mrta bench motion``
-lasted 154.3 s simulated on the host of an earlier session and 132.4 s on one without
-AVX-512 (an AMD EPYC whose ``np.show_runtime()`` finds ``X86_V3``, not ``X86_V4``); the
-earlier host's CPU was not recorded, and SVML is the one host-dependent step of the
-simulation's own arithmetic that we know of.
+With the same code (an earlier commit, before ``controller.avoid_goal_turn``), seed and
+config, the 20-robot, 24-task episode of ``mrta bench motion`` lasted 154.3 s simulated on
+the host of an earlier session and 132.4 s on one without AVX-512 (an AMD EPYC whose
+``np.show_runtime()`` finds ``X86_V3``, not ``X86_V4``); the earlier host's CPU was not
+recorded, and SVML is the one host-dependent step of the simulation's own arithmetic that
+we know of.
 
 So the simulation calls these instead. At import a probe of :data:`PROBE_SIZE` arguments
 compares numpy's results with the C library's: where they agree bit for bit (hosts without

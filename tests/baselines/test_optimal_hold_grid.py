@@ -211,3 +211,48 @@ def test_a_refined_row_keeps_the_better_makespan_and_the_larger_bound() -> None:
     near = {**worse, "tasks": 6, "lower_bound_s": 70.19}
     assert merged_row(old, near)["status"] == "optimal"
     assert merged_row(old, {**near, "lower_bound_s": 70.18})["status"] == "feasible"
+
+
+def test_refine_by_team_size_solves_only_those_rows(tmp_path: Path) -> None:
+    folder = tmp_path / "w"
+    a = _world(folder, "t02_w00.csv", [(0.0, 0.0, 2), (3.0, 1.0, 1)])
+    out = tmp_path / "g.csv"
+    rows = solve_grid(out, time_limit_s=5, points=[GridPoint(2, 2, 0, a), GridPoint(3, 2, 0, a)],
+                      hold="claim")
+    table = [dict(r) for r in rows]
+    for r in table:  # both pretended unproven
+        r.update(status="feasible", makespan_s=float(r["makespan_s"]) + 5.0, lower_bound_s=0.5,
+                 stopped_by="work_limit")
+    with out.open("w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=GRID_COLUMNS)
+        writer.writeheader()
+        writer.writerows(table)
+    for bad, word in (((4,), r"team sizes \[4\] not among the rows' \[2, 3\]"),
+                      ((), r"team sizes \(none\)")):
+        with pytest.raises(ValueError, match=word):
+            refine_grid(out, time_limit_s=5, worlds_dir=folder, robots=bad)
+    with pytest.raises(ValueError, match=r"task counts \[6\] not among the rows' \[2\]"):
+        refine_grid(out, time_limit_s=5, worlds_dir=folder, tasks=(6,))
+    refined = refine_grid(out, time_limit_s=5, work_limit=50.0, worlds_dir=folder, robots=(3,))
+    assert [r["status"] for r in refined] == ["feasible", "optimal"]
+    assert float(refined[0]["lower_bound_s"]) == 0.5  # the 2-robot row is as it was
+    meta = json.loads(out.with_suffix(".json").read_text())
+    assert meta["refinements"][-1]["robots"] == [3] and meta["refinements"][-1]["done"] == 1
+
+
+def test_cli_grid_by_team_size(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                               capsys: pytest.CaptureFixture[str]) -> None:
+    a = _world(tmp_path / "w", "t02_w00.csv", [(0.0, 0.0, 2), (3.0, 1.0, 1)])
+    monkeypatch.setattr("baselines.optimal.thesis_instances",
+                        lambda tasks=None: thesis_instances(tmp_path / "w", (2, 3), tasks))
+    out = tmp_path / "grid.csv"
+    assert _run(["optimal", "--grid", "thesis", "--out", str(out), "--time-limit", "5",
+                 "--hold", "claim", "--robots", "3"]) == 0
+    with out.open() as fh:
+        assert [(r["robots"], r["world_file"]) for r in csv.DictReader(fh)] == [
+            ("3", "t02_w00.csv")]
+    assert _run(["optimal", "--grid", "thesis", "--out", str(out), "--robots", "4"]) == 2
+    err = capsys.readouterr().err
+    assert "--robots" in err and "[4]" in err and "[2, 3]" in err
+    assert _run(["optimal", "--task-file", str(a), "--robots", "2,3"]) == 2
+    assert "needs one team size" in capsys.readouterr().err
