@@ -104,15 +104,17 @@ def load_instance(task_file: str | os.PathLike[str], robots: int, speed: float |
 def solve_point(point: GridPoint, time_limit_s: float, solver: str = "auto",
                 dwell: float = 0.0, work_limit: float | None = None,
                 hold: str = "inspection", linearization: int | None = None,
-                clusters: tuple[int, ...] = ()) -> dict[str, object]:
-    """Solve one grid point; the CSV row as a dict (``clusters``: see
+                clusters: tuple[int, ...] = (), known_makespan: float | None = None
+                ) -> dict[str, object]:
+    """Solve one grid point; the CSV row as a dict (``clusters``, ``known_makespan``: see
     :func:`~baselines.optimal.solve`)."""
     from .solve import solve
 
     inst = load_instance(point.path, point.robots, dwell=dwell, hold=hold)
     res = solve(inst.task_xy, inst.inspections, inst.start_xy, inst.speed, dwell=dwell,
                 time_limit_s=time_limit_s, solver=solver, work_limit=work_limit, hold=hold,
-                linearization=linearization, clusters=clusters)
+                linearization=linearization, clusters=clusters,
+                known_makespan=known_makespan if clusters else None)
     return {"robots": point.robots, "tasks": point.tasks, "world": point.world,
             "world_file": point.path.name, "status": res.status,
             "makespan_s": round(res.makespan, 6), "lower_bound_s": round(res.lower_bound, 6),
@@ -302,7 +304,8 @@ def refine_grid(out_csv: str | os.PathLike[str], time_limit_s: float, jobs: int 
     ``ValueError`` when one of them is in no row), keeping each row's dwell and hold;
     the worlds are read from ``worlds_dir`` (default: the shipped ones); ``linearization``
     and ``clusters`` (the subset sizes of the cluster bound, claim rows only) as in
-    :func:`~baselines.optimal.solve` (recorded in the JSON).
+    :func:`~baselines.optimal.solve` (recorded in the JSON); the cluster bounds search below
+    the row's makespan when it beats the new solve's (``known_makespan``).
     A new solve replaces its row as soon as it ends, merged with the old one
     (:func:`merged_row`: the better makespan and the larger bound of the two); its limits
     are recorded in the row (the CSV then holds rows of several limits) and the JSON beside
@@ -332,7 +335,8 @@ def refine_grid(out_csv: str | os.PathLike[str], time_limit_s: float, jobs: int 
              "tasks": None if wanted is None else sorted(wanted),
              **({"robots": sorted(teams)} if teams is not None else {}), "rows": len(todo),
              "linearization": linearization, "done": 0,
-             **({"clusters": list(clusters)} if clusters else {}),
+             **({"clusters": list(clusters), "cluster_upper": "the row's makespan"}
+                if clusters else {}),
              "load_average_at_start": list(os.getloadavg())}
     meta.setdefault("refinements", []).append(entry)
 
@@ -350,7 +354,8 @@ def refine_grid(out_csv: str | os.PathLike[str], time_limit_s: float, jobs: int 
             progress(new)
 
     _solve_all([(i, (points[i], time_limit_s, solver, float(rows[i]["dwell_s"]), work_limit,
-                     _row_hold(rows[i]), linearization, tuple(clusters))) for i in todo], jobs,
+                     _row_hold(rows[i]), linearization, tuple(clusters),
+                     float(rows[i]["makespan_s"]))) for i in todo], jobs,
                record)
     return rows
 

@@ -96,7 +96,8 @@ def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
           dwell: float = 0.0, time_limit_s: float = 60.0, solver: str = "auto",
           work_limit: float | None = None, seed: int = 0,
           hold: str = "inspection", linearization: int | None = None,
-          clusters: Sequence[int] = (), cluster_work: float = 5.0) -> OptimalResult:
+          clusters: Sequence[int] = (), cluster_work: float = 5.0,
+          known_makespan: float | None = None) -> OptimalResult:
     """Minimise the makespan (s) of an instance (metres, m/s, seconds).
 
     ``task_xy`` (n, 2) m, ``inspections`` (n,) distinct robots per task, ``start_xy`` (m, 2) m,
@@ -121,9 +122,16 @@ def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
     ``"optimal"`` when the bound comes within the rounding tolerance ``(2 n + 1)`` ms of the
     makespan (as for a CP-SAT proof). On the thesis grid, pairs (``(2,)``) proved all 7
     six-task rows that the full model left open at work limit 100 and at level 2.
+    ``known_makespan`` (s; with ``clusters``): the makespan of a schedule of this instance
+    found before (an earlier solve's, as in a refinement): the cluster bounds then search
+    below the lower of it and this solve's makespan (a tighter start: their first test, at
+    that makespan less the tolerance, closes the gap when it holds); the status stays
+    ``"feasible"`` unless the bound meets this solve's own makespan.
     Raises ``ValueError`` on bad input, ``ImportError`` for ``"cpsat"`` without OR-Tools.
     """
     began = time.perf_counter()
+    if known_makespan is not None and not known_makespan > 0:
+        raise ValueError(f"known_makespan must be a makespan > 0 s, got {known_makespan!r}")
     instance = Instance.create(task_xy, inspections, start_xy, speed, dwell, hold)
     name = _solver_name(solver, time_limit_s, work_limit, linearization, hold, clusters,
                         cluster_work)
@@ -146,8 +154,10 @@ def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
                 status, used = "optimal", name
     if clusters and status != "optimal":
         left = max(time_limit_s - (time.perf_counter() - began), 1e-3)
-        lower, proven = _cluster_raise(instance, makespan, lower, clusters, cluster_work, left)
-        status = "optimal" if proven else status
+        search = makespan if known_makespan is None else min(makespan, float(known_makespan))
+        lower = _cluster_raise(instance, search, lower, clusters, cluster_work, left)
+        if makespan - lower <= cpsat.rounding_units(instance.n_tasks) / CPSAT_SCALE:
+            status = "optimal"
     return OptimalResult(status, makespan, _checked_bound(lower, makespan), schedule, used,
                          time.perf_counter() - began, instance,
                          None if status == "optimal" else stopped)
@@ -161,14 +171,13 @@ def _checked_bound(lower: float, makespan: float) -> float:
     return min(lower, makespan)
 
 
-def _cluster_raise(instance: Instance, makespan: float, lower: float, clusters: Sequence[int],
-                   cluster_work: float, left: float) -> tuple[float, bool]:
+def _cluster_raise(instance: Instance, upper: float, lower: float, clusters: Sequence[int],
+                   cluster_work: float, left: float) -> float:
     """``lower`` (s) raised by the cluster bounds (:func:`~.cluster.best_cluster_bound`,
-    ``left`` s of wall-clock time) and whether it then proves ``makespan`` (s) optimal
-    (within the rounding tolerance, as a CP-SAT proof)."""
+    searched below ``upper``, the makespan of a known schedule, with ``left`` s of
+    wall-clock time)."""
     from .cluster import best_cluster_bound
 
-    raised, _ = best_cluster_bound(instance, makespan, lower, clusters, cluster_work, left,
+    raised, _ = best_cluster_bound(instance, upper, lower, clusters, cluster_work, left,
                                    CPSAT_SCALE)
-    lower = max(lower, raised)
-    return lower, makespan - lower <= cpsat.rounding_units(instance.n_tasks) / CPSAT_SCALE
+    return max(lower, raised)

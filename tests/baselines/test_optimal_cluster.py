@@ -125,3 +125,25 @@ def test_refine_with_clusters_records_them(tmp_path: Path) -> None:
     assert 1.0 <= float(refined[0]["lower_bound_s"]) <= true_makespan
     meta = json.loads(out.with_suffix(".json").read_text())
     assert meta["refinements"][-1]["clusters"] == [1, 2]
+
+
+@pytest.mark.parametrize("seed,m,n,kmax", CASES[:4])
+def test_a_known_makespan_starts_the_cluster_search_lower_and_keeps_the_bound_valid(
+        seed: int, m: int, n: int, kmax: int) -> None:
+    """``known_makespan`` (an earlier solve's schedule): the bound stays below the enumerated
+    optimum, and the status is optimal only where this solve's own makespan is proven."""
+    xy, k, starts, speed = _tiny(seed, m, n, kmax)
+    opt = _case_optimum(seed, m, n, kmax, 0.0)
+    tol = (2 * n + 1) / SCALE + 1e-9
+    res = solve(xy, k, starts, speed, hold="claim", solver="cpsat", time_limit_s=60,
+                work_limit=1e-4, clusters=(1, 2), known_makespan=opt)
+    assert res.lower_bound <= opt + 1e-9 and res.makespan >= opt - 1e-9
+    assert (res.status == "optimal") == (res.makespan - res.lower_bound <= tol)
+
+
+def test_a_known_makespan_must_be_positive() -> None:
+    xy, k, starts, speed = _tiny(10, 2, 2, 2)
+    for bad in (0.0, -1.0, math.nan):
+        with pytest.raises(ValueError, match="known_makespan must be a makespan > 0 s"):
+            solve(xy, k, starts, speed, hold="claim", solver="cpsat", clusters=(2,),
+                  known_makespan=bad)
