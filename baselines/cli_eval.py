@@ -189,17 +189,23 @@ def _print_outputs(outputs: Any) -> None:
 
 
 def _report_only(out: Path) -> int:
-    from .evaluate import write_outputs
+    from .evaluate import cpu_seconds, write_outputs
     from .lock import output_lock
+    from .runner import package_version
 
     runs_csv = out / "runs.csv"
     if not runs_csv.is_file():
         print(f"mrta evaluate: --report-only needs {runs_csv} from an earlier sweep",
               file=sys.stderr)
         return 2
+    # what the rows themselves tell of the sweep (its wall time was not kept)
+    context = {"rebuilt from": f"{runs_csv} (no runs made)",
+               "mrta version of this rebuild": package_version(),
+               "CPU time of all runs listed": f"{cpu_seconds(runs_csv):.0f} s"}
+    if (out / "config.json").is_file():
+        context["config"] = "config.json beside this report"
     with output_lock(out):
-        summary_csv, summary_md, report, figures = write_outputs(
-            runs_csv, out, {"rebuilt from": f"{runs_csv} (no runs made)"})
+        summary_csv, summary_md, report, figures = write_outputs(runs_csv, out, context)
     print(summary_md.read_text(encoding="utf-8"))
     print(f"summary: {summary_csv}, {summary_md}\nreport: {report}")
     print(f"figures ({len(figures)}, PNG and SVG): {out / 'figures'}/")

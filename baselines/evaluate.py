@@ -102,14 +102,18 @@ def evaluate(spec: GridSpec, out_dir: str | os.PathLike[str], jobs: int = 1,
         return _evaluate(spec, out, jobs, backend, address, progress, force)
 
 
+def cpu_seconds(runs_csv: str | Path) -> float:
+    """The CPU time (s) of every run listed in ``runs_csv`` (runs without one left out)."""
+    return sum(r["cpu_time"] for r in read_csv(runs_csv) if r["cpu_time"] == r["cpu_time"])
+
+
 def _evaluate(spec: GridSpec, out: Path, jobs: int, backend: str, address: str | None,
               progress: bool, force: bool) -> Outputs:
     start = time.perf_counter()
     sweep = run_grid(spec, out, jobs=jobs, backend=backend, address=address,
                      progress=progress, force=force)
     wall = time.perf_counter() - start
-    runs = read_csv(sweep.runs_csv)
-    cpu = sum(r["cpu_time"] for r in runs if r["cpu_time"] == r["cpu_time"])
+    cpu = cpu_seconds(sweep.runs_csv)
     context = {"mrta version": package_version(),
                "runs this call": f"{sweep.ran} new, {sweep.skipped} already done "
                                  f"(resumed), {sweep.failed} failed",

@@ -110,7 +110,10 @@ def test_evaluate_on_a_worlds_dir_writes_everything(tmp_path, capsys):
     assert (out / "figures" / "fig4_4_completion_robots_fixed.png").exists()
     (out / "report.md").unlink()
     assert main(["evaluate", "--report-only", "--out", str(out)]) == 0
-    assert "rebuilt from" in (out / "report.md").read_text()
+    rebuilt = (out / "report.md").read_text()
+    cpu = sum(r["cpu_time"] for r in runs)
+    assert "rebuilt from" in rebuilt and "config.json beside this report" in rebuilt
+    assert f"CPU time of all runs listed: {cpu:.0f} s" in rebuilt
     assert main(["evaluate", "--report-only", "--out", str(tmp_path / "none")]) == 2
 
 
