@@ -264,11 +264,10 @@ def merged_row(old: dict[str, object], new: dict[str, object]) -> dict[str, obje
     out = dict(new)
     out["makespan_s"], out["lower_bound_s"] = round(makespan, 6), round(bound, 6)
     out["gap"] = round((makespan - bound) / makespan, 6) if makespan > 0 else 0.0
-    from .cpsat import rounding_units
-    from .solve import CPSAT_SCALE
+    from .solve import proof_tolerance_s
 
     tasks = new.get("tasks", old.get("tasks"))
-    tol = rounding_units(int(tasks)) / CPSAT_SCALE if tasks not in (None, "") else 1e-3
+    tol = proof_tolerance_s(int(tasks)) if tasks not in (None, "") else 1e-3
     if old["status"] == "optimal" or new["status"] == "optimal" or makespan - bound <= tol:
         out["status"], out["stopped_by"] = "optimal", ""
     return out
@@ -290,6 +289,22 @@ def _row_points(out: Path, rows: list[dict[str, str]], todo: list[int],
         points[i] = GridPoint(int(r["robots"]), int(match.group(1)), int(match.group(2)),
                               path)
     return points
+
+
+def _rows_to_refine(out: Path, rows: list[dict[str, str]], tasks: set[int] | None,
+                    robots: set[int] | None) -> list[int]:
+    """Indices of the rows of ``out`` not proven optimal, of the task counts ``tasks`` and
+    the team sizes ``robots`` (all when None); ``ValueError`` naming a count or size that
+    no row holds."""
+    for name, chosen, column in (("task counts", tasks, "tasks"),
+                                 ("team sizes", robots, "robots")):
+        present = {int(r[column]) for r in rows}
+        if chosen is not None and (not chosen or chosen - present):
+            raise ValueError(f"{name} {sorted(chosen - present) or '(none)'} not among the "
+                             f"rows' {sorted(present)} in {out}")
+    return [i for i, r in enumerate(rows) if r["status"] != "optimal"
+            and (tasks is None or int(r["tasks"]) in tasks)
+            and (robots is None or int(r["robots"]) in robots)]
 
 
 def refine_grid(out_csv: str | os.PathLike[str], time_limit_s: float, jobs: int = 1,
@@ -317,15 +332,7 @@ def refine_grid(out_csv: str | os.PathLike[str], time_limit_s: float, jobs: int 
         raise ValueError(f"{out} has no rows to refine")
     wanted = None if tasks is None else set(tasks)
     teams = None if robots is None else set(robots)
-    for name, chosen, column in (("task counts", wanted, "tasks"),
-                                 ("team sizes", teams, "robots")):
-        present = {int(r[column]) for r in rows}
-        if chosen is not None and (not chosen or chosen - present):
-            raise ValueError(f"{name} {sorted(chosen - present) or '(none)'} not among the "
-                             f"rows' {sorted(present)} in {out}")
-    todo = [i for i, r in enumerate(rows) if r["status"] != "optimal"
-            and (wanted is None or int(r["tasks"]) in wanted)
-            and (teams is None or int(r["robots"]) in teams)]
+    todo = _rows_to_refine(out, rows, wanted, teams)
     points = _row_points(out, rows, todo, worlds_dir)
 
     meta_path = out.with_suffix(".json")

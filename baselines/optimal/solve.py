@@ -17,6 +17,13 @@ CPSAT_SCALE = 1000.0
 """CP-SAT time resolution: units per second (1 ms)."""
 
 
+def proof_tolerance_s(n_tasks: int) -> float:
+    """How far (s) a proven bound may lie below an optimal makespan of ``n_tasks`` tasks
+    after CP-SAT's rounding (:func:`~.cpsat.rounding_units` at :data:`CPSAT_SCALE`): a
+    bound this close proves a schedule optimal."""
+    return cpsat.rounding_units(n_tasks) / CPSAT_SCALE
+
+
 @dataclass(frozen=True, eq=False)
 class OptimalResult:
     """The outcome of :func:`solve`.
@@ -154,10 +161,9 @@ def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
                 status, used = "optimal", name
     if clusters and status != "optimal":
         left = max(time_limit_s - (time.perf_counter() - began), 1e-3)
-        search = makespan if known_makespan is None else min(makespan, float(known_makespan))
-        lower = _cluster_raise(instance, search, lower, clusters, cluster_work, left)
-        if makespan - lower <= cpsat.rounding_units(instance.n_tasks) / CPSAT_SCALE:
-            status = "optimal"
+        lower, proven = _cluster_raise(instance, makespan, known_makespan, lower, clusters,
+                                       cluster_work, left)
+        status = "optimal" if proven else status
     return OptimalResult(status, makespan, _checked_bound(lower, makespan), schedule, used,
                          time.perf_counter() - began, instance,
                          None if status == "optimal" else stopped)
@@ -171,13 +177,17 @@ def _checked_bound(lower: float, makespan: float) -> float:
     return min(lower, makespan)
 
 
-def _cluster_raise(instance: Instance, upper: float, lower: float, clusters: Sequence[int],
-                   cluster_work: float, left: float) -> float:
+def _cluster_raise(instance: Instance, makespan: float, known_makespan: float | None,
+                   lower: float, clusters: Sequence[int], cluster_work: float, left: float
+                   ) -> tuple[float, bool]:
     """``lower`` (s) raised by the cluster bounds (:func:`~.cluster.best_cluster_bound`,
-    searched below ``upper``, the makespan of a known schedule, with ``left`` s of
-    wall-clock time)."""
+    searched below the lower of ``makespan`` and ``known_makespan`` (s), with ``left`` s of
+    wall-clock time) and whether it then proves ``makespan`` optimal (within
+    :func:`proof_tolerance_s`, as a CP-SAT proof)."""
     from .cluster import best_cluster_bound
 
+    upper = makespan if known_makespan is None else min(makespan, float(known_makespan))
     raised, _ = best_cluster_bound(instance, upper, lower, clusters, cluster_work, left,
                                    CPSAT_SCALE)
-    return max(lower, raised)
+    lower = max(lower, raised)
+    return lower, makespan - lower <= proof_tolerance_s(instance.n_tasks)
