@@ -4,7 +4,7 @@
                  [--hold {inspection,claim}] [--linearization L] [--cluster 2[,3]]
     mrta optimal --grid thesis --out CSV [--time-limit S] [--work-limit W] [--jobs J]
                  [--hold {inspection,claim}] [--tasks 6,12] [--robots 5,10,15,20]
-                 [--refine [--linearization L] [--cluster 2[,3]]]
+                 [--refine [--linearization L] [--cluster 2[,3]] | --rebound]
 
 Start poses are the default deployment. Wire it in with ``add_optimal(subparsers)``.
 """
@@ -64,7 +64,7 @@ def _one(args: argparse.Namespace) -> int:
 
 def _grid(args: argparse.Namespace) -> int:
     from .optimal import solve_grid, thesis_instances
-    from .optimal.grid import format_summary, grid_summary, refine_grid
+    from .optimal.grid import format_summary, grid_summary, rebound_grid, refine_grid
 
     try:
         points = thesis_instances(tasks=args.tasks)
@@ -85,7 +85,11 @@ def _grid(args: argparse.Namespace) -> int:
               f"{float(row['lower_bound_s']):8.3f} s  ({float(row['wall_time_s']):.1f} s)",
               flush=True)
 
-    if args.refine:
+    if args.rebound:
+        rows, raised, proven = rebound_grid(args.out)
+        print(f"{raised} row(s) of {args.out} raised to the cheap bounds, {proven} of them "
+              "now proven optimal")
+    elif args.refine:
         rows = refine_grid(args.out, time_limit_s=args.time_limit, jobs=args.jobs,
                            solver=args.solver, work_limit=args.work_limit, tasks=args.tasks,
                            progress=show, linearization=args.linearization,
@@ -121,13 +125,19 @@ def _optimal(args: argparse.Namespace) -> int:
         if args.robots is None or len(args.robots) != 1:
             print("mrta optimal: --task-file needs one team size, --robots N", file=sys.stderr)
             return 2
-        if args.tasks is not None or args.refine:
-            print("mrta optimal: --tasks and --refine are for --grid thesis", file=sys.stderr)
+        if args.tasks is not None or args.refine or args.rebound:
+            print("mrta optimal: --tasks, --refine and --rebound are for --grid thesis",
+                  file=sys.stderr)
             return 2
         handler = _one
     else:
         if args.out is None:
             print("mrta optimal: --grid needs --out CSV", file=sys.stderr)
+            return 2
+        if args.rebound and (args.refine or args.tasks is not None
+                             or args.robots is not None):
+            print("mrta optimal: --rebound takes every row of --out, without --refine, "
+                  "--tasks or --robots", file=sys.stderr)
             return 2
         if (args.linearization is not None or args.cluster) and not args.refine:
             print("mrta optimal: --linearization and --cluster are for one instance or "
@@ -188,6 +198,10 @@ def add_optimal(sub: argparse._SubParsersAction) -> None:
                     help="with --grid: solve again, with --time-limit and --work-limit, the "
                     "rows of --out not proven optimal (of --tasks only, when given), each with "
                     "its own dwell and hold; the rows record their limits")
+    op.add_argument("--rebound", action="store_true",
+                    help="with --grid: raise the bound of every row of --out to the cheap "
+                    "proven bounds of this version (baselines.optimal.bounds; no solver), "
+                    "proving the rows they close")
     op.add_argument("--linearization", type=int, choices=(0, 1, 2),
                     help="one instance or --refine: CP-SAT's linearization level (default 2 under "
                     "--hold inspection, 0 under claim; 2 proves some claim instances that 0 "

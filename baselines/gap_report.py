@@ -200,10 +200,14 @@ def gap_sections(runs: Sequence[Row], config: Mapping[str, Any] | None) -> list[
 
 def _refinements(meta: Mapping[str, Any]) -> list[str]:
     """The CSV's refinements (``mrta optimal --refine``, recorded in the JSON beside it): the
-    limits, task tiers and options of each, the rows it was to solve and those it did."""
+    limits, task tiers and options of each, the rows it was to solve and those it did; then
+    its passes of the cheap bounds (``mrta optimal --rebound``)."""
     found = meta.get("refinements") or []
+    rebounds = [f"Bounds raised without a solver (`mrta optimal --rebound`, the cheap bounds "
+                f"of `baselines.optimal.bounds`): {e['raised']} of {e['rows']} row(s), "
+                f"{e['proven']} of them proven by it" for e in meta.get("rebounds") or []]
     if not found:
-        return []
+        return rebounds
     lines = ["Refinements of the CSV (`mrta optimal --refine`), in order:", ""]
     for k, e in enumerate(found, 1):
         tiers = ", ".join(str(t) for t in e["tasks"]) if e.get("tasks") else "all"
@@ -219,7 +223,7 @@ def _refinements(meta: Mapping[str, Any]) -> list[str]:
                      f"{e.get('work_limit') or '-'}, {tiers}-task rows"
                      f"{'; ' + ', '.join(options) if options else ''}: "
                      f"{e.get('rows', '?')} row(s) to solve{done}")
-    return lines
+    return lines + (["", *rebounds] if rebounds else [])
 
 
 def _solved_points(runs: Sequence[Row], table: Mapping[tuple, Mapping[str, Any]]) -> list[str]:

@@ -15,8 +15,9 @@ its proven lower bound):
 * **env rule** (``baselines/data/optimal_thesis_hold.csv``, ``hold="claim"``): a task has one
   holder from its claim to the end of its inspection and a free robot waits where it stands,
   the ideal mode's rule, so no allocator's kinematic run can finish below it. Where that
-  CSV lacks an instance, the proven hold bound of :func:`baselines.optimal.lower_bound`
-  (``hold="claim"``) stands in.
+  CSV lacks an instance, the cheap proven bound :func:`baselines.optimal.lower_bound`
+  (``hold="claim"``: the largest of the hold chains, the entering legs and the others)
+  stands in.
 
 A point meets the target when lookahead is >= 10% below the best of the four; else the table
 says whether lookahead is within 3% of either optimum (or bound) in the kinematic model, as
@@ -70,7 +71,8 @@ def optima(path: Path) -> dict[tuple[int, int, int], tuple[float, float, bool]]:
 
 
 def hold_bound(robots: int, tasks: int, world: int) -> float:
-    """The proven lower bound (s) of the env's one-holder rule, without a solver."""
+    """The proven lower bound (s) of the env's one-holder rule, without a solver (the cheap
+    bounds of :func:`baselines.optimal.lower_bound`)."""
     inst = load_instance(mrta_env.worlds.path(f"t{tasks:02d}_w{world:02d}"), robots,
                          hold="claim")
     return lower_bound(inst.task_xy, inst.inspections, inst.start_xy, inst.speed,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from scipy.optimize import linear_sum_assignment
 
 from .instance import Instance
 
@@ -61,6 +62,42 @@ def forced_bound(instance: Instance) -> float:
     return max(tours) / instance.speed + instance.dwell * forced.shape[0]
 
 
+def entry_legs(instance: Instance) -> float:
+    """The least total travel time (s) of the legs that enter the inspections: the optimum of
+    a transportation problem, solved exactly as an assignment (see bound (e) of
+    :func:`lower_bound`).
+
+    Rows are the predecessors a visit can come from: each robot's start (once) and ``k_Y``
+    copies of each task Y (each visit of Y has at most one successor); columns are the
+    ``k_j`` visits of each task j, a task never preceding its own visits, and ``max_j k_j``
+    columns at no cost that only task copies fill (the last visits of the robots that
+    inspect anything, at least ``max_j k_j`` of them, precede nothing). Any schedule's own
+    legs are such an assignment, so it is feasible whenever every ``k_j <= m``."""
+    n, m = instance.n_tasks, instance.n_robots
+    if n == 0:
+        return 0.0
+    k = np.asarray(instance.inspections, dtype=np.int64)
+    visits = np.repeat(np.arange(n), k)  # the task of each visit column
+    last = int(k.max())  # robots that inspect something: their last visits lead nowhere
+    cost = np.empty((m + visits.size, visits.size + last))
+    cost[:m, :visits.size] = instance.start_time[:, visits]
+    cost[m:, :visits.size] = instance.task_time[visits][:, visits]
+    cost[m:, :visits.size][visits[:, None] == visits[None, :]] = np.inf  # inspected once
+    cost[:m, visits.size:] = np.inf  # a start is no robot's last visit
+    cost[m:, visits.size:] = 0.0
+    rows, cols = linear_sum_assignment(cost)
+    return float(cost[rows, cols].sum())
+
+
+def transport_bound(instance: Instance) -> float:
+    """Bound (e): the least total travel of the entering legs plus every dwell, shared over
+    all robots (s); see :func:`lower_bound`."""
+    if instance.n_tasks == 0:
+        return 0.0
+    work = entry_legs(instance) + instance.dwell * float(instance.inspections.sum())
+    return work / instance.n_robots
+
+
 def hold_bound(instance: Instance) -> float:
     """Bound (d), valid under ``hold="claim"`` only: the hold chain of each task (s).
 
@@ -101,10 +138,11 @@ def hold_bound(instance: Instance) -> float:
 
 
 def lower_bound_of(instance: Instance) -> float:
-    """The largest of bounds (a), (b), (c) for a validated instance (s); under
+    """The largest of bounds (a), (b), (c) and (e) for a validated instance (s); under
     ``hold="claim"`` also (d), :func:`hold_bound` (the rule only restricts the schedules, so
-    (a) to (c) stay valid)."""
-    best = max(task_bound(instance), work_bound(instance), forced_bound(instance))
+    the others stay valid)."""
+    best = max(task_bound(instance), work_bound(instance), forced_bound(instance),
+               transport_bound(instance))
     if instance.hold == "claim":
         best = max(best, hold_bound(instance))
     return best
@@ -112,7 +150,7 @@ def lower_bound_of(instance: Instance) -> float:
 
 def lower_bound(task_xy: object, inspections: object, start_xy: object, speed: float,
                 dwell: float = 0.0, hold: str = "inspection") -> float:
-    """A lower bound (s) on the optimal makespan; the largest of three proven bounds (four
+    """A lower bound (s) on the optimal makespan; the largest of four proven bounds (five
     under ``hold="claim"``, see :func:`hold_bound`).
 
     Write ``a_ij`` for robot i's straight-line travel time from its start to task j, ``D``
@@ -137,6 +175,23 @@ def lower_bound(task_xy: object, inspections: object, start_xy: object, speed: f
     (c) Forced tasks. A task with ``k_j = m`` is visited by every robot. Robot i's path from
     its start through all such tasks F spans ``F + {start_i}``, so it is no shorter than their
     minimum spanning tree: ``T >= max_i MST(F + start_i) / speed + |F| D``.
+
+    (d) The one-holder rule's chains (``hold="claim"`` only): :func:`hold_bound`.
+
+    (e) Entering legs, jointly. As in (b), ``m T >= W + D sum_j k_j``, and W is at least the
+    total time of the legs that enter the visits. Map each visit (i, j) to where its leg
+    starts: robot i's start if it is i's first visit, else the task Y of i's previous visit
+    (``Y != j``: a robot inspects a task at most once), at travel time ``a_ij`` or
+    ``d(Y, j) / speed`` (straight lines; waiting only adds time). Each start begins at most
+    one leg (its robot's first) and each task Y at most ``k_Y`` (one per visit of Y), so the
+    legs of any schedule are a feasible assignment of the ``sum_j k_j`` visits to those
+    predecessors. At least ``max_j k_j`` robots inspect something (task j needs that many
+    distinct ones), and the last visit of each begins no leg, so at least that many task
+    visits are left unassigned. W is at least the least-cost such assignment, computed
+    exactly by :func:`entry_legs`. This dominates the arcs of (b), which bound the legs into
+    each task alone. Like (b) it lets the legs form cycles among tasks instead of paths from
+    the starts, and it shares the work evenly: strong for a few robots with long tours (5
+    robots on 18 or 24 tasks), weak for many.
 
     Coincident points are allowed (zero-length edges). Raises ``ValueError`` on bad input.
     """

@@ -15,7 +15,7 @@ import multiprocessing
 import os
 import platform
 import re
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
@@ -131,9 +131,10 @@ def _read_rows(path: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(fh))
 
 
-def _write_rows(path: Path, rows: list[dict[str, object]]) -> None:
+def _write_rows(path: Path, rows: list[dict[str, object]],
+                columns: Sequence[str] = GRID_COLUMNS) -> None:
     with path.open("w", newline="", encoding="utf-8") as fh:
-        writer = csv.DictWriter(fh, fieldnames=GRID_COLUMNS)  # a missing hold stays empty
+        writer = csv.DictWriter(fh, fieldnames=columns)  # a missing hold stays empty
         writer.writeheader()
         writer.writerows(rows)
 
@@ -365,6 +366,53 @@ def refine_grid(out_csv: str | os.PathLike[str], time_limit_s: float, jobs: int 
                      float(rows[i]["makespan_s"]))) for i in todo], jobs,
                record)
     return rows
+
+
+def rebound_grid(out_csv: str | os.PathLike[str],
+                 worlds_dir: str | os.PathLike[str] | None = None
+                 ) -> tuple[list[dict[str, object]], int, int]:
+    """Raise every row's proven bound of ``out_csv`` to the cheap bounds of this version
+    (:func:`~baselines.optimal.bounds.lower_bound_of`, for the row's dwell and hold), without
+    a solver: a row whose cheap bound beats its own is merged with it (:func:`merged_row`:
+    the makespan kept, optimal when the two now meet within the proof tolerance). The file
+    keeps its columns (a grid written before the ``hold`` column stays without it); the
+    JSON beside it records the pass under ``"rebounds"``. Returns the rows, the number
+    raised and the number newly proven. Raises ``ValueError`` when the file has no rows or
+    a row names no world file of ``worlds_dir`` (default: the shipped worlds)."""
+    from .bounds import lower_bound_of
+
+    out = Path(out_csv)
+    rows: list[dict[str, object]] = list(_read_rows(out))
+    if not rows:
+        raise ValueError(f"{out} has no rows to rebound")
+    with out.open(newline="", encoding="utf-8") as fh:
+        columns = next(csv.reader(fh))
+    points = _row_points(out, rows, list(range(len(rows))), worlds_dir)  # type: ignore[arg-type]
+    raised = proven = 0
+    for i, row in enumerate(rows):
+        hold = _row_hold(row)
+        inst = load_instance(points[i].path, int(row["robots"]), dwell=float(row["dwell_s"]),
+                             hold=hold)
+        cheap = lower_bound_of(inst)
+        if cheap > float(row["makespan_s"]) + 1e-6:
+            raise ValueError(f"{out}: row {i + 1} ({row['robots']} robots, "
+                             f"{row['world_file']}) has a makespan of {row['makespan_s']} s, "
+                             f"below the proven bound {cheap:.6f} s: not this instance")
+        if cheap <= float(row["lower_bound_s"]) + 1e-6:
+            continue
+        merged = merged_row(row, {**row, "lower_bound_s": cheap})
+        raised += 1
+        proven += merged["status"] == "optimal" and row["status"] != "optimal"
+        rows[i] = {c: merged.get(c, "") for c in columns}
+    _write_rows(out, rows, columns)
+    meta_path = out.with_suffix(".json")
+    meta = (json.loads(meta_path.read_text(encoding="utf-8")) if meta_path.is_file()
+            else {})
+    meta.setdefault("rebounds", []).append(
+        {"bounds": "baselines.optimal.bounds.lower_bound_of", "rows": len(rows),
+         "raised": raised, "proven": proven})
+    meta_path.write_text(json.dumps(meta, indent=2) + "\n", encoding="utf-8")
+    return rows, raised, proven
 
 
 def grid_summary(rows: Iterable[dict[str, object]]) -> list[dict[str, object]]:

@@ -17,7 +17,7 @@ from baselines.axes_report import motion_section, read_config, with_axes
 from baselines.cli import main
 from baselines.cli_eval import default_out, failures_list, loss_list, range_list
 from baselines.evaluate import Outputs, evaluate
-from baselines.gap_report import OPTIMAL_HOLD_CSV, gap_section
+from baselines.gap_report import OPTIMAL_CSV, OPTIMAL_HOLD_CSV, gap_section
 from baselines.grid import GridSpec, expand, named_grid
 from baselines.results import (
     AXIS_COLUMNS,
@@ -281,6 +281,13 @@ def test_gap_table_of_a_tiny_kinematic_grid(axes_outputs):
         bool(e.get("clusters")) for e in meta["refinements"])
     assert sum("(interrupted)" in line for line in listed) == sum(
         e.get("done", e["rows"]) < e["rows"] for e in meta["refinements"])
+    # and each pass of the cheap bounds (mrta optimal --rebound), with its counts
+    for section, path in ((lines, OPTIMAL_CSV), (hold, OPTIMAL_HOLD_CSV)):
+        passes = json.loads(path.with_suffix(".json").read_text()).get("rebounds", [])
+        said = [line for line in section if line.startswith("Bounds raised without a solver")]
+        assert len(said) == len(passes) >= 1
+        assert all(f": {e['raised']} of {e['rows']} row(s)" in line
+                   for line, e in zip(said, passes))
     # another dwell is another model: no gap
     config = read_config(out)
     config["env_config"]["inspection"]["dwell_time"] = 2.0

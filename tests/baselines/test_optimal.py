@@ -13,7 +13,17 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from baselines.optimal import Instance, evaluate_schedule, lower_bound, solve
+import mrta_env.worlds
+from baselines.optimal import Instance, evaluate_schedule, load_instance, lower_bound, solve
+from baselines.optimal.bounds import (
+    entry_legs,
+    forced_bound,
+    hold_bound,
+    lower_bound_of,
+    task_bound,
+    transport_bound,
+    work_bound,
+)
 from baselines.optimal.heuristic import heuristic_schedule
 
 from .optimal_common import SOLVERS
@@ -146,6 +156,47 @@ def test_forced_tasks_bound() -> None:
     assert solve(xy, [2, 2], starts, 1.0).makespan == pytest.approx(bound)
 
 
+def test_entering_legs_by_hand() -> None:
+    """Three robots at the origin, tasks A (10, 0) and B (10, 1) with two inspections each.
+    The cheapest entering legs: two starts into A's visits (10 m each) and B's visits from
+    A's (1 m each); B's two visits are the last of the two robots that at least inspect
+    something. 22 m over three robots at 1 m/s; the optimum is 11 s (one robot inspects A,
+    one B, and one both)."""
+    xy, starts, k = [[10.0, 0.0], [10.0, 1.0]], [[0.0, 0.0]] * 3, [2, 2]
+    inst = Instance.create(xy, k, starts, 1.0)
+    assert entry_legs(inst) == pytest.approx(22.0)
+    assert transport_bound(inst) == pytest.approx(22.0 / 3)
+    # halving the speed doubles the legs; a dwell of 2 s adds 4 x 2 s of work over 3 robots
+    slow = Instance.create(xy, k, starts, 0.5, dwell=2.0)
+    assert transport_bound(slow) == pytest.approx((44.0 + 8.0) / 3)
+    assert solve(xy, k, starts, 1.0).makespan == pytest.approx(11.0)
+    # one visit: entered from the nearer robot's start, 7 m away
+    one = Instance.create([[10.0, 0.0]], [1], [[0.0, 0.0], [3.0, 0.0]], 1.0)
+    assert entry_legs(one) == pytest.approx(7.0)
+
+
+def test_entering_legs_bound_on_a_thesis_world() -> None:
+    """5 robots on ``t12_w03`` under the env's rule: the entering legs give the strongest
+    cheap bound (about 69.7 s, against 58.2 s for the others), below the best schedule
+    shipped in ``optimal_thesis_hold.csv`` (98.69 s)."""
+    inst = load_instance(mrta_env.worlds.path("t12_w03"), 5, hold="claim")
+    others = max(task_bound(inst), work_bound(inst), forced_bound(inst), hold_bound(inst))
+    assert transport_bound(inst) > others + 10.0
+    assert lower_bound_of(inst) == transport_bound(inst)
+    assert transport_bound(inst) < 98.69
+
+
+def _schedule_legs(instance: Instance, schedule) -> float:
+    """Total travel time (s) of a schedule's legs, each robot from its start in visit order."""
+    total = 0.0
+    for i, visits in enumerate(schedule):
+        here = instance.start_xy[i]
+        for j, _ in visits:
+            total += float(np.hypot(*(instance.task_xy[j] - here))) / instance.speed
+            here = instance.task_xy[j]
+    return total
+
+
 # ---- lower bound properties -----------------------------------------------------------------
 
 @st.composite
@@ -161,6 +212,17 @@ def _instances(draw, max_m: int = 4, max_n: int = 5):
     speed = draw(st.sampled_from([0.25, 0.5, 1.0, 2.0]))
     dwell = draw(st.sampled_from([0.0, 0.0, 1.0, 6.0]))
     return np.array(xy), k, np.array(starts), speed, dwell
+
+
+def _arcs_bound(instance: Instance) -> float:
+    """The arcs part of bound (b) alone (s): per task, the k_j smallest entering legs, each
+    from a distinct robot's start or from the task's nearest other task, plus the dwell."""
+    n = instance.n_tasks
+    ct = np.where(np.eye(n, dtype=bool), np.inf, instance.task_time)
+    nearest = ct.min(axis=0) if n > 1 else np.full(n, np.inf)
+    entry = np.sort(np.minimum(instance.start_time, nearest[None, :]), axis=0)
+    arcs = sum(float(entry[:kj, j].sum()) for j, kj in enumerate(instance.inspections))
+    return (arcs + instance.dwell * float(instance.inspections.sum())) / instance.n_robots
 
 
 def _naive_schedule_makespan(xy, k, starts, speed, dwell) -> float:
@@ -183,6 +245,10 @@ def test_lower_bound_below_feasible_schedules(inst) -> None:
     schedule, makespan = heuristic_schedule(instance)
     assert evaluate_schedule(instance, schedule) == pytest.approx(makespan)
     assert bound <= makespan + 1e-9
+    # bound (e): the least entering legs are no longer than this schedule's legs, and no
+    # shorter than the arcs of bound (b), each task alone
+    assert entry_legs(instance) <= _schedule_legs(instance, schedule) + 1e-9
+    assert transport_bound(instance) + 1e-9 >= _arcs_bound(instance)
 
 
 @settings(max_examples=25, deadline=None)

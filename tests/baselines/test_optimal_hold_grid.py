@@ -16,6 +16,7 @@ from baselines.optimal.grid import (
     GRID_COLUMNS,
     LEGACY_GRID_COLUMNS,
     GridPoint,
+    rebound_grid,
     refine_grid,
     solve_grid,
     thesis_instances,
@@ -127,7 +128,7 @@ def test_cli_grid_tasks_and_hold(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
     assert "hold='claim'" in capsys.readouterr().err  # refuses to mix the rules
     assert _run(["optimal", "--task-file", str(a), "--robots", "2", "--tasks", "2"]) == 2
     assert _run(["optimal", "--task-file", str(a), "--robots", "2", "--refine"]) == 2
-    assert "--refine are for --grid" in capsys.readouterr().err
+    assert "--refine and --rebound are for --grid" in capsys.readouterr().err
     # every row is proven: a refinement has nothing to do and keeps the file as it was
     before = out.read_text()
     assert _run(["optimal", "--grid", "thesis", "--out", str(out), "--refine",
@@ -190,6 +191,71 @@ def test_refine_solves_again_only_the_unproven_rows_and_records_the_limits(
     empty.write_text(",".join(GRID_COLUMNS) + "\n")
     with pytest.raises(ValueError, match="no rows"):
         refine_grid(empty, time_limit_s=5)
+
+
+def test_rebound_raises_weak_bounds_only_and_keeps_the_columns(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from baselines.optimal import load_instance
+    from baselines.optimal.solve import proof_tolerance_s
+
+    folder = tmp_path / "w"
+    a = _world(folder, "t02_w00.csv", [(0.0, 0.0, 2), (3.0, 1.0, 1)])
+    b = _world(folder, "t03_w00.csv", [(4.0, 0.0, 2), (-2.0, 1.0, 1), (0.0, 3.0, 2)])
+    for hold, columns in (("claim", GRID_COLUMNS), ("inspection", LEGACY_GRID_COLUMNS)):
+        out = tmp_path / f"{hold}.csv"
+        rows = solve_grid(out, time_limit_s=5, points=[GridPoint(2, 2, 0, a),
+                                                       GridPoint(2, 3, 0, b)], hold=hold)
+        table = [dict(r) for r in rows]
+        makespan = float(table[1]["makespan_s"]) + 2.0  # a schedule 2 s worse, a weak bound
+        table[1].update(status="feasible", makespan_s=makespan, lower_bound_s=0.5,
+                        gap=round((makespan - 0.5) / makespan, 6))
+        with out.open("w", newline="") as fh:
+            writer = csv.DictWriter(fh, fieldnames=columns, extrasaction="ignore")
+            writer.writeheader()
+            writer.writerows(table)
+        first = out.read_text().splitlines()[1]
+        new, raised, proven = rebound_grid(out, worlds_dir=folder)
+        cheap = lower_bound_of(load_instance(b, 2, hold=hold))
+        assert (raised, proven) == (1, 0)
+        assert float(new[1]["lower_bound_s"]) == pytest.approx(cheap, abs=1e-6)
+        assert float(new[1]["makespan_s"]) == makespan and new[1]["status"] == "feasible"
+        assert float(new[1]["gap"]) == pytest.approx((makespan - cheap) / makespan, abs=1e-6)
+        assert makespan - cheap > proof_tolerance_s(3)
+        text = out.read_text().splitlines()
+        assert text[0] == ",".join(columns) and text[1] == first  # a proven row stays
+        meta = json.loads(out.with_suffix(".json").read_text())
+        assert meta["rebounds"][-1] == {"bounds": "baselines.optimal.bounds.lower_bound_of",
+                                        "rows": 2, "raised": 1, "proven": 0}
+        assert rebound_grid(out, worlds_dir=folder)[1:] == (0, 0)  # nothing left to raise
+    # the bound meets a schedule: the row is proven
+    out = tmp_path / "meet.csv"
+    rows = [dict(r) for r in solve_grid(out, time_limit_s=5, points=[GridPoint(2, 3, 0, b)],
+                                        hold="claim")]
+    cheap = lower_bound_of(load_instance(b, 2, hold="claim"))
+    rows[0].update(status="feasible", makespan_s=cheap, lower_bound_s=0.5)
+    with out.open("w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=GRID_COLUMNS)
+        writer.writeheader()
+        writer.writerows(rows)
+    new, raised, proven = rebound_grid(out, worlds_dir=folder)
+    assert (raised, proven) == (1, 1) and new[0]["status"] == "optimal"
+    # a makespan below a proven bound is another instance's
+    rows[0].update(makespan_s=cheap - 1.0)
+    with out.open("w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=GRID_COLUMNS)
+        writer.writeheader()
+        writer.writerows(rows)
+    with pytest.raises(ValueError, match="below the proven bound"):
+        rebound_grid(out, worlds_dir=folder)
+    empty = tmp_path / "empty.csv"
+    empty.write_text(",".join(GRID_COLUMNS) + "\n")
+    with pytest.raises(ValueError, match="no rows"):
+        rebound_grid(empty)
+    assert _run(["optimal", "--grid", "thesis", "--out", str(out), "--rebound",
+                 "--refine"]) == 2
+    assert "--rebound takes every row" in capsys.readouterr().err
+    assert _run(["optimal", "--task-file", str(a), "--robots", "2", "--rebound"]) == 2
+    assert "--rebound are for --grid" in capsys.readouterr().err
 
 
 def test_a_refined_row_keeps_the_better_makespan_and_the_larger_bound() -> None:
