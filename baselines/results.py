@@ -24,6 +24,7 @@ import io
 import json
 import math
 import os
+import re
 import secrets
 import sys
 from collections.abc import Iterable, Mapping, Sequence
@@ -145,8 +146,14 @@ def make_rows(spec: RunSpec, metrics: Mapping[str, Any] | None, wall_time: float
     return run, robots
 
 
+# the temporary files of atomic_write_text: ``.NAME.HEX.tmp``, 8 hex digits
+TEMPORARY = re.compile(r"\..+\.[0-9a-f]{8}\.tmp")
+
+
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
-    """Write ``text`` to a temporary file beside ``path``, flush it to disk, rename it."""
+    """Write ``text`` to a temporary file beside ``path`` (``.NAME.HEX.tmp``, see
+    :data:`TEMPORARY`), flush it to disk, rename it. A process killed (SIGKILL) between the
+    two leaves the temporary file and ``path`` as it was."""
     path = Path(path)
     tmp = path.with_name(f".{path.name}.{secrets.token_hex(4)}.tmp")
     try:
@@ -287,6 +294,17 @@ class ResultStore:
         self.out = Path(out_dir)
         self.shards = self.out / SHARDS
         self.shards.mkdir(parents=True, exist_ok=True)
+
+    def remove_stale_temporaries(self) -> list[Path]:
+        """Delete the temporary files of :func:`atomic_write_text` left beside the tables and
+        the shards by a writer killed mid-write; returns them. Call it only while holding the
+        folder's lock (:mod:`baselines.lock`), so that no live writer owns one. Other files,
+        and the damaged shards moved aside, are left alone."""
+        stale = [p for folder in (self.out, self.shards) for p in sorted(folder.iterdir())
+                 if p.is_file() and TEMPORARY.fullmatch(p.name)]
+        for path in stale:
+            path.unlink()
+        return stale
 
     def done(self) -> set[str]:
         """Keys of the runs that have a sound shard (finished, possibly with an error); a

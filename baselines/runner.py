@@ -284,6 +284,7 @@ def _sweep(spec: GridSpec, runs: list[RunSpec], out: Path, jobs: int, backend: s
            on_result: Callable[[Result], None] | None) -> SweepResult:
     keys = [r.key for r in runs]
     store = ResultStore(out)
+    store.remove_stale_temporaries()  # a killed sweep's write in flight (we hold the lock)
     config_path = write_config(out, spec, runs)
     done = store.done()
     todo = [r for r in runs if r.key not in done]

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from baselines.results import SHARDS, read_csv
+from baselines.results import SHARDS, TEMPORARY, ResultStore, read_csv
 
 from .harness_common import ENV, ROOT
 
@@ -92,7 +92,12 @@ def test_workers_end_when_the_parent_is_killed(tmp_path):
         for pid in _alive(workers):  # clean up after a failure: only our own workers
             os.kill(pid, signal.SIGKILL)
     _shards_whole(out)
-    assert not list(out.rglob("*.tmp"))
+    # the kill may land between a shard's temporary write and its rename (atomic_write_text):
+    # at most the parent's one write in flight is left, hidden, never read as a shard, and
+    # the next sweep into the folder removes it (under the folder's lock)
+    left = list(out.rglob("*.tmp"))
+    assert len(left) <= 1 and all(TEMPORARY.fullmatch(p.name) for p in left)
+    assert ResultStore(out).remove_stale_temporaries() == left
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")

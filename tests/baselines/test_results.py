@@ -87,6 +87,34 @@ def test_atomic_write_leaves_no_temporary_file(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["x.csv"]
 
 
+def test_a_killed_writers_temporaries_are_removed_and_nothing_else(tmp_path):
+    store = ResultStore(tmp_path)
+    stale = [tmp_path / ".runs.csv.0a1b2c3d.tmp", store.shards / ".greedy-r5.json.ffff0000.tmp"]
+    kept = [tmp_path / "notes.tmp", store.shards / ".x.json.XYZ.tmp", tmp_path / "report.md",
+            store.shards / "bad.json"]
+    for path in stale + kept:
+        path.write_text("?")
+    (store.shards / "bad").mkdir()
+    (store.shards / "bad" / ".y.json.12345678.tmp").write_text("?")  # not ours to judge
+    assert sorted(store.remove_stale_temporaries()) == sorted(stale)
+    assert not any(p.exists() for p in stale) and all(p.exists() for p in kept)
+    assert (store.shards / "bad" / ".y.json.12345678.tmp").exists()
+    assert store.remove_stale_temporaries() == []
+
+
+def test_a_sweep_removes_a_killed_sweeps_temporaries(tmp_path):
+    from baselines.runner import run_grid
+
+    spec = GridSpec(policies=("greedy",), robots=(5,), tasks=(6,), worlds=1,
+                    motion=("kinematic",))
+    left = tmp_path / "runs" / ".greedy.json.89abcdef.tmp"
+    left.parent.mkdir(parents=True)
+    left.write_text('{"run": ')
+    result = run_grid(spec, tmp_path, progress=False)
+    assert result.ran == 1 and not left.exists()
+    assert not list(tmp_path.rglob("*.tmp"))
+
+
 def test_make_rows_without_metrics_fills_nan():
     spec = expand(GridSpec(policies=("greedy",), robots=(5,), tasks=(6,), worlds=1))[0]
     run, robots = make_rows(spec, None, 0.5, error="boom")
