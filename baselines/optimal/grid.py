@@ -377,17 +377,19 @@ def rebound_grid(out_csv: str | os.PathLike[str],
     the makespan kept, optimal when the two now meet within the proof tolerance). The file
     keeps its columns (a grid written before the ``hold`` column stays without it); the
     JSON beside it records the pass under ``"rebounds"``. Returns the rows, the number
-    raised and the number newly proven. Raises ``ValueError`` when the file has no rows or
-    a row names no world file of ``worlds_dir`` (default: the shipped worlds)."""
+    raised and the number newly proven. Raises ``ValueError`` when the file has no rows, a
+    row names no world file of ``worlds_dir`` (default: the shipped worlds) or a row's
+    makespan lies below the proven bound (the row is of another instance)."""
     from .bounds import lower_bound_of
 
     out = Path(out_csv)
-    rows: list[dict[str, object]] = list(_read_rows(out))
-    if not rows:
+    table = _read_rows(out)
+    if not table:
         raise ValueError(f"{out} has no rows to rebound")
     with out.open(newline="", encoding="utf-8") as fh:
         columns = next(csv.reader(fh))
-    points = _row_points(out, rows, list(range(len(rows))), worlds_dir)  # type: ignore[arg-type]
+    points = _row_points(out, table, list(range(len(table))), worlds_dir)
+    rows: list[dict[str, object]] = list(table)
     raised = proven = 0
     for i, row in enumerate(rows):
         hold = _row_hold(row)

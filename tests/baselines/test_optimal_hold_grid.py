@@ -251,6 +251,20 @@ def test_rebound_raises_weak_bounds_only_and_keeps_the_columns(
     empty.write_text(",".join(GRID_COLUMNS) + "\n")
     with pytest.raises(ValueError, match="no rows"):
         rebound_grid(empty)
+    # the command line, on a row of a shipped world with a weak bound
+    with SHIPPED_CSV.with_name("optimal_thesis_hold.csv").open() as fh:
+        shipped = next(r for r in csv.DictReader(fh)
+                       if (r["robots"], r["world_file"]) == ("5", "t12_w03.csv"))
+    one = tmp_path / "one.csv"
+    with one.open("w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=GRID_COLUMNS)
+        writer.writeheader()
+        writer.writerow({**shipped, "lower_bound_s": 1.0})
+    assert _run(["optimal", "--grid", "thesis", "--out", str(one), "--rebound"]) == 0
+    assert "1 row(s) of" in capsys.readouterr().out
+    with one.open() as fh:
+        assert float(next(csv.DictReader(fh))["lower_bound_s"]) == pytest.approx(
+            float(shipped["lower_bound_s"]), abs=1e-6)  # the shipped row was rebounded
     assert _run(["optimal", "--grid", "thesis", "--out", str(out), "--rebound",
                  "--refine"]) == 2
     assert "--rebound takes every row" in capsys.readouterr().err
