@@ -38,15 +38,24 @@ def task_bound(instance: Instance) -> float:
     return best
 
 
+def arc_legs(instance: Instance) -> float:
+    """The arcs of bound (b) (s): per task, the ``k_j`` smallest entering legs, each from a
+    distinct robot's start or from the task's nearest other task, summed over the tasks."""
+    n = instance.n_tasks
+    if n == 0:
+        return 0.0
+    ct = instance.task_time
+    nearest = np.where(np.eye(n, dtype=bool), np.inf, ct).min(axis=0) if n > 1 else [np.inf]
+    entry = np.sort(np.minimum(instance.start_time, np.asarray(nearest)[None, :]), axis=0)
+    return sum(float(entry[:k, j].sum()) for j, k in enumerate(instance.inspections))
+
+
 def work_bound(instance: Instance) -> float:
     """Bound (b): total travel and dwell shared over all robots (s)."""
     n, m = instance.n_tasks, instance.n_robots
     if n == 0:
         return 0.0
-    cs, ct = instance.start_time, instance.task_time
-    nearest = np.where(np.eye(n, dtype=bool), np.inf, ct).min(axis=0) if n > 1 else [np.inf]
-    entry = np.sort(np.minimum(cs, np.asarray(nearest)[None, :]), axis=0)
-    by_arcs = sum(float(entry[:k, j].sum()) for j, k in enumerate(instance.inspections))
+    by_arcs = arc_legs(instance)
     by_tree = (_mst_weight(np.vstack([instance.task_xy, instance.start_xy]))
                - _mst_weight(instance.start_xy)) / instance.speed
     work = max(by_arcs, by_tree) + instance.dwell * float(instance.inspections.sum())
@@ -92,8 +101,6 @@ def entry_legs(instance: Instance) -> float:
 def transport_bound(instance: Instance) -> float:
     """Bound (e): the least total travel of the entering legs plus every dwell, shared over
     all robots (s); see :func:`lower_bound`."""
-    if instance.n_tasks == 0:
-        return 0.0
     work = entry_legs(instance) + instance.dwell * float(instance.inspections.sum())
     return work / instance.n_robots
 

@@ -16,6 +16,7 @@ from hypothesis import strategies as st
 import mrta_env.worlds
 from baselines.optimal import Instance, evaluate_schedule, load_instance, lower_bound, solve
 from baselines.optimal.bounds import (
+    arc_legs,
     entry_legs,
     forced_bound,
     hold_bound,
@@ -214,17 +215,6 @@ def _instances(draw, max_m: int = 4, max_n: int = 5):
     return np.array(xy), k, np.array(starts), speed, dwell
 
 
-def _arcs_bound(instance: Instance) -> float:
-    """The arcs part of bound (b) alone (s): per task, the k_j smallest entering legs, each
-    from a distinct robot's start or from the task's nearest other task, plus the dwell."""
-    n = instance.n_tasks
-    ct = np.where(np.eye(n, dtype=bool), np.inf, instance.task_time)
-    nearest = ct.min(axis=0) if n > 1 else np.full(n, np.inf)
-    entry = np.sort(np.minimum(instance.start_time, nearest[None, :]), axis=0)
-    arcs = sum(float(entry[:kj, j].sum()) for j, kj in enumerate(instance.inspections))
-    return (arcs + instance.dwell * float(instance.inspections.sum())) / instance.n_robots
-
-
 def _naive_schedule_makespan(xy, k, starts, speed, dwell) -> float:
     """A feasible schedule made here: task j goes to robots 0..k_j-1, in task order."""
     m = len(starts)
@@ -248,7 +238,7 @@ def test_lower_bound_below_feasible_schedules(inst) -> None:
     # bound (e): the least entering legs are no longer than this schedule's legs, and no
     # shorter than the arcs of bound (b), each task alone
     assert entry_legs(instance) <= _schedule_legs(instance, schedule) + 1e-9
-    assert transport_bound(instance) + 1e-9 >= _arcs_bound(instance)
+    assert entry_legs(instance) + 1e-9 >= arc_legs(instance)
 
 
 @settings(max_examples=25, deadline=None)
