@@ -64,7 +64,8 @@ def _one(args: argparse.Namespace) -> int:
 
 def _grid(args: argparse.Namespace) -> int:
     from .optimal import solve_grid, thesis_instances
-    from .optimal.grid import format_summary, grid_summary, rebound_grid, refine_grid
+    from .optimal.grid import format_summary, grid_summary
+    from .optimal.refine import rebound_grid, refine_grid
 
     try:
         points = thesis_instances(tasks=args.tasks)

@@ -14,7 +14,8 @@ import pytest
 
 from baselines.optimal import Instance, solve
 from baselines.optimal.cluster import _infeasible_below, cluster_bound, subsets
-from baselines.optimal.grid import GRID_COLUMNS, GridPoint, refine_grid, solve_grid
+from baselines.optimal.grid import GRID_COLUMNS, GridPoint, solve_grid
+from baselines.optimal.refine import refine_grid
 
 from .optimal_common import HAS_ORTOOLS
 from .optimal_common import world as _world

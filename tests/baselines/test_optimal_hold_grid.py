@@ -16,11 +16,10 @@ from baselines.optimal.grid import (
     GRID_COLUMNS,
     LEGACY_GRID_COLUMNS,
     GridPoint,
-    rebound_grid,
-    refine_grid,
     solve_grid,
     thesis_instances,
 )
+from baselines.optimal.refine import rebound_grid, refine_grid
 
 from .optimal_common import SHIPPED_CSV
 from .optimal_common import world as _world
@@ -273,7 +272,7 @@ def test_rebound_raises_weak_bounds_only_and_keeps_the_columns(
 
 
 def test_a_refined_row_keeps_the_better_makespan_and_the_larger_bound() -> None:
-    from baselines.optimal.grid import merged_row
+    from baselines.optimal.refine import merged_row
 
     old = {"status": "feasible", "makespan_s": 70.2, "lower_bound_s": 59.7, "gap": 0.15,
            "work_limit": 10.0, "stopped_by": "work_limit"}
