@@ -24,6 +24,15 @@ from baselines.optimal.refine import rebound_grid, refine_grid
 from .optimal_common import SHIPPED_CSV
 from .optimal_common import world as _world
 
+
+def _write_table(path: Path, rows, columns=GRID_COLUMNS) -> None:
+    """Rows of a grid CSV written by hand (columns the row lacks stay empty)."""
+    with path.open("w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=columns, extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(rows)
+
+
 # ---- input checks --------------------------------------------------------------------------
 
 def test_bad_hold_is_rejected(tmp_path: Path) -> None:
@@ -59,10 +68,7 @@ def test_grid_records_and_separates_the_rules(tmp_path: Path) -> None:
     # a grid written before the column existed reads as the inspection rule
     old = tmp_path / "old.csv"
     plain = solve_grid(tmp_path / "plain.csv", time_limit_s=5, points=[GridPoint(2, 2, 0, a)])
-    with old.open("w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=LEGACY_GRID_COLUMNS, extrasaction="ignore")
-        writer.writeheader()
-        writer.writerows(plain)
+    _write_table(old, plain, LEGACY_GRID_COLUMNS)
     assert solve_grid(old, time_limit_s=5, points=[GridPoint(2, 2, 0, a)])[0]["hold"] == (
         "inspection")
     with pytest.raises(ValueError, match="hold='inspection'"):
@@ -171,10 +177,7 @@ def test_refine_solves_again_only_the_unproven_rows_and_records_the_limits(
     true_makespan = float(table[1]["makespan_s"])
     table[1].update(status="feasible", makespan_s=true_makespan + 5.0, lower_bound_s=1.0,
                     stopped_by="work_limit", work_limit=0.001)
-    with out.open("w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=GRID_COLUMNS)
-        writer.writeheader()
-        writer.writerows(table)
+    _write_table(out, table)
     first = dict(table[0])
     refined = refine_grid(out, time_limit_s=5, work_limit=50.0, worlds_dir=folder)
     assert {k: str(v) for k, v in refined[0].items()} == {k: str(v) for k, v in first.items()}
@@ -192,14 +195,17 @@ def test_refine_solves_again_only_the_unproven_rows_and_records_the_limits(
         refine_grid(empty, time_limit_s=5)
 
 
-def test_rebound_raises_weak_bounds_only_and_keeps_the_columns(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def _rebound_worlds(folder: Path) -> tuple[Path, Path]:
+    return (_world(folder, "t02_w00.csv", [(0.0, 0.0, 2), (3.0, 1.0, 1)]),
+            _world(folder, "t03_w00.csv", [(4.0, 0.0, 2), (-2.0, 1.0, 1), (0.0, 3.0, 2)]))
+
+
+def test_rebound_raises_weak_bounds_only_and_keeps_the_columns(tmp_path: Path) -> None:
     from baselines.optimal import load_instance
     from baselines.optimal.solve import proof_tolerance_s
 
     folder = tmp_path / "w"
-    a = _world(folder, "t02_w00.csv", [(0.0, 0.0, 2), (3.0, 1.0, 1)])
-    b = _world(folder, "t03_w00.csv", [(4.0, 0.0, 2), (-2.0, 1.0, 1), (0.0, 3.0, 2)])
+    a, b = _rebound_worlds(folder)
     for hold, columns in (("claim", GRID_COLUMNS), ("inspection", LEGACY_GRID_COLUMNS)):
         out = tmp_path / f"{hold}.csv"
         rows = solve_grid(out, time_limit_s=5, points=[GridPoint(2, 2, 0, a),
@@ -208,10 +214,7 @@ def test_rebound_raises_weak_bounds_only_and_keeps_the_columns(
         makespan = float(table[1]["makespan_s"]) + 2.0  # a schedule 2 s worse, a weak bound
         table[1].update(status="feasible", makespan_s=makespan, lower_bound_s=0.5,
                         gap=round((makespan - 0.5) / makespan, 6))
-        with out.open("w", newline="") as fh:
-            writer = csv.DictWriter(fh, fieldnames=columns, extrasaction="ignore")
-            writer.writeheader()
-            writer.writerows(table)
+        _write_table(out, table, columns)
         first = out.read_text().splitlines()[1]
         new, raised, proven = rebound_grid(out, worlds_dir=folder)
         cheap = lower_bound_of(load_instance(b, 2, hold=hold))
@@ -226,47 +229,49 @@ def test_rebound_raises_weak_bounds_only_and_keeps_the_columns(
         assert meta["rebounds"][-1] == {"bounds": "baselines.optimal.bounds.lower_bound_of",
                                         "rows": 2, "raised": 1, "proven": 0}
         assert rebound_grid(out, worlds_dir=folder)[1:] == (0, 0)  # nothing left to raise
-    # the bound meets a schedule: the row is proven
+
+
+def test_rebound_proves_a_row_its_bound_meets_and_refuses_another_instance(
+        tmp_path: Path) -> None:
+    from baselines.optimal import load_instance
+
+    folder = tmp_path / "w"
+    _, b = _rebound_worlds(folder)
     out = tmp_path / "meet.csv"
     rows = [dict(r) for r in solve_grid(out, time_limit_s=5, points=[GridPoint(2, 3, 0, b)],
                                         hold="claim")]
     cheap = lower_bound_of(load_instance(b, 2, hold="claim"))
     rows[0].update(status="feasible", makespan_s=cheap, lower_bound_s=0.5)
-    with out.open("w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=GRID_COLUMNS)
-        writer.writeheader()
-        writer.writerows(rows)
+    _write_table(out, rows)
     new, raised, proven = rebound_grid(out, worlds_dir=folder)
     assert (raised, proven) == (1, 1) and new[0]["status"] == "optimal"
     # a makespan below a proven bound is another instance's
     rows[0].update(makespan_s=cheap - 1.0)
-    with out.open("w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=GRID_COLUMNS)
-        writer.writeheader()
-        writer.writerows(rows)
+    _write_table(out, rows)
     with pytest.raises(ValueError, match="below the proven bound"):
         rebound_grid(out, worlds_dir=folder)
     empty = tmp_path / "empty.csv"
     empty.write_text(",".join(GRID_COLUMNS) + "\n")
     with pytest.raises(ValueError, match="no rows"):
         rebound_grid(empty)
-    # the command line, on a row of a shipped world with a weak bound
+
+
+def test_cli_rebound(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """On a row of a shipped world with a weak bound; and the flags it refuses."""
     with SHIPPED_CSV.with_name("optimal_thesis_hold.csv").open() as fh:
         shipped = next(r for r in csv.DictReader(fh)
                        if (r["robots"], r["world_file"]) == ("5", "t12_w03.csv"))
     one = tmp_path / "one.csv"
-    with one.open("w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=GRID_COLUMNS)
-        writer.writeheader()
-        writer.writerow({**shipped, "lower_bound_s": 1.0})
+    _write_table(one, [{**shipped, "lower_bound_s": 1.0}])
     assert _run(["optimal", "--grid", "thesis", "--out", str(one), "--rebound"]) == 0
     assert "1 row(s) of" in capsys.readouterr().out
     with one.open() as fh:
         assert float(next(csv.DictReader(fh))["lower_bound_s"]) == pytest.approx(
             float(shipped["lower_bound_s"]), abs=1e-6)  # the shipped row was rebounded
-    assert _run(["optimal", "--grid", "thesis", "--out", str(out), "--rebound",
+    assert _run(["optimal", "--grid", "thesis", "--out", str(one), "--rebound",
                  "--refine"]) == 2
     assert "--rebound takes every row" in capsys.readouterr().err
+    a, _ = _rebound_worlds(tmp_path / "w")
     assert _run(["optimal", "--task-file", str(a), "--robots", "2", "--rebound"]) == 2
     assert "--rebound are for --grid" in capsys.readouterr().err
 
@@ -302,10 +307,7 @@ def test_refine_by_team_size_solves_only_those_rows(tmp_path: Path) -> None:
     for r in table:  # both pretended unproven
         r.update(status="feasible", makespan_s=float(r["makespan_s"]) + 5.0, lower_bound_s=0.5,
                  stopped_by="work_limit")
-    with out.open("w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=GRID_COLUMNS)
-        writer.writeheader()
-        writer.writerows(table)
+    _write_table(out, table)
     for bad, word in (((4,), r"team sizes \[4\] not among the rows' \[2, 3\]"),
                       ((), r"team sizes \(none\)")):
         with pytest.raises(ValueError, match=word):
