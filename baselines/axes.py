@@ -245,16 +245,11 @@ def env_conflicts(env: Mapping[str, Any]) -> list[str]:
 
 
 def has_protocol(name: str) -> bool:
-    """Whether allocator ``name`` has a distributed protocol (``robot_protocol``): every
-    scripted allocator that defines one; ``learned`` has none; a name that cannot be read
-    passes (its runs become error rows)."""
-    from policies import SCRIPTED
-    from policies.variants import parse_name
+    """Whether allocator ``name``'s plug-in declares a distributed protocol (its spec's
+    robot factory); a name that cannot be read passes (its runs become error rows)."""
+    from policies import spec
 
     try:
-        base = parse_name(name)[0]
+        return spec(name).distributed
     except ValueError:
         return True
-    if base in SCRIPTED:
-        return callable(getattr(SCRIPTED[base], "robot_protocol", None))
-    return base != "learned"

@@ -33,7 +33,7 @@ def _run(args: argparse.Namespace) -> int:
             raise ValueError("--model is the learned allocator's model: give --policy learned")
         options: dict[str, object] = {}
         if args.model is not None:
-            from policies.model_trust import verify_model
+            from policies.learned.trust import verify_model
 
             try:  # before the episode: a model is unpickled on load
                 verify_model(args.model, trust=args.trust_model)
@@ -94,25 +94,9 @@ def _demo(args: argparse.Namespace) -> int:
 
 
 def _bench(args: argparse.Namespace) -> int:
-    rest = list(args.rest)
-    if args.what == "env":
-        from mrta_env.bench import main as bench_env
+    from .bench import run
 
-        return bench_env(rest)
-    if args.what == "motion":
-        from mrta_env.bench_motion import main as bench_motion
-
-        return bench_motion(rest)
-    if args.what == "coordination":
-        from policies.bench_coordination import main as bench_coordination
-
-        return bench_coordination(rest)
-    try:
-        from policies.bench import main as bench_allocators
-    except ImportError as exc:  # pragma: no cover - policies always ship with mrta
-        print(f"mrta bench allocators: cannot import policies.bench: {exc}", file=sys.stderr)
-        return 2
-    return bench_allocators(rest)
+    return run(args.what, args.rest)
 
 
 def _train(args: argparse.Namespace) -> int:
@@ -202,12 +186,13 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--json", action="store_true", help="print the metrics as JSON")
     demo.set_defaults(handler=_demo)
 
-    bench = sub.add_parser("bench", help="speed benchmarks: env, motion, coordination, "
-                           "allocators",
-                           description="Speed benchmarks that print ratios measured side by "
-                           "side in one run. Extra options go to the benchmark "
-                           "(mrta bench env --help).")
-    bench.add_argument("what", choices=["env", "motion", "coordination", "allocators"])
+    from .bench import BENCHMARKS
+
+    bench = sub.add_parser("bench", help="benchmarks: " + ", ".join(BENCHMARKS),
+                           description="Benchmarks that print ratios measured side by side "
+                           "in one run (every one of mrta's: baselines.bench). Extra options "
+                           "go to the benchmark (mrta bench env --help).")
+    bench.add_argument("what", choices=list(BENCHMARKS))
     bench.add_argument("rest", nargs=argparse.REMAINDER, help="options of the benchmark")
     bench.set_defaults(handler=_bench)
 

@@ -3,7 +3,7 @@
 Every argument is checked before any run starts, and a bad one gets one line naming it: paths
 (``--out`` must be a folder that can be written, ``--worlds-dir`` a folder whose every task
 file reads and makes a possible world), values (``--max-time`` finite and positive), the
-model (its recorded SHA-256, see :mod:`policies.model_trust`), the scenario axes
+model (its recorded SHA-256, see :mod:`policies.learned.trust`), the scenario axes
 (``--motion``, ``--coordination``, ``--radio-loss``, ``--radio-latency``, ``--radio-range``,
 ``--failures``, ``--failure-time``; see :mod:`baselines.axes`).
 """
@@ -87,7 +87,7 @@ def grid_from_args(args: argparse.Namespace) -> GridSpec:
         if "learned" not in spec.policies:
             raise ValueError("--model is the learned allocator's model: add learned to "
                              "--policies")
-        from policies.model_trust import verify_model
+        from policies.learned.trust import verify_model
 
         try:
             verify_model(args.model, trust=args.trust_model)

@@ -53,7 +53,7 @@ def run_episode(policy: str, robots: int, task_file: str | os.PathLike[str], see
     picture, which changes the timing of the claims and so the episode. ``options`` go to
     the allocator's constructor (``{"path": "model.zip"}`` for ``learned``; loading a model
     unpickles it and can run any code in it, so it must match its recorded SHA-256 unless
-    ``"trust": True``, see :mod:`policies.model_trust`).
+    ``"trust": True``, see :mod:`policies.learned.trust`).
     """
     import policies
 

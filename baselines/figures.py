@@ -28,17 +28,15 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
+from policies import specs  # noqa: E402
+
 from .summary import METRICS, allocator_order, label, lookup  # noqa: E402
 
-# What the thesis's abbreviations stand for; an allocator missing here is named by its label.
-DESCRIPTIONS = {"greedy": "decentralized greedy", "auction": "repeated auctions",
-                "spatial_queue": "spatial queue (transition matrix)",
-                "hungarian": "Hungarian, offline", "hungarian_online": "Hungarian, online",
-                "random": "random claims", "learned": "learned policy (RL)"}
-COLORS = {"greedy": "#1f4e9c", "auction": "#c0392b", "spatial_queue": "#7fae3a",
-          "hungarian": "#6c4a9e", "hungarian_online": "#e69f00"}
-MARKERS = {"greedy": "D", "auction": "s", "spatial_queue": "^", "hungarian": "X",
-           "hungarian_online": "o"}
+# each plug-in's style (policies.spec.Style): what its abbreviation stands for, its colour
+# and marker
+DESCRIPTIONS = {s.name: s.style.description for s in specs()}
+COLORS = {s.name: s.style.color for s in specs()}
+MARKERS = {s.name: s.style.marker for s in specs()}
 # for allocators without a style of their own, handed out in legend order
 SPARE_COLORS = ("#17becf", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#2ca02c", "#000000")
 SPARE_MARKERS = ("v", "P", "h", "<", ">", "*", "p")

@@ -28,7 +28,7 @@ import numpy as np
 
 from mrta_env.sim.taskfile import read_task_file
 from mrta_env.worlds import find_worlds, parse_world_name
-from policies import GRID, SCRIPTED, VARIANTS, canonical_name, make_allocator
+from policies import GRID, VARIANTS, canonical_name, make_allocator, spec
 from policies.variants import parse_name, split_names
 
 from . import axes as ax
@@ -239,11 +239,12 @@ def _canonical(name: str) -> str:
 
 
 def check_allocator(name: str) -> str:
-    """The canonical form of ``name`` once a scripted allocator of that name and options
-    could be built (``learned`` is not loaded); ValueError naming what is wrong."""
+    """The canonical form of ``name`` once an allocator of that name and options could be
+    built (a learned one is not: that would load its model); ValueError naming what is
+    wrong."""
     try:
         canonical = canonical_name(name)
-        if parse_name(canonical)[0] in SCRIPTED:
+        if spec(canonical).kind != "learned":
             make_allocator(canonical)
     except TypeError as exc:
         raise ValueError(str(exc)) from None

@@ -20,12 +20,12 @@ from typing import Any
 
 import numpy as np
 
+from policies import specs
 from policies.variants import parse_name, variant_suffix
 
 from .results import LEGACY_DEFAULTS
 
-LABELS = {"greedy": "DG", "auction": "RA", "spatial_queue": "TM", "hungarian": "H",
-          "hungarian_online": "H-online"}
+LABELS = {s.name: s.style.label for s in specs()}  # each plug-in's abbreviation
 ORDER = ("greedy", "auction", "spatial_queue", "hungarian", "hungarian_online")
 # summary column stem -> (run column, heading in the Markdown table)
 METRICS = {

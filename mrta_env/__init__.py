@@ -42,10 +42,12 @@ from .config import (
     TaskSpec,
     make_config,
 )
+from .sim.core import World
+from .sim.messages import Field, Message, MessageKind
+from .sim.motion import MOTION_MODELS, make_world
 from .sim.records import Event, Status
 from .sim.taskfile import TaskFileError, read_task_file, write_task_file
 from .sim.views import BoardView
-from .sim.world import World
 
 __version__ = "0.1.0"
 
@@ -65,9 +67,10 @@ def env(render_mode: str | None = None, **config: Any):  # noqa: ANN201 - Pettin
 
 
 __all__ = [
-    "ArenaConfig", "ArrivalConfig", "BoardView", "ConfigError", "ControllerConfig",
-    "EnvConfig", "Event", "FeatureConfig", "InspectionConfig", "MRTAParallelEnv",
-    "ObservationBounds", "Obstacle", "RadioConfig", "RewardConfig", "RobotConfig",
-    "SensorConfig", "Status", "TaskFileError", "TaskSpec", "World", "env", "make_config",
-    "parallel_env", "read_task_file", "worlds", "write_task_file",
+    "MOTION_MODELS", "ArenaConfig", "ArrivalConfig", "BoardView", "ConfigError",
+    "ControllerConfig", "EnvConfig", "Event", "FeatureConfig", "Field", "InspectionConfig",
+    "MRTAParallelEnv", "Message", "MessageKind", "ObservationBounds", "Obstacle",
+    "RadioConfig", "RewardConfig", "RobotConfig", "SensorConfig", "Status", "TaskFileError",
+    "TaskSpec", "World", "env", "make_config", "make_world", "parallel_env",
+    "read_task_file", "worlds", "write_task_file",
 ]

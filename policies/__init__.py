@@ -1,16 +1,22 @@
-"""Task allocators for mrta: the thesis's scripted protocols behind one interface, a registry
-by name, and :func:`rollout`.
+"""Task allocators for mrta: the thesis's scripted protocols and the project's own, each a
+plug-in behind one interface, a registry by name, and :func:`rollout`.
 
 >>> import mrta_env, policies
 >>> allocator = policies.make_allocator("greedy")  # or a variant: "greedy[retire=when_useless]"
->>> env = policies.make_env(allocator, num_robots=5, task_file=mrta_env.worlds.path("t12_w00"))
+>>> env = mrta_env.parallel_env(num_robots=5, task_file=mrta_env.worlds.path("t12_w00"))
 >>> metrics = policies.rollout(env, allocator, seed=0)  # doctest: +SKIP
 
-Names (see :mod:`policies.registry`): ``spatial_queue`` (Algorithm 1), ``greedy``
-(Algorithm 2), ``auction`` (Algorithm 3), ``hungarian`` (offline schedules, 4.2.1),
-``hungarian_online``, ``random`` and ``learned`` (imported from :mod:`policies.learned` on
-demand), and variants ``NAME[key=value,...]`` (:mod:`policies.variants`).
-:func:`make_env` builds the env with what the allocator's rules need (``auto_retire``).
+Each allocator is one package (:mod:`policies.spatial_queue` (Algorithm 1),
+:mod:`policies.greedy` (Algorithm 2), :mod:`policies.auction` (Algorithm 3),
+:mod:`policies.hungarian` (offline schedules, 4.2.1), :mod:`policies.hungarian_online`,
+:mod:`policies.random_claims` (``random``), :mod:`policies.lookahead`,
+:mod:`policies.learned`) whose ``SPEC`` (:class:`~policies.spec.AllocatorSpec`) declares its
+ideal allocator, its robot protocol for the distributed mode, its message kinds, retire rule,
+variants and style; :mod:`policies.registry` collects them. Names may be variants
+``NAME[key=value,...]`` (:mod:`policies.variants`). :func:`rollout` runs an episode with the
+allocator's rules whatever env it is given; :func:`make_env` builds the env the allocators
+need (no observation vectors: they read the masks and the board view). Shared building
+blocks are in :mod:`policies.common`.
 
 May import :mod:`mrta_env` (its public API, the board view and the observation features),
 numpy and scipy; never :mod:`baselines` or :mod:`train`. torch only inside
@@ -20,34 +26,46 @@ numpy and scipy; never :mod:`baselines` or :mod:`train`. torch only inside
 from __future__ import annotations
 
 from .auction import AuctionAllocator
+from .common.protocol import RobotAct, RobotProtocol, RobotView
+from .common.snapshot import Snapshot, SnapshotAllocator
+from .common.team import DistributedTeam
 from .greedy import GreedyAllocator
 from .hungarian import HungarianAllocator
 from .hungarian_online import HungarianOnlineAllocator
-from .interface import Allocator, Decision, Message, TeamSpec
+from .interface import Allocator, Broadcast, Decision, HasRules, TeamSpec
+from .learned import TRAIN_INSTALL_HINT
+from .lookahead import LookaheadAllocator
 from .random_claims import RandomAllocator
 from .registry import (
     ALLOCATORS,
     GRID,
-    SCRIPTED,
+    PLUGINS,
     THESIS,
-    TRAIN_INSTALL_HINT,
     VARIANTS,
     allocator_stats,
+    as_distributed,
     canonical_name,
     check_name,
-    env_options,
     make_allocator,
     make_env,
+    register,
+    reset_options,
+    spec,
+    spec_of,
+    specs,
+    style,
 )
 from .rollout import RuleWarning, apply_decision, check_env, rollout
-from .snapshot import Snapshot, SnapshotAllocator
 from .spatial_queue import SpatialQueueAllocator
+from .spec import AllocatorSpec, Style
 
 __all__ = [
-    "ALLOCATORS", "GRID", "SCRIPTED", "THESIS", "TRAIN_INSTALL_HINT", "VARIANTS", "Allocator",
-    "AuctionAllocator", "Decision", "GreedyAllocator", "HungarianAllocator",
-    "HungarianOnlineAllocator", "Message", "RandomAllocator", "RuleWarning",
-    "SnapshotAllocator", "Snapshot", "SpatialQueueAllocator", "TeamSpec", "allocator_stats",
-    "apply_decision", "canonical_name", "check_env", "check_name", "env_options",
-    "make_allocator", "make_env", "rollout",
+    "ALLOCATORS", "GRID", "PLUGINS", "THESIS", "TRAIN_INSTALL_HINT", "VARIANTS", "Allocator",
+    "AllocatorSpec", "AuctionAllocator", "Broadcast", "Decision", "DistributedTeam",
+    "GreedyAllocator", "HasRules", "HungarianAllocator", "HungarianOnlineAllocator",
+    "LookaheadAllocator", "RandomAllocator", "RobotAct", "RobotProtocol", "RobotView",
+    "RuleWarning", "Snapshot", "SnapshotAllocator", "SpatialQueueAllocator", "Style",
+    "TeamSpec", "allocator_stats", "apply_decision", "as_distributed", "canonical_name",
+    "check_env", "check_name", "make_allocator", "make_env", "register", "reset_options",
+    "rollout", "spec", "spec_of", "specs", "style",
 ]

@@ -3,13 +3,15 @@
 
 An allocator is any object with ``reset(team, seed)`` and ``decide(observations, infos) ->
 Decision`` (the :class:`Allocator` protocol); scripted and learned allocators are
-interchangeable, and :func:`policies.rollout` only calls these two methods.
+interchangeable, and :func:`policies.rollout` only calls these two methods (and, when the
+allocator has them, the declared hooks of :class:`HasRules`).
 
 An allocator sees only what the robots would know: the observations (with their action masks),
 and ``infos[agent]["board"]``, the shared task list and the robots' GPS poses (each robot's
 own, standing for the poses teammates broadcast; a bidder only ever uses its own). It never
 touches ``env.world``. The protocol messages it would send are returned in the
-:class:`Decision`, and the caller counts them through ``env.broadcast``.
+:class:`Decision` (as :class:`Broadcast`\\ s of declared :class:`~mrta_env.MessageKind`\\ s),
+and the caller counts or sends them through ``env.broadcast``.
 """
 
 from __future__ import annotations
@@ -18,17 +20,20 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
-__all__ = ["Allocator", "Decision", "Message", "TeamSpec"]
+from mrta_env import MessageKind
+
+__all__ = ["Allocator", "Broadcast", "Decision", "HasRules", "TeamSpec"]
 
 
 @dataclass(frozen=True)
-class Message:
-    """``copies`` broadcasts of protocol message ``kind`` (BID, ACCEPT, PERFORMED, TASK, PRICE,
-    PLAN; see :mod:`mrta_env.sim.radio`) sent by agent ``sender``. In the distributed mode a
-    message is a real one: ``copies`` is 1 and it carries its ``payload`` and ``seq``."""
+class Broadcast:
+    """``copies`` broadcasts of a message of ``kind`` (a declared
+    :class:`~mrta_env.MessageKind`: a system kind such as ``mrta_env.sim.messages.ACCEPT``,
+    or an allocator's own) sent by agent ``sender``. In the distributed mode a message is a
+    real one: ``copies`` is 1 and it carries its ``payload`` and ``seq``."""
 
     sender: str
-    kind: str
+    kind: MessageKind
     copies: int = 1
     payload: tuple | None = None
     seq: int | None = None
@@ -45,16 +50,9 @@ class Decision:
     """
 
     actions: dict[str, int] = field(default_factory=dict)
-    messages: tuple[Message, ...] = ()
+    messages: tuple[Broadcast, ...] = ()
     retire: tuple[str, ...] = ()
     timers: dict[str, float] = field(default_factory=dict)
-
-    def message_counts(self) -> dict[str, int]:
-        """Total copies per message kind."""
-        out: dict[str, int] = {}
-        for msg in self.messages:
-            out[msg.kind] = out.get(msg.kind, 0) + msg.copies
-        return out
 
 
 @dataclass(frozen=True)
@@ -90,3 +88,19 @@ class Allocator(Protocol):
 
     def decide(self, observations: Mapping[str, Any], infos: Mapping[str, Any]) -> Decision:
         """The claims, messages and retirements for this decision point."""
+
+
+@runtime_checkable
+class HasRules(Protocol):
+    """An allocator whose rules the env carries out (every scripted one): ``retire`` says
+    when its robots stop (``"when_useless"`` or ``"at_end"``), :meth:`reset_options` how the
+    env must run for it (the options of ``env.reset``), and :meth:`stats` what its decisions
+    looked like."""
+
+    retire: str
+
+    def reset_options(self) -> dict[str, Any]:
+        """The ``env.reset(options=...)`` this allocator's rules need."""
+
+    def stats(self) -> dict[str, float | int]:
+        """The episode's decision statistics in plain numbers."""

@@ -1,4 +1,5 @@
-"""The one list of allocators, by name, and :func:`make_allocator`.
+"""The allocator plug-ins, by name: :data:`PLUGINS` (one line per plug-in) and what is read
+from their specs (:class:`~policies.spec.AllocatorSpec`).
 
 | name | kind | what |
 |------|------|------|
@@ -12,9 +13,9 @@
 | ``learned`` | learned | a trained MaskablePPO policy (needs the ``train`` extra) |
 
 :data:`THESIS` are the thesis's four, :data:`GRID` the allocators of the evaluation grids
-(the four and the online Hungarian), :data:`SCRIPTED` every scripted class by name, and
-:data:`VARIANTS` the other readings of the thesis's text that the thesis grid runs beside
-them (the defaults follow the text; see each module's docstring):
+(the specs with ``in_grid``), and :data:`VARIANTS` the other readings of the thesis's text
+that the thesis grid runs beside them (each spec's ``variants``; the defaults follow the text;
+see each module's docstring):
 
 | variant | label | what changes |
 |---------|-------|--------------|
@@ -25,6 +26,10 @@ them (the defaults follow the text; see each module's docstring):
 
 A name ``NAME[key=value,...]`` is a variant (:mod:`policies.variants`): its options go to the
 constructor. :func:`canonical_name` gives one name per configuration.
+
+Adding an allocator is one package under :mod:`policies` that defines ``SPEC`` and one line
+in :data:`PLUGINS` (``docs/adding-an-allocator.md``); :func:`register` adds a spec at run time
+(for an allocator defined outside the package).
 """
 
 from __future__ import annotations
@@ -34,47 +39,87 @@ import inspect
 from collections.abc import Mapping
 from typing import Any
 
-from .auction import AuctionAllocator
-from .greedy import GreedyAllocator
-from .hungarian import HungarianAllocator
-from .hungarian_online import HungarianOnlineAllocator
-from .interface import Allocator
-from .lookahead import LookaheadAllocator
-from .random_claims import RandomAllocator
-from .snapshot import SnapshotAllocator
-from .spatial_queue import SpatialQueueAllocator
+import numpy as np
+
+from .common.team import DistributedTeam
+from .interface import Allocator, TeamSpec
+from .spec import AllocatorSpec, Style
 from .variants import format_name, parse_name
 
-__all__ = ["ALLOCATORS", "GRID", "SCRIPTED", "THESIS", "TRAIN_INSTALL_HINT", "VARIANTS",
-           "allocator_stats", "canonical_name", "check_name", "env_options", "make_allocator",
-           "make_env"]
+__all__ = ["ALLOCATORS", "GRID", "PLUGINS", "THESIS", "VARIANTS", "allocator_stats",
+           "as_distributed", "canonical_name", "check_name", "make_allocator", "make_env",
+           "register", "reset_options", "spec", "spec_of", "specs", "style"]
 
-SCRIPTED: dict[str, type[SnapshotAllocator]] = {
-    "spatial_queue": SpatialQueueAllocator,
-    "greedy": GreedyAllocator,
-    "auction": AuctionAllocator,
-    "hungarian": HungarianAllocator,
-    "hungarian_online": HungarianOnlineAllocator,
-    "random": RandomAllocator,
-    "lookahead": LookaheadAllocator,
-}
-THESIS: tuple[str, ...] = ("spatial_queue", "greedy", "auction", "hungarian")
-GRID: tuple[str, ...] = (*THESIS, "hungarian_online")
-ALLOCATORS: tuple[str, ...] = (*SCRIPTED, "learned")
-VARIANTS: tuple[str, ...] = ("spatial_queue[matrix=own]", "spatial_queue[retire=at_end]",
-                             "greedy[retire=when_useless]", "auction[retire=when_useless]")
+# the plug-ins, in the order tables and figures list them: one line each
+PLUGINS: tuple[str, ...] = (
+    "policies.spatial_queue",
+    "policies.greedy",
+    "policies.auction",
+    "policies.hungarian",
+    "policies.hungarian_online",
+    "policies.random_claims",
+    "policies.lookahead",
+    "policies.learned",
+)
 
-TRAIN_INSTALL_HINT = ("the learned allocator and mrta train need torch and stable-baselines3 "
-                      "with sb3-contrib: first pip install torch==2.13.0 (the CPU build; "
-                      "other routes pull a multi-GB CUDA build), then, from the clone, "
-                      "pip install -e '.[train]'")
+_SPECS: dict[str, AllocatorSpec] = {}
 
 
-def _parameters(base: str) -> dict[str, inspect.Parameter] | None:
-    """The constructor parameters of a scripted allocator (None for ``learned``)."""
-    if base not in SCRIPTED:
+def register(new: AllocatorSpec) -> AllocatorSpec:
+    """Add ``new`` to the registry (ValueError for a name taken by another spec); returns it.
+    The plug-ins of :data:`PLUGINS` are registered at import."""
+    old = _SPECS.get(new.name)
+    if old is not None and old is not new:
+        raise ValueError(f"an allocator named {new.name!r} is registered already")
+    _SPECS[new.name] = new
+    return new
+
+
+for _module in PLUGINS:
+    register(importlib.import_module(_module).SPEC)
+
+THESIS: tuple[str, ...] = tuple(n for n, s in _SPECS.items() if s.kind == "thesis")
+GRID: tuple[str, ...] = tuple(n for n, s in _SPECS.items() if s.in_grid)
+ALLOCATORS: tuple[str, ...] = tuple(_SPECS)
+VARIANTS: tuple[str, ...] = tuple(v for s in _SPECS.values() for v in s.variants)
+
+
+def specs() -> tuple[AllocatorSpec, ...]:
+    """Every registered spec, in registration order."""
+    return tuple(_SPECS.values())
+
+
+def spec(name: str) -> AllocatorSpec:
+    """The spec of allocator ``name`` (plain or a variant); ValueError for an unknown one."""
+    base, _ = parse_name(name)
+    found = _SPECS.get(base)
+    if found is None:
+        raise ValueError(f"unknown allocator {base!r}; known: {', '.join(_SPECS)}")
+    return found
+
+
+def spec_of(allocator: Any) -> AllocatorSpec | None:
+    """The spec that builds ``allocator``'s class (None for an allocator of its own)."""
+    for found in _SPECS.values():
+        if isinstance(found.build, type) and type(allocator) is found.build:
+            return found
+    return None
+
+
+def style(name: str) -> Style | None:
+    """The table and figure style of allocator ``name`` (None for a name that is not
+    registered)."""
+    try:
+        return spec(name).style
+    except ValueError:
         return None
-    params = inspect.signature(SCRIPTED[base].__init__).parameters
+
+
+def _parameters(base: str) -> dict[str, inspect.Parameter]:
+    """The constructor parameters of a registered allocator."""
+    build = _SPECS[base].build
+    target = build.__init__ if isinstance(build, type) else build
+    params = inspect.signature(target).parameters
     return {k: p for k, p in params.items() if k != "self"}
 
 
@@ -84,69 +129,90 @@ def check_name(name: str) -> tuple[str, dict[str, Any]]:
     allocator or a malformed name, TypeError for an option the constructor does not take
     (each naming it)."""
     base, options = parse_name(name)
-    if base not in ALLOCATORS:
-        raise ValueError(f"unknown allocator {base!r}; known: {', '.join(ALLOCATORS)}")
+    if base not in _SPECS:
+        raise ValueError(f"unknown allocator {base!r}; known: {', '.join(_SPECS)}")
     params = _parameters(base)
-    if params is not None:
-        unknown = sorted(set(options) - set(params))
-        if unknown:
-            raise TypeError(f"{base} has no option {', '.join(map(repr, unknown))}; its "
-                            f"options: {', '.join(params) or 'none'}")
+    unknown = sorted(set(options) - set(params))
+    if unknown:
+        raise TypeError(f"{base} has no option {', '.join(map(repr, unknown))}; its "
+                        f"options: {', '.join(params) or 'none'}")
     return base, options
 
 
 def canonical_name(name: str) -> str:
     """One name per configuration: options sorted by key, those equal to the constructor's
-    defaults dropped (``"spatial_queue[matrix=incomplete]"`` -> ``"spatial_queue"``)."""
+    defaults (or to the spec's retire rule) dropped (``"spatial_queue[matrix=incomplete]"``
+    -> ``"spatial_queue"``)."""
     base, options = check_name(name)
-    params = _parameters(base) or {}
+    params = _parameters(base)
     kept = {k: v for k, v in options.items()
             if k not in params or params[k].default is inspect.Parameter.empty
             or v != params[k].default}
-    if "retire" in kept and base in SCRIPTED and kept["retire"] == \
-            SCRIPTED[base].default_retire:
+    if "retire" in kept and kept["retire"] == _SPECS[base].retire:
         del kept["retire"]
     return format_name(base, kept)
 
 
 def make_allocator(name: str, **kwargs: Any) -> Allocator:
     """A new allocator by registry name, plain or a variant ``NAME[key=value,...]``; the
-    variant's options and ``kwargs`` go to its constructor (an option in both is an error).
-
-    ``learned`` is imported from :mod:`policies.learned` (its ``make_allocator(**kwargs)``)
-    only when asked for; torch is imported only when its model is loaded.
-    """
+    variant's options and ``kwargs`` go to its spec's ``build`` (an option in both is an
+    error). ``learned`` imports torch only when its model is loaded."""
     base, options = check_name(name)
     both = sorted(set(options) & set(kwargs))
     if both:
         raise ValueError(f"option {', '.join(map(repr, both))} given both in the name "
                          f"{name!r} and as an argument")
     options.update(kwargs)
-    if base in SCRIPTED:
-        return SCRIPTED[base](**options)
-    module = importlib.import_module("policies.learned")
-    return module.make_allocator(**options)
+    return _SPECS[base].build(**options)
 
 
-def env_options(allocator: Any) -> dict[str, Any]:
-    """The env config keys ``allocator``'s rules need (its ``env_options()``, if it has one:
-    ``{"auto_retire": ...}`` for the scripted ones); empty for a duck-typed allocator."""
-    hook = getattr(allocator, "env_options", None)
+def as_distributed(allocator: Any) -> DistributedTeam:
+    """The distributed form of ``allocator``: itself when it already is a team, else one
+    protocol per robot built by its spec's robot factory (TypeError for an allocator whose
+    spec declares none, or that no spec builds)."""
+    if isinstance(allocator, DistributedTeam):
+        return allocator
+    found = spec_of(allocator)
+    if found is None:
+        raise TypeError(f"{type(allocator).__name__} is not a registered allocator: wrap its "
+                        "robots' protocols in policies.DistributedTeam to run it with "
+                        "coordination='distributed'")
+    if found.robot is None:
+        raise TypeError(f"{found.name} has no distributed protocol; it runs only with "
+                        "coordination='ideal'")
+    robot = found.robot
+
+    def factory(index: int, team: TeamSpec, rng: np.random.Generator) -> Any:
+        return robot(allocator, index, team, rng)
+
+    return DistributedTeam(factory, name=found.name)
+
+
+def reset_options(allocator: Any) -> dict[str, Any]:
+    """The ``env.reset(options=...)`` that ``allocator``'s rules need (its
+    ``reset_options()``, declared by :class:`policies.interface.HasRules`); empty for an
+    allocator without rules of its own."""
+    hook = getattr(allocator, "reset_options", None)
     return dict(hook()) if callable(hook) else {}
 
 
 def allocator_stats(allocator: Any) -> dict[str, Any]:
     """``allocator.stats()`` (the episode's decision statistics, plain numbers), if it has
-    that hook; empty otherwise."""
+    that hook (:class:`policies.interface.HasRules`); empty otherwise."""
     hook = getattr(allocator, "stats", None)
     return dict(hook()) if callable(hook) else {}
 
 
 def make_env(allocator: Any, render_mode: str | None = None, **config: Any) -> Any:
-    """:func:`mrta_env.parallel_env` with the config keys ``allocator`` needs
-    (:func:`env_options`) under ``config`` (a key given in ``config`` wins, and
-    :func:`policies.rollout` then warns that the allocator's rule is not carried out)."""
+    """:func:`mrta_env.parallel_env` for ``allocator``: its rules (:func:`reset_options`, as
+    config defaults) and, for the allocators of this package, which read only the action
+    masks and the board view, ``observation="none"`` (no observation vectors to build),
+    unless ``config`` says otherwise. A key given in ``config`` wins; :func:`policies.rollout`
+    carries out the allocator's rules however the env was built."""
     import mrta_env
 
-    merged: Mapping[str, Any] = {**env_options(allocator), **config}
+    defaults: dict[str, Any] = dict(reset_options(allocator))
+    if spec_of(allocator) is not None:
+        defaults["observation"] = "none"
+    merged: Mapping[str, Any] = {**defaults, **config}
     return mrta_env.parallel_env(render_mode=render_mode, **merged)

@@ -6,26 +6,29 @@ import warnings
 from typing import TYPE_CHECKING, Any
 
 from .interface import Allocator, Decision, TeamSpec
-from .registry import env_options
+from .registry import as_distributed, reset_options
 
 if TYPE_CHECKING:
     from mrta_env import MRTAParallelEnv
 
 __all__ = ["RuleWarning", "apply_decision", "check_env", "check_task_actions", "rollout",
-           "with_boards"]
+           "send", "with_boards"]
 
 
 class RuleWarning(UserWarning):
-    """The env is configured against a rule of the allocator (for example it retires useless
-    robots while the allocator keeps them running to the end)."""
+    """The env does not run as the allocator's rules need (for example a wrapper dropped the
+    reset options, so that the env retires useless robots while the allocator keeps them
+    running to the end)."""
 
 
 def check_env(env: MRTAParallelEnv, allocator: Allocator) -> list[str]:
-    """The env config keys that differ from what ``allocator`` needs
-    (:func:`policies.env_options`), each as ``"key: env has X, allocator needs Y"``."""
+    """After ``env.reset``: the allocator's rules (:func:`policies.registry.reset_options`)
+    that the env's episode does not follow, each as ``"key: the env has X, allocator needs
+    Y"``."""
     out = []
-    for key, want in env_options(allocator).items():
-        have = getattr(env.config, key, want)
+    world = getattr(env, "world", None)
+    for key, want in reset_options(allocator).items():
+        have = getattr(world, key, want)
         if have != want:
             out.append(f"{key}: the env has {have!r}, {allocator!r} needs {want!r}")
     return out
@@ -57,7 +60,7 @@ def check_task_actions(env: MRTAParallelEnv) -> None:
     if env.config.action_mode == "allocate" and env.config.observation == "features":
         raise ValueError("the allocators of policies claim tasks by id (action = task + 1); "
                          "observation='features' reads actions as feature slots: build the env "
-                         "with observation='full' or 'own' to run them")
+                         "with observation='none', 'own' or 'full' to run them")
 
 
 def apply_decision(env: MRTAParallelEnv, decision: Decision
@@ -65,6 +68,10 @@ def apply_decision(env: MRTAParallelEnv, decision: Decision
     """Broadcast the messages, retire the agents, then ``env.step`` the actions (task ids + 1;
     an env in the features observation is refused, see :func:`check_task_actions`)."""
     check_task_actions(env)
+    return _apply(env, decision)
+
+
+def _apply(env: MRTAParallelEnv, decision: Decision) -> tuple[dict, dict, dict, dict, dict]:
     send(env, decision)
     for agent in decision.retire:
         env.retire(agent)
@@ -74,33 +81,30 @@ def apply_decision(env: MRTAParallelEnv, decision: Decision
 def rollout(env: MRTAParallelEnv, allocator: Allocator, seed: int | None = None,
             max_steps: int | None = None) -> dict[str, Any]:
     """Run one episode of ``allocator`` (anything with ``reset(team, seed)`` and
-    ``decide(observations, infos)``) in ``env`` from ``env.reset(seed=seed)`` (with
-    ``coordination="distributed"``, one instance of its protocol per robot:
-    :func:`policies.distributed.as_distributed`); returns
+    ``decide(observations, infos)``) in ``env`` from ``env.reset(seed=seed)``, with the
+    reset options its rules need (:func:`policies.registry.reset_options`: however the env
+    was built, one allocator gives one episode); with ``coordination="distributed"``, one
+    instance of its protocol per robot (:func:`policies.as_distributed`). Returns
     ``env.metrics()``. The allocator's infos carry each agent's board in either infos mode
     (:func:`with_boards`). After the last step the allocator decides once more so that the
     broadcasts of the final events (the last task-performed signals) are counted; its actions
     are dropped. ``max_steps`` bounds the decision steps (None: until the episode ends).
 
-    An env configured against the allocator's rules (see :func:`check_env`; build it with
-    :func:`policies.make_env`) gets a :class:`RuleWarning`: for example greedy keeps its
-    robots running to the end (``retire="at_end"``), which an env with ``auto_retire=True``
-    does not allow.
+    An env that does not follow the allocator's rules after the reset (a wrapper that drops
+    the reset options) gets a :class:`RuleWarning` naming the rule.
     """
     check_task_actions(env)
+    options = reset_options(allocator)
+    observations, infos = env.reset(seed=seed, options=options or None)
     for problem in check_env(env, allocator):
-        warnings.warn(f"{problem}; build the env with policies.make_env(allocator, ...)",
-                      RuleWarning, stacklevel=2)
-    observations, infos = env.reset(seed=seed)
+        warnings.warn(problem, RuleWarning, stacklevel=2)
     if env.config.coordination == "distributed":
-        from .distributed import as_distributed
-
         allocator = as_distributed(allocator)
     allocator.reset(TeamSpec.from_env(env), seed=seed)
     steps = 0
     while env.agents and (max_steps is None or steps < max_steps):
         decision = allocator.decide(observations, with_boards(env, infos))
-        observations, _, _, _, infos = apply_decision(env, decision)
+        observations, _, _, _, infos = _apply(env, decision)
         steps += 1
     if not env.agents:
         send(env, allocator.decide(observations, with_boards(env, infos)))

@@ -95,7 +95,7 @@ def test_mrta_env_sublayers(folder):
 
 
 def test_import_parser_sees_relative_imports():
-    found = dict(imports(ROOT / "mrta_env" / "sim" / "world.py"))
+    found = dict(imports(ROOT / "mrta_env" / "sim" / "physics.py"))
     assert "mrta_env.config" in found and "mrta_env.sim.controller" in found
 
 

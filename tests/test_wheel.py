@@ -50,7 +50,7 @@ def test_wheel_installs_and_runs_the_readme_example_elsewhere(tmp_path):
     (wheel,) = (tmp_path / "dist").glob("mrta-*.whl")
     names = zipfile.ZipFile(wheel).namelist()
     assert sum(n.startswith("mrta_env/worlds/data/t") for n in names) == 40
-    assert "policies/models/learned.zip" in names
+    assert "policies/learned/models/learned.zip" in names
     assert any(n.endswith(".dist-info/licenses/LICENSE") for n in names)
     meta = zipfile.ZipFile(wheel).read(next(n for n in names if n.endswith("METADATA")))
     assert b"License-Expression: MIT" in meta

@@ -14,7 +14,7 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
 
 from mrta_env.api.features import FeatureConfig
-from policies.model_trust import record_digest
+from policies.learned.trust import record_digest
 
 from .validation import ValidationWorlds, completion_means
 from .vec_env import TRAIN_MAX_TIME
@@ -148,7 +148,7 @@ class TimeBudget(BaseCallback):
 
 class HashedCheckpoints(CheckpointCallback):
     """SB3's checkpoints, each with its SHA-256 recorded beside it
-    (:func:`policies.model_trust.record_digest`), so that ``mrta train --resume`` can check
+    (:func:`policies.learned.trust.record_digest`), so that ``mrta train --resume`` can check
     a checkpoint before unpickling it."""
 
     def _on_step(self) -> bool:

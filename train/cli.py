@@ -138,7 +138,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"mrta train: no checkpoint at {args.resume}", file=sys.stderr)
         return 2
     if args.resume:
-        from policies.model_trust import UntrustedModelError, verify_model
+        from policies.learned.trust import UntrustedModelError, verify_model
 
         try:
             verify_model(args.resume, trust=args.trust_model)

@@ -4,7 +4,7 @@ by default) with its metadata and training curve.
     python -m train.ship RUN_DIR [--model best|final|PATH] [--dest FOLDER]
 
 Writes ``learned.zip`` with its SHA-256 in ``learned.zip.sha256`` (checked when the model is
-loaded, see :mod:`policies.model_trust`), ``learned.json`` (the exact training command, wall
+loaded, see :mod:`policies.learned.trust`), ``learned.json`` (the exact training command, wall
 time, seed, git commit, feature config, the PPO steps of the picked model and of the whole
 run, which model was picked and why) and
 ``learned_curve.png``.
@@ -22,7 +22,7 @@ from typing import Any
 __all__ = ["main", "ship"]
 
 from policies.learned import MODELS_DIR
-from policies.model_trust import record_digest, sha256_file, verify_model
+from policies.learned.trust import record_digest, sha256_file, verify_model
 
 
 def ship(run_dir: str | Path, model: str = "best", dest: str | Path = MODELS_DIR,

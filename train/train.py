@@ -6,7 +6,7 @@ of the ``tasks`` counts each episode, or a file from ``worlds_dir``. Logs go to 
 ``logs*/progress.csv`` and TensorBoard events, ``episodes.csv`` (one row per training
 episode), ``eval.csv`` (validation on held-out generated worlds), checkpoints in
 ``checkpoints/``, ``best.zip`` (best validation) and ``final.zip``, each model with its
-SHA-256 in ``<model>.zip.sha256`` (:mod:`policies.model_trust`).
+SHA-256 in ``<model>.zip.sha256`` (:mod:`policies.learned.trust`).
 
 Resuming (``resume``) unpickles the checkpoint, which can run any code in it: the checkpoint
 must match its recorded SHA-256 unless ``trust_model`` is set.
@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from mrta_env.api.features import FeatureConfig
-from policies.model_trust import record_digest, verify_model
+from policies.learned.trust import record_digest, verify_model
 
 from .vec_env import MRTAVecEnv, make_samplers
 

@@ -123,7 +123,7 @@ def hold_bound(instance: Instance) -> float:
     the sum ``S(M_r1)`` of its ``k - 1`` smallest. Hence the last inspection of X ends no
     sooner than ``min_r (d(s_r, X) + S(M_r)) / speed + k D``, the minimum over the unknown
     first inspector r. (Excluding r's own start from the multiset is needed for this form;
-    the version of ``bench/lookahead_targets.py``, ``d(nearest start, X) + k - 1 smallest of
+    the version of ``mrta bench lookahead-targets``, ``d(nearest start, X) + k - 1 smallest of
     the multiset with every start``, is also valid, as dropping a member of a multiset never
     lowers the sum of its smallest members, but it is weaker.) The bound is the largest over
     the tasks. With ``k = 1`` it is bound (a) for that task.

@@ -14,9 +14,9 @@ from typing import Any
 
 import numpy as np
 
+from ..sim.core import World
 from ..sim.records import Status
-from ..sim.world import World
-from .modes import FeatureMode, FlatMode
+from .modes import ObservationMode
 
 __all__ = ["claims_of", "wheel_action", "wheel_commands"]
 
@@ -36,7 +36,7 @@ def _as_int(agent: str, action: Any, n: int) -> int:
 
 
 def claims_of(actions: Mapping[str, Any], index: Mapping[str, int], world: World,
-              mode: FlatMode | FeatureMode, raise_masked: bool, invalid: dict[str, int]
+              mode: ObservationMode, raise_masked: bool, invalid: dict[str, int]
               ) -> dict[int, int]:
     """``{robot: task}`` of the valid non-zero actions. A masked one raises ``ValueError``
     (``raise_masked``) or is counted in ``invalid[agent]`` and dropped."""
@@ -56,13 +56,13 @@ def claims_of(actions: Mapping[str, Any], index: Mapping[str, int], world: World
     return claims
 
 
-def why_masked(world: World, mode: FlatMode | FeatureMode, agent: str, robot: int,
+def why_masked(world: World, mode: ObservationMode, agent: str, robot: int,
                action: int, task: int) -> str:
     """The message of a masked action ``action`` of ``agent`` (robot index ``robot``) that
     would claim ``task`` (-1: an empty or masked feature slot)."""
     b, i = world.board, robot
-    what = (f"claim task {task}" if isinstance(mode, FlatMode)
-            else f"task slot {action - 1}" + (f", task {task}" if task >= 0 else ""))
+    what = (f"task slot {action - 1}" + (f", task {task}" if task >= 0 else "")
+            if mode.slot_actions else f"claim task {task}")
     if world.status[i] != Status.FREE:
         held = f" (holds task {world.task[i]})" if world.task[i] >= 0 else ""
         why = f"the robot is {Status(world.status[i]).name.lower()}{held}"

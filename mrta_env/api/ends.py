@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from ..sim.core import WorldCore as World
+from ..sim.core import World
 
 __all__ = ["episode_ends"]
 

@@ -1,8 +1,10 @@
 """The PettingZoo ParallelEnv over a world of :mod:`mrta_env.sim` (a thin layer: spaces,
-observations, rewards, terminations, infos, rendering)."""
+observations, rewards, terminations, infos, rendering, and the commands and radio of the
+allocators)."""
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping
 from typing import Any
 
@@ -12,19 +14,33 @@ from pettingzoo import ParallelEnv
 
 from ..config import EnvConfig, make_config
 from ..sim import make_world
-from ..sim.views import BoardView, belief_views
+from ..sim.coordination import is_system_kind
+from ..sim.messages import MessageKind
+from ..sim.tasks import AllocationRuleError
+from ..sim.views import BoardView
 from .actions import claims_of, wheel_commands
 from .ends import episode_ends
-from .extras import EnvExtras
 from .infos import agent_infos
+from .metrics import episode_metrics
 from .modes import FeatureMode, make_mode
 from .rewards import reward_terms, team_reward
 from .spaces import SpaceBook
 
+__all__ = ["MAX_STILL_STEPS", "MRTAParallelEnv", "RESET_OPTIONS", "UnknownAgentError"]
+
 MAX_STILL_STEPS = 10_000  # steps in a row without the clock moving before a livelock error
+RESET_OPTIONS = ("auto_retire",)  # what reset(options=...) accepts
 
 
-class MRTAParallelEnv(EnvExtras, ParallelEnv):
+class UnknownAgentError(KeyError, ValueError):
+    """An agent name that is not one of the env's ``possible_agents`` (a ``KeyError`` for
+    lookups such as ``observation_space``, a ``ValueError`` for commands)."""
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else ""
+
+
+class MRTAParallelEnv(ParallelEnv):
     """
     ## Description
 
@@ -208,6 +224,8 @@ class MRTAParallelEnv(EnvExtras, ParallelEnv):
         self.agents: list[str] = []
         self._seed: int | None = None
         self._board: BoardView | None = None
+        self._views: list[BoardView] | None = None  # each robot's own (distributed mode)
+        self._extras: list[dict[str, Any]] | None = None  # per-robot infos of the mode
         self._still_steps = 0  # steps in a row without the clock moving (distributed mode)
         self._observed = np.zeros(m, dtype=bool)  # robots in play at the last observation
         self._obs = np.zeros((m, self._mode.box.shape[0]), dtype=np.float32)
@@ -215,11 +233,11 @@ class MRTAParallelEnv(EnvExtras, ParallelEnv):
 
     # ----------------------------------------------------------------- spaces
     def observation_space(self, agent: str) -> gymnasium.spaces.Space:
-        self._check_agent(agent)
+        self._robot(agent)
         return self._spaces.observation(agent)
 
     def action_space(self, agent: str) -> gymnasium.spaces.Space:
-        self._check_agent(agent)
+        self._robot(agent)
         return self._spaces.action(agent)
 
     @property
@@ -234,10 +252,13 @@ class MRTAParallelEnv(EnvExtras, ParallelEnv):
             raise RuntimeError("call reset() before state()")
         return self._obs.reshape(-1).copy()
 
-    def _check_agent(self, agent: str) -> None:
-        if agent not in self.agent_index:
-            raise KeyError(f"unknown agent {agent!r}; agents are {self.possible_agents[0]} .. "
-                           f"{self.possible_agents[-1]}")
+    def _robot(self, agent: str) -> int:
+        """The robot index of ``agent``; :class:`UnknownAgentError` names the agents."""
+        i = self.agent_index.get(agent) if isinstance(agent, str) else None
+        if i is None:
+            raise UnknownAgentError(f"unknown agent {agent!r}; agents are "
+                                    f"{self.possible_agents[0]} .. {self.possible_agents[-1]}")
+        return i
 
     @property
     def observation_layout(self) -> dict[str, Any]:
@@ -247,6 +268,15 @@ class MRTAParallelEnv(EnvExtras, ParallelEnv):
     # ----------------------------------------------------------------- API
     def reset(self, seed: int | None = None, options: dict | None = None
               ) -> tuple[dict[str, dict], dict[str, dict]]:
+        """Start an episode (the same seed, the same episode). ``options``:
+        ``{"auto_retire": bool}`` overrides the config's ``auto_retire`` for this episode
+        (an allocator's retire rule: :func:`policies.rollout` passes it); other keys are
+        ignored with a warning (PettingZoo's API test passes some)."""
+        options = dict(options or {})
+        unknown = sorted(set(options) - set(RESET_OPTIONS), key=str)
+        if unknown:  # PettingZoo's API test passes options of its own: warn, do not raise
+            warnings.warn(f"reset ignores the option(s) {unknown}; it knows "
+                          f"{', '.join(RESET_OPTIONS)}", stacklevel=2)
         if seed is not None:
             self._seed = seed
         elif self._seed is None:
@@ -254,7 +284,7 @@ class MRTAParallelEnv(EnvExtras, ParallelEnv):
         else:  # a fresh episode from the seeded stream, as Gymnasium envs do
             self._seed = int(np.random.SeedSequence(self._seed).generate_state(1)[0])
         w = self.world
-        w.reset(self._seed)
+        w.reset(self._seed, auto_retire=options.get("auto_retire"))
         constant = self.config.agent_set == "constant"
         alive = w.alive
         self.agents = [a for a, i in self.agent_index.items() if constant or alive[i]]
@@ -335,21 +365,18 @@ class MRTAParallelEnv(EnvExtras, ParallelEnv):
                                "for ever (a protocol livelock)")
 
     def _publish(self, board: BoardView, observed: np.ndarray) -> None:
-        """Observe every robot (``observed``: those in play) and keep the board view (the
-        truth; in the distributed mode each robot's belief is built from it on demand)."""
+        """The step's outcome for the agents: the board view (the truth), each robot's own
+        view (distributed mode), the messages and timers handed over (taken out of the
+        coordination mode once, here), every robot's observation (``observed``: those in
+        play)."""
+        w = self.world
         self._board = board
-        self._beliefs: list[BoardView] = []
+        self._views = w.coordination.views(w, board)
+        self._extras = w.coordination.collect(w)
         self._observed = observed
-        view = None if self.world.net is None else self._belief_of
-        self._obs, self._masks = self._mode.observe(board, observed, view)
-
-    def _belief_of(self, robot: int) -> BoardView:
-        """``robot``'s belief view at this decision (distributed mode; every robot's is
-        built at the first ask)."""
-        assert self._board is not None
-        if not self._beliefs:
-            self._beliefs = belief_views(self.world, self._board.events)
-        return self._beliefs[robot]
+        views = self._views
+        self._obs, self._masks = self._mode.observe(
+            board, observed, None if views is None else views.__getitem__)
 
     # ----------------------------------------------------------------- observations
     def _observations(self, agents: list[str]) -> dict[str, dict[str, np.ndarray]]:
@@ -362,21 +389,117 @@ class MRTAParallelEnv(EnvExtras, ParallelEnv):
 
     def _infos(self, agents: list[str], counts: dict[str, float], invalid: dict[str, int],
                lost: list[int]) -> dict[str, dict]:
+        """The infos of ``agents`` from the step's published outcome (no side effects)."""
         assert self._board is not None
-        w = self.world
+        index = self.agent_index
         slots = self._mode.slots if isinstance(self._mode, FeatureMode) else None
         # ideal mode: one view, the truth, shared by every agent
-        views = self._board if w.net is None else {
-            a: self._belief_of(self.agent_index[a]) for a in agents}
-        out = agent_infos(agents, self.agent_index, views, counts, invalid, lost,
+        views = self._board if self._views is None else {
+            a: self._views[index[a]] for a in agents}
+        out = agent_infos(agents, index, views, counts, invalid, lost,
                           self.config.infos == "numeric", slots)
-        if w.net is not None:
+        if self._extras is not None:
             for a in agents:
-                i = self.agent_index[a]
-                out[a]["inbox"] = w.net.take_mail(i)
-                out[a]["timer"] = bool(w.timer_fired[i])
-            w.timer_fired[:] = False
+                out[a].update(self._extras[index[a]])
         return out
+
+    # ----------------------------------------------------------------- the allocators' side
+    def board_view(self, agent: str) -> BoardView:
+        """What ``agent`` knows of the task board at the current decision: task positions,
+        remaining inspections, holders, who inspected what, every robot's GPS pose and
+        status, the events since the previous step (see :class:`BoardView`).
+
+        With ``coordination="ideal"`` every agent's view is the truth and the same object;
+        with ``coordination="distributed"`` it is the robot's own belief (the tasks it heard
+        of, the holders and inspections it was told, its teammates' last broadcast poses:
+        :meth:`mrta_env.sim.coordination.DistributedCoordination.views`), so ask per agent
+        and do not assume two agents' views are equal."""
+        i = self._robot(agent)
+        if self._board is None:
+            raise RuntimeError("call reset() before board_view()")
+        return self._board if self._views is None else self._views[i]
+
+    def retire(self, agent: str) -> None:
+        """Terminate a free robot's controller (its schedule is done): it is out of play at
+        the next step (with ``agent_set="shrinking"`` it leaves ``agents`` there) and its
+        clock stops now."""
+        i = self._robot(agent)
+        try:
+            self.world.retire(i)
+        except AllocationRuleError as exc:
+            raise ValueError(f"{agent}: {exc}") from None
+
+    def fail(self, agent: str) -> None:
+        """Break ``agent``'s robot down now (a failure, as the ``faults`` section schedules
+        them): it stops, sends nothing and leaves ``agents`` at the next step; in the ideal
+        mode the task it held is released at once, in the distributed mode when its
+        teammates miss its heartbeat."""
+        i = self._robot(agent)
+        try:
+            self.world.fail(i)
+        except AllocationRuleError as exc:
+            raise ValueError(f"{agent}: {exc}") from None
+
+    def broadcast(self, agent: str, kind: MessageKind, copies: int = 1,
+                  payload: tuple | None = None, seq: int | None = None) -> None:
+        """A protocol message of a declared ``kind`` (:class:`~mrta_env.sim.messages.
+        MessageKind`; an allocator declares its own) from ``agent`` to every teammate in play.
+
+        Ideal coordination: ``copies`` messages of ``kind`` are only counted, for the message
+        and byte metrics (a system kind, ACCEPT or PERFORMED, included: in this mode the
+        allocator speaks for its robots' software; of a kind that counts re-bids, each copy
+        beyond the first is a re-bid). Distributed coordination: one real message of an
+        allocator's own kind (the robots' software sends ACCEPT, PERFORMED, TASK, HELLO and
+        POSE itself), sent now, with its ``payload`` checked against the kind's schema and an
+        optional ``seq`` (the bidding round of a bid); it reaches the teammates'
+        ``infos[agent]["inbox"]`` subject to loss, latency and range."""
+        i = self._robot(agent)
+        w = self.world
+        if not isinstance(kind, MessageKind):
+            raise ValueError(f"broadcast from {agent}: kind must be a declared MessageKind "
+                             f"(mrta_env.MessageKind), got {kind!r}")
+        if not w.coordination.distributed:
+            if isinstance(copies, bool) or not isinstance(copies, (int, np.integer)) \
+                    or copies < 0:
+                raise ValueError(f"broadcast from {agent}: copies must be a whole number >= 0, "
+                                 f"got {copies!r}")
+            w.broadcast(i, kind, int(copies))
+            return
+        if is_system_kind(kind):
+            raise ValueError(f"{agent} may send only its allocator's own kinds in the "
+                             f"distributed mode (its robot sends ACCEPT, PERFORMED, TASK, "
+                             f"HELLO and POSE itself), not {kind.name}")
+        if not w.alive[i]:
+            raise ValueError(f"{agent} is out of play and cannot send")
+        if seq is not None and (isinstance(seq, bool) or not isinstance(seq, (int, np.integer))
+                                or not seq >= 0):
+            raise ValueError(f"broadcast from {agent}: seq must be a whole number >= 0, got "
+                             f"{seq!r}")
+        w.broadcast(i, kind, 1, kind.check(agent, payload),
+                    None if seq is None else int(seq))
+
+    def set_timer(self, agent: str, at: float) -> None:
+        """Distributed coordination: wake ``agent``'s allocator at simulation time ``at``
+        (s; ``inf`` cancels): a step returns then, with ``infos[agent]["timer"]`` True."""
+        i = self._robot(agent)
+        if self.config.coordination != "distributed":
+            raise ValueError("set_timer is for coordination='distributed'")
+        if not self.world.ready:
+            raise RuntimeError("call reset() before set_timer()")
+        at = float(at)
+        if not (at == at):
+            raise ValueError(f"timer for {agent} must be a time in s, got {at!r}")
+        self.world.coordination.set_timer(i, at)
+
+    def metrics(self) -> dict[str, Any]:
+        """Completion time and per-robot metrics of the episode so far (see
+        :mod:`mrta_env.api.metrics`)."""
+        return episode_metrics(self.world, self.possible_agents)
+
+    @property
+    def inspections(self) -> list[tuple[float, str, int]]:
+        """Log of inspections: ``(time s, agent, task id)`` in the order they happened."""
+        return [(t, self.possible_agents[r], k) for t, r, k in self.world.inspections]
 
     # ----------------------------------------------------------------- rendering
     def render(self) -> np.ndarray | None:

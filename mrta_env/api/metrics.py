@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from ..sim.core import WorldCore as World
+from ..sim.core import World
 
 JOULES_PER_WH = 3600.0
 

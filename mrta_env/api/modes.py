@@ -1,11 +1,14 @@
 """Observation modes of the env: what an agent observes, its action space and its action mask,
 and how its actions become claims.
 
-Two modes share one interface (:class:`ObservationMode`):
+Three modes share one interface (:class:`ObservationMode`):
 
 - :class:`FlatMode` (``observation="full"`` or ``"own"``): the flat SI vectors of
   :mod:`mrta_env.api.observations`; actions are env actions (0 = no new assignment,
   k = claim task id k - 1) over ``Discrete(max_tasks + 1)``.
+- :class:`MaskMode` (``observation="none"``): no observation vector (an empty one, shape
+  ``(0,)``), only the action mask, with env actions: for allocators that read the board
+  view (every scripted allocator of :mod:`policies`), at a fraction of the cost.
 - :class:`FeatureMode` (``observation="features"``): the count-independent vectors of
   :mod:`mrta_env.api.features`; actions are slot actions (0 = no new assignment, j = claim
   the task in slot j - 1) over ``Discrete(k_tasks + 1)``, whatever the team and task count.
@@ -22,9 +25,9 @@ from typing import Any, Protocol
 import gymnasium
 import numpy as np
 
+from ..sim.core import World
 from ..sim.records import IN_PLAY
 from ..sim.views import BoardView
-from ..sim.world import World
 from .features import (
     CLIP,
     FEATURE_MATE_NAMES,
@@ -35,7 +38,7 @@ from .features import (
 )
 from .observations import MATE_FEATURES, TASK_FEATURES, ObservationBuilder
 
-__all__ = ["FeatureMode", "FlatMode", "ObservationMode", "make_mode"]
+__all__ = ["FeatureMode", "FlatMode", "MaskMode", "ObservationMode", "make_mode"]
 
 
 class ObservationMode(Protocol):
@@ -43,6 +46,7 @@ class ObservationMode(Protocol):
 
     box: gymnasium.spaces.Box  # one robot's observation vector
     n_actions: int  # Discrete(n_actions); also the action mask's length
+    slot_actions: bool  # actions name feature slots (else task ids + 1)
 
     def observe(self, board: BoardView, observed: np.ndarray,
                 belief: Callable[[int], BoardView] | None = None
@@ -61,8 +65,22 @@ class ObservationMode(Protocol):
         """Names and offsets of the observation vector's blocks."""
 
 
+def _env_masks(world: World, observed: np.ndarray, n_actions: int
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """``(claimable (m, n) bool of the observed robots, masks (m, n_actions) int8)`` for env
+    actions (0 = no new assignment, k = claim task k - 1)."""
+    claimable = world.claimable()
+    claimable &= observed[:, None]
+    masks = np.empty((world.m, n_actions), dtype=np.int8)
+    masks[:, 0] = 1
+    masks[:, 1:] = claimable
+    return claimable, masks
+
+
 class FlatMode:
     """The flat SI observation (``"full"`` or ``"own"``) with env actions."""
+
+    slot_actions = False
 
     def __init__(self, world: World) -> None:
         self.world = world
@@ -74,14 +92,10 @@ class FlatMode:
                 belief: Callable[[int], BoardView] | None = None
                 ) -> tuple[np.ndarray, np.ndarray]:
         # the builder reads the world, and each robot's belief there in the distributed mode
-        claimable = self.world.claimable()
-        claimable &= observed[:, None]
+        claimable, masks = _env_masks(self.world, observed, self.n_actions)
         obs = self.builder.build(claimable)
         if np.count_nonzero(observed) < len(observed):
             obs[~observed] = 0.0
-        masks = np.empty((self.world.m, self.n_actions), dtype=np.int8)
-        masks[:, 0] = 1
-        masks[:, 1:] = claimable
         return obs, masks
 
     def task_of(self, robot: int, action: int) -> int:
@@ -95,8 +109,35 @@ class FlatMode:
                 "size": lay.size}
 
 
+class MaskMode:
+    """No observation vector (shape ``(0,)``), the action masks of env actions."""
+
+    slot_actions = False
+
+    def __init__(self, world: World) -> None:
+        self.world = world
+        empty = np.zeros(0, dtype=np.float32)
+        self.box = gymnasium.spaces.Box(empty, empty, dtype=np.float32)
+        self.n_actions = world.capacity + 1
+        self._obs = np.zeros((world.m, 0), dtype=np.float32)
+
+    def observe(self, board: BoardView, observed: np.ndarray,
+                belief: Callable[[int], BoardView] | None = None
+                ) -> tuple[np.ndarray, np.ndarray]:
+        return self._obs, _env_masks(self.world, observed, self.n_actions)[1]
+
+    def task_of(self, robot: int, action: int) -> int:
+        return action - 1  # the env checks that the robot may claim it now
+
+    def layout(self) -> dict[str, Any]:
+        return {"own": (), "task_offset": 0, "task_features": (), "n_task_slots": 0,
+                "mate_offset": 0, "mate_features": (), "size": 0}
+
+
 class FeatureMode:
     """The count-independent features with slot actions."""
+
+    slot_actions = True
 
     def __init__(self, world: World) -> None:
         self.world = world
@@ -156,6 +197,9 @@ class FeatureMode:
         return self.features.slots
 
 
-def make_mode(world: World) -> FlatMode | FeatureMode:
+def make_mode(world: World) -> ObservationMode:
     """The observation mode of ``world.cfg.observation``."""
-    return FeatureMode(world) if world.cfg.observation == "features" else FlatMode(world)
+    kind = world.cfg.observation
+    if kind == "features":
+        return FeatureMode(world)
+    return MaskMode(world) if kind == "none" else FlatMode(world)

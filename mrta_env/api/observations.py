@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..sim import fmath
-from ..sim.core import WorldCore as World
+from ..sim.core import World
 from ..sim.radio import POSE_FIELDS
 from ..sim.records import Status
 
@@ -87,8 +87,6 @@ class ObservationBuilder:
         idx = np.arange(self.m)
         self.mates = np.array([np.delete(idx, i) for i in idx]).reshape(self.m, self.m - 1)
         self._mate_cells = idx[:, None] * self.m + self.mates  # flat (receiver, sender) cells
-        self._robot_column = idx[:, None]
-        self._task_row = np.arange(self.n)[None, :]
         # flat indices of the x and y of each (receiver, mate slot) in the radio's
         # (m, m, POSE_FIELDS) table of last broadcast poses
         self._mate_x = self._mate_cells * POSE_FIELDS
@@ -158,15 +156,10 @@ class ObservationBuilder:
         """Write the task slots, ``tasks`` (m, n, task features) float64."""
         w = self.world
         board, gps = w.board, w.gps
-        if w.net is None:  # ideal: every robot sees the truth of the board, (n,) rows that
-            on_board = board.active  # broadcast over the robots below
-            remaining = board.remaining
-            holder = board.assigned
-        else:  # distributed: each robot's own belief (see mrta_env.sim.beliefs)
-            b = w.net.beliefs
-            holder = b.live_holders(w.time)
-            on_board = b.known & (b.left > 0)
-            remaining = np.where(b.known, b.left, 0)
+        # what each robot knows of the tasks: the truth of the board in the ideal mode ((n,)
+        # rows that broadcast over the robots below), its own belief in the distributed mode
+        known = w.coordination.known_tasks(w)
+        on_board, remaining, holder = known.on_board, known.remaining, known.holder
         # (m, n) contiguous temporaries, each written into its strided slot feature once (an
         # operation on the (m, n, 2) slot view itself runs in inner loops of 2 numbers)
         dx = board.xy[:, 0] - gps[:, 0:1]
@@ -179,8 +172,7 @@ class ObservationBuilder:
         tasks[..., 3] = remaining
         tasks[..., 4] = on_board
         tasks[..., 5] = claimable
-        mine = (holder == self._robot_column if w.net is None  # held by me, (m, n)
-                else w.task[:, None] == self._task_row)
+        mine = known.mine  # held by me, (m, n)
         tasks[..., 6] = mine
         tasks[..., 7] = (holder >= 0) & ~mine
         tasks[..., 8] = board.inspected

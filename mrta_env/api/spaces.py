@@ -11,7 +11,7 @@ import gymnasium
 import numpy as np
 
 from ..config import EnvConfig
-from .modes import FeatureMode, FlatMode
+from .modes import ObservationMode
 
 __all__ = ["SpaceBook"]
 
@@ -19,7 +19,7 @@ __all__ = ["SpaceBook"]
 class SpaceBook:
     """Spaces of one env: ``m`` robots observed through ``mode``."""
 
-    def __init__(self, config: EnvConfig, mode: FlatMode | FeatureMode, m: int) -> None:
+    def __init__(self, config: EnvConfig, mode: ObservationMode, m: int) -> None:
         self.config, self.mode, self.m = config, mode, m
         self._observation: dict[str, gymnasium.spaces.Space] = {}
         self._action: dict[str, gymnasium.spaces.Space] = {}

@@ -13,7 +13,7 @@ FAILED_ROBOTS = ("stay", "remove")
 
 @dataclass(frozen=True)
 class DistributedConfig:
-    """Timing of ``coordination="distributed"`` (see :mod:`mrta_env.sim.distributed`).
+    """Timing of ``coordination="distributed"`` (see :mod:`mrta_env.sim.coordination`).
 
     ``init_time`` (s): the initialisation phase (HELLO, the master's task list) before any
     robot may claim. ``bid_window`` (s): how long a bidder waits for its teammates' bids in

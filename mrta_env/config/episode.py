@@ -32,10 +32,12 @@ __all__ = ["ACTION_MODES", "AGENT_SETS", "DECISION_MODES", "INFOS", "INVALID_ACT
 T = TypeVar("T")
 
 DECISION_MODES = ("event", "fixed")
+# the motion models by name (their implementations: mrta_env.sim.motion.MOTION_MODELS, which
+# registers exactly these names)
 MOTIONS = ("physics", "kinematic")
 ACTION_MODES = ("allocate", "wheels")
 INVALID_ACTIONS = ("raise", "ignore")
-OBSERVATIONS = ("full", "own", "features")
+OBSERVATIONS = ("full", "own", "features", "none")
 INFOS = ("full", "numeric")
 AGENT_SETS = ("shrinking", "constant")
 
@@ -46,7 +48,7 @@ class EnvConfig:
 
     ``coordination``: ``"ideal"`` (default: every robot knows the truth of the task board; the
     allocators' messages are only counted) or ``"distributed"`` (each robot acts on its own
-    belief, built from the messages it received; see :mod:`mrta_env.sim.distributed` and the
+    belief, built from the messages it received; see :mod:`mrta_env.sim.coordination` and the
     ``distributed`` section). ``faults``: robot failures (:class:`FaultConfig`).
 
     ``motion``: ``"physics"`` (default: pymunk bodies, sensors and the subsumption controller)
@@ -73,7 +75,9 @@ class EnvConfig:
     ``"full"`` (own block, task slots, teammates) or ``"own"`` (the own block only, for large
     teams whose allocators read ``infos[agent]["board"]``: the full vector grows with
     robots x tasks) or ``"features"`` (the count-independent vector of ``features``, with slot
-    actions); ``observation_bounds`` how far past the walls the flat Box reaches. ``infos``
+    actions) or ``"none"`` (no observation vector, only the action mask: what the scripted
+    allocators of :mod:`policies` read, with the board view, at a fraction of the cost);
+    ``observation_bounds`` how far past the walls the flat Box reaches. ``infos``
     ``"full"`` (with the board view and strings) or ``"numeric"`` (numbers and fixed-shape
     arrays only). ``agent_set`` ``"shrinking"`` (a retired robot leaves ``agents``) or
     ``"constant"`` (it stays, observing zeros, until the episode ends). The API layer's

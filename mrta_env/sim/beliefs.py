@@ -6,7 +6,8 @@ methods):
 
 - ``TASK`` (task, x, y, inspections): the task exists, where, how many inspections;
 - ``ACCEPT`` (task) from s: s holds the task (and is busy), and no other;
-- ``BID`` from s: s is free: it holds no task;
+- a message of a kind that frees its sender (an allocator's bid, say: the kind declares it,
+  :attr:`~mrta_env.sim.messages.MessageKind.frees_sender`) from s: s holds no task;
 - ``PERFORMED`` (task, left) from s: s inspected it (and is free); ``left`` inspections
   remain (0: complete);
 - any message from s (``POSE`` included: the heartbeat): s was alive when it sent it;
@@ -28,7 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .radio import Message
+from .messages import ACCEPT, PERFORMED, TASK, Message
 from .records import ASSIGNED, FREE, RETIRED
 
 __all__ = ["Beliefs"]
@@ -70,24 +71,26 @@ class Beliefs:
         s = message.sender
         self.heard[robot, s] = max(self.heard[robot, s], message.sent)
         kind = message.kind
-        if kind in ("BID", "ACCEPT", "PERFORMED"):
-            # a robot holds one task at a time: bidding, claiming another task or reporting
-            # one done means it holds no other (a PERFORMED or ACCEPT it sent may be lost)
-            keep = int(message.payload[0]) if kind == "ACCEPT" else -1
+        frees = message.schema is not None and message.schema.frees_sender
+        if frees or kind == ACCEPT.name:
+            # a robot holds one task at a time: a message that frees its sender (a bid, a
+            # task performed) or its claim of another task means it holds no other (a
+            # PERFORMED or ACCEPT it sent may be lost)
+            keep = int(message.payload[0]) if kind == ACCEPT.name else -1
             stale = (self.holder[robot] == s)
             if keep >= 0:
                 stale[keep] = False
             self.holder[robot, stale] = -1
             if self.mate_task[robot, s] != keep:
                 self.mate_task[robot, s] = -1
-        if kind == "TASK":
+        if kind == TASK.name:
             task, _, _, inspections = message.payload
             self.learn_task(robot, int(task), int(inspections))
-        elif kind == "ACCEPT":
+        elif kind == ACCEPT.name:
             task = int(message.payload[0])
             self.holder[robot, task] = s
             self.mate_task[robot, s] = task
-        elif kind == "PERFORMED":
+        elif kind == PERFORMED.name:
             task, left = int(message.payload[0]), int(message.payload[1])
             self._performed(robot, s, task, left)
 

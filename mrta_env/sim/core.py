@@ -1,29 +1,44 @@
 """What every motion model of the simulation shares: the task board and its rules, task
-arrivals, the radio, the robots' status, per-robot accounting, the clock and the event log.
+arrivals, the radio, the coordination mode, the robots' status, per-robot accounting, the
+clock and the event log.
 
-:class:`WorldCore` holds them and the commands (claim, resolve simultaneous claims, retire);
-a motion model subclasses it and moves the robots: :class:`~mrta_env.sim.world.World`
+:class:`World` holds them and the commands (claim, resolve simultaneous claims, retire, fail); a
+**motion model** subclasses it and moves the robots: :class:`~mrta_env.sim.physics.PhysicsWorld`
 (pymunk physics, the subsumption controller, sensors) or
-:class:`~mrta_env.sim.kinematic.KinematicWorld` (straight lines at constant speed).
+:class:`~mrta_env.sim.kinematic.KinematicWorld` (straight lines at constant speed);
+:data:`mrta_env.sim.motion.MOTION_MODELS` names them. What a motion model must provide is
+declared here, typed, in the section "the motion model interface": the abstract methods
+(:meth:`World._build`, :meth:`World._start`, :meth:`World.advance`, :meth:`World.true_pose`,
+:meth:`World.ir_beams`, :meth:`World.obstacle_outlines`, :attr:`World.layer_names`;
+:meth:`World.set_wheels` for a model with wheels), the sensed state it keeps up to date
+(``gps``, ``speed``, ``omega``, ``ir_readings``, ``bumpers``, ``layer``) and the hooks it may
+override (``_on_claim``, ``_after_claims``, ``_defer_retire``, ``_on_retire``,
+``_after_inspection``, ``_on_fail``, ``_after_refusal``, ``_after_give_up``; no-ops here). A
+model's stepping calls the shared rules below in order (``_check_faults``, the radio,
+``_coordinate``, ``_arrive``, its own inspection detection with ``_refusal`` / ``_refuse`` and
+``_finish_inspection``, ``_retire_finished``); ``docs/adding-a-motion-model.md`` walks
+through one.
 
 Robot life cycle: ``FREE`` (no task; stands still) -> ``ASSIGNED`` (driving to its task) ->
 ``INSPECTING`` (at the task, for the dwell time) -> ``FREE`` ... -> ``RETIRED`` (its
 controller terminated: it stands still and its clock stops), or ``FAILED`` at any time (it
-broke down: it stops and sends nothing; :meth:`WorldCore.fail`). In the ideal coordination
+broke down: it stops and sends nothing; :meth:`World.fail`). In the ideal coordination
 mode a free robot retires by itself when no more tasks will arrive and it cannot inspect any
-task left on the board (unless ``auto_retire`` is False); an allocator may also retire a free
-robot whose schedule is done (:meth:`WorldCore.retire`).
+task left on the board (unless ``auto_retire`` is False, in the config or as the allocator's
+rule given to :meth:`World.reset`); an allocator may also retire a free robot whose schedule
+is done (:meth:`World.retire`).
 
 The physical rules hold in both coordination modes, whatever the robots believe: at most
 one robot inspects a task at a time, no robot inspects a task twice, a complete task takes no
-more inspections. In the ideal mode claims are exclusive (the board knows who holds what); in
-``coordination="distributed"`` a robot claims by its own belief
-(:mod:`mrta_env.sim.coordination`).
+more inspections. How robots know the board and claim is the coordination component's
+(:mod:`mrta_env.sim.coordination`): in the ideal mode claims are exclusive (the board knows
+who holds what); in ``coordination="distributed"`` a robot claims by its own belief.
 """
 
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 from typing import ClassVar
 
 import numpy as np
@@ -31,31 +46,38 @@ import numpy as np
 from ..config import EnvConfig
 from .accounts import RobotAccounts
 from .arrivals import make_arrivals
-from .coordination import CoordinationMixin
-from .distributed import DistributedLayer
+from .coordination import Coordination, make_coordination
 from .faults import FaultClock
-from .radio import Radio
+from .radio import POSE_FIELDS, Radio
 from .records import ASSIGNED, FAILED, FREE, IN_PLAY, RETIRED, Event, Status
 from .scenario import build_scenario
 from .tasks import UNASSIGNED, AllocationRuleError, TaskBoard
 from .views import BoardView, RenderState, board_view, render_state
 
-__all__ = ["WorldCore"]
+__all__ = ["World"]
 
 
-class WorldCore(CoordinationMixin):
-    """A whole MRTA simulation but for how robots move (see the subclasses).
+class World(ABC):
+    """A whole MRTA simulation but for how robots move (see the module docstring).
 
     After :meth:`reset`, the public state is: ``time`` (s), ``status`` (m,) status codes,
     ``task`` (m,) task held or -1, ``gps`` (m, 3) own GPS pose (x, y m, heading rad),
     ``speed`` (m,) forward speed (m/s), ``omega`` (m,) yaw rate (rad/s), ``ir_readings``
-    (m, k) IR ranges (m), ``bumpers`` (m, 2) bool, ``board`` (the task board), ``arrivals``,
-    ``radio``, ``accounts`` (per-robot accounting), ``events`` and ``inspections`` (logs).
+    (m, k) IR ranges (m), ``bumpers`` (m, 2) bool, ``layer`` (m,) the controller layer that
+    drove each robot (an index into :attr:`layer_names`), ``board`` (the task board),
+    ``arrivals``, ``radio``, ``coordination`` (the coordination mode's component),
+    ``accounts`` (per-robot accounting), ``events`` and ``inspections`` (logs).
     """
 
-    motion: ClassVar[str] = ""
+    motion: ClassVar[str] = ""  # the name under which mrta_env.sim.motion registers it
     wheel_override: np.ndarray | None = None  # wheel speeds driving the robots directly
-    net: DistributedLayer | None = None  # the distributed mode's layer (set by reset)
+    gps: np.ndarray
+    speed: np.ndarray
+    omega: np.ndarray
+    ir_readings: np.ndarray
+    bumpers: np.ndarray
+    layer: np.ndarray
+    coordination: Coordination
 
     def __init__(self, cfg: EnvConfig) -> None:
         self.cfg = cfg
@@ -65,10 +87,15 @@ class WorldCore(CoordinationMixin):
         self._ready = False
 
     # ----------------------------------------------------------------- set-up
-    def reset(self, seed: int | None = None) -> None:
+    def reset(self, seed: int | None = None, auto_retire: bool | None = None) -> None:
         """Put every robot at its start pose and empty the board; tasks due at t = 0 arrive.
-        The same seed gives the same episode, bit for bit."""
+        The same seed gives the same episode, bit for bit. ``auto_retire`` (None: the
+        config's) says whether free robots that can inspect nothing more retire by
+        themselves in the ideal mode (the allocator's retire rule)."""
         cfg, m = self.cfg, self.m
+        if auto_retire is not None and not isinstance(auto_retire, bool):
+            raise ValueError(f"auto_retire must be True, False or None, got {auto_retire!r}")
+        self.auto_retire = cfg.auto_retire if auto_retire is None else auto_retire
         seq = np.random.SeedSequence(seed)
         rng_arrivals, rng_sensors, rng_radio, rng_faults = (np.random.default_rng(s)
                                                             for s in seq.spawn(4))
@@ -95,25 +122,14 @@ class WorldCore(CoordinationMixin):
         self._claimed_at = np.zeros(m)  # odometer (m) when each robot made its claim
         self.rebids = np.zeros(m, dtype=np.int64)
         self.given_up = np.zeros(m, dtype=np.int64)  # tasks dropped by the progress watchdog
-        self.net = (DistributedLayer(cfg, m, self.capacity, self.radio)
-                    if cfg.coordination == "distributed" else None)
-        self._tick_inspected: dict[int, int] = {}  # task -> robot, inspected this instant
-        self.timer_fired = np.zeros(m, dtype=bool)  # allocator timers due, not yet reported
-        self._last_bid_seq = np.full(m, -1, dtype=np.int64)
+        self.coordination = make_coordination(cfg, m, self.capacity, self.radio)
+        self.inspected_now: dict[int, int] = {}  # task -> robot, inspected this instant
         self.events: list[Event] = []
         self.inspections: list[tuple[float, int, int]] = []
         self._pending_events: list[Event] = []
         self._ready = True
         self.time = 0.0
         self._start()
-
-    def _build(self) -> None:
-        """Build the motion model's own state (before the shared state)."""
-        raise NotImplementedError
-
-    def _start(self) -> None:
-        """Sense, broadcast, let the first tasks arrive and get the robots going at t = 0."""
-        raise NotImplementedError
 
     @property
     def ready(self) -> bool:
@@ -125,9 +141,79 @@ class WorldCore(CoordinationMixin):
         return render_state(self)
 
     def board_view(self, events: tuple[Event, ...] = ()) -> BoardView:
-        """What every robot knows of the shared task list now (``events``: those since the
-        previous decision)."""
+        """The truth of the shared task list now (``events``: those since the previous
+        decision)."""
         return board_view(self, events)
+
+    # ----------------------------------------------------------------- the motion model interface
+    @abstractmethod
+    def _build(self) -> None:
+        """Build the motion model's own state (before the shared state) and the sensed
+        state (``gps``, ``speed``, ``omega``, ``ir_readings``, ``bumpers``, ``layer``)."""
+
+    @abstractmethod
+    def _start(self) -> None:
+        """At t = 0, after the shared state: sense, broadcast poses, let the first tasks
+        arrive (:meth:`_arrive`), start the coordination (:meth:`_begin_coordination`,
+        :meth:`_coordinate`), retire who has nothing to do and get the robots going."""
+
+    @abstractmethod
+    def advance(self, until: str = "event", duration: float | None = None) -> None:
+        """Move time on. ``until="event"``: until a decision is due (an arrival, inspection
+        or completion after which some free robot has a claimable task, or
+        ``redecide_after`` seconds while a free robot has a claimable task it was not given);
+        ``"duration"``: for ``duration`` seconds. Always stops when the episode finishes or
+        is truncated, and, in the distributed mode, when some robot has mail or a timer
+        (:meth:`coordination_due`)."""
+
+    @abstractmethod
+    def true_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """True positions (m, 2) m and headings (m,) rad (not the GPS readings)."""
+
+    @abstractmethod
+    def ir_beams(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every IR beam as last read: start and end points (m, k, 2) m and whether it hit
+        something (m, k) (k may be 0: a model without beams)."""
+
+    @abstractmethod
+    def obstacle_outlines(self) -> tuple[tuple[tuple[float, float], ...], ...]:
+        """Vertices (m) of every obstacle, for drawing."""
+
+    @property
+    @abstractmethod
+    def layer_names(self) -> tuple[str, ...]:
+        """Names of the controller layers indexed by :attr:`layer`."""
+
+    def set_wheels(self, wheels: np.ndarray) -> None:
+        """Drive every robot directly with wheel rim speeds (m, 2) (left, right) in m/s from
+        now on (the wheels action mode; validated by the caller). A model without wheels
+        keeps this refusal (the config refuses ``action_mode="wheels"`` for it too)."""
+        raise ValueError(f"the {self.motion} motion model has no wheels to drive")
+
+    def _on_claim(self, robot: int) -> None:  # noqa: B027 - an optional hook
+        """``robot`` just got a task (before its status changes)."""
+
+    def _after_claims(self) -> None:  # noqa: B027 - an optional hook
+        """Claims were applied in one step."""
+
+    def _defer_retire(self, robot: int) -> bool:
+        """Whether ``robot`` must finish a manoeuvre before it retires."""
+        return False
+
+    def _on_retire(self, robot: int) -> None:  # noqa: B027 - an optional hook
+        """``robot`` left play."""
+
+    def _after_inspection(self, robot: int, task: int) -> None:  # noqa: B027 - an optional hook
+        """``robot`` just inspected ``task``."""
+
+    def _on_fail(self, robot: int) -> None:  # noqa: B027 - an optional hook
+        """``robot`` broke down: stop it."""
+
+    def _after_refusal(self, robot: int, task: int) -> None:  # noqa: B027 - an optional hook
+        """``robot`` stopped going to ``task`` (distributed mode: a refusal or abandon)."""
+
+    def _after_give_up(self, robot: int, task: int) -> None:  # noqa: B027 - an optional hook
+        """``robot`` gave ``task`` up (physics: it drives away from it)."""
 
     # ----------------------------------------------------------------- queries
     @property
@@ -140,38 +226,27 @@ class WorldCore(CoordinationMixin):
         """(m,) bool: robots without a task, still in play."""
         return self.status == FREE
 
-    @property
-    def distributed(self) -> bool:
-        """Whether the robots coordinate by their own beliefs."""
-        return self.net is not None
+    def positions(self) -> np.ndarray:
+        """(m, 2) m: where the robots' GPS says they are (for the radio's range)."""
+        return self.gps[:, :2]
 
     def claimable(self) -> np.ndarray:
         """(m, capacity) bool: which robot may claim which task now: by the truth of the
         board (ideal mode), or by each robot's belief (distributed mode; nothing before the
         initialisation phase ends)."""
-        if self.net is None:
-            return self.board.claimable(self.free)
-        if self.time < self.net.started - 1e-9:
-            return np.zeros((self.m, self.capacity), dtype=bool)
-        return self.net.beliefs.claimable(self.free, self.board.inspected)
+        return self.coordination.claimable(self)
 
     def may_claim(self, robot: int, task: int) -> bool:
         """Whether ``robot`` may claim ``task`` (an index in ``[0, capacity)``) now: the
         entry ``claimable()[robot, task]``, without building the whole matrix."""
         if self.status[robot] != FREE:
             return False
-        if self.net is None:
-            return self.board.may_claim(robot, task)
-        if self.time < self.net.started - 1e-9:
-            return False
-        return self.net.beliefs.may_claim(robot, task, bool(self.board.inspected[robot, task]))
+        return self.coordination.may_claim(self, robot, task)
 
     def any_claimable(self) -> bool:
         """Whether some robot may claim some task now (``claimable().any()``; in the ideal
         mode without the whole matrix on a large board)."""
-        if self.net is None:
-            return self.board.any_claimable(self.free)
-        return bool(np.count_nonzero(self.free)) and bool(np.count_nonzero(self.claimable()))
+        return self.coordination.any_claimable(self)
 
     @property
     def stranded(self) -> np.ndarray:
@@ -216,18 +291,15 @@ class WorldCore(CoordinationMixin):
         if self.status[robot] != FREE:
             raise AllocationRuleError(f"robot {robot} is not free (status "
                                       f"{Status(self.status[robot]).name})")
-        if self.net is None:
-            self.board.assign(robot, task)
-        else:
-            self._claim_by_belief(robot, task)
+        if self.coordination.claim(self, robot, task):
+            self.conflicts[robot] += 1
         self._on_claim(robot)
         self.retire_pending[robot] = False
         self.status[robot] = ASSIGNED
         self.task[robot] = task
         self._claimed_at[robot] = self.accounts.distance[robot]
         self._log("claim", robot, task)
-        if self.net is not None:
-            self._send("ACCEPT", robot, (task,))
+        self.coordination.after_claim(self, robot, task)
 
     def fail(self, robot: int, reason: str = "commanded") -> None:
         """``robot`` breaks down now: it stops, sends nothing, leaves play and its clock
@@ -245,7 +317,7 @@ class WorldCore(CoordinationMixin):
         self.accounts.stop_clock(robot, self.time)
         self.failures.append((self.time, robot, reason))
         self._log("failure", robot, task)
-        if task >= 0 and self.net is None:
+        if task >= 0 and self.coordination.exclusive:
             self.board.release(task)
             self.releases.append((self.time, task, robot))
             self._log("release", robot, task)
@@ -253,32 +325,17 @@ class WorldCore(CoordinationMixin):
     def resolve_claims(self, claims: dict[int, int]) -> list[int]:
         """Apply simultaneous claims ``{robot: task}``; returns the robots that lost a conflict.
 
-        When several robots claim one task in the same step, the robot nearest to it (by its
-        GPS position) wins, ties going to the lower robot index; the others stay free. In the
-        distributed mode nobody arbitrates: every robot acts on its own belief, and every
-        claim the rules allow stands (a second claim on one task is a conflict).
+        Ideal mode: when several robots claim one task in the same step, the robot nearest to
+        it (by its GPS position) wins, ties going to the lower robot index; the others stay
+        free. Distributed mode: nobody arbitrates: every robot acts on its own belief, and
+        every claim the rules allow stands (a second claim on one task is a conflict).
         """
-        if self.net is not None:
-            for robot, task in sorted(claims.items()):
-                self.claim(robot, task)
-            if claims:
-                self._after_claims()
-            return []
-        by_task: dict[int, list[int]] = {}
-        for robot, task in sorted(claims.items()):
-            by_task.setdefault(task, []).append(robot)
-        losers: list[int] = []
-        for task, robots in sorted(by_task.items()):
-            if len(robots) == 1:  # no conflict: nothing to measure
-                self.claim(robots[0], task)
-                continue
-            d = [float(np.hypot(*(self.gps[r, :2] - self.board.xy[task]))) for r in robots]
-            order = sorted(range(len(robots)), key=lambda k: (d[k], robots[k]))
-            self.claim(robots[order[0]], task)
-            losers.extend(robots[k] for k in order[1:])
+        apply, losers = self.coordination.order_claims(self, claims)
+        for robot, task in apply:
+            self.claim(robot, task)
         if claims:
             self._after_claims()
-        return sorted(losers)
+        return losers
 
     def retire(self, robot: int) -> None:
         """Terminate a free robot's controller: it leaves play and its clock stops. A motion
@@ -306,56 +363,85 @@ class WorldCore(CoordinationMixin):
             raise AllocationRuleError(f"robot {robot} is not driving to a task")
         self.status[robot] = FREE
         self.task[robot] = UNASSIGNED
-        if self.net is None:
+        if self.coordination.exclusive:
             self.board.release(task)
         self.given_up[robot] += 1
         self._after_give_up(robot, task)
         self._log("give_up", robot, task)
 
-    def _after_give_up(self, robot: int, task: int) -> None:
-        """``robot`` gave ``task`` up (physics: it drives away from it)."""
+    # ----------------------------------------------------------------- the allocators' radio
+    def broadcast(self, robot: int, kind: object, copies: int = 1,
+                  payload: tuple | None = None, seq: int | None = None) -> None:
+        """An allocator's message of a declared kind from ``robot``: counted (ideal mode) or
+        sent (distributed mode) by the coordination component; re-bids are counted."""
+        self.rebids[robot] += self.coordination.broadcast(self, robot, kind, copies, payload,
+                                                          seq)
 
-    # ----------------------------------------------------------------- motion hooks
-    def _on_claim(self, robot: int) -> None:
-        """``robot`` just got a task (before its status changes)."""
+    def coordination_due(self) -> bool:
+        """Distributed mode: some robot in play has unread messages or a timer that came due
+        (a step then returns, even before the clock moves)."""
+        return self.coordination.due(self)
 
-    def _after_claims(self) -> None:
-        """Claims were applied in one step."""
-
-    def _defer_retire(self, robot: int) -> bool:
-        """Whether ``robot`` must finish a manoeuvre before it retires."""
-        return False
-
-    def _on_retire(self, robot: int) -> None:
-        """``robot`` left play."""
-
-    def _after_inspection(self, robot: int, task: int) -> None:
-        """``robot`` just inspected ``task``."""
-
-    def _on_fail(self, robot: int) -> None:
-        """``robot`` broke down: stop it."""
-
-    def _positions(self) -> np.ndarray:
-        """(m, 2) m: where the robots are (for the radio's range)."""
-        return self.gps[:, :2]
-
-    # ----------------------------------------------------------------- shared internals
+    # ----------------------------------------------------------------- shared rules
     def _log(self, kind: str, robot: int, task: int) -> None:
         ev = Event(self.time, kind, robot, task)
         self.events.append(ev)
         self._pending_events.append(ev)
 
+    def _broadcast_poses(self, time: float, repeats: int = 1, xy: np.ndarray | None = None,
+                         heading: np.ndarray | None = None,
+                         speed: np.ndarray | None = None) -> None:
+        """Every robot in play broadcasts its GPS pose, speed and yaw rate (and, in the
+        distributed mode, the task it holds; sent at ``time``, s; ``repeats``: see
+        :meth:`Radio.broadcast_poses`). ``xy`` (m, 2) m, ``heading`` (m,) rad and ``speed``
+        (m,) m/s stand for the current GPS readings and speeds when given (a motion model that
+        knows the poses at ``time``)."""
+        alive = self.alive
+        poses = np.empty((self.m, POSE_FIELDS))
+        if xy is None:
+            poses[:, :3] = self.gps
+        else:
+            poses[:, :2] = xy
+            poses[:, 2] = heading
+        poses[:, 3] = self.speed if speed is None else speed
+        poses[:, 4] = self.omega
+        poses[:, 5] = self.task
+        self.radio.broadcast_poses(time, alive.nonzero()[0], poses, alive, repeats)
+
     def _arrive(self) -> None:
+        """Add the tasks due now to the board (the coordination mode announces them)."""
         active_xy = self.board.xy[self.board.active]
         new = []
         for task_id, spec in self.arrivals.pop_due(self.time + 1e-9, active_xy):
             self.board.add(task_id, spec, self.time)
             self._log("arrival", -1, task_id)
             new.append(task_id)
-        if new and self.net is not None and self.time > 0:
-            self.net.announce(self.net.announcer(self.alive), np.array(new), self.time,
-                              self.alive, self._positions(), self.board.xy,
-                              self.board.required)
+        if new and self.time > 0:
+            self.coordination.on_arrivals(self, np.array(new))
+
+    def _begin_coordination(self) -> None:
+        """At t = 0, after the first tasks arrived: the coordination mode's start-up."""
+        self.coordination.begin(self)
+
+    def _coordinate(self) -> None:
+        """After the radio delivered: what the robots know moves on (distributed mode:
+        beliefs, re-announcements); robots that learned that the task they are driving to is
+        complete give it up."""
+        released = self.coordination.coordinate(self)
+        if released:
+            self._log_releases(released)
+        for robot, task in self.coordination.abandoned(self):
+            self._refuse(robot, task, "complete", kind="abandon")
+
+    def _log_releases(self, released: list[tuple[float, int, int, int]]) -> None:
+        """Count the first release, by any believer, of a task whose holder really failed."""
+        failed = {r for _, r, _ in self.failures}
+        done = {(task, holder) for _, task, holder in self.releases}
+        for time, _, task, holder in released:
+            if holder in failed and (task, holder) not in done:
+                self.releases.append((time, task, holder))
+                done.add((task, holder))
+                self._log("release", holder, task)
 
     def _check_faults(self) -> None:
         """Fail the robots whose failure time (or empty battery) has come."""
@@ -365,11 +451,27 @@ class WorldCore(CoordinationMixin):
             if self.status[robot] <= IN_PLAY:
                 self.fail(robot, reason)
 
+    def _refusal(self, robot: int, task: int) -> str:
+        """Why ``robot`` may not inspect ``task`` on arriving there ('' when it may: always
+        in the ideal mode, where claims are exclusive)."""
+        return self.coordination.refusal(self, robot, task, self.inspected_now)
+
+    def _refuse(self, robot: int, task: int, why: str, kind: str = "refused") -> None:
+        """``robot`` gives up ``task`` (it learned ``why``): free again, its travel wasted."""
+        self.status[robot] = FREE
+        self.task[robot] = UNASSIGNED
+        self.refusals[robot] += kind == "refused"
+        self.wasted[robot] += self.accounts.distance[robot] - self._claimed_at[robot]
+        self.coordination.on_refusal(robot, task, why)
+        self._after_refusal(robot, task)
+        self._log(kind, robot, task)
+
     def _finish_inspection(self, robot: int) -> None:
+        """``robot`` ends its inspection of the task it holds: the board counts it."""
         task = int(self.task[robot])
         completed = self.board.record_inspection(robot, task, self.time,
-                                                 held=self.net is None)
-        self._tick_inspected[task] = robot
+                                                 held=self.coordination.exclusive)
+        self.inspected_now[task] = robot
         self.inspections.append((self.time, robot, task))
         self.accounts.inspected(robot)
         self.status[robot] = FREE
@@ -378,15 +480,15 @@ class WorldCore(CoordinationMixin):
         self._log("inspection", robot, task)
         if completed:
             self._log("completion", -1, task)
-        if self.net is not None:
-            left = int(self.board.required[task] - self.board.done[task])
-            self.net.beliefs.learn_own_inspection(robot, task, left)
-            self._send("PERFORMED", robot, (task, left))
+        left = int(self.board.required[task] - self.board.done[task])
+        self.coordination.on_inspection(self, robot, task, left)
 
     def _retire_finished(self) -> None:
-        # distributed mode: a robot cannot know that the task list is really done (it may
-        # have missed announcements), so it keeps going until the team is done
-        if (self.net is not None or not self.cfg.auto_retire
+        """Retire the free robots that can inspect nothing more, once no more tasks will
+        arrive (ideal mode with ``auto_retire``; in the distributed mode a robot cannot know
+        that the task list is really done, since it may have missed announcements, so it
+        keeps going until the team is done)."""
+        if (not self.auto_retire or not self.coordination.retires_useless()
                 or not math.isinf(self.arrivals.next_time)):
             return
         free = self.free.nonzero()[0]

@@ -30,19 +30,26 @@ import math
 import numpy as np
 
 from ..config import EnvConfig
-from .core import WorldCore
+from . import fmath
+from .core import World
 from .dynamics import electrical_power
-from .geometry import obstacle_vertices
-from .legs import EPS, LegsMixin
-from .records import ASSIGNED, DECISION_EVENTS, FREE, IN_PLAY, INSPECTING, Event, Status
+from .geometry import obstacle_vertices, wrap_angle
+from .records import ASSIGNED, DECISION_EVENTS, FREE, IN_PLAY, INSPECTING
 
-__all__ = ["DECISION_EVENTS", "Event", "KinematicWorld", "Status"]
+__all__ = ["EPS", "KinematicWorld"]
+
+EPS = 1e-9  # s: times this close count as equal
 
 FEW = 4  # robots up to which legs start and end one by one (cheaper than array indexing)
 
 
-class KinematicWorld(LegsMixin, WorldCore):
-    """A whole MRTA simulation in the kinematic model (see the module docstring)."""
+class KinematicWorld(World):
+    """A whole MRTA simulation in the kinematic model (see the module docstring).
+
+    Each robot's current **leg** is its straight drive from where it stood to its task's
+    centroid, after an optional turn in place: ``leg_from``, ``leg_to``, ``leg_delta`` (m),
+    ``leg_t0``, ``turn_end``, ``leg_t1``, ``leg_end`` (s), ``leg_rate`` (1/s), ``heading_to``
+    (rad); a robot off a leg has ``leg_t1 = inf``."""
 
     motion = "kinematic"
 
@@ -154,8 +161,91 @@ class KinematicWorld(LegsMixin, WorldCore):
                 self._refuse(robot, task, why)
             else:
                 allowed.append(robot)
-                self._tick_inspected.setdefault(task, robot)
+                self.inspected_now.setdefault(task, robot)
         return np.array(allowed, dtype=np.int64)
+
+    # ----------------------------------------------------------------- legs
+    def _start_legs(self, starting: np.ndarray) -> None:
+        """Start the legs of the ``starting`` robots (indices) toward their tasks now."""
+        goal = self.board.xy[self.task[starting]]
+        delta = goal - self.pos[starting]
+        dist = np.hypot(delta[:, 0], delta[:, 1])
+        heading = np.where(dist > 0, fmath.arctan2(delta[:, 1], delta[:, 0]), self.angle[starting])
+        # the time turning in place (s): none unless kinematic.turn_in_place
+        turn = (np.abs(wrap_angle(heading - self.angle[starting])) / self.spin if self.turns
+                else 0.0)
+        # fraction of the leg per second (1/s); 0 marks a leg of length 0 (already there)
+        rate = np.where(dist > 0, self.v_top / np.maximum(dist, 1e-300), 0.0)
+        self._store_leg(starting, goal, delta, dist, rate, heading, turn)
+
+    def _start_leg(self, robot: int) -> None:
+        """:meth:`_start_legs` for one robot, on numpy scalars (the same ufuncs, so the same
+        bits; a few times cheaper than indexing with an array of one)."""
+        goal = self.board.xy[self.task[robot]]
+        delta = goal - self.pos[robot]
+        dist = np.hypot(delta[0], delta[1])
+        heading = fmath.arctan2(delta[1], delta[0]) if dist > 0 else self.angle[robot]
+        turn = (np.abs(wrap_angle(heading - self.angle[robot])) / self.spin if self.turns
+                else 0.0)
+        rate = self.v_top / np.maximum(dist, 1e-300) if dist > 0 else 0.0
+        self._store_leg(robot, goal, delta, dist, rate, heading, turn)
+
+    def _store_leg(self, which: np.ndarray | int, goal: np.ndarray, delta: np.ndarray,
+                   dist: np.ndarray | float, rate: np.ndarray | float,
+                   heading: np.ndarray | float, turn: np.ndarray | float) -> None:
+        """Write the leg state of ``which`` (indices or one robot): from here to ``goal`` (m;
+        ``delta`` = goal - here, ``dist`` its length), ``rate`` (1/s), ``heading`` (rad),
+        after ``turn`` s turning in place, starting now."""
+        self.leg_from[which] = self.pos[which]
+        self.leg_to[which] = goal
+        self.leg_delta[which] = delta
+        self.leg_rate[which] = rate
+        self.leg_t0[which] = self.time
+        self.turn_end[which] = self.time + turn
+        arrival = self.time + turn + dist / self.v_top
+        self.leg_t1[which] = arrival
+        self.leg_end[which] = arrival - EPS
+        self.heading_to[which] = heading
+
+    def _stop_leg(self, robot: int) -> None:
+        """``robot`` stops where it is now."""
+        self.leg_from[robot] = self.pos[robot]
+        self.leg_to[robot] = self.pos[robot]
+        self.leg_delta[robot] = 0.0
+        self.leg_t1[robot] = np.inf
+        self.leg_end[robot] = np.inf
+        self.dwell_end[robot] = np.inf
+
+    def _at(self, t: float | np.ndarray, driving: np.ndarray
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Where the ``driving`` robots' legs put every robot at time ``t`` (s): positions
+        (m, 2) m, headings (m,) rad, forward speeds (m,) m/s and which robots roll (past
+        their turn). Robots off a leg have ``leg_from == leg_to`` at their position and a
+        zero ``leg_delta``, as has a leg of length 0: whatever fraction of the leg the clock
+        gives them, they stay where they are. ``t`` may be a (k, 1) column of times: then
+        the results have a leading axis of k (but for the headings without turning in
+        place, which are the same at every time: (m,))."""
+        turn_end = self.turn_end
+        rolling = driving & (t > turn_end)
+        # the fraction of the leg driven: 0 while turning, 1 from the arrival on (without
+        # turning in place every leg starts at its claim, at or before t: no clip at 0)
+        frac = (t - turn_end) * self.leg_rate
+        if self.turns:
+            frac = np.maximum(frac, 0.0)
+        frac = np.minimum(frac, 1.0)
+        pos = self.leg_from + self.leg_delta * frac[..., None]
+        angle = np.where(rolling if self.turns else driving, self.heading_to, self.angle)
+        speed = self.v_top * (rolling & (t < self.leg_end))
+        return pos, angle, speed, rolling
+
+    def _end_legs(self, robots: int | np.ndarray) -> None:
+        """The ``robots`` (an index or indices) reached the ends of their legs: they stand
+        there, off any leg."""
+        self.pos[robots] = self.leg_to[robots]
+        self.leg_from[robots] = self.leg_to[robots]
+        self.leg_delta[robots] = 0.0
+        self.leg_t1[robots] = np.inf
+        self.leg_end[robots] = np.inf
 
     # ----------------------------------------------------------------- stepping
     def advance(self, until: str = "event", duration: float | None = None) -> None:
@@ -184,7 +274,7 @@ class KinematicWorld(LegsMixin, WorldCore):
         # ideal mode: what robots may claim changes only with events, so the answer before
         # the first jump is asked only after it, where no event came (the same answer); the
         # distributed mode's beliefs also move with heartbeats, which log nothing
-        can_claim = self.any_claimable() if self.net is not None else None
+        can_claim = self.any_claimable() if self.coordination.distributed else None
         while not (self.finished or self.truncated):
             kinds = self._jump(deadline)
             if self.coordination_due():
@@ -211,9 +301,7 @@ class KinematicWorld(LegsMixin, WorldCore):
         t1, dwell = self.leg_t1, self.dwell_end
         t = min(deadline, float(t1[t1.argmin()]), float(dwell[dwell.argmin()]),
                 self.arrivals.next_time, self.faults.next_time, self._battery_time())
-        if self.net is not None:
-            t = min(t, self.net.next_event(), self.radio.next_delivery,
-                    self.radio.next_pose_time)
+        t = min(t, self.coordination.next_event())
         return max(t, self.time)
 
     def _battery_time(self) -> float:
@@ -352,8 +440,8 @@ class KinematicWorld(LegsMixin, WorldCore):
         now = self.time
         arrived = ((self.status == ASSIGNED) & (self.leg_t1 <= now + EPS)).nonzero()[0]
         dwell = self.cfg.inspection.dwell_time
-        self._tick_inspected.clear()
-        if len(arrived) and self.net is not None:
+        self.inspected_now.clear()
+        if len(arrived) and not self.coordination.exclusive:
             arrived = self._refuse_at_arrival(arrived)
         if len(arrived):
             if len(arrived) > FEW:

@@ -13,20 +13,9 @@ heartbeat by which teammates know a robot is alive. Protocol messages are either
 sent as real messages (:meth:`Radio.send`, the distributed mode) that land in each
 receiver's :attr:`Radio.inbox`.
 
-Message encoding (bytes on air; used for the byte counts of thesis 4.4). Every message has
-a 4-byte header: kind (uint8), sender id (uint16), sequence number (uint8; for ``BID`` the
-bidding round, modulo 256). Payloads:
-
-| kind        | payload                                              | bytes |
-|-------------|------------------------------------------------------|-------|
-| ``POSE``    | x, y, heading, speed, yaw rate (5 x float32)         | 24    |
-| ``HELLO``   | none (a robot announces itself at start-up)          | 4     |
-| ``TASK``    | task id (uint16), x, y (2 x float32), inspections (uint8) | 15 |
-| ``BID``     | task id (uint16), bid value (float32)                | 10    |
-| ``ACCEPT``  | task id (uint16)                                     | 6     |
-| ``PERFORMED``| task id (uint16), inspections left (uint8)          | 7     |
-| ``PRICE``   | task id (uint16), price (float32)                    | 10    |
-| ``PLAN``    | robot id (uint16), count (uint8), task ids (uint16 each) | 7 + 2 per task |
+Message sizes (the byte counts of thesis 4.4) come from each message's declared kind
+(:mod:`mrta_env.sim.messages`): a 4-byte header and the payload's fields; the radio knows
+nothing else of a kind.
 """
 
 from __future__ import annotations
@@ -37,43 +26,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config import RadioConfig
+from .messages import POSE, SYSTEM_KINDS, TASK_BEACON_BYTES, Message, MessageKind
 
-HEADER_BYTES = 4
-PAYLOAD_BYTES = {"POSE": 20, "BID": 6, "ACCEPT": 2, "PERFORMED": 3, "TASK": 11, "PRICE": 6,
-                 "HELLO": 0, "PLAN": 3}
-MESSAGE_BYTES = {kind: HEADER_BYTES + n for kind, n in PAYLOAD_BYTES.items()}
 POSE_FIELDS = 6  # x, y, heading, speed, yaw rate, the task held (-1: none)
-TASK_BEACON_BYTES = 2  # the held task in a distributed-mode pose broadcast (an int16)
-# what each kind's payload holds, in order (the sizes above; PLAN adds 2 bytes per task id)
-PAYLOADS: dict[str, tuple[str, ...]] = {
-    "HELLO": (), "TASK": ("task", "x", "y", "inspections"), "BID": ("task", "value"),
-    "ACCEPT": ("task",), "PERFORMED": ("task", "left"), "PRICE": ("task", "price"),
-    "PLAN": ("robot", "tasks"),
-}
-
-
-@dataclass(frozen=True)
-class Message:
-    """One protocol message as a receiver gets it: ``kind`` (see the table above), the
-    ``sender``'s robot index, the time it was ``sent`` (s), its ``seq`` number (the bidding
-    round for ``BID``) and its ``payload`` (the fields of :data:`PAYLOADS` in order; ``PLAN``
-    carries ``(robot, (task, ...))``)."""
-
-    kind: str
-    sender: int
-    sent: float
-    payload: tuple
-    seq: int = 0
-
-    @property
-    def size(self) -> int:
-        """Bytes on air."""
-        extra = 2 * len(self.payload[1]) if self.kind == "PLAN" else 0
-        return MESSAGE_BYTES[self.kind] + extra
-
-    def field(self, name: str) -> object:
-        """The payload field ``name``."""
-        return self.payload[PAYLOADS[self.kind].index(name)]
 
 
 @dataclass
@@ -84,8 +39,13 @@ class RadioCounts:
     sent_bytes: np.ndarray
     received_messages: np.ndarray
     received_bytes: np.ndarray
-    sent_by_kind: dict[str, np.ndarray]
+    sent_by_kind: dict[str, np.ndarray]  # the system kinds, and every other kind once sent
     lost: np.ndarray  # copies addressed to each robot that it did not get (loss or range)
+
+    def kind(self, name: str) -> np.ndarray:
+        """(m,) messages of kind ``name`` sent per robot (zeros for a kind never sent)."""
+        sent = self.sent_by_kind.get(name)
+        return np.zeros_like(self.sent_messages) if sent is None else sent
 
 
 class Radio:
@@ -93,17 +53,18 @@ class Radio:
 
     Pose broadcasts update ``known_pose[receiver, sender]`` (x, y, heading, speed, yaw rate,
     held task) and ``known_time[receiver, sender]`` (the send time, -inf before the first);
-    protocol messages (BID, ACCEPT, ...) are only counted, the allocators that send them keep
-    their own state. ``task_beacon``: the pose broadcasts also carry the task the sender
-    holds (the distributed mode's heartbeat; :data:`TASK_BEACON_BYTES` more per broadcast);
-    without it that field is not part of the message and stays -1 on the receivers' side.
+    protocol messages (of any declared :class:`MessageKind`) are only counted or sent as real
+    messages; the radio reads their sizes, nothing else. ``task_beacon``: the pose
+    broadcasts also carry the task the sender holds (the distributed mode's heartbeat;
+    :data:`TASK_BEACON_BYTES` more per broadcast); without it that field is not part of the
+    message and stays -1 on the receivers' side.
     """
 
     def __init__(self, cfg: RadioConfig, m: int, task_beacon: bool = False) -> None:
         self.cfg = cfg
         self.m = m
         self.task_beacon = task_beacon
-        self.pose_bytes = MESSAGE_BYTES["POSE"] + (TASK_BEACON_BYTES if task_beacon else 0)
+        self.pose_bytes = POSE.size() + (TASK_BEACON_BYTES if task_beacon else 0)
         # no loss, no latency, no range limit: every copy arrives at once (cfg is frozen)
         self._ideal = cfg.loss == 0 and cfg.latency == 0 and cfg.range is None
         self.reset(np.random.default_rng(0))
@@ -115,7 +76,7 @@ class Radio:
             sent_messages=np.zeros(m, dtype=np.int64), sent_bytes=np.zeros(m, dtype=np.int64),
             received_messages=np.zeros(m, dtype=np.int64),
             received_bytes=np.zeros(m, dtype=np.int64),
-            sent_by_kind={k: np.zeros(m, dtype=np.int64) for k in MESSAGE_BYTES},
+            sent_by_kind={k: np.zeros(m, dtype=np.int64) for k in SYSTEM_KINDS},
             lost=np.zeros(m, dtype=np.int64),
         )
         self.inbox: list[list[Message]] = [[] for _ in range(m)]
@@ -212,22 +173,28 @@ class Radio:
             recv = heard
         return recv
 
-    def _count(self, kind: str, senders: np.ndarray, recv: np.ndarray, copies: int = 1) -> None:
-        size = self.pose_bytes if kind == "POSE" else MESSAGE_BYTES[kind]
+    def _count(self, name: str, size: int, senders: np.ndarray, recv: np.ndarray,
+               copies: int = 1) -> None:
+        """Count ``copies`` messages of kind ``name`` and ``size`` bytes from each of
+        ``senders`` (distinct), heard as ``recv`` says."""
         c = self.counts
         # senders are distinct (one sender, or each robot once): plain fancy-index adds
         c.sent_messages[senders] += copies
         c.sent_bytes[senders] += copies * size
-        c.sent_by_kind[kind][senders] += copies
+        by_kind = c.sent_by_kind.get(name)
+        if by_kind is None:
+            by_kind = c.sent_by_kind[name] = np.zeros(self.m, dtype=np.int64)
+        by_kind[senders] += copies
         got = recv.sum(axis=0) * copies
         c.received_messages += got
         c.received_bytes += got * size
 
-    def broadcast(self, kind: str, sender: int, alive: np.ndarray, copies: int = 1) -> None:
-        """Count ``copies`` broadcasts of a protocol message ``kind`` from robot ``sender`` to
-        the ``alive`` robots (bool mask, m)."""
-        if kind not in MESSAGE_BYTES:
-            raise ValueError(f"unknown message kind {kind!r}; known: {sorted(MESSAGE_BYTES)}")
+    def broadcast(self, kind: MessageKind, sender: int, alive: np.ndarray,
+                  copies: int = 1) -> None:
+        """Count ``copies`` broadcasts of a message of ``kind`` (with an empty tail, if its
+        kind has one) from robot ``sender`` to the ``alive`` robots (bool mask, m)."""
+        if not isinstance(kind, MessageKind):
+            raise ValueError(f"a message kind must be a declared MessageKind, got {kind!r}")
         if not 0 <= sender < self.m:
             raise ValueError(f"sender {sender} is not a robot index in [0, {self.m})")
         if isinstance(copies, bool) or not isinstance(copies, numbers.Integral) or copies < 0:
@@ -236,7 +203,7 @@ class Radio:
         if copies == 0:
             return
         senders = np.array([sender])
-        self._count(kind, senders, self._receivers(senders, alive), copies)
+        self._count(kind.name, kind.size(), senders, self._receivers(senders, alive), copies)
 
     @property
     def ideal(self) -> bool:
@@ -244,23 +211,13 @@ class Radio:
         return self._ideal
 
     def send(self, message: Message, alive: np.ndarray, positions: np.ndarray) -> None:
-        """Broadcast a real protocol ``message`` to the ``alive`` robots (bool mask, m);
-        ``positions`` (m, 2) m are the robots' positions now (for the range). Each copy
-        lands in its receiver's :attr:`inbox` after the latency."""
-        if message.kind not in MESSAGE_BYTES:
-            raise ValueError(f"unknown message kind {message.kind!r}; known: "
-                             f"{sorted(MESSAGE_BYTES)}")
+        """Broadcast a real protocol ``message`` (of a declared kind) to the ``alive`` robots
+        (bool mask, m); ``positions`` (m, 2) m are the robots' positions now (for the range).
+        Each copy lands in its receiver's :attr:`inbox` after the latency."""
         senders = np.array([message.sender])
         recv = self._receivers(senders, alive, positions)
-        size = message.size
-        c = self.counts
-        c.sent_messages[senders] += 1
-        c.sent_bytes[senders] += size
-        c.sent_by_kind[message.kind][senders] += 1
-        got = recv[0]
-        c.received_messages += got
-        c.received_bytes += got * size
-        receivers = np.flatnonzero(got)
+        self._count(message.kind, message.size, senders, recv)
+        receivers = np.flatnonzero(recv[0])
         if self.cfg.latency > 0:
             self._mail.append((message.sent + self.cfg.latency, receivers, message))
         else:
@@ -289,7 +246,7 @@ class Radio:
             self._pose_ideal(time, senders, poses, alive, repeats)
             return
         recv = self._receivers(senders, alive, poses[:, :2])
-        self._count("POSE", senders, recv, repeats)
+        self._count("POSE", self.pose_bytes, senders, recv, repeats)
         self.deliveries += repeats - 1
         payload = poses[senders].copy()
         if not self.task_beacon:

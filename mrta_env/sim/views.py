@@ -1,21 +1,20 @@
-"""Read-only snapshots copied out of a :class:`~mrta_env.sim.world.World`: what the robots
+"""Read-only snapshots copied out of a :class:`~mrta_env.sim.core.World`: what the robots
 know of the shared task list (:class:`BoardView`, for allocators) and what a renderer may
 draw (:class:`RenderState`, the board view plus the true poses and the sensor beams).
 
-Both are built here and only here, from the world's public state.
+Both are built here and only here, from the world's public state (``world`` is any motion
+model's world, :class:`mrta_env.sim.core.World`); each robot's own view in the distributed
+mode is its coordination component's (:meth:`mrta_env.sim.coordination.Coordination.views`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
-from typing import TYPE_CHECKING
+from typing import Any
 
 import numpy as np
 
 from .records import Event
-
-if TYPE_CHECKING:  # the world builds the views; no import cycle at run time
-    from .core import WorldCore as World
 
 __all__ = ["BoardView", "RenderState", "board_view", "render_state"]
 
@@ -84,7 +83,7 @@ class RenderState:
         return self.board.time
 
 
-def board_view(world: World, events: tuple[Event, ...] = ()) -> BoardView:
+def board_view(world: Any, events: tuple[Event, ...] = ()) -> BoardView:
     """Copy the shared task list and every robot's own GPS pose out of ``world``; ``events``
     are the events since the previous decision."""
     b = world.board
@@ -98,7 +97,7 @@ def board_view(world: World, events: tuple[Event, ...] = ()) -> BoardView:
     )
 
 
-def render_state(world: World) -> RenderState:
+def render_state(world: Any) -> RenderState:
     """What the renderer needs, copied out of ``world`` (any motion model)."""
     pos, angle = world.true_pose()
     ir_start, ir_end, ir_hit = world.ir_beams()
@@ -110,46 +109,3 @@ def render_state(world: World) -> RenderState:
         layer=world.layer.copy(), layer_names=world.layer_names, ir_start=ir_start,
         ir_end=ir_end, ir_hit=ir_hit, inspection_radius=world.cfg.inspection.radius,
     )
-
-
-def belief_views(world: World, events: tuple[Event, ...] = ()) -> list[BoardView]:
-    """Every robot's :func:`belief_view` at once (distributed mode): the arrays are built for
-    the whole team in a few vectorised operations and sliced per robot."""
-    board, beliefs, m = world.board, world.net.beliefs, world.m
-    eye = np.eye(m, dtype=bool)
-    known = beliefs.known
-    left = np.where(known, beliefs.left, 0)
-    complete = known & (left <= 0)
-    holder = beliefs.live_holders(world.time)
-    poses = world.radio.known_pose[:, :, :3].copy()
-    poses[eye] = world.gps
-    status = beliefs.mate_statuses(world.time, world.status)
-    task = beliefs.mate_task.copy()
-    task[eye] = world.task
-    task_xy = np.where(known[:, :, None], board.xy[None], 0.0)
-    required = np.where(known, board.required[None], 0)
-    on_board = known & ~complete
-    inspected = beliefs.done_by.transpose(0, 2, 1).copy()  # (believer, robot, task)
-    inspected[eye] |= board.inspected
-    more = bool(np.isfinite(world.arrivals.next_time))
-    views = []
-    for r in range(m):
-        mine = tuple(e for e in events if e.robot == r
-                     or (e.kind == "arrival" and known[r, e.task]))
-        views.append(BoardView(
-            time=world.time, task_xy=task_xy[r], required=required[r], remaining=left[r],
-            on_board=on_board[r], complete=complete[r], assigned=holder[r],
-            inspected=inspected[r], poses=poses[r], status=status[r], task=task[r],
-            events=mine, more_arrivals=more))
-    return views
-
-
-def belief_view(world: World, robot: int, events: tuple[Event, ...] = ()) -> BoardView:
-    """What ``robot`` believes of the task list and its teammates (distributed mode), in the
-    shape of :func:`board_view`: tasks it knows (others are zeros), inspections it thinks are
-    left, holders it believes (not those it believes lost), who it thinks inspected what,
-    its own GPS pose and its teammates' last broadcast positions, its own status and what it
-    believes of theirs (assigned when it believes them holding a task, retired when it
-    believes them lost, else free), the events it saw itself (``events`` filtered to those
-    involving it, plus arrivals it knows of). One robot's entry of :func:`belief_views`."""
-    return belief_views(world, events)[robot]

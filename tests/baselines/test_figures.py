@@ -152,7 +152,7 @@ def test_every_figure_states_n_and_spells_out_the_abbreviations(figures, kind):
     labels = _legend(fig)
     for expected in ("DG = decentralized greedy", "RA = repeated auctions",
                      "TM = spatial queue (transition matrix)", "H-online = Hungarian, online",
-                     "lookahead"):
+                     "lookahead = look-ahead planner"):
         assert expected in labels
     assert any(lab.startswith("H = Hungarian, offline") for lab in labels)
 
@@ -161,7 +161,8 @@ def test_legend_entries_come_from_the_summary_labels():
     assert legend_label("hungarian") == "H = Hungarian, offline"
     assert legend_label("random") == "random = random claims"
     assert legend_label("learned") == "learned = learned policy (RL)"
-    assert legend_label("lookahead") == "lookahead"  # unknown: its own name
+    assert legend_label("lookahead") == "lookahead = look-ahead planner"
+    assert legend_label("mine") == "mine"  # not a registered allocator: its own name
 
 
 def test_new_allocators_get_their_own_colour_and_marker(figures):

@@ -34,7 +34,7 @@ def test_a_copy_has_the_same_fingerprint_and_any_change_changes_it(tmp_path):
     assert base == code_fingerprint(ROOT)
     files = fingerprint_files(copy)
     assert Path("mrta_env/api/features.py") in files  # the learned allocator's features
-    assert Path("policies/models/learned.zip") in files
+    assert Path("policies/learned/models/learned.zip") in files
     assert Path("mrta_env/worlds/data/t12_w00.csv") in files
     for rel in files:
         path = copy / rel
@@ -72,7 +72,7 @@ print(json.dumps(sorted(files)))
 def test_every_module_a_run_imports_is_fingerprinted():
     import policies
 
-    names = list(policies.SCRIPTED)
+    names = list([s.name for s in policies.specs() if s.kind != "learned"])
     try:
         import sb3_contrib  # noqa: F401
         names.append("learned")

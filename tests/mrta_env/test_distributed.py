@@ -8,8 +8,14 @@ import pytest
 
 import mrta_env
 import policies
+from mrta_env import Field, MessageKind
 from mrta_env.config import ConfigError
+from mrta_env.sim.messages import ACCEPT
 from mrta_env.sim.placement import sample_tasks
+
+# an allocator's own kind, declared here: the env knows it only by its schema
+OFFER = MessageKind("OFFER", (Field("task", "uint16"), Field("value", "float32")),
+                    frees_sender=True, counts_rebids=True)
 
 ONLINE = ("spatial_queue", "greedy", "auction", "hungarian_online")
 
@@ -51,7 +57,7 @@ def test_infos_carry_each_robots_belief_not_the_truth():
     env.step({"corobot_0": 1})  # robot 0 claims task 0; its ACCEPT reaches the others
     _, _, _, _, infos = env.step({})
     assert infos["corobot_1"]["board"].assigned[0] == 0
-    env.world.net.beliefs.holder[2, 0] = -1  # pretend robot 2 missed that ACCEPT
+    env.world.coordination.beliefs.holder[2, 0] = -1  # pretend robot 2 missed that ACCEPT
     assert env.world.task[0] == 0  # the truth
     # robot 2 still believes task 0 open: its claim mask (the next observation's) allows it
     assert env.world.claimable()[2, 0] and not env.world.claimable()[1, 0]
@@ -87,7 +93,7 @@ def test_a_lost_performed_sends_a_robot_to_a_complete_task_which_refuses_it():
     while not world.board.complete[0]:
         env.step({})
     # robot 1 missed both the ACCEPT and the PERFORMED: it still believes task 0 open
-    beliefs = world.net.beliefs
+    beliefs = world.coordination.beliefs
     beliefs.holder[1, 0], beliefs.left[1, 0] = -1, 1
     beliefs.done_by[1, 0, :] = False
     world.radio.inbox[1] = []  # the PERFORMED in its inbox is lost too
@@ -184,12 +190,16 @@ def test_bad_coordination_configs_name_the_problem(config, message):
 def test_bad_messages_name_the_agent_and_field():
     env = _env()
     env.reset(seed=0)
-    with pytest.raises(ValueError, match="corobot_0 may send BID, PRICE, PLAN"):
-        env.broadcast("corobot_0", "ACCEPT", payload=(0,))
-    with pytest.raises(ValueError, match="BID from corobot_1: value must be finite"):
-        env.broadcast("corobot_1", "BID", payload=(0, float("nan")))
-    with pytest.raises(ValueError, match="BID from corobot_1: task must be an integer"):
-        env.broadcast("corobot_1", "BID", payload=(-1, 1.0))
+    with pytest.raises(ValueError, match="corobot_0 may send only its allocator's own kinds"):
+        env.broadcast("corobot_0", ACCEPT, payload=(0,))
+    with pytest.raises(ValueError, match="OFFER from corobot_1: value must be finite"):
+        env.broadcast("corobot_1", OFFER, payload=(0, float("nan")))
+    with pytest.raises(ValueError, match="OFFER from corobot_1: task must be an integer"):
+        env.broadcast("corobot_1", OFFER, payload=(-1, 1.0))
+    with pytest.raises(ValueError, match=r"OFFER from corobot_1: payload is \(task, value\)"):
+        env.broadcast("corobot_1", OFFER, payload=(1,))
+    with pytest.raises(ValueError, match="seq must be a whole number"):
+        env.broadcast("corobot_1", OFFER, payload=(0, 1.0), seq=-2)
     with pytest.raises(ValueError, match="set_timer is for coordination='distributed'"):
         mrta_env.parallel_env(num_robots=1, tasks=[{"x": 0, "y": 0, "inspections": 1}]
                               ).set_timer("corobot_0", 3.0)
@@ -219,5 +229,5 @@ def test_a_protocol_that_answers_every_message_for_ever_is_a_clear_error(monkeyp
     with pytest.raises(RuntimeError, match="livelock"):
         for _ in range(200):
             for agent in env.agents:
-                env.broadcast(agent, "BID", payload=(0, 1.0))
+                env.broadcast(agent, OFFER, payload=(0, 1.0))
             env.step({})

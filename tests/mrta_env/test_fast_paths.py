@@ -95,10 +95,7 @@ def test_may_claim_and_any_claimable_match_the_claimable_matrix(coordination, ro
                 claims[robot] = int(rng.choice(options))
         w.resolve_claims(claims)
         w.advance("event")
-        if w.net is not None:  # what the env does: hand over the mail, clear the timers
-            for robot in range(w.m):
-                w.net.take_mail(robot)
-            w.timer_fired[:] = False
+        w.coordination.collect(w)  # what the env does: hand over the mail and the timers
     assert checked > 100
 
 

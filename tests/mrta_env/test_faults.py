@@ -8,7 +8,6 @@ import pytest
 
 import mrta_env
 import policies
-import policies.distributed
 from mrta_env.config import ConfigError
 from policies.rollout import send
 
@@ -47,7 +46,7 @@ def test_distributed_teammates_release_a_silent_holders_task_after_the_timeout()
     env = mrta_env.parallel_env(num_robots=5, task_file=mrta_env.worlds.path("t06_w03"),
                                 motion="kinematic", coordination="distributed",
                                 distributed={"heartbeat_timeout": 2.0})
-    policies_team = policies.distributed.as_distributed(policies.make_allocator("greedy"))
+    policies_team = policies.as_distributed(policies.make_allocator("greedy"))
     obs, infos = env.reset(seed=0)
     policies_team.reset(policies.TeamSpec.from_env(env), 0)
     world = env.world
@@ -59,7 +58,7 @@ def test_distributed_teammates_release_a_silent_holders_task_after_the_timeout()
     task = int(world.task[holder])
     failed_at = world.time
     env.fail(f"corobot_{holder}")
-    assert world.net.beliefs.holder[(holder + 1) % 5, task] == holder  # not noticed yet
+    assert world.coordination.beliefs.holder[(holder + 1) % 5, task] == holder  # not noticed yet
     while env.agents:
         decision = policies_team.decide(obs, infos)
         send(env, decision)

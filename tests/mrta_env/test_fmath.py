@@ -61,7 +61,7 @@ EPISODE = """
 import hashlib
 import numpy as np
 import mrta_env
-from mrta_env.bench import nearest_claims
+from baselines.bench.env import nearest_claims
 from mrta_env.sim import fmath
 env = mrta_env.parallel_env(num_robots=5, task_file=mrta_env.worlds.path("t06_w00"),
                             max_time=25.0)

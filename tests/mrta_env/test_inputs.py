@@ -21,6 +21,7 @@ from mrta_env import (
     write_task_file,
 )
 from mrta_env.config.physics import PhysicsWarning
+from mrta_env.sim.messages import ACCEPT
 
 ONE = [{"x": 0.0, "y": 0.0, "inspections": 1}]
 
@@ -117,10 +118,12 @@ def test_broadcast_copies_must_be_a_whole_number():
     env = mrta_env.parallel_env(num_robots=2, tasks=ONE)
     env.reset(seed=0)
     with pytest.raises(ValueError, match=r"corobot_0.*copies"):
-        env.broadcast("corobot_0", "BID", copies=2.5)
+        env.broadcast("corobot_0", ACCEPT, copies=2.5)
     with pytest.raises(ValueError, match=r"corobot_0.*copies"):
-        env.broadcast("corobot_0", "BID", copies="2")
-    env.broadcast("corobot_0", "BID", copies=np.int64(2))
+        env.broadcast("corobot_0", ACCEPT, copies="2")
+    with pytest.raises(ValueError, match=r"corobot_0.*copies"):
+        env.broadcast("corobot_0", ACCEPT, copies=-1)
+    env.broadcast("corobot_0", ACCEPT, copies=np.int64(2))
     assert env.metrics()["robots"][0]["messages_sent"] >= 2
 
 

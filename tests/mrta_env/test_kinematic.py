@@ -152,7 +152,7 @@ def test_truncation_stops_the_clock_at_max_time_exactly():
     assert env.metrics()["robots"][0]["distance"] == pytest.approx(7.3 * TOP)
 
 
-@pytest.mark.parametrize("name", sorted(policies.SCRIPTED))
+@pytest.mark.parametrize("name", sorted(s.name for s in policies.specs() if s.kind != "learned"))
 def test_every_scripted_allocator_completes_a_thesis_world(name):
     env = mrta_env.parallel_env(num_robots=5, task_file=mrta_env.worlds.path("t12_w03"),
                                 motion="kinematic")
@@ -229,7 +229,7 @@ def test_a_deep_copy_mid_episode_goes_on_as_the_original():
     original's observations and metrics, bit for bit (the board's kept masks included)."""
     import copy
 
-    from mrta_env.bench import nearest_claims
+    from baselines.bench.env import nearest_claims
     from mrta_env.worlds import path as world_path
 
     env = mrta_env.parallel_env(num_robots=10, task_file=str(world_path("t12_w03")),

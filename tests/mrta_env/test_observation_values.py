@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import mrta_env
-from mrta_env.bench import nearest_claims
+from baselines.bench.env import nearest_claims
 from mrta_env.sim.records import Status
 
 
@@ -23,16 +23,16 @@ def expected_row(env, i: int) -> np.ndarray:
     row += [b.xy[held, 0] - gps[i, 0], b.xy[held, 1] - gps[i, 1]] if held >= 0 else [0.0, 0.0]
     row.append(w.time)
     claimable = w.claimable()
-    if w.net is None:
+    if not w.coordination.distributed:
         holders, on_board, left = b.assigned, b.active, b.remaining
     else:  # the robot's own belief
-        beliefs = w.net.beliefs
+        beliefs = w.coordination.beliefs
         holders = beliefs.live_holders(w.time)[i]
         on_board = beliefs.known[i] & (beliefs.left[i] > 0)
         left = np.where(beliefs.known[i], beliefs.left[i], 0)
     for j in range(lay["n_task_slots"]):
         dx, dy = (b.xy[j] - gps[i, :2]) if on_board[j] else (0.0, 0.0)
-        mine = held == j if w.net is not None else holders[j] == i
+        mine = held == j if w.coordination.distributed else holders[j] == i
         row += [dx, dy, np.hypot(dx, dy), left[j], float(on_board[j]), float(claimable[i, j]),
                 float(mine), float(holders[j] >= 0 and not mine), float(b.inspected[i, j])]
     if lay["mate_offset"] < lay["size"]:

@@ -15,6 +15,7 @@ from pettingzoo.test import render_test  # noqa: E402
 from pettingzoo.utils.conversions import parallel_to_aec  # noqa: E402
 
 import mrta_env  # noqa: E402
+from mrta_env import Status  # noqa: E402
 from mrta_env.render.renderer import (  # noqa: E402
     FLOOR,
     STATUS_COLOURS,
@@ -24,7 +25,6 @@ from mrta_env.render.renderer import (  # noqa: E402
     Renderer,
 )
 from mrta_env.render.video import EpisodeRecorder, save_video  # noqa: E402
-from mrta_env.sim.world import Status  # noqa: E402
 
 WORLD = mrta_env.worlds.path("t06_w00")
 # Tasks and robots off the metre grid lines and away from the HUD corners.

@@ -4,7 +4,11 @@ import numpy as np
 import pytest
 
 import mrta_env
-from mrta_env import Status
+from mrta_env import Field, MessageKind, Status
+
+# an allocator's own kind, declared here: the env knows it only by its schema
+OFFER = MessageKind("OFFER", (Field("task", "uint16"), Field("value", "float32")),
+                    counts_rebids=True)
 
 
 def _greedy_step(env, obs, infos):
@@ -52,11 +56,15 @@ def test_protocol_broadcasts_are_counted(three_tasks):
     env = mrta_env.parallel_env(num_robots=3, tasks=three_tasks)
     env.reset(seed=0)
     before = env.metrics()["robots"]
-    env.broadcast("corobot_1", "BID", copies=3)
+    env.broadcast("corobot_1", OFFER, copies=3)
     after = env.metrics()["robots"]
     assert after[1]["messages_sent"] - before[1]["messages_sent"] == 3
-    assert after[1]["bytes_sent"] - before[1]["bytes_sent"] == 30
+    assert after[1]["bytes_sent"] - before[1]["bytes_sent"] == 30  # 4-byte header + 6
     assert after[0]["messages_received"] - before[0]["messages_received"] == 3
+    assert after[1]["rebids"] - before[1]["rebids"] == 2  # the copies after the first
+    assert env.world.radio.counts.kind("OFFER").tolist() == [0, 3, 0]
+    with pytest.raises(ValueError, match="declared MessageKind"):
+        env.broadcast("corobot_1", "OFFER")
 
 
 def test_pose_broadcasts_feed_teammate_observations(three_tasks):

@@ -46,10 +46,19 @@ def decide(allocator, obs, infos, team, seed=0):
 
 
 def counts(decision):
-    """``{(agent, kind): copies}`` of a decision's messages."""
+    """``{(agent, kind name): copies}`` of a decision's messages."""
     out = {}
     for msg in decision.messages:
-        out[(msg.sender, msg.kind)] = out.get((msg.sender, msg.kind), 0) + msg.copies
+        key = (msg.sender, msg.kind.name)
+        out[key] = out.get(key, 0) + msg.copies
+    return out
+
+
+def message_counts(decision):
+    """``{kind name: copies}`` of a decision's messages."""
+    out = {}
+    for msg in decision.messages:
+        out[msg.kind.name] = out.get(msg.kind.name, 0) + msg.copies
     return out
 
 
@@ -59,6 +68,7 @@ class Kit:
     board_point = staticmethod(board_point)
     decide = staticmethod(decide)
     counts = staticmethod(counts)
+    message_counts = staticmethod(message_counts)
 
 
 @pytest.fixture

@@ -66,7 +66,7 @@ def test_allocator_messages_and_fresh_prices(kit):
     alloc = AuctionAllocator()
     d = kit.decide(alloc, obs, infos, team)
     assert d.actions == {"corobot_0": 1, "corobot_1": 2}
-    assert d.message_counts() == {"PERFORMED": 1, "BID": int(alloc.last.bids.sum()),
+    assert kit.message_counts(d) == {"PERFORMED": 1, "BID": int(alloc.last.bids.sum()),
                                   "ACCEPT": 2}
     first = alloc.last.price.copy()
     alloc.decide(obs, infos)  # a new auction starts from zero prices: same outcome

@@ -6,16 +6,15 @@ import math
 
 import numpy as np
 
-from mrta_env import BoardView, Status
-from mrta_env.sim.radio import Message
-from policies.distributed import (
-    AuctionRobot,
-    GreedyRobot,
-    OnlineHungarianRobot,
-    RobotView,
-    ScheduleRobot,
-    SpatialQueueRobot,
-)
+from mrta_env import BoardView, Message, Status
+from mrta_env.sim.messages import ACCEPT
+from policies import RobotView
+from policies.auction import AuctionRobot
+from policies.common.messages import BID, PLAN
+from policies.greedy import GreedyRobot
+from policies.hungarian import ScheduleRobot
+from policies.hungarian_online import OnlineHungarianRobot
+from policies.spatial_queue import SpatialQueueRobot
 
 WINDOW = 0.5
 
@@ -41,7 +40,7 @@ def view(me, robot_xy, task_xy, *, time=1.0, inbox=(), timer=False, status=None,
 
 
 def bid(sender, task, value, time=1.0, seq=1):
-    return Message("BID", sender, time, (task, value), seq)
+    return Message("BID", sender, time, (task, value), seq, schema=BID)
 
 
 ROBOTS = [[0.0, 0.0], [4.0, 0.0]]
@@ -55,7 +54,7 @@ def rng():
 def test_greedy_bids_its_nearest_task_with_a_window():
     act = GreedyRobot(0, 2, rng()).act(view(0, ROBOTS, TASKS, timer=True))
     assert act.claim == -1
-    assert act.messages == [("BID", (0, 1.0), 1)]
+    assert act.messages == [(BID, (0, 1.0), 1)]
     assert act.wake == 1.0 + WINDOW
 
 
@@ -69,11 +68,11 @@ def test_greedy_lowest_bid_wins_as_soon_as_everyone_has_bid():
 def test_greedy_loser_rebids_the_next_task_in_the_same_round():
     robot = GreedyRobot(1, 2, rng())
     first = robot.act(view(1, ROBOTS, TASKS, timer=True))  # robot 1's nearest: task 1 at 1 m
-    assert first.messages == [("BID", (1, 1.0), 1)]
+    assert first.messages == [(BID, (1, 1.0), 1)]
     # robot 0 bids task 1 at 0.5 m (it moved): robot 1 lost task 1 and re-bids task 0
     act = robot.act(view(1, [[3.5, 0.0], [4.0, 0.0]], TASKS, inbox=[bid(0, 1, 0.5)]))
     assert act.claim == -1
-    assert act.messages == [("BID", (0, 3.0), 1)]  # same round number: a re-bid
+    assert act.messages == [(BID, (0, 3.0), 1)]  # same round number: a re-bid
 
 
 def test_greedy_acts_on_what_it_has_when_the_window_closes():
@@ -88,19 +87,19 @@ def test_greedy_acts_on_what_it_has_when_the_window_closes():
 def test_greedy_rebids_when_an_accept_takes_its_task():
     robot = GreedyRobot(0, 2, rng())
     robot.act(view(0, ROBOTS, TASKS, timer=True))  # bid for task 0
-    accept = Message("ACCEPT", 1, 1.1, (0,))
+    accept = Message("ACCEPT", 1, 1.1, (0,), schema=ACCEPT)
     # its belief now has task 0 held by robot 1 (and robot 1 busy)
     act = robot.act(view(0, ROBOTS, TASKS, time=1.1, inbox=[accept], assigned=[1, -1],
                          status=[Status.FREE, Status.ASSIGNED]))
     assert act.claim == 1  # nobody else is free: it re-bids task 1 and wins at once
-    assert act.messages[0] == ("BID", (1, 3.0), 1)
+    assert act.messages[0] == (BID, (1, 3.0), 1)
 
 
 def test_greedy_without_an_open_task_passes_once():
     robot = GreedyRobot(0, 2, rng())
     none = np.zeros(2, bool)
     act = robot.act(view(0, ROBOTS, TASKS, inbox=[bid(1, 1, 1.0)], mask=none))
-    assert act.messages == [("BID", (2, 0.0), 0)]  # task id n = 2: a pass
+    assert act.messages == [(BID, (2, 0.0), 0)]  # task id n = 2: a pass
     assert robot.act(view(0, ROBOTS, TASKS, inbox=[bid(1, 0, 3.0)], mask=none)).messages == []
 
 
@@ -170,7 +169,7 @@ def test_auction_forgets_a_price_that_no_live_bid_backs():
 def test_auction_owner_repeats_its_bid_then_claims_after_its_patience():
     # robot 0 owns task 0, but robot 1 (outbid for it, believed free) never re-bids: its
     # re-bid is lost. Robot 0 repeats its bid every window and claims after PATIENCE windows.
-    from policies.distributed.rounds import PATIENCE
+    from policies.common.rounds import PATIENCE
 
     robot = AuctionRobot(0, 2, rng())
     robot.act(view(0, ROBOTS, TASKS, timer=True))  # bids 1.0 + eps for task 0
@@ -181,7 +180,7 @@ def test_auction_owner_repeats_its_bid_then_claims_after_its_patience():
     act = robot.act(view(0, ROBOTS, TASKS, time=t, timer=True))
     repeats = 0
     while act.claim < 0:
-        assert [k for k, _, _ in act.messages] == ["BID"] and act.messages[0][1][0] == 0
+        assert [k for k, _, _ in act.messages] == [BID] and act.messages[0][1][0] == 0
         repeats += 1
         t += WINDOW
         act = robot.act(view(0, ROBOTS, TASKS, time=t, timer=True))
@@ -192,31 +191,31 @@ def test_auction_owner_repeats_its_bid_then_claims_after_its_patience():
 def test_online_hungarian_leader_plans_for_the_bidders():
     leader = OnlineHungarianRobot(0, 2, rng())
     first = leader.act(view(0, ROBOTS, TASKS, timer=True))
-    assert [m[0] for m in first.messages] == ["BID"] and first.claim == -1
+    assert [m[0] for m in first.messages] == [BID] and first.claim == -1
     act = leader.act(view(0, ROBOTS, TASKS, inbox=[bid(1, 1, 1.0)]))
     assert act.claim == 0
-    assert act.messages == [("PLAN", (1, (1,)), 1)]
+    assert act.messages == [(PLAN, (1, (1,)), 1)]
 
 
 def test_online_hungarian_follower_claims_its_plan_and_rebids_without_one():
     follower = OnlineHungarianRobot(1, 2, rng())
     follower.act(view(1, ROBOTS, TASKS, timer=True))
-    plan = Message("PLAN", 0, 1.0, (1, (1,)), 1)
+    plan = Message("PLAN", 0, 1.0, (1, (1,)), 1, schema=PLAN)
     assert follower.act(view(1, ROBOTS, TASKS, inbox=[bid(0, 0, 1.0), plan])).claim == 1
     lonely = OnlineHungarianRobot(1, 2, rng())
     lonely.act(view(1, ROBOTS, TASKS, timer=True))
     lonely.act(view(1, ROBOTS, TASKS, inbox=[bid(0, 0, 1.0)]))  # robot 0 leads ...
     again = lonely.act(view(1, ROBOTS, TASKS, time=1.5, timer=True))  # ... its PLAN was lost
-    assert again.messages and again.messages[0][0] == "BID"
+    assert again.messages and again.messages[0][0] is BID
 
 
 def test_schedule_master_broadcasts_plans_and_robots_follow_them():
     master = ScheduleRobot(0, 2, rng(), speed=1.0)
     act = master.act(view(0, ROBOTS, TASKS, time=0.0))
-    plans = {m[1][0]: m[1][1] for m in act.messages if m[0] == "PLAN"}
+    plans = {m[1][0]: m[1][1] for m in act.messages if m[0] is PLAN}
     assert set(plans) == {1} and plans[1] == (1,)
     other = ScheduleRobot(1, 2, rng(), speed=1.0)
-    msg = Message("PLAN", 0, 0.0, (1, plans[1]), act.messages[0][2])
+    msg = Message("PLAN", 0, 0.0, (1, plans[1]), act.messages[0][2], schema=PLAN)
     assert other.act(view(1, ROBOTS, TASKS, time=1.0, inbox=[msg], timer=True)).claim == 1
     done = view(1, ROBOTS, TASKS, time=5.0, inspected=[[False, False], [False, True]],
                 remaining=[1, 0])

@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 import policies
 from baselines.worlds import find_worlds
 
-NAMES = list(policies.SCRIPTED)
+NAMES = list([s.name for s in policies.specs() if s.kind != "learned"])
 WORLDS = [p for tier in find_worlds(tasks=[6, 12]).values() for p in tier]
 ROBOTS = (5, 10)
 # every world with both robot counts (40 episodes), each run by one allocator in rotation so
@@ -208,12 +208,12 @@ def test_same_seed_same_actions_and_metrics(name):
     assert ma == mb
 
 
-def test_protocol_messages_go_through_the_radio():
+def test_protocol_messages_go_through_the_radio(kit):
     env, alloc, metrics = run("spatial_queue", num_robots=5, task_file=str(WORLDS[0]))
     sent = {k: int(v.sum()) for k, v in env.world.radio.counts.sent_by_kind.items()}
     total: dict[str, int] = {}
     for d in alloc.decisions:
-        for kind, c in d.message_counts().items():
+        for kind, c in kit.message_counts(d).items():
             total[kind] = total.get(kind, 0) + c
     assert total["BID"] == sent["BID"] > 0
     assert total["ACCEPT"] == sent["ACCEPT"] == metrics["inspections"]  # one claim each

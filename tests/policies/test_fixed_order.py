@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from policies import spatial_queue
-from policies.spatial_queue import FIXED_ORDER_MAX, fixed_order_matmul, task_scores
+from policies.spatial_queue import allocator as spatial_queue
+from policies.spatial_queue.allocator import FIXED_ORDER_MAX, fixed_order_matmul, task_scores
 
 
 def sequential_product(a: np.ndarray, b: np.ndarray) -> np.ndarray:

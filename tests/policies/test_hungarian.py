@@ -7,7 +7,9 @@ import itertools
 import numpy as np
 import pytest
 
+from policies.common.snapshot import snapshot
 from policies.hungarian import HungarianAllocator, Schedule, Visit, plan_schedule
+from policies.hungarian.allocator import execute_schedule
 
 
 def execute(orders, robot_xy, task_xy, speed=1.0):
@@ -123,29 +125,25 @@ def _schedule(visits):
 def test_executor_waits_for_its_next_task(kit):
     """Robot 1 is free, its next task (0) is held by robot 0 and task 2 is claimable, but not
     next on its schedule: it waits. Once task 0 is released, both claim their next tasks."""
-    alloc = HungarianAllocator()
+    schedule = _schedule(((Visit(0, 0, 1), Visit(2, 1, 2)), (Visit(1, 0, 1), Visit(0, 1, 9))))
     obs, infos, team = kit.board_point([[1, 0], [9, 0]], [[1, 0], [9, 0], [2, 0]], [2, 0, 1],
                                        status=[1, 0], task=[0, -1], assigned=[0, -1, -1],
                                        inspected=[[0, 0, 0], [0, 1, 0]])
-    alloc.reset(team)
-    alloc.load_schedule(_schedule(((Visit(0, 0, 1), Visit(2, 1, 2)),
-                                   (Visit(1, 0, 1), Visit(0, 1, 9)))))
-    d = alloc.decide(obs, infos)
-    assert d.actions == {} and d.retire == ()
+    snap = snapshot(team.agents, obs, infos)
+    assignment, retire = execute_schedule(schedule, snap, "when_useless")
+    assert assignment.tolist() == [-1, -1] and retire == ()
     obs, infos, _ = kit.board_point([[1, 0], [9, 0]], [[1, 0], [9, 0], [2, 0]], [1, 0, 1],
                                     inspected=[[1, 0, 0], [0, 1, 0]],
                                     events=[(3.0, "inspection", 0, 0)])
-    d = alloc.decide(obs, infos)
-    assert d.actions == {"corobot_0": 3, "corobot_1": 1}
-    assert d.message_counts() == {"PERFORMED": 1, "ACCEPT": 2}
+    assignment, _ = execute_schedule(schedule, snapshot(team.agents, obs, infos), "at_end")
+    assert assignment.tolist() == [2, 0]
 
 
 def test_executor_conflict_goes_to_the_earlier_visit(kit):
     obs, infos, team = kit.board_point([[0, 0], [1, 0]], [[5, 0]], [2])
-    alloc = HungarianAllocator()
-    alloc.reset(team)
-    alloc.load_schedule(_schedule(((Visit(0, 4.0, 9.0),), (Visit(0, 2.0, 6.0),))))
-    assert alloc.decide(obs, infos).actions == {"corobot_1": 1}
+    schedule = _schedule(((Visit(0, 4.0, 9.0),), (Visit(0, 2.0, 6.0),)))
+    assignment, _ = execute_schedule(schedule, snapshot(team.agents, obs, infos), "at_end")
+    assert assignment.tolist() == [-1, 0]
 
 
 def test_retire_when_done_unless_more_arrivals(kit):

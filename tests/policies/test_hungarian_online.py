@@ -26,4 +26,4 @@ def test_allocator_accepts_only_for_free_robots(kit):
                                        events=[(2.0, "inspection", 0, 1)])
     d = kit.decide(HungarianOnlineAllocator(), obs, infos, team)
     assert d.actions == {"corobot_0": 2}  # T0 is held by robot 2; R0 is nearer T1 than R1
-    assert d.message_counts() == {"PERFORMED": 1, "ACCEPT": 1}
+    assert kit.message_counts(d) == {"PERFORMED": 1, "ACCEPT": 1}

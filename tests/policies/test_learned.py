@@ -73,7 +73,7 @@ def test_other_model_by_path_and_features_from_its_spaces(tmp_path):
     from sb3_contrib import MaskablePPO
 
     from mrta_env.api.features import FeatureConfig
-    from policies.model_trust import record_digest
+    from policies.learned.trust import record_digest
     from train.vec_env import MRTAVecEnv, WorldSampler
 
     cfg = FeatureConfig(k_tasks=2, k_mates=1)
@@ -100,7 +100,7 @@ def test_errors(monkeypatch, tmp_path):
     with pytest.raises(FileNotFoundError):
         policies.make_allocator("learned", path=tmp_path / "missing.zip")
     monkeypatch.setitem(sys.modules, "sb3_contrib", None)
-    with pytest.raises(ImportError, match=r"torch==2\.13\.0.*pip install -e '\.\[train\]'"):
+    with pytest.raises(ImportError, match=r"torch==2\.13\.0.*pip install 'mrta\[train\]'"):
         load_model(DEFAULT_MODEL)
 
 

@@ -9,17 +9,12 @@ import pytest
 import mrta_env
 import policies
 from mrta_env import Status
-from policies.distributed import as_distributed
-from policies.lookahead import (
-    LookaheadAllocator,
-    _crosses,
-    _uncrossed,
-    greedy_completion,
-    plan_state,
-    simulate,
-)
+from policies import as_distributed
+from policies.common.snapshot import snapshot
+from policies.lookahead import LookaheadAllocator
+from policies.lookahead.allocator import crosses, uncrossed
+from policies.lookahead.plan import execute, greedy_completion, plan_state
 from policies.rollout import apply_decision, with_boards
-from policies.snapshot import snapshot
 
 
 def _env(allocator, robots=5, world="t06_w00", motion="kinematic", **config):
@@ -53,7 +48,7 @@ def test_never_masked_and_beats_greedy_in_the_kinematic_model():
     base = policies.rollout(_env(greedy), greedy, seed=3)
     assert metrics["all_tasks_complete"] and metrics["tasks_completed"] == 6
     assert metrics["completion_time"] < 0.9 * base["completion_time"]
-    kinds = {m.kind for d in decisions for m in d.messages}
+    kinds = {m.kind.name for d in decisions for m in d.messages}
     assert kinds == {"ACCEPT", "PERFORMED"}
 
 
@@ -84,7 +79,7 @@ def test_planning_model_is_the_kinematic_env():
     lists: list[list[int]] = [[] for _ in range(state.m)]
     makespan, _ = greedy_completion(state, lists)
     assert makespan == pytest.approx(expected, abs=1e-6)
-    assert simulate(state, lists)[0] == pytest.approx(expected, abs=1e-6)
+    assert execute(state, lists)[0] == pytest.approx(expected, abs=1e-6)
     assert sum(map(len, lists)) == int(snap.board.remaining.sum())
 
 
@@ -106,7 +101,7 @@ def test_holders_and_retirement(kit):
     d = kit.decide(LookaheadAllocator(), obs, infos, team)
     assert d.actions == {"corobot_0": 2}
     assert d.retire == ("corobot_2",)
-    assert d.message_counts() == {"ACCEPT": 1}
+    assert kit.message_counts(d) == {"ACCEPT": 1}
     d = kit.decide(LookaheadAllocator(retire="at_end"), obs, infos, team)
     assert d.retire == ()
 
@@ -142,15 +137,15 @@ def test_state_reads_holders_and_inspections(kit):
     assert state.need == [1, 1]
     assert state.ready == [0.0, 2.0] and state.holding == [-1, 0]
     assert 0 in state.banned[1] and not state.banned[0]
-    assert np.isclose(simulate(state, [[0, 1], []])[0], 2.0 + 2.0 + np.hypot(3, 2))
+    assert np.isclose(execute(state, [[0, 1], []])[0], 2.0 + 2.0 + np.hypot(3, 2))
 
 
 def test_crossing_legs_by_hand():
     p = lambda x, y: np.array([x, y], dtype=float)  # noqa: E731
-    assert _crosses(p(0, 0), p(2, 2), p(2, 0), p(0, 2))  # an X
-    assert not _crosses(p(0, 0), p(0, 2), p(2, 0), p(2, 2))  # parallel
-    assert not _crosses(p(0, 0), p(1, 1), p(2, 0), p(1.5, 0.5))  # would meet beyond the ends
-    assert not _crosses(p(0, 0), p(1, 1), p(1, 1), p(2, 0))  # touch at an end: no swap
+    assert crosses(p(0, 0), p(2, 2), p(2, 0), p(0, 2))  # an X
+    assert not crosses(p(0, 0), p(0, 2), p(2, 0), p(2, 2))  # parallel
+    assert not crosses(p(0, 0), p(1, 1), p(2, 0), p(1.5, 0.5))  # would meet beyond the ends
+    assert not crosses(p(0, 0), p(1, 1), p(1, 1), p(2, 0))  # touch at an end: no swap
 
 
 def test_crossing_claims_are_swapped_only_where_both_may_take_the_other_task():
@@ -158,22 +153,22 @@ def test_crossing_claims_are_swapped_only_where_both_may_take_the_other_task():
     tasks = np.array([[2.0, 2.0], [0.0, 2.0], [5.0, 3.0]])
     every = np.ones((3, 3), dtype=bool)
     claims = [(0, 0), (1, 1), (2, 2)]  # robots 0 and 1 cross; robot 2 drives apart
-    assert _uncrossed(claims, robots, tasks, every) == [(0, 1), (1, 0), (2, 2)]
+    assert uncrossed(claims, robots, tasks, every) == [(0, 1), (1, 0), (2, 2)]
     before = sum(np.hypot(*(robots[r] - tasks[j])) for r, j in claims)
-    after = sum(np.hypot(*(robots[r] - tasks[j])) for r, j in _uncrossed(claims, robots,
+    after = sum(np.hypot(*(robots[r] - tasks[j])) for r, j in uncrossed(claims, robots,
                                                                          tasks, every))
     assert after < before
     inspected = every.copy()
     inspected[1, 0] = False  # robot 1 inspected task 0 already: no swap
-    assert _uncrossed(claims, robots, tasks, inspected) == claims
+    assert uncrossed(claims, robots, tasks, inspected) == claims
     # a chain: three robots in a row, tasks in the mirrored order; ends with no crossing
     robots3 = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])
     tasks3 = np.array([[2.0, 3.0], [1.0, 3.0], [0.0, 3.0]])
-    out = _uncrossed([(0, 0), (1, 1), (2, 2)], robots3, tasks3, every)
+    out = uncrossed([(0, 0), (1, 1), (2, 2)], robots3, tasks3, every)
     for x in range(3):
         for y in range(x + 1, 3):
             (ra, ja), (rb, jb) = out[x], out[y]
-            assert not _crosses(robots3[ra], tasks3[ja], robots3[rb], tasks3[jb])
+            assert not crosses(robots3[ra], tasks3[ja], robots3[rb], tasks3[jb])
     assert sorted(j for _, j in out) == [0, 1, 2]
 
 

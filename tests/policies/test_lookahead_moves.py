@@ -10,15 +10,15 @@ import pytest
 
 import policies
 from policies.lookahead import LookaheadAllocator
-from policies.lookahead_anneal import _best_insertion, _ruin_recreate, anneal
-from policies.lookahead_plan import PlanState, _execute, simulate
+from policies.lookahead.anneal import anneal, best_insertion, ruin_recreate
+from policies.lookahead.plan import PlanState, execute
 
 from .test_lookahead_focus import _line_state
 
 
 def _finish(state: PlanState, lists: list[list[int]]) -> list[float]:
     finish = [state.now] * state.m
-    _execute(state, lists, finish)
+    execute(state, lists, finish)
     return finish
 
 
@@ -36,16 +36,16 @@ def test_best_insertion_by_hand():
     # task 3 (x = 30) taken from robot 0: robot 1 would end at 2 + 1 + |11 - 30| = 22 s
     # (after its task 2) or 2 + 1 + (|10 - 30| + |30 - 11| - |10 - 11|) = 41 s (before it);
     # robot 2 at 0 + 1 + 10 = 11 s -> robot 2, position 0
-    assert _best_insertion(state, lists, finish, [0, 1, 2], 0, 3) == (11.0, 2, 0)
+    assert best_insertion(state, lists, finish, [0, 1, 2], 0, 3) == (11.0, 2, 0)
     # a robot that has inspected the task (banned) or already plans it is skipped
     state.banned[2] = {3}
-    assert _best_insertion(state, lists, finish, [0, 1, 2], 0, 3)[1:] == (1, 1)
+    assert best_insertion(state, lists, finish, [0, 1, 2], 0, 3)[1:] == (1, 1)
     lists = [[0, 1, 3], [3, 2], []]
-    assert _best_insertion(state, lists, finish, [0, 1, 2], 0, 3) is None
+    assert best_insertion(state, lists, finish, [0, 1, 2], 0, 3) is None
     # a = -1: every robot is a candidate, robot 0 included: after its tasks 0 and 1,
     # 4 + 1 + |2 - 11| = 14 s
     state = _line_state()
-    assert _best_insertion(state, [[0, 1], [2], [3]], [4.0, 2.0, 11.0], [0], -1, 2) == \
+    assert best_insertion(state, [[0, 1], [2], [3]], [4.0, 2.0, 11.0], [0], -1, 2) == \
         (4.0 + 1.0 + 9.0, 0, 2)
 
 
@@ -56,7 +56,7 @@ def test_ruin_recreate_keeps_every_inspection_on_distinct_robots():
     for size in (1, 2, 3, 5, 7):
         trial = [list(x) for x in lists]
         a = next(r for r, lst in enumerate(trial) if lst)
-        assert _ruin_recreate(state, trial, _finish(state, trial), [0, 1, 2], a, 0, size, rnd)
+        assert ruin_recreate(state, trial, _finish(state, trial), [0, 1, 2], a, 0, size, rnd)
         assert Counter(j for lst in trial for j in lst) == Counter({0: 2, 1: 2, 2: 1, 3: 2})
         assert all(len(set(lst)) == len(lst) for lst in trial)
         lists = trial
@@ -68,10 +68,10 @@ def test_ruin_recreate_reports_an_inspection_it_cannot_put_back():
     state = _line_state(need=[2, 1, 0, 0])
     state.banned = [set(), {1}, {0, 1, 2, 3}]
     lists = [[0, 1], [0], []]
-    assert _ruin_recreate(state, [list(x) for x in lists], _finish(state, lists), [0, 1],
+    assert ruin_recreate(state, [list(x) for x in lists], _finish(state, lists), [0, 1],
                           0, 1, 3, random.Random(0))
     state.banned[0] = {1}
-    assert not _ruin_recreate(state, [list(x) for x in lists], _finish(state, lists),
+    assert not ruin_recreate(state, [list(x) for x in lists], _finish(state, lists),
                               [0, 1], 0, 1, 1, random.Random(0))
 
 
@@ -84,7 +84,7 @@ def test_informed_annealing_keeps_the_best_plan_and_is_deterministic(options):
     first = anneal(state, start, 400, random.Random(5), **options)
     assert first == anneal(state, start, 400, random.Random(5), **options)
     # robot 0 doing everything ends at 34 s; the annealing spreads the work
-    assert simulate(state, first)[0] < simulate(state, start)[0]
+    assert execute(state, first)[0] < execute(state, start)[0]
     assert Counter(j for lst in first for j in lst) == Counter({0: 2, 1: 1, 2: 2, 3: 1})
     assert all(len(set(lst)) == len(lst) for lst in first)
 
@@ -97,8 +97,8 @@ def test_the_informed_moves_improve_a_bad_plan_where_random_moves_rarely_do():
     start = [[3, 2, 1, 0], [], []]
     informed = anneal(state, start, 10, random.Random(2), focus=1.0, targeted=1.0)
     plain = anneal(state, start, 10, random.Random(2), focus=1.0)
-    assert simulate(state, informed)[0] == 11.0
-    assert simulate(state, plain)[0] > 11.0
+    assert execute(state, informed)[0] == 11.0
+    assert execute(state, plain)[0] > 11.0
 
 
 @pytest.mark.parametrize(("name", "value"), [("targeted", -0.1), ("targeted", 1.5),

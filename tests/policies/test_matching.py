@@ -8,7 +8,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from policies.matching import distances, greedy_matching, hungarian_assign
+from policies.common.matching import distances, greedy_matching, hungarian_assign
 
 
 def sequential_greedy(key, eligible):

@@ -15,7 +15,7 @@ import policies  # noqa: E402
 from baselines.cli import main as mrta  # noqa: E402
 from mrta_env.worlds import path as world_path  # noqa: E402
 from policies.learned import DEFAULT_MODEL  # noqa: E402
-from policies.model_trust import (  # noqa: E402
+from policies.learned.trust import (  # noqa: E402
     UntrustedModelError,
     digest_path,
     record_digest,

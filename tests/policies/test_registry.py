@@ -2,20 +2,18 @@
 
 from __future__ import annotations
 
-import sys
-import types
-
 import pytest
 
 import mrta_env
 import policies
-from policies import Allocator, Decision, Message, TeamSpec
+from mrta_env.sim.messages import ACCEPT
+from policies import Allocator, Broadcast, Decision, TeamSpec
 
 
 def test_every_scripted_name_builds_an_allocator():
     assert set(policies.ALLOCATORS) == {"spatial_queue", "greedy", "auction", "hungarian",
                                         "hungarian_online", "random", "lookahead", "learned"}
-    for name in policies.SCRIPTED:
+    for name in [s.name for s in policies.specs() if s.kind != "learned"]:
         alloc = policies.make_allocator(name)
         assert isinstance(alloc, Allocator) and alloc.name == name
 
@@ -31,11 +29,14 @@ def test_unknown_name_lists_the_known_ones():
         policies.make_allocator("nope")
 
 
-def test_learned_dispatches_to_its_module(monkeypatch):
-    fake = types.ModuleType("policies.learned")
-    fake.make_allocator = lambda **kw: ("learned", kw)
-    monkeypatch.setitem(sys.modules, "policies.learned", fake)
-    assert policies.make_allocator("learned", path="x.zip") == ("learned", {"path": "x.zip"})
+def test_names_go_to_the_spec_that_builds_them():
+    for found in policies.specs():
+        assert policies.spec(found.name) is found
+        assert policies.spec(f"{found.name}[a=1]") is found  # a variant's base
+    assert policies.spec_of(policies.make_allocator("greedy")) is policies.spec("greedy")
+    assert policies.spec_of(object()) is None
+    with pytest.raises(ValueError, match="unknown allocator 'nope'"):
+        policies.spec("nope")
 
 
 def test_decide_before_reset_is_an_error(kit):
@@ -46,7 +47,7 @@ def test_decide_before_reset_is_an_error(kit):
 
 def test_no_infos_no_decision(kit):
     _, _, team = kit.board_point([[0, 0]], [[1, 1]])
-    for name in policies.SCRIPTED:
+    for name in [s.name for s in policies.specs() if s.kind != "learned"]:
         assert kit.decide(policies.make_allocator(name), {}, {}, team) == Decision()
 
 
@@ -73,7 +74,7 @@ def test_rollout_with_a_duck_typed_allocator():
                     actions[agent] = int(options[0])
                     taken.add(options[0])
             return Decision(actions=actions,
-                            messages=tuple(Message(a, "ACCEPT") for a in actions))
+                            messages=tuple(Broadcast(a, ACCEPT) for a in actions))
 
     env = mrta_env.parallel_env(num_robots=2, tasks=[{"x": 2, "y": -6, "inspections": 2},
                                                      {"x": -2, "y": -6, "inspections": 1}])

@@ -62,30 +62,74 @@ def test_same_claims_either_way_but_an_idle_robot_is_an_obstacle():
 
 
 def test_a_when_useless_allocator_retires_robots_the_env_keeps():
-    """With ``auto_retire=False`` the allocator retires a useless robot itself at its next
-    decision point (here the same tick: robot 1 gets the task then), and rollout warns that
-    the env is not the one the allocator asked for."""
-    with pytest.warns(RuleWarning, match="auto_retire: the env has False"):
-        env, metrics, first, retired = episode("greedy[retire=when_useless]",
-                                               auto_retire=False)
-    assert retired[0] >= first and metrics["robots"][0]["sim_time"] == retired[0]
+    """An env stepped by hand (no reset options) with ``auto_retire=False``: the allocator
+    retires a useless robot itself at its next decision point (here the same tick: robot 1
+    gets the task then)."""
+    alloc = policies.make_allocator("greedy[retire=when_useless]")
+    env = policies.make_env(alloc, num_robots=2, tasks=TASK, start_poses=POSES,
+                            auto_retire=False)
+    obs, infos = env.reset(seed=0)
+    alloc.reset(policies.TeamSpec.from_env(env), seed=0)
+    while env.agents:
+        obs, _, _, _, infos = policies.apply_decision(env, alloc.decide(obs, infos))
+    first = min(t for t, agent, _ in env.inspections if agent == "corobot_0")
+    retired = {e.robot: e.time for e in env.world.events if e.kind == "retire"}
+    assert env.world.auto_retire is False
+    assert retired[0] >= first and env.metrics()["robots"][0]["sim_time"] == retired[0]
 
 
-def test_rollout_warns_when_the_env_retires_robots_the_allocator_keeps():
-    env = mrta_env.parallel_env(num_robots=2, tasks=TASK, start_poses=POSES)
+@pytest.mark.parametrize("name", ["greedy", "greedy[retire=when_useless]", "auction",
+                                  "spatial_queue", "spatial_queue[retire=at_end]"])
+@pytest.mark.parametrize("motion", ["kinematic", "physics"])
+def test_however_the_env_is_built_one_allocator_gives_one_episode(name, motion, recwarn):
+    """A plain PettingZoo env (``auto_retire=True`` by default, full observations) and the
+    one :func:`policies.make_env` builds give the same episode: rollout carries out the
+    allocator's retire rule at the reset, with no warning."""
+    world = {"num_robots": 5, "task_file": str(mrta_env.worlds.path("t06_w01")),
+             "motion": motion}
+    plain = policies.rollout(mrta_env.parallel_env(**world), policies.make_allocator(name),
+                             seed=3)
+    made_for = policies.make_allocator(name)
+    built = policies.rollout(policies.make_env(made_for, **world), made_for, seed=3)
+    assert plain == built
+    assert not [w for w in recwarn if issubclass(w.category, RuleWarning)]
+
+
+def test_rollout_warns_when_a_wrapper_drops_the_allocators_rule():
+    class DropsOptions:
+        """A wrapper whose reset forgets the options it is given."""
+
+        def __init__(self, env):
+            self._env = env
+
+        def __getattr__(self, name):
+            return getattr(self._env, name)
+
+        def reset(self, seed=None, options=None):
+            return self._env.reset(seed=seed)
+
+    env = DropsOptions(mrta_env.parallel_env(num_robots=2, tasks=TASK, start_poses=POSES))
     with pytest.warns(RuleWarning, match="auto_retire: the env has True.*needs False"):
         policies.rollout(env, policies.make_allocator("greedy"), seed=0)
 
 
-def test_env_options_and_defaults_per_allocator():
+def test_reset_options_and_defaults_per_allocator():
     want = {"spatial_queue": "when_useless", "greedy": "at_end", "auction": "at_end",
             "hungarian": "when_useless", "hungarian_online": "when_useless",
-            "random": "when_useless"}
+            "random": "when_useless", "lookahead": "when_useless"}
     for name, rule in want.items():
         alloc = policies.make_allocator(name)
-        assert alloc.retire == rule
-        assert policies.env_options(alloc) == {"auto_retire": rule == "when_useless"}
-    assert policies.env_options(object()) == {}  # a duck-typed allocator needs nothing
+        assert alloc.retire == rule == policies.spec(name).retire
+        assert policies.reset_options(alloc) == {"auto_retire": rule == "when_useless"}
+    assert policies.reset_options(object()) == {}  # a duck-typed allocator needs nothing
+
+
+def test_a_reset_option_of_the_wrong_type_is_refused():
+    env = mrta_env.parallel_env(num_robots=2, tasks=TASK)
+    with pytest.raises(ValueError, match="auto_retire must be True, False or None"):
+        env.reset(seed=0, options={"auto_retire": "no"})
+    with pytest.warns(UserWarning, match=r"reset ignores the option\(s\) \['auto_retier'\]"):
+        env.reset(seed=0, options={"auto_retier": False})
 
 
 def test_world_without_auto_retire_keeps_useless_robots():

@@ -7,8 +7,8 @@ import pytest
 
 import mrta_env
 import policies
+from policies.common.snapshot import snapshot
 from policies.rollout import with_boards
-from policies.snapshot import snapshot
 
 
 @pytest.mark.parametrize("name", ["spatial_queue", "greedy", "hungarian_online"])

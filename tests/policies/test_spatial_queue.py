@@ -112,7 +112,7 @@ def test_allocator_claims_messages_and_waits(kit):
     assert ("corobot_2", "BID") not in c
     assert c[("corobot_0", "ACCEPT")] == c[("corobot_1", "ACCEPT")] == 1
     assert c[("corobot_2", "PERFORMED")] == 1
-    assert d.message_counts() == {"PERFORMED": 1, "BID": 3, "ACCEPT": 2}
+    assert kit.message_counts(d) == {"PERFORMED": 1, "BID": 3, "ACCEPT": 2}
 
 
 def test_each_robot_drops_the_tasks_it_inspected(kit):

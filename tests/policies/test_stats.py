@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import policies
-from policies.stats import ClaimRecord, DecisionStats, skip_share
+from policies.common.stats import ClaimRecord, DecisionStats, skip_share
 
 from .test_spatial_queue import ROBOT, TASKS
 

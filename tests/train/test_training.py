@@ -13,7 +13,7 @@ pytest.importorskip("sb3_contrib")
 import mrta_env  # noqa: E402
 import policies  # noqa: E402
 from mrta_env.api.features import FeatureConfig  # noqa: E402
-from policies.model_trust import verify_model  # noqa: E402
+from policies.learned.trust import verify_model  # noqa: E402
 from train.cli import main, parse_counts  # noqa: E402
 from train.ship import ship  # noqa: E402
 from train.train import TrainConfig, train  # noqa: E402

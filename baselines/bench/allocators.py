@@ -1,0 +1,100 @@
+"""Decision time of one allocation round at scale, beside ``linear_sum_assignment``.
+
+``python -m policies.bench [--robots 1000] [--tasks 1000] [--repeats 7] [--seed 0]``
+
+Robots and tasks are drawn uniformly in the 20 x 20 m arena, every pair eligible. Each repeat
+times ``scipy.optimize.linear_sum_assignment`` on the robot-task distance matrix and then every
+allocator's array-level core on the same positions (its time includes computing its own
+distances), so load on the machine hits all of them alike; the medians are reported. The
+offline Hungarian's round is the planner's first Hungarian call and first closure. In a first
+round every robot's transition matrix is the same (one matrix product); the table also shows
+the spatial queue with per-robot matrices (each robot having inspected a random 10 % of the
+tasks: two products), for information.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Callable, Sequence
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from policies.auction import auction_assign
+from policies.common.matching import distances
+from policies.greedy import greedy_assign
+from policies.hungarian import plan_schedule
+from policies.hungarian_online import hungarian_online_assign
+from policies.random_claims import random_assign
+from policies.spatial_queue import spatial_queue_assign
+
+__all__ = ["cores", "main", "measure"]
+
+BASELINE = "linear_sum_assignment"
+PER_ROBOT = "spatial_queue (per-robot M)"
+
+
+def cores(robot_xy: np.ndarray, task_xy: np.ndarray, eligible: np.ndarray, seed: int = 0
+          ) -> dict[str, Callable[[], object]]:
+    """One zero-argument call per allocator deciding a full round on these arrays."""
+    ones = np.ones(len(task_xy), dtype=np.int64)
+    rng = np.random.default_rng(seed)
+    return {
+        "spatial_queue": lambda: spatial_queue_assign(robot_xy, task_xy, eligible),
+        "greedy": lambda: greedy_assign(robot_xy, task_xy, eligible),
+        "auction": lambda: auction_assign(robot_xy, task_xy, eligible),
+        "hungarian": lambda: plan_schedule(robot_xy, task_xy, ones, max_iterations=1),
+        "hungarian_online": lambda: hungarian_online_assign(robot_xy, task_xy, eligible),
+        "random": lambda: random_assign(eligible, rng),
+    }
+
+
+def measure(robots: int = 1000, tasks: int = 1000, repeats: int = 7, seed: int = 0
+            ) -> dict[str, float]:
+    """Median seconds per round of the baseline and of each allocator, measured side by side."""
+    if robots < 1 or tasks < 1 or repeats < 1:
+        raise ValueError("robots, tasks and repeats must be >= 1")
+    rng = np.random.default_rng(seed)
+    robot_xy = rng.uniform(-10.0, 10.0, (robots, 2))
+    task_xy = rng.uniform(-10.0, 10.0, (tasks, 2))
+    eligible = np.ones((robots, tasks), dtype=bool)
+    cost = distances(robot_xy, task_xy)
+    done = rng.random((robots, tasks)) < 0.1
+    calls = {BASELINE: lambda: linear_sum_assignment(cost),
+             **cores(robot_xy, task_xy, eligible, seed),
+             PER_ROBOT: lambda: spatial_queue_assign(robot_xy, task_xy, ~done, ~done)}
+    for call in calls.values():  # warm-up: imports, BLAS threads, caches
+        call()
+    times: dict[str, list[float]] = {name: [] for name in calls}
+    for _ in range(repeats):
+        for name, call in calls.items():
+            t0 = time.perf_counter()
+            call()
+            times[name].append(time.perf_counter() - t0)
+    return {name: float(np.median(ts)) for name, ts in times.items()}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Print each allocator's round time and its ratio to ``linear_sum_assignment``."""
+    parser = argparse.ArgumentParser(prog="python -m policies.bench", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--robots", type=int, default=1000)
+    parser.add_argument("--tasks", type=int, default=1000)
+    parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args(argv)
+    med = measure(args.robots, args.tasks, args.repeats, args.seed)
+    base = med[BASELINE]
+    print(f"one allocation round, {args.robots} robots x {args.tasks} tasks, median of "
+          f"{args.repeats} repeats")
+    for name, sec in med.items():
+        print(f"  {name:<28s} {sec * 1e3:9.2f} ms")
+    for name, sec in med.items():
+        if name not in (BASELINE, PER_ROBOT):
+            print(f"{name}/{BASELINE} ratio: {sec / base:.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,90 @@
+"""One robot's allocator in ``coordination="distributed"``: what it sees, what it does.
+
+A :class:`RobotProtocol` is a set of handlers run by its robot alone: at every step the robot
+was woken for (a message, its timer, its own event), :meth:`RobotProtocol.act` gets a
+:class:`RobotView` — its own action mask, its belief of the board (the same shape as the
+ideal mode's board view, built only from what it received), the messages since its last
+step, whether its timer fired — and returns a :class:`RobotAct`: a claim or nothing, the
+messages to broadcast, when to wake it next. It never sees another robot's belief or the
+simulator's truth.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from mrta_env import BoardView, Message, MessageKind, Status
+
+__all__ = ["RobotAct", "RobotProtocol", "RobotView"]
+
+
+@dataclass(frozen=True)
+class RobotView:
+    """What robot ``index`` (agent ``agent``) knows at one step: ``time`` (s), ``mask`` (n,)
+    bool the tasks it may claim now (by its belief), ``board`` its belief view, ``inbox``
+    the messages received since its last step, ``timer`` whether the timer it set fired,
+    ``bid_window`` (s) the collection window of a bidding round."""
+
+    agent: str
+    index: int
+    time: float
+    mask: np.ndarray
+    board: BoardView
+    inbox: tuple[Message, ...]
+    timer: bool
+    bid_window: float
+
+    @property
+    def free(self) -> bool:
+        """The robot has no task."""
+        return int(self.board.status[self.index]) == Status.FREE
+
+    @property
+    def xy(self) -> np.ndarray:
+        """(2,) own GPS position (m)."""
+        return self.board.poses[self.index, :2]
+
+    def teammates_in_play(self) -> np.ndarray:
+        """(m,) bool: teammates this robot believes in play (not itself)."""
+        alive = self.board.status <= Status.INSPECTING
+        alive[self.index] = False
+        return alive
+
+    def teammates_free(self) -> np.ndarray:
+        """(m,) bool: teammates this robot believes in play and free (not itself)."""
+        return self.teammates_in_play() & (self.board.status == Status.FREE)
+
+
+@dataclass
+class RobotAct:
+    """What a robot does at a step: ``claim`` a task id (-1: none), broadcast ``messages``
+    (``(kind, payload, seq)`` triples of its allocator's own declared kinds), be woken at
+    ``wake`` (s; None: keep the timer as it is, ``inf``: cancel it), ``retire`` (its
+    controller terminates: only when free)."""
+
+    claim: int = -1
+    messages: list[tuple[MessageKind, tuple, int | None]] = field(default_factory=list)
+    wake: float | None = None
+    retire: bool = False
+
+
+class RobotProtocol(ABC):
+    """Base of the per-robot protocols; :meth:`reset` starts an episode."""
+
+    def __init__(self, index: int, m: int, rng: np.random.Generator) -> None:
+        self.index = index
+        self.m = m
+        self.rng = rng
+
+    @abstractmethod
+    def act(self, view: RobotView) -> RobotAct:
+        """Handle one step (messages, timer, own events) and say what to do."""
+
+    @staticmethod
+    def later(view: RobotView, seconds: float) -> float:
+        """The time ``seconds`` after now (s)."""
+        return view.time + seconds if math.isfinite(seconds) else math.inf

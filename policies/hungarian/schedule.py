@@ -1,0 +1,132 @@
+"""Offline Hungarian schedules (thesis 4.2.1): the planning.
+
+Planning, before the run, with straight-line kinematics (every robot at ``speed`` m/s, an
+inspection taking ``dwell_time`` s): a first Hungarian call (``linear_sum_assignment`` on the
+robot-task distances) assigns robots to tasks; then each iteration is the closure of the
+minimum robot-task pair, whose travel time is subtracted from every other active pair (we keep
+absolute finish times, which is the same); idle robots at their last task are assigned again
+by a Hungarian call over the tasks still needing unscheduled inspections, not held by a robot
+(one robot per task at a time) and not already visited by that robot (distinct robots per
+task). A robot with no such task waits idle until the next closure. The loop runs until every
+inspection is scheduled and closed. The result is one schedule per robot, with its idle waits.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..common.matching import distances, hungarian_assign
+
+__all__ = ["Schedule", "Visit", "plan_schedule"]
+
+
+@dataclass(frozen=True)
+class Visit:
+    """One planned inspection: leave for ``task`` at ``depart`` s, inspected at ``arrive`` s."""
+
+    task: int
+    depart: float
+    arrive: float
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """Per-robot visit lists; ``unscheduled`` (n,) inspections no robot could take."""
+
+    visits: tuple[tuple[Visit, ...], ...]
+    start_time: float
+    unscheduled: np.ndarray
+
+    @property
+    def makespan(self) -> float:
+        """Planned time (s) of the last inspection (``start_time`` if none)."""
+        ends = [v[-1].arrive for v in self.visits if v]
+        return max(ends, default=self.start_time)
+
+    def tasks(self, robot: int) -> list[int]:
+        """Task ids of ``robot``'s visits, in order."""
+        return [v.task for v in self.visits[robot]]
+
+    def idle_time(self, robot: int) -> float:
+        """Planned waiting (s) of ``robot`` before its last visit."""
+        t, idle = self.start_time, 0.0
+        for v in self.visits[robot]:
+            idle += max(0.0, v.depart - t)
+            t = v.arrive
+        return idle
+
+
+def _plan_inputs(robot_xy: np.ndarray, task_xy: np.ndarray, remaining: np.ndarray,
+                 inspected: np.ndarray | None, holding: np.ndarray | None,
+                 alive: np.ndarray | None) -> tuple[np.ndarray, ...]:
+    """:func:`plan_schedule`'s inputs as fresh arrays it may change: robot positions (m, 2)
+    m, task positions (n, 2) m, inspected (m, n), held task (m,; -1 for a robot out of play),
+    alive (m,) and inspections still needed (n,)."""
+    pos = np.array(robot_xy, dtype=float).reshape(-1, 2)
+    txy = np.asarray(task_xy, dtype=float).reshape(-1, 2)
+    m, n = len(pos), len(txy)
+    done = np.zeros((m, n), bool) if inspected is None else np.array(inspected, dtype=bool)
+    busy = np.full(m, -1, np.int64) if holding is None else np.array(holding, dtype=np.int64)
+    alive = np.ones(m, bool) if alive is None else np.asarray(alive, dtype=bool)
+    busy[~alive] = -1
+    return pos, txy, done, busy, alive, np.array(remaining, dtype=np.int64)
+
+
+def plan_schedule(robot_xy: np.ndarray, task_xy: np.ndarray, remaining: np.ndarray,
+                  inspected: np.ndarray | None = None, holding: np.ndarray | None = None,
+                  alive: np.ndarray | None = None, speed: float = 0.5, dwell: float = 0.0,
+                  start_time: float = 0.0, max_iterations: int | None = None) -> Schedule:
+    """Plan every remaining inspection offline (thesis 4.2.1).
+
+    ``robot_xy`` (m, 2) m, ``task_xy`` (n, 2) m, ``remaining`` (n,) inspections still needed,
+    ``inspected`` (m, n) bool done already, ``holding`` (m,) task a robot is already driving
+    to (-1 none; it finishes that first, counted in ``remaining``), ``alive`` (m,) robots that
+    may work, ``speed`` m/s, ``dwell`` s per inspection. ``max_iterations`` stops after that
+    many closures (for benchmarks).
+    """
+    if not speed > 0:
+        raise ValueError(f"speed must be > 0 m/s, got {speed}")
+    pos, txy, done, busy, alive, need = _plan_inputs(robot_xy, task_xy, remaining, inspected,
+                                                     holding, alive)
+    m, n = done.shape
+    held = np.zeros(n, dtype=bool)
+    finish = np.full(m, np.inf)
+    visits: list[list[Visit]] = [[] for _ in range(m)]
+    departs = np.full(m, start_time)
+    t = float(start_time)
+
+    def start(robots: np.ndarray, tasks: np.ndarray) -> None:
+        leg = np.hypot(*(txy[tasks] - pos[robots]).T) / speed + dwell
+        busy[robots], finish[robots], departs[robots] = tasks, t + leg, t
+        held[tasks] = True
+        done[robots, tasks] = True
+        np.subtract.at(need, tasks, 1)
+
+    first = busy.copy()
+    busy[:] = -1
+    holders = np.flatnonzero(first >= 0)
+    start(holders, first[holders])
+    iterations = 0
+    while max_iterations is None or iterations < max_iterations:
+        idle = np.flatnonzero(alive & (busy < 0))
+        open_tasks = (need > 0) & ~held
+        if len(idle) and open_tasks.any():
+            elig = open_tasks[None, :] & ~done[idle]
+            a = hungarian_assign(distances(pos[idle], txy), elig)
+            got = a >= 0
+            start(idle[got], a[got])
+        working = np.flatnonzero(busy >= 0)
+        if len(working) == 0:
+            break
+        t = float(finish[working].min())
+        for r in working[finish[working] == t].tolist():
+            task = int(busy[r])
+            visits[r].append(Visit(task, float(departs[r]), t))
+            pos[r] = txy[task]
+            held[task] = False
+            busy[r], finish[r] = -1, np.inf
+        iterations += 1
+    return Schedule(visits=tuple(tuple(v) for v in visits), start_time=float(start_time),
+                    unscheduled=np.maximum(need, 0))

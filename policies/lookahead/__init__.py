@@ -1,0 +1,17 @@
+"""Look-ahead allocation: plan the remaining episode in the kinematic model at every
+decision, carry out its first claims (the project's own planner; not in the thesis): the
+plug-in. :class:`LookaheadAllocator` (:mod:`policies.lookahead.allocator`), the planning
+model (:mod:`policies.lookahead.plan`) and its simulated annealing
+(:mod:`policies.lookahead.anneal`). It runs with ``coordination="ideal"`` only."""
+
+from ..spec import AllocatorSpec, Style
+from .allocator import LookaheadAllocator
+
+__all__ = ["SPEC", "LookaheadAllocator"]
+
+SPEC = AllocatorSpec(
+    name="lookahead", kind="planner",
+    summary="plans the rest of the episode in the kinematic model at every decision",
+    build=LookaheadAllocator, robot=None, retire="when_useless",
+    style=Style("lookahead", "look-ahead planner", "#56B4E9", "v"),
+)

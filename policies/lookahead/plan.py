@@ -1,0 +1,295 @@
+"""The planning model of :mod:`policies.lookahead`, in plain Python lists (fast for the
+small boards of the thesis): the planning state read from a decision's board
+(:func:`plan_state`), a plan's execution (:func:`execute`), the greedy policy's completion
+of an episode (:func:`greedy_completion`), the rollout that builds a plan
+(:func:`rollout_plan`); the simulated annealing that improves a plan is in
+:mod:`policies.lookahead_anneal`. The
+rules are the env's ideal mode in the kinematic motion model; see :mod:`policies.lookahead`.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from mrta_env import Status
+
+from ..common.snapshot import Snapshot
+
+__all__ = ["TIE", "PlanState", "greedy_completion",
+           "execute", "plan_state", "rollout_plan"]
+
+TIE = 1e-9  # s: events this close count as simultaneous
+
+
+@dataclass
+class PlanState:
+    """The planning problem at a decision (m robots, n tasks; Python lists for speed).
+
+    ``dist[p][j]``: metres from place p to task j (places 0..n-1 are the tasks, n + r is
+    robot r's position now). ``place[r]``: where robot r is when it is next free, at time
+    ``ready[r]`` (s; inf for a robot out of play), releasing task ``holding[r]`` (-1: none).
+    ``need[j]``: inspections of task j still to plan; ``banned[r]``: tasks robot r may not
+    plan (inspected by it, held by it, or all tasks for a robot out of play)."""
+
+    now: float
+    speed: float
+    dwell: float
+    dist: list[list[float]]
+    place: list[int]
+    ready: list[float]
+    holding: list[int]
+    need: list[int]
+    banned: list[set[int]]
+
+    @property
+    def m(self) -> int:
+        """Robots."""
+        return len(self.place)
+
+    @property
+    def n(self) -> int:
+        """Tasks."""
+        return len(self.need)
+
+    def planned(self) -> int:
+        """Inspections still to plan."""
+        return sum(self.need)
+
+
+def plan_state(snap: Snapshot, speed: float, dwell: float) -> PlanState:
+    """The planning problem of a decision point (see :class:`PlanState`)."""
+    b = snap.board
+    m, n = len(snap.agents), len(b.remaining)
+    robot_xy = np.asarray(snap.robot_xy, dtype=float)
+    task_xy = np.asarray(b.task_xy, dtype=float)
+    places = np.concatenate([task_xy, robot_xy])
+    dist = np.hypot(places[:, None, 0] - task_xy[None, :, 0],
+                    places[:, None, 1] - task_xy[None, :, 1])
+    status = np.asarray(b.status)
+    held = np.where((status == Status.ASSIGNED) | (status == Status.INSPECTING),
+                    np.asarray(b.task), -1)
+    playing = (status == Status.FREE) & np.asarray(snap.reported) | (held >= 0)
+    ready, place, holding = [], [], []
+    for r in range(m):
+        j = int(held[r])
+        if j >= 0:
+            left = dist[n + r, j] / speed if status[r] == Status.ASSIGNED else 0.0
+            ready.append(b.time + left + dwell)
+            place.append(j)
+        else:
+            ready.append(b.time if playing[r] else math.inf)
+            place.append(n + r)
+        holding.append(j)
+    open_ = np.asarray(b.on_board, dtype=bool) & ~np.asarray(b.complete, dtype=bool)
+    need = np.where(open_, np.asarray(b.remaining) - np.bincount(held[held >= 0], minlength=n),
+                    0)
+    able = playing[:, None] & ~np.asarray(b.inspected, dtype=bool)
+    able[np.flatnonzero(held >= 0), held[held >= 0]] = False
+    need = np.clip(need, 0, able.sum(axis=0))  # never plan more than the robots left can do
+    banned = [set(np.flatnonzero(~able[r]).tolist()) for r in range(m)]
+    return PlanState(now=float(b.time), speed=float(speed), dwell=float(dwell),
+                     dist=dist.tolist(), place=place, ready=ready, holding=holding,
+                     need=[int(k) for k in need], banned=banned)
+
+
+def execute(state: PlanState, lists: list[list[int]],
+            finish: list[float] | None = None) -> tuple[float, float, int]:
+    """Execute ``lists`` (one ordered task list per robot) in the planning model from
+    ``state``; returns ``(makespan, sum of inspection times, critical robot)``: times in s,
+    the critical robot the one whose inspection ends last (the first to reach the makespan;
+    -1 when nothing is inspected). A free robot claims its next task when nobody holds it,
+    else waits for it; robots waiting for one task: the nearer claims it (ties: lower
+    index). With ``finish`` (one number per robot), writes there each robot's last
+    inspection end (s; ``now`` for a robot with none)."""
+    dist, inv, dwell = state.dist, 1.0 / state.speed, state.dwell
+    place = state.place[:]
+    cur = state.holding[:]
+    busy = [False] * state.n
+    for j in cur:
+        if j >= 0:
+            busy[j] = True
+    waiting: dict[int, list[int]] = {}
+    nxt = [0] * len(place)
+    heap = []
+    for r, t in enumerate(state.ready):
+        if t < math.inf:
+            first = dist[place[r]][lists[r][0]] if cur[r] < 0 and lists[r] else 0.0
+            heap.append((t, first, r))
+    heapq.heapify(heap)
+    makespan, total, critical = state.now, 0.0, -1
+    while heap:
+        t, _, r = heapq.heappop(heap)
+        j = cur[r]
+        if j >= 0:
+            total += t
+            if finish is not None:
+                finish[r] = t
+            if t > makespan:
+                makespan, critical = t, r
+            busy[j] = False
+            cur[r] = -1
+            queue = waiting.get(j)
+            if queue:
+                q = min(queue, key=lambda k: (dist[place[k]][j], k))
+                queue.remove(q)
+                busy[j] = True
+                cur[q] = j
+                heapq.heappush(heap, (t + dist[place[q]][j] * inv + dwell, 0.0, q))
+                place[q] = j
+        i = nxt[r]
+        if i < len(lists[r]):
+            k = lists[r][i]
+            nxt[r] = i + 1
+            if busy[k]:
+                waiting.setdefault(k, []).append(r)
+            else:
+                busy[k] = True
+                cur[r] = k
+                heapq.heappush(heap, (t + dist[place[r]][k] * inv + dwell, 0.0, r))
+                place[r] = k
+    return makespan, total, critical
+
+
+def greedy_completion(state: PlanState, lists: list[list[int]] | None = None,
+                      waits: tuple[int, ...] = ()) -> tuple[float, float]:
+    """The rest of the episode under the greedy policy (at every event, the free robots and
+    the open tasks matched closest pair first), from ``state``; the robots in ``waits``
+    (free now) sit out until the next event. Returns ``(makespan, sum of inspection times)``
+    (inf when a robot waits for an event that never comes); appends the claims to
+    ``lists`` when given."""
+    dist, inv, dwell = state.dist, 1.0 / state.speed, state.dwell
+    place, cur, need = state.place[:], state.holding[:], state.need[:]
+    banned = state.banned
+    taken: list[set[int]] = [set() for _ in place]
+    held = [False] * state.n
+    for j in cur:
+        if j >= 0:
+            held[j] = True
+    heap = [(t, r) for r, t in enumerate(state.ready) if t < math.inf and cur[r] >= 0]
+    heapq.heapify(heap)
+    idle = {r for r, t in enumerate(state.ready) if t < math.inf and cur[r] < 0
+            and r not in waits}
+    sitting = list(waits)
+    left = sum(need)
+    t = state.now
+    makespan, total = state.now, 0.0
+    while True:
+        if idle and left > 0:
+            for d, r, j in _closest_pairs(dist, banned, idle, place, need, held, taken):
+                need[j] -= 1
+                left -= 1
+                taken[r].add(j)
+                place[r], cur[r] = j, j
+                heapq.heappush(heap, (t + d * inv + dwell, r))
+                if lists is not None:
+                    lists[r].append(j)
+                idle.discard(r)
+        if sitting:
+            if not heap:
+                return math.inf, math.inf
+            idle.update(sitting)
+            sitting = []
+        if not heap:
+            return makespan, total
+        t, r = heapq.heappop(heap)
+        while True:
+            held[cur[r]] = False
+            cur[r] = -1
+            total += t
+            makespan = max(makespan, t)
+            idle.add(r)
+            if not heap or heap[0][0] > t + TIE:
+                break
+            t, r = heapq.heappop(heap)
+
+
+def _closest_pairs(dist: list[list[float]], banned: list[set[int]], idle: set[int],
+                   place: list[int], need: list[int], held: list[bool],
+                   taken: list[set[int]]) -> list[tuple[float, int, int]]:
+    """The free robots ``idle`` and the open tasks matched closest pair first (ties: lower
+    robot, then lower task): ``(metres, robot, task)`` per claim, in claim order. Marks the
+    claimed tasks in ``held``."""
+    pairs = []
+    for r in idle:
+        row, ban, mine = dist[place[r]], banned[r], taken[r]
+        pairs += [(row[j], r, j) for j in range(len(need))
+                  if need[j] > 0 and not held[j] and j not in ban and j not in mine]
+    pairs.sort()
+    used: set[int] = set()
+    claims = []
+    for d, r, j in pairs:
+        if r in used or held[j]:
+            continue
+        used.add(r)
+        held[j] = True
+        claims.append((d, r, j))
+    return claims
+
+
+def _claim(state: PlanState, r: int, j: int, t: float) -> None:
+    """Robot r (free at t) claims task j in ``state`` (in place)."""
+    state.ready[r] = t + state.dist[state.place[r]][j] / state.speed + state.dwell
+    state.place[r], state.holding[r] = j, j
+    state.need[j] -= 1
+    state.banned[r] = state.banned[r] | {j}
+
+
+def _copy(state: PlanState) -> PlanState:
+    return PlanState(state.now, state.speed, state.dwell, state.dist, state.place[:],
+                     state.ready[:], state.holding[:], state.need[:], list(state.banned))
+
+
+def rollout_plan(state: PlanState, candidates: int) -> list[list[int]]:
+    """A plan built event by event: each free robot (in index order, the choices of those
+    before it fixed) takes, among its ``candidates`` nearest claimable tasks and waiting,
+    the choice whose greedy completion (:func:`greedy_completion`) has the lowest makespan
+    (ties: lower sum of inspection times, then lower task id, waiting last)."""
+    s = _copy(state)
+    m, n = s.m, s.n
+    lists: list[list[int]] = [[] for _ in range(m)]
+    t = s.now
+    while s.planned() > 0:
+        free = [r for r in range(m) if s.ready[r] <= t + TIE and s.holding[r] < 0]
+        waits: list[int] = []
+        for r in free:
+            row = s.dist[s.place[r]]
+            held = {j for j in s.holding if j >= 0}
+            options = sorted((row[j], j) for j in range(n) if s.need[j] > 0
+                             and j not in held and j not in s.banned[r])
+            if not options:
+                waits.append(r)
+                continue
+            best: tuple[tuple[float, float, int], int] | None = None
+            for _, c in [*options[:candidates], (0.0, -1)]:
+                trial = _copy(s)
+                trial.now = t
+                if c >= 0:
+                    _claim(trial, r, c, t)
+                else:
+                    trial.ready[r] = t
+                sit = (*waits, r) if c < 0 else tuple(waits)
+                # the robots after r in this event are free: greedy places them
+                makespan, total = greedy_completion(trial, waits=sit)
+                key = (makespan, total, c if c >= 0 else n)
+                if best is None or key < best[0]:
+                    best = (key, c)
+            assert best is not None
+            if best[1] >= 0:
+                _claim(s, r, best[1], t)
+                lists[r].append(best[1])
+            else:
+                waits.append(r)
+        busy = [s.ready[r] for r in range(m) if s.holding[r] >= 0]
+        if not busy:
+            break  # nothing can be claimed and nobody works: the rest cannot be planned
+        t = min(busy)
+        for r in range(m):
+            if s.holding[r] >= 0 and s.ready[r] <= t + TIE:
+                s.holding[r] = -1
+        for r in waits:
+            s.ready[r] = t
+    return lists
