@@ -29,6 +29,7 @@ path it drove (which adds turns, back-offs and detours around robots).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -41,6 +42,7 @@ __all__ = ["ENDGAME_TASKS", "EXACT_MAX", "MEASURE_COLUMNS", "best_path", "endgam
 
 ENDGAME_TASKS = 3  # the endgame starts when this many tasks or fewer are left
 EXACT_MAX = 12  # tasks per robot up to which the best visiting order is exact
+SLACK = 1e-9  # m: how far the local search's O(1) estimate of a move may err (rounding only)
 MEASURE_COLUMNS = ("last_leg", "endgame_leg", "endgame_time", "tour_excess", "tour_extra",
                    "tour_heuristic")
 
@@ -74,16 +76,27 @@ def held_karp_path(start: Sequence[float], points: np.ndarray) -> float:
     if k == 0:
         return 0.0
     D = _dist(pts[:, None, :], pts[None, :, :])
-    masks = np.arange(1 << k)
-    size = np.array([bin(s).count("1") for s in masks])
     best = np.full((1 << k, k), np.inf)
     best[1 << np.arange(k), np.arange(k)] = _dist(np.asarray(start, float)[:2], pts)
+    for j, sets, without in _subsets(k):
+        best[sets, j] = (best[without] + D[:, j]).min(axis=1)
+    return float(best[-1].min())
+
+
+@functools.lru_cache(maxsize=EXACT_MAX + 1)
+def _subsets(k: int) -> tuple[tuple[int, np.ndarray, np.ndarray], ...]:
+    """Held-Karp's order of work for ``k`` points: ``(j, sets, sets without j)`` for every
+    subset size from 2 up and every end point j, the sets holding j (the same for every path
+    of ``k`` points, so computed once per ``k``)."""
+    masks = np.arange(1 << k)
+    size = np.array([bin(s).count("1") for s in masks])
+    out = []
     for n in range(2, k + 1):
         level = masks[size == n]
         for j in range(k):
             sets = level[(level >> j) & 1 == 1]
-            best[sets, j] = (best[sets ^ (1 << j)] + D[:, j]).min(axis=1)
-    return float(best[-1].min())
+            out.append((j, sets, sets ^ (1 << j)))
+    return tuple(out)
 
 
 def _length(D: list[list[float]], path: list[int]) -> float:
@@ -109,9 +122,19 @@ def _improve(D: list[list[float]], path: list[int]) -> list[int]:
                     improved = True
         best = _length(D, path)
         for i in range(1, k + 1):
+            x = path[i]
             rest = path[:i] + path[i + 1:]
+            # the change of length of moving x, in O(1) per place: a filter only, so that
+            # the exact sum decides as before; it differs from the exact change by rounding
+            # (k terms of at most a few tens of metres: far below SLACK)
+            prev, nxt = path[i - 1], path[i + 1] if i < k else -1
+            removed = -D[prev][x] + ((D[prev][nxt] - D[x][nxt]) if nxt >= 0 else 0.0)
             for j in range(1, k + 1):
-                cand = rest[:j] + [path[i]] + rest[j:]
+                a = rest[j - 1]
+                added = D[a][x] + ((D[x][rest[j]] - D[a][rest[j]]) if j < k else 0.0)
+                if removed + added >= -1e-12 + SLACK:
+                    continue  # cannot pass the exact test below
+                cand = rest[:j] + [x] + rest[j:]
                 length = _length(D, cand)
                 if length < best - 1e-12:
                     path, best, improved = cand, length, True

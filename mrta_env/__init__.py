@@ -3,7 +3,7 @@
 >>> import mrta_env
 >>> env = mrta_env.parallel_env(num_robots=5, task_file=mrta_env.worlds.path("t12_w00"))
 
-The package is the lowest layer of mrta: it imports nothing of :mod:`policies`,
+The package is the lowest layer of mrta: it never imports :mod:`policies`,
 :mod:`baselines` or :mod:`train`. Inside it, the layers are
 
 - :mod:`mrta_env.config`: frozen, validated configuration dataclasses (imports nothing else);

@@ -110,7 +110,99 @@ def test_no_paths_that_reach_into_another_package(package):
     assert not bad, "\n".join(bad)
 
 
-@pytest.mark.parametrize("package", PACKAGES)
-def test_every_package_says_what_it_is_for_and_may_import(package):
-    doc = ast.get_docstring(ast.parse((ROOT / package / "__init__.py").read_text()))
-    assert doc and re.search(r"\bimport", doc), f"{package}/__init__.py says nothing of imports"
+@pytest.mark.parametrize("package", [p for p in PACKAGES if FORBIDDEN[p]])
+def test_every_package_docstring_states_its_layer_rule(package):
+    """The package's docstring says what it must never import, and says it of every package
+    in :data:`FORBIDDEN` (a rule changed in one place and not the other fails here)."""
+    doc = ast.get_docstring(ast.parse((ROOT / package / "__init__.py").read_text())) or ""
+    rule = doc[doc.find("never"):] if "never" in doc else ""
+    missing = [other for other in FORBIDDEN[package] if other not in rule]
+    assert not missing, f"{package}/__init__.py does not say it never imports {missing}"
+
+
+def _module_of(name: str) -> Path | None:
+    """The source file of module ``name`` inside the repository (None outside it)."""
+    base = ROOT.joinpath(*name.split("."))
+    for path in (base.with_suffix(".py"), base / "__init__.py"):
+        if path.is_file():
+            return path
+    return None
+
+
+def import_graph(packages: tuple[str, ...]) -> dict[str, set[str]]:
+    """module -> the modules of ``packages`` it imports (every import statement, at module
+    level, inside functions and under ``TYPE_CHECKING`` alike; ``from X import y`` counts as
+    an import of ``X.y`` when that is a module, else of ``X``)."""
+    graph: dict[str, set[str]] = {}
+    for package in packages:
+        for path in sources(package):
+            me = _module_name(path)
+            tree = ast.parse(path.read_text(encoding="utf-8"))
+            pkg = me if path.name == "__init__.py" else me.rpartition(".")[0]
+            edges: set[str] = set()
+            for node in ast.walk(tree):
+                names: list[str] = []
+                if isinstance(node, ast.Import):
+                    names = [alias.name for alias in node.names]
+                elif isinstance(node, ast.ImportFrom):
+                    if node.level:
+                        parts = pkg.split(".")
+                        base = ".".join(parts[:len(parts) - node.level + 1]
+                                        + ([node.module] if node.module else []))
+                    else:
+                        base = node.module or ""
+                    names = [f"{base}.{a.name}" if _module_of(f"{base}.{a.name}") else base
+                             for a in node.names]
+                edges |= {n for n in names if n.split(".")[0] in packages and _module_of(n)
+                          and n != me}
+            graph[me] = edges
+    return graph
+
+
+def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    out: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(graph.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def test_the_cycle_finder_finds_a_cycle():
+    assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert cycles({"a": {"b"}, "b": set()}) == []
+
+
+@pytest.mark.parametrize("package", ("mrta_env", "policies", "train"))
+def test_no_two_modules_import_each_other(package):
+    """No import loop among the modules of a package, directly or through others, lazy
+    imports and ``TYPE_CHECKING`` ones included (a package's ``__init__`` importing its own
+    modules is an edge like any other)."""
+    found = cycles(import_graph((package,)))
+    assert not found, "modules in an import loop: " + "; ".join(" <-> ".join(c) for c in found)

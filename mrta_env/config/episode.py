@@ -8,6 +8,7 @@ sections (arena, robot, sensors, ...) are the dataclasses of the sibling modules
 from __future__ import annotations
 
 import dataclasses
+import functools
 import types
 import typing
 from collections.abc import Mapping
@@ -221,8 +222,7 @@ def _build(cls: type[T], values: Any, path: str) -> T:
         return values
     if not isinstance(values, Mapping):
         raise ConfigError(f"{path or cls.__name__} must be a mapping, got {type(values).__name__}")
-    hints = typing.get_type_hints(cls)
-    fields_by_name = {f.name: f for f in dataclasses.fields(cls)}
+    hints, fields_by_name = _schema(cls)
     unknown = sorted(set(values) - set(fields_by_name))
     if unknown:
         where = f" in {path}" if path else ""
@@ -237,6 +237,13 @@ def _build(cls: type[T], values: Any, path: str) -> T:
         return cls(**kwargs)
     except TypeError as exc:  # pragma: no cover - defensive, dataclass signature mismatch
         raise ConfigError(f"{path or cls.__name__}: {exc}") from exc
+
+
+@functools.cache
+def _schema(cls: type) -> tuple[dict[str, Any], dict[str, dataclasses.Field]]:
+    """A config section's type hints and fields by name (resolving the hints is costly, and
+    the sections are module-level classes: cached for the life of the process)."""
+    return typing.get_type_hints(cls), {f.name: f for f in dataclasses.fields(cls)}
 
 
 def _convert(hint: Any, raw: Any, path: str) -> Any:

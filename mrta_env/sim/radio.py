@@ -91,6 +91,11 @@ class Radio:
         # consecutive ones with the same senders and receivers merged; added to the counts
         # when they are read (integer sums: the same totals in any order)
         self._tally: list[list] = []
+        # ideal-radio protocol messages not yet counted: (kind, size, sender, receivers in
+        # play as bytes) -> copies, with the receivers' masks by their bytes; added to the
+        # counts when they are read (integer sums: the same totals in any order)
+        self._said: dict[tuple[str, int, int, bytes], int] = {}
+        self._said_alive: dict[bytes, np.ndarray] = {}
         self._unwritten_key: tuple[bytes, bytes] = (b"", b"")
         self._tally_key: tuple[bytes, bytes] = (b"", b"")
         self.deliveries = 0  # bumped whenever pose broadcasts are delivered
@@ -102,7 +107,26 @@ class Radio:
         """The per-robot message and byte counts so far."""
         if self._tally:
             self._count_tally()
+        if self._said:
+            self._count_said()
         return self._counts
+
+    def _count_said(self) -> None:
+        """Add the ideal-radio protocol messages held back in :attr:`_said` to the counts:
+        every robot in play but the sender hears each copy."""
+        c, said, masks = self._counts, self._said, self._said_alive
+        self._said, self._said_alive = {}, {}
+        for (name, size, sender, key), copies in said.items():
+            c.sent_messages[sender] += copies
+            c.sent_bytes[sender] += copies * size
+            by_kind = c.sent_by_kind.get(name)
+            if by_kind is None:
+                by_kind = c.sent_by_kind[name] = np.zeros(self.m, dtype=np.int64)
+            by_kind[sender] += copies
+            got = masks[key].astype(np.int64) * copies
+            got[sender] = 0
+            c.received_messages += got
+            c.received_bytes += got * size
 
     def _count_tally(self) -> None:
         """Add the ideal-radio pose broadcasts held back in :attr:`_tally` to the counts: each
@@ -201,6 +225,14 @@ class Radio:
             raise ValueError(f"copies must be a whole number >= 0, got {copies!r}")
         copies = int(copies)
         if copies == 0:
+            return
+        if self._ideal:  # nothing is lost and nothing drawn: counted when the counts are read
+            mask = np.asarray(alive, dtype=bool)
+            key = mask.tobytes()
+            if key not in self._said_alive:
+                self._said_alive[key] = mask.copy()
+            entry = (kind.name, kind.size(), int(sender), key)
+            self._said[entry] = self._said.get(entry, 0) + copies
             return
         senders = np.array([sender])
         self._count(kind.name, kind.size(), senders, self._receivers(senders, alive), copies)

@@ -57,8 +57,8 @@ def greedy_matching(key: np.ndarray, eligible: np.ndarray, maximize: bool = Fals
         return RoundResult(assignment, bids)
     rows = np.flatnonzero(eligible.any(axis=1))
     cols = np.flatnonzero(eligible.any(axis=0))
-    sub = key[np.ix_(rows, cols)]
-    W = np.where(eligible[np.ix_(rows, cols)], -sub if maximize else sub, np.inf)
+    sub = key[rows][:, cols]
+    W = np.where(eligible[rows][:, cols], -sub if maximize else sub, np.inf)
     last = np.full(len(rows), -1, dtype=np.int64)
     while W.size:
         k = W.shape[0]
@@ -91,8 +91,8 @@ def hungarian_assign(cost: np.ndarray, eligible: np.ndarray) -> np.ndarray:
     cols = np.flatnonzero(eligible.any(axis=0))
     if len(rows) == 0:
         return assignment
-    sub = cost[np.ix_(rows, cols)]
-    ok = eligible[np.ix_(rows, cols)]
+    sub = cost[rows][:, cols]
+    ok = eligible[rows][:, cols]
     real = sub[ok]
     shifted = sub - real.min()
     # a forbidden pair costs more than any whole assignment of allowed pairs, so the solver

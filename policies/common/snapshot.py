@@ -78,7 +78,7 @@ class Snapshot:
         if len(robots):
             tasks = np.flatnonzero(self.eligible.any(axis=0))
             res = core(self.robot_xy[robots], self.task_xy[tasks],
-                       self.eligible[np.ix_(robots, tasks)])
+                       self.eligible[robots][:, tasks])
             counted = hasattr(res, "bids")  # a RoundResult-like tuple, or a bare assignment
             sub = res.assignment if counted else np.asarray(res)
             assignment[robots] = np.where(sub >= 0, tasks[sub], -1)
@@ -107,15 +107,13 @@ def snapshot(agents: Sequence[str], observations: Mapping[str, Any],
                        "agent's info env.board_view(agent), as policies.rollout does "
                        "(policies.rollout.with_boards)")
     board: BoardView = first["board"]
-    m, n = len(agents), len(board.required)
-    eligible = np.zeros((m, n), dtype=bool)
-    reported = np.zeros(m, dtype=bool)
-    free = board.status == Status.FREE
-    for i, agent in enumerate(agents):
-        obs = observations.get(agent)
-        reported[i] = obs is not None
-        if obs is not None and free[i]:
-            eligible[i] = np.asarray(obs["action_mask"][1:], dtype=bool)
+    n = len(board.required)
+    rows = [observations.get(agent) for agent in agents]
+    reported = np.array([obs is not None for obs in rows], dtype=bool)
+    none = np.zeros(n + 1, dtype=np.int8)
+    masks = np.array([none if obs is None else obs["action_mask"] for obs in rows])
+    eligible = masks[:, 1:].astype(bool).reshape(len(rows), n)
+    eligible &= ((board.status == Status.FREE) & reported)[:, None]
     inspections = tuple((e.robot, e.task) for e in board.events if e.kind == "inspection")
     return Snapshot(board=board, agents=tuple(agents), robot_xy=board.poses[:, :2],
                     task_xy=board.task_xy, eligible=eligible, inspections=inspections,

@@ -204,10 +204,10 @@ class SpatialQueueAllocator(SnapshotAllocator):
             play = np.flatnonzero(b.on_board)  # arrived, not complete
             # "own": each robot's matrix leaves out the tasks it inspected; "incomplete": one
             # matrix over every incomplete task (None: the same tasks for every robot)
-            in_matrix = (~b.inspected[np.ix_(robots, play)] if self.matrix == "own"
+            in_matrix = (~b.inspected[robots][:, play] if self.matrix == "own"
                          else None)
             res = spatial_queue_assign(snap.robot_xy[robots], snap.task_xy[play],
-                                       snap.eligible[np.ix_(robots, play)], in_matrix,
+                                       snap.eligible[robots][:, play], in_matrix,
                                        self.min_distance)
             assignment[robots] = np.where(res.assignment >= 0, play[res.assignment], -1)
             bids[robots] = res.bids

@@ -65,6 +65,8 @@ def test_canonical_names_are_one_per_configuration():
         "spatial_queue[matrix=own]"
     for name in policies.VARIANTS:  # the grid's variants are canonical and all different
         assert policies.canonical_name(name) == name
-        assert policies.make_allocator(name) is not None
+        allocator = policies.make_allocator(name)  # its options reach the allocator
+        for key, value in parse_name(name)[1].items():
+            assert getattr(allocator, key) == value
     assert len({policies.canonical_name(n) for n in (*policies.GRID, *policies.VARIANTS)}) \
         == len(policies.GRID) + len(policies.VARIANTS)
