@@ -42,7 +42,7 @@ def _run(args: argparse.Namespace) -> int:
             options = {"path": args.model, "trust": args.trust_model}
         episode = run_episode(args.policy, args.robots, args.task_file, seed=args.seed,
                               render=args.render, video=args.video, every=args.every,
-                              frame_period=args.frame_period, options=options)
+                              frame_period=args.frame_period, options=options, fps=args.fps)
     except (ImportError, FileNotFoundError, ValueError) as exc:
         print(f"mrta run: {exc}", file=sys.stderr)
         return 2
@@ -53,7 +53,9 @@ def _run(args: argparse.Namespace) -> int:
               f"seed {args.seed}")
         print(format_metrics(episode.metrics))
     if episode.video is not None:
-        print(f"video written to {episode.video}", file=sys.stderr if args.json else sys.stdout)
+        speed = "one simulated second" if args.every == 1 else f"{args.every} simulated seconds"
+        print(f"video written to {episode.video} ({episode.frames} frames at {args.fps} fps: "
+              f"one video second = {speed})", file=sys.stderr if args.json else sys.stdout)
     return 0
 
 
@@ -158,10 +160,18 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
     run.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
     run.add_argument("--render", action="store_true", help="show the episode in a window")
     run.add_argument("--video", type=video_file,
-                     help="record the episode to this GIF or MP4 file (its folder is checked "
-                     "before the episode)")
+                     help="record the episode to this GIF or MP4 file at uniform simulated "
+                     "time (its folder is checked before the episode; the episode is the "
+                     "same as without a video). MP4 is smaller and faster for long episodes: "
+                     "a GIF holds every frame in memory while it is written")
+    run.add_argument("--fps", type=positive_int, default=10,
+                     help="video: frames per simulated second, played at that rate, so one "
+                     "second of video is one simulated second (default 10). Physics: each "
+                     "frame shows the state after the last control tick (0.1 s) before its "
+                     "time; kinematic: the state of the last decision step")
     run.add_argument("--every", type=positive_int, default=1,
-                     help="video: keep every k-th frame (default 1)")
+                     help="video: keep every k-th frame, so the video plays k times faster "
+                     "than simulated time (default 1)")
     run.add_argument("--frame-period", type=positive_float, metavar="SECONDS",
                      help="render/video: fixed decision steps of this length instead of "
                      "events, for smoother frames (changes the episode)")

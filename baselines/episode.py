@@ -9,49 +9,93 @@ from pathlib import Path
 from typing import Any
 
 
-class _Recorded:
-    """An env that captures a frame after every ``reset`` and ``step`` (for
-    :func:`policies.rollout`, which needs no change to record)."""
+class RecordingEnv:
+    """An env that shows the world's state to a :class:`~mrta_env.render.video.TimedRecorder`
+    after every ``reset`` and ``step`` and, in a motion model that runs in control ticks (the
+    physics model's public ``tick``), after every tick (for :func:`policies.rollout`, which
+    needs no change to record).
+
+    The ticks are observed, not driven: the world runs the very ticks it runs without a
+    recorder (the env's ``step`` calls them), and reading its render state changes nothing,
+    so the episode is the same with and without a video. A model that jumps from event to
+    event (kinematic) has no ticks to observe: its frames hold the state of the last
+    decision step until the next.
+    """
 
     def __init__(self, env: Any, recorder: Any) -> None:
         self._env, self._recorder = env, recorder
+        self.ticks_observed = False
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self._env, name)
 
+    def _see(self) -> None:
+        self._recorder.see(self._env.world.render_state())
+
+    def _observe_ticks(self) -> None:
+        world = self._env.world
+        tick = getattr(type(world), "tick", None)
+        if not callable(tick) or "tick" in vars(world):
+            return
+
+        def observed() -> Any:
+            kinds = tick(world)
+            self._see()
+            return kinds
+
+        world.tick = observed  # an instance attribute: the class's own method runs inside
+        self.ticks_observed = True
+
+    def stop_observing(self) -> None:
+        """Give the world its own ``tick`` back."""
+        if self.ticks_observed:
+            del self._env.world.tick
+            self.ticks_observed = False
+
     def reset(self, *args: Any, **kwargs: Any) -> Any:
+        self.stop_observing()
+        self._recorder.clear()
         out = self._env.reset(*args, **kwargs)
-        self._recorder.capture()
+        self._see()
+        self._observe_ticks()
         return out
 
     def step(self, actions: Any) -> Any:
         out = self._env.step(actions)
-        self._recorder.capture()
+        self._see()
         return out
 
 
 @dataclass
 class Episode:
-    """An episode's metrics (``env.metrics()``) and the video written, if any."""
+    """An episode's metrics (``env.metrics()``), the video written, if any, and its frame
+    count."""
 
     metrics: dict[str, Any]
     video: Path | None
+    frames: int = 0
 
 
 def run_episode(policy: str, robots: int, task_file: str | os.PathLike[str], seed: int = 0,
                 render: bool = False, video: str | os.PathLike[str] | None = None,
                 every: int = 1, frame_period: float | None = None,
-                options: dict[str, Any] | None = None, **env_config: Any) -> Episode:
+                options: dict[str, Any] | None = None, fps: int = 10,
+                **env_config: Any) -> Episode:
     """Run ``policy`` (a name or variant, see :func:`policies.make_allocator`) with
     ``robots`` robots on ``task_file`` from ``reset(seed)``, in an env built with what the
     allocator's rules need (:func:`policies.make_env`).
 
     ``render`` shows a pygame window (``render_mode="human"``) at every decision step;
-    ``video`` records off-screen frames (every ``every``-th decision step) to a GIF or MP4.
-    Decision steps are events (the same episode as in the grid), seconds apart; a
-    ``frame_period`` (s) switches to fixed decision steps of that length for a smoother
-    picture, which changes the timing of the claims and so the episode. ``options`` go to
-    the allocator's constructor (``{"path": "model.zip"}`` for ``learned``; loading a model
+    ``video`` records the episode to a GIF or MP4 at uniform simulated time: ``fps`` frames
+    per simulated second, written at ``fps`` frames per second, so one second of video is
+    one simulated second; ``every=k`` keeps every k-th of those frames (the video plays k
+    times faster). Each frame shows the latest state seen at or before its time: in the
+    physics model the state after every control tick (0.1 s by default), in the kinematic
+    model the state of the last decision step (see :class:`RecordingEnv`). Recording changes
+    nothing in the episode. Decision steps are events (the same episode as in the grid),
+    seconds apart; a ``frame_period`` (s) switches to fixed decision steps of that length,
+    which changes the timing of the claims and so the episode. ``options`` go to the
+    allocator's constructor (``{"path": "model.zip"}`` for ``learned``; loading a model
     unpickles it and can run any code in it, so it must match its recorded SHA-256 unless
     ``"trust": True``, see :mod:`policies.model_trust`).
     """
@@ -66,19 +110,22 @@ def run_episode(policy: str, robots: int, task_file: str | os.PathLike[str], see
     allocator = policies.make_allocator(policy, **(options or {}))
     env = policies.make_env(allocator, render_mode=mode, num_robots=robots,
                             task_file=str(task_file), **env_config)
-    recorder = None
     target: Any = env
     if video:
-        from mrta_env.render.video import EpisodeRecorder
+        from mrta_env.render.renderer import Renderer
+        from mrta_env.render.video import TimedRecorder
 
-        recorder = EpisodeRecorder(env, every=every)
-        target = _Recorded(env, recorder)
+        recorder = TimedRecorder(Renderer(env.config).render, fps=fps, every=every)
+        target = RecordingEnv(env, recorder)
     try:
         metrics = policies.rollout(target, allocator, seed=seed)
-        path = Path(recorder.save(video)) if recorder is not None else None
+        if video:
+            target.stop_observing()
+            frames = len(recorder.states())
+            return Episode(metrics, Path(recorder.save(video)), frames)
     finally:
         env.close()
-    return Episode(metrics, path)
+    return Episode(metrics, None)
 
 
 SHOWN = ("completion_time", "all_tasks_complete", "truncated", "tasks_completed",

@@ -29,6 +29,7 @@ import pygame.gfxdraw  # noqa: E402
 from ..config import EnvConfig  # noqa: E402
 from ..sim.records import Status  # noqa: E402
 from ..sim.views import RenderState  # noqa: E402
+from . import palette  # noqa: E402
 from .hud import Hud, Rows, status_template  # noqa: E402
 
 RENDER_MODES = ("rgb_array", "human")
@@ -40,31 +41,35 @@ GRID_MAJOR: Colour = (205, 200, 188)
 WALL: Colour = (55, 58, 68)
 OBSTACLE: Colour = (112, 114, 128)
 TEXT: Colour = (35, 37, 45)
-WHITE: Colour = (255, 255, 255)
-# Okabe-Ito colours: distinct for colour-blind viewers too.
+WHITE: Colour = palette.WHITE
+# Every hue from the Okabe-Ito palette (mrta_env.render.palette), each used for one thing
+# of a kind: robot bodies, task discs, heading marks. No orange: vermillion (a waiting task)
+# is its near neighbour.
 STATUS_COLOURS: dict[int, Colour] = {
-    Status.FREE: (0, 158, 115),
-    Status.ASSIGNED: (0, 114, 178),
-    Status.INSPECTING: (230, 159, 0),
-    Status.RETIRED: (165, 165, 165),
-    Status.FAILED: (70, 70, 70),
+    Status.FREE: palette.BLUISH_GREEN,
+    Status.ASSIGNED: palette.BLUE,
+    Status.INSPECTING: palette.REDDISH_PURPLE,
+    Status.RETIRED: palette.PALE_GREY,
+    Status.FAILED: palette.DARK_GREY,
 }
 STATUS_LABELS = {Status.FREE: "free", Status.ASSIGNED: "to task",
                  Status.INSPECTING: "inspecting", Status.RETIRED: "retired",
                  Status.FAILED: "failed"}
-TASK_WAITING: Colour = (213, 94, 0)
-TASK_HELD: Colour = (204, 121, 167)  # not the blue of a robot on its way ("to task")
-TASK_DONE: Colour = (180, 180, 180)
+TASK_WAITING: Colour = palette.VERMILLION
+TASK_HELD: Colour = palette.SKY_BLUE  # lighter than the blue of a robot on its way to it
+TASK_DONE: Colour = palette.LIGHT_GREY
 BEAM_CLEAR: Colour = (182, 192, 204)
-BEAM_HIT: Colour = (235, 30, 80)
-# Colour of a robot's heading mark by the controller layer that drove it.
-LAYER_COLOURS: dict[str, Colour] = {"stop": WHITE, "goal": WHITE, "bump": (255, 140, 0),
-                                    "avoid": (255, 222, 60), "predict": (204, 40, 200)}
+BEAM_HIT: Colour = palette.BLACK
+# Colour of a robot's heading mark by the controller layer that drove it (outlined in WALL,
+# so that it shows on every body colour).
+LAYER_COLOURS: dict[str, Colour] = {"stop": WHITE, "goal": WHITE, "bump": palette.BLACK,
+                                    "avoid": palette.YELLOW, "predict": palette.SKY_BLUE}
 LEGEND: Rows = [
     [("robot", None)] + [(STATUS_LABELS[s], c) for s, c in STATUS_COLOURS.items()],
     [("task", None), ("waiting", TASK_WAITING), ("held", TASK_HELD), ("done", TASK_DONE)],
     [("heading", None), ("avoid", LAYER_COLOURS["avoid"]), ("predict", LAYER_COLOURS["predict"]),
-     ("bump", LAYER_COLOURS["bump"]), ("IR hit", BEAM_HIT)],
+     ("bump", LAYER_COLOURS["bump"])],
+    [("IR beam", None), ("clear", BEAM_CLEAR), ("hit", BEAM_HIT)],
 ]
 
 
@@ -342,7 +347,7 @@ class Renderer:
                      else "stop")
             mark = LAYER_COLOURS.get(layer, WHITE)
             pygame.gfxdraw.filled_polygon(canvas, nose, mark)
-            pygame.gfxdraw.aapolygon(canvas, nose, mark)
+            pygame.gfxdraw.aapolygon(canvas, nose, WALL)
             if self.labels:
                 ink = tuple(int(c * 0.6) for c in colour)  # robot ids in their colour
                 self._blit_centred(canvas, self._text(str(i), ink, small=True),

@@ -58,9 +58,10 @@ def test_run_text_output_and_video(tmp_path, capsys):
     pytest.importorskip("PIL")
     video = tmp_path / "ep.gif"
     assert main(["run", "--policy", "hungarian", "--robots", "5", "--task-file", WORLD,
-                 "--video", str(video), "--every", "4"]) == 0
+                 "--video", str(video), "--fps", "2", "--every", "4"]) == 0
     out = capsys.readouterr().out
     assert "completion_time" in out and " s" in out and f"video written to {video}" in out
+    assert "at 2 fps: one video second = 4 simulated seconds" in out
     assert video.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
 
 

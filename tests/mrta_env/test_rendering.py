@@ -15,15 +15,18 @@ from pettingzoo.test import render_test  # noqa: E402
 from pettingzoo.utils.conversions import parallel_to_aec  # noqa: E402
 
 import mrta_env  # noqa: E402
+from mrta_env.render import palette  # noqa: E402
 from mrta_env.render.renderer import (  # noqa: E402
+    BEAM_HIT,
     FLOOR,
+    LAYER_COLOURS,
     STATUS_COLOURS,
     TASK_DONE,
     TASK_HELD,
     TASK_WAITING,
     Renderer,
 )
-from mrta_env.render.video import EpisodeRecorder, save_video  # noqa: E402
+from mrta_env.render.video import EpisodeRecorder, TimedRecorder, save_video  # noqa: E402
 from mrta_env.sim.world import Status  # noqa: E402
 
 WORLD = mrta_env.worlds.path("t06_w00")
@@ -352,3 +355,124 @@ def test_human_mode_without_a_display_falls_back_to_the_dummy_driver(monkeypatch
         assert r.render(_env().world.render_state()) is None
     assert os.environ["SDL_VIDEODRIVER"] == "dummy"
     r.close()
+
+
+# ----------------------------------------------------------------- uniform simulated time
+def _at_time(state, t):
+    return dataclasses.replace(state, board=dataclasses.replace(state.board, time=t))
+
+
+def test_timed_recorder_holds_the_latest_state_at_each_uniform_time():
+    state = _env().world.render_state()
+    seen = [_at_time(state, t) for t in (0.0, 0.35, 0.4, 1.0)]
+    record = TimedRecorder(lambda s: None, fps=10)
+    for s in seen:
+        record.see(s)
+    shown = record.states()
+    assert len(shown) == 11  # 0.0, 0.1, ..., 1.0 s
+    # frame k shows the latest state at or before k / 10 s; 0.35 s is never shown alone
+    assert [seen.index(s) for s in shown] == [0] * 4 + [2] * 6 + [3]
+    every = TimedRecorder(lambda s: None, fps=10, every=4)
+    for s in seen:
+        every.see(s)
+    assert [seen.index(s) for s in every.states()] == [0, 2, 2]  # frames 0, 4, 8
+
+
+def test_timed_recorder_draws_each_state_once_and_refuses_time_going_back():
+    env = _env()
+    state = env.world.render_state()
+    drawn = []
+    renderer = Renderer(env.config, size=160)
+
+    def draw(s):
+        drawn.append(s.time)
+        return renderer.render(s)
+
+    record = TimedRecorder(draw, fps=4)
+    for t in (0.0, 2.0, 2.1):
+        record.see(_at_time(state, t))
+    frames = list(record.frames())
+    assert len(frames) == 9 and drawn == [0.0, 2.0]  # 2.1 s comes after the last frame
+    assert all(f is frames[0] for f in frames[:8])  # a held state is one picture
+    with pytest.raises(ValueError, match="clear"):
+        record.see(_at_time(state, 1.0))
+    record.clear()
+    record.see(_at_time(state, 1.0))
+    (only,) = record.states()  # frames start at the first state's time
+    assert only.time == 1.0 and record.seen == 1
+    for bad in ({"fps": 0}, {"fps": 2.5}, {"every": 0}, {"max_frames": 0}):
+        with pytest.raises(ValueError):
+            TimedRecorder(draw, **bad)
+
+
+def test_timed_recorder_writes_a_video_of_its_frames(tmp_path):
+    image = pytest.importorskip("PIL.Image")
+    env = _env()
+    state = env.world.render_state()
+    record = TimedRecorder(Renderer(env.config, size=160).render, fps=5, max_frames=4)
+    for t in (0.0, 0.5, 3.0):
+        record.see(_at_time(state, t))
+    path = record.save(tmp_path / "ep.gif")
+    with image.open(path) as im:  # Pillow merges equal neighbours: count the time instead
+        assert im.size[0] == Renderer(env.config, size=160).viewport.width
+        total = 0
+        for k in range(im.n_frames):
+            im.seek(k)
+            total += im.info["duration"]
+    assert total == 4 * 200  # max_frames of 1/5 s each
+
+
+# ----------------------------------------------------------------- palette
+def _linear(c):
+    c = np.asarray(c, dtype=float) / 255
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+
+
+# Machado, Oliveira, Fernandes (2009), severity 1.0, on linear RGB
+CVD = {"protanopia": [[0.152286, 1.052583, -0.204868], [0.114503, 0.786281, 0.099216],
+                      [-0.003882, -0.048116, 1.051998]],
+       "deuteranopia": [[0.367322, 0.860646, -0.227968], [0.280085, 0.672501, 0.047413],
+                        [-0.011820, 0.042940, 0.968881]],
+       "tritanopia": [[1.255528, -0.076749, -0.178779], [-0.078411, 0.930809, 0.147602],
+                      [0.004733, 0.691367, 0.303900]]}
+
+
+def _lab(linear):
+    xyz = np.array([[0.4124, 0.3576, 0.1805], [0.2126, 0.7152, 0.0722],
+                    [0.0193, 0.1192, 0.9505]]) @ np.clip(linear, 0, 1)
+    xyz /= np.array([0.9505, 1.0, 1.089])
+    f = np.where(xyz > 0.008856, np.cbrt(xyz), 7.787 * xyz + 16 / 116)
+    return np.array([116 * f[1] - 16, 500 * (f[0] - f[1]), 200 * (f[1] - f[2])])
+
+
+def _delta_e(a, b, matrix=None):
+    la, lb = _linear(a), _linear(b)
+    if matrix is not None:
+        la, lb = np.asarray(matrix) @ la, np.asarray(matrix) @ lb
+    return float(np.linalg.norm(_lab(la) - _lab(lb)))
+
+
+def test_every_hue_of_the_video_comes_from_the_okabe_ito_palette():
+    used = [*STATUS_COLOURS.values(), TASK_WAITING, TASK_HELD, TASK_DONE, BEAM_HIT,
+            *LAYER_COLOURS.values()]
+    assert all(palette.is_palette_colour(c) for c in used), used
+    assert TASK_WAITING == palette.VERMILLION and palette.ORANGE not in used
+
+
+def test_waiting_tasks_inspecting_robots_and_bump_headings_differ_for_every_viewer():
+    # the three near-identical oranges of before: (213, 94, 0), (230, 159, 0), (255, 140, 0)
+    trio = [TASK_WAITING, STATUS_COLOURS[Status.INSPECTING], LAYER_COLOURS["bump"]]
+    for i in range(3):
+        for j in range(i + 1, 3):
+            assert _delta_e(trio[i], trio[j]) > 30
+            for name, matrix in CVD.items():
+                assert _delta_e(trio[i], trio[j], matrix) > 15, (name, trio[i], trio[j])
+    before = [(213, 94, 0), (230, 159, 0), (255, 140, 0)]
+    assert _delta_e(before[1], before[2], CVD["deuteranopia"]) < 15  # the test can fail
+    # within each kind (robot bodies, task discs, heading marks) every colour is distinct
+    kinds = [list(STATUS_COLOURS.values()), [TASK_WAITING, TASK_HELD, TASK_DONE],
+             [LAYER_COLOURS[k] for k in ("goal", "avoid", "predict", "bump")]]
+    for colours in kinds:
+        for i, a in enumerate(colours):
+            for b in colours[i + 1:]:
+                assert min(_delta_e(a, b, m) for m in [None, *CVD.values()]) > 10, (a, b)
