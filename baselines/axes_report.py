@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from .summary import allocator_order, label
+from .styles import allocator_order, label
 
 Row = Mapping[str, Any]
 

@@ -21,7 +21,8 @@ from typing import Any
 
 from .claims import DISTANCES, RATIOS
 from .readings import readings_section
-from .summary import allocator_order, base_name, label, lookup
+from .styles import allocator_order, base_name, label
+from .summary import lookup
 
 Rows = Sequence[Mapping[str, Any]]
 

@@ -2,9 +2,17 @@
 
 Each ``fig_*`` function draws one figure and returns it; :func:`write_figures` draws those the
 grid allows (a ratio needs its baseline point) and saves them. Grid points (team sizes, task
-tiers) are categories, so every allocator is a row of markers with error bars, dodged
-sideways, never a line. Every figure states its number of worlds per grid point (n), what its
-error bars are, and, in the legend, the abbreviations (:func:`legend_label`).
+tiers) are categories, so every allocator is a group of markers, dodged sideways, never a
+line: its mean (a large marker) with the 95% interval as a bar, and beside it each world as a
+small hollow marker of the same colour and shape. Every figure states its number of worlds
+per grid point (n), how its intervals were found and, in the legend, the abbreviations.
+
+Intervals (:mod:`baselines.stats`): percentile bootstrap over worlds with a fixed seed, none
+below 5 worlds. A ratio figure's marker is a ratio of means and its bar the interval of that
+same ratio: resampled paired where both points hold the same worlds (Fig. 4.7: team sizes;
+Fig. 4.10: allocators), independently where they cannot (Fig. 4.5: task tiers hold
+different worlds). Its small markers are the per-world ratios (Fig. 4.5: each world's time
+over the mean at the smallest load).
 
 Title, note and legend sit in margins measured from their rendered size (long text is
 wrapped to the figure's width), and constrained layout places the panels in the rest, so no
@@ -16,8 +24,8 @@ from __future__ import annotations
 import math
 import os
 import textwrap
-from collections import defaultdict
-from collections.abc import Callable, Hashable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -27,49 +35,29 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
 
-from .summary import METRICS, allocator_order, label, lookup  # noqa: E402
+from .stats import INTERVAL_TEXT, Interval, Key, Worlds, per_world, ratio_interval  # noqa: E402
+from .styles import Style, allocator_order, legend_label, style_of, styles_of  # noqa: E402
+from .summary import METRICS, lookup, point_label  # noqa: E402
 
-# What the thesis's abbreviations stand for; an allocator missing here is named by its label.
-DESCRIPTIONS = {"greedy": "decentralized greedy", "auction": "repeated auctions",
-                "spatial_queue": "spatial queue (transition matrix)",
-                "hungarian": "Hungarian, offline", "hungarian_online": "Hungarian, online",
-                "random": "random claims", "learned": "learned policy (RL)"}
-COLORS = {"greedy": "#1f4e9c", "auction": "#c0392b", "spatial_queue": "#7fae3a",
-          "hungarian": "#6c4a9e", "hungarian_online": "#e69f00"}
-MARKERS = {"greedy": "D", "auction": "s", "spatial_queue": "^", "hungarian": "X",
-           "hungarian_online": "o"}
-# for allocators without a style of their own, handed out in legend order
-SPARE_COLORS = ("#17becf", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#2ca02c", "#000000")
-SPARE_MARKERS = ("v", "P", "h", "<", ">", "*", "p")
-Key = tuple[str, int, int]
 Table = Mapping[Key, Mapping[str, Any]]
-Worlds = Mapping[Key, Mapping[Hashable, float]]
-Series = dict[str, list[tuple[float, float]]]  # allocator -> (value, error) per category
 DODGE = 0.7  # share of a category's width that one group of markers spans
-PAIRED = "±1 s.d. of the per-world ratio (same world in both)"
-PROPAGATED = "±1 s.d. propagated to first order from both means' s.d. (worlds independent)"
+PAIRED = "the same worlds in both (paired resampling)"
+UNPAIRED = "different worlds in each (independent resampling)"
 
 
-def legend_label(name: str) -> str:
-    """``"DG = decentralized greedy"`` for a known allocator; the label (``summary.label``)
-    alone for one without a description, e.g. ``"lookahead"``."""
-    short, long = label(name), DESCRIPTIONS.get(name)
-    return f"{short} = {long}" if long and long != short else short
+@dataclass(frozen=True)
+class Point:
+    """What one allocator shows at one category: the ``value`` (mean or ratio of means)
+    with its interval, and the per-world values drawn beside it."""
+
+    value: Interval
+    worlds: Sequence[float] = field(default_factory=tuple)
 
 
-def _styles(allocators: Sequence[str]) -> dict[str, dict[str, Any]]:
-    spare = iter(range(len(allocators)))
-    out = {}
-    for name in allocators:
-        if name in COLORS:
-            color, marker = COLORS[name], MARKERS[name]
-        else:
-            k = next(spare)
-            color = SPARE_COLORS[k % len(SPARE_COLORS)]
-            marker = SPARE_MARKERS[k % len(SPARE_MARKERS)]
-        out[name] = {"color": color, "marker": marker, "label": legend_label(name)}
-    return out
+Series = dict[str, list[Point]]  # allocator -> one point per category
+MISSING = Point(Interval(math.nan, math.nan, math.nan, 0))
 
 
 def worlds_note(table: Table, allocators: Iterable[str] | None = None) -> str:
@@ -84,67 +72,82 @@ def worlds_note(table: Table, allocators: Iterable[str] | None = None) -> str:
     return f"n = {n} worlds per grid point"
 
 
-def propagated_ratio_sd(num_mean: float, num_sd: float, den_mean: float, den_sd: float
-                        ) -> float:
-    """First-order s.d. of the ratio R = x / y of two independent quantities:
-
-    ``s.d.(R) = |R| * sqrt((s.d.(x) / mean(x))**2 + (s.d.(y) / mean(y))**2)``
-    with ``R = mean(x) / mean(y)``; NaN when a mean is zero or missing.
-    """
-    if not (num_mean and den_mean) or math.isnan(num_mean) or math.isnan(den_mean):
-        return math.nan
-    ratio = num_mean / den_mean
-    return abs(ratio) * math.hypot(num_sd / num_mean, den_sd / den_mean)
-
-
-def per_world(runs: Iterable[Mapping[str, Any]], column: str) -> dict[Key, dict[Hashable, float]]:
-    """``column`` of the runs that finished, by grid point and world. A world is its tier and
-    file (or index), so the same world pairs across allocators and team sizes, never across
-    tiers."""
-    out: dict[Key, dict[Hashable, float]] = defaultdict(dict)
-    for r in runs:
-        if r.get("error"):
-            continue
-        world = (int(r["tasks"]), str(r.get("world_file") or r["world"]))
-        out[(r["allocator"], int(r["robots"]), int(r["tasks"]))][world] = float(r[column])
-    return dict(out)
+def mean_point(table: Table, stem: str, key: Key, worlds: Worlds | None = None) -> Point:
+    """Metric ``stem`` at grid point ``key``: the summary's mean and 95% interval, and the
+    per-world values (``worlds``: :func:`baselines.stats.per_world` of its run column)."""
+    row = table.get(key)
+    if row is None:
+        return MISSING
+    value = Interval(float(row[f"{stem}_mean"]), float(row.get(f"{stem}_ci_low", math.nan)),
+                     float(row.get(f"{stem}_ci_high", math.nan)),
+                     int(row["runs"]) - int(row.get("errors", 0)))
+    found = (worlds or {}).get(key, {})
+    return Point(value, tuple(found[w] for w in sorted(found)))
 
 
-def ratio_point(table: Table, stem: str, num: Key, den: Key, worlds: Worlds | None = None
-                ) -> tuple[float, float, str]:
-    """``(ratio of the means, its s.d., how the s.d. was found)`` of metric ``stem`` at grid
-    point ``num`` over ``den``.
+def ratio_point(table: Table, stem: str, num: Key, den: Key, worlds: Worlds | None = None,
+                paired: bool = True) -> Point:
+    """The ratio of the means of metric ``stem`` at grid point ``num`` over ``den``.
 
-    The s.d. is that of the per-world ratios when ``worlds`` (:func:`per_world`) holds at
-    least two worlds run at both points (``PAIRED``), else the first-order propagation of the
-    two s.d.s of the summary (:func:`propagated_ratio_sd`, ``PROPAGATED``).
+    With ``worlds`` (:func:`baselines.stats.per_world` of the metric's run column): over the
+    worlds both points hold when ``paired`` (else over each point's own), with its 95%
+    bootstrap interval (:func:`baselines.stats.ratio_interval`) and the per-world ratios
+    (``num``'s worlds over ``den``'s mean when not ``paired``). Without: the ratio of the
+    summary's means, no interval.
     """
     a, b = table.get(num), table.get(den)
     if a is None or b is None or not b[f"{stem}_mean"] > 0:
-        return math.nan, math.nan, ""
-    ratio = a[f"{stem}_mean"] / b[f"{stem}_mean"]
-    if worlds is not None:
-        x, y = worlds.get(num, {}), worlds.get(den, {})
-        pairs = [x[w] / y[w] for w in x.keys() & y.keys() if y[w] > 0]
-        if len(pairs) >= 2:
-            return ratio, float(np.std(pairs, ddof=1)), PAIRED
-    sd = propagated_ratio_sd(a[f"{stem}_mean"], a[f"{stem}_std"], b[f"{stem}_mean"],
-                             b[f"{stem}_std"])
-    return ratio, sd, PROPAGATED
+        return MISSING
+    if worlds is None or num not in worlds or den not in worlds:
+        n = min(int(a["runs"]) - int(a.get("errors", 0)), int(b["runs"]) - int(b.get("errors", 0)))
+        return Point(Interval(a[f"{stem}_mean"] / b[f"{stem}_mean"], math.nan, math.nan, n))
+    x, y = worlds[num], worlds[den]
+    value = ratio_interval(x, y, paired)
+    if paired:
+        dots = tuple(x[w] / y[w] for w in sorted(x) if w in y and y[w] > 0)
+    else:
+        mean_y = float(np.mean(list(y.values())))
+        dots = tuple(x[w] / mean_y for w in sorted(x)) if mean_y > 0 else ()
+    return Point(value, dots)
 
 
-def _dodged(ax: Any, series: Series, categories: Sequence[str],
-            styles: Mapping[str, Mapping[str, Any]]) -> None:
-    """One group of markers with error bars per category, one marker per allocator."""
+def dodged(ax: Any, series: Series, categories: Sequence[str], styles: Mapping[str, Style]
+           ) -> None:
+    """Per category one group, per allocator its mean marker with the 95% interval as a bar
+    and, to its right, one small hollow marker per world."""
     step = DODGE / max(len(series), 1)
     for j, (name, points) in enumerate(series.items()):
-        shift = (j - (len(series) - 1) / 2) * step
-        ys, errs = zip(*points) if points else ((), ())
-        ax.errorbar([i + shift for i in range(len(points))], ys, yerr=errs, linestyle="none",
-                    markersize=6, capsize=2.5, elinewidth=1.0, **styles[name])
+        style = styles[name]
+        xs = np.arange(len(points)) + (j - (len(series) - 1) / 2) * step
+        ys = np.array([p.value.estimate for p in points], dtype=float)
+        low = np.array([p.value.low for p in points], dtype=float)
+        high = np.array([p.value.high for p in points], dtype=float)
+        err = np.vstack([np.nan_to_num(ys - low), np.nan_to_num(high - ys)])
+        ax.errorbar(xs, ys, yerr=err, linestyle="none", markersize=6, capsize=2.5,
+                    elinewidth=1.0, zorder=3, **style.as_kwargs())
+        for x, p in zip(xs, points):
+            if not p.worlds:
+                continue
+            spread = np.linspace(-0.12, 0.12, len(p.worlds)) if len(p.worlds) > 1 else [0.0]
+            ax.plot(x + 0.32 * step + np.asarray(spread) * step, p.worlds, linestyle="none",
+                    marker=style.marker, markersize=3, markerfacecolor="none",
+                    markeredgewidth=0.7, color=style.color, alpha=0.75, zorder=2,
+                    label="_world")
     ax.set_xticks(range(len(categories)), categories)
-    ax.set_xlim(-0.5, len(categories) - 0.5)
+    pad = 0.5 if len(categories) == 1 else 0.0  # one category: a group, not the whole width
+    ax.set_xlim(-0.5 - pad, len(categories) - 0.5 + pad)
     ax.grid(axis="y", alpha=0.3)
+
+
+WORLD_HANDLE = (Line2D([], [], linestyle="none", marker="o", markersize=3,
+                       markerfacecolor="none", color="0.35"), "one world (small hollow marker)")
+
+
+def _notes(kind: str, table: Table, allocators: Sequence[str], bars: str = "") -> str:
+    """The note under a title: what the markers, bars and small markers are; n."""
+    what = "mean over worlds" if kind == "mean" else "ratio of the means over worlds"
+    bars = f"bars: {INTERVAL_TEXT}" + (f", {bars}" if bars else "")
+    return f"markers: {what}; {bars}; {worlds_note(table, allocators)}"
 
 
 def _fit_width(text: Any, renderer: Any, width: float) -> None:
@@ -174,10 +177,10 @@ def _fit_legend(fig: Figure, handles: list[Any], labels: list[str], renderer: An
     raise AssertionError("unreachable")
 
 
-def _frame(fig: Figure, title: str, note: str, axes: Sequence[Any],
+def frame_figure(fig: Figure, title: str, note: str, axes: Sequence[Any],
            extra: Sequence[tuple[Any, str]] = ()) -> None:
     """Title and note on top, the legend (the axes' entries, then ``extra``) at the bottom,
-    panels laid out between them."""
+    panels laid out between them. Entries whose label starts with ``_`` stay out."""
     renderer = fig.canvas.get_renderer()
     width, height = fig.bbox.width, fig.bbox.height
     pad = 6 / 72 * fig.dpi
@@ -200,8 +203,10 @@ def _frame(fig: Figure, title: str, note: str, axes: Sequence[Any],
     fig.get_layout_engine().set(rect=(0, bottom / height, 1, (top - bottom) / height))
 
 
-def _panels(n: int, sharey: bool, width: float = 5.2, height: float = 3.4
+def panels(n: int, sharey: bool, width: float = 5.2, height: float = 3.4
             ) -> tuple[Figure, list[Any]]:
+    """A figure of ``n`` panels in two columns (one for a single panel), ``width`` by
+    ``height`` inches each; the unused cells of the grid hidden."""
     cols = 1 if n == 1 else 2
     rows = math.ceil(n / cols)
     fig, axes = plt.subplots(rows, cols, figsize=(width * cols, height * rows + 1.6),
@@ -212,139 +217,147 @@ def _panels(n: int, sharey: bool, width: float = 5.2, height: float = 3.4
     return fig, flat[:n]
 
 
-def _label(ax: Any, i: int, title: str, xlabel: str, ylabel: str, sharey: bool) -> None:
+def label_panel(ax: Any, i: int, title: str, xlabel: str, ylabel: str, sharey: bool) -> None:
     """Panel (a), (b), ... and its axis labels; with shared y only the left column's."""
     ax.set(title=f"({chr(ord('a') + i)}) {title}", xlabel=xlabel)
     if not sharey or i % 2 == 0:
         ax.set_ylabel(ylabel)
 
 
-def _absolute(table: Table, allocators: Sequence[str], panels: Sequence[int],
+def _has_worlds(series: Series) -> bool:
+    return any(p.worlds for points in series.values() for p in points)
+
+
+def _absolute(table: Table, allocators: Sequence[str], panel_values: Sequence[int],
               xs: Sequence[int], key: Callable[[str, int, int], Key], stem: str,
-              words: tuple[str, str, str, str], sharey: bool) -> Figure:
-    """Mean ± s.d. of ``stem`` against ``xs``, one panel per value of ``panels``; ``words``
-    are the title, the panel unit, the x label and the y label."""
+              words: tuple[str, str, str, str], worlds: Worlds | None, sharey: bool
+              ) -> Figure:
+    """Mean and 95% interval of ``stem`` against ``xs``, each world beside them, one panel
+    per value of ``panel_values``; ``words`` are the title, the panel unit, the x label and
+    the y label."""
     title, unit, xlabel, ylabel = words
-    styles = _styles(allocators)
-    fig, axes = _panels(len(panels), sharey)
-    for i, (ax, p) in enumerate(zip(axes, panels)):
-        rows = {a: [table.get(key(a, p, x)) for x in xs] for a in allocators}
-        series = {a: [(r[f"{stem}_mean"], r[f"{stem}_std"]) if r else (math.nan, math.nan)
-                      for r in rs] for a, rs in rows.items()}
-        _dodged(ax, series, [str(x) for x in xs], styles)
-        _label(ax, i, f"{p} {unit}", xlabel, ylabel, sharey)
-    note = (f"markers: mean over worlds; error bars: ±1 s.d. over worlds; "
-            f"{worlds_note(table, allocators)}")
-    _frame(fig, title, note, axes)
+    styles = styles_of(allocators)
+    fig, axes = panels(len(panel_values), sharey)
+    dots = False
+    for i, (ax, p) in enumerate(zip(axes, panel_values)):
+        series = {a: [mean_point(table, stem, key(a, p, x), worlds) for x in xs]
+                  for a in allocators}
+        dots |= _has_worlds(series)
+        dodged(ax, series, [str(x) for x in xs], styles)
+        label_panel(ax, i, f"{p} {unit}", xlabel, ylabel, sharey)
+    frame_figure(fig, title, _notes("mean", table, allocators), axes,
+                 [WORLD_HANDLE] if dots else [])
     return fig
 
 
-def _relative(table: Table, allocators: Sequence[str], panels: Sequence[int],
+def _relative(table: Table, allocators: Sequence[str], panel_values: Sequence[int],
               xs: Sequence[int], key: Callable[[str, int, int], Key],
-              words: tuple[str, str, str, str], worlds: Worlds | None, sharey: bool) -> Figure:
-    """Completion time at each x over that at the smallest x, one panel per ``panels``."""
+              words: tuple[str, str, str, str], worlds: Worlds | None, paired: bool,
+              sharey: bool) -> Figure:
+    """Completion time at each x over that at the smallest x, one panel per
+    ``panel_values``."""
     title, unit, xlabel, ylabel = words
     base, rest = min(xs), [x for x in xs if x != min(xs)]
-    styles = _styles(allocators)
-    fig, axes = _panels(len(panels), sharey)
-    methods: set[str] = set()
-    for i, (ax, p) in enumerate(zip(axes, panels)):
-        series: Series = {}
-        for a in allocators:
-            points = [ratio_point(table, "completion_time", key(a, p, x), key(a, p, base),
-                                  worlds) for x in rest]
-            methods.update(m for _, _, m in points if m)
-            series[a] = [(r, sd) for r, sd, _ in points]
-        _dodged(ax, series, [str(x) for x in rest], styles)
+    styles = styles_of(allocators)
+    fig, axes = panels(len(panel_values), sharey)
+    dots = False
+    for i, (ax, p) in enumerate(zip(axes, panel_values)):
+        series = {a: [ratio_point(table, "completion_time", key(a, p, x), key(a, p, base),
+                                  worlds, paired) for x in rest] for a in allocators}
+        dots |= _has_worlds(series)
+        dodged(ax, series, [str(x) for x in rest], styles)
         ax.axhline(1.0, color="0.5", lw=0.8, ls=":")
-        _label(ax, i, f"{p} {unit}", xlabel, ylabel, sharey)
-    _frame(fig, title, _ratio_note(methods, table, allocators), axes)
+        label_panel(ax, i, f"{p} {unit}", xlabel, ylabel, sharey)
+    how = PAIRED if paired else UNPAIRED
+    frame_figure(fig, title, _notes("ratio", table, allocators, how if worlds else ""), axes,
+                 [WORLD_HANDLE] if dots else [])
     return fig
-
-
-def _ratio_note(methods: set[str], table: Table, allocators: Sequence[str]) -> str:
-    bars = "; or ".join(m for m in (PAIRED, PROPAGATED) if m in methods) or "none"
-    return (f"markers: ratio of the means over worlds; error bars: {bars}; "
-            f"{worlds_note(table, allocators)}")
 
 
 def fig_completion_robots_fixed(table: Table, allocators: Sequence[str],
                                 robots: Sequence[int], tasks: Sequence[int], *,
-                                sharey: bool = True) -> Figure:
-    """Fig. 4.4: completion time (s) against task load, one panel per team size."""
+                                worlds: Worlds | None = None, sharey: bool = True) -> Figure:
+    """Fig. 4.4: completion time (s) against task load, one panel per team size
+    (``worlds``: per-world completion times, drawn beside the means)."""
     words = ("Completion time with robot levels fixed", "robots", "tasks",
              "completion time (s)")
     return _absolute(table, allocators, robots, tasks, lambda a, m, n: (a, m, n),
-                     "completion_time", words, sharey)
+                     "completion_time", words, worlds, sharey)
 
 
 def fig_ratio_to_fewest_tasks(table: Table, allocators: Sequence[str], robots: Sequence[int],
                               tasks: Sequence[int], *, worlds: Worlds | None = None,
                               sharey: bool = True) -> Figure:
     """Fig. 4.5: completion time relative to the smallest task load (6 in the thesis). The
-    tiers hold different worlds, so the error bars are always propagated."""
+    tiers hold different worlds, so the interval resamples each tier on its own."""
     base = min(tasks)
     words = (f"Completion time relative to {base} tasks", "robots", "tasks",
              f"completion time / time at {base} tasks")
     return _relative(table, allocators, robots, tasks, lambda a, m, n: (a, m, n), words,
-                     worlds, sharey)
+                     worlds, False, sharey)
 
 
 def fig_completion_tasks_fixed(table: Table, allocators: Sequence[str],
                                robots: Sequence[int], tasks: Sequence[int], *,
-                               sharey: bool = True) -> Figure:
+                               worlds: Worlds | None = None, sharey: bool = True) -> Figure:
     """Fig. 4.6: completion time (s) against team size, one panel per task load."""
     words = ("Completion time with task load fixed", "tasks", "robots", "completion time (s)")
     return _absolute(table, allocators, tasks, robots, lambda a, n, m: (a, m, n),
-                     "completion_time", words, sharey)
+                     "completion_time", words, worlds, sharey)
 
 
 def fig_ratio_to_fewest_robots(table: Table, allocators: Sequence[str],
                                robots: Sequence[int], tasks: Sequence[int], *,
                                worlds: Worlds | None = None, sharey: bool = True) -> Figure:
     """Fig. 4.7: completion time relative to the smallest team (5 robots in the thesis); a
-    world serves every team size, so with ``worlds`` the error bars come from its ratios."""
+    world serves every team size, so the interval resamples the worlds paired."""
     base = min(robots)
     words = (f"Completion time relative to {base} robots", "tasks", "robots",
              f"completion time / time with {base} robots")
     return _relative(table, allocators, tasks, robots, lambda a, n, m: (a, m, n), words,
-                     worlds, sharey)
+                     worlds, True, sharey)
 
 
 def fig_distance(table: Table, allocators: Sequence[str], robots: Sequence[int],
-                 tasks: Sequence[int], *, sharey: bool = True) -> Figure:
+                 tasks: Sequence[int], *, worlds: Worlds | None = None,
+                 sharey: bool = True) -> Figure:
     """Fig. 4.9: distance travelled per robot (m) against task load, one panel per team."""
     words = ("Distance travelled per robot", "robots", "tasks", "distance per robot (m)")
     return _absolute(table, allocators, robots, tasks, lambda a, m, n: (a, m, n),
-                     "distance_per_robot", words, sharey)
+                     "distance_per_robot", words, worlds, sharey)
 
 
 def fig_competitive_ratio(summary: Sequence[Mapping[str, Any]], allocators: Sequence[str],
                           robots: Sequence[int], tasks: Sequence[int], *,
                           worlds: Worlds | None = None) -> Figure:
     """Fig. 4.10: mean simulation time per robot over that of the offline Hungarian
-    schedule, at every grid point (robots-tasks). All allocators run the same episodes, so
-    with ``worlds`` (of ``mean_sim_time``) the error bars come from the per-world ratios."""
+    schedule, at every grid point. All allocators run the same episodes, so with ``worlds``
+    (of ``mean_sim_time``) the marker is the ratio of the means over the worlds both ran,
+    its bar that ratio's paired-bootstrap interval, and the small markers the per-world
+    ratios."""
     table, baseline = lookup(summary), "hungarian"
     points = [(m, n) for m in robots for n in tasks]
     others = [a for a in allocators if a != baseline]
-    styles = _styles(allocators)
-    fig, (ax,) = _panels(1, False, width=max(6.5, 0.7 * len(points) + 1.5), height=3.8)
-    methods: set[str] = set()
-    series: Series = {}
-    for a in others:
-        found = [ratio_point(table, "sim_time", (a, m, n), (baseline, m, n), worlds)
-                 for m, n in points]
-        methods.update(k for _, _, k in found if k)
-        series[a] = [(r, sd) for r, sd, _ in found]
-    _dodged(ax, series, [f"{m}-{n}" for m, n in points], styles)
-    line = ax.axhline(1.0, color=_styles([baseline])[baseline]["color"], lw=1.0, ls="--")
-    if len(points) > 8:
-        ax.tick_params(axis="x", labelrotation=45)
-    ax.set(xlabel="robots-tasks", ylabel="sim time per robot / Hungarian's")
+    styles = styles_of(allocators)
+    many = len(points) > 8  # then one slanted line per label, else two level lines
+    width = 0.8 * len(points) + 1.5 if many else 1.1 * len(points) + 1.5
+    fig, (ax,) = panels(1, False, width=max(6.5, width), height=3.8)
+    series = {a: [ratio_point(table, "sim_time", (a, m, n), (baseline, m, n), worlds)
+                  for m, n in points] for a in others}
+    names = [point_label(m, n) if many else point_label(m, n).replace(", ", ",\n")
+             for m, n in points]
+    dodged(ax, series, names, styles)
+    line = ax.axhline(1.0, color=style_of(baseline).color, lw=1.0, ls="--")
+    if many:
+        for tick in ax.get_xticklabels():
+            tick.set(rotation=40, ha="right", rotation_mode="anchor")
+    ax.set(xlabel="grid point", ylabel="sim time per robot / Hungarian's")
     title = "Competitive ratio of simulation time against the offline Hungarian schedule"
-    _frame(fig, title, _ratio_note(methods, table, allocators), [ax],
-           [(line, f"{legend_label(baseline)} (baseline = 1)")])
+    extra = [(line, f"{legend_label(baseline)} (baseline = 1)")]
+    if _has_worlds(series):
+        extra.append(WORLD_HANDLE)
+    frame_figure(fig, title, _notes("ratio", table, allocators, PAIRED if worlds else ""),
+                 [ax], extra)
     return fig
 
 
@@ -359,10 +372,11 @@ def write_figures(summary: Sequence[Mapping[str, Any]], out_dir: str | os.PathLi
     """Draw every figure the summary allows into ``out_dir`` as PNG (``dpi``) and SVG;
     returns the PNG paths.
 
-    ``runs`` (the run rows the summary came from) gives the ratio figures 4.7 and 4.10 error
-    bars from the per-world ratios; without them the two s.d.s are propagated. ``sharey``
-    (default True) gives the panels of a figure one y scale, so that panels compare at a
-    glance (team size against task load); False scales each panel to its own data.
+    ``runs`` (the run rows the summary came from) give each world's marker and the ratio
+    figures' intervals; without them the figures draw the summary's means (with their
+    intervals) and the ratios of those means alone. ``sharey`` (default True) gives the
+    panels of a figure one y scale, so that panels compare at a glance (team size against
+    task load); False scales each panel to its own data.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -371,13 +385,16 @@ def write_figures(summary: Sequence[Mapping[str, Any]], out_dir: str | os.PathLi
     robots = sorted({s["robots"] for s in summary})
     tasks = sorted({s["tasks"] for s in summary})
     runs = None if runs is None else list(runs)
-    ct = None if runs is None else per_world(runs, METRICS["completion_time"][0])
-    sim = None if runs is None else per_world(runs, METRICS["sim_time"][0])
+
+    def worlds(stem: str) -> Worlds | None:
+        return None if runs is None else per_world(runs, METRICS[stem][0])
+
+    ct, dist, sim = worlds("completion_time"), worlds("distance_per_robot"), worlds("sim_time")
     args = (table, allocators, robots, tasks)
     todo: list[tuple[str, Callable[[], Figure]]] = [
-        (FIGURES[0], lambda: fig_completion_robots_fixed(*args, sharey=sharey)),
-        (FIGURES[2], lambda: fig_completion_tasks_fixed(*args, sharey=sharey)),
-        (FIGURES[4], lambda: fig_distance(*args, sharey=sharey)),
+        (FIGURES[0], lambda: fig_completion_robots_fixed(*args, worlds=ct, sharey=sharey)),
+        (FIGURES[2], lambda: fig_completion_tasks_fixed(*args, worlds=ct, sharey=sharey)),
+        (FIGURES[4], lambda: fig_distance(*args, worlds=dist, sharey=sharey)),
     ]
     if len(tasks) > 1:
         todo.append((FIGURES[1], lambda: fig_ratio_to_fewest_tasks(*args, worlds=ct,

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from .axes_report import Row, _axis_text, _f, _group, _mean, _ok, _sorted_groups, _varies
-from .summary import label
+from .styles import label
 
 DATA = Path(__file__).resolve().parent / "data"
 OPTIMAL_CSV = DATA / "optimal_thesis.csv"

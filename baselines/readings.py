@@ -17,7 +17,8 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from .claims import IMPROVEMENTS, RATIOS
-from .summary import allocator_order, base_name, competitive_ratios, label, lookup
+from .styles import allocator_order, base_name, label
+from .summary import competitive_ratios, lookup
 
 Rows = Sequence[Mapping[str, Any]]
 GROWTH_TOLERANCE = 0.45  # x, as the claim of Fig. 4.5a in baselines.claims

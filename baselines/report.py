@@ -12,14 +12,14 @@ from pathlib import Path
 from typing import Any
 
 from .axes_report import axes_line, axes_sections
-from .claims import DIRECTION, FAILS, Claim, check_claims, tally
+from .claims import DIRECTION, FAILS, VERDICT_TEXT, Claim, check_claims, p_cell, tally
 from .explain import explain, same_choices
+from .styles import allocator_order, label
 from .summary import (
-    allocator_order,
     at_reference,
     competitive_ratios,
     describe_setting,
-    label,
+    point_label,
     reference_setting,
     settings_in,
     summarize,
@@ -33,11 +33,12 @@ VERSUS_SUBJECTS: dict[str, tuple[str, ...] | None] = {"learned": None}
 
 
 def _claims_table(claims: Sequence[Claim]) -> list[str]:
-    lines = ["| where | claim | thesis | ours | verdict | detail |", "|---|---|---|---|---|---|"]
+    lines = ["| where | claim | thesis | ours | worlds | p | verdict | detail |",
+             "|---|---|---|---|---|---|---|---|"]
     for c in claims:
         verdict = f"**{c.verdict}**" if c.verdict in (FAILS, DIRECTION) else c.verdict
-        lines.append(f"| {c.where} | {c.text} | {c.thesis} | {c.ours} | {verdict} | "
-                     f"{c.detail} |")
+        lines.append(f"| {c.where} | {c.text} | {c.thesis} | {c.ours} | {c.worlds or '-'} | "
+                     f"{p_cell(c)} | {verdict} | {c.detail} |")
     return lines
 
 
@@ -118,10 +119,9 @@ def _diagnostics(runs: Sequence[Mapping[str, Any]], summary: Sequence[Mapping[st
                          f"completion time and team distance) in {same} of {total} episodes.")
     cr = competitive_ratios(summary)
     if cr:
-        lines += ["", "### Competitive ratio per grid point (Fig. 4.10)", "",
-                  "| method | " + " | ".join(f"{m}-{n}" for m, n in sorted(
-                      {(k[1], k[2]) for k in cr})) + " |"]
         points = sorted({(k[1], k[2]) for k in cr})
+        lines += ["", "### Competitive ratio per grid point (Fig. 4.10)", "",
+                  "| method | " + " | ".join(point_label(m, n) for m, n in points) + " |"]
         lines.append("|---|" + "---|" * len(points))
         for a in allocator_order({k[0] for k in cr}):
             lines.append(f"| {label(a)} | " + " | ".join(
@@ -171,7 +171,7 @@ def build_report(runs: Sequence[Mapping[str, Any]], summary: Sequence[Mapping[st
     if several:
         runs = at_reference(all_runs)
         summary = summarize(runs)
-    main, further = check_claims(summary)
+    main, further = check_claims(summary, runs)
     counts = tally(main)
     robots = sorted({s["robots"] for s in full_summary})
     tasks = sorted({s["tasks"] for s in full_summary})
@@ -195,13 +195,13 @@ def build_report(runs: Sequence[Mapping[str, Any]], summary: Sequence[Mapping[st
                   "the summary at the end and the sections after the claims read them all."]
     lines += ["", "## Claims of section 4.4", "",
               f"Verdicts: {', '.join(f'{v} {k}' for k, v in counts.items())}. "
-              "'holds' = within the tolerance in the detail column; 'direction only' = same "
-              "sign or ordering, another size; 'not measured' = the grid lacks the points.",
+              + VERDICT_TEXT + " `worlds`: the fewest at a grid point the claim reads. "
+              "Our numbers are of means over worlds, as the thesis's.",
               "", *_claims_table(main), "", "### Further numbers of 4.4", "",
               *_claims_table(further), "", *explain(runs, summary),
               *_diagnostics(runs, summary), *_versus(summary),
               *axes_sections(all_runs, config), "",
-              "## Summary (mean ± standard deviation over worlds)", "",
+              "## Summary (mean and 95% interval over worlds)", "",
               to_markdown(full_summary)]
     if figures:
         lines += ["## Figures", ""]

@@ -1,6 +1,9 @@
-"""The summary table: per allocator and grid point, mean and standard deviation over worlds.
+"""The summary table: per allocator and grid point, the mean over worlds with its 95% interval.
 
-As in the thesis (4.4), each grid point (robots, tasks) is averaged over its worlds. Runs that
+As in the thesis (4.4), each grid point (robots, tasks) is averaged over its worlds. Each mean
+comes with its 95% percentile-bootstrap interval over worlds (``*_ci_low``, ``*_ci_high``;
+:mod:`baselines.stats`; empty below 5 worlds) and the sample standard deviation (``*_std``,
+kept in the CSV for readers of the earlier columns). Runs that
 raised an error are left out of the means and counted in ``errors``; truncated runs (the
 episode hit ``max_time`` with work left) stay in, with their completion time at ``max_time``,
 and are counted in ``truncated``.
@@ -20,13 +23,10 @@ from typing import Any
 
 import numpy as np
 
-from policies.variants import parse_name, variant_suffix
-
 from .results import LEGACY_DEFAULTS
+from .stats import MIN_WORLDS, mean_interval
+from .styles import allocator_order, label
 
-LABELS = {"greedy": "DG", "auction": "RA", "spatial_queue": "TM", "hungarian": "H",
-          "hungarian_online": "H-online"}
-ORDER = ("greedy", "auction", "spatial_queue", "hungarian", "hungarian_online")
 # summary column stem -> (run column, heading in the Markdown table)
 METRICS = {
     "completion_time": ("completion_time", "completion time (s)"),
@@ -38,13 +38,14 @@ METRICS = {
 # the axes a summary row is grouped by (run columns; radio_range inf = unlimited)
 SETTING_COLUMNS = ("motion", "coordination", "radio_loss", "radio_latency", "radio_range",
                    "failures")
-# more summary columns (mean and s.d. over worlds), not drawn: stem -> run column
+# more summary columns (mean, s.d. and interval over worlds), not drawn: stem -> run column
 COORDINATION_METRICS = {"messages_lost": "messages_lost", "conflicts": "conflicts",
                         "wasted_travel": "wasted_travel"}
 SUMMARY_COLUMNS = ("allocator", "label", "robots", "tasks", *SETTING_COLUMNS, "runs", "errors",
                    "truncated", "stranded") + \
     tuple(f"{stem}_{stat}" for stem in (*METRICS, *COORDINATION_METRICS)
-          for stat in ("mean", "std"))
+          for stat in ("mean", "std", "ci_low", "ci_high"))
+STATS = ("mean", "std", "ci_low", "ci_high")
 Setting = tuple[Any, ...]  # the values of SETTING_COLUMNS
 
 
@@ -93,6 +94,12 @@ def at_reference(rows: Sequence[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
     return [r for r in rows if setting_of(r) == ref]
 
 
+def point_label(robots: int, tasks: int) -> str:
+    """``"5 robots, 6 tasks"``: a grid point in words, for table headings and figure
+    categories."""
+    return f"{robots} robot{'s' * (robots != 1)}, {tasks} task{'s' * (tasks != 1)}"
+
+
 def describe_setting(setting: Setting, columns: Sequence[str] = SETTING_COLUMNS) -> str:
     """``"kinematic, distributed, loss 0.2"``: the named ``columns`` of a setting."""
     words = []
@@ -113,41 +120,18 @@ def describe_setting(setting: Setting, columns: Sequence[str] = SETTING_COLUMNS)
     return ", ".join(words)
 
 
-def base_name(name: str) -> str:
-    """The registry name of an allocator or variant (``"spatial_queue[matrix=own]"`` ->
-    ``"spatial_queue"``); a name it cannot read is its own base."""
-    try:
-        return parse_name(name)[0]
-    except ValueError:
-        return name
-
-
-def label(name: str) -> str:
-    """The thesis's label of an allocator (DG, RA, TM, H), or its own name; a variant adds
-    its option values: ``TM(own)`` for ``spatial_queue[matrix=own]``, ``DG(when_useless)``
-    for ``greedy[retire=when_useless]``."""
-    base = base_name(name)
-    if base == name:
-        return LABELS.get(name, name)
-    return LABELS.get(base, base) + variant_suffix(name)
-
-
-def allocator_order(names: Iterable[str]) -> list[str]:
-    """Allocators in the thesis's legend order (DG, RA, TM, H), then the others by name;
-    each variant right after its allocator."""
-    def key(name: str) -> tuple[int, str, bool, str]:
-        base = base_name(name)
-        rank = ORDER.index(base) if base in ORDER else len(ORDER)
-        return rank, base, name != base, name
-
-    return sorted(set(names), key=key)
-
-
-def _mean_std(values: Sequence[float]) -> tuple[float, float]:
-    if not values:
-        return math.nan, math.nan
+def _stats(values: Sequence[float]) -> tuple[float, float, float, float]:
+    """Mean, sample s.d. (0 for one value) and the 95% interval's bounds (NaN below
+    :data:`baselines.stats.MIN_WORLDS` values) of ``values``; a NaN among them (a column
+    older rows lack) makes every statistic NaN."""
     arr = np.asarray(values, dtype=float)
-    return float(arr.mean()), float(arr.std(ddof=1)) if len(arr) > 1 else 0.0
+    if not len(arr):
+        return math.nan, math.nan, math.nan, math.nan
+    mean, sd = float(arr.mean()), float(arr.std(ddof=1)) if len(arr) > 1 else 0.0
+    if not np.isfinite(arr).all():
+        return mean, sd, math.nan, math.nan
+    iv = mean_interval(arr)
+    return mean, sd, iv.low, iv.high
 
 
 def summarize(runs: Iterable[Mapping[str, Any]]) -> list[dict[str, Any]]:
@@ -169,11 +153,10 @@ def summarize(runs: Iterable[Mapping[str, Any]]) -> list[dict[str, Any]]:
                                  "truncated": sum(bool(r["truncated"]) for r in ok),
                                  "stranded": sum(float(r.get("tasks_stranded", 0)) > 0
                                                  for r in ok)}
-        for stem, (col, _) in METRICS.items():
-            entry[f"{stem}_mean"], entry[f"{stem}_std"] = _mean_std([float(r[col]) for r in ok])
-        for stem, col in COORDINATION_METRICS.items():
-            entry[f"{stem}_mean"], entry[f"{stem}_std"] = _mean_std(
-                [float(r.get(col, math.nan)) for r in ok])
+        columns = {stem: col for stem, (col, _) in METRICS.items()} | COORDINATION_METRICS
+        for stem, col in columns.items():
+            values = _stats([float(r.get(col, math.nan)) for r in ok])
+            entry.update({f"{stem}_{stat}": v for stat, v in zip(STATS, values)})
         out.append(entry)
     return out
 
@@ -210,19 +193,31 @@ def _axis_cell(col: str, value: Any) -> str:
     return f"{value:g}" if isinstance(value, float) else str(value)
 
 
-def _fmt(mean: float, std: float, digits: int) -> str:
+def _fmt(row: Mapping[str, Any], stem: str, digits: int) -> str:
+    """``"100.0 [95.2, 104.9]"``: the mean and its 95% interval; the mean alone when the
+    interval is missing (fewer than 5 worlds); ``"-"`` without a mean."""
+    mean = float(row[f"{stem}_mean"])
     if math.isnan(mean):
         return "-"
-    return f"{mean:.{digits}f} ± {std:.{digits}f}"
+    low, high = float(row.get(f"{stem}_ci_low", math.nan)), float(row.get(f"{stem}_ci_high",
+                                                                          math.nan))
+    if math.isnan(low) or math.isnan(high):
+        return f"{mean:.{digits}f}"
+    return f"{mean:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
+
+
+SUMMARY_NOTE = (f"Mean over worlds [95% interval: percentile bootstrap over worlds, none below "
+                f"{MIN_WORLDS} worlds]; `runs`: worlds per row.")
 
 
 def to_markdown(summary: Sequence[Mapping[str, Any]]) -> str:
-    """The summary as a Markdown table (mean ± standard deviation over worlds), with a
-    column for each axis that varies."""
+    """The summary as a Markdown table: per row the mean over worlds with its 95% interval
+    in brackets (the mean alone below 5 worlds), a column for each axis that varies; a
+    line saying so above it."""
     axes = varying(summary)
     heads = ["allocator", *(c.replace("_", " ") for c in axes), "robots", "tasks", "runs"] + \
         [h for s, (_, h) in METRICS.items() if s != "sim_time"]
-    lines = ["| " + " | ".join(heads) + " |", "|" + "---|" * len(heads)]
+    lines = [SUMMARY_NOTE, "", "| " + " | ".join(heads) + " |", "|" + "---|" * len(heads)]
     for s in summary:
         runs = f"{s['runs']}"
         if s["errors"] or s["truncated"]:
@@ -231,9 +226,7 @@ def to_markdown(summary: Sequence[Mapping[str, Any]]) -> str:
             runs += f" ({s['stranded']} stranded)"
         where = [_axis_cell(c, s.get(c, LEGACY_DEFAULTS[c])) for c in axes]
         cells = [f"{s['label']}", *where, str(s["robots"]), str(s["tasks"]), runs,
-                 _fmt(s["completion_time_mean"], s["completion_time_std"], 1),
-                 _fmt(s["distance_per_robot_mean"], s["distance_per_robot_std"], 1),
-                 _fmt(s["idle_time_mean"], s["idle_time_std"], 1),
-                 _fmt(s["messages_mean"], s["messages_std"], 0)]
+                 _fmt(s, "completion_time", 1), _fmt(s, "distance_per_robot", 1),
+                 _fmt(s, "idle_time", 1), _fmt(s, "messages", 0)]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"

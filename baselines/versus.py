@@ -14,7 +14,8 @@ from typing import Any
 
 from policies import THESIS
 
-from .summary import label, lookup
+from .styles import label
+from .summary import lookup
 
 __all__ = ["VERSUS_COLUMNS", "versus_markdown", "versus_rows"]
 

@@ -8,7 +8,8 @@ import math
 from baselines.explain import measurement_tables, overall_means, point_means
 from baselines.readings import readings, readings_section
 from baselines.report import build_report
-from baselines.summary import allocator_order, label, summarize
+from baselines.styles import allocator_order, label
+from baselines.summary import summarize
 
 from .synthetic import rows
 

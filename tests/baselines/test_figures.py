@@ -1,5 +1,6 @@
 """The thesis's figures: files, layout (nothing clipped or covered), what each figure says
-(n, abbreviations, error bars), markers not lines, shared y axes and the ratio uncertainties."""
+(n, abbreviations, intervals), markers not lines, each world beside its mean, shared y axes,
+the ratio intervals, category labels and the palette."""
 
 from __future__ import annotations
 
@@ -16,20 +17,20 @@ from PIL import Image
 from baselines.figures import (
     FIGURES,
     PAIRED,
-    PROPAGATED,
+    UNPAIRED,
     fig_competitive_ratio,
     fig_completion_robots_fixed,
     fig_completion_tasks_fixed,
     fig_distance,
     fig_ratio_to_fewest_robots,
     fig_ratio_to_fewest_tasks,
-    legend_label,
-    per_world,
-    propagated_ratio_sd,
     ratio_point,
     write_figures,
 )
-from baselines.summary import allocator_order, lookup, summarize
+from baselines.stats import INTERVAL_TEXT, per_world, ratio_interval
+from baselines.styles import COLOURS, allocator_order, legend_label, style_of, styles_of
+from baselines.summary import lookup, point_label, summarize
+from mrta_env.render import palette
 
 from .synthetic import rows
 
@@ -62,19 +63,23 @@ def _runs(values, column="completion_time"):
     return out
 
 
+WORLDS = 5  # per grid point: the fewest that get an interval
+
+
 def _draw(kind):
-    """Figure ``kind`` from a 3 x 3 synthetic grid with six allocators."""
-    runs = rows(methods=ALL, robots=SMALL_R, tasks=SMALL_T)
+    """Figure ``kind`` from a 3 x 3 synthetic grid with six allocators and 5 worlds."""
+    runs = rows(methods=ALL, robots=SMALL_R, tasks=SMALL_T, worlds=WORLDS)
     summary = summarize(runs)
     table, names = lookup(summary), allocator_order(ALL)
     R, T = SMALL_R, SMALL_T
+    ct = per_world(runs, "completion_time")
     draw = {
-        "4.4": lambda: fig_completion_robots_fixed(table, names, R, T),
-        "4.5": lambda: fig_ratio_to_fewest_tasks(table, names, R, T),
-        "4.6": lambda: fig_completion_tasks_fixed(table, names, R, T),
-        "4.7": lambda: fig_ratio_to_fewest_robots(
-            table, names, R, T, worlds=per_world(runs, "completion_time")),
-        "4.9": lambda: fig_distance(table, names, R, T),
+        "4.4": lambda: fig_completion_robots_fixed(table, names, R, T, worlds=ct),
+        "4.5": lambda: fig_ratio_to_fewest_tasks(table, names, R, T, worlds=ct),
+        "4.6": lambda: fig_completion_tasks_fixed(table, names, R, T, worlds=ct),
+        "4.7": lambda: fig_ratio_to_fewest_robots(table, names, R, T, worlds=ct),
+        "4.9": lambda: fig_distance(table, names, R, T,
+                                    worlds=per_world(runs, "mean_distance")),
         "4.10": lambda: fig_competitive_ratio(summary, names, R, T,
                                               worlds=per_world(runs, "mean_sim_time")),
     }[kind]
@@ -148,7 +153,8 @@ def test_competitive_ratio_title_fits_a_narrow_figure(robots, tasks):
 @pytest.mark.parametrize("kind", KINDS)
 def test_every_figure_states_n_and_spells_out_the_abbreviations(figures, kind):
     fig = figures[kind]
-    assert "n = 2 worlds per grid point" in _note(fig)
+    assert f"n = {WORLDS} worlds per grid point" in _note(fig)
+    assert INTERVAL_TEXT in _note(fig)
     labels = _legend(fig)
     for expected in ("DG = decentralized greedy", "RA = repeated auctions",
                      "TM = spatial queue (transition matrix)", "H-online = Hungarian, online",
@@ -214,67 +220,153 @@ def test_shared_y_axes_are_an_option(sharey):
     assert inspect.signature(write_figures).parameters["sharey"].default is True
 
 
-def test_propagated_ratio_sd_is_the_first_order_formula():
-    assert propagated_ratio_sd(10.0, 1.0, 5.0, 0.5) == pytest.approx(2 * math.sqrt(0.02))
-    assert propagated_ratio_sd(10.0, 0.0, 5.0, 0.0) == 0.0
-    assert math.isnan(propagated_ratio_sd(10.0, 1.0, 0.0, 0.5))
-
-
-def test_ratio_sd_comes_from_per_world_ratios_when_the_worlds_pair():
-    # 10 robots take exactly half the time of 5 in every world: the ratio has no spread
-    runs = _runs({("greedy", 5, 6): [100, 200, 300], ("greedy", 10, 6): [50, 100, 150]})
-    table = lookup(summarize(runs))
-    paired = ratio_point(table, "completion_time", ("greedy", 10, 6), ("greedy", 5, 6),
-                         per_world(runs, "completion_time"))
-    assert paired == (pytest.approx(0.5), pytest.approx(0.0), PAIRED)
-    alone = ratio_point(table, "completion_time", ("greedy", 10, 6), ("greedy", 5, 6))
-    assert alone[0] == pytest.approx(0.5) and alone[2] == PROPAGATED
-    assert alone[1] == pytest.approx(0.5 * math.hypot(50 / 100, 100 / 200))
-
-
-def test_tiers_never_pair_so_fig_4_5_propagates():
-    runs = _runs({("greedy", 5, 6): [100, 120], ("greedy", 5, 12): [200, 240]})
-    table = lookup(summarize(runs))
-    _, sd, how = ratio_point(table, "completion_time", ("greedy", 5, 12), ("greedy", 5, 6),
-                             per_world(runs, "completion_time"))
-    assert how == PROPAGATED and sd > 0
-
-
-def _half_bars(ax):
-    """Per allocator, the half-lengths of its error bars."""
+def _bar_ends(ax):
+    """Per allocator, the (low, high) ends of its bars at each category."""
     out = []
     for c in ax.containers:
         (segments,) = [lc.get_segments() for lc in c.lines[2]]
-        out.append([(s[1][1] - s[0][1]) / 2 for s in segments])
+        out.append([(s[0][1], s[1][1]) for s in segments])
     return out
 
 
-def test_ratio_figures_draw_and_name_their_error_bars():
-    runs = _runs({("greedy", 5, 6): [100, 200], ("greedy", 10, 6): [50, 100],
-                  ("hungarian", 5, 6): [80, 120], ("hungarian", 10, 6): [40, 60]})
+def _world_markers(ax, style):
+    """The small hollow markers of one allocator's style: (x, y) pairs."""
+    out = []
+    for line in ax.lines:
+        if (line.get_label() == "_world" and line.get_color() == style.color
+                and line.get_marker() == style.marker):
+            out += list(zip(line.get_xdata(), line.get_ydata()))
+    return out
+
+
+def test_each_world_is_drawn_beside_its_mean():
+    values = {("greedy", 5, 6): [90, 95, 100, 105, 135], ("greedy", 5, 12): [200] * 5}
+    runs = _runs(values)
+    fig = fig_completion_robots_fixed(lookup(summarize(runs)), ["greedy"], [5], [6, 12],
+                                      worlds=per_world(runs, "completion_time"))
+    (ax,) = _axes(fig)
+    dots = _world_markers(ax, style_of("greedy"))
+    assert sorted(y for _, y in dots) == sorted([*values[("greedy", 5, 6)], *[200] * 5])
+    means = ax.containers[0].lines[0].get_xdata()
+    for x, y in dots:  # beside its own category's mean, to its right
+        k = 0 if y < 150 else 1
+        assert 0 < x - means[k] < 0.5
+    assert "one world (small hollow marker)" in _legend(fig)
+    assert ax.containers[0].lines[0].get_ydata()[0] == pytest.approx(105.0)
+    plt.close(fig)
+
+
+def test_absolute_bars_are_the_summarys_95_percent_interval():
+    runs = _runs({("greedy", 5, 6): [90, 95, 100, 105, 135]})
+    table = lookup(summarize(runs))
+    fig = fig_completion_robots_fixed(table, ["greedy"], [5], [6])
+    (ax,) = _axes(fig)
+    row = table[("greedy", 5, 6)]
+    (low, high), = _bar_ends(ax)[0]
+    assert (low, high) == (pytest.approx(row["completion_time_ci_low"]),
+                           pytest.approx(row["completion_time_ci_high"]))
+    assert low < row["completion_time_mean"] < high
+    plt.close(fig)
+
+
+def test_below_five_worlds_no_interval_is_drawn():
+    runs = _runs({("greedy", 5, 6): [90, 95, 100, 140]})
+    fig = fig_completion_robots_fixed(lookup(summarize(runs)), ["greedy"], [5], [6])
+    (ax,) = _axes(fig)
+    (low, high), = _bar_ends(ax)[0]
+    assert low == high == pytest.approx(106.25)  # a bar of length 0: the mean alone
+    assert "none below 5 worlds" in _note(fig)
+    plt.close(fig)
+
+
+def test_paired_ratio_is_the_ratio_of_means_with_that_ratios_interval():
+    # the mean of the per-world ratios (1.35) is not the ratio of the means (1.2): the
+    # marker must be the latter, and its bar the interval of the same ratio
+    sim = {("greedy", 5, 6): [100, 110, 120, 300, 330], ("hungarian", 5, 6): [50, 55, 60, 300, 330]}
+    runs = _runs(sim, "mean_sim_time")
+    worlds = per_world(runs, "mean_sim_time")
     summary = summarize(runs)
-    table, names = lookup(summary), ["greedy", "hungarian"]
-    paired = fig_ratio_to_fewest_robots(table, names, [5, 10], [6],
-                                        worlds=per_world(runs, "completion_time"))
-    assert _half_bars(paired.axes[0]) == [[pytest.approx(0.0)], [pytest.approx(0.0, abs=1e-9)]]
-    assert PAIRED in _note(paired) and PROPAGATED not in _note(paired)
-    alone = fig_ratio_to_fewest_robots(table, names, [5, 10], [6])
-    expected = ratio_point(table, "completion_time", ("greedy", 10, 6), ("greedy", 5, 6))[1]
-    assert _half_bars(alone.axes[0])[0] == [pytest.approx(expected)] and expected > 0
-    assert PROPAGATED in _note(alone)
-    sim = _runs({("greedy", 5, 6): [150, 220], ("hungarian", 5, 6): [100, 200]},
-                "mean_sim_time")
-    ratio = fig_competitive_ratio(summarize(sim), names, [5], [6],
-                                  worlds=per_world(sim, "mean_sim_time"))
-    sd = float(np.std([1.5, 1.1], ddof=1))
-    assert _half_bars(ratio.axes[0]) == [[pytest.approx(sd)]] and PAIRED in _note(ratio)
-    for fig in (paired, alone, ratio):
-        plt.close(fig)
+    fig = fig_competitive_ratio(summary, ["greedy", "hungarian"], [5], [6], worlds=worlds)
+    (ax,) = fig.axes
+    marker = ax.containers[0].lines[0].get_ydata()[0]
+    assert marker == pytest.approx(sum(sim[("greedy", 5, 6)]) / sum(sim[("hungarian", 5, 6)]))
+    expected = ratio_interval(worlds[("greedy", 5, 6)], worlds[("hungarian", 5, 6)], True)
+    (low, high), = _bar_ends(ax)[0]
+    assert (low, high) == (pytest.approx(expected.low), pytest.approx(expected.high))
+    assert low < marker < high
+    dots = sorted(y for _, y in _world_markers(ax, style_of("greedy")))
+    assert dots == pytest.approx(sorted([2.0, 2.0, 2.0, 1.0, 1.0]))  # per-world ratios
+    assert PAIRED in _note(fig)
+    plt.close(fig)
+
+
+def test_paired_ratio_has_no_spread_when_every_world_has_the_same_ratio():
+    runs = _runs({("greedy", 5, 6): [100, 200, 300, 400, 500],
+                  ("greedy", 10, 6): [50, 100, 150, 200, 250]})
+    point = ratio_point(lookup(summarize(runs)), "completion_time", ("greedy", 10, 6),
+                        ("greedy", 5, 6), per_world(runs, "completion_time"))
+    assert (point.value.estimate, point.value.low, point.value.high) == (
+        pytest.approx(0.5), pytest.approx(0.5), pytest.approx(0.5))
+    assert point.worlds == pytest.approx([0.5] * 5)
+
+
+def test_tiers_never_pair_so_fig_4_5_resamples_them_apart():
+    runs = _runs({("greedy", 5, 6): [100, 110, 120, 130, 140],
+                  ("greedy", 5, 12): [200, 220, 240, 260, 280]})
+    table, worlds = lookup(summarize(runs)), per_world(runs, "completion_time")
+    unpaired = ratio_point(table, "completion_time", ("greedy", 5, 12), ("greedy", 5, 6),
+                           worlds, paired=False)
+    paired = ratio_point(table, "completion_time", ("greedy", 5, 12), ("greedy", 5, 6),
+                         worlds)  # worlds of two tiers share no key: nothing pairs
+    assert unpaired.value.estimate == pytest.approx(2.0) and unpaired.value.low < 2.0
+    assert paired.value.n == 0 and math.isnan(paired.value.estimate)
+    fig = fig_ratio_to_fewest_tasks(table, ["greedy"], [5], [6, 12], worlds=worlds)
+    assert UNPAIRED in _note(fig)
+    (ax,) = _axes(fig)
+    assert ax.containers[0].lines[0].get_ydata()[0] == pytest.approx(2.0)
+    plt.close(fig)
+
+
+def test_a_single_category_is_a_group_in_the_middle_of_its_panel():
+    runs = rows(methods=("greedy", "auction", "hungarian"), robots=(5,), tasks=(6,), worlds=5)
+    summary = summarize(runs)
+    fig = fig_competitive_ratio(summary, ["greedy", "auction", "hungarian"], [5], [6],
+                                worlds=per_world(runs, "mean_sim_time"))
+    (ax,) = fig.axes
+    lo, hi = ax.get_xlim()
+    xs = [x for c in ax.containers for x in c.lines[0].get_xdata()]
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["5 robots,\n6 tasks"]
+    assert max(xs) - min(xs) < 0.25 * (hi - lo)  # the markers form one group
+    assert lo < min(xs) and max(xs) < hi and abs((lo + hi) / 2) < 1e-9
+    plt.close(fig)
+
+
+def test_grid_points_read_robots_and_tasks():
+    assert point_label(5, 6) == "5 robots, 6 tasks"
+    assert point_label(1, 1) == "1 robot, 1 task"
+
+
+def test_figures_take_every_colour_from_the_okabe_ito_palette(figures):
+    okabe = {palette.hex_colour(c) for c in palette.OKABE_ITO.values()}
+    for kind in KINDS:
+        for ax in _axes(figures[kind]):
+            assert {c.lines[0].get_color() for c in ax.containers} <= okabe
+    assert set(COLOURS.values()) <= set(palette.OKABE_ITO.values())
+    # one palette for figures and video: the same hues, from mrta_env.render.palette
+    from mrta_env.render.renderer import STATUS_COLOURS, TASK_WAITING
+    from mrta_env.sim.records import Status
+
+    assert style_of("auction").color == palette.hex_colour(TASK_WAITING)
+    assert style_of("greedy").color == palette.hex_colour(STATUS_COLOURS[Status.ASSIGNED])
+    spares = styles_of(["lookahead", "random", "learned"])
+    assert len({(s.color, s.marker) for s in spares.values()}) == 3
 
 
 @pytest.mark.parametrize("kind", ["4.4", "4.6", "4.9"])
-def test_absolute_figures_say_their_error_bars_are_one_sd_over_worlds(figures, kind):
-    assert "error bars: ±1 s.d. over worlds" in _note(figures[kind])
+def test_absolute_figures_say_their_bars_are_95_percent_intervals(figures, kind):
+    note = _note(figures[kind])
+    assert "markers: mean over worlds; bars: 95% confidence interval, percentile bootstrap" \
+        in note
 
 
 def test_all_six_figures_from_a_full_grid(tmp_path):
@@ -302,10 +394,13 @@ def test_competitive_ratio_figure_has_labels_legend_and_the_points():
     fig = fig_competitive_ratio(summary, ["greedy", "auction", "spatial_queue", "hungarian"],
                                 ROBOTS, TASKS)
     (ax,) = fig.axes
-    assert "Hungarian" in ax.get_ylabel() and ax.get_xlabel() == "robots-tasks"
+    assert "Hungarian" in ax.get_ylabel() and ax.get_xlabel() == "grid point"
     assert _legend(fig) == ["DG = decentralized greedy", "RA = repeated auctions",
                             "TM = spatial queue (transition matrix)",
                             "H = Hungarian, offline (baseline = 1)"]
     dg = ax.containers[0].lines[0].get_ydata()
     assert len(dg) == 16 and np.allclose(dg, 1.47)
+    ticks = [t.get_text() for t in ax.get_xticklabels()]
+    assert ticks[0] == "5 robots, 6 tasks" and ticks[-1] == "20 robots, 24 tasks"
+    assert not any("-" in t for t in ticks)
     plt.close(fig)

@@ -1,0 +1,110 @@
+"""How an allocator is named and drawn in tables and figures: the one lookup point.
+
+- :func:`label`: its short label (the thesis's DG, RA, TM, H; a variant adds its options),
+- :func:`legend_label`: ``"DG = decentralized greedy"``,
+- :func:`style_of`: its colour (from the Okabe-Ito palette of :mod:`mrta_env.render.palette`,
+  which the video renderer uses too) and marker,
+- :func:`allocator_order`: the legend order.
+
+Every table, figure and report section asks these functions, never the dictionaries below,
+so that the labels, colours and markers can move into each allocator's own spec in
+``policies/`` by changing this module alone.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+from mrta_env.render import palette
+from policies.variants import parse_name, variant_suffix
+
+LABELS = {"greedy": "DG", "auction": "RA", "spatial_queue": "TM", "hungarian": "H",
+          "hungarian_online": "H-online"}
+# What the thesis's abbreviations stand for; an allocator missing here is named by its label.
+DESCRIPTIONS = {"greedy": "decentralized greedy", "auction": "repeated auctions",
+                "spatial_queue": "spatial queue (transition matrix)",
+                "hungarian": "Hungarian, offline", "hungarian_online": "Hungarian, online",
+                "random": "random claims", "learned": "learned policy (RL)"}
+ORDER = ("greedy", "auction", "spatial_queue", "hungarian", "hungarian_online")
+COLOURS = {"greedy": palette.BLUE, "auction": palette.VERMILLION,
+           "spatial_queue": palette.BLUISH_GREEN, "hungarian": palette.REDDISH_PURPLE,
+           "hungarian_online": palette.ORANGE}
+MARKERS = {"greedy": "D", "auction": "s", "spatial_queue": "^", "hungarian": "X",
+           "hungarian_online": "o"}
+# for allocators without a style of their own (variants included), handed out in legend order
+SPARE_COLOURS = tuple(c for c in palette.SERIES if c not in COLOURS.values())
+SPARE_MARKERS = ("v", "P", "h", "<", ">", "*", "p")
+
+
+@dataclass(frozen=True)
+class Style:
+    """How a figure draws an allocator: ``color`` (``"#rrggbb"``), matplotlib ``marker``
+    and legend ``label``."""
+
+    color: str
+    marker: str
+    label: str
+
+    def as_kwargs(self) -> dict[str, str]:
+        """The style as matplotlib keyword arguments (``color``, ``marker``, ``label``)."""
+        return {"color": self.color, "marker": self.marker, "label": self.label}
+
+
+def base_name(name: str) -> str:
+    """The registry name of an allocator or variant (``"spatial_queue[matrix=own]"`` ->
+    ``"spatial_queue"``); a name it cannot read is its own base."""
+    try:
+        return parse_name(name)[0]
+    except ValueError:
+        return name
+
+
+def label(name: str) -> str:
+    """The thesis's label of an allocator (DG, RA, TM, H), or its own name; a variant adds
+    its option values: ``TM(own)`` for ``spatial_queue[matrix=own]``, ``DG(when_useless)``
+    for ``greedy[retire=when_useless]``."""
+    base = base_name(name)
+    if base == name:
+        return LABELS.get(name, name)
+    return LABELS.get(base, base) + variant_suffix(name)
+
+
+def legend_label(name: str) -> str:
+    """``"DG = decentralized greedy"`` for a known allocator; the label alone for one
+    without a description, e.g. ``"lookahead"``."""
+    short, long = label(name), DESCRIPTIONS.get(name)
+    return f"{short} = {long}" if long and long != short else short
+
+
+def style_of(name: str, spare: int = 0) -> Style:
+    """The colour, marker and legend label of allocator ``name``; one without a style of its
+    own gets spare style number ``spare`` (see :func:`styles_of`)."""
+    if name in COLOURS:
+        colour, marker = COLOURS[name], MARKERS[name]
+    else:
+        colour = SPARE_COLOURS[spare % len(SPARE_COLOURS)]
+        marker = SPARE_MARKERS[spare % len(SPARE_MARKERS)]
+    return Style(palette.hex_colour(colour), marker, legend_label(name))
+
+
+def styles_of(allocators: Sequence[str]) -> dict[str, Style]:
+    """:func:`style_of` of each allocator of one figure, the spare styles handed out in the
+    given order, so that no two of them share a style while spares last."""
+    spare = 0
+    out = {}
+    for name in allocators:
+        out[name] = style_of(name, spare)
+        spare += name not in COLOURS
+    return out
+
+
+def allocator_order(names: Iterable[str]) -> list[str]:
+    """Allocators in the thesis's legend order (DG, RA, TM, H), then the others by name;
+    each variant right after its allocator."""
+    def key(name: str) -> tuple[int, str, bool, str]:
+        base = base_name(name)
+        rank = ORDER.index(base) if base in ORDER else len(ORDER)
+        return rank, base, name != base, name
+
+    return sorted(set(names), key=key)
