@@ -21,7 +21,17 @@ from typing import Any
 
 import numpy as np
 
-from .axes_report import Row, _axis_text, _f, _group, _mean, _ok, _sorted_groups, _varies
+from .report_tables import (
+    Row,
+    axis_text,
+    group,
+    mean,
+    number,
+    ok_runs,
+    sorted_groups,
+    table_head,
+    varies,
+)
 from .styles import label
 
 DATA = Path(__file__).resolve().parent / "data"
@@ -135,7 +145,7 @@ def gap_section(runs: Sequence[Row], config: Mapping[str, Any] | None,
     the proven lower bound, and the grid points solved to optimality on every world run.
     A table of the one-holder rule (``hold="claim"``) is compared with ideal-mode runs
     only."""
-    kin = [r for r in _ok(runs) if r["motion"] == "kinematic" and r["failures"] == 0]
+    kin = [r for r in ok_runs(runs) if r["motion"] == "kinematic" and r["failures"] == 0]
     if not kin:
         return []
     table, meta = read_optimal(optimal_csv)
@@ -155,17 +165,17 @@ def gap_section(runs: Sequence[Row], config: Mapping[str, Any] | None,
         return lines + ["Not computed: the runs are not the instances of "
                         f"`{Path(optimal_csv).name}` ({'; '.join(why)}).", ""]
     others = [c for c in ("coordination", "radio_loss", "radio_latency", "radio_range")
-              if _varies(kin, c)]
+              if varies(kin, c)]
     heads = ["method", "robots", "tasks", *(c.replace("radio_", "") for c in others), "worlds",
              "completion (s)", "gap (%)", "measured against", "gap to best known (%)"]
     lines += [f"Completion time over the optimal makespan of the planning model "
               f"(`{Path(optimal_csv).name}`: straight lines at {meta.get('speed_m_s')} m/s, "
               f"dwell {meta.get('dwell')} s, default start poses; {meta.get('solver')}). Where "
               + (SECTION4_TEXT if hold == "inspection" else HOLD_TEXT), "",
-              "| " + " | ".join(heads) + " |", "|" + "---|" * len(heads)]
+              *table_head(heads)]
     key = lambda r: (r["allocator"], r["robots"], r["tasks"], *(r[c] for c in others))  # noqa: E731,E501
     below = []
-    for k, rows in _sorted_groups(_group(kin, key)):
+    for k, rows in sorted_groups(group(kin, key)):
         gaps, best, proven = [], [], 0
         for r in rows:
             ref = table[(r["robots"], r["tasks"], r["world_file"])]
@@ -179,10 +189,10 @@ def gap_section(runs: Sequence[Row], config: Mapping[str, Any] | None,
                 below.append(r["key"])
         against = ("optimum" if proven == len(rows) else "lower bound" if not proven
                    else f"optimum on {proven}, lower bound on {len(rows) - proven}")
-        cells = [label(k[0]), str(k[1]), str(k[2]), *(_axis_text(c, v)
+        cells = [label(k[0]), str(k[1]), str(k[2]), *(axis_text(c, v)
                                                      for c, v in zip(others, k[3:])),
-                 str(len(rows)), _f(_mean([float(r["completion_time"]) for r in rows])),
-                 f"{_mean(gaps):+.1f}", against, f"{_mean(best):+.1f}"]
+                 str(len(rows)), number(mean([float(r["completion_time"]) for r in rows])),
+                 f"{mean(gaps):+.1f}", against, f"{mean(best):+.1f}"]
         lines.append("| " + " | ".join(cells) + " |")
     if below:
         lines += ["", f"**{len(below)} run(s) finished below the proven lower bound**, so their "
@@ -228,7 +238,7 @@ def _refinements(meta: Mapping[str, Any]) -> list[str]:
 
 def _solved_points(runs: Sequence[Row], table: Mapping[tuple, Mapping[str, Any]]) -> list[str]:
     """The grid points whose every world run was solved to optimality, with the limits."""
-    worlds = _group(runs, lambda r: (r["robots"], r["tasks"]))
+    worlds = group(runs, lambda r: (r["robots"], r["tasks"]))
     solved, open_ = [], []
     for (m, n), rows in sorted(worlds.items()):
         files = sorted({r["world_file"] for r in rows})

@@ -11,9 +11,10 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from .axes_report import axes_line, axes_sections
+from .axes_report import axes_line, distributed_section, motion_section, with_axes
 from .claims import DIRECTION, FAILS, VERDICT_TEXT, Claim, check_claims, p_cell, tally
 from .explain import explain, same_choices
+from .gap_report import gap_sections
 from .styles import allocator_order, label
 from .summary import (
     at_reference,
@@ -156,6 +157,14 @@ def _variants(runs: Sequence[Mapping[str, Any]]) -> list[str]:
             "stop robots when they can do nothing more, DG and RA run them to the end."]
 
 
+def scenario_sections(runs: Sequence[Mapping[str, Any]],
+                      config: Mapping[str, Any] | None = None) -> list[str]:
+    """The sections on distributed coordination, physics against kinematic motion and the
+    optimality gap, each where the rows allow it (Markdown lines)."""
+    runs = with_axes(runs)
+    return [*distributed_section(runs), *motion_section(runs), *gap_sections(runs, config)]
+
+
 def build_report(runs: Sequence[Mapping[str, Any]], summary: Sequence[Mapping[str, Any]],
                  figures: Sequence[os.PathLike[str] | str] = (), title: str = "",
                  context: Mapping[str, Any] | None = None,
@@ -164,7 +173,7 @@ def build_report(runs: Sequence[Mapping[str, Any]], summary: Sequence[Mapping[st
     claims and diagnostics read the runs at the reference setting
     (:func:`baselines.summary.reference_setting`), and sections on distributed coordination,
     physics against kinematic motion and the optimality gap follow
-    (:func:`baselines.axes_report.axes_sections`; the gap needs ``config``, the grid's
+    (:func:`scenario_sections`; the gap needs ``config``, the grid's
     ``config.json``)."""
     all_runs, full_summary = runs, summary
     several = len(settings_in(runs)) > 1
@@ -200,7 +209,7 @@ def build_report(runs: Sequence[Mapping[str, Any]], summary: Sequence[Mapping[st
               "", *_claims_table(main), "", "### Further numbers of 4.4", "",
               *_claims_table(further), "", *explain(runs, summary),
               *_diagnostics(runs, summary), *_versus(summary),
-              *axes_sections(all_runs, config), "",
+              *scenario_sections(all_runs, config), "",
               "## Summary (mean and 95% interval over worlds)", "",
               to_markdown(full_summary)]
     if figures:

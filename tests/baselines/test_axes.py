@@ -216,7 +216,14 @@ def test_physics_against_kinematic_is_the_mean_of_per_world_differences():
                       _row("greedy", "physics", world=0, ct=110.0),
                       _row("greedy", "physics", world=1, ct=260.0)])
     table = [line for line in motion_section(runs) if line.startswith("| DG")]
-    assert table == ["| DG | 5 | 6 | 2 | 150.0 | 185.0 | +35.0 ± 35.4 | +20.0% |"]
+    assert table == ["| DG | 5 | 6 | 2 | 150.0 | 185.0 | +35.0 | +20.0% |"]  # 2: no interval
+    five = with_axes([_row("greedy", m, world=w, ct=100.0 + (10.0 * (w + 1) if m == "physics"
+                                                             else 0.0))
+                      for m in ("kinematic", "physics") for w in range(5)])
+    (line,) = [x for x in motion_section(five) if x.startswith("| DG")]
+    cell = line.split(" | ")[6]
+    low, high = (float(v) for v in cell.split("[")[1].rstrip("]").split(", "))
+    assert cell.startswith("+30.0 [") and 10.0 <= low < 30.0 < high <= 50.0
 
 
 # ------------------------------------------------------------------ a tiny grid, end to end
