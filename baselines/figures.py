@@ -37,7 +37,15 @@ import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
-from .stats import INTERVAL_TEXT, Interval, Key, Worlds, per_world, ratio_interval  # noqa: E402
+from .stats import (  # noqa: E402
+    INTERVAL_TEXT,
+    MIN_WORLDS,
+    Interval,
+    Key,
+    Worlds,
+    per_world,
+    ratio_interval,
+)
 from .styles import Style, allocator_order, legend_label, style_of, styles_of  # noqa: E402
 from .summary import METRICS, lookup, point_label  # noqa: E402
 
@@ -146,7 +154,13 @@ WORLD_HANDLE = (Line2D([], [], linestyle="none", marker="o", markersize=3,
 def _notes(kind: str, table: Table, allocators: Sequence[str], bars: str = "") -> str:
     """The note under a title: what the markers, bars and small markers are; n."""
     what = "mean over worlds" if kind == "mean" else "ratio of the means over worlds"
-    bars = f"bars: {INTERVAL_TEXT}" + (f", {bars}" if bars else "")
+    names = set(allocators)
+    most = max((int(r["runs"]) - int(r.get("errors", 0)) for (a, _, _), r in table.items()
+                if a in names), default=0)
+    if most < MIN_WORLDS:
+        bars = f"no bars: a 95% interval needs {MIN_WORLDS} worlds or more"
+    else:
+        bars = f"bars: {INTERVAL_TEXT}" + (f", {bars}" if bars else "")
     return f"markers: {what}; {bars}; {worlds_note(table, allocators)}"
 
 

@@ -26,7 +26,7 @@ from matplotlib.lines import Line2D  # noqa: E402
 
 from .axes_report import with_axes  # noqa: E402
 from .figures import WORLD_HANDLE, frame_figure, label_panel, panels  # noqa: E402
-from .stats import INTERVAL_TEXT, mean_interval  # noqa: E402
+from .stats import INTERVAL_TEXT, MIN_WORLDS, mean_interval  # noqa: E402
 from .styles import allocator_order, styles_of  # noqa: E402
 from .summary import describe_setting, point_label, reference_setting, setting_of  # noqa: E402
 
@@ -95,8 +95,10 @@ def fig_completion_vs_loss(runs: Sequence[Row]) -> Figure:
                     sharey=False)
     worlds = sorted({len(v) for v in cells.values()})
     n_text = str(worlds[0]) if len(worlds) == 1 else f"{worlds[0]}-{worlds[-1]}"
-    note = (f"distributed coordination, {where}; markers: mean over worlds; bars: "
-            f"{INTERVAL_TEXT}; n = {n_text} worlds per point")
+    bars = (f"bars: {INTERVAL_TEXT}" if worlds and worlds[-1] >= MIN_WORLDS else
+            f"no bars: a 95% interval needs {MIN_WORLDS} worlds or more")
+    note = (f"distributed coordination, {where}; markers: mean over worlds; {bars}; n = "
+            f"{n_text} worlds per point")
     extra = [WORLD_HANDLE]
     if ideal:
         extra.append((Line2D([], [], linestyle="none", marker="o", markerfacecolor="none",

@@ -275,7 +275,7 @@ def test_below_five_worlds_no_interval_is_drawn():
     (ax,) = _axes(fig)
     (low, high), = _bar_ends(ax)[0]
     assert low == high == pytest.approx(106.25)  # a bar of length 0: the mean alone
-    assert "none below 5 worlds" in _note(fig)
+    assert "no bars: a 95% interval needs 5 worlds or more" in _note(fig)
     plt.close(fig)
 
 
