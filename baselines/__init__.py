@@ -10,7 +10,11 @@ The layer above :mod:`policies`: may import :mod:`mrta_env` and :mod:`policies`;
 | ``runner`` | one episode per run, in parallel (process pool or Ray), resumable |
 | ``results`` | the row schema, atomic shards, ``runs.csv`` / ``robots.csv`` |
 | ``summary``, ``versus``, ``figures`` | tables and the thesis's figures |
+| ``stats`` | per-world values, 95% bootstrap intervals, the tests behind the verdicts |
+| ``styles`` | each allocator's label, legend text, colour and marker (the one lookup point) |
 | ``claims``, ``explain``, ``report`` | the report: claims of 4.4, verdicts, diagnostics |
+| ``axes_report``, ``gap_report`` | report sections: scenario axes, optimality gap |
+| ``report_tables`` | the table helpers those sections share |
 | ``evaluate`` | the pipeline: run, then write every output |
 | ``episode`` | one episode of a named allocator, optionally rendered (``mrta run``) |
 | ``worlds`` | the shipped worlds (re-exported from :mod:`mrta_env.worlds`) |
