@@ -6,7 +6,10 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # pygame loads only when a video is recorded
+    from mrta_env.render.video import TimedRecorder
 
 
 class RecordingEnv:
@@ -22,7 +25,7 @@ class RecordingEnv:
     decision step until the next.
     """
 
-    def __init__(self, env: Any, recorder: Any) -> None:
+    def __init__(self, env: Any, recorder: TimedRecorder) -> None:
         self._env, self._recorder = env, recorder
         self.ticks_observed = False
 
