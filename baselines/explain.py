@@ -3,7 +3,7 @@ thesis's.
 
 Every sentence states a measured fact (counts, shares, ratios); none is written in advance.
 Besides the episode-level comparisons, the run rows carry per-episode measurements
-(:mod:`policies.stats` for the decisions, :mod:`baselines.measures` for the paths), reported
+(:mod:`policies.common.stats` for the decisions, :mod:`baselines.measures` for the paths), reported
 per allocator and grid point (:data:`MEASURED`): the share of claims that skip the claimer's
 nearest free task, the share of decisions identical to greedy's on the same snapshot, each
 robot's tour excess over the best visiting order of its own tasks, the mean final leg, and
@@ -21,7 +21,8 @@ from typing import Any
 
 from .claims import DISTANCES, RATIOS
 from .readings import readings_section
-from .summary import allocator_order, base_name, label, lookup
+from .styles import allocator_order, base_name, label
+from .summary import lookup
 
 Rows = Sequence[Mapping[str, Any]]
 

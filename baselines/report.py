@@ -11,15 +11,16 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from .axes_report import axes_line, axes_sections
-from .claims import DIRECTION, FAILS, Claim, check_claims, tally
+from .axes_report import axes_line, distributed_section, motion_section, with_axes
+from .claims import DIRECTION, FAILS, VERDICT_TEXT, Claim, check_claims, p_cell, tally
 from .explain import explain, same_choices
+from .gap_report import gap_sections
+from .styles import allocator_order, label
 from .summary import (
-    allocator_order,
     at_reference,
     competitive_ratios,
     describe_setting,
-    label,
+    point_label,
     reference_setting,
     settings_in,
     summarize,
@@ -33,11 +34,12 @@ VERSUS_SUBJECTS: dict[str, tuple[str, ...] | None] = {"learned": None}
 
 
 def _claims_table(claims: Sequence[Claim]) -> list[str]:
-    lines = ["| where | claim | thesis | ours | verdict | detail |", "|---|---|---|---|---|---|"]
+    lines = ["| where | claim | thesis | ours | worlds | p | verdict | detail |",
+             "|---|---|---|---|---|---|---|---|"]
     for c in claims:
         verdict = f"**{c.verdict}**" if c.verdict in (FAILS, DIRECTION) else c.verdict
-        lines.append(f"| {c.where} | {c.text} | {c.thesis} | {c.ours} | {verdict} | "
-                     f"{c.detail} |")
+        lines.append(f"| {c.where} | {c.text} | {c.thesis} | {c.ours} | {c.worlds or '-'} | "
+                     f"{p_cell(c)} | {verdict} | {c.detail} |")
     return lines
 
 
@@ -118,10 +120,9 @@ def _diagnostics(runs: Sequence[Mapping[str, Any]], summary: Sequence[Mapping[st
                          f"completion time and team distance) in {same} of {total} episodes.")
     cr = competitive_ratios(summary)
     if cr:
-        lines += ["", "### Competitive ratio per grid point (Fig. 4.10)", "",
-                  "| method | " + " | ".join(f"{m}-{n}" for m, n in sorted(
-                      {(k[1], k[2]) for k in cr})) + " |"]
         points = sorted({(k[1], k[2]) for k in cr})
+        lines += ["", "### Competitive ratio per grid point (Fig. 4.10)", "",
+                  "| method | " + " | ".join(point_label(m, n) for m, n in points) + " |"]
         lines.append("|---|" + "---|" * len(points))
         for a in allocator_order({k[0] for k in cr}):
             lines.append(f"| {label(a)} | " + " | ".join(
@@ -156,6 +157,14 @@ def _variants(runs: Sequence[Mapping[str, Any]]) -> list[str]:
             "stop robots when they can do nothing more, DG and RA run them to the end."]
 
 
+def scenario_sections(runs: Sequence[Mapping[str, Any]],
+                      config: Mapping[str, Any] | None = None) -> list[str]:
+    """The sections on distributed coordination, physics against kinematic motion and the
+    optimality gap, each where the rows allow it (Markdown lines)."""
+    runs = with_axes(runs)
+    return [*distributed_section(runs), *motion_section(runs), *gap_sections(runs, config)]
+
+
 def build_report(runs: Sequence[Mapping[str, Any]], summary: Sequence[Mapping[str, Any]],
                  figures: Sequence[os.PathLike[str] | str] = (), title: str = "",
                  context: Mapping[str, Any] | None = None,
@@ -164,14 +173,14 @@ def build_report(runs: Sequence[Mapping[str, Any]], summary: Sequence[Mapping[st
     claims and diagnostics read the runs at the reference setting
     (:func:`baselines.summary.reference_setting`), and sections on distributed coordination,
     physics against kinematic motion and the optimality gap follow
-    (:func:`baselines.axes_report.axes_sections`; the gap needs ``config``, the grid's
+    (:func:`scenario_sections`; the gap needs ``config``, the grid's
     ``config.json``)."""
     all_runs, full_summary = runs, summary
     several = len(settings_in(runs)) > 1
     if several:
         runs = at_reference(all_runs)
         summary = summarize(runs)
-    main, further = check_claims(summary)
+    main, further = check_claims(summary, runs)
     counts = tally(main)
     robots = sorted({s["robots"] for s in full_summary})
     tasks = sorted({s["tasks"] for s in full_summary})
@@ -195,13 +204,13 @@ def build_report(runs: Sequence[Mapping[str, Any]], summary: Sequence[Mapping[st
                   "the summary at the end and the sections after the claims read them all."]
     lines += ["", "## Claims of section 4.4", "",
               f"Verdicts: {', '.join(f'{v} {k}' for k, v in counts.items())}. "
-              "'holds' = within the tolerance in the detail column; 'direction only' = same "
-              "sign or ordering, another size; 'not measured' = the grid lacks the points.",
+              + VERDICT_TEXT + " `worlds`: the fewest at a grid point the claim reads. "
+              "Our numbers are of means over worlds, as the thesis's.",
               "", *_claims_table(main), "", "### Further numbers of 4.4", "",
               *_claims_table(further), "", *explain(runs, summary),
               *_diagnostics(runs, summary), *_versus(summary),
-              *axes_sections(all_runs, config), "",
-              "## Summary (mean ± standard deviation over worlds)", "",
+              *scenario_sections(all_runs, config), "",
+              "## Summary (mean and 95% interval over worlds)", "",
               to_markdown(full_summary)]
     if figures:
         lines += ["## Figures", ""]

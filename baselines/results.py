@@ -67,7 +67,7 @@ RUN_COLUMNS = ID_COLUMNS + (
     "total_energy",        # J
     "collisions",
     *COORDINATION_COLUMNS,
-    # the decisions (the allocator's stats(), policies.stats); NaN for allocators without it
+    # the decisions (the allocator's stats(), policies.common.stats); NaN for allocators without it
     "claims",              # claims made
     "skip_share",          # share of claims skipping the claimer's nearest free task
     "rounds",              # decision points where some robot had an eligible task

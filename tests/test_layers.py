@@ -199,10 +199,39 @@ def test_the_cycle_finder_finds_a_cycle():
     assert cycles({"a": {"b"}, "b": set()}) == []
 
 
-@pytest.mark.parametrize("package", ("mrta_env", "policies", "train"))
+@pytest.mark.parametrize("package", PACKAGES)
 def test_no_two_modules_import_each_other(package):
     """No import loop among the modules of a package, directly or through others, lazy
     imports and ``TYPE_CHECKING`` ones included (a package's ``__init__`` importing its own
     modules is an edge like any other)."""
     found = cycles(import_graph((package,)))
     assert not found, "modules in an import loop: " + "; ".join(" <-> ".join(c) for c in found)
+
+
+def private_imports(package: str) -> list[str]:
+    """``module imports other.name`` for every private name (``_x``, not ``__x__``) that a
+    module of ``package`` takes from another module of the repository."""
+    out = []
+    for path in sources(package):
+        me = _module_name(path)
+        pkg = me if path.name == "__init__.py" else me.rpartition(".")[0]
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if not isinstance(node, ast.ImportFrom):
+                continue
+            if node.level:
+                parts = pkg.split(".")
+                base = ".".join(parts[:len(parts) - node.level + 1]
+                                + ([node.module] if node.module else []))
+            else:
+                base = node.module or ""
+            if base.split(".")[0] not in PACKAGES or base == me:
+                continue
+            out += [f"{me} imports {base}.{a.name}" for a in node.names
+                    if a.name.startswith("_") and not a.name.startswith("__")]
+    return out
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_no_module_takes_private_names_of_another(package):
+    found = private_imports(package)
+    assert not found, "private names used across modules:\n" + "\n".join(found)

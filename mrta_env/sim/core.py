@@ -14,7 +14,8 @@ declared here, typed, in the section "the motion model interface": the abstract 
 (``gps``, ``speed``, ``omega``, ``ir_readings``, ``bumpers``, ``layer``) and the hooks it may
 override (``_on_claim``, ``_after_claims``, ``_defer_retire``, ``_on_retire``,
 ``_after_inspection``, ``_on_fail``, ``_after_refusal``, ``_after_give_up``; no-ops here). A
-model's stepping calls the shared rules below in order (``_check_faults``, the radio,
+model's stepping calls ``_moved`` whenever the clock moves (for watchers) and the shared rules
+below in order (``_check_faults``, the radio,
 ``_coordinate``, ``_arrive``, its own inspection detection with ``_refusal`` / ``_refuse`` and
 ``_finish_inspection``, ``_retire_finished``); ``docs/adding-a-motion-model.md`` walks
 through one.
@@ -39,6 +40,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from typing import ClassVar
 
 import numpy as np
@@ -85,6 +87,28 @@ class World(ABC):
         self.m = cfg.num_robots
         self.capacity = self.scenario.capacity
         self._ready = False
+        self._watchers: list[Callable[[World], None]] = []
+
+    def watch(self, watcher: Callable[[World], None]) -> None:
+        """Call ``watcher(world)`` whenever the simulated time moves (after every control
+        tick of a ticking model, after every event of an event-driven one): for recorders,
+        which must only read the world (a watcher that changes it changes the episode)."""
+        self._watchers.append(watcher)
+
+    @property
+    def watchers(self) -> tuple[Callable[[World], None], ...]:
+        """Who :meth:`watch` es the world now."""
+        return tuple(self._watchers)
+
+    def unwatch(self, watcher: Callable[[World], None]) -> None:
+        """Stop calling ``watcher`` (a no-op for one not watching)."""
+        if watcher in self._watchers:
+            self._watchers.remove(watcher)
+
+    def _moved(self) -> None:
+        """The simulated time moved: tell the watchers (a motion model calls this)."""
+        for watcher in self._watchers:
+            watcher(self)
 
     # ----------------------------------------------------------------- set-up
     def reset(self, seed: int | None = None, auto_retire: bool | None = None) -> None:

@@ -337,6 +337,8 @@ class KinematicWorld(World):
         self._inspect()
         if self._pending_events:
             self._retire_finished()
+        if self._watchers:
+            self._moved()
         return {e.kind for e in self._pending_events}
 
     def _move(self, t: float, account: bool = True, driving: np.ndarray | None = None

@@ -214,6 +214,8 @@ class PhysicsWorld(World):
             for robot in np.flatnonzero(self.retire_pending & ~self.pilot.parking).tolist():
                 self.retire(robot)
         self._control()
+        if self._watchers:
+            self._moved()
         return {e.kind for e in self._pending_events}
 
     # ----------------------------------------------------------------- internals

@@ -9,5 +9,5 @@ __all__ = ["SPEC", "RandomAllocator", "random_assign", "random_choice"]
 SPEC = AllocatorSpec(
     name="random", kind="sanity", summary="random valid claims",
     build=RandomAllocator, robot=random_robot, retire="when_useless",
-    style=Style("random", "random claims", "#999999", "P"),
+    style=Style("random", "random claims", "#464646", "P"),
 )
