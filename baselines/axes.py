@@ -22,8 +22,6 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-MOTIONS = ("physics", "kinematic")
-COORDINATIONS = ("ideal", "distributed")
 DEFAULT_FAILURE_TIME = 30.0  # s
 AXES = ("motion", "coordination", "radio_loss", "radio_latency", "radio_range", "failures")
 # the value of each axis that leaves a run as it was before the axes existed
@@ -69,11 +67,6 @@ class Setting:
     radio_range: float | None = None
     failures: int = 0
     failure_time: float = DEFAULT_FAILURE_TIME
-
-    @property
-    def is_default(self) -> bool:
-        """Whether every axis is at its default (the run is as it was before the axes)."""
-        return all(getattr(self, a) == DEFAULTS[a] for a in AXES)
 
     def failing(self) -> tuple[int, ...]:
         """Indices of the robots that fail: 1 .. ``failures``."""

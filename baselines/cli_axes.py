@@ -9,6 +9,8 @@ import argparse
 from collections.abc import Callable
 from typing import Any
 
+from mrta_env.config import COORDINATION_MODES, motion_names
+
 from . import axes as ax
 from .axes import AxisError
 
@@ -53,13 +55,13 @@ def _axis(check: Callable[[Any], Any]) -> Callable[[Callable[[str], Any]], Any]:
     return wrap
 
 
-@_axis(lambda v: ax.check_choices("motion", v, ax.MOTIONS))
+@_axis(lambda v: ax.check_choices("motion", v, motion_names()))
 def motion_list(text: str) -> list[str]:
     """``physics,kinematic``."""
     return _items(text)
 
 
-@_axis(lambda v: ax.check_choices("coordination", v, ax.COORDINATIONS))
+@_axis(lambda v: ax.check_choices("coordination", v, COORDINATION_MODES))
 def coordination_list(text: str) -> list[str]:
     """``ideal,distributed``."""
     return _items(text)

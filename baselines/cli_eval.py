@@ -253,10 +253,12 @@ def add_evaluate(sub: argparse._SubParsersAction) -> None:
 def _add_axis_options(ev: argparse.ArgumentParser) -> None:
     """The scenario axes of ``evaluate`` (:mod:`baselines.axes`): motion, coordination,
     radio loss, latency (s) and range (m), failures and their time (s)."""
+    from mrta_env.config import MOTION_MODELS
+
+    models = "; ".join(f"{m.name}: {m.summary}" for m in MOTION_MODELS.values())
     ev.add_argument("--motion", type=motion_list, metavar="M[,M]",
-                    help="motion models, an axis: physics (default; pymunk) and/or kinematic "
-                    "(straight lines at constant speed; per simulated second about 20-30x faster "
-                    "per env step and 50-70x for the world alone: mrta bench motion)")
+                    help=f"motion models, an axis (default physics; {models}; mrta bench "
+                    "motion compares their speeds)")
     ev.add_argument("--coordination", type=coordination_list, metavar="C[,C]",
                     help="coordination modes, an axis: ideal (default; every robot knows the "
                     "truth) and/or distributed (each robot runs its own allocator on its own "

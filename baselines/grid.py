@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from mrta_env.config import COORDINATION_MODES, motion_names
 from mrta_env.sim.taskfile import read_task_file
 from mrta_env.worlds import find_worlds, parse_world_name
 from policies import GRID, VARIANTS, canonical_name, make_allocator, spec
@@ -113,9 +114,9 @@ class GridSpec:
         """Normalise and check the axes (:class:`baselines.axes.AxisError` naming the
         field)."""
         set_ = object.__setattr__
-        set_(self, "motion", ax.check_choices("motion", self.motion, ax.MOTIONS))
+        set_(self, "motion", ax.check_choices("motion", self.motion, motion_names()))
         set_(self, "coordination", ax.check_choices("coordination", self.coordination,
-                                                    ax.COORDINATIONS))
+                                                    COORDINATION_MODES))
         set_(self, "radio_loss", ax.check_loss(self.radio_loss))
         set_(self, "radio_latency", ax.check_latency(self.radio_latency))
         set_(self, "radio_range", ax.check_range(self.radio_range))

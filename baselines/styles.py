@@ -17,20 +17,11 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 from mrta_env.render import palette
-from policies import specs
+from policies import specs, style
 from policies.variants import parse_name, variant_suffix
 
-# each plug-in's own style (policies.spec.Style): its label, what it stands for, its colour
-# (one of the palette's) and marker
-LABELS = {s.name: s.style.label for s in specs()}
-DESCRIPTIONS = {s.name: s.style.description for s in specs()}
-COLOURS = {s.name: s.style.color for s in specs()}
-MARKERS = {s.name: s.style.marker for s in specs()}
 # the thesis's legend order (DG, RA, TM, H), then the online Hungarian
 ORDER = ("greedy", "auction", "spatial_queue", "hungarian", "hungarian_online")
-# for allocators without a style of their own (variants included), handed out in legend order
-SPARE_COLOURS = tuple(c for c in (palette.hex_colour(h) for h in palette.SERIES)
-                      if c not in {v.lower() for v in COLOURS.values()})
 SPARE_MARKERS = ("v", "P", "h", "<", ">", "*", "p")
 
 
@@ -62,27 +53,42 @@ def label(name: str) -> str:
     its option values: ``TM(own)`` for ``spatial_queue[matrix=own]``, ``DG(when_useless)``
     for ``greedy[retire=when_useless]``."""
     base = base_name(name)
-    if base == name:
-        return LABELS.get(name, name)
-    return LABELS.get(base, base) + variant_suffix(name)
+    own = style(base)
+    short = own.label if own is not None else base
+    return short if base == name else short + variant_suffix(name)
 
 
 def legend_label(name: str) -> str:
     """``"DG = decentralized greedy"`` for a known allocator; the label alone for one
     without a description, e.g. ``"lookahead"``."""
-    short, long = label(name), DESCRIPTIONS.get(name)
+    own = style(name) if base_name(name) == name else None
+    short, long = label(name), (own.description if own is not None else None)
     return f"{short} = {long}" if long and long != short else short
 
 
 def style_of(name: str, spare: int = 0) -> Style:
     """The colour, marker and legend label of allocator ``name``; one without a style of its
     own gets spare style number ``spare`` (see :func:`styles_of`)."""
-    if name in COLOURS:
-        colour, marker = COLOURS[name], MARKERS[name]
+    own = style(name) if base_name(name) == name else None
+    if own is not None:
+        colour, marker = own.color, own.marker
     else:
-        colour = SPARE_COLOURS[spare % len(SPARE_COLOURS)]
+        spares = spare_colours()
+        colour = spares[spare % len(spares)]
         marker = SPARE_MARKERS[spare % len(SPARE_MARKERS)]
     return Style(colour.lower(), marker, legend_label(name))
+
+
+def colours() -> dict[str, str]:
+    """Every registered allocator's own colour (``#rrggbb``)."""
+    return {s.name: s.style.color for s in specs()}
+
+
+def spare_colours() -> tuple[str, ...]:
+    """The palette's series hues that no registered allocator has, for variants and
+    allocators without a style of their own."""
+    taken = {c.lower() for c in colours().values()}
+    return tuple(c for c in (palette.hex_colour(h) for h in palette.SERIES) if c not in taken)
 
 
 def styles_of(allocators: Sequence[str]) -> dict[str, Style]:
@@ -92,7 +98,7 @@ def styles_of(allocators: Sequence[str]) -> dict[str, Style]:
     out = {}
     for name in allocators:
         out[name] = style_of(name, spare)
-        spare += name not in COLOURS
+        spare += not (base_name(name) == name and style(name) is not None)
     return out
 
 

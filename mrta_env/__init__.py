@@ -26,6 +26,7 @@ from . import worlds
 from .api.env import MRTAParallelEnv
 from .api.single import register as _register_gymnasium
 from .config import (
+    MOTION_MODELS,
     ArenaConfig,
     ArrivalConfig,
     ConfigError,
@@ -44,7 +45,7 @@ from .config import (
 )
 from .sim.core import World
 from .sim.messages import Field, Message, MessageKind
-from .sim.motion import MOTION_MODELS, make_world
+from .sim.motion import make_world
 from .sim.records import Event, Status
 from .sim.taskfile import TaskFileError, read_task_file, write_task_file
 from .sim.views import BoardView

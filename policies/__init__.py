@@ -54,6 +54,7 @@ from .registry import (
     spec_of,
     specs,
     style,
+    unregister,
 )
 from .rollout import RuleWarning, apply_decision, check_env, rollout
 from .spatial_queue import SpatialQueueAllocator
@@ -67,5 +68,5 @@ __all__ = [
     "RuleWarning", "Snapshot", "SnapshotAllocator", "SpatialQueueAllocator", "Style",
     "TeamSpec", "allocator_stats", "apply_decision", "as_distributed", "canonical_name",
     "check_env", "check_name", "make_allocator", "make_env", "register", "reset_options",
-    "rollout", "spec", "spec_of", "specs", "style",
+    "rollout", "spec", "spec_of", "specs", "style", "unregister",
 ]

@@ -48,7 +48,7 @@ from .variants import format_name, parse_name
 
 __all__ = ["ALLOCATORS", "GRID", "PLUGINS", "THESIS", "VARIANTS", "allocator_stats",
            "as_distributed", "canonical_name", "check_name", "make_allocator", "make_env",
-           "register", "reset_options", "spec", "spec_of", "specs", "style"]
+           "register", "reset_options", "spec", "spec_of", "specs", "style", "unregister"]
 
 # the plug-ins, in the order tables and figures list them: one line each
 PLUGINS: tuple[str, ...] = (
@@ -75,8 +75,19 @@ def register(new: AllocatorSpec) -> AllocatorSpec:
     return new
 
 
+def unregister(name: str) -> None:
+    """Remove a spec that :func:`register` added at run time (ValueError for a plug-in of
+    :data:`PLUGINS` or an unknown name)."""
+    if name not in _SPECS:
+        raise ValueError(f"no allocator named {name!r} is registered")
+    if name in _BUILT_IN:
+        raise ValueError(f"{name} is a plug-in of policies.registry.PLUGINS")
+    del _SPECS[name]
+
+
 for _module in PLUGINS:
     register(importlib.import_module(_module).SPEC)
+_BUILT_IN = frozenset(_SPECS)
 
 THESIS: tuple[str, ...] = tuple(n for n, s in _SPECS.items() if s.kind == "thesis")
 GRID: tuple[str, ...] = tuple(n for n, s in _SPECS.items() if s.in_grid)

@@ -16,6 +16,7 @@ import time
 import warnings
 from typing import Any
 
+from mrta_env.config import motion_names
 from mrta_env.worlds import path as world_path
 from policies import make_allocator, make_env, rollout
 
@@ -63,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
                         help=f"allocators, comma-separated (default {','.join(ONLINE)})")
     parser.add_argument("--repeats", type=int, default=3,
                         help="alternating ideal/distributed runs per allocator (default 3)")
-    parser.add_argument("--motion", choices=("physics", "kinematic"), default="physics",
+    parser.add_argument("--motion", choices=motion_names(), default="physics",
                         help="motion model of both modes (default physics)")
     args = parser.parse_args(argv)
     names = tuple(n for n in args.policies.split(",") if n)

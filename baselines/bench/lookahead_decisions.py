@@ -21,6 +21,7 @@ from typing import Any
 
 import policies
 from baselines.grid import GridSpec, episode_seed
+from mrta_env.config import motion_names
 from mrta_env.worlds import path as world_path
 
 
@@ -62,7 +63,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--robots", type=int, default=20)
     parser.add_argument("--world", default="t24_w00")
-    parser.add_argument("--motion", choices=("kinematic", "physics"), default="kinematic")
+    parser.add_argument("--motion", choices=motion_names(), default="kinematic")
     parser.add_argument("--seed", type=int, default=None,
                         help="episode seed (default: the thesis grid's for this world)")
     parser.add_argument("--policy", action="append", default=None,

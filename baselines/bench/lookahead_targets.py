@@ -45,6 +45,7 @@ import mrta_env
 import policies
 from baselines.grid import ROBOTS, TASKS, episode_seed
 from baselines.optimal import load_instance, lower_bound
+from mrta_env.config import motion_names
 from policies.variants import split_names
 
 FOUR = ("spatial_queue", "greedy", "auction", "hungarian")
@@ -140,7 +141,7 @@ def episode(name: str, robots: int, tasks: int, world: int, motion: str
 
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--motion", default="kinematic", choices=("kinematic", "physics"))
+    ap.add_argument("--motion", default="kinematic", choices=motion_names())
     ap.add_argument("--points", default=",".join(f"{m}x{n}" for m in ROBOTS for n in TASKS),
                     help="grid points ROBOTSxTASKS, comma-separated (default: all 16)")
     ap.add_argument("--worlds", type=int, default=10, help="worlds per point (default 10)")

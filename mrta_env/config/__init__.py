@@ -13,7 +13,7 @@ SI units everywhere (metres, seconds, radians, kilograms).
 | ``tasks`` | :class:`TaskSpec`, :class:`ArrivalConfig`, :class:`InspectionConfig` |
 | ``rewards`` | :class:`RewardConfig` |
 | ``observation`` | :class:`ObservationBounds`, :class:`FeatureConfig` |
-| ``motion`` | :class:`KinematicConfig` (the straight-line motion model) |
+| ``motion`` | the registry of motion models by name; :class:`KinematicConfig` |
 | ``coordination`` | :class:`DistributedConfig`, :class:`FaultConfig` |
 | ``checks`` | :class:`ConfigError` and the validators |
 """
@@ -28,12 +28,17 @@ from .episode import (
     DECISION_MODES,
     INFOS,
     INVALID_ACTIONS,
-    MOTIONS,
     OBSERVATIONS,
     EnvConfig,
     make_config,
 )
-from .motion import KinematicConfig
+from .motion import (
+    MOTION_MODELS,
+    KinematicConfig,
+    MotionModel,
+    motion_names,
+    register_motion_model,
+)
 from .observation import FeatureConfig, ObservationBounds
 from .radio import RadioConfig
 from .rewards import RewardConfig
@@ -42,9 +47,9 @@ from .tasks import ARRIVAL_MODES, ArrivalConfig, InspectionConfig, TaskSpec
 
 __all__ = [
     "ACTION_MODES", "AGENT_SETS", "ARRIVAL_MODES", "COORDINATION_MODES", "DECISION_MODES",
-    "INFOS", "INVALID_ACTIONS", "MOTIONS", "OBSERVATIONS", "ArenaConfig", "ArrivalConfig",
-    "ConfigError", "ControllerConfig", "DistributedConfig", "EnvConfig", "FaultConfig",
-    "FeatureConfig", "InspectionConfig", "KinematicConfig",
+    "INFOS", "INVALID_ACTIONS", "MOTION_MODELS", "OBSERVATIONS", "ArenaConfig",
+    "ArrivalConfig", "ConfigError", "ControllerConfig", "DistributedConfig", "EnvConfig",
+    "FaultConfig", "FeatureConfig", "InspectionConfig", "KinematicConfig", "MotionModel",
     "ObservationBounds", "Obstacle", "RadioConfig", "RewardConfig", "RobotConfig",
-    "SensorConfig", "TaskSpec", "make_config",
+    "SensorConfig", "TaskSpec", "make_config", "motion_names", "register_motion_model",
 ]

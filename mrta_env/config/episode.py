@@ -19,7 +19,7 @@ from .arena import ArenaConfig
 from .checks import ConfigError, as_float, as_int, as_sequence, as_str, check, finite, positive
 from .controller import ControllerConfig
 from .coordination import COORDINATION_MODES, DistributedConfig, FaultConfig
-from .motion import KinematicConfig
+from .motion import MOTION_MODELS, KinematicConfig, motion_names
 from .observation import FeatureConfig, ObservationBounds
 from .physics import check_physics
 from .radio import RadioConfig
@@ -28,14 +28,11 @@ from .robot import RobotConfig, SensorConfig
 from .tasks import ArrivalConfig, InspectionConfig, TaskSpec
 
 __all__ = ["ACTION_MODES", "AGENT_SETS", "DECISION_MODES", "INFOS", "INVALID_ACTIONS",
-           "MOTIONS", "OBSERVATIONS", "EnvConfig", "make_config"]
+           "OBSERVATIONS", "EnvConfig", "make_config"]
 
 T = TypeVar("T")
 
 DECISION_MODES = ("event", "fixed")
-# the motion models by name (their implementations: mrta_env.sim.motion.MOTION_MODELS, which
-# registers exactly these names)
-MOTIONS = ("physics", "kinematic")
 ACTION_MODES = ("allocate", "wheels")
 INVALID_ACTIONS = ("raise", "ignore")
 OBSERVATIONS = ("full", "own", "features", "none")
@@ -155,7 +152,8 @@ class EnvConfig:
         """The named modes: known values, and only the combinations that work together."""
         check(self.decision_mode in DECISION_MODES,
                f"decision_mode must be one of {DECISION_MODES}, got {self.decision_mode!r}")
-        check(self.motion in MOTIONS, f"motion must be one of {MOTIONS}, got {self.motion!r}")
+        check(self.motion in MOTION_MODELS,
+              f"motion must be one of {motion_names()}, got {self.motion!r}")
         check(self.coordination in COORDINATION_MODES,
               f"coordination must be one of {COORDINATION_MODES}, got {self.coordination!r}")
         check(not (self.coordination == "distributed" and self.action_mode == "wheels"),

@@ -9,7 +9,7 @@ pygame, nor :mod:`mrta_env.api` or :mod:`mrta_env.render`.
 | ``core`` | :class:`World`: the rules every motion model shares; the motion model interface |
 | ``physics`` | :class:`PhysicsWorld`: the physics model, stepped by control ticks |
 | ``kinematic`` | :class:`KinematicWorld`: straight lines at constant speed, event to event |
-| ``motion`` | the registry of motion models by name, :func:`make_world` |
+| ``motion`` | :func:`make_world`: the world of a config's motion model |
 | ``coordination`` | the ideal and distributed coordination modes (the robots' radio software) |
 | ``beliefs`` | what each robot believes in the distributed mode |
 | ``messages`` | declared message kinds and their payload schemas; the system kinds |
@@ -31,10 +31,10 @@ pygame, nor :mod:`mrta_env.api` or :mod:`mrta_env.render`.
 
 from .core import World
 from .kinematic import KinematicWorld
-from .motion import MOTION_MODELS, MotionModel, make_world
+from .motion import make_world, world_class
 from .physics import PhysicsWorld
 from .records import Event, Status
 from .views import BoardView, RenderState
 
-__all__ = ["MOTION_MODELS", "BoardView", "Event", "KinematicWorld", "MotionModel",
-           "PhysicsWorld", "RenderState", "Status", "World", "make_world"]
+__all__ = ["BoardView", "Event", "KinematicWorld", "PhysicsWorld", "RenderState", "Status",
+           "World", "make_world", "world_class"]

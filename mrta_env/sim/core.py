@@ -6,7 +6,7 @@ clock and the event log.
 **motion model** subclasses it and moves the robots: :class:`~mrta_env.sim.physics.PhysicsWorld`
 (pymunk physics, the subsumption controller, sensors) or
 :class:`~mrta_env.sim.kinematic.KinematicWorld` (straight lines at constant speed);
-:data:`mrta_env.sim.motion.MOTION_MODELS` names them. What a motion model must provide is
+:data:`mrta_env.config.MOTION_MODELS` names them. What a motion model must provide is
 declared here, typed, in the section "the motion model interface": the abstract methods
 (:meth:`World._build`, :meth:`World._start`, :meth:`World.advance`, :meth:`World.true_pose`,
 :meth:`World.ir_beams`, :meth:`World.obstacle_outlines`, :attr:`World.layer_names`;

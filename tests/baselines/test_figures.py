@@ -28,7 +28,7 @@ from baselines.figures import (
     write_figures,
 )
 from baselines.stats import INTERVAL_TEXT, per_world, ratio_interval
-from baselines.styles import COLOURS, allocator_order, legend_label, style_of, styles_of
+from baselines.styles import allocator_order, colours, legend_label, style_of, styles_of
 from baselines.summary import lookup, point_label, summarize
 from mrta_env.render import palette
 
@@ -354,7 +354,7 @@ def test_figures_take_every_colour_from_the_okabe_ito_palette(figures):
             assert {c.lines[0].get_color() for c in ax.containers} <= okabe
     # each plug-in's own colour (its spec's style) is one of the palette's
     assert all(palette.is_palette_colour(tuple(int(c[k:k + 2], 16) for k in (1, 3, 5)))
-               for c in COLOURS.values())
+               for c in colours().values())
     # one palette for figures and video: the same hues, from mrta_env.render.palette
     from mrta_env.render.renderer import STATUS_COLOURS, TASK_WAITING
     from mrta_env.sim.records import Status
