@@ -6,6 +6,7 @@ import dataclasses
 from dataclasses import dataclass
 
 from .checks import check, non_negative, positive
+from .limits import MIN_PERIOD, at_least
 
 # fields that are fractions of the robot's top speed or top spin rate: they must lie in (0, 1]
 _FRACTIONS = ("avoid_tie", "bump_reverse_speed", "bump_turn_rate", "bump_rear_clearance",
@@ -68,8 +69,9 @@ class ControllerConfig:
     ``evade_speed`` (fraction of the top speed) turning at ``evade_turn_rate`` (fraction of the
     top spin rate). Two robots side by side count as parallel when the cosine of their heading
     difference exceeds ``parallel_cos`` (0.5: within 60 degrees). Collision prediction runs
-    every ``predict_period`` (s, a whole number of control periods; teammates' poses arrive
-    every ``radio.pose_period`` anyway) and its decision holds in between. ``head_on_frame``
+    every ``predict_period`` (s, at least 1 ms, and a whole number >= 1 of control periods
+    in a whole config; teammates' poses arrive every ``radio.pose_period`` anyway) and its
+    decision holds in between. ``head_on_frame``
     is the frame in which a robot with a teammate on its path decides which side to steer
     to: ``"shared"`` (default) for an oncoming teammate the difference of the two travel
     directions, which both see alike, so that both keep right; ``"own"`` its own heading,
@@ -149,6 +151,7 @@ class ControllerConfig:
                               "avoid_goal_speed", "avoid_goal_turn", "predict_max_age",
                               "avoid_creep"):
                 positive(f"controller.{f.name}", getattr(self, f.name))
+        at_least("controller.predict_period", self.predict_period, MIN_PERIOD)
         for name in _FRACTIONS:
             check(getattr(self, name) <= 1.0,
                   f"controller.{name} is a fraction and must lie in (0, 1], got "

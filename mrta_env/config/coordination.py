@@ -5,7 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .checks import check, finite, non_negative, positive
+from .checks import check, finite, non_negative
+from .limits import MIN_PERIOD, at_least
 
 COORDINATION_MODES = ("ideal", "distributed")
 FAILED_ROBOTS = ("stay", "remove")
@@ -22,6 +23,12 @@ class DistributedConfig:
     re-broadcasts the open tasks. ``heartbeat_timeout`` (s): a teammate not heard from (pose
     broadcasts are the heartbeat) for this long is believed failed, and the task it held is
     released in the believer's view.
+
+    Lower bounds (see :mod:`mrta_env.config.limits`): every period here is at least 1 ms on
+    its own; in a whole config ``bid_window`` and ``announce_period`` are at least
+    ``control_period`` (messages are delivered on control ticks), and in the distributed
+    mode ``heartbeat_timeout`` exceeds ``radio.pose_period + radio.latency`` (else every live
+    teammate is believed failed between two of its broadcasts).
     """
 
     init_time: float = 1.0
@@ -31,9 +38,8 @@ class DistributedConfig:
 
     def __post_init__(self) -> None:
         non_negative("distributed.init_time", self.init_time)
-        positive("distributed.bid_window", self.bid_window)
-        positive("distributed.announce_period", self.announce_period)
-        positive("distributed.heartbeat_timeout", self.heartbeat_timeout)
+        for name in ("bid_window", "announce_period", "heartbeat_timeout"):
+            at_least(f"distributed.{name}", getattr(self, name), MIN_PERIOD)
 
 
 @dataclass(frozen=True)

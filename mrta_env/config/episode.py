@@ -18,6 +18,7 @@ from .arena import ArenaConfig
 from .checks import ConfigError, as_float, as_int, as_sequence, as_str, check, finite, positive
 from .controller import ControllerConfig
 from .coordination import COORDINATION_MODES, DistributedConfig, FaultConfig
+from .limits import MIN_PERIOD, at_least
 from .motion import KinematicConfig
 from .observation import FeatureConfig, ObservationBounds
 from .physics import check_physics
@@ -81,7 +82,12 @@ class EnvConfig:
 
     Values are type-checked by :meth:`from_dict` (numpy scalars become Python numbers) and
     physically checked by :func:`mrta_env.config.physics.check_physics` (time steps against
-    the robot's speed and time constants, floor friction).
+    the robot's speed and time constants, floor friction). Every period has a lower bound
+    (:mod:`mrta_env.config.limits`): ``physics_dt`` at least 1 ms; ``control_period`` at least
+    ``physics_dt``; ``fixed_period``, ``redecide_after``, ``max_time``,
+    ``controller.predict_period``, ``radio.pose_period``, ``distributed.announce_period`` and
+    ``distributed.bid_window`` at least ``control_period``; in the distributed mode
+    ``distributed.heartbeat_timeout`` more than ``radio.pose_period + radio.latency``.
     """
 
     num_robots: int = 5
@@ -122,6 +128,7 @@ class EnvConfig:
         self._check_modes()
         self._check_inputs()
         check_physics(self)
+        self._check_periods()
 
     def _check_timing(self) -> None:
         """The robot count and the periods (s): positive, and whole multiples of each other."""
@@ -129,8 +136,9 @@ class EnvConfig:
                and self.num_robots >= 1,
                f"num_robots must be an integer >= 1, got {self.num_robots!r}")
         positive("max_time", self.max_time)
-        positive("physics_dt", self.physics_dt)
-        positive("control_period", self.control_period)
+        at_least("physics_dt", self.physics_dt, MIN_PERIOD)
+        at_least("control_period", self.control_period, self.physics_dt,
+                 "physics_dt: a control tick is one or more physics steps")
         positive("fixed_period", self.fixed_period)
         positive("redecide_after", self.redecide_after)
         every = self.controller.predict_period / self.control_period
@@ -145,6 +153,29 @@ class EnvConfig:
         check(abs(substeps - round(substeps)) < 1e-6,
                f"control_period ({self.control_period}) must be a whole number of physics_dt "
                f"({self.physics_dt})")
+
+    def _check_periods(self) -> None:
+        """The lower bounds of the periods (s) tied to the control tick and the radio
+        (:mod:`mrta_env.config.limits`), after the physical checks: each period at least the
+        clock it runs on, so that every step advances the simulated time. The same bounds
+        hold in both motion models (the kinematic one has no ticks), so that a config means
+        the same under either (the grid's motion axis runs one config in both)."""
+        tick = f"control_period: the world acts on control ticks of {self.control_period:g} s"
+        for name, value in (("fixed_period", self.fixed_period),
+                            ("redecide_after", self.redecide_after),
+                            ("max_time", self.max_time),
+                            ("controller.predict_period", self.controller.predict_period),
+                            ("radio.pose_period", self.radio.pose_period),
+                            ("distributed.announce_period", self.distributed.announce_period),
+                            ("distributed.bid_window", self.distributed.bid_window)):
+            at_least(name, value, self.control_period, tick)
+        if self.coordination == "distributed":
+            radio, timeout = self.radio, self.distributed.heartbeat_timeout
+            check(timeout > radio.pose_period + radio.latency,
+                  f"distributed.heartbeat_timeout ({timeout:g} s) must exceed "
+                  f"radio.pose_period + radio.latency ({radio.pose_period + radio.latency:g} "
+                  "s): a live teammate is heard once per pose period, latency late, so every "
+                  "one would be believed failed between two broadcasts")
 
     def _check_modes(self) -> None:
         """The named modes: known values, and only the combinations that work together."""

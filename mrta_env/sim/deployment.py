@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from ..config import ArenaConfig, ConfigError, RobotConfig
 from .reach import obstacle_distance
@@ -56,10 +57,30 @@ def validate_poses(poses: list[Pose], arena: ArenaConfig, robot: RobotConfig,
                 raise ConfigError(f"{name}[{i}] at ({x}, {y}) is {d:.3g} m from "
                                   f"arena.obstacles[{k}]: robots need {r:.2f} m (their "
                                   f"radius){hint}")
-    xy = np.array([p[:2] for p in poses], dtype=float).reshape(-1, 2)
-    d2 = ((xy[:, None, :] - xy[None, :, :]) ** 2).sum(-1)
-    d2[np.tril_indices(len(xy))] = np.inf
-    if len(xy) > 1 and d2.min() < (2 * r) ** 2:
-        i, j = np.unravel_index(np.argmin(d2), d2.shape)
+    pair = closest_overlap(np.array([p[:2] for p in poses], dtype=float).reshape(-1, 2),
+                           2 * r)
+    if pair is not None:
+        i, j = pair
         raise ConfigError(f"{name}[{i}] and [{j}] overlap (closer than {2 * r:.2f} m, "
                           f"twice the robot's radius){hint}")
+
+
+def closest_overlap(xy: np.ndarray, gap: float) -> tuple[int, int] | None:
+    """The pair ``(i, j)``, ``i < j``, of points ``xy`` (k, 2) (m) closest to each other among
+    those closer than ``gap`` (m), the first in (i, j) order on a tie; None when no two are.
+    A k-d tree finds the candidate pairs, so memory grows with k and the overlaps, not k^2
+    (an (m, m, 2) array of 100,000 robots took 149 GiB)."""
+    if len(xy) < 2:
+        return None
+    # the tree's own distance may round the other way: take a hair more, decide below
+    cand = cKDTree(xy).query_pairs(gap * (1 + 1e-9) + 1e-12, output_type="ndarray")
+    if len(cand) == 0:
+        return None
+    i, j = cand[:, 0], cand[:, 1]
+    d2 = ((xy[i] - xy[j]) ** 2).sum(-1)
+    close = d2 < gap ** 2
+    if not close.any():
+        return None
+    i, j, d2 = i[close], j[close], d2[close]
+    best = np.lexsort((j, i, d2))[0]  # smallest distance, then first row, then column
+    return int(i[best]), int(j[best])

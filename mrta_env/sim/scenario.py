@@ -6,7 +6,9 @@ a robot cannot reach (closer than the robot's radius to a wall or an obstacle, o
 by obstacles: see :mod:`mrta_env.sim.reach`), a task needing more inspections than there are
 robots (each inspection needs a distinct robot), an empty task list; start poses off the
 floor, inside an obstacle or overlapping; Poisson arrivals with no reachable room, or more
-initial tasks than fit at once (see :class:`PoissonPlan`).
+initial tasks than fit at once (see :class:`PoissonPlan`); a team whose tables of robot pairs
+would not fit in memory (:func:`mrta_env.config.limits.check_state_size`, checked before any
+of them, or the start poses, is built).
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config import ConfigError, EnvConfig, TaskSpec
+from ..config.limits import check_state_size
 from .deployment import Pose, default_poses, validate_poses
 from .placement import packing_bound
 from .reach import Reachability
@@ -105,7 +108,15 @@ def _grid(hx: float, hy: float, n: int = 81) -> np.ndarray:
 
 
 def build_scenario(cfg: EnvConfig) -> Scenario:
-    """Load and check the tasks and start poses of a config."""
+    """Load and check the tasks and start poses of a config (the team's memory first)."""
+    rows = read_task_rows(cfg.task_file) if cfg.task_file is not None else None
+    if rows is not None:
+        capacity = len(rows)
+    elif cfg.tasks is not None:
+        capacity = len(cfg.tasks)
+    else:
+        capacity = cfg.arrivals.max_tasks
+    check_state_size(cfg, capacity)
     if cfg.start_poses is not None:
         poses = tuple(tuple(float(v) for v in p) for p in cfg.start_poses)
     else:
@@ -113,16 +124,12 @@ def build_scenario(cfg: EnvConfig) -> Scenario:
     validate_poses(list(poses), cfg.arena, cfg.robot, given=cfg.start_poses is not None)
     reach = Reachability(cfg.arena, cfg.robot.radius, [p[:2] for p in poses])
     tasks: tuple[TaskSpec, ...] | PoissonPlan
-    if cfg.task_file is not None:
-        rows = read_task_rows(cfg.task_file)
+    if rows is not None:
         tasks = tuple(spec for _, spec in rows)
         check_tasks(tasks, cfg, str(cfg.task_file), reach, tuple(n for n, _ in rows))
-        capacity = len(tasks)
     elif cfg.tasks is not None:
         tasks = tuple(cfg.tasks)
         check_tasks(tasks, cfg, "tasks", reach)
-        capacity = len(tasks)
     else:
         tasks = poisson_plan(cfg, reach)
-        capacity = cfg.arrivals.max_tasks
     return Scenario(tasks=tasks, start_poses=poses, capacity=capacity)
