@@ -5,10 +5,12 @@
 >>> outputs = evaluate(named_grid("small"), "out/eval-small", jobs=2)  # doctest: +SKIP
 
 Everything lands in the output folder: ``runs.csv``, ``robots.csv``, ``config.json``,
-``summary.csv``, ``summary.md``, ``report.md`` and ``figures/*.png|svg``. The folder is
-locked for the whole call (:mod:`baselines.lock`), and figures that the current grid does not
-draw (left by an earlier grid in the same folder) are removed, so that every file there
-describes the same runs.
+``summary.csv``, ``summary.md``, ``report.md`` and ``figures/*.png|svg``. The sweep is
+planned once (:func:`baselines.runner.plan_sweep`; the command line builds the plan itself
+and calls :func:`evaluate_plan`), the folder is locked once for the whole call
+(:func:`baselines.runner.hold_folder`), the summary is made from the rows as written (not
+read back), and figures that the current grid does not draw (left by an earlier grid in the
+same folder) are removed, so that every file there describes the same runs.
 """
 
 from __future__ import annotations
@@ -21,9 +23,8 @@ from pathlib import Path
 from typing import Any
 
 from .grid import GridSpec
-from .lock import output_lock
 from .results import atomic_write_text, read_csv, to_csv
-from .runner import SweepResult, package_version, run_grid
+from .runner import SweepPlan, SweepResult, hold_folder, package_version, plan_sweep, run_plan
 from .summary import SUMMARY_COLUMNS, at_reference, summarize, to_markdown
 
 
@@ -49,18 +50,20 @@ def write_summary(runs: Sequence[Mapping[str, Any]], out: Path
     return summary, csv_path, md_path
 
 
-def write_outputs(runs_csv: Path, out: Path, context: Mapping[str, Any] | None = None
+def write_outputs(runs_csv: Path, out: Path, context: Mapping[str, Any] | None = None,
+                  runs: Sequence[Mapping[str, Any]] | None = None
                   ) -> tuple[Path, Path, Path, list[Path]]:
-    """Summary, figures and report from an existing ``runs.csv`` (and the ``config.json``
-    beside it, which says whether the runs match the optimal makespans' instances). The
-    thesis's figures draw the runs at the reference setting of the axes
+    """Summary, figures and report from the rows of ``runs.csv`` (``runs``: those rows as
+    the file gives them back, :attr:`SweepResult.rows`; None: read from the file) and the
+    ``config.json`` beside it, which says whether the runs match the optimal makespans'
+    instances. The thesis's figures draw the runs at the reference setting of the axes
     (:func:`baselines.summary.at_reference`); the scenario figures the others."""
     from .axes_report import read_config
     from .figures import write_figures
     from .figures_axes import write_axes_figures
     from .report import build_report
 
-    runs = read_csv(runs_csv)
+    runs = read_csv(runs_csv) if runs is None else list(runs)
     if not runs:
         raise RuntimeError(f"{runs_csv} has no rows: nothing to summarise")
     summary, csv_path, md_path = write_summary(runs, out)
@@ -97,30 +100,40 @@ def evaluate(spec: GridSpec, out_dir: str | os.PathLike[str], jobs: int = 1,
     """Run (or resume) ``spec`` into ``out_dir`` and write every table, figure and the
     report. ``force``: run into a folder that holds another grid (see
     :func:`baselines.runner.run_grid`)."""
-    out = Path(out_dir)
-    with output_lock(out):
-        return _evaluate(spec, out, jobs, backend, address, progress, force)
+    return evaluate_plan(plan_sweep(spec, out_dir, force), jobs=jobs, backend=backend,
+                         address=address, progress=progress)
 
 
-def cpu_seconds(runs_csv: str | Path) -> float:
-    """The CPU time (s) of every run listed in ``runs_csv`` (runs without one left out)."""
-    return sum(r["cpu_time"] for r in read_csv(runs_csv) if r["cpu_time"] == r["cpu_time"])
-
-
-def _evaluate(spec: GridSpec, out: Path, jobs: int, backend: str, address: str | None,
-              progress: bool, force: bool) -> Outputs:
+def evaluate_plan(plan: SweepPlan, jobs: int = 1, backend: str = "process",
+                  address: str | None = None, progress: bool = True) -> Outputs:
+    """:func:`evaluate` of a plan already made (:func:`baselines.runner.plan_sweep`), holding
+    its folder once for the sweep and the outputs."""
     start = time.perf_counter()
-    sweep = run_grid(spec, out, jobs=jobs, backend=backend, address=address,
-                     progress=progress, force=force)
-    wall = time.perf_counter() - start
-    cpu = cpu_seconds(sweep.runs_csv)
-    context = {"mrta version": package_version(),
-               "runs this call": f"{sweep.ran} new, {sweep.skipped} already done "
-                                 f"(resumed), {sweep.failed} failed",
-               "sweep wall time": f"{wall:.0f} s with {jobs} job(s), backend {backend}",
-               "CPU time of all runs listed": f"{cpu:.0f} s ({cpu / jobs:.0f} s over {jobs} "
-                                              "busy cores)",
-               "worlds": spec.worlds_dir or "the shipped worlds (mrta_env/worlds/data, seed 2013)",
-               "config": "config.json beside this report"}
-    csv_path, md_path, report, figures = write_outputs(sweep.runs_csv, out, context)
+    with hold_folder(plan):
+        sweep = run_plan(plan, jobs=jobs, backend=backend, address=address, progress=progress)
+        wall = time.perf_counter() - start
+        cpu = cpu_seconds(sweep.rows)
+        jobs = sweep.jobs
+        context = {
+            "mrta version": package_version(),
+            "runs this call": f"{sweep.ran} new, {sweep.skipped} already done (resumed), "
+                              f"{sweep.failed} failed",
+            "sweep wall time": f"{wall:.0f} s with {jobs} job(s), backend {backend}",
+            "CPU time of all runs listed": f"{cpu:.0f} s ({cpu / jobs:.0f} s over {jobs} "
+                                           "busy cores)",
+            "worlds": plan.spec.worlds_dir or "the shipped worlds (mrta_env/worlds/data, "
+                                              "seed 2013)",
+            "config": "config.json beside this report"}
+        csv_path, md_path, report, figures = write_outputs(sweep.runs_csv, plan.out, context,
+                                                           runs=sweep.rows)
     return Outputs(sweep, csv_path, md_path, report, figures, time.perf_counter() - start)
+
+
+def cpu_seconds(runs: str | Path | Sequence[Mapping[str, Any]]) -> float:
+    """The CPU time (s) of every run listed (rows, or a ``runs.csv`` to read; runs without
+    one left out). ValueError when the rows have no ``cpu_time`` column."""
+    rows = read_csv(runs) if isinstance(runs, (str, Path)) else runs
+    try:
+        return sum(r["cpu_time"] for r in rows if r["cpu_time"] == r["cpu_time"])
+    except KeyError:
+        raise ValueError("the rows have no cpu_time column") from None

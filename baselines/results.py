@@ -28,87 +28,118 @@ import re
 import secrets
 import sys
 from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from .grid import RunSpec
 
+TEXT, INT, FLOAT, BOOL = "text", "int", "float", "bool"  # the kinds of a column
+_NO_LEGACY = object()
+
+
+@dataclass(frozen=True)
+class Column:
+    """One column of ``runs.csv`` or ``robots.csv``, as the rows, the shards and the CSV all
+    use it: ``name``, ``kind`` (:data:`TEXT`, :data:`INT` (NaN where a run failed),
+    :data:`FLOAT` or :data:`BOOL`), ``unit`` and what it means. A metric column's value is
+    ``env.metrics()[source]`` (``source`` None: the name), or with ``counted`` the length of
+    that list. ``legacy``: the value a row written before the column existed stands for."""
+
+    name: str
+    kind: str
+    unit: str = ""
+    doc: str = ""
+    source: str | None = None
+    counted: bool = False
+    legacy: Any = _NO_LEGACY
+
+
+def _cols(kind: str, *names: str, unit: str = "", legacy: Any = _NO_LEGACY) -> list[Column]:
+    return [Column(n, kind, unit, legacy=legacy) for n in names]
+
+
+_NAN = math.nan
 # the scenario axes of a run (baselines.axes.Setting.columns)
-AXIS_COLUMNS = ("motion", "coordination",
-                "radio_loss",     # loss probability of each copy of a message
-                "radio_latency",  # s
-                "radio_range",    # m, inf: unlimited
-                "failures",       # robots scheduled to fail (robots 1 .. failures)
-                "failure_time")   # s, inf when none fails
-ID_COLUMNS = ("key", "allocator", "robots", "tasks", "world", "world_file", "seed") + \
-    AXIS_COLUMNS
+AXIS_SCHEMA = (
+    Column("motion", TEXT, legacy="physics"), Column("coordination", TEXT, legacy="ideal"),
+    Column("radio_loss", FLOAT, doc="loss probability of each copy of a message", legacy=0.0),
+    Column("radio_latency", FLOAT, "s", legacy=0.0),
+    Column("radio_range", FLOAT, "m", "inf: unlimited", legacy=math.inf),
+    Column("failures", INT, doc="robots scheduled to fail (robots 1 .. failures)", legacy=0),
+    Column("failure_time", FLOAT, "s", "inf when none fails", legacy=math.inf))
+ID_SCHEMA = (*_cols(TEXT, "key", "allocator"), *_cols(INT, "robots", "tasks", "world"),
+             Column("world_file", TEXT), Column("seed", INT), *AXIS_SCHEMA)
 # the coordination metrics (env.metrics()), team totals
-COORDINATION_COLUMNS = (
-    "messages_lost",   # copies of messages not delivered (loss or out of range)
-    "conflicts",       # claims of a task another robot was heading to or inspecting
-    "refusals",        # arrivals at a task found complete or occupied (distributed mode)
-    "wasted_travel",   # m driven toward tasks given up, refused or complete on arrival
-    "rebids",          # bids repeated in the same bidding round
-    "robots_failed",   # robots that failed (any reason) before the episode ended
-    "tasks_released",  # releases of a task held by a failed robot
-    "tasks_stranded",  # tasks left that can never complete after failures (at the end)
-)
-RUN_COLUMNS = ID_COLUMNS + (
-    "completion_time",     # s, largest robot simulation time
-    "all_tasks_complete",  # bool
-    "truncated",           # bool, hit max_time with work left
-    "tasks_completed", "inspections",
-    "mean_sim_time",       # s per robot
-    "mean_distance",       # m per robot
-    "total_distance",      # m
-    "mean_idle_time",      # s per robot
-    "total_idle_time",     # s
-    "messages_sent", "messages_received", "bytes_sent", "bytes_received",
-    "total_energy",        # J
-    "collisions",
-    *COORDINATION_COLUMNS,
+COORDINATION_SCHEMA = (
+    Column("messages_lost", INT, doc="copies of messages not delivered (loss or out of range)",
+           legacy=_NAN),
+    Column("conflicts", INT, doc="claims of a task another robot was heading to or inspecting",
+           legacy=_NAN),
+    Column("refusals", INT, doc="arrivals at a task found complete or occupied (distributed)",
+           legacy=_NAN),
+    Column("wasted_travel", FLOAT, "m", "driven toward tasks given up, refused or complete on "
+           "arrival", legacy=_NAN),
+    Column("rebids", INT, doc="bids repeated in the same bidding round", legacy=_NAN),
+    Column("robots_failed", INT, doc="robots that failed (any reason) before the end",
+           source="failures", counted=True, legacy=_NAN),
+    Column("tasks_released", INT, doc="releases of a task held by a failed robot",
+           counted=True, legacy=_NAN),
+    Column("tasks_stranded", INT, doc="tasks left that can never complete after failures",
+           legacy=_NAN))
+RUN_SCHEMA = ID_SCHEMA + (
+    Column("completion_time", FLOAT, "s", "largest robot simulation time"),
+    Column("all_tasks_complete", BOOL), Column("truncated", BOOL, doc="hit max_time with work "
+                                                                       "left"),
+    *_cols(INT, "tasks_completed", "inspections"),
+    Column("mean_sim_time", FLOAT, "s", "per robot"),
+    Column("mean_distance", FLOAT, "m", "per robot"), Column("total_distance", FLOAT, "m"),
+    Column("mean_idle_time", FLOAT, "s", "per robot"), Column("total_idle_time", FLOAT, "s"),
+    *_cols(INT, "messages_sent", "messages_received", "bytes_sent", "bytes_received"),
+    Column("total_energy", FLOAT, "J"), Column("collisions", INT),
+    *COORDINATION_SCHEMA,
     # the decisions (the allocator's stats(), policies.stats); NaN for allocators without it
-    "claims",              # claims made
-    "skip_share",          # share of claims skipping the claimer's nearest free task
-    "rounds",              # decision points where some robot had an eligible task
-    "rounds_as_greedy",    # share of rounds with exactly the greedy assignment's claims
-    "claims_as_greedy",    # share of claims the greedy assignment makes too
+    Column("claims", INT, doc="claims made"),
+    Column("skip_share", FLOAT, doc="share of claims skipping the claimer's nearest free task"),
+    Column("rounds", INT, doc="decision points where some robot had an eligible task"),
+    Column("rounds_as_greedy", FLOAT, doc="share of rounds with exactly the greedy claims"),
+    Column("claims_as_greedy", FLOAT, doc="share of claims the greedy assignment makes too"),
     # the paths (baselines.measures: straight lines between the points visited)
-    "last_leg",            # m, mean length of each robot's final leg
-    "endgame_leg",         # m, mean length of the legs ending with 3 or fewer tasks left
-    "endgame_time",        # s, from 3 or fewer tasks left to the last completion
-    "tour_excess",         # mean over robots with 2+ tasks of actual / best order - 1
-    "tour_extra",          # m per robot, actual path minus the best order's
-    "tour_heuristic",      # robots whose best order is a bound (more than 12 tasks)
-    "wall_time",           # s of real time for the run
-    "cpu_time",            # s of CPU time of the worker process for the run
-    "error",               # exception text, empty when the run finished
-)
-ROBOT_METRICS = ("sim_time", "idle_time", "distance", "energy", "battery_left",
-                 "messages_sent", "messages_received", "bytes_sent", "bytes_received",
-                 "inspections", "collisions", "messages_lost", "conflicts", "refusals",
-                 "wasted_travel", "rebids",
-                 "failed_at")  # s, inf when the robot did not fail
-ROBOT_COLUMNS = ID_COLUMNS + ("agent",) + ROBOT_METRICS
-INT_COLUMNS = frozenset({"robots", "tasks", "world", "seed", "tasks_completed", "inspections",
-                         "messages_sent", "messages_received", "bytes_sent", "bytes_received",
-                         "collisions", "claims", "rounds", "tour_heuristic", "failures",
-                         "messages_lost", "conflicts", "refusals", "rebids", "robots_failed",
-                         "tasks_released", "tasks_stranded"})
-BOOL_COLUMNS = frozenset({"all_tasks_complete", "truncated"})
-TEXT_COLUMNS = frozenset({"key", "allocator", "world_file", "agent", "error", "motion",
-                          "coordination"})
+    Column("last_leg", FLOAT, "m", "mean length of each robot's final leg"),
+    Column("endgame_leg", FLOAT, "m", "mean length of the legs ending with 3 or fewer left"),
+    Column("endgame_time", FLOAT, "s", "from 3 or fewer tasks left to the last completion"),
+    Column("tour_excess", FLOAT, doc="mean over robots with 2+ tasks of actual / best - 1"),
+    Column("tour_extra", FLOAT, "m", "per robot, actual path minus the best order's"),
+    Column("tour_heuristic", INT, doc="robots whose best order is a bound (more than 12)"),
+    Column("wall_time", FLOAT, "s", "real time for the run"),
+    Column("cpu_time", FLOAT, "s", "CPU time of the worker process for the run"),
+    Column("error", TEXT, doc="exception text, empty when the run finished"))
+ROBOT_SCHEMA = ID_SCHEMA + (
+    Column("agent", TEXT),
+    *_cols(FLOAT, "sim_time", "idle_time", "distance", "energy", "battery_left"),
+    *_cols(INT, "messages_sent", "messages_received", "bytes_sent", "bytes_received",
+           "inspections", "collisions"),
+    *_cols(INT, "messages_lost", "conflicts", "refusals", legacy=_NAN),
+    Column("wasted_travel", FLOAT, "m", legacy=_NAN), Column("rebids", INT, legacy=_NAN),
+    Column("failed_at", FLOAT, "s", "inf when the robot did not fail", legacy=math.inf))
+
+AXIS_COLUMNS = tuple(c.name for c in AXIS_SCHEMA)
+ID_COLUMNS = tuple(c.name for c in ID_SCHEMA)
+COORDINATION_COLUMNS = tuple(c.name for c in COORDINATION_SCHEMA)
+RUN_COLUMNS = tuple(c.name for c in RUN_SCHEMA)
+ROBOT_COLUMNS = tuple(c.name for c in ROBOT_SCHEMA)
+ROBOT_METRICS = ROBOT_COLUMNS[len(ID_COLUMNS) + 1:]
+# a column's kind, the same in both tables (a name means one thing)
+KINDS: dict[str, str] = {c.name: c.kind for c in (*RUN_SCHEMA, *ROBOT_SCHEMA)}
+INT_COLUMNS = frozenset(k for k, v in KINDS.items() if v == INT)
+BOOL_COLUMNS = frozenset(k for k, v in KINDS.items() if v == BOOL)
+TEXT_COLUMNS = frozenset(k for k, v in KINDS.items() if v == TEXT)
 # columns that rows written before the axes lack, and what such a row means by them
-LEGACY_DEFAULTS: dict[str, Any] = {
-    "motion": "physics", "coordination": "ideal", "radio_loss": 0.0, "radio_latency": 0.0,
-    "radio_range": math.inf, "failures": 0, "failure_time": math.inf,
-    **{c: math.nan for c in COORDINATION_COLUMNS},
-    **{c: math.nan for c in ("messages_lost", "conflicts", "refusals", "wasted_travel",
-                             "rebids")}, "failed_at": math.inf}
-# run columns taken as the length of a list in env.metrics(): column -> metrics key
-COUNTED = {"robots_failed": "failures", "tasks_released": "tasks_released"}
+LEGACY_DEFAULTS: dict[str, Any] = {c.name: c.legacy for c in (*RUN_SCHEMA, *ROBOT_SCHEMA)
+                                   if c.legacy is not _NO_LEGACY}
 RUNS_CSV, ROBOTS_CSV, SHARDS = "runs.csv", "robots.csv", "runs"
 BAD_SHARDS = "bad"  # under SHARDS: damaged shards moved aside
+_RUN_METRICS = RUN_SCHEMA[len(ID_SCHEMA):]
 
 
 def id_fields(spec: RunSpec) -> dict[str, Any]:
@@ -123,16 +154,18 @@ def make_rows(spec: RunSpec, metrics: Mapping[str, Any] | None, wall_time: float
               error: str = "", cpu_time: float = math.nan
               ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """The run row and robot rows of one run from ``env.metrics()`` (None when it failed:
-    metric columns are NaN and ``error`` says why)."""
+    metric columns are NaN and ``error`` says why), by :data:`RUN_SCHEMA` and
+    :data:`ROBOT_SCHEMA`."""
     ids = id_fields(spec)
     run: dict[str, Any] = dict(ids)
-    for col in RUN_COLUMNS[len(ID_COLUMNS):]:
+    for col in _RUN_METRICS:
+        source = col.source or col.name
         if metrics is None:
-            run[col] = math.nan
-        elif col in COUNTED:
-            run[col] = len(metrics.get(COUNTED[col], ()))
+            run[col.name] = math.nan
+        elif col.counted:
+            run[col.name] = len(metrics.get(source, ()))
         else:
-            run[col] = metrics.get(col, math.nan)
+            run[col.name] = metrics.get(source, math.nan)
     if metrics is None:
         run["all_tasks_complete"], run["truncated"] = False, False
     run["wall_time"], run["cpu_time"], run["error"] = float(wall_time), float(cpu_time), error
@@ -185,13 +218,26 @@ def _cell(value: Any) -> Any:
 
 
 def _parse(col: str, text: str) -> Any:
-    if col in TEXT_COLUMNS:
+    kind = KINDS.get(col, FLOAT)
+    if kind == TEXT:
         return text
-    if col in BOOL_COLUMNS:
+    if kind == BOOL:
         return text == "True"
-    if col in INT_COLUMNS and text not in ("", "nan"):
+    if kind == INT and text not in ("", "nan"):
         return int(float(text))
     return float(text) if text != "" else math.nan
+
+
+def as_read(rows: Iterable[Mapping[str, Any]], columns: Sequence[str]
+            ) -> list[dict[str, Any]]:
+    """``rows`` as :func:`read_csv` gives them back from the CSV that :func:`to_csv` writes of
+    them (floats to 10 significant digits, the columns typed), without the file."""
+    return [{c: _parse(c, _text(row.get(c, ""))) for c in columns} for row in rows]
+
+
+def _text(value: Any) -> str:
+    """The text the csv module writes for a cell (None: empty)."""
+    return "" if value is None else str(_cell(value))
 
 
 def read_csv(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
@@ -200,6 +246,37 @@ def read_csv(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
     with open(path, encoding="utf-8", newline="") as fh:
         return [upgrade_row({c: _parse(c, v) for c, v in row.items()})
                 for row in csv.DictReader(fh)]
+
+
+def read_runs_table(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
+    """The rows of a ``runs.csv``, as :func:`read_csv` gives them, after checking the file:
+    ValueError naming the file when its header lacks a column of :data:`RUN_COLUMNS` (other
+    than those that older files lack, :data:`LEGACY_DEFAULTS`), or naming its line when a
+    row has too few or too many cells or a cell of the wrong type."""
+    try:
+        return _read_runs_table(path)
+    except csv.Error as exc:
+        raise ValueError(f"{path} is not a CSV file: {exc}") from None
+
+
+def _read_runs_table(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
+    with open(path, encoding="utf-8", newline="") as fh:
+        reader = csv.DictReader(fh)
+        header = reader.fieldnames or []
+        missing = [c for c in RUN_COLUMNS if c not in header and c not in LEGACY_DEFAULTS]
+        if missing:
+            raise ValueError(f"{path} is not a runs table: its header lacks "
+                             f"{', '.join(missing)}")
+        rows = []
+        for row in reader:
+            if None in row or None in row.values():
+                raise ValueError(f"{path}:{reader.line_num}: {len(header)} columns expected, "
+                                 "the row has another number of cells")
+            try:
+                rows.append(upgrade_row({c: _parse(c, v) for c, v in row.items()}))
+            except ValueError as exc:
+                raise ValueError(f"{path}:{reader.line_num}: {exc}") from None
+    return rows
 
 
 def upgrade_row(row: dict[str, Any]) -> dict[str, Any]:
@@ -225,13 +302,14 @@ class ShardError(ValueError):
 
 def _column_error(col: str, value: Any) -> str | None:
     """Why ``value`` cannot be column ``col`` of a row (None when it can)."""
-    if col in TEXT_COLUMNS:
+    kind = KINDS.get(col, FLOAT)
+    if kind == TEXT:
         ok = isinstance(value, str)
         want = "a string"
-    elif col in BOOL_COLUMNS:
+    elif kind == BOOL:
         ok = isinstance(value, bool)
         want = "true or false"
-    elif col in INT_COLUMNS:  # NaN where the run failed
+    elif kind == INT:  # NaN where the run failed
         ok = (isinstance(value, int) and not isinstance(value, bool)) or \
             (isinstance(value, float) and math.isnan(value))
         want = "an integer"
@@ -288,12 +366,17 @@ def check_shard(path: Path) -> dict[str, Any]:
 
 
 class ResultStore:
-    """The shards and CSV files of one output folder."""
+    """The shards and CSV files of one output folder. The store keeps the rows it checked
+    (:meth:`done`) and those it saved (:meth:`save`), so that a sweep reads and checks each
+    shard once and writes its tables from those rows; :attr:`runs_written` holds the run rows
+    of the last :meth:`write_tables` as the CSV gives them back (:func:`as_read`)."""
 
     def __init__(self, out_dir: str | os.PathLike[str]) -> None:
         self.out = Path(out_dir)
         self.shards = self.out / SHARDS
         self.shards.mkdir(parents=True, exist_ok=True)
+        self._rows: dict[str, dict[str, Any]] = {}  # key -> shard content, checked or saved
+        self.runs_written: list[dict[str, Any]] = []
 
     def remove_stale_temporaries(self) -> list[Path]:
         """Delete the temporary files of :func:`atomic_write_text` left beside the tables and
@@ -309,7 +392,9 @@ class ResultStore:
     def done(self) -> set[str]:
         """Keys of the runs that have a sound shard (finished, possibly with an error); a
         damaged shard is moved aside (:meth:`quarantine`) and its run counts as not done."""
-        return set(self._sound())
+        found = self._sound()
+        self._rows.update(found)
+        return set(found)
 
     def _sound(self, keys: Iterable[str] | None = None) -> dict[str, dict[str, Any]]:
         wanted = None if keys is None else set(keys)
@@ -340,12 +425,20 @@ class ResultStore:
         """Write one run's shard atomically."""
         blob = json.dumps({"run": run, "robots": list(robots)}, allow_nan=True)
         atomic_write_text(self.shards / f"{run['key']}.json", blob)
+        self._rows[run["key"]] = {"run": dict(run), "robots": [dict(r) for r in robots]}
 
     def load(self, keys: Iterable[str] | None = None
              ) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
-        """Run rows and robot rows of the sound shards (of ``keys`` only, when given)."""
+        """Run rows and robot rows of the sound shards (of ``keys`` only, when given: those
+        this store checked or saved already are not read again)."""
+        if keys is None:
+            found = self._sound()
+        else:
+            wanted = set(keys)
+            found = {k: self._rows[k] for k in wanted if k in self._rows}
+            found.update(self._sound(wanted - set(found)))
         runs, robots = [], []
-        for _, data in sorted(self._sound(keys).items()):
+        for _, data in sorted(found.items()):
             runs.append(data["run"])
             robots.extend(data["robots"])
         return runs, robots
@@ -359,6 +452,7 @@ class ResultStore:
         runs_path, robots_path = self.out / RUNS_CSV, self.out / ROBOTS_CSV
         atomic_write_text(runs_path, to_csv(runs, RUN_COLUMNS))
         atomic_write_text(robots_path, to_csv(robots, ROBOT_COLUMNS))
+        self.runs_written = as_read(runs, RUN_COLUMNS)
         return runs_path, robots_path
 
 

@@ -8,17 +8,23 @@ same grid into the same folder again skips what is done. A run's key names every
 makes it (allocator, grid point, world content, seed, env overrides, the code of the env and
 the allocators), so runs of changed code are run afresh, never mixed with stale ones.
 
-Before any run starts, :func:`run_grid` checks the whole grid (:func:`preflight`: every world
-file reads and makes a possible world for every team size), takes the output folder's lock
-(:mod:`baselines.lock`: a second sweep into the same folder is refused), and refuses a grid
-that differs from the one the folder's ``config.json`` records unless ``force``
-(:class:`GridMismatchError`). Pool workers end with their parent, and an interrupted sweep
-(Ctrl-C, SIGTERM) stops its workers and still writes ``runs.csv`` (:mod:`baselines.workers`).
+A sweep is one pass. :func:`plan_sweep` builds a :class:`SweepPlan` once: the grid expanded,
+every world checked for every team size (:func:`preflight`), the output folder checked to be
+one the sweep can write (:func:`check_output_folder`) and to hold this grid or none
+(:func:`check_same_grid`: another grid is refused unless ``force``,
+:class:`GridMismatchError`). :func:`hold_folder` then takes the folder's lock once
+(:mod:`baselines.lock`: a second sweep into the same folder is refused) and
+:func:`run_plan` runs what is not done yet; :func:`run_grid` does the three. The process pool
+starts at most one worker per run to do and per core, its workers end with their parent, a
+worker killed mid-run (``kill -9``) costs a rerun of that run, not the sweep, and an
+interrupted sweep (Ctrl-C, SIGTERM) stops its workers and still writes ``runs.csv``
+(:mod:`baselines.workers`).
 """
 
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import os
 import platform
@@ -26,13 +32,13 @@ import sys
 import time
 import traceback
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from importlib import metadata
 from pathlib import Path
 from typing import Any
 
 from .grid import GridSpec, RunSpec, code_fingerprint, expand, grid_identity
-from .results import ResultStore, atomic_write_text, make_rows
+from .results import ROBOTS_CSV, RUNS_CSV, SHARDS, ResultStore, atomic_write_text, make_rows
 
 BACKENDS = ("serial", "process", "ray")
 CONFIG_JSON = "config.json"
@@ -151,9 +157,10 @@ def check_same_grid(out: Path, spec: GridSpec, force: bool = False) -> None:
 
 def preflight(runs: Sequence[RunSpec]) -> None:
     """Check every world of ``runs`` for every team size before any run starts: the env
-    config of each run is built and its scenario checked (tasks reachable, inspections
-    possible, start poses free), so that an impossible world is a
-    :class:`mrta_env.ConfigError` naming its file and line now, not an error row later."""
+    config of each distinct (world, team size, setting) is built and its scenario checked
+    (tasks reachable, inspections possible, start poses free, the team's memory), so that an
+    impossible world is a :class:`mrta_env.ConfigError` naming its file and line now, not an
+    error row later. The runs themselves build their configs in their workers."""
     import mrta_env
     from mrta_env.sim.scenario import build_scenario
 
@@ -169,39 +176,102 @@ def preflight(runs: Sequence[RunSpec]) -> None:
         build_scenario(mrta_env.make_config(num_robots=r.robots, **world, **env))
 
 
+# what a sweep writes into its folder: files, and folders
+OUTPUT_FILES = (CONFIG_JSON, RUNS_CSV, ROBOTS_CSV, "summary.csv", "summary.md", "report.md")
+OUTPUT_FOLDERS = (SHARDS, "figures")
+
+
+def check_output_folder(out: Path) -> None:
+    """Refuse (ValueError naming it) an ``out`` that is a file, or that holds something of
+    the wrong kind where the sweep writes (a folder named ``config.json``, a file named
+    ``runs``, ...), before any run."""
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"the output folder (--out) {out} is a file, expected a folder")
+    for name in OUTPUT_FILES:
+        if (out / name).exists() and not (out / name).is_file():
+            raise ValueError(f"the output folder (--out) {out}: {out / name} is not a file, so "
+                             "the sweep cannot write it; move it away or give another --out")
+    for name in OUTPUT_FOLDERS:
+        if (out / name).exists() and not (out / name).is_dir():
+            raise ValueError(f"the output folder (--out) {out}: {out / name} is not a folder, "
+                             "so the sweep cannot write into it; move it away or give another "
+                             "--out")
+
+
+def _stamp(out: Path) -> str:
+    """What the grid check saw of ``out``'s ``config.json``: the SHA-1 of its bytes, or ""."""
+    try:
+        return hashlib.sha1((out / CONFIG_JSON).read_bytes()).hexdigest()
+    except FileNotFoundError:
+        return ""
+
+
+@dataclass(frozen=True)
+class SweepPlan:
+    """A sweep checked and ready to run, built once by :func:`plan_sweep`: the grid, its
+    runs (expanded once, every world preflighted), the output folder (checked to hold this
+    grid, or ``force``) and what that check saw of the folder's ``config.json``
+    (``stamp``: its SHA-1, "" when absent), which :func:`hold_folder` compares once it holds
+    the folder's lock, so that a grid written there in between is refused, not mixed in."""
+
+    spec: GridSpec
+    runs: tuple[RunSpec, ...]
+    out: Path
+    force: bool = False
+    stamp: str = ""
+
+
+def plan_sweep(spec: GridSpec, out_dir: str | os.PathLike[str], force: bool = False,
+               code: str | None = None) -> SweepPlan:
+    """Expand ``spec`` (``code``: the fingerprint for the keys, None: this code's), check
+    every world (:func:`preflight`), the output folder (:func:`check_output_folder`) and that
+    the folder holds this grid or none (:func:`check_same_grid`, unless ``force``); nothing
+    is written. Raises :class:`mrta_env.ConfigError`, ValueError,
+    :class:`GridMismatchError` or FileNotFoundError naming what is wrong."""
+    out = Path(out_dir)
+    check_output_folder(out)
+    runs = tuple(expand(spec, code))
+    preflight(runs)
+    stamp = _stamp(out)
+    check_same_grid(out, spec, force)
+    return SweepPlan(spec, runs, out, force, stamp)
+
+
+@contextlib.contextmanager
+def hold_folder(plan: SweepPlan) -> Iterator[Path]:
+    """Hold the lock of ``plan.out`` (:mod:`baselines.lock`; taken once per sweep, and not
+    re-entrant) for the block, after checking that the folder's ``config.json`` is still
+    the one the plan checked. Raises :class:`baselines.lock.OutputLockedError` when another
+    sweep holds the folder, :class:`GridMismatchError` when its grid changed since."""
+    from .lock import output_lock  # the sweep's, not part of a run's result
+
+    with output_lock(plan.out) as path:
+        if _stamp(plan.out) != plan.stamp:
+            raise GridMismatchError(f"{plan.out / CONFIG_JSON} changed while this sweep was "
+                                    "being planned (another sweep?); run the command again")
+        yield path
+
+
 def _serial(specs: Sequence[RunSpec], jobs: int, address: str | None) -> Iterator[Result]:
     for spec in specs:
         yield run_one(spec)
 
 
+def _run_in_worker(spec: RunSpec) -> Result:
+    """:func:`run_one`, looked up when the worker calls it (what the pool pickles is this
+    function's name, so that a replaced ``run_one``, a test's, runs in forked workers)."""
+    return run_one(spec)
+
+
 def _process(specs: Sequence[RunSpec], jobs: int, address: str | None) -> Iterator[Result]:
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from .workers import WorkerDied, run_supervised  # the sweep's, not part of a run's result
 
-    from .workers import init_worker, stop_workers  # the sweep's, not part of a run's result
-
-    pool = ProcessPoolExecutor(max_workers=jobs, initializer=init_worker,
-                               initargs=(os.getpid(),))
-    finished_cleanly = False
-    try:
-        pending = set()
-        todo = iter(specs)
-        for spec in todo:  # keep a short queue so that an interrupt cancels little
-            pending.add(pool.submit(run_one, spec))
-            if len(pending) >= 2 * jobs:
-                break
-        while pending:
-            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for fut in finished:
-                yield fut.result()
-                nxt = next(todo, None)
-                if nxt is not None:
-                    pending.add(pool.submit(run_one, nxt))
-        finished_cleanly = True
-    finally:
-        if finished_cleanly:
-            pool.shutdown(wait=True)
-        else:  # interrupted (Ctrl-C, SIGTERM, an error): the runs in flight are dropped
-            stop_workers(pool)
+    for spec, result in run_supervised(_run_in_worker, specs, jobs, label=lambda s: s.key):
+        if isinstance(result, WorkerDied):
+            result = make_rows(spec, None, 0.0, error=(
+                f"WorkerDied: the worker process running it died ({result.describe()}) in "
+                f"each of {result.attempts} attempts; not run again"))
+        yield result
 
 
 def _ray(specs: Sequence[RunSpec], jobs: int, address: str | None) -> Iterator[Result]:
@@ -232,7 +302,10 @@ _BACKENDS: dict[str, Callable[[Sequence[RunSpec], int, str | None], Iterator[Res
 
 @dataclass
 class SweepResult:
-    """What :func:`run_grid` did: paths of the tables and counts of runs."""
+    """What :func:`run_plan` did: paths of the tables, counts of runs, the worker processes
+    it used (``jobs``, after :func:`baselines.workers.worker_count`) and the run rows of
+    ``runs.csv`` as the file gives them back (``rows``, so that the summary needs no second
+    read)."""
 
     runs_csv: Path
     robots_csv: Path
@@ -241,6 +314,8 @@ class SweepResult:
     skipped: int
     ran: int
     failed: int
+    jobs: int = 1
+    rows: list[dict[str, Any]] = field(default_factory=list)
 
 
 def _progress(total: int, initial: int, enabled: bool) -> Any:
@@ -252,45 +327,57 @@ def _progress(total: int, initial: int, enabled: bool) -> Any:
                 file=sys.stderr, dynamic_ncols=True, smoothing=0.05)
 
 
+def _check_backend(backend: str, jobs: int) -> None:
+    if backend not in _BACKENDS:
+        raise ValueError(f"unknown backend {backend!r}; expected one of {', '.join(BACKENDS)}")
+    if jobs < 1:
+        raise ValueError(f"jobs must be >= 1, got {jobs}")
+
+
 def run_grid(spec: GridSpec, out_dir: str | os.PathLike[str], jobs: int = 1,
              backend: str = "process", address: str | None = None, progress: bool = True,
              on_result: Callable[[Result], None] | None = None,
              force: bool = False) -> SweepResult:
     """Run every run of ``spec`` that has no sound shard in ``out_dir`` yet, then write
-    ``runs.csv``, ``robots.csv`` and ``config.json`` there. ``jobs``: worker processes
-    (``process``) or CPUs for a local Ray instance. The tables are rewritten even when the
-    sweep is interrupted, with the runs finished so far.
+    ``runs.csv``, ``robots.csv`` and ``config.json`` there: :func:`plan_sweep`, then
+    :func:`run_plan` under :func:`hold_folder`. ``jobs``: worker processes (``process``) or
+    CPUs for a local Ray instance, at most one per run to do and per core. The tables are
+    rewritten even when the sweep is interrupted, with the runs finished so far.
 
     Raises, before any run: :class:`mrta_env.ConfigError` for an impossible world
     (:func:`preflight`), :class:`baselines.lock.OutputLockedError` when another sweep holds
     ``out_dir``, :class:`GridMismatchError` when ``out_dir`` holds another grid and not
     ``force``."""
-    if backend not in _BACKENDS:
-        raise ValueError(f"unknown backend {backend!r}; expected one of {', '.join(BACKENDS)}")
-    if jobs < 1:
-        raise ValueError(f"jobs must be >= 1, got {jobs}")
-    from .lock import output_lock  # the sweep's, not part of a run's result
-
-    out = Path(out_dir)
-    runs = expand(spec)
-    preflight(runs)
-    with output_lock(out):
-        check_same_grid(out, spec, force)
-        return _sweep(spec, runs, out, jobs, backend, address, progress, on_result)
+    _check_backend(backend, jobs)
+    plan = plan_sweep(spec, out_dir, force)
+    with hold_folder(plan):
+        return run_plan(plan, jobs, backend, address, progress, on_result)
 
 
-def _sweep(spec: GridSpec, runs: list[RunSpec], out: Path, jobs: int, backend: str,
-           address: str | None, progress: bool,
-           on_result: Callable[[Result], None] | None) -> SweepResult:
-    keys = [r.key for r in runs]
-    store = ResultStore(out)
+def run_plan(plan: SweepPlan, jobs: int = 1, backend: str = "process",
+             address: str | None = None, progress: bool = True,
+             on_result: Callable[[Result], None] | None = None) -> SweepResult:
+    """Run the runs of ``plan`` that have no sound shard in its folder yet and write the
+    tables; the caller holds the folder (:func:`hold_folder`), as :func:`run_grid` and
+    :func:`baselines.evaluate.evaluate_plan` do. See :func:`run_grid` for the rest."""
+    from .lock import is_held  # the sweep's, not part of a run's result
+    from .workers import worker_count
+
+    _check_backend(backend, jobs)
+    if not is_held(plan.out):
+        raise RuntimeError(f"run_plan needs the lock of {plan.out}: call it inside "
+                           "hold_folder(plan)")
+    keys = [r.key for r in plan.runs]
+    store = ResultStore(plan.out)
     store.remove_stale_temporaries()  # a killed sweep's write in flight (we hold the lock)
-    config_path = write_config(out, spec, runs)
+    config_path = write_config(plan.out, plan.spec, plan.runs)
     done = store.done()
-    todo = [r for r in runs if r.key not in done]
+    todo = [r for r in plan.runs if r.key not in done]
+    if backend == "process" or (backend == "ray" and not address):
+        jobs = worker_count(jobs, len(todo))
     if backend == "process" and jobs == 1:
         backend = "serial"
-    bar = _progress(len(runs), len(runs) - len(todo), progress)
+    bar = _progress(len(plan.runs), len(plan.runs) - len(todo), progress)
     failed = ran = 0
     try:
         with contextlib.closing(_BACKENDS[backend](todo, jobs, address)) as results:
@@ -306,5 +393,5 @@ def _sweep(spec: GridSpec, runs: list[RunSpec], out: Path, jobs: int, backend: s
         if bar is not None:
             bar.close()
         runs_csv, robots_csv = store.write_tables(keys)
-    return SweepResult(runs_csv, robots_csv, config_path, len(runs), len(runs) - len(todo),
-                       ran, failed)
+    return SweepResult(runs_csv, robots_csv, config_path, len(plan.runs),
+                       len(plan.runs) - len(todo), ran, failed, jobs, store.runs_written)

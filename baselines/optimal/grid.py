@@ -185,11 +185,13 @@ def _solve_all(calls: list[tuple[Any, tuple]], jobs: int,
                record: Callable[[Any, dict[str, object]], None]) -> None:
     """Run :func:`solve_point` on each ``(key, args)`` of ``calls``, in this process or in
     ``jobs`` worker processes, and ``record(key, row)`` each result as it comes."""
+    from ..workers import init_worker, stop_workers, worker_count
+
+    jobs = worker_count(jobs, len(calls))  # no more workers than solves or cores
     if jobs <= 1:
         for key, args in calls:
             record(key, solve_point(*args))
         return
-    from ..workers import init_worker, stop_workers
 
     # the evaluation sweep's workers: they end with this process (also when it is killed)
     # and leave SIGINT to it; an interrupt or an error stops the solves in flight

@@ -104,9 +104,15 @@ def test_a_locked_folder_is_refused_and_a_killed_holder_leaves_no_lock(tmp_path,
     assert res.ran == 2
 
 
-def test_the_lock_is_reentrant_in_one_process_and_exclusive_across(tmp_path):
-    with output_lock(tmp_path), output_lock(tmp_path):
-        pass
+def test_the_lock_is_taken_once_in_one_process_and_exclusive_across(tmp_path):
+    from baselines.lock import is_held
+
+    with output_lock(tmp_path):
+        assert is_held(tmp_path)
+        with pytest.raises(OutputLockedError, match="already holds"), output_lock(tmp_path):
+            pass
+        assert is_held(tmp_path)  # the refused second take left the first in place
+    assert not is_held(tmp_path)
     with output_lock(tmp_path):
         probe = subprocess.run([sys.executable, "-c",
                                 "import sys\nfrom baselines.lock import output_lock\n"
