@@ -37,6 +37,12 @@ def _ct(t: Table, a: str, m: int, n: int) -> float:
     return float(row["completion_time_mean"]) if row else math.nan
 
 
+def _ratio(num: float, den: float) -> float:
+    """``num / den``, NaN (not measured) when ``den`` is not a positive number (a grid of
+    episodes cut off at t = 0 has completion times of 0)."""
+    return num / den if den > 0 else math.nan
+
+
 def _decrease(before: float, after: float) -> float:
     """Percent decrease from ``before`` to ``after``."""
     return 100.0 * (before - after) / before if before > 0 else math.nan
@@ -64,7 +70,7 @@ def _pct(x: float) -> str:
 
 
 def _growth(t: Table) -> list[Claim]:
-    r = {a: _ct(t, a, 5, 24) / _ct(t, a, 5, 6) for a in THESIS_METHODS}
+    r = {a: _ratio(_ct(t, a, 5, 24), _ct(t, a, 5, 6)) for a in THESIS_METHODS}
     others = [a for a in THESIS_METHODS if a != "greedy"]
     dg = r["greedy"]
     worst_other = max((r[a] for a in others), default=math.nan)
@@ -129,16 +135,17 @@ def _distance(t: Table, points: Sequence[tuple[int, int]]) -> list[Claim]:
                             _judge(ours[a], target, 0.15 * target, True),
                             "mean over the grid points; tolerance ±15%"))
     rest = [ours[a] for a in DISTANCES if a != "greedy"]
-    if any(math.isnan(v) for v in ours.values()):
+    gap = math.nan if any(math.isnan(v) for v in ours.values()) else \
+        _ratio(ours["greedy"], max(rest)) - 1.0
+    if math.isnan(gap):
         verdict = MISSING
     else:
-        gap = ours["greedy"] / max(rest) - 1.0
         verdict = HOLDS if gap >= 0.1 else (DIRECTION if gap > 0 else FAILS)
     claims.append(Claim("4.4, Fig. 4.9", "DG travels clearly farther than RA, TM and H, which "
                         "are comparable", "65 m vs 50-53 m (+23%)",
                         "-" if verdict == MISSING else
                         f"{ours['greedy']:.0f} m vs {min(rest):.0f}-{max(rest):.0f} m "
-                        f"({100 * (ours['greedy'] / max(rest) - 1):+.0f}%)", verdict,
+                        f"({100 * gap:+.0f}%)", verdict,
                         "holds: DG at least 10% above the farthest of the others"))
     return claims
 

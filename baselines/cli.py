@@ -16,9 +16,20 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from .cli_types import existing_file, positive_float, positive_int, video_file
+from .cli_types import (
+    config_value,
+    existing_file,
+    name_flag,
+    optional_video_file,
+    positive_int,
+    seed,
+    video_file,
+)
 
 Handler = Callable[[argparse.Namespace], int]
+# the env config keys the flags of run and demo set
+RUN_FLAGS = {"num_robots": "--robots", "fixed_period": "--frame-period",
+             "task_file": "--task-file"}
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -40,11 +51,13 @@ def _run(args: argparse.Namespace) -> int:
             except ValueError as exc:
                 raise ValueError(f"--model {exc}") from None
             options = {"path": args.model, "trust": args.trust_model}
+        _check_world(args.robots, args.task_file, args.frame_period)
         episode = run_episode(args.policy, args.robots, args.task_file, seed=args.seed,
                               render=args.render, video=args.video, every=args.every,
                               frame_period=args.frame_period, options=options)
     except (ImportError, FileNotFoundError, ValueError) as exc:
-        print(f"mrta run: {exc}", file=sys.stderr)
+        flags = {**RUN_FLAGS, args.task_file: "--task-file"}
+        print(f"mrta run: {name_flag(str(exc), flags)}", file=sys.stderr)
         return 2
     if args.json:
         print(json.dumps(episode.metrics, indent=2))
@@ -57,6 +70,16 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_world(robots: int, task_file: str, frame_period: float | None) -> None:
+    """The episode's world as the env will check it at construction (task file, team,
+    start poses, memory), before anything runs: a ConfigError naming what is wrong."""
+    import mrta_env
+    from mrta_env.sim.scenario import build_scenario
+
+    fixed = {"decision_mode": "fixed", "fixed_period": frame_period} if frame_period else {}
+    build_scenario(mrta_env.make_config(num_robots=robots, task_file=task_file, **fixed))
+
+
 def _demo(args: argparse.Namespace) -> int:
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
     import numpy as np
@@ -65,9 +88,14 @@ def _demo(args: argparse.Namespace) -> int:
     from mrta_env.render.video import EpisodeRecorder
 
     world = Path(args.task_file) if args.task_file else mrta_env.worlds.path("t12_w00")
-    env = mrta_env.parallel_env(render_mode="rgb_array" if args.video else None,
-                                num_robots=args.robots, task_file=str(world),
-                                decision_mode="fixed", fixed_period=1.0)
+    try:
+        env = mrta_env.parallel_env(render_mode="rgb_array" if args.video else None,
+                                    num_robots=args.robots, task_file=str(world),
+                                    decision_mode="fixed", fixed_period=1.0)
+    except ValueError as exc:  # a ConfigError or TaskFileError, before the episode
+        print(f"mrta demo: {name_flag(str(exc), {**RUN_FLAGS, str(world): '--task-file'})}",
+              file=sys.stderr)
+        return 2
     recorder = EpisodeRecorder(env, every=args.every) if args.video else None
     obs, _ = env.reset(seed=args.seed)
     rng = np.random.default_rng(args.seed)
@@ -103,16 +131,19 @@ def _bench(args: argparse.Namespace) -> int:
         from mrta_env.bench_motion import main as bench_motion
 
         return bench_motion(rest)
-    if args.what == "coordination":
-        from policies.bench_coordination import main as bench_coordination
-
-        return bench_coordination(rest)
     try:
-        from policies.bench import main as bench_allocators
+        if args.what == "coordination":
+            from policies.bench_coordination import main as bench_main
+        else:
+            from policies.bench import main as bench_main
     except ImportError as exc:  # pragma: no cover - policies always ship with mrta
-        print(f"mrta bench allocators: cannot import policies.bench: {exc}", file=sys.stderr)
+        print(f"mrta bench {args.what}: cannot import its benchmark: {exc}", file=sys.stderr)
         return 2
-    return bench_allocators(rest)
+    try:  # these two check some of their values only as they start (policies/bench*.py)
+        return bench_main(rest)
+    except ValueError as exc:
+        print(f"mrta bench {args.what}: {exc}", file=sys.stderr)
+        return 2
 
 
 def _train(args: argparse.Namespace) -> int:
@@ -155,16 +186,19 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
     run.add_argument("--task-file", type=existing_file, required=True,
                      help="task CSV (x,y,inspections), e.g. one of the shipped worlds: "
                      "python -c 'import mrta_env; print(mrta_env.worlds.path(\"t12_w00\"))'")
-    run.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
+    run.add_argument("--seed", type=seed, default=0, help="episode seed (default 0)")
     run.add_argument("--render", action="store_true", help="show the episode in a window")
     run.add_argument("--video", type=video_file,
                      help="record the episode to this GIF or MP4 file (its folder is checked "
                      "before the episode)")
     run.add_argument("--every", type=positive_int, default=1,
                      help="video: keep every k-th frame (default 1)")
-    run.add_argument("--frame-period", type=positive_float, metavar="SECONDS",
+    run.add_argument("--frame-period", type=config_value("fixed_period",
+                                                         decision_mode="fixed"),
+                     metavar="SECONDS",
                      help="render/video: fixed decision steps of this length instead of "
-                     "events, for smoother frames (changes the episode)")
+                     "events, for smoother frames (changes the episode; a whole number of "
+                     "control periods, 0.1 s)")
     run.add_argument("--model", type=existing_file, metavar="ZIP",
                      help="learned allocator: its model (default: the one that ships). "
                      "Loading a model unpickles it and can run any code in it: it must match "
@@ -177,8 +211,11 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from .runner import package_version
+
     parser = argparse.ArgumentParser(prog="mrta", description="Multi-robot task allocation "
                                      "after Lenagh (2013): simulate, compare, benchmark.")
+    parser.add_argument("--version", action="version", version=f"mrta {package_version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     _add_run(sub)
@@ -193,9 +230,10 @@ def build_parser() -> argparse.ArgumentParser:
                           description="Run one episode with random valid claims, print its "
                           "metrics and (by default) save it as a video.")
     demo.add_argument("--robots", type=positive_int, default=5, help="team size (default 5)")
-    demo.add_argument("--task-file", help="task CSV (default: the shipped world t12_w00)")
-    demo.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
-    demo.add_argument("--video", default="out/demo.gif",
+    demo.add_argument("--task-file", type=existing_file,
+                      help="task CSV (default: the shipped world t12_w00)")
+    demo.add_argument("--seed", type=seed, default=0, help="episode seed (default 0)")
+    demo.add_argument("--video", type=optional_video_file, default="out/demo.gif",
                       help="GIF or MP4 to write (default out/demo.gif; '' for none)")
     demo.add_argument("--every", type=positive_int, default=2,
                       help="keep every k-th frame, one frame per simulated second (default 2)")

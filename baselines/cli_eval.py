@@ -30,9 +30,20 @@ from .cli_axes import (
     motion_list,
     range_list,
 )
-from .cli_types import existing_file, finite_positive_float, output_folder, positive_int
-from .grid import GRIDS, GridSpec, expand, named_grid, parse_int_list, parse_name_list
+from .cli_types import (
+    config_value,
+    existing_file,
+    int_at_most,
+    name_flag,
+    output_folder,
+    positive_int,
+    seed,
+)
+from .grid import GRIDS, GridSpec, named_grid, parse_int_list, parse_name_list
 from .worlds import SHIPPED_SEED, TIERS, WORLDS_PER_TIER, find_worlds, generate_worlds
+
+# the env config keys the flags of evaluate set (for a ConfigError of the preflight)
+EVALUATE_FLAGS = {"num_robots": "--robots", "max_time": "--max-time"}
 
 
 def _typed(parse: Callable[[str], Any]) -> Callable[[str], Any]:
@@ -52,7 +63,7 @@ def _policies(text: str) -> tuple[str, ...]:
 
 
 def _directory(text: str) -> str:
-    if not Path(text).is_dir():
+    if not text.strip() or not Path(text).is_dir():
         raise argparse.ArgumentTypeError(f"expected a folder of task files, got {text!r} "
                                          "(not a folder)")
     return text
@@ -70,9 +81,12 @@ def grid_from_args(args: argparse.Namespace) -> GridSpec:
     """The grid the flags describe: ``--grid`` defaults, then each flag given."""
     tasks, worlds = args.tasks, args.worlds
     if args.worlds_dir is not None:
-        found = find_worlds(args.worlds_dir, tasks)
+        try:
+            found = find_worlds(args.worlds_dir, tasks)
+        except FileNotFoundError as exc:
+            raise FileNotFoundError(f"--worlds-dir: {exc}") from None
         if not found:
-            raise FileNotFoundError(f"no task files (*.csv) in {args.worlds_dir}")
+            raise FileNotFoundError(f"--worlds-dir: no task files (*.csv) in {args.worlds_dir}")
         tasks = tasks or tuple(found)
         worlds = worlds or min(len(found[n]) for n in tasks)
     env = {"max_time": args.max_time} if args.max_time is not None else {}
@@ -80,66 +94,76 @@ def grid_from_args(args: argparse.Namespace) -> GridSpec:
             "radio_loss": args.radio_loss, "radio_latency": args.radio_latency,
             "radio_range": args.radio_range, "failures": args.failures,
             "failure_time": args.failure_time}
-    spec = named_grid(args.grid, policies=args.policies, robots=args.robots, tasks=tasks,
+    options = {"learned": _model_options(args)} if args.model is not None else None
+    return named_grid(args.grid, policies=args.policies, robots=args.robots, tasks=tasks,
                       worlds=worlds, worlds_dir=args.worlds_dir, seed=args.seed, env=env,
-                      **axes)
-    if args.model is not None:
-        if "learned" not in spec.policies:
-            raise ValueError("--model is the learned allocator's model: add learned to "
-                             "--policies")
-        from policies.model_trust import verify_model
-
-        try:
-            verify_model(args.model, trust=args.trust_model)
-        except ValueError as exc:
-            raise ValueError(f"--model {exc}") from None
-        options: dict[str, Any] = {"path": str(Path(args.model).resolve())}
-        if args.trust_model:
-            options["trust"] = True
-        spec = named_grid(args.grid, policies=spec.policies, robots=spec.robots,
-                          tasks=spec.tasks, worlds=spec.worlds, worlds_dir=spec.worlds_dir,
-                          seed=spec.seed, env=spec.env, options={"learned": options},
-                          **axes)
-    return spec
+                      options=options, **axes)
 
 
-def check_grid(spec: GridSpec) -> int:
-    """Read every world of ``spec`` and check it for every team size (ValueError naming the
-    file and line); returns the number of runs."""
-    from .runner import preflight
+def _model_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The learned allocator's options for ``--model`` (checked: the grid runs ``learned``,
+    and the model matches its recorded SHA-256 unless ``--trust-model``)."""
+    from policies import canonical_name
+    from policies.model_trust import verify_model
 
-    runs = expand(spec)
-    preflight(runs)
-    return len(runs)
+    names = args.policies if args.policies is not None else GRIDS[args.grid]["policies"]
+    if "learned" not in {canonical_name(n) for n in names}:
+        raise ValueError("--model is the learned allocator's model: add learned to "
+                         "--policies")
+    try:
+        verify_model(args.model, trust=args.trust_model)
+    except ValueError as exc:
+        raise ValueError(f"--model {exc}") from None
+    options: dict[str, Any] = {"path": str(Path(args.model).resolve())}
+    if args.trust_model:
+        options["trust"] = True
+    return options
+
+
+def _jobs_text(args: argparse.Namespace, runs: int) -> tuple[int, str]:
+    """The worker processes of the sweep (:func:`baselines.workers.worker_count`: at most
+    one per run and per core) and how the header says it."""
+    from .workers import worker_count
+
+    cores = os.cpu_count() or 1
+    asked = args.jobs or cores
+    if args.backend == "serial" or (args.backend == "ray" and args.address):
+        return asked, f"{asked} job(s)"
+    jobs = worker_count(asked, runs, cores)
+    if args.jobs is not None and jobs < args.jobs:
+        return jobs, (f"{jobs} job(s) (--jobs {args.jobs} capped at min(jobs, runs {runs}, "
+                      f"cores {cores}))")
+    return jobs, f"{jobs} job(s)"
 
 
 def _evaluate(args: argparse.Namespace) -> int:
-    from .evaluate import evaluate
-    from .runner import check_same_grid
+    from .evaluate import evaluate_plan
+    from .runner import plan_sweep
     from .workers import SweepTerminated, terminate_on_sigterm
 
     try:
+        if args.address is not None and args.backend != "ray":
+            raise ValueError(f"--address {args.address!r} is a Ray cluster's address: give it "
+                             "with --backend ray")
         spec = grid_from_args(args)
         out = Path(args.out) if args.out is not None else default_out(spec, args.grid)
         if args.report_only:
             return _report_only(out)
-        runs = check_grid(spec)
-        check_same_grid(out, spec, args.force)
+        plan = plan_sweep(spec, out, args.force)
     except AxisError as exc:
         print(f"mrta evaluate: {exc.flag}: {exc.detail}", file=sys.stderr)
         return 2
     except (FileNotFoundError, ValueError) as exc:
-        print(f"mrta evaluate: {exc}", file=sys.stderr)
+        print(f"mrta evaluate: {name_flag(str(exc), EVALUATE_FLAGS)}", file=sys.stderr)
         return 2
-    jobs = args.jobs or os.cpu_count() or 1
-    print(f"{runs} runs: {', '.join(spec.policies)} x robots {list(spec.robots)} x tasks "
-          f"{list(spec.tasks)} x {spec.worlds} worlds{_axes_text(spec)}; {jobs} job(s), "
+    jobs, jobs_text = _jobs_text(args, len(plan.runs))
+    print(f"{len(plan.runs)} runs: {', '.join(spec.policies)} x robots {list(spec.robots)} x "
+          f"tasks {list(spec.tasks)} x {spec.worlds} worlds{_axes_text(spec)}; {jobs_text}, "
           f"backend {args.backend}; results in {out}/", file=sys.stderr)
     try:
         with terminate_on_sigterm():
-            outputs = evaluate(spec, out, jobs=jobs, backend=args.backend,
-                               address=args.address, progress=not args.no_progress,
-                               force=args.force)
+            outputs = evaluate_plan(plan, jobs=jobs, backend=args.backend,
+                                    address=args.address, progress=not args.no_progress)
     except (ImportError, RuntimeError, FileNotFoundError, ValueError) as exc:
         print(f"mrta evaluate: {exc}", file=sys.stderr)
         return 2
@@ -191,21 +215,29 @@ def _print_outputs(outputs: Any) -> None:
 def _report_only(out: Path) -> int:
     from .evaluate import cpu_seconds, write_outputs
     from .lock import output_lock
-    from .runner import package_version
+    from .results import read_runs_table
+    from .runner import check_output_folder, package_version
 
     runs_csv = out / "runs.csv"
     if not runs_csv.is_file():
         print(f"mrta evaluate: --report-only needs {runs_csv} from an earlier sweep",
               file=sys.stderr)
         return 2
-    # what the rows themselves tell of the sweep (its wall time was not kept)
-    context = {"rebuilt from": f"{runs_csv} (no runs made)",
-               "mrta version of this rebuild": package_version(),
-               "CPU time of all runs listed": f"{cpu_seconds(runs_csv):.0f} s"}
-    if (out / "config.json").is_file():
-        context["config"] = "config.json beside this report"
-    with output_lock(out):
-        summary_csv, summary_md, report, figures = write_outputs(runs_csv, out, context)
+    try:
+        check_output_folder(out)
+        runs = read_runs_table(runs_csv)
+        # what the rows themselves tell of the sweep (its wall time was not kept)
+        context = {"rebuilt from": f"{runs_csv} (no runs made)",
+                   "mrta version of this rebuild": package_version(),
+                   "CPU time of all runs listed": f"{cpu_seconds(runs):.0f} s"}
+        if (out / "config.json").is_file():
+            context["config"] = "config.json beside this report"
+        with output_lock(out):
+            summary_csv, summary_md, report, figures = write_outputs(runs_csv, out, context,
+                                                                     runs=runs)
+    except (OSError, RuntimeError, ValueError) as exc:
+        print(f"mrta evaluate: --report-only: {exc}", file=sys.stderr)
+        return 2
     print(summary_md.read_text(encoding="utf-8"))
     print(f"summary: {summary_csv}, {summary_md}\nreport: {report}")
     print(f"figures ({len(figures)}, PNG and SVG): {out / 'figures'}/")
@@ -233,9 +265,10 @@ def add_evaluate(sub: argparse._SubParsersAction) -> None:
     ev.add_argument("--backend", choices=("process", "ray", "serial"), default="process",
                     help="process pool (default), a Ray cluster, or this process")
     ev.add_argument("--address", help="Ray cluster address (default: a local Ray)")
-    ev.add_argument("--seed", type=int, default=0, help="grid seed for the episodes")
-    ev.add_argument("--max-time", type=finite_positive_float,
-                    help="episode time limit in s (default 1800)")
+    ev.add_argument("--seed", type=seed, default=0, help="grid seed for the episodes")
+    ev.add_argument("--max-time", type=config_value("max_time"),
+                    help="episode time limit in s (default 1800; at least one control "
+                    "period, 0.1 s)")
     _add_axis_options(ev)
     _add_model_options(ev)
     ev.add_argument("--out", type=output_folder,
@@ -289,6 +322,9 @@ def _add_model_options(ev: argparse.ArgumentParser) -> None:
                     "files you trust)")
 
 
+MAX_PER_TIER = 1000  # worlds per tier that make-worlds writes at most (the thesis has 10)
+
+
 def _make_worlds(args: argparse.Namespace) -> int:
     from mrta_env.sim.placement import packing_bound
 
@@ -321,10 +357,10 @@ def add_make_worlds(sub: argparse._SubParsersAction) -> None:
                         "tNN_wKK.csv. The shipped worlds are --seed 2013.")
     mw.add_argument("--out", required=True, type=output_folder,
                     help="folder to write into (created)")
-    mw.add_argument("--seed", type=int, default=SHIPPED_SEED,
+    mw.add_argument("--seed", type=seed, default=SHIPPED_SEED,
                     help=f"seed (default {SHIPPED_SEED}, the shipped worlds)")
     mw.add_argument("--tiers", type=_typed(parse_int_list), default=TIERS,
                     help="task counts, default 6,12,18,24")
-    mw.add_argument("--per-tier", type=positive_int, default=WORLDS_PER_TIER,
-                    help=f"worlds per tier (default {WORLDS_PER_TIER})")
+    mw.add_argument("--per-tier", type=int_at_most(MAX_PER_TIER), default=WORLDS_PER_TIER,
+                    help=f"worlds per tier (default {WORLDS_PER_TIER}, at most {MAX_PER_TIER})")
     mw.set_defaults(handler=_make_worlds)

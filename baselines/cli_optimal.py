@@ -14,18 +14,16 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
-from .cli_types import existing_file, positive_float, positive_int
-
-
-def _non_negative(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}") from None
-    if not value >= 0:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
-    return value
+from .cli_types import (
+    existing_file,
+    finite_non_negative_float,
+    finite_positive_float,
+    name_flag,
+    output_file,
+    positive_int,
+)
 
 
 def _one(args: argparse.Namespace) -> int:
@@ -108,13 +106,35 @@ def _grid(args: argparse.Namespace) -> int:
 def _task_counts(text: str) -> tuple[int, ...]:
     """Positive integers separated by commas (task counts, team sizes, subset sizes)."""
     try:
-        counts = tuple(sorted({int(v) for v in text.split(",")}))
+        given = [int(v) for v in text.split(",")]
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected counts like 6,12, got {text!r}"
                                          ) from None
-    if not counts or min(counts) < 1:
+    if not given or min(given) < 1:
         raise argparse.ArgumentTypeError(f"expected positive counts, got {text!r}")
-    return counts
+    if len(set(given)) != len(given):
+        raise argparse.ArgumentTypeError(f"a count given more than once in {text!r}")
+    return tuple(sorted(given))
+
+
+def _not_a_grid_csv(path: Path) -> str | None:
+    """Why an existing ``path`` cannot be the grid CSV of ``mrta optimal --grid`` (None when
+    it can be, or is absent or empty): its header must be the grid's columns."""
+    import csv
+
+    from .optimal.grid import GRID_COLUMNS, LEGACY_GRID_COLUMNS
+
+    if not path.is_file() or path.stat().st_size == 0:
+        return None
+    try:
+        with path.open(newline="", encoding="utf-8") as fh:
+            header = tuple(next(csv.reader(fh), ()))
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        return f"cannot be read as a grid CSV ({exc})"
+    if header not in (GRID_COLUMNS, LEGACY_GRID_COLUMNS):
+        return (f"is not a grid CSV of mrta optimal (its header is not "
+                f"{','.join(GRID_COLUMNS)}); give a new file or an earlier grid's")
+    return None
 
 
 def _optimal(args: argparse.Namespace) -> int:
@@ -144,14 +164,26 @@ def _optimal(args: argparse.Namespace) -> int:
             print("mrta optimal: --linearization and --cluster are for one instance or "
                   "--refine", file=sys.stderr)
             return 2
+        if (args.refine or args.rebound) and not Path(args.out).is_file():
+            print(f"mrta optimal: --out {args.out}: --{'refine' if args.refine else 'rebound'}"
+                  " works on the grid CSV of an earlier solve, and there is none",
+                  file=sys.stderr)
+            return 2
+        why = _not_a_grid_csv(Path(args.out))
+        if why:
+            print(f"mrta optimal: --out {args.out}: {why}", file=sys.stderr)
+            return 2
         handler = _grid
     from .workers import SweepTerminated, terminate_on_sigterm
 
     try:
         with terminate_on_sigterm():
             return handler(args)
-    except (ImportError, ValueError) as exc:
-        print(f"mrta optimal: {exc}", file=sys.stderr)
+    except (ImportError, OSError, ValueError) as exc:
+        flags = {"num_robots": "--robots"}
+        if args.task_file:
+            flags[args.task_file] = "--task-file"
+        print(f"mrta optimal: {name_flag(str(exc), flags)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as exc:
         term = isinstance(exc, SweepTerminated)
@@ -175,16 +207,17 @@ def add_optimal(sub: argparse._SubParsersAction) -> None:
                     "the grid, e.g. 20 (with --refine: of the rows of --out)")
     op.add_argument("--grid", choices=("thesis",),
                     help="the thesis grid: 40 shipped worlds x 5, 10, 15, 20 robots")
-    op.add_argument("--out", help="grid CSV to write (appended as instances finish)")
+    op.add_argument("--out", type=output_file,
+                    help="grid CSV to write (appended as instances finish)")
     op.add_argument("--jobs", type=positive_int, default=1,
                     help="grid worker processes, one solver thread each (default 1)")
-    op.add_argument("--speed", type=positive_float,
+    op.add_argument("--speed", type=finite_positive_float,
                     help="m/s (default: the robots' top wheel speed, 0.5)")
-    op.add_argument("--dwell", type=_non_negative, default=0.0,
+    op.add_argument("--dwell", type=finite_non_negative_float, default=0.0,
                     help="s per inspection (default 0)")
-    op.add_argument("--time-limit", type=positive_float, default=60.0, metavar="S",
+    op.add_argument("--time-limit", type=finite_positive_float, default=60.0, metavar="S",
                     help="solver time limit per instance in s (default 60)")
-    op.add_argument("--work-limit", type=positive_float, metavar="W",
+    op.add_argument("--work-limit", type=finite_positive_float, metavar="W",
                     help="CP-SAT deterministic work limit per instance: results that do not "
                     "depend on the machine's load (default: none, the time limit rules)")
     op.add_argument("--solver", choices=("auto", "cpsat", "highs"), default="auto",

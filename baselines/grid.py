@@ -99,6 +99,8 @@ class GridSpec:
             if not values or any(int(v) < 1 for v in values):
                 raise ValueError(f"{name} must be a non-empty list of positive integers, "
                                  f"got {list(values)}")
+            if len(set(values)) != len(values):
+                raise ValueError(f"{name} lists a value more than once: {list(values)}")
         if self.worlds < 1:
             raise ValueError(f"worlds must be >= 1, got {self.worlds}")
         for key in ("num_robots", "task_file", "tasks"):
@@ -269,13 +271,16 @@ def episode_seed(base: int, robots: int, tasks: int, world: int) -> int:
 
 def select_worlds(spec: GridSpec) -> dict[int, list[Path]]:
     """The first ``spec.worlds`` world files of each tier in ``spec.tasks``."""
-    found = find_worlds(spec.worlds_dir, spec.tasks)
+    try:
+        found = find_worlds(spec.worlds_dir, spec.tasks)
+    except FileNotFoundError as exc:
+        raise FileNotFoundError(f"{exc} (task tiers --tasks, worlds --worlds-dir)") from None
     chosen = {}
     for n, paths in found.items():
         if len(paths) < spec.worlds:
             where = spec.worlds_dir or "the shipped worlds"
             raise FileNotFoundError(f"{where} has {len(paths)} worlds with {n} tasks, "
-                                    f"{spec.worlds} asked for")
+                                    f"{spec.worlds} asked for (worlds per tier, --worlds)")
         chosen[n] = paths[: spec.worlds]
     return chosen
 
@@ -317,6 +322,9 @@ def parse_int_list(text: str) -> tuple[int, ...]:
     if not values or any(v < 1 for v in values):
         raise ValueError(f"expected comma-separated positive integers such as 5,10, got "
                          f"{text!r}")
+    twice = sorted({v for v in values if values.count(v) > 1})
+    if twice:
+        raise ValueError(f"{', '.join(map(str, twice))} given more than once in {text!r}")
     return values
 
 

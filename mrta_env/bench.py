@@ -26,9 +26,10 @@ import numpy as np
 import pymunk
 
 from .api.env import MRTAParallelEnv
-from .config import EnvConfig, make_config
+from .config import ConfigError, EnvConfig, make_config
 from .sim.deployment import default_poses
 from .sim.geometry import distances
+from .sim.scenario import build_scenario
 from .sim.sensors import edge_offsets
 from .worlds import path as world_path
 
@@ -123,20 +124,25 @@ def bench_raw(cfg: EnvConfig, steps: int) -> float:
     return steps / (time.perf_counter() - t0)
 
 
+def bench_config(robots: int, arena: float) -> tuple[EnvConfig, str]:
+    """The config of :func:`run` (``arena``: its side in m) and how the report names it; a
+    :class:`~mrta_env.ConfigError` for a team or arena the env cannot hold."""
+    if robots == 20 and arena == 20.0:
+        return (make_config(num_robots=20, task_file=str(WORLD)),
+                "20 robots, 24 tasks (thesis world t24_w00)")
+    cfg = make_config(num_robots=robots, arena={"width": arena, "height": arena},
+                      arrivals={"mode": "poisson", "rate": robots / 20.0,
+                                "max_tasks": robots, "initial": robots // 2},
+                      max_time=60.0, observation="own" if robots > 100 else "full")
+    return cfg, (f"{robots} robots, {arena:g} x {arena:g} m arena, Poisson tasks, "
+                 f"{cfg.observation} observations")
+
+
 def run(robots: int, arena: float, seed: int, max_wall: float, repeats: int = 3
         ) -> list[str]:
     """Alternate env episodes and raw runs ``repeats`` times (the machine may be shared and
     noisy) and report the median of the per-pair ratios."""
-    if robots == 20 and arena == 20.0:
-        cfg = make_config(num_robots=20, task_file=str(WORLD))
-        what = "20 robots, 24 tasks (thesis world t24_w00)"
-    else:
-        cfg = make_config(num_robots=robots, arena={"width": arena, "height": arena},
-                          arrivals={"mode": "poisson", "rate": robots / 20.0,
-                                    "max_tasks": robots, "initial": robots // 2},
-                          max_time=60.0, observation="own" if robots > 100 else "full")
-        what = (f"{robots} robots, {arena:g} x {arena:g} m arena, Poisson tasks, "
-                f"{cfg.observation} observations")
+    cfg, what = bench_config(robots, arena)
     envs, raws = [], []
     for _ in range(repeats):
         env = bench_env(cfg, seed, max_wall)
@@ -176,6 +182,14 @@ def main(argv: list[str] | None = None) -> int:
     arena = args.arena if args.arena is not None else (200.0 if args.robots >= 500 else 20.0)
     if args.repeats < 1:
         parser.error("--repeats must be >= 1")
+    if args.seed < 0:
+        parser.error(f"--seed must be >= 0, got {args.seed}")
+    if not (math.isfinite(args.max_wall) and args.max_wall > 0):
+        parser.error(f"--max-wall must be a finite number of seconds > 0, got {args.max_wall}")
+    try:  # the team and arena, checked as the env would at construction, before any run
+        build_scenario(bench_config(args.robots, arena)[0])
+    except ConfigError as exc:
+        parser.error(f"--robots {args.robots}, --arena {arena:g}: {exc}")
     for line in run(args.robots, arena, args.seed, args.max_wall, args.repeats):
         print(line, flush=True)
     return 0

@@ -36,7 +36,8 @@ from typing import Any
 
 from .api.env import MRTAParallelEnv
 from .bench import nearest_claims
-from .config import EnvConfig, make_config
+from .config import ConfigError, EnvConfig, make_config
+from .sim.scenario import build_scenario
 from .worlds import path as world_path
 
 
@@ -116,6 +117,15 @@ def speed_up(repeats: int = 3, seed: int = 0, observation: str = "full") -> list
     return lines
 
 
+def large_team_config(robots: int, arena: float = 200.0, sim_seconds: float = 120.0,
+                      **extra: Any) -> EnvConfig:
+    """The config of one episode of :func:`large_team` (``extra``: its decision mode)."""
+    return make_config(num_robots=robots, arena={"width": arena, "height": arena},
+                       arrivals={"mode": "poisson", "rate": robots / 20.0,
+                                 "max_tasks": robots, "initial": robots // 2},
+                       max_time=sim_seconds, observation="own", motion="kinematic", **extra)
+
+
 def large_team(robots: int = 1000, arena: float = 200.0, sim_seconds: float = 120.0,
                seed: int = 0) -> list[str]:
     """Simulated seconds per wall second of a large kinematic team on Poisson tasks, with a
@@ -126,11 +136,7 @@ def large_team(robots: int = 1000, arena: float = 200.0, sim_seconds: float = 12
     for label, extra in (("decisions every 1 s", {"decision_mode": "fixed",
                                                     "fixed_period": 1.0}),
                          ("a decision at every event", {"decision_mode": "event"})):
-        cfg = make_config(num_robots=robots, arena={"width": arena, "height": arena},
-                          arrivals={"mode": "poisson", "rate": robots / 20.0,
-                                    "max_tasks": robots, "initial": robots // 2},
-                          max_time=sim_seconds, observation="own", motion="kinematic",
-                          **extra)
+        cfg = large_team_config(robots, arena, sim_seconds, **extra)
         run = timed_episode(cfg, seed, max_wall=600.0)
         step_rate = run["sim_time"] / max(run["step"], 1e-9)
         world_rate = run["sim_time"] / max(run["world"], 1e-9)
@@ -154,8 +160,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--robots", type=int, default=1000,
                         help="team size of the large-team line (default 1000; 0 skips it)")
     args = parser.parse_args(argv)
-    if args.repeats < 1 or args.robots < 0:
-        parser.error("--repeats must be >= 1 and --robots >= 0")
+    if args.repeats < 1 or args.robots < 0 or args.seed < 0:
+        parser.error("--repeats must be >= 1, --robots >= 0 and --seed >= 0")
+    if args.robots:
+        try:  # the large team, checked as the env would at construction, before any run
+            build_scenario(large_team_config(args.robots))
+        except ConfigError as exc:
+            parser.error(f"--robots {args.robots}: {exc}")
     for line in speed_up(args.repeats, args.seed, args.observation):
         print(line, flush=True)
     if args.robots:
