@@ -24,7 +24,6 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from baselines.cli_types import (
-    existing_file,
     existing_folder,
     finite_non_negative_float,
     finite_positive_float,
@@ -93,9 +92,8 @@ def build_parser() -> argparse.ArgumentParser:
         "this folder instead of fresh generated worlds (never the shipped evaluation worlds)")
     add("--seed", type=seed, default=d.seed, help="seed of the worlds, the policy and PPO")
     add("--out", type=output_folder, default=d.out, help="output folder (models, logs, curve)")
-    add("--resume", type=existing_file, default=None, metavar="ZIP", help="checkpoint to "
-        "resume from; loading unpickles it (it can run code), so it must match its recorded "
-        "SHA-256")
+    add("--resume", default=None, metavar="ZIP", help="checkpoint to resume from; loading "
+        "unpickles it (it can run code), so it must match its recorded SHA-256")
     add("--trust-model", action="store_true", help="resume from a checkpoint whose recorded "
         "SHA-256 is missing or differs (only for files you trust)")
     add("--copies", type=int_at_most(MAX_COPIES), default=d.copies,
@@ -219,6 +217,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     parser = build_parser()
     args = parser.parse_args(argv)
+    if args.resume is not None and not (args.resume and Path(args.resume).is_file()):
+        print(f"mrta train: --resume: no checkpoint at {args.resume}", file=sys.stderr)
+        return 2
     try:
         check_args(args)
     except ValueError as exc:

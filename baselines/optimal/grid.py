@@ -185,7 +185,7 @@ def _solve_all(calls: list[tuple[Any, tuple]], jobs: int,
                record: Callable[[Any, dict[str, object]], None]) -> None:
     """Run :func:`solve_point` on each ``(key, args)`` of ``calls``, in this process or in
     ``jobs`` worker processes, and ``record(key, row)`` each result as it comes."""
-    from ..workers import init_worker, stop_workers, worker_count
+    from ..workers import critical, init_worker, stop_workers, worker_count
 
     jobs = worker_count(jobs, len(calls))  # no more workers than solves or cores
     if jobs <= 1:
@@ -199,7 +199,8 @@ def _solve_all(calls: list[tuple[Any, tuple]], jobs: int,
         "spawn"), initializer=init_worker, initargs=(os.getpid(),))
     finished = False
     try:
-        futures = {pool.submit(solve_point, *args): key for key, args in calls}
+        with critical():  # submit starts the workers: a signal waits for its end
+            futures = {pool.submit(solve_point, *args): key for key, args in calls}
         for fut in as_completed(futures):
             record(futures[fut], fut.result())
         finished = True
