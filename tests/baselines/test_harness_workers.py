@@ -16,7 +16,7 @@ import pytest
 
 from baselines.cli import main as mrta
 from baselines.grid import GridSpec
-from baselines.results import SHARDS, make_rows, read_csv
+from baselines.results import make_rows, read_csv
 from baselines.runner import run_grid
 from baselines.workers import (
     SweepTerminated,
@@ -90,54 +90,41 @@ def test_a_run_that_always_kills_its_worker_becomes_an_error_row(tmp_path, kille
     assert again.ran == 0  # an error row is a finished run, as for any other error
 
 
-def _children(pid: int) -> set[int]:
-    found = set()
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                stat = (entry / "stat").read_text()
-            except OSError:
-                continue
-            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
-                found.add(int(entry.name))
-    return found
-
-
-def _cmdline(pid: int) -> bytes:
-    try:
-        return Path(f"/proc/{pid}/cmdline").read_bytes()
-    except OSError:
-        return b""
-
-
 @linux_only
 def test_kill_9_of_a_worker_from_outside_the_sweep_completes(tmp_path):
-    out = tmp_path / "sweep"
+    out, tmp = tmp_path / "sweep", tmp_path / "tmp"
+    tmp.mkdir()
     cmd = [sys.executable, "-m", "baselines.cli", "evaluate", "--policies", "greedy,hungarian",
            "--robots", "5", "--tasks", "6", "--worlds", "5", "--jobs", "2", "--no-progress",
            "--out", str(out)]
-    proc = subprocess.Popen(cmd, cwd=ROOT, env=ENV, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+    # the workers' status files (which run each is doing) go under TMPDIR: here, tmp
+    proc = subprocess.Popen(cmd, cwd=ROOT, env={**ENV, "TMPDIR": str(tmp)},
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    victim = None
     try:
         deadline = time.monotonic() + 120
-        workers: list[int] = []
-        while time.monotonic() < deadline and proc.poll() is None and not workers:
-            if any((out / SHARDS).glob("*.json")):  # the sweep is under way
-                # the pool's workers are forks of the sweep (the resource tracker is not)
-                workers = [p for p in _children(proc.pid)
-                           if _cmdline(p) == _cmdline(proc.pid)]
-            time.sleep(0.05)
-        assert workers, "no worker to kill while the sweep ran"
-        os.kill(workers[0], signal.SIGKILL)
+        while victim is None and time.monotonic() < deadline and proc.poll() is None:
+            for status in tmp.glob("mrta-workers-*/*"):
+                try:
+                    if status.read_text():  # this worker is in the middle of a run
+                        victim = int(status.name)
+                        break
+                except OSError:
+                    continue
+            time.sleep(0.01)
+        assert victim is not None, "no worker caught in a run"
+        os.kill(victim, signal.SIGKILL)
         _, err = proc.communicate(timeout=300)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
     assert proc.returncode == 0, err
-    assert "Traceback" not in err and "worker" in err
+    assert "Traceback" not in err
+    assert "a worker process died (killed by SIGKILL) while running" in err
     runs = read_csv(out / "runs.csv")
     assert len(runs) == 10 and all(r["error"] == "" for r in runs)
+    assert not list(tmp.iterdir())  # the status files went with the sweep
 
 
 def test_jobs_are_capped_at_the_runs_and_the_cores(tmp_path, monkeypatch, capsys):
