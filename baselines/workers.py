@@ -191,9 +191,16 @@ def run_supervised(fn: Callable[[T], R], items: Sequence[T], jobs: int,
 
 
 def _start_pool(jobs: int, status: Path) -> Any:
+    """A pool of ``jobs`` workers, forked where the platform can: the workers rely on fork
+    (they close the inherited lock, start without importing the whole stack again, and run
+    the parent's ``run_one``), and a library that changes the global start method on import
+    (torchrl sets ``spawn``) must not change the sweep's."""
+    import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
-    return ProcessPoolExecutor(max_workers=jobs, initializer=init_worker,
+    ctx = (multiprocessing.get_context("fork")
+           if "fork" in multiprocessing.get_all_start_methods() else None)
+    return ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=init_worker,
                                initargs=(os.getpid(), str(status)))
 
 
