@@ -146,6 +146,12 @@ def _ct(t: Table, a: str, m: int, n: int) -> float:
     return float(row["completion_time_mean"]) if row else math.nan
 
 
+def _ratio(num: float, den: float) -> float:
+    """``num / den``, NaN (not measured) when ``den`` is not a positive number (a grid of
+    episodes cut off at t = 0 has completion times of 0)."""
+    return num / den if den > 0 else math.nan
+
+
 def _decrease(before: float, after: float) -> float:
     """Percent decrease from ``before`` to ``after``."""
     return 100.0 * (before - after) / before if before > 0 else math.nan
@@ -185,7 +191,7 @@ def _growth_evidence(r: Runs, others: Sequence[str]) -> Evidence:
 
 
 def _growth(t: Table, r: Runs) -> list[Claim]:
-    ratio = {a: _ct(t, a, 5, 24) / _ct(t, a, 5, 6) for a in THESIS_METHODS}
+    ratio = {a: _ratio(_ct(t, a, 5, 24), _ct(t, a, 5, 6)) for a in THESIS_METHODS}
     others = [a for a in THESIS_METHODS if a != "greedy"]
     ev = _growth_evidence(r, others)
     dg = ratio["greedy"]
@@ -233,7 +239,8 @@ def _team_gain(t: Table, r: Runs, n: int, target: float, where: str) -> Claim:
     ours = sum(each.values()) / len(each)
     keys = [(a, m, n) for a in THESIS_METHODS for m in (5, 10)]
     pairs, fewest = r.paired(r.ct, keys)
-    gains = [float(np.mean([1 - v[2 * k + 1] / v[2 * k] for k in range(len(THESIS_METHODS))]))
+    gains = [float(np.mean([1 - _ratio(v[2 * k + 1], v[2 * k])
+                             for k in range(len(THESIS_METHODS))]))
              for v in pairs.values()]
     ev = _signed([gains], fewest)
     detail = (", ".join(f"{label(a)} {_pct(v)}" for a, v in each.items()) + "; tolerance ±10 "
@@ -291,7 +298,7 @@ def _distance(t: Table, r: Runs, points: Sequence[tuple[int, int]]) -> list[Clai
         gap, text = math.nan, "-"
     else:
         far = max(ours[a] for a in rest)
-        gap = ours["greedy"] / far - 1.0
+        gap = _ratio(ours["greedy"], far) - 1.0
         text = (f"{ours['greedy']:.0f} m vs {min(ours[a] for a in rest):.0f}-{far:.0f} m "
                 f"({100 * gap:+.0f}%)")
     claims.append(_claim("4.4, Fig. 4.9", "DG travels clearly farther than RA, TM and H, which "
@@ -356,7 +363,7 @@ def _gain_order(t: Table, r: Runs) -> list[Claim]:
             keys = [(a, 5, n)] + [(a, m, n) for m in (10, 15, 20)]
             pairs, k = r.paired(r.ct, keys)
             fewest = min(fewest, k)
-            per[a].update({w: float(np.mean([1 - v / p[0] for v in p[1:]]))
+            per[a].update({w: float(np.mean([1 - _ratio(v, p[0]) for v in p[1:]]))
                            for w, p in pairs.items()})
     claims = []
     for a, target, word, above in (("greedy", 35.0, "the most", True),

@@ -1,6 +1,6 @@
 """Decision time of one allocation round at scale, beside ``linear_sum_assignment``.
 
-``python -m policies.bench [--robots 1000] [--tasks 1000] [--repeats 7] [--seed 0]``
+``mrta bench allocators [--robots 1000] [--tasks 1000] [--repeats 7] [--seed 0]``
 
 Robots and tasks are drawn uniformly in the 20 x 20 m arena, every pair eligible. Each repeat
 times ``scipy.optimize.linear_sum_assignment`` on the robot-task distance matrix and then every
@@ -75,14 +75,22 @@ def measure(robots: int = 1000, tasks: int = 1000, repeats: int = 7, seed: int =
     return {name: float(np.median(ts)) for name, ts in times.items()}
 
 
+MAX_SIZE = 5000  # robots or tasks: a 5000 x 5000 round already takes seconds
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Print each allocator's round time and its ratio to ``linear_sum_assignment``."""
-    parser = argparse.ArgumentParser(prog="python -m policies.bench", description=__doc__,
+    from ..cli_types import int_at_most, seed
+
+    parser = argparse.ArgumentParser(prog="mrta bench allocators", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--robots", type=int, default=1000)
-    parser.add_argument("--tasks", type=int, default=1000)
-    parser.add_argument("--repeats", type=int, default=7)
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--robots", type=int_at_most(MAX_SIZE), default=1000,
+                        help=f"robots (default 1000, at most {MAX_SIZE})")
+    parser.add_argument("--tasks", type=int_at_most(MAX_SIZE), default=1000,
+                        help=f"tasks (default 1000, at most {MAX_SIZE})")
+    parser.add_argument("--repeats", type=int_at_most(1000), default=7,
+                        help="rounds timed per allocator (default 7, at most 1000)")
+    parser.add_argument("--seed", type=seed, default=0, help="seed of the positions")
     args = parser.parse_args(argv)
     med = measure(args.robots, args.tasks, args.repeats, args.seed)
     base = med[BASELINE]

@@ -18,7 +18,7 @@ from typing import Any
 
 from mrta_env.config import motion_names
 from mrta_env.worlds import path as world_path
-from policies import make_allocator, make_env, rollout
+from policies import make_allocator, make_env, rollout, specs
 
 ONLINE = ("spatial_queue", "greedy", "auction", "hungarian_online")
 
@@ -58,19 +58,28 @@ def compare(names: tuple[str, ...], repeats: int, motion: str) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from ..cli_types import int_at_most
+    from ..grid import parse_name_list
+
+    def protocols(text: str) -> tuple[str, ...]:
+        known = [s.name for s in specs() if s.distributed]
+        try:
+            return parse_name_list(text, known)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+
     parser = argparse.ArgumentParser(prog="mrta bench coordination",
                                      description=__doc__.split("\n")[0])
-    parser.add_argument("--policies", default=",".join(ONLINE),
-                        help=f"allocators, comma-separated (default {','.join(ONLINE)})")
-    parser.add_argument("--repeats", type=int, default=3,
-                        help="alternating ideal/distributed runs per allocator (default 3)")
+    parser.add_argument("--policies", type=protocols, default=ONLINE,
+                        help="allocators with a distributed protocol, comma-separated "
+                        f"(default {','.join(ONLINE)})")
+    parser.add_argument("--repeats", type=int_at_most(100), default=3,
+                        help="alternating ideal/distributed runs per allocator (default 3, at "
+                        "most 100)")
     parser.add_argument("--motion", choices=motion_names(), default="physics",
                         help="motion model of both modes (default physics)")
     args = parser.parse_args(argv)
-    names = tuple(n for n in args.policies.split(",") if n)
-    if args.repeats < 1 or not names:
-        parser.error("--repeats must be >= 1 and --policies must name an allocator")
-    for line in compare(names, args.repeats, args.motion):
+    for line in compare(tuple(args.policies), args.repeats, args.motion):
         print(line, flush=True)
     return 0
 

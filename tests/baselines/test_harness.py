@@ -104,9 +104,15 @@ def test_a_locked_folder_is_refused_and_a_killed_holder_leaves_no_lock(tmp_path,
     assert res.ran == 2
 
 
-def test_the_lock_is_reentrant_in_one_process_and_exclusive_across(tmp_path):
-    with output_lock(tmp_path), output_lock(tmp_path):
-        pass
+def test_the_lock_is_taken_once_in_one_process_and_exclusive_across(tmp_path):
+    from baselines.lock import is_held
+
+    with output_lock(tmp_path):
+        assert is_held(tmp_path)
+        with pytest.raises(OutputLockedError, match="already holds"), output_lock(tmp_path):
+            pass
+        assert is_held(tmp_path)  # the refused second take left the first in place
+    assert not is_held(tmp_path)
     with output_lock(tmp_path):
         probe = subprocess.run([sys.executable, "-c",
                                 "import sys\nfrom baselines.lock import output_lock\n"
@@ -162,7 +168,7 @@ def test_trusting_a_model_does_not_make_another_grid(tmp_path):
     from baselines.cli_eval import default_out
     from baselines.grid import expand, named_grid
 
-    model = str(ROOT / "policies" / "models" / "learned.zip")
+    model = str(ROOT / "policies" / "learned" / "models" / "learned.zip")
     plain, trusted = (named_grid("small", policies=("learned",), robots=(5,), tasks=(6,),
                                  worlds=1, options={"learned": opts})
                       for opts in ({"path": model}, {"path": model, "trust": True}))
