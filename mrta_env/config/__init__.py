@@ -38,6 +38,7 @@ from .motion import (
     MotionModel,
     motion_names,
     register_motion_model,
+    unregister_motion_model,
 )
 from .observation import FeatureConfig, ObservationBounds
 from .radio import RadioConfig
@@ -52,4 +53,5 @@ __all__ = [
     "FaultConfig", "FeatureConfig", "InspectionConfig", "KinematicConfig", "MotionModel",
     "ObservationBounds", "Obstacle", "RadioConfig", "RewardConfig", "RobotConfig",
     "SensorConfig", "TaskSpec", "make_config", "motion_names", "register_motion_model",
+    "unregister_motion_model",
 ]

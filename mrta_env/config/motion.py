@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from .checks import check, positive
 
 __all__ = ["MOTION_MODELS", "KinematicConfig", "MotionModel", "motion_names",
-           "register_motion_model"]
+           "register_motion_model", "unregister_motion_model"]
 
 
 @dataclass(frozen=True)
@@ -34,6 +34,9 @@ MOTION_MODELS: dict[str, MotionModel] = {model.name: model for model in (
     MotionModel("kinematic", "mrta_env.sim.kinematic:KinematicWorld",
                 "straight lines at constant speed from event to event, no collisions"),
 )}
+
+
+_BUILT_IN = frozenset(MOTION_MODELS)
 
 
 def motion_names() -> tuple[str, ...]:
@@ -77,3 +80,13 @@ class KinematicConfig:
             positive("kinematic.speed", self.speed)
         check(isinstance(self.turn_in_place, bool),
               f"kinematic.turn_in_place must be True or False, got {self.turn_in_place!r}")
+
+
+def unregister_motion_model(name: str) -> None:
+    """Remove a motion model that :func:`register_motion_model` added (ValueError for a
+    built-in one or an unknown name)."""
+    if name not in MOTION_MODELS:
+        raise ValueError(f"no motion model named {name!r} is registered")
+    if name in _BUILT_IN:
+        raise ValueError(f"{name} is a built-in motion model")
+    del MOTION_MODELS[name]
