@@ -183,17 +183,20 @@ def make_rows(spec: RunSpec, metrics: Mapping[str, Any] | None, wall_time: float
 TEMPORARY = re.compile(r"\..+\.[0-9a-f]{8}\.tmp")
 
 
-def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
+def atomic_write_text(path: str | os.PathLike[str], text: str, durable: bool = True) -> None:
     """Write ``text`` to a temporary file beside ``path`` (``.NAME.HEX.tmp``, see
-    :data:`TEMPORARY`), flush it to disk, rename it. A process killed (SIGKILL) between the
-    two leaves the temporary file and ``path`` as it was."""
+    :data:`TEMPORARY`), flush it to disk (``durable``: with ``fsync``), rename it. A process
+    killed (SIGKILL) between the two leaves the temporary file and ``path`` as it was; the
+    rename is atomic with or without ``fsync``, which guards against a crash of the machine
+    itself (without it such a crash may leave ``path`` damaged)."""
     path = Path(path)
     tmp = path.with_name(f".{path.name}.{secrets.token_hex(4)}.tmp")
     try:
         with open(tmp, "w", encoding="utf-8", newline="") as fh:
             fh.write(text)
             fh.flush()
-            os.fsync(fh.fileno())
+            if durable:
+                os.fsync(fh.fileno())
         os.replace(tmp, path)
     finally:
         if tmp.exists():
@@ -422,9 +425,11 @@ class ResultStore:
         return dest
 
     def save(self, run: Mapping[str, Any], robots: Sequence[Mapping[str, Any]]) -> None:
-        """Write one run's shard atomically."""
+        """Write one run's shard atomically. Not ``fsync``\ ed (a few ms a run): a killed
+        sweep keeps every shard written (the rename is atomic); a crash of the machine may
+        leave a damaged one, which the next sweep moves aside and runs again."""
         blob = json.dumps({"run": run, "robots": list(robots)}, allow_nan=True)
-        atomic_write_text(self.shards / f"{run['key']}.json", blob)
+        atomic_write_text(self.shards / f"{run['key']}.json", blob, durable=False)
         self._rows[run["key"]] = {"run": dict(run), "robots": [dict(r) for r in robots]}
 
     def load(self, keys: Iterable[str] | None = None

@@ -5,6 +5,7 @@ rule (when robots stop), the env options the rule needs, and its decision statis
 
 from __future__ import annotations
 
+import functools
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
@@ -16,7 +17,7 @@ from mrta_env import BoardView, Status
 from mrta_env.sim.messages import ACCEPT, PERFORMED
 
 from ..interface import Broadcast, Decision, TeamSpec
-from .matching import RoundResult
+from .matching import RoundResult, distances, greedy_matching
 from .messages import BID
 from .stats import DecisionStats, assignment_of
 
@@ -52,6 +53,21 @@ class Snapshot:
     def free(self) -> np.ndarray:
         """(m,) bool: robots free and in play."""
         return self.board.status == Status.FREE
+
+    @functools.cached_property
+    def dist(self) -> np.ndarray:
+        """(m, n) robot-task distances (m), computed once per snapshot (read-only)."""
+        out = distances(self.robot_xy, self.task_xy)
+        out.flags.writeable = False
+        return out
+
+    @functools.cached_property
+    def greedy(self) -> RoundResult:
+        """The greedy assignment of this snapshot (Algorithm 2's outcome: closest eligible
+        pairs first, :func:`~policies.common.matching.greedy_matching` over :attr:`dist`),
+        computed once: the greedy allocator's decision and every allocator's yardstick in
+        the decision statistics."""
+        return greedy_matching(self.dist, self.eligible)
 
     def performed(self) -> tuple[Broadcast, ...]:
         """One task-performed broadcast per inspection since the previous step, from the

@@ -29,7 +29,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from .matching import distances, greedy_matching
+from .matching import distances
 
 __all__ = ["SKIP_TOLERANCE", "STAT_COLUMNS", "ClaimRecord", "DecisionPoint", "DecisionStats",
            "claim_records", "skip_share"]
@@ -41,13 +41,16 @@ STAT_COLUMNS = ("claims", "skip_share", "rounds", "rounds_as_greedy", "claims_as
 
 class DecisionPoint(Protocol):
     """What the statistics read of a decision (a :class:`~policies.common.snapshot.Snapshot`
-    has it): ``robot_xy`` (m, 2) and ``task_xy`` (n, 2) m, ``eligible`` (m, n) bool, and
-    ``board`` (its ``time`` s and ``on_board`` (n,) bool)."""
+    has it): ``robot_xy`` (m, 2) and ``task_xy`` (n, 2) m, ``eligible`` (m, n) bool,
+    ``board`` (its ``time`` s and ``on_board`` (n,) bool), ``dist`` (m, n) their distances
+    (m) and ``greedy`` the greedy assignment's round on them."""
 
     robot_xy: np.ndarray
     task_xy: np.ndarray
     eligible: np.ndarray
     board: Any
+    dist: np.ndarray
+    greedy: Any
 
 
 @dataclass(frozen=True)
@@ -118,12 +121,12 @@ class DecisionStats:
         greedy's assignment on the same point (closest pairs first) is its yardstick."""
         if not snap.eligible.any():
             return
-        dist = distances(snap.robot_xy, snap.task_xy)
+        dist = snap.dist
         records = claim_records(snap, assignment, dist)
         mine = np.full(len(assignment), -1, dtype=np.int64)
         for c in records:
             mine[c.robot] = c.task
-        greedy = greedy_matching(dist, snap.eligible).assignment
+        greedy = snap.greedy.assignment
         self.rounds += 1
         self.rounds_as_greedy += bool(np.array_equal(mine, greedy))
         self.claims_as_greedy += sum(int(greedy[c.robot] == c.task) for c in records)

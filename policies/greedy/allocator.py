@@ -50,4 +50,7 @@ class GreedyAllocator(SnapshotAllocator):
     default_retire = "at_end"
 
     def _decide(self, snap: Snapshot) -> Decision:
-        return snap.decision(*snap.solve(greedy_assign))
+        # the snapshot's greedy round (closest eligible pairs first over its distances): the
+        # same assignment and BID counts as greedy_assign on the robots and tasks with an
+        # eligible pair, computed once for the decision and its statistics
+        return snap.decision(snap.greedy.assignment, snap.greedy.bids)

@@ -41,3 +41,25 @@ def test_allocator_messages(kit):
     assert c[("corobot_2", "PERFORMED")] == 1 and c[("corobot_0", "PERFORMED")] == 1
     assert ("corobot_2", "BID") not in c  # robot 2 is busy inspecting
     assert d.retire == ()
+
+
+def test_the_snapshots_greedy_round_is_greedy_assign_on_the_eligible_part(kit):
+    """The allocator decides with the snapshot's cached round over every robot and task; the
+    same assignment and BID counts as ``greedy_assign`` on the robots and tasks that have an
+    eligible pair (what it ran before the cache), on random boards."""
+    from policies.common.snapshot import snapshot
+
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        m, n = int(rng.integers(1, 9)), int(rng.integers(1, 11))
+        robots, tasks = rng.uniform(-9, 9, (m, 2)), rng.uniform(-9, 9, (n, 2))
+        status = np.where(rng.random(m) < 0.8, 0, 1)
+        assigned = np.where(rng.random(n) < 0.2, 0, -1)
+        inspected = rng.random((m, n)) < 0.2
+        obs, infos, team = kit.board_point(robots, tasks, status=status, assigned=assigned,
+                                           inspected=inspected,
+                                           task=np.where(status == 1, 0, -1))
+        snap = snapshot(team.agents, obs, infos)
+        assignment, bids = snap.solve(greedy_assign)
+        assert snap.greedy.assignment.tolist() == assignment.tolist()
+        assert snap.greedy.bids.tolist() == bids.tolist()
