@@ -68,7 +68,9 @@ def write_outputs(runs_csv: Path, out: Path, context: Mapping[str, Any] | None =
         raise RuntimeError(f"{runs_csv} has no rows: nothing to summarise")
     summary, csv_path, md_path = write_summary(runs, out)
     reference = at_reference(runs)
-    figures = write_figures(summarize(reference), out / "figures", runs=reference)
+    # one setting of the axes (the common case): the figures' summary is the one just made
+    at_ref = summary if len(reference) == len(runs) else summarize(reference)
+    figures = write_figures(at_ref, out / "figures", runs=reference)
     figures += write_axes_figures(runs, out / "figures")
     remove_stale_figures(out / "figures", figures)
     report = out / "report.md"

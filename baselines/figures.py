@@ -133,14 +133,20 @@ def dodged(ax: Any, series: Series, categories: Sequence[str], styles: Mapping[s
         err = np.vstack([np.nan_to_num(ys - low), np.nan_to_num(high - ys)])
         ax.errorbar(xs, ys, yerr=err, linestyle="none", markersize=6, capsize=2.5,
                     elinewidth=1.0, zorder=3, **style.as_kwargs())
+        world_x: list[np.ndarray] = []
+        world_y: list[Sequence[float]] = []
         for x, p in zip(xs, points):
             if not p.worlds:
                 continue
             spread = np.linspace(-0.12, 0.12, len(p.worlds)) if len(p.worlds) > 1 else [0.0]
-            ax.plot(x + 0.32 * step + np.asarray(spread) * step, p.worlds, linestyle="none",
-                    marker=style.marker, markersize=3, markerfacecolor="none",
-                    markeredgewidth=0.7, color=style.color, alpha=0.75, zorder=2,
-                    label="_world")
+            world_x.append(x + 0.32 * step + np.asarray(spread) * step)
+            world_y.append(p.worlds)
+        if world_x:  # one artist per allocator: the same markers, drawn much faster
+            ax.plot(np.concatenate(world_x), np.concatenate([np.asarray(y, dtype=float)
+                                                             for y in world_y]),
+                    linestyle="none", marker=style.marker, markersize=3,
+                    markerfacecolor="none", markeredgewidth=0.7, color=style.color,
+                    alpha=0.75, zorder=2, label="_world")
     ax.set_xticks(range(len(categories)), categories)
     pad = 0.5 if len(categories) == 1 else 0.0  # one category: a group, not the whole width
     ax.set_xlim(-0.5 - pad, len(categories) - 0.5 + pad)

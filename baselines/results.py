@@ -425,7 +425,7 @@ class ResultStore:
         return dest
 
     def save(self, run: Mapping[str, Any], robots: Sequence[Mapping[str, Any]]) -> None:
-        """Write one run's shard atomically. Not ``fsync``\ ed (a few ms a run): a killed
+        """Write one run's shard atomically, without ``fsync`` (a few ms a run): a killed
         sweep keeps every shard written (the rename is atomic); a crash of the machine may
         leave a damaged one, which the next sweep moves aside and runs again."""
         blob = json.dumps({"run": run, "robots": list(robots)}, allow_nan=True)

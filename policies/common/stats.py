@@ -80,25 +80,29 @@ def claim_records(snap: DecisionPoint, assignment: np.ndarray,
     """The records of the claims ``assignment`` ((m,) task or -1) makes at ``snap``; a claim
     of a task the robot may not claim is not a claim (the env would refuse it) and is left
     out. ``dist`` (m, n) m: the robot-task distances, when the caller has them."""
-    robots = [r for r in np.flatnonzero(assignment >= 0).tolist()
-              if snap.eligible[r, assignment[r]]]
-    if not robots:
+    claiming = np.flatnonzero(assignment >= 0)
+    robots = claiming[snap.eligible[claiming, assignment[claiming]]]
+    if not len(robots):
         return []
     d = distances(snap.robot_xy[robots], snap.task_xy) if dist is None else dist[robots]
     claimed = assignment[robots]
+    elig = snap.eligible[robots]
+    rows = np.arange(len(robots))
+    # a claimer's free tasks: those it may claim that no other claimer took in this decision
+    free = elig.copy()
+    free[:, claimed] = False
+    free[rows, claimed] = True
+    nearest = np.where(elig, d, np.inf).min(axis=1)
+    nearest_free = np.where(free, d, np.inf).min(axis=1)
+    options = elig.sum(axis=1)
     left = int(snap.board.on_board.sum())
-    out = []
-    for k, r in enumerate(robots):
-        elig = snap.eligible[r]
-        free = elig.copy()
-        free[np.delete(claimed, k)] = False
-        free[claimed[k]] = True
-        out.append(ClaimRecord(time=float(snap.board.time), robot=int(r),
-                               task=int(claimed[k]), distance=float(d[k, claimed[k]]),
-                               nearest=float(d[k, elig].min()),
-                               nearest_free=float(d[k, free].min()),
-                               options=int(elig.sum()), tasks_left=left))
-    return out
+    time = float(snap.board.time)
+    return [ClaimRecord(time=time, robot=int(r), task=int(t), distance=float(d[k, t]),
+                        nearest=float(a), nearest_free=float(b), options=int(o),
+                        tasks_left=left)
+            for k, (r, t, a, b, o) in enumerate(zip(robots.tolist(), claimed.tolist(),
+                                                    nearest.tolist(), nearest_free.tolist(),
+                                                    options.tolist()))]
 
 
 def skip_share(records: Iterable[ClaimRecord]) -> float:
