@@ -1,14 +1,15 @@
 """``mrta bench grid``: a grid evaluated by this code beside the same grid evaluated by another
 git revision of mrta, in one run, and their rows compared field by field.
 
-Each side runs ``baselines.evaluate.evaluate(grid, folder, jobs=1, backend="serial")`` (the
-runs, the shards, ``runs.csv``, the summary, the figures and the report) in a fresh
-subprocess with one BLAS thread, its package tree first on ``PYTHONPATH``: this checkout,
-and ``--against`` (default :data:`BEFORE`, the last commit before the plug-in structure of
-issue 30) exported with ``git archive`` into a temporary folder. The two sides alternate
-``--repeats`` times; the medians of their wall and CPU times and the ratio old / new are
-printed, then every row of the two ``runs.csv`` is compared column by column but for the
-run key (it holds the code fingerprint) and the wall and CPU times.
+Each side runs the sweep, ``baselines.runner.run_grid(grid, folder, jobs=1, backend="serial")``
+(the runs, their shards, ``runs.csv``: the rows), then ``baselines.evaluate.write_outputs`` (the
+summary, the figures, the report), timed apart, in a fresh subprocess with one BLAS thread, its
+package tree first on ``PYTHONPATH``: this checkout, and ``--against`` (default :data:`BEFORE`,
+the last commit before the plug-in structure of issue 30) exported with ``git archive`` into a
+temporary folder. The two sides alternate ``--repeats`` times; the medians of their wall and CPU
+times, the sweep's and the whole evaluation's, and the ratios old / new are printed, then every
+row of the two ``runs.csv`` is compared column by column but for the run key (it holds the code
+fingerprint) and the wall and CPU times.
 
 The default grid is the kinematic thesis grid of the nine allocators other than lookahead
 (9 x 16 points x 10 worlds, 1,440 runs): about a minute a side. ``--worlds 2`` for a quick
@@ -39,14 +40,19 @@ ROOT = Path(__file__).resolve().parents[2]  # the checkout this module runs from
 
 DRIVER = """
 import json, sys, time
-from baselines.evaluate import evaluate
+from pathlib import Path
+from baselines.evaluate import write_outputs
 from baselines.grid import named_grid
+from baselines.runner import run_grid
 args = json.loads(sys.argv[1])
 spec = named_grid("thesis", policies=tuple(args["policies"]), worlds=args["worlds"],
                   motion=tuple(args["motion"]))
 wall, cpu = time.perf_counter(), time.process_time()
-evaluate(spec, args["out"], jobs=1, backend="serial", progress=False)
-print(json.dumps({"wall": time.perf_counter() - wall, "cpu": time.process_time() - cpu}))
+run_grid(spec, args["out"], jobs=1, backend="serial", progress=False)
+sweep_wall, sweep_cpu = time.perf_counter() - wall, time.process_time() - cpu
+write_outputs(Path(args["out"]) / "runs.csv", Path(args["out"]))
+print(json.dumps({"sweep_wall": sweep_wall, "sweep_cpu": sweep_cpu,
+                  "wall": time.perf_counter() - wall, "cpu": time.process_time() - cpu}))
 """
 
 
@@ -135,21 +141,26 @@ def main(argv: list[str] | None = None) -> int:
         problems = compare_rows(tmp_path / "old0" / "runs.csv", tmp_path / "new0" / "runs.csv")
         with (tmp_path / "new0" / "runs.csv").open(encoding="utf-8") as f:
             runs = sum(1 for _ in f) - 1
-    med = {side: {key: statistics.median(t[key] for t in times[side]) for key in ("wall", "cpu")}
+    keys = ("sweep_wall", "sweep_cpu", "wall", "cpu")
+    med = {side: {key: statistics.median(t[key] for t in times[side]) for key in keys}
            for side in times}
     print(f"grid: {len(grid['policies'])} allocators x 16 points x {args.worlds} worlds x "
           f"{', '.join(grid['motion'])} = {runs} runs; {args.repeats} evaluations a side, "
           "alternating; serial, one BLAS thread")
     for side, label in (("old", args.against), ("new", "this checkout")):
-        walls = ", ".join(f"{t['wall']:.1f}" for t in times[side])
-        print(f"{side} ({label}): median wall {med[side]['wall']:.1f} s, CPU "
-              f"{med[side]['cpu']:.1f} s; all walls {walls} s")
+        walls = ", ".join(f"{t['sweep_wall']:.1f}" for t in times[side])
+        print(f"{side} ({label}): the sweep (runs to runs.csv) median wall "
+              f"{med[side]['sweep_wall']:.1f} s, CPU {med[side]['sweep_cpu']:.1f} s (walls "
+              f"{walls} s); with the summary, figures and report wall {med[side]['wall']:.1f} "
+              f"s, CPU {med[side]['cpu']:.1f} s")
     print(f"rows: {'identical' if not problems else f'{len(problems)} differences'} (every "
           f"column but {', '.join(NOT_COMPARED)})")
     for line in problems[:20]:
         print("  " + line)
-    print(f"old/new wall ratio: {med['old']['wall'] / med['new']['wall']:.2f} "
-          f"(CPU {med['old']['cpu'] / med['new']['cpu']:.2f})")
+    print(f"old/new sweep ratio: wall {med['old']['sweep_wall'] / med['new']['sweep_wall']:.2f}, "
+          f"CPU {med['old']['sweep_cpu'] / med['new']['sweep_cpu']:.2f}; whole evaluation: wall "
+          f"{med['old']['wall'] / med['new']['wall']:.2f}, CPU "
+          f"{med['old']['cpu'] / med['new']['cpu']:.2f}")
     return 1 if problems else 0
 
 
