@@ -13,6 +13,9 @@ those they had before the axes existed.
 Failures: with ``failures = k``, robots 1 .. k (``corobot_1`` .. ``corobot_k``; robot 0
 stays, as it is the distributed mode's master at start-up) fail at ``failure_time`` (s,
 default 30) through ``faults.schedule``: a failed robot stops where it is and sends nothing.
+Three names, three things: the axis ``failures`` (robots scheduled to fail, a column of the
+rows too), the row's ``robots_failed`` (robots that did fail before the episode ended, of any
+cause) and the metrics' ``failure_events`` (each failure: robot, time s, reason).
 """
 
 from __future__ import annotations

@@ -82,7 +82,7 @@ COORDINATION_SCHEMA = (
            "arrival", legacy=_NAN),
     Column("rebids", INT, doc="bids repeated in the same bidding round", legacy=_NAN),
     Column("robots_failed", INT, doc="robots that failed (any reason) before the end",
-           source="failures", counted=True, legacy=_NAN),
+           source="failure_events", counted=True, legacy=_NAN),
     Column("tasks_released", INT, doc="releases of a task held by a failed robot",
            counted=True, legacy=_NAN),
     Column("tasks_stranded", INT, doc="tasks left that can never complete after failures",

@@ -110,7 +110,7 @@ def episode_metrics(world: World, names: list[str]) -> dict[str, Any]:
         "wasted_travel": total("wasted_travel"),
         "rebids": int(total("rebids")),
         "tasks_given_up": int(total("given_up")),
-        "failures": [{"robot": names[r], "time": float(t), "reason": why}
+        "failure_events": [{"robot": names[r], "time": float(t), "reason": why}
                      for t, r, why in world.failures],
         "tasks_released": [{"task": int(j), "holder": names[h], "time": float(t)}
                            for t, j, h in world.releases],

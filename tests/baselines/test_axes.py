@@ -152,7 +152,8 @@ def test_rows_carry_the_axes_and_the_coordination_metrics(tmp_path):
     metrics = {"completion_time": 50.0, "all_tasks_complete": False, "truncated": False,
                "messages_lost": 7, "conflicts": 2, "refusals": 1, "wasted_travel": 3.5,
                "rebids": 4, "tasks_stranded": 1, "robots": robots,
-               "failures": [{"robot": "corobot_1", "time": 30.0, "reason": "commanded"}],
+               "failure_events": [{"robot": "corobot_1", "time": 30.0,
+                                   "reason": "commanded"}],
                "tasks_released": [{"task": 2, "holder": "corobot_1", "time": 35.0}] * 2}
     run, rows = make_rows(spec, metrics, 0.1)
     assert set(AXIS_COLUMNS) | set(COORDINATION_COLUMNS) <= set(RUN_COLUMNS)

@@ -151,7 +151,7 @@ def test_rules_hold_under_loss_latency_and_failures(seed):
         max_time=600.0)
     metrics = policies.rollout(env, policies.make_allocator(name), seed=seed)
     _invariants(env)
-    assert len(metrics["failures"]) == 1
+    assert len(metrics["failure_events"]) == 1
     assert metrics["all_tasks_complete"] or metrics["tasks_stranded"] or metrics["truncated"]
 
 

@@ -16,7 +16,7 @@ def test_a_scheduled_failure_stops_the_robot_and_its_clock():
     env = mrta_env.parallel_env(num_robots=5, task_file=mrta_env.worlds.path("t06_w01"),
                                 faults={"schedule": [(12.0, 1)]})
     metrics = policies.rollout(env, policies.make_allocator("greedy"), seed=0)
-    assert metrics["failures"] == [{"robot": "corobot_1", "time": pytest.approx(12.0),
+    assert metrics["failure_events"] == [{"robot": "corobot_1", "time": pytest.approx(12.0),
                                     "reason": "scheduled"}]
     robot = metrics["robots"][1]
     assert robot["sim_time"] == pytest.approx(12.0) and robot["failed_at"] == pytest.approx(12)
@@ -75,7 +75,7 @@ def test_battery_stop_with_a_tiny_battery_stops_the_robot():
                                 robot={"battery_capacity": 0.01}, faults={"battery_stop": True},
                                 motion="kinematic", max_time=300.0)
     metrics = policies.rollout(env, policies.make_allocator("greedy"), seed=0)
-    reasons = {f["reason"] for f in metrics["failures"]}
+    reasons = {f["reason"] for f in metrics["failure_events"]}
     assert reasons == {"battery"}
     capacity_j = 0.01 * 3600
     for robot in metrics["robots"]:  # each stopped within a few joules of empty
@@ -88,7 +88,7 @@ def test_random_failures_are_seeded():
         env = mrta_env.parallel_env(num_robots=6, task_file=mrta_env.worlds.path("t12_w04"),
                                     motion="kinematic", faults={"rate": 60.0})
         m = policies.rollout(env, policies.make_allocator("greedy"), seed=seed)
-        return [f["time"] for f in m["failures"]]
+        return [f["time"] for f in m["failure_events"]]
     assert times(1) == times(1) and times(1) != times(2)
 
 
