@@ -151,11 +151,6 @@ class Renderer:
         """Shape of the arrays :meth:`render` returns: (height, width, 3) px."""
         return self.viewport.height, self.viewport.width, 3
 
-    @property
-    def scale_bar_m(self) -> float | None:
-        """Length of the header band's scale bar (m); None without the HUD."""
-        return None if self._hud is None else self._hud.bar_m
-
     def world_to_pixel(self, xy: np.ndarray) -> np.ndarray:
         """World points ``(..., 2)`` (m) to pixel coordinates ``(..., 2)`` of the picture."""
         return world_to_pixel(xy, self.viewport)

@@ -193,13 +193,13 @@ def test_scale_bar_is_as_long_as_its_label_says():
     env = _env()
     r = Renderer(env.config)
     frame = r.render(env.world.render_state())
-    assert r.scale_bar_m == 2.0  # the longest 1-2-5 bar that fits between the panels
     ink = np.all(frame[:r.viewport.top] == (55, 58, 68), axis=-1).astype(int)
     edges = [np.diff(np.r_[0, row, 0]) for row in ink]  # +1 where a run starts, -1 after
     longest = max((np.flatnonzero(e < 0) - np.flatnonzero(e > 0)).max(initial=0)
                   for e in edges)
+    # 2 m: the longest 1-2-5 bar that fits between the panels, as its label says
     assert longest == pytest.approx(2.0 * r.viewport.scale, abs=2)
-    assert Renderer(env.config, hud=False).scale_bar_m is None
+    assert Renderer(env.config, hud=False).viewport.top == 0  # no band, no bar
 
 
 def test_narrow_arenas_wrap_the_band_inside_the_picture():
