@@ -16,13 +16,53 @@ and the caller counts or sends them through ``env.broadcast``.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
+import numpy as np
+
 from mrta_env import MessageKind
 
-__all__ = ["Allocator", "Broadcast", "Decision", "HasRules", "TeamSpec"]
+__all__ = ["Allocator", "Broadcast", "Claims", "Decision", "HasRules", "TeamSpec"]
+
+
+class Claims(Mapping[str, int]):
+    """A decision's claims kept as an array: ``assignment`` (m,) the task id each of the
+    team's ``agents`` claims (-1: none), read as the env's action dict ``{agent: task + 1}``
+    of the claiming agents only when the env steps (a read-only mapping)."""
+
+    __slots__ = ("_agents", "_assignment", "_claiming")
+
+    def __init__(self, agents: tuple[str, ...], assignment: np.ndarray) -> None:
+        self._agents = agents
+        self._assignment = np.asarray(assignment, dtype=np.int64)
+        self._claiming = np.flatnonzero(self._assignment >= 0)
+
+    @property
+    def assignment(self) -> np.ndarray:
+        """(m,) task id per agent of the team, -1 for none (read-only copy)."""
+        return self._assignment.copy()
+
+    def __getitem__(self, agent: str) -> int:
+        i = self._agents.index(agent) if agent in self._agents else -1
+        if i < 0 or self._assignment[i] < 0:
+            raise KeyError(agent)
+        return int(self._assignment[i]) + 1
+
+    def __iter__(self) -> Iterator[str]:
+        agents = self._agents
+        return (agents[i] for i in self._claiming.tolist())
+
+    def __len__(self) -> int:
+        return len(self._claiming)
+
+    def items(self) -> Any:  # a fast path for the env's loop over the claims
+        agents, assignment = self._agents, self._assignment
+        return [(agents[i], int(assignment[i]) + 1) for i in self._claiming.tolist()]
+
+    def __repr__(self) -> str:
+        return f"Claims({dict(self.items())!r})"
 
 
 @dataclass(frozen=True)
@@ -44,12 +84,14 @@ class Decision:
     """What an allocator decided at one decision point.
 
     ``actions``: ``{agent: action}`` (0 = no new assignment, k = claim task k - 1); agents left
-    out take action 0. ``messages``: the protocol broadcasts this decision cost. ``retire``:
-    free agents whose controller terminates now (their schedule is done). ``timers``: when
-    to wake each agent's protocol (s; distributed mode).
+    out take action 0 (any mapping: the scripted allocators give :class:`Claims`, their
+    assignment array read as that mapping only when the env steps). ``messages``: the protocol
+    broadcasts this decision cost. ``retire``: free agents whose controller terminates now
+    (their schedule is done). ``timers``: when to wake each agent's protocol (s; distributed
+    mode).
     """
 
-    actions: dict[str, int] = field(default_factory=dict)
+    actions: Mapping[str, int] = field(default_factory=dict)
     messages: tuple[Broadcast, ...] = ()
     retire: tuple[str, ...] = ()
     timers: dict[str, float] = field(default_factory=dict)

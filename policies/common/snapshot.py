@@ -16,7 +16,7 @@ import numpy as np
 from mrta_env import BoardView, Status
 from mrta_env.sim.messages import ACCEPT, PERFORMED
 
-from ..interface import Broadcast, Decision, TeamSpec
+from ..interface import Broadcast, Claims, Decision, TeamSpec
 from .matching import RoundResult, distances, greedy_matching
 from .messages import BID
 from .stats import DecisionStats, assignment_of
@@ -78,9 +78,10 @@ class Snapshot:
         """One ACCEPT per robot with ``assignment >= 0`` ((m,) task or -1)."""
         return tuple(Broadcast(self.agents[r], ACCEPT) for r in np.flatnonzero(assignment >= 0))
 
-    def actions(self, assignment: np.ndarray) -> dict[str, int]:
-        """``{agent: task + 1}`` for every robot with ``assignment >= 0``."""
-        return {self.agents[r]: int(assignment[r]) + 1 for r in np.flatnonzero(assignment >= 0)}
+    def actions(self, assignment: np.ndarray) -> Claims:
+        """``{agent: task + 1}`` for every robot with ``assignment >= 0``, kept as the array
+        until the env reads it (:class:`~policies.interface.Claims`)."""
+        return Claims(self.agents, assignment)
 
     def solve(self, core: Core) -> tuple[np.ndarray, np.ndarray]:
         """Run an array-level decision core ``core(robot_xy, task_xy, eligible)`` on the
@@ -204,7 +205,9 @@ class SnapshotAllocator(ABC):
         if snap is None:
             return Decision()
         decision = self._retire_useless(snap, self._decide(snap))
-        self.decision_stats.record(snap, assignment_of(decision.actions, snap.agents))
+        actions = decision.actions
+        self.decision_stats.record(snap, actions.assignment if isinstance(actions, Claims)
+                                   else assignment_of(actions, snap.agents))
         return decision
 
     def _retire_useless(self, snap: Snapshot, decision: Decision) -> Decision:
