@@ -35,7 +35,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
 
@@ -48,7 +48,28 @@ from .tasks import AllocationRuleError
 from .views import BoardView
 
 __all__ = ["Coordination", "DistributedCoordination", "IdealCoordination", "KnownTasks",
-           "make_coordination"]
+           "WorldState", "make_coordination"]
+
+
+class WorldState(Protocol):
+    """What a coordination component reads of the world it belongs to (a
+    :class:`~mrta_env.sim.core.World`; read only, never assigned): the clock ``time`` (s),
+    the task ``board``, every robot's ``status`` code, ``task`` held, ``gps`` pose, which are
+    ``alive`` (in play) and ``free``, and their ``positions()`` (m, 2) m for the radio."""
+
+    time: float
+    board: Any
+    status: np.ndarray
+    task: np.ndarray
+    gps: np.ndarray
+
+    @property
+    def alive(self) -> np.ndarray: ...
+
+    @property
+    def free(self) -> np.ndarray: ...
+
+    def positions(self) -> np.ndarray: ...
 
 
 @dataclass(frozen=True)
@@ -80,42 +101,43 @@ class Coordination(ABC):
 
     # ----------------------------------------------------------------- claims
     @abstractmethod
-    def claimable(self, world: Any) -> np.ndarray:
+    def claimable(self, world: WorldState) -> np.ndarray:
         """(m, n) bool: which robot may claim which task now."""
 
     @abstractmethod
-    def may_claim(self, world: Any, robot: int, task: int) -> bool:
+    def may_claim(self, world: WorldState, robot: int, task: int) -> bool:
         """The entry ``claimable(world)[robot, task]`` for a free robot, alone."""
 
     @abstractmethod
-    def any_claimable(self, world: Any) -> bool:
+    def any_claimable(self, world: WorldState) -> bool:
         """Whether some robot may claim some task now."""
 
     @abstractmethod
-    def claim(self, world: Any, robot: int, task: int) -> bool:
+    def claim(self, world: WorldState, robot: int, task: int) -> bool:
         """Take free ``robot``'s claim of ``task`` (AllocationRuleError if the mode's rules
         forbid it); returns whether it is a conflict (another robot holds the task too)."""
 
-    def after_claim(self, world: Any, robot: int, task: int) -> None:  # noqa: B027 - an optional hook
+    def after_claim(self, world: WorldState, robot: int, task: int) -> None:  # noqa: B027 - an optional hook
         """``robot`` now holds ``task`` (its software may announce it)."""
 
-    def order_claims(self, world: Any, claims: dict[int, int]) -> tuple[list[tuple[int, int]],
-                                                                        list[int]]:
+    def order_claims(self, world: WorldState, claims: dict[int, int]
+                     ) -> tuple[list[tuple[int, int]], list[int]]:
         """Simultaneous claims ``{robot: task}`` as the ``(robot, task)`` claims to apply in
         order and the robots that lost a conflict (see :meth:`IdealCoordination.order_claims`)."""
         return sorted(claims.items()), []
 
     # ----------------------------------------------------------------- events
-    def on_arrivals(self, world: Any, tasks: np.ndarray) -> None:  # noqa: B027 - an optional hook
+    def on_arrivals(self, world: WorldState, tasks: np.ndarray) -> None:  # noqa: B027 - an optional hook
         """Tasks ``tasks`` (ids) arrived after t = 0."""
 
-    def on_inspection(self, world: Any, robot: int, task: int, left: int) -> None:  # noqa: B027 - an optional hook
+    def on_inspection(self, world: WorldState, robot: int, task: int, left: int) -> None:  # noqa: B027 - an optional hook
         """``robot`` inspected ``task``; ``left`` inspections remain."""
 
     def on_refusal(self, robot: int, task: int, why: str) -> None:  # noqa: B027 - an optional hook
         """``robot`` learned ``why`` it may not inspect ``task`` (see :meth:`refusal`)."""
 
-    def refusal(self, world: Any, robot: int, task: int, inspected_now: dict[int, int]) -> str:
+    def refusal(self, world: WorldState, robot: int, task: int,
+                inspected_now: dict[int, int]) -> str:
         """Why ``robot`` may not inspect ``task`` on arriving there ('' when it may);
         ``inspected_now``: task -> robot, inspections begun at this instant."""
         return ""
@@ -125,19 +147,19 @@ class Coordination(ABC):
         return False
 
     # ----------------------------------------------------------------- stepping
-    def begin(self, world: Any) -> None:  # noqa: B027 - an optional hook
+    def begin(self, world: WorldState) -> None:  # noqa: B027 - an optional hook
         """At t = 0, after the first tasks arrived."""
 
-    def coordinate(self, world: Any) -> list[tuple[float, int, int, int]]:
+    def coordinate(self, world: WorldState) -> list[tuple[float, int, int, int]]:
         """After the radio delivered: update what the robots know; returns the task releases
         by believers ``(time, believer, task, holder)`` made now."""
         return []
 
-    def abandoned(self, world: Any) -> list[tuple[int, int]]:
+    def abandoned(self, world: WorldState) -> list[tuple[int, int]]:
         """``(robot, task)``: robots driving to a task they now know to be complete."""
         return []
 
-    def due(self, world: Any) -> bool:
+    def due(self, world: WorldState) -> bool:
         """Some robot in play has unread messages or a timer that came due (the step then
         returns before the clock moves)."""
         return False
@@ -149,20 +171,20 @@ class Coordination(ABC):
 
     # ----------------------------------------------------------------- the allocators' side
     @abstractmethod
-    def known_tasks(self, world: Any) -> KnownTasks:
+    def known_tasks(self, world: WorldState) -> KnownTasks:
         """What the robots know of the task slots now (for observations)."""
 
     @abstractmethod
-    def views(self, world: Any, truth: BoardView) -> list[BoardView] | None:
+    def views(self, world: WorldState, truth: BoardView) -> list[BoardView] | None:
         """Each robot's own view of the board at a decision (None: every robot's view is
         ``truth``, the shared board view)."""
 
-    def collect(self, world: Any) -> list[dict[str, Any]] | None:
+    def collect(self, world: WorldState) -> list[dict[str, Any]] | None:
         """At the end of a step: the per-robot extras of the infos (messages received,
         whether the timer fired), taken out of the mode's state (None: there are none)."""
         return None
 
-    def broadcast(self, world: Any, robot: int, kind: MessageKind, copies: int,
+    def broadcast(self, world: WorldState, robot: int, kind: MessageKind, copies: int,
                   payload: tuple | None, seq: int | None) -> int:
         """An allocator's message from ``robot``; returns the re-bids it counts."""
         raise NotImplementedError
@@ -177,21 +199,21 @@ class IdealCoordination(Coordination):
 
     name = "ideal"
 
-    def claimable(self, world: Any) -> np.ndarray:
+    def claimable(self, world: WorldState) -> np.ndarray:
         return world.board.claimable(world.free)
 
-    def may_claim(self, world: Any, robot: int, task: int) -> bool:
+    def may_claim(self, world: WorldState, robot: int, task: int) -> bool:
         return world.board.may_claim(robot, task)
 
-    def any_claimable(self, world: Any) -> bool:
+    def any_claimable(self, world: WorldState) -> bool:
         return world.board.any_claimable(world.free)
 
-    def claim(self, world: Any, robot: int, task: int) -> bool:
+    def claim(self, world: WorldState, robot: int, task: int) -> bool:
         world.board.assign(robot, task)
         return False
 
-    def order_claims(self, world: Any, claims: dict[int, int]) -> tuple[list[tuple[int, int]],
-                                                                        list[int]]:
+    def order_claims(self, world: WorldState, claims: dict[int, int]
+                     ) -> tuple[list[tuple[int, int]], list[int]]:
         """When several robots claim one task in the same step, the robot nearest to it (by
         its GPS position) wins, ties going to the lower robot index; the others stay free."""
         by_task: dict[int, list[int]] = {}
@@ -212,15 +234,15 @@ class IdealCoordination(Coordination):
     def retires_useless(self) -> bool:
         return True
 
-    def known_tasks(self, world: Any) -> KnownTasks:
+    def known_tasks(self, world: WorldState) -> KnownTasks:
         board = world.board
         holder = board.assigned
         return KnownTasks(board.active, board.remaining, holder, holder == self._robot_column)
 
-    def views(self, world: Any, truth: BoardView) -> None:
+    def views(self, world: WorldState, truth: BoardView) -> None:
         return None
 
-    def broadcast(self, world: Any, robot: int, kind: MessageKind, copies: int,
+    def broadcast(self, world: WorldState, robot: int, kind: MessageKind, copies: int,
                   payload: tuple | None, seq: int | None) -> int:
         """Count ``copies`` messages (a re-bid for each copy beyond the first of a kind that
         counts re-bids)."""
@@ -252,21 +274,21 @@ class DistributedCoordination(Coordination):
         return self.timing.init_time
 
     # ----------------------------------------------------------------- claims
-    def claimable(self, world: Any) -> np.ndarray:
+    def claimable(self, world: WorldState) -> np.ndarray:
         if world.time < self.started - 1e-9:
             return np.zeros((self.m, self.n), dtype=bool)
         return self.beliefs.claimable(world.free, world.board.inspected)
 
-    def may_claim(self, world: Any, robot: int, task: int) -> bool:
+    def may_claim(self, world: WorldState, robot: int, task: int) -> bool:
         if world.time < self.started - 1e-9:
             return False
         return self.beliefs.may_claim(robot, task, bool(world.board.inspected[robot, task]))
 
-    def any_claimable(self, world: Any) -> bool:
+    def any_claimable(self, world: WorldState) -> bool:
         return bool(np.count_nonzero(world.free)) and bool(np.count_nonzero(
             self.claimable(world)))
 
-    def claim(self, world: Any, robot: int, task: int) -> bool:
+    def claim(self, world: WorldState, robot: int, task: int) -> bool:
         if not (0 <= task < self.n and self.beliefs.known[robot, task]):
             raise AllocationRuleError(f"robot {robot} cannot claim task {task}: it does not "
                                       "know that task")
@@ -276,11 +298,11 @@ class DistributedCoordination(Coordination):
         others = (world.task == task) & ((status == ASSIGNED) | (status == INSPECTING))
         return bool(others.any())
 
-    def after_claim(self, world: Any, robot: int, task: int) -> None:
+    def after_claim(self, world: WorldState, robot: int, task: int) -> None:
         self._send(world, ACCEPT, robot, (task,))
 
     # ----------------------------------------------------------------- sending
-    def _send(self, world: Any, kind: MessageKind, sender: int, payload: tuple,
+    def _send(self, world: WorldState, kind: MessageKind, sender: int, payload: tuple,
               seq: int | None = None) -> Message:
         """Broadcast a real message from ``sender`` now."""
         if seq is None:
@@ -291,7 +313,7 @@ class DistributedCoordination(Coordination):
         self.radio.send(msg, world.alive, world.positions())
         return msg
 
-    def broadcast(self, world: Any, robot: int, kind: MessageKind, copies: int,
+    def broadcast(self, world: WorldState, robot: int, kind: MessageKind, copies: int,
                   payload: tuple | None, seq: int | None) -> int:
         """Send one real message of an allocator's own ``kind`` (never a system kind: the
         robot's software sends those itself); a message of a kind that counts re-bids in the
@@ -305,7 +327,7 @@ class DistributedCoordination(Coordination):
         self._send(world, kind, robot, payload if payload is not None else (), seq)
         return rebid
 
-    def _announce(self, world: Any, robot: int, tasks: np.ndarray) -> None:
+    def _announce(self, world: WorldState, robot: int, tasks: np.ndarray) -> None:
         """``robot`` broadcasts one TASK per task id in ``tasks`` (and knows them itself)."""
         if robot < 0:
             return
@@ -323,21 +345,22 @@ class DistributedCoordination(Coordination):
         return int(live[0]) if len(live) else -1
 
     # ----------------------------------------------------------------- events
-    def begin(self, world: Any) -> None:
+    def begin(self, world: WorldState) -> None:
         """The start-up: HELLO from everyone, the master's task list."""
         for robot in np.flatnonzero(world.alive).tolist():
             self._send(world, HELLO, robot, ())
         self._announce(world, 0, np.flatnonzero(world.board.arrived))
         self.timers[:] = self.started  # every allocator starts when the start-up ends
 
-    def on_arrivals(self, world: Any, tasks: np.ndarray) -> None:
+    def on_arrivals(self, world: WorldState, tasks: np.ndarray) -> None:
         self._announce(world, self.announcer(world.alive), tasks)
 
-    def on_inspection(self, world: Any, robot: int, task: int, left: int) -> None:
+    def on_inspection(self, world: WorldState, robot: int, task: int, left: int) -> None:
         self.beliefs.learn_own_inspection(robot, task, left)
         self._send(world, PERFORMED, robot, (task, left))
 
-    def refusal(self, world: Any, robot: int, task: int, inspected_now: dict[int, int]) -> str:
+    def refusal(self, world: WorldState, robot: int, task: int,
+                inspected_now: dict[int, int]) -> str:
         """A complete task refuses a robot; a teammate inspecting it (or one that began
         inspecting it at this instant) is seen."""
         if world.board.complete[task]:
@@ -355,7 +378,7 @@ class DistributedCoordination(Coordination):
             self.beliefs.learn_holder(robot, task, int(why.split(":")[1]))
 
     # ----------------------------------------------------------------- stepping
-    def coordinate(self, world: Any) -> list[tuple[float, int, int, int]]:
+    def coordinate(self, world: WorldState) -> list[tuple[float, int, int, int]]:
         """Heard beacons, deliveries into the beliefs and the allocators' mail, releases of
         the tasks of teammates silent past the heartbeat timeout, re-announcements."""
         alive, b = world.alive, self.beliefs
@@ -380,13 +403,13 @@ class DistributedCoordination(Coordination):
             self.next_announce += self.timing.announce_period
         return released
 
-    def abandoned(self, world: Any) -> list[tuple[int, int]]:
+    def abandoned(self, world: WorldState) -> list[tuple[int, int]]:
         going = np.flatnonzero(world.status == ASSIGNED)
         left = self.beliefs.left
         return [(robot, int(world.task[robot])) for robot in going.tolist()
                 if left[robot, world.task[robot]] <= 0]
 
-    def due(self, world: Any) -> bool:
+    def due(self, world: WorldState) -> bool:
         alive = world.alive
         due = self.timers <= world.time + 1e-9
         self.timers[due] = np.inf
@@ -405,7 +428,7 @@ class DistributedCoordination(Coordination):
             raise ValueError(f"timer for robot {robot} must be a time in s, got {at!r}")
         self.timers[robot] = at
 
-    def collect(self, world: Any) -> list[dict[str, Any]]:
+    def collect(self, world: WorldState) -> list[dict[str, Any]]:
         """Every robot's messages since the last step (oldest first) and whether its timer
         fired; the mailboxes and fired timers are emptied."""
         out = [{"inbox": tuple(box), "timer": bool(fired)}
@@ -415,13 +438,13 @@ class DistributedCoordination(Coordination):
         return out
 
     # ----------------------------------------------------------------- what robots know
-    def known_tasks(self, world: Any) -> KnownTasks:
+    def known_tasks(self, world: WorldState) -> KnownTasks:
         b = self.beliefs
         return KnownTasks(b.known & (b.left > 0), np.where(b.known, b.left, 0),
                           b.live_holders(world.time),
                           world.task[:, None] == self._task_row)
 
-    def views(self, world: Any, truth: BoardView) -> list[BoardView]:
+    def views(self, world: WorldState, truth: BoardView) -> list[BoardView]:
         """What each robot believes of the task list and its teammates, in the shape of the
         board view: tasks it knows (others are zeros), inspections it thinks are left,
         holders it believes (not those it believes lost), who it thinks inspected what, its
