@@ -19,4 +19,10 @@ The layer above :mod:`policies`: may import :mod:`mrta_env` and :mod:`policies`;
 | ``episode`` | one episode of a named allocator, optionally rendered (``mrta run``) |
 | ``worlds`` | the shipped worlds (re-exported from :mod:`mrta_env.worlds`) |
 | ``cli``, ``cli_eval``, ``cli_types`` | the ``mrta`` command line |
+
+The import name ``baselines`` is also OpenAI Baselines': the two cannot share an
+environment. :data:`MRTA_PACKAGE` marks this package as mrta's, and the ``mrta`` command
+(:mod:`train.launch`) checks it first, so that it fails with a message that says so.
 """
+
+MRTA_PACKAGE = "mrta"  # marks this `baselines` as mrta's (OpenAI Baselines has the same name)

@@ -24,6 +24,7 @@ from .cli_types import (
     optional_video_file,
     positive_int,
     seed,
+    task_file,
     video_file,
 )
 
@@ -171,9 +172,10 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
                      help=f"allocator: {', '.join(ALLOCATORS)}, or a variant such as "
                      "spatial_queue[matrix=own] or greedy[retire=when_useless]")
     run.add_argument("--robots", type=positive_int, required=True, help="team size")
-    run.add_argument("--task-file", type=existing_file, required=True,
-                     help="task CSV (x,y,inspections), e.g. one of the shipped worlds: "
-                     "python -c 'import mrta_env; print(mrta_env.worlds.path(\"t12_w00\"))'")
+    run.add_argument("--task-file", type=task_file, required=True, metavar="FILE",
+                     help="task CSV (x,y,inspections[,arrival_time,deadline,priority]), or "
+                     "the name of a shipped world, from any folder: t06_w00 .. t24_w09 "
+                     "(tNN_wKK: NN tasks, world KK)")
     run.add_argument("--seed", type=seed, default=0, help="episode seed (default 0)")
     run.add_argument("--render", action="store_true", help="show the episode in a window")
     run.add_argument("--video", type=video_file,
@@ -226,8 +228,9 @@ def build_parser() -> argparse.ArgumentParser:
                           description="Run one episode with random valid claims, print its "
                           "metrics and (by default) save it as a video.")
     demo.add_argument("--robots", type=positive_int, default=5, help="team size (default 5)")
-    demo.add_argument("--task-file", type=existing_file,
-                      help="task CSV (default: the shipped world t12_w00)")
+    demo.add_argument("--task-file", type=task_file, metavar="FILE",
+                      help="task CSV or a shipped world's name (default: the shipped world "
+                      "t12_w00)")
     demo.add_argument("--seed", type=seed, default=0, help="episode seed (default 0)")
     demo.add_argument("--video", type=optional_video_file, default="out/demo.gif",
                       help="GIF or MP4 to write (default out/demo.gif; '' for none)")

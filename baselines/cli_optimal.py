@@ -17,12 +17,12 @@ import sys
 from pathlib import Path
 
 from .cli_types import (
-    existing_file,
     finite_non_negative_float,
     finite_positive_float,
     name_flag,
     output_file,
     positive_int,
+    task_file,
 )
 
 
@@ -200,7 +200,8 @@ def add_optimal(sub: argparse._SubParsersAction) -> None:
                         "a time) from the default deployment, with CP-SAT (extra [optimal]) "
                         "or HiGHS, and print status, makespan, lower bound, gap and schedule; "
                         "or solve the thesis grid into a CSV (resumable).")
-    op.add_argument("--task-file", type=existing_file, help="task CSV of one instance")
+    op.add_argument("--task-file", type=task_file, metavar="FILE",
+                    help="task CSV of one instance, or a shipped world's name (t06_w00)")
     op.add_argument("--robots", type=_task_counts, metavar="N[,N...]",
                     help="team size (with --task-file); with --grid: only these team sizes of "
                     "the grid, e.g. 20 (with --refine: of the rows of --out)")

@@ -170,6 +170,26 @@ def existing_file(text: str) -> str:
     return text
 
 
+def task_file(text: str) -> str:
+    """A task file: the path of an existing file, or the name of a shipped world
+    (``t12_w00``, with or without ``.csv``: :func:`mrta_env.worlds.path`), whatever the
+    current folder. A file of that name in the current folder wins over the shipped world."""
+    if Path(text).is_file():
+        return text
+    from mrta_env import worlds
+
+    name = Path(text)
+    if name.name == text and worlds.parse_world_name(
+            text if text.endswith(".csv") else f"{text}.csv") is not None:
+        try:
+            return str(worlds.path(text))
+        except FileNotFoundError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+    names = worlds.names()
+    raise argparse.ArgumentTypeError(f"expected an existing file or the name of a shipped "
+                                     f"world ({names[0]} .. {names[-1]}), got {text!r}")
+
+
 def existing_folder(text: str) -> str:
     """The path of an existing folder (not the empty string, which would mean the current
     folder)."""

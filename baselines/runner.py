@@ -278,7 +278,9 @@ def _ray(specs: Sequence[RunSpec], jobs: int, address: str | None) -> Iterator[R
     try:
         import ray
     except ImportError:
-        raise ImportError("the ray backend needs Ray: pip install -e '.[ray]'") from None
+        raise ImportError("the ray backend needs Ray: pip install ray (mrta's extra [ray]: "
+                          "pip install 'mrta[ray]', or pip install -e '.[ray]' in a "
+                          "clone)") from None
     if not ray.is_initialized():
         if address:
             ray.init(address=address, log_to_driver=False)

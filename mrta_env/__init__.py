@@ -1,7 +1,12 @@
 """mrta_env: a PettingZoo arena of Coroware Corobots for multi-robot task allocation.
 
 >>> import mrta_env
->>> env = mrta_env.parallel_env(num_robots=5, task_file=mrta_env.worlds.path("t12_w00"))
+>>> env = mrta_env.parallel_env()   # 5 robots on the shipped world t12_w00
+>>> env = mrta_env.parallel_env(num_robots=10, task_file=mrta_env.worlds.path("t24_w03"))
+
+PettingZoo's conventions: :func:`parallel_env`, :func:`env` (AEC) and :func:`raw_env` (AEC,
+unwrapped), also under the versioned name ``from mrta_env import mrta_v0``
+(:mod:`mrta_env.mrta_v0`).
 
 The package is the lowest layer of mrta: it never imports :mod:`policies`,
 :mod:`baselines` or :mod:`train`. Inside it, the layers are
@@ -20,10 +25,8 @@ else.
 
 from __future__ import annotations
 
-from typing import Any
-
-from . import worlds
-from .api.env import MRTAParallelEnv
+from . import mrta_v0, worlds
+from .api.env import DEFAULT_WORLD, MRTAParallelEnv, ResetOptionWarning
 from .api.single import register as _register_gymnasium
 from .config import (
     MOTION_MODELS,
@@ -43,6 +46,7 @@ from .config import (
     TaskSpec,
     make_config,
 )
+from .mrta_v0 import env, parallel_env, raw_env
 from .sim.core import World
 from .sim.messages import Field, Message, MessageKind
 from .sim.motion import make_world
@@ -55,23 +59,12 @@ __version__ = "0.1.0"
 _register_gymnasium()
 
 
-def parallel_env(render_mode: str | None = None, **config: Any) -> MRTAParallelEnv:
-    """The ParallelEnv; ``config`` takes any :class:`EnvConfig` key (see its docstring)."""
-    return MRTAParallelEnv(render_mode=render_mode, **config)
-
-
-def env(render_mode: str | None = None, **config: Any):  # noqa: ANN201 - PettingZoo AEC type
-    """The AEC form of :func:`parallel_env` (through PettingZoo's ``parallel_to_aec``)."""
-    from pettingzoo.utils.conversions import parallel_to_aec
-
-    return parallel_to_aec(parallel_env(render_mode=render_mode, **config))
-
-
 __all__ = [
-    "MOTION_MODELS", "ArenaConfig", "ArrivalConfig", "BoardView", "ConfigError",
-    "ControllerConfig", "EnvConfig", "Event", "FeatureConfig", "Field", "InspectionConfig",
-    "MRTAParallelEnv", "Message", "MessageKind", "ObservationBounds", "Obstacle",
-    "RadioConfig", "RewardConfig", "RobotConfig", "SensorConfig", "Status", "TaskFileError",
-    "TaskSpec", "World", "env", "make_config", "make_world", "parallel_env",
-    "read_task_file", "worlds", "write_task_file",
+    "DEFAULT_WORLD", "MOTION_MODELS", "ArenaConfig", "ArrivalConfig", "BoardView",
+    "ConfigError", "ControllerConfig", "EnvConfig", "Event", "FeatureConfig", "Field",
+    "InspectionConfig", "MRTAParallelEnv", "Message", "MessageKind", "ObservationBounds",
+    "Obstacle", "RadioConfig", "ResetOptionWarning", "RewardConfig", "RobotConfig",
+    "SensorConfig", "Status", "TaskFileError", "TaskSpec", "World", "env", "make_config",
+    "make_world", "mrta_v0", "parallel_env", "raw_env", "read_task_file", "worlds",
+    "write_task_file",
 ]

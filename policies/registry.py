@@ -217,13 +217,15 @@ def allocator_stats(allocator: Any) -> dict[str, Any]:
 def make_env(allocator: Any, render_mode: str | None = None, **config: Any) -> Any:
     """:func:`mrta_env.parallel_env` for ``allocator``: its rules (:func:`reset_options`, as
     config defaults) and, for the allocators of this package, which read only the action
-    masks and the board view, ``observation="none"`` (no observation vectors to build),
-    unless ``config`` says otherwise. A key given in ``config`` wins; :func:`policies.rollout`
-    carries out the allocator's rules however the env was built."""
+    masks and the board view, ``observation="none"`` (no observation vectors to build) and
+    ``invalid_action="raise"`` (a masked claim of theirs is a bug: an error, not the env's
+    default penalty), unless ``config`` says otherwise. A key given in ``config`` wins;
+    :func:`policies.rollout` carries out the allocator's rules however the env was built."""
     import mrta_env
 
     defaults: dict[str, Any] = dict(reset_options(allocator))
     if spec_of(allocator) is not None:
         defaults["observation"] = "none"
+        defaults["invalid_action"] = "raise"
     merged: Mapping[str, Any] = {**defaults, **config}
     return mrta_env.parallel_env(render_mode=render_mode, **merged)

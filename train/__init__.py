@@ -2,7 +2,9 @@
 
 The top layer: may import :mod:`mrta_env`, :mod:`policies` and :mod:`baselines`; nothing
 imports it but the ``mrta train`` command (lazily). Needs the ``train`` extra (torch first:
-see :data:`policies.TRAIN_INSTALL_HINT`).
+see :data:`policies.TRAIN_INSTALL_HINT`), except :mod:`train.launch`, the ``mrta`` console
+script's entry point (core install), which checks that the ``baselines`` Python imports is
+mrta's (OpenAI Baselines has the same import name) before it runs :mod:`baselines.cli`.
 
 - The observation is the env's own ``observation="features"`` mode
   (:mod:`mrta_env.api.features`, count-independent: own state, the ``k_tasks`` nearest

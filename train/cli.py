@@ -243,7 +243,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         curve: object = plot_curve(args.out)
     except ImportError as exc:  # matplotlib is in the [eval] extra
-        curve = (f"not drawn ({exc}; from the clone: pip install -e '.[eval]', then "
+        curve = (f"not drawn ({exc}; pip install matplotlib (mrta's extra [eval]), then "
                  "python -m train.plot)")
     print(f"trained {info['timesteps']} steps in {info['wall_s']:.0f} s; final model "
           f"{info['final']}, curve {curve}")

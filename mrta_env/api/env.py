@@ -18,6 +18,7 @@ from ..sim.coordination import is_system_kind
 from ..sim.messages import MessageKind
 from ..sim.tasks import AllocationRuleError
 from ..sim.views import BoardView
+from ..worlds import path as world_path
 from .actions import claims_of, wheel_commands
 from .ends import episode_ends
 from .infos import agent_infos
@@ -26,10 +27,33 @@ from .modes import FeatureMode, make_mode
 from .rewards import reward_terms, team_reward
 from .spaces import SpaceBook
 
-__all__ = ["MAX_STILL_STEPS", "MRTAParallelEnv", "RESET_OPTIONS", "UnknownAgentError"]
+__all__ = ["DEFAULT_WORLD", "MAX_STILL_STEPS", "MRTAParallelEnv", "RESET_OPTIONS",
+           "ResetOptionWarning", "UnknownAgentError", "with_default_world"]
 
 MAX_STILL_STEPS = 10_000  # steps in a row without the clock moving before a livelock error
 RESET_OPTIONS = ("auto_retire",)  # what reset(options=...) accepts
+DEFAULT_WORLD = "t12_w00"  # the shipped world of an env built without a task source
+
+
+class ResetOptionWarning(UserWarning):
+    """``reset(options=...)`` was given a key it does not know, and ignored it (a typo such
+    as ``auto_retier`` would otherwise pass unnoticed)."""
+
+
+def with_default_world(config: Mapping[str, Any]) -> dict[str, Any]:
+    """``config`` with ``task_file`` set to the shipped world :data:`DEFAULT_WORLD` when it
+    names no task source (neither ``task_file`` nor ``tasks``) and its arrivals need one
+    (every mode but ``"poisson"``, which draws its own tasks)."""
+    out = dict(config)
+    if out.get("task_file") is not None or out.get("tasks") is not None:
+        return out
+    arrivals = out.get("arrivals")
+    mode = (arrivals if isinstance(arrivals, str)
+            else arrivals.get("mode") if isinstance(arrivals, Mapping)
+            else getattr(arrivals, "mode", None))
+    if mode != "poisson":
+        out["task_file"] = str(world_path(DEFAULT_WORLD))
+    return out
 
 
 class UnknownAgentError(KeyError, ValueError):
@@ -53,15 +77,30 @@ class MRTAParallelEnv(ParallelEnv):
     collision prediction from broadcast poses) drives it there, and an inspection happens when
     its centre comes within ``inspection.radius`` of the task.
 
+    ``mrta_env.parallel_env()`` with no argument is a documented default: 5 robots on the
+    shipped thesis world ``t12_w00`` (:data:`DEFAULT_WORLD`: 12 tasks, 3 to 5 inspections
+    each), physics motion, ideal coordination, one step per decision event, masked claims
+    ignored, truncation at ``max_time`` = 1800 s. ``mrta_env.env()`` is its AEC form,
+    ``mrta_env.raw_env()`` the AEC form without PettingZoo's order-enforcing wrapper, and
+    ``from mrta_env import mrta_v0`` the versioned module of all three (``metadata["name"]``).
+
     ## Action Space
 
     ``action_mode="allocate"`` (default): ``Discrete(max_tasks + 1)`` per agent. ``0`` = no
     new assignment (carry on, or stay free); ``k >= 1`` = claim task id ``k - 1`` (ids in
     arrival order; for a task file, its row order). A claim is valid only when the action
     mask allows it: the robot is free and the task has arrived, is not complete, is held by no
-    robot and was not inspected by this robot. A masked action raises ``ValueError`` naming
-    the agent and the action (``invalid_action="ignore"`` drops it, counts it in
-    ``infos[agent]["invalid_action"]`` and adds the ``invalid`` reward term). When several
+    robot and was not inspected by this robot.
+
+    A masked action, by default (``invalid_action="ignore"``), is dropped as if the agent had
+    taken action 0, counted in ``infos[agent]["invalid_action"]`` and penalised by the
+    ``invalid`` reward term (-1 each). That default is chosen so that the PettingZoo user's
+    tools work unchanged: ``pettingzoo.test.parallel_seed_test`` and ``max_cycles_test``
+    sample actions with ``action_space(agent).sample()``, without the mask, as do learners
+    that do not mask; they get a penalty, not a crash. ``invalid_action="raise"`` raises
+    ``ValueError`` naming the agent, the action and why it is masked, for debugging an
+    allocator (:func:`policies.make_env` sets it for the allocators of :mod:`policies`, so
+    that a masked claim of theirs is an error in every run of the evaluation grid). When several
     robots claim one task in one step, the nearest (GPS) wins, ties to the lower index; the
     others stay free (``infos[agent]["claim_lost"]``). Agents missing from the action dict
     take action 0.
@@ -168,9 +207,23 @@ class MRTAParallelEnv(ParallelEnv):
     play and its clock stops. ``agent_set="shrinking"`` (default): it terminates alone and
     leaves ``agents``. ``agent_set="constant"``: it stays in ``agents`` until the episode ends,
     observing zeros, only action 0 valid, reward 0, never terminated before the end (what
-    SuperSuit's vector envs and TorchRL's fixed agent groups need). Truncation at
-    ``max_time`` seconds. The observation returned by the step that ends the episode is a real
-    one for every robot that was in play when the step began.
+    SuperSuit's vector envs and TorchRL's fixed agent groups need). Truncation (every agent
+    not terminated) at ``max_time`` seconds of simulated time or, with ``max_cycles`` set,
+    after ``max_cycles`` decision steps (calls of :meth:`step`), whichever comes first; the
+    attribute :attr:`max_cycles` may be set between episodes (PettingZoo's API test does).
+    ``metrics()["truncated"]`` says either. The observation returned by the step that ends
+    the episode is a real one for every robot that was in play when the step began.
+
+    ## Reset
+
+    ``reset(seed=None, options=None)``: the same seed gives the same episode; without a seed
+    the next episode's seed is drawn from the previous one's stream. ``options`` takes
+    ``{"auto_retire": bool}`` (an allocator's retire rule for this episode); any other key is
+    ignored with a :class:`ResetOptionWarning` naming it. The warning stays on purpose: a
+    mistyped option would otherwise change nothing, silently. PettingZoo's API tests pass
+    ``options={"options": 1}`` to check that ``reset`` takes the argument, and so show that
+    warning once per test; filter it with ``warnings.filterwarnings("ignore",
+    category=mrta_env.ResetOptionWarning)`` if it is in the way.
 
     ## Stepping
 
@@ -195,10 +248,20 @@ class MRTAParallelEnv(ParallelEnv):
     ``decision_mode``, ``action_mode``, ``invalid_action``, ``start_poses``, ``observation``
     (``"full"``, ``"own"`` or ``"features"``), ``features`` (``k_tasks``, ``k_mates``,
     ``half_extent``), ``infos`` (``"full"`` or ``"numeric"``), ``agent_set``
-    (``"shrinking"`` or ``"constant"``) and the sections ``arena``, ``robot``, ``sensors``,
-    ``radio``, ``controller``, ``inspection``, ``rewards`` as dicts. An unknown key raises
-    ``ConfigError`` naming it. ``render_mode``: ``"human"`` (pygame window) or
-    ``"rgb_array"``.
+    (``"shrinking"`` or ``"constant"``), ``max_cycles`` and the sections ``arena``,
+    ``robot``, ``sensors``, ``radio``, ``controller``, ``inspection``, ``rewards`` as dicts.
+    An unknown key raises ``ConfigError`` naming it. Without ``task_file`` or ``tasks`` (and
+    with arrivals other than ``"poisson"``), the world is :data:`DEFAULT_WORLD`.
+
+    ## Rendering
+
+    ``render_mode="rgb_array"``: :meth:`render` returns an ``(H, W, 3)`` uint8 frame.
+    ``"human"``: a pygame window, drawn at every :meth:`reset` and :meth:`step`;
+    :meth:`render` returns None. On Linux without a display (no ``DISPLAY`` or
+    ``WAYLAND_DISPLAY``, no ``SDL_VIDEODRIVER``) the window is SDL's dummy driver: nothing
+    shows, and the first :meth:`step` of a human-mode episode says so with a
+    ``RuntimeWarning``. Building, resetting and rendering one frame (what Gymnasium's
+    ``check_env`` does for every declared render mode) does not warn.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "name": "mrta_v0",
@@ -208,7 +271,8 @@ class MRTAParallelEnv(ParallelEnv):
                  **kwargs: Any) -> None:
         if config is not None and kwargs:
             raise TypeError("give either config=EnvConfig(...) or keyword arguments, not both")
-        self.config = config if config is not None else make_config(**kwargs)
+        self.config = config if config is not None else make_config(
+            **with_default_world(kwargs))
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or "
                              f"None, got {render_mode!r}")
@@ -227,6 +291,10 @@ class MRTAParallelEnv(ParallelEnv):
         self._views: list[BoardView] | None = None  # each robot's own (distributed mode)
         self._extras: list[dict[str, Any]] | None = None  # per-robot infos of the mode
         self._still_steps = 0  # steps in a row without the clock moving (distributed mode)
+        self.max_cycles: int | None = self.config.max_cycles  # decision steps (PettingZoo)
+        self._cycles = 0  # steps of this episode
+        self._cut = False  # the episode was truncated at max_cycles steps
+        self._headless_said = False  # the human-mode warning without a display was given
         self._observed = np.zeros(m, dtype=bool)  # robots in play at the last observation
         self._obs = np.zeros((m, self._mode.box.shape[0]), dtype=np.float32)
         self._masks = np.zeros((m, self._mode.n_actions), dtype=np.int8)
@@ -271,12 +339,12 @@ class MRTAParallelEnv(ParallelEnv):
         """Start an episode (the same seed, the same episode). ``options``:
         ``{"auto_retire": bool}`` overrides the config's ``auto_retire`` for this episode
         (an allocator's retire rule: :func:`policies.rollout` passes it); other keys are
-        ignored with a warning (PettingZoo's API test passes some)."""
+        ignored with a :class:`ResetOptionWarning` (see the class docstring's Reset)."""
         options = dict(options or {})
         unknown = sorted(set(options) - set(RESET_OPTIONS), key=str)
         if unknown:  # PettingZoo's API test passes options of its own: warn, do not raise
             warnings.warn(f"reset ignores the option(s) {unknown}; it knows "
-                          f"{', '.join(RESET_OPTIONS)}", stacklevel=2)
+                          f"{', '.join(RESET_OPTIONS)}", ResetOptionWarning, stacklevel=2)
         if seed is not None:
             self._seed = seed
         elif self._seed is None:
@@ -289,6 +357,7 @@ class MRTAParallelEnv(ParallelEnv):
         alive = w.alive
         self.agents = [a for a, i in self.agent_index.items() if constant or alive[i]]
         self._still_steps = 0
+        self._cycles, self._cut = 0, False
         reset_events = tuple(w.events)
         self._events_seen = len(reset_events)
         if w.wheel_override is None and self.config.action_mode == "wheels":
@@ -297,7 +366,7 @@ class MRTAParallelEnv(ParallelEnv):
         obs = self._observations(self.agents)
         infos = self._infos(self.agents, {}, {}, [])
         if self.render_mode == "human":
-            self.render()
+            self._draw()
         return obs, infos
 
     def step(self, actions: Mapping[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
@@ -329,14 +398,17 @@ class MRTAParallelEnv(ParallelEnv):
             else:
                 w.advance("duration", self.config.fixed_period)
         self._check_livelock(t0)
+        self._cycles += 1
+        cut = self.max_cycles is not None and self._cycles >= self.max_cycles
+        self._cut = cut and not w.finished
         events = tuple(w.events[self._events_seen:])
         self._events_seen = len(w.events)
         counts = reward_terms(events, (w.time - t0) if work_before else 0.0,
                               sum(invalid.values()))
         reward = team_reward(counts, self.config.rewards)
         terminations, truncations = episode_ends(w, acting, self.agent_index,
-                                                 self.config.agent_set)
-        over = w.finished or w.truncated
+                                                 self.config.agent_set, cut)
+        over = w.finished or w.truncated or cut
         self.agents = [a for a in acting if not (terminations[a] or truncations[a])] \
             if any(terminations.values()) or any(truncations.values()) else acting
         self._publish(w.board_view(events), live_before if over else w.alive.copy())
@@ -348,7 +420,8 @@ class MRTAParallelEnv(ParallelEnv):
             live, index = live_before.tolist(), self.agent_index
             rewards = {a: reward if live[index[a]] else 0.0 for a in acting}
         if self.render_mode == "human":
-            self.render()
+            self._draw()
+            self._say_headless()
         return obs, rewards, terminations, truncations, infos
 
     def _check_livelock(self, t0: float) -> None:
@@ -493,8 +566,12 @@ class MRTAParallelEnv(ParallelEnv):
 
     def metrics(self) -> dict[str, Any]:
         """Completion time and per-robot metrics of the episode so far (see
-        :mod:`mrta_env.api.metrics`)."""
-        return episode_metrics(self.world, self.possible_agents)
+        :mod:`mrta_env.api.metrics`); ``truncated`` is True too when the episode was cut at
+        :attr:`max_cycles` steps."""
+        out = episode_metrics(self.world, self.possible_agents)
+        if self._cut:
+            out["truncated"] = True
+        return out
 
     @property
     def inspections(self) -> list[tuple[float, str, int]]:
@@ -503,10 +580,15 @@ class MRTAParallelEnv(ParallelEnv):
 
     # ----------------------------------------------------------------- rendering
     def render(self) -> np.ndarray | None:
+        """The current frame: an ``(H, W, 3)`` uint8 array in ``rgb_array`` mode; None in
+        ``human`` mode, which draws into its window (see the class docstring's Rendering)."""
         if self.render_mode is None:
             gymnasium.logger.warn("render() called without a render_mode; pass "
                                   "render_mode='rgb_array' or 'human' to the env")
             return None
+        return self._draw()
+
+    def _draw(self) -> np.ndarray | None:
         if not self.world.ready:
             raise RuntimeError("call reset() before render()")
         from ..render.renderer import Renderer
@@ -514,6 +596,15 @@ class MRTAParallelEnv(ParallelEnv):
         if self._renderer is None:
             self._renderer = Renderer(self.config, mode=self.render_mode)
         return self._renderer.render(self.world.render_state())
+
+    def _say_headless(self) -> None:
+        """Once per env: a human-mode episode is being stepped with no display to show it."""
+        if self._headless_said or self._renderer is None or not self._renderer.headless:
+            return
+        self._headless_said = True
+        warnings.warn("no display found: human rendering uses SDL's dummy video driver (no "
+                      "window); use render_mode='rgb_array' for frames", RuntimeWarning,
+                      stacklevel=3)
 
     def close(self) -> None:
         if self._renderer is not None:

@@ -20,6 +20,16 @@ default -1 per simulated second while work remains, +1 per inspection, +5 per ta
 completed). The episode terminates when every task is done; truncation at ``max_time``
 (s). Other keyword arguments are :class:`mrta_env.EnvConfig` keys. It needs only the core
 install (no torch, no stable-baselines3).
+
+The registration declares ``max_episode_steps=`` :data:`MAX_EPISODE_STEPS` (500 decision
+steps, Gymnasium's ``TimeLimit``): a guard above the env's own truncation at ``max_time``
+(1800 s), which in the default event-driven stepping comes first: a robot that claims
+takes about one step per task (6 to 24), one that always waits 180 steps (one per
+``redecide_after`` = 10 s). With ``decision_mode="fixed"`` steps are shorter; pass
+``max_episode_steps=None`` or another bound to ``gymnasium.make``. It also declares a vector
+entry point, :func:`make_vector`, so that ``gymnasium.make_vec("mrta/SingleRobot-v0",
+num_envs=8)`` gives a :class:`SingleRobotVectorEnv`: independent worlds stepped in turn,
+with ``action_masks()`` for all of them.
 """
 
 from __future__ import annotations
@@ -32,9 +42,11 @@ import numpy as np
 from ..config import FeatureConfig
 from .sampler import TeamRunner, WorldSampler
 
-__all__ = ["ENV_ID", "SingleRobotEnv", "register"]
+__all__ = ["ENV_ID", "MAX_EPISODE_STEPS", "SingleRobotEnv", "SingleRobotVectorEnv",
+           "make_vector", "register"]
 
 ENV_ID = "mrta/SingleRobot-v0"
+MAX_EPISODE_STEPS = 500  # Gymnasium's TimeLimit of the registration (decision steps)
 
 
 class SingleRobotEnv(gymnasium.Env):
@@ -101,7 +113,38 @@ class SingleRobotEnv(gymnasium.Env):
             self.runner.env.close()
 
 
+class SingleRobotVectorEnv(gymnasium.vector.SyncVectorEnv):
+    """``num_envs`` independent :class:`SingleRobotEnv` worlds, stepped one after another
+    (Gymnasium's ``SyncVectorEnv``, next-step autoreset), plus :meth:`action_masks`."""
+
+    def action_masks(self) -> np.ndarray:
+        """(num_envs, k_tasks + 1) bool: each world's valid actions now."""
+        return np.stack(self.call("action_masks"))
+
+
+def make_vector(num_envs: int = 1, max_episode_steps: int | None = MAX_EPISODE_STEPS,
+                **kwargs: Any) -> SingleRobotVectorEnv:
+    """The vector entry point of :data:`ENV_ID` (``gymnasium.make_vec``): ``num_envs``
+    copies of ``SingleRobotEnv(**kwargs)``, each in a ``TimeLimit`` of ``max_episode_steps``
+    decision steps (None: none)."""
+    if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) \
+            or num_envs < 1:
+        raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+
+    def one() -> gymnasium.Env:
+        env: gymnasium.Env = SingleRobotEnv(**kwargs)
+        if max_episode_steps is not None:
+            env = gymnasium.wrappers.TimeLimit(env, max_episode_steps)
+        return env
+
+    return SingleRobotVectorEnv([one for _ in range(int(num_envs))])
+
+
 def register() -> None:
-    """Register :data:`ENV_ID` with Gymnasium (once; later calls do nothing)."""
+    """Register :data:`ENV_ID` with Gymnasium (once; later calls do nothing): the entry
+    point :class:`SingleRobotEnv`, ``max_episode_steps`` :data:`MAX_EPISODE_STEPS` and the
+    vector entry point :func:`make_vector`."""
     if ENV_ID not in gymnasium.registry:
-        gymnasium.register(id=ENV_ID, entry_point="mrta_env.api.single:SingleRobotEnv")
+        gymnasium.register(id=ENV_ID, entry_point="mrta_env.api.single:SingleRobotEnv",
+                           vector_entry_point="mrta_env.api.single:make_vector",
+                           max_episode_steps=MAX_EPISODE_STEPS)

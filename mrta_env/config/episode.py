@@ -62,13 +62,18 @@ class EnvConfig:
     returns from ``step`` when a decision is due, or after ``redecide_after`` (s) while a free
     robot that was given no task has a claimable one; ``"fixed"`` after ``fixed_period`` (s).
     ``action_mode`` ``"allocate"`` (claim tasks) or ``"wheels"`` (two wheel speeds, controller
-    bypassed). ``invalid_action`` ``"raise"`` (ValueError) or ``"ignore"`` (the masked claim is
-    dropped, counted in ``infos`` and penalised by ``rewards.invalid``). Truncation at
-    ``max_time`` (s). ``retired_robots``: ``"remove"`` (default) lifts a retired robot off the
-    floor, so that a finished robot never blocks a task; ``"stay"`` leaves it standing as an
-    obstacle, as a robot that stopped its controller in Webots would. ``auto_retire``: True
-    (default) retires a free robot as soon as it can inspect nothing more (no task on the board
-    it has not inspected, and no more arrivals); False leaves that to the allocator
+    bypassed). ``invalid_action`` ``"ignore"`` (default: a masked claim is dropped, as if the
+    agent had taken action 0, counted in ``infos`` and penalised by ``rewards.invalid``; what
+    PettingZoo's tests, which sample some actions without the mask, need) or ``"raise"``
+    (ValueError naming the agent and the action: for debugging an allocator;
+    :func:`policies.make_env` sets it for the allocators of :mod:`policies`). Truncation at
+    ``max_time`` (s of simulated time) or, when ``max_cycles`` is set, after that many
+    decision steps (calls of ``step``; PettingZoo's name), whichever comes first.
+    ``retired_robots``: ``"remove"`` (default) lifts a retired robot off the floor, so that
+    a finished robot never blocks a task; ``"stay"`` leaves it standing as an obstacle, as a
+    robot that stopped its controller in Webots would. ``auto_retire``: True (default)
+    retires a free robot as soon as it can inspect nothing more (no task on the board it has
+    not inspected, and no more arrivals); False leaves that to the allocator
     (``env.retire``), so robots may stay in play, idle, until the episode ends (the thesis's
     Algorithms 2 and 3 run "while an incomplete task exists"). ``observation``:
     ``"full"`` (own block, task slots, teammates) or ``"own"`` (the own block only, for large
@@ -98,13 +103,14 @@ class EnvConfig:
     arrivals: ArrivalConfig = field(default_factory=ArrivalConfig)
     start_poses: tuple[tuple[float, float, float], ...] | None = None
     max_time: float = 1800.0
+    max_cycles: int | None = None
     physics_dt: float = 1.0 / 60.0
     control_period: float = 0.1
     decision_mode: str = "event"
     redecide_after: float = 10.0
     fixed_period: float = 1.0
     action_mode: str = "allocate"
-    invalid_action: str = "raise"
+    invalid_action: str = "ignore"
     retired_robots: str = "remove"
     auto_retire: bool = True
     observation: str = "full"
@@ -138,6 +144,11 @@ class EnvConfig:
                and self.num_robots >= 1,
                f"num_robots must be an integer >= 1, got {self.num_robots!r}")
         positive("max_time", self.max_time)
+        check(self.max_cycles is None or (isinstance(self.max_cycles, int)
+                                          and not isinstance(self.max_cycles, bool)
+                                          and self.max_cycles >= 1),
+              f"max_cycles (decision steps) must be an integer >= 1 or None, got "
+              f"{self.max_cycles!r}")
         at_least("physics_dt", self.physics_dt, MIN_PERIOD)
         at_least("control_period", self.control_period, self.physics_dt,
                  "physics_dt: a control tick is one or more physics steps")

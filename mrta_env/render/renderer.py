@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import os
 import sys
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -145,6 +144,7 @@ class Renderer:
         self._window: pygame.Surface | None = None
         self._clock: pygame.time.Clock | None = None
         self._window_closed = False
+        self.headless = False  # human mode without a display: SDL's dummy driver, no window
 
     @property
     def shape(self) -> tuple[int, int, int]:
@@ -191,7 +191,7 @@ class Renderer:
         if self._window_closed:
             return
         if self._window is None:
-            _ensure_video_driver()
+            self.headless = _ensure_video_driver()
             pygame.display.init()
             self._window = pygame.display.set_mode((self.viewport.width, self.viewport.height))
             pygame.display.set_caption("mrta")
@@ -354,13 +354,19 @@ class Renderer:
                                    centres[i] + label_off)
 
 
-def _ensure_video_driver() -> None:
-    """Use SDL's dummy video driver when no display is available (headless Linux)."""
+_DUMMY_BY_US = False  # this module switched SDL to its dummy video driver (no display)
+
+
+def _ensure_video_driver() -> bool:
+    """Use SDL's dummy video driver when no display is available (headless Linux); True
+    when the window is the dummy driver's because of that (no window shows). Warns nothing:
+    the env says so once an episode is rendered (``MRTAParallelEnv.step``), not when an env
+    in human mode is only probed (Gymnasium's ``check_env`` makes, resets and renders one)."""
+    global _DUMMY_BY_US
     if "SDL_VIDEODRIVER" in os.environ or not sys.platform.startswith("linux"):
-        return
+        return _DUMMY_BY_US and os.environ.get("SDL_VIDEODRIVER") == "dummy"
     if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"):
-        return
+        return False
     os.environ["SDL_VIDEODRIVER"] = "dummy"
-    warnings.warn("no display found: human rendering uses SDL's dummy video driver (no "
-                  "window); use render_mode='rgb_array' for frames", RuntimeWarning,
-                  stacklevel=3)
+    _DUMMY_BY_US = True
+    return True

@@ -13,8 +13,8 @@ call, whatever the simulated time between calls (one per decision step, say):
 ...     obs, *_ = env.step(actions); record.capture()
 >>> record.save("episode.gif")  # doctest: +SKIP
 
-The format follows the file suffix. Both writers need the optional ``video`` extra (from the
-clone: ``pip install -e '.[video]'``). Files are written under a temporary name in the target
+The format follows the file suffix. Both writers need the optional ``video`` extra
+(:data:`INSTALL_HINT`). Files are written under a temporary name in the target
 folder and renamed into place, so a reader never sees a half-written video.
 """
 
@@ -35,7 +35,8 @@ if TYPE_CHECKING:  # the views are records; importing them at run time is not ne
 GIF_SUFFIXES = (".gif",)
 MP4_SUFFIXES = (".mp4",)
 SUFFIXES = GIF_SUFFIXES + MP4_SUFFIXES
-INSTALL_HINT = "from the clone: pip install -e '.[video]'"
+INSTALL_HINT = ("pip install pillow imageio imageio-ffmpeg (mrta's extra [video]: pip install "
+                "'mrta[video]' beside an installed mrta, pip install -e '.[video]' in a clone)")
 
 
 class RenderingEnv(Protocol):

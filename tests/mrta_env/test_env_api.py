@@ -100,7 +100,8 @@ class TestBadActions:
     @pytest.fixture
     def env(self, world_file):
         env = mrta_env.parallel_env(num_robots=5, task_file=str(world_file),
-                                    decision_mode="fixed", fixed_period=0.1)
+                                    decision_mode="fixed", fixed_period=0.1,
+                                    invalid_action="raise")
         env.reset(seed=0)
         return env
 

@@ -131,7 +131,8 @@ def test_features_mode_spaces_and_observations(world_file):
 
 
 def test_slot_actions_claim_the_slots_task(world_file):
-    env = _env(world_file, observation="features", decision_mode="fixed", fixed_period=0.1)
+    env = _env(world_file, observation="features", decision_mode="fixed", fixed_period=0.1,
+               invalid_action="raise")
     obs, infos = env.reset(seed=0)
     task = int(infos["corobot_2"]["slots"][1])
     _, _, _, _, infos = env.step({"corobot_2": 2})
@@ -152,7 +153,7 @@ def test_features_mode_rejects_wheels():
 # ----------------------------------------------------------------- constant agent set
 def test_constant_agent_set_keeps_retired_robots_until_the_end():
     env = mrta_env.parallel_env(num_robots=3, tasks=RETIRE_TASKS, agent_set="constant",
-                                infos="numeric")
+                                infos="numeric", invalid_action="raise")
     obs, _, _, _, infos, out = _until_someone_retires(env)
     weights = env.config.rewards.as_dict()
     rng = np.random.default_rng(3)

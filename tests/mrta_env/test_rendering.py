@@ -8,6 +8,7 @@ import dataclasses  # noqa: E402
 import math  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
+import warnings  # noqa: E402
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
@@ -17,6 +18,7 @@ from pettingzoo.utils.conversions import parallel_to_aec  # noqa: E402
 import mrta_env  # noqa: E402
 from mrta_env import Status  # noqa: E402
 from mrta_env.render import palette  # noqa: E402
+from mrta_env.render import renderer as renderer_module  # noqa: E402
 from mrta_env.render.renderer import (  # noqa: E402
     BEAM_HIT,
     FLOOR,
@@ -345,16 +347,26 @@ def test_episode_recorder_needs_rgb_array():
 
 
 def test_human_mode_without_a_display_falls_back_to_the_dummy_driver(monkeypatch):
+    """Headless Linux: the window is SDL's dummy driver. A probe (build, reset, render one
+    frame, as Gymnasium's check_env does for every render mode) says nothing; the first step
+    of a human-mode episode warns, once."""
     if not sys.platform.startswith("linux"):
         pytest.skip("the fallback is for headless Linux")
     monkeypatch.delenv("SDL_VIDEODRIVER")
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    r = Renderer(_env().config, mode="human", fps=1000)
-    with pytest.warns(RuntimeWarning, match="dummy"):
-        assert r.render(_env().world.render_state()) is None
+    monkeypatch.setattr(renderer_module, "_DUMMY_BY_US", False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        env = _env(render_mode="human")  # reset draws the first frame
+        assert env.render() is None
     assert os.environ["SDL_VIDEODRIVER"] == "dummy"
-    r.close()
+    with pytest.warns(RuntimeWarning, match="no display found.*dummy"):
+        env.step({})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        env.step({})  # once per env
+    env.close()
 
 
 # ----------------------------------------------------------------- uniform simulated time

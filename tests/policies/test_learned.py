@@ -38,7 +38,8 @@ class Recorder:
 
 
 def episode(allocator, robots=5, world="t06_w00.csv", seed=0):
-    env = mrta_env.parallel_env(num_robots=robots, task_file=str(WORLDS / world))
+    env = mrta_env.parallel_env(num_robots=robots, task_file=str(WORLDS / world),
+                                invalid_action="raise")
     rec = Recorder(allocator)
     return policies.rollout(env, rec, seed=seed), rec.log
 
