@@ -3,8 +3,9 @@
 An allocate-mode action is an integer in ``[0, n)``: ``0`` = no new assignment, any other
 value claims the task it names in the observation mode (:mod:`mrta_env.api.modes`: a task id
 + 1 for the flat observations, a slot + 1 for the features). A claim is valid only when the
-robot may claim that task now; a masked claim raises ``ValueError`` naming the agent, the
-action and why (``invalid_action="ignore"`` drops and counts it instead).
+robot may claim that task now; a masked claim is dropped and counted (the default,
+``invalid_action="ignore"``) or raises ``ValueError`` naming the agent, the action and why
+(``invalid_action="raise"``).
 """
 
 from __future__ import annotations

@@ -26,6 +26,7 @@ from .metrics import episode_metrics
 from .modes import FeatureMode, make_mode
 from .rewards import reward_terms, team_reward
 from .spaces import SpaceBook
+from .tables import action_table, feature_table, observation_table, reward_table
 
 __all__ = ["DEFAULT_WORLD", "MAX_STILL_STEPS", "MRTAParallelEnv", "RESET_OPTIONS",
            "ResetOptionWarning", "UnknownAgentError", "with_default_world"]
@@ -86,11 +87,14 @@ class MRTAParallelEnv(ParallelEnv):
 
     ## Action Space
 
-    ``action_mode="allocate"`` (default): ``Discrete(max_tasks + 1)`` per agent. ``0`` = no
-    new assignment (carry on, or stay free); ``k >= 1`` = claim task id ``k - 1`` (ids in
-    arrival order; for a task file, its row order). A claim is valid only when the action
-    mask allows it: the robot is free and the task has arrived, is not complete, is held by no
-    robot and was not inspected by this robot.
+    {{action table}}
+
+    A claim is valid only when the action mask allows it: the robot is free and the task has
+    arrived, is not complete, is held by no robot and was not inspected by this robot. When
+    several robots claim one task in one step, the nearest (GPS) wins, ties to the lower
+    index; the others stay free (``infos[agent]["claim_lost"]``). Agents missing from the
+    action dict take action 0. With slot actions the mask allows exactly the filled slots
+    (and 0). NaN, infinite or out-of-range wheel speeds raise ``ValueError``.
 
     A masked action, by default (``invalid_action="ignore"``), is dropped as if the agent had
     taken action 0, counted in ``infos[agent]["invalid_action"]`` and penalised by the
@@ -100,44 +104,18 @@ class MRTAParallelEnv(ParallelEnv):
     that do not mask; they get a penalty, not a crash. ``invalid_action="raise"`` raises
     ``ValueError`` naming the agent, the action and why it is masked, for debugging an
     allocator (:func:`policies.make_env` sets it for the allocators of :mod:`policies`, so
-    that a masked claim of theirs is an error in every run of the evaluation grid). When several
-    robots claim one task in one step, the nearest (GPS) wins, ties to the lower index; the
-    others stay free (``infos[agent]["claim_lost"]``). Agents missing from the action dict
-    take action 0.
-
-    With ``observation="features"`` the actions are *slot actions*, ``Discrete(k_tasks + 1)``
-    whatever the team and task count: ``0`` = no new assignment, ``j >= 1`` = claim the task
-    in slot ``j - 1`` of the agent's last observation (``infos[agent]["slots"]`` names it);
-    the mask allows exactly the filled slots (and 0).
-
-    ``action_mode="wheels"``: ``Box(-max_wheel_speed, max_wheel_speed, (2,), float32)``, the
-    left and right wheel rim speeds (m/s); the controller is bypassed and a free robot that
-    drives onto a claimable task claims and inspects it. NaN, infinite or out-of-range wheel
-    speeds raise ``ValueError``.
+    that a masked claim of theirs is an error in every run of the evaluation grid).
 
     ## Observation Space
 
     ``Dict(observation=Box(float32, (D,)), action_mask=Box(int8 0/1, (A,)))`` with ``A`` the
     number of actions (in wheels mode the mask key is ``claimable``, ``A = max_tasks + 1``).
     ``observation="full"`` (default): ``D = 14 + k + 9 * max_tasks + 4 * (num_robots - 1)``
-    with ``k`` IR sensors (4 by default); ``"own"``: the own block only, ``D = 14 + k``:
+    with ``k`` IR sensors (4 by default: the indices below); ``"own"``: the own block only,
+    ``D = 14 + k``; ``"none"``: ``D = 0``, the mask alone (what the scripted allocators read,
+    with :meth:`board_view`). :attr:`observation_layout` gives the names and offsets.
 
-    | index | element | unit |
-    |-------|---------|------|
-    | 0, 1 | own GPS position x, y | m |
-    | 2, 3 | cos, sin of own GPS heading | - |
-    | 4 | forward speed | m/s |
-    | 5 | yaw rate | rad/s |
-    | 6 .. 5+k | IR readings (``sensors.ir_angles`` order; ``ir_range`` when clear) | m |
-    | 6+k, 7+k | left, right front bumper pressed | 0/1 |
-    | 8+k .. 10+k | status: free, assigned, inspecting (one-hot) | 0/1 |
-    | 11+k, 12+k | vector to the task held (0 when none) | m |
-    | 13+k | simulation time | s |
-    | per task slot (9 each) | dx, dy to the task; distance | m |
-    | | remaining inspections | count |
-    | | on board, claimable by me, held by me, held by another, inspected by me | 0/1 |
-    | per teammate (4 each, index order) | dx, dy to its last broadcast position | m |
-    | | age of that broadcast; known | s; 0/1 |
+    {{observation table}}
 
     Slots of tasks not on the board (not yet arrived, or complete) hold zeros apart from the
     remaining count and the flags. Values are clipped into the Box bounds.
@@ -146,27 +124,7 @@ class MRTAParallelEnv(ParallelEnv):
     (the learned allocator's), ``Box(-10, 10, (10 + 9 * k_tasks + 6 * k_mates,))``, 82 numbers
     with the default ``features={"k_tasks": 6, "k_mates": 3}``; scaled, dimensionless:
 
-    | block | element | scale |
-    |-------|---------|-------|
-    | own (10) | free (may claim now) | 0/1 |
-    | | own GPS x, y | / half_extent (10 m) |
-    | | tasks I may claim | / 24 |
-    | | free robots in play; robots in play | / 20 |
-    | | tasks on the board | / 24 |
-    | | inspections left on the board | / 100 |
-    | | simulation time | / 300 s |
-    | | more tasks will arrive | 0/1 |
-    | task slot (9 each, the ``k_tasks`` nearest tasks I may claim) | filled | 0/1 |
-    | | dx, dy to the task; distance | / 10 m; / 20 m |
-    | | inspections left | / 5 |
-    | | free robots that may claim it and are nearer than me (at most 4) | / 4 |
-    | | my distance minus the nearest other such robot's | / 10 m |
-    | | free robots that may claim it | / 20 |
-    | | density: sum of 1 / max(d, 1 m) over the other tasks on the board | / 5 |
-    | teammate slot (6 each, the ``k_mates`` nearest in play) | filled | 0/1 |
-    | | dx, dy to it; distance | / 10 m; / 20 m |
-    | | free | 0/1 |
-    | | its distance to the nearest task it may claim (40 m if none) | / 20 m |
+    {{feature table}}
 
     A robot out of play (retired; see Episode End) observes zeros and may only take action 0.
 
@@ -190,9 +148,9 @@ class MRTAParallelEnv(ParallelEnv):
     ## Rewards
 
     A team reward, the same for every agent in play: named terms times weights from
-    ``rewards`` (see :mod:`mrta_env.api.rewards`): ``time`` (-1 per simulated second while
-    work remains), ``inspection`` (+1 each), ``completion`` (+5 per completed task),
-    ``invalid`` (-1 per ignored masked claim). A robot already out of play gets 0.
+    ``rewards`` (see :mod:`mrta_env.api.rewards`); a robot already out of play gets 0.
+
+    {{reward table}}
 
     ## Starting State
 
@@ -610,3 +568,22 @@ class MRTAParallelEnv(ParallelEnv):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+
+
+def _with_tables(doc: str) -> str:
+    """``doc`` with its ``{{... table}}`` lines replaced by the tables of
+    :mod:`mrta_env.api.tables`, indented as the line was (written once, in the code)."""
+    tables = {"action": action_table, "observation": observation_table,
+              "feature": feature_table, "reward": reward_table}
+    out = []
+    for line in doc.splitlines():
+        name = line.strip()
+        if name.startswith("{{") and name.endswith(" table}}"):
+            indent = line[:len(line) - len(line.lstrip())]
+            out += [indent + row for row in tables[name[2:-8]]().splitlines()]
+        else:
+            out.append(line)
+    return "\n".join(out)
+
+
+MRTAParallelEnv.__doc__ = _with_tables(MRTAParallelEnv.__doc__ or "")

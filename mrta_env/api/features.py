@@ -8,28 +8,10 @@ slot: ``0`` = no new assignment, ``j >= 1`` = claim the task in slot ``j - 1``;
 
 Everything is computed from what the allocators may read (the shared
 :class:`mrta_env.sim.views.BoardView` and each robot's action mask), never from ``env.world``.
-
-| block | element | scale |
-|-------|---------|-------|
-| own (10) | free (may claim now) | 0/1 |
-| | own GPS x, y | / 10 m |
-| | tasks I may claim | / 24 |
-| | free robots in play; robots in play | / 20 |
-| | tasks on the board | / 24 |
-| | inspections left on the board | / 100 |
-| | simulation time | / 300 s |
-| | more tasks will arrive | 0/1 |
-| task slot (9 each) | filled | 0/1 |
-| | dx, dy to the task; distance | / 10 m; / 20 m |
-| | inspections left | / 5 |
-| | free robots that may claim it and are nearer than me (at most 4) | / 4 |
-| | my distance minus the nearest other such robot's (+-20 m; -20 m if none) | / 10 m |
-| | free robots that may claim it | / 20 |
-| | density: sum of 1 / max(d, 1 m) over the other tasks on the board | / 5 |
-| teammate slot (6 each) | filled | 0/1 |
-| | dx, dy to it; distance | / 10 m; / 20 m |
-| | free | 0/1 |
-| | its distance to the nearest task it may claim (40 m if none) | / 20 m |
+The elements of each block, with their scales, are declared once in
+:data:`FEATURE_OWN_ELEMENTS`, :data:`FEATURE_TASK_ELEMENTS` and :data:`FEATURE_MATE_ELEMENTS`
+(the env's docstring and the documentation print them as a table:
+:func:`mrta_env.api.tables.feature_table`).
 
 Slots are ordered nearest first; empty slots are zeros. Every value is clipped into
 [-10, 10].
@@ -54,19 +36,52 @@ from ..sim.geometry import distances
 from ..sim.records import Status
 from ..sim.views import BoardView
 
-__all__ = ["FEATURE_MATE_NAMES", "FEATURE_OWN_NAMES", "FEATURE_TASK_NAMES", "FeatureBuilder",
+__all__ = ["FEATURE_MATE_ELEMENTS", "FEATURE_MATE_NAMES", "FEATURE_OWN_ELEMENTS",
+           "FEATURE_OWN_NAMES", "FEATURE_TASK_ELEMENTS", "FEATURE_TASK_NAMES", "FeatureBuilder",
            "FeatureConfig", "Features", "observe"]
 
 FAR = 40.0  # m: stands in for "no such robot" in distance features (> the 28 m diagonal)
 CLIP = 10.0  # every feature is clipped into [-CLIP, CLIP]
 
 OWN, TASK, MATE = FEATURE_OWN, FEATURE_TASK, FEATURE_MATE
-# element names of each block, in the order of the table above
-FEATURE_OWN_NAMES = ("free", "x", "y", "claimable_tasks", "free_robots", "robots",
-                     "tasks_on_board", "inspections_left", "time", "more_arrivals")
-FEATURE_TASK_NAMES = ("filled", "dx", "dy", "distance", "remaining", "nearer_free_robots",
-                      "distance_gap", "contenders", "density")
-FEATURE_MATE_NAMES = ("filled", "dx", "dy", "distance", "free", "nearest_task_distance")
+# (name, meaning, scale) of each element of each block, in vector order
+FEATURE_OWN_ELEMENTS: tuple[tuple[str, str, str], ...] = (
+    ("free", "free (may claim now)", "0/1"),
+    ("x", "own GPS x", "/ half_extent (10 m)"),
+    ("y", "own GPS y", "/ half_extent (10 m)"),
+    ("claimable_tasks", "tasks I may claim", "/ 24"),
+    ("free_robots", "free robots in play", "/ 20"),
+    ("robots", "robots in play", "/ 20"),
+    ("tasks_on_board", "tasks on the board", "/ 24"),
+    ("inspections_left", "inspections left on the board", "/ 100"),
+    ("time", "simulation time", "/ 300 s"),
+    ("more_arrivals", "more tasks will arrive", "0/1"),
+)
+FEATURE_TASK_ELEMENTS: tuple[tuple[str, str, str], ...] = (
+    ("filled", "the slot holds a task (the k_tasks nearest I may claim)", "0/1"),
+    ("dx", "x from me to the task", "/ 10 m"),
+    ("dy", "y from me to the task", "/ 10 m"),
+    ("distance", "distance to the task", "/ 20 m"),
+    ("remaining", "inspections left", "/ 5"),
+    ("nearer_free_robots", "free robots that may claim it and are nearer than me (at most 4)",
+     "/ 4"),
+    ("distance_gap", "my distance minus the nearest other such robot's (+-20 m; -20 m if "
+     "none)", "/ 10 m"),
+    ("contenders", "free robots that may claim it", "/ 20"),
+    ("density", "sum of 1 / max(d, 1 m) over the other tasks on the board", "/ 5"),
+)
+FEATURE_MATE_ELEMENTS: tuple[tuple[str, str, str], ...] = (
+    ("filled", "the slot holds a teammate (the k_mates nearest in play)", "0/1"),
+    ("dx", "x from me to it", "/ 10 m"),
+    ("dy", "y from me to it", "/ 10 m"),
+    ("distance", "distance to it", "/ 20 m"),
+    ("free", "it is free", "0/1"),
+    ("nearest_task_distance", "its distance to the nearest task it may claim (40 m if none)",
+     "/ 20 m"),
+)
+FEATURE_OWN_NAMES = tuple(name for name, _, _ in FEATURE_OWN_ELEMENTS)
+FEATURE_TASK_NAMES = tuple(name for name, _, _ in FEATURE_TASK_ELEMENTS)
+FEATURE_MATE_NAMES = tuple(name for name, _, _ in FEATURE_MATE_ELEMENTS)
 SLOT_NEARER = 5  # index in a task slot: free robots nearer than me, / 4
 
 

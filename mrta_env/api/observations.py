@@ -1,9 +1,11 @@
 """Flat per-robot observation vectors, built for all robots at once.
 
-The layout (documented in the :class:`mrta_env.api.env.MRTAParallelEnv` docstring) is: an own
-block, one block per task slot, one block per teammate. Values are SI (metres, seconds,
-radians); every value is clipped into the declared bounds of the Box (GPS noise or a hard
-collision can push a position or a speed past them).
+The layout is an own block, one block per task slot, one block per teammate; each block's
+elements, with their meaning and unit, are declared once here (:data:`OWN_ELEMENTS`,
+:data:`TASK_ELEMENTS`, :data:`MATE_ELEMENTS`), and the tables of the env's docstring and of
+the documentation are printed from them (:mod:`mrta_env.api.tables`). Values are SI
+(metres, seconds, radians); every value is clipped into the declared bounds of the Box (GPS
+noise or a hard collision can push a position or a speed past them).
 
 Times (the clock, the age of a teammate's last broadcast) are bounded by ``max_time`` plus one
 ``control_period``: the clock advances in whole control ticks and stops at the first tick at
@@ -22,9 +24,45 @@ from ..sim.core import World
 from ..sim.radio import POSE_FIELDS
 from ..sim.records import Status
 
-TASK_FEATURES = ("dx", "dy", "distance", "remaining", "on_board", "claimable", "mine",
-                 "occupied", "inspected_by_me")
-MATE_FEATURES = ("dx", "dy", "age", "known")
+# (name, meaning, unit) of each element, in vector order. ``ir_{i}`` stands for one element
+# per IR sensor, i = 0 .. k - 1.
+OWN_ELEMENTS: tuple[tuple[str, str, str], ...] = (
+    ("x", "own GPS position x", "m"),
+    ("y", "own GPS position y", "m"),
+    ("cos_heading", "cos of own GPS heading", "-"),
+    ("sin_heading", "sin of own GPS heading", "-"),
+    ("speed", "forward speed", "m/s"),
+    ("yaw_rate", "yaw rate", "rad/s"),
+    ("ir_{i}", "IR reading of sensor i (``sensors.ir_angles`` order; ``ir_range`` when clear)",
+     "m"),
+    ("bumper_left", "left front bumper pressed", "0/1"),
+    ("bumper_right", "right front bumper pressed", "0/1"),
+    ("free", "status free (one-hot)", "0/1"),
+    ("assigned", "status assigned (one-hot)", "0/1"),
+    ("inspecting", "status inspecting (one-hot)", "0/1"),
+    ("task_dx", "vector to the task held, x (0 when none)", "m"),
+    ("task_dy", "vector to the task held, y (0 when none)", "m"),
+    ("time", "simulation time", "s"),
+)
+TASK_ELEMENTS: tuple[tuple[str, str, str], ...] = (
+    ("dx", "x from me to the task (0 off the board)", "m"),
+    ("dy", "y from me to the task (0 off the board)", "m"),
+    ("distance", "distance to the task (0 off the board)", "m"),
+    ("remaining", "inspections the task still needs", "count"),
+    ("on_board", "the task has arrived and is not complete", "0/1"),
+    ("claimable", "I may claim it now (my action mask)", "0/1"),
+    ("mine", "held by me", "0/1"),
+    ("occupied", "held by another robot", "0/1"),
+    ("inspected_by_me", "I inspected it already", "0/1"),
+)
+MATE_ELEMENTS: tuple[tuple[str, str, str], ...] = (
+    ("dx", "x from me to its last broadcast position", "m"),
+    ("dy", "y from me to its last broadcast position", "m"),
+    ("age", "age of that broadcast", "s"),
+    ("known", "a broadcast of it was received", "0/1"),
+)
+TASK_FEATURES = tuple(name for name, _, _ in TASK_ELEMENTS)
+MATE_FEATURES = tuple(name for name, _, _ in MATE_ELEMENTS)
 _IN_PLAY_CODES = np.array([Status.FREE, Status.ASSIGNED, Status.INSPECTING])  # one-hot order
 SPEED_BOUND = 5.0  # m/s
 YAW_BOUND = 20.0  # rad/s
@@ -57,10 +95,11 @@ class ObservationLayout:
 
 
 def own_feature_names(n_ir: int) -> tuple[str, ...]:
-    return (("x", "y", "cos_heading", "sin_heading", "speed", "yaw_rate")
-            + tuple(f"ir_{i}" for i in range(n_ir))
-            + ("bumper_left", "bumper_right", "free", "assigned", "inspecting",
-               "task_dx", "task_dy", "time"))
+    """The own block's element names with ``n_ir`` IR sensors (:data:`OWN_ELEMENTS`)."""
+    names: list[str] = []
+    for name, _, _ in OWN_ELEMENTS:
+        names += [name.format(i=i) for i in range(n_ir)] if "{i}" in name else [name]
+    return tuple(names)
 
 
 class ObservationBuilder:

@@ -1,13 +1,8 @@
 """The team reward: named terms times weights from :class:`mrta_env.config.RewardConfig`.
 
-| term         | counts                                                      |
-|--------------|-------------------------------------------------------------|
-| ``time``     | simulated seconds that passed in the step while work remained |
-| ``inspection``| inspections performed in the step                           |
-| ``completion``| tasks completed in the step                                 |
-| ``invalid``  | masked claims ignored in the step (``invalid_action="ignore"``) |
-
-Every robot in play receives the same team reward, ``sum(weight[t] * count[t])``.
+Each term counts something in one step (:data:`TERM_COUNTS`, printed with the default weights
+by :func:`mrta_env.api.tables.reward_table`). Every robot in play receives the same team
+reward, ``sum(weight[t] * count[t])``; a robot already out of play gets 0.
 """
 
 from __future__ import annotations
@@ -17,7 +12,14 @@ from collections.abc import Iterable
 from ..config import RewardConfig
 from ..sim.records import Event
 
-TERMS = ("time", "inspection", "completion", "invalid")
+# term -> what it counts in a step (the weights are RewardConfig's fields of the same names)
+TERM_COUNTS: dict[str, str] = {
+    "time": "simulated seconds that passed in the step while work remained (s)",
+    "inspection": "inspections performed in the step",
+    "completion": "tasks completed in the step",
+    "invalid": "masked claims ignored in the step (``invalid_action=\"ignore\"``)",
+}
+TERMS = tuple(TERM_COUNTS)
 
 
 def reward_terms(events: Iterable[Event], elapsed: float, invalid: int) -> dict[str, float]:

@@ -13,7 +13,21 @@ import numpy as np
 from ..config import EnvConfig
 from .modes import ObservationMode
 
-__all__ = ["SpaceBook"]
+__all__ = ["ACTION_SPACES", "SpaceBook"]
+
+# (config, action space, meaning) of each kind of action: what :meth:`SpaceBook.action` builds
+ACTION_SPACES: tuple[tuple[str, str, str], ...] = (
+    ("``action_mode=\"allocate\"`` (default)", "``Discrete(max_tasks + 1)``",
+     "0: no new assignment (carry on, or stay free); k: claim task id k - 1 (ids in arrival "
+     "order; for a task file, its row order)"),
+    ("``observation=\"features\"``", "``Discrete(k_tasks + 1)`` (7 by default)",
+     "0: no new assignment; j: claim the task in slot j - 1 of the last observation "
+     "(``infos[agent][\"slots\"]``), whatever the team and task count"),
+    ("``action_mode=\"wheels\"``", "``Box(-v, v, (2,), float32)``, v = "
+     "``robot.max_wheel_speed`` (0.5)",
+     "left and right wheel rim speeds (m/s), controller bypassed; a free robot that drives "
+     "onto a claimable task claims and inspects it"),
+)
 
 
 class SpaceBook:
