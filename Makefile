@@ -1,7 +1,8 @@
 # mrta: the two commands of the README, plus benchmarks and lint.
 #   make run        - the main job (small defaults)
-#   make test       - the test suite (the TorchRL and SuperSuit integrations and the wheel
-#                     check included)
+#   make test       - the test suite (the TorchRL and SuperSuit integrations, the wheel check
+#                     and the documentation's strict build included: tests/test_docs.py)
+#   make docs       - the documentation site in site/ (mkdocs build --strict)
 #   make test-rllib - the RLlib integration, in .venv-rllib (ray[rllib] pins gymnasium 1.2.2)
 # Each creates its venv when missing and installs what it needs, idempotently.
 
@@ -14,10 +15,12 @@ PIP := $(PY) -m pip --disable-pip-version-check
 TORCH ?= torch==2.13.0
 export SDL_VIDEODRIVER ?= dummy
 export MPLBACKEND ?= Agg
+# mkdocs-material prints a banner about MkDocs 2 on every build unless this is set
+export NO_MKDOCS_2_WARNING ?= 1
 
 RLLIB_VENV ?= .venv-rllib
 
-.PHONY: run test test-all test-rllib bench lint wheel clean
+.PHONY: run test test-all test-rllib bench lint wheel docs clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -28,12 +31,17 @@ $(VENV)/.core: pyproject.toml | $(PY)
 	$(PIP) install -q -e '.[eval,video]'
 	touch $@
 
+# the documentation tools (mkdocs, material, mkdocstrings) beside the core
+$(VENV)/.docs: pyproject.toml | $(PY)
+	$(PIP) install -q -e '.[docs]'
+	touch $@
+
 # everything the tests need: torch first, then the extras that use it (they find it installed
-# and leave it alone), the integrations and the dev tools
+# and leave it alone), the integrations, the docs tools and the dev tools
 $(VENV)/.full: pyproject.toml | $(PY)
 	$(PIP) install -q '$(TORCH)'
-	$(PIP) install -q -e '.[eval,video,train,ray,torchrl,supersuit,dev,optimal]'
-	touch $(VENV)/.core $@
+	$(PIP) install -q -e '.[eval,video,train,ray,torchrl,supersuit,dev,optimal,docs]'
+	touch $(VENV)/.core $(VENV)/.docs $@
 
 # RLlib in a venv of its own: torch first, then ray[rllib] (which moves gymnasium to 1.2.2)
 $(RLLIB_VENV)/.rllib: pyproject.toml
@@ -57,6 +65,11 @@ test-all: $(VENV)/.full
 test-rllib: $(RLLIB_VENV)/.rllib
 	$(RLLIB_VENV)/bin/python -m pytest -q -m slow tests/integrations/test_rllib.py
 
+# the documentation site in site/; warnings (a broken link, anchor or reference) are errors.
+# The tables are generated at build time (docs/hooks.py). make test builds it too.
+docs: $(VENV)/.docs
+	$(VENV)/bin/mkdocs build --strict
+
 # the wheel and sdist in dist/ (tests/test_wheel.py installs the wheel into a fresh venv)
 wheel: $(VENV)/.full
 	$(PY) -m build --no-isolation --outdir dist .
@@ -71,4 +84,4 @@ lint: $(VENV)/.full
 	$(VENV)/bin/ruff check .
 
 clean:
-	rm -rf $(VENV) $(RLLIB_VENV) build dist *.egg-info .pytest_cache .ruff_cache
+	rm -rf $(VENV) $(RLLIB_VENV) build dist site *.egg-info .pytest_cache .ruff_cache

@@ -30,9 +30,11 @@ __all__ = ["action_table", "config_table", "feature_table", "markdown_table",
 
 
 def markdown_table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:
-    """A Markdown table (``|`` in cells escaped)."""
-    def cell(value: Any) -> str:
-        return str(value).replace("|", "\\|")
+    """A Markdown table (``|`` in cells escaped outside code spans; Python-Markdown, which
+    renders the docs, keeps a code span's pipes in its cell)."""
+    def cell(value: Any) -> str:  # a pipe inside a code span is left as it is
+        parts = re.split(r"(``.*?``|`[^`]*`)", str(value))
+        return "".join(p if p.startswith("`") else p.replace("|", "\\|") for p in parts)
 
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in rows]

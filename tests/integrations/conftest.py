@@ -1,4 +1,5 @@
-"""The README's integration examples, run as written from a temporary folder."""
+"""The integration examples of the README and of ``docs/`` (``docs/integrations.md``), run as
+written from a temporary folder."""
 
 from __future__ import annotations
 
@@ -9,17 +10,19 @@ from typing import Any
 
 import pytest
 
-README = Path(__file__).resolve().parents[2] / "README.md"
+ROOT = Path(__file__).resolve().parents[2]
+PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 
 
 def readme_example(name: str) -> str:
-    """The Python block that follows ``<!-- example: NAME -->`` in the README."""
-    text = README.read_text(encoding="utf-8")
-    found = re.search(rf"<!-- example: {re.escape(name)} -->\s*```python\n(.*?)```", text,
-                      re.DOTALL)
-    if found is None:
-        raise LookupError(f"README.md has no example {name!r}")
-    return found.group(1)
+    """The Python block that follows ``<!-- example: NAME -->`` in the README or a page of
+    ``docs/``."""
+    for page in PAGES:
+        found = re.search(rf"<!-- example: {re.escape(name)} -->\s*```python\n(.*?)```",
+                          page.read_text(encoding="utf-8"), re.DOTALL)
+        if found is not None:
+            return found.group(1)
+    raise LookupError(f"neither README.md nor docs/*.md has an example {name!r}")
 
 
 @pytest.fixture
@@ -37,7 +40,7 @@ def run_example(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
     def run(name: str) -> dict[str, Any]:
         monkeypatch.chdir(tmp_path)
         namespace: dict[str, Any] = {"__name__": f"readme_{name}"}
-        exec(compile(readme_example(name), f"README.md[{name}]", "exec"), namespace)
+        exec(compile(readme_example(name), f"example[{name}]", "exec"), namespace)
         return namespace
 
     return run
