@@ -196,7 +196,7 @@ class MRTAParallelEnv(ParallelEnv):
     TorchRL's ``PettingZooWrapper``: ``infos="numeric"``, ``agent_set="constant"``. SuperSuit:
     ``agent_set="constant"``. RLlib's ``ParallelPettingZooEnv``: as is, with the masking RLModule
     of ``train.rllib``. One robot as a Gymnasium env: ``gymnasium.make("mrta/SingleRobot-v0")``
-    (:mod:`mrta_env.api.single`). The README has an example of each.
+    (:mod:`mrta_env.api.single`). ``docs/integrations.md`` has a tested example of each.
 
     ## Arguments
 
