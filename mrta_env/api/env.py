@@ -18,6 +18,7 @@ from ..sim.coordination import is_system_kind
 from ..sim.messages import MessageKind
 from ..sim.tasks import AllocationRuleError
 from ..sim.views import BoardView
+from ..worlds import path as world_path
 from .actions import claims_of, wheel_commands
 from .ends import episode_ends
 from .infos import agent_infos
@@ -25,11 +26,35 @@ from .metrics import episode_metrics
 from .modes import FeatureMode, make_mode
 from .rewards import reward_terms, team_reward
 from .spaces import SpaceBook
+from .tables import action_table, feature_table, observation_table, reward_table
 
-__all__ = ["MAX_STILL_STEPS", "MRTAParallelEnv", "RESET_OPTIONS", "UnknownAgentError"]
+__all__ = ["DEFAULT_WORLD", "MAX_STILL_STEPS", "MRTAParallelEnv", "RESET_OPTIONS",
+           "ResetOptionWarning", "UnknownAgentError", "with_default_world"]
 
 MAX_STILL_STEPS = 10_000  # steps in a row without the clock moving before a livelock error
 RESET_OPTIONS = ("auto_retire",)  # what reset(options=...) accepts
+DEFAULT_WORLD = "t12_w00"  # the shipped world of an env built without a task source
+
+
+class ResetOptionWarning(UserWarning):
+    """``reset(options=...)`` was given a key it does not know, and ignored it (a typo such
+    as ``auto_retier`` would otherwise pass unnoticed)."""
+
+
+def with_default_world(config: Mapping[str, Any]) -> dict[str, Any]:
+    """``config`` with ``task_file`` set to the shipped world :data:`DEFAULT_WORLD` when it
+    names no task source (neither ``task_file`` nor ``tasks``) and its arrivals need one
+    (every mode but ``"poisson"``, which draws its own tasks)."""
+    out = dict(config)
+    if out.get("task_file") is not None or out.get("tasks") is not None:
+        return out
+    arrivals = out.get("arrivals")
+    mode = (arrivals if isinstance(arrivals, str)
+            else arrivals.get("mode") if isinstance(arrivals, Mapping)
+            else getattr(arrivals, "mode", None))
+    if mode != "poisson":
+        out["task_file"] = str(world_path(DEFAULT_WORLD))
+    return out
 
 
 class UnknownAgentError(KeyError, ValueError):
@@ -53,52 +78,44 @@ class MRTAParallelEnv(ParallelEnv):
     collision prediction from broadcast poses) drives it there, and an inspection happens when
     its centre comes within ``inspection.radius`` of the task.
 
+    ``mrta_env.parallel_env()`` with no argument is a documented default: 5 robots on the
+    shipped thesis world ``t12_w00`` (:data:`DEFAULT_WORLD`: 12 tasks, 3 to 5 inspections
+    each), physics motion, ideal coordination, one step per decision event, masked claims
+    ignored, truncation at ``max_time`` = 1800 s. ``mrta_env.env()`` is its AEC form,
+    ``mrta_env.raw_env()`` the AEC form without PettingZoo's order-enforcing wrapper, and
+    ``from mrta_env import mrta_v0`` the versioned module of all three (``metadata["name"]``).
+
     ## Action Space
 
-    ``action_mode="allocate"`` (default): ``Discrete(max_tasks + 1)`` per agent. ``0`` = no
-    new assignment (carry on, or stay free); ``k >= 1`` = claim task id ``k - 1`` (ids in
-    arrival order; for a task file, its row order). A claim is valid only when the action
-    mask allows it: the robot is free and the task has arrived, is not complete, is held by no
-    robot and was not inspected by this robot. A masked action raises ``ValueError`` naming
-    the agent and the action (``invalid_action="ignore"`` drops it, counts it in
-    ``infos[agent]["invalid_action"]`` and adds the ``invalid`` reward term). When several
-    robots claim one task in one step, the nearest (GPS) wins, ties to the lower index; the
-    others stay free (``infos[agent]["claim_lost"]``). Agents missing from the action dict
-    take action 0.
+    {{action table}}
 
-    With ``observation="features"`` the actions are *slot actions*, ``Discrete(k_tasks + 1)``
-    whatever the team and task count: ``0`` = no new assignment, ``j >= 1`` = claim the task
-    in slot ``j - 1`` of the agent's last observation (``infos[agent]["slots"]`` names it);
-    the mask allows exactly the filled slots (and 0).
+    A claim is valid only when the action mask allows it: the robot is free and the task has
+    arrived, is not complete, is held by no robot and was not inspected by this robot. When
+    several robots claim one task in one step, the nearest (GPS) wins, ties to the lower
+    index; the others stay free (``infos[agent]["claim_lost"]``). Agents missing from the
+    action dict take action 0. With slot actions the mask allows exactly the filled slots
+    (and 0). NaN, infinite or out-of-range wheel speeds raise ``ValueError``.
 
-    ``action_mode="wheels"``: ``Box(-max_wheel_speed, max_wheel_speed, (2,), float32)``, the
-    left and right wheel rim speeds (m/s); the controller is bypassed and a free robot that
-    drives onto a claimable task claims and inspects it. NaN, infinite or out-of-range wheel
-    speeds raise ``ValueError``.
+    A masked action, by default (``invalid_action="ignore"``), is dropped as if the agent had
+    taken action 0, counted in ``infos[agent]["invalid_action"]`` and penalised by the
+    ``invalid`` reward term (-1 each). That default is chosen so that the PettingZoo user's
+    tools work unchanged: ``pettingzoo.test.parallel_seed_test`` and ``max_cycles_test``
+    sample actions with ``action_space(agent).sample()``, without the mask, as do learners
+    that do not mask; they get a penalty, not a crash. ``invalid_action="raise"`` raises
+    ``ValueError`` naming the agent, the action and why it is masked, for debugging an
+    allocator (:func:`policies.make_env` sets it for the allocators of :mod:`policies`, so
+    that a masked claim of theirs is an error in every run of the evaluation grid).
 
     ## Observation Space
 
     ``Dict(observation=Box(float32, (D,)), action_mask=Box(int8 0/1, (A,)))`` with ``A`` the
     number of actions (in wheels mode the mask key is ``claimable``, ``A = max_tasks + 1``).
     ``observation="full"`` (default): ``D = 14 + k + 9 * max_tasks + 4 * (num_robots - 1)``
-    with ``k`` IR sensors (4 by default); ``"own"``: the own block only, ``D = 14 + k``:
+    with ``k`` IR sensors (4 by default: the indices below); ``"own"``: the own block only,
+    ``D = 14 + k``; ``"none"``: ``D = 0``, the mask alone (what the scripted allocators read,
+    with :meth:`board_view`). :attr:`observation_layout` gives the names and offsets.
 
-    | index | element | unit |
-    |-------|---------|------|
-    | 0, 1 | own GPS position x, y | m |
-    | 2, 3 | cos, sin of own GPS heading | - |
-    | 4 | forward speed | m/s |
-    | 5 | yaw rate | rad/s |
-    | 6 .. 5+k | IR readings (``sensors.ir_angles`` order; ``ir_range`` when clear) | m |
-    | 6+k, 7+k | left, right front bumper pressed | 0/1 |
-    | 8+k .. 10+k | status: free, assigned, inspecting (one-hot) | 0/1 |
-    | 11+k, 12+k | vector to the task held (0 when none) | m |
-    | 13+k | simulation time | s |
-    | per task slot (9 each) | dx, dy to the task; distance | m |
-    | | remaining inspections | count |
-    | | on board, claimable by me, held by me, held by another, inspected by me | 0/1 |
-    | per teammate (4 each, index order) | dx, dy to its last broadcast position | m |
-    | | age of that broadcast; known | s; 0/1 |
+    {{observation table}}
 
     Slots of tasks not on the board (not yet arrived, or complete) hold zeros apart from the
     remaining count and the flags. Values are clipped into the Box bounds.
@@ -107,27 +124,7 @@ class MRTAParallelEnv(ParallelEnv):
     (the learned allocator's), ``Box(-10, 10, (10 + 9 * k_tasks + 6 * k_mates,))``, 82 numbers
     with the default ``features={"k_tasks": 6, "k_mates": 3}``; scaled, dimensionless:
 
-    | block | element | scale |
-    |-------|---------|-------|
-    | own (10) | free (may claim now) | 0/1 |
-    | | own GPS x, y | / half_extent (10 m) |
-    | | tasks I may claim | / 24 |
-    | | free robots in play; robots in play | / 20 |
-    | | tasks on the board | / 24 |
-    | | inspections left on the board | / 100 |
-    | | simulation time | / 300 s |
-    | | more tasks will arrive | 0/1 |
-    | task slot (9 each, the ``k_tasks`` nearest tasks I may claim) | filled | 0/1 |
-    | | dx, dy to the task; distance | / 10 m; / 20 m |
-    | | inspections left | / 5 |
-    | | free robots that may claim it and are nearer than me (at most 4) | / 4 |
-    | | my distance minus the nearest other such robot's | / 10 m |
-    | | free robots that may claim it | / 20 |
-    | | density: sum of 1 / max(d, 1 m) over the other tasks on the board | / 5 |
-    | teammate slot (6 each, the ``k_mates`` nearest in play) | filled | 0/1 |
-    | | dx, dy to it; distance | / 10 m; / 20 m |
-    | | free | 0/1 |
-    | | its distance to the nearest task it may claim (40 m if none) | / 20 m |
+    {{feature table}}
 
     A robot out of play (retired; see Episode End) observes zeros and may only take action 0.
 
@@ -151,9 +148,9 @@ class MRTAParallelEnv(ParallelEnv):
     ## Rewards
 
     A team reward, the same for every agent in play: named terms times weights from
-    ``rewards`` (see :mod:`mrta_env.api.rewards`): ``time`` (-1 per simulated second while
-    work remains), ``inspection`` (+1 each), ``completion`` (+5 per completed task),
-    ``invalid`` (-1 per ignored masked claim). A robot already out of play gets 0.
+    ``rewards`` (see :mod:`mrta_env.api.rewards`); a robot already out of play gets 0.
+
+    {{reward table}}
 
     ## Starting State
 
@@ -168,9 +165,23 @@ class MRTAParallelEnv(ParallelEnv):
     play and its clock stops. ``agent_set="shrinking"`` (default): it terminates alone and
     leaves ``agents``. ``agent_set="constant"``: it stays in ``agents`` until the episode ends,
     observing zeros, only action 0 valid, reward 0, never terminated before the end (what
-    SuperSuit's vector envs and TorchRL's fixed agent groups need). Truncation at
-    ``max_time`` seconds. The observation returned by the step that ends the episode is a real
-    one for every robot that was in play when the step began.
+    SuperSuit's vector envs and TorchRL's fixed agent groups need). Truncation (every agent
+    not terminated) at ``max_time`` seconds of simulated time or, with ``max_cycles`` set,
+    after ``max_cycles`` decision steps (calls of :meth:`step`), whichever comes first; the
+    attribute :attr:`max_cycles` may be set between episodes (PettingZoo's API test does).
+    ``metrics()["truncated"]`` says either. The observation returned by the step that ends
+    the episode is a real one for every robot that was in play when the step began.
+
+    ## Reset
+
+    ``reset(seed=None, options=None)``: the same seed gives the same episode; without a seed
+    the next episode's seed is drawn from the previous one's stream. ``options`` takes
+    ``{"auto_retire": bool}`` (an allocator's retire rule for this episode); any other key is
+    ignored with a :class:`ResetOptionWarning` naming it. The warning stays on purpose: a
+    mistyped option would otherwise change nothing, silently. PettingZoo's API tests pass
+    ``options={"options": 1}`` to check that ``reset`` takes the argument, and so show that
+    warning once per test; filter it with ``warnings.filterwarnings("ignore",
+    category=mrta_env.ResetOptionWarning)`` if it is in the way.
 
     ## Stepping
 
@@ -185,7 +196,7 @@ class MRTAParallelEnv(ParallelEnv):
     TorchRL's ``PettingZooWrapper``: ``infos="numeric"``, ``agent_set="constant"``. SuperSuit:
     ``agent_set="constant"``. RLlib's ``ParallelPettingZooEnv``: as is, with the masking RLModule
     of ``train.rllib``. One robot as a Gymnasium env: ``gymnasium.make("mrta/SingleRobot-v0")``
-    (:mod:`mrta_env.api.single`). The README has an example of each.
+    (:mod:`mrta_env.api.single`). ``docs/integrations.md`` has a tested example of each.
 
     ## Arguments
 
@@ -195,10 +206,20 @@ class MRTAParallelEnv(ParallelEnv):
     ``decision_mode``, ``action_mode``, ``invalid_action``, ``start_poses``, ``observation``
     (``"full"``, ``"own"`` or ``"features"``), ``features`` (``k_tasks``, ``k_mates``,
     ``half_extent``), ``infos`` (``"full"`` or ``"numeric"``), ``agent_set``
-    (``"shrinking"`` or ``"constant"``) and the sections ``arena``, ``robot``, ``sensors``,
-    ``radio``, ``controller``, ``inspection``, ``rewards`` as dicts. An unknown key raises
-    ``ConfigError`` naming it. ``render_mode``: ``"human"`` (pygame window) or
-    ``"rgb_array"``.
+    (``"shrinking"`` or ``"constant"``), ``max_cycles`` and the sections ``arena``,
+    ``robot``, ``sensors``, ``radio``, ``controller``, ``inspection``, ``rewards`` as dicts.
+    An unknown key raises ``ConfigError`` naming it. Without ``task_file`` or ``tasks`` (and
+    with arrivals other than ``"poisson"``), the world is :data:`DEFAULT_WORLD`.
+
+    ## Rendering
+
+    ``render_mode="rgb_array"``: :meth:`render` returns an ``(H, W, 3)`` uint8 frame.
+    ``"human"``: a pygame window, drawn at every :meth:`reset` and :meth:`step`;
+    :meth:`render` returns None. On Linux without a display (no ``DISPLAY`` or
+    ``WAYLAND_DISPLAY``, no ``SDL_VIDEODRIVER``) the window is SDL's dummy driver: nothing
+    shows, and the first :meth:`step` of a human-mode episode says so with a
+    ``RuntimeWarning``. Building, resetting and rendering one frame (what Gymnasium's
+    ``check_env`` does for every declared render mode) does not warn.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "name": "mrta_v0",
@@ -208,7 +229,8 @@ class MRTAParallelEnv(ParallelEnv):
                  **kwargs: Any) -> None:
         if config is not None and kwargs:
             raise TypeError("give either config=EnvConfig(...) or keyword arguments, not both")
-        self.config = config if config is not None else make_config(**kwargs)
+        self.config = config if config is not None else make_config(
+            **with_default_world(kwargs))
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or "
                              f"None, got {render_mode!r}")
@@ -227,6 +249,10 @@ class MRTAParallelEnv(ParallelEnv):
         self._views: list[BoardView] | None = None  # each robot's own (distributed mode)
         self._extras: list[dict[str, Any]] | None = None  # per-robot infos of the mode
         self._still_steps = 0  # steps in a row without the clock moving (distributed mode)
+        self.max_cycles: int | None = self.config.max_cycles  # decision steps (PettingZoo)
+        self._cycles = 0  # steps of this episode
+        self._cut = False  # the episode was truncated at max_cycles steps
+        self._headless_said = False  # the human-mode warning without a display was given
         self._observed = np.zeros(m, dtype=bool)  # robots in play at the last observation
         self._obs = np.zeros((m, self._mode.box.shape[0]), dtype=np.float32)
         self._masks = np.zeros((m, self._mode.n_actions), dtype=np.int8)
@@ -271,12 +297,12 @@ class MRTAParallelEnv(ParallelEnv):
         """Start an episode (the same seed, the same episode). ``options``:
         ``{"auto_retire": bool}`` overrides the config's ``auto_retire`` for this episode
         (an allocator's retire rule: :func:`policies.rollout` passes it); other keys are
-        ignored with a warning (PettingZoo's API test passes some)."""
+        ignored with a :class:`ResetOptionWarning` (see the class docstring's Reset)."""
         options = dict(options or {})
         unknown = sorted(set(options) - set(RESET_OPTIONS), key=str)
         if unknown:  # PettingZoo's API test passes options of its own: warn, do not raise
             warnings.warn(f"reset ignores the option(s) {unknown}; it knows "
-                          f"{', '.join(RESET_OPTIONS)}", stacklevel=2)
+                          f"{', '.join(RESET_OPTIONS)}", ResetOptionWarning, stacklevel=2)
         if seed is not None:
             self._seed = seed
         elif self._seed is None:
@@ -289,6 +315,7 @@ class MRTAParallelEnv(ParallelEnv):
         alive = w.alive
         self.agents = [a for a, i in self.agent_index.items() if constant or alive[i]]
         self._still_steps = 0
+        self._cycles, self._cut = 0, False
         reset_events = tuple(w.events)
         self._events_seen = len(reset_events)
         if w.wheel_override is None and self.config.action_mode == "wheels":
@@ -297,7 +324,7 @@ class MRTAParallelEnv(ParallelEnv):
         obs = self._observations(self.agents)
         infos = self._infos(self.agents, {}, {}, [])
         if self.render_mode == "human":
-            self.render()
+            self._draw()
         return obs, infos
 
     def step(self, actions: Mapping[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
@@ -329,14 +356,17 @@ class MRTAParallelEnv(ParallelEnv):
             else:
                 w.advance("duration", self.config.fixed_period)
         self._check_livelock(t0)
+        self._cycles += 1
+        cut = self.max_cycles is not None and self._cycles >= self.max_cycles
+        self._cut = cut and not w.finished
         events = tuple(w.events[self._events_seen:])
         self._events_seen = len(w.events)
         counts = reward_terms(events, (w.time - t0) if work_before else 0.0,
                               sum(invalid.values()))
         reward = team_reward(counts, self.config.rewards)
         terminations, truncations = episode_ends(w, acting, self.agent_index,
-                                                 self.config.agent_set)
-        over = w.finished or w.truncated
+                                                 self.config.agent_set, cut)
+        over = w.finished or w.truncated or cut
         self.agents = [a for a in acting if not (terminations[a] or truncations[a])] \
             if any(terminations.values()) or any(truncations.values()) else acting
         self._publish(w.board_view(events), live_before if over else w.alive.copy())
@@ -348,7 +378,8 @@ class MRTAParallelEnv(ParallelEnv):
             live, index = live_before.tolist(), self.agent_index
             rewards = {a: reward if live[index[a]] else 0.0 for a in acting}
         if self.render_mode == "human":
-            self.render()
+            self._draw()
+            self._say_headless()
         return obs, rewards, terminations, truncations, infos
 
     def _check_livelock(self, t0: float) -> None:
@@ -493,8 +524,12 @@ class MRTAParallelEnv(ParallelEnv):
 
     def metrics(self) -> dict[str, Any]:
         """Completion time and per-robot metrics of the episode so far (see
-        :mod:`mrta_env.api.metrics`)."""
-        return episode_metrics(self.world, self.possible_agents)
+        :mod:`mrta_env.api.metrics`); ``truncated`` is True too when the episode was cut at
+        :attr:`max_cycles` steps."""
+        out = episode_metrics(self.world, self.possible_agents)
+        if self._cut:
+            out["truncated"] = True
+        return out
 
     @property
     def inspections(self) -> list[tuple[float, str, int]]:
@@ -503,10 +538,15 @@ class MRTAParallelEnv(ParallelEnv):
 
     # ----------------------------------------------------------------- rendering
     def render(self) -> np.ndarray | None:
+        """The current frame: an ``(H, W, 3)`` uint8 array in ``rgb_array`` mode; None in
+        ``human`` mode, which draws into its window (see the class docstring's Rendering)."""
         if self.render_mode is None:
             gymnasium.logger.warn("render() called without a render_mode; pass "
                                   "render_mode='rgb_array' or 'human' to the env")
             return None
+        return self._draw()
+
+    def _draw(self) -> np.ndarray | None:
         if not self.world.ready:
             raise RuntimeError("call reset() before render()")
         from ..render.renderer import Renderer
@@ -515,7 +555,35 @@ class MRTAParallelEnv(ParallelEnv):
             self._renderer = Renderer(self.config, mode=self.render_mode)
         return self._renderer.render(self.world.render_state())
 
+    def _say_headless(self) -> None:
+        """Once per env: a human-mode episode is being stepped with no display to show it."""
+        if self._headless_said or self._renderer is None or not self._renderer.headless:
+            return
+        self._headless_said = True
+        warnings.warn("no display found: human rendering uses SDL's dummy video driver (no "
+                      "window); use render_mode='rgb_array' for frames", RuntimeWarning,
+                      stacklevel=3)
+
     def close(self) -> None:
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+
+
+def _with_tables(doc: str) -> str:
+    """``doc`` with its ``{{... table}}`` lines replaced by the tables of
+    :mod:`mrta_env.api.tables`, indented as the line was (written once, in the code)."""
+    tables = {"action": action_table, "observation": observation_table,
+              "feature": feature_table, "reward": reward_table}
+    out = []
+    for line in doc.splitlines():
+        name = line.strip()
+        if name.startswith("{{") and name.endswith(" table}}"):
+            indent = line[:len(line) - len(line.lstrip())]
+            out += [indent + row for row in tables[name[2:-8]]().splitlines()]
+        else:
+            out.append(line)
+    return "\n".join(out)
+
+
+MRTAParallelEnv.__doc__ = _with_tables(MRTAParallelEnv.__doc__ or "")
