@@ -5,14 +5,16 @@ from __future__ import annotations
 import warnings
 from typing import TYPE_CHECKING, Any
 
+from mrta_env.sim.guards import ProgressError
+
 from .interface import Allocator, Decision, TeamSpec
 from .registry import as_distributed, reset_options
 
 if TYPE_CHECKING:
     from mrta_env import MRTAParallelEnv
 
-__all__ = ["RuleWarning", "apply_decision", "check_env", "check_task_actions", "rollout",
-           "send", "with_boards"]
+__all__ = ["RuleWarning", "apply_decision", "check_env", "check_task_actions", "describe",
+           "rollout", "send", "with_boards"]
 
 
 class RuleWarning(UserWarning):
@@ -78,6 +80,14 @@ def _apply(env: MRTAParallelEnv, decision: Decision) -> tuple[dict, dict, dict, 
     return env.step(decision.actions)
 
 
+def describe(allocator: Any) -> str:
+    """The allocator's name and state for an error message: its ``describe()`` when it has
+    one (a :class:`~policies.common.team.DistributedTeam`: every robot's protocol state)."""
+    name = getattr(allocator, "name", type(allocator).__name__)
+    hook = getattr(allocator, "describe", None)
+    return f"{name} ({hook()})" if callable(hook) else str(name)
+
+
 def rollout(env: MRTAParallelEnv, allocator: Allocator, seed: int | None = None,
             max_steps: int | None = None) -> dict[str, Any]:
     """Run one episode of ``allocator`` (anything with ``reset(team, seed)`` and
@@ -91,7 +101,10 @@ def rollout(env: MRTAParallelEnv, allocator: Allocator, seed: int | None = None,
     are dropped. ``max_steps`` bounds the decision steps (None: until the episode ends).
 
     An env that does not follow the allocator's rules after the reset (a wrapper that drops
-    the reset options) gets a :class:`RuleWarning` naming the rule.
+    the reset options) gets a :class:`RuleWarning` naming the rule. When simulated time stops
+    (a :class:`~mrta_env.sim.guards.ProgressError`: a protocol livelock, a stalled clock) the
+    error is raised again with the allocator's name and its state (each robot's protocol
+    state in the distributed mode) added.
     """
     check_task_actions(env)
     options = reset_options(allocator)
@@ -104,7 +117,10 @@ def rollout(env: MRTAParallelEnv, allocator: Allocator, seed: int | None = None,
     steps = 0
     while env.agents and (max_steps is None or steps < max_steps):
         decision = allocator.decide(observations, with_boards(env, infos))
-        observations, _, _, _, infos = _apply(env, decision)
+        try:
+            observations, _, _, _, infos = _apply(env, decision)
+        except ProgressError as exc:
+            raise type(exc)(f"{exc}; allocator {describe(allocator)}") from exc
         steps += 1
     if not env.agents:
         send(env, allocator.decide(observations, with_boards(env, infos)))

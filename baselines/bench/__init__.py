@@ -15,6 +15,7 @@ not absolute times alone: the machines are shared and noisy).
 | ``lookahead-targets`` | the look-ahead planner against the thesis allocators and the optima |
 | ``distributed-targets`` | the distributed mode's loss and failure targets |
 | ``fmath-route`` | the physics episode with numpy's and the bit-stable transcendentals |
+| ``fuzz`` | random distributed episodes checked against the world's invariants |
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ BENCHMARKS: dict[str, str] = {
     "allocators": "allocators", "grid": "grid", "step-phases": "step_phases",
     "episode-hashes": "episode_hashes", "lookahead-decisions": "lookahead_decisions",
     "lookahead-targets": "lookahead_targets", "distributed-targets": "distributed_targets",
-    "fmath-route": "fmath_route",
+    "fmath-route": "fmath_route", "fuzz": "fuzz",
 }
 
 

@@ -5,6 +5,7 @@ allocators)."""
 from __future__ import annotations
 
 import warnings
+from collections import Counter
 from collections.abc import Mapping
 from typing import Any
 
@@ -15,6 +16,7 @@ from pettingzoo import ParallelEnv
 from ..config import EnvConfig, make_config
 from ..sim import make_world
 from ..sim.coordination import is_system_kind
+from ..sim.guards import LivelockError
 from ..sim.messages import MessageKind
 from ..sim.tasks import AllocationRuleError
 from ..sim.views import BoardView
@@ -227,6 +229,7 @@ class MRTAParallelEnv(ParallelEnv):
         self._views: list[BoardView] | None = None  # each robot's own (distributed mode)
         self._extras: list[dict[str, Any]] | None = None  # per-robot infos of the mode
         self._still_steps = 0  # steps in a row without the clock moving (distributed mode)
+        self._still_mail: Counter[str] = Counter()  # what those steps delivered
         self._observed = np.zeros(m, dtype=bool)  # robots in play at the last observation
         self._obs = np.zeros((m, self._mode.box.shape[0]), dtype=np.float32)
         self._masks = np.zeros((m, self._mode.n_actions), dtype=np.int8)
@@ -289,6 +292,7 @@ class MRTAParallelEnv(ParallelEnv):
         alive = w.alive
         self.agents = [a for a, i in self.agent_index.items() if constant or alive[i]]
         self._still_steps = 0
+        self._still_mail.clear()
         reset_events = tuple(w.events)
         self._events_seen = len(reset_events)
         if w.wheel_override is None and self.config.action_mode == "wheels":
@@ -328,7 +332,6 @@ class MRTAParallelEnv(ParallelEnv):
                 w.advance("event")
             else:
                 w.advance("duration", self.config.fixed_period)
-        self._check_livelock(t0)
         events = tuple(w.events[self._events_seen:])
         self._events_seen = len(w.events)
         counts = reward_terms(events, (w.time - t0) if work_before else 0.0,
@@ -340,6 +343,7 @@ class MRTAParallelEnv(ParallelEnv):
         self.agents = [a for a in acting if not (terminations[a] or truncations[a])] \
             if any(terminations.values()) or any(truncations.values()) else acting
         self._publish(w.board_view(events), live_before if over else w.alive.copy())
+        self._check_livelock(t0)
         obs = self._observations(acting)
         infos = self._infos(acting, counts, invalid, lost)
         if np.count_nonzero(live_before) == len(live_before):  # all (cheaper on a few)
@@ -354,15 +358,25 @@ class MRTAParallelEnv(ParallelEnv):
     def _check_livelock(self, t0: float) -> None:
         """Distributed mode: steps return without the clock moving while robots have mail; an
         allocator protocol that answers every message with messages would never let time
-        move. Raise after :data:`MAX_STILL_STEPS` such steps in a row."""
+        move. After :data:`MAX_STILL_STEPS` such steps in a row, raise
+        :class:`~mrta_env.sim.guards.LivelockError` naming the messages (kind, sender) and
+        the timers that those steps handed to the allocators, most frequent first."""
         if self.world.time > t0:
             self._still_steps = 0
+            self._still_mail.clear()
             return
         self._still_steps += 1
+        for agent, extras in zip(self.possible_agents, self._extras or ()):
+            self._still_mail.update(f"{m.kind} from {self.possible_agents[m.sender]}"
+                                    for m in extras.get("inbox", ()))
+            if extras.get("timer"):
+                self._still_mail[f"timer of {agent}"] += 1
         if self._still_steps > MAX_STILL_STEPS:
-            raise RuntimeError(f"{MAX_STILL_STEPS} steps in a row at t = {t0:.3f} s without "
-                               "the clock moving: the allocators' messages answer each other "
-                               "for ever (a protocol livelock)")
+            looping = ", ".join(f"{what} x {n}" for what, n in self._still_mail.most_common(8))
+            raise LivelockError(f"{MAX_STILL_STEPS} steps in a row at t = {t0:.3f} s without "
+                                "the clock moving: the allocators' messages answer each other "
+                                f"for ever (a protocol livelock); delivered in those steps: "
+                                f"{looping or 'nothing'}")
 
     def _publish(self, board: BoardView, observed: np.ndarray) -> None:
         """The step's outcome for the agents: the board view (the truth), each robot's own

@@ -74,10 +74,15 @@ def episode_metrics(world: World, names: list[str]) -> dict[str, Any]:
 
     ``truncated`` is the env's truncation: the clock reached ``max_time`` before the episode
     finished (work left on the board, or tasks still to arrive). ``all_tasks_complete``:
-    the episode finished with every task complete and none left to arrive.
+    the episode finished with every task arrived and complete. ``end_reason``: how it ended
+    (:meth:`~mrta_env.sim.core.World.end_reason`): ``"complete"``, ``"stranded"`` (over
+    with tasks left that the robots in play can never do, or no robot left in play),
+    ``"truncated"`` or, mid-episode, ``"running"``; ``stranded_by`` says why tasks were
+    left (``["failures"]``, ``["retirements"]`` or both; empty unless stranded).
     ``arrivals_deferred``: Poisson arrivals that waited for room on a full board."""
     robots = robot_metrics(world, names)
     board = world.board
+    reason = world.end_reason()
 
     def total(key: str) -> float:
         return float(sum(rm[key] for rm in robots))
@@ -85,8 +90,10 @@ def episode_metrics(world: World, names: list[str]) -> dict[str, Any]:
     m = len(robots)
     return {
         "completion_time": float(np.max(world.accounts.sim_time)) if m else 0.0,
-        "all_tasks_complete": bool(world.finished and not board.active.any()),
-        "truncated": bool(world.truncated and not world.finished),
+        "all_tasks_complete": reason == "complete",
+        "truncated": reason == "truncated",
+        "end_reason": reason,
+        "stranded_by": list(world.stranded_by()),
         "arrivals_deferred": int(getattr(world.arrivals, "deferred", 0)),
         "time": float(world.time),
         "tasks_arrived": int(board.arrived.sum()),

@@ -16,9 +16,10 @@ override (``_on_claim``, ``_after_claims``, ``_defer_retire``, ``_on_retire``,
 ``_after_inspection``, ``_on_fail``, ``_after_refusal``, ``_after_give_up``; no-ops here). A
 model's stepping calls ``_moved`` whenever the clock moves (for watchers) and the shared rules
 below in order (``_check_faults``, the radio,
-``_coordinate``, ``_arrive``, its own inspection detection with ``_refusal`` / ``_refuse`` and
-``_finish_inspection``, ``_retire_finished``); ``docs/adding-a-motion-model.md`` walks
-through one.
+``_coordinate``, ``_arrive``, its own inspection detection with ``_refusal`` / ``_refuse``,
+``_begin_inspection`` and ``_finish_inspection``, ``_retire_finished``),
+and runs at most :data:`~mrta_env.sim.guards.STEP_WORK_LIMIT` events or ticks per
+:meth:`World.advance`.
 
 Robot life cycle: ``FREE`` (no task; stands still) -> ``ASSIGNED`` (driving to its task) ->
 ``INSPECTING`` (at the task, for the dwell time) -> ``FREE`` ... -> ``RETIRED`` (its
@@ -30,8 +31,21 @@ rule given to :meth:`World.reset`); an allocator may also retire a free robot wh
 is done (:meth:`World.retire`).
 
 The physical rules hold in both coordination modes, whatever the robots believe: at most
-one robot inspects a task at a time, no robot inspects a task twice, a complete task takes no
-more inspections. How robots know the board and claim is the coordination component's
+one robot inspects a task at a time (and, with a dwell time of 0, at most one inspection of a
+task per instant), no robot inspects a task twice, a complete task takes no more
+inspections. They are checked where every inspection begins (:meth:`World._begin_inspection`,
+which raises :class:`~mrta_env.sim.guards.InvariantError` rather than mend a breach).
+
+A failure scheduled for a robot that is already out of play means nothing: retiring a robot
+clears its pending failure (:meth:`World.retire`), as failing it does.
+
+How an episode ends (:meth:`World.end_reason`): ``"complete"`` (every task arrived and is
+complete), ``"stranded"`` (over with tasks left: no more will arrive and every task left needs
+more inspections than the robots still in play that have not inspected it can give, or every
+robot is out of play; :meth:`World.stranded_by` says whether failures, retirements or both took
+those robots out), ``"truncated"`` (``max_time`` with work left) or ``"running"``.
+
+How robots know the board and claim is the coordination component's
 (:mod:`mrta_env.sim.coordination`): in the ideal mode claims are exclusive (the board knows
 who holds what); in ``coordination="distributed"`` a robot claims by its own belief.
 """
@@ -50,8 +64,9 @@ from .accounts import RobotAccounts
 from .arrivals import make_arrivals
 from .coordination import Coordination, make_coordination
 from .faults import FaultClock
+from .guards import InvariantError
 from .radio import POSE_FIELDS, Radio
-from .records import ASSIGNED, FAILED, FREE, IN_PLAY, RETIRED, Event, Status
+from .records import ASSIGNED, FAILED, FREE, IN_PLAY, INSPECTING, RETIRED, Event, Status
 from .scenario import build_scenario
 from .tasks import UNASSIGNED, AllocationRuleError, TaskBoard
 from .views import BoardView, RenderState, board_view, render_state
@@ -147,9 +162,13 @@ class World(ABC):
         self.rebids = np.zeros(m, dtype=np.int64)
         self.given_up = np.zeros(m, dtype=np.int64)  # tasks dropped by the progress watchdog
         self.coordination = make_coordination(cfg, m, self.capacity, self.radio)
-        self.inspected_now: dict[int, int] = {}  # task -> robot, inspected this instant
+        self.inspected_now: dict[int, int] = {}  # task -> robot, inspection begun this instant
+        self._instant = -math.inf  # the time (s) that inspected_now is about
+        self._began = np.full(m, np.nan)  # s: when each robot began the inspection under way
         self.events: list[Event] = []
         self.inspections: list[tuple[float, int, int]] = []
+        # (begin s, end s, robot, task) of every inspection, in the order they ended
+        self.inspection_spans: list[tuple[float, float, int, int]] = []
         self._pending_events: list[Event] = []
         self._ready = True
         self.time = 0.0
@@ -282,14 +301,41 @@ class World(ABC):
 
     @property
     def finished(self) -> bool:
-        """Every task is complete (or stranded by failures) and no more will arrive, or
-        every robot is out of play."""
+        """Every task is complete (or stranded: it needs more inspections than the robots in
+        play that have not inspected it, after failures or retirements) and no more will
+        arrive, or every robot is out of play."""
         if math.isinf(self.arrivals.next_time):  # no more tasks will arrive
             if not self.board.n_active:
                 return True
-            if self.failures and not np.count_nonzero(self.board.active & ~self.stranded):
+            if not np.count_nonzero(self.board.active & ~self.stranded):
                 return True
         return not np.count_nonzero(self.alive)
+
+    def end_reason(self) -> str:
+        """How the episode stands: ``"complete"`` (every task arrived and is complete),
+        ``"stranded"`` (finished with tasks left, see :attr:`finished`), ``"truncated"``
+        (the clock reached ``max_time`` with work left) or ``"running"``."""
+        if self.finished:
+            done = not self.board.n_active and math.isinf(self.arrivals.next_time)
+            return "complete" if done else "stranded"
+        return "truncated" if self.truncated else "running"
+
+    def stranded_by(self) -> tuple[str, ...]:
+        """Why tasks were left (for :meth:`end_reason` ``"stranded"``; empty otherwise):
+        ``"failures"`` when a failed robot, ``"retirements"`` when a retired one, had not
+        inspected a task that is left (on the board or still to arrive), so that it could
+        have given an inspection it lacks."""
+        if self.end_reason() != "stranded":
+            return ()
+        board = self.board
+        left = ~board.complete  # on the board, or still to arrive
+        could = (~board.inspected & left[None, :]).any(axis=1)  # (m,) could have helped
+        out = []
+        if np.count_nonzero(could & (self.status == FAILED)):
+            out.append("failures")
+        if np.count_nonzero(could & (self.status == RETIRED)):
+            out.append("retirements")
+        return tuple(out)
 
     @property
     def wasted_travel(self) -> np.ndarray:
@@ -337,6 +383,7 @@ class World(ABC):
         self.status[robot] = FAILED
         self.task[robot] = UNASSIGNED
         self.retire_pending[robot] = False
+        self._began[robot] = np.nan
         self._on_fail(robot)
         self.accounts.stop_clock(robot, self.time)
         self.failures.append((self.time, robot, reason))
@@ -375,6 +422,7 @@ class World(ABC):
             return
         self.retire_pending[robot] = False
         self.status[robot] = RETIRED
+        self.faults.clear(robot)  # a failure of a robot out of play means nothing
         self._on_retire(robot)
         self.accounts.stop_clock(robot, self.time)
         self._log("retire", robot, -1)
@@ -478,6 +526,7 @@ class World(ABC):
     def _refusal(self, robot: int, task: int) -> str:
         """Why ``robot`` may not inspect ``task`` on arriving there ('' when it may: always
         in the ideal mode, where claims are exclusive)."""
+        self._new_instant()
         return self.coordination.refusal(self, robot, task, self.inspected_now)
 
     def _refuse(self, robot: int, task: int, why: str, kind: str = "refused") -> None:
@@ -490,13 +539,56 @@ class World(ABC):
         self._after_refusal(robot, task)
         self._log(kind, robot, task)
 
-    def _finish_inspection(self, robot: int) -> None:
-        """``robot`` ends its inspection of the task it holds: the board counts it."""
+    def _new_instant(self) -> None:
+        """Forget the inspections begun at an earlier time: ``inspected_now`` holds those
+        begun at the current instant, however many events the instant has (called by
+        :meth:`_refusal` and :meth:`_begin_inspection`, which read it)."""
+        if self._instant != self.time:
+            self.inspected_now.clear()
+            self._instant = self.time
+
+    def _begin_inspection(self, robot: int) -> None:
+        """``robot`` begins inspecting the task it holds, now. Every inspection begins here,
+        in every mode, and the one-at-a-time rule is checked here: the robot holds the task
+        (assigned to it, not yet inspecting), the task is incomplete and not inspected by it
+        before, no other robot is inspecting it, and no other inspection of it began at this
+        instant. A breach raises
+        :class:`~mrta_env.sim.guards.InvariantError` (a bug of the motion model or the
+        coordination component that let the robot begin)."""
         task = int(self.task[robot])
+        self._new_instant()
+        where = f"robot {robot} cannot begin inspecting task {task} at t = {self.time!r} s"
+        if task < 0 or self.status[robot] != ASSIGNED:
+            raise InvariantError(f"{where}: it does not hold that task (status "
+                                 f"{Status(self.status[robot]).name})")
+        if self.board.complete[task] or self.board.inspected[robot, task]:
+            raise InvariantError(f"{where}: the task is complete or it inspected it before")
+        other = self.inspected_now.get(task, robot)
+        if other != robot:
+            raise InvariantError(f"{where}: robot {other} began inspecting it at this instant "
+                                 "(one inspection of a task at a time)")
+        busy = np.flatnonzero((self.task == task) & (self.status == INSPECTING))
+        busy = busy[busy != robot]
+        if len(busy):
+            raise InvariantError(f"{where}: robot {int(busy[0])} is inspecting it (one "
+                                 "inspection of a task at a time)")
+        self.inspected_now[task] = robot
+        self._began[robot] = self.time
+
+    def _finish_inspection(self, robot: int) -> None:
+        """``robot`` ends its inspection of the task it holds: the board counts it. An
+        inspection not begun with :meth:`_begin_inspection` (a model without a dwell time)
+        begins now."""
+        task = int(self.task[robot])
+        began = float(self._began[robot])
+        if began != began:  # NaN: not begun
+            self._begin_inspection(robot)
+            began = self.time
+        self._began[robot] = np.nan
         completed = self.board.record_inspection(robot, task, self.time,
                                                  held=self.coordination.exclusive)
-        self.inspected_now[task] = robot
         self.inspections.append((self.time, robot, task))
+        self.inspection_spans.append((began, self.time, robot, task))
         self.accounts.inspected(robot)
         self.status[robot] = FREE
         self.task[robot] = UNASSIGNED

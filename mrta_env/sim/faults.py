@@ -16,7 +16,10 @@ JOULES_PER_WH = 3600.0
 class FaultClock:
     """The failure time of each of ``m`` robots (s; inf: none), drawn at :meth:`reset`;
     ``fail_at`` changes only through :meth:`reset` and :meth:`clear`, which keep the
-    earliest of them (:attr:`next_time`, asked at every event)."""
+    earliest of them (:attr:`next_time`, asked at every event). The world clears a robot
+    when it leaves play, failed or retired: a failure scheduled for a robot already out of
+    play means nothing (and a time left pending would be due for ever, stopping an
+    event-driven clock)."""
 
     def __init__(self, cfg: FaultConfig, m: int, battery_wh: float) -> None:
         self.cfg = cfg
@@ -63,7 +66,8 @@ class FaultClock:
         return self.cfg.battery_stop or self.next_time <= time + 1e-9
 
     def clear(self, robot: int) -> None:
-        """``robot`` failed (or was failed by hand): no failure of it is pending."""
+        """``robot`` left play (it failed, was failed by hand, or retired): no failure of it
+        is pending."""
         self.fail_at[robot] = np.inf
         self._next = self._earliest()
 

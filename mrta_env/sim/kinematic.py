@@ -34,7 +34,8 @@ from . import fmath
 from .core import World
 from .dynamics import electrical_power
 from .geometry import obstacle_vertices, wrap_angle
-from .records import ASSIGNED, DECISION_EVENTS, FREE, IN_PLAY, INSPECTING
+from .guards import MAX_EVENTS_AT_ONE_INSTANT, STEP_WORK_LIMIT, StalledClockError
+from .records import ASSIGNED, DECISION_EVENTS, FREE, IN_PLAY, INSPECTING, Status
 
 __all__ = ["EPS", "KinematicWorld"]
 
@@ -79,6 +80,10 @@ class KinematicWorld(World):
         self.leg_t1 = np.full(m, np.inf)  # s: arrival at the task (inf: not driving)
         self.leg_end = np.full(m, np.inf)  # s: leg_t1 - EPS, the last instant of rolling
         self.dwell_end = np.full(m, np.inf)  # s: end of the inspection under way
+        # s: a robot at its task waits until then to begin (ideal mode: an inspection of
+        # that task began at the instant it arrived; one per task per instant)
+        self.wait_until = np.full(m, np.inf)
+        self._waiting = False  # whether some robot waits so
         self.heading_to = self.angle.copy()  # rad: heading of the leg
         self.leg_delta = np.zeros((m, 2))  # m: leg_to - leg_from
         self.leg_rate = np.zeros(m)  # 1/s: the fraction of the leg driven per second
@@ -145,6 +150,7 @@ class KinematicWorld(World):
 
     def _on_fail(self, robot: int) -> None:
         self._stop_leg(robot)
+        self.wait_until[robot] = np.inf
 
     def _after_refusal(self, robot: int, task: int) -> None:
         self._stop_leg(robot)
@@ -163,6 +169,24 @@ class KinematicWorld(World):
                 allowed.append(robot)
                 self.inspected_now.setdefault(task, robot)
         return np.array(allowed, dtype=np.int64)
+
+    def _wait_at_arrival(self, arrived: np.ndarray) -> np.ndarray:
+        """Ideal mode: an arrival at a task whose inspection began at this very instant (a
+        dwell time of 0, a robot already standing at the task's centroid) waits there for
+        the next instant, 2 ``EPS`` later, instead of inspecting in the same instant;
+        returns the robots that may inspect now."""
+        now = self.inspected_now
+        if not now:
+            return arrived
+        keep = []
+        for robot in arrived.tolist():
+            if now.get(int(self.task[robot]), robot) != robot:
+                self._end_legs(robot)
+                self.wait_until[robot] = self.time + 2 * EPS
+                self._waiting = True
+            else:
+                keep.append(robot)
+        return np.array(keep, dtype=np.int64)
 
     # ----------------------------------------------------------------- legs
     def _start_legs(self, starting: np.ndarray) -> None:
@@ -253,7 +277,10 @@ class KinematicWorld(World):
         inspection or completion after which some free robot has a claimable task, or
         ``redecide_after`` seconds while a free robot has a claimable task it was not given);
         ``"duration"``: for ``duration`` seconds. Always stops when the episode finishes or
-        is truncated."""
+        is truncated, and after :data:`~mrta_env.sim.guards.STEP_WORK_LIMIT` events; raises
+        :class:`~mrta_env.sim.guards.StalledClockError` after
+        :data:`~mrta_env.sim.guards.MAX_EVENTS_AT_ONE_INSTANT` events in a row at one
+        instant."""
         if not self._ready:
             raise RuntimeError("call reset() before advance()")
         self._after_claims()  # claims made outside resolve_claims start their legs too
@@ -275,9 +302,17 @@ class KinematicWorld(World):
         # the first jump is asked only after it, where no event came (the same answer); the
         # distributed mode's beliefs also move with heartbeats, which log nothing
         can_claim = self.any_claimable() if self.coordination.distributed else None
+        jumps = still = 0
         while not (self.finished or self.truncated):
+            before = self.time
             kinds = self._jump(deadline)
-            if self.coordination_due():
+            jumps += 1
+            still = still + 1 if self.time == before else 0
+            if still >= MAX_EVENTS_AT_ONE_INSTANT:
+                raise StalledClockError(
+                    f"{still} events in a row at t = {self.time!r} s without the clock "
+                    f"moving (the episode is not over); due now: {self._due_now()}")
+            if self.coordination_due() or jumps >= STEP_WORK_LIMIT:
                 break
             if until == "duration":
                 if self.time >= deadline - EPS:
@@ -302,7 +337,31 @@ class KinematicWorld(World):
         t = min(deadline, float(t1[t1.argmin()]), float(dwell[dwell.argmin()]),
                 self.arrivals.next_time, self.faults.next_time, self._battery_time())
         t = min(t, self.coordination.next_event())
+        if self._waiting:
+            t = min(t, float(self.wait_until.min()))
         return max(t, self.time)
+
+    def _due_now(self) -> str:
+        """What is due at this instant, for the message of a stalled clock: every clock of
+        :meth:`_next_time` at or before now."""
+        now, out = self.time + EPS, []
+        for name, times in (("arrival at its task", self.leg_t1),
+                            ("end of its dwell", self.dwell_end),
+                            ("end of its wait", self.wait_until)):
+            out += [f"robot {r} ({Status(self.status[r]).name}): {name}"
+                    for r in np.flatnonzero(times <= now).tolist()]
+        if self.arrivals.next_time <= now:
+            out.append(f"a task arrival ({self.arrivals.next_time!r} s)")
+        if self.faults.next_time <= now:
+            due = np.flatnonzero(self.faults.fail_at <= now).tolist()
+            out.append("a failure of " + ", ".join(
+                f"robot {r} ({Status(self.status[r]).name})" for r in due))
+        if self._battery_time() <= now:
+            out.append("a battery running empty")
+        if self.coordination.next_event() <= now:
+            out.append(f"the {self.coordination.name} coordination (a timer, an "
+                       "announcement, a delivery or a pose broadcast)")
+        return "; ".join(out) or "nothing"
 
     def _battery_time(self) -> float:
         """When the next battery runs empty at the current power draw (s; battery_stop)."""
@@ -439,24 +498,38 @@ class KinematicWorld(World):
             radio.next_pose_time += self.cfg.radio.pose_period
 
     def _inspect(self) -> None:
+        """The inspections that end now end, then the robots that reached their tasks (or
+        waited there for this instant) begin theirs, in index order: a robot may begin the
+        instant a teammate's inspection of its task ends, never while it is under way."""
         now = self.time
-        arrived = ((self.status == ASSIGNED) & (self.leg_t1 <= now + EPS)).nonzero()[0]
         dwell = self.cfg.inspection.dwell_time
-        self.inspected_now.clear()
-        if len(arrived) and not self.coordination.exclusive:
+        if dwell > 0:
+            done = ((self.status == INSPECTING) & (self.dwell_end <= now + EPS)).nonzero()[0]
+            for robot in done.tolist():
+                self._finish_inspection(robot)
+        reached = self.leg_t1 <= now + EPS
+        if self._waiting:
+            waited = self.wait_until <= now + EPS
+            self.wait_until[waited] = np.inf
+            self._waiting = bool(np.isfinite(self.wait_until).any())
+            reached |= waited
+        arrived = ((self.status == ASSIGNED) & reached).nonzero()[0]
+        if not len(arrived):
+            return
+        self._new_instant()
+        if not self.coordination.exclusive:
             arrived = self._refuse_at_arrival(arrived)
-        if len(arrived):
-            if len(arrived) > FEW:
-                self._end_legs(arrived)
-            else:
-                for robot in arrived.tolist():
-                    self._end_legs(robot)
-            if dwell == 0:  # every inspection ends as it begins (and every earlier one ended)
-                for robot in arrived.tolist():
-                    self._finish_inspection(robot)
-                return
+        elif self.inspected_now:
+            arrived = self._wait_at_arrival(arrived)
+        if len(arrived) > FEW:
+            self._end_legs(arrived)
+        else:
+            for robot in arrived.tolist():
+                self._end_legs(robot)
+        for robot in arrived.tolist():
+            self._begin_inspection(robot)
+            if dwell == 0:  # the inspection ends as it begins
+                self._finish_inspection(robot)
+        if dwell > 0 and len(arrived):
             self.status[arrived] = INSPECTING
             self.dwell_end[arrived] = now + dwell
-        done = ((self.status == INSPECTING) & (self.dwell_end <= now + EPS)).nonzero()[0]
-        for robot in done.tolist():
-            self._finish_inspection(robot)

@@ -21,6 +21,7 @@ from .controller import Pilot, Senses
 from .core import World
 from .dynamics import SkidSteer
 from .geometry import distances
+from .guards import STEP_WORK_LIMIT
 from .records import ASSIGNED, DECISION_EVENTS, INSPECTING
 from .robot import Team
 from .sensors import Bumpers, Gps, InfraredArray
@@ -149,7 +150,8 @@ class PhysicsWorld(World):
         inspection or completion after which some free robot has a claimable task, or
         ``redecide_after`` seconds while a free robot has a claimable task it was not given);
         ``"duration"``: for ``duration`` seconds. Always stops when the episode finishes or
-        is truncated; runs at least one tick."""
+        is truncated; runs at least one tick and at most
+        :data:`~mrta_env.sim.guards.STEP_WORK_LIMIT`."""
         if not self._ready:
             raise RuntimeError("call reset() before advance()")
         period = self.cfg.control_period
@@ -171,7 +173,7 @@ class PhysicsWorld(World):
         while not (self.finished or self.truncated):
             kinds = self.tick()
             done += 1
-            if self.coordination_due():
+            if self.coordination_due() or done >= STEP_WORK_LIMIT:
                 break
             if until == "duration":
                 if done >= limit:
@@ -261,7 +263,6 @@ class PhysicsWorld(World):
             return
         d = np.hypot(*(self.team.pos[holding] - board.xy[self.task[holding]]).T)
         within = d <= self.cfg.inspection.radius
-        self.inspected_now.clear()
         for robot, inside in zip(holding.tolist(), within.tolist()):
             if not inside:
                 self.status[robot] = ASSIGNED
@@ -271,6 +272,7 @@ class PhysicsWorld(World):
                 if why:
                     self._refuse(robot, int(self.task[robot]), why)
                     continue
+                self._begin_inspection(robot)
                 self.status[robot] = INSPECTING
                 self.dwell_left[robot] = self.cfg.inspection.dwell_time
             else:

@@ -73,7 +73,12 @@ class RobotAct:
 
 
 class RobotProtocol(ABC):
-    """Base of the per-robot protocols; :meth:`reset` starts an episode."""
+    """Base of the per-robot protocols; :meth:`reset` starts an episode.
+
+    Every protocol declares how many messages it may send in one bidding window
+    (:meth:`window_budget`); :class:`~policies.common.team.DistributedTeam` enforces it, so
+    that a protocol that answers messages with messages (a storm) is a clear error, not an
+    episode that runs for ever at one instant."""
 
     def __init__(self, index: int, m: int, rng: np.random.Generator) -> None:
         self.index = index
@@ -83,6 +88,27 @@ class RobotProtocol(ABC):
     @abstractmethod
     def act(self, view: RobotView) -> RobotAct:
         """Handle one step (messages, timer, own events) and say what to do."""
+
+    def window_budget(self, n: int) -> int:
+        """The most messages this robot ever needs to send within one bidding window
+        (``bid_window`` s, a sliding window) in a team of :attr:`m` robots with ``n`` task
+        slots. The default, ``2 (m + n) + 8``, is generous for a protocol that speaks about
+        once per window per task or teammate; a protocol that speaks more (a leader
+        broadcasting everyone's plan) declares its own."""
+        return 2 * (self.m + n) + 8
+
+    def state(self) -> dict[str, object]:
+        """A short summary of this robot's protocol state (its public plain attributes, the
+        sizes of its containers), for error messages."""
+        out: dict[str, object] = {}
+        for key, value in vars(self).items():
+            if key.startswith("_") or key in ("rng", "index", "m"):
+                continue
+            if isinstance(value, (bool, int, float, str)) or value is None:
+                out[key] = value
+            elif isinstance(value, (dict, list, tuple, set, frozenset)):
+                out[key] = f"{type(value).__name__} of {len(value)}"
+        return out
 
     @staticmethod
     def later(view: RobotView, seconds: float) -> float:

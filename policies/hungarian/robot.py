@@ -7,18 +7,26 @@ mode).
 the tasks it knows) and broadcasts one ``PLAN (robot, (task, ...))`` per robot (``seq``: the
 plan's number). Every robot executes the newest plan it has: when free, it claims the next
 task of its schedule that it has not inspected and believes incomplete, when that task is
-open (else it waits for a task-performed signal); a robot whose schedule is done retires.
-A robot with no plan asks with a pass ``BID (n, 0)`` every window; the master answers with
-that robot's ``PLAN``. When the master believes a teammate that still had visits lost
-(silent past the heartbeat timeout), or learns of tasks its plan lacks, it re-plans the
-remainder over the robots it believes in play and broadcasts the new plans.
+open (else it waits for a task-performed signal); a robot whose schedule is done retires
+once no more tasks will arrive and every task has reached it (the team knows how many tasks
+there are: the last may arrive an instant before its announcement reaches a robot); one that
+knows of a task that came to its knowledge after its plan and that no plan it holds covers
+(a late task) asks for the master's new plan.
+A robot with no plan (or waiting so) asks with a pass ``BID (n, 0)`` at most once per window;
+the master answers with that robot's ``PLAN``. When the master believes a teammate that
+still had visits lost (silent past the heartbeat timeout), learns of tasks its plan lacks, or
+hears a request from a teammate its plan left out, it re-plans the remainder over the robots
+it believes in play and broadcasts the new plans. Before the start-up ends a robot only
+listens (with radio latency it has not heard its teammates at t = 0).
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from mrta_env import Status
+from mrta_env import MessageKind, Status
 
 from ..common.messages import BID, PLAN
 from ..common.protocol import RobotAct, RobotProtocol, RobotView
@@ -30,8 +38,13 @@ __all__ = ["ScheduleRobot", "schedule_robot"]
 
 class ScheduleRobot(RobotProtocol):
     """The offline Hungarian's broadcast schedules, executed rigidly; re-planned by the
-    master around lost teammates. ``speed`` (m/s) and ``dwell`` (s) are the planning
-    model's."""
+    master around lost teammates and late tasks. ``speed`` (m/s) and ``dwell`` (s) are the
+    planning model's.
+
+    Before the start-up ends (its first timer) a robot only listens: it neither plans nor
+    retires, so that a robot that has not heard its teammates yet (radio latency) does not
+    take itself for the master. A robot asks for its plan (a pass ``BID``) at most once per
+    window, however much mail it gets."""
 
     def __init__(self, index: int, m: int, rng: np.random.Generator, speed: float = 0.5,
                  dwell: float = 0.0) -> None:
@@ -39,39 +52,76 @@ class ScheduleRobot(RobotProtocol):
         self.speed, self.dwell = speed, dwell
         self.plans: dict[int, tuple[int, ...]] = {}
         self.version = -1
-        self.planned_tasks: set[int] = set()
+        self.planned_tasks: set[int] = set()  # master: the tasks its plan covers
+        self.planned_robots: set[int] = set()  # master: the robots its plan uses
+        self.known_at_plan: set[int] = set()  # the tasks I knew when my plan last came
         self.started = False
+        self.asked_at = -math.inf  # s: when I last asked for a plan
 
     def act(self, view: RobotView) -> RobotAct:
         act = RobotAct()
         requests = []
+        mine_came = False
         for msg in view.inbox:
             if msg.kind == PLAN.name and msg.seq >= self.version:
                 if msg.seq > self.version:
                     self.version, self.plans = msg.seq, {}
-                self.plans[int(msg.payload[0])] = tuple(int(t) for t in msg.payload[1])
+                robot = int(msg.payload[0])
+                self.plans[robot] = tuple(int(t) for t in msg.payload[1])
+                mine_came |= robot == self.index
             elif msg.kind == BID.name and int(msg.payload[0]) >= len(view.mask):
                 requests.append(msg.sender)
-        if self._is_master(view) and (not self.started or self._must_replan(view)):
-            act.messages += self._plan(view)
-        elif self._is_master(view):
-            act.messages += [(PLAN, (r, self.plans.get(r, ())), self.version)
-                             for r in requests]
-        self.started = self.started or view.timer
+        if mine_came:
+            self.known_at_plan = self._known(view)
+        if view.timer and not self.started:  # the start-up ended: allocation begins
+            self.started = True
+            self.asked_at = view.time  # give the master's plan one window to come
+        if not self.started:
+            return act
+        if self._is_master(view):
+            if self.version < 0 or self._must_replan(view, requests):
+                act.messages += self._plan(view)
+            else:
+                act.messages += [(PLAN, (r, self.plans.get(r, ())), self.version)
+                                 for r in sorted(set(requests))]
         if not view.free:
             return act
         mine = self.plans.get(self.index)
-        if mine is None:
-            if self.started:
-                act.messages.append((BID, (len(view.mask), 0.0), 0))
-                act.wake = self.later(view, view.bid_window)
-            return act
-        nxt = self._next(view, mine)
-        if nxt is None:
-            act.retire = not view.board.more_arrivals
+        nxt = None if mine is None else self._next(view, mine)
+        if mine is None or (nxt is None and self._unplanned(view)):
+            self._ask(view, act)
+        elif nxt is None:
+            # done: retire once every task has arrived and reached me (else wait, silently:
+            # the last one may have arrived an instant before its announcement reaches me)
+            act.retire = not view.board.more_arrivals and self._heard_all(view)
         elif view.mask[nxt]:
             act.claim = nxt
         return act
+
+    @staticmethod
+    def _known(view: RobotView) -> set[int]:
+        """The tasks this robot believes open."""
+        return set(np.flatnonzero(view.board.on_board).tolist())
+
+    @staticmethod
+    def _heard_all(view: RobotView) -> bool:
+        """Whether I know every task slot (the team knows how many tasks there are, not
+        what they are until they are announced)."""
+        return bool(np.count_nonzero(view.board.required) == len(view.mask))
+
+    def _unplanned(self, view: RobotView) -> bool:
+        """Whether I know of a task that came to my knowledge after my plan did and that no
+        plan I hold covers (a late task: the master re-plans when it hears of it, so I wait
+        for the new plan instead of retiring)."""
+        covered = set().union(*self.plans.values()) if self.plans else set()
+        return bool(self._known(view) - self.known_at_plan - covered)
+
+    def _ask(self, view: RobotView, act: RobotAct) -> None:
+        """Ask the master for my plan, at most once per window (and wake to ask again)."""
+        if view.time >= self.asked_at + view.bid_window - 1e-9:
+            act.messages.append((BID, (len(view.mask), 0.0), 0))
+            self.asked_at = view.time
+        act.wake = self.later(view, max(self.asked_at + view.bid_window - view.time, 0.0))
 
     def _is_master(self, view: RobotView) -> bool:
         alive = np.flatnonzero(view.teammates_in_play())
@@ -84,18 +134,20 @@ class ScheduleRobot(RobotProtocol):
                 return task
         return None
 
-    def _must_replan(self, view: RobotView) -> bool:
+    def _must_replan(self, view: RobotView, requests: list[int]) -> bool:
+        """The plan lacks tasks I know, uses a teammate I believe lost that had visits
+        left, or lacks a teammate that asks for a plan (one I believed lost)."""
         b = view.board
-        known = set(np.flatnonzero(b.on_board).tolist())
-        if not known <= self.planned_tasks:
+        if not self._known(view) <= self.planned_tasks:
+            return True
+        if any(r not in self.planned_robots for r in requests):
             return True
         lost = np.flatnonzero(b.status > Status.INSPECTING).tolist()
         return any(r != self.index and r in self.plans and self._next(view, self.plans[r])
                    is not None for r in lost)
 
-    def _plan(self, view: RobotView) -> list[tuple[str, tuple, int]]:
+    def _plan(self, view: RobotView) -> list[tuple[MessageKind, tuple, int]]:
         b = view.board
-        self.started = True
         alive = b.status <= Status.INSPECTING
         holding = np.where((b.status == Status.ASSIGNED) | (b.status == Status.INSPECTING),
                            b.task, -1)
@@ -104,9 +156,17 @@ class ScheduleRobot(RobotProtocol):
                                  dwell=self.dwell, start_time=view.time)
         self.version += 1
         self.plans = {r: tuple(schedule.tasks(r)) for r in range(self.m)}
-        self.planned_tasks = set(np.flatnonzero(b.on_board).tolist())
+        self.planned_tasks = self._known(view)
+        self.planned_robots = set(np.flatnonzero(alive).tolist())
+        self.known_at_plan = set(self.planned_tasks)
         return [(PLAN, (r, self.plans[r]), self.version) for r in range(self.m)
                 if r != self.index and alive[r]]
+
+    def window_budget(self, n: int) -> int:
+        """A master re-plans on news (a late task, a lost or found teammate) and answers one
+        request per teammate per window: a plan for everyone a few times over, beside its
+        own requests."""
+        return 4 * self.m + 2 * n + 8
 
 
 def schedule_robot(allocator: object, index: int, team: TeamSpec, rng: np.random.Generator

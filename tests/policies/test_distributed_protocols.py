@@ -20,7 +20,7 @@ WINDOW = 0.5
 
 
 def view(me, robot_xy, task_xy, *, time=1.0, inbox=(), timer=False, status=None,
-         assigned=None, remaining=None, inspected=None, mask=None):
+         assigned=None, remaining=None, inspected=None, mask=None, required=None):
     """Robot ``me``'s view: every robot believed free, every task open, unless told."""
     rxy = np.asarray(robot_xy, float).reshape(-1, 2)
     txy = np.asarray(task_xy, float).reshape(-1, 2)
@@ -29,7 +29,8 @@ def view(me, robot_xy, task_xy, *, time=1.0, inbox=(), timer=False, status=None,
     assigned = np.full(n, -1) if assigned is None else np.asarray(assigned)
     remaining = np.ones(n, np.int64) if remaining is None else np.asarray(remaining)
     inspected = np.zeros((m, n), bool) if inspected is None else np.asarray(inspected)
-    board = BoardView(time=time, task_xy=txy, required=remaining.copy(), remaining=remaining,
+    required = remaining.copy() if required is None else np.asarray(required)
+    board = BoardView(time=time, task_xy=txy, required=required, remaining=remaining,
                       on_board=remaining > 0, complete=remaining == 0, assigned=assigned,
                       inspected=inspected, poses=np.column_stack([rxy, np.zeros(m)]),
                       status=status, task=np.full(m, -1), events=(), more_arrivals=False)
@@ -211,20 +212,21 @@ def test_online_hungarian_follower_claims_its_plan_and_rebids_without_one():
 
 def test_schedule_master_broadcasts_plans_and_robots_follow_them():
     master = ScheduleRobot(0, 2, rng(), speed=1.0)
-    act = master.act(view(0, ROBOTS, TASKS, time=0.0))
+    assert master.act(view(0, ROBOTS, TASKS, time=0.0)).messages == []  # the start-up
+    act = master.act(view(0, ROBOTS, TASKS, time=1.0, timer=True))  # the start-up ended
     plans = {m[1][0]: m[1][1] for m in act.messages if m[0] is PLAN}
     assert set(plans) == {1} and plans[1] == (1,)
     other = ScheduleRobot(1, 2, rng(), speed=1.0)
     msg = Message("PLAN", 0, 0.0, (1, plans[1]), act.messages[0][2], schema=PLAN)
     assert other.act(view(1, ROBOTS, TASKS, time=1.0, inbox=[msg], timer=True)).claim == 1
     done = view(1, ROBOTS, TASKS, time=5.0, inspected=[[False, False], [False, True]],
-                remaining=[1, 0])
+                remaining=[1, 0], required=[1, 1])
     assert other.act(done).retire  # its schedule is done
 
 
 def test_schedule_master_replans_around_a_lost_teammate():
     master = ScheduleRobot(0, 2, rng(), speed=1.0)
-    master.act(view(0, ROBOTS, TASKS, time=0.0))
+    master.act(view(0, ROBOTS, TASKS, time=1.0, timer=True))
     lost = view(0, ROBOTS, TASKS, time=9.0, status=[Status.ASSIGNED, Status.RETIRED])
     act = master.act(lost)
     assert master.plans[0] == (0, 1) or set(master.plans[0]) == {0, 1}
