@@ -220,8 +220,8 @@ def _episode(case: Case, wall_s: float) -> _Run:
                                        max_steps=STEP_LIMIT)
     except Exception as exc:  # noqa: BLE001 - every exception is a finding
         return _Run(env, None, counting.steps, f"raised {type(exc).__name__}: {exc}")
-    share = max((p / b for p, b in zip(team.peaks, team.budgets)), default=0.0) if team \
-        else 0.0
+    share = max((p / b if b else float(p > 0) for p, b in zip(team.peaks, team.budgets)),
+                default=0.0) if team else 0.0
     return _Run(env, metrics, counting.steps, "", share)
 
 
@@ -360,8 +360,17 @@ def _allocator_list(text: str) -> tuple[str, ...]:
     return names
 
 
+def _wall_seconds(text: str) -> float:
+    from baselines.cli_types import finite_positive_float
+
+    value = finite_positive_float(text)
+    if value > 86_400:
+        raise argparse.ArgumentTypeError(f"expected at most 86400 s (a day), got {text!r}")
+    return value
+
+
 def main(argv: list[str] | None = None) -> int:
-    from baselines.cli_types import positive_float, positive_int, seed
+    from baselines.cli_types import positive_int, seed
 
     parser = argparse.ArgumentParser(prog="mrta bench fuzz",
                                      description=__doc__.split("\n")[0])
@@ -373,7 +382,7 @@ def main(argv: list[str] | None = None) -> int:
                              "protocol)")
     parser.add_argument("--ideal", action="store_true",
                         help="run every case in the ideal mode too")
-    parser.add_argument("--wall-limit", type=positive_float, default=WALL_LIMIT,
+    parser.add_argument("--wall-limit", type=_wall_seconds, default=WALL_LIMIT,
                         help=f"wall seconds per episode before it counts as a hang "
                              f"(default {WALL_LIMIT:g})")
     args = parser.parse_args(argv)

@@ -164,7 +164,11 @@ class MRTAParallelEnv(ParallelEnv):
 
     ## Episode End
 
-    Termination when every task is complete and no more will arrive (every agent terminates).
+    Termination when every task is complete and no more will arrive, when the tasks left can
+    never complete (each needs more inspections than the robots still in play that have not
+    inspected it: after failures or retirements), or when no robot is left in play (every
+    agent terminates). ``metrics()["end_reason"]`` says which: ``"complete"``, ``"stranded"``
+    (``stranded_by``: ``"failures"``, ``"retirements"`` or both), ``"truncated"``.
     A robot whose controller terminates (it is free and can inspect no task on the board and
     no more tasks will arrive, or the allocator retired it with :meth:`retire`) is out of
     play and its clock stops. ``agent_set="shrinking"`` (default): it terminates alone and
@@ -174,13 +178,22 @@ class MRTAParallelEnv(ParallelEnv):
     ``max_time`` seconds. The observation returned by the step that ends the episode is a real
     one for every robot that was in play when the step began.
 
+    When tasks arrive over time the retire rule waits for the last arrival: while more tasks
+    will arrive (the arrival schedule is public) no robot retires by itself, and the
+    allocators' rules do the same (a Hungarian robot whose schedule is done waits for the
+    re-plan). A robot that retired is not called back, so a later failure can strand tasks
+    that it could have done (``stranded_by`` then names both).
+
     ## Stepping
 
     Physics runs at ``physics_dt`` (1/60 s), sensing, radio, controller and task events every
     ``control_period`` (0.1 s). ``decision_mode="event"`` (default): one ``step`` runs until
     a decision is due (a task arrived, an inspection was performed or a task completed, and
     some free robot has a claimable task) or the episode ends. ``decision_mode="fixed"``: one
-    ``step`` lasts ``fixed_period`` seconds. Wheels mode steps one control period.
+    ``step`` lasts ``fixed_period`` seconds. Wheels mode steps one control period. A step
+    runs at most :data:`~mrta_env.sim.guards.STEP_WORK_LIMIT` events or control ticks and
+    then returns with nothing due (the next step carries on), so that a huge ``max_time``
+    with nothing left to happen never keeps one call from returning.
 
     ## Integrations
 

@@ -15,9 +15,17 @@ methods):
 - its own inspection: it inspected the task; how many inspections are left (the task tells
   it);
 - arriving at a complete task: the task is complete (the task refuses it);
-- arriving where a teammate is inspecting: that teammate holds the task;
+- arriving where a teammate is inspecting: that teammate holds the task, and is alive (seen
+  now: as good as a heartbeat, so that a teammate whose broadcasts it missed is not believed
+  lost, and its task released, the instant after it was seen at work);
 - silence: a teammate not heard for ``distributed.heartbeat_timeout`` s is believed failed:
   the task it held is free again in this robot's belief.
+
+A task is open (claimable) in a robot's belief when it knows the task, believes it
+incomplete, and believes nobody holds it: neither the task's holder entry (the last claim
+or sighting) nor any teammate it believes in play and holding that task (``mate_task``:
+another robot's claim overwriting the entry, then its bid clearing it, does not make a
+teammate seen at work on the task forget it).
 
 The positions of the tasks a robot knows are exact (they come in the TASK message), and
 each robot knows its own state exactly. Teammates' positions are their last pose broadcast
@@ -116,10 +124,12 @@ class Beliefs:
             self.mate_task[robot, self.holder[robot, task]] = -1
         self.holder[robot, task] = -1
 
-    def learn_holder(self, robot: int, task: int, holder: int) -> None:
-        """``robot`` found ``holder`` inspecting ``task`` when it got there."""
+    def learn_holder(self, robot: int, task: int, holder: int, time: float) -> None:
+        """``robot`` found ``holder`` inspecting ``task`` when it got there, at ``time`` (s):
+        it holds the task, and it was alive then."""
         self.holder[robot, task] = holder
         self.mate_task[robot, holder] = task
+        self.heard[robot, holder] = max(self.heard[robot, holder], time)
 
     def hear_beacons(self, fresh: np.ndarray, held: np.ndarray) -> None:
         """Pose broadcasts newer than anything heard before (``fresh`` (m, m) bool, believer
@@ -172,26 +182,49 @@ class Beliefs:
         """(m, n) bool: believed complete (known and no inspection left)."""
         return self.known & (self.left <= 0)
 
-    def claimable(self, free: np.ndarray, inspected: np.ndarray) -> np.ndarray:
-        """(m, n) bool: what each free robot may claim by its belief: a known task, believed
-        incomplete and unheld, that it has not inspected (``inspected`` (m, n), the truth
-        about itself)."""
+    def mates_holding(self, time: float) -> np.ndarray:
+        """(m, n) the lowest-index teammate each believer believes in play at ``time`` (s)
+        and holding each task (``mate_task``), -1 for none."""
+        m = self.m
+        out = np.full((m, self.n), m, dtype=np.int64)
+        live = (self.mate_task >= 0) & ~self.believed_lost(time)
+        np.fill_diagonal(live, False)
+        rows, mates = np.nonzero(live)
+        if len(rows):
+            np.minimum.at(out, (rows, self.mate_task[rows, mates]), mates)
+        out[out == m] = -1
+        return out
+
+    def claimable(self, free: np.ndarray, inspected: np.ndarray, time: float) -> np.ndarray:
+        """(m, n) bool: what each free robot may claim by its belief at ``time`` (s): a known
+        task, believed incomplete and held by nobody (see the module docstring), that it has
+        not inspected (``inspected`` (m, n), the truth about itself)."""
         open_tasks = self.known & (self.left > 0) & (self.holder < 0)
+        if np.count_nonzero(self.mate_task >= 0):
+            open_tasks &= self.mates_holding(time) < 0
         return free[:, None] & open_tasks & ~inspected
 
-    def may_claim(self, robot: int, task: int, inspected: bool) -> bool:
-        """The entry ``claimable(free, inspected)[robot, task]`` for a free ``robot``, alone
-        (``inspected``: whether it inspected ``task``)."""
-        return bool(self.known[robot, task] and self.left[robot, task] > 0
-                    and self.holder[robot, task] < 0 and not inspected)
+    def may_claim(self, robot: int, task: int, inspected: bool, time: float) -> bool:
+        """The entry ``claimable(free, inspected, time)[robot, task]`` for a free ``robot``,
+        alone (``inspected``: whether it inspected ``task``)."""
+        if not (self.known[robot, task] and self.left[robot, task] > 0
+                and self.holder[robot, task] < 0 and not inspected):
+            return False
+        mates = np.flatnonzero(self.mate_task[robot] == task)
+        mates = mates[mates != robot]
+        return not np.count_nonzero(time - self.heard[robot, mates] <= self.timeout)
 
     def live_holders(self, time: float) -> np.ndarray:
         """(m, n) the holder each believer believes each task has at ``time`` (s), -1 for
-        none or for a holder it believes lost."""
+        none: the task's holder entry unless it believes that holder lost, else a teammate
+        it believes in play and holding the task (:meth:`mates_holding`)."""
         lost = self.believed_lost(time)
         rows = np.arange(self.m)[:, None]
-        return np.where((self.holder >= 0) & lost[rows, np.maximum(self.holder, 0)], -1,
-                        self.holder)
+        out = np.where((self.holder >= 0) & lost[rows, np.maximum(self.holder, 0)], -1,
+                       self.holder)
+        if np.count_nonzero(self.mate_task >= 0):
+            out = np.where(out >= 0, out, self.mates_holding(time))
+        return out
 
     def mate_statuses(self, time: float, status: np.ndarray) -> np.ndarray:
         """(m, m) the status codes each believer believes its teammates have at ``time``

@@ -112,7 +112,7 @@ class Coordination(ABC):
     def on_inspection(self, world: Any, robot: int, task: int, left: int) -> None:  # noqa: B027 - an optional hook
         """``robot`` inspected ``task``; ``left`` inspections remain."""
 
-    def on_refusal(self, robot: int, task: int, why: str) -> None:  # noqa: B027 - an optional hook
+    def on_refusal(self, world: Any, robot: int, task: int, why: str) -> None:  # noqa: B027 - an optional hook
         """``robot`` learned ``why`` it may not inspect ``task`` (see :meth:`refusal`)."""
 
     def refusal(self, world: Any, robot: int, task: int, inspected_now: dict[int, int]) -> str:
@@ -255,12 +255,13 @@ class DistributedCoordination(Coordination):
     def claimable(self, world: Any) -> np.ndarray:
         if world.time < self.started - 1e-9:
             return np.zeros((self.m, self.n), dtype=bool)
-        return self.beliefs.claimable(world.free, world.board.inspected)
+        return self.beliefs.claimable(world.free, world.board.inspected, world.time)
 
     def may_claim(self, world: Any, robot: int, task: int) -> bool:
         if world.time < self.started - 1e-9:
             return False
-        return self.beliefs.may_claim(robot, task, bool(world.board.inspected[robot, task]))
+        return self.beliefs.may_claim(robot, task, bool(world.board.inspected[robot, task]),
+                                      world.time)
 
     def any_claimable(self, world: Any) -> bool:
         return bool(np.count_nonzero(world.free)) and bool(np.count_nonzero(
@@ -348,11 +349,11 @@ class DistributedCoordination(Coordination):
         inspecting = inspecting[inspecting != robot]
         return f"occupied:{int(inspecting[0])}" if len(inspecting) else ""
 
-    def on_refusal(self, robot: int, task: int, why: str) -> None:
+    def on_refusal(self, world: Any, robot: int, task: int, why: str) -> None:
         if why == "complete":
             self.beliefs.learn_complete(robot, task)
         elif why.startswith("occupied:"):
-            self.beliefs.learn_holder(robot, task, int(why.split(":")[1]))
+            self.beliefs.learn_holder(robot, task, int(why.split(":")[1]), world.time)
 
     # ----------------------------------------------------------------- stepping
     def coordinate(self, world: Any) -> list[tuple[float, int, int, int]]:

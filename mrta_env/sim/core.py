@@ -83,7 +83,8 @@ class World(ABC):
     (m, k) IR ranges (m), ``bumpers`` (m, 2) bool, ``layer`` (m,) the controller layer that
     drove each robot (an index into :attr:`layer_names`), ``board`` (the task board),
     ``arrivals``, ``radio``, ``coordination`` (the coordination mode's component),
-    ``accounts`` (per-robot accounting), ``events`` and ``inspections`` (logs).
+    ``accounts`` (per-robot accounting), ``events`` and ``inspections`` (logs; ``inspections``
+    holds ``(end s, robot, task)``, ``inspection_spans`` ``(begin s, end s, robot, task)``).
     """
 
     motion: ClassVar[str] = ""  # the name under which mrta_env.sim.motion registers it
@@ -535,7 +536,7 @@ class World(ABC):
         self.task[robot] = UNASSIGNED
         self.refusals[robot] += kind == "refused"
         self.wasted[robot] += self.accounts.distance[robot] - self._claimed_at[robot]
-        self.coordination.on_refusal(robot, task, why)
+        self.coordination.on_refusal(self, robot, task, why)
         self._after_refusal(robot, task)
         self._log(kind, robot, task)
 

@@ -50,7 +50,9 @@ class KinematicWorld(World):
     Each robot's current **leg** is its straight drive from where it stood to its task's
     centroid, after an optional turn in place: ``leg_from``, ``leg_to``, ``leg_delta`` (m),
     ``leg_t0``, ``turn_end``, ``leg_t1``, ``leg_end`` (s), ``leg_rate`` (1/s), ``heading_to``
-    (rad); a robot off a leg has ``leg_t1 = inf``."""
+    (rad); a robot off a leg has ``leg_t1 = inf``. ``wait_until`` (s): a robot that reached
+    its task at the instant another inspection of that task began (the ideal mode, a dwell
+    time of 0) begins its own then, 2 ``EPS`` later (inf: not waiting)."""
 
     motion = "kinematic"
 

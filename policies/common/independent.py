@@ -22,6 +22,10 @@ class IndependentRobot(RobotProtocol):
         super().__init__(index, m, rng)
         self.choose = choose
 
+    def window_budget(self, n: int) -> int:
+        """None: it sends no message of its own (its robot's ACCEPT is the system's)."""
+        return 0
+
     def act(self, view: RobotView) -> RobotAct:
         if not view.free or not view.mask.any():
             return RobotAct()

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -75,19 +76,43 @@ class RobotAct:
 class RobotProtocol(ABC):
     """Base of the per-robot protocols; :meth:`reset` starts an episode.
 
-    Every protocol declares how many messages it may send in one bidding window
-    (:meth:`window_budget`); :class:`~policies.common.team.DistributedTeam` enforces it, so
-    that a protocol that answers messages with messages (a storm) is a clear error, not an
-    episode that runs for ever at one instant."""
+    Every protocol declares how many messages it may send within one bidding window
+    (:meth:`window_budget`), and :meth:`step`, which the team calls, holds it to that: the
+    messages of an act beyond the budget are held back (not sent, as if lost, which every
+    protocol must survive anyway; counted in ``held_back``) and the robot is woken when the
+    window has room again. A protocol that answers messages with messages (a storm) thus
+    cannot keep the clock from moving; :class:`~policies.common.team.DistributedTeam`
+    checks the budget again and raises for a protocol that sends past it anyway."""
 
     def __init__(self, index: int, m: int, rng: np.random.Generator) -> None:
         self.index = index
         self.m = m
         self.rng = rng
+        self.held_back = 0  # messages over the window budget, not sent
+        self._sent: deque[float] = deque()  # times (s) of the messages sent, newest last
 
     @abstractmethod
     def act(self, view: RobotView) -> RobotAct:
         """Handle one step (messages, timer, own events) and say what to do."""
+
+    def step(self, view: RobotView) -> RobotAct:
+        """:meth:`act`, held to the window budget (see the class docstring)."""
+        act = self.act(view)
+        sent = self._sent
+        start = view.time - view.bid_window + 1e-9
+        while sent and sent[0] < start:
+            sent.popleft()
+        if not act.messages:
+            return act
+        room = max(int(self.window_budget(len(view.mask))) - len(sent), 0)
+        over = len(act.messages) - room
+        act.messages = act.messages[:room]
+        sent.extend([view.time] * len(act.messages))
+        if over > 0:  # wake when the oldest message leaves the window
+            self.held_back += over
+            free_at = (sent[0] if sent else view.time) + view.bid_window
+            act.wake = free_at if act.wake is None else min(act.wake, free_at)
+        return act
 
     def window_budget(self, n: int) -> int:
         """The most messages this robot ever needs to send within one bidding window

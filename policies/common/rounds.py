@@ -77,6 +77,14 @@ class BidRounds(RobotProtocol):
         self.owner_since: float | None = None  # when this robot became an unstable owner
         self.passed_at = -math.inf  # when this robot last passed (s)
 
+    def window_budget(self, n: int) -> int:
+        """``2 (m + n) + 8`` per window: a robot bids once per round it opens or joins,
+        re-bids once per decision it loses (each needs a teammate's bid or claim), passes
+        once per round it hears of and repeats an unstable ownership once per window. An
+        auction's bidding war at one instant (each bid raising a price by at least
+        ``epsilon``) may need more: the rest then waits for the next window."""
+        return 2 * (self.m + n) + 8
+
     # ----------------------------------------------------------------- valuation
     def values(self, view: RobotView) -> np.ndarray:
         """(n,) this robot's value of each task now (the bid it would make)."""

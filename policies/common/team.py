@@ -8,9 +8,11 @@ Each robot's protocol sees only its own observation (action mask), its own belie
 whether its timer fired; the team collects the claims, messages, timers and retirements.
 Only robots in play act: an agent whose own status in its view says it retired or failed
 (the env still returns its observation at the step that ended it) does nothing, and sends
-nothing. Each robot's messages are counted over a sliding window of ``bid_window`` s; more
-than its protocol's :meth:`~policies.common.protocol.RobotProtocol.window_budget` raises
-:class:`MessageBudgetError`.
+nothing. Each robot acts through :meth:`~policies.common.protocol.RobotProtocol.step`, which
+holds its messages to its protocol's declared
+:meth:`~policies.common.protocol.RobotProtocol.window_budget` per sliding window of
+``bid_window`` s; the team counts them again, and more than the budget (a protocol that
+overrides ``step``) raises :class:`MessageBudgetError`.
 """
 
 from __future__ import annotations
@@ -40,7 +42,7 @@ class MessageBudgetError(RuntimeError):
 class DistributedTeam:
     """One ``factory(index, team, rng)`` protocol per robot. ``budgets`` (per robot) are the
     protocols' window budgets, ``peaks`` the most messages each robot sent within one window
-    so far in the episode."""
+    so far in the episode, :meth:`held_back` the messages its budget held back."""
 
     def __init__(self, factory: Factory, name: str = "distributed") -> None:
         self.factory = factory
@@ -78,7 +80,7 @@ class DistributedTeam:
                              board=board, inbox=tuple(info.get("inbox", ())),
                              timer=bool(info.get("timer", False)),
                              bid_window=self.team.bid_window)
-            act = self.robots[i].act(view)
+            act = self.robots[i].step(view)
             if act.messages:
                 self._count(i, view.time, [kind.name for kind, _, _ in act.messages])
             if act.claim >= 0:
@@ -111,6 +113,10 @@ class DistributedTeam:
                 f"{budget} per window its protocol ({type(self.robots[robot]).__name__}) "
                 f"declares ({kinds_sent}): a message storm; its state: "
                 f"{self.robots[robot].state()}")
+
+    def held_back(self) -> list[int]:
+        """Per robot: the messages over its window budget that were not sent."""
+        return [int(getattr(r, "held_back", 0)) for r in self.robots]
 
     def describe(self) -> str:
         """Every robot's protocol state in one line (for error messages)."""

@@ -26,8 +26,15 @@ whole unexecuted remainder is re-planned over the robots still in play, as for l
 Late arrivals: the plan only knows the tasks on the board (it must not know the future). When
 tasks arrive that the plan does not cover, the whole unexecuted remainder is re-planned from
 the current state (robots at their GPS positions, a robot holding a task finishes it first,
-inspections already done count). While more arrivals are expected, a robot whose schedule is
-done waits instead of retiring, so a re-plan can use it.
+inspections already done count). Which retire rule applies when tasks arrive over time:
+while more arrivals are expected (the arrival schedule is public), a robot whose schedule is
+done waits instead of retiring, so a re-plan can use it; once the last task has arrived, the
+thesis's rule applies and a robot whose schedule is done retires at once. A retired robot is
+not called back: when a teammate fails afterwards, the re-plan has only the robots still in
+play, and a task that needs more inspections than they can give is left (the episode ends
+with ``end_reason="stranded"``, ``stranded_by=["failures", "retirements"]``; about 1 in 30 of
+the fuzzer's small random worlds with failures). ``retire="at_end"`` keeps every robot in
+play to the end, and such tasks get done.
 
 Messages: one ACCEPT per claim (occupancy), one PERFORMED per inspection; no bids.
 

@@ -69,6 +69,12 @@ class OnlineHungarianRobot(RobotProtocol):
             return self._lead(view) if self._leader(view) == self.index else RobotAct()
         return RobotAct()
 
+    def window_budget(self, n: int) -> int:
+        """``2 (m + n) + 8`` per window: one availability bid per round it opens (a round
+        closes with its window, or with a plan, a claim or a refusal) and, leading, one PLAN
+        per bidder."""
+        return 2 * (self.m + n) + 8
+
     def _announce(self, view: RobotView) -> RobotAct:
         self.round += 1
         self.bidding_since = view.time

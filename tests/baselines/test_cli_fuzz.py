@@ -32,6 +32,7 @@ WORK = [("baselines.episode", "run_episode"), ("baselines.evaluate", "evaluate_p
         ("mrta_env.api.env", "MRTAParallelEnv.reset"), ("baselines.bench.env", "run"),
         ("baselines.bench.motion", "speed_up"), ("baselines.bench.motion", "large_team"),
         ("baselines.bench.allocators", "measure"), ("baselines.bench.coordination", "compare"),
+        ("baselines.bench.fuzz", "fuzz"),
         ("baselines.optimal", "solve"), ("baselines.optimal", "solve_grid"),
         ("baselines.optimal.grid", "refine_grid"),
         ("baselines.optimal.grid", "rebound_grid")]
@@ -69,6 +70,7 @@ COMMANDS = {
     "bench env": ([], {"--arena": {"huge"}, "--seed": {"huge"}, "--max-wall": {"huge"},
                        "--repeats": {"huge"}}),
     "bench motion": ([], {"--robots": {"zero"}, "--seed": {"huge"}, "--repeats": {"huge"}}),
+    "bench fuzz": ([], {"--episodes": {"huge"}}),
     "optimal": (["--task-file", WORLD, "--robots", "5"],
                 {"--speed": {"huge"}, "--dwell": {"zero", "huge"}, "--time-limit": {"huge"},
                  "--work-limit": {"huge"}, "--linearization": {"zero"}, "--cluster": {"huge"}}),

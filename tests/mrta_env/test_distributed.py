@@ -8,9 +8,9 @@ import pytest
 
 import mrta_env
 import policies
-from mrta_env import Field, MessageKind
+from mrta_env import Field, Message, MessageKind
 from mrta_env.config import ConfigError
-from mrta_env.sim.messages import ACCEPT
+from mrta_env.sim.messages import ACCEPT, PERFORMED
 from mrta_env.sim.placement import sample_tasks
 
 # an allocator's own kind, declared here: the env knows it only by its schema
@@ -57,7 +57,8 @@ def test_infos_carry_each_robots_belief_not_the_truth():
     env.step({"corobot_0": 1})  # robot 0 claims task 0; its ACCEPT reaches the others
     _, _, _, _, infos = env.step({})
     assert infos["corobot_1"]["board"].assigned[0] == 0
-    env.world.coordination.beliefs.holder[2, 0] = -1  # pretend robot 2 missed that ACCEPT
+    beliefs = env.world.coordination.beliefs
+    beliefs.holder[2, 0] = beliefs.mate_task[2, 0] = -1  # pretend robot 2 missed that ACCEPT
     assert env.world.task[0] == 0  # the truth
     # robot 2 still believes task 0 open: its claim mask (the next observation's) allows it
     assert env.world.claimable()[2, 0] and not env.world.claimable()[1, 0]
@@ -94,7 +95,7 @@ def test_a_lost_performed_sends_a_robot_to_a_complete_task_which_refuses_it():
         env.step({})
     # robot 1 missed both the ACCEPT and the PERFORMED: it still believes task 0 open
     beliefs = world.coordination.beliefs
-    beliefs.holder[1, 0], beliefs.left[1, 0] = -1, 1
+    beliefs.holder[1, 0], beliefs.left[1, 0], beliefs.mate_task[1, 0] = -1, 1, -1
     beliefs.done_by[1, 0, :] = False
     world.radio.inbox[1] = []  # the PERFORMED in its inbox is lost too
     env.step({"corobot_1": 1})
@@ -231,3 +232,38 @@ def test_a_protocol_that_answers_every_message_for_ever_is_a_clear_error(monkeyp
             for agent in env.agents:
                 env.broadcast(agent, OFFER, payload=(0, 1.0))
             env.step({})
+
+
+def test_a_teammate_seen_inspecting_is_alive_and_keeps_its_task():
+    # robot 1 had not heard robot 0 for longer than the heartbeat timeout (loss); it arrives
+    # at task 0 and finds robot 0 inspecting it: that sighting is a heartbeat, so the task is
+    # not released (and claimed, and refused, again) at the next instant
+    from mrta_env.sim.beliefs import Beliefs
+
+    b = Beliefs(2, 1, heartbeat_timeout=5.0)
+    b.learn_task(1, 0, 2)
+    b.learn_holder(1, 0, 0, 30.0)
+    b.expire(30.1, np.array([True, True]))
+    assert b.holder[1, 0] == 0 and not b.believed_lost(30.1)[1, 0]
+    assert not b.claimable(np.array([True, True]), np.zeros((2, 1), bool), 30.1)[1, 0]
+
+
+def test_a_holder_seen_at_work_is_not_forgotten_when_another_claim_comes_and_goes():
+    # robot 0 found robot 2 inspecting task 0; robot 1 then claimed task 0 too (its ACCEPT
+    # took the task's one holder entry) and, refused there, bid again (which frees it):
+    # the task looked open to robot 0 although robot 2 was still at work on it, and robots
+    # 0 and 1, both standing at the task, claimed and were refused in turn
+    from mrta_env.sim.beliefs import Beliefs
+
+    b = Beliefs(3, 1, heartbeat_timeout=5.0)
+    b.learn_task(0, 0, 3)
+    b.learn_holder(0, 0, 2, 10.0)
+    b.receive(0, Message("ACCEPT", 1, 10.0, (0,), schema=ACCEPT))
+    b.receive(0, Message("OFFER", 1, 10.0, (0, 1.0), 0, schema=OFFER))
+    free, inspected = np.ones(3, bool), np.zeros((3, 1), bool)
+    assert not b.claimable(free, inspected, 10.0)[0, 0]
+    assert not b.may_claim(0, 0, False, 10.0)
+    assert b.live_holders(10.0)[0, 0] == 2
+    # until robot 2's task-performed signal says it is done
+    b.receive(0, Message("PERFORMED", 2, 12.0, (0, 1), schema=PERFORMED))
+    assert b.claimable(free, inspected, 12.0)[0, 0] and b.may_claim(0, 0, False, 12.0)
