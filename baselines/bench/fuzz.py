@@ -116,8 +116,9 @@ class Case:
 class Outcome:
     """What running a :class:`Case` gave: ``skipped`` (the ConfigError of an impossible
     world, else ''), ``problems`` (each a sentence; empty: every invariant held), the env
-    ``steps``, the episode's ``digest`` and ``budget_share``, the largest share of a
-    robot's window budget its messages took in one window (distributed mode)."""
+    ``steps``, the episode's ``digest``, ``budget_share``, the largest share of a robot's
+    window budget its messages took in one window, and ``held_back``, the messages the
+    budgets held back (distributed mode)."""
 
     case: Case
     skipped: str = ""
@@ -125,6 +126,7 @@ class Outcome:
     steps: int = 0
     digest: str = ""
     budget_share: float = 0.0
+    held_back: int = 0
 
 
 def draw_case(rng: np.random.Generator, allocators: Sequence[str],
@@ -192,13 +194,15 @@ def wall_limit(seconds: float) -> Iterator[None]:
 @dataclass
 class _Run:
     """One run of a case: the env (None when refused at construction), its metrics (None
-    when it raised), its steps, the error and the team's largest budget share."""
+    when it raised), its steps, the error, the team's largest budget share and the messages
+    its budgets held back."""
 
     env: Any
     metrics: dict[str, Any] | None
     steps: int
     error: str
     budget_share: float = 0.0
+    held_back: int = 0
 
 
 def _episode(case: Case, wall_s: float) -> _Run:
@@ -222,7 +226,8 @@ def _episode(case: Case, wall_s: float) -> _Run:
         return _Run(env, None, counting.steps, f"raised {type(exc).__name__}: {exc}")
     share = max((p / b if b else float(p > 0) for p, b in zip(team.peaks, team.budgets)),
                 default=0.0) if team else 0.0
-    return _Run(env, metrics, counting.steps, "", share)
+    return _Run(env, metrics, counting.steps, "", share,
+                sum(team.held_back()) if team else 0)
 
 
 def digest(env: Any, metrics: dict[str, Any]) -> str:
@@ -244,7 +249,7 @@ def run_case(case: Case, twice: bool = True, wall_s: float = WALL_LIMIT) -> Outc
         return Outcome(case, problems=[run.error], steps=run.steps)
     out = Outcome(case, problems=check_episode(run.env, run.metrics, case, run.steps),
                   steps=run.steps, digest=digest(run.env, run.metrics),
-                  budget_share=run.budget_share)
+                  budget_share=run.budget_share, held_back=run.held_back)
     if twice:
         again = _episode(case, wall_s)
         if again.metrics is None:
@@ -392,6 +397,7 @@ def main(argv: list[str] | None = None) -> int:
     settings, used, failed = set(), set(), []
     steps = []
     share: dict[str, float] = defaultdict(float)  # allocator -> largest budget share
+    held: dict[str, int] = defaultdict(int)  # allocator -> episodes with messages held back
     for i, outcome in enumerate(fuzz(args.episodes, args.seed, allocators, args.ideal,
                                      args.wall_limit)):
         counts["episodes"] += 1
@@ -405,6 +411,7 @@ def main(argv: list[str] | None = None) -> int:
             steps.append(outcome.steps)
             name = outcome.case.allocator
             share[name] = max(share[name], outcome.budget_share)
+            held[name] += outcome.held_back > 0
         if (i + 1) % 250 == 0:
             print(f"... {i + 1} episodes, {len(failed)} failures, "
                   f"{time.perf_counter() - start:.0f} s", flush=True)
@@ -413,7 +420,9 @@ def main(argv: list[str] | None = None) -> int:
           f"construction), failures {len(failed)}; most steps in an episode "
           f"{max(steps, default=0)}; {time.perf_counter() - start:.0f} s", flush=True)
     print("largest share of a window budget used: " + ", ".join(
-        f"{name} {share[name]:.2f}" for name in sorted(share)), flush=True)
+        f"{name} {share[name]:.2f}" for name in sorted(share)) + "; episodes with messages "
+          "held back by a budget: " + ", ".join(f"{name} {held[name]}" for name in sorted(share)),
+          flush=True)
     for outcome in failed:
         print(f"FAILED {outcome.case}", flush=True)
         for problem in outcome.problems:

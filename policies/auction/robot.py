@@ -27,6 +27,14 @@ class AuctionRobot(BidRounds):
         self.epsilon, self.min_distance = epsilon, min_distance
         self.price: dict[int, float] = {}
 
+    def window_budget(self, n: int) -> int:
+        """``4 (m + n) + 16`` per window, twice the rounds' (see
+        :meth:`~policies.common.rounds.BidRounds.window_budget`): outbid robots re-bid at
+        once, and two robots wanting the same two tasks raise each other's prices bid by bid
+        (a bidding war, several dozen bids at one instant without latency); a war longer
+        than that goes on in the next window."""
+        return 4 * (self.m + n) + 16
+
     def _leave(self) -> None:
         super()._leave()
         self.price = {}

@@ -42,7 +42,7 @@ def test_the_allocators_with_a_protocol_are_fuzzed():
     assert set(ALLOCATORS) == set(fuzz.distributed_allocators()) and len(ALLOCATORS) >= 6
 
 
-@settings(max_examples=150, deadline=datetime.timedelta(seconds=20), derandomize=True,
+@settings(max_examples=300, deadline=datetime.timedelta(seconds=20), derandomize=True,
           suppress_health_check=[HealthCheck.too_slow], database=None)
 @given(case=cases())
 def test_distributed_episodes_keep_every_invariant(case):
