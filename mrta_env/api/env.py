@@ -5,6 +5,7 @@ allocators)."""
 from __future__ import annotations
 
 import warnings
+from collections import Counter
 from collections.abc import Mapping
 from typing import Any
 
@@ -15,6 +16,7 @@ from pettingzoo import ParallelEnv
 from ..config import EnvConfig, make_config
 from ..sim import make_world
 from ..sim.coordination import is_system_kind
+from ..sim.guards import LivelockError
 from ..sim.messages import MessageKind
 from ..sim.tasks import AllocationRuleError
 from ..sim.views import BoardView
@@ -159,7 +161,11 @@ class MRTAParallelEnv(ParallelEnv):
 
     ## Episode End
 
-    Termination when every task is complete and no more will arrive (every agent terminates).
+    Termination when every task is complete and no more will arrive, when the tasks left can
+    never complete (each needs more inspections than the robots still in play that have not
+    inspected it: after failures or retirements), or when no robot is left in play (every
+    agent terminates). ``metrics()["end_reason"]`` says which: ``"complete"``, ``"stranded"``
+    (``stranded_by``: ``"failures"``, ``"retirements"`` or both), ``"truncated"``.
     A robot whose controller terminates (it is free and can inspect no task on the board and
     no more tasks will arrive, or the allocator retired it with :meth:`retire`) is out of
     play and its clock stops. ``agent_set="shrinking"`` (default): it terminates alone and
@@ -183,13 +189,22 @@ class MRTAParallelEnv(ParallelEnv):
     warning once per test; filter it with ``warnings.filterwarnings("ignore",
     category=mrta_env.ResetOptionWarning)`` if it is in the way.
 
+    When tasks arrive over time the retire rule waits for the last arrival: while more tasks
+    will arrive (the arrival schedule is public) no robot retires by itself, and the
+    allocators' rules do the same (a Hungarian robot whose schedule is done waits for the
+    re-plan). A robot that retired is not called back, so a later failure can strand tasks
+    that it could have done (``stranded_by`` then names both).
+
     ## Stepping
 
     Physics runs at ``physics_dt`` (1/60 s), sensing, radio, controller and task events every
     ``control_period`` (0.1 s). ``decision_mode="event"`` (default): one ``step`` runs until
     a decision is due (a task arrived, an inspection was performed or a task completed, and
     some free robot has a claimable task) or the episode ends. ``decision_mode="fixed"``: one
-    ``step`` lasts ``fixed_period`` seconds. Wheels mode steps one control period.
+    ``step`` lasts ``fixed_period`` seconds. Wheels mode steps one control period. A step
+    runs at most :data:`~mrta_env.sim.guards.STEP_WORK_LIMIT` events or control ticks and
+    then returns with nothing due (the next step carries on), so that a huge ``max_time``
+    with nothing left to happen never keeps one call from returning.
 
     ## Integrations
 
@@ -253,6 +268,7 @@ class MRTAParallelEnv(ParallelEnv):
         self._cycles = 0  # steps of this episode
         self._cut = False  # the episode was truncated at max_cycles steps
         self._headless_said = False  # the human-mode warning without a display was given
+        self._still_mail: Counter[str] = Counter()  # what those steps delivered
         self._observed = np.zeros(m, dtype=bool)  # robots in play at the last observation
         self._obs = np.zeros((m, self._mode.box.shape[0]), dtype=np.float32)
         self._masks = np.zeros((m, self._mode.n_actions), dtype=np.int8)
@@ -316,6 +332,7 @@ class MRTAParallelEnv(ParallelEnv):
         self.agents = [a for a, i in self.agent_index.items() if constant or alive[i]]
         self._still_steps = 0
         self._cycles, self._cut = 0, False
+        self._still_mail.clear()
         reset_events = tuple(w.events)
         self._events_seen = len(reset_events)
         if w.wheel_override is None and self.config.action_mode == "wheels":
@@ -355,7 +372,6 @@ class MRTAParallelEnv(ParallelEnv):
                 w.advance("event")
             else:
                 w.advance("duration", self.config.fixed_period)
-        self._check_livelock(t0)
         self._cycles += 1
         cut = self.max_cycles is not None and self._cycles >= self.max_cycles
         self._cut = cut and not w.finished
@@ -370,6 +386,7 @@ class MRTAParallelEnv(ParallelEnv):
         self.agents = [a for a in acting if not (terminations[a] or truncations[a])] \
             if any(terminations.values()) or any(truncations.values()) else acting
         self._publish(w.board_view(events), live_before if over else w.alive.copy())
+        self._check_livelock(t0)
         obs = self._observations(acting)
         infos = self._infos(acting, counts, invalid, lost)
         if np.count_nonzero(live_before) == len(live_before):  # all (cheaper on a few)
@@ -385,15 +402,25 @@ class MRTAParallelEnv(ParallelEnv):
     def _check_livelock(self, t0: float) -> None:
         """Distributed mode: steps return without the clock moving while robots have mail; an
         allocator protocol that answers every message with messages would never let time
-        move. Raise after :data:`MAX_STILL_STEPS` such steps in a row."""
+        move. After :data:`MAX_STILL_STEPS` such steps in a row, raise
+        :class:`~mrta_env.sim.guards.LivelockError` naming the messages (kind, sender) and
+        the timers that those steps handed to the allocators, most frequent first."""
         if self.world.time > t0:
             self._still_steps = 0
+            self._still_mail.clear()
             return
         self._still_steps += 1
+        for agent, extras in zip(self.possible_agents, self._extras or ()):
+            self._still_mail.update(f"{m.kind} from {self.possible_agents[m.sender]}"
+                                    for m in extras.get("inbox", ()))
+            if extras.get("timer"):
+                self._still_mail[f"timer of {agent}"] += 1
         if self._still_steps > MAX_STILL_STEPS:
-            raise RuntimeError(f"{MAX_STILL_STEPS} steps in a row at t = {t0:.3f} s without "
-                               "the clock moving: the allocators' messages answer each other "
-                               "for ever (a protocol livelock)")
+            looping = ", ".join(f"{what} x {n}" for what, n in self._still_mail.most_common(8))
+            raise LivelockError(f"{MAX_STILL_STEPS} steps in a row at t = {t0:.3f} s without "
+                                "the clock moving: the allocators' messages answer each other "
+                                f"for ever (a protocol livelock); delivered in those steps: "
+                                f"{looping or 'nothing'}")
 
     def _publish(self, board: BoardView, observed: np.ndarray) -> None:
         """The step's outcome for the agents: the board view (the truth), each robot's own
