@@ -11,14 +11,17 @@ __all__ = ["episode_ends"]
 
 
 def episode_ends(world: World, acting: list[str], agent_index: Mapping[str, int],
-                 agent_set: str, cut: bool = False) -> tuple[dict[str, bool], dict[str, bool]]:
+                 agent_set: str, cut: bool = False, finished: bool | None = None
+                 ) -> tuple[dict[str, bool], dict[str, bool]]:
     """Terminations and truncations of the ``acting`` agents (``agent_index``: agent -> robot
     index) after a step: every agent terminates when the episode is finished; otherwise,
     with ``agent_set="shrinking"``, each robot out of play terminates alone. A truncated
     episode (the clock reached ``max_time``, or ``cut``: the env's ``max_cycles`` steps are
-    done) truncates every agent not terminated."""
+    done) truncates every agent not terminated. ``finished``: ``world.finished``, when the
+    caller has it."""
     w = world
-    finished = w.finished
+    if finished is None:
+        finished = w.finished
     truncated = (w.truncated or cut) and not finished
     if agent_set == "constant" or finished:
         term = dict.fromkeys(acting, bool(finished))

@@ -373,16 +373,17 @@ class MRTAParallelEnv(ParallelEnv):
             else:
                 w.advance("duration", self.config.fixed_period)
         self._cycles += 1
+        finished = w.finished
         cut = self.max_cycles is not None and self._cycles >= self.max_cycles
-        self._cut = cut and not w.finished
+        self._cut = cut and not finished
         events = tuple(w.events[self._events_seen:])
         self._events_seen = len(w.events)
         counts = reward_terms(events, (w.time - t0) if work_before else 0.0,
                               sum(invalid.values()))
         reward = team_reward(counts, self.config.rewards)
         terminations, truncations = episode_ends(w, acting, self.agent_index,
-                                                 self.config.agent_set, cut)
-        over = w.finished or w.truncated or cut
+                                                 self.config.agent_set, cut, finished)
+        over = finished or w.truncated or cut
         self.agents = [a for a in acting if not (terminations[a] or truncations[a])] \
             if any(terminations.values()) or any(truncations.values()) else acting
         self._publish(w.board_view(events), live_before if over else w.alive.copy())

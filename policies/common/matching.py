@@ -57,6 +57,8 @@ def greedy_matching(key: np.ndarray, eligible: np.ndarray, maximize: bool = Fals
         return RoundResult(assignment, bids)
     rows = np.flatnonzero(eligible.any(axis=1))
     cols = np.flatnonzero(eligible.any(axis=0))
+    if len(rows) == 1 or len(cols) == 1:  # most decision points: one round settles them
+        return _one_round(key, eligible, rows, cols, maximize, assignment, bids)
     sub = key[rows][:, cols]
     W = np.where(eligible[rows][:, cols], -sub if maximize else sub, np.inf)
     last = np.full(len(rows), -1, dtype=np.int64)
@@ -76,6 +78,26 @@ def greedy_matching(key: np.ndarray, eligible: np.ndarray, maximize: bool = Fals
         keep_c[best[won]] = False
         W = W[keep_r][:, keep_c]
         rows, cols, last = rows[keep_r], cols[keep_c], last[keep_r]
+    return RoundResult(assignment, bids)
+
+
+def _one_round(key: np.ndarray, eligible: np.ndarray, rows: np.ndarray, cols: np.ndarray,
+               maximize: bool, assignment: np.ndarray, bids: np.ndarray) -> RoundResult:
+    """:func:`greedy_matching` where one robot or one task is eligible: the first round of
+    its loop settles it (the same argmins, ties to the lower index, the same bids)."""
+    W = np.where(eligible[rows][:, cols], -key[rows][:, cols] if maximize
+                 else key[rows][:, cols], np.inf)
+    if len(rows) == 1:  # one robot: its best task, if that is finite
+        k = int(W[0].argmin())
+        if np.isfinite(W[0, k]):
+            assignment[rows[0]] = cols[k]
+            bids[rows[0]] = 1
+        return RoundResult(assignment, bids)
+    col = W[:, 0]  # one task: every robot with a finite key bids once, the best one wins
+    live = np.isfinite(col)
+    if live.any():
+        bids[rows[live]] = 1
+        assignment[rows[int(np.where(live, col, np.inf).argmin())]] = cols[0]
     return RoundResult(assignment, bids)
 
 
