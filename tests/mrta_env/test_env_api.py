@@ -11,6 +11,9 @@ def _random_valid(obs, agents, rng):
     return {a: int(rng.choice(np.flatnonzero(obs[a]["action_mask"]))) for a in agents}
 
 
+# PettingZoo's API tests reset with options={"options": 1} on purpose: the env names the
+# option it ignores (ResetOptionWarning, see mrta_env.api.env); expected here
+@pytest.mark.filterwarnings("ignore::mrta_env.ResetOptionWarning")
 def test_parallel_api(world_file):
     env = mrta_env.parallel_env(num_robots=5, task_file=str(world_file))
     parallel_api_test(env, num_cycles=200)
@@ -23,6 +26,9 @@ def test_parallel_seed(world_file):
 
 
 # a robot that retires observes zeros (by design), which PettingZoo's AEC test flags
+# PettingZoo's API tests reset with options={"options": 1} on purpose: the env names the
+# option it ignores (ResetOptionWarning, see mrta_env.api.env); expected here
+@pytest.mark.filterwarnings("ignore::mrta_env.ResetOptionWarning")
 @pytest.mark.filterwarnings("ignore:Observation numpy array is all zeros")
 def test_aec_api(world_file):
     env = mrta_env.env(num_robots=5, task_file=str(world_file))

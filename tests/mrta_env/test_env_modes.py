@@ -182,6 +182,9 @@ def test_shrinking_agent_set_lets_retired_robots_leave():
     assert all(term[a] for a in out) and not set(out) & set(env.agents)
 
 
+# PettingZoo's API tests reset with options={"options": 1} on purpose: the env names the
+# option it ignores (ResetOptionWarning, see mrta_env.api.env); expected here
+@pytest.mark.filterwarnings("ignore::mrta_env.ResetOptionWarning")
 @pytest.mark.parametrize("kw", [{"agent_set": "constant", "infos": "numeric"},
                                 {"observation": "features", "agent_set": "constant"}])
 def test_parallel_api_in_the_other_modes(world_file, kw):

@@ -185,6 +185,9 @@ def test_pose_broadcasts_are_counted_as_in_the_physics_model():
     assert seen == pytest.approx(math.floor(t / 0.5 + 1e-9) * 0.5)
 
 
+# PettingZoo's API tests reset with options={"options": 1} on purpose: the env names the
+# option it ignores (ResetOptionWarning, see mrta_env.api.env); expected here
+@pytest.mark.filterwarnings("ignore::mrta_env.ResetOptionWarning")
 def test_observations_stay_in_their_spaces_and_the_api_holds():
     env = mrta_env.parallel_env(num_robots=5, task_file=mrta_env.worlds.path("t06_w02"),
                                 motion="kinematic", invalid_action="ignore")
