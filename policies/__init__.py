@@ -56,7 +56,14 @@ from .registry import (
     style,
     unregister,
 )
-from .rollout import RuleWarning, apply_decision, check_env, rollout
+from .rollout import (
+    RuleWarning,
+    UnsupportedScenarioError,
+    apply_decision,
+    check_env,
+    check_scenario,
+    rollout,
+)
 from .spatial_queue import SpatialQueueAllocator
 from .spec import AllocatorSpec, Style
 
@@ -66,6 +73,7 @@ __all__ = [
     "GreedyAllocator", "HasRules", "HungarianAllocator", "HungarianOnlineAllocator",
     "LookaheadAllocator", "RandomAllocator", "RobotAct", "RobotProtocol", "RobotView",
     "RuleWarning", "Snapshot", "SnapshotAllocator", "SpatialQueueAllocator", "Style",
+    "UnsupportedScenarioError", "check_scenario",
     "TeamSpec", "allocator_stats", "apply_decision", "as_distributed", "canonical_name",
     "check_env", "check_name", "make_allocator", "make_env", "register", "reset_options",
     "rollout", "spec", "spec_of", "specs", "style", "unregister",

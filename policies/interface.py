@@ -101,7 +101,9 @@ class Decision:
 class TeamSpec:
     """What an allocator may know before an episode: the agent names, the task capacity, the
     robots' top speed (m/s), the inspection dwell time (s), the coordination mode and, for
-    the distributed mode, the bidding rounds' collection window (s)."""
+    the distributed mode, the bidding rounds' collection window (s); the ``objective`` the
+    episode measures (:data:`mrta_env.config.OBJECTIVES`) and what happens to a task at its
+    deadline (``expired``: ``"remove"`` or ``"penalty"``)."""
 
     agents: tuple[str, ...]
     max_tasks: int
@@ -109,6 +111,8 @@ class TeamSpec:
     dwell_time: float = 0.0
     coordination: str = "ideal"
     bid_window: float = 0.5
+    objective: str = "makespan"
+    expired: str = "remove"
 
     @classmethod
     def from_env(cls, env: Any) -> TeamSpec:
@@ -118,7 +122,8 @@ class TeamSpec:
                    speed=float(cfg.robot.max_wheel_speed),
                    dwell_time=float(cfg.inspection.dwell_time),
                    coordination=str(cfg.coordination),
-                   bid_window=float(cfg.distributed.bid_window))
+                   bid_window=float(cfg.distributed.bid_window),
+                   objective=str(cfg.objective), expired=str(cfg.deadlines.expired))
 
 
 @runtime_checkable

@@ -8,19 +8,47 @@ from typing import TYPE_CHECKING, Any
 from mrta_env.sim.guards import ProgressError
 
 from .interface import Allocator, Decision, TeamSpec
-from .registry import as_distributed, reset_options
+from .registry import as_distributed, reset_options, spec_of
 
 if TYPE_CHECKING:
     from mrta_env import MRTAParallelEnv
 
-__all__ = ["RuleWarning", "apply_decision", "check_env", "check_task_actions", "describe",
-           "rollout", "send", "with_boards"]
+__all__ = ["RuleWarning", "UnsupportedScenarioError", "apply_decision", "check_env",
+           "check_scenario", "check_task_actions", "describe", "rollout", "send",
+           "with_boards"]
 
 
 class RuleWarning(UserWarning):
     """The env does not run as the allocator's rules need (for example a wrapper dropped the
     reset options, so that the env retires useless robots while the allocator keeps them
     running to the end)."""
+
+
+class UnsupportedScenarioError(ValueError):
+    """The env's world uses a scenario feature (priorities, deadlines) that the allocator does
+    not declare it handles (:attr:`policies.spec.AllocatorSpec.handles`)."""
+
+
+def check_scenario(env: MRTAParallelEnv, allocator: Allocator) -> None:
+    """Refuse, naming the allocator and the features, an allocator that does not declare it
+    handles every scenario feature of ``env``'s world (``env.scenario_features``): its spec's
+    ``handles`` for a registered allocator, else its own ``handles`` attribute (none: it
+    handles only the thesis's world)."""
+    features = frozenset(getattr(env, "scenario_features", frozenset()))
+    if not features:
+        return
+    found = spec_of(allocator)
+    name = found.name if found is not None else getattr(allocator, "name",
+                                                        type(allocator).__name__)
+    handles = found.handles if found is not None else frozenset(
+        getattr(allocator, "handles", frozenset()))
+    missing = sorted(features - handles)
+    if missing:
+        raise UnsupportedScenarioError(
+            f"allocator {name} does not handle the scenario feature(s) "
+            f"{', '.join(map(repr, missing))} of this world (it declares handles="
+            f"{sorted(handles)}); run it on a world without them, or declare and implement "
+            "them in its AllocatorSpec (docs/adding-an-allocator.md)")
 
 
 def check_env(env: MRTAParallelEnv, allocator: Allocator) -> list[str]:
@@ -100,13 +128,16 @@ def rollout(env: MRTAParallelEnv, allocator: Allocator, seed: int | None = None,
     broadcasts of the final events (the last task-performed signals) are counted; its actions
     are dropped. ``max_steps`` bounds the decision steps (None: until the episode ends).
 
-    An env that does not follow the allocator's rules after the reset (a wrapper that drops
+    An allocator that does not handle a scenario feature of the env's world is refused
+    first (:func:`check_scenario`, :class:`UnsupportedScenarioError`). An env that does not
+    follow the allocator's rules after the reset (a wrapper that drops
     the reset options) gets a :class:`RuleWarning` naming the rule. When simulated time stops
     (a :class:`~mrta_env.sim.guards.ProgressError`: a protocol livelock, a stalled clock) the
     error is raised again with the allocator's name and its state (each robot's protocol
     state in the distributed mode) added.
     """
     check_task_actions(env)
+    check_scenario(env, allocator)
     options = reset_options(allocator)
     observations, infos = env.reset(seed=seed, options=options or None)
     for problem in check_env(env, allocator):

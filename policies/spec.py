@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from mrta_env import MessageKind
+from mrta_env.sim.scenario import FEATURES
 
 from .common.protocol import RobotProtocol
 from .interface import Allocator, TeamSpec
@@ -68,7 +69,11 @@ class AllocatorSpec:
     ``retire``: its default retire rule (``"when_useless"`` or ``"at_end"``; None for one
     without the option). ``variants``: other readings that the thesis grid runs beside it
     (full names with options). ``style``: labels and colours. ``in_grid``: whether the
-    evaluation's default grids include it.
+    evaluation's default grids include it. ``handles``: the scenario features beyond the
+    thesis's world that it plans for (a subset of :data:`mrta_env.sim.scenario.FEATURES`:
+    ``"priorities"``, ``"deadlines"``); :func:`policies.rollout` refuses it, by name, in a
+    world that uses a feature it does not declare (the default, empty: only the thesis's
+    world).
     """
 
     name: str
@@ -81,6 +86,7 @@ class AllocatorSpec:
     retire: str | None = "when_useless"
     variants: tuple[str, ...] = ()
     in_grid: bool = False
+    handles: frozenset[str] = frozenset()
 
     def __post_init__(self) -> None:
         if not self.name.isidentifier():
@@ -91,6 +97,10 @@ class AllocatorSpec:
         if self.retire is not None and self.retire not in RETIRE_RULES:
             raise ValueError(f"allocator {self.name}: retire must be one of {RETIRE_RULES} "
                              f"or None, got {self.retire!r}")
+        unknown = sorted(set(self.handles) - set(FEATURES))
+        if unknown:
+            raise ValueError(f"allocator {self.name}: handles names unknown scenario "
+                             f"feature(s) {unknown}; known: {FEATURES}")
         for variant in self.variants:
             if not variant.startswith(self.name + "["):
                 raise ValueError(f"allocator {self.name}: variant {variant!r} must read "

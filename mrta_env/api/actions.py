@@ -73,6 +73,8 @@ def why_masked(world: World, mode: ObservationMode, agent: str, robot: int,
         why = "the task has not arrived"
     elif b.complete[task]:
         why = "the task is complete"
+    elif b.expired[task]:
+        why = "the task expired (its deadline passed)"
     elif b.assigned[task] >= 0:
         why = f"robot {b.assigned[task]} holds the task"
     else:

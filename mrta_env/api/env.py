@@ -150,7 +150,9 @@ class MRTAParallelEnv(ParallelEnv):
     ## Rewards
 
     A team reward, the same for every agent in play: named terms times weights from
-    ``rewards`` (see :mod:`mrta_env.api.rewards`); a robot already out of play gets 0.
+    ``rewards`` (see :mod:`mrta_env.api.rewards`); a robot already out of play gets 0. The
+    counts follow ``objective``: with ``"weighted_completion"`` the time term counts
+    priority-weighted task-seconds and completions count their priorities.
 
     {{reward table}}
 
@@ -161,10 +163,12 @@ class MRTAParallelEnv(ParallelEnv):
 
     ## Episode End
 
-    Termination when every task is complete and no more will arrive, when the tasks left can
+    Termination when every task is complete (or expired at its deadline) and no more will
+    arrive, when the tasks left can
     never complete (each needs more inspections than the robots still in play that have not
     inspected it: after failures or retirements), or when no robot is left in play (every
-    agent terminates). ``metrics()["end_reason"]`` says which: ``"complete"``, ``"stranded"``
+    agent terminates). ``metrics()["end_reason"]`` says which: ``"complete"``, ``"expired"``
+    (every task complete or expired, some expired), ``"stranded"``
     (``stranded_by``: ``"failures"``, ``"retirements"`` or both), ``"truncated"``.
     A robot whose controller terminates (it is free and can inspect no task on the board and
     no more tasks will arrive, or the allocator retired it with :meth:`retire`) is out of
@@ -377,8 +381,11 @@ class MRTAParallelEnv(ParallelEnv):
         self._cut = cut and not w.finished
         events = tuple(w.events[self._events_seen:])
         self._events_seen = len(w.events)
+        objective = self.config.objective
         counts = reward_terms(events, (w.time - t0) if work_before else 0.0,
-                              sum(invalid.values()))
+                              sum(invalid.values()), objective,
+                              w.weighted_wait(t0, w.time) if objective ==
+                              "weighted_completion" else 0.0, w.board.priority)
         reward = team_reward(counts, self.config.rewards)
         terminations, truncations = episode_ends(w, acting, self.agent_index,
                                                  self.config.agent_set, cut)
@@ -462,6 +469,14 @@ class MRTAParallelEnv(ParallelEnv):
         return out
 
     # ----------------------------------------------------------------- the allocators' side
+    @property
+    def scenario_features(self) -> frozenset[str]:
+        """The scenario features this env's world uses beyond the thesis's
+        (:data:`mrta_env.sim.scenario.FEATURES`: ``"priorities"`` under a weighted
+        objective, ``"deadlines"`` when some task has one); an allocator runs here only if
+        it handles them all (:func:`policies.rollout` refuses it otherwise)."""
+        return self.world.scenario.features
+
     def board_view(self, agent: str) -> BoardView:
         """What ``agent`` knows of the task board at the current decision: task positions,
         remaining inspections, holders, who inspected what, every robot's GPS pose and

@@ -59,13 +59,45 @@ def robot_metrics(world: World, names: list[str]) -> list[dict[str, Any]]:
 
 def task_metrics(world: World) -> list[dict[str, Any]]:
     """One dict per task that arrived: its id, position ``x``, ``y`` (m), required
-    inspections, arrival time (s) and completion time (s, None while incomplete)."""
+    inspections, arrival time (s), completion time (s, None while incomplete), priority,
+    absolute deadline (s, None: none) and expiry time (s, None unless it expired)."""
     b = world.board
     return [{"task": int(j), "x": float(b.xy[j, 0]), "y": float(b.xy[j, 1]),
              "inspections": int(b.required[j]),
              "arrival_time": float(b.arrival_time[j]),
-             "completion_time": float(b.completion_time[j]) if b.complete[j] else None}
+             "completion_time": float(b.completion_time[j]) if b.complete[j] else None,
+             "priority": float(b.priority[j]),
+             "deadline": float(b.deadline[j]) if np.isfinite(b.deadline[j]) else None,
+             "expired_at": float(b.expiry_time[j]) if b.expired[j] else None}
             for j in np.flatnonzero(b.arrived)]
+
+
+def objective_metrics(world: World) -> dict[str, Any]:
+    """The measures of the objectives (s, priority-weighted): ``weighted_completion_time``
+    (the sum over completed tasks of priority x completion time, s), ``tasks_missed`` (tasks
+    not completed by their deadline: expired, completed late, or left without completion
+    past it), ``missed_weighted`` (their priorities summed), ``weighted_lateness`` (over the
+    tasks that did not expire, the sum of priority x max(0, completion time or, if not
+    completed, the episode's time - deadline), s: the measure of ``deadlines.expired=
+    "penalty"``) and
+    ``objective_value``: the selected objective's measure (the makespan is
+    ``completion_time``)."""
+    b, now = world.board, world.time
+    arrived = b.arrived
+    done = arrived & b.complete
+    finish = np.where(done, b.completion_time, now)
+    late = arrived & np.isfinite(b.deadline) & (b.expired | (finish > b.deadline + 1e-9))
+    lateness = np.where(late & ~b.expired, np.maximum(finish - b.deadline, 0.0), 0.0)
+    wct = float(np.dot(b.priority[done], b.completion_time[done]))
+    missed = float(b.priority[late].sum())
+    out = {"weighted_completion_time": wct, "tasks_missed": int(np.count_nonzero(late)),
+           "tasks_expired": int(np.count_nonzero(b.expired)), "missed_weighted": missed,
+           "weighted_lateness": float(np.dot(b.priority, np.where(arrived, lateness, 0.0)))}
+    objective = world.cfg.objective
+    out["objective"] = objective
+    out["objective_value"] = (float(np.max(world.accounts.sim_time)) if objective == "makespan"
+                              else wct if objective == "weighted_completion" else missed)
+    return out
 
 
 def episode_metrics(world: World, names: list[str]) -> dict[str, Any]:
@@ -79,7 +111,8 @@ def episode_metrics(world: World, names: list[str]) -> dict[str, Any]:
     with tasks left that the robots in play can never do, or no robot left in play),
     ``"truncated"`` or, mid-episode, ``"running"``; ``stranded_by`` says why tasks were
     left (``["failures"]``, ``["retirements"]`` or both; empty unless stranded).
-    ``arrivals_deferred``: Poisson arrivals that waited for room on a full board."""
+    ``arrivals_deferred``: Poisson arrivals that waited for room on a full board. The
+    objectives' measures: :func:`objective_metrics`."""
     robots = robot_metrics(world, names)
     board = world.board
     reason = world.end_reason()
@@ -121,6 +154,7 @@ def episode_metrics(world: World, names: list[str]) -> dict[str, Any]:
                      for t, r, why in world.failures],
         "tasks_released": [{"task": int(j), "holder": names[h], "time": float(t)}
                            for t, j, h in world.releases],
+        **objective_metrics(world),
         "robots": robots,
         "tasks": task_metrics(world),
     }

@@ -10,7 +10,8 @@ SI units everywhere (metres, seconds, radians, kilograms).
 | ``robot`` | :class:`RobotConfig` (body, drive, energy), :class:`SensorConfig` |
 | ``controller`` | :class:`ControllerConfig` (subsumption gains) |
 | ``radio`` | :class:`RadioConfig` |
-| ``tasks`` | :class:`TaskSpec`, :class:`ArrivalConfig`, :class:`InspectionConfig` |
+| ``tasks`` | :class:`TaskSpec`, :class:`ArrivalConfig`, :class:`InspectionConfig`,
+  :class:`DeadlineConfig`, the objectives |
 | ``rewards`` | :class:`RewardConfig` |
 | ``observation`` | :class:`ObservationBounds`, :class:`FeatureConfig` |
 | ``motion`` | the registry of motion models by name; :class:`KinematicConfig` |
@@ -44,10 +45,20 @@ from .observation import FeatureConfig, ObservationBounds
 from .radio import RadioConfig
 from .rewards import RewardConfig
 from .robot import RobotConfig, SensorConfig
-from .tasks import ARRIVAL_MODES, ArrivalConfig, InspectionConfig, TaskSpec
+from .tasks import (
+    ARRIVAL_MODES,
+    DEADLINE_REFERENCES,
+    EXPIRED_RULES,
+    OBJECTIVES,
+    ArrivalConfig,
+    DeadlineConfig,
+    InspectionConfig,
+    TaskSpec,
+)
 
 __all__ = [
-    "ACTION_MODES", "AGENT_SETS", "ARRIVAL_MODES", "COORDINATION_MODES", "DECISION_MODES",
+    "ACTION_MODES", "AGENT_SETS", "ARRIVAL_MODES", "COORDINATION_MODES", "DEADLINE_REFERENCES",
+    "DECISION_MODES", "EXPIRED_RULES", "OBJECTIVES", "DeadlineConfig",
     "INFOS", "INVALID_ACTIONS", "MOTION_MODELS", "OBSERVATIONS", "ArenaConfig",
     "ArrivalConfig", "ConfigError", "ControllerConfig", "DistributedConfig", "EnvConfig",
     "FaultConfig", "FeatureConfig", "InspectionConfig", "KinematicConfig", "MotionModel",

@@ -26,7 +26,7 @@ from .physics import check_physics
 from .radio import RadioConfig
 from .rewards import RewardConfig
 from .robot import RobotConfig, SensorConfig
-from .tasks import ArrivalConfig, InspectionConfig, TaskSpec
+from .tasks import OBJECTIVES, ArrivalConfig, DeadlineConfig, InspectionConfig, TaskSpec
 
 __all__ = ["ACTION_MODES", "AGENT_SETS", "DECISION_MODES", "INFOS", "INVALID_ACTIONS",
            "OBSERVATIONS", "EnvConfig", "make_config"]
@@ -87,6 +87,13 @@ class EnvConfig:
     ``"constant"`` (it stays, observing zeros, until the episode ends). The API layer's
     manual (:class:`mrta_env.MRTAParallelEnv`) details the last four.
 
+    ``objective``: what the rewards and the headline metric measure (:data:`OBJECTIVES`):
+    ``"makespan"`` (default, the thesis's: the completion time), ``"weighted_completion"``
+    (the priority-weighted sum of the tasks' completion times) or ``"missed_weighted"``
+    (the priority-weighted count of tasks that missed their deadline); ``deadlines`` what
+    a task's deadline means (:class:`DeadlineConfig`). Non-default objectives and deadlines
+    need ``coordination="ideal"`` for now.
+
     Values are type-checked by :meth:`from_dict` (numpy scalars become Python numbers) and
     physically checked by :func:`mrta_env.config.physics.check_physics` (time steps against
     the robot's speed and time constants, floor friction). Every period has a lower bound
@@ -130,6 +137,8 @@ class EnvConfig:
     kinematic: KinematicConfig = field(default_factory=KinematicConfig)
     distributed: DistributedConfig = field(default_factory=DistributedConfig)
     faults: FaultConfig = field(default_factory=FaultConfig)
+    objective: str = "makespan"
+    deadlines: DeadlineConfig = field(default_factory=DeadlineConfig)
 
     def __post_init__(self) -> None:
         self._check_timing()
@@ -227,6 +236,11 @@ class EnvConfig:
                f"retired_robots must be 'remove' or 'stay', got {self.retired_robots!r}")
         check(isinstance(self.auto_retire, bool),
                f"auto_retire must be True or False, got {self.auto_retire!r}")
+        check(self.objective in OBJECTIVES,
+              f"objective must be one of {OBJECTIVES}, got {self.objective!r}")
+        check(not (self.coordination == "distributed" and self.objective != "makespan"),
+              f"objective={self.objective!r} needs coordination='ideal' (the distributed "
+              "protocols plan for the makespan only)")
         check(self.invalid_action in INVALID_ACTIONS,
                f"invalid_action must be one of {INVALID_ACTIONS}, got {self.invalid_action!r}")
 

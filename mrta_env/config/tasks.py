@@ -38,6 +38,37 @@ class InspectionConfig:
 
 ARRIVAL_MODES = ("static", "scheduled", "poisson")
 
+# what the episode's rewards and its headline metric measure (EnvConfig.objective)
+OBJECTIVES = ("makespan", "weighted_completion", "missed_weighted")
+DEADLINE_REFERENCES = ("absolute", "arrival")
+EXPIRED_RULES = ("remove", "penalty")
+
+
+@dataclass(frozen=True)
+class DeadlineConfig:
+    """What a task's ``deadline`` means (:class:`TaskSpec`).
+
+    ``reference``: ``"absolute"`` (default: the deadline is a time, s, not before the task's
+    arrival) or ``"arrival"`` (seconds after the task arrives on the board). ``expired``:
+    ``"remove"`` (default: at its deadline a task leaves the board unfinished, an
+    ``expiry`` event; robots driving to or inspecting it are freed, an ``abandon`` event
+    each, and no inspection of it begins from that instant on) or ``"penalty"`` (it stays
+    and may still be completed; its lateness counts in the metrics). A task expires at the
+    first instant ``t >= deadline`` the world looks (the kinematic model at that exact
+    time, the physics model at the first control tick at or after it), before the
+    inspections of that instant: a robot that reaches the task at its deadline is too
+    late."""
+
+    reference: str = "absolute"
+    expired: str = "remove"
+
+    def __post_init__(self) -> None:
+        check(self.reference in DEADLINE_REFERENCES,
+              f"deadlines.reference must be one of {DEADLINE_REFERENCES}, got "
+              f"{self.reference!r}")
+        check(self.expired in EXPIRED_RULES,
+              f"deadlines.expired must be one of {EXPIRED_RULES}, got {self.expired!r}")
+
 
 @dataclass(frozen=True)
 class ArrivalConfig:
@@ -85,7 +116,15 @@ class ArrivalConfig:
 @dataclass(frozen=True)
 class TaskSpec:
     """One task of a task list: centroid ``(x, y)`` (m), required ``inspections`` (distinct
-    robots), ``arrival_time`` (s), optional ``deadline`` (s, informational) and ``priority``."""
+    robots), ``arrival_time`` (s), optional ``deadline`` (s) and ``priority`` (a positive
+    weight, 1 by default).
+
+    ``deadline``: the task expires then (see :class:`DeadlineConfig`): an absolute time (s,
+    the default ``deadlines.reference="absolute"``; it must not be before ``arrival_time``,
+    checked where the world is built, which knows the reference) or
+    seconds after the task's arrival (``reference="arrival"``). ``priority`` weights the
+    task in the objectives ``"weighted_completion"`` and ``"missed_weighted"`` (see
+    :data:`OBJECTIVES`)."""
 
     x: float
     y: float
@@ -103,5 +142,6 @@ class TaskSpec:
         non_negative("task.arrival_time", self.arrival_time)
         if self.deadline is not None:
             finite("task.deadline", self.deadline)
-            check(self.deadline >= self.arrival_time, "task.deadline must be >= arrival_time")
+            non_negative("task.deadline", self.deadline)
         finite("task.priority", self.priority)
+        positive("task.priority", self.priority)

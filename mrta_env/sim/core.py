@@ -39,8 +39,16 @@ which raises :class:`~mrta_env.sim.guards.InvariantError` rather than mend a bre
 A failure scheduled for a robot that is already out of play means nothing: retiring a robot
 clears its pending failure (:meth:`World.retire`), as failing it does.
 
+Deadlines (``TaskSpec.deadline``, :class:`~mrta_env.config.DeadlineConfig`): with
+``deadlines.expired="remove"`` a task still on the board at its deadline expires
+(:meth:`World._expire`, called by each motion model after the arrivals and before the
+inspections of an instant): the robots holding it are freed (``abandon``), it leaves the
+board unfinished (``expiry``), and no inspection of it begins from then on (checked in
+:meth:`World._begin_inspection`).
+
 How an episode ends (:meth:`World.end_reason`): ``"complete"`` (every task arrived and is
-complete), ``"stranded"`` (over with tasks left: no more will arrive and every task left needs
+complete), ``"expired"`` (every task arrived and is complete or expired, some expired),
+``"stranded"`` (over with tasks left: no more will arrive and every task left needs
 more inspections than the robots still in play that have not inspected it can give, or every
 robot is out of play; :meth:`World.stranded_by` says whether failures, retirements or both took
 those robots out), ``"truncated"`` (``max_time`` with work left) or ``"running"``.
@@ -59,7 +67,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..config import EnvConfig
+from ..config import EnvConfig, TaskSpec
 from .accounts import RobotAccounts
 from .arrivals import make_arrivals
 from .coordination import Coordination, make_coordination
@@ -171,6 +179,9 @@ class World(ABC):
         # (begin s, end s, robot, task) of every inspection, in the order they ended
         self.inspection_spans: list[tuple[float, float, int, int]] = []
         self._pending_events: list[Event] = []
+        # s: the earliest deadline of a task on the board (inf: none, or deadlines.expired
+        # is "penalty", where tasks do not leave the board)
+        self.next_expiry = math.inf
         self._ready = True
         self.time = 0.0
         self._start()
@@ -314,10 +325,13 @@ class World(ABC):
 
     def end_reason(self) -> str:
         """How the episode stands: ``"complete"`` (every task arrived and is complete),
+        ``"expired"`` (every task arrived and is complete or expired, some expired),
         ``"stranded"`` (finished with tasks left, see :attr:`finished`), ``"truncated"``
         (the clock reached ``max_time`` with work left) or ``"running"``."""
         if self.finished:
             done = not self.board.n_active and math.isinf(self.arrivals.next_time)
+            if done and np.count_nonzero(self.board.expired):
+                return "expired"
             return "complete" if done else "stranded"
         return "truncated" if self.truncated else "running"
 
@@ -329,7 +343,7 @@ class World(ABC):
         if self.end_reason() != "stranded":
             return ()
         board = self.board
-        left = ~board.complete  # on the board, or still to arrive
+        left = ~board.complete & ~board.expired  # on the board, or still to arrive
         could = (~board.inspected & left[None, :]).any(axis=1)  # (m,) could have helped
         out = []
         if np.count_nonzero(could & (self.status == FAILED)):
@@ -486,11 +500,56 @@ class World(ABC):
         active_xy = self.board.xy[self.board.active]
         new = []
         for task_id, spec in self.arrivals.pop_due(self.time + 1e-9, active_xy):
-            self.board.add(task_id, spec, self.time)
+            self.board.add(task_id, spec, self.time, self._deadline_of(spec))
             self._log("arrival", -1, task_id)
             new.append(task_id)
         if new and self.time > 0:
             self.coordination.on_arrivals(self, np.array(new))
+
+    def _deadline_of(self, spec: TaskSpec) -> float:
+        """The absolute deadline (s) of a task arriving now (inf: none); with
+        ``deadlines.expired="remove"`` it may bring :attr:`next_expiry` forward."""
+        if spec.deadline is None:
+            return math.inf
+        rules = self.cfg.deadlines
+        deadline = spec.deadline + (self.time if rules.reference == "arrival" else 0.0)
+        if rules.expired == "remove":
+            self.next_expiry = min(self.next_expiry, deadline)
+        return deadline
+
+    def _expire(self) -> None:
+        """The tasks on the board whose deadline has come (``t >= deadline``) expire, in id
+        order: every robot holding one (driving to it or inspecting it) is freed, its
+        travel wasted (an ``abandon`` event), and the task leaves the board (an ``expiry``
+        event). Called by the motion models after the arrivals and before the inspections
+        of an instant (a no-op without deadlines)."""
+        if self.time + 1e-9 < self.next_expiry:
+            return
+        board = self.board
+        due = np.flatnonzero(board.active & (board.deadline <= self.time + 1e-9))
+        for task in due.tolist():
+            for robot in np.flatnonzero((self.task == task) & (self.status <= IN_PLAY)).tolist():
+                self._began[robot] = np.nan
+                self._refuse(robot, task, "expired", kind="abandon")
+            board.expire(task, self.time)
+            self._log("expiry", -1, task)
+        left = board.deadline[board.active]
+        self.next_expiry = float(left.min()) if len(left) else math.inf
+
+    def weighted_wait(self, t0: float, t1: float) -> float:
+        """The priority-weighted time (s) that tasks spent on the board in ``[t0, t1]`` (s):
+        the sum over tasks of ``priority * |[arrival, leave) & [t0, t1]|``, where a task
+        leaves at its completion or expiry (still on the board: ``t1``). Summed over an
+        episode's steps from t = 0, the weighted completion time less the weighted arrival
+        times."""
+        b = self.board
+        if t1 <= t0 or not np.count_nonzero(b.arrived):
+            return 0.0
+        leave = np.where(b.complete, b.completion_time,
+                         np.where(b.expired, b.expiry_time, np.inf))
+        span = np.minimum(leave, t1) - np.maximum(b.arrival_time, t0)
+        span = np.where(b.arrived, np.maximum(span, 0.0), 0.0)
+        return float(np.dot(b.priority, span))
 
     def _begin_coordination(self) -> None:
         """At t = 0, after the first tasks arrived: the coordination mode's start-up."""
@@ -564,6 +623,10 @@ class World(ABC):
                                  f"{Status(self.status[robot]).name})")
         if self.board.complete[task] or self.board.inspected[robot, task]:
             raise InvariantError(f"{where}: the task is complete or it inspected it before")
+        if self.board.expired[task] or self.board.deadline[task] <= self.time + 1e-9 and \
+                self.cfg.deadlines.expired == "remove":
+            raise InvariantError(f"{where}: the task expired (deadline "
+                                 f"{self.board.deadline[task]!r} s): no inspection after it")
         other = self.inspected_now.get(task, robot)
         if other != robot:
             raise InvariantError(f"{where}: robot {other} began inspecting it at this instant "

@@ -156,6 +156,7 @@ class KinematicWorld(World):
 
     def _after_refusal(self, robot: int, task: int) -> None:
         self._stop_leg(robot)
+        self.wait_until[robot] = np.inf  # (a task that expired while it waited there)
 
     def _refuse_at_arrival(self, arrived: np.ndarray) -> np.ndarray:
         """Distributed mode: refuse the arrivals the task rules forbid (in index order);
@@ -338,7 +339,7 @@ class KinematicWorld(World):
         t1, dwell = self.leg_t1, self.dwell_end
         t = min(deadline, float(t1[t1.argmin()]), float(dwell[dwell.argmin()]),
                 self.arrivals.next_time, self.faults.next_time, self._battery_time())
-        t = min(t, self.coordination.next_event())
+        t = min(t, self.coordination.next_event(), self.next_expiry)
         if self._waiting:
             t = min(t, float(self.wait_until.min()))
         return max(t, self.time)
@@ -358,6 +359,8 @@ class KinematicWorld(World):
             due = np.flatnonzero(self.faults.fail_at <= now).tolist()
             out.append("a failure of " + ", ".join(
                 f"robot {r} ({Status(self.status[r]).name})" for r in due))
+        if self.next_expiry <= now:
+            out.append(f"a task's deadline ({self.next_expiry!r} s)")
         if self._battery_time() <= now:
             out.append("a battery running empty")
         if self.coordination.next_event() <= now:
@@ -395,6 +398,7 @@ class KinematicWorld(World):
         self._coordinate()
         if self.arrivals.next_time <= t + EPS:
             self._arrive()
+        self._expire()
         self._inspect()
         if self._pending_events:
             self._retire_finished()

@@ -207,6 +207,7 @@ class PhysicsWorld(World):
         self._radio_tick()
         self._coordinate()
         self._arrive()
+        self._expire()
         self._inspect()
         if self.watch.timeout > 0:
             self._watch_progress()

@@ -26,8 +26,10 @@ class Event:
     """Something that happened at ``time`` (s): ``kind`` is one of ``arrival``, ``claim``,
     ``inspection``, ``completion``, ``retire``, ``failure``, ``refused`` (a robot reached a
     task that was complete or being inspected by another: distributed mode), ``abandon`` (a
-    robot gave up a task it learned was complete: distributed mode), ``release`` (a failed
-    robot's task was freed); ``robot`` / ``task`` are -1 when not involved."""
+    robot gave up a task it learned was complete, distributed mode, or that expired while
+    it held it), ``release`` (a failed robot's task was freed), ``give_up`` (the progress
+    watchdog), ``expiry`` (a task reached its deadline unfinished and left the board);
+    ``robot`` / ``task`` are -1 when not involved."""
 
     time: float
     kind: str
@@ -36,4 +38,4 @@ class Event:
 
 
 DECISION_EVENTS = frozenset({"arrival", "inspection", "completion", "failure", "refused",
-                             "abandon", "release", "give_up"})
+                             "abandon", "release", "give_up", "expiry"})

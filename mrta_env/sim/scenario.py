@@ -41,12 +41,31 @@ class PoissonPlan:
 @dataclass(frozen=True)
 class Scenario:
     """What a world is built from: the task list (for Poisson arrivals, the
-    :class:`PoissonPlan` that places them), the start poses (x, y, heading in m and rad) and
-    the number of task slots."""
+    :class:`PoissonPlan` that places them), the start poses (x, y, heading in m and rad),
+    the number of task slots and the scenario :attr:`features` it uses beyond the thesis's
+    world (:data:`FEATURES`)."""
 
     tasks: tuple[TaskSpec, ...] | PoissonPlan
     start_poses: tuple[Pose, ...]
     capacity: int
+    features: frozenset[str] = frozenset()
+
+
+# the scenario features beyond the thesis's world that an allocator must declare it handles
+# (policies.spec.AllocatorSpec.handles): "priorities", a weighted objective (the tasks'
+# priorities count); "deadlines", some task has a deadline
+FEATURES = ("priorities", "deadlines")
+
+
+def scenario_features(cfg: EnvConfig, tasks: tuple[TaskSpec, ...] | PoissonPlan
+                      ) -> frozenset[str]:
+    """The :data:`FEATURES` a world of ``cfg`` with ``tasks`` uses."""
+    out = set()
+    if cfg.objective != "makespan":
+        out.add("priorities")
+    if isinstance(tasks, tuple) and any(t.deadline is not None for t in tasks):
+        out.add("deadlines")
+    return frozenset(out)
 
 
 def check_tasks(tasks: tuple[TaskSpec, ...], cfg: EnvConfig, source: str,
@@ -65,6 +84,8 @@ def check_tasks(tasks: tuple[TaskSpec, ...], cfg: EnvConfig, source: str,
         if why is not None:
             raise ConfigError(f"{where}: task {i} at ({t.x}, {t.y}) {why}; it could never be "
                               "inspected")
+        if t.deadline is not None:
+            _check_deadline(t, i, cfg, where)
         if t.inspections > cfg.num_robots:
             raise ConfigError(
                 f"{where}: task {i} needs {t.inspections} inspections but there are only "
@@ -73,6 +94,20 @@ def check_tasks(tasks: tuple[TaskSpec, ...], cfg: EnvConfig, source: str,
         warnings.warn(f"{source}: arrivals mode 'static' puts every task at t = 0 and ignores "
                       "the arrival_time column; use arrivals='scheduled' to honour it",
                       stacklevel=3)
+
+
+def _check_deadline(t: TaskSpec, i: int, cfg: EnvConfig, where: str) -> None:
+    """A task's deadline: not before its arrival (an absolute deadline), and only where the
+    coordination mode supports deadlines."""
+    if cfg.coordination != "ideal":
+        raise ConfigError(f"{where}: task {i} has a deadline (task.deadline), which needs "
+                          f"coordination='ideal' (got {cfg.coordination!r})")
+    if cfg.deadlines.reference == "absolute":
+        arrival = t.arrival_time if cfg.arrivals.mode == "scheduled" else 0.0
+        if t.deadline < arrival:
+            raise ConfigError(f"{where}: task {i}'s deadline (task.deadline = {t.deadline} s) "
+                              f"is before its arrival ({arrival} s); with "
+                              "deadlines.reference='arrival' it counts from the arrival")
 
 
 def poisson_plan(cfg: EnvConfig, reach: Reachability) -> PoissonPlan:
@@ -132,4 +167,5 @@ def build_scenario(cfg: EnvConfig) -> Scenario:
         check_tasks(tasks, cfg, "tasks", reach)
     else:
         tasks = poisson_plan(cfg, reach)
-    return Scenario(tasks=tasks, start_poses=poses, capacity=capacity)
+    return Scenario(tasks=tasks, start_poses=poses, capacity=capacity,
+                    features=scenario_features(cfg, tasks))

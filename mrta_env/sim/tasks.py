@@ -28,8 +28,8 @@ class TaskBoard:
     (robot index or -1), ``inspected`` (m, n) bool; kept with every change (the simulators
     ask at every event): :attr:`active` and :attr:`open_tasks` (read-only views), ``n_active``
     tasks on the board and ``todo`` (m,), the tasks on the board each robot has not
-    inspected. A task's deadline and priority (see
-    :class:`~mrta_env.config.TaskSpec`) are informational and not kept here.
+    inspected; ``priority`` (1 by default), ``deadline`` (s, absolute; inf: none) and
+    ``expired`` (it left the board at its deadline, unfinished: :meth:`expire`).
     """
 
     def __init__(self, capacity: int, num_robots: int) -> None:
@@ -42,6 +42,10 @@ class TaskBoard:
         self.arrived = np.zeros(capacity, dtype=bool)
         self.complete = np.zeros(capacity, dtype=bool)
         self.completion_time = np.full(capacity, np.nan)
+        self.priority = np.ones(capacity)
+        self.deadline = np.full(capacity, np.inf)
+        self.expired = np.zeros(capacity, dtype=bool)
+        self.expiry_time = np.full(capacity, np.nan)
         self.assigned = np.full(capacity, UNASSIGNED, dtype=np.int64)
         self.inspected = np.zeros((num_robots, capacity), dtype=bool)
         # kept with every change (the simulators ask at every event): which tasks are on the
@@ -72,8 +76,8 @@ class TaskBoard:
     # ------------------------------------------------------------------ queries
     @property
     def remaining(self) -> np.ndarray:
-        """Inspections still needed per slot (0 for complete or not yet arrived)."""
-        return np.where(self.arrived, self.required - self.done, 0)
+        """Inspections still needed per slot (0 for complete, expired or not yet arrived)."""
+        return np.where(self._active, self.required - self.done, 0)
 
     @property
     def active(self) -> np.ndarray:
@@ -104,8 +108,8 @@ class TaskBoard:
 
     def may_claim(self, robot: int, task: int) -> bool:
         """The entry ``claimable(free)[robot, task]`` for a free ``robot``, alone."""
-        return bool(self.arrived[task] and not self.complete[task]
-                    and self.assigned[task] == UNASSIGNED and not self.inspected[robot, task])
+        return bool(self._active[task] and self.assigned[task] == UNASSIGNED
+                    and not self.inspected[robot, task])
 
     def any_claimable(self, free: np.ndarray) -> bool:
         """``claimable(free).any()``, reading only the free rows and the open columns on a
@@ -124,12 +128,16 @@ class TaskBoard:
         return todo > 0
 
     # ------------------------------------------------------------------ updates
-    def add(self, task_id: int, spec: TaskSpec, time: float) -> None:
-        """Put task ``task_id`` on the board at ``time`` (s)."""
+    def add(self, task_id: int, spec: TaskSpec, time: float,
+            deadline: float = np.inf) -> None:
+        """Put task ``task_id`` on the board at ``time`` (s), expiring at the absolute
+        ``deadline`` (s; inf: never)."""
         if self.arrived[task_id]:
             raise AllocationRuleError(f"task {task_id} arrived twice")
         self.xy[task_id] = (spec.x, spec.y)
         self.required[task_id] = spec.inspections
+        self.priority[task_id] = spec.priority
+        self.deadline[task_id] = deadline
         self.arrival_time[task_id] = time
         self.arrived[task_id] = True
         self._active[task_id] = True
@@ -139,7 +147,7 @@ class TaskBoard:
 
     def assign(self, robot: int, task: int) -> None:
         """Assign ``task`` to ``robot``, enforcing the chapter 3 rules."""
-        if not self.arrived[task] or self.complete[task]:
+        if not self._active[task]:
             raise AllocationRuleError(
                 f"robot {robot} cannot claim task {task}: it is not on the board")
         if self.assigned[task] != UNASSIGNED:
@@ -155,14 +163,27 @@ class TaskBoard:
         self.assigned[task] = UNASSIGNED
         self._open[task] = self._active[task]
 
+    def expire(self, task: int, time: float) -> None:
+        """``task`` reached its deadline unfinished at ``time`` (s): it leaves the board (its
+        holder, if any, must already have been freed)."""
+        if not self._active[task]:
+            raise AllocationRuleError(f"task {task} cannot expire: it is not on the board")
+        self.expired[task] = True
+        self.expiry_time[task] = time
+        self.assigned[task] = UNASSIGNED
+        self._active[task] = self._open[task] = False
+        self.n_active -= 1
+        self.todo -= ~self.inspected[:, task]
+
     def record_inspection(self, robot: int, task: int, time: float, held: bool = True) -> bool:
         """Count an inspection of ``task`` by ``robot`` at ``time`` (s); True when it completes
         the task. With ``held`` (the ideal mode's exclusive claims) the robot must hold the
         task, which is released either way."""
         if held and self.assigned[task] != robot:
             raise AllocationRuleError(f"robot {robot} inspected task {task} without holding it")
-        if self.complete[task]:
-            raise AllocationRuleError(f"robot {robot} inspected task {task}, which is complete")
+        if self.complete[task] or self.expired[task]:
+            raise AllocationRuleError(f"robot {robot} inspected task {task}, which is "
+                                      f"{'complete' if self.complete[task] else 'expired'}")
         if self.inspected[robot, task]:
             raise AllocationRuleError(f"robot {robot} inspected task {task} twice")
         self.inspected[robot, task] = True

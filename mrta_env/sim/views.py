@@ -27,7 +27,9 @@ class BoardView:
     inspections, ``on_board`` (arrived, not complete), ``complete``, ``assigned`` (robot index
     or -1), ``inspected`` (m, n) bool, ``poses`` (m, 3) every robot's own GPS pose (x, y,
     heading), ``status`` (m,) :class:`mrta_env.sim.records.Status` codes, ``task`` (m,) task
-    held or -1, ``events`` since the previous step, ``time`` (s), ``more_arrivals`` (bool).
+    held or -1, ``events`` since the previous step, ``time`` (s), ``more_arrivals`` (bool),
+    ``priority`` (n,) the tasks' weights (1 by default) and ``deadline`` (n,) their absolute
+    deadlines (s; inf: none); None in a view that does not carry them.
     """
 
     time: float
@@ -43,12 +45,15 @@ class BoardView:
     task: np.ndarray
     events: tuple[Event, ...]
     more_arrivals: bool
+    priority: np.ndarray | None = None
+    deadline: np.ndarray | None = None
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, BoardView):
             return NotImplemented
         return all(np.array_equal(getattr(self, f.name), getattr(other, f.name))
                    if isinstance(getattr(self, f.name), np.ndarray)
+                   or isinstance(getattr(other, f.name), np.ndarray)
                    else getattr(self, f.name) == getattr(other, f.name)
                    for f in fields(self))
 
@@ -94,6 +99,7 @@ def board_view(world: Any, events: tuple[Event, ...] = ()) -> BoardView:
         inspected=b.inspected.copy(), poses=world.gps.copy(), status=world.status.copy(),
         task=world.task.copy(), events=tuple(events),
         more_arrivals=bool(np.isfinite(world.arrivals.next_time)),
+        priority=b.priority.copy(), deadline=b.deadline.copy(),
     )
 
 

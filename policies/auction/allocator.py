@@ -101,11 +101,14 @@ def run_auction(values: np.ndarray, eligible: np.ndarray, epsilon: float = EPSIL
 
 
 def auction_assign(robot_xy: np.ndarray, task_xy: np.ndarray, eligible: np.ndarray,
-                   epsilon: float = EPSILON, min_distance: float = MIN_DISTANCE
-                   ) -> AuctionResult:
+                   epsilon: float = EPSILON, min_distance: float = MIN_DISTANCE,
+                   weight: np.ndarray | None = None) -> AuctionResult:
     """One auction of Algorithm 3: robots (m, 2), tasks (n, 2) in metres, values the inverse
-    distances."""
+    distances (1/m), times the tasks' priorities ``weight`` (n,) under a weighted
+    objective (the inverse of the objective's cost, distance / priority)."""
     values = inverse_distances(robot_xy, task_xy, min_distance)
+    if weight is not None:
+        values = values * np.asarray(weight, dtype=float)[None, :]
     return run_auction(values, eligible, epsilon)
 
 
@@ -117,8 +120,8 @@ class AuctionAllocator(SnapshotAllocator):
     default_retire = "at_end"
 
     def __init__(self, epsilon: float = EPSILON, min_distance: float = MIN_DISTANCE,
-                 retire: str | None = None) -> None:
-        super().__init__(retire=retire)
+                 retire: str | None = None, priority_aware: bool = True) -> None:
+        super().__init__(retire=retire, priority_aware=priority_aware)
         if not epsilon > 0 or not min_distance > 0:
             raise ValueError(f"epsilon and min_distance must be > 0, got {epsilon}, "
                              f"{min_distance}")
@@ -126,10 +129,10 @@ class AuctionAllocator(SnapshotAllocator):
         self.last: AuctionResult | None = None
 
     def _decide(self, snap: Snapshot) -> Decision:
-        def core(robot_xy: np.ndarray, task_xy: np.ndarray, eligible: np.ndarray
-                 ) -> AuctionResult:
+        def core(robot_xy: np.ndarray, task_xy: np.ndarray, eligible: np.ndarray,
+                 weight: np.ndarray | None = None) -> AuctionResult:
             self.last = auction_assign(robot_xy, task_xy, eligible, self.epsilon,
-                                       self.min_distance)
+                                       self.min_distance, weight)
             return self.last
 
         return snap.decision(*snap.solve(core))

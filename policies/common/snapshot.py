@@ -39,6 +39,9 @@ class Snapshot:
     the free robots still in play (robot free; task on the board, unheld, not inspected by
     it). ``inspections``: ``(robot, task)`` of the inspections since the previous step.
     ``reported`` (m,) bool: the agents that have an observation this step (in play).
+    ``weights`` (n,): the tasks' priorities when the allocator plans for a weighted objective
+    (None: priority-blind, every task weighs the same); :attr:`cost` divides the distances
+    by them.
     """
 
     board: BoardView
@@ -48,6 +51,7 @@ class Snapshot:
     eligible: np.ndarray
     inspections: tuple[tuple[int, int], ...]
     reported: np.ndarray
+    weights: np.ndarray | None = None
 
     @property
     def free(self) -> np.ndarray:
@@ -62,12 +66,24 @@ class Snapshot:
         return out
 
     @functools.cached_property
+    def cost(self) -> np.ndarray:
+        """(m, n) the objective's cost of each robot-task pair: the distance (m), divided by
+        the task's priority under a weighted objective (:attr:`weights`; the
+        weighted-shortest-first rule of the weighted completion time), read-only."""
+        if self.weights is None:
+            return self.dist
+        out = self.dist / self.weights[None, :]
+        out.flags.writeable = False
+        return out
+
+    @functools.cached_property
     def greedy(self) -> RoundResult:
         """The greedy assignment of this snapshot (Algorithm 2's outcome: closest eligible
-        pairs first, :func:`~policies.common.matching.greedy_matching` over :attr:`dist`),
+        pairs first, :func:`~policies.common.matching.greedy_matching` over :attr:`cost`,
+        the distances unless the snapshot is weighted),
         computed once: the greedy allocator's decision and every allocator's yardstick in
         the decision statistics."""
-        return greedy_matching(self.dist, self.eligible)
+        return greedy_matching(self.cost, self.eligible)
 
     def performed(self) -> tuple[Broadcast, ...]:
         """One task-performed broadcast per inspection since the previous step, from the
@@ -87,15 +103,17 @@ class Snapshot:
         """Run an array-level decision core ``core(robot_xy, task_xy, eligible)`` on the
         robots and tasks that have an eligible pair; returns ``(assignment, bids)``, both
         (m,) over the snapshot's agents (task ids or -1; BID counts, zeros when the core
-        returns a bare assignment)."""
+        returns a bare assignment). A weighted snapshot (:attr:`weights`) calls
+        ``core(robot_xy, task_xy, eligible, weights)`` with the weights of those tasks."""
         m = len(self.agents)
         assignment = np.full(m, -1, dtype=np.int64)
         bids = np.zeros(m, dtype=np.int64)
         robots = np.flatnonzero(self.eligible.any(axis=1))
         if len(robots):
             tasks = np.flatnonzero(self.eligible.any(axis=0))
-            res = core(self.robot_xy[robots], self.task_xy[tasks],
-                       self.eligible[robots][:, tasks])
+            args = (self.robot_xy[robots], self.task_xy[tasks],
+                    self.eligible[robots][:, tasks])
+            res = core(*args) if self.weights is None else core(*args, self.weights[tasks])
             counted = hasattr(res, "bids")  # a RoundResult-like tuple, or a bare assignment
             sub = res.assignment if counted else np.asarray(res)
             assignment[robots] = np.where(sub >= 0, tasks[sub], -1)
@@ -165,12 +183,15 @@ class SnapshotAllocator(ABC):
     name: ClassVar[str] = "allocator"
     default_retire: ClassVar[str] = "when_useless"
 
-    def __init__(self, retire: str | None = None) -> None:
+    def __init__(self, retire: str | None = None, priority_aware: bool = True) -> None:
         retire = self.default_retire if retire is None else retire
         if retire not in RETIRE_RULES:
             raise ValueError(f"unknown retire {retire!r} for {self.name}; expected one of "
                              f"{', '.join(RETIRE_RULES)}")
         self.retire = retire
+        if not isinstance(priority_aware, bool):
+            raise ValueError(f"priority_aware must be True or False, got {priority_aware!r}")
+        self.priority_aware = priority_aware
         self.team: TeamSpec | None = None
         self.rng = np.random.default_rng()
         self.decision_stats = DecisionStats()
@@ -204,11 +225,36 @@ class SnapshotAllocator(ABC):
         snap = snapshot(self.team.agents, observations, infos)
         if snap is None:
             return Decision()
+        snap = self._scenario(snap)
         decision = self._retire_useless(snap, self._decide(snap))
         actions = decision.actions
         self.decision_stats.record(snap, actions.assignment if isinstance(actions, Claims)
                                    else assignment_of(actions, snap.agents))
         return decision
+
+    def _scenario(self, snap: Snapshot) -> Snapshot:
+        """The snapshot as the episode's objective and deadlines shape it: under a weighted
+        objective (``team.objective`` not ``"makespan"``) and ``priority_aware``, weighted
+        by the tasks' priorities (:attr:`Snapshot.weights`); with tasks that leave the board
+        at their deadline (``team.expired == "remove"``), a pair is eligible only if the
+        robot, driving straight at ``team.speed`` and inspecting for ``team.dwell_time``,
+        could finish before the deadline (a lower bound on the time it needs: a task it
+        cannot reach in time is no use to it). Priority-blind (``priority_aware=False``):
+        the snapshot as the thesis's allocators see it, deadlines and all."""
+        team, b = self.team, snap.board
+        assert team is not None
+        weights = None
+        if (self.priority_aware and team.objective != "makespan"
+                and b.priority is not None):
+            weights = b.priority
+        eligible = snap.eligible
+        if (self.priority_aware and team.expired == "remove" and b.deadline is not None
+                and np.isfinite(b.deadline).any()):
+            need = snap.dist / team.speed + team.dwell_time
+            eligible = eligible & (b.time + need < b.deadline[None, :])
+        if weights is None and eligible is snap.eligible:
+            return snap
+        return replace(snap, weights=weights, eligible=eligible)
 
     def _retire_useless(self, snap: Snapshot, decision: Decision) -> Decision:
         """Add the free robots that can inspect nothing more to ``decision.retire`` under
@@ -228,7 +274,8 @@ class SnapshotAllocator(ABC):
         """The decision at a point where some agent reported."""
 
     def __repr__(self) -> str:
-        return f"{type(self).__name__}(retire={self.retire!r})"
+        blind = "" if self.priority_aware else ", priority_aware=False"
+        return f"{type(self).__name__}(retire={self.retire!r}{blind})"
 
 
 def round_messages(agents: Sequence[str], bids: np.ndarray, assignment: np.ndarray

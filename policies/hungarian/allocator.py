@@ -68,8 +68,8 @@ class HungarianAllocator(SnapshotAllocator):
 
     name = "hungarian"
 
-    def __init__(self, retire: str | None = None) -> None:
-        super().__init__(retire=retire)
+    def __init__(self, retire: str | None = None, priority_aware: bool = True) -> None:
+        super().__init__(retire=retire, priority_aware=priority_aware)
         self.schedule: Schedule | None = None
         self.plans = 0
         self._known: frozenset[int] = frozenset()
@@ -87,7 +87,7 @@ class HungarianAllocator(SnapshotAllocator):
         self.schedule = plan_schedule(snap.robot_xy, snap.task_xy, b.remaining,
                                       inspected=b.inspected, holding=holding, alive=alive,
                                       speed=team.speed, dwell=team.dwell_time,
-                                      start_time=b.time)
+                                      start_time=b.time, weight=snap.weights)
         self._known = frozenset(np.flatnonzero(b.on_board).tolist())
         self.plans += 1
 
@@ -111,10 +111,12 @@ class HungarianAllocator(SnapshotAllocator):
 
 
 def next_visit(schedule: Schedule, snap: Snapshot, robot: int) -> Visit | None:
-    """The first visit of ``robot``'s schedule it has not performed yet (by the board)."""
+    """The first visit of ``robot``'s schedule it has not performed yet (by the board), of a
+    task not complete and not gone from the board unfinished (expired at its deadline)."""
     b = snap.board
     for v in schedule.visits[robot]:
-        if not b.inspected[robot, v.task] and not b.complete[v.task]:
+        gone = b.required[v.task] > 0 and not b.on_board[v.task]  # arrived, left the board
+        if not b.inspected[robot, v.task] and not b.complete[v.task] and not gone:
             return v
     return None
 

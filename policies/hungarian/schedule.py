@@ -77,14 +77,17 @@ def _plan_inputs(robot_xy: np.ndarray, task_xy: np.ndarray, remaining: np.ndarra
 def plan_schedule(robot_xy: np.ndarray, task_xy: np.ndarray, remaining: np.ndarray,
                   inspected: np.ndarray | None = None, holding: np.ndarray | None = None,
                   alive: np.ndarray | None = None, speed: float = 0.5, dwell: float = 0.0,
-                  start_time: float = 0.0, max_iterations: int | None = None) -> Schedule:
+                  start_time: float = 0.0, max_iterations: int | None = None,
+                  weight: np.ndarray | None = None) -> Schedule:
     """Plan every remaining inspection offline (thesis 4.2.1).
 
     ``robot_xy`` (m, 2) m, ``task_xy`` (n, 2) m, ``remaining`` (n,) inspections still needed,
     ``inspected`` (m, n) bool done already, ``holding`` (m,) task a robot is already driving
     to (-1 none; it finishes that first, counted in ``remaining``), ``alive`` (m,) robots that
     may work, ``speed`` m/s, ``dwell`` s per inspection. ``max_iterations`` stops after that
-    many closures (for benchmarks).
+    many closures (for benchmarks). ``weight`` (n,): the tasks' priorities under a weighted
+    objective: each Hungarian call's cost is the distance divided by the priority (None:
+    the distance, the thesis's).
     """
     if not speed > 0:
         raise ValueError(f"speed must be > 0 m/s, got {speed}")
@@ -114,7 +117,10 @@ def plan_schedule(robot_xy: np.ndarray, task_xy: np.ndarray, remaining: np.ndarr
         open_tasks = (need > 0) & ~held
         if len(idle) and open_tasks.any():
             elig = open_tasks[None, :] & ~done[idle]
-            a = hungarian_assign(distances(pos[idle], txy), elig)
+            cost = distances(pos[idle], txy)
+            if weight is not None:
+                cost = cost / np.asarray(weight, dtype=float)[None, :]
+            a = hungarian_assign(cost, elig)
             got = a >= 0
             start(idle[got], a[got])
         working = np.flatnonzero(busy >= 0)

@@ -34,11 +34,16 @@ from ..interface import Decision
 __all__ = ["HungarianOnlineAllocator", "hungarian_online_assign"]
 
 
-def hungarian_online_assign(robot_xy: np.ndarray, task_xy: np.ndarray, eligible: np.ndarray
-                            ) -> np.ndarray:
+def hungarian_online_assign(robot_xy: np.ndarray, task_xy: np.ndarray, eligible: np.ndarray,
+                            weight: np.ndarray | None = None) -> np.ndarray:
     """Minimum total distance (m) assignment of robots (m, 2) to tasks (n, 2) over the
-    ``eligible`` (m, n) pairs, as many robots as possible; (m,) task index or -1."""
-    return hungarian_assign(distances(robot_xy, task_xy), eligible)
+    ``eligible`` (m, n) pairs, as many robots as possible; (m,) task index or -1. With the
+    tasks' priorities ``weight`` (n,) (a weighted objective) the cost of a pair is its
+    distance divided by the task's priority."""
+    cost = distances(robot_xy, task_xy)
+    if weight is not None:
+        cost = cost / np.asarray(weight, dtype=float)[None, :]
+    return hungarian_assign(cost, eligible)
 
 
 class HungarianOnlineAllocator(SnapshotAllocator):

@@ -44,6 +44,19 @@ The thesis's text for it:
 ``"incomplete"`` is the default because it is the reading that leaves no line of Algorithm 1
 redundant.
 
+Priorities (a weighted objective, ``objective="weighted_completion"`` or
+``"missed_weighted"``, with ``priority_aware``, the default): the matrix weights distance by
+priority as the thesis's section 5.2 proposes:
+
+- "the priorities mentioned above could be integrated into the matrix by weighting the
+  combination of distance and priority and recalculating affected regions of the matrix
+  with this new information."
+
+Here ``pi_ij = (w_j / d_ij) / sum_{k != i} (w_k / d_ik)`` and ``V_j = w_j / d_rj`` for task
+priorities ``w`` (:func:`weighted_task_scores`); with every priority 1 these are the thesis's
+matrix and state vector. The matrix is rebuilt at every decision, so a change of the tasks
+(an arrival, a completion, an expiry) recalculates it.
+
 When robots stop (``retire=``, see :class:`~policies.common.snapshot.SnapshotAllocator`): by default
 ``"when_useless"``: Algorithm 1 loops "while an eligible task remains" (line 4), and "Once all
 tasks have been completed, either from the perspective of an individual, or as a whole, they
@@ -162,16 +175,42 @@ def task_scores(robot_xy: np.ndarray, task_xy: np.ndarray, in_matrix: np.ndarray
 
 def spatial_queue_assign(robot_xy: np.ndarray, task_xy: np.ndarray, eligible: np.ndarray,
                          in_matrix: np.ndarray | None = None,
-                         min_distance: float = MIN_DISTANCE) -> RoundResult:
+                         min_distance: float = MIN_DISTANCE,
+                         weight: np.ndarray | None = None) -> RoundResult:
     """One allocation round of Algorithm 1 for robots (m, 2) and tasks (n, 2) in metres: the
     highest-score bids are awarded first, losers rebid down their queues. ``eligible`` (m, n)
     bool filters each robot's queue; ``in_matrix`` (m, n) bool (default all) the tasks of each
     robot's transition matrix (see :func:`task_scores`). Equal scores go to the nearer task
     (with two tasks in a matrix they always tie: both score ``V1 + V2``). Returns the
-    assignment and BID counts."""
+    assignment and BID counts. ``weight`` (n,): the tasks' priorities, for the weighted
+    matrix of :func:`weighted_task_scores` (None: the thesis's)."""
+    if weight is not None:
+        scores, V = weighted_task_scores(robot_xy, task_xy, weight, in_matrix, min_distance)
+        return greedy_matching(scores + TIE_BREAK * V, eligible, maximize=True)
     scores = task_scores(robot_xy, task_xy, in_matrix, min_distance)
     V = state_vector(robot_xy, task_xy, min_distance)
     return greedy_matching(scores + TIE_BREAK * V, eligible, maximize=True)
+
+
+def weighted_task_scores(robot_xy: np.ndarray, task_xy: np.ndarray, weight: np.ndarray,
+                         in_matrix: np.ndarray | None = None,
+                         min_distance: float = MIN_DISTANCE) -> tuple[np.ndarray, np.ndarray]:
+    """Equation 3.2 with priorities (thesis 5.2): ``V M + V`` where ``V_rj = w_j / d_rj``
+    and row i of each robot's matrix is ``w_j / d_ij`` normalised over the tasks of its
+    matrix (``in_matrix`` (m, n) bool, default all) but i. ``robot_xy`` (m, 2), ``task_xy``
+    (n, 2) m, ``weight`` (n,) positive priorities. Returns the (m, n) scores and the
+    weighted state vector (for the tie-break); tasks outside a robot's matrix score 0."""
+    R = np.asarray(robot_xy, dtype=float).reshape(-1, 2)
+    T = np.asarray(task_xy, dtype=float).reshape(-1, 2)
+    w = np.asarray(weight, dtype=float).reshape(-1)
+    m, n = len(R), len(T)
+    K = np.ones((m, n), bool) if in_matrix is None else np.broadcast_to(
+        np.asarray(in_matrix, dtype=bool), (m, n))
+    V = np.where(K, state_vector(R, T, min_distance) * w[None, :], 0.0)
+    Ww = task_inverse_distances(T, min_distance) * w[None, :]  # Ww[i, j] = w_j / d_ij
+    D = fixed_order_matmul(K.astype(float), Ww.T)  # D[r, i] = sum_{k in K_r} w_k / d_ik
+    X = np.divide(V, D, out=np.zeros_like(V), where=D > 0)
+    return np.where(K, fixed_order_matmul(X, Ww) + V, 0.0), V
 
 
 class SpatialQueueAllocator(SnapshotAllocator):
@@ -184,8 +223,8 @@ class SpatialQueueAllocator(SnapshotAllocator):
     default_retire = "when_useless"
 
     def __init__(self, min_distance: float = MIN_DISTANCE, matrix: str = "incomplete",
-                 retire: str | None = None) -> None:
-        super().__init__(retire=retire)
+                 retire: str | None = None, priority_aware: bool = True) -> None:
+        super().__init__(retire=retire, priority_aware=priority_aware)
         if not min_distance > 0:
             raise ValueError(f"min_distance must be > 0 m, got {min_distance}")
         if matrix not in MATRICES:
@@ -208,11 +247,14 @@ class SpatialQueueAllocator(SnapshotAllocator):
                          else None)
             res = spatial_queue_assign(snap.robot_xy[robots], snap.task_xy[play],
                                        snap.eligible[robots][:, play], in_matrix,
-                                       self.min_distance)
+                                       self.min_distance,
+                                       None if snap.weights is None else snap.weights[play])
             assignment[robots] = np.where(res.assignment >= 0, play[res.assignment], -1)
             bids[robots] = res.bids
         msgs = snap.performed() + round_messages(snap.agents, bids, assignment)
         return Decision(actions=snap.actions(assignment), messages=msgs)
 
     def __repr__(self) -> str:
-        return f"SpatialQueueAllocator(matrix={self.matrix!r}, retire={self.retire!r})"
+        blind = "" if self.priority_aware else ", priority_aware=False"
+        return (f"SpatialQueueAllocator(matrix={self.matrix!r}, retire={self.retire!r}"
+                f"{blind})")
