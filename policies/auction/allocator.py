@@ -104,8 +104,9 @@ def auction_assign(robot_xy: np.ndarray, task_xy: np.ndarray, eligible: np.ndarr
                    epsilon: float = EPSILON, min_distance: float = MIN_DISTANCE,
                    weight: np.ndarray | None = None) -> AuctionResult:
     """One auction of Algorithm 3: robots (m, 2), tasks (n, 2) in metres, values the inverse
-    distances (1/m), times the tasks' priorities ``weight`` (n,) under a weighted
-    objective (the inverse of the objective's cost, distance / priority)."""
+    distances (1/m), times the tasks' weights ``weight`` (n,) under a weighted objective
+    (the inverse of the objective's cost, distance / weight; see
+    :attr:`policies.common.snapshot.Snapshot.weights`)."""
     values = inverse_distances(robot_xy, task_xy, min_distance)
     if weight is not None:
         values = values * np.asarray(weight, dtype=float)[None, :]

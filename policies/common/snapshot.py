@@ -30,6 +30,14 @@ __all__ = ["RETIRE_RULES", "SnapshotAllocator", "Snapshot", "round_messages", "s
 # board it has not inspected, and no more arrivals), or only when the whole episode ends
 RETIRE_RULES = ("when_useless", "at_end")
 
+# the objective's cost of a robot-task pair under a weighted objective: the distance divided
+# by the task's priority to this power (see SnapshotAllocator._scenario). Measured (kinematic,
+# 4 robots, 12 tasks of priority 1 or 4, 1-3 inspections, ten worlds): the sum of weighted
+# completion times with powers 0 / 0.5 / 1 was 12,243 / 11,995 / 12,570 s for greedy and
+# 12,054 / 11,918 / 12,596 s for the online Hungarian; with the full priority (Smith's rule)
+# robots cross the arena for heavy tasks and leave light ones near them for later.
+PRIORITY_EXPONENT = 0.5
+
 
 @dataclass(frozen=True)
 class Snapshot:
@@ -39,9 +47,9 @@ class Snapshot:
     the free robots still in play (robot free; task on the board, unheld, not inspected by
     it). ``inspections``: ``(robot, task)`` of the inspections since the previous step.
     ``reported`` (m,) bool: the agents that have an observation this step (in play).
-    ``weights`` (n,): the tasks' priorities when the allocator plans for a weighted objective
-    (None: priority-blind, every task weighs the same); :attr:`cost` divides the distances
-    by them.
+    ``weights`` (n,): the tasks' weights when the allocator plans for a weighted objective,
+    ``priority ** PRIORITY_EXPONENT`` (None: priority-blind, every task weighs the same);
+    :attr:`cost` divides the distances by them.
     """
 
     board: BoardView
@@ -68,8 +76,8 @@ class Snapshot:
     @functools.cached_property
     def cost(self) -> np.ndarray:
         """(m, n) the objective's cost of each robot-task pair: the distance (m), divided by
-        the task's priority under a weighted objective (:attr:`weights`; the
-        weighted-shortest-first rule of the weighted completion time), read-only."""
+        the task's weight under a weighted objective (:attr:`weights`: a damped form of
+        Smith's weighted-shortest-first rule for the weighted completion time), read-only."""
         if self.weights is None:
             return self.dist
         out = self.dist / self.weights[None, :]
@@ -235,7 +243,8 @@ class SnapshotAllocator(ABC):
     def _scenario(self, snap: Snapshot) -> Snapshot:
         """The snapshot as the episode's objective and deadlines shape it: under a weighted
         objective (``team.objective`` not ``"makespan"``) and ``priority_aware``, weighted
-        by the tasks' priorities (:attr:`Snapshot.weights`); with tasks that leave the board
+        by the tasks' priorities to the power :data:`PRIORITY_EXPONENT`
+        (:attr:`Snapshot.weights`); with tasks that leave the board
         at their deadline (``team.expired == "remove"``), a pair is eligible only if the
         robot, driving straight at ``team.speed`` and inspecting for ``team.dwell_time``,
         could finish before the deadline (a lower bound on the time it needs: a task it
@@ -246,7 +255,7 @@ class SnapshotAllocator(ABC):
         weights = None
         if (self.priority_aware and team.objective != "makespan"
                 and b.priority is not None):
-            weights = b.priority
+            weights = b.priority ** PRIORITY_EXPONENT
         eligible = snap.eligible
         if (self.priority_aware and team.expired == "remove" and b.deadline is not None
                 and np.isfinite(b.deadline).any()):

@@ -85,8 +85,8 @@ def plan_schedule(robot_xy: np.ndarray, task_xy: np.ndarray, remaining: np.ndarr
     ``inspected`` (m, n) bool done already, ``holding`` (m,) task a robot is already driving
     to (-1 none; it finishes that first, counted in ``remaining``), ``alive`` (m,) robots that
     may work, ``speed`` m/s, ``dwell`` s per inspection. ``max_iterations`` stops after that
-    many closures (for benchmarks). ``weight`` (n,): the tasks' priorities under a weighted
-    objective: each Hungarian call's cost is the distance divided by the priority (None:
+    many closures (for benchmarks). ``weight`` (n,): the tasks' weights under a weighted
+    objective: each Hungarian call's cost is the distance divided by the weight (None:
     the distance, the thesis's).
     """
     if not speed > 0:

@@ -38,8 +38,9 @@ def hungarian_online_assign(robot_xy: np.ndarray, task_xy: np.ndarray, eligible:
                             weight: np.ndarray | None = None) -> np.ndarray:
     """Minimum total distance (m) assignment of robots (m, 2) to tasks (n, 2) over the
     ``eligible`` (m, n) pairs, as many robots as possible; (m,) task index or -1. With the
-    tasks' priorities ``weight`` (n,) (a weighted objective) the cost of a pair is its
-    distance divided by the task's priority."""
+    tasks' weights ``weight`` (n,) (a weighted objective:
+    :attr:`policies.common.snapshot.Snapshot.weights`) the cost of a pair is its distance
+    divided by the task's weight."""
     cost = distances(robot_xy, task_xy)
     if weight is not None:
         cost = cost / np.asarray(weight, dtype=float)[None, :]

@@ -52,8 +52,10 @@ priority as the thesis's section 5.2 proposes:
   combination of distance and priority and recalculating affected regions of the matrix
   with this new information."
 
-Here ``pi_ij = (w_j / d_ij) / sum_{k != i} (w_k / d_ik)`` and ``V_j = w_j / d_rj`` for task
-priorities ``w`` (:func:`weighted_task_scores`); with every priority 1 these are the thesis's
+Here ``pi_ij = (w_j / d_ij) / sum_{k != i} (w_k / d_ik)`` and ``V_j = w_j / d_rj`` for the
+task weights ``w`` (the snapshot's, ``priority ** 0.5``: see
+:data:`policies.common.snapshot.PRIORITY_EXPONENT`; :func:`weighted_task_scores`); with
+every priority 1 these are the thesis's
 matrix and state vector. The matrix is rebuilt at every decision, so a change of the tasks
 (an arrival, a completion, an expiry) recalculates it.
 
@@ -182,7 +184,7 @@ def spatial_queue_assign(robot_xy: np.ndarray, task_xy: np.ndarray, eligible: np
     bool filters each robot's queue; ``in_matrix`` (m, n) bool (default all) the tasks of each
     robot's transition matrix (see :func:`task_scores`). Equal scores go to the nearer task
     (with two tasks in a matrix they always tie: both score ``V1 + V2``). Returns the
-    assignment and BID counts. ``weight`` (n,): the tasks' priorities, for the weighted
+    assignment and BID counts. ``weight`` (n,): the tasks' weights, for the weighted
     matrix of :func:`weighted_task_scores` (None: the thesis's)."""
     if weight is not None:
         scores, V = weighted_task_scores(robot_xy, task_xy, weight, in_matrix, min_distance)
@@ -198,7 +200,7 @@ def weighted_task_scores(robot_xy: np.ndarray, task_xy: np.ndarray, weight: np.n
     """Equation 3.2 with priorities (thesis 5.2): ``V M + V`` where ``V_rj = w_j / d_rj``
     and row i of each robot's matrix is ``w_j / d_ij`` normalised over the tasks of its
     matrix (``in_matrix`` (m, n) bool, default all) but i. ``robot_xy`` (m, 2), ``task_xy``
-    (n, 2) m, ``weight`` (n,) positive priorities. Returns the (m, n) scores and the
+    (n, 2) m, ``weight`` (n,) positive task weights. Returns the (m, n) scores and the
     weighted state vector (for the tie-break); tasks outside a robot's matrix score 0."""
     R = np.asarray(robot_xy, dtype=float).reshape(-1, 2)
     T = np.asarray(task_xy, dtype=float).reshape(-1, 2)
