@@ -1,7 +1,8 @@
 """The ``mrta`` command line.
 
 Subcommands: ``run`` (one episode of an allocator), ``evaluate`` (a grid of runs, summary,
-figures, report), ``make-worlds`` (a new set of thesis worlds), ``demo`` (one rendered episode
+figures, report), ``make-worlds`` (a new set of thesis or scenario worlds), ``scenarios``
+(the scenario suite: priorities and deadlines), ``demo`` (one rendered episode
 with random valid claims), ``bench env|motion|coordination|allocators`` (speed benchmarks),
 ``optimal`` (the optimal makespan of a world) and ``train`` (the learned allocator, extra
 ``[train]``). Run ``mrta <command> --help`` for the options.
@@ -217,11 +218,12 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     _add_run(sub)
-    from .cli_eval import add_evaluate, add_make_worlds
+    from .cli_eval import add_evaluate, add_make_worlds, add_scenarios
     from .cli_optimal import add_optimal
 
     add_evaluate(sub)
     add_make_worlds(sub)
+    add_scenarios(sub)
     add_optimal(sub)
 
     demo = sub.add_parser("demo", help="one rendered episode with random valid claims",

@@ -40,7 +40,14 @@ from .cli_types import (
     seed,
 )
 from .grid import GRIDS, GridSpec, named_grid, parse_int_list, parse_name_list
-from .worlds import SHIPPED_SEED, TIERS, WORLDS_PER_TIER, find_worlds, generate_worlds
+from .worlds import (
+    SCENARIOS,
+    SHIPPED_SEED,
+    TIERS,
+    WORLDS_PER_TIER,
+    find_worlds,
+    generate_worlds,
+)
 
 # the env config keys the flags of evaluate set (for a ConfigError of the preflight)
 EVALUATE_FLAGS = {"num_robots": "--robots", "max_time": "--max-time"}
@@ -324,6 +331,66 @@ def _add_model_options(ev: argparse.ArgumentParser) -> None:
                     "files you trust)")
 
 
+def _scenarios(args: argparse.Namespace) -> int:
+    from . import scenarios as sc
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = sc.run_suite(args.kinds, args.robots, args.tasks, args.worlds, motion=args.motion,
+                        allocators=args.policies or sc.ALLOCATORS, seed=args.seed,
+                        max_time=args.max_time, progress=not args.no_progress)
+    sc.write_rows(rows, out / "scenario_runs.csv")
+    text = sc.report(rows)
+    (out / "scenario_report.md").write_text(text + "\n", encoding="utf-8")
+    sc.figure(rows, out / "scenario_objectives.png")
+    print(text)
+    print(f"rows: {out / 'scenario_runs.csv'}; report: {out / 'scenario_report.md'}; "
+          f"figure: {out / 'scenario_objectives.png'}")
+    return 0
+
+
+def _kinds(text: str) -> tuple[str, ...]:
+    """``"priorities,deadlines"`` -> the kinds; ValueError naming an unknown one."""
+    from .scenarios import METRIC
+
+    kinds = tuple(k.strip() for k in text.split(",") if k.strip())
+    bad = [k for k in kinds if k not in METRIC]
+    if bad or not kinds:
+        raise ValueError(f"expected scenario kinds from {', '.join(METRIC)}; got {text!r}")
+    return kinds
+
+
+def add_scenarios(sub: argparse._SubParsersAction) -> None:
+    """The ``scenarios`` subcommand: the scenario suite's evaluation."""
+    from .scenarios import ALLOCATORS, METRIC
+
+    sc = sub.add_parser("scenarios", help="the scenario suite: every allocator, priority-aware "
+                        "and blind, on the priority and deadline worlds",
+                        description="Run every allocator (and its priority-blind version, "
+                        "NAME[priority_aware=False]) on the shipped worlds of each scenario "
+                        "kind with its objective (priorities: weighted_completion; deadlines: "
+                        "missed_weighted); allocators that do not handle a kind are recorded "
+                        "as refused. Writes scenario_runs.csv, scenario_report.md and "
+                        "scenario_objectives.png into --out.")
+    sc.add_argument("--kinds", type=_typed(_kinds), default=tuple(METRIC),
+                    help=f"scenario kinds (default {','.join(METRIC)})")
+    sc.add_argument("--policies", type=_typed(lambda t: parse_name_list(t, ALLOCATORS)),
+                    help=f"allocators (default {','.join(ALLOCATORS)})")
+    sc.add_argument("--robots", type=_typed(parse_int_list), default=(5, 10),
+                    help="team sizes (default 5,10)")
+    sc.add_argument("--tasks", type=_typed(parse_int_list), default=(12, 24),
+                    help="task tiers (default 12,24)")
+    sc.add_argument("--worlds", type=positive_int, default=10, help="worlds per tier (10)")
+    sc.add_argument("--motion", choices=("kinematic", "physics"), default="kinematic",
+                    help="motion model (default kinematic)")
+    sc.add_argument("--seed", type=seed, default=0, help="episode seed (default 0)")
+    sc.add_argument("--max-time", type=config_value("max_time"), default=1800.0,
+                    help="episode time limit in s (default 1800)")
+    sc.add_argument("--out", required=True, type=output_folder, help="output folder")
+    sc.add_argument("--no-progress", action="store_true", help="no progress lines")
+    sc.set_defaults(handler=_scenarios)
+
+
 MAX_PER_TIER = 1000  # worlds per tier that make-worlds writes at most (the thesis has 10)
 
 
@@ -340,13 +407,13 @@ def _make_worlds(args: argparse.Namespace) -> int:
         return 2
     try:
         paths = generate_worlds(args.out, seed=args.seed, tiers=args.tiers,
-                                per_tier=args.per_tier)
+                                per_tier=args.per_tier, scenario=args.scenario)
     except ValueError as exc:
         print(f"mrta make-worlds: --tiers {','.join(map(str, args.tiers))}: {exc}",
               file=sys.stderr)
         return 2
-    print(f"{len(paths)} worlds written to {args.out}/ ({paths[0].name} .. {paths[-1].name}), "
-          f"seed {args.seed}")
+    print(f"{len(paths)} {args.scenario} worlds written to {args.out}/ ({paths[0].name} .. "
+          f"{paths[-1].name}), seed {args.seed}")
     return 0
 
 
@@ -365,4 +432,10 @@ def add_make_worlds(sub: argparse._SubParsersAction) -> None:
                     help="task counts, default 6,12,18,24")
     mw.add_argument("--per-tier", type=int_at_most(MAX_PER_TIER), default=WORLDS_PER_TIER,
                     help=f"worlds per tier (default {WORLDS_PER_TIER}, at most {MAX_PER_TIER})")
+    mw.add_argument("--scenario", choices=tuple(SCENARIOS), default="thesis",
+                    help="kind of world: thesis (default); priorities (each task's priority "
+                    "1, 2 or 4, uniformly); deadlines (priorities and an absolute deadline "
+                    "uniform in 60 .. 60 + 10 n s for n tasks). The same seed gives the "
+                    "thesis world's positions and inspections; the shipped suites are "
+                    "--seed 2013 (mrta_env/worlds/scenarios/)")
     mw.set_defaults(handler=_make_worlds)

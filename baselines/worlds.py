@@ -3,6 +3,7 @@
 accessor)."""
 
 from mrta_env.worlds import (
+    SCENARIOS,
     SHIPPED_DIR,
     SHIPPED_SEED,
     TIERS,
@@ -12,8 +13,9 @@ from mrta_env.worlds import (
     names,
     parse_world_name,
     path,
+    scenario_dir,
     world_name,
 )
 
-__all__ = ["SHIPPED_DIR", "SHIPPED_SEED", "TIERS", "WORLDS_PER_TIER", "find_worlds",
-           "generate_worlds", "names", "parse_world_name", "path", "world_name"]
+__all__ = ["SCENARIOS", "SHIPPED_DIR", "SHIPPED_SEED", "TIERS", "WORLDS_PER_TIER", "find_worlds",
+           "generate_worlds", "names", "parse_world_name", "path", "scenario_dir", "world_name"]

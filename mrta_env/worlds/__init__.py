@@ -10,6 +10,20 @@ count, as in the thesis. This is their one home; every layer reaches them throug
 >>> import mrta_env
 >>> env = mrta_env.parallel_env(num_robots=5, task_file=mrta_env.worlds.path("t12_w00"))
 
+Scenario suites (issue 34): :data:`SCENARIOS` names the kinds of world beyond the thesis's,
+each shipped as the thesis's 40 worlds (the same task positions and inspections, drawn from
+the same seeds) with the kind's extra columns, in ``scenarios/KIND/`` (``mrta make-worlds
+--scenario KIND --seed 2013``; :func:`scenario_dir`):
+
+- ``priorities``: each task's ``priority`` drawn uniformly from :data:`PRIORITY_LEVELS`
+  (1, 2, 4); run with ``objective="weighted_completion"``.
+- ``deadlines``: priorities as above and an absolute ``deadline`` drawn uniformly in
+  ``[DEADLINE_MIN, DEADLINE_MIN + DEADLINE_PER_TASK * n]`` s for a world of n tasks
+  (60 .. 300 s for 24 tasks), rounded to 0.1 s; run with ``objective="missed_weighted"``.
+
+The extra columns come from their own child seed (``SeedSequence([seed, n, k, code])``, code 1
+for priorities, 2 for deadlines), so the positions stay those of the thesis world.
+
 Imports only :mod:`mrta_env.sim` (task files, placement rules).
 """
 
@@ -25,14 +39,45 @@ import numpy as np
 from ..sim.placement import sample_tasks
 from ..sim.taskfile import read_task_file, write_task_file
 
-__all__ = ["SHIPPED_DIR", "SHIPPED_SEED", "TIERS", "WORLDS_PER_TIER", "find_worlds",
-           "generate_worlds", "names", "parse_world_name", "path", "world_name"]
+__all__ = ["DEADLINE_MIN", "DEADLINE_PER_TASK", "PRIORITY_LEVELS", "SCENARIOS", "SHIPPED_DIR",
+           "SHIPPED_SEED", "TIERS", "WORLDS_PER_TIER", "find_worlds", "generate_worlds",
+           "names", "parse_world_name", "path", "scenario_dir", "world_name"]
 
 TIERS = (6, 12, 18, 24)
 WORLDS_PER_TIER = 10
 SHIPPED_SEED = 2013
 SHIPPED_DIR = Path(__file__).resolve().parent / "data"
 _NAME = re.compile(r"^t(\d+)_w(\d+)\.csv$")
+
+# the kinds of world of the scenario suite -> the objective they are run with
+SCENARIOS: dict[str, str] = {"thesis": "makespan", "priorities": "weighted_completion",
+                             "deadlines": "missed_weighted"}
+PRIORITY_LEVELS = (1.0, 2.0, 4.0)
+DEADLINE_MIN = 60.0  # s
+DEADLINE_PER_TASK = 10.0  # s per task of the world
+_SCENARIO_CODE = {"priorities": 1, "deadlines": 2}
+
+
+def scenario_dir(kind: str) -> Path:
+    """The folder of the shipped worlds of scenario ``kind`` (the thesis's: :data:`SHIPPED_DIR`)."""
+    if kind not in SCENARIOS:
+        raise ValueError(f"unknown scenario {kind!r}; known: {', '.join(SCENARIOS)}")
+    return SHIPPED_DIR if kind == "thesis" else SHIPPED_DIR.parent / "scenarios" / kind
+
+
+def _scenario_tasks(tasks: list, kind: str, seed: int, n: int, k: int) -> list:
+    """``tasks`` (TaskSpecs) with the columns of scenario ``kind`` (see the module docstring)."""
+    if kind == "thesis":
+        return tasks
+    from dataclasses import replace
+
+    rng = np.random.default_rng(np.random.SeedSequence([seed, n, k, _SCENARIO_CODE[kind]]))
+    priority = rng.choice(np.array(PRIORITY_LEVELS), size=len(tasks))
+    deadline = np.round(rng.uniform(DEADLINE_MIN, DEADLINE_MIN + DEADLINE_PER_TASK * n,
+                                    size=len(tasks)), 1)
+    return [replace(t, priority=float(p),
+                    deadline=float(d) if kind == "deadlines" else None)
+            for t, p, d in zip(tasks, priority, deadline)]
 
 
 def path(name: str) -> Path:
@@ -64,8 +109,10 @@ def parse_world_name(file: str | os.PathLike[str]) -> tuple[int, int] | None:
 
 def generate_worlds(out_dir: str | os.PathLike[str], seed: int = SHIPPED_SEED,
                     tiers: Iterable[int] = TIERS, per_tier: int = WORLDS_PER_TIER,
-                    half_extent: tuple[float, float] = (10.0, 10.0)) -> list[Path]:
+                    half_extent: tuple[float, float] = (10.0, 10.0),
+                    scenario: str = "thesis") -> list[Path]:
     """Write ``per_tier`` worlds for each tier into ``out_dir``; returns their paths.
+    ``scenario`` (:data:`SCENARIOS`) adds that kind's columns (the module docstring).
 
     Each world draws from its own child of ``numpy.random.SeedSequence(seed)``, so a world
     does not change when other tiers are added. Every world is drawn before any is written,
@@ -76,11 +123,14 @@ def generate_worlds(out_dir: str | os.PathLike[str], seed: int = SHIPPED_SEED,
     tiers = list(tiers)
     if any(int(n) < 1 for n in tiers) or per_tier < 1:
         raise ValueError(f"tiers and per_tier must be positive, got {tiers}, {per_tier}")
+    if scenario not in SCENARIOS:
+        raise ValueError(f"unknown scenario {scenario!r}; known: {', '.join(SCENARIOS)}")
     worlds = []
     for n in tiers:
         children = np.random.SeedSequence([seed, int(n)]).spawn(per_tier)
         for k, child in enumerate(children):
             tasks = sample_tasks(np.random.default_rng(child), int(n), half_extent)
+            tasks = _scenario_tasks(list(tasks), scenario, seed, int(n), k)
             worlds.append((out / world_name(int(n), k), tasks))
     out.mkdir(parents=True, exist_ok=True)
     for path, tasks in worlds:

@@ -1,0 +1,171 @@
+"""The scenario suite's evaluation (issue 34): every allocator, priority-aware and
+priority-blind, on the shipped worlds of each scenario kind, with the kind's objective.
+
+A **kind** (:data:`mrta_env.worlds.SCENARIOS`) is a folder of worlds (``priorities``,
+``deadlines``; :func:`mrta_env.worlds.scenario_dir`) and the objective it is run with
+(``weighted_completion``, ``missed_weighted``). Each allocator that declares it handles the
+kind's features runs twice: as it is (``priority_aware``: the objective's cost and the
+deadline filter of :meth:`policies.SnapshotAllocator._scenario`) and as the thesis's
+priority-blind version (``NAME[priority_aware=False]``); an allocator that does not is
+recorded as refused, with the refusal's message (:class:`policies.UnsupportedScenarioError`).
+
+One row per run (:data:`COLUMNS`): the kind, allocator, variant, robots, tasks, world, motion,
+how the episode ended and the objectives' measures. :func:`report` writes the Markdown
+section per kind (each allocator's mean metric, aware and blind, and the change) and
+:func:`figure` one PNG. ``mrta scenarios`` runs it (serially, in this process: episodes of the
+kinematic model take tens of milliseconds).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+from mrta_env.worlds import SCENARIOS, find_worlds, scenario_dir
+
+__all__ = ["COLUMNS", "METRIC", "figure", "report", "run_suite"]
+
+# the metric each kind is judged by (lower is better), with its unit
+METRIC: dict[str, tuple[str, str]] = {
+    "priorities": ("weighted_completion_time", "s"),
+    "deadlines": ("missed_weighted", "priority units"),
+}
+COLUMNS = ("scenario", "allocator", "variant", "robots", "tasks", "world", "motion", "seed",
+           "end_reason", "completion_time", "weighted_completion_time", "tasks_missed",
+           "missed_weighted", "weighted_lateness", "tasks_completed", "error")
+ALLOCATORS = ("greedy", "auction", "hungarian", "hungarian_online", "spatial_queue", "random",
+              "lookahead", "learned")
+
+
+def _one(name: str, variant: str, kind: str, world: Path, robots: int, motion: str,
+         seed: int, max_time: float) -> dict[str, Any]:
+    """One episode's row (``variant``: ``aware`` or ``blind``)."""
+    import policies
+
+    full = name if variant == "aware" else f"{name}[priority_aware=False]"
+    row: dict[str, Any] = {"scenario": kind, "allocator": name, "variant": variant,
+                           "robots": robots, "world": world.stem, "motion": motion,
+                           "seed": seed, "error": ""}
+    try:
+        alloc = policies.make_allocator(full)
+        env = policies.make_env(alloc, num_robots=robots, task_file=str(world), motion=motion,
+                                objective=SCENARIOS[kind], max_time=max_time)
+        row["tasks"] = env.max_tasks
+        m = policies.rollout(env, alloc, seed=seed)
+    except policies.UnsupportedScenarioError as exc:
+        row["end_reason"] = "refused"
+        row["error"] = str(exc).splitlines()[0]
+        return row
+    row.update({k: m[k] for k in COLUMNS if k in m and k not in row})
+    return row
+
+
+def run_suite(kinds: Sequence[str], robots: Sequence[int], tiers: Sequence[int],
+              worlds: int, motion: str = "kinematic", allocators: Iterable[str] = ALLOCATORS,
+              seed: int = 0, max_time: float = 1800.0, progress: bool = False
+              ) -> list[dict[str, Any]]:
+    """Run the suite; one row per (kind, allocator, variant, robots, world). An allocator
+    refused on a kind is run (and recorded) once per kind, not per world."""
+    rows = []
+    allocators = tuple(allocators)
+    for kind in kinds:
+        if kind not in METRIC:
+            raise ValueError(f"unknown scenario {kind!r}; the suite's kinds: "
+                             f"{', '.join(METRIC)}")
+        files = [p for tier in find_worlds(scenario_dir(kind), tiers).values()
+                 for p in tier[:worlds]]
+        for name in allocators:
+            for variant in ("aware", "blind"):
+                for m in robots:
+                    for path in files:
+                        row = _one(name, variant, kind, path, m, motion, seed, max_time)
+                        rows.append(row)
+                        if row["end_reason"] == "refused":
+                            break
+                    if rows[-1]["end_reason"] == "refused":
+                        break
+                if rows[-1]["end_reason"] == "refused":
+                    break
+                if progress:
+                    print(f"{kind} {name} {variant}: done", flush=True)
+    return rows
+
+
+def write_rows(rows: Sequence[dict[str, Any]], path: Path) -> None:
+    """The rows as CSV (:data:`COLUMNS`)."""
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        writer = csv.DictWriter(fh, fieldnames=COLUMNS, extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def _means(rows: Sequence[dict[str, Any]], kind: str) -> dict[str, dict[str, float]]:
+    """allocator -> variant -> mean of the kind's metric over its runs."""
+    metric = METRIC[kind][0]
+    out: dict[str, dict[str, list[float]]] = {}
+    for r in rows:
+        if r["scenario"] == kind and r["end_reason"] != "refused":
+            out.setdefault(r["allocator"], {}).setdefault(r["variant"], []).append(
+                float(r[metric]))
+    return {a: {v: sum(x) / len(x) for v, x in d.items()} for a, d in out.items()}
+
+
+def report(rows: Sequence[dict[str, Any]]) -> str:
+    """The Markdown report: one section per kind, each allocator's mean metric (aware,
+    blind, change), how its episodes ended, and the refusals."""
+    lines = ["# The scenario suite", ""]
+    for kind in dict.fromkeys(r["scenario"] for r in rows):
+        metric, unit = METRIC[kind]
+        mine = [r for r in rows if r["scenario"] == kind]
+        done = [r for r in mine if r["end_reason"] != "refused"]
+        lines += [f"## {kind} (objective {SCENARIOS[kind]})", "",
+                  f"{len(done)} runs; {metric} ({unit}, lower is better), mean over the "
+                  "runs of each allocator; aware: with the objective's cost and the "
+                  "deadline filter; blind: the thesis's allocator, priority_aware=False.", "",
+                  "| allocator | aware | blind | change | ends (aware) |",
+                  "|---|---:|---:|---:|---|"]
+        for name, means in _means(rows, kind).items():
+            aware, blind = means.get("aware", math.nan), means.get("blind", math.nan)
+            change = (aware - blind) / blind * 100 if blind else math.nan
+            ends: dict[str, int] = {}
+            for r in done:
+                if r["allocator"] == name and r["variant"] == "aware":
+                    ends[r["end_reason"]] = ends.get(r["end_reason"], 0) + 1
+            lines.append(f"| {name} | {aware:.1f} | {blind:.1f} | {change:+.1f} % | "
+                         + ", ".join(f"{k} {v}" for k, v in sorted(ends.items())) + " |")
+        for r in mine:
+            if r["end_reason"] == "refused" and r["variant"] == "aware":
+                lines.append(f"\n{r['allocator']}: refused: {r['error']}")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def figure(rows: Sequence[dict[str, Any]], path: Path) -> Path:
+    """One PNG: per kind, each allocator's mean metric, aware and blind side by side."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    kinds = list(dict.fromkeys(r["scenario"] for r in rows))
+    fig, axes = plt.subplots(1, len(kinds), figsize=(6 * len(kinds), 4), squeeze=False)
+    for ax, kind in zip(axes[0], kinds):
+        means = _means(rows, kind)
+        names = list(means)
+        xs = range(len(names))
+        ax.bar([x - 0.2 for x in xs], [means[n].get("aware", math.nan) for n in names], 0.4,
+               label="priority-aware", color="#0072B2")
+        ax.bar([x + 0.2 for x in xs], [means[n].get("blind", math.nan) for n in names], 0.4,
+               label="priority-blind", color="#E69F00")
+        ax.set_xticks(list(xs), names, rotation=30, ha="right")
+        metric, unit = METRIC[kind]
+        ax.set_title(f"{kind}: {metric}")
+        ax.set_ylabel(f"mean {metric} ({unit})")
+        ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
