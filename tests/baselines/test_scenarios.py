@@ -1,0 +1,72 @@
+"""The scenario suite (issue 34): its shipped worlds, ``mrta make-worlds --scenario`` and
+``mrta scenarios``."""
+
+from __future__ import annotations
+
+import filecmp
+
+import pytest
+
+from baselines.cli import main
+from baselines.scenarios import report, run_suite
+from mrta_env.sim.taskfile import read_task_file
+from mrta_env.worlds import (
+    DEADLINE_MIN,
+    DEADLINE_PER_TASK,
+    PRIORITY_LEVELS,
+    generate_worlds,
+    path,
+    scenario_dir,
+)
+
+
+@pytest.mark.parametrize("kind", ["priorities", "deadlines"])
+def test_the_shipped_suites_are_seed_2013_and_keep_the_thesis_positions(kind, tmp_path):
+    written = generate_worlds(tmp_path, seed=2013, scenario=kind)
+    assert len(written) == 40
+    for p in written:
+        assert filecmp.cmp(p, scenario_dir(kind) / p.name, shallow=False), p.name
+        thesis = read_task_file(path(p.stem))
+        tasks = read_task_file(p)
+        n = len(tasks)
+        assert [(t.x, t.y, t.inspections) for t in tasks] == \
+            [(t.x, t.y, t.inspections) for t in thesis]
+        assert {t.priority for t in tasks} <= set(PRIORITY_LEVELS)
+        for t in tasks:
+            if kind == "deadlines":
+                assert DEADLINE_MIN <= t.deadline <= DEADLINE_MIN + DEADLINE_PER_TASK * n
+            else:
+                assert t.deadline is None
+
+
+def test_make_worlds_refuses_an_unknown_scenario(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        main(["make-worlds", "--out", str(tmp_path / "w"), "--scenario", "weather"])
+    assert "--scenario" in capsys.readouterr().err
+
+
+def test_the_suite_runs_refuses_by_name_and_reports(tmp_path):
+    rows = run_suite(["priorities", "deadlines"], robots=[5], tiers=[6], worlds=1,
+                     allocators=["greedy", "lookahead"])
+    ran = [r for r in rows if r["end_reason"] != "refused"]
+    assert {(r["scenario"], r["variant"]) for r in ran} == {
+        (k, v) for k in ("priorities", "deadlines") for v in ("aware", "blind")}
+    assert all(r["end_reason"] in ("complete", "expired") for r in ran)
+    refused = [r for r in rows if r["end_reason"] == "refused"]
+    assert {r["allocator"] for r in refused} == {"lookahead"}
+    assert all("lookahead does not handle" in r["error"] for r in refused)
+    text = report(rows)
+    assert "## priorities (objective weighted_completion)" in text
+    assert "## deadlines (objective missed_weighted)" in text
+    assert "| greedy |" in text and "lookahead: refused" in text
+
+
+def test_mrta_scenarios_writes_rows_report_and_figure(tmp_path, capsys):
+    out = tmp_path / "s"
+    assert main(["scenarios", "--out", str(out), "--kinds", "deadlines", "--robots", "5",
+                 "--tasks", "6", "--worlds", "1", "--policies", "greedy", "--no-progress"]) == 0
+    for name in ("scenario_runs.csv", "scenario_report.md", "scenario_objectives.png"):
+        assert (out / name).stat().st_size > 0
+    assert "missed_weighted" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        main(["scenarios", "--out", str(out), "--kinds", "weather"])
