@@ -62,6 +62,7 @@ nav:
       - Task files and worlds: task-files.md
       - The simulation model: model.md
       - Coordination and faults: coordination.md
+      - Priorities and deadlines: scenarios.md
       - With other RL libraries: integrations.md
   - Allocators: allocators.md
   - Evaluation: evaluation.md
