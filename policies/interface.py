@@ -103,7 +103,8 @@ class TeamSpec:
     robots' top speed (m/s), the inspection dwell time (s), the coordination mode and, for
     the distributed mode, the bidding rounds' collection window (s); the ``objective`` the
     episode measures (:data:`mrta_env.config.OBJECTIVES`) and what happens to a task at its
-    deadline (``expired``: ``"remove"`` or ``"penalty"``)."""
+    deadline (``expired``: ``"remove"`` or ``"penalty"``); ``speeds``, each robot's top
+    speed (m/s) in a team of mixed speeds (``team.speeds``; None: all at ``speed``)."""
 
     agents: tuple[str, ...]
     max_tasks: int
@@ -113,6 +114,7 @@ class TeamSpec:
     bid_window: float = 0.5
     objective: str = "makespan"
     expired: str = "remove"
+    speeds: tuple[float, ...] | None = None
 
     @classmethod
     def from_env(cls, env: Any) -> TeamSpec:
@@ -123,7 +125,9 @@ class TeamSpec:
                    dwell_time=float(cfg.inspection.dwell_time),
                    coordination=str(cfg.coordination),
                    bid_window=float(cfg.distributed.bid_window),
-                   objective=str(cfg.objective), expired=str(cfg.deadlines.expired))
+                   objective=str(cfg.objective), expired=str(cfg.deadlines.expired),
+                   speeds=None if cfg.team.speeds is None else tuple(
+                       float(v) for v in cfg.team.speeds))
 
 
 @runtime_checkable

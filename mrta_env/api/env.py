@@ -473,7 +473,8 @@ class MRTAParallelEnv(ParallelEnv):
     def scenario_features(self) -> frozenset[str]:
         """The scenario features this env's world uses beyond the thesis's
         (:data:`mrta_env.sim.scenario.FEATURES`: ``"priorities"`` under a weighted
-        objective, ``"deadlines"`` when some task has one); an allocator runs here only if
+        objective, ``"deadlines"`` when some task has one, ``"speeds"`` for a team of
+        mixed top speeds); an allocator runs here only if
         it handles them all (:func:`policies.rollout` refuses it otherwise)."""
         return self.world.scenario.features
 

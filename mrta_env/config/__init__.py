@@ -10,6 +10,7 @@ SI units everywhere (metres, seconds, radians, kilograms).
 | ``robot`` | :class:`RobotConfig` (body, drive, energy), :class:`SensorConfig` |
 | ``controller`` | :class:`ControllerConfig` (subsumption gains) |
 | ``radio`` | :class:`RadioConfig` |
+| ``team`` | :class:`TeamConfig` (per-robot top speeds) |
 | ``tasks`` | :class:`TaskSpec`, :class:`ArrivalConfig`, :class:`InspectionConfig`,
   :class:`DeadlineConfig`, the objectives |
 | ``rewards`` | :class:`RewardConfig` |
@@ -55,6 +56,7 @@ from .tasks import (
     InspectionConfig,
     TaskSpec,
 )
+from .team import TeamConfig
 
 __all__ = [
     "ACTION_MODES", "AGENT_SETS", "ARRIVAL_MODES", "COORDINATION_MODES", "DEADLINE_REFERENCES",
@@ -63,6 +65,7 @@ __all__ = [
     "ArrivalConfig", "ConfigError", "ControllerConfig", "DistributedConfig", "EnvConfig",
     "FaultConfig", "FeatureConfig", "InspectionConfig", "KinematicConfig", "MotionModel",
     "ObservationBounds", "Obstacle", "RadioConfig", "RewardConfig", "RobotConfig",
-    "SensorConfig", "TaskSpec", "make_config", "motion_names", "register_motion_model",
+    "SensorConfig", "TaskSpec", "TeamConfig", "make_config", "motion_names",
+    "register_motion_model",
     "unregister_motion_model",
 ]

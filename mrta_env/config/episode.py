@@ -27,6 +27,7 @@ from .radio import RadioConfig
 from .rewards import RewardConfig
 from .robot import RobotConfig, SensorConfig
 from .tasks import OBJECTIVES, ArrivalConfig, DeadlineConfig, InspectionConfig, TaskSpec
+from .team import TeamConfig
 
 __all__ = ["ACTION_MODES", "AGENT_SETS", "DECISION_MODES", "INFOS", "INVALID_ACTIONS",
            "OBSERVATIONS", "EnvConfig", "make_config"]
@@ -92,7 +93,8 @@ class EnvConfig:
     (the priority-weighted sum of the tasks' completion times) or ``"missed_weighted"``
     (the priority-weighted count of tasks that missed their deadline); ``deadlines`` what
     a task's deadline means (:class:`DeadlineConfig`). Non-default objectives and deadlines
-    need ``coordination="ideal"`` for now.
+    need ``coordination="ideal"`` for now. ``team``: per-robot overrides (:class:`TeamConfig`:
+    top speeds), ideal coordination only too, and not with ``kinematic.speed``.
 
     Values are type-checked by :meth:`from_dict` (numpy scalars become Python numbers) and
     physically checked by :func:`mrta_env.config.physics.check_physics` (time steps against
@@ -139,6 +141,7 @@ class EnvConfig:
     faults: FaultConfig = field(default_factory=FaultConfig)
     objective: str = "makespan"
     deadlines: DeadlineConfig = field(default_factory=DeadlineConfig)
+    team: TeamConfig = field(default_factory=TeamConfig)
 
     def __post_init__(self) -> None:
         self._check_timing()
@@ -241,6 +244,19 @@ class EnvConfig:
         check(not (self.coordination == "distributed" and self.objective != "makespan"),
               f"objective={self.objective!r} needs coordination='ideal' (the distributed "
               "protocols plan for the makespan only)")
+        speeds = self.team.speeds
+        if speeds is not None:
+            check(len(speeds) == self.num_robots,
+                  f"team.speeds has {len(speeds)} speeds for {self.num_robots} robots "
+                  "(num_robots)")
+            top = self.robot.max_wheel_speed
+            for i, v in enumerate(speeds):
+                check(v <= top + 1e-12, f"team.speeds[{i}] ({v} m/s) exceeds "
+                      f"robot.max_wheel_speed ({top} m/s), the motors' limit")
+            check(self.coordination == "ideal", "team.speeds needs coordination='ideal' "
+                  "(the distributed protocols assume one speed)")
+            check(self.kinematic.speed is None, "give kinematic.speed (every robot) or "
+                  "team.speeds (each robot), not both")
         check(self.invalid_action in INVALID_ACTIONS,
                f"invalid_action must be one of {INVALID_ACTIONS}, got {self.invalid_action!r}")
 

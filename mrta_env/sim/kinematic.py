@@ -59,13 +59,19 @@ class KinematicWorld(World):
     def __init__(self, cfg: EnvConfig) -> None:
         super().__init__(cfg)
         kin = cfg.kinematic
-        self.v_top = float(kin.speed if kin.speed is not None else cfg.robot.max_wheel_speed)
+        # m/s: one speed for the team, or each robot's (team.speeds; an (m,) array)
+        self.v_top: float | np.ndarray = float(kin.speed if kin.speed is not None
+                                               else cfg.robot.max_wheel_speed)
+        if cfg.team.speeds is not None:
+            self.v_top = np.array(cfg.team.speeds, dtype=float)
         self.turns = bool(kin.turn_in_place)
         self.spin = float(cfg.robot.max_angular_speed) if self.turns else math.inf
         self.k_ir = len(cfg.sensors.ir_angles)
         # electrical power (W) driving at top speed and turning in place at the top spin rate
-        self.p_drive = float(electrical_power(cfg.robot, np.array(self.v_top), np.array(0.0),
-                                              np.array(0.0)))
+        drive = electrical_power(cfg.robot, np.asarray(self.v_top), np.zeros(np.shape(
+            self.v_top)), np.zeros(np.shape(self.v_top)))
+        self.p_drive: float | np.ndarray = (float(drive) if np.ndim(self.v_top) == 0
+                                            else np.asarray(drive, dtype=float))
         self.p_turn = float(electrical_power(cfg.robot, np.array(0.0), np.array(
             float(cfg.robot.max_angular_speed)), np.array(0.0)))
 
@@ -202,7 +208,7 @@ class KinematicWorld(World):
         turn = (np.abs(wrap_angle(heading - self.angle[starting])) / self.spin if self.turns
                 else 0.0)
         # fraction of the leg per second (1/s); 0 marks a leg of length 0 (already there)
-        rate = np.where(dist > 0, self.v_top / np.maximum(dist, 1e-300), 0.0)
+        rate = np.where(dist > 0, self._speed(starting) / np.maximum(dist, 1e-300), 0.0)
         self._store_leg(starting, goal, delta, dist, rate, heading, turn)
 
     def _start_leg(self, robot: int) -> None:
@@ -214,7 +220,7 @@ class KinematicWorld(World):
         heading = fmath.arctan2(delta[1], delta[0]) if dist > 0 else self.angle[robot]
         turn = (np.abs(wrap_angle(heading - self.angle[robot])) / self.spin if self.turns
                 else 0.0)
-        rate = self.v_top / np.maximum(dist, 1e-300) if dist > 0 else 0.0
+        rate = self._speed(robot) / np.maximum(dist, 1e-300) if dist > 0 else 0.0
         self._store_leg(robot, goal, delta, dist, rate, heading, turn)
 
     def _store_leg(self, which: np.ndarray | int, goal: np.ndarray, delta: np.ndarray,
@@ -229,10 +235,15 @@ class KinematicWorld(World):
         self.leg_rate[which] = rate
         self.leg_t0[which] = self.time
         self.turn_end[which] = self.time + turn
-        arrival = self.time + turn + dist / self.v_top
+        arrival = self.time + turn + dist / self._speed(which)
         self.leg_t1[which] = arrival
         self.leg_end[which] = arrival - EPS
         self.heading_to[which] = heading
+
+    def _speed(self, which: np.ndarray | int) -> float | np.ndarray:
+        """The top speed (m/s) of ``which`` (indices or one robot): the team's one speed, or
+        theirs (``team.speeds``)."""
+        return self.v_top if np.ndim(self.v_top) == 0 else self.v_top[which]
 
     def _stop_leg(self, robot: int) -> None:
         """``robot`` stops where it is now."""

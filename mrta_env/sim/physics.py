@@ -42,6 +42,9 @@ class PhysicsWorld(World):
     def __init__(self, cfg: EnvConfig) -> None:
         super().__init__(cfg)
         self.drive = SkidSteer(cfg.robot)
+        # m/s: each robot's top speed (team.speeds), a cap on its commands; None: the Corobot's
+        self.speed_cap = None if cfg.team.speeds is None else np.array(cfg.team.speeds,
+                                                                        dtype=float)
         self.pilot = Pilot(cfg, self.drive)
         self.ticks = 0
 
@@ -316,6 +319,11 @@ class PhysicsWorld(World):
             # robots in play, and parked ones making way (retired_robots="stay")
             moving = alive | self.pilot.parking
             v_goal, w_goal = v_goal * moving, w_goal * moving
+        if self.speed_cap is not None:  # each command scaled into its robot's top speed
+            left, right = self.drive.twist_to_wheels(v_goal, w_goal)
+            cap = self.speed_cap
+            scale = cap / np.maximum(np.maximum(np.abs(left), np.abs(right)), cap)
+            v_goal, w_goal = self.drive.wheels_to_twist(left * scale, right * scale)
         self.v_cmd, self.w_cmd = self.drive.ramp(self.v_cmd, self.w_cmd, v_goal, w_goal,
                                                  self.cfg.control_period)
         self.team.command(self.v_cmd, self.w_cmd)

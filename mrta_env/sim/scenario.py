@@ -53,8 +53,9 @@ class Scenario:
 
 # the scenario features beyond the thesis's world that an allocator must declare it handles
 # (policies.spec.AllocatorSpec.handles): "priorities", a weighted objective (the tasks'
-# priorities count); "deadlines", some task has a deadline
-FEATURES = ("priorities", "deadlines")
+# priorities count); "deadlines", some task has a deadline; "speeds", robots of mixed top
+# speeds (team.speeds)
+FEATURES = ("priorities", "deadlines", "speeds")
 
 
 def scenario_features(cfg: EnvConfig, tasks: tuple[TaskSpec, ...] | PoissonPlan
@@ -65,6 +66,8 @@ def scenario_features(cfg: EnvConfig, tasks: tuple[TaskSpec, ...] | PoissonPlan
         out.add("priorities")
     if isinstance(tasks, tuple) and any(t.deadline is not None for t in tasks):
         out.add("deadlines")
+    if cfg.team.speeds is not None:
+        out.add("speeds")
     return frozenset(out)
 
 

@@ -102,14 +102,13 @@ def run_auction(values: np.ndarray, eligible: np.ndarray, epsilon: float = EPSIL
 
 def auction_assign(robot_xy: np.ndarray, task_xy: np.ndarray, eligible: np.ndarray,
                    epsilon: float = EPSILON, min_distance: float = MIN_DISTANCE,
-                   weight: np.ndarray | None = None) -> AuctionResult:
+                   scale: np.ndarray | None = None) -> AuctionResult:
     """One auction of Algorithm 3: robots (m, 2), tasks (n, 2) in metres, values the inverse
-    distances (1/m), times the tasks' weights ``weight`` (n,) under a weighted objective
-    (the inverse of the objective's cost, distance / weight; see
-    :attr:`policies.common.snapshot.Snapshot.weights`)."""
+    distances (1/m), times ``scale`` (m, n) when given (robot speed x task weight: the
+    inverse of the objective's cost; see :attr:`policies.common.snapshot.Snapshot.scale`)."""
     values = inverse_distances(robot_xy, task_xy, min_distance)
-    if weight is not None:
-        values = values * np.asarray(weight, dtype=float)[None, :]
+    if scale is not None:
+        values = values * np.asarray(scale, dtype=float)
     return run_auction(values, eligible, epsilon)
 
 
@@ -131,9 +130,9 @@ class AuctionAllocator(SnapshotAllocator):
 
     def _decide(self, snap: Snapshot) -> Decision:
         def core(robot_xy: np.ndarray, task_xy: np.ndarray, eligible: np.ndarray,
-                 weight: np.ndarray | None = None) -> AuctionResult:
+                 scale: np.ndarray | None = None) -> AuctionResult:
             self.last = auction_assign(robot_xy, task_xy, eligible, self.epsilon,
-                                       self.min_distance, weight)
+                                       self.min_distance, scale)
             return self.last
 
         return snap.decision(*snap.solve(core))

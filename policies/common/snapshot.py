@@ -49,7 +49,8 @@ class Snapshot:
     ``reported`` (m,) bool: the agents that have an observation this step (in play).
     ``weights`` (n,): the tasks' weights when the allocator plans for a weighted objective,
     ``priority ** PRIORITY_EXPONENT`` (None: priority-blind, every task weighs the same);
-    :attr:`cost` divides the distances by them.
+    ``speeds`` (m,): each robot's top speed (m/s) in a team of mixed speeds (None: one
+    speed). :attr:`cost` divides the distances by both (:attr:`scale`).
     """
 
     board: BoardView
@@ -60,6 +61,7 @@ class Snapshot:
     inspections: tuple[tuple[int, int], ...]
     reported: np.ndarray
     weights: np.ndarray | None = None
+    speeds: np.ndarray | None = None
 
     @property
     def free(self) -> np.ndarray:
@@ -78,11 +80,23 @@ class Snapshot:
         """(m, n) the objective's cost of each robot-task pair: the distance (m), divided by
         the task's weight under a weighted objective (:attr:`weights`: a damped form of
         Smith's weighted-shortest-first rule for the weighted completion time), read-only."""
-        if self.weights is None:
+        scale = self.scale
+        if scale is None:
             return self.dist
-        out = self.dist / self.weights[None, :]
+        out = self.dist / scale
         out.flags.writeable = False
         return out
+
+    @functools.cached_property
+    def scale(self) -> np.ndarray | None:
+        """(m, n) what the distances are divided by in :attr:`cost`: robot speed (m/s) times
+        task weight (each 1 when not set); None when neither is set."""
+        if self.weights is None and self.speeds is None:
+            return None
+        m, n = self.eligible.shape
+        speeds = np.ones(m) if self.speeds is None else self.speeds
+        weights = np.ones(n) if self.weights is None else self.weights
+        return speeds[:, None] * weights[None, :]
 
     @functools.cached_property
     def greedy(self) -> RoundResult:
@@ -111,8 +125,9 @@ class Snapshot:
         """Run an array-level decision core ``core(robot_xy, task_xy, eligible)`` on the
         robots and tasks that have an eligible pair; returns ``(assignment, bids)``, both
         (m,) over the snapshot's agents (task ids or -1; BID counts, zeros when the core
-        returns a bare assignment). A weighted snapshot (:attr:`weights`) calls
-        ``core(robot_xy, task_xy, eligible, weights)`` with the weights of those tasks."""
+        returns a bare assignment). A weighted snapshot, or one of a team of mixed speeds
+        (:attr:`scale` set), calls ``core(robot_xy, task_xy, eligible, scale)`` with the
+        scale of those pairs (the core divides its distances by it)."""
         m = len(self.agents)
         assignment = np.full(m, -1, dtype=np.int64)
         bids = np.zeros(m, dtype=np.int64)
@@ -121,7 +136,8 @@ class Snapshot:
             tasks = np.flatnonzero(self.eligible.any(axis=0))
             args = (self.robot_xy[robots], self.task_xy[tasks],
                     self.eligible[robots][:, tasks])
-            res = core(*args) if self.weights is None else core(*args, self.weights[tasks])
+            scale = self.scale
+            res = core(*args) if scale is None else core(*args, scale[robots][:, tasks])
             counted = hasattr(res, "bids")  # a RoundResult-like tuple, or a bare assignment
             sub = res.assignment if counted else np.asarray(res)
             assignment[robots] = np.where(sub >= 0, tasks[sub], -1)
@@ -248,10 +264,13 @@ class SnapshotAllocator(ABC):
         at their deadline (``team.expired == "remove"``), a pair is eligible only if the
         robot, driving straight at ``team.speed`` and inspecting for ``team.dwell_time``,
         could finish before the deadline (a lower bound on the time it needs: a task it
-        cannot reach in time is no use to it). Priority-blind (``priority_aware=False``):
+        cannot reach in time is no use to it). In a team of mixed speeds (``team.speeds``)
+        the snapshot carries them (:attr:`Snapshot.speeds`: costs become travel times),
+        whether or not the allocator is priority-aware. Priority-blind (``priority_aware=False``):
         the snapshot as the thesis's allocators see it, deadlines and all."""
         team, b = self.team, snap.board
         assert team is not None
+        speeds = None if team.speeds is None else np.asarray(team.speeds, dtype=float)
         weights = None
         if (self.priority_aware and team.objective != "makespan"
                 and b.priority is not None):
@@ -259,11 +278,12 @@ class SnapshotAllocator(ABC):
         eligible = snap.eligible
         if (self.priority_aware and team.expired == "remove" and b.deadline is not None
                 and np.isfinite(b.deadline).any()):
-            need = snap.dist / team.speed + team.dwell_time
+            need = snap.dist / (team.speed if speeds is None else speeds[:, None]) \
+                + team.dwell_time
             eligible = eligible & (b.time + need < b.deadline[None, :])
-        if weights is None and eligible is snap.eligible:
+        if weights is None and speeds is None and eligible is snap.eligible:
             return snap
-        return replace(snap, weights=weights, eligible=eligible)
+        return replace(snap, weights=weights, speeds=speeds, eligible=eligible)
 
     def _retire_useless(self, snap: Snapshot, decision: Decision) -> Decision:
         """Add the free robots that can inspect nothing more to ``decision.retire`` under

@@ -87,7 +87,8 @@ class HungarianAllocator(SnapshotAllocator):
         self.schedule = plan_schedule(snap.robot_xy, snap.task_xy, b.remaining,
                                       inspected=b.inspected, holding=holding, alive=alive,
                                       speed=team.speed, dwell=team.dwell_time,
-                                      start_time=b.time, weight=snap.weights)
+                                      start_time=b.time, weight=snap.weights,
+                                      speeds=snap.speeds)
         self._known = frozenset(np.flatnonzero(b.on_board).tolist())
         self.plans += 1
 

@@ -78,7 +78,8 @@ def plan_schedule(robot_xy: np.ndarray, task_xy: np.ndarray, remaining: np.ndarr
                   inspected: np.ndarray | None = None, holding: np.ndarray | None = None,
                   alive: np.ndarray | None = None, speed: float = 0.5, dwell: float = 0.0,
                   start_time: float = 0.0, max_iterations: int | None = None,
-                  weight: np.ndarray | None = None) -> Schedule:
+                  weight: np.ndarray | None = None,
+                  speeds: np.ndarray | None = None) -> Schedule:
     """Plan every remaining inspection offline (thesis 4.2.1).
 
     ``robot_xy`` (m, 2) m, ``task_xy`` (n, 2) m, ``remaining`` (n,) inspections still needed,
@@ -87,7 +88,9 @@ def plan_schedule(robot_xy: np.ndarray, task_xy: np.ndarray, remaining: np.ndarr
     may work, ``speed`` m/s, ``dwell`` s per inspection. ``max_iterations`` stops after that
     many closures (for benchmarks). ``weight`` (n,): the tasks' weights under a weighted
     objective: each Hungarian call's cost is the distance divided by the weight (None:
-    the distance, the thesis's).
+    the distance, the thesis's). ``speeds`` (m,): each robot's speed (m/s) in a team of
+    mixed speeds (instead of ``speed``): legs take distance / its speed, and each
+    Hungarian call's cost is a travel time.
     """
     if not speed > 0:
         raise ValueError(f"speed must be > 0 m/s, got {speed}")
@@ -100,8 +103,11 @@ def plan_schedule(robot_xy: np.ndarray, task_xy: np.ndarray, remaining: np.ndarr
     departs = np.full(m, start_time)
     t = float(start_time)
 
+    rate = None if speeds is None else np.asarray(speeds, dtype=float)
+
     def start(robots: np.ndarray, tasks: np.ndarray) -> None:
-        leg = np.hypot(*(txy[tasks] - pos[robots]).T) / speed + dwell
+        v = speed if rate is None else rate[robots]
+        leg = np.hypot(*(txy[tasks] - pos[robots]).T) / v + dwell
         busy[robots], finish[robots], departs[robots] = tasks, t + leg, t
         held[tasks] = True
         done[robots, tasks] = True
@@ -120,6 +126,8 @@ def plan_schedule(robot_xy: np.ndarray, task_xy: np.ndarray, remaining: np.ndarr
             cost = distances(pos[idle], txy)
             if weight is not None:
                 cost = cost / np.asarray(weight, dtype=float)[None, :]
+            if rate is not None:
+                cost = cost / rate[idle][:, None]
             a = hungarian_assign(cost, elig)
             got = a >= 0
             start(idle[got], a[got])

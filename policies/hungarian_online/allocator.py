@@ -35,15 +35,14 @@ __all__ = ["HungarianOnlineAllocator", "hungarian_online_assign"]
 
 
 def hungarian_online_assign(robot_xy: np.ndarray, task_xy: np.ndarray, eligible: np.ndarray,
-                            weight: np.ndarray | None = None) -> np.ndarray:
+                            scale: np.ndarray | None = None) -> np.ndarray:
     """Minimum total distance (m) assignment of robots (m, 2) to tasks (n, 2) over the
-    ``eligible`` (m, n) pairs, as many robots as possible; (m,) task index or -1. With the
-    tasks' weights ``weight`` (n,) (a weighted objective:
-    :attr:`policies.common.snapshot.Snapshot.weights`) the cost of a pair is its distance
-    divided by the task's weight."""
+    ``eligible`` (m, n) pairs, as many robots as possible; (m,) task index or -1. With ``scale``
+    (m, n: robot speed x task weight, :attr:`policies.common.snapshot.Snapshot.scale`) the
+    cost of a pair is its distance divided by its scale."""
     cost = distances(robot_xy, task_xy)
-    if weight is not None:
-        cost = cost / np.asarray(weight, dtype=float)[None, :]
+    if scale is not None:
+        cost = cost / np.asarray(scale, dtype=float)
     return hungarian_assign(cost, eligible)
 
 

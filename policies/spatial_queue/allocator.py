@@ -178,16 +178,23 @@ def task_scores(robot_xy: np.ndarray, task_xy: np.ndarray, in_matrix: np.ndarray
 def spatial_queue_assign(robot_xy: np.ndarray, task_xy: np.ndarray, eligible: np.ndarray,
                          in_matrix: np.ndarray | None = None,
                          min_distance: float = MIN_DISTANCE,
-                         weight: np.ndarray | None = None) -> RoundResult:
+                         weight: np.ndarray | None = None,
+                         speed: np.ndarray | None = None) -> RoundResult:
     """One allocation round of Algorithm 1 for robots (m, 2) and tasks (n, 2) in metres: the
     highest-score bids are awarded first, losers rebid down their queues. ``eligible`` (m, n)
     bool filters each robot's queue; ``in_matrix`` (m, n) bool (default all) the tasks of each
     robot's transition matrix (see :func:`task_scores`). Equal scores go to the nearer task
     (with two tasks in a matrix they always tie: both score ``V1 + V2``). Returns the
     assignment and BID counts. ``weight`` (n,): the tasks' weights, for the weighted
-    matrix of :func:`weighted_task_scores` (None: the thesis's)."""
-    if weight is not None:
-        scores, V = weighted_task_scores(robot_xy, task_xy, weight, in_matrix, min_distance)
+    matrix of :func:`weighted_task_scores` (None: the thesis's). ``speed`` (m,): each
+    robot's top speed (m/s) in a team of mixed speeds: its state vector, and so its scores,
+    times its speed (inverse travel times: a faster robot bids higher)."""
+    if weight is not None or speed is not None:
+        w = np.ones(len(np.asarray(task_xy).reshape(-1, 2))) if weight is None else weight
+        scores, V = weighted_task_scores(robot_xy, task_xy, w, in_matrix, min_distance)
+        if speed is not None:
+            scores = scores * np.asarray(speed, dtype=float)[:, None]
+            V = V * np.asarray(speed, dtype=float)[:, None]
         return greedy_matching(scores + TIE_BREAK * V, eligible, maximize=True)
     scores = task_scores(robot_xy, task_xy, in_matrix, min_distance)
     V = state_vector(robot_xy, task_xy, min_distance)
@@ -250,7 +257,8 @@ class SpatialQueueAllocator(SnapshotAllocator):
             res = spatial_queue_assign(snap.robot_xy[robots], snap.task_xy[play],
                                        snap.eligible[robots][:, play], in_matrix,
                                        self.min_distance,
-                                       None if snap.weights is None else snap.weights[play])
+                                       None if snap.weights is None else snap.weights[play],
+                                       None if snap.speeds is None else snap.speeds[robots])
             assignment[robots] = np.where(res.assignment >= 0, play[res.assignment], -1)
             bids[robots] = res.bids
         msgs = snap.performed() + round_messages(snap.agents, bids, assignment)
