@@ -412,8 +412,9 @@ def _make_worlds(args: argparse.Namespace) -> int:
         print(f"mrta make-worlds: --tiers {','.join(map(str, args.tiers))}: {exc}",
               file=sys.stderr)
         return 2
-    print(f"{len(paths)} {args.scenario} worlds written to {args.out}/ ({paths[0].name} .. "
-          f"{paths[-1].name}), seed {args.seed}")
+    kind = "" if args.scenario == "thesis" else f", scenario {args.scenario}"
+    print(f"{len(paths)} worlds written to {args.out}/ ({paths[0].name} .. {paths[-1].name}), "
+          f"seed {args.seed}{kind}")
     return 0
 
 
