@@ -133,3 +133,24 @@ def test_priority_aware_allocators_lower_the_weighted_completion_time():
                          motion="kinematic", objective="weighted_completion")
                 ["weighted_completion_time"] for s in range(10))
         assert totals[True] < totals[False], (name, totals)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_no_inspection_begins_at_or_after_a_deadline_by_the_event_log(seed):
+    # dwell 1.5 s, so that inspections under way at a deadline happen too
+    tasks = _world(8, seed=seed)
+    for name in ("greedy[priority_aware=False]", "spatial_queue", "random"):
+        alloc = policies.make_allocator(name)
+        env = policies.make_env(alloc, num_robots=3, tasks=tasks, motion="kinematic",
+                                inspection={"dwell_time": 1.5}, objective="missed_weighted")
+        policies.rollout(env, alloc, seed=seed)
+        w = env.world
+        deadline = {j: t.deadline for j, t in enumerate(tasks)}
+        for begin, end, _, task in w.inspection_spans:
+            assert begin < end < deadline[task]  # one under way at the deadline is lost
+        expired = {e.task: e.time for e in w.events if e.kind == "expiry"}
+        for begin, _, _, task in w.inspection_spans:
+            assert task not in expired or begin < expired[task]
+        for task, t in expired.items():
+            assert t == pytest.approx(deadline[task])
+            assert not w.board.complete[task]
