@@ -10,7 +10,9 @@ SI units everywhere (metres, seconds, radians, kilograms).
 | ``robot`` | :class:`RobotConfig` (body, drive, energy), :class:`SensorConfig` |
 | ``controller`` | :class:`ControllerConfig` (subsumption gains) |
 | ``radio`` | :class:`RadioConfig` |
-| ``tasks`` | :class:`TaskSpec`, :class:`ArrivalConfig`, :class:`InspectionConfig` |
+| ``team`` | :class:`TeamConfig` (per-robot top speeds) |
+| ``tasks`` | :class:`TaskSpec`, :class:`ArrivalConfig`, :class:`InspectionConfig`,
+  :class:`DeadlineConfig`, the objectives |
 | ``rewards`` | :class:`RewardConfig` |
 | ``observation`` | :class:`ObservationBounds`, :class:`FeatureConfig` |
 | ``motion`` | the registry of motion models by name; :class:`KinematicConfig` |
@@ -44,14 +46,26 @@ from .observation import FeatureConfig, ObservationBounds
 from .radio import RadioConfig
 from .rewards import RewardConfig
 from .robot import RobotConfig, SensorConfig
-from .tasks import ARRIVAL_MODES, ArrivalConfig, InspectionConfig, TaskSpec
+from .tasks import (
+    ARRIVAL_MODES,
+    DEADLINE_REFERENCES,
+    EXPIRED_RULES,
+    OBJECTIVES,
+    ArrivalConfig,
+    DeadlineConfig,
+    InspectionConfig,
+    TaskSpec,
+)
+from .team import TeamConfig
 
 __all__ = [
-    "ACTION_MODES", "AGENT_SETS", "ARRIVAL_MODES", "COORDINATION_MODES", "DECISION_MODES",
+    "ACTION_MODES", "AGENT_SETS", "ARRIVAL_MODES", "COORDINATION_MODES", "DEADLINE_REFERENCES",
+    "DECISION_MODES", "EXPIRED_RULES", "OBJECTIVES", "DeadlineConfig",
     "INFOS", "INVALID_ACTIONS", "MOTION_MODELS", "OBSERVATIONS", "ArenaConfig",
     "ArrivalConfig", "ConfigError", "ControllerConfig", "DistributedConfig", "EnvConfig",
     "FaultConfig", "FeatureConfig", "InspectionConfig", "KinematicConfig", "MotionModel",
     "ObservationBounds", "Obstacle", "RadioConfig", "RewardConfig", "RobotConfig",
-    "SensorConfig", "TaskSpec", "make_config", "motion_names", "register_motion_model",
+    "SensorConfig", "TaskSpec", "TeamConfig", "make_config", "motion_names",
+    "register_motion_model",
     "unregister_motion_model",
 ]

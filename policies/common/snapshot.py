@@ -30,6 +30,14 @@ __all__ = ["RETIRE_RULES", "SnapshotAllocator", "Snapshot", "round_messages", "s
 # board it has not inspected, and no more arrivals), or only when the whole episode ends
 RETIRE_RULES = ("when_useless", "at_end")
 
+# the objective's cost of a robot-task pair under a weighted objective: the distance divided
+# by the task's priority to this power (see SnapshotAllocator._scenario). Measured (kinematic,
+# 4 robots, 12 tasks of priority 1 or 4, 1-3 inspections, ten worlds): the sum of weighted
+# completion times with powers 0 / 0.5 / 1 was 12,243 / 11,995 / 12,570 s for greedy and
+# 12,054 / 11,918 / 12,596 s for the online Hungarian; with the full priority (Smith's rule)
+# robots cross the arena for heavy tasks and leave light ones near them for later.
+PRIORITY_EXPONENT = 0.5
+
 
 @dataclass(frozen=True)
 class Snapshot:
@@ -39,6 +47,10 @@ class Snapshot:
     the free robots still in play (robot free; task on the board, unheld, not inspected by
     it). ``inspections``: ``(robot, task)`` of the inspections since the previous step.
     ``reported`` (m,) bool: the agents that have an observation this step (in play).
+    ``weights`` (n,): the tasks' weights when the allocator plans for a weighted objective,
+    ``priority ** PRIORITY_EXPONENT`` (None: priority-blind, every task weighs the same);
+    ``speeds`` (m,): each robot's top speed (m/s) in a team of mixed speeds (None: one
+    speed). :attr:`cost` divides the distances by both (:attr:`scale`).
     """
 
     board: BoardView
@@ -48,6 +60,8 @@ class Snapshot:
     eligible: np.ndarray
     inspections: tuple[tuple[int, int], ...]
     reported: np.ndarray
+    weights: np.ndarray | None = None
+    speeds: np.ndarray | None = None
 
     @property
     def free(self) -> np.ndarray:
@@ -62,12 +76,36 @@ class Snapshot:
         return out
 
     @functools.cached_property
+    def cost(self) -> np.ndarray:
+        """(m, n) the objective's cost of each robot-task pair: the distance (m), divided by
+        the task's weight under a weighted objective (:attr:`weights`: a damped form of
+        Smith's weighted-shortest-first rule for the weighted completion time), read-only."""
+        scale = self.scale
+        if scale is None:
+            return self.dist
+        out = self.dist / scale
+        out.flags.writeable = False
+        return out
+
+    @functools.cached_property
+    def scale(self) -> np.ndarray | None:
+        """(m, n) what the distances are divided by in :attr:`cost`: robot speed (m/s) times
+        task weight (each 1 when not set); None when neither is set."""
+        if self.weights is None and self.speeds is None:
+            return None
+        m, n = self.eligible.shape
+        speeds = np.ones(m) if self.speeds is None else self.speeds
+        weights = np.ones(n) if self.weights is None else self.weights
+        return speeds[:, None] * weights[None, :]
+
+    @functools.cached_property
     def greedy(self) -> RoundResult:
         """The greedy assignment of this snapshot (Algorithm 2's outcome: closest eligible
-        pairs first, :func:`~policies.common.matching.greedy_matching` over :attr:`dist`),
+        pairs first, :func:`~policies.common.matching.greedy_matching` over :attr:`cost`,
+        the distances unless the snapshot is weighted),
         computed once: the greedy allocator's decision and every allocator's yardstick in
         the decision statistics."""
-        return greedy_matching(self.dist, self.eligible)
+        return greedy_matching(self.cost, self.eligible)
 
     def performed(self) -> tuple[Broadcast, ...]:
         """One task-performed broadcast per inspection since the previous step, from the
@@ -87,15 +125,19 @@ class Snapshot:
         """Run an array-level decision core ``core(robot_xy, task_xy, eligible)`` on the
         robots and tasks that have an eligible pair; returns ``(assignment, bids)``, both
         (m,) over the snapshot's agents (task ids or -1; BID counts, zeros when the core
-        returns a bare assignment)."""
+        returns a bare assignment). A weighted snapshot, or one of a team of mixed speeds
+        (:attr:`scale` set), calls ``core(robot_xy, task_xy, eligible, scale)`` with the
+        scale of those pairs (the core divides its distances by it)."""
         m = len(self.agents)
         assignment = np.full(m, -1, dtype=np.int64)
         bids = np.zeros(m, dtype=np.int64)
         robots = np.flatnonzero(self.eligible.any(axis=1))
         if len(robots):
             tasks = np.flatnonzero(self.eligible.any(axis=0))
-            res = core(self.robot_xy[robots], self.task_xy[tasks],
-                       self.eligible[robots][:, tasks])
+            args = (self.robot_xy[robots], self.task_xy[tasks],
+                    self.eligible[robots][:, tasks])
+            scale = self.scale
+            res = core(*args) if scale is None else core(*args, scale[robots][:, tasks])
             counted = hasattr(res, "bids")  # a RoundResult-like tuple, or a bare assignment
             sub = res.assignment if counted else np.asarray(res)
             assignment[robots] = np.where(sub >= 0, tasks[sub], -1)
@@ -165,12 +207,15 @@ class SnapshotAllocator(ABC):
     name: ClassVar[str] = "allocator"
     default_retire: ClassVar[str] = "when_useless"
 
-    def __init__(self, retire: str | None = None) -> None:
+    def __init__(self, retire: str | None = None, priority_aware: bool = True) -> None:
         retire = self.default_retire if retire is None else retire
         if retire not in RETIRE_RULES:
             raise ValueError(f"unknown retire {retire!r} for {self.name}; expected one of "
                              f"{', '.join(RETIRE_RULES)}")
         self.retire = retire
+        if not isinstance(priority_aware, bool):
+            raise ValueError(f"priority_aware must be True or False, got {priority_aware!r}")
+        self.priority_aware = priority_aware
         self.team: TeamSpec | None = None
         self.rng = np.random.default_rng()
         self.decision_stats = DecisionStats()
@@ -204,11 +249,41 @@ class SnapshotAllocator(ABC):
         snap = snapshot(self.team.agents, observations, infos)
         if snap is None:
             return Decision()
+        snap = self._scenario(snap)
         decision = self._retire_useless(snap, self._decide(snap))
         actions = decision.actions
         self.decision_stats.record(snap, actions.assignment if isinstance(actions, Claims)
                                    else assignment_of(actions, snap.agents))
         return decision
+
+    def _scenario(self, snap: Snapshot) -> Snapshot:
+        """The snapshot as the episode's objective and deadlines shape it: under a weighted
+        objective (``team.objective`` not ``"makespan"``) and ``priority_aware``, weighted
+        by the tasks' priorities to the power :data:`PRIORITY_EXPONENT`
+        (:attr:`Snapshot.weights`); with tasks that leave the board
+        at their deadline (``team.expired == "remove"``), a pair is eligible only if the
+        robot, driving straight at ``team.speed`` and inspecting for ``team.dwell_time``,
+        could finish before the deadline (a lower bound on the time it needs: a task it
+        cannot reach in time is no use to it). In a team of mixed speeds (``team.speeds``)
+        the snapshot carries them (:attr:`Snapshot.speeds`: costs become travel times),
+        whether or not the allocator is priority-aware. Priority-blind (``priority_aware=False``):
+        the snapshot as the thesis's allocators see it, deadlines and all."""
+        team, b = self.team, snap.board
+        assert team is not None
+        speeds = None if team.speeds is None else np.asarray(team.speeds, dtype=float)
+        weights = None
+        if (self.priority_aware and team.objective != "makespan"
+                and b.priority is not None):
+            weights = b.priority ** PRIORITY_EXPONENT
+        eligible = snap.eligible
+        if (self.priority_aware and team.expired == "remove" and b.deadline is not None
+                and np.isfinite(b.deadline).any()):
+            need = snap.dist / (team.speed if speeds is None else speeds[:, None]) \
+                + team.dwell_time
+            eligible = eligible & (b.time + need < b.deadline[None, :])
+        if weights is None and speeds is None and eligible is snap.eligible:
+            return snap
+        return replace(snap, weights=weights, speeds=speeds, eligible=eligible)
 
     def _retire_useless(self, snap: Snapshot, decision: Decision) -> Decision:
         """Add the free robots that can inspect nothing more to ``decision.retire`` under
@@ -228,7 +303,8 @@ class SnapshotAllocator(ABC):
         """The decision at a point where some agent reported."""
 
     def __repr__(self) -> str:
-        return f"{type(self).__name__}(retire={self.retire!r})"
+        blind = "" if self.priority_aware else ", priority_aware=False"
+        return f"{type(self).__name__}(retire={self.retire!r}{blind})"
 
 
 def round_messages(agents: Sequence[str], bids: np.ndarray, assignment: np.ndarray
