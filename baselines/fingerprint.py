@@ -18,7 +18,7 @@ from typing import Any
 FINGERPRINT_PACKAGES = ("mrta_env", "policies")
 FINGERPRINT_MODULES = ("baselines/runner.py", "baselines/results.py", "baselines/measures.py",
                        "baselines/axes.py")
-FINGERPRINT_SUFFIXES = (".py", ".zip", ".json", ".csv")
+FINGERPRINT_SUFFIXES = (".py", ".zip", ".json", ".csv", ".safetensors")
 # allocator options that do not change a run's result (``trust``: skip a model's hash check)
 NOT_IN_KEY = frozenset({"trust"})
 

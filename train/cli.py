@@ -1,18 +1,26 @@
-"""``mrta train``: train the learned allocator (MaskablePPO, event decision mode).
+"""``mrta train``: the learned allocator's recipe (:mod:`train.recipe`): behaviour cloning
+from the look-ahead planner, DAgger, then PPO fine-tuning, in the kinematic model.
 
-    mrta train [--steps N] [--robots 5,10,15,20] [--tasks 6,12,18,24] [--worlds-dir DIR]
-               [--seed S] [--out DIR] [--resume CHECKPOINT] ...
+    mrta train [--robots 5,10,15,20] [--tasks 6,12,18,24] [--seed S] [--out DIR]
+               [--teacher NAME] [--bc-episodes N] [--dagger-rounds R] [--dagger-episodes N]
+               [--steps N] [--max-minutes M] [--resume final.zip] ...
 
-Writes to ``--out``: ``final.zip``, ``best.zip`` (best validation on held-out generated
-worlds), ``checkpoints/``, ``episodes.csv``, ``eval.csv``, SB3's ``logs/progress.csv`` and
-TensorBoard events (``tensorboard --logdir OUT``), ``run.json`` (the config, timesteps and
-wall time) and ``curve.png``. ``torch.set_num_threads(1)`` unless ``--threads`` says
-otherwise: on 2-core machines torch's default threads spin and run 5 to 60 times slower.
+Writes to ``--out``: ``best.safetensors`` (the best validated stage: load it with
+``mrta evaluate --model OUT/best.safetensors``), ``final.safetensors`` (the last weights),
+``final.zip`` (the SB3 model, for ``--resume``), each stage's weights (``bc``,
+``dagger1``, ...), ``eval.csv`` (one validation row per stage), ``episodes.csv`` (PPO
+training episodes), ``run.json`` (the command, config, git commit, wall time by stage,
+decisions per second), ``curve.png``. ``torch.set_num_threads(1)`` unless ``--threads``:
+on 2-core machines torch's default threads spin and run 5 to 60 times slower.
 
-``--resume`` unpickles the checkpoint, and unpickling runs any code the file holds: only
-resume from checkpoints you trust. The checkpoint must match the SHA-256 recorded beside it
-(``ckpt.zip.sha256``, which training writes for every model); ``--trust-model`` skips that
-check.
+The teacher's work budget is its name's options: lookahead's annealing steps per decision
+(``plan_iterations`` after a new plan, ``iterations`` otherwise; DAgger's states force new
+plans). ``--resume`` unpickles an SB3 zip, which can run any code in it: it must match the
+SHA-256 recorded beside it unless ``--trust-model``. The weights files are safetensors, read
+without unpickling.
+
+The first-generation trainer (82 features, MaskablePPO over an MLP: ``learned[version=1]``)
+is :func:`train.train.train` (Python API).
 """
 
 from __future__ import annotations
@@ -24,7 +32,6 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from baselines.cli_types import (
-    existing_folder,
     finite_non_negative_float,
     finite_positive_float,
     int_at_most,
@@ -38,6 +45,7 @@ from baselines.cli_types import (
 __all__ = ["build_parser", "check_args", "main", "parse_counts"]
 
 MAX_COPIES = 64  # env copies per team size
+MAX_WORKERS = 64  # collection processes
 MAX_THREADS = 256  # torch threads
 MAX_RANGE = 1000  # counts one range of --robots or --tasks may give
 MAX_BUFFER_BYTES = 8 * 2**30  # PPO's rollout buffer (observations, masks, values) at most
@@ -75,93 +83,96 @@ class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescription
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .train import TrainConfig
+    from .recipe import RecipeConfig
 
-    d = TrainConfig()
+    d = RecipeConfig()
     counts = ",".join
     p = argparse.ArgumentParser(prog="mrta train", description=__doc__,
                                 formatter_class=_Formatter)
     add = p.add_argument
-    add("--steps", type=positive_int, default=d.steps, help="robot decisions to train for, in "
-        "total (rounded up to whole PPO rollouts: --n-steps x robots of all env copies)")
     add("--robots", type=parse_counts, default=counts(map(str, d.robots)),
         help="team sizes, one env copy each (e.g. 5,10 or 5-8)")
     add("--tasks", type=parse_counts, default=counts(map(str, d.tasks)),
         help="task counts, one drawn per training episode")
-    add("--worlds-dir", type=existing_folder, default=None, help="train on the task files of "
-        "this folder instead of fresh generated worlds (never the shipped evaluation worlds)")
-    add("--seed", type=seed, default=d.seed, help="seed of the worlds, the policy and PPO")
-    add("--out", type=output_folder, default=d.out, help="output folder (models, logs, curve)")
-    add("--resume", default=None, metavar="ZIP", help="checkpoint to resume from; loading "
-        "unpickles it (it can run code), so it must match its recorded SHA-256")
-    add("--trust-model", action="store_true", help="resume from a checkpoint whose recorded "
-        "SHA-256 is missing or differs (only for files you trust)")
-    add("--copies", type=int_at_most(MAX_COPIES), default=d.copies,
-        help=f"env copies per team size (at most {MAX_COPIES})")
-    add("--k-tasks", type=positive_int, default=d.features.k_tasks,
-        help="task slots of the observation (the policy's claim actions)")
-    add("--k-mates", type=non_negative_int, default=d.features.k_mates,
-        help="teammate slots of the observation")
+    add("--seed", type=seed, default=d.seed, help="seed of the worlds, the network and PPO")
+    add("--out", type=output_folder, default=d.out, help="output folder (weights, logs, curve)")
+    add("--teacher", default=d.teacher, help="the allocator to learn from, with its work "
+        "budget (lookahead's annealing steps per decision)")
+    add("--bc-episodes", type=non_negative_int, default=d.bc_episodes,
+        help="behaviour cloning: teacher episodes (0: none)")
+    add("--bc-epochs", type=positive_int, default=d.bc_epochs, help="behaviour cloning epochs")
+    add("--dagger-rounds", type=non_negative_int, default=d.dagger_rounds,
+        help="DAgger rounds (the network acts, the teacher labels)")
+    add("--dagger-episodes", type=non_negative_int, default=d.dagger_episodes,
+        help="episodes per DAgger round")
+    add("--dagger-epochs", type=positive_int, default=d.dagger_epochs,
+        help="epochs of each DAgger refit (on every sample so far)")
+    add("--bc-lr", type=finite_positive_float, default=d.lr,
+        help="learning rate of the BC and DAgger fits")
+    add("--width", type=positive_int, default=d.width, help="the network's width d")
+    add("--steps", type=non_negative_int, default=d.steps, help="PPO fine-tuning: robot "
+        "decisions in total (rounded up to whole rollouts: --n-steps x robots of all copies; "
+        "0: no PPO)")
     add("--n-steps", type=positive_int, default=d.n_steps,
         help="PPO rollout length, in steps of every robot")
-    add("--batch-size", type=positive_int, default=d.batch_size,
+    add("--batch-size", type=positive_int, default=d.ppo_batch,
         help="PPO minibatch size (samples)")
-    add("--n-epochs", type=positive_int, default=d.n_epochs, help="PPO epochs per rollout")
-    add("--lr", type=finite_positive_float, default=d.learning_rate, help="learning rate")
+    add("--n-epochs", type=positive_int, default=d.ppo_epochs, help="PPO epochs per rollout")
+    add("--lr", type=finite_positive_float, default=d.ppo_lr, help="PPO learning rate")
+    add("--ent-coef", type=finite_non_negative_float, default=d.ent_coef,
+        help="PPO entropy bonus coefficient")
+    add("--clip-range", type=finite_positive_float, default=d.clip_range,
+        help="PPO clip range")
     add("--gamma", type=unit_fraction, default=d.gamma,
         help="discount per decision step, in (0, 1]")
-    add("--ent-coef", type=finite_non_negative_float, default=d.ent_coef,
-        help="entropy bonus coefficient")
     add("--eval-every", type=non_negative_int, default=d.eval_every,
-        help="validation period in steps (0: none)")
+        help="PPO validation period in steps (0: only at the end; every stage is validated "
+        "at its end whatever the budget)")
     add("--eval-worlds", type=positive_int, default=d.eval_worlds,
         help="validation worlds per grid point")
-    add("--checkpoint-every", type=non_negative_int, default=d.checkpoint_every,
-        help="checkpoint period in steps (0: none)")
-    add("--bc-episodes", type=non_negative_int, default=d.bc_episodes,
-        help="teacher episodes for a behaviour-cloning warm start (0: none)")
-    add("--teacher", default=d.teacher, help="allocator(s) to imitate: a name, or per team "
-        "size '5:name,15:name,default'")
+    add("--workers", type=int_at_most(MAX_WORKERS), default=d.workers,
+        help=f"processes collecting the teacher's episodes (at most {MAX_WORKERS})")
+    add("--copies", type=int_at_most(MAX_COPIES), default=d.copies,
+        help=f"PPO env copies per team size (at most {MAX_COPIES})")
     add("--max-minutes", type=finite_positive_float, default=None,
-        help="stop training after this much wall time (the run is saved)")
+        help="stop after this much wall time (the run is saved and validated)")
+    add("--resume", default=None, metavar="ZIP", help="continue the PPO stage of final.zip; "
+        "loading unpickles it (it can run code), so it must match its recorded SHA-256")
+    add("--trust-model", action="store_true", help="resume from a checkpoint whose recorded "
+        "SHA-256 is missing or differs (only for files you trust)")
     add("--threads", type=int_at_most(MAX_THREADS), default=d.threads,
         help=f"torch threads (at most {MAX_THREADS})")
-    add("--no-progress", action="store_true", help="no progress bars")
-    add("--verbose", type=int, choices=(0, 1), default=d.verbose,
-        help="0: quiet; 1: SB3's training log and the warm start's losses")
+    add("--no-progress", action="store_true", help="no progress lines")
     return p
 
 
 def config_from_args(args: argparse.Namespace) -> object:
-    """The :class:`train.train.TrainConfig` of parsed arguments."""
-    from mrta_env.api.features import FeatureConfig
+    """The :class:`train.recipe.RecipeConfig` of parsed arguments."""
+    from .recipe import RecipeConfig
 
-    from .train import TrainConfig
-
-    return TrainConfig(
-        steps=args.steps, robots=args.robots, tasks=args.tasks, worlds_dir=args.worlds_dir,
-        seed=args.seed, out=args.out, copies=args.copies,
-        features=FeatureConfig(k_tasks=args.k_tasks, k_mates=args.k_mates),
-        n_steps=args.n_steps, batch_size=args.batch_size, n_epochs=args.n_epochs,
-        learning_rate=args.lr, gamma=args.gamma, ent_coef=args.ent_coef,
-        eval_every=args.eval_every, eval_worlds=args.eval_worlds,
-        checkpoint_every=args.checkpoint_every, resume=args.resume, threads=args.threads,
-        progress=not args.no_progress, verbose=args.verbose, bc_episodes=args.bc_episodes,
-        teacher=args.teacher, max_minutes=args.max_minutes, trust_model=args.trust_model)
+    return RecipeConfig(
+        robots=args.robots, tasks=args.tasks, seed=args.seed, out=args.out,
+        teacher=args.teacher, bc_episodes=args.bc_episodes, bc_epochs=args.bc_epochs,
+        dagger_rounds=args.dagger_rounds, dagger_episodes=args.dagger_episodes,
+        dagger_epochs=args.dagger_epochs, lr=args.bc_lr, width=args.width, steps=args.steps,
+        n_steps=args.n_steps, ppo_batch=args.batch_size, ppo_epochs=args.n_epochs,
+        ppo_lr=args.lr, ent_coef=args.ent_coef, clip_range=args.clip_range,
+        gamma=args.gamma, eval_every=args.eval_every, eval_worlds=args.eval_worlds,
+        workers=args.workers, copies=args.copies, max_minutes=args.max_minutes,
+        resume=args.resume, trust_model=args.trust_model, threads=args.threads,
+        progress=not args.no_progress)
 
 
 def check_args(args: argparse.Namespace) -> None:
     """What the argument types cannot check alone, before any work: every team size fits the
     default deployment of the training arena and its tables fit in memory, every task count
-    fits the arena (:func:`mrta_env.sim.placement.packing_bound`), ``--worlds-dir`` holds task
-    files of every count, and ``--teacher`` names a teacher for every team size (with
-    ``--bc-episodes``). ValueError naming the flag."""
+    fits the arena (:func:`mrta_env.sim.placement.packing_bound`), the teacher is an
+    allocator that can be built, and the PPO rollout buffer fits in memory. ValueError
+    naming the flag."""
     from mrta_env import ArenaConfig, ConfigError, RobotConfig, make_config
     from mrta_env.config.limits import check_state_size
     from mrta_env.sim.deployment import default_poses
     from mrta_env.sim.placement import packing_bound
-
-    from .vec_env import make_samplers
 
     arena, robot = ArenaConfig(), RobotConfig()
     for m in args.robots:
@@ -177,32 +188,23 @@ def check_args(args: argparse.Namespace) -> None:
         raise ValueError(f"--tasks {max(args.tasks)}: at most {bound} tasks fit the "
                          f"{arena.width:g} x {arena.height:g} m arena 2 m apart and 1 m from "
                          "the walls")
-    from mrta_env.api.features import FeatureConfig
+    from policies.learned.sets import MATE_FEATURES, OWN_FEATURES, TASK_FEATURES
 
-    try:
-        features = FeatureConfig(k_tasks=args.k_tasks, k_mates=args.k_mates)
-    except ConfigError as exc:
-        raise ValueError(f"--k-tasks/--k-mates: {exc}") from None
-    # float32 observations and masks, and a few numbers per sample (reward, value, ...)
-    sample = 4 * (features.size + features.n_actions + 8)
+    sample = 4 * (len(OWN_FEATURES) + max(args.tasks) * (len(TASK_FEATURES) + 2)
+                  + max(args.robots) * (len(MATE_FEATURES) + 1) + 8)
     buffer = args.n_steps * sum(args.robots) * args.copies * sample
     if buffer > MAX_BUFFER_BYTES:
         raise ValueError(f"--n-steps {args.n_steps} x {sum(args.robots) * args.copies} robots "
                          f"x {sample} bytes per sample: the rollout buffer would need about "
                          f"{buffer / 2**30:,.1f} GiB (at most {MAX_BUFFER_BYTES / 2**30:g}); "
-                         "lower --n-steps, --k-tasks, --k-mates or the team sizes")
-    try:
-        make_samplers(args.robots, args.tasks, args.worlds_dir, args.copies)
-    except (OSError, ValueError) as exc:
-        raise ValueError(f"--worlds-dir {args.worlds_dir}: {exc}") from None
-    if args.bc_episodes and not args.resume:
-        from .imitation import make_teacher
+                         "lower --n-steps or the team sizes")
+    if (args.bc_episodes or args.dagger_rounds) and not args.resume:
+        import policies
 
-        for m in args.robots:
-            try:
-                make_teacher(args.teacher, m, None)
-            except (TypeError, ValueError) as exc:
-                raise ValueError(f"--teacher {args.teacher!r}: {exc}") from None
+        try:
+            policies.make_allocator(args.teacher)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"--teacher {args.teacher!r}: {exc}") from None
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -232,21 +234,28 @@ def main(argv: Sequence[str] | None = None) -> int:
         except UntrustedModelError as exc:
             print(f"mrta train: --resume {exc}", file=sys.stderr)
             return 2
-    from .plot import plot_curve
-    from .train import train
+    from .plot import plot_recipe
+    from .recipe import run_recipe
 
     cfg = config_from_args(args)
     command = "mrta train " + " ".join(sys.argv[1:] if argv is None else argv)
-    info = train(cfg)  # type: ignore[arg-type]
+    info = run_recipe(cfg)  # type: ignore[arg-type]
     info["command"] = command
     Path(args.out, "run.json").write_text(json.dumps(info, indent=2))
     try:
-        curve: object = plot_curve(args.out)
+        curve: object = plot_recipe(args.out)
     except ImportError as exc:  # matplotlib is in the [eval] extra
         curve = (f"not drawn ({exc}; from the clone: pip install -e '.[eval]', then "
                  "python -m train.plot)")
-    print(f"trained {info['timesteps']} steps in {info['wall_s']:.0f} s; final model "
-          f"{info['final']}, curve {curve}")
+    best = info["best_stage"]
+    ratio = best.get("ratio_teacher")
+    how = f", validation {ratio:.3f} x the teacher" if isinstance(ratio, float) else ""
+    print(f"trained in {info['wall_s']:.0f} s ({info['ppo_steps']} PPO steps); best model "
+          f"{info['best']} (stage {best.get('stage')}{how}); last weights {info['final']}, "
+          f"resume from {info['resume_from']}; curve {curve}\n"
+          f"evaluate it: mrta evaluate --grid thesis --policies "
+          f"learned,lookahead,spatial_queue,greedy,auction,hungarian --model {info['best']} "
+          f"--out out/eval-learned")
     return 0
 
 

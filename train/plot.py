@@ -1,6 +1,11 @@
-"""The training curve as a PNG, from a run's ``episodes.csv`` and ``eval.csv``.
+"""The training curves as a PNG, from a run's ``episodes.csv`` and ``eval.csv``.
 
     python -m train.plot RUN_DIR [--out curve.png]
+
+:func:`plot_recipe` (a run of ``mrta train``, :mod:`train.recipe`): left, the validation
+ratio to the teacher and to hungarian_online after every stage (bc, dagger1.., the PPO
+validations, final); right, the completion time of PPO's training episodes per team size.
+:func:`plot_curve` (a run of the first-generation trainer, :func:`train.train.train`):
 
 Left: the completion time (s) of training episodes against training steps, a running mean
 per team size. Right: on the held-out validation worlds, the deterministic policy's mean
@@ -18,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["main", "plot_curve", "read_csv"]
+__all__ = ["main", "plot_curve", "plot_recipe", "read_csv"]
 
 
 def read_csv(path: str | os.PathLike[str]) -> list[dict[str, str]]:
@@ -69,9 +74,67 @@ def plot_curve(run_dir: str | os.PathLike[str], out: str | os.PathLike[str] | No
         ax2.axhline(1.0, color="grey", lw=0.8, ls="--")
         ax2.axhline(1.1, color="red", lw=0.8, ls=":", label="+10%")
         ax2.legend()
+        _spread(ax2, x)
     ax2.set_xlabel("training steps (robot decisions)")
     ax2.set_ylabel("mean completion time ratio")
     ax2.set_title("validation (held-out generated worlds)")
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+    return out
+
+
+def _spread(ax: object, x: np.ndarray) -> None:
+    """An x axis from 0 to past the largest point, even for one point (matplotlib would
+    otherwise span +-4% around a lone value, 0 included)."""
+    hi = float(np.max(x)) if len(x) else 1.0
+    ax.set_xlim(-0.05 * max(hi, 1.0), 1.05 * max(hi, 1.0))  # type: ignore[attr-defined]
+
+
+def plot_recipe(run_dir: str | os.PathLike[str], out: str | os.PathLike[str] | None = None,
+                window: int = 30) -> Path:
+    """Write the recipe's curves (default ``RUN_DIR/curve.png``); returns its path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    run = Path(run_dir)
+    out = Path(out) if out else run / "curve.png"
+    evals = read_csv(run / "eval.csv")
+    episodes = read_csv(run / "episodes.csv")
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 4.2), dpi=100)
+    labels = [r["stage"] if r["stage"] != "ppo" else f"ppo {int(r['ppo_steps']) // 1000}k"
+              for r in evals]
+    x = np.arange(len(evals))
+    for key, name in (("ratio_teacher", "the teacher (lookahead)"),
+                      ("ratio_hungarian_online", "hungarian_online")):
+        if evals:
+            ax1.plot(x, [float(r[key]) for r in evals], marker="o", label=f"learned / {name}")
+    for i, r in enumerate(evals):
+        if r.get("best") == "1":
+            ax1.annotate("best", (i, float(r["ratio_teacher"])), textcoords="offset points",
+                         xytext=(0, 8), ha="center", fontsize=8)
+    ax1.axhline(1.0, color="grey", lw=0.8, ls="--")
+    ax1.axhline(1.05, color="red", lw=0.8, ls=":", label="teacher +5%")
+    ax1.set_xticks(x, labels, rotation=30, ha="right")
+    ax1.set_xlim(-0.5, max(len(evals) - 0.5, 0.5))
+    ax1.set_ylabel("mean completion time ratio (kinematic)")
+    ax1.set_title("validation after each stage (held-out generated worlds)")
+    ax1.legend(fontsize=8)
+    for m in sorted({int(r["robots"]) for r in episodes}):
+        rows = [r for r in episodes if int(r["robots"]) == m]
+        xs = np.array([float(r["timesteps"]) for r in rows])
+        ys = np.array([float(r["completion_time"]) for r in rows])
+        ax2.plot(xs, _running_mean(ys, window), label=f"{m} robots")
+    if episodes:
+        ax2.legend(fontsize=8)
+        _spread(ax2, np.array([float(r["timesteps"]) for r in episodes]))
+    else:
+        ax2.text(0.5, 0.5, "no PPO episodes", ha="center", transform=ax2.transAxes)
+    ax2.set_xlabel("PPO steps (robot decisions)")
+    ax2.set_ylabel(f"completion time, s (running mean of {window})")
+    ax2.set_title("PPO fine-tuning: training episodes (kinematic)")
     fig.tight_layout()
     fig.savefig(out)
     plt.close(fig)
@@ -85,7 +148,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--out", default=None)
     p.add_argument("--window", type=int, default=30)
     args = p.parse_args(argv)
-    print(plot_curve(args.run_dir, args.out, args.window))
+    recipe = any(r.get("stage") for r in read_csv(Path(args.run_dir) / "eval.csv"))
+    draw = plot_recipe if recipe else plot_curve
+    print(draw(args.run_dir, args.out, args.window))
     return 0
 
 

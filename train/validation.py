@@ -57,16 +57,20 @@ def validation_worlds(robots: Iterable[int], tasks: Iterable[int], per_point: in
         for n, ws in drawn.items() for k, w in enumerate(ws)} for m in robots})
 
 
-def completion_means(runs: Sequence[RunSpec]) -> dict[tuple[int, int], float]:
+def completion_means(runs: Sequence[RunSpec], with_completion: bool = False) -> Any:
     """Run every episode (serially, in this process) and return the mean completion time
-    (s) per grid point ``(robots, tasks)``; a run that fails raises."""
+    (s) per grid point ``(robots, tasks)``; a run that fails raises. With
+    ``with_completion``, also the share of the episodes that completed every task."""
     acc: dict[tuple[int, int], list[float]] = {}
+    complete = []
     for spec in runs:
         row, _ = run_one(spec)
         if row["error"]:
             raise RuntimeError(f"validation run {spec.key} failed: {row['error']}")
         acc.setdefault((spec.robots, spec.tasks), []).append(float(row["completion_time"]))
-    return {k: float(np.mean(v)) for k, v in sorted(acc.items())}
+        complete.append(bool(row["all_tasks_complete"]))
+    means = {k: float(np.mean(v)) for k, v in sorted(acc.items())}
+    return (means, float(np.mean(complete)) if complete else 0.0) if with_completion else means
 
 
 def reference_means(worlds: ValidationWorlds, names: Sequence[str], env: Mapping[str, Any],

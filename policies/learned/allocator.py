@@ -1,259 +1,172 @@
-"""The learned allocator: a MaskablePPO policy trained with :mod:`train` acts for every robot.
+"""The learned allocator: a trained set network (:mod:`policies.learned.net`) decides for every
+robot from what that robot knows; the first-generation model stays as ``version=1``.
 
 >>> import policies
 >>> allocator = policies.make_allocator("learned")  # the model that ships, doctest: +SKIP
->>> allocator = policies.make_allocator("learned", path="runs/x/final.zip")  # doctest: +SKIP
+>>> allocator = policies.make_allocator("learned", path="runs/x/best.safetensors")  # +SKIP
+>>> allocator = policies.make_allocator("learned[version=1]")  # the 82-feature MaskablePPO
 
-At each decision every robot builds the count-independent features of
-:mod:`mrta_env.api.features` from the shared board (its own pose, the nearest tasks it may
-claim, the nearest teammates) and the shared policy picks a slot (wait, or one of those
-tasks) with its deterministic (most likely valid) action; the slot is mapped back to the
-env's action. Masks are respected: a slot that is not a claimable task is never chosen.
-Every robot decides on its own from the same board, so there are no bids; claims that
-collide are settled by the env (the nearest robot wins). Messages per decision: one ACCEPT
-per claim, one PERFORMED per inspection. torch and stable-baselines3 are imported only when
-a model is loaded (see :data:`TRAIN_INSTALL_HINT` for how to install them). It runs with
-``coordination="ideal"`` only (its plug-in declares no robot protocol).
+**Version 2** (default; ``.safetensors`` weights): at each decision every free robot in play
+with something to claim builds its set observation (:mod:`policies.learned.sets`: its own
+state, every task on the board, every teammate) and the network scores waiting and each task
+it may claim; numpy alone evaluates it (no torch, no pickle: the weights are a safetensors
+file, :mod:`policies.learned.weights`). Deterministic by default: each robot proposes its
+most likely action; when several propose one task the one whose log-probability for it is
+highest keeps it (ties to the lower index) and the others propose their next most likely
+action, until no two robots claim one task (one BID per proposal, one ACCEPT per claim, one
+PERFORMED per inspection). The distributed mode runs the same rule over the radio, robot by
+robot from its own belief (:mod:`policies.learned.robot`). ``deterministic=False`` samples
+each robot's action from the policy (seeded by ``reset``) and leaves collisions to the env
+(the nearest robot wins), as in PPO training.
 
-**Loading a model runs code.** A model zip is unpickled on load, so a model from a stranger
-can run anything on your machine. Every model is checked against the SHA-256 recorded beside
-it (``model.zip.sha256``, written by ``mrta train`` and ``train.ship``; the shipped model has
-one) before it is loaded; a missing or different hash is refused with
-:class:`~policies.learned.trust.UntrustedModelError` unless ``trust=True`` (see
-:mod:`policies.learned.trust`).
+**Version 1** (``.zip``): the MaskablePPO model of :mod:`policies.learned.v1`; loading it
+unpickles it, so its recorded SHA-256 must match (``trust=True`` skips that).
+
+A weights file is checked before use: a recorded SHA-256 beside it (``<file>.sha256``) must
+match (a tampered file is refused, :class:`~policies.learned.trust.UntrustedModelError`); a
+malformed file, or weights of another shape, raise
+:class:`~policies.learned.weights.WeightsError`, both naming the file.
 """
 
 from __future__ import annotations
 
-import json
 import os
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 
-from mrta_env import Status
-from mrta_env.api.features import MATE, OWN, TASK, FeatureBuilder, FeatureConfig
-from mrta_env.sim.geometry import distances
-from mrta_env.sim.messages import ACCEPT
-
-from ..common.messages import BID
 from ..common.snapshot import Snapshot, SnapshotAllocator
-from ..interface import Broadcast, Decision
+from ..interface import Decision, TeamSpec
+from .net import SetNet
+from .sets import build_sets
 from .trust import verify_model
+from .v1 import MODELS_DIR, LearnedV1Allocator
 
-__all__ = ["DEFAULT_MODEL", "MODELS_DIR", "TRAIN_INSTALL_HINT", "LearnedAllocator",
-           "Predictor", "feature_config_for", "load_model", "rebid"]
+__all__ = ["DEFAULT_WEIGHTS", "VERSIONS", "LearnedAllocator", "chain_claims", "load_net"]
 
-MODELS_DIR = Path(__file__).resolve().parent / "models"  # the models that ship with mrta
-DEFAULT_MODEL = MODELS_DIR / "learned.zip"
-TRAIN_INSTALL_HINT = ("the learned allocator and mrta train need torch and stable-baselines3 "
-                      "with sb3-contrib: first pip install torch==2.13.0 (the CPU build; "
-                      "other routes pull a multi-GB CUDA build), then pip install "
-                      "'mrta[train]' (in a clone of the repository, make test installs both)")
+DEFAULT_WEIGHTS = MODELS_DIR / "learned_v2.safetensors"  # the model that ships
+VERSIONS = (1, 2)
 
 
-class Predictor(Protocol):
-    """What the allocator needs of a model: SB3's ``predict`` with action masks."""
-
-    def predict(self, observation: np.ndarray, state: Any = None, episode_start: Any = None,
-                deterministic: bool = False, action_masks: np.ndarray | None = None
-                ) -> tuple[np.ndarray, Any]: ...
-
-
-def load_model(path: str | os.PathLike[str], threads: int | None = 1,
-               trust: bool = False) -> Any:
-    """Load a MaskablePPO zip on the CPU. ``threads`` sets ``torch.set_num_threads`` (1 by
-    default: on small machines torch's default thread pool spins and runs many times slower;
-    None leaves it).
-
-    Loading unpickles the file, which can run any code in it: the file is first checked
-    against its recorded SHA-256 (:func:`~policies.learned.trust.verify_model`), and
-    :class:`~policies.learned.trust.UntrustedModelError` is raised when the record is missing
-    or differs, unless ``trust`` is true."""
+def load_net(path: str | os.PathLike[str], trust: bool = False) -> tuple[SetNet, dict[str, Any]]:
+    """The set network of a weights file and its metadata, after checking the file's recorded
+    SHA-256 when one is beside it (``trust`` skips that check; nothing in such a file can run
+    code, so a file without a record loads)."""
     path = Path(path)
     verify_model(path, trust=trust)
-    try:
-        import torch
-        from sb3_contrib import MaskablePPO
-    except ImportError as exc:
-        raise ImportError(f"{TRAIN_INSTALL_HINT} ({exc})") from None
-    if threads is not None:
-        torch.set_num_threads(int(threads))
-    return MaskablePPO.load(str(path), device="cpu")
+    return SetNet.load(path)
 
 
-def feature_config_for(model: Any, path: str | os.PathLike[str] | None = None) -> FeatureConfig:
-    """The feature config a model was trained with: from the ``.json`` beside its zip when
-    there is one, else inferred from its observation and action sizes."""
-    if path is not None:
-        meta = Path(path).with_suffix(".json")
-        found = json.loads(meta.read_text()).get("features") if meta.is_file() else None
-        if isinstance(found, dict):
-            cfg = FeatureConfig(**found)
-            _check_sizes(model, cfg)
-            return cfg
-    k = int(model.action_space.n) - 1
-    rest = int(model.observation_space.shape[0]) - OWN - TASK * k
-    if k < 1 or rest < 0 or rest % MATE:
-        raise ValueError(f"model spaces {model.observation_space}, {model.action_space} match "
-                         "no feature config")
-    cfg = FeatureConfig(k_tasks=k, k_mates=rest // MATE)
-    _check_sizes(model, cfg)
-    return cfg
-
-
-def _check_sizes(model: Any, cfg: FeatureConfig) -> None:
-    if (model.observation_space.shape != (cfg.size,)
-            or int(model.action_space.n) != cfg.n_actions):
-        raise ValueError(f"model spaces {model.observation_space}, {model.action_space} do "
-                         f"not match features {cfg} (size {cfg.size}, {cfg.n_actions} actions)")
+def chain_claims(logp: np.ndarray, task_ids: np.ndarray | None = None
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """Settle the robots' proposals: ``logp`` (r, n + 1) log-probabilities (0 = wait,
+    ``-inf`` invalid). Each robot proposes its most likely open action; a task proposed by
+    several goes to the highest log-probability (ties: the lower row) and the others close
+    it and propose again; waiting never conflicts. Returns the actions (r,) (0 = wait,
+    ``j + 1`` = task j) and each robot's count of proposals of a task (BIDs)."""
+    pref = np.array(logp, dtype=float)
+    r = len(pref)
+    choice = pref.argmax(axis=1) if pref.shape[1] else np.zeros(r, dtype=np.int64)
+    bids = (choice > 0).astype(np.int64)
+    while True:
+        changed = False
+        for t in np.unique(choice[choice > 0]):
+            rivals = np.flatnonzero(choice == t)
+            if len(rivals) < 2:
+                continue
+            best = rivals[np.argmax(pref[rivals, t])]  # argmax: the first (lower row) on ties
+            for loser in rivals[rivals != best]:
+                pref[loser, t] = -np.inf
+                nxt = int(pref[loser].argmax())
+                choice[loser] = nxt if np.isfinite(pref[loser, nxt]) else 0
+                bids[loser] += int(choice[loser] > 0)
+                changed = True
+        if not changed:
+            return choice, bids
 
 
 class LearnedAllocator(SnapshotAllocator):
-    """Acts with a trained policy. ``model``: anything with SB3's masked ``predict``
-    (default: loaded from ``path``, default the model that ships in
-    ``policies/learned/models``);
-    ``features``: the feature config (default: the model's). ``deterministic=False`` samples
-    the policy instead, from a generator seeded by ``reset``.
-
-    ``conflicts``: ``"env"`` (default): every robot takes its most likely slot and the env
-    settles collisions (the losers stay free until the next decision), exactly as in
-    training. ``"rebid"`` (deterministic mode with an SB3 policy): each robot's valid slots
-    are ranked by the policy's probabilities; when robots pick the same task, the nearest
-    keeps it (the env's own rule) and the others move to their next most likely valid slot
-    until no two robots claim one task (:func:`rebid`; one BID broadcast per proposal).
-
-    ``stall_guard`` (default ``True``): when the policy waits for every robot while nobody
-    holds a task and no task is still to arrive, nothing on the board can change again, so a
-    deterministic policy would wait until ``max_time``; the nearest robot-task pair then
-    claims, as greedy would (:meth:`_unstall`). Measured on the final code: the shipped model
-    stood with all 20 robots free from 53 s to 1800 s on the thesis world ``t06_w08``, 8
-    inspections left; ``False`` leaves the policy alone.
-
-    ``trust``: load ``path`` even when its recorded SHA-256 is missing or differs. Loading a
-    model unpickles it and can run any code in it; see :func:`load_model`."""
+    """The learned allocator (see the module docstring). ``path``: a ``.safetensors`` file
+    (version 2) or a ``.zip`` (version 1); ``version``: 1 or 2 (default: from ``path``, else
+    2), which picks the shipped model when ``path`` is None; ``model``: version 2, a
+    :class:`~policies.learned.net.SetNet` to use instead of a file (training does);
+    version 1, anything with SB3's masked ``predict``. ``deterministic``: see above.
+    ``trust``: skip the recorded-hash check. ``features``, ``threads``, ``conflicts``,
+    ``stall_guard``: version 1 only (:class:`~policies.learned.v1.LearnedV1Allocator`)."""
 
     name = "learned"
 
-    def __init__(self, path: str | os.PathLike[str] | None = None,
-                 model: Predictor | None = None, features: FeatureConfig | None = None,
-                 deterministic: bool = True, threads: int | None = 1,
-                 conflicts: str = "env", trust: bool = False, stall_guard: bool = True
-                 ) -> None:
+    def __init__(self, path: str | os.PathLike[str] | None = None, version: int | None = None,
+                 model: Any = None, deterministic: bool = True, trust: bool = False,
+                 features: Any = None, threads: int | None = 1, conflicts: str = "env",
+                 stall_guard: bool = True) -> None:
         super().__init__()
-        if conflicts not in ("rebid", "env"):
-            raise ValueError(f"conflicts must be 'rebid' or 'env', got {conflicts!r}")
-        if not isinstance(stall_guard, (bool, np.bool_)):
-            raise ValueError(f"stall_guard must be True or False, got {stall_guard!r}")
-        self.conflicts = conflicts
-        self.stall_guard = bool(stall_guard)
-        if model is None:
-            path = DEFAULT_MODEL if path is None else Path(path)
-            model = load_model(path, threads, trust=trust)
-            features = features or feature_config_for(model, path)
-        self.model = model
+        if version is None:
+            version = 1 if path is not None and Path(path).suffix == ".zip" else 2
+        if version not in VERSIONS or isinstance(version, bool):
+            raise ValueError(f"learned: version must be one of {VERSIONS}, got {version!r}")
+        if not isinstance(deterministic, (bool, np.bool_)):
+            raise ValueError(f"learned: deterministic must be True or False, got "
+                             f"{deterministic!r}")
+        self.version = int(version)
+        self.deterministic = bool(deterministic)
+        self.v1: LearnedV1Allocator | None = None
+        self.net: SetNet | None = None
+        self.meta: dict[str, Any] = {}
         self.path = None if path is None else Path(path)
-        self.builder = FeatureBuilder(features or FeatureConfig())
-        self.deterministic = deterministic
+        if self.version == 1:
+            self.v1 = LearnedV1Allocator(path=path, model=model, features=features,
+                                         deterministic=deterministic, threads=threads,
+                                         conflicts=conflicts, trust=trust,
+                                         stall_guard=stall_guard)
+            return
+        if isinstance(model, SetNet):
+            self.net = model
+        elif model is not None:
+            raise TypeError(f"learned version 2: model must be a SetNet, got "
+                            f"{type(model).__name__}")
+        else:
+            self.path = DEFAULT_WEIGHTS if path is None else Path(path)
+            self.net, self.meta = load_net(self.path, trust=trust)
 
-    def reset(self, team: Any, seed: int | None = None) -> None:
+    # ------------------------------------------------------------ the one-method interface
+    def reset(self, team: TeamSpec, seed: int | None = None) -> None:
         super().reset(team, seed)
-        if not self.deterministic and hasattr(self.model, "set_random_seed"):
-            self.model.set_random_seed(0 if seed is None else int(seed))
+        if self.v1 is not None:
+            self.v1.reset(team, seed)
+
+    def decide(self, observations: Mapping[str, Any], infos: Mapping[str, Any]) -> Decision:
+        if self.v1 is not None:
+            return self.v1.decide(observations, infos)
+        return super().decide(observations, infos)
+
+    def stats(self) -> dict[str, float | int]:
+        return self.v1.stats() if self.v1 is not None else super().stats()
 
     def _decide(self, snap: Snapshot) -> Decision:
-        agents = snap.agents
-        m = len(agents)
-        in_play = snap.reported & (snap.board.status <= Status.INSPECTING)
-        masks = np.ones((m, snap.eligible.shape[1] + 1), dtype=bool)
-        masks[:, 1:] = snap.eligible
-        feats = self.builder.build(snap.board, masks, in_play)
-        slots = np.zeros(m, dtype=np.int64)
+        assert self.net is not None
+        m = len(snap.agents)
+        assignment = np.full(m, -1, dtype=np.int64)
         bids = np.zeros(m, dtype=np.int64)
-        choose = np.flatnonzero(feats.masks[:, 1:].any(axis=1))
-        probs = self._probabilities(feats.obs[choose], feats.masks[choose]) \
-            if len(choose) else None
-        if probs is not None:
-            xy, txy = snap.board.poses[choose, :2], snap.board.task_xy
-            dist = distances(xy, txy)
-            slots[choose], bids[choose] = rebid(probs, feats.slots[choose], dist, choose)
-        elif len(choose):
-            act, _ = self.model.predict(feats.obs[choose], deterministic=self.deterministic,
-                                        action_masks=feats.masks[choose])
-            slots[choose] = np.asarray(act, dtype=np.int64).reshape(-1)
-        env_actions = self.builder.to_env_actions(slots, feats)
-        actions = {agents[i]: int(env_actions[i]) for i in np.flatnonzero(env_actions > 0)}
-        if not actions and self.stall_guard and len(choose):
-            actions = self._unstall(snap, in_play)
-        msgs = tuple(Broadcast(agents[i], BID, int(bids[i])) for i in np.flatnonzero(bids > 0))
-        msgs += tuple(Broadcast(a, ACCEPT) for a in actions)
-        return Decision(actions=actions, messages=snap.performed() + msgs)
-
-    def _unstall(self, snap: Snapshot, in_play: np.ndarray) -> dict[str, int]:
-        """The stall guard: when the policy waits everywhere, nobody holds a task and no
-        task is still to arrive, the board cannot change again and a deterministic policy
-        would wait until ``max_time``; then the nearest (robot, claimable task) pair claims,
-        as greedy would (ties: lower robot, then lower task). Otherwise, or when no pair is
-        claimable at all (a distributed robot's belief may leave it none), nothing."""
-        b = snap.board
-        holding = (b.status == Status.ASSIGNED) | (b.status == Status.INSPECTING)
-        if b.more_arrivals or (holding & snap.reported).any():
-            return {}
-        able = snap.eligible & in_play[:, None]
-        if not able.any():  # argmin of all-inf would name robot 0 and task 0, masked
-            return {}
-        dist = np.where(able, distances(b.poses[:, :2], b.task_xy), np.inf)
-        r, j = np.unravel_index(int(np.argmin(dist)), dist.shape)
-        assignment = np.full(len(snap.agents), -1, dtype=np.int64)
-        assignment[r] = j
-        return snap.actions(assignment)
-
-    def _probabilities(self, obs: np.ndarray, masks: np.ndarray) -> np.ndarray | None:
-        """(c, n_actions) action probabilities of an SB3 policy (masked slots 0), or None
-        when rebidding is off or the model has no SB3 policy."""
-        policy = getattr(self.model, "policy", None)
-        if self.conflicts != "rebid" or not self.deterministic or policy is None:
-            return None
-        import torch
-
-        with torch.no_grad():
-            dist = policy.get_distribution(torch.as_tensor(obs, dtype=torch.float32),
-                                           action_masks=masks)
-            return dist.distribution.probs.numpy().astype(float)
+        rows = np.flatnonzero(snap.free & snap.reported & snap.eligible.any(axis=1))
+        if len(rows):
+            obs = build_sets(snap.board, snap.eligible[rows], rows)
+            logp = self.net.log_probs(obs)
+            if self.deterministic:
+                act, bids[rows] = chain_claims(logp)
+            else:
+                p = np.exp(logp)
+                u = self.rng.random((len(rows), 1))
+                act = (p.cumsum(axis=1) < u * p.sum(axis=1, keepdims=True)).sum(axis=1)
+                act = np.minimum(act, p.shape[1] - 1)
+                bids[rows] = act > 0
+            assignment[rows] = act - 1
+        return snap.decision(assignment, bids)
 
     def __repr__(self) -> str:
-        return f"LearnedAllocator(path={str(self.path)!r})" if self.path else \
-            "LearnedAllocator(model=...)"
-
-
-def rebid(probs: np.ndarray, slot_tasks: np.ndarray, dist: np.ndarray, robots: np.ndarray
-          ) -> tuple[np.ndarray, np.ndarray]:
-    """Settle colliding claims before acting (deferred acceptance).
-
-    ``probs`` (c, k + 1) each robot's slot probabilities (0 = wait; masked slots 0),
-    ``slot_tasks`` (c, k) the task in each slot (-1 empty), ``dist`` (c, n) robot-task
-    distances (m), ``robots`` (c,) robot indices (for ties). Every robot proposes its most
-    likely slot still open to it; a task claimed by several goes to the nearest (ties to the
-    lower robot index); the others close that slot and propose again. Returns the slots (c,)
-    and the proposals (BIDs) each robot made; waiting is always open, so it ends.
-    """
-    pref = np.where(probs > 0, probs, -1.0)
-    pref[:, 0] = np.maximum(probs[:, 0], 0.0)
-    choice = pref.argmax(axis=1)
-    bids = (choice > 0).astype(np.int64)
-    rows = np.arange(len(pref))
-    while True:
-        task = np.where(choice > 0, slot_tasks[rows, np.maximum(choice - 1, 0)], -1)
-        losers = []
-        for t in np.unique(task[task >= 0]):
-            claim = np.flatnonzero(task == t)
-            if len(claim) > 1:
-                win = min(claim, key=lambda r, t=t: (dist[r, t], robots[r]))
-                losers += [r for r in claim if r != win]
-        if not losers:
-            return choice, bids
-        for r in losers:
-            pref[r, choice[r]] = -1.0
-            choice[r] = int(pref[r].argmax())
-            bids[r] += int(choice[r] > 0)
+        if self.v1 is not None:
+            return repr(self.v1)
+        where = f"path={str(self.path)!r}" if self.path else "model=..."
+        return f"LearnedAllocator({where}, deterministic={self.deterministic})"

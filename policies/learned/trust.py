@@ -13,6 +13,11 @@ checks it before anything is unpickled:
   :func:`record_digest`);
 - ``trust=True`` (``--trust-model`` on the command line) skips both checks.
 
+Weights in the safetensors format (``.safetensors``, the learned allocator's version 2) are
+read without unpickling, so nothing in them can run: such a file loads without a recorded
+hash, and only a recorded hash that does not match (a file changed since it was written) is
+refused.
+
 A recorded hash proves that the file is the one that was recorded, not that its author is
 honest: whoever gives you a model can give you its hash file as well.
 """
@@ -23,10 +28,11 @@ import hashlib
 import os
 from pathlib import Path
 
-__all__ = ["DIGEST_SUFFIX", "UntrustedModelError", "digest_path", "record_digest",
+__all__ = ["DIGEST_SUFFIX", "SAFE_SUFFIX", "UntrustedModelError", "digest_path", "record_digest",
            "sha256_file", "verify_model"]
 
 DIGEST_SUFFIX = ".sha256"
+SAFE_SUFFIX = ".safetensors"  # weights read without unpickling
 
 
 class UntrustedModelError(ValueError):
@@ -69,8 +75,12 @@ def verify_model(model: str | os.PathLike[str], trust: bool = False) -> None:
     if trust:
         return
     record = digest_path(model)
+    if model.suffix == SAFE_SUFFIX and not record.is_file():
+        return  # read without unpickling: nothing in it can run
     how = ("loading a model unpickles it and can run any code in it; if you trust this "
-           "file, pass trust=True (--trust-model)")
+           "file, pass trust=True (--trust-model)") if model.suffix != SAFE_SUFFIX else \
+        ("its weights are not the ones recorded; if you trust this file, pass trust=True "
+         "(--trust-model) or record its hash again")
     if not record.is_file():
         raise UntrustedModelError(
             f"{model}: no recorded SHA-256 ({record.name} is missing); {how}, or record its "

@@ -1,0 +1,84 @@
+"""The learned allocator in ``coordination="distributed"``: the same network on every robot,
+each scoring from its own belief, its claims settled by bidding rounds over the radio.
+
+Each robot runs :class:`~policies.common.rounds.BidRounds` (the greedy's claim rounds) with
+the network's log-probabilities as its bids: a free robot with something to claim builds its
+set observation from its own :class:`~mrta_env.BoardView` (tasks it heard of, holders and
+inspections it was told, teammates' last broadcast poses and statuses), bids
+``BID (task, log-probability)`` for its most likely task, and the round resolves highest
+bid first (ties to the lower index), each bid winning unless a better one took its task: the
+rule the ideal mode applies in one go (:func:`policies.learned.allocator.chain_claims`). A
+loser re-bids its next most likely task not taken. When waiting is the robot's most likely
+action it takes no part in rounds (it answers them with a pass, so nobody waits for it) and
+looks again at its next message, event, or after :data:`RECHECK` s. A lost bid or ACCEPT
+can leave two robots claiming one task: a conflict that the world resolves at the task (the
+later one is refused and becomes free again; it re-bids).
+
+The protocol reads nothing but its ``RobotView``; messages: ``BID`` (declared in
+:mod:`policies.common.messages`) and the robots' own ACCEPT and PERFORMED.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from ..common.protocol import RobotAct, RobotView
+from ..common.rounds import BidRounds
+from ..interface import TeamSpec
+from .net import SetNet
+from .sets import build_sets
+
+__all__ = ["RECHECK", "LearnedRobot", "learned_robot"]
+
+RECHECK = 2.0  # s: a robot that chose to wait looks again after this long at the latest
+FLOOR = -1e30  # the bid value standing for "invalid" (a float32 on the wire)
+
+
+class LearnedRobot(BidRounds):
+    """One robot's protocol: bidding rounds valued by the set network's log-probabilities
+    from this robot's belief."""
+
+    maximize = True
+
+    def __init__(self, net: SetNet, index: int, m: int, rng: np.random.Generator) -> None:
+        super().__init__(index, m, rng)
+        self.net = net
+        self._seen: tuple[int, float] | None = None
+        self._logp = np.zeros(0)
+
+    def log_probs(self, view: RobotView) -> np.ndarray:
+        """(n + 1,) this robot's log-probabilities (0 = wait) from its own belief."""
+        key = (id(view.board), view.time)
+        if self._seen != key:
+            obs = build_sets(view.board, view.mask[None, :], np.array([self.index]))
+            self._logp = self.net.log_probs(obs)[0]
+            self._seen = key
+        return self._logp
+
+    def values(self, view: RobotView) -> np.ndarray:
+        lp = self.log_probs(view)[1:]
+        return np.where(np.isfinite(lp), lp, FLOOR)
+
+    def act(self, view: RobotView) -> RobotAct:
+        if view.free and view.mask.any():
+            lp = self.log_probs(view)
+            if int(np.argmax(lp)) == 0 and self.mine is None:
+                # waiting is my most likely action: stay out of the rounds for now
+                act = super().act(replace(view, mask=np.zeros_like(view.mask)))
+                if act.wake is None:
+                    act.wake = self.later(view, RECHECK)
+                return act
+        return super().act(view)
+
+
+def learned_robot(allocator: object, index: int, team: TeamSpec, rng: np.random.Generator
+                  ) -> LearnedRobot:
+    """Robot ``index``'s protocol (the spec's robot factory): the allocator's network, which
+    must be a version 2 one (TypeError for version 1, which runs in the ideal mode only)."""
+    net = getattr(allocator, "net", None)
+    if not isinstance(net, SetNet):
+        raise TypeError("learned[version=1] has no distributed protocol; it runs only with "
+                        "coordination='ideal' (version 2, the default, runs in both)")
+    return LearnedRobot(net, index, len(team.agents), rng)
