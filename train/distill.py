@@ -44,7 +44,7 @@ from .vec_env import WorldSampler
 
 __all__ = ["TEACHER", "Dataset", "collect", "fit", "label_accuracy"]
 
-TEACHER = "lookahead[plan_iterations=1000,iterations=300]"
+TEACHER = "lookahead[plan_iterations=500,iterations=200]"
 
 
 @dataclass
