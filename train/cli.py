@@ -13,7 +13,7 @@ training episodes), ``run.json`` (the command, config, git commit, wall time by 
 decisions per second), ``curve.png``. ``torch.set_num_threads(1)`` unless ``--threads``:
 on 2-core machines torch's default threads spin and run 5 to 60 times slower.
 
-The teacher's work budget is its name's options: lookahead's annealing steps per decision
+The teacher's work budget is in its name: lookahead's annealing steps per decision
 (``plan_iterations`` after a new plan, ``iterations`` otherwise; DAgger's states force new
 plans). ``--resume`` unpickles an SB3 zip, which can run any code in it: it must match the
 SHA-256 recorded beside it unless ``--trust-model``. The weights files are safetensors, read

@@ -49,7 +49,7 @@ def make_teacher(spec: str, num_robots: int, features: Any) -> Any:
     (``greedy``, ``auction``, ... or ``nearest_uncontested``) or per team size
     ``"5:nearest_uncontested,15:auction,auction"`` (an entry without a size is the default)."""
     import policies
-    from policies.learned import LearnedAllocator
+    from policies.learned import LearnedV1Allocator
 
     table: dict[int | None, str] = {}
     for part in spec.split(","):
@@ -59,7 +59,7 @@ def make_teacher(spec: str, num_robots: int, features: Any) -> Any:
     if name is None:
         raise ValueError(f"teacher spec {spec!r} names no teacher for {num_robots} robots")
     if name == "nearest_uncontested":
-        return LearnedAllocator(model=NearestUncontested(), features=features)
+        return LearnedV1Allocator(model=NearestUncontested(), features=features)
     return policies.make_allocator(name)
 
 

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["main", "plot_curve", "plot_recipe", "read_csv"]
+__all__ = ["main", "plot_curve", "plot_recipe", "read_csv", "xlimits"]
 
 
 def read_csv(path: str | os.PathLike[str]) -> list[dict[str, str]]:
@@ -74,7 +74,7 @@ def plot_curve(run_dir: str | os.PathLike[str], out: str | os.PathLike[str] | No
         ax2.axhline(1.0, color="grey", lw=0.8, ls="--")
         ax2.axhline(1.1, color="red", lw=0.8, ls=":", label="+10%")
         ax2.legend()
-        _spread(ax2, x)
+        ax2.set_xlim(*xlimits(x))
     ax2.set_xlabel("training steps (robot decisions)")
     ax2.set_ylabel("mean completion time ratio")
     ax2.set_title("validation (held-out generated worlds)")
@@ -84,11 +84,11 @@ def plot_curve(run_dir: str | os.PathLike[str], out: str | os.PathLike[str] | No
     return out
 
 
-def _spread(ax: object, x: np.ndarray) -> None:
-    """An x axis from 0 to past the largest point, even for one point (matplotlib would
-    otherwise span +-4% around a lone value, 0 included)."""
-    hi = float(np.max(x)) if len(x) else 1.0
-    ax.set_xlim(-0.05 * max(hi, 1.0), 1.05 * max(hi, 1.0))  # type: ignore[attr-defined]
+def xlimits(x: np.ndarray) -> tuple[float, float]:
+    """An x axis from 0 to past the largest point (steps), even for one point: matplotlib
+    would otherwise span +-4% around a lone value (-0.04..0.04 for a point at 0)."""
+    hi = max(float(np.max(x)) if len(x) else 1.0, 1.0)
+    return -0.05 * hi, 1.05 * hi
 
 
 def plot_recipe(run_dir: str | os.PathLike[str], out: str | os.PathLike[str] | None = None,
@@ -129,7 +129,7 @@ def plot_recipe(run_dir: str | os.PathLike[str], out: str | os.PathLike[str] | N
         ax2.plot(xs, _running_mean(ys, window), label=f"{m} robots")
     if episodes:
         ax2.legend(fontsize=8)
-        _spread(ax2, np.array([float(r["timesteps"]) for r in episodes]))
+        ax2.set_xlim(*xlimits(np.array([float(r["timesteps"]) for r in episodes])))
     else:
         ax2.text(0.5, 0.5, "no PPO episodes", ha="center", transform=ax2.transAxes)
     ax2.set_xlabel("PPO steps (robot decisions)")

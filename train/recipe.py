@@ -105,8 +105,9 @@ class _Run:
         self.t0 = time.perf_counter()
         prev = self._previous()
         self.wall_before = float(prev.get("wall_s", 0.0)) if cfg.resume else 0.0
-        self.best = prev.get("best", {"ratio_teacher": float("inf")}) if cfg.resume else \
-            {"ratio_teacher": float("inf")}
+        self.best: dict[str, Any] = {"ratio_teacher": float("inf")}
+        if cfg.resume and isinstance(prev.get("best_stage"), dict):
+            self.best = {"ratio_teacher": float("inf"), **prev["best_stage"]}
         self.timing: dict[str, Any] = dict(prev.get("timing", {})) if cfg.resume else {}
         self.worlds = validation_worlds(cfg.robots, cfg.tasks, cfg.eval_worlds)
         self.csv = self.out / "eval.csv"
@@ -213,8 +214,8 @@ def _distill(run: _Run, net: Any, samplers: list, pads: Pads) -> dict[str, Any]:
         t_fit = time.perf_counter() - t
         trained = True
         stages[stage] = {"episodes": episodes, "collect_s": round(t_collect, 1),
-                         "teacher_cpu_s": round(part.stats["teacher_seconds"], 1),
-                         "episode_cpu_s": round(part.stats["seconds"], 1),
+                         "teacher_cpu_s": round(part.stats["teacher_seconds"], 3),
+                         "episode_cpu_s": round(part.stats["seconds"], 3),
                          "decisions": int(part.stats["decisions"]),
                          "samples": len(part), "fit_s": round(t_fit, 1),
                          "robot_decisions_per_s": round(len(part) / max(t_collect, 1e-9), 1),

@@ -224,9 +224,12 @@ def _mate_tokens(rows: np.ndarray, xy: np.ndarray, txy: np.ndarray, d: np.ndarra
     others = np.array([np.delete(np.arange(m), i) for i in rows], dtype=np.int64) \
         .reshape(r, k)
     task_of = np.asarray(board.task)
-    holds = task_of >= 0
-    t_xy = np.where(holds[:, None], txy[np.maximum(task_of, 0)], xy)
-    t_d = np.where(holds, d[np.arange(m), np.maximum(task_of, 0)], 0.0)
+    holds = (task_of >= 0) & (len(txy) > 0)
+    if holds.any():
+        t_xy = np.where(holds[:, None], txy[np.maximum(task_of, 0)], xy)
+        t_d = np.where(holds, d[np.arange(m), np.maximum(task_of, 0)], 0.0)
+    else:
+        t_xy, t_d = xy, np.zeros(m)
     near = np.minimum(np.where(able, d, np.inf).min(axis=1), FAR) if d.shape[1] else \
         np.full(m, FAR)
     rel = xy[others] - xy[rows][:, None, :]

@@ -51,7 +51,7 @@ def save_weights(path: str | os.PathLike[str], tensors: Mapping[str, np.ndarray]
         header["__metadata__"] = dict(metadata)
     blobs, offset = [], 0
     for name in sorted(tensors):
-        arr = np.ascontiguousarray(tensors[name])
+        arr = np.asarray(tensors[name], order="C")
         dtype = arr.dtype.newbyteorder("<") if arr.dtype.byteorder == ">" else arr.dtype
         code = _CODES.get(np.dtype(dtype).newbyteorder("<"))
         if code is None:
@@ -115,7 +115,7 @@ def load_weights(path: str | os.PathLike[str]) -> tuple[dict[str, np.ndarray], d
                 or hi - lo != count * dtype.itemsize:
             raise bad(f"tensor {name!r}: shape {list(shape)} of {entry['dtype']} does not "
                       f"match its bytes {lo}..{hi} of a {len(body)}-byte data block")
-        arr = np.frombuffer(body[lo:hi], dtype=dtype).reshape(shape)
+        arr = np.reshape(np.frombuffer(body[lo:hi], dtype=dtype), shape)
         if arr.dtype.kind == "f" and not np.isfinite(arr).all():
             raise bad(f"tensor {name!r} holds non-finite values")
         arr.flags.writeable = False

@@ -86,7 +86,7 @@ def test_grid_spec_checks_the_axes_and_the_env_overrides_they_own():
     with pytest.raises(AxisError, match="failures"):
         GridSpec(robots=(3, 5), failures=(3,))
     with pytest.raises(AxisError, match="coordination"):
-        GridSpec(policies=("learned",), coordination=("distributed",))
+        GridSpec(policies=("lookahead",), coordination=("distributed",))
     with pytest.raises(ValueError, match="radio.loss"):
         GridSpec(env={"radio": {"loss": 0.1}})
     GridSpec(env={"radio": {"pose_period": 1.0}}, radio_loss=(0.1,))  # other radio keys: fine

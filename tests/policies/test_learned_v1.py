@@ -1,5 +1,6 @@
-"""The learned allocator: the shipped model loads, finishes episodes within its masks, and acts
-the same for the same seed; other models load by path; a clear error without torch."""
+"""The first-generation learned allocator (``learned[version=1]``): the shipped model loads,
+finishes episodes within its masks, and acts the same for the same seed; other models load
+by path; a clear error without torch."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ pytest.importorskip("sb3_contrib")
 
 import mrta_env  # noqa: E402
 import policies  # noqa: E402
-from policies.learned import DEFAULT_MODEL, LearnedAllocator, load_model  # noqa: E402
+from policies.learned import DEFAULT_MODEL, LearnedV1Allocator, load_model  # noqa: E402
 
 WORLDS = mrta_env.worlds.SHIPPED_DIR
 MODELS = DEFAULT_MODEL.parent
@@ -44,8 +45,8 @@ def episode(allocator, robots=5, world="t06_w00.csv", seed=0):
 
 
 def test_shipped_model_finishes_an_episode_within_its_masks():
-    alloc = policies.make_allocator("learned")
-    assert isinstance(alloc, LearnedAllocator) and alloc.path == DEFAULT_MODEL
+    alloc = policies.make_allocator("learned[version=1]")
+    assert isinstance(alloc.v1, LearnedV1Allocator) and alloc.v1.path == DEFAULT_MODEL
     met, log = episode(alloc)  # the env raises on a masked action (invalid_action="raise")
     assert met["all_tasks_complete"] and not met["truncated"]
     assert sum(len(a) for a in log) > 0
@@ -53,8 +54,8 @@ def test_shipped_model_finishes_an_episode_within_its_masks():
 
 
 def test_same_seed_same_actions():
-    a = episode(policies.make_allocator("learned"), robots=10, world="t12_w01.csv")
-    b = episode(policies.make_allocator("learned"), robots=10, world="t12_w01.csv")
+    a = episode(policies.make_allocator("learned[version=1]"), robots=10, world="t12_w01.csv")
+    b = episode(policies.make_allocator("learned[version=1]"), robots=10, world="t12_w01.csv")
     assert a[1] == b[1]
     assert a[0]["completion_time"] == b[0]["completion_time"]
 
@@ -82,7 +83,7 @@ def test_other_model_by_path_and_features_from_its_spaces(tmp_path):
     model.save(tmp_path / "tiny.zip")
     record_digest(tmp_path / "tiny.zip")  # a model saved by hand needs its hash recorded
     alloc = policies.make_allocator("learned", path=tmp_path / "tiny.zip")
-    assert alloc.builder.config == cfg
+    assert alloc.v1.builder.config == cfg
     env = mrta_env.parallel_env(num_robots=2, tasks=[{"x": 2.0, "y": 0.0, "inspections": 1}])
     met = policies.rollout(env, Recorder(alloc), seed=0, max_steps=50)
     assert met["tasks_arrived"] == 1
@@ -90,7 +91,7 @@ def test_other_model_by_path_and_features_from_its_spaces(tmp_path):
 
 def test_sampled_actions_follow_the_seed():
     def run(seed):
-        alloc = LearnedAllocator(deterministic=False)
+        alloc = LearnedV1Allocator(deterministic=False)
         return episode(alloc, robots=5, world="t06_w01.csv", seed=seed)[1]
 
     assert run(1) == run(1)
@@ -111,7 +112,7 @@ def test_predict_is_not_called_when_nobody_may_claim():
 
     from mrta_env.api.features import FeatureConfig
 
-    alloc = LearnedAllocator(model=Boom(), features=FeatureConfig())
+    alloc = LearnedV1Allocator(model=Boom(), features=FeatureConfig())
     team = policies.TeamSpec(agents=("corobot_0",), max_tasks=1)
     alloc.reset(team, seed=0)
     board = mrta_env.BoardView(
@@ -157,7 +158,7 @@ def test_the_stall_guard_claims_when_the_policy_waits_for_good(guard):
     stands until max_time."""
     from mrta_env.api.features import FeatureConfig
 
-    alloc = LearnedAllocator(model=_Waits(), features=FeatureConfig(), stall_guard=guard)
+    alloc = LearnedV1Allocator(model=_Waits(), features=FeatureConfig(), stall_guard=guard)
     tasks = [{"x": 0.0, "y": -7.0, "inspections": 2}, {"x": 4.0, "y": 2.0, "inspections": 1}]
     env = policies.make_env(alloc, num_robots=2, tasks=tasks, motion="kinematic",
                             max_time=300.0)
@@ -174,7 +175,7 @@ def test_the_stall_guard_waits_for_tasks_still_to_arrive():
     until then (the task on the board from the start is claimed only after the arrival)."""
     from mrta_env.api.features import FeatureConfig
 
-    alloc = LearnedAllocator(model=_Waits(), features=FeatureConfig())
+    alloc = LearnedV1Allocator(model=_Waits(), features=FeatureConfig())
     tasks = [{"x": 0.0, "y": -7.0, "inspections": 1},
              {"x": 4.0, "y": 2.0, "inspections": 1, "arrival_time": 20.0}]
     env = policies.make_env(alloc, num_robots=2, tasks=tasks, motion="kinematic",
@@ -192,7 +193,7 @@ def test_the_stall_guard_claims_nothing_when_no_pair_is_claimable():
     from mrta_env.api.features import FeatureConfig
     from mrta_env.sim.records import Status
 
-    alloc = LearnedAllocator(model=_Waits(), features=FeatureConfig())
+    alloc = LearnedV1Allocator(model=_Waits(), features=FeatureConfig())
     board = SimpleNamespace(more_arrivals=False, status=np.full(2, int(Status.FREE)),
                             poses=np.zeros((2, 3)), task_xy=np.ones((3, 2)))
     snap = SimpleNamespace(board=board, reported=np.ones(2, bool),
@@ -209,4 +210,4 @@ def test_stall_guard_must_be_a_bool(bad):
     from mrta_env.api.features import FeatureConfig
 
     with pytest.raises(ValueError, match="stall_guard"):
-        LearnedAllocator(model=_Waits(), features=FeatureConfig(), stall_guard=bad)
+        LearnedV1Allocator(model=_Waits(), features=FeatureConfig(), stall_guard=bad)
