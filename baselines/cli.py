@@ -195,10 +195,11 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
                      help="render/video: fixed decision steps of this length instead of "
                      "events, for smoother frames (changes the episode; a whole number of "
                      "control periods, 0.1 s)")
-    run.add_argument("--model", type=existing_file, metavar="ZIP",
-                     help="learned allocator: its model (default: the one that ships). "
-                     "Loading a model unpickles it and can run any code in it: it must match "
-                     "the SHA-256 recorded beside it (ZIP.sha256)")
+    run.add_argument("--model", type=existing_file, metavar="FILE",
+                     help="learned allocator: its model (default: the one that ships): "
+                     "weights (.safetensors, read without unpickling) or a version-1 zip, "
+                     "which is unpickled and can run any code in it, so it must match the "
+                     "SHA-256 recorded beside it (ZIP.sha256)")
     run.add_argument("--trust-model", action="store_true",
                      help="load --model even without a matching recorded SHA-256 (only for "
                      "files you trust)")

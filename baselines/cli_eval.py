@@ -296,7 +296,7 @@ def _add_axis_options(ev: argparse.ArgumentParser) -> None:
                     help="coordination modes, an axis: ideal (default; every robot knows the "
                     "truth) and/or distributed (each robot runs its own allocator on its own "
                     "belief, over the radio; every allocator needs a distributed protocol, "
-                    "learned has none)")
+                    "lookahead has none)")
     ev.add_argument("--radio-loss", type=loss_list, metavar="P[,P...]",
                     help="radio loss probabilities in [0, 1), an axis (default 0)")
     ev.add_argument("--radio-latency", type=latency_list, metavar="S[,S...]",
@@ -314,11 +314,12 @@ def _add_axis_options(ev: argparse.ArgumentParser) -> None:
 
 def _add_model_options(ev: argparse.ArgumentParser) -> None:
     """The learned allocator's model of ``evaluate`` and whether to trust it."""
-    ev.add_argument("--model", type=existing_file, metavar="ZIP",
-                    help="model of the learned allocator (default: the one that ships); its "
-                    "content is part of the run keys. Loading a model unpickles it and can "
-                    "run any code in it: it must match the SHA-256 recorded beside it "
-                    "(ZIP.sha256)")
+    ev.add_argument("--model", type=existing_file, metavar="FILE",
+                    help="model of the learned allocator (default: the one that ships): "
+                    "weights (.safetensors, read without unpickling; a recorded SHA-256 "
+                    "beside it must match) or a version-1 zip, which is unpickled and can "
+                    "run any code in it, so it must match the SHA-256 recorded beside it "
+                    "(ZIP.sha256); its content is part of the run keys")
     ev.add_argument("--trust-model", action="store_true",
                     help="load --model even without a matching recorded SHA-256 (only for "
                     "files you trust)")

@@ -11,6 +11,9 @@ from the world.
 
 Whether a teammate ``k`` may claim task ``j`` is read from the board (``k`` free and in
 play, ``j`` on the board, unheld, not inspected by ``k``), the same rule as the env's masks.
+A task's *claimants* are the free robots in play that have not inspected it, whether or not
+it is held now: for a held task, those that may take it once its holder is done (its queue;
+the look-ahead planner's robots often wait for a held task near them).
 Distances in m (scaled by 1/10 or 1/20), counts as fractions or ``log1p(count) / 5``.
 
 | block | # | element | scale |
@@ -30,10 +33,10 @@ Distances in m (scaled by 1/10 or 1/20), counts as fractions or ``log1p(count) /
 | | 5 | held by a teammate | 0/1 |
 | | 6 | its holder's distance to it (the time until it is released, x speed) | / 20 m |
 | | 7 | inspected by me | 0/1 |
-| | 8 | free teammates that may claim it and are nearer than me (at most 4) | / 4 |
-| | 9 | my distance minus the nearest such teammate's (+-20 m; -20 m if none) | / 10 m |
-| | 10 | the nearest such teammate's distance | / 20 m (2 if none) |
-| | 11 | share of the free robots in play that may claim it | 0..1 |
+| | 8 | its claimants nearer than me (at most 4) | / 4 |
+| | 9 | my distance minus the nearest other claimant's (+-20 m; -20 m if none) | / 10 m |
+| | 10 | the nearest other claimant's distance | / 20 m (2 if none) |
+| | 11 | share of the free robots in play that are its claimants | 0..1 |
 | | 12 | a busy teammate's way here: to its own task, then on (the nearest) | / 20 m (2 if none) |
 | | 13 | inspections left nearby: sum over the other tasks of remaining x exp(-d / 3 m) | / 10 |
 | | 14 | distance to the nearest other task on the board | / 20 m (2 if none) |
@@ -168,14 +171,17 @@ def _task_tokens(tasks: np.ndarray, rows: np.ndarray, d: np.ndarray, xy: np.ndar
     assigned = np.asarray(board.assigned)
     holder_d = np.where(held, d[np.maximum(assigned, 0), np.arange(n)], 0.0)
     # competition among the free robots that may claim each task (ties to the lower index)
-    key = np.where(able, d, np.inf) + np.arange(m)[:, None] * 1e-9
+    # (claimants: free robots in play that have not inspected it, held or not: for a held
+    # task, those that could take it when its holder is done, its queue)
+    would = free[:, None] & on[None, :] & ~inspected
+    key = np.where(would, d, np.inf) + np.arange(m)[:, None] * 1e-9
     self_mask = np.zeros((r, m), dtype=bool)
     self_mask[np.arange(r), rows] = True
     others = np.where(self_mask[:, :, None], np.inf, key[None, :, :])  # (r, m, n)
     nearer = (others < dr[:, None, :]).sum(axis=1)
     nearest_other = others.min(axis=1)  # (r, n) inf if none
     gap = np.where(np.isfinite(nearest_other), dr - nearest_other, -2 * H)
-    contenders = able.sum(axis=0) / max(int(free.sum()), 1)
+    contenders = would.sum(axis=0) / max(int(free.sum()), 1)
     # a busy teammate that has not inspected j: its distance to its task, then on to j
     task_of = np.asarray(board.task)
     busy = alive & ~free & (task_of >= 0)
