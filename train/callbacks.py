@@ -73,13 +73,18 @@ class Validation(BaseCallback):
     ``worlds`` (through :func:`train.validation.completion_means`, the evaluation runner);
     ``eval.csv`` gets the mean completion time, its ratio to the reference allocators' per
     grid point means (``reference``: name -> {(robots, tasks): s}), and the best model so far
-    (lowest mean ratio to ``target``) is saved as ``best.zip``."""
+    (lowest mean ratio to ``target``) is saved as ``best.zip``. The end of training is always
+    validated too, whatever the budget (a budget below ``every`` validates the start and the
+    end); ``start_is_candidate=False`` (no warm start) keeps the untrained starting point
+    from becoming ``best.zip``."""
 
     def __init__(self, out: Path, worlds: ValidationWorlds, reference: dict[str, dict],
                  features: FeatureConfig, every: int, target: str = "greedy",
                  wall_offset: float = 0.0, best_ratio: float = float("inf"),
-                 verbose: int = 0) -> None:
+                 verbose: int = 0, start_is_candidate: bool = True) -> None:
         super().__init__(verbose)
+        self.start_is_candidate = start_is_candidate
+        self.last_at = -1
         self.out = Path(out)
         self.worlds = worlds
         self.reference = reference
@@ -103,15 +108,21 @@ class Validation(BaseCallback):
             self.run()
         return True
 
+    def _on_training_end(self) -> None:
+        if self.last_at != self.num_timesteps:
+            self.run()
+
     def run(self) -> dict[str, float]:
         """Evaluate now; returns the logged values."""
-        options = {"model": self.model, "features": self.features}
+        self.last_at = self.num_timesteps
+        options = {"model": self.model, "features": self.features, "version": 1}
         got = completion_means(self.worlds.runs("learned", EVAL_ENV, options))
         out: dict[str, float] = {"mean_completion_time": float(np.mean(list(got.values())))}
         for name, ref in self.reference.items():
             out[f"ratio_{name}"] = float(np.mean([got[k] / ref[k] for k in got]))
         ratio = out.get(f"ratio_{self.target}", out["mean_completion_time"])
-        is_best = ratio < self.best
+        untrained = self.num_timesteps == 0 and not self.start_is_candidate
+        is_best = ratio < self.best and not untrained
         if is_best:
             self.best = ratio
             self.model.save(self.out / "best.zip")

@@ -42,7 +42,7 @@ from baselines.cli_types import (
     unit_fraction,
 )
 
-__all__ = ["build_parser", "check_args", "main", "parse_counts"]
+__all__ = ["build_parser", "check_args", "main", "parse_biases", "parse_counts"]
 
 MAX_COPIES = 64  # env copies per team size
 MAX_WORKERS = 64  # collection processes
@@ -76,6 +76,20 @@ def parse_counts(text: str) -> tuple[int, ...]:
     if len(set(given)) != len(given):
         raise argparse.ArgumentTypeError(f"a count given more than once in {text!r}")
     return tuple(sorted(given))
+
+
+def parse_biases(text: str) -> tuple[float, ...]:
+    """``"0.5,1,2"`` as finite non-negative floats (empty: none)."""
+    import math
+
+    try:
+        out = tuple(float(x) for x in text.split(",") if x.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected numbers like 0.5,1,2, got {text!r}") \
+            from None
+    if any(not math.isfinite(b) or b < 0 for b in out):
+        raise argparse.ArgumentTypeError(f"expected finite numbers >= 0, got {text!r}")
+    return out
 
 
 class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
@@ -130,6 +144,9 @@ def build_parser() -> argparse.ArgumentParser:
         "at its end whatever the budget)")
     add("--eval-worlds", type=positive_int, default=d.eval_worlds,
         help="validation worlds per grid point")
+    add("--wait-biases", type=parse_biases, default=",".join(f"{b:g}" for b in d.wait_biases),
+        help="decoding constants subtracted from the wait logit, tried on the best weights "
+        "at the end (empty: none)")
     add("--workers", type=int_at_most(MAX_WORKERS), default=d.workers,
         help=f"processes collecting the teacher's episodes (at most {MAX_WORKERS})")
     add("--copies", type=int_at_most(MAX_COPIES), default=d.copies,
@@ -158,7 +175,8 @@ def config_from_args(args: argparse.Namespace) -> object:
         n_steps=args.n_steps, ppo_batch=args.batch_size, ppo_epochs=args.n_epochs,
         ppo_lr=args.lr, ent_coef=args.ent_coef, clip_range=args.clip_range,
         gamma=args.gamma, eval_every=args.eval_every, eval_worlds=args.eval_worlds,
-        workers=args.workers, copies=args.copies, max_minutes=args.max_minutes,
+        workers=args.workers, copies=args.copies, wait_biases=args.wait_biases,
+        max_minutes=args.max_minutes,
         resume=args.resume, trust_model=args.trust_model, threads=args.threads,
         progress=not args.no_progress)
 

@@ -24,6 +24,15 @@ candidate: with ``bc_episodes=0`` and no DAgger the first candidate is the first
 validation). ``final.safetensors`` are the last weights, ``final.zip`` the SB3 model for
 ``--resume`` (which continues the PPO stage). Every weights file has its SHA-256 beside it.
 
+**Calibration of waiting**: robots that each decide alone wait more, in closed loop, than the
+planner they imitate (each one's probability of waiting is high where the planner sends one
+of several robots). After every BC or DAgger fit the network is validated as it is and with
+each of ``wait_biases`` subtracted from its wait logit, and the best bias is folded into the
+wait head's output bias (so the next DAgger round's learner acts as the network will be
+deployed); at the end the best weights are tried with the biases again (a bias that
+validates better is stored in the weights' metadata, :attr:`policies.learned.net.SetNet.
+wait_bias`).
+
 Timing (``run.json`` ``timing``): wall seconds per stage, the teacher's share, and robot
 decisions per second of the collection and of the whole PPO loop.
 """
@@ -80,6 +89,7 @@ class RecipeConfig:
     gamma: float = 0.995
     eval_every: int = 20_000
     eval_worlds: int = 2
+    wait_biases: tuple[float, ...] = (0.5, 1.0, 2.0, 3.0)
     workers: int = 2
     copies: int = 1
     max_minutes: float | None = None
@@ -139,15 +149,17 @@ class _Run:
         return self.refs
 
     def validate(self, model: Any, stage: str, ppo_steps: int, samples: int = 0,
-                 accuracy: float | None = None, candidate: bool = True) -> dict[str, Any]:
-        """Validate the current weights, log the row, keep the best (see the module
-        docstring); returns the row."""
+                 accuracy: float | None = None, candidate: bool = True,
+                 wait_bias: float = 0.0) -> dict[str, Any]:
+        """Validate the current weights (decoded with ``wait_bias``), log the row, keep the
+        best (see the module docstring); returns the row."""
         from .set_policy import export_weights
         from .validation import completion_means
 
         t = time.perf_counter()
         refs = self.references()
-        probe = export_weights(model, self.out / "validating.safetensors")
+        probe = export_weights(model, self.out / "validating.safetensors",
+                               {"wait_bias": wait_bias})
         runs = self.worlds.runs("learned", VALIDATION_ENV, {"path": str(probe)})
         got, complete = completion_means(runs, with_completion=True)
         ratio = {name: float(np.mean([got[p] / refs[name][p] for p in got]))
@@ -160,10 +172,11 @@ class _Run:
                "all_complete": round(complete, 3), "best": 0}
         if candidate and row["ratio_teacher"] < self.best["ratio_teacher"]:
             row["best"] = 1
-            export_weights(model, self.out / "best.safetensors", {"stage": stage,
-                                                                  "ppo_steps": ppo_steps})
-            self.best = {k: row[k] for k in ("stage", "ppo_steps", "ratio_teacher",
-                                              "ratio_hungarian_online")}
+            export_weights(model, self.out / "best.safetensors", {
+                "stage": stage, "ppo_steps": ppo_steps, "wait_bias": wait_bias})
+            self.best = {**{k: row[k] for k in ("stage", "ppo_steps", "ratio_teacher",
+                                                "ratio_hungarian_online")},
+                         "wait_bias": wait_bias}
             (self.out / "best.json").write_text(json.dumps(
                 {**self.best, "per_point": {f"{m}x{n}": v for (m, n), v in got.items()}},
                 indent=2))
@@ -202,7 +215,7 @@ def _distill(run: _Run, net: Any, samplers: list, pads: Pads) -> dict[str, Any]:
             run.say(f"[{stage}] skipped: DAgger needs a trained network (bc_episodes=0)")
             continue
         t = time.perf_counter()
-        learner = (net.cfg, numpy_params(net)) if learner_acts else None
+        learner = (net.cfg, numpy_params(net)) if learner_acts else None  # as deployed
         part = collect(samplers, episodes, cfg.seed * 1000 + k + 1, cfg.teacher, pads, cfg.gamma,
                        learner=learner, workers=cfg.workers,
                        progress=(lambda i, s=stage, e=episodes: run.say(
@@ -222,11 +235,32 @@ def _distill(run: _Run, net: Any, samplers: list, pads: Pads) -> dict[str, Any]:
                          **{k2: round(v, 4) for k2, v in stats.items()}}
         run.say(f"[{stage}] {len(part)} samples ({len(data)} in all) in {t_collect:.0f} s, "
                 f"fit {t_fit:.0f} s, accuracy {stats['accuracy']:.3f}")
-        run.validate(net, stage, 0, samples=len(data), accuracy=stats["accuracy"])
+        bias = _fold_wait_bias(run, net, stage, len(data), stats["accuracy"])
+        stages[stage]["wait_bias"] = bias
         from .set_policy import export_weights
 
         export_weights(net, run.out / f"{stage}.safetensors", {"stage": stage})
     return stages
+
+
+def _fold_wait_bias(run: _Run, net: Any, stage: str, samples: int, accuracy: float) -> float:
+    """Validate the fitted network as it is and with each of ``wait_biases`` subtracted from
+    its wait logit; fold the best (0 if none validates better) into the wait head's output
+    bias, so that the next DAgger round's learner acts as the network will be deployed.
+    Returns the bias folded."""
+    import torch
+
+    rows = [(0.0, run.validate(net, stage, 0, samples=samples, accuracy=accuracy))]
+    for bias in run.cfg.wait_biases:
+        if bias:
+            rows.append((float(bias), run.validate(net, f"{stage}, wait bias {bias:g}", 0,
+                                                   samples=samples, wait_bias=float(bias))))
+    best, _ = min(rows, key=lambda r: (r[1]["ratio_teacher"], r[0]))
+    if best:
+        with torch.no_grad():
+            net.wait[2].bias -= best
+        run.say(f"[{stage}] wait bias {best:g} folded into the weights")
+    return best
 
 
 def run_recipe(cfg: RecipeConfig) -> dict[str, Any]:
@@ -261,6 +295,8 @@ def run_recipe(cfg: RecipeConfig) -> dict[str, Any]:
     if run.last_validated != ("ppo", int(model.num_timesteps)):  # at the end, whatever the budget
         run.validate(model, "final", int(model.num_timesteps),
                      candidate=bool(run.timing.get("stages")) or model.num_timesteps > 0)
+    if cfg.wait_biases and np.isfinite(run.best["ratio_teacher"]):
+        _calibrate(run)
     export_weights(model, run.out / "final.safetensors",
                    {"stage": "final", "ppo_steps": int(model.num_timesteps)})
     model.save(run.out / "final.zip")
@@ -278,6 +314,29 @@ def run_recipe(cfg: RecipeConfig) -> dict[str, Any]:
         info["best_stage"] = {"stage": "final (untrained: no stage was trained)"}
     (run.out / "run.json").write_text(json.dumps(info, indent=2))
     return info
+
+
+def _calibrate(run: _Run) -> None:
+    """The decoding constant: the best weights validated with each of ``wait_biases``
+    subtracted from the wait logit (robots that decide alone wait more in closed loop than
+    the planner they imitate); a bias that validates better replaces ``best``."""
+    import torch
+
+    from policies.learned.weights import load_weights
+
+    from .set_policy import SetNetTorch
+
+    t = time.perf_counter()
+    tensors, meta = load_weights(run.out / "best.safetensors")
+    from policies.learned import NetConfig
+
+    net = SetNetTorch(NetConfig(**json.loads(meta["net"])))
+    net.load_state_dict({k: torch.as_tensor(np.array(v)) for k, v in tensors.items()})
+    stage, steps = run.best["stage"], int(run.best.get("ppo_steps", 0))
+    for bias in run.cfg.wait_biases:
+        if bias:
+            run.validate(net, f"{stage}, wait bias {bias:g}", steps, wait_bias=float(bias))
+    run.timing["calibrate_s"] = round(time.perf_counter() - t, 1)
 
 
 def _new_ppo(cfg: RecipeConfig, pads: Pads) -> Any:

@@ -130,7 +130,7 @@ def _callbacks(cfg: TrainConfig, out: Path, num_envs: int, wall_before: float, t
             if cfg.resume and (out / "best.json").is_file() else float("inf")
         callbacks.append(Validation(out, worlds, ref, cfg.features, cfg.eval_every,
                                     wall_offset=wall_before, best_ratio=best,
-                                    verbose=1))
+                                    verbose=1, start_is_candidate=bool(cfg.bc_episodes)))
     if cfg.checkpoint_every > 0:
         callbacks.append(HashedCheckpoints(max(1, cfg.checkpoint_every // num_envs),
                                            str(out / "checkpoints"), name_prefix="ckpt"))
@@ -180,6 +180,9 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     record_digest(final)
     env.close()
     wall = wall_before + time.perf_counter() - t0
+    if not (out / "best.zip").is_file():  # no validation ran, or none was a candidate
+        model.save(out / "best.zip")
+        record_digest(out / "best.zip")
     info = {"final": str(final), "best": str(out / "best.zip"), "git_commit": commit,
             "timesteps": int(model.num_timesteps), "wall_s": round(wall, 1),
             "config": cfg.as_dict()}

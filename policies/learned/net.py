@@ -11,8 +11,11 @@ teammate tokens; any ``n`` and ``k``, none of the weights belongs to a slot):
 3. ``p = sum_j softmax_j(K h_j . Q c0 / sqrt(d)) V h_j`` over the valid tasks (attention
    pooling with the robot as the query; zeros if none), ``c = ReLU(W_c [c0, p])``.
 4. Task scores ``s_j = S2 ReLU(S1 [h_j, c])``, the wait score ``w = A2 ReLU(A1 c)``, the value
-   ``v = V2 ReLU(V1 c)``. The action logits are ``[w, s_0, ..., s_{n-1}]`` with the invalid
-   actions masked out.
+   ``v = V2 ReLU(V1 c)``. The action logits are ``[w - b, s_0, ..., s_{n-1}]`` with the
+   invalid actions masked out; ``b`` (:attr:`SetNet.wait_bias`, 0 unless the weights file's
+   metadata says otherwise) is a decoding constant that the recipe calibrates on its
+   validation worlds after training (:mod:`train.recipe`): robots that each decide alone
+   wait more, in closed loop, than the planner they imitate.
 
 The parameter names and layouts are those of the torch module that trains it
 (:mod:`train.set_policy`: ``weight`` (out, in), ``bias`` (out,)), so a state dict saved as
@@ -86,8 +89,8 @@ class SetNet:
     :func:`param_shapes` says (checked: ValueError naming ``source`` for a missing, extra or
     wrongly shaped tensor)."""
 
-    def __init__(self, cfg: NetConfig, params: dict[str, np.ndarray], source: str = "weights"
-                 ) -> None:
+    def __init__(self, cfg: NetConfig, params: dict[str, np.ndarray], source: str = "weights",
+                 wait_bias: float = 0.0) -> None:
         want = param_shapes(cfg)
         missing = sorted(set(want) - set(params))
         extra = sorted(set(params) - set(want))
@@ -101,6 +104,9 @@ class SetNet:
             raise WeightsError(f"{source}: the weights do not fit the network {cfg} "
                                f"({'; '.join(parts)})")
         self.cfg = cfg
+        if not np.isfinite(wait_bias):
+            raise WeightsError(f"{source}: wait_bias must be a finite number, got {wait_bias!r}")
+        self.wait_bias = float(wait_bias)
         # transposed once for x @ W (float32, contiguous)
         self.w = {k: np.ascontiguousarray(np.asarray(v, dtype=np.float32).T)
                   if k.endswith(".weight")
@@ -133,7 +139,10 @@ class SetNet:
                 decoded[k] = json.loads(v)
             except json.JSONDecodeError:
                 decoded[k] = v
-        return cls(cfg, dict(tensors), source=str(path)), decoded
+        bias = decoded.get("wait_bias", 0.0)
+        if isinstance(bias, bool) or not isinstance(bias, (int, float)):
+            raise WeightsError(f"{path}: wait_bias in its metadata is not a number: {bias!r}")
+        return cls(cfg, dict(tensors), source=str(path), wait_bias=float(bias)), decoded
 
     def _lin(self, name: str, x: np.ndarray) -> np.ndarray:
         y = x @ self.w[f"{name}.weight"]
@@ -180,7 +189,7 @@ class SetNet:
         """(B, n + 1) action logits (0 = wait), ``-inf`` where the mask forbids."""
         h, c = self.context(obs)
         B, n = h.shape[:2]
-        wait = self._lin("wait.2", _relu(self._lin("wait.0", c)))
+        wait = self._lin("wait.2", _relu(self._lin("wait.0", c))) - np.float32(self.wait_bias)
         if n:
             hc = np.concatenate([h, np.broadcast_to(c[:, None, :], h.shape)], axis=2)
             s = self._lin("score.2", _relu(self._lin("score.0", hc)))[..., 0]

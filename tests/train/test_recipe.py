@@ -18,7 +18,7 @@ import policies  # noqa: E402
 from train.cli import build_parser, main  # noqa: E402
 from train.plot import xlimits  # noqa: E402
 
-TINY = ["--robots", "2,3", "--tasks", "3", "--width", "8", "--workers", "1",
+TINY = ["--robots", "2,3", "--tasks", "3", "--width", "8", "--workers", "1", "--wait-biases", "",
         "--bc-epochs", "2", "--dagger-epochs", "1", "--n-steps", "16", "--batch-size", "40",
         "--n-epochs", "1", "--eval-worlds", "1", "--teacher", "greedy", "--no-progress"]
 
