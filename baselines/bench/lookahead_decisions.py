@@ -74,8 +74,8 @@ def main(argv: list[str] | None = None) -> int:
     for policy in args.policy or ["lookahead"]:
         out = timed_episode(policy, args.robots, args.world, args.motion, seed)
         ms = [t * 1e3 for t in out["times"]]
-        print(f"{policy}: {len(ms)} decisions, mean {statistics.fmean(ms):.0f} ms, median "
-              f"{statistics.median(ms):.0f} ms, max {max(ms):.0f} ms; completion "
+        print(f"{policy}: {len(ms)} decisions, mean {statistics.fmean(ms):.2f} ms, median "
+              f"{statistics.median(ms):.2f} ms, max {max(ms):.1f} ms; completion "
               f"{out['completion_time']:.1f} s; episode CPU {out['cpu']:.2f} s")
     return 0
 

@@ -138,3 +138,19 @@ def test_the_shipped_recipe_runs(tmp_path):
     assert main(args) == 0
     best = json.loads((tmp_path / "shipped" / "run.json").read_text())["best_stage"]
     assert best["ratio_teacher"] < 1.5
+
+
+def test_the_wait_calibration_validates_each_bias_and_records_the_one_folded(tmp_path):
+    out = tmp_path / "cal"
+    args = [*TINY, "--bc-episodes", "3", "--dagger-rounds", "0", "--steps", "0", "--out",
+            str(out)]
+    args[args.index("--wait-biases") + 1] = "1,2"
+    assert main(args) == 0
+    stages = [r["stage"] for r in rows(out)]
+    assert stages[:3] == ["bc", "bc, wait bias 1", "bc, wait bias 2"]
+    run = json.loads((out / "run.json").read_text())
+    folded = run["timing"]["stages"]["bc"]["wait_bias"]
+    by_stage = {r["stage"]: float(r["ratio_teacher"]) for r in rows(out)[:3]}
+    best_bias = min(((by_stage[s], b) for s, b in (("bc", 0.0), ("bc, wait bias 1", 1.0),
+                                                    ("bc, wait bias 2", 2.0))))[1]
+    assert folded == best_bias

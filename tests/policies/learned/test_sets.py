@@ -120,3 +120,15 @@ def test_one_robots_rows_equal_the_teams(kit):
         one = build_sets(snap.board, snap.eligible[[i]], np.array([i]))
         for key in ("own", "tasks", "mates", "mask", "task_valid", "mate_valid"):
             assert np.array_equal(getattr(one, key)[0], getattr(full, key)[i]), (i, key)
+
+
+def test_the_wait_bias_lowers_the_wait_logit_only(kit):
+    net = random_net(7)
+    obs, infos, team = kit.board_point([[0, 0], [5, 5]], [[1, 1], [-3, 2]], more_arrivals=True)
+    snap = snapshot(team.agents, obs, infos)
+    sets = build_sets(snap.board, snap.eligible)
+    z = net.logits(sets)
+    net.wait_bias = 2.5
+    zb = net.logits(sets)
+    np.testing.assert_allclose(zb[:, 0], z[:, 0] - 2.5, rtol=1e-6)
+    np.testing.assert_array_equal(zb[:, 1:], z[:, 1:])
