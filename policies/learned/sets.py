@@ -175,11 +175,16 @@ def _task_tokens(tasks: np.ndarray, rows: np.ndarray, d: np.ndarray, xy: np.ndar
     # task, those that could take it when its holder is done, its queue)
     would = free[:, None] & on[None, :] & ~inspected
     key = np.where(would, d, np.inf) + np.arange(m)[:, None] * 1e-9
-    self_mask = np.zeros((r, m), dtype=bool)
-    self_mask[np.arange(r), rows] = True
-    others = np.where(self_mask[:, :, None], np.inf, key[None, :, :])  # (r, m, n)
-    nearer = (others < dr[:, None, :]).sum(axis=1)
-    nearest_other = others.min(axis=1)  # (r, n) inf if none
+    # per task, the claimants' keys in order: how many others are nearer than me (strictly:
+    # my own key is my distance plus my index's tie-break, so it never counts), and the
+    # nearest other's key (the second in order when the first is me)
+    order = np.sort(key, axis=0)
+    nearer = np.empty((r, n), dtype=np.int64)
+    for j in range(n):
+        nearer[:, j] = np.searchsorted(order[:, j], dr[:, j], side="left")
+    first = np.argmin(key, axis=0)
+    second = order[1] if m > 1 else np.full(n, np.inf)
+    nearest_other = np.where(first[None, :] == rows[:, None], second[None, :], order[0][None, :])
     gap = np.where(np.isfinite(nearest_other), dr - nearest_other, -2 * H)
     contenders = would.sum(axis=0) / max(int(free.sum()), 1)
     # a busy teammate that has not inspected j: its distance to its task, then on to j
@@ -227,8 +232,8 @@ def _mate_tokens(rows: np.ndarray, xy: np.ndarray, txy: np.ndarray, d: np.ndarra
     m = len(xy)
     r = len(rows)
     k = max(m - 1, 0)
-    others = np.array([np.delete(np.arange(m), i) for i in rows], dtype=np.int64) \
-        .reshape(r, k)
+    ks = np.arange(k)
+    others = ks[None, :] + (ks[None, :] >= rows[:, None])  # every robot but the row's own
     task_of = np.asarray(board.task)
     holds = (task_of >= 0) & (len(txy) > 0)
     if holds.any():
