@@ -20,10 +20,11 @@ import csv
 import os
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-__all__ = ["main", "plot_curve", "plot_recipe", "read_csv", "xlimits"]
+__all__ = ["main", "plot_curve", "plot_recipe", "read_csv", "stage_points", "xlimits"]
 
 
 def read_csv(path: str | os.PathLike[str]) -> list[dict[str, str]]:
@@ -91,6 +92,30 @@ def xlimits(x: np.ndarray) -> tuple[float, float]:
     return -0.05 * hi, 1.05 * hi
 
 
+def stage_points(evals: list[dict[str, str]]) -> list[dict[str, Any]]:
+    """The validation rows of a recipe run by stage: per stage (``bc``, ``dagger1``, ...,
+    ``ppo 20k``, ``final``) its ratios to the teacher and to hungarian_online as fitted
+    (wait bias 0) and with its best wait bias (the calibration rows ``"<stage>, wait bias
+    b"``), and whether it holds the run's best model."""
+    out: dict[str, dict[str, Any]] = {}
+    best_row = max((i for i, r in enumerate(evals) if r.get("best") == "1"), default=-1)
+    for i, r in enumerate(evals):
+        parts = [p.strip() for p in r["stage"].split(",")]
+        base = parts[0]
+        if base == "ppo":
+            base = f"ppo {int(r['ppo_steps']) // 1000}k"
+        bias = float(parts[-1].split()[-1]) if len(parts) > 1 else 0.0
+        p = out.setdefault(base, {"stage": base, "fitted": None, "calibrated": None,
+                                  "bias": 0.0, "best": False})
+        ratios = (float(r["ratio_teacher"]), float(r["ratio_hungarian_online"]))
+        if len(parts) == 1 and p["fitted"] is None:
+            p["fitted"] = ratios
+        if p["calibrated"] is None or ratios[0] < p["calibrated"][0]:
+            p["calibrated"], p["bias"] = ratios, bias
+        p["best"] = p["best"] or i == best_row
+    return list(out.values())
+
+
 def plot_recipe(run_dir: str | os.PathLike[str], out: str | os.PathLike[str] | None = None,
                 window: int = 30) -> Path:
     """Write the recipe's curves (default ``RUN_DIR/curve.png``); returns its path."""
@@ -101,27 +126,29 @@ def plot_recipe(run_dir: str | os.PathLike[str], out: str | os.PathLike[str] | N
 
     run = Path(run_dir)
     out = Path(out) if out else run / "curve.png"
-    evals = read_csv(run / "eval.csv")
+    points = stage_points(read_csv(run / "eval.csv"))
     episodes = read_csv(run / "episodes.csv")
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 4.2), dpi=100)
-    labels = [r["stage"] if r["stage"] != "ppo" else f"ppo {int(r['ppo_steps']) // 1000}k"
-              for r in evals]
-    x = np.arange(len(evals))
-    for key, name in (("ratio_teacher", "the teacher (lookahead)"),
-                      ("ratio_hungarian_online", "hungarian_online")):
-        if evals:
-            ax1.plot(x, [float(r[key]) for r in evals], marker="o", label=f"learned / {name}")
-    for i, r in enumerate(evals):
-        if r.get("best") == "1":
-            ax1.annotate("best", (i, float(r["ratio_teacher"])), textcoords="offset points",
-                         xytext=(0, 8), ha="center", fontsize=8)
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 4.4), dpi=100)
+    x = np.arange(len(points))
+    for k, (name, colour) in enumerate((("the teacher (lookahead)", "#0072B2"),
+                                        ("hungarian_online", "#D55E00"))):
+        fitted = [p["fitted"][k] if p["fitted"] else np.nan for p in points]
+        calibrated = [p["calibrated"][k] for p in points]
+        ax1.plot(x, fitted, marker="o", ls=":", color=colour, alpha=0.6,
+                 label=f"learned / {name}, as fitted")
+        ax1.plot(x, calibrated, marker="s", color=colour,
+                 label=f"learned / {name}, best wait bias")
+    for i, p in enumerate(points):
+        if p["best"]:
+            ax1.annotate(f"shipped (wait bias {p['bias']:g})", (i, p["calibrated"][0]),
+                         textcoords="offset points", xytext=(-6, 12), ha="left", fontsize=8)
     ax1.axhline(1.0, color="grey", lw=0.8, ls="--")
-    ax1.axhline(1.05, color="red", lw=0.8, ls=":", label="teacher +5%")
-    ax1.set_xticks(x, labels, rotation=30, ha="right")
-    ax1.set_xlim(-0.5, max(len(evals) - 0.5, 0.5))
+    ax1.axhline(1.05, color="red", lw=0.8, ls=":", label="teacher + 5%")
+    ax1.set_xticks(x, [p["stage"] for p in points])
+    ax1.set_xlim(-0.5, max(len(points) - 0.5, 0.5))
     ax1.set_ylabel("mean completion time ratio (kinematic)")
     ax1.set_title("validation after each stage (held-out generated worlds)")
-    ax1.legend(fontsize=8)
+    ax1.legend(fontsize=7)
     for m in sorted({int(r["robots"]) for r in episodes}):
         rows = [r for r in episodes if int(r["robots"]) == m]
         xs = np.array([float(r["timesteps"]) for r in rows])
@@ -134,7 +161,7 @@ def plot_recipe(run_dir: str | os.PathLike[str], out: str | os.PathLike[str] | N
         ax2.text(0.5, 0.5, "no PPO episodes", ha="center", transform=ax2.transAxes)
     ax2.set_xlabel("PPO steps (robot decisions)")
     ax2.set_ylabel(f"completion time, s (running mean of {window})")
-    ax2.set_title("PPO fine-tuning: training episodes (kinematic)")
+    ax2.set_title("PPO fine-tuning: training episodes (kinematic, sampled actions)")
     fig.tight_layout()
     fig.savefig(out)
     plt.close(fig)

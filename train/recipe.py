@@ -29,9 +29,9 @@ planner they imitate (each one's probability of waiting is high where the planne
 of several robots). After every BC or DAgger fit the network is validated as it is and with
 each of ``wait_biases`` subtracted from its wait logit, and the best bias is folded into the
 wait head's output bias (so the next DAgger round's learner acts as the network will be
-deployed); at the end the best weights are tried with the biases again (a bias that
-validates better is stored in the weights' metadata, :attr:`policies.learned.net.SetNet.
-wait_bias`).
+deployed); when the best model is a PPO stage's, it is tried with the biases at the end (a
+bias that validates better is stored in the weights' metadata,
+:attr:`policies.learned.net.SetNet.wait_bias`).
 
 Timing (``run.json`` ``timing``): wall seconds per stage, the teacher's share, and robot
 decisions per second of the collection and of the whole PPO loop.
@@ -295,8 +295,9 @@ def run_recipe(cfg: RecipeConfig) -> dict[str, Any]:
     if run.last_validated != ("ppo", int(model.num_timesteps)):  # at the end, whatever the budget
         run.validate(model, "final", int(model.num_timesteps),
                      candidate=bool(run.timing.get("stages")) or model.num_timesteps > 0)
-    if cfg.wait_biases and np.isfinite(run.best["ratio_teacher"]):
-        _calibrate(run)
+    if cfg.wait_biases and np.isfinite(run.best["ratio_teacher"]) \
+            and str(run.best.get("stage", "")).split(",")[0] in ("ppo", "final"):
+        _calibrate(run)  # a BC or DAgger stage was calibrated right after its fit
     export_weights(model, run.out / "final.safetensors",
                    {"stage": "final", "ppo_steps": int(model.num_timesteps)})
     model.save(run.out / "final.zip")
