@@ -59,32 +59,47 @@ def load_net(path: str | os.PathLike[str], trust: bool = False) -> tuple[SetNet,
     return SetNet.load(path)
 
 
-def chain_claims(logp: np.ndarray, task_ids: np.ndarray | None = None
-                 ) -> tuple[np.ndarray, np.ndarray]:
+def chain_claims(logp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Settle the robots' proposals: ``logp`` (r, n + 1) log-probabilities (0 = wait,
     ``-inf`` invalid). Each robot proposes its most likely open action; a task proposed by
     several goes to the highest log-probability (ties: the lower row) and the others close
-    it and propose again; waiting never conflicts. Returns the actions (r,) (0 = wait,
-    ``j + 1`` = task j) and each robot's count of proposals of a task (BIDs)."""
-    pref = np.array(logp, dtype=float)
+    it and propose again; waiting never conflicts. (Robot-proposing deferred acceptance:
+    each robot walks down its own preference list until a task keeps it or it reaches
+    waiting; at most r x n proposals.) Returns the actions (r,) (0 = wait, ``j + 1`` = task
+    j) and each robot's count of proposals of a task (BIDs)."""
+    pref = np.asarray(logp, dtype=float)
     r = len(pref)
-    choice = pref.argmax(axis=1) if pref.shape[1] else np.zeros(r, dtype=np.int64)
-    bids = (choice > 0).astype(np.int64)
-    while True:
-        changed = False
-        for t in np.unique(choice[choice > 0]):
-            rivals = np.flatnonzero(choice == t)
-            if len(rivals) < 2:
-                continue
-            best = rivals[np.argmax(pref[rivals, t])]  # argmax: the first (lower row) on ties
-            for loser in rivals[rivals != best]:
-                pref[loser, t] = -np.inf
-                nxt = int(pref[loser].argmax())
-                choice[loser] = nxt if np.isfinite(pref[loser, nxt]) else 0
-                bids[loser] += int(choice[loser] > 0)
-                changed = True
-        if not changed:
-            return choice, bids
+    choice = np.zeros(r, dtype=np.int64)
+    bids = np.zeros(r, dtype=np.int64)
+    if r == 0 or pref.shape[1] <= 1:
+        return choice, bids
+    # each robot's actions, most likely first (stable: ties to the lower action), up to
+    # waiting or the first invalid one
+    order = np.argsort(-pref, axis=1, kind="stable")
+    ranked = np.take_along_axis(pref, order, axis=1)
+    holder: dict[int, int] = {}  # task -> the robot it keeps
+    nxt = np.zeros(r, dtype=np.int64)
+    queue = list(range(r))
+    while queue:
+        i = queue.pop()
+        while True:
+            k = int(nxt[i])
+            if k >= order.shape[1] or not np.isfinite(ranked[i, k]) or order[i, k] == 0:
+                choice[i] = 0  # waiting (or nothing left)
+                break
+            a = int(order[i, k])
+            nxt[i] = k + 1
+            bids[i] += 1
+            held = holder.get(a)
+            if held is None:
+                holder[a], choice[i] = i, a
+                break
+            if (pref[i, a], -i) > (pref[held, a], -held):  # i is surer (or the lower row)
+                holder[a], choice[i] = i, a
+                choice[held] = 0
+                queue.append(held)
+                break
+    return choice, bids
 
 
 class LearnedAllocator(SnapshotAllocator):

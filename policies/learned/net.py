@@ -20,7 +20,13 @@ teammate tokens; any ``n`` and ``k``, none of the weights belongs to a slot):
 The parameter names and layouts are those of the torch module that trains it
 (:mod:`train.set_policy`: ``weight`` (out, in), ``bias`` (out,)), so a state dict saved as
 safetensors (:mod:`policies.learned.weights`) is read here as it is; a test checks that both
-give the same logits.
+give the same logits. Evaluation regroups the products (``h_j . (K^T Q c0)`` for the
+attention scores, ``V sum_j a_j h_j`` for the pooled value, ``S1`` split into its task and
+context halves): the same function, about 25% less CPU per decision at 20 x 24, with float32
+rounding about 1e-6 away from the direct order. That is enough to flip a contested claim
+whose two robots are that close (2 of 688 decisions over 10 kinematic episodes of the
+shipped model), so an episode can differ from one decided with the direct order; the same
+code and seed still give the same episode bit for bit.
 """
 
 from __future__ import annotations
@@ -145,7 +151,12 @@ class SetNet:
         return cls(cfg, dict(tensors), source=str(path), wait_bias=float(bias)), decoded
 
     def _lin(self, name: str, x: np.ndarray) -> np.ndarray:
-        y = x @ self.w[f"{name}.weight"]
+        w = self.w[f"{name}.weight"]
+        if x.ndim > 2:  # one 2-D product: numpy's stacked matmul is ~50x slower here
+            y = (np.ascontiguousarray(x).reshape(-1, x.shape[-1]) @ w) \
+                .reshape(x.shape[:-1] + (w.shape[1],))
+        else:
+            y = x @ w
         b = self.w.get(f"{name}.bias")
         return y + b if b is not None else y
 
@@ -171,15 +182,15 @@ class SetNet:
         c0 = _relu(self._lin("ctx0", np.concatenate([q, mean, mx], axis=1)))
         tv = np.asarray(obs.task_valid, dtype=bool)
         if h.shape[1]:
+            # K h_j . Q c0 = h_j . (K^T Q c0) and sum_j a_j V h_j = V sum_j a_j h_j: the
+            # same numbers without the (B, n, d) keys and values
             Q = c0 @ self.w["att_q.weight"]
-            K = h @ self.w["att_k.weight"]
-            V = h @ self.w["att_v.weight"]
-            s = np.einsum("bnd,bd->bn", K, Q) / np.float32(np.sqrt(d))
+            s = np.einsum("bnd,bd->bn", h, Q @ self.w["att_k.weight"].T) / np.float32(np.sqrt(d))
             s = np.where(tv, s, -np.inf)
             top = s.max(axis=1, keepdims=True)
             e = np.where(tv, np.exp(s - np.where(np.isfinite(top), top, 0.0)), 0.0)
             a = e / np.maximum(e.sum(axis=1, keepdims=True), 1e-30)
-            p = np.einsum("bn,bnd->bd", a, V)
+            p = np.einsum("bn,bnd->bd", a.astype(np.float32), h) @ self.w["att_v.weight"]
         else:
             p = np.zeros((B, d), dtype=np.float32)
         c = _relu(self._lin("ctx", np.concatenate([c0, p.astype(np.float32)], axis=1)))
@@ -191,8 +202,12 @@ class SetNet:
         B, n = h.shape[:2]
         wait = self._lin("wait.2", _relu(self._lin("wait.0", c))) - np.float32(self.wait_bias)
         if n:
-            hc = np.concatenate([h, np.broadcast_to(c[:, None, :], h.shape)], axis=2)
-            s = self._lin("score.2", _relu(self._lin("score.0", hc)))[..., 0]
+            # S1 [h_j, c] = S1_h h_j + S1_c c: the context's part once per robot
+            w1 = self.w["score.0.weight"]
+            d = h.shape[2]
+            hidden = (h.reshape(-1, d) @ w1[:d]).reshape(B, n, -1)
+            hidden += (c @ w1[d:] + self.w["score.0.bias"])[:, None, :]
+            s = self._lin("score.2", _relu(hidden))[..., 0]
         else:
             s = np.zeros((B, 0), dtype=np.float32)
         out = np.concatenate([wait, s], axis=1).astype(np.float64)

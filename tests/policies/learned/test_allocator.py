@@ -145,6 +145,51 @@ def test_the_chain_gives_a_contested_task_to_the_surest_robot():
     assert act.tolist() == [1, 0]  # ties to the lower row; the other has nothing left
 
 
+def chain_by_passes(logp):
+    """The claim chain as the first version wrote it (task by task, pass after pass, until no
+    two robots propose one task): the reference the deferred acceptance must agree with."""
+    pref = np.array(logp, dtype=float)
+    choice = pref.argmax(axis=1) if pref.shape[1] else np.zeros(len(pref), dtype=np.int64)
+    bids = (choice > 0).astype(np.int64)
+    changed = True
+    while changed:
+        changed = False
+        for t in np.unique(choice[choice > 0]):
+            rivals = np.flatnonzero(choice == t)
+            if len(rivals) < 2:
+                continue
+            best = rivals[np.argmax(pref[rivals, t])]
+            for loser in rivals[rivals != best]:
+                pref[loser, t] = -np.inf
+                nxt = int(pref[loser].argmax())
+                choice[loser] = nxt if np.isfinite(pref[loser, nxt]) else 0
+                bids[loser] += int(choice[loser] > 0)
+                changed = True
+    return choice, bids
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_chain_agrees_with_pass_by_pass_claims_and_keeps_the_rules(seed):
+    rng = np.random.default_rng(seed)
+    for _ in range(300):
+        r, n = int(rng.integers(0, 9)), int(rng.integers(0, 7))
+        if rng.random() < 0.4:  # coarse values: many ties within a row and across robots
+            logp = rng.integers(-3, 1, size=(r, n + 1)).astype(float)
+        else:
+            logp = np.log(rng.dirichlet(np.ones(n + 1), size=r)) if r else np.zeros((0, n + 1))
+        logp[rng.random(logp.shape) < 0.3] = -np.inf
+        act, bids = chain_claims(logp)
+        ref_act, ref_bids = chain_by_passes(logp)
+        assert act.tolist() == ref_act.tolist() and bids.tolist() == ref_bids.tolist(), logp
+        again = chain_claims(logp.copy())
+        assert act.tolist() == again[0].tolist() and bids.tolist() == again[1].tolist()
+        claimed = act[act > 0]
+        assert len(claimed) == len(set(claimed.tolist()))  # no two robots on one task
+        for i, a in enumerate(act):  # never a masked task (waiting when nothing is left)
+            assert a == 0 or np.isfinite(logp[i, a]), (logp, act)
+        assert (bids >= (act > 0)).all() and (bids <= n).all()
+
+
 def test_bad_options():
     with pytest.raises(ValueError, match="version"):
         LearnedAllocator(model=random_net(), version=3)
