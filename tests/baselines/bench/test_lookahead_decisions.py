@@ -28,10 +28,22 @@ def test_every_decision_is_timed_and_the_episode_is_unchanged():
     assert all(t > 0 for t in out["times"]) and out["cpu"] > 0
 
 
-def test_main_prints_one_line_per_policy(capsys):
+def test_main_prints_one_line_per_policy_and_the_ratios(capsys):
     ld.main(["--robots", "5", "--world", "t06_w00", "--policy", "lookahead",
-             "--policy", "lookahead[targeted=1.0]"])
+             "--policy", "lookahead[targeted=1.0]", "--policy", "learned"])
     lines = capsys.readouterr().out.strip().splitlines()
     assert lines[0].startswith("5 robots, t06_w00, kinematic, seed ")
+    assert "OMP_NUM_THREADS=" in lines[0] and "load average" in lines[0]
     assert lines[1].startswith("lookahead: ") and lines[2].startswith("lookahead[targeted=1.0]: ")
-    assert all(" decisions, mean " in line and "completion" in line for line in lines[1:])
+    assert lines[3].startswith("learned: ")
+    assert all(" decisions, mean " in line and "(CPU " in line and "completion" in line
+               for line in lines[1:4])
+    assert lines[4].startswith("lookahead / lookahead[targeted=1.0], mean decision time: ")
+    assert lines[5].startswith("lookahead / learned, mean decision time: ")
+    assert lines[5].endswith("x CPU") and len(lines) == 6
+
+
+def test_the_learned_allocator_is_timed_too():
+    seed = ld.grid_seed(5, "t06_w01")
+    out = ld.timed_episode("learned", 5, "t06_w01", "kinematic", seed)
+    assert len(out["times"]) == len(out["cpus"]) > 0 and out["completion_time"] > 0
