@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import multiprocessing
+import os
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -42,7 +43,7 @@ def measure(job: tuple[str, float, int, int]) -> dict[str, float]:
     venv.seed(seed)
     obs = venv.reset()
     steps = choices = episodes = 0
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     while time.perf_counter() - t0 < seconds:
         masks = venv.action_masks()
         sets = SetObservation(own=obs["own"], tasks=obs["tasks"],
@@ -54,9 +55,10 @@ def measure(job: tuple[str, float, int, int]) -> dict[str, float]:
         steps += venv.num_envs
         choices += int((masks.sum(axis=1) > 1).sum())
         episodes += sum("metrics" in i for i in infos)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     venv.close()
-    return {"robot_decisions": steps, "choices": choices, "episodes": episodes, "wall_s": wall}
+    return {"robot_decisions": steps, "choices": choices, "episodes": episodes, "wall_s": wall,
+            "cpu_s": cpu}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -79,6 +81,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"{args.workers} worker(s), {args.seconds:g} s each: {total / wall:,.0f} robot "
           f"decisions/s ({chosen / wall:,.0f} of them choices between several actions), "
           f"{sum(o['episodes'] for o in out)} episodes")
+    cpu = sum(o["cpu_s"] for o in out)
+    print(f"CPU time {cpu:.1f} s over the workers: {total / cpu:,.0f} robot decisions per CPU "
+          f"second ({args.workers} x that = {args.workers * total / cpu:,.0f}/s on "
+          f"{args.workers} idle cores); load average {os.getloadavg()[0]:.2f} on "
+          f"{os.cpu_count()} CPUs")
     return 0
 
 
