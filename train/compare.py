@@ -2,13 +2,15 @@
 ``runs.csv`` of one or more ``mrta evaluate`` runs (merged; each row once by its key).
 
     python -m train.compare RUNS.csv [RUNS.csv ...] [--motion physics] [--markdown out.md]
+        [--figure out.png]
 
 Per grid point (robots x tasks): the number of worlds every allocator ran (only worlds that
 all of them ran count), each allocator's mean completion time (s), the best of
 spatial_queue, greedy, auction and hungarian, and the two targets of the learned allocator:
 its mean within 5% of lookahead's (``learned / lookahead <= 1.05``), and, where lookahead is
 at least 10% below the best of the four, the learned mean also at least 10% below it
-(``learned / best four <= 0.90``; "n/a" where lookahead is not).
+(``learned / best four <= 0.90``; "n/a" where lookahead is not). ``--figure`` draws, per
+grid point, the learned mean and the best of the four over lookahead's, with the 5% band.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["FOUR", "compare", "main", "markdown"]
+__all__ = ["FOUR", "compare", "figure", "main", "markdown"]
 
 FOUR = ("spatial_queue", "greedy", "auction", "hungarian")
 
@@ -99,6 +101,35 @@ def markdown(table: list[dict[str, Any]], learned: str = "learned") -> str:
     return "\n".join(lines)
 
 
+def figure(table: list[dict[str, Any]], out: str | Path, motion: str,
+           learned: str = "learned") -> Path:
+    """Per grid point: learned's mean and the best of the four's as ratios to lookahead's
+    (lookahead = 1, the target band up to 1.05); writes a PNG to ``out``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    x = np.arange(len(table))
+    fig, ax = plt.subplots(figsize=(10, 3.8), dpi=100)
+    ax.axhspan(1.0, 1.05, color="#009E73", alpha=0.15, label="within 5% of lookahead")
+    ax.axhline(1.0, color="grey", lw=0.8)
+    ax.plot(x, [r["best_four_mean"] / r["lookahead"] for r in table], marker="s", ls=":",
+            color="#D55E00", label="best of spatial_queue, greedy, auction, hungarian")
+    ax.plot(x, [r["learned_vs_lookahead"] for r in table], marker="o", color="#0072B2",
+            label=learned)
+    ax.set_xticks(x, [f"{r['robots']}x{r['tasks']}" for r in table], fontsize=8)
+    ax.set_xlabel("robots x tasks")
+    worlds = min((r["worlds"] for r in table), default=0)
+    ax.set_ylabel("mean completion time / lookahead's")
+    ax.set_title(f"{motion}, the thesis grid ({worlds} worlds per point)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+    return Path(out)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Command line: see the module docstring."""
     p = argparse.ArgumentParser(prog="python -m train.compare", description=__doc__)
@@ -106,11 +137,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--motion", default="physics")
     p.add_argument("--learned", default="learned", help="the allocator name in runs.csv")
     p.add_argument("--markdown", default=None)
+    p.add_argument("--figure", default=None, help="a PNG of the ratios to lookahead")
     args = p.parse_args(argv)
-    text = markdown(compare(args.runs, args.motion, args.learned), args.learned)
+    table = compare(args.runs, args.motion, args.learned)
+    text = markdown(table, args.learned)
     print(text)
     if args.markdown:
         Path(args.markdown).write_text(text + "\n")
+    if args.figure:
+        figure(table, args.figure, args.motion, args.learned)
     return 0
 
 
