@@ -4,6 +4,7 @@ itself (the second generation's recipe) is tested in test_recipe.py."""
 
 from __future__ import annotations
 
+import csv
 import json
 
 import numpy as np
@@ -71,3 +72,18 @@ def test_same_seed_same_training(tmp_path):
         runs.append(np.concatenate([p.detach().numpy().ravel()
                                     for p in model.policy.parameters()]))
     assert np.array_equal(runs[0], runs[1])
+
+
+def test_a_budget_below_eval_every_validates_at_the_end_and_keeps_a_trained_best(tmp_path):
+    """The first-generation trainer: with no warm start and a budget far below
+    ``eval_every`` the start is validated but never kept; the end of the run is validated
+    and becomes best.zip."""
+    out = tmp_path / "short"
+    train(TrainConfig(steps=96, out=str(out), eval_every=100_000, eval_worlds=1,
+                      checkpoint_every=0, **SMALL))
+    with (out / "eval.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert [int(r["timesteps"]) > 0 for r in rows] == [False, True]  # the start, the end
+    assert [r["best"] for r in rows] == ["0", "1"]  # the untrained start is never the best
+    assert json.loads((out / "best.json").read_text())["timesteps"] == int(rows[-1]["timesteps"])
+    verify_model(out / "best.zip")
