@@ -47,6 +47,7 @@ __all__ = ["build_parser", "check_args", "main", "parse_biases", "parse_counts"]
 MAX_COPIES = 64  # env copies per team size
 MAX_WORKERS = 64  # collection processes
 MAX_THREADS = 256  # torch threads
+MAX_WIDTH = 1024  # the network's width d (parameters grow as d^2)
 MAX_RANGE = 1000  # counts one range of --robots or --tasks may give
 MAX_BUFFER_BYTES = 8 * 2**30  # PPO's rollout buffer (observations, masks, values) at most
 
@@ -79,7 +80,7 @@ def parse_counts(text: str) -> tuple[int, ...]:
 
 
 def parse_biases(text: str) -> tuple[float, ...]:
-    """``"0.5,1,2"`` as finite non-negative floats (empty: none)."""
+    """``"0.5,1,2"`` as finite non-negative floats, each given once (empty: none)."""
     import math
 
     try:
@@ -89,6 +90,8 @@ def parse_biases(text: str) -> tuple[float, ...]:
             from None
     if any(not math.isfinite(b) or b < 0 for b in out):
         raise argparse.ArgumentTypeError(f"expected finite numbers >= 0, got {text!r}")
+    if len(set(out)) != len(out):
+        raise argparse.ArgumentTypeError(f"a bias given more than once in {text!r}")
     return out
 
 
@@ -123,7 +126,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="epochs of each DAgger refit (on every sample so far)")
     add("--bc-lr", type=finite_positive_float, default=d.lr,
         help="learning rate of the BC and DAgger fits")
-    add("--width", type=positive_int, default=d.width, help="the network's width d")
+    add("--width", type=int_at_most(MAX_WIDTH), default=d.width,
+        help=f"the network's width d (at most {MAX_WIDTH})")
     add("--steps", type=non_negative_int, default=d.steps, help="PPO fine-tuning: robot "
         "decisions in total (rounded up to whole rollouts: --n-steps x robots of all copies; "
         "0: no PPO)")

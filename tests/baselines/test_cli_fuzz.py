@@ -35,7 +35,7 @@ WORK = [("baselines.episode", "run_episode"), ("baselines.evaluate", "evaluate_p
         ("baselines.optimal", "solve"), ("baselines.optimal", "solve_grid"),
         ("baselines.optimal.grid", "refine_grid"),
         ("baselines.optimal.grid", "rebound_grid")]
-TRAIN_WORK = [("train.train", "train")]
+TRAIN_WORK = [("train.train", "train"), ("train.recipe", "run_recipe")]
 
 
 def _garbage(tmp) -> dict[str, str]:
@@ -76,12 +76,16 @@ COMMANDS = {
                        {"--out": {"missing", *NAMES}, "--jobs": {"huge"}, "--speed": {"huge"},
                         "--dwell": {"zero", "huge"}, "--time-limit": {"huge"},
                         "--work-limit": {"huge"}}),
-    "train": ([], {"--steps": {"huge"}, "--out": {"dir", "missing", *NAMES},
+    "train": ([], {"--steps": {"zero", "huge"}, "--out": {"dir", "missing", *NAMES},
                    "--max-minutes": {"huge"}, "--eval-every": {"zero", "huge"},
                    "--checkpoint-every": {"zero", "huge"}, "--bc-episodes": {"zero", "huge"},
                    "--batch-size": {"huge"}, "--eval-worlds": {"huge"},
                    "--n-epochs": {"huge"}, "--k-mates": {"zero"}, "--lr": {"huge"},
-                   "--ent-coef": {"zero", "huge"}, "--verbose": {"zero"}}),
+                   "--ent-coef": {"zero", "huge"}, "--verbose": {"zero"},
+                   "--bc-epochs": {"huge"}, "--dagger-rounds": {"zero", "huge"},
+                   "--dagger-episodes": {"zero", "huge"}, "--dagger-epochs": {"huge"},
+                   "--bc-lr": {"huge"}, "--clip-range": {"huge"},
+                   "--wait-biases": {"zero", "huge", "empty"}}),
 }
 for _, _legit in COMMANDS.values():
     _legit.setdefault("--seed", set()).add("zero")
