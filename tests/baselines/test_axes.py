@@ -68,9 +68,9 @@ def test_bad_axis_values_get_one_line_naming_the_flag(argv, expected, capsys):
 @pytest.mark.parametrize("argv, expected", [
     (["--robots", "5,10", "--failures", "0,5"],
      "mrta evaluate: --failures: 5 failing robots leave none of the smallest team (5 robots)"),
-    (["--policies", "greedy,learned", "--coordination", "ideal,distributed"],
+    (["--policies", "greedy,lookahead", "--coordination", "ideal,distributed"],
      "mrta evaluate: --coordination: distributed needs allocators with a distributed "
-     "protocol; learned has none"),
+     "protocol; lookahead has none"),
 ])
 def test_grid_wide_axis_errors_come_before_any_run(argv, expected, tmp_path, capsys):
     out = tmp_path / "out"
@@ -86,7 +86,7 @@ def test_grid_spec_checks_the_axes_and_the_env_overrides_they_own():
     with pytest.raises(AxisError, match="failures"):
         GridSpec(robots=(3, 5), failures=(3,))
     with pytest.raises(AxisError, match="coordination"):
-        GridSpec(policies=("learned",), coordination=("distributed",))
+        GridSpec(policies=("lookahead",), coordination=("distributed",))
     with pytest.raises(ValueError, match="radio.loss"):
         GridSpec(env={"radio": {"loss": 0.1}})
     GridSpec(env={"radio": {"pose_period": 1.0}}, radio_loss=(0.1,))  # other radio keys: fine
