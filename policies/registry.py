@@ -59,6 +59,7 @@ PLUGINS: tuple[str, ...] = (
     "policies.hungarian_online",
     "policies.random_claims",
     "policies.lookahead",
+    "policies.cbba",
     "policies.learned",
 )
 
