@@ -10,6 +10,7 @@ from their specs (:class:`~policies.spec.AllocatorSpec`).
 | ``hungarian_online`` | reference | the Hungarian method re-solved at every decision |
 | ``random`` | sanity | random valid claims |
 | ``lookahead`` | planner | plans the rest of the episode in the kinematic model at every decision |
+| ``cbba`` | reference | the consensus-based bundle algorithm (Choi, Brunet and How 2009) |
 | ``learned`` | learned | a trained MaskablePPO policy (needs the ``train`` extra) |
 
 :data:`THESIS` are the thesis's four, :data:`GRID` the allocators of the evaluation grids
