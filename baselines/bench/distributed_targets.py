@@ -22,7 +22,7 @@ import warnings
 import mrta_env
 import policies
 
-ONLINE = ("spatial_queue", "greedy", "auction", "hungarian_online")
+ONLINE = ("spatial_queue", "greedy", "auction", "hungarian_online", "cbba")
 
 
 def episode(name: str, robots: int, world: str, **env: object) -> dict:

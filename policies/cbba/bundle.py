@@ -91,16 +91,18 @@ class Bundle:
         self.path.remove(item)
         del self.bids[item]
 
-    def gains(self, model: PathModel) -> tuple[np.ndarray, np.ndarray]:
-        """(n,) the marginal score of inserting each task into the path under ``model``
-        and (n,) the position that gives it. Kept (``memo``, by path, for one model at a
-        time): a robot outbid in one round often rebuilds the same paths in the next."""
+    def gains(self, model: PathModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(n,) the marginal score of inserting each task into the path under ``model``,
+        (n,) the position that gives it, and the tasks by falling score (ties to the lower
+        task). Kept (``memo``, by path, for one model at a time): a robot outbid in one
+        round often rebuilds the same paths in the next."""
         if self.memo.get("model") is not model:
             self.memo = {"model": model}
         key = tuple(self.path_tasks())
         found = self.memo.get(key)
         if found is None:
-            found = model.insertion(list(key), np.arange(len(model.task_xy)))
+            gain, pos = model.insertion(list(key), np.arange(len(model.task_xy)))
+            found = (gain, pos, np.argsort(-gain, kind="stable"))
             if len(self.memo) > MEMO_PATHS:
                 self.memo = {"model": model}
             self.memo[key] = found
@@ -118,39 +120,55 @@ def build(bundle: Bundle, model: PathModel, y: np.ndarray, z: np.ndarray,
     ``z`` (N,) over the ``open_items`` (N,) bool, with the tasks ``allowed`` (n,) bool for
     this robot (known, open, not inspected by it). Returns the ``(item, bid)`` pairs added,
     in order; the caller writes them into its belief (the bundle is updated here)."""
+    if len(bundle.items) >= max_bundle:
+        return []
     q = bundle.slots
-    n = len(allowed)
     r = bundle.robot
+    n = len(allowed)
     open_slots = np.asarray(open_items, dtype=bool).reshape(n, q)
     base = np.asarray(allowed, dtype=bool) & open_slots.any(axis=1)
     for t in bundle.tasks():
         base[t] = False
-    yq = np.asarray(y, dtype=float).reshape(n, q)
-    zq = np.asarray(z, dtype=np.int64).reshape(n, q)
-    held_at = np.where(zq == NOBODY, 0.0, yq)
     added: list[tuple[int, float]] = []
-    while len(bundle.items) < max_bundle and base.any():
-        gain, pos = bundle.gains(model)
-        cands = np.flatnonzero(base & (gain > 0.0))
-        if not len(cands):
-            break
-        bid = np.minimum(gain[cands], bundle.last_bid()).astype(np.float32).astype(float)
-        b = bid[:, None]
-        yc, zc = yq[cands], zq[cands]
-        win = np.where(zc == NOBODY, b > 0.0, (b > yc) | ((b == yc) & (r < zc)))
-        win &= open_slots[cands] & (zc != r)
-        ok = win.any(axis=1)
-        if not ok.any():
-            break
+    while len(bundle.items) < max_bundle:
+        gain, pos, order = bundle.gains(model)
+        cap = bundle.last_bid()
+        found = None
         # the best true gain it can win (ties to the lower task), on its cheapest slot
-        k = int(np.flatnonzero(ok)[np.argmax(gain[cands][ok])])
-        task = int(cands[k])
-        slot = int(np.argmin(np.where(win[k], held_at[task], np.inf)))
-        item = task * q + slot
-        bundle.add(item, int(pos[task]), float(bid[k]))
-        added.append((item, float(bid[k])))
+        for task in order.tolist():
+            g = float(gain[task])
+            if not g > 0.0:
+                break  # a bid <= 0 wins nothing
+            if not base[task]:
+                continue
+            bid = float32(min(g, cap))
+            item = _winnable_slot(task, q, bid, r, y, z, open_slots[task])
+            if item >= 0:
+                found = (task, item, bid)
+                break
+        if found is None:
+            break
+        task, item, bid = found
+        bundle.add(item, int(pos[task]), bid)
+        added.append((item, bid))
         base[task] = False
     return added
+
+
+def _winnable_slot(task: int, q: int, bid: float, robot: int, y: np.ndarray, z: np.ndarray,
+                   open_slots: np.ndarray) -> int:
+    """The item of ``task`` that ``bid`` beats with the lowest winning bid now (ties to the
+    lower slot), or -1; a slot believed ``robot``'s own is not one to take again."""
+    best, best_y = -1, np.inf
+    for s in np.flatnonzero(open_slots).tolist():
+        item = task * q + s
+        holder = int(z[item])
+        if holder == robot:
+            continue
+        held_at = 0.0 if holder == NOBODY else float(y[item])
+        if held_at < best_y and beats(bid, robot, held_at, holder):
+            best, best_y = item, held_at
+    return best
 
 
 def release_from(bundle: Bundle, item: int, y: np.ndarray, z: np.ndarray) -> list[int]:
