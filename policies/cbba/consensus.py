@@ -42,24 +42,28 @@ import numpy as np
 
 from .bundle import NOBODY
 
-__all__ = ["LEAVE", "RESET", "ROWS", "UPDATE", "Outcome", "apply", "best_bids", "rules"]
+__all__ = ["LEAVE", "RESET", "ROWS", "SCALAR", "UPDATE", "Outcome", "apply", "best_bids",
+           "rule", "rules"]
 
 LEAVE, UPDATE, RESET = 0, 1, 2
 ROWS = 17  # the rows of Table 1
 # Table 1's row by (the sender's category of z_kj, the receiver's of z_ij), see rules();
 # a third robot m in both is row 11 (the same m) or 12 (different ones): for the sender's
 # categories k, i and none the receiver's "same" and "other" third robot are one row
-_ROW = np.array([[1, 2, 3, 3, 4],
-                 [5, 6, 7, 7, 8],
-                 [9, 10, 11, 12, 13],
-                 [14, 15, 16, 16, 17]])
+_ROW_LIST = [[1, 2, 3, 3, 4],
+             [5, 6, 7, 7, 8],
+             [9, 10, 11, 12, 13],
+             [14, 15, 16, 16, 17]]
+_ROW = np.array(_ROW_LIST)
+SCALAR = 24  # items a message disagrees on, up to which apply() goes item by item
 
 
 @dataclass(frozen=True)
 class Outcome:
     """What one message did to the receiver's belief over its items: ``row`` (k,) the rule
-    row (1..17) and ``action`` (k,) :data:`LEAVE`, :data:`UPDATE` or :data:`RESET` for each
-    item it covered, ``changed`` whether any winner or winning bid changed."""
+    row (1..17; 0 where sender and receiver agree) and ``action`` (k,) :data:`LEAVE`,
+    :data:`UPDATE` or :data:`RESET` for each item it covered, ``changed`` whether any
+    winner or winning bid changed."""
 
     row: np.ndarray
     action: np.ndarray
@@ -106,32 +110,78 @@ def rules(i: int, k: int, yk: np.ndarray, zk: np.ndarray, yi: np.ndarray, zi: np
     return row, action
 
 
+def rule(i: int, k: int, yk: float, zk: int, yi: float, zi: int, sk: np.ndarray,
+         si: np.ndarray) -> tuple[int, int]:
+    """:func:`rules` for one item, in plain Python (faster for the few items a message
+    disagrees on): ``(row, action)``."""
+    kc = 0 if zk == k else 1 if zk == i else 3 if zk == NOBODY else 2
+    ic = 0 if zi == i else 1 if zi == k else 4 if zi == NOBODY else 2 if zi == zk else 3
+    row = _ROW_LIST[kc][ic]
+    if row in (2, 4, 15):
+        return row, UPDATE
+    if row == 6:
+        return row, RESET
+    if row in (5, 8, 14, 17):
+        return row, LEAVE
+    newer_k = zk != NOBODY and sk[zk] > si[zk]
+    newer_i = zi != NOBODY and sk[zi] > si[zi]
+    bk = yk > 0.0 if zi == NOBODY else (yk > yi or (yk == yi and zk < zi))
+    if row == 1:
+        act = UPDATE if bk else LEAVE
+    elif row == 3:
+        act = UPDATE if newer_i or bk else LEAVE
+    elif row in (7, 16):
+        act = (RESET if row == 7 else UPDATE) if newer_i else LEAVE
+    elif row == 9:
+        act = UPDATE if newer_k and bk else LEAVE
+    elif row == 10:
+        act = UPDATE if newer_k else RESET
+    elif row in (11, 13):
+        act = UPDATE if newer_k else LEAVE
+    else:  # row 12
+        older_k = si[zk] > sk[zk]
+        reset = RESET if newer_i and older_k else LEAVE
+        act = UPDATE if newer_k and (newer_i or bk) else reset
+    return row, act
+
+
 def apply(i: int, k: int, items: np.ndarray, yk: np.ndarray, zk: np.ndarray,
           sk: np.ndarray, y: np.ndarray, z: np.ndarray, s: np.ndarray, now: float
           ) -> Outcome:
     """Receiver ``i`` takes in a message of sender ``k``: for each of ``items`` (k,) the
     sender's ``yk``/``zk`` against its own belief ``y``/``z`` (N,) by :func:`rules`, in
     place; then its timestamps ``s`` (m,) merge with the sender's ``sk`` (``s[k]`` the
-    receipt time ``now``, s)."""
+    receipt time ``now``, s). An item on which both agree (same winner, same bid) is left
+    as it is by every row (row 0 in the outcome): only the others are looked at."""
     items = np.asarray(items, dtype=np.int64)
     yk, zk = np.asarray(yk, dtype=float), np.asarray(zk, dtype=np.int64)
-    row = np.full(len(items), ROWS, dtype=np.int64)  # none and none: row 17, leave
+    sk = np.asarray(sk, dtype=float)
+    row = np.zeros(len(items), dtype=np.int64)
     action = np.full(len(items), LEAVE, dtype=np.int64)
-    some = (zk != NOBODY) | (z[items] != NOBODY)
+    at = np.flatnonzero((zk != z[items]) | (yk != y[items]))
     changed = False
-    if some.any():
-        at, its = np.flatnonzero(some), items[some]
+    if len(at) <= SCALAR:
+        for a in at.tolist():
+            it = int(items[a])
+            row[a], action[a] = rule(i, k, float(yk[a]), int(zk[a]), float(y[it]), int(z[it]),
+                                     sk, s)
+            if action[a] == UPDATE:
+                y[it], z[it] = yk[a], zk[a]
+            elif action[a] == RESET:
+                y[it], z[it] = 0.0, NOBODY
+            changed |= action[a] != LEAVE
+    else:
+        its = items[at]
         row[at], action[at] = rules(i, k, yk[at], zk[at], y[its], z[its], sk, s)
         upd, rst = action[at] == UPDATE, action[at] == RESET
-        before_y, before_z = y[its].copy(), z[its].copy()
         y[its[upd]], z[its[upd]] = yk[at][upd], zk[at][upd]
         y[its[rst]], z[its[rst]] = 0.0, NOBODY
-        changed = bool((y[its] != before_y).any() or (z[its] != before_z).any())
+        changed = bool(upd.any() or rst.any())
     mine = s[i]
     np.maximum(s, np.asarray(sk, dtype=float), out=s)
     s[k] = now
     s[i] = mine
-    return Outcome(row, action, changed)
+    return Outcome(row, action, bool(changed))
 
 
 def best_bids(items: np.ndarray, bids: np.ndarray, robots: np.ndarray, size: int

@@ -220,19 +220,23 @@ class CBBARobot(RobotProtocol):
     # ----------------------------------------------------------------- consensus
     def _receive(self, sender: int, payload: tuple, now: float) -> None:
         """Table 1 over the items of the tasks a received part covers (not consumed here);
-        an item it does not list is one the sender believes nobody wins."""
+        an item it does not list is one the sender believes nobody wins. Only the items it
+        lists and those this robot believes won can disagree (the rest are none and none)."""
         part = decode(payload, self.m)
         first, last = part.first, min(part.last, self.n - 1)
         if last < first:
             return
-        items = np.arange(first * self.m, (last + 1) * self.m)
-        yk = np.zeros(len(items))
-        zk = np.full(len(items), NOBODY, dtype=np.int64)
-        listed = (part.items >= items[0]) & (part.items <= items[-1])
-        at = part.items[listed] - items[0]
-        yk[at], zk[at] = part.bids[listed], part.winners[listed]
+        lo, hi = first * self.m, (last + 1) * self.m
+        listed = (part.items >= lo) & (part.items < hi)
+        items, zk, yk = part.items[listed], part.winners[listed], part.bids[listed]
         gone = (zk != NOBODY) & self.lost[np.maximum(zk, 0)]
-        yk[gone], zk[gone] = 0.0, NOBODY
+        zk, yk = np.where(gone, NOBODY, zk), np.where(gone, 0.0, yk)
+        said = np.zeros(hi - lo, dtype=bool)
+        said[items - lo] = True
+        unsaid = lo + np.flatnonzero((self.z[lo:hi] != NOBODY) & ~said)
+        items = np.concatenate([items, unsaid])
+        zk = np.concatenate([zk, np.full(len(unsaid), NOBODY, dtype=np.int64)])
+        yk = np.concatenate([yk, np.zeros(len(unsaid))])
         keep = ~self.done[items]
         out = apply(self.index, sender, items[keep], yk[keep], zk[keep],
                     part.s.astype(np.float32).astype(float), self.y, self.z, self.s,

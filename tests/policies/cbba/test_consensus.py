@@ -11,7 +11,7 @@ from mrta_env import BoardView, Message, Status
 from policies import RobotView
 from policies.cbba import CBBA, CBBARobot
 from policies.cbba.bundle import NOBODY
-from policies.cbba.consensus import LEAVE, RESET, UPDATE, apply, rules
+from policies.cbba.consensus import LEAVE, RESET, SCALAR, UPDATE, apply, rule, rules
 from policies.cbba.messages import decode, encode
 
 RI, RK, RM, RN = 0, 1, 2, 3  # receiver i, sender k, third robots m and n
@@ -79,12 +79,38 @@ def test_table_row(row, zk, yk, zi, yi, newer, expected):
                             np.array([zi]), sk, si)
     assert int(got_row[0]) == row
     assert int(action[0]) == expected
+    assert rule(RI, RK, yk, zk, yi, zi, sk, si) == (row, expected)  # the one-item form
     # and what it does to the receiver's belief
     y, z, s = np.array([yi]), np.array([zi]), si.copy()
     out = apply(RI, RK, np.array([0]), np.array([yk]), np.array([zk]), sk, y, z, s, now=5.0)
     want = {UPDATE: (yk, zk), RESET: (0.0, NONE), LEAVE: (yi, zi)}[expected]
     assert (float(y[0]), int(z[0])) == want
     assert out.changed == (want != (yi, zi))
+
+
+def test_the_one_item_and_the_vectorised_rules_agree():
+    """On random beliefs of 5 robots (ties in bids and timestamps included), item by item;
+    and apply() gives the same belief whichever form it takes (few or many items)."""
+    rng = np.random.default_rng(0)
+    size = 400
+    for receiver, sender in ((0, 1), (3, 2)):
+        yk, yi = rng.choice([0.0, 3.0, 5.0, 7.0], size), rng.choice([0.0, 3.0, 5.0, 7.0], size)
+        zk, zi = rng.integers(-1, 5, size), rng.integers(-1, 5, size)
+        yk[zk < 0], yi[zi < 0] = 0.0, 0.0
+        sk, si = rng.choice([1.0, 2.0], 5), rng.choice([1.0, 2.0], 5)
+        rows, acts = rules(receiver, sender, yk, zk, yi, zi, sk, si)
+        for j in range(size):
+            assert rule(receiver, sender, yk[j], int(zk[j]), yi[j], int(zi[j]), sk, si) == (
+                rows[j], acts[j]), j
+        assert set(rows.tolist()) == set(range(1, 18))
+        many = (yi.copy(), zi.copy(), si.copy())
+        apply(receiver, sender, np.arange(size), yk, zk, sk, *many, now=3.0)
+        few = (yi.copy(), zi.copy(), si.copy())
+        for start in range(0, size, SCALAR // 2):  # the same items a few at a time
+            part = np.arange(start, min(start + SCALAR // 2, size))
+            apply(receiver, sender, part, yk[part], zk[part], sk, few[0], few[1],
+                  si.copy(), now=3.0)
+        assert np.array_equal(many[0], few[0]) and np.array_equal(many[1], few[1])
 
 
 def test_every_row_is_covered():
