@@ -12,12 +12,14 @@ from the first one it was outbid on (phase 2). It stops when a round changes no 
 greedy argument of Choi, Brunet and How) or at a deterministic cap of rounds (the state of
 the last round is conflict-free: every item has at most one winner).
 
-Execution: a free robot claims the first task of its path when the env lets it (the action
-mask); two free robots whose paths start with the same task (two slots of it) cannot both
-claim it, so the one that plans to be done there first does (ties to the lower index) and
-the other waits; a task held by another robot waits for its release (the path model
-planned it so). Each decision point re-runs CBBA: it comes when the board changes (an
-inspection, an arrival, a failure) or after ``redecide_after``.
+Tasks a teammate holds are not bid for (unless ``plan_held``: then a robot may plan to leave
+for one at its holder's estimated release). Execution: a free robot claims the first task of
+its path when the env lets it (the action mask). Two free robots whose paths start with the
+same task (two slots of it) cannot both claim it: the one that plans to be done there first
+does (ties to the lower index), and CBBA runs again with that claim made (the claimer busy,
+the task held), so that the other plans around it rather than wait idle; at most
+:data:`PASSES` runs per decision. Each decision point re-runs CBBA: it comes when the board
+changes (an inspection, an arrival, a failure) or after ``redecide_after``.
 
 Messages per decision (counted, as in the ideal mode): one ``CBBA`` message per robot per
 round in which its bundle changed (its bids and winners; a round's news), in as many parts

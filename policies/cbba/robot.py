@@ -7,15 +7,18 @@ directly or relayed), its bundle and path. At every step it is woken for:
 
 1. **The board** (its belief): a slot that someone inspected is consumed (the item that
    inspector held, by this robot's belief; else, or when the belief's count of inspections
-   left says more are done, the open slots with no winner first, from the highest id);
-   a complete task consumes all its slots. A consumed item of its bundle is released with
-   the items after it (unless it is the task it held and inspected: executed). A teammate
+   left says more are done, open slots with no winner first, then the lowest bids, ties to
+   the highest slot); a complete task consumes all its slots. A consumed item of its
+   bundle is released with the items after it (unless it is the task it held and
+   inspected: executed). A teammate
    believed lost (its status RETIRED in the belief: the heartbeat timeout) has its bids
    reset and is ignored as a winner in what others send. A task a teammate holds is not bid
    for (as in the ideal mode): an item of it in the bundle is released.
 2. **Consensus**: each received ``CBBA`` part (:mod:`policies.cbba.messages`) goes through
    Table 1 (:func:`policies.cbba.consensus.apply`) item by item, the timestamps merge, and
-   the bundle is released from the first item it was outbid on.
+   the bundle is released from the first item it was outbid on. It keeps (and relays) what
+   it hears of every item not consumed, tasks it does not know yet included: else its
+   "nobody wins it" would undo a teammate's news by the timestamp rows.
 3. **Phase 1**: the bundle is extended (:func:`policies.cbba.bundle.build`) when anything
    above changed, the path planned from where the robot is (a robot holding a task: from
    that task, when it will be done there).
