@@ -15,8 +15,8 @@ and the consensus makes a robot a winner only of what it bid for itself. The slo
 task are inspected one robot at a time (the env's rule): a robot does not bid for a task
 that a teammate holds now (its other slots open again when the holder has inspected it, at
 the next decision; ``plan_held=True`` bids for them too, planning to leave at the holder's
-estimated release: measured worse, 1-2% on the thesis grid, since the model does not see
-the queue of co-winners).
+estimated release: 1.7% more completion time over the 16 thesis points, 3 worlds each, in
+the kinematic model, since the model does not see the queue of co-winners).
 
 **Scoring** (:mod:`policies.cbba.path`): a robot's path in the kinematic planning model
 (straight lines at the team's speed, the dwell time at each task, departures after a held
