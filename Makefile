@@ -43,7 +43,7 @@ $(RLLIB_VENV)/.rllib: pyproject.toml
 	$(RLLIB_VENV)/bin/python -m pip --disable-pip-version-check install -q -e '.[rllib,dev]'
 	touch $@
 
-# the small grid (5 allocators x robots 5,10 x tasks 6,12 x 2 worlds = 40 runs); prints the
+# the small grid (6 allocators x robots 5,10 x tasks 6,12 x 2 worlds = 48 runs); prints the
 # summary table and where the report and figures are. Resumable: rerun after an interrupt.
 run: $(VENV)/.core
 	$(VENV)/bin/mrta evaluate --grid small --jobs 2 --out out/eval-small

@@ -115,9 +115,10 @@ def test_default_grids_keep_their_run_keys_identity_and_out_folder(tmp_path):
     assert keys == KEYS_BEFORE_AXES
     assert [r.key for r in expand(explicit, code=CODE)] == KEYS_BEFORE_AXES[4:]
     assert all(r.run_env() == r.env for r in expand(two, code=CODE))
-    assert str(default_out(named_grid("small"), "small")) == "out/eval-small-1477667b"
-    # (the thesis grid's folder name changed once more when it gained lookahead)
-    assert str(default_out(named_grid("thesis"), "thesis")) == "out/eval-thesis-d3d098d3"
+    # (the default grids' folder names changed when they gained CBBA, and the thesis grid's
+    # once more before, when it gained lookahead)
+    assert str(default_out(named_grid("small"), "small")) == "out/eval-small-04efecc9"
+    assert str(default_out(named_grid("thesis"), "thesis")) == "out/eval-thesis-a69022c3"
     assert str(default_out(two, "small")) == "out/eval-small-2702a68b"
     # a folder whose config.json was written before the axes is the same grid
     old = {k: v for k, v in two.to_dict().items() if k not in (*AXIS_COLUMNS, "radio_loss")}

@@ -17,15 +17,15 @@ from policies import GRID as SCRIPTED
 from policies import VARIANTS
 
 
-def test_thesis_grid_is_1600_runs_of_the_six_scripted_allocators_and_four_variants():
+def test_thesis_grid_is_1760_runs_of_the_grid_allocators_lookahead_and_four_variants():
     runs = expand(named_grid("thesis"))
-    assert len(runs) == 1600
+    assert len(runs) == 1760  # (5 thesis-grid + CBBA + lookahead + 4 variants) x 160
     assert {r.allocator for r in runs} == set(SCRIPTED) | {"lookahead"} | set(VARIANTS)
     assert {"spatial_queue[matrix=own]", "greedy[retire=when_useless]",
             "auction[retire=when_useless]", "spatial_queue[retire=at_end]"} <= set(VARIANTS)
     assert {(r.robots, r.tasks) for r in runs} == {(m, n) for m in (5, 10, 15, 20)
                                                     for n in (6, 12, 18, 24)}
-    assert len({r.key for r in runs}) == 1600
+    assert len({r.key for r in runs}) == 1760
     # the same 40 shipped worlds serve every allocator and robot count
     files = {r.world_file for r in runs}
     assert len(files) == 40 and all(f.startswith(str(SHIPPED_DIR)) for f in files)
