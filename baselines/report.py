@@ -85,10 +85,11 @@ def _per_method(runs: Sequence[Mapping[str, Any]]) -> list[str]:
 
 
 def _ratio_split(summary: Sequence[Mapping[str, Any]]) -> list[str]:
-    """TM's and RA's mean improvement over DG where tasks outnumber robots and elsewhere."""
+    """TM's, RA's, the Hungarians' and CBBA's mean improvement over DG where tasks outnumber
+    robots and elsewhere."""
     t = {(s["allocator"], s["robots"], s["tasks"]): s["completion_time_mean"] for s in summary}
     out = []
-    for a in ("spatial_queue", "auction", "hungarian", "hungarian_online"):
+    for a in ("spatial_queue", "auction", "hungarian", "hungarian_online", "cbba"):
         groups: dict[str, list[float]] = {"tasks > robots": [], "tasks <= robots": []}
         for (name, m, n), ct in t.items():
             dg = t.get(("greedy", m, n))
