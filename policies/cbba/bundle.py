@@ -114,12 +114,15 @@ class Bundle:
 
 
 def build(bundle: Bundle, model: PathModel, y: np.ndarray, z: np.ndarray,
-          open_items: np.ndarray, allowed: np.ndarray, max_bundle: int
+          open_items: np.ndarray, allowed: np.ndarray, max_bundle: int, prefer: int = 0
           ) -> list[tuple[int, float]]:
     """Phase 1: extend ``bundle`` against the believed winning bids ``y`` (N,) and winners
     ``z`` (N,) over the ``open_items`` (N,) bool, with the tasks ``allowed`` (n,) bool for
-    this robot (known, open, not inspected by it). Returns the ``(item, bid)`` pairs added,
-    in order; the caller writes them into its belief (the bundle is updated here)."""
+    this robot (known, open, not inspected by it). Of a task's slots with the same lowest
+    winning bid (free ones, say) it takes the ``prefer``-th open one, cyclically (robots that
+    bid at once with different ``prefer`` spread over the slots rather than all bid for the
+    first). Returns the ``(item, bid)`` pairs added, in order; the caller writes them into
+    its belief (the bundle is updated here)."""
     if len(bundle.items) >= max_bundle:
         return []
     q = bundle.slots
@@ -142,7 +145,7 @@ def build(bundle: Bundle, model: PathModel, y: np.ndarray, z: np.ndarray,
             if not base[task]:
                 continue
             bid = float32(min(g, cap))
-            item = _winnable_slot(task, q, bid, r, y, z, open_slots[task])
+            item = _winnable_slot(task, q, bid, r, y, z, open_slots[task], prefer)
             if item >= 0:
                 found = (task, item, bid)
                 break
@@ -156,11 +159,14 @@ def build(bundle: Bundle, model: PathModel, y: np.ndarray, z: np.ndarray,
 
 
 def _winnable_slot(task: int, q: int, bid: float, robot: int, y: np.ndarray, z: np.ndarray,
-                   open_slots: np.ndarray) -> int:
+                   open_slots: np.ndarray, prefer: int = 0) -> int:
     """The item of ``task`` that ``bid`` beats with the lowest winning bid now (ties to the
-    lower slot), or -1; a slot believed ``robot``'s own is not one to take again."""
+    ``prefer``-th open slot, cyclically), or -1; a slot believed ``robot``'s own is not one
+    to take again."""
     best, best_y = -1, np.inf
-    for s in np.flatnonzero(open_slots).tolist():
+    slots = np.flatnonzero(open_slots).tolist()
+    k = prefer % len(slots) if slots else 0
+    for s in slots[k:] + slots[:k]:
         item = task * q + s
         holder = int(z[item])
         if holder == robot:

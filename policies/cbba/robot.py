@@ -22,9 +22,10 @@ directly or relayed), its bundle and path. At every step it is woken for:
 3. **Phase 1**: the bundle is extended (:func:`policies.cbba.bundle.build`) when anything
    above changed, the path planned from where the robot is (a robot holding a task: from
    that task, when it will be done there).
-4. **Execution**: a free robot claims the first task of its path once that item has been
-   first for ``settle`` bid windows (the news of a round has had time to come), if its belief
-   lets it claim it. The item it holds is then *committed*: its bid becomes
+4. **Execution**: a free robot claims the first task of its path once its bid for that
+   item has been on the air for ``settle`` bid windows (the teammates' answers to it have
+   had time to come), if its belief lets it claim it. The item it holds is then
+   *committed*: its bid becomes
    :data:`~policies.cbba.bundle.COMMITTED` (nobody outbids it) and it leaves the bundle (the
    path now starts where it ends). A claim that ends without an inspection (the task was
    complete or taken) frees the item again.
@@ -55,7 +56,7 @@ from .path import HORIZON, PathModel
 
 __all__ = ["REFRESH", "SETTLE", "CBBARobot", "cbba_robot"]
 
-SETTLE = 1.0  # bid windows an item is first in the path before its robot claims it
+SETTLE = 1.0  # bid windows a robot's bid for its first item is on the air before it claims
 REFRESH = 4.0  # bid windows between broadcasts of an unchanged belief
 
 
@@ -87,7 +88,7 @@ class CBBARobot(RobotProtocol):
         self.holding = -1  # the committed item of the task I hold (-1: none)
         self.sent = (self.y.copy(), self.z.copy())
         self.last_sent = -math.inf
-        self.first: tuple[int, float] = (-1, math.inf)  # (first path item, since when)
+        self.said: dict[int, tuple[float, float]] = {}  # item -> (my bid, first on the air)
         self.stale = True  # something changed since the last phase 1
 
     # ----------------------------------------------------------------- the step
@@ -107,7 +108,8 @@ class CBBARobot(RobotProtocol):
         self._holding(view)
         if self.stale:
             for it, bid in build(self.bundle, self._model(view), self.y, self.z,
-                                 self._open_items(view), self._allowed(view), self.max_bundle):
+                                 self._open_items(view), self._allowed(view), self.max_bundle,
+                                 prefer=self.index):
                 self.y[it], self.z[it] = bid, self.index
             self.stale = False
         act = RobotAct()
@@ -249,21 +251,23 @@ class CBBARobot(RobotProtocol):
 
     # ----------------------------------------------------------------- acting
     def _claim(self, view: RobotView, act: RobotAct) -> None:
-        """Claim the first task of my path once it has been first for ``settle`` windows."""
+        """Claim the first task of my path once my bid for it has been on the air for
+        ``settle`` windows (the answers to it have had time to come)."""
         head = self.bundle.path[0] if self.bundle.path else -1
-        if head != self.first[0]:
-            self.first = (head, float(view.time))
         if head < 0 or not view.free:
             return
+        bid, said = self.said.get(head, (None, math.inf))
+        if bid != self.bundle.bids[head]:
+            said = math.inf
         task = head // self.m
-        due = self.first[1] + self.settle * view.bid_window
+        due = said + self.settle * view.bid_window
         if view.time + 1e-9 >= due and view.mask[task]:
             act.claim = task
             self.bundle.drop(head)
             self.holding = head
             self.y[head], self.z[head] = COMMITTED, self.index
-            self.first, self.stale = (-1, math.inf), True
-        elif view.mask[task]:
+            self.stale = True
+        elif view.mask[task] and math.isfinite(due):
             act.wake = due
 
     def _broadcast(self, view: RobotView, act: RobotAct) -> None:
@@ -281,6 +285,11 @@ class CBBARobot(RobotProtocol):
             self.sent = (self.y.copy(), self.z.copy())
             self.last_sent = now
             due = now + self.refresh * window
+            bids = self.bundle.bids
+            self.said = {it: (b, self.said[it][1] if it in self.said and self.said[it][0] == b
+                              else now) for it, b in bids.items()}
+            if self.bundle.path and view.free:  # when my first item's bid will have settled
+                due = min(due, self.said[self.bundle.path[0]][1] + self.settle * window)
         if changed or work:
             wake = due if act.wake is None else min(act.wake, due)
             act.wake = wake

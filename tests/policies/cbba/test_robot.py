@@ -158,3 +158,28 @@ def test_out_of_play_it_is_silent():
     r = robot()
     act = r.act(view(status=[Status.FAILED, Status.FREE, Status.FREE]))
     assert act.messages == [] and act.claim == -1 and act.wake == math.inf
+
+
+def test_a_claim_waits_a_window_after_its_bid_went_on_the_air():
+    """Outbid on task 0 at t = 2.1, robot 0's new first item (task 1) is bid for in its next
+    broadcast, at 2.5 (one a window): it claims at 3.0, not at 2.6."""
+    r = robot()
+    r.act(view())  # says its bids at t = 2 (task 0 first)
+    news = cbba(1, {0: (1, 1e5 - 0.1)}, [0, 2.1, 0], 2.1)
+    act = r.act(view(time=2.1, inbox=[news]))
+    assert r.bundle.path[0] // 3 != 0 and cbba_sent(act) == []
+    assert len(cbba_sent(r.act(view(time=2.5, timer=True)))) == 1
+    assert r.act(view(time=2.6)).claim == -1
+    head = r.bundle.path[0] // 3
+    assert r.act(view(time=3.0, timer=True)).claim == head
+
+
+def test_robots_bidding_at_once_spread_over_a_tasks_free_slots():
+    """Robots 0 and 1 at the same spot, one task with two free slots: each bids its own slot
+    (robot index modulo the open slots), so both can win in one round."""
+    two = {"remaining": (2, 0, 0), "required": (2, 0, 0)}
+    spot = [[0.0, 0.0], [0.0, 0.0], [40.0, 40.0]]
+    r0, r1 = robot(0), robot(1)
+    r0.act(view(0, spot, **two))
+    r1.act(view(1, spot, **two))
+    assert r0.bundle.items == [0] and r1.bundle.items == [1]
