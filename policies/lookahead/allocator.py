@@ -107,19 +107,21 @@ TypeError).
 
 from __future__ import annotations
 
-import math
 import random
 
 import numpy as np
 
 from ..common.snapshot import Snapshot, SnapshotAllocator
 from ..interface import Decision, TeamSpec
-from .anneal import anneal
-from .plan import PlanState, greedy_completion, plan_state, rollout_plan
+from .anneal import Work, anneal, plan_units
+from .build import greedy_plan, hungarian_plan
+from .plan import Distances, PlanState, execute, plan_cost, plan_state, rollout_plan, rollout_work
+from .repair import repair_plan
 
-__all__ = ["STARTS", "LookaheadAllocator", "crosses", "uncrossed"]
+__all__ = ["REPLANS", "STARTS", "LookaheadAllocator", "crosses", "uncrossed"]
 
-STARTS = ("rollout", "greedy")  # how a new plan is built
+STARTS = ("auto", "rollout", "greedy", "hungarian")  # how a new plan is built
+REPLANS = ("auto", "repair", "rebuild")  # what a board change does to the plan
 
 
 def _positive_int(name: str, value: object, allow_zero: bool = False) -> int:
@@ -137,6 +139,14 @@ def _share(name: str, value: object) -> float:
     return float(value)
 
 
+def _choice(name: str, value: object, allowed: tuple[str, ...]) -> str:
+    """``value`` if it is one of ``allowed``, else a ValueError naming option ``name``."""
+    if value not in allowed:
+        raise ValueError(f"unknown {name} {value!r} for lookahead; expected one of "
+                         f"{', '.join(allowed)}")
+    return str(value)
+
+
 def crosses(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -> bool:
     """Whether the segments a-b and c-d (m) cross at a point inside both."""
     def side(p: np.ndarray, q: np.ndarray, r: np.ndarray) -> float:
@@ -144,11 +154,41 @@ def crosses(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -> bool:
     return (side(a, b, c) * side(a, b, d) < 0) and (side(c, d, a) * side(c, d, b) < 0)
 
 
+UNCROSS_NUMPY = 16  # claims from which :func:`uncrossed` tests the pairs of a claim in numpy
+
+
+def _first_crossing(x: int, since: int, robots: np.ndarray, tasks: np.ndarray,
+                    robot_xy: np.ndarray, task_xy: np.ndarray, eligible: np.ndarray) -> int:
+    """The first claim y >= ``since`` whose leg crosses claim x's with both robots able to
+    take the other's task (the test of :func:`crosses`, in numpy: the same products, bit for
+    bit); -1 when none."""
+    ra, ja = robots[x], tasks[x]
+    rb, jb = robots[since:], tasks[since:]
+    a, b = robot_xy[ra], task_xy[ja]
+    c, d = robot_xy[rb], task_xy[jb]
+
+    def side(p0, p1, q0, q1, r0, r1):  # noqa: ANN001, ANN202
+        return (q0 - p0) * (r1 - p1) - (q1 - p1) * (r0 - p0)
+
+    hit = ((side(a[0], a[1], b[0], b[1], c[:, 0], c[:, 1])
+            * side(a[0], a[1], b[0], b[1], d[:, 0], d[:, 1]) < 0)
+           & (side(c[:, 0], c[:, 1], d[:, 0], d[:, 1], a[0], a[1])
+              * side(c[:, 0], c[:, 1], d[:, 0], d[:, 1], b[0], b[1]) < 0)
+           & eligible[ra, jb] & eligible[rb, ja])
+    found = np.flatnonzero(hit)
+    return int(found[0]) + since if len(found) else -1
+
+
 def uncrossed(claims: list[tuple[int, int]], robot_xy: np.ndarray, task_xy: np.ndarray,
                eligible: np.ndarray) -> list[tuple[int, int]]:
     """The claims (robot, task) with every pair of crossing legs swapped where both robots
-    may take the other's task (each swap shortens the two legs' sum, so this ends)."""
+    may take the other's task (each swap shortens the two legs' sum, so this ends). Pairs
+    are tried in order (x, then y > x, a swap taking effect at once); from
+    :data:`UNCROSS_NUMPY` claims on, each claim's later pairs are tested at once in numpy
+    (the same result, in time linear in the claims per pass)."""
     claims = list(claims)
+    if len(claims) >= UNCROSS_NUMPY:
+        return _uncrossed_numpy(claims, robot_xy, task_xy, eligible)
     for _ in range(len(claims) ** 2 + 1):
         swapped = False
         for x in range(len(claims)):
@@ -163,26 +203,57 @@ def uncrossed(claims: list[tuple[int, int]], robot_xy: np.ndarray, task_xy: np.n
     return claims
 
 
+def _uncrossed_numpy(claims: list[tuple[int, int]], robot_xy: np.ndarray,
+                     task_xy: np.ndarray, eligible: np.ndarray) -> list[tuple[int, int]]:
+    """:func:`uncrossed`'s passes with numpy tests (see there)."""
+    robots = np.array([r for r, _ in claims], dtype=np.int64)
+    tasks = np.array([j for _, j in claims], dtype=np.int64)
+    robot_xy = np.asarray(robot_xy, dtype=float)
+    task_xy = np.asarray(task_xy, dtype=float)
+    for _ in range(len(claims) ** 2 + 1):
+        swapped = False
+        for x in range(len(claims) - 1):
+            y = _first_crossing(x, x + 1, robots, tasks, robot_xy, task_xy, eligible)
+            while y >= 0:
+                tasks[x], tasks[y] = tasks[y], tasks[x]
+                swapped = True
+                y = (_first_crossing(x, y + 1, robots, tasks, robot_xy, task_xy, eligible)
+                     if y + 1 < len(claims) else -1)
+        if not swapped:
+            break
+    return [(int(r), int(j)) for r, j in zip(robots, tasks)]
 class LookaheadAllocator(SnapshotAllocator):
-    """Plans the remaining episode in the kinematic model at every decision (rollout over
-    greedy, then simulated annealing) and carries out its first claims (see the module
-    docstring). Options: ``candidates`` (nearest tasks tried per free robot in a rollout,
-    >= 1), ``plan_iterations`` (annealing steps after a new plan, >= 0), ``iterations``
-    (annealing steps at the other decisions, >= 0), ``start`` (``"rollout"`` or
-    ``"greedy"``: how a new plan is built), ``uncross`` (swap crossing claims, step 4 of
-    the module docstring), ``focus`` (0 to 1: the probability that an annealing step takes its
-    inspection from the critical robot, step 3), ``targeted``, ``ruin`` (0 to 1: the
-    shares of annealing steps that move an inspection to its best insertion, or ruin and
-    recreate ``ruin_size`` inspections, >= 1; step 3), ``retire`` as in
-    :class:`~policies.common.snapshot.SnapshotAllocator` (default ``"when_useless"``: a robot
-    whose plan is empty retires)."""
+    """Plans the remaining episode in the kinematic model at every decision (a construction,
+    kept and repaired across decisions, improved by simulated annealing under a counted
+    work budget) and carries out its first claims (see the module docstring). Options:
+    ``candidates`` (nearest tasks tried per free robot in a rollout, >= 1),
+    ``plan_iterations`` (annealing steps after a new plan, >= 0), ``iterations`` (annealing
+    steps at the other decisions, >= 0), ``work`` (the most work units the annealing of one
+    decision may spend, >= 0; 0: no cap), ``start`` (how a new plan is built: ``"auto"``,
+    ``"rollout"``, ``"greedy"`` or ``"hungarian"``), ``rollout_limit`` (the largest
+    estimated rollout, in distance comparisons, that ``start="auto"`` builds, >= 0),
+    ``replan`` (what a board change does: ``"auto"``, ``"repair"`` or ``"rebuild"``),
+    ``window`` (robots per annealing window, >= 0; 0: whole plans always), ``uncross`` (swap
+    crossing claims, step 5 of the module docstring), ``focus`` (0 to 1: the probability
+    that an annealing step takes its inspection from the critical robot, step 4),
+    ``targeted``, ``ruin`` (0 to 1: the shares of annealing steps that move an inspection to
+    its best insertion, or ruin and recreate ``ruin_size`` inspections, >= 1; step 4),
+    ``retire`` as in :class:`~policies.common.snapshot.SnapshotAllocator` (default
+    ``"when_useless"``: a robot whose plan is empty retires).
+
+    Counters (never times): :attr:`work_last` and :attr:`work_total`
+    (:class:`~policies.lookahead.anneal.Work`: the last decision's and the episode's plan
+    simulations), :attr:`plans` (plans built from scratch), :attr:`repairs` (decisions
+    whose plan was repaired), :attr:`built` (how each new plan was built, by name)."""
 
     name = "lookahead"
 
     def __init__(self, candidates: int = 4, plan_iterations: int = 3000,
-                 iterations: int = 1000, start: str = "rollout",
+                 iterations: int = 1000, start: str = "auto",
                  retire: str | None = None, uncross: bool = True, focus: float = 0.5,
-                 targeted: float = 0.6, ruin: float = 0.2, ruin_size: int = 5) -> None:
+                 targeted: float = 0.6, ruin: float = 0.2, ruin_size: int = 5,
+                 replan: str = "auto", window: int = 10, work: int = 400_000,
+                 rollout_limit: int = 2_000_000, budget_team: int = 20) -> None:
         super().__init__(retire=retire)
         self.focus = _share("focus", focus)
         self.targeted = _share("targeted", targeted)
@@ -194,53 +265,95 @@ class LookaheadAllocator(SnapshotAllocator):
         self.candidates = _positive_int("candidates", candidates)
         self.plan_iterations = _positive_int("plan_iterations", plan_iterations, True)
         self.iterations = _positive_int("iterations", iterations, True)
-        if start not in STARTS:
-            raise ValueError(f"unknown start {start!r} for lookahead; expected one of "
-                             f"{', '.join(STARTS)}")
-        self.start = start
+        self.work = _positive_int("work", work, True)
+        self.window = _positive_int("window", window, True)
+        self.rollout_limit = _positive_int("rollout_limit", rollout_limit, True)
+        self.budget_team = _positive_int("budget_team", budget_team, True)
+        self.start = _choice("start", start, STARTS)
+        self.replan = _choice("replan", replan, REPLANS)
         self.plan: list[list[int]] | None = None
         self.plans = 0
+        self.repairs = 0
+        self.built: dict[str, int] = {}
+        self.work_last = Work()
+        self.work_total = Work()
+        self._distances = Distances()
         self._rnd = random.Random(0)
 
     def reset(self, team: TeamSpec, seed: int | None = None) -> None:
         super().reset(team, seed)
-        self.plan, self.plans = None, 0
+        self.plan, self.plans, self.repairs, self.built = None, 0, 0, {}
+        self.work_last, self.work_total = Work(), Work()
+        self._distances = Distances()
         self._rnd = random.Random(int(self.rng.integers(2 ** 63)))
 
-    def _kept(self, state: PlanState) -> list[list[int]] | None:
-        """The previous plan less what was done, if it still covers exactly what is left."""
-        if self.plan is None or len(self.plan) != state.m:
-            return None
-        lists = []
-        count = [0] * state.n
-        for r, old in enumerate(self.plan):
-            mine = [j for j in old if j not in state.banned[r] and state.need[j] > 0]
-            if state.ready[r] == math.inf and mine:
-                return None
-            for j in mine:
-                count[j] += 1
-            lists.append(mine)
-        return lists if count == state.need else None
+    def _rollout_fits(self, state: PlanState) -> bool:
+        """Whether ``start="auto"`` builds by rollout: its estimated work
+        (:func:`~policies.lookahead.plan.rollout_work`) within ``rollout_limit``."""
+        return rollout_work(state, self.candidates) <= self.rollout_limit
+
+    def _evaluate(self, state: PlanState, lists: list[list[int]]) -> float:
+        """The annealing cost (s) of ``lists``, counted in :attr:`work_last`."""
+        makespan, total, _ = execute(state, lists)
+        self.work_last.units += plan_units(state, lists)
+        self.work_last.evaluations += 1
+        return plan_cost(makespan, total, max(1, len(state.in_play())))
 
     def _new_plan(self, state: PlanState) -> list[list[int]]:
+        """A plan from scratch, built as ``start`` says (``"auto"``: by rollout when it fits
+        ``rollout_limit``, else the cheaper of the greedy and the online Hungarian's plans)."""
         self.plans += 1
-        if self.start == "greedy":
-            lists: list[list[int]] = [[] for _ in range(state.m)]
-            greedy_completion(state, lists)
-            return lists
-        return rollout_plan(state, self.candidates)
+        how = self.start
+        if how == "auto":
+            how = "rollout" if self._rollout_fits(state) else "fast"
+        if how == "rollout":
+            lists = rollout_plan(state, self.candidates)
+        elif how == "greedy":
+            lists = greedy_plan(state)
+        elif how == "hungarian":
+            lists = hungarian_plan(state)
+        else:
+            options = {"greedy": greedy_plan(state), "hungarian": hungarian_plan(state)}
+            costs = {k: self._evaluate(state, v) for k, v in options.items()}
+            how = min(costs, key=lambda k: (costs[k], k))
+            lists = options[how]
+        self.built[how] = self.built.get(how, 0) + 1
+        return lists
+
+    def _rebuilds(self, state: PlanState) -> bool:
+        """Whether a board change builds a new plan (else the plan is repaired)."""
+        if self.replan == "auto":
+            return self.start == "rollout" or (self.start == "auto"
+                                               and self._rollout_fits(state))
+        return self.replan == "rebuild"
+
+    def _plan_for(self, state: PlanState) -> tuple[list[list[int]], int]:
+        """This decision's plan before the annealing, and its annealing steps."""
+        if self.plan is None:
+            return self._new_plan(state), self.plan_iterations
+        lists, dropped, inserted = repair_plan(state, self.plan)
+        if dropped == 0 and inserted == 0:
+            return lists, self.iterations
+        if self._rebuilds(state):
+            return self._new_plan(state), self.plan_iterations
+        self.repairs += 1
+        if inserted:
+            self.work_last.units += plan_units(state, lists)
+            self.work_last.evaluations += 1
+        return lists, self.iterations
 
     def _decide(self, snap: Snapshot) -> Decision:
         team = self.team
         assert team is not None
-        state = plan_state(snap, team.speed, team.dwell_time)
-        lists = self._kept(state)
-        if lists is None:
-            lists = anneal(state, self._new_plan(state), self.plan_iterations, self._rnd,
-                           self.focus, self.targeted, self.ruin, self.ruin_size)
-        else:
-            lists = anneal(state, lists, self.iterations, self._rnd, self.focus,
-                           self.targeted, self.ruin, self.ruin_size)
+        self.work_last = Work()
+        state = plan_state(snap, team.speed, team.dwell_time, self._distances)
+        lists, steps = self._plan_for(state)
+        playing = len(state.in_play())
+        if self.budget_team and playing > self.budget_team:
+            steps = steps * self.budget_team // playing
+        lists = anneal(state, lists, steps, self._rnd, self.focus, self.targeted, self.ruin,
+                       self.ruin_size, self.window, self.work or None, self.work_last)
+        self.work_total.add(self.work_last)
         b = snap.board
         wants: dict[int, tuple[float, int]] = {}  # task -> (distance, robot)
         retire = []
@@ -271,6 +384,9 @@ class LookaheadAllocator(SnapshotAllocator):
     def __repr__(self) -> str:
         return (f"LookaheadAllocator(candidates={self.candidates}, "
                 f"plan_iterations={self.plan_iterations}, iterations={self.iterations}, "
-                f"start={self.start!r}, uncross={self.uncross!r}, focus={self.focus!r}, "
+                f"work={self.work}, start={self.start!r}, replan={self.replan!r}, "
+                f"window={self.window}, rollout_limit={self.rollout_limit}, "
+                f"budget_team={self.budget_team}, "
+                f"uncross={self.uncross!r}, focus={self.focus!r}, "
                 f"targeted={self.targeted!r}, ruin={self.ruin!r}, ruin_size={self.ruin_size!r}, "
                 f"retire={self.retire!r})")

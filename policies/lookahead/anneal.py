@@ -10,13 +10,45 @@ from __future__ import annotations
 
 import math
 import random
+from dataclasses import dataclass
 
-from .plan import PlanState, execute
+from .incremental import Trace, nearest_robots
+from .plan import COST_WEIGHT, PlanState, execute, plan_cost
 
-__all__ = ["COST_WEIGHT", "TEMPERATURE", "anneal", "best_insertion", "pick_source", "ruin_recreate"]
+__all__ = ["COST_WEIGHT", "TEMPERATURE", "WINDOW_STEPS", "Work", "anneal", "best_insertion",
+           "pick_source", "plan_units", "ruin_recreate"]
 
-COST_WEIGHT = 0.02  # weight of the mean planned inspection time beside the makespan
 TEMPERATURE = 0.02  # annealing start temperature, as a share of the planned horizon
+WINDOW_STEPS = 100  # annealing steps per window (windowed annealing)
+
+
+@dataclass
+class Work:
+    """What plan simulations cost, counted (never timed): ``units``, inspections stepped
+    through (the work unit: a whole plan's evaluation costs its P planned and held
+    inspections, an incremental one the occupations it simulates or replays, see
+    :mod:`policies.lookahead.incremental`); ``evaluations``, plan
+    simulations; ``steps``, annealing steps drawn; ``windows``, windows annealed."""
+
+    units: int = 0
+    evaluations: int = 0
+    steps: int = 0
+    windows: int = 0
+
+    def add(self, other: Work) -> None:
+        """Add ``other``'s counts to these."""
+        self.units += other.units
+        self.evaluations += other.evaluations
+        self.steps += other.steps
+        self.windows += other.windows
+
+
+def plan_units(state: PlanState, lists: list[list[int]], robots: list[int] | None = None
+               ) -> int:
+    """Work units of one evaluation of ``lists``: the inspections planned plus those under
+    way, of ``robots`` (default: every robot in play)."""
+    robots = state.in_play() if robots is None else robots
+    return sum(len(lists[r]) + (state.holding[r] >= 0) for r in robots)
 
 
 def _cost(state: PlanState, lists: list[list[int]], robots: int,
@@ -25,7 +57,7 @@ def _cost(state: PlanState, lists: list[list[int]], robots: int,
     if finish is not None:
         finish[:] = [state.now] * len(finish)
     makespan, total, critical = execute(state, lists, finish)
-    return makespan + COST_WEIGHT * total / robots, makespan, critical
+    return plan_cost(makespan, total, robots), makespan, critical
 
 
 def pick_source(robots: list[int], critical: int, focus: float, rnd: random.Random) -> int:
@@ -95,7 +127,8 @@ def ruin_recreate(state: PlanState, lists: list[list[int]], finish: list[float],
     return True
 
 
-# how to take back a rejected annealing step: ("lists", copy of every list) after a ruin,
+# how to take back a rejected annealing step: ("lists", {robot: copy of its list} for every
+# robot the step could change) after a ruin,
 # ("move", a, p, b, q) after moving robot a's inspection p to place q of robot b's list,
 # ("swap", a, p, b, q) after swapping robot a's inspection p with robot b's inspection q
 Undo = tuple  # (kind, ...): see above
@@ -111,9 +144,10 @@ def _propose(state: PlanState, lists: list[list[int]], finish: list[float],
     p = rnd.randrange(len(la))
     j = la[p]
     if ruin > 0.0 and rnd.random() < ruin:
-        saved = [list(x) for x in lists]
+        saved = {r: list(lists[r]) for r in robots}
         if not ruin_recreate(state, lists, finish, robots, a, p, ruin_size, rnd):
-            lists[:] = saved
+            for r, x in saved.items():
+                lists[r] = x
             return None
         return ("lists", saved)
     if targeted > 0.0 and rnd.random() < targeted:
@@ -143,10 +177,18 @@ def _propose(state: PlanState, lists: list[list[int]], finish: list[float],
     return ("swap", a, p, b, q)
 
 
+def _changed(lists: list[list[int]], undo: Undo) -> list[int]:
+    """The robots whose lists the step that returned ``undo`` changed."""
+    if undo[0] == "lists":
+        return [r for r, x in undo[1].items() if lists[r] != x]
+    return [undo[1]] if undo[1] == undo[3] else [undo[1], undo[3]]
+
+
 def _take_back(lists: list[list[int]], undo: Undo) -> None:
     """Undo the change :func:`_propose` made (``undo`` is what it returned)."""
     if undo[0] == "lists":
-        lists[:] = undo[1]
+        for r, x in undo[1].items():
+            lists[r] = x
         return
     _, a, p, b, q = undo
     if undo[0] == "move":
@@ -157,9 +199,12 @@ def _take_back(lists: list[list[int]], undo: Undo) -> None:
 
 def anneal(state: PlanState, lists: list[list[int]], iterations: int,
            rnd: random.Random, focus: float = 0.0, targeted: float = 0.0,
-           ruin: float = 0.0, ruin_size: int = 3) -> list[list[int]]:
-    """Improve ``lists`` by ``iterations`` steps of simulated annealing; returns the best plan
-    seen (``lists`` itself when nothing was better). A step takes one planned inspection:
+           ruin: float = 0.0, ruin_size: int = 3, window: int = 0,
+           max_work: int | None = None, work: Work | None = None) -> list[list[int]]:
+    """Improve ``lists`` by at most ``iterations`` steps of simulated annealing and at most
+    ``max_work`` work units (:class:`Work`; None: no cap), whichever ends first; returns the
+    best plan seen (``lists`` itself when nothing was better); ``work`` (when given) counts
+    what it cost. A step takes one planned inspection:
     with probability ``focus`` (0 to 1) from the current plan's critical robot (the one
     whose inspection ends last), else from a robot drawn uniformly. Then, with probability
     ``ruin`` it takes out that inspection and the ``ruin_size - 1`` nearest others and puts
@@ -167,17 +212,39 @@ def anneal(state: PlanState, lists: list[list[int]], iterations: int,
     ``targeted`` it moves the inspection to its best insertion in another robot's list
     (:func:`best_insertion`); else it moves it to a random place of any robot's list that
     may take it, or swaps it with one of another robot's. With ``focus``, ``targeted`` and
-    ``ruin`` all 0 it draws exactly as before those options existed."""
+    ``ruin`` all 0 it draws exactly as before those options existed.
+
+    With ``window`` > 0 and more than ``2 x window`` robots in play the steps work in
+    windows: :data:`WINDOW_STEPS` steps at a time take their inspections from, and move
+    them among, the ``window`` robots nearest a seed robot
+    (:func:`~policies.lookahead.incremental.nearest_robots`; the seed: the critical robot
+    with probability ``focus``, else a robot drawn uniformly), each step evaluated
+    incrementally and exactly (:class:`~policies.lookahead.incremental.Trace`: its cost
+    grows with what the change touches, not with the plan); each window ends on the best
+    plan it saw. Otherwise (the thesis's teams with the default ``window``) every step
+    evaluates the whole plan (:func:`~policies.lookahead.plan.execute`), as before windows
+    existed."""
+    work = Work() if work is None else work
     robots = [r for r in range(state.m) if state.ready[r] < math.inf]
     if iterations <= 0 or len(robots) == 0 or not any(lists[r] for r in robots):
         return lists
+    if window > 0 and len(robots) > 2 * window:
+        return _anneal_windows(state, lists, iterations, rnd, focus, targeted, ruin,
+                               ruin_size, window, max_work, work)
     lists = [list(x) for x in lists]
+    unit = plan_units(state, lists)
+    cap = math.inf if max_work is None else max_work
     track = targeted > 0.0 or ruin > 0.0  # keep the robots' planned finish times
     finish, trial = [state.now] * state.m, [state.now] * state.m
     cost, makespan, critical = _cost(state, lists, len(robots), finish if track else None)
+    work.units += unit
+    work.evaluations += 1
     best_cost, best = cost, [list(x) for x in lists]
     start = TEMPERATURE * max(makespan - state.now, 1e-6)
     for it in range(iterations):
+        if work.units + unit > cap:
+            break
+        work.steps += 1
         temp = start * (1.0 - it / iterations)
         a = pick_source(robots, critical, focus, rnd)
         if not lists[a]:
@@ -186,6 +253,8 @@ def anneal(state: PlanState, lists: list[list[int]], iterations: int,
         if undo is None:
             continue
         new, _, crit = _cost(state, lists, len(robots), trial if track else None)
+        work.units += unit
+        work.evaluations += 1
         if new <= cost or (temp > 0 and rnd.random() < math.exp((cost - new) / temp)):
             cost, critical = new, crit
             if track:
@@ -195,3 +264,65 @@ def anneal(state: PlanState, lists: list[list[int]], iterations: int,
         else:
             _take_back(lists, undo)
     return best
+
+
+def _anneal_windows(state: PlanState, lists: list[list[int]], iterations: int,
+                    rnd: random.Random, focus: float, targeted: float, ruin: float,
+                    ruin_size: int, size: int, max_work: int | None,
+                    work: Work) -> list[list[int]]:
+    """:func:`anneal` in windows of ``size`` robots, each step evaluated incrementally
+    (see there)."""
+    robots = state.in_play()
+    count = len(robots)
+    lists = [list(x) for x in lists]
+    cap = math.inf if max_work is None else max_work
+    trace, whole = Trace.build(state, lists)
+    work.units += whole.units
+    work.evaluations += 1
+    cost = plan_cost(whole.makespan, whole.total, count)
+    critical = whole.critical
+    start = TEMPERATURE * max(whole.makespan - state.now, 1e-6)
+    it = 0
+    while it < iterations and work.units < cap:
+        if focus > 0.0 and critical >= 0 and rnd.random() < focus:
+            seed = critical
+        else:
+            seed = robots[rnd.randrange(len(robots))]
+        members = nearest_robots(state, lists, robots, seed, size)
+        inside = set(members)
+        work.windows += 1
+        best_cost, best = cost, {r: list(lists[r]) for r in members}
+        for _ in range(min(WINDOW_STEPS, iterations - it)):
+            if work.units >= cap:
+                break
+            temp = start * (1.0 - it / iterations)
+            it += 1
+            work.steps += 1
+            a = pick_source(members, critical if critical in inside else -1, focus, rnd)
+            if not lists[a]:
+                continue
+            undo = _propose(state, lists, trace.finish, members, a, rnd, targeted, ruin,
+                            ruin_size)
+            if undo is None:
+                continue
+            delta = trace.evaluate(lists, _changed(lists, undo))
+            work.units += delta.units
+            work.evaluations += 1
+            new = plan_cost(delta.makespan, delta.total, count)
+            if new <= cost or (temp > 0 and rnd.random() < math.exp((cost - new) / temp)):
+                trace.commit(lists, delta)
+                cost, critical = new, delta.critical
+                if new < best_cost:
+                    best_cost, best = new, {r: list(lists[r]) for r in members}
+            else:
+                _take_back(lists, undo)
+        back = [r for r in members if lists[r] != best[r]]
+        if back:  # end the window on the best plan it saw
+            for r in back:
+                lists[r] = best[r]
+            delta = trace.evaluate(lists, back)
+            work.units += delta.units
+            work.evaluations += 1
+            trace.commit(lists, delta)
+            cost, critical = plan_cost(delta.makespan, delta.total, count), delta.critical
+    return lists

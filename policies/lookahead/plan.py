@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import heapq
 import math
+from collections.abc import Set as AbstractSet
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,10 +20,11 @@ from mrta_env import Status
 
 from ..common.snapshot import Snapshot
 
-__all__ = ["TIE", "PlanState", "greedy_completion",
-           "execute", "plan_state", "rollout_plan"]
+__all__ = ["COST_WEIGHT", "TIE", "Distances", "PlanState", "execute", "greedy_completion",
+           "plan_cost", "plan_state", "rollout_plan", "rollout_work"]
 
 TIE = 1e-9  # s: events this close count as simultaneous
+COST_WEIGHT = 0.02  # weight of the mean planned inspection time beside the makespan
 
 
 @dataclass
@@ -30,10 +32,13 @@ class PlanState:
     """The planning problem at a decision (m robots, n tasks; Python lists for speed).
 
     ``dist[p][j]``: metres from place p to task j (places 0..n-1 are the tasks, n + r is
-    robot r's position now). ``place[r]``: where robot r is when it is next free, at time
-    ``ready[r]`` (s; inf for a robot out of play), releasing task ``holding[r]`` (-1: none).
-    ``need[j]``: inspections of task j still to plan; ``banned[r]``: tasks robot r may not
-    plan (inspected by it, held by it, or all tasks for a robot out of play)."""
+    robot r's position now; only the rows of free robots in play are filled, the others are
+    empty lists). ``place[r]``: where robot r is when it is next free, at time ``ready[r]``
+    (s; inf for a robot out of play), releasing task ``holding[r]`` (-1: none). ``need[j]``:
+    inspections of task j still to plan; ``banned[r]``: tasks robot r may not plan (inspected
+    by it, held by it, or all tasks for a robot out of play). ``task_xy``: the tasks'
+    positions (n, 2) m, when known (the window choice of :mod:`policies.lookahead.window`
+    reads them), and ``robot_xy``: the robots' positions now (m, 2) m, when known."""
 
     now: float
     speed: float
@@ -43,7 +48,9 @@ class PlanState:
     ready: list[float]
     holding: list[int]
     need: list[int]
-    banned: list[set[int]]
+    banned: list[AbstractSet[int]]
+    task_xy: np.ndarray | None = None
+    robot_xy: np.ndarray | None = None
 
     @property
     def m(self) -> int:
@@ -59,41 +66,108 @@ class PlanState:
         """Inspections still to plan."""
         return sum(self.need)
 
+    def in_play(self) -> list[int]:
+        """The robots in play (``ready < inf``), in index order."""
+        return [r for r, t in enumerate(self.ready) if t < math.inf]
 
-def plan_state(snap: Snapshot, speed: float, dwell: float) -> PlanState:
-    """The planning problem of a decision point (see :class:`PlanState`)."""
+
+class Distances:
+    """The distances of :attr:`PlanState.dist`, kept across the decisions of an episode, so
+    that a decision costs time in the robots that moved, not in robots x tasks: the task rows
+    (n x n, m) are recomputed only for the tasks whose position changed (an arrival), a free
+    robot's row (n, m) only when its position changed. Every value is the one a fresh
+    ``numpy.hypot`` of the differences gives, bit for bit."""
+
+    def __init__(self) -> None:
+        self._xy = np.zeros((0, 2))
+        self._rows: list[list[float]] = []
+        self._robots: dict[int, tuple[float, float, list[float]]] = {}
+
+    def tasks(self, task_xy: np.ndarray) -> list[list[float]]:
+        """The rows ``dist[j]`` of the tasks at ``task_xy`` (n, 2) m (shared: never change
+        them)."""
+        xy = np.asarray(task_xy, dtype=float)
+        old = self._xy
+        if xy.shape == old.shape and np.array_equal(xy, old):
+            return self._rows
+        self._robots = {}
+        changed = (np.flatnonzero((xy != old).any(axis=1)).tolist()
+                   if xy.shape == old.shape else None)
+        if changed is None or 8 * len(changed) > len(xy):
+            d = np.hypot(xy[:, None, 0] - xy[None, :, 0], xy[:, None, 1] - xy[None, :, 1])
+            self._rows = d.tolist()
+        else:
+            rows = self._rows
+            for c in changed:
+                rows[c] = np.hypot(xy[c, 0] - xy[:, 0], xy[c, 1] - xy[:, 1]).tolist()
+                col = np.hypot(xy[:, 0] - xy[c, 0], xy[:, 1] - xy[c, 1]).tolist()
+                for i, v in enumerate(col):
+                    rows[i][c] = v
+        self._xy = xy.copy()
+        return self._rows
+
+    def robot(self, r: int, xy: np.ndarray) -> list[float]:
+        """The row of robot ``r`` at ``xy`` (2,) m to every task of the last :meth:`tasks`."""
+        x, y = float(xy[0]), float(xy[1])
+        hit = self._robots.get(r)
+        if hit is not None and hit[0] == x and hit[1] == y:
+            return hit[2]
+        t = self._xy
+        row = np.hypot(xy[0] - t[:, 0], xy[1] - t[:, 1]).tolist()
+        self._robots[r] = (x, y, row)
+        return row
+
+
+def plan_state(snap: Snapshot, speed: float, dwell: float,
+               cache: Distances | None = None) -> PlanState:
+    """The planning problem of a decision point (see :class:`PlanState`); ``cache`` keeps the
+    distances between decisions (a fresh one when None)."""
+    cache = Distances() if cache is None else cache
     b = snap.board
     m, n = len(snap.agents), len(b.remaining)
     robot_xy = np.asarray(snap.robot_xy, dtype=float)
     task_xy = np.asarray(b.task_xy, dtype=float)
-    places = np.concatenate([task_xy, robot_xy])
-    dist = np.hypot(places[:, None, 0] - task_xy[None, :, 0],
-                    places[:, None, 1] - task_xy[None, :, 1])
+    task_rows = cache.tasks(task_xy)
     status = np.asarray(b.status)
     held = np.where((status == Status.ASSIGNED) | (status == Status.INSPECTING),
                     np.asarray(b.task), -1)
     playing = (status == Status.FREE) & np.asarray(snap.reported) | (held >= 0)
     ready, place, holding = [], [], []
-    for r in range(m):
-        j = int(held[r])
+    robot_rows: list[list[float]] = [[]] * m
+    for r, (j, plays, st) in enumerate(zip(held.tolist(), playing.tolist(),
+                                           status.tolist())):
         if j >= 0:
-            left = dist[n + r, j] / speed if status[r] == Status.ASSIGNED else 0.0
+            left = 0.0
+            if st == Status.ASSIGNED:
+                left = np.hypot(robot_xy[r, 0] - task_xy[j, 0],
+                                robot_xy[r, 1] - task_xy[j, 1]) / speed
             ready.append(b.time + left + dwell)
             place.append(j)
         else:
-            ready.append(b.time if playing[r] else math.inf)
+            ready.append(b.time if plays else math.inf)
             place.append(n + r)
+            if plays:
+                robot_rows[r] = cache.robot(r, robot_xy[r])
         holding.append(j)
+    inspected = np.asarray(b.inspected, dtype=bool)
     open_ = np.asarray(b.on_board, dtype=bool) & ~np.asarray(b.complete, dtype=bool)
     need = np.where(open_, np.asarray(b.remaining) - np.bincount(held[held >= 0], minlength=n),
                     0)
-    able = playing[:, None] & ~np.asarray(b.inspected, dtype=bool)
+    able = playing[:, None] & ~inspected
     able[np.flatnonzero(held >= 0), held[held >= 0]] = False
     need = np.clip(need, 0, able.sum(axis=0))  # never plan more than the robots left can do
-    banned = [set(np.flatnonzero(~able[r]).tolist()) for r in range(m)]
+    every = frozenset(range(n))  # a robot out of play may plan nothing
+    banned: list[AbstractSet[int]] = [set() if p else every for p in playing.tolist()]
+    rows, cols = np.nonzero(inspected & playing[:, None])
+    for r, j in zip(rows.tolist(), cols.tolist()):
+        banned[r].add(j)  # type: ignore[attr-defined]
+    for r, j in enumerate(held.tolist()):
+        if j >= 0:
+            banned[r].add(j)  # type: ignore[attr-defined]
     return PlanState(now=float(b.time), speed=float(speed), dwell=float(dwell),
-                     dist=dist.tolist(), place=place, ready=ready, holding=holding,
-                     need=[int(k) for k in need], banned=banned)
+                     dist=task_rows + robot_rows, place=place, ready=ready, holding=holding,
+                     need=[int(k) for k in need], banned=banned, task_xy=task_xy,
+                     robot_xy=robot_xy)
 
 
 def execute(state: PlanState, lists: list[list[int]],
@@ -152,6 +226,12 @@ def execute(state: PlanState, lists: list[list[int]],
                 heapq.heappush(heap, (t + dist[place[r]][k] * inv + dwell, 0.0, r))
                 place[r] = k
     return makespan, total, critical
+
+
+def plan_cost(makespan: float, total: float, robots: int) -> float:
+    """A plan's annealing cost (s): its makespan plus :data:`COST_WEIGHT` x the mean
+    inspection end over the ``robots`` in play (``total``: the sum of inspection ends, s)."""
+    return makespan + COST_WEIGHT * total / robots
 
 
 def greedy_completion(state: PlanState, lists: list[list[int]] | None = None,
@@ -240,7 +320,18 @@ def _claim(state: PlanState, r: int, j: int, t: float) -> None:
 
 def _copy(state: PlanState) -> PlanState:
     return PlanState(state.now, state.speed, state.dwell, state.dist, state.place[:],
-                     state.ready[:], state.holding[:], state.need[:], list(state.banned))
+                     state.ready[:], state.holding[:], state.need[:], list(state.banned),
+                     state.task_xy, state.robot_xy)
+
+
+def rollout_work(state: PlanState, candidates: int) -> int:
+    """The rollout's work (:func:`rollout_plan`), estimated in distance comparisons:
+    ``(candidates + 1) x P^2 x n`` for P inspections to plan and n task slots (each of the P
+    claims tries ``candidates + 1`` choices, each a greedy completion of up to P claims that
+    scans the n tasks). Measured here at about 0.3 to 0.6 us per comparison (the thesis's
+    largest board, 120 inspections x 24 tasks, 1.7e6: 0.5 to 0.7 s)."""
+    p = state.planned()
+    return (candidates + 1) * p * p * state.n
 
 
 def rollout_plan(state: PlanState, candidates: int) -> list[list[int]]:

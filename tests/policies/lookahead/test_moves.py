@@ -13,7 +13,7 @@ from policies.lookahead import LookaheadAllocator
 from policies.lookahead.anneal import anneal, best_insertion, ruin_recreate
 from policies.lookahead.plan import PlanState, execute
 
-from .test_lookahead_focus import _line_state
+from .boards import line_state
 
 
 def _finish(state: PlanState, lists: list[list[int]]) -> list[float]:
@@ -23,14 +23,14 @@ def _finish(state: PlanState, lists: list[list[int]]) -> list[float]:
 
 
 def test_execute_reports_each_robots_last_inspection_end():
-    state = _line_state()
+    state = line_state()
     # robot 0: task 0 ends at 1 + 1 = 2 s, then task 1 at 2 + 1 + 1 = 4 s; robot 1: task 2
     # at 1 + 1 = 2 s; robot 2: nothing (finishes now, 0 s)
     assert _finish(state, [[0, 1], [2], []]) == [4.0, 2.0, 0.0]
 
 
 def test_best_insertion_by_hand():
-    state = _line_state()
+    state = line_state()
     lists = [[0, 1], [2], []]
     finish = _finish(state, lists)  # [4, 2, 0]
     # task 3 (x = 30) taken from robot 0: robot 1 would end at 2 + 1 + |11 - 30| = 22 s
@@ -44,13 +44,13 @@ def test_best_insertion_by_hand():
     assert best_insertion(state, lists, finish, [0, 1, 2], 0, 3) is None
     # a = -1: every robot is a candidate, robot 0 included: after its tasks 0 and 1,
     # 4 + 1 + |2 - 11| = 14 s
-    state = _line_state()
+    state = line_state()
     assert best_insertion(state, [[0, 1], [2], [3]], [4.0, 2.0, 11.0], [0], -1, 2) == \
         (4.0 + 1.0 + 9.0, 0, 2)
 
 
 def test_ruin_recreate_keeps_every_inspection_on_distinct_robots():
-    state = _line_state(need=[2, 2, 1, 2])
+    state = line_state(need=[2, 2, 1, 2])
     lists = [[0, 1, 3], [1, 0], [2, 3]]
     rnd = random.Random(3)
     for size in (1, 2, 3, 5, 7):
@@ -65,7 +65,7 @@ def test_ruin_recreate_keeps_every_inspection_on_distinct_robots():
 def test_ruin_recreate_reports_an_inspection_it_cannot_put_back():
     # robot 1 has inspected task 1, so only robot 0 may take it back; once robot 0 may not
     # either, nobody can
-    state = _line_state(need=[2, 1, 0, 0])
+    state = line_state(need=[2, 1, 0, 0])
     state.banned = [set(), {1}, {0, 1, 2, 3}]
     lists = [[0, 1], [0], []]
     assert ruin_recreate(state, [list(x) for x in lists], _finish(state, lists), [0, 1],
@@ -79,7 +79,7 @@ def test_ruin_recreate_reports_an_inspection_it_cannot_put_back():
                                      {"targeted": 0.6, "ruin": 0.2, "ruin_size": 5,
                                       "focus": 0.5}])
 def test_informed_annealing_keeps_the_best_plan_and_is_deterministic(options):
-    state = _line_state(need=[2, 1, 2, 1])
+    state = line_state(need=[2, 1, 2, 1])
     start = [[0, 1, 2, 3], [0, 2], []]
     first = anneal(state, start, 400, random.Random(5), **options)
     assert first == anneal(state, start, 400, random.Random(5), **options)
@@ -93,7 +93,7 @@ def test_the_informed_moves_improve_a_bad_plan_where_random_moves_rarely_do():
     # one robot plans every inspection (63 s): 10 steps taking from the critical robot and
     # moving to the best insertion reach the optimum (robot 2 does task 3 in 11 s), while
     # 10 steps of random moves and swaps from the same seed do not (24 s)
-    state = _line_state()
+    state = line_state()
     start = [[3, 2, 1, 0], [], []]
     informed = anneal(state, start, 10, random.Random(2), focus=1.0, targeted=1.0)
     plain = anneal(state, start, 10, random.Random(2), focus=1.0)

@@ -10,25 +10,13 @@ import pytest
 import policies
 from policies.lookahead import LookaheadAllocator
 from policies.lookahead.anneal import anneal, pick_source
-from policies.lookahead.plan import PlanState, execute
+from policies.lookahead.plan import execute
 
-
-def _line_state(need: list[int] | None = None) -> PlanState:
-    """Three robots at x = 0, 10, 20 m and four tasks at x = 1, 2, 11, 30 m on one line
-    (speed 1 m/s, dwell 1 s); ``need`` inspections per task (default one each)."""
-    xs = [1.0, 2.0, 11.0, 30.0]
-    robots = [0.0, 10.0, 20.0]
-    places = xs + robots
-    dist = [[abs(p - x) for x in xs] for p in places]
-    n = len(xs)
-    return PlanState(now=0.0, speed=1.0, dwell=1.0, dist=dist, place=[n, n + 1, n + 2],
-                     ready=[0.0, 0.0, 0.0], holding=[-1, -1, -1],
-                     need=need if need is not None else [1] * n,
-                     banned=[set(), set(), set()])
+from .boards import line_state
 
 
 def test_the_critical_robot_is_the_one_whose_inspection_ends_last():
-    state = _line_state()
+    state = line_state()
     # robot 0: tasks 0, 1 (ends 2 + 1 + 1 + 1 = 4 s); robot 1: task 2 (2 s); robot 2: task
     # 3 (11 s) -> robot 2 sets the makespan
     makespan, total, critical = execute(state, [[0, 1], [2], [3]])
@@ -58,7 +46,7 @@ def test_focus_picks_the_critical_robot_and_zero_draws_as_before():
 
 
 def test_focus_keeps_the_best_plan_and_is_deterministic():
-    state = _line_state()
+    state = line_state()
     start = [[0, 1, 2, 3], [], []]
     first = anneal(state, start, 300, random.Random(1), focus=0.5)
     again = anneal(state, start, 300, random.Random(1), focus=0.5)
