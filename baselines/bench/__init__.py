@@ -7,12 +7,13 @@ not absolute times alone: the machines are shared and noisy).
 | ``env`` | the env's physics steps per second beside raw pymunk |
 | ``motion`` | kinematic against physics, the same episode, per simulated second |
 | ``coordination`` | distributed against ideal coordination, wall time per episode |
-| ``allocators`` | each allocator's round time beside ``linear_sum_assignment`` |
+| ``allocators`` | round times beside ``linear_sum_assignment``; lookahead's beside greedy's |
 | ``grid`` | a grid's runs on this code beside the same runs on another git revision |
 | ``step-phases`` | where a kinematic ``env.step`` spends its time |
 | ``episode-hashes`` | whole-episode hashes, to check that a change moves no episode |
 | ``lookahead-decisions`` | the look-ahead planner's time per decision |
 | ``lookahead-targets`` | the look-ahead planner against the thesis allocators and the optima |
+| ``lookahead-scale`` | the look-ahead planner at 50 to 1,000 robots beside the baselines |
 | ``distributed-targets`` | the distributed mode's loss and failure targets |
 | ``fmath-route`` | the physics episode with numpy's and the bit-stable transcendentals |
 """
@@ -29,7 +30,8 @@ BENCHMARKS: dict[str, str] = {
     "env": "env", "motion": "motion", "coordination": "coordination",
     "allocators": "allocators", "grid": "grid", "step-phases": "step_phases",
     "episode-hashes": "episode_hashes", "lookahead-decisions": "lookahead_decisions",
-    "lookahead-targets": "lookahead_targets", "distributed-targets": "distributed_targets",
+    "lookahead-targets": "lookahead_targets", "lookahead-scale": "lookahead_scale",
+    "distributed-targets": "distributed_targets",
     "fmath-route": "fmath_route",
 }
 

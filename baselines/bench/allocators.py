@@ -1,6 +1,10 @@
-"""Decision time of one allocation round at scale, beside ``linear_sum_assignment``.
+"""Decision time of one allocation round at scale, beside ``linear_sum_assignment``; and the
+look-ahead planner's decision time in whole episodes beside greedy's.
 
 ``mrta bench allocators [--robots 1000] [--tasks 1000] [--repeats 7] [--seed 0]``
+``mrta bench allocators --mode episodes [--seed 0]``
+
+**Rounds** (the default mode):
 
 Robots and tasks are drawn uniformly in the 20 x 20 m arena, every pair eligible. Each repeat
 times ``scipy.optimize.linear_sum_assignment`` on the robot-task distance matrix and then every
@@ -10,6 +14,14 @@ offline Hungarian's round is the planner's first Hungarian call and first closur
 round every robot's transition matrix is the same (one matrix product); the table also shows
 the spatial queue with per-robot matrices (each robot having inspected a random 10 % of the
 tasks: two products), for information.
+
+**Episodes** (``--mode episodes``): whole kinematic episodes of ``greedy`` and then
+``lookahead`` (the defaults) in this process, every ``decide`` call timed
+(:func:`baselines.bench.lookahead_scale.timed_episode`), at 20 robots on the thesis world
+``t24_w00`` (the grid's episode seed) and at 100 robots x 100 tasks on the random world of
+``--seed`` in the 20 m arena (:func:`baselines.bench.lookahead_scale.random_world`):
+per case both allocators' decisions, mean and largest decision time and lookahead's ratios
+to greedy's (``--robots``, ``--tasks`` and ``--repeats`` are the rounds mode's).
 """
 
 from __future__ import annotations
@@ -17,10 +29,12 @@ from __future__ import annotations
 import argparse
 import time
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from mrta_env.worlds import path as world_path
 from policies.auction import auction_assign
 from policies.common.matching import distances
 from policies.greedy import greedy_assign
@@ -29,7 +43,10 @@ from policies.hungarian_online import hungarian_online_assign
 from policies.random_claims import random_assign
 from policies.spatial_queue import spatial_queue_assign
 
-__all__ = ["cores", "main", "measure"]
+from .lookahead_decisions import grid_seed
+from .lookahead_scale import timed_episode
+
+__all__ = ["cores", "episode_cases", "episodes", "main", "measure"]
 
 BASELINE = "linear_sum_assignment"
 PER_ROBOT = "spatial_queue (per-robot M)"
@@ -76,10 +93,41 @@ def measure(robots: int = 1000, tasks: int = 1000, repeats: int = 7, seed: int =
 
 
 MAX_SIZE = 5000  # robots or tasks: a 5000 x 5000 round already takes seconds
+EPISODE_POLICIES = ("greedy", "lookahead")
+
+
+def episode_cases(seed: int = 0) -> list[tuple[str, dict[str, Any]]]:
+    """The episodes mode's cases: (label, :func:`~baselines.bench.lookahead_scale.
+    timed_episode` arguments other than the policy)."""
+    return [("20 robots x t24_w00", dict(robots=20, tasks=0, arena=20.0,
+                                          seed=grid_seed(20, "t24_w00"),
+                                          task_file=str(world_path("t24_w00")))),
+            ("100 robots x 100 tasks, 20 m arena", dict(robots=100, tasks=100, arena=20.0,
+                                                        seed=seed))]
+
+
+def episodes(seed: int = 0, cases: list[tuple[str, dict[str, Any]]] | None = None
+             ) -> list[str]:
+    """The episodes mode (see the module docstring): its report lines (``cases``: default
+    :func:`episode_cases`)."""
+    cases = episode_cases(seed) if cases is None else cases
+    lines = []
+    for label, case in cases:
+        out = {name: timed_episode(name, **case) for name in EPISODE_POLICIES}
+        lines.append(f"{label} (kinematic, seed {case['seed']}):")
+        for name, run in out.items():
+            ms = [t * 1e3 for t in run["times"]]
+            lines.append(f"  {name:<10s} {len(ms):5d} decisions, mean {np.mean(ms):8.3f} ms, "
+                         f"max {max(ms):8.1f} ms; completion {run['completion_time']:.1f} s")
+        la, gr = out["lookahead"]["times"], out["greedy"]["times"]
+        lines.append(f"lookahead/greedy decision time ratio ({label}): mean "
+                     f"{np.mean(la) / np.mean(gr):.0f}, max {max(la) / max(gr):.0f}")
+    return lines
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Print each allocator's round time and its ratio to ``linear_sum_assignment``."""
+    """Print each allocator's round time and its ratio to ``linear_sum_assignment`` (or,
+    with ``--mode episodes``, lookahead's decision times beside greedy's)."""
     from ..cli_types import int_at_most, seed
 
     parser = argparse.ArgumentParser(prog="mrta bench allocators", description=__doc__,
@@ -91,7 +139,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--repeats", type=int_at_most(1000), default=7,
                         help="rounds timed per allocator (default 7, at most 1000)")
     parser.add_argument("--seed", type=seed, default=0, help="seed of the positions")
+    parser.add_argument("--mode", choices=("rounds", "episodes"), default="rounds",
+                        help="one allocation round per allocator (default), or whole "
+                             "episodes of lookahead beside greedy")
     args = parser.parse_args(argv)
+    if args.mode == "episodes":
+        for line in episodes(args.seed):
+            print(line, flush=True)
+        return 0
     med = measure(args.robots, args.tasks, args.repeats, args.seed)
     base = med[BASELINE]
     print(f"one allocation round, {args.robots} robots x {args.tasks} tasks, median of "

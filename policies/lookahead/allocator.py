@@ -18,15 +18,31 @@ Snapshot`; never the world or future arrivals):
 1. The planning state is read from the board: free robots at their GPS positions, a robot
    driving to its task frees at its straight-line arrival plus the dwell time, the
    inspections left per task (minus the one under way), who inspected what.
-2. The previous decision's plan, less what was done since, is kept when it still covers
-   exactly the inspections left (the env carried out its claims); otherwise (first decision, a
-   task arrived, a robot failed) a new plan is built by **rollout**
-   (:func:`~policies.lookahead.plan.rollout_plan`): the episode is simulated event by event and
-   at every event each free robot, in index order with the choices of the robots before it
-   fixed, picks among its ``candidates`` nearest claimable tasks and waiting the one whose
-   completion by the greedy policy (Algorithm 2's nearest-pair-first matching,
-   :func:`~policies.lookahead.plan.greedy_completion`) gives the lowest makespan (ties: the
-   lower sum of inspection times, then the lower task id, waiting last).
+2. **The plan**: the previous decision's plan, less what was done since, is kept when it
+   still covers exactly the inspections left (the env carried out its claims). At the first
+   decision a new plan is built (``start``). With ``start="auto"`` (the default) that is the
+   **rollout** (:func:`~policies.lookahead.plan.rollout_plan`) on a board it fits: the
+   episode is simulated event by event and at every event each free robot, in index order
+   with the choices of the robots before it fixed, picks among its ``candidates`` nearest
+   claimable tasks and waiting the one whose completion by the greedy policy (Algorithm 2's
+   nearest-pair-first matching, :func:`~policies.lookahead.plan.greedy_completion`) gives
+   the lowest makespan (ties: the lower sum of inspection times, then the lower task id,
+   waiting last). Its work grows as (candidates + 1) P^2 n for P inspections and n tasks
+   (:func:`~policies.lookahead.plan.rollout_work`); when that estimate passes
+   ``rollout_limit`` (default 2e6 comparisons, about 1 s here: every thesis board fits, 50
+   robots x 50 tasks does not), the plan is instead the cheaper of two **fast
+   constructions** (:mod:`policies.lookahead.build`): the episodes of the greedy policy and
+   of the online Hungarian, each simulated in the planning model (each is that allocator's
+   kinematic episode, to the same completion time). ``start`` ``"rollout"``,
+   ``"greedy"``, ``"hungarian"`` forces one.
+   When the board changes (a task arrived, a robot was lost, a claim was refused or made
+   good by another robot, the uncrossing of step 4 swapped claims) the plan no longer
+   covers it. With ``replan="auto"`` (the default) a board the rollout fits is planned again
+   from scratch as before (a new construction and ``plan_iterations`` steps), and a larger
+   one is **repaired** (:func:`~policies.lookahead.repair.repair_plan`: what was done or may
+   no longer be planned is dropped, a task planned too often trimmed, each missing
+   inspection put at its cheapest insertion; then ``iterations`` steps); ``replan``
+   ``"repair"`` or ``"rebuild"`` forces one.
 3. The plan is improved by simulated annealing over the lists
    (:func:`~policies.lookahead.anneal.anneal`: move one
    planned inspection to another place in any robot's list, or swap two; cost = makespan
@@ -55,6 +71,16 @@ Snapshot`; never the world or future arrivals):
    at 12 of the 16 points and never more than 0.6% higher, mean -3.7% (10 x 18: -7.5%);
    physics (the controller with ``avoid_goal_turn``) lower at 11, -9.8 to +5.6% per point
    (mean -3.0%), for about 1.7x (physics) and 1.8x (kinematic) the CPU time per episode.
+   **Large teams**: with more than ``2 x window`` robots in play (``window``, default 10:
+   never on the thesis's teams of at most 20) the steps work in windows
+   (:func:`~policies.lookahead.anneal.anneal`): 100 steps at a time take and move
+   inspections among the ``window`` robots whose places and planned tasks lie nearest a
+   seed robot (the critical robot with probability ``focus``), and every step is evaluated
+   **incrementally** (:mod:`policies.lookahead.incremental`): the new plan's execution is
+   derived from the recorded one, simulating only the robots whose list changed and those
+   whose schedule the change reaches, exactly (the same times as a whole simulation); a
+   step costs what it touches, not the whole plan (1,000 robots x 1,000 tasks: about 0.2
+   to 0.5 ms a step against 9 to 13 ms for a whole simulation, measured here).
 4. Every free robot whose next planned task is claimable claims it (at most one claim per
    task: the nearest robot, the env's rule); the others wait. With ``uncross=True`` (the
    default) two of these claims whose straight legs cross are swapped when each robot may
@@ -71,19 +97,39 @@ Snapshot`; never the world or future arrivals):
    tasks are expected retires (its schedule is done; it cannot shorten the episode), as the
    Hungarian schedules do.
 
-**Time budget per decision**, deterministic (no clock is read): one rollout of at most
-``(candidates + 1)`` greedy completions per free robot per planned event (first decision
-and re-plans only), plus ``plan_iterations`` or ``iterations`` annealing steps, each one
-plan simulation (linear in the inspections left) after at most ``ruin_size`` insertion
-searches (each linear in the inspections planned). Measured here (22 December, 2-core
-host otherwise idle, pure Python, defaults, the grid's seed; ``PYTHONPATH=. python
-bench/lookahead_decisions.py``): on the 20-robot, 24-task world ``t24_w00`` (102
-inspections), 98 decisions in the kinematic model: mean 97 ms, median 98 ms, max 0.72 s
-per decision (the first, which builds the plan; with ``targeted=0, ruin=0`` in the same
-run: 92 decisions, mean 58 ms, max 0.50 s); in physics 87 decisions, mean 103 ms, max
-0.72 s; 5 robots x ``t06_w00``: mean 23 ms, max 86 ms. The annealing draws from a
-``random.Random`` seeded from ``reset(seed)``: the same seed gives the same episode, bit for
-bit.
+**Work budget per decision**, counted, never timed (no clock is read: the same seed gives
+the same episode, bit for bit; the annealing draws from a ``random.Random`` seeded from
+``reset(seed)``). The annealing's budget is a number of steps, each one evaluation of a
+changed plan: ``plan_iterations`` (default 3000) after a new plan, ``iterations`` (default
+1000) at the other decisions. A team of m robots in play decides about m / 20 times as often
+as one of 20, so with more than ``budget_team`` robots (default 20: the thesis's largest
+team) the step budgets are ``iterations x budget_team / m`` (rounded down): the annealing's
+work per simulated second stays that of a 20-robot team (100 robots: 200 steps per decision,
+1,000 robots: 20). ``work`` caps the annealing's work per decision in **work units**
+(:class:`~policies.lookahead.anneal.Work`: one unit is one inspection stepped through in a
+plan simulation; a whole evaluation costs the P inspections planned or under way, an
+incremental one what it simulates or replays): the annealing stops when the cap is reached
+(at most one evaluation past it; default 400,000, above the thesis's largest first
+decision, 3000 x 102); 0: no cap.
+:attr:`LookaheadAllocator.work_last` and :attr:`LookaheadAllocator.work_total` count the
+units, evaluations, steps and windows. Beside the annealing: the construction (the rollout,
+(candidates + 1) P^2 n comparisons, on boards it fits only; the fast constructions, about P
+numpy matchings of the robots and tasks an event frees), the repair (one simulation plus
+one insertion search per missing inspection) and the state (the distances of the robots
+that moved since the last decision). With a small budget the plan is the construction,
+repaired: ``iterations=0, plan_iterations=0`` plays the better of the greedy and the online
+Hungarian's episodes on a large board (the rollout's on a small one).
+
+Measured here on the thesis world ``t24_w00`` (22 December, 2-core host otherwise idle,
+pure Python, defaults, the grid's seed; ``mrta bench lookahead-decisions``): 98 decisions in
+the kinematic model: mean 97 ms, median 98 ms, max 0.72 s per decision (the first, which
+builds the plan; with ``targeted=0, ruin=0`` in the same run: 92 decisions, mean 58 ms, max
+0.50 s); in physics 87 decisions, mean 103 ms, max 0.72 s; 5 robots x ``t06_w00``: mean 23
+ms, max 86 ms. At scale: ``mrta bench lookahead-scale`` (50 to 1,000 robots on random
+worlds, beside the online Hungarian and greedy in the same run) and ``mrta bench allocators
+--mode episodes``. The planner of earlier versions (rollout at every new plan, whole-plan
+annealing with no cap, the same steps for any team) is
+``lookahead[start=rollout,replan=rebuild,window=0,work=0,budget_team=0]``.
 
 **Measured** (``mrta evaluate --grid thesis``, 10 worlds per point, mean completion time):
 the README's tables give the figures of the final code in both models (the physics ones
@@ -233,11 +279,13 @@ class LookaheadAllocator(SnapshotAllocator):
     ``"rollout"``, ``"greedy"`` or ``"hungarian"``), ``rollout_limit`` (the largest
     estimated rollout, in distance comparisons, that ``start="auto"`` builds, >= 0),
     ``replan`` (what a board change does: ``"auto"``, ``"repair"`` or ``"rebuild"``),
-    ``window`` (robots per annealing window, >= 0; 0: whole plans always), ``uncross`` (swap
-    crossing claims, step 5 of the module docstring), ``focus`` (0 to 1: the probability
-    that an annealing step takes its inspection from the critical robot, step 4),
-    ``targeted``, ``ruin`` (0 to 1: the shares of annealing steps that move an inspection to
-    its best insertion, or ruin and recreate ``ruin_size`` inspections, >= 1; step 4),
+    ``window`` (robots per annealing window, >= 0; 0: whole plans always), ``budget_team``
+    (the team size the step budgets are given for, >= 0; 0: the same steps for any team),
+    ``uncross`` (swap crossing claims, step 4 of the module docstring), ``focus`` (0 to 1:
+    the probability that an annealing step takes its inspection from the critical robot,
+    step 3), ``targeted``, ``ruin`` (0 to 1: the shares of annealing steps that move an
+    inspection to its best insertion, or ruin and recreate ``ruin_size`` inspections, >= 1;
+    step 3),
     ``retire`` as in :class:`~policies.common.snapshot.SnapshotAllocator` (default
     ``"when_useless"``: a robot whose plan is empty retires).
 
@@ -259,9 +307,10 @@ class LookaheadAllocator(SnapshotAllocator):
         self.targeted = _share("targeted", targeted)
         self.ruin = _share("ruin", ruin)
         self.ruin_size = _positive_int("ruin_size", ruin_size)
-        if not isinstance(uncross, (bool, np.bool_)):
-            raise ValueError(f"lookahead option uncross must be True or False, got {uncross!r}")
-        self.uncross = bool(uncross)
+        if not isinstance(uncross, (bool, np.bool_)) and uncross != "lists":
+            raise ValueError("lookahead option uncross must be True, False or 'lists', got "
+                             f"{uncross!r}")
+        self.uncross: bool | str = uncross if uncross == "lists" else bool(uncross)
         self.candidates = _positive_int("candidates", candidates)
         self.plan_iterations = _positive_int("plan_iterations", plan_iterations, True)
         self.iterations = _positive_int("iterations", iterations, True)
@@ -370,12 +419,17 @@ class LookaheadAllocator(SnapshotAllocator):
                 wants[j] = key
         assignment = np.full(len(snap.agents), -1, dtype=np.int64)
         claims = [(r, j) for j, (_, r) in wants.items()]
+        planned = {j: r for r, j in claims}  # whose list each claimed task heads
         if self.uncross:
             claims = uncrossed(claims, np.asarray(snap.robot_xy, dtype=float),
                                 np.asarray(b.task_xy, dtype=float), snap.eligible)
+        rests = {r: lists[planned[j]][1:] for r, j in claims}
+        keep = {r: lists[r][1:] for r, _ in claims}
         for r, j in claims:
             assignment[r] = j
-            lists[r] = lists[r][1:]
+            # a swapped claim: its robot keeps its own list ("claims"), or takes over the
+            # whole list of the robot it swapped with ("lists")
+            lists[r] = rests[r] if self.uncross == "lists" else keep[r]
         self.plan = lists
         return Decision(actions=snap.actions(assignment),
                         messages=snap.performed() + snap.accepts(assignment),

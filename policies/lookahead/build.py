@@ -30,15 +30,32 @@ __all__ = ["CONSTRUCTIONS", "greedy_plan", "hungarian_plan"]
 Match = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 
+SMALL = 64  # pairs up to which the greedy matching runs in plain Python (same result)
+
+
 def _greedy_match(dist: np.ndarray, eligible: np.ndarray) -> np.ndarray:
-    return greedy_matching(dist, eligible).assignment
+    """Closest pair first over the eligible pairs (ties: lower row, then lower column)."""
+    if dist.size > SMALL:
+        return greedy_matching(dist, eligible).assignment
+    out = np.full(dist.shape[0], -1, dtype=np.int64)
+    pairs = sorted((d, i, c) for (i, c), d, ok in zip(np.ndindex(*dist.shape),
+                                                       dist.flat, eligible.flat) if ok)
+    used: set[int] = set()
+    for _, i, c in pairs:
+        if out[i] < 0 and c not in used:
+            out[i] = c
+            used.add(c)
+    return out
 
 
 def _nearest(d: np.ndarray, ids: np.ndarray, k: int) -> np.ndarray:
-    """The ``k`` of ``ids`` with the smallest distances ``d`` (m; ties: the lower id)."""
+    """The ``k`` of ``ids`` (increasing) with the smallest distances ``d`` (m; ties: the
+    lower id), in time linear in ``len(ids)``."""
     if len(ids) <= k:
         return ids
-    return ids[np.lexsort((ids, d))[:k]]
+    kth = np.partition(d, k - 1)[k - 1]
+    below = ids[d < kth]
+    return np.concatenate([below, ids[d == kth][:k - len(below)]])
 
 
 def _simulate(state: PlanState, match: Match) -> list[list[int]]:
@@ -55,8 +72,10 @@ def _simulate(state: PlanState, match: Match) -> list[list[int]]:
     free = [r for r in range(m) if state.ready[r] < math.inf and state.place[r] >= n]
     # distances from every place a robot can be at (the tasks, then the free robots'
     # positions now) to the tasks, m
-    rows = np.array(state.dist[:n] + [state.dist[n + r] for r in free],
-                    dtype=float).reshape(n + len(free), n)
+    tasks = state.task_dist if state.task_dist is not None else state.dist[:n]
+    rows = np.concatenate([np.asarray(tasks, dtype=float).reshape(n, n),
+                           np.array([state.dist[n + r] for r in free],
+                                    dtype=float).reshape(len(free), n)])
     row_of = {r: n + i for i, r in enumerate(free)}
     ban = np.zeros((m, n), dtype=bool)
     for r in state.in_play():

@@ -95,6 +95,7 @@ class Trace:
         self.occ: list[list[Occupation]] = [[] for _ in range(state.m)]
         self.finish = [state.now] * state.m
         self.tot = [0.0] * state.m
+        self.prefix: list[list[float]] = [[0.0] for _ in range(state.m)]  # sums of ends
         self.total = 0.0
         self.by_task: list[list[tuple[int, int]]] = [[] for _ in range(state.n)]
         self.offset = [1 if h >= 0 and t < math.inf else 0
@@ -120,17 +121,20 @@ class Trace:
             self.lists[r] = list(lists[r])
             self.occ[r] = occ
             self.finish[r] = occ[-1][5] if occ else self.state.now
-            self.tot[r] = math.fsum(o[5] for o in occ)
+            acc, sums = 0.0, [0.0]
+            for o in occ:
+                acc += o[5]
+                sums.append(acc)
+            self.prefix[r] = sums
+            self.tot[r] = acc
             for i, o in enumerate(occ):
                 added.setdefault(o[0], []).append((r, i))
         touched.update(added)
-        occ_of = self.occ
-        for k in touched:
+        for k in touched:  # (in no particular order: the activation reads them all)
             rows = [(r, i) for r, i in self.by_task[k] if r not in changed]
             rows += added.get(k, [])
-            rows.sort(key=lambda ri: _try_key(occ_of[ri[0]][ri[1]], ri[0]))
             self.by_task[k] = rows
-        self.total = math.fsum(self.tot)
+        self.total = math.fsum(self.tot)  # exact: no drift over many commits
 
     def evaluate(self, lists: list[list[int]], changed: Iterable[int],
                  whole: bool = False) -> Delta:
@@ -161,6 +165,7 @@ class _Run:
         self.nxt: dict[int, int] = {}
         self.pending: dict[int, tuple[float, float]] = {}  # a dirty waiter's try: (s, first)
         self.new: dict[int, list[Occupation]] = {}
+        self.sums: dict[int, float] = {}  # each dirty robot's sum of inspection ends, s
         self.units = 0
 
     def push(self, key: Key, kind: int, a: int = 0, b: int = 0) -> None:
@@ -190,10 +195,12 @@ class _Run:
             self.cur[r] = h
             self.holder[h] = r
             self.new[r] = [(h, _BEFORE, 0.0, _BEFORE, -2, s.ready[r], h)]
+            self.sums[r] = 0.0 + s.ready[r]
             self.push((s.ready[r], 0.0, r), _REL, -1)
         else:
             self.cur[r] = -1
             self.new[r] = []
+            self.sums[r] = 0.0
             first = s.dist[s.place[r]][new[0]] if new else 0.0
             self.push((s.ready[r], first, r), _REL, -1)
 
@@ -204,6 +211,7 @@ class _Run:
         last = self.t.occ[r][oi - 1]
         self.dirty.add(r)
         self.new[r] = self.t.occ[r][:oi]
+        self.sums[r] = self.t.prefix[r][oi]
         self.place[r], self.cur[r], self.nxt[r] = last[0], -1, i
         self.mark(r, oi)
         self.try_next(r, key)
@@ -223,6 +231,7 @@ class _Run:
         o = self.t.occ[r][oi]
         self.dirty.add(r)
         self.new[r] = self.t.occ[r][:oi]
+        self.sums[r] = self.t.prefix[r][oi]
         self.place[r], self.cur[r] = o[6], -1
         self.nxt[r] = oi - self.t.offset[r] + 1
         self.pending[r] = (o[1], o[2])
@@ -241,6 +250,7 @@ class _Run:
         self.cur[r] = k
         self.place[r] = k
         self.new[r].append((k, start, first, t, by, end, origin))
+        self.sums[r] += end
         self.units += 1
         self.push((end, 0.0, r), _REL, -1)
 
@@ -373,17 +383,14 @@ class _Run:
 
     def result(self) -> Delta:
         t, s = self.t, self.s
-        finish = t.finish[:]
+        finish = t.finish[:]  # robots out of play stay at now
         total = t.total
         for r, occ in self.new.items():
             finish[r] = occ[-1][5] if occ else s.now
-            total += math.fsum(o[5] for o in occ) - t.tot[r]
-        play = t.play
-        makespan = max((finish[r] for r in play), default=s.now)
-        critical = -1
-        if makespan > s.now:
-            critical = next(r for r in play if finish[r] == makespan)
-        return Delta(makespan, total, critical, dict(self.new), self.units)
+            total += self.sums[r] - t.tot[r]
+        makespan = max(finish, default=s.now)
+        critical = finish.index(makespan) if makespan > s.now else -1
+        return Delta(max(makespan, s.now), total, critical, dict(self.new), self.units)
 
 
 def nearest_robots(state: PlanState, lists: list[list[int]], robots: list[int], seed: int,

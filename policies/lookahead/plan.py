@@ -38,7 +38,8 @@ class PlanState:
     inspections of task j still to plan; ``banned[r]``: tasks robot r may not plan (inspected
     by it, held by it, or all tasks for a robot out of play). ``task_xy``: the tasks'
     positions (n, 2) m, when known (the window choice of :mod:`policies.lookahead.window`
-    reads them), and ``robot_xy``: the robots' positions now (m, 2) m, when known."""
+    reads them), ``robot_xy``: the robots' positions now (m, 2) m, and ``task_dist``: the
+    task rows of ``dist`` as an (n, n) array, when known (read-only)."""
 
     now: float
     speed: float
@@ -51,6 +52,7 @@ class PlanState:
     banned: list[AbstractSet[int]]
     task_xy: np.ndarray | None = None
     robot_xy: np.ndarray | None = None
+    task_dist: np.ndarray | None = None
 
     @property
     def m(self) -> int:
@@ -81,6 +83,7 @@ class Distances:
     def __init__(self) -> None:
         self._xy = np.zeros((0, 2))
         self._rows: list[list[float]] = []
+        self._array = np.zeros((0, 0))  # the same distances, as one array
         self._robots: dict[int, tuple[float, float, list[float]]] = {}
 
     def tasks(self, task_xy: np.ndarray) -> list[list[float]]:
@@ -95,16 +98,26 @@ class Distances:
                    if xy.shape == old.shape else None)
         if changed is None or 8 * len(changed) > len(xy):
             d = np.hypot(xy[:, None, 0] - xy[None, :, 0], xy[:, None, 1] - xy[None, :, 1])
+            self._array = d
             self._rows = d.tolist()
         else:
-            rows = self._rows
+            rows, d = self._rows, self._array
             for c in changed:
-                rows[c] = np.hypot(xy[c, 0] - xy[:, 0], xy[c, 1] - xy[:, 1]).tolist()
-                col = np.hypot(xy[:, 0] - xy[c, 0], xy[:, 1] - xy[c, 1]).tolist()
-                for i, v in enumerate(col):
+                row = np.hypot(xy[c, 0] - xy[:, 0], xy[c, 1] - xy[:, 1])
+                col = np.hypot(xy[:, 0] - xy[c, 0], xy[:, 1] - xy[c, 1])
+                d[c, :] = row
+                d[:, c] = col
+                rows[c] = row.tolist()
+                for i, v in enumerate(col.tolist()):
                     rows[i][c] = v
         self._xy = xy.copy()
         return self._rows
+
+    def array(self) -> np.ndarray:
+        """The rows of the last :meth:`tasks` as an (n, n) array (m; a read-only view)."""
+        view = self._array.view()
+        view.flags.writeable = False
+        return view
 
     def robot(self, r: int, xy: np.ndarray) -> list[float]:
         """The row of robot ``r`` at ``xy`` (2,) m to every task of the last :meth:`tasks`."""
@@ -167,7 +180,7 @@ def plan_state(snap: Snapshot, speed: float, dwell: float,
     return PlanState(now=float(b.time), speed=float(speed), dwell=float(dwell),
                      dist=task_rows + robot_rows, place=place, ready=ready, holding=holding,
                      need=[int(k) for k in need], banned=banned, task_xy=task_xy,
-                     robot_xy=robot_xy)
+                     robot_xy=robot_xy, task_dist=cache.array())
 
 
 def execute(state: PlanState, lists: list[list[int]],
@@ -321,7 +334,7 @@ def _claim(state: PlanState, r: int, j: int, t: float) -> None:
 def _copy(state: PlanState) -> PlanState:
     return PlanState(state.now, state.speed, state.dwell, state.dist, state.place[:],
                      state.ready[:], state.holding[:], state.need[:], list(state.banned),
-                     state.task_xy, state.robot_xy)
+                     state.task_xy, state.robot_xy, state.task_dist)
 
 
 def rollout_work(state: PlanState, candidates: int) -> int:

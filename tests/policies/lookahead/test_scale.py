@@ -181,6 +181,7 @@ def test_the_distance_cache_gives_fresh_distances():
             xy = rng.uniform(-10, 10, (45, 2))  # more slots
         fresh = np.hypot(xy[:, None, 0] - xy[None, :, 0], xy[:, None, 1] - xy[None, :, 1])
         assert cache.tasks(xy) == fresh.tolist()
+        assert np.array_equal(cache.array(), fresh)
         robot = rng.uniform(-10, 10, 2)
         assert cache.robot(1, robot) == np.hypot(robot[0] - xy[:, 0],
                                                  robot[1] - xy[:, 1]).tolist()
