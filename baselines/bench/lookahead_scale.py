@@ -150,8 +150,10 @@ def _summary(name: str, runs: list[dict[str, Any]], ref: list[dict[str, Any]] | 
     ratio = ""
     if ref is not None:
         ref_t = [t for r in ref for t in r["times"]]
-        ratio = (f" (x{mean / statistics.fmean(ref_t):.0f} / x{top / max(ref_t):.0f} "
-                 "greedy's)")
+        ref_c = [t for r in ref for t in r["cpu"]]
+        ratio = (f" (greedy's x{mean / statistics.fmean(ref_t):.1f} / "
+                 f"x{top / max(ref_t):.1f}; CPU x{fig['cpu_mean'] / statistics.fmean(ref_c):.1f}"
+                 f" / x{fig['cpu_max'] / max(max(ref_c), 1e-9):.1f})")
     done = "" if all(r["all_tasks_complete"] for r in runs) else " NOT ALL COMPLETE"
     line = (f"  {name:<24s} {len(times):6d} decisions, mean {mean * 1e3:8.2f} ms, max "
             f"{top * 1e3:9.1f} ms{ratio} (CPU: mean {fig['cpu_mean'] * 1e3:.2f} ms, max "

@@ -1,9 +1,12 @@
 """The simulated annealing of :mod:`policies.lookahead`'s plans (:func:`anneal`): its cost (the
-planned makespan plus a small share of the mean inspection time, from
-:func:`policies.lookahead.plan.execute`), the robot a step takes an inspection from
+planned makespan plus a small share of the mean inspection time,
+:func:`policies.lookahead.plan.plan_cost`), the robot a step takes an inspection from
 (:func:`pick_source`), and the changes a step makes: an informed one (best insertion,
 :func:`best_insertion`; ruin and recreate, :func:`ruin_recreate`) or a random move or swap
-(:func:`_propose`), each taken back when rejected (:func:`_take_back`).
+(:func:`_propose`), each taken back when rejected (:func:`_take_back`). Small teams evaluate
+every step by a whole simulation (:func:`policies.lookahead.plan.execute`), large ones in
+windows of nearby robots with incremental evaluation
+(:mod:`policies.lookahead.incremental`); what it costs is counted in :class:`Work`.
 """
 
 from __future__ import annotations

@@ -29,8 +29,11 @@ of its later recorded occupations become active at those occupations' starts.
 
 The work unit is :mod:`policies.lookahead.anneal`'s: an evaluation costs the occupations it
 simulates or replays (the dirty robots' and the active tasks'), against P for a whole plan
-of P inspections; measured at 50 to 100 robots on random boards, about 7 to 12 % of P for a
-move of the annealing.
+of P inspections. Measured on random boards for the annealing's moves: a move changes 7 to
+12 % of the occupations at 50 to 100 robots, and its evaluation costs about a third of P in
+units there (the active tasks' replays included; 0.13 to 0.3 ms against 0.5 ms for a whole
+simulation at 100 robots x 100 tasks), about 72 units of 4,000 at 1,000 robots x 1,000
+tasks (0.2 to 0.5 ms against 9 to 13 ms).
 """
 
 from __future__ import annotations
@@ -107,8 +110,7 @@ class Trace:
         """The trace of ``lists`` by a whole simulation, and that simulation as a
         :class:`Delta` (every robot in play)."""
         trace = cls(state)
-        robots = state.in_play()
-        delta = trace.evaluate(lists, robots, whole=True)
+        delta = _record(state, lists)
         trace.commit(lists, delta)
         return trace, delta
 
@@ -391,6 +393,76 @@ class _Run:
         makespan = max(finish, default=s.now)
         critical = finish.index(makespan) if makespan > s.now else -1
         return Delta(max(makespan, s.now), total, critical, dict(self.new), self.units)
+
+
+def _record(state: PlanState, lists: list[list[int]]) -> Delta:
+    """The whole execution of ``lists`` with every occupation recorded: the event loop of
+    :func:`policies.lookahead.plan.execute`, step for step (what
+    ``Trace.evaluate(lists, robots, whole=True)`` also gives, faster)."""
+    dist, inv, dwell, now = state.dist, 1.0 / state.speed, state.dwell, state.now
+    place = state.place[:]
+    cur = state.holding[:]
+    busy = [False] * state.n
+    play = state.in_play()
+    occ: dict[int, list[Occupation]] = {r: [] for r in play}
+    nxt = [0] * state.m
+    pending: dict[int, tuple[float, float]] = {}
+    heap = []
+    for r in play:
+        mine = lists[r]
+        if cur[r] >= 0:
+            busy[cur[r]] = True
+            occ[r].append((cur[r], _BEFORE, 0.0, _BEFORE, -2, state.ready[r], cur[r]))
+        first = dist[place[r]][mine[0]] if cur[r] < 0 and mine else 0.0
+        heap.append((state.ready[r], first, r))
+    heapq.heapify(heap)
+    waiting: dict[int, list[int]] = {}
+    units = 0
+    while heap:
+        t, f, r = heapq.heappop(heap)
+        j = cur[r]
+        if j >= 0:
+            busy[j] = False
+            cur[r] = -1
+            queue = waiting.get(j)
+            if queue:
+                q = min(queue, key=lambda k: (dist[place[k]][j], k))
+                queue.remove(q)
+                busy[j] = True
+                cur[q] = j
+                end = t + dist[place[q]][j] * inv + dwell
+                heapq.heappush(heap, (end, 0.0, q))
+                start, first = pending.pop(q)
+                occ[q].append((j, start, first, t, r, end, place[q]))
+                place[q] = j
+        mine = lists[r]
+        i = nxt[r]
+        if i < len(mine):
+            k = mine[i]
+            nxt[r] = i + 1
+            if busy[k]:
+                waiting.setdefault(k, []).append(r)
+                pending[r] = (t, f)
+            else:
+                busy[k] = True
+                cur[r] = k
+                end = t + dist[place[r]][k] * inv + dwell
+                heapq.heappush(heap, (end, 0.0, r))
+                occ[r].append((k, t, f, t, -1, end, place[r]))
+                place[r] = k
+    finish = [now] * state.m
+    total = 0.0
+    for r, mine in occ.items():
+        units += len(mine)
+        if mine:
+            finish[r] = mine[-1][5]
+        acc = 0.0
+        for o in mine:
+            acc += o[5]
+        total += acc
+    makespan = max(finish, default=now)
+    critical = finish.index(makespan) if makespan > now else -1
+    return Delta(max(makespan, now), total, critical, occ, units)
 
 
 def nearest_robots(state: PlanState, lists: list[list[int]], robots: list[int], seed: int,

@@ -1,10 +1,13 @@
 """The planning model of :mod:`policies.lookahead`, in plain Python lists (fast for the
 small boards of the thesis): the planning state read from a decision's board
-(:func:`plan_state`), a plan's execution (:func:`execute`), the greedy policy's completion
-of an episode (:func:`greedy_completion`), the rollout that builds a plan
-(:func:`rollout_plan`); the simulated annealing that improves a plan is in
-:mod:`policies.lookahead_anneal`. The
-rules are the env's ideal mode in the kinematic motion model; see :mod:`policies.lookahead`.
+(:func:`plan_state`, with the distances kept across decisions by :class:`Distances`), a
+plan's execution (:func:`execute`) and cost (:func:`plan_cost`), the greedy policy's
+completion of an episode (:func:`greedy_completion`), the rollout that builds a plan
+(:func:`rollout_plan`) and its work estimate (:func:`rollout_work`). The fast constructions
+for large boards are in :mod:`policies.lookahead.build`, the repair in
+:mod:`policies.lookahead.repair`, the simulated annealing in :mod:`policies.lookahead.anneal`
+and its incremental evaluation in :mod:`policies.lookahead.incremental`. The rules are the
+env's ideal mode in the kinematic motion model; see :mod:`policies.lookahead`.
 """
 
 from __future__ import annotations

@@ -53,7 +53,7 @@ def test_main_prints_each_policy_the_comparison_and_no_target_for_other_sizes(ca
     for name in ("lookahead[iterations=10,plan_iterations=20]", "hungarian_online",
                  "greedy"):
         assert re.search(rf"^  {re.escape(name)} +\d+ decisions, mean ", out, re.M)
-    assert "greedy's)" in out and "vs best other" in out and "target" not in out
+    assert "(greedy's x" in out and "vs best other" in out and "target" not in out
     assert len(csv.read_text().strip().splitlines()) == 1 + 2 * 3
 
 

@@ -64,6 +64,8 @@ def test_incremental_evaluation_is_the_whole_simulation(grid):
         trace, whole = Trace.build(state, lists)
         makespan, total, _ = execute(state, lists)
         assert whole.makespan == makespan and whole.total == pytest.approx(total)
+        simulated = Trace(state).evaluate(lists, state.in_play(), whole=True)
+        assert simulated.occ == whole.occ and simulated.makespan == makespan
         rnd = random.Random(seed)
         for _ in range(120):
             before = [list(x) for x in lists]
