@@ -217,9 +217,10 @@ def anneal(state: PlanState, lists: list[list[int]], iterations: int,
     may take it, or swaps it with one of another robot's. With ``focus``, ``targeted`` and
     ``ruin`` all 0 it draws exactly as before those options existed.
 
-    With ``window`` > 0 and more than ``2 x window`` robots in play the steps work in
-    windows: :data:`WINDOW_STEPS` steps at a time take their inspections from, and move
-    them among, the ``window`` robots nearest a seed robot
+    With ``window`` > 0, more than ``2 x window`` robots in play and the positions known
+    (``state.task_xy``, ``state.robot_xy``) the steps work in windows: :data:`WINDOW_STEPS`
+    steps at a time take their inspections from, and move them among, the ``window`` robots
+    nearest a seed robot
     (:func:`~policies.lookahead.incremental.nearest_robots`; the seed: the critical robot
     with probability ``focus``, else a robot drawn uniformly), each step evaluated
     incrementally and exactly (:class:`~policies.lookahead.incremental.Trace`: its cost
@@ -231,7 +232,8 @@ def anneal(state: PlanState, lists: list[list[int]], iterations: int,
     robots = [r for r in range(state.m) if state.ready[r] < math.inf]
     if iterations <= 0 or len(robots) == 0 or not any(lists[r] for r in robots):
         return lists
-    if window > 0 and len(robots) > 2 * window:
+    if (window > 0 and len(robots) > 2 * window and state.task_xy is not None
+            and state.robot_xy is not None):
         return _anneal_windows(state, lists, iterations, rnd, focus, targeted, ruin,
                                ruin_size, window, max_work, work)
     lists = [list(x) for x in lists]
