@@ -11,6 +11,7 @@ from their specs (:class:`~policies.spec.AllocatorSpec`).
 | ``random`` | sanity | random valid claims |
 | ``lookahead`` | planner | plans the rest of the episode in the kinematic model at every decision |
 | ``cbba`` | reference | the consensus-based bundle algorithm (Choi, Brunet and How 2009) |
+| ``dplan`` | planner | each robot plans with lookahead on its own belief, bids its next claim |
 | ``learned`` | learned | a trained MaskablePPO policy (needs the ``train`` extra) |
 
 :data:`THESIS` are the thesis's four, :data:`GRID` the allocators of the evaluation grids
@@ -61,6 +62,7 @@ PLUGINS: tuple[str, ...] = (
     "policies.random_claims",
     "policies.lookahead",
     "policies.cbba",
+    "policies.dplan",
     "policies.learned",
 )
 

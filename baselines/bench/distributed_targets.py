@@ -10,19 +10,31 @@ apart), and how many are truncated.
 5/10/15/20 x tasks 6/12/18/24 x 10 worlds) in both coordination modes at loss 0: mean
 completion time per allocator, distributed against ideal.
 
-Both take minutes on one core.
+``python bench/distributed_targets.py planner --csv out.csv --jobs 2`` : the distributed
+planner's targets (issue 32), kinematic, on the 40 shipped worlds with 10 and 20 robots
+(``--robots``, ``--worlds``): ideal lookahead, ``dplan`` at loss 0 (mean within 5% of ideal
+lookahead's), and at loss 0.2 with robot 1 failing at 30 s ``dplan``, ``cbba`` and the four
+thesis allocators in the distributed mode (every task complete; mean at least 10% below the
+best thesis allocator's). CPU time per run is printed beside the numbers.
+
+The first two take minutes on one core; ``planner`` about an hour of CPU.
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import time
 import warnings
+from concurrent.futures import ProcessPoolExecutor
 
 import mrta_env
 import policies
 
 ONLINE = ("spatial_queue", "greedy", "auction", "hungarian_online", "cbba")
+THESIS = ("spatial_queue", "greedy", "auction", "hungarian")
+PLANNER_TOLERANCE = 0.05  # dplan at loss 0: mean at most 5% above ideal lookahead's
+PLANNER_GAIN = 0.10  # dplan at loss 0.2 with a failure: at least 10% below the best thesis
 
 
 def episode(name: str, robots: int, world: str, **env: object) -> dict:
@@ -75,15 +87,87 @@ def loss0(names: list[str], path: str | None) -> None:
             out.writerows(rows)
 
 
+def _planner_run(job: tuple[str, str, int, str]) -> list:
+    """One run of the planner bench: (condition, allocator, robots, world) -> its row."""
+    condition, name, robots, world = job
+    env: dict = {}
+    if condition != "ideal":
+        env["coordination"] = "distributed"
+    if condition == "loss0.2-fail":
+        env.update(radio={"loss": 0.2}, faults={"schedule": [(30.0, 1)]})
+    start = time.process_time()
+    m = episode(name, robots, world, **env)
+    return [condition, name, robots, world, m["completion_time"],
+            bool(m["all_tasks_complete"]), int(m["tasks_stranded"]), bool(m["truncated"]),
+            int(m["conflicts"]), time.process_time() - start]
+
+
+def planner(robot_counts: list[int], worlds: list[str], path: str | None, jobs: int) -> None:
+    """The distributed planner's targets (see the module docstring); ``jobs`` processes."""
+    work = [(c, n, r, w) for r in robot_counts for w in worlds
+            for c, n in [("ideal", "lookahead"), ("loss0", "dplan"), ("loss0.2-fail", "dplan"),
+                         ("loss0.2-fail", "cbba"), *(("loss0.2-fail", t) for t in THESIS)]]
+    wall = time.perf_counter()
+    if jobs > 1:
+        with ProcessPoolExecutor(jobs) as pool:
+            rows = list(pool.map(_planner_run, work, chunksize=1))
+    else:
+        rows = [_planner_run(job) for job in work]
+    print(f"{len(rows)} runs, {sum(r[9] for r in rows):.0f} s CPU, "
+          f"{time.perf_counter() - wall:.0f} s wall, {jobs} process(es)")
+    for robots in robot_counts:
+        cell = {(r[0], r[1]): [x for x in rows if (x[0], x[1], x[2]) == (r[0], r[1], robots)]
+                for r in rows}
+
+        def mean(c: str, n: str, cell: dict = cell) -> float:
+            got = cell[(c, n)]
+            return sum(x[4] for x in got) / len(got)
+
+        ideal, loss0 = mean("ideal", "lookahead"), mean("loss0", "dplan")
+        print(f"robots {robots}, {len(worlds)} worlds, kinematic, seed 0")
+        print(f"  loss 0: ideal lookahead {ideal:.2f} s, dplan {loss0:.2f} s "
+              f"({100 * (loss0 / ideal - 1):+.1f}%; target <= +{100 * PLANNER_TOLERANCE:.0f}%:"
+              f" {'met' if loss0 <= ideal * (1 + PLANNER_TOLERANCE) else 'NOT met'})")
+        thesis = {t: mean("loss0.2-fail", t) for t in THESIS}
+        best = min(thesis, key=thesis.get)
+        for n in ("dplan", "cbba", *THESIS):
+            got = cell[("loss0.2-fail", n)]
+            done = sum(x[5] for x in got)
+            feasible = sum(x[6] == 0 for x in got)
+            print(f"  loss 0.2, robot 1 fails at 30 s: {n:14s} {mean('loss0.2-fail', n):7.2f} s,"
+                  f" complete {done}/{len(got)} ({feasible} feasible), truncated "
+                  f"{sum(x[7] for x in got)}, conflicts {sum(x[8] for x in got) / len(got):.1f}"
+                  f"/run, CPU {sum(x[9] for x in got) / len(got):.1f} s/run")
+        dp = mean("loss0.2-fail", "dplan")
+        allc = all(x[5] for x in cell[("loss0.2-fail", "dplan")])
+        print(f"  dplan vs the best thesis allocator ({best}, {thesis[best]:.2f} s): "
+              f"{100 * (dp / thesis[best] - 1):+.1f}%; target <= -{100 * PLANNER_GAIN:.0f}% "
+              f"and every task complete: "
+              f"{'met' if allc and dp <= thesis[best] * (1 - PLANNER_GAIN) else 'NOT met'}")
+    if path:
+        with open(path, "w", newline="") as f:
+            out = csv.writer(f)
+            out.writerow(["condition", "policy", "robots", "world", "completion_time",
+                          "all_tasks_complete", "tasks_stranded", "truncated", "conflicts",
+                          "cpu_s"])
+            out.writerows(rows)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("what", choices=("failure", "loss0"))
+    p.add_argument("what", choices=("failure", "loss0", "planner"))
     p.add_argument("--loss", type=float, default=0.2, help="radio loss (failure runs)")
     p.add_argument("--policies", default=",".join(ONLINE))
-    p.add_argument("--csv", default=None, help="loss0: write the per-run rows here")
+    p.add_argument("--csv", default=None, help="loss0, planner: write the per-run rows here")
+    p.add_argument("--robots", default="10,20", help="planner: team sizes")
+    p.add_argument("--worlds", default=None, help="planner: world names (default: all 40)")
+    p.add_argument("--jobs", type=int, default=1, help="planner: processes")
     a = p.parse_args(argv)
     names = a.policies.split(",")
-    if a.what == "failure":
+    if a.what == "planner":
+        worlds = a.worlds.split(",") if a.worlds else list(mrta_env.worlds.names())
+        planner([int(r) for r in a.robots.split(",")], worlds, a.csv, max(1, a.jobs))
+    elif a.what == "failure":
         failure(names, a.loss)
     else:
         loss0(names, a.csv)

@@ -1,0 +1,318 @@
+"""The distributed planner's robot: lookahead's planner on the robot's own belief, its next
+claim announced as a bid (:class:`PlannerRobot`).
+
+One robot's handlers, at every step it is woken for (a message, its timer, its own event):
+
+1. **What it heard.** A teammate's ``BID (task, value)`` is its announced next claim (the
+   task its own plan starts with, ``value`` its distance to it, m), kept for
+   ``intent_ttl`` bid windows while the teammate is believed free; an ``ACCEPT`` or a
+   ``PERFORMED`` from it ends it (the belief shows the claim). Everything else it knows is
+   its belief of the board (:class:`~policies.common.protocol.RobotView`): tasks it was
+   told of, inspections it heard of, teammates' claims and last broadcast poses.
+2. **Its planning board** is that belief with every teammate's announced claim taken as
+   made (the teammate holds the task, from its broadcast pose): the lowest bid per task
+   (ties: the lower robot index), unless this robot's own standing bid for that task is
+   lower. So what teammates plan to do next is in the plan, and two robots announcing one
+   task yield as greedy's chain does (the nearest keeps it).
+3. **Planning**, only while free, and only when the planning board changed since its last
+   plan (a claim, an inspection, a task, a teammate lost or announcing), its bid was beaten,
+   or ``patience`` windows passed: lookahead's planner (:class:`~policies.lookahead.
+   LookaheadAllocator`'s construction, repair and annealing) plans the whole team's
+   remaining episode on the planning board; the plan is kept and repaired across the
+   robot's plans.
+4. **Announcing and claiming.** If its plan starts with a task it may claim (its belief),
+   it broadcasts ``BID (task, distance)`` and claims the task ``settle`` bid windows later,
+   if by then no teammate announced a lower bid for it and its belief still lets it claim
+   it (the claim's ``ACCEPT`` goes out with it); else it plans again. A plan that starts
+   with a held task, or with nothing, waits (as lookahead's robots do).
+
+**Its budget**, counted, never timed: each plan is one of lookahead's decisions with the
+robot's step budgets (``robot_plan_iterations`` steps for its first plan,
+``robot_iterations`` for the others, scaled down above ``budget_team`` robots in play) and
+at most ``robot_work`` work units of annealing (:class:`~policies.lookahead.anneal.Work`);
+:attr:`PlannerRobot.work` counts them over the episode, :attr:`PlannerRobot.plans` the
+plans. **Its messages**: at most one BID per plan, and plans happen at most once per step,
+so within a bid window a robot sends at most ``window / control period`` bids; the declared
+:meth:`PlannerRobot.window_budget` (``2 (m + n) + 8``) holds it anyway.
+
+A lost message costs what it costs any allocator: a teammate that missed a bid may claim the
+same task (a conflict the world resolves at the task), one that missed a claim plans as if
+the task were open until a pose broadcast (which carries the held task) says otherwise.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+import zlib
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from mrta_env import BoardView, Status
+from mrta_env.sim.messages import ACCEPT, PERFORMED
+
+from ..common.messages import BID
+from ..common.protocol import RobotAct, RobotProtocol, RobotView
+from ..common.snapshot import Snapshot
+from ..interface import TeamSpec
+from ..lookahead import LookaheadAllocator
+from ..lookahead.anneal import Work, anneal
+from ..lookahead.plan import plan_state
+from .allocator import DistributedPlanner
+from .messages import TEAMPLAN, decode, encode
+
+__all__ = ["BeliefPlanner", "Intent", "PlannerRobot", "dplan_robot", "planning_board"]
+
+
+@dataclass(frozen=True)
+class Intent:
+    """An announced next claim: ``task``, ``value`` (the announcer's distance to it, m),
+    heard or said at ``time`` (s)."""
+
+    task: int
+    value: float
+    time: float
+
+
+class BeliefPlanner(LookaheadAllocator):
+    """Lookahead's planner as a robot runs it: :meth:`plan_team` gives the whole team's plan for
+    a snapshot of the robot's planning board (the construction or the repaired previous
+    plan, then the annealing under the step and work budgets), and :meth:`claimed` takes a
+    claim out of it."""
+
+    def plan_team(self, snap: Snapshot, seed: int | None = None) -> list[list[int]]:
+        """One ordered task list per robot, planned on ``snap`` (see the class); ``seed``
+        reseeds the annealing's draws first (None: they go on from the last plan's)."""
+        team = self.team
+        assert team is not None, "reset(team) first"
+        if seed is not None:
+            self._rnd = random.Random(seed)
+        self.work_last = Work()
+        state = plan_state(snap, team.speed, team.dwell_time, self._distances)
+        lists, steps = self._plan_for(state)
+        playing = len(state.in_play())
+        if self.budget_team and playing > self.budget_team:
+            steps = steps * self.budget_team // playing
+        lists = anneal(state, lists, steps, self._rnd, self.focus, self.targeted, self.ruin,
+                       self.ruin_size, self.window, self.work or None, self.work_last)
+        self.work_total.add(self.work_last)
+        self.plan = lists
+        return lists
+
+    def claimed(self, robot: int, task: int) -> None:
+        """``robot`` claimed ``task``, the head of its list: the plan goes on from there."""
+        if self.plan is not None and self.plan[robot][:1] == [task]:
+            self.plan[robot] = self.plan[robot][1:]
+
+
+def planning_board(board: BoardView, me: int, intents: dict[int, Intent],
+                   mine: Intent | None) -> BoardView:
+    """``board`` (a belief) with the teammates' announced claims taken as made: per task
+    the lowest announced value (ties: the lower robot), from teammates believed free, for a
+    task open in the belief and not inspected by the announcer, unless ``mine`` (this
+    robot's standing announcement) is lower for that task."""
+    best: dict[int, tuple[float, int]] = {}
+    status = np.asarray(board.status)
+    for s, it in intents.items():
+        j = it.task
+        if (s == me or status[s] != Status.FREE or not board.on_board[j]
+                or board.assigned[j] >= 0 or board.inspected[s, j]):
+            continue
+        key = (it.value, s)
+        if j not in best or key < best[j]:
+            best[j] = key
+    if mine is not None and mine.task in best and (mine.value, me) < best[mine.task]:
+        del best[mine.task]
+    if not best:
+        return board
+    status, task, assigned = status.copy(), np.asarray(board.task).copy(), \
+        np.asarray(board.assigned).copy()
+    for j, (_, s) in best.items():
+        status[s], task[s], assigned[j] = Status.ASSIGNED, j, s
+    return replace(board, status=status, task=task, assigned=assigned)
+
+
+def _snapshot(agents: tuple[str, ...], board: BoardView, me: int, mask: np.ndarray
+              ) -> Snapshot:
+    """The planner's snapshot of a planning board: every robot believed in play reports;
+    a free one may claim what is open in the board and not inspected by it (this robot:
+    its own action mask, less what the board has others hold)."""
+    status = np.asarray(board.status)
+    playing = status <= Status.INSPECTING
+    open_ = np.asarray(board.on_board) & (np.asarray(board.assigned) < 0)
+    eligible = ((status == Status.FREE) & playing)[:, None] & open_[None, :] \
+        & ~np.asarray(board.inspected, dtype=bool)
+    eligible[me] = np.asarray(mask, dtype=bool) & open_ & (status[me] == Status.FREE)
+    return Snapshot(board=board, agents=agents, robot_xy=np.asarray(board.poses)[:, :2],
+                    task_xy=board.task_xy, eligible=eligible, inspections=(),
+                    reported=playing)
+
+
+def _fingerprint(board: BoardView) -> bytes:
+    """What of a planning board a plan depends on, but the poses: tasks, inspections,
+    holders, statuses."""
+    parts = (board.on_board, board.remaining, board.assigned, board.status, board.task,
+             board.inspected, board.required)
+    return b"".join(np.ascontiguousarray(p).tobytes() for p in parts)
+
+
+class PlannerRobot(RobotProtocol):
+    """One robot of the distributed planner (see the module docstring): ``team`` its
+    team, ``config`` the :class:`~policies.dplan.allocator.DistributedPlanner` whose
+    options it runs, ``rng`` its own generator (its planner's seed)."""
+
+    def __init__(self, index: int, team: TeamSpec, config: DistributedPlanner,
+                 rng: np.random.Generator) -> None:
+        super().__init__(index, len(team.agents), rng)
+        self.agents = tuple(team.agents)
+        self.settle = config.settle
+        self.intent_ttl = config.intent_ttl
+        self.patience = config.patience
+        self.shared_draws = config.shared_draws
+        self.planner = BeliefPlanner(**config.planner_options())
+        self.planner.reset(team, seed=int(rng.integers(2 ** 63)))
+        self.intents: dict[int, Intent] = {}
+        self.mine: Intent | None = None
+        self.round = 0
+        self.plans = 0
+        self.claims = 0
+        self.yielded = 0
+        self.adopted = 0
+        self._adopted_now = False  # a teammate's plan came in this step
+        self._share: list[tuple] = []  # the team plan to send with my claim
+        self._seen: bytes | None = None  # the planning board of the last plan
+        self._plan_time = -math.inf  # when my planner's plan was made (s), here or sent
+        self._planned_at = -math.inf
+
+    @property
+    def work(self) -> Work:
+        """The planning work of the episode so far (counted)."""
+        return self.planner.work_total
+
+    def window_budget(self, n: int) -> int:
+        """``2 (m + n) + 8``: a robot sends one BID per plan that starts with a claimable
+        task, at most one per step; the rest of a window's bids wait."""
+        return 2 * (self.m + n) + 8
+
+    # ----------------------------------------------------------------- the step
+    def act(self, view: RobotView) -> RobotAct:
+        b = view.board
+        if int(b.status[self.index]) > Status.INSPECTING:
+            return RobotAct(wake=math.inf)
+        self._adopted_now = False
+        self._hear(view)
+        if not view.free:
+            self.mine = None
+            return RobotAct(wake=math.inf)  # woken again by its own inspection or refusal
+        w = view.bid_window
+        mine = self.mine
+        if mine is not None:
+            beaten = self._beaten(view, mine)
+            if not beaten and view.time + 1e-9 >= mine.time + self.settle * w:
+                return self._claim(mine.task)
+            if not beaten:
+                return RobotAct(wake=mine.time + self.settle * w)
+            self.mine = None
+            self.yielded += 1
+        if not view.mask.any():
+            return RobotAct()  # nothing to claim now: mail (or the timer set) wakes me
+        board = planning_board(b, self.index, self.intents, None)
+        # news is a change of the belief (not of the teammates' bids: their claims, with
+        # their plans, follow within the settle time)
+        seen = _fingerprint(b) + np.packbits(view.mask).tobytes()
+        if self._adopted_now:
+            # a teammate's plan, made since the news that came with it: follow it
+            self._seen, self._planned_at = seen, view.time
+            return self._announce(view, board, self.planner.plan, share=False)
+        due = self._planned_at + self.patience * w
+        if seen == self._seen and view.time + 1e-9 < due:
+            return RobotAct(wake=due if self._work_left(view) else math.inf)
+        return self._plan(view, board, seen)
+
+    def _hear(self, view: RobotView) -> None:
+        """Keep the teammates' announced claims (see the module docstring, 1)."""
+        for msg in view.inbox:
+            if msg.kind == BID.name and msg.sender != self.index:
+                task = int(msg.payload[0])
+                if task < len(view.mask):
+                    self.intents[msg.sender] = Intent(task, float(msg.payload[1]), msg.sent)
+                else:
+                    self.intents.pop(msg.sender, None)
+            elif msg.kind in (ACCEPT.name, PERFORMED.name):
+                self.intents.pop(msg.sender, None)
+            elif msg.kind == TEAMPLAN.name and msg.sent > self._plan_time:
+                self._adopt(decode(msg.payload, self.m, len(view.mask)), msg.sent)
+        oldest = view.time - self.intent_ttl * view.bid_window - 1e-9
+        status = np.asarray(view.board.status)
+        self.intents = {s: it for s, it in self.intents.items()
+                        if it.time >= oldest and status[s] == Status.FREE}
+
+    def _adopt(self, lists: dict[int, list[int]], sent: float) -> None:
+        """A teammate's team plan, newer than mine: my planner goes on from its lists (the
+        next plan repairs them for my belief)."""
+        plan = self.planner.plan
+        plan = [[] for _ in range(self.m)] if plan is None else [x[:] for x in plan]
+        for r, mine in lists.items():
+            plan[r] = mine
+        self.planner.plan = plan
+        self._plan_time = sent
+        self._adopted_now = True
+        self.adopted += 1
+
+    def _beaten(self, view: RobotView, mine: Intent) -> bool:
+        """Whether my announced claim no longer stands: my belief no longer lets me claim
+        the task, or a teammate announced a lower bid for it (ties: the lower index)."""
+        if not view.mask[mine.task]:
+            return True
+        return any(it.task == mine.task and (it.value, s) < (mine.value, self.index)
+                   for s, it in self.intents.items())
+
+    def _work_left(self, view: RobotView) -> bool:
+        """Whether some task in my belief is open to me or may become so."""
+        b = view.board
+        return bool((np.asarray(b.on_board) & ~np.asarray(b.inspected[self.index])).any()
+                    or b.more_arrivals)
+
+    def _plan(self, view: RobotView, board: BoardView, seen: bytes) -> RobotAct:
+        """Plan on ``board``; announce the head of my list when I may claim it."""
+        snap = _snapshot(self.agents, board, self.index, view.mask)
+        seed = zlib.crc32(seen + np.float64(view.time).tobytes()) if self.shared_draws \
+            else None
+        lists = self.planner.plan_team(snap, seed)
+        self.plans += 1
+        self._seen, self._planned_at, self._plan_time = seen, view.time, view.time
+        return self._announce(view, board, lists, share=True)
+
+    def _announce(self, view: RobotView, board: BoardView, lists: list[list[int]] | None,
+                  share: bool) -> RobotAct:
+        """Announce the head of my list in ``lists`` when I may claim it (``share``: with
+        the team plan), else wait."""
+        mine = lists[self.index] if lists is not None and len(lists) == self.m else []
+        head = mine[0] if mine else -1
+        w = view.bid_window
+        wake = view.time + self.patience * w if self._work_left(view) else math.inf
+        if head < 0 or not view.mask[head] or board.assigned[head] >= 0:
+            return RobotAct(wake=wake)  # the plan has me wait (or do nothing)
+        value = float(np.hypot(*(np.asarray(view.xy, float) - board.task_xy[head])))
+        self.round += 1
+        self.mine = Intent(head, value, view.time)
+        self._share = [(TEAMPLAN, p, None) for p in encode(lists)] if share else []
+        if self.settle == 0:
+            return self._claim(head)
+        return RobotAct(messages=[(BID, (head, value), self.round % 256)],
+                        wake=view.time + self.settle * w)
+
+    def _claim(self, task: int) -> RobotAct:
+        """Claim ``task``; the team plan it came from goes out with the claim's ACCEPT."""
+        self.planner.claimed(self.index, task)
+        self.mine = None
+        self.claims += 1
+        share, self._share = self._share, []
+        return RobotAct(claim=task, messages=share, wake=math.inf)
+
+
+def dplan_robot(allocator: DistributedPlanner, index: int, team: TeamSpec,
+                rng: np.random.Generator) -> PlannerRobot:
+    """Robot ``index``'s protocol with ``allocator``'s options (the spec's robot factory)."""
+    return PlannerRobot(index, team, allocator, rng)
