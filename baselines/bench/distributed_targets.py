@@ -104,18 +104,49 @@ def _planner_run(job: tuple[str, str, int, str]) -> list:
 
 def planner(robot_counts: list[int], worlds: list[str], path: str | None, jobs: int) -> None:
     """The distributed planner's targets (see the module docstring); ``jobs`` processes."""
-    work = [(c, n, r, w) for r in robot_counts for w in worlds
+    work = [(c, n, r, w) for w in worlds for r in robot_counts
             for c, n in [("ideal", "lookahead"), ("loss0", "dplan"), ("loss0.2-fail", "dplan"),
                          ("loss0.2-fail", "cbba"), *(("loss0.2-fail", t) for t in THESIS)]]
     wall = time.perf_counter()
-    if jobs > 1:
-        with ProcessPoolExecutor(jobs) as pool:
-            rows = list(pool.map(_planner_run, work, chunksize=1))
-    else:
-        rows = [_planner_run(job) for job in work]
+    rows: list[list] = []
+    out = None
+    if path:  # rows are written as they come: an interrupted bench keeps what it ran
+        f = open(path, "w", newline="")  # noqa: SIM115
+        out = csv.writer(f)
+        out.writerow(["condition", "policy", "robots", "world", "completion_time",
+                      "all_tasks_complete", "tasks_stranded", "truncated", "conflicts",
+                      "cpu_s"])
+    with ProcessPoolExecutor(jobs) as pool:
+        for row in (pool.map(_planner_run, work) if jobs > 1 else map(_planner_run, work)):
+            rows.append(row)
+            if out is not None:
+                out.writerow(row)
+                f.flush()
+    if path:
+        f.close()
     print(f"{len(rows)} runs, {sum(r[9] for r in rows):.0f} s CPU, "
           f"{time.perf_counter() - wall:.0f} s wall, {jobs} process(es)")
-    for robots in robot_counts:
+    summarize(rows)
+
+
+PLANNER_RUNS = 2 + 2 + len(THESIS)  # runs per world and team size
+
+
+def read_rows(path: str) -> list[list]:
+    """The rows of a planner bench CSV, of the (world, team) cells it ran whole."""
+    with open(path, newline="") as f:
+        rows = [[r[0], r[1], int(r[2]), r[3], float(r[4]), r[5] == "True", int(r[6]),
+                 r[7] == "True", int(r[8]), float(r[9])] for r in list(csv.reader(f))[1:]]
+    count: dict[tuple, int] = {}
+    for r in rows:
+        count[(r[2], r[3])] = count.get((r[2], r[3]), 0) + 1
+    return [r for r in rows if count[(r[2], r[3])] == PLANNER_RUNS]
+
+
+def summarize(rows: list[list]) -> None:
+    """Print the planner targets of the bench's rows (see the module docstring)."""
+    for robots in sorted({r[2] for r in rows}):
+        worlds = sorted({r[3] for r in rows if r[2] == robots})
         cell = {(r[0], r[1]): [x for x in rows if (x[0], x[1], x[2]) == (r[0], r[1], robots)]
                 for r in rows}
 
@@ -144,13 +175,6 @@ def planner(robot_counts: list[int], worlds: list[str], path: str | None, jobs: 
               f"{100 * (dp / thesis[best] - 1):+.1f}%; target <= -{100 * PLANNER_GAIN:.0f}% "
               f"and every task complete: "
               f"{'met' if allc and dp <= thesis[best] * (1 - PLANNER_GAIN) else 'NOT met'}")
-    if path:
-        with open(path, "w", newline="") as f:
-            out = csv.writer(f)
-            out.writerow(["condition", "policy", "robots", "world", "completion_time",
-                          "all_tasks_complete", "tasks_stranded", "truncated", "conflicts",
-                          "cpu_s"])
-            out.writerows(rows)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -162,10 +186,17 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--robots", default="10,20", help="planner: team sizes")
     p.add_argument("--worlds", default=None, help="planner: world names (default: all 40)")
     p.add_argument("--jobs", type=int, default=1, help="planner: processes")
+    p.add_argument("--summary", default=None, help="planner: print the targets of this CSV "
+                   "(the worlds it ran whole) instead of running")
     a = p.parse_args(argv)
     names = a.policies.split(",")
-    if a.what == "planner":
-        worlds = a.worlds.split(",") if a.worlds else list(mrta_env.worlds.names())
+    if a.what == "planner" and a.summary:
+        summarize(read_rows(a.summary))
+    elif a.what == "planner":
+        # tiers interleaved (t06_w00, t12_w00, ..., t06_w01, ...): a bench cut short has
+        # run a balanced share of them
+        worlds = a.worlds.split(",") if a.worlds else sorted(
+            mrta_env.worlds.names(), key=lambda w: (w.split("_")[1], w))
         planner([int(r) for r in a.robots.split(",")], worlds, a.csv, max(1, a.jobs))
     elif a.what == "failure":
         failure(names, a.loss)

@@ -12,7 +12,6 @@ import policies
 from policies.common.messages import BID
 from policies.dplan.robot import PlannerRobot
 
-
 # a small board (x m, y m, inspections): episodes of seconds
 BOARD = [(-4.0, -3.0, 2), (3.5, -1.0, 3), (-1.5, 4.0, 1), (5.0, 5.0, 2), (0.5, -5.5, 2),
          (-6.0, 2.0, 1)]
