@@ -1,10 +1,38 @@
-"""The distributed planner's configuration and its ideal mode: :class:`DistributedPlanner`.
+"""The distributed planner: lookahead's planner run by every robot on its own belief
+(:class:`DistributedPlanner`, the plug-in ``dplan``).
 
-In ``coordination="ideal"`` it *is* :class:`~policies.lookahead.LookaheadAllocator` (the
-same options, the same decisions, bit for bit): the team-wide planner that each robot of
-the distributed mode runs on its own belief. The options that only the distributed mode
-reads are each robot's planning budget and the timing of its claims (see
-:mod:`policies.dplan.robot`).
+**Ideal mode.** In ``coordination="ideal"`` it *is* :class:`~policies.lookahead.
+LookaheadAllocator` (the same options, the same decisions, bit for bit): the team-wide
+planner. The options that only the distributed mode reads are each robot's planning budget
+and the timing of its claims.
+
+**Distributed mode** (:class:`policies.dplan.robot.PlannerRobot`, message by message in
+that module). Each robot keeps its own copy of lookahead's planner and plans the whole
+team's remaining episode from its **own belief** (the tasks it was told of, the inspections
+and claims it heard of, its teammates' last broadcast poses; never the simulator's truth),
+with the claims its teammates announced taken as made. It plans only while free, and only
+when its belief changed (or after ``patience`` windows). What it **sends**: the claim its
+plan starts with, as a ``BID (task, distance)``; ``settle`` bid windows later, unless a
+teammate announced the same task from nearer (greedy's chain rule: the nearest keeps it), it
+claims the task and sends, with the claim's ``ACCEPT``, the team plan it acted on
+(``TEAMPLAN``, :mod:`policies.dplan.messages`: one ordered task list per robot). A teammate
+that receives a plan newer than its own goes on from it: a free one follows its list's head
+without planning (the sender planned for it), and its next plan repairs and improves that
+plan rather than its own older one, so that the team's plans stay one chain of improvements
+as in the ideal mode, not m diverging ones.
+
+**Budget**, counted, never timed (the same seed gives the same episode): each plan is one of
+lookahead's decisions with a plan kept and repaired across the robot's plans
+(``replan="repair"``), ``robot_plan_iterations`` annealing steps for its first plan and
+``robot_iterations`` for the others (scaled down above ``budget_team`` robots in play), at
+most ``robot_work`` work units of annealing per plan, and the rollout for a first plan only
+where its estimate fits ``robot_rollout_limit``. The annealing's draws are seeded by the
+planning board and the time (``shared_draws``), so robots that plan on the same belief at
+the same instant plan alike. **Messages**: at most one BID per plan and one team plan (one
+part up to 20 robots) per claim, within the default window budget ``2 (m + n) + 8``.
+
+**Measured** (kinematic, seed 0, ``mrta bench distributed-targets planner``; the figures
+with their conditions are in ``docs/allocators.md``).
 """
 
 from __future__ import annotations

@@ -13,7 +13,7 @@ from policies import Allocator, Broadcast, Decision, TeamSpec
 def test_every_scripted_name_builds_an_allocator():
     assert set(policies.ALLOCATORS) == {"spatial_queue", "greedy", "auction", "hungarian",
                                         "hungarian_online", "random", "lookahead", "cbba",
-                                        "learned"}
+                                        "dplan", "learned"}
     for name in [s.name for s in policies.specs() if s.kind != "learned"]:
         alloc = policies.make_allocator(name)
         assert isinstance(alloc, Allocator) and alloc.name == name
