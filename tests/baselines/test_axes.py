@@ -68,9 +68,9 @@ def test_bad_axis_values_get_one_line_naming_the_flag(argv, expected, capsys):
 @pytest.mark.parametrize("argv, expected", [
     (["--robots", "5,10", "--failures", "0,5"],
      "mrta evaluate: --failures: 5 failing robots leave none of the smallest team (5 robots)"),
-    (["--policies", "greedy,learned", "--coordination", "ideal,distributed"],
+    (["--policies", "greedy,lookahead", "--coordination", "ideal,distributed"],
      "mrta evaluate: --coordination: distributed needs allocators with a distributed "
-     "protocol; learned has none"),
+     "protocol; lookahead has none"),
 ])
 def test_grid_wide_axis_errors_come_before_any_run(argv, expected, tmp_path, capsys):
     out = tmp_path / "out"
