@@ -102,11 +102,14 @@ def _planner_run(job: tuple[str, str, int, str]) -> list:
             int(m["conflicts"]), time.process_time() - start]
 
 
-def planner(robot_counts: list[int], worlds: list[str], path: str | None, jobs: int) -> None:
-    """The distributed planner's targets (see the module docstring); ``jobs`` processes."""
+def planner(robot_counts: list[int], worlds: list[str], path: str | None, jobs: int,
+            only: set[str] | None = None) -> None:
+    """The distributed planner's targets (see the module docstring); ``jobs`` processes;
+    ``only``: run only these allocators' rows (merge CSVs with ``--summary``)."""
     work = [(c, n, r, w) for w in worlds for r in robot_counts
             for c, n in [("ideal", "lookahead"), ("loss0", "dplan"), ("loss0.2-fail", "dplan"),
-                         ("loss0.2-fail", "cbba"), *(("loss0.2-fail", t) for t in THESIS)]]
+                         ("loss0.2-fail", "cbba"), *(("loss0.2-fail", t) for t in THESIS)]
+            if only is None or n in only]
     wall = time.perf_counter()
     rows: list[list] = []
     out = None
@@ -126,17 +129,25 @@ def planner(robot_counts: list[int], worlds: list[str], path: str | None, jobs: 
         f.close()
     print(f"{len(rows)} runs, {sum(r[9] for r in rows):.0f} s CPU, "
           f"{time.perf_counter() - wall:.0f} s wall, {jobs} process(es)")
-    summarize(rows)
+    if only is None:
+        summarize(rows)
 
 
 PLANNER_RUNS = 2 + 2 + len(THESIS)  # runs per world and team size
 
 
-def read_rows(path: str) -> list[list]:
-    """The rows of a planner bench CSV, of the (world, team) cells it ran whole."""
-    with open(path, newline="") as f:
-        rows = [[r[0], r[1], int(r[2]), r[3], float(r[4]), r[5] == "True", int(r[6]),
-                 r[7] == "True", int(r[8]), float(r[9])] for r in list(csv.reader(f))[1:]]
+def read_rows(paths: str) -> list[list]:
+    """The rows of planner bench CSVs (comma-separated paths; a later file's row replaces
+    an earlier one of the same condition, allocator, team and world), of the (world, team)
+    cells they ran whole."""
+    merged: dict[tuple, list] = {}
+    for path in paths.split(","):
+        with open(path, newline="") as f:
+            for r in list(csv.reader(f))[1:]:
+                row = [r[0], r[1], int(r[2]), r[3], float(r[4]), r[5] == "True", int(r[6]),
+                       r[7] == "True", int(r[8]), float(r[9])]
+                merged[tuple(row[:4])] = row
+    rows = list(merged.values())
     count: dict[tuple, int] = {}
     for r in rows:
         count[(r[2], r[3])] = count.get((r[2], r[3]), 0) + 1
@@ -186,8 +197,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--robots", default="10,20", help="planner: team sizes")
     p.add_argument("--worlds", default=None, help="planner: world names (default: all 40)")
     p.add_argument("--jobs", type=int, default=1, help="planner: processes")
-    p.add_argument("--summary", default=None, help="planner: print the targets of this CSV "
-                   "(the worlds it ran whole) instead of running")
+    p.add_argument("--summary", default=None, help="planner: print the targets of these "
+                   "CSVs (comma-separated, later rows replace earlier ones; the cells they ran "
+                   "whole) instead of running")
+    p.add_argument("--only", default=None, help="planner: run only these allocators' rows")
     a = p.parse_args(argv)
     names = a.policies.split(",")
     if a.what == "planner" and a.summary:
@@ -197,7 +210,8 @@ def main(argv: list[str] | None = None) -> int:
         # run a balanced share of them
         worlds = a.worlds.split(",") if a.worlds else sorted(
             mrta_env.worlds.names(), key=lambda w: (w.split("_")[1], w))
-        planner([int(r) for r in a.robots.split(",")], worlds, a.csv, max(1, a.jobs))
+        planner([int(r) for r in a.robots.split(",")], worlds, a.csv, max(1, a.jobs),
+                set(a.only.split(",")) if a.only else None)
     elif a.what == "failure":
         failure(names, a.loss)
     else:

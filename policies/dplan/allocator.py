@@ -75,7 +75,9 @@ class DistributedPlanner(LookaheadAllocator):
     work left waits for news before it plans again), ``shared_draws`` (each plan's annealing
     draws are seeded by its planning board and the time, not by the robot: robots that
     plan on the same board at the same instant plan alike; False: each robot's own
-    generator). ``retire`` as in lookahead (default
+    generator), ``stall`` (bid windows after which a teammate believed free that does not
+    claim the open task its plan starts with is planned around, see
+    :mod:`policies.dplan.robot`). ``retire`` as in lookahead (default
     ``"when_useless"``: the env retires a robot that can inspect nothing more)."""
 
     name = "dplan"
@@ -83,7 +85,7 @@ class DistributedPlanner(LookaheadAllocator):
     def __init__(self, *, robot_plan_iterations: int = 1000, robot_iterations: int = 300,
                  robot_work: int = 150_000, robot_rollout_limit: int = 500_000,
                  settle: float = 0.2, intent_ttl: float = 2.0, patience: float = 4.0,
-                 shared_draws: bool = True, **lookahead: Any) -> None:
+                 shared_draws: bool = True, stall: float = 8.0, **lookahead: Any) -> None:
         super().__init__(**lookahead)
         self.robot_plan_iterations = _count("robot_plan_iterations", robot_plan_iterations)
         self.robot_iterations = _count("robot_iterations", robot_iterations)
@@ -92,6 +94,7 @@ class DistributedPlanner(LookaheadAllocator):
         self.settle = _windows("settle", settle)
         self.intent_ttl = _windows("intent_ttl", intent_ttl)
         self.patience = _windows("patience", patience)
+        self.stall = _windows("stall", stall)
         if not isinstance(shared_draws, bool):
             raise ValueError(f"dplan option shared_draws must be True or False, got "
                              f"{shared_draws!r}")
@@ -116,5 +119,5 @@ class DistributedPlanner(LookaheadAllocator):
                 f"robot_iterations={self.robot_iterations}, robot_work={self.robot_work}, "
                 f"robot_rollout_limit={self.robot_rollout_limit}, settle={self.settle!r}, "
                 f"intent_ttl={self.intent_ttl!r}, patience={self.patience!r}, "
-                f"shared_draws={self.shared_draws!r}; "
+                f"shared_draws={self.shared_draws!r}, stall={self.stall!r}; "
                 f"{super().__repr__()})")

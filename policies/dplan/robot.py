@@ -20,7 +20,13 @@ One robot's handlers, at every step it is woken for (a message, its timer, its o
    LookaheadAllocator`'s construction, repair and annealing) plans the whole team's
    remaining episode on the planning board; the plan is kept and repaired across the
    robot's plans.
-4. **Announcing and claiming.** If its plan starts with a task it may claim (its belief),
+4. **Stalls.** A teammate believed free whose list in this robot's plan starts with an open
+   task it has not claimed for ``stall`` bid windows will not claim it (its belief differs;
+   most often it inspected the task and the news was lost): the planning board takes the
+   task as inspected by it until the task is claimed or complete, so that the plan gives it
+   to someone else (without this, beliefs that disagree on who inspected a task could each
+   plan its last inspection for another robot, and nobody would go).
+5. **Announcing and claiming.** If its plan starts with a task it may claim (its belief),
    it broadcasts ``BID (task, distance)`` and claims the task ``settle`` bid windows later,
    if by then no teammate announced a lower bid for it and its belief still lets it claim
    it (the claim's ``ACCEPT`` goes out with it); else it plans again. A plan that starts
@@ -170,6 +176,10 @@ class PlannerRobot(RobotProtocol):
         self.intent_ttl = config.intent_ttl
         self.patience = config.patience
         self.shared_draws = config.shared_draws
+        self.stall = config.stall
+        self.skipped = 0  # the most stalls skipped at once
+        self._waiting: dict[tuple[int, int], float] = {}  # (teammate, task) -> since (s)
+        self._skips: set[tuple[int, int]] = set()
         self.planner = BeliefPlanner(**config.planner_options())
         self.planner.reset(team, seed=int(rng.integers(2 ** 63)))
         self.intents: dict[int, Intent] = {}
@@ -217,7 +227,7 @@ class PlannerRobot(RobotProtocol):
             self.yielded += 1
         if not view.mask.any():
             return RobotAct()  # nothing to claim now: mail (or the timer set) wakes me
-        board = planning_board(b, self.index, self.intents, None)
+        board = self._skipping(view, planning_board(b, self.index, self.intents, None))
         # news is a change of the belief (not of the teammates' bids: their claims, with
         # their plans, follow within the settle time)
         seen = _fingerprint(b) + np.packbits(view.mask).tobytes()
@@ -229,6 +239,35 @@ class PlannerRobot(RobotProtocol):
         if seen == self._seen and view.time + 1e-9 < due:
             return RobotAct(wake=due if self._work_left(view) else math.inf)
         return self._plan(view, board, seen)
+
+    def _skipping(self, view: RobotView, board: BoardView) -> BoardView:
+        """``board`` with the stalls skipped: a teammate believed free whose list in my plan
+        starts with a task open in my belief, and that has not claimed it for ``stall``
+        windows, will not (its belief differs: most often it has inspected the task, and
+        my belief missed the news); my planning board takes it as inspected by that
+        teammate, until the task is claimed or complete (beliefs that disagree on who
+        inspected what could otherwise each plan the last inspection for someone else)."""
+        now, plan = view.time, self.planner.plan
+        status = np.asarray(board.status)
+        open_ = np.asarray(board.on_board) & (np.asarray(board.assigned) < 0)
+        inspected = np.asarray(board.inspected, dtype=bool)
+        current = set()
+        if plan is not None and len(plan) == self.m:
+            for r, mine in enumerate(plan):
+                if r != self.index and mine and status[r] == Status.FREE \
+                        and open_[mine[0]] and not inspected[r, mine[0]]:
+                    current.add((r, mine[0]))
+        self._waiting = {k: self._waiting.get(k, now) for k in current}
+        limit = self.stall * view.bid_window
+        self._skips |= {k for k, since in self._waiting.items() if now - since >= limit - 1e-9}
+        self._skips = {(r, j) for r, j in self._skips if open_[j]}
+        if not self._skips:
+            return board
+        inspected = inspected.copy()
+        for r, j in self._skips:
+            inspected[r, j] = True
+        self.skipped = max(self.skipped, len(self._skips))
+        return replace(board, inspected=inspected)
 
     def _hear(self, view: RobotView) -> None:
         """Keep the teammates' announced claims (see the module docstring, 1)."""
