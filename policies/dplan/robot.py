@@ -179,7 +179,7 @@ class PlannerRobot(RobotProtocol):
         self.stall = config.stall
         self.skipped = 0  # the most stalls skipped at once
         self._waiting: dict[tuple[int, int], float] = {}  # (teammate, task) -> since (s)
-        self._skips: set[tuple[int, int]] = set()
+        self._skips: set[tuple[int, int]] = set()  # (teammate, task) planned around
         self.planner = BeliefPlanner(**config.planner_options())
         self.planner.reset(team, seed=int(rng.integers(2 ** 63)))
         self.intents: dict[int, Intent] = {}
@@ -227,7 +227,7 @@ class PlannerRobot(RobotProtocol):
             self.yielded += 1
         if not view.mask.any():
             return RobotAct()  # nothing to claim now: mail (or the timer set) wakes me
-        board = self._skipping(view, planning_board(b, self.index, self.intents, None))
+        board = self.skip_stalls(view, planning_board(b, self.index, self.intents, None))
         # news is a change of the belief (not of the teammates' bids: their claims, with
         # their plans, follow within the settle time)
         seen = _fingerprint(b) + np.packbits(view.mask).tobytes()
@@ -240,7 +240,7 @@ class PlannerRobot(RobotProtocol):
             return RobotAct(wake=due if self._work_left(view) else math.inf)
         return self._plan(view, board, seen)
 
-    def _skipping(self, view: RobotView, board: BoardView) -> BoardView:
+    def skip_stalls(self, view: RobotView, board: BoardView) -> BoardView:
         """``board`` with the stalls skipped: a teammate believed free whose list in my plan
         starts with a task open in my belief, and that has not claimed it for ``stall``
         windows, will not (its belief differs: most often it has inspected the task, and

@@ -182,3 +182,19 @@ def test_team_plans_round_trip_in_parts():
 def test_bad_options_name_themselves(option, value):
     with pytest.raises(ValueError, match=option):
         make_allocator("dplan", **{option: value})
+
+
+def test_a_teammate_that_stays_free_beside_its_planned_task_is_planned_around():
+    # my plan has robot 1 take task 0 next; it stays free and never claims it (its belief
+    # says it inspected task 0, mine missed that): after `stall` windows my planning board
+    # takes task 0 as inspected by robot 1, until the task is claimed
+    r = robot(stall=2.0)
+    r.planner.plan = [[2], [0], []]
+    first = r.skip_stalls(view(time=2.0), view(time=2.0).board)
+    assert not first.inspected.any()
+    r.skip_stalls(view(time=2.5), view(time=2.5).board)
+    later = r.skip_stalls(view(time=3.0), view(time=3.0).board)
+    assert later.inspected[1, 0] and later.inspected.sum() == 1
+    claimed = view(time=3.5, status=[Status.FREE, Status.FREE, Status.ASSIGNED],
+                   task=[-1, -1, 0], assigned=[2, -1, -1])
+    assert not r.skip_stalls(claimed, claimed.board).inspected.any()
