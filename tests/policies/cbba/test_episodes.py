@@ -111,7 +111,7 @@ def test_the_failure_leaves_a_feasible_world_complete():
     """A world where robot 1's failure strands nothing: every task completes without it."""
     env, _, metrics = episode("t12_w04", 10, "distributed")
     assert metrics["tasks_stranded"] == 0 and metrics["all_tasks_complete"], metrics
-    assert [f["robot"] for f in metrics["failures"]] == ["corobot_1"]
+    assert [f["robot"] for f in metrics["failure_events"]] == ["corobot_1"]
 
 
 def test_the_same_seed_gives_the_same_episode_under_loss():
