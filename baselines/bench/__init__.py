@@ -16,6 +16,7 @@ not absolute times alone: the machines are shared and noisy).
 | ``lookahead-scale`` | the look-ahead planner at 50 to 1,000 robots beside the baselines |
 | ``distributed-targets`` | the distributed mode's loss and failure targets |
 | ``fmath-route`` | the physics episode with numpy's and the bit-stable transcendentals |
+| ``fuzz`` | random distributed episodes checked against the world's invariants |
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ BENCHMARKS: dict[str, str] = {
     "episode-hashes": "episode_hashes", "lookahead-decisions": "lookahead_decisions",
     "lookahead-targets": "lookahead_targets", "lookahead-scale": "lookahead_scale",
     "distributed-targets": "distributed_targets",
-    "fmath-route": "fmath_route",
+    "fmath-route": "fmath_route", "fuzz": "fuzz",
 }
 
 

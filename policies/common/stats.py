@@ -29,7 +29,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from .matching import distances, greedy_matching
+from .matching import distances
 
 __all__ = ["SKIP_TOLERANCE", "STAT_COLUMNS", "ClaimRecord", "DecisionPoint", "DecisionStats",
            "claim_records", "skip_share"]
@@ -41,13 +41,16 @@ STAT_COLUMNS = ("claims", "skip_share", "rounds", "rounds_as_greedy", "claims_as
 
 class DecisionPoint(Protocol):
     """What the statistics read of a decision (a :class:`~policies.common.snapshot.Snapshot`
-    has it): ``robot_xy`` (m, 2) and ``task_xy`` (n, 2) m, ``eligible`` (m, n) bool, and
-    ``board`` (its ``time`` s and ``on_board`` (n,) bool)."""
+    has it): ``robot_xy`` (m, 2) and ``task_xy`` (n, 2) m, ``eligible`` (m, n) bool,
+    ``board`` (its ``time`` s and ``on_board`` (n,) bool), ``dist`` (m, n) their distances
+    (m) and ``greedy`` the greedy assignment's round on them."""
 
     robot_xy: np.ndarray
     task_xy: np.ndarray
     eligible: np.ndarray
     board: Any
+    dist: np.ndarray
+    greedy: Any
 
 
 @dataclass(frozen=True)
@@ -77,25 +80,29 @@ def claim_records(snap: DecisionPoint, assignment: np.ndarray,
     """The records of the claims ``assignment`` ((m,) task or -1) makes at ``snap``; a claim
     of a task the robot may not claim is not a claim (the env would refuse it) and is left
     out. ``dist`` (m, n) m: the robot-task distances, when the caller has them."""
-    robots = [r for r in np.flatnonzero(assignment >= 0).tolist()
-              if snap.eligible[r, assignment[r]]]
-    if not robots:
+    claiming = np.flatnonzero(assignment >= 0)
+    robots = claiming[snap.eligible[claiming, assignment[claiming]]]
+    if not len(robots):
         return []
     d = distances(snap.robot_xy[robots], snap.task_xy) if dist is None else dist[robots]
     claimed = assignment[robots]
+    elig = snap.eligible[robots]
+    rows = np.arange(len(robots))
+    # a claimer's free tasks: those it may claim that no other claimer took in this decision
+    free = elig.copy()
+    free[:, claimed] = False
+    free[rows, claimed] = True
+    nearest = np.where(elig, d, np.inf).min(axis=1)
+    nearest_free = np.where(free, d, np.inf).min(axis=1)
+    options = elig.sum(axis=1)
     left = int(snap.board.on_board.sum())
-    out = []
-    for k, r in enumerate(robots):
-        elig = snap.eligible[r]
-        free = elig.copy()
-        free[np.delete(claimed, k)] = False
-        free[claimed[k]] = True
-        out.append(ClaimRecord(time=float(snap.board.time), robot=int(r),
-                               task=int(claimed[k]), distance=float(d[k, claimed[k]]),
-                               nearest=float(d[k, elig].min()),
-                               nearest_free=float(d[k, free].min()),
-                               options=int(elig.sum()), tasks_left=left))
-    return out
+    time = float(snap.board.time)
+    return [ClaimRecord(time=time, robot=int(r), task=int(t), distance=float(d[k, t]),
+                        nearest=float(a), nearest_free=float(b), options=int(o),
+                        tasks_left=left)
+            for k, (r, t, a, b, o) in enumerate(zip(robots.tolist(), claimed.tolist(),
+                                                    nearest.tolist(), nearest_free.tolist(),
+                                                    options.tolist()))]
 
 
 def skip_share(records: Iterable[ClaimRecord]) -> float:
@@ -118,12 +125,12 @@ class DecisionStats:
         greedy's assignment on the same point (closest pairs first) is its yardstick."""
         if not snap.eligible.any():
             return
-        dist = distances(snap.robot_xy, snap.task_xy)
+        dist = snap.dist
         records = claim_records(snap, assignment, dist)
         mine = np.full(len(assignment), -1, dtype=np.int64)
         for c in records:
             mine[c.robot] = c.task
-        greedy = greedy_matching(dist, snap.eligible).assignment
+        greedy = snap.greedy.assignment
         self.rounds += 1
         self.rounds_as_greedy += bool(np.array_equal(mine, greedy))
         self.claims_as_greedy += sum(int(greedy[c.robot] == c.task) for c in records)
