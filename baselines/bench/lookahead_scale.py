@@ -135,6 +135,18 @@ def _parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _row(case: str, seed: int, name: str, out: dict[str, Any]) -> dict[str, Any]:
+    """One episode's CSV row (times in s)."""
+    return {"case": case, "seed": seed, "policy": name, "decisions": len(out["times"]),
+            "mean_decision_s": statistics.fmean(out["times"]),
+            "max_decision_s": max(out["times"]),
+            "mean_decision_cpu_s": statistics.fmean(out["cpu"]),
+            "max_decision_cpu_s": max(out["cpu"]), "wall_s": out["wall"],
+            "episode_cpu_s": out["episode_cpu"], "completion_time": out["completion_time"],
+            "all_tasks_complete": out["all_tasks_complete"],
+            "work_units": out["work_units"], "work_steps": out["work_steps"]}
+
+
 def _summary(name: str, runs: list[dict[str, Any]], ref: list[dict[str, Any]] | None
              ) -> tuple[str, dict[str, float]]:
     """One line of a policy's figures over a case's episodes, and those figures."""
@@ -202,7 +214,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"kinematic, random worlds, seeds {seeds}; one process, episodes one after the "
           f"other; threads: " + ", ".join(f"{k}={v}" for k, v in threads.items()),
           flush=True)
-    rows = []
+    writer = None
+    handle = args.csv.open("w", newline="") if args.csv else None
     for robots, tasks, arena in cases:
         runs: dict[str, list[dict[str, Any]]] = {n: [] for n in names}
         for seed in seeds:
@@ -210,17 +223,17 @@ def main(argv: list[str] | None = None) -> int:
             for name in names:
                 out = timed_episode(name, robots, world, arena, seed)
                 runs[name].append(out)
-                rows.append({"case": f"{robots}x{tasks}@{arena:g}", "seed": seed,
-                             "policy": name, "decisions": len(out["times"]),
-                             "mean_decision_s": statistics.fmean(out["times"]),
-                             "max_decision_s": max(out["times"]),
-                             "mean_decision_cpu_s": statistics.fmean(out["cpu"]),
-                             "max_decision_cpu_s": max(out["cpu"]), "wall_s": out["wall"],
-                             "episode_cpu_s": out["episode_cpu"],
-                             "completion_time": out["completion_time"],
-                             "all_tasks_complete": out["all_tasks_complete"],
-                             "work_units": out["work_units"],
-                             "work_steps": out["work_steps"]})
+                row = _row(f"{robots}x{tasks}@{arena:g}", seed, name, out)
+                print(f"  episode {row['case']} seed {seed} {name}: {row['decisions']} "
+                      f"decisions, max {row['max_decision_s']:.2f} s, wall "
+                      f"{row['wall_s']:.1f} s, completion {row['completion_time']:.1f} s",
+                      flush=True)
+                if handle is not None:  # each row as its episode ends: a cut run keeps them
+                    if writer is None:
+                        writer = csv.DictWriter(handle, fieldnames=list(row))
+                        writer.writeheader()
+                    writer.writerow(row)
+                    handle.flush()
         print(f"{robots} robots x {tasks} tasks, {arena:g} m arena:")
         ref = runs.get("greedy")
         figs = {}
@@ -242,11 +255,8 @@ def main(argv: list[str] | None = None) -> int:
         for line in _targets(robots, tasks, figs[judged]):
             print(line)
         print(flush=True)
-    if args.csv and rows:
-        with args.csv.open("w", newline="") as fh:
-            writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-            writer.writeheader()
-            writer.writerows(rows)
+    if handle is not None:
+        handle.close()
     return 0
 
 
