@@ -56,12 +56,15 @@ def write_outputs(runs_csv: Path, out: Path, context: Mapping[str, Any] | None =
     """Summary, figures and report from the rows of ``runs.csv`` (``runs``: those rows as
     the file gives them back, :attr:`SweepResult.rows`; None: read from the file) and the
     ``config.json`` beside it, which says whether the runs match the optimal makespans'
-    instances. The thesis's figures draw the runs at the reference setting of the axes
+    instances, and the scale rows of :data:`baselines.scale_report.SCALE_CSV` where the
+    folder holds them (``mrta bench lookahead-scale --csv OUT/scale.csv``). The thesis's
+    figures draw the runs at the reference setting of the axes
     (:func:`baselines.summary.at_reference`); the scenario figures the others."""
     from .axes_report import read_config
     from .figures import write_figures
     from .figures_axes import write_axes_figures
     from .report import build_report
+    from .scale_report import SCALE_CSV, read_scale
 
     runs = read_csv(runs_csv) if runs is None else list(runs)
     if not runs:
@@ -74,8 +77,10 @@ def write_outputs(runs_csv: Path, out: Path, context: Mapping[str, Any] | None =
     figures += write_axes_figures(runs, out / "figures")
     remove_stale_figures(out / "figures", figures)
     report = out / "report.md"
+    scale = out / SCALE_CSV
     atomic_write_text(report, build_report(runs, summary, figures, context=context,
-                                           config=read_config(out)))
+                                           config=read_config(out),
+                                           scale=read_scale(scale) if scale.is_file() else ()))
     return csv_path, md_path, report, figures
 
 
