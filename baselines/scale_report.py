@@ -23,7 +23,7 @@ from typing import Any
 
 from .report_tables import group, table_head
 
-__all__ = ["SCALE_CSV", "read_scale", "scale_figures", "scale_section", "scale_table",
+__all__ = ["SCALE_CSV", "by_case", "read_scale", "scale_figures", "scale_section", "scale_table",
            "scale_targets"]
 
 SCALE_CSV = "scale.csv"  # the scale rows' file name in a grid's folder
@@ -76,11 +76,11 @@ def scale_figures(rows: Sequence[Row]) -> dict[str, float]:
             "complete": float(all(r["all_tasks_complete"] for r in rows))}
 
 
-def _cases(rows: Sequence[Row]) -> list[tuple[str, dict[str, list[Row]]]]:
+def by_case(rows: Sequence[Row]) -> list[tuple[str, dict[str, list[Row]]]]:
     """(case, {policy: rows}) in case order (robots, tasks, arena), policies as first seen."""
-    by_case = group(rows, lambda r: r["case"])
-    return [(case, group(by_case[case], lambda r: r["policy"]))
-            for case in sorted(by_case, key=_case_key)]
+    cases = group(rows, lambda r: r["case"])
+    return [(case, group(cases[case], lambda r: r["policy"]))
+            for case in sorted(cases, key=_case_key)]
 
 
 def _ratio(value: float, ref: float) -> str:
@@ -96,7 +96,7 @@ def scale_table(rows: Sequence[Row]) -> list[str]:
              "vs greedy's (wall mean / max; CPU mean / max)", "episode wall (s): mean / max",
              "completion (s)"]
     lines = table_head(heads)
-    for case, policies in _cases(rows):
+    for case, policies in by_case(rows):
         ref = scale_figures(policies[REFERENCE]) if REFERENCE in policies else None
         robots, tasks, arena = _case_key(case)
         for name, mine in policies.items():
@@ -123,7 +123,7 @@ def scale_targets(rows: Sequence[Row]) -> list[str]:
     docstring): completion on the worlds every allocator of the case ran, and the decision
     and episode times that apply, in wall and CPU time."""
     out = []
-    for case, policies in _cases(rows):
+    for case, policies in by_case(rows):
         if JUDGED not in policies:
             continue
         robots, tasks, arena = _case_key(case)

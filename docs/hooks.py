@@ -15,6 +15,7 @@ time from the code or from the shipped results, so that no table is typed by han
 | ``help COMMAND ...`` | the ``mrta`` command line's own ``--help`` |
 | ``results MOTION`` | :data:`RESULTS_CSV`, a thesis grid's ``runs.csv`` |
 | ``results-all``, ``results-conditions`` | the same, and its ``config.json`` |
+| ``scale`` | :data:`SCALE_CSV`, the rows of ``mrta bench lookahead-scale --csv`` |
 
 The code tables (:mod:`mrta_env.api.tables`) print the declarations in
 ``mrta_env/api/spaces.py``, ``observations.py``, ``features.py`` and ``rewards.py``; the env's
@@ -24,7 +25,9 @@ docstring that mkdocstrings renders from the source.
 The results come from ``docs/data/thesis_grid_runs.csv`` and the ``config.json`` beside it
 (``thesis_grid_config.json``): copy a new thesis grid's ``runs.csv`` and ``config.json`` there
 and rebuild (``make docs``), and ``python docs/hooks.py --readme`` rewrites the README's key
-results table from the same file. Run as a script it also prints any marker's Markdown:
+results table from the same file (and its scale table from :data:`SCALE_CSV`: copy a new
+``mrta bench lookahead-scale --csv`` file there). Run as a script it also prints any
+marker's Markdown:
 ``python docs/hooks.py results physics``.
 """
 
@@ -47,9 +50,11 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 RESULTS_CSV = HERE / "data" / "thesis_grid_runs.csv"
 RESULTS_CONFIG = HERE / "data" / "thesis_grid_config.json"
+SCALE_CSV = HERE / "data" / "lookahead_scale.csv"
 README = ROOT / "README.md"
 MARKER = re.compile(r"^<!-- mrta:([a-z-]+)((?: [^ \n]+)*) -->$", re.MULTILINE)
 README_BLOCK = re.compile(r"(<!-- results:begin -->\n)(.*?)(<!-- results:end -->)", re.DOTALL)
+README_SCALE = re.compile(r"(<!-- scale:begin -->\n)(.*?)(<!-- scale:end -->)", re.DOTALL)
 
 # the thesis's four (the best of them is lookahead's yardstick) and the columns of the tables
 THESIS = ("spatial_queue", "greedy", "auction", "hungarian")
@@ -356,11 +361,47 @@ def readme_results(path: Path = RESULTS_CSV) -> str:
     return _table(header, rows)
 
 
+def scale(path: Path = SCALE_CSV) -> str:
+    """The report's scale section (table and targets) from the shipped scale rows
+    (:func:`baselines.scale_report.scale_section`, without its heading)."""
+    from baselines.scale_report import read_scale, scale_section
+
+    return "\n".join(scale_section(read_scale(path))[2:]).strip()
+
+
+def readme_scale(path: Path = SCALE_CSV) -> str:
+    """The README's scale table: per case, lookahead's mean and largest decision (wall and
+    CPU time), greedy's mean, lookahead's longest episode (wall and CPU time) and the three
+    allocators' mean completion times (s)."""
+    from baselines.scale_report import by_case, read_scale, scale_figures
+
+    out = []
+    for case, policies in by_case(read_scale(path)):
+        by = {p: scale_figures(v) for p, v in policies.items()}
+        look, dg = by.get("lookahead"), by.get("greedy")
+        if look is None:
+            continue
+        size, arena = case.split("@")
+        cts = " / ".join(f"{by[p]['ct']:.1f}" if p in by else "-"
+                         for p in ("lookahead", "hungarian_online", "greedy"))
+        out.append((f"{size.replace('x', ' x ')}, {arena} m", look["worlds"],
+                    f"{look['mean'] * 1e3:.0f} / {look['cpu_mean'] * 1e3:.0f} ms",
+                    f"{look['max']:.2f} / {look['cpu_max']:.2f} s",
+                    f"{dg['mean'] * 1e3:.1f} / {dg['cpu_mean'] * 1e3:.1f} ms" if dg else "-",
+                    f"{look['wall_max']:.0f} / {look['episode_cpu_max']:.0f} s", cts))
+    header = ("robots x tasks, arena", "worlds", "mean decision (wall / CPU)",
+              "max decision (wall / CPU)", "DG's mean decision", "longest episode",
+              "completion (s): lookahead / H-online / DG")
+    return _table(header, out)
+
+
 def write_readme(path: Path = README) -> bool:
-    """Rewrite the README's block between ``<!-- results:begin -->`` and
-    ``<!-- results:end -->`` from :data:`RESULTS_CSV`; True when it changed."""
+    """Rewrite the README's blocks between ``<!-- results:begin -->`` and
+    ``<!-- results:end -->`` from :data:`RESULTS_CSV` and between ``<!-- scale:begin -->``
+    and ``<!-- scale:end -->`` from :data:`SCALE_CSV`; True when it changed."""
     text = path.read_text(encoding="utf-8")
     new = README_BLOCK.sub(lambda m: m.group(1) + readme_results() + "\n" + m.group(3), text)
+    new = README_SCALE.sub(lambda m: m.group(1) + readme_scale() + "\n" + m.group(3), new)
     if new != text:
         path.write_text(new, encoding="utf-8")
     return new != text
@@ -387,6 +428,7 @@ GENERATORS: dict[str, Callable[..., str]] = {
     "results": results,
     "results-all": results_all,
     "results-conditions": conditions,
+    "scale": scale,
 }
 
 

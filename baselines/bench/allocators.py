@@ -20,8 +20,9 @@ tasks: two products), for information.
 (:func:`baselines.bench.lookahead_scale.timed_episode`), at 20 robots on the thesis world
 ``t24_w00`` (the grid's episode seed) and at 100 robots x 100 tasks on the random world of
 ``--seed`` in the 20 m arena (:func:`baselines.bench.lookahead_scale.random_world`):
-per case both allocators' decisions, mean and largest decision time and lookahead's ratios
-to greedy's (``--robots``, ``--tasks`` and ``--repeats`` are the rounds mode's).
+per case both allocators' decisions, mean and largest decision time (wall and CPU:
+``process_time``, which leaves out the other processes' turns on a shared host) and
+lookahead's ratios to greedy's (``--robots``, ``--tasks`` and ``--repeats`` are the rounds mode's).
 """
 
 from __future__ import annotations
@@ -116,12 +117,16 @@ def episodes(seed: int = 0, cases: list[tuple[str, dict[str, Any]]] | None = Non
         out = {name: timed_episode(name, **case) for name in EPISODE_POLICIES}
         lines.append(f"{label} (kinematic, seed {case['seed']}):")
         for name, run in out.items():
-            ms = [t * 1e3 for t in run["times"]]
+            ms, cpu = [t * 1e3 for t in run["times"]], [t * 1e3 for t in run["cpu"]]
             lines.append(f"  {name:<10s} {len(ms):5d} decisions, mean {np.mean(ms):8.3f} ms, "
-                         f"max {max(ms):8.1f} ms; completion {run['completion_time']:.1f} s")
-        la, gr = out["lookahead"]["times"], out["greedy"]["times"]
+                         f"max {max(ms):8.1f} ms (CPU: mean {np.mean(cpu):.3f} ms, max "
+                         f"{max(cpu):.1f} ms); completion {run['completion_time']:.1f} s")
+        la, gr = out["lookahead"], out["greedy"]
         lines.append(f"lookahead/greedy decision time ratio ({label}): mean "
-                     f"{np.mean(la) / np.mean(gr):.0f}, max {max(la) / max(gr):.0f}")
+                     f"{np.mean(la['times']) / np.mean(gr['times']):.0f}, max "
+                     f"{max(la['times']) / max(gr['times']):.0f} (CPU: mean "
+                     f"{np.mean(la['cpu']) / np.mean(gr['cpu']):.0f}, max "
+                     f"{max(la['cpu']) / max(max(gr['cpu']), 1e-9):.0f})")
     return lines
 
 

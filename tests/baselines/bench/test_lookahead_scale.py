@@ -72,6 +72,7 @@ def test_allocators_episodes_mode_prints_lookahead_beside_greedy(capsys):
              ("10 robots x 8 tasks", dict(robots=10, tasks=8, arena=20.0, seed=0))]
     lines = allocators.episodes(0, cases)
     ratios = [ln for ln in lines if ln.startswith("lookahead/greedy decision time ratio")]
-    assert len(ratios) == 2 and all(re.search(r"mean \d+, max \d+$", r) for r in ratios)
+    shape = r"mean \d+, max \d+ \(CPU: mean \d+, max \d+\)$"
+    assert len(ratios) == 2 and all(re.search(shape, r) for r in ratios)
     labels = [c for c, _ in allocators.episode_cases(0)]
     assert labels == ["20 robots x t24_w00", "100 robots x 100 tasks, 20 m arena"]
