@@ -138,6 +138,12 @@ def test_the_readmes_key_results_are_the_shipped_csvs():
     assert block.group(2).strip() == hooks.readme_results().strip()
 
 
+def test_the_readmes_scale_table_is_the_shipped_scale_rows():
+    block = hooks.README_SCALE.search(README.read_text(encoding="utf-8"))
+    assert block is not None
+    assert block.group(2).strip() == hooks.readme_scale().strip()
+
+
 def test_the_results_prose_names_the_shipped_rows_fingerprint():
     """The analysis on the results page and the README's conditions were written for one set
     of rows: replacing the CSV makes this fail until they are read again."""

@@ -131,7 +131,10 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--policies", default=",".join(POLICIES),
                     help="allocators or variants; the first is the one judged, greedy (if "
                          "given) the reference of the ratios")
-    ap.add_argument("--csv", type=Path, help="also write one row per episode here")
+    ap.add_argument("--csv", type=Path,
+                    help="also write one row per episode here, each as its episode ends "
+                         "(a cut run keeps the rows of the episodes it finished); the "
+                         "report's scale section reads it as OUT/scale.csv")
     return ap
 
 
