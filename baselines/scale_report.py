@@ -136,9 +136,12 @@ def scale_targets(rows: Sequence[Row]) -> list[str]:
                                       if r["seed"] in seeds) for p in policies}
             best = min(others, key=lambda p: (ct[p], p))
             gap = 100 * (ct[JUDGED] / ct[best] - 1)
+            per = {p: {r["seed"]: r["completion_time"] for r in policies[p]} for p in policies}
+            wins = sum(per[JUDGED][s] <= min(per[p][s] for p in others) for s in seeds)
             parts.append(f"completion {ct[JUDGED]:.1f} s against {ct[best]:.1f} s ({best}, "
                          f"the best of {', '.join(others)}) on {len(seeds)} worlds: "
-                         f"{gap:+.1f}%, {_met(ct[JUDGED], ct[best])}")
+                         f"{gap:+.1f}%, {_met(ct[JUDGED], ct[best])} (no worse than both on "
+                         f"{wins} of the {len(seeds)} worlds)")
         f = scale_figures(policies[JUDGED])
         if (robots, tasks) == (100, 100):
             parts.append(f"mean decision {f['mean'] * 1e3:.1f} ms wall "

@@ -362,11 +362,14 @@ def readme_results(path: Path = RESULTS_CSV) -> str:
 
 
 def scale(path: Path = SCALE_CSV) -> str:
-    """The report's scale section (table and targets) from the shipped scale rows
-    (:func:`baselines.scale_report.scale_section`, without its heading)."""
-    from baselines.scale_report import read_scale, scale_section
+    """The report's scale table and targets from the shipped scale rows
+    (:func:`baselines.scale_report.scale_table` and :func:`~baselines.scale_report.
+    scale_targets`)."""
+    from baselines.scale_report import read_scale, scale_table, scale_targets
 
-    return "\n".join(scale_section(read_scale(path))[2:]).strip()
+    rows = read_scale(path)
+    return "\n".join([*scale_table(rows), "", "Issue 32's targets, read from these rows:", "",
+                      *scale_targets(rows)])
 
 
 def readme_scale(path: Path = SCALE_CSV) -> str:

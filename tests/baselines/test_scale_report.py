@@ -67,6 +67,7 @@ def test_the_targets_are_checked_against_the_rows():
     # completion 42.0 against the online Hungarian's 43.0: met; mean 70 ms wall: not met,
     # 35 ms CPU: met; largest 0.6 s wall: not met, 0.3 s CPU: met
     assert "42.0 s against 43.0 s (hungarian_online" in line100 and "-2.3%, met" in line100
+    assert "no worse than both on 2 of the 2 worlds" in line100
     assert "70.0 ms wall (**not met**), 35.0 ms CPU (met)" in line100
     assert "0.60 s wall (**not met**), 0.30 s CPU (met)" in line100
     line1000 = next(t for t in text.splitlines() if "1000 x 1000" in t)
@@ -75,6 +76,7 @@ def test_the_targets_are_checked_against_the_rows():
     assert "4.00 s wall (met)" in line1000 and "700 s wall (**not met**)" in line1000
     line50 = next(t for t in text.splitlines() if "50 x 50" in t)
     assert "60.0 s against 55.0 s" in line50 and "**not met**" in line50
+    assert "on 0 of the 1 worlds" in line50
 
 
 def test_the_csv_round_trips_and_the_report_gets_the_section(tmp_path):
