@@ -77,10 +77,18 @@ def scale_figures(rows: Sequence[Row]) -> dict[str, float]:
 
 
 def by_case(rows: Sequence[Row]) -> list[tuple[str, dict[str, list[Row]]]]:
-    """(case, {policy: rows}) in case order (robots, tasks, arena), policies as first seen."""
+    """(case, {policy: rows}) in case order (robots, tasks, arena), policies as first seen,
+    each case's rows only of the worlds (seeds) that every allocator of the case ran, so
+    that the ratios and completion times compare the same episodes (a cut run's extra
+    episodes are left out)."""
+    out = []
     cases = group(rows, lambda r: r["case"])
-    return [(case, group(cases[case], lambda r: r["policy"]))
-            for case in sorted(cases, key=_case_key)]
+    for case in sorted(cases, key=_case_key):
+        policies = group(cases[case], lambda r: r["policy"])
+        seeds = set.intersection(*({r["seed"] for r in v} for v in policies.values()))
+        out.append((case, {p: [r for r in v if r["seed"] in seeds]
+                           for p, v in policies.items()}))
+    return [(case, policies) for case, policies in out if all(policies.values())]
 
 
 def _ratio(value: float, ref: float) -> str:
@@ -90,7 +98,8 @@ def _ratio(value: float, ref: float) -> str:
 
 def scale_table(rows: Sequence[Row]) -> list[str]:
     """The scale table (Markdown lines): a row per case and allocator (see the module
-    docstring); the ratios read greedy's episodes of the same case."""
+    docstring), over the worlds every allocator of the case ran (:func:`by_case`); the
+    ratios read greedy's episodes of the same worlds."""
     heads = ["robots x tasks @ arena", "allocator", "worlds", "decisions",
              "mean decision (ms): wall / CPU", "max decision (s): wall / CPU",
              "vs greedy's (wall mean / max; CPU mean / max)", "episode wall (s): mean / max",
@@ -129,7 +138,7 @@ def scale_targets(rows: Sequence[Row]) -> list[str]:
         robots, tasks, arena = _case_key(case)
         head = f"- {robots} x {tasks} @ {arena:g} m:"
         others = [p for p in policies if p != JUDGED]
-        seeds = set.intersection(*({r["seed"] for r in policies[p]} for p in policies))
+        seeds = {r["seed"] for r in policies[JUDGED]}  # the same for all (:func:`by_case`)
         parts = []
         if others and seeds:
             ct = {p: statistics.fmean(r["completion_time"] for r in policies[p]

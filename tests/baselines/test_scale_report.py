@@ -74,6 +74,8 @@ def test_the_targets_are_checked_against_the_rows():
     # only world 0 has both allocators: lookahead's 400 s against greedy's 420 s
     assert "400.0 s against 420.0 s (greedy" in line1000 and "on 1 worlds" in line1000
     assert "4.00 s wall (met)" in line1000 and "700 s wall (**not met**)" in line1000
+    table = "\n".join(scale_table(_rows()))
+    assert "| 1000 x 1000 @ 200 m | lookahead | 1 | 10 |" in table  # world 1 left out
     line50 = next(t for t in text.splitlines() if "50 x 50" in t)
     assert "60.0 s against 55.0 s" in line50 and "**not met**" in line50
     assert "on 0 of the 1 worlds" in line50
