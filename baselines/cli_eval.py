@@ -260,7 +260,7 @@ def add_evaluate(sub: argparse._SubParsersAction) -> None:
                         "summary.csv/.md, the thesis's figures and report.md into --out. "
                         "Resumable: run the same command again after an interruption.")
     ev.add_argument("--grid", choices=sorted(GRIDS), default="small",
-                    help=f"defaults: small = {len(named_grid('small').policies)} allocators "
+                    help=f"defaults: small = {len(GRIDS['small']['policies'])} allocators "
                     "x robots 5,10 x tasks 6,12 x 2 worlds; thesis = robots 5,10,15,20 x "
                     "tasks 6,12,18,24 x 10 worlds")
     ev.add_argument("--policies", type=_typed(_policies), help="comma-separated allocators")

@@ -19,5 +19,5 @@ SPEC = AllocatorSpec(
     name="dplan", kind="planner",
     summary="each robot plans with lookahead on its own belief and bids its next claim",
     build=DistributedPlanner, robot=dplan_robot, messages=(BID, TEAMPLAN), retire="when_useless",
-    style=Style("DP", "distributed look-ahead planner", "#882255", "h"),
+    style=Style("DP", "distributed look-ahead planner", "#56B4E9", "h"),  # lookahead's hue
 )

@@ -361,8 +361,11 @@ def test_figures_take_every_colour_from_the_okabe_ito_palette(figures):
 
     assert style_of("auction").color == palette.hex_colour(TASK_WAITING)
     assert style_of("greedy").color == palette.hex_colour(STATUS_COLOURS[Status.ASSIGNED])
-    spares = styles_of(["lookahead", "random", "learned"])
-    assert len({(s.color, s.marker) for s in spares.values()}) == 3
+    spares = styles_of(["lookahead", "random", "learned", "dplan"])
+    assert len({(s.color, s.marker) for s in spares.values()}) == 4
+    # every plug-in apart by its colour and marker together (ten allocators, eight hues)
+    every = colours()
+    assert len({(style_of(n).color, style_of(n).marker) for n in every}) == len(every)
 
 
 @pytest.mark.parametrize("kind", ["4.4", "4.6", "4.9"])
