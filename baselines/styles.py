@@ -66,14 +66,15 @@ def legend_label(name: str) -> str:
     return f"{short} = {long}" if long and long != short else short
 
 
-def style_of(name: str, spare: int = 0) -> Style:
+def style_of(name: str, spare: int = 0, spares: Sequence[str] | None = None) -> Style:
     """The colour, marker and legend label of allocator ``name``; one without a style of its
-    own gets spare style number ``spare`` (see :func:`styles_of`)."""
+    own gets spare style number ``spare`` from the hues ``spares`` (default
+    :func:`spare_colours`; see :func:`styles_of`)."""
     own = style(name) if base_name(name) == name else None
     if own is not None:
         colour, marker = own.color, own.marker
     else:
-        spares = spare_colours()
+        spares = spares or spare_colours()
         colour = spares[spare % len(spares)]
         marker = SPARE_MARKERS[spare % len(SPARE_MARKERS)]
     return Style(colour.lower(), marker, legend_label(name))
@@ -84,21 +85,36 @@ def colours() -> dict[str, str]:
     return {s.name: s.style.color for s in specs()}
 
 
-def spare_colours() -> tuple[str, ...]:
-    """The palette's series hues that no registered allocator has, for variants and
-    allocators without a style of their own."""
-    taken = {c.lower() for c in colours().values()}
-    return tuple(c for c in (palette.hex_colour(h) for h in palette.SERIES) if c not in taken)
+def spare_colours(taken: Iterable[str] | None = None) -> tuple[str, ...]:
+    """The palette's series hues that no registered allocator has (with ``taken``: none of
+    those colours), for variants and allocators without a style of their own; when every
+    hue is taken, all of them (the spare markers then keep the styles apart)."""
+    used = {c.lower() for c in (colours().values() if taken is None else taken)}
+    series = tuple(palette.hex_colour(h) for h in palette.SERIES)
+    return tuple(c for c in series if c not in used) or series
 
 
 def styles_of(allocators: Sequence[str]) -> dict[str, Style]:
     """:func:`style_of` of each allocator of one figure, the spare styles handed out in the
-    given order, so that no two of them share a style while spares last."""
-    spare = 0
+    given order, so that no two of them share a style while spares last. The spare hues are
+    those that no allocator of this figure has as its own (the registry's ten allocators
+    take all eight hues of the palette between them)."""
+    own = [style(n) for n in allocators if base_name(n) == n and style(n) is not None]
+    spares = spare_colours(s.color for s in own)
+    used = {(s.color.lower(), s.marker) for s in own}
+    spare, tries = 0, len(spares) * len(SPARE_MARKERS)
     out = {}
     for name in allocators:
-        out[name] = style_of(name, spare)
-        spare += not (base_name(name) == name and style(name) is not None)
+        st = style_of(name, spare, spares)
+        if not (base_name(name) == name and style(name) is not None):
+            for _ in range(tries):  # the next spare style no line of this figure has
+                if (st.color, st.marker) not in used:
+                    break
+                spare += 1
+                st = style_of(name, spare, spares)
+            used.add((st.color, st.marker))
+            spare += 1
+        out[name] = st
     return out
 
 

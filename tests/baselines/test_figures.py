@@ -410,3 +410,15 @@ def test_competitive_ratio_figure_has_labels_legend_and_the_points():
     assert ticks[0] == "5 robots, 6 tasks" and ticks[-1] == "20 robots, 24 tasks"
     assert not any("-" in t for t in ticks)
     plt.close(fig)
+
+
+def test_variants_get_styles_apart_when_the_palette_is_taken():
+    # the registry's allocators take all eight hues: a figure of the thesis grid (its
+    # variants included) still gives every line a style of its own, in the palette
+    from baselines.grid import named_grid
+
+    names = list(dict.fromkeys([*named_grid("thesis").policies, "cbba", "dplan", "learned"]))
+    styles = styles_of(names)
+    assert len({(s.color, s.marker) for s in styles.values()}) == len(names)
+    okabe = {palette.hex_colour(c) for c in palette.OKABE_ITO.values()}
+    assert {s.color for s in styles.values()} <= okabe | {palette.hex_colour(palette.DARK_GREY)}
