@@ -336,6 +336,11 @@ def _add_model_options(ev: argparse.ArgumentParser) -> None:
 def _scenarios(args: argparse.Namespace) -> int:
     from . import scenarios as sc
 
+    try:
+        sc.check_suite(args.kinds, args.robots, args.tasks, args.worlds)
+    except ValueError as exc:
+        print(f"mrta scenarios: {exc}", file=sys.stderr)
+        return 2
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     rows = sc.run_suite(args.kinds, args.robots, args.tasks, args.worlds, motion=args.motion,

@@ -63,6 +63,38 @@ def _one(name: str, variant: str, kind: str, world: Path, robots: int, motion: s
     return row
 
 
+def check_suite(kinds: Sequence[str], robots: Sequence[int], tiers: Sequence[int],
+                worlds: int) -> None:
+    """Refuse, before any run, a suite the shipped worlds cannot give (``ValueError`` naming
+    the flag: ``--kinds``, ``--tasks``, ``--worlds``) or a team too large to build
+    (``--robots``: the tables of robot pairs would pass
+    :data:`~mrta_env.config.limits.MAX_STATE_BYTES`)."""
+    from types import SimpleNamespace
+
+    from mrta_env.config.limits import check_state_size
+
+    for kind in kinds:
+        if kind not in METRIC:
+            raise ValueError(f"--kinds: unknown scenario {kind!r}; the suite's kinds: "
+                             f"{', '.join(METRIC)}")
+        found = find_worlds(scenario_dir(kind))
+        missing = [t for t in tiers if not found.get(t)]
+        if missing:
+            shipped = sorted(found)
+            raise ValueError(f"--tasks: no shipped {kind} worlds with "
+                             f"{', '.join(map(str, missing))} tasks (shipped tiers: "
+                             f"{', '.join(map(str, shipped))})")
+        fewest = min(len(found[t]) for t in tiers)
+        if worlds > fewest:
+            raise ValueError(f"--worlds: the {kind} suite ships {fewest} worlds per tier, "
+                             f"not {worlds}")
+    for m in robots:
+        try:
+            check_state_size(SimpleNamespace(num_robots=m, coordination="ideal"), max(tiers))
+        except ValueError as exc:
+            raise ValueError(f"--robots: {exc}") from None
+
+
 def run_suite(kinds: Sequence[str], robots: Sequence[int], tiers: Sequence[int],
               worlds: int, motion: str = "kinematic", allocators: Iterable[str] = ALLOCATORS,
               seed: int = 0, max_time: float = 1800.0, progress: bool = False

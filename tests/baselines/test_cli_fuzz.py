@@ -32,7 +32,7 @@ WORK = [("baselines.episode", "run_episode"), ("baselines.evaluate", "evaluate_p
         ("mrta_env.api.env", "MRTAParallelEnv.reset"), ("baselines.bench.env", "run"),
         ("baselines.bench.motion", "speed_up"), ("baselines.bench.motion", "large_team"),
         ("baselines.bench.allocators", "measure"), ("baselines.bench.coordination", "compare"),
-        ("baselines.bench.fuzz", "fuzz"),
+        ("baselines.bench.fuzz", "fuzz"), ("baselines.scenarios", "run_suite"),
         ("baselines.optimal", "solve"), ("baselines.optimal", "solve_grid"),
         ("baselines.optimal.grid", "refine_grid"),
         ("baselines.optimal.grid", "rebound_grid")]
@@ -66,6 +66,9 @@ COMMANDS = {
                   "--radio-latency": {"zero", "huge"}, "--radio-range": {"inf", "huge"},
                   "--failures": {"zero"}, "--failure-time": {"zero", "huge"}}),
     "make-worlds": (["--out", "{tmp}/worlds"], {"--out": {"dir", "missing", *NAMES}}),
+    "scenarios": (["--kinds", "priorities", "--robots", "5", "--tasks", "12", "--worlds", "1",
+                   "--no-progress", "--out", "{tmp}/scen"],
+                  {"--out": {"dir", "missing", *NAMES}, "--max-time": {"huge"}}),
     "demo": (["--video", ""], {"--video": {"empty"}, "--every": {"huge"}}),
     "bench env": ([], {"--arena": {"huge"}, "--seed": {"huge"}, "--max-wall": {"huge"},
                        "--repeats": {"huge"}}),
