@@ -26,7 +26,6 @@ from typing import Any
 
 import gymnasium
 import numpy as np
-from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
 from mrta_env import MRTAParallelEnv
 from policies.common.snapshot import Snapshot, snapshot
@@ -40,7 +39,7 @@ from policies.learned.sets import (
 )
 from policies.rollout import with_boards
 
-from .vec_env import WorldSampler
+from .vec_env import SubEnvVec, WorldSampler
 
 __all__ = ["KEYS", "Pads", "SetVecEnv", "decision_rows", "observation_space", "pad"]
 
@@ -161,7 +160,7 @@ class _Copy:
                 "steps": self.steps}
 
 
-class SetVecEnv(VecEnv):
+class SetVecEnv(SubEnvVec):
     """One sub-env per robot of every copy (see the module docstring). ``infos[i]`` of the
     first robot of a copy whose episode ended carries ``metrics`` (completion time, team
     size, task count, decision steps)."""
@@ -235,34 +234,5 @@ class SetVecEnv(VecEnv):
         """(num_envs, pads.tasks + 1) bool masks of the current observations."""
         return self._masks.copy()
 
-    def close(self) -> None:
-        for copy in self.copies:
-            if copy.env is not None:
-                copy.env.close()
-
-    def _copy_of(self, i: int) -> int:
-        return int(np.searchsorted(self.offsets, i, side="right") - 1)
-
-    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        idx = list(self._get_indices(indices))
-        if attr_name == "action_masks":
-            return [lambda i=i: self._masks[i].copy() for i in idx]
-        if attr_name == "render_mode":
-            return [None] * len(idx)
-        return [getattr(self.copies[self._copy_of(i)].env, attr_name) for i in idx]
-
-    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
-        for c in sorted({self._copy_of(i) for i in self._get_indices(indices)}):
-            setattr(self.copies[c].env, attr_name, value)
-
-    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None,
-                   **method_kwargs: Any) -> list[Any]:
-        idx = list(self._get_indices(indices))
-        if method_name == "action_masks":
-            return [self._masks[i].copy() for i in idx]
-        return [getattr(self.copies[self._copy_of(i)].env, method_name)(
-            *method_args, **method_kwargs) for i in idx]
-
-    def env_is_wrapped(self, wrapper_class: type[gymnasium.Wrapper],
-                       indices: VecEnvIndices = None) -> list[bool]:
-        return [False] * len(list(self._get_indices(indices)))
+    def _env_at(self, c: int) -> Any:
+        return self.copies[c].env

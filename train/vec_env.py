@@ -36,8 +36,8 @@ from mrta_env.api.features import CLIP, FeatureConfig
 from mrta_env.api.sampler import TeamRunner
 from mrta_env.api.single import SingleRobotEnv
 
-__all__ = ["DEFAULT_REWARDS", "MRTAVecEnv", "SingleRobotEnv", "TeamRunner", "WorldSampler",
-           "make_samplers", "spaces_for"]
+__all__ = ["DEFAULT_REWARDS", "MRTAVecEnv", "SingleRobotEnv", "SubEnvVec", "TeamRunner",
+           "WorldSampler", "make_samplers", "spaces_for"]
 
 # Team reward weights for training: the completion time is what counts, so the main term is
 # -0.01 per simulated second while work remains (an episode of 120 s returns about -1.2);
@@ -63,7 +63,58 @@ def spaces_for(config: FeatureConfig) -> tuple[gymnasium.spaces.Box, gymnasium.s
     return obs, gymnasium.spaces.Discrete(config.n_actions)
 
 
-class MRTAVecEnv(VecEnv):
+class SubEnvVec(VecEnv):
+    """The SB3 ``VecEnv`` plumbing shared by the vector envs of :mod:`train`: every robot of
+    every env copy is one sub-env (index ``offsets[copy] + robot``); a subclass sets
+    :attr:`offsets` ((copies + 1,) int: each copy's first sub-env, then the number of
+    sub-envs) and :attr:`_masks`
+    ((num_envs, n_actions) bool) and says where copy ``c``'s env is (:meth:`_env_at`)."""
+
+    offsets: np.ndarray
+    _masks: np.ndarray
+
+    def _env_at(self, c: int) -> Any:
+        """Copy ``c``'s env (None before it is built)."""
+        raise NotImplementedError
+
+    def _copies(self) -> int:
+        return len(self.offsets) - 1
+
+    def close(self) -> None:
+        for c in range(self._copies()):
+            env = self._env_at(c)
+            if env is not None:
+                env.close()
+
+    def _copy_of(self, i: int) -> int:
+        return int(np.searchsorted(self.offsets, i, side="right") - 1)
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        idx = list(self._get_indices(indices))
+        if attr_name == "action_masks":
+            return [lambda i=i: self._masks[i].copy() for i in idx]
+        if attr_name == "render_mode":
+            return [None] * len(idx)
+        return [getattr(self._env_at(self._copy_of(i)), attr_name) for i in idx]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        for c in sorted({self._copy_of(i) for i in self._get_indices(indices)}):
+            setattr(self._env_at(c), attr_name, value)
+
+    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None,
+                   **method_kwargs: Any) -> list[Any]:
+        idx = list(self._get_indices(indices))
+        if method_name == "action_masks":
+            return [self._masks[i].copy() for i in idx]
+        return [getattr(self._env_at(self._copy_of(i)), method_name)(
+            *method_args, **method_kwargs) for i in idx]
+
+    def env_is_wrapped(self, wrapper_class: type[gymnasium.Wrapper],
+                       indices: VecEnvIndices = None) -> list[bool]:
+        return [False] * len(list(self._get_indices(indices)))
+
+
+class MRTAVecEnv(SubEnvVec):
     """One sub-env per robot of every copy; ``samplers`` gives each copy's team and worlds.
 
     ``infos[i]`` of the first robot of a copy whose episode ended also carries ``metrics``
@@ -129,38 +180,8 @@ class MRTAVecEnv(VecEnv):
         """(num_envs, n_actions) bool masks of the current observations."""
         return self._masks.copy()
 
-    def close(self) -> None:
-        for runner in self.runners:
-            if runner.env is not None:
-                runner.env.close()
-
-    # ------------------------------------------------------------ per-sub-env access
-    def _copy_of(self, i: int) -> int:
-        return int(np.searchsorted(self.offsets, i, side="right") - 1)
-
-    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        idx = list(self._get_indices(indices))
-        if attr_name == "action_masks":
-            return [lambda i=i: self._masks[i].copy() for i in idx]
-        if attr_name == "render_mode":
-            return [None] * len(idx)
-        return [getattr(self.runners[self._copy_of(i)].env, attr_name) for i in idx]
-
-    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
-        for c in sorted({self._copy_of(i) for i in self._get_indices(indices)}):
-            setattr(self.runners[c].env, attr_name, value)
-
-    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None,
-                   **method_kwargs: Any) -> list[Any]:
-        idx = list(self._get_indices(indices))
-        if method_name == "action_masks":
-            return [self._masks[i].copy() for i in idx]
-        return [getattr(self.runners[self._copy_of(i)].env, method_name)(
-            *method_args, **method_kwargs) for i in idx]
-
-    def env_is_wrapped(self, wrapper_class: type[gymnasium.Wrapper],
-                       indices: VecEnvIndices = None) -> list[bool]:
-        return [False] * len(list(self._get_indices(indices)))
+    def _env_at(self, c: int) -> Any:
+        return self.runners[c].env
 
 
 def make_samplers(robots: Sequence[int], tasks: Sequence[int], worlds_dir: str | Path | None,

@@ -110,3 +110,30 @@ def test_the_vector_env_and_a_few_ppo_steps(tmp_path):
     b = export_weights(again, tmp_path / "b.safetensors")
     assert a.read_bytes() == b.read_bytes()
     LearnedAllocator(path=a)
+
+
+def test_both_vector_envs_share_the_sub_env_plumbing():
+    # SubEnvVec: sub-env i is robot i - offsets[c] of copy c; masks by attribute or method;
+    # set_attr reaches each copy once; close closes every copy's env
+    from train.vec_env import MRTAVecEnv, SubEnvVec
+
+    pads = Pads.of((2, 3), (3, 4))
+    for venv in (SetVecEnv(make_samplers((2, 3), (3, 4), None), pads),
+                 MRTAVecEnv(make_samplers((2, 3), (3, 4), None))):
+        assert isinstance(venv, SubEnvVec)
+        venv.seed(0)
+        venv.reset()
+        assert [venv._copy_of(i) for i in range(venv.num_envs)] == [0, 0, 1, 1, 1]
+        masks = venv.env_method("action_masks")
+        assert np.array_equal(np.stack(masks), venv.action_masks())
+        assert np.array_equal(venv.get_attr("action_masks", [3])[0](), venv.action_masks()[3])
+        assert venv.get_attr("render_mode") == [None] * 5
+        venv.set_attr("_probe", 7, [0, 1, 4])
+        envs = [venv._env_at(c) for c in range(2)]
+        assert [getattr(e, "_probe", None) for e in envs] == [7, 7]
+        assert [len(a) for a in venv.get_attr("possible_agents", [0, 4])] == [2, 3]
+        closed = []
+        for e in envs:
+            e.close = lambda e=e, closed=closed: closed.append(e)
+        venv.close()
+        assert closed == envs
