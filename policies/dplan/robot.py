@@ -63,8 +63,7 @@ from ..common.protocol import RobotAct, RobotProtocol, RobotView
 from ..common.snapshot import Snapshot
 from ..interface import TeamSpec
 from ..lookahead import LookaheadAllocator
-from ..lookahead.anneal import Work, anneal
-from ..lookahead.plan import plan_state
+from ..lookahead.anneal import Work
 from .allocator import DistributedPlanner
 from .messages import TEAMPLAN, decode, encode
 
@@ -90,21 +89,11 @@ class BeliefPlanner(LookaheadAllocator):
     def plan_team(self, snap: Snapshot, seed: int | None = None) -> list[list[int]]:
         """One ordered task list per robot, planned on ``snap`` (see the class); ``seed``
         reseeds the annealing's draws first (None: they go on from the last plan's)."""
-        team = self.team
-        assert team is not None, "reset(team) first"
+        assert self.team is not None, "reset(team) first"
         if seed is not None:
             self._rnd = random.Random(seed)
-        self.work_last = Work()
-        state = plan_state(snap, team.speed, team.dwell_time, self._distances)
-        lists, steps = self._plan_for(state)
-        playing = len(state.in_play())
-        if self.budget_team and playing > self.budget_team:
-            steps = steps * self.budget_team // playing
-        lists = anneal(state, lists, steps, self._rnd, self.focus, self.targeted, self.ruin,
-                       self.ruin_size, self.window, self.work or None, self.work_last)
-        self.work_total.add(self.work_last)
-        self.plan = lists
-        return lists
+        self.plan = self.team_plan(snap)[1]
+        return self.plan
 
     def claimed(self, robot: int, task: int) -> None:
         """``robot`` claimed ``task``, the head of its list: the plan goes on from there."""

@@ -391,7 +391,10 @@ class LookaheadAllocator(SnapshotAllocator):
             self.work_last.evaluations += 1
         return lists, self.iterations
 
-    def _decide(self, snap: Snapshot) -> Decision:
+    def team_plan(self, snap: Snapshot) -> tuple[PlanState, list[list[int]]]:
+        """The planning problem of ``snap`` and one ordered task list per robot for it: the
+        construction or the repaired previous plan, then the annealing under the step and
+        work budgets (its work in :attr:`work_last`, added to :attr:`work_total`)."""
         team = self.team
         assert team is not None
         self.work_last = Work()
@@ -403,6 +406,10 @@ class LookaheadAllocator(SnapshotAllocator):
         lists = anneal(state, lists, steps, self._rnd, self.focus, self.targeted, self.ruin,
                        self.ruin_size, self.window, self.work or None, self.work_last)
         self.work_total.add(self.work_last)
+        return state, lists
+
+    def _decide(self, snap: Snapshot) -> Decision:
+        state, lists = self.team_plan(snap)
         b = snap.board
         wants: dict[int, tuple[float, int]] = {}  # task -> (distance, robot)
         retire = []
