@@ -78,24 +78,30 @@ def held_karp_path(start: Sequence[float], points: np.ndarray) -> float:
     D = _dist(pts[:, None, :], pts[None, :, :])
     best = np.full((1 << k, k), np.inf)
     best[1 << np.arange(k), np.arange(k)] = _dist(np.asarray(start, float)[:2], pts)
-    for j, sets, without in _subsets(k):
-        best[sets, j] = (best[without] + D[:, j]).min(axis=1)
+    for sets, ends, without in _levels(k):
+        best[sets, ends] = (best[without] + D.T[ends]).min(axis=1)
     return float(best[-1].min())
 
 
 @functools.lru_cache(maxsize=EXACT_MAX + 1)
-def _subsets(k: int) -> tuple[tuple[int, np.ndarray, np.ndarray], ...]:
-    """Held-Karp's order of work for ``k`` points: ``(j, sets, sets without j)`` for every
-    subset size from 2 up and every end point j, the sets holding j (the same for every path
-    of ``k`` points, so computed once per ``k``)."""
+def _levels(k: int) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], ...]:
+    """Held-Karp's order of work for ``k`` points, one entry per subset size from 2 up:
+    ``(sets, ends, without)``, every pair of a set of that size and an end point ``j`` in it,
+    with the set less ``j`` (the same for every path of ``k`` points, so computed once per
+    ``k``; one array operation per size, each entry the same sum and minimum as a loop over
+    the pairs would give)."""
     masks = np.arange(1 << k)
     size = np.array([bin(s).count("1") for s in masks])
     out = []
     for n in range(2, k + 1):
         level = masks[size == n]
+        sets, ends = [], []
         for j in range(k):
-            sets = level[(level >> j) & 1 == 1]
-            out.append((j, sets, sets ^ (1 << j)))
+            held = level[(level >> j) & 1 == 1]
+            sets.append(held)
+            ends.append(np.full(len(held), j))
+        s_arr, e_arr = np.concatenate(sets), np.concatenate(ends)
+        out.append((s_arr, e_arr, s_arr ^ (1 << e_arr)))
     return tuple(out)
 
 

@@ -73,13 +73,10 @@ def with_boards(env: MRTAParallelEnv, infos: dict[str, dict]) -> dict[str, dict]
 
 
 def send(env: MRTAParallelEnv, decision: Decision) -> None:
-    """The decision's protocol messages through ``env.broadcast`` (counted in the ideal mode,
-    sent in the distributed one) and its timers through ``env.set_timer``."""
-    for msg in decision.messages:
-        if msg.payload is None:
-            env.broadcast(msg.sender, msg.kind, msg.copies)
-        else:
-            env.broadcast(msg.sender, msg.kind, msg.copies, payload=msg.payload, seq=msg.seq)
+    """The decision's protocol messages through ``env.broadcast_all`` (counted in the ideal
+    mode, sent in the distributed one) and its timers through ``env.set_timer``."""
+    if decision.messages:
+        env.broadcast_all(decision.messages)
     for agent, at in decision.timers.items():
         env.set_timer(agent, at)
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import warnings
 from collections import Counter
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from typing import Any
 
 import gymnasium
@@ -530,15 +530,9 @@ class MRTAParallelEnv(ParallelEnv):
         ``infos[agent]["inbox"]`` subject to loss, latency and range."""
         i = self._robot(agent)
         w = self.world
-        if not isinstance(kind, MessageKind):
-            raise ValueError(f"broadcast from {agent}: kind must be a declared MessageKind "
-                             f"(mrta_env.MessageKind), got {kind!r}")
+        _check_kind(agent, kind)
         if not w.coordination.distributed:
-            if isinstance(copies, bool) or not isinstance(copies, (int, np.integer)) \
-                    or copies < 0:
-                raise ValueError(f"broadcast from {agent}: copies must be a whole number >= 0, "
-                                 f"got {copies!r}")
-            w.broadcast(i, kind, int(copies))
+            w.broadcast(i, kind, _copies(agent, copies))
             return
         if is_system_kind(kind):
             raise ValueError(f"{agent} may send only its allocator's own kinds in the "
@@ -552,6 +546,26 @@ class MRTAParallelEnv(ParallelEnv):
                              f"{seq!r}")
         w.broadcast(i, kind, 1, kind.check(agent, payload),
                     None if seq is None else int(seq))
+
+    def broadcast_all(self, messages: Iterable[Any]) -> None:
+        """:meth:`broadcast` of each of ``messages`` in order: objects with ``sender`` (an
+        agent), ``kind``, ``copies``, ``payload`` and ``seq`` (a
+        :class:`policies.Broadcast` has them). Ideal coordination: all of them checked, then
+        counted in one pass (the same counts as one call each; nothing counted when one is
+        refused); distributed: one :meth:`broadcast` each."""
+        w = self.world
+        if w.coordination.distributed:
+            for msg in messages:
+                self.broadcast(msg.sender, msg.kind, msg.copies, payload=msg.payload,
+                               seq=msg.seq)
+            return
+        counted = []
+        for msg in messages:
+            i = self._robot(msg.sender)
+            _check_kind(msg.sender, msg.kind)
+            counted.append((i, msg.kind, _copies(msg.sender, msg.copies)))
+        if counted:
+            w.count_broadcasts(counted)
 
     def set_timer(self, agent: str, at: float) -> None:
         """Distributed coordination: wake ``agent``'s allocator at simulation time ``at``
@@ -631,3 +645,18 @@ def _with_tables(doc: str) -> str:
 
 
 MRTAParallelEnv.__doc__ = _with_tables(MRTAParallelEnv.__doc__ or "")
+
+
+def _check_kind(agent: str, kind: Any) -> None:
+    """Refuse a message ``kind`` from ``agent`` that is not a declared MessageKind."""
+    if not isinstance(kind, MessageKind):
+        raise ValueError(f"broadcast from {agent}: kind must be a declared MessageKind "
+                         f"(mrta_env.MessageKind), got {kind!r}")
+
+
+def _copies(agent: str, copies: Any) -> int:
+    """``copies`` of a counted message from ``agent``: a whole number >= 0."""
+    if isinstance(copies, bool) or not isinstance(copies, (int, np.integer)) or copies < 0:
+        raise ValueError(f"broadcast from {agent}: copies must be a whole number >= 0, got "
+                         f"{copies!r}")
+    return int(copies)

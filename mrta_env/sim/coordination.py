@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar, Protocol
 
@@ -189,6 +190,13 @@ class Coordination(ABC):
         """An allocator's message from ``robot``; returns the re-bids it counts."""
         raise NotImplementedError
 
+    def count_all(self, world: WorldState, messages: Sequence[tuple[int, MessageKind, int]]
+                  ) -> list[int]:
+        """The ideal mode's counted messages, each ``(robot, kind, copies)`` as
+        :meth:`broadcast` counts it, in one pass; returns the re-bids of each."""
+        raise ValueError("counted messages are for coordination='ideal': in the distributed "
+                         "mode each message is a real one, sent with broadcast()")
+
     def set_timer(self, robot: int, at: float) -> None:
         """Wake ``robot``'s allocator at ``at`` (s; ``inf`` cancels)."""
         raise ValueError("set_timer is for coordination='distributed'")
@@ -248,6 +256,13 @@ class IdealCoordination(Coordination):
         counts re-bids)."""
         self.radio.broadcast(kind, robot, world.alive, copies)
         return int(copies) - 1 if kind.counts_rebids and copies > 1 else 0
+
+    def count_all(self, world: WorldState, messages: Sequence[tuple[int, MessageKind, int]]
+                  ) -> list[int]:
+        self.radio.broadcast_all([(kind, robot, copies) for robot, kind, copies in messages],
+                                 world.alive)
+        return [int(copies) - 1 if kind.counts_rebids and copies > 1 else 0
+                for _, kind, copies in messages]
 
 
 class DistributedCoordination(Coordination):

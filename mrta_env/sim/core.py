@@ -62,7 +62,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import ClassVar
 
 import numpy as np
@@ -73,6 +73,7 @@ from .arrivals import make_arrivals
 from .coordination import Coordination, make_coordination
 from .faults import FaultClock
 from .guards import InvariantError
+from .messages import MessageKind
 from .radio import POSE_FIELDS, Radio
 from .records import ASSIGNED, FAILED, FREE, IN_PLAY, INSPECTING, RETIRED, Event, Status
 from .scenario import build_scenario
@@ -316,12 +317,17 @@ class World(ABC):
         """Every task is complete (or stranded: it needs more inspections than the robots in
         play that have not inspected it, after failures or retirements) and no more will
         arrive, or every robot is out of play."""
+        in_play = np.count_nonzero(self.alive)
         if math.isinf(self.arrivals.next_time):  # no more tasks will arrive
-            if not self.board.n_active:
+            board = self.board
+            if not board.n_active:
                 return True
-            if not np.count_nonzero(self.board.active & ~self.stranded):
+            if in_play == self.m:  # nobody out of play: stranded = needing more than m
+                if not np.count_nonzero(board.active & (board.required <= self.m)):
+                    return True
+            elif not np.count_nonzero(board.active & ~self.stranded):
                 return True
-        return not np.count_nonzero(self.alive)
+        return not in_play
 
     def end_reason(self) -> str:
         """How the episode stands: ``"complete"`` (every task arrived and is complete),
@@ -463,6 +469,14 @@ class World(ABC):
         sent (distributed mode) by the coordination component; re-bids are counted."""
         self.rebids[robot] += self.coordination.broadcast(self, robot, kind, copies, payload,
                                                           seq)
+
+    def count_broadcasts(self, messages: Sequence[tuple[int, MessageKind, int]]) -> None:
+        """The ideal mode's counted messages, each ``(robot, kind, copies)`` as
+        :meth:`broadcast` counts it, in one pass (the same counts and re-bids)."""
+        rebids = self.coordination.count_all(self, messages)
+        for (robot, _, _), extra in zip(messages, rebids):
+            if extra:
+                self.rebids[robot] += extra
 
     def coordination_due(self) -> bool:
         """Distributed mode: some robot in play has unread messages or a timer that came due

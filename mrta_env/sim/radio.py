@@ -21,6 +21,7 @@ nothing else of a kind.
 from __future__ import annotations
 
 import numbers
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -236,6 +237,33 @@ class Radio:
             return
         senders = np.array([sender])
         self._count(kind.name, kind.size(), senders, self._receivers(senders, alive), copies)
+
+    def broadcast_all(self, messages: Sequence[tuple[MessageKind, int, int]],
+                      alive: np.ndarray) -> None:
+        """:meth:`broadcast` of each ``(kind, sender, copies)`` of ``messages``, in order, to
+        the same ``alive`` robots (bool mask, m): the same checks and counts, with the
+        receivers' mask read once."""
+        if not self._ideal:
+            for kind, sender, copies in messages:
+                self.broadcast(kind, sender, alive, copies)
+            return
+        mask = np.asarray(alive, dtype=bool)
+        key = mask.tobytes()
+        said, m = self._said, self.m
+        for kind, sender, copies in messages:
+            if not isinstance(kind, MessageKind):
+                raise ValueError(f"a message kind must be a declared MessageKind, got {kind!r}")
+            if not 0 <= sender < m:
+                raise ValueError(f"sender {sender} is not a robot index in [0, {m})")
+            if isinstance(copies, bool) or not isinstance(copies, numbers.Integral) \
+                    or copies < 0:
+                raise ValueError(f"copies must be a whole number >= 0, got {copies!r}")
+            if not copies:
+                continue
+            if key not in self._said_alive:
+                self._said_alive[key] = mask.copy()
+            entry = (kind.name, kind.size(), int(sender), key)
+            said[entry] = said.get(entry, 0) + int(copies)
 
     @property
     def ideal(self) -> bool:

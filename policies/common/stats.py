@@ -43,13 +43,15 @@ class DecisionPoint(Protocol):
     """What the statistics read of a decision (a :class:`~policies.common.snapshot.Snapshot`
     has it): ``robot_xy`` (m, 2) and ``task_xy`` (n, 2) m, ``eligible`` (m, n) bool,
     ``board`` (its ``time`` s and ``on_board`` (n,) bool), ``dist`` (m, n) their distances
-    (m) and ``greedy`` the greedy assignment's round on them."""
+    (m), ``cost`` (m, n) the key that greedy ranks the pairs by (the distances, unless the
+    point is weighted) and ``greedy`` the greedy assignment's round on them."""
 
     robot_xy: np.ndarray
     task_xy: np.ndarray
     eligible: np.ndarray
     board: Any
     dist: np.ndarray
+    cost: np.ndarray
     greedy: Any
 
 
@@ -123,7 +125,12 @@ class DecisionStats:
     def record(self, snap: DecisionPoint, assignment: np.ndarray) -> None:
         """Add one decision point: the allocator claimed ``assignment`` ((m,) task or -1);
         greedy's assignment on the same point (closest pairs first) is its yardstick."""
-        if not snap.eligible.any():
+        eligible = snap.eligible
+        rows = np.flatnonzero(eligible.any(axis=1))
+        if not len(rows):
+            return
+        if len(rows) == 1:  # most decision points: one robot may claim
+            self._record_one(snap, int(rows[0]), int(assignment[rows[0]]))
             return
         dist = snap.dist
         records = claim_records(snap, assignment, dist)
@@ -135,6 +142,30 @@ class DecisionStats:
         self.rounds_as_greedy += bool(np.array_equal(mine, greedy))
         self.claims_as_greedy += sum(int(greedy[c.robot] == c.task) for c in records)
         self.claims.extend(records)
+
+    def _record_one(self, snap: DecisionPoint, robot: int, task: int) -> None:
+        """:meth:`record` where only ``robot`` has eligible tasks (it claimed ``task``, or
+        -1): the same counts and record from its row alone. Greedy gives it its best
+        eligible task by the snapshot's cost (ties to the lower index, as
+        :func:`~policies.common.matching.greedy_matching` does); no other robot's claim is
+        a claim, so its nearest free task is its nearest eligible one."""
+        row = snap.eligible[robot]
+        key = np.where(row, snap.cost[robot], np.inf)
+        best = int(key.argmin())
+        greedy = best if math.isfinite(key[best]) else -1
+        self.rounds += 1
+        claimed = task >= 0 and bool(row[task])
+        mine = task if claimed else -1
+        self.rounds_as_greedy += mine == greedy
+        if not claimed:
+            return
+        self.claims_as_greedy += greedy == task
+        d = snap.dist[robot]
+        nearest = float(np.where(row, d, np.inf).min())
+        self.claims.append(ClaimRecord(time=float(snap.board.time), robot=robot, task=task,
+                                       distance=float(d[task]), nearest=nearest,
+                                       nearest_free=nearest, options=int(row.sum()),
+                                       tasks_left=int(snap.board.on_board.sum())))
 
     def summary(self) -> dict[str, float | int]:
         """:data:`STAT_COLUMNS`: claim and round counts, the skip share, the shares of rounds

@@ -10,6 +10,7 @@ import policies
 from baselines.bench.fuzz import wall_limit
 from baselines.grid import episode_seed
 from mrta_env.sim.faults import FaultClock
+from policies.rollout import with_boards
 
 ONE_TASK = [{"x": 3.0, "y": 0.0, "inspections": 1}]
 
@@ -121,3 +122,45 @@ def test_a_step_of_a_partitioned_team_with_a_huge_max_time_returns(motion, limit
         for _ in range(60):
             obs, _, _, _, infos = policies.apply_decision(env, team.decide(obs, infos))
     assert 0.0 < env.world.time < 1e12 and env.agents
+
+
+def _finished_by_definition(w) -> bool:
+    """The docstring of ``World.finished``, read literally (every robot's stranded count)."""
+    import math
+
+    import numpy as np
+    if not np.count_nonzero(w.alive):
+        return True
+    if not math.isinf(w.arrivals.next_time):
+        return False
+    return not np.count_nonzero(w.board.active & ~w.stranded)
+
+
+STRANDS = [{"x": 6.0, "y": 0.0, "inspections": 5}, {"x": -3.0, "y": 2.0, "inspections": 2},
+           {"x": 1.0, "y": -4.0, "inspections": 3}]
+
+
+@pytest.mark.parametrize("failures", [None, {"schedule": [(1.0, 0), (9.0, 2)]}])
+def test_finished_matches_its_definition_at_every_step(failures):
+    # World.finished skips the stranded matrix while every robot is in play (a task is then
+    # stranded only if it needs more inspections than there are robots, which construction
+    # refuses); with failures (the 5-inspection task strands at 1 s) and retirements it must
+    # still agree with the definition
+    world = {"task_file": str(mrta_env.worlds.path("t12_w01"))}
+    checked, ends = 0, set()
+    for name in ("greedy[retire=when_useless]", "hungarian"):
+        for tasks in (world, {"tasks": STRANDS}):
+            alloc = policies.make_allocator(name)
+            env = policies.make_env(alloc, num_robots=5, motion="kinematic", **tasks,
+                                    **({"faults": failures} if failures else {}))
+            obs, infos = env.reset(seed=3, options=policies.reset_options(alloc) or None)
+            alloc.reset(policies.TeamSpec.from_env(env), seed=3)
+            while env.agents:
+                assert env.world.finished == _finished_by_definition(env.world)
+                decision = alloc.decide(obs, with_boards(env, infos))
+                obs, _, _, _, infos = policies.apply_decision(env, decision)
+                checked += 1
+            assert env.world.finished == _finished_by_definition(env.world)
+            ends.add(env.world.end_reason())
+    assert checked > 20
+    assert ends == ({"complete"} if failures is None else {"stranded"})

@@ -1,10 +1,13 @@
 """World-level behaviour: retirement, clocks, radio counts, metrics."""
 
+from typing import NamedTuple
+
 import numpy as np
 import pytest
 
 import mrta_env
 from mrta_env import Field, MessageKind, Status
+from mrta_env.sim.messages import ACCEPT, PERFORMED
 
 # an allocator's own kind, declared here: the env knows it only by its schema
 OFFER = MessageKind("OFFER", (Field("task", "uint16"), Field("value", "float32")),
@@ -65,6 +68,42 @@ def test_protocol_broadcasts_are_counted(three_tasks):
     assert env.world.radio.counts.kind("OFFER").tolist() == [0, 3, 0]
     with pytest.raises(ValueError, match="declared MessageKind"):
         env.broadcast("corobot_1", "OFFER")
+
+
+class Msg(NamedTuple):
+    """What broadcast_all reads of a message (policies.Broadcast has these fields)."""
+
+    sender: str
+    kind: MessageKind
+    copies: int = 1
+    payload: tuple | None = None
+    seq: int | None = None
+
+
+def test_broadcast_all_counts_as_one_call_each(three_tasks):
+    # rollout sends a decision's counted messages in one pass: the same message, byte,
+    # per-kind and re-bid counts as one broadcast() call per message, in every column
+    msgs = [Msg("corobot_1", OFFER, 3), Msg("corobot_0", ACCEPT),
+            Msg("corobot_2", OFFER, 0), Msg("corobot_1", OFFER, 2),
+            Msg("corobot_0", PERFORMED, np.int64(2))]
+    one, batch = (mrta_env.parallel_env(num_robots=3, tasks=three_tasks) for _ in range(2))
+    for env in (one, batch):
+        env.reset(seed=0)
+        env.fail("corobot_2")  # a receiver out of play: the mask is read once, still right
+    for m in msgs:
+        one.broadcast(m.sender, m.kind, m.copies)
+    batch.broadcast_all(msgs)
+    assert one.metrics()["robots"] == batch.metrics()["robots"]
+    assert batch.metrics()["robots"][1]["rebids"] == 3  # 2 + 1: the copies after the first
+    for kind in ("OFFER", "ACCEPT", "PERFORMED"):
+        assert (one.world.radio.counts.kind(kind).tolist()
+                == batch.world.radio.counts.kind(kind).tolist())
+    before = batch.metrics()["robots"]
+    with pytest.raises(ValueError, match=r"corobot_0.*copies"):
+        batch.broadcast_all([Msg("corobot_1", OFFER), Msg("corobot_0", ACCEPT, -1)])
+    with pytest.raises(ValueError, match="unknown agent"):
+        batch.broadcast_all([Msg("corobot_9", OFFER)])
+    assert batch.metrics()["robots"] == before  # a refused batch counts nothing
 
 
 def test_pose_broadcasts_feed_teammate_observations(three_tasks):
