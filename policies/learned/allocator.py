@@ -30,6 +30,7 @@ malformed file, or weights of another shape, raise
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Mapping
 from pathlib import Path
@@ -108,14 +109,18 @@ class LearnedAllocator(SnapshotAllocator):
     2), which picks the shipped model when ``path`` is None; ``model``: version 2, a
     :class:`~policies.learned.net.SetNet` to use instead of a file (training does);
     version 1, anything with SB3's masked ``predict``. ``deterministic``: see above.
-    ``trust``: skip the recorded-hash check. ``features``, ``threads``, ``conflicts``,
-    ``stall_guard``: version 1 only (:class:`~policies.learned.v1.LearnedV1Allocator`)."""
+    ``trust``: skip the recorded-hash check. ``wait_bias``: version 2, the decoding constant
+    subtracted from the wait logit (None, the default: the model's own, for the team's size:
+    :meth:`~policies.learned.net.SetNet.bias_for`). ``features``, ``threads``,
+    ``conflicts``, ``stall_guard``: version 1 only
+    (:class:`~policies.learned.v1.LearnedV1Allocator`)."""
 
     name = "learned"
 
     def __init__(self, path: str | os.PathLike[str] | None = None, version: int | None = None,
                  model: Any = None, deterministic: bool = True, trust: bool = False,
-                 features: Any = None, threads: int | None = 1, conflicts: str = "env",
+                 wait_bias: float | None = None, features: Any = None,
+                 threads: int | None = 1, conflicts: str = "env",
                  stall_guard: bool = True) -> None:
         super().__init__()
         if version is None:
@@ -125,8 +130,18 @@ class LearnedAllocator(SnapshotAllocator):
         if not isinstance(deterministic, (bool, np.bool_)):
             raise ValueError(f"learned: deterministic must be True or False, got "
                              f"{deterministic!r}")
+        if wait_bias is not None and (isinstance(wait_bias, bool)
+                                      or not isinstance(wait_bias, (int, float))
+                                      or not math.isfinite(wait_bias)):
+            raise ValueError(f"learned: wait_bias must be a finite number or None, got "
+                             f"{wait_bias!r}")
+        if wait_bias is not None and version == 1:
+            raise ValueError("learned: wait_bias is a version 2 option (the set network's "
+                             "decoding constant)")
         self.version = int(version)
         self.deterministic = bool(deterministic)
+        self.wait_bias = None if wait_bias is None else float(wait_bias)
+        self.bias = 0.0  # the wait bias in use, set at reset for the team's size
         self.v1: LearnedV1Allocator | None = None
         self.net: SetNet | None = None
         self.meta: dict[str, Any] = {}
@@ -151,6 +166,14 @@ class LearnedAllocator(SnapshotAllocator):
         super().reset(team, seed)
         if self.v1 is not None:
             self.v1.reset(team, seed)
+        else:
+            self.bias = self.bias_for(len(team.agents))
+
+    def bias_for(self, team: int) -> float:
+        """The wait bias (version 2) for a team of ``team`` robots: the ``wait_bias`` option
+        when given, else the model's (:meth:`~policies.learned.net.SetNet.bias_for`)."""
+        assert self.net is not None
+        return self.net.bias_for(team) if self.wait_bias is None else self.wait_bias
 
     def decide(self, observations: Mapping[str, Any], infos: Mapping[str, Any]) -> Decision:
         if self.v1 is not None:
@@ -168,7 +191,7 @@ class LearnedAllocator(SnapshotAllocator):
         rows = np.flatnonzero(snap.free & snap.reported & snap.eligible.any(axis=1))
         if len(rows):
             obs = build_sets(snap.board, snap.eligible[rows], rows)
-            logp = self.net.log_probs(obs)
+            logp = self.net.log_probs(obs, self.bias)
             if self.deterministic:
                 act, bids[rows] = chain_claims(logp)
             else:

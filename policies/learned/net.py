@@ -15,7 +15,10 @@ teammate tokens; any ``n`` and ``k``, none of the weights belongs to a slot):
    invalid actions masked out; ``b`` (:attr:`SetNet.wait_bias`, 0 unless the weights file's
    metadata says otherwise) is a decoding constant that the recipe calibrates on its
    validation worlds after training (:mod:`train.recipe`): robots that each decide alone
-   wait more, in closed loop, than the planner they imitate.
+   wait more, in closed loop, than the planner they imitate. That propensity grows with the
+   team, so ``b`` may depend on the team size (:meth:`SetNet.bias_for`, from the metadata's
+   ``wait_bias_by_team``, calibrated by :mod:`train.wait_bias` on validation worlds at the
+   larger team sizes).
 
 The parameter names and layouts are those of the torch module that trains it
 (:mod:`train.set_policy`: ``weight`` (out, in), ``bias`` (out,)), so a state dict saved as
@@ -32,7 +35,9 @@ code and seed still give the same episode bit for bit.
 from __future__ import annotations
 
 import json
+import math
 import os
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -42,7 +47,7 @@ import numpy as np
 from .sets import MATE_FEATURES, OWN_FEATURES, TASK_FEATURES, SetObservation
 from .weights import WeightsError, load_weights
 
-__all__ = ["FORMAT", "NetConfig", "SetNet", "param_shapes"]
+__all__ = ["FORMAT", "NetConfig", "SetNet", "check_bias_schedule", "param_shapes"]
 
 FORMAT = "mrta-learned-sets-1"  # the metadata "format" of a weights file of this network
 
@@ -96,7 +101,8 @@ class SetNet:
     wrongly shaped tensor)."""
 
     def __init__(self, cfg: NetConfig, params: dict[str, np.ndarray], source: str = "weights",
-                 wait_bias: float = 0.0) -> None:
+                 wait_bias: float = 0.0,
+                 wait_bias_by_team: Sequence[Sequence[float]] = ()) -> None:
         want = param_shapes(cfg)
         missing = sorted(set(want) - set(params))
         extra = sorted(set(params) - set(want))
@@ -113,6 +119,7 @@ class SetNet:
         if not np.isfinite(wait_bias):
             raise WeightsError(f"{source}: wait_bias must be a finite number, got {wait_bias!r}")
         self.wait_bias = float(wait_bias)
+        self.wait_bias_by_team = check_bias_schedule(wait_bias_by_team, source)
         # transposed once for x @ W (float32, contiguous)
         self.w = {k: np.ascontiguousarray(np.asarray(v, dtype=np.float32).T)
                   if k.endswith(".weight")
@@ -148,7 +155,25 @@ class SetNet:
         bias = decoded.get("wait_bias", 0.0)
         if isinstance(bias, bool) or not isinstance(bias, (int, float)):
             raise WeightsError(f"{path}: wait_bias in its metadata is not a number: {bias!r}")
-        return cls(cfg, dict(tensors), source=str(path), wait_bias=float(bias)), decoded
+        return cls(cfg, dict(tensors), source=str(path), wait_bias=float(bias),
+                   wait_bias_by_team=decoded.get("wait_bias_by_team", ())), decoded
+
+    def bias_for(self, team: int | None) -> float:
+        """The wait bias for a team of ``team`` robots: :attr:`wait_bias` without a schedule
+        (or ``team`` None); else the schedule's ``(robots, bias)`` points, the end values
+        beyond them and linear in log(robots) between them."""
+        points = self.wait_bias_by_team
+        if not points or team is None:
+            return self.wait_bias
+        sizes = [p[0] for p in points]
+        if team <= sizes[0]:
+            return points[0][1]
+        if team >= sizes[-1]:
+            return points[-1][1]
+        k = next(i for i, size in enumerate(sizes) if size > team)
+        (r0, b0), (r1, b1) = points[k - 1], points[k]
+        f = (math.log(team) - math.log(r0)) / (math.log(r1) - math.log(r0))
+        return float(b0 + f * (b1 - b0))
 
     def _lin(self, name: str, x: np.ndarray) -> np.ndarray:
         w = self.w[f"{name}.weight"]
@@ -196,11 +221,13 @@ class SetNet:
         c = _relu(self._lin("ctx", np.concatenate([c0, p.astype(np.float32)], axis=1)))
         return h, c
 
-    def logits(self, obs: SetObservation) -> np.ndarray:
-        """(B, n + 1) action logits (0 = wait), ``-inf`` where the mask forbids."""
+    def logits(self, obs: SetObservation, wait_bias: float | None = None) -> np.ndarray:
+        """(B, n + 1) action logits (0 = wait), ``-inf`` where the mask forbids; ``wait_bias``
+        subtracted from the wait logit (None: :attr:`wait_bias`)."""
         h, c = self.context(obs)
         B, n = h.shape[:2]
-        wait = self._lin("wait.2", _relu(self._lin("wait.0", c))) - np.float32(self.wait_bias)
+        b = self.wait_bias if wait_bias is None else wait_bias
+        wait = self._lin("wait.2", _relu(self._lin("wait.0", c))) - np.float32(b)
         if n:
             # S1 [h_j, c] = S1_h h_j + S1_c c: the context's part once per robot
             w1 = self.w["score.0.weight"]
@@ -213,9 +240,10 @@ class SetNet:
         out = np.concatenate([wait, s], axis=1).astype(np.float64)
         return np.where(np.asarray(obs.mask, dtype=bool), out, -np.inf)
 
-    def log_probs(self, obs: SetObservation) -> np.ndarray:
-        """(B, n + 1) log-probabilities of the valid actions (``-inf`` elsewhere)."""
-        z = self.logits(obs)
+    def log_probs(self, obs: SetObservation, wait_bias: float | None = None) -> np.ndarray:
+        """(B, n + 1) log-probabilities of the valid actions (``-inf`` elsewhere), decoded
+        with ``wait_bias`` (None: :attr:`wait_bias`)."""
+        z = self.logits(obs, wait_bias)
         top = z.max(axis=1, keepdims=True)
         return z - top - np.log(np.exp(z - top).sum(axis=1, keepdims=True))
 
@@ -227,3 +255,24 @@ class SetNet:
     def n_params(self) -> int:
         """The number of parameters."""
         return int(sum(v.size for v in self.w.values()))
+
+
+def check_bias_schedule(points: Any, source: str = "weights"
+                        ) -> tuple[tuple[int, float], ...]:
+    """A ``wait_bias_by_team`` schedule as ``((robots, bias), ...)``: whole team sizes >= 1,
+    strictly increasing, with finite biases (WeightsError naming ``source`` otherwise)."""
+    try:
+        out = tuple((p[0], p[1]) for p in points)
+    except (TypeError, IndexError, KeyError):
+        raise WeightsError(f"{source}: wait_bias_by_team must be a list of [robots, bias] "
+                           f"pairs, got {points!r}") from None
+    for robots, bias in out:
+        if isinstance(robots, bool) or not isinstance(robots, int) or robots < 1 \
+                or isinstance(bias, bool) or not isinstance(bias, (int, float)) \
+                or not math.isfinite(bias):
+            raise WeightsError(f"{source}: wait_bias_by_team needs [robots >= 1 (whole), "
+                               f"finite bias] pairs, got {[robots, bias]!r}")
+    if any(a[0] >= b[0] for a, b in zip(out, out[1:])):
+        raise WeightsError(f"{source}: wait_bias_by_team's team sizes must increase, got "
+                           f"{[p[0] for p in out]}")
+    return tuple((int(r), float(b)) for r, b in out)

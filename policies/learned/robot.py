@@ -42,9 +42,12 @@ class LearnedRobot(BidRounds):
 
     maximize = True
 
-    def __init__(self, net: SetNet, index: int, m: int, rng: np.random.Generator) -> None:
+    def __init__(self, net: SetNet, index: int, m: int, rng: np.random.Generator,
+                 wait_bias: float | None = None) -> None:
         super().__init__(index, m, rng)
         self.net = net
+        # the decoding constant for this team (None: the network's for m robots)
+        self.wait_bias = net.bias_for(m) if wait_bias is None else float(wait_bias)
         self._seen: tuple[int, float] | None = None
         self._logp = np.zeros(0)
 
@@ -53,7 +56,7 @@ class LearnedRobot(BidRounds):
         key = (id(view.board), view.time)
         if self._seen != key:
             obs = build_sets(view.board, view.mask[None, :], np.array([self.index]))
-            self._logp = self.net.log_probs(obs)[0]
+            self._logp = self.net.log_probs(obs, self.wait_bias)[0]
             self._seen = key
         return self._logp
 
@@ -81,4 +84,5 @@ def learned_robot(allocator: object, index: int, team: TeamSpec, rng: np.random.
     if not isinstance(net, SetNet):
         raise TypeError("learned[version=1] has no distributed protocol; it runs only with "
                         "coordination='ideal' (version 2, the default, runs in both)")
-    return LearnedRobot(net, index, len(team.agents), rng)
+    return LearnedRobot(net, index, len(team.agents), rng,
+                        wait_bias=getattr(allocator, "wait_bias", None))

@@ -199,6 +199,29 @@ def test_bad_options():
         LearnedAllocator(path="no/such/file.safetensors")
 
 
+def test_the_wait_bias_option_and_the_team_size_bias_in_both_modes():
+    for bad in (float("nan"), "2", True):
+        with pytest.raises(ValueError, match="wait_bias must be a finite number"):
+            LearnedAllocator(model=random_net(), wait_bias=bad)
+    with pytest.raises(ValueError, match="version 2 option"):
+        LearnedAllocator(path="x.zip", wait_bias=1.0)
+    shipped = policies.make_allocator("learned")
+    # the thesis's team sizes keep the bias the recipe calibrated; large teams get the
+    # schedule's (train.wait_bias), and the distributed robots decode with the same one
+    for m in (5, 20, 100):
+        team = policies.TeamSpec(agents=tuple(f"corobot_{i}" for i in range(m)), max_tasks=4)
+        shipped.reset(team, seed=0)
+        assert shipped.bias == shipped.net.bias_for(m)
+        assert learned_robot(shipped, 0, team, np.random.default_rng(0)).wait_bias \
+            == shipped.bias
+    assert shipped.net.bias_for(20) == shipped.net.wait_bias
+    assert shipped.net.bias_for(100) > shipped.net.wait_bias
+    fixed = policies.make_allocator("learned[wait_bias=3]")
+    fixed.reset(team, seed=0)
+    assert fixed.bias == 3.0
+    assert learned_robot(fixed, 1, team, np.random.default_rng(0)).wait_bias == 3.0
+
+
 def test_the_shipped_model_loads_without_trust_and_describes_itself():
     alloc = policies.make_allocator("learned")
     assert alloc.path == DEFAULT_WEIGHTS and alloc.net is not None

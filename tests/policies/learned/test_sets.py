@@ -132,3 +132,31 @@ def test_the_wait_bias_lowers_the_wait_logit_only(kit):
     zb = net.logits(sets)
     np.testing.assert_allclose(zb[:, 0], z[:, 0] - 2.5, rtol=1e-6)
     np.testing.assert_array_equal(zb[:, 1:], z[:, 1:])
+
+
+def test_the_wait_bias_by_team_interpolates_in_log_robots():
+    from policies.learned.net import SetNet
+    net = random_net(3)
+    assert net.bias_for(100) == net.wait_bias == 0.0  # no schedule: the one constant
+    sched = SetNet(net.cfg, {k: (v.T if k.endswith(".weight") else v)
+                             for k, v in net.w.items()},
+                   wait_bias=1.0, wait_bias_by_team=[[20, 2.0], [50, 3.5], [100, 4.0]])
+    assert sched.bias_for(None) == 1.0  # no team size: the constant
+    assert sched.bias_for(5) == sched.bias_for(20) == 2.0  # the end values beyond the points
+    assert sched.bias_for(100) == sched.bias_for(1000) == 4.0
+    assert sched.bias_for(50) == 3.5
+    mid = float(np.sqrt(20 * 50))  # halfway in log robots
+    assert sched.bias_for(int(mid)) == pytest.approx(2.0 + 1.5 * (np.log(int(mid)) - np.log(20))
+                                                     / (np.log(50) - np.log(20)))
+    assert 2.0 < sched.bias_for(31) < 3.5
+
+
+@pytest.mark.parametrize("bad, why", [
+    ([[20, 2.0], [20, 3.0]], "increase"), ([[0, 1.0]], "robots >= 1"),
+    ([[5.5, 1.0]], "whole"), ([[5, float("nan")]], "finite"), ([[5, True]], "finite"),
+    ([5, 1.0], "pairs"), ("x", "pairs")])
+def test_a_bad_wait_bias_schedule_is_refused_naming_it(bad, why):
+    from policies.learned import WeightsError
+    from policies.learned.net import check_bias_schedule
+    with pytest.raises(WeightsError, match=f"model.safetensors: wait_bias_by_team.*{why}"):
+        check_bias_schedule(bad, "model.safetensors")
