@@ -77,6 +77,8 @@ def why_masked(world: World, mode: ObservationMode, agent: str, robot: int,
         why = "the task expired (its deadline passed)"
     elif b.assigned[task] >= 0:
         why = f"robot {b.assigned[task]} holds the task"
+    elif b.able is not None and not b.able[i, task]:
+        why = "the robot lacks the sensor type the task requires"
     else:
         why = "the robot already inspected the task"
     return f"masked action {action} ({what}) for {agent}: {why}"

@@ -92,7 +92,8 @@ class MRTAParallelEnv(ParallelEnv):
     {{action table}}
 
     A claim is valid only when the action mask allows it: the robot is free and the task has
-    arrived, is not complete, is held by no robot and was not inspected by this robot. When
+    arrived, is not complete, is held by no robot and was not inspected by this robot (and,
+    where tasks require sensor types, the robot carries the one the task needs). When
     several robots claim one task in one step, the nearest (GPS) wins, ties to the lower
     index; the others stay free (``infos[agent]["claim_lost"]``). Agents missing from the
     action dict take action 0. With slot actions the mask allows exactly the filled slots

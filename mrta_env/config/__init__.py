@@ -10,7 +10,7 @@ SI units everywhere (metres, seconds, radians, kilograms).
 | ``robot`` | :class:`RobotConfig` (body, drive, energy), :class:`SensorConfig` |
 | ``controller`` | :class:`ControllerConfig` (subsumption gains) |
 | ``radio`` | :class:`RadioConfig` |
-| ``team`` | :class:`TeamConfig` (per-robot top speeds) |
+| ``team`` | :class:`TeamConfig` (per-robot top speeds and sensor types), :data:`SENSOR_TYPES` |
 | ``tasks`` | :class:`TaskSpec`, :class:`ArrivalConfig`, :class:`InspectionConfig`,
   :class:`DeadlineConfig`, the objectives |
 | ``rewards`` | :class:`RewardConfig` |
@@ -56,7 +56,7 @@ from .tasks import (
     InspectionConfig,
     TaskSpec,
 )
-from .team import TeamConfig
+from .team import DEFAULT_SENSOR, SENSOR_TYPES, TeamConfig
 
 __all__ = [
     "ACTION_MODES", "AGENT_SETS", "ARRIVAL_MODES", "COORDINATION_MODES", "DEADLINE_REFERENCES",
@@ -65,7 +65,7 @@ __all__ = [
     "ArrivalConfig", "ConfigError", "ControllerConfig", "DistributedConfig", "EnvConfig",
     "FaultConfig", "FeatureConfig", "InspectionConfig", "KinematicConfig", "MotionModel",
     "ObservationBounds", "Obstacle", "RadioConfig", "RewardConfig", "RobotConfig",
-    "SensorConfig", "TaskSpec", "TeamConfig", "make_config", "motion_names",
-    "register_motion_model",
+    "DEFAULT_SENSOR", "SENSOR_TYPES", "SensorConfig", "TaskSpec", "TeamConfig", "make_config",
+    "motion_names", "register_motion_model",
     "unregister_motion_model",
 ]

@@ -94,7 +94,7 @@ class EnvConfig:
     (the priority-weighted count of tasks that missed their deadline); ``deadlines`` what
     a task's deadline means (:class:`DeadlineConfig`). Non-default objectives and deadlines
     need ``coordination="ideal"`` for now. ``team``: per-robot overrides (:class:`TeamConfig`:
-    top speeds), ideal coordination only too, and not with ``kinematic.speed``.
+    top speeds, not with ``kinematic.speed``; sensor types), ideal coordination only too.
 
     Values are type-checked by :meth:`from_dict` (numpy scalars become Python numbers) and
     physically checked by :func:`mrta_env.config.physics.check_physics` (time steps against
@@ -257,8 +257,22 @@ class EnvConfig:
                   "(the distributed protocols assume one speed)")
             check(self.kinematic.speed is None, "give kinematic.speed (every robot) or "
                   "team.speeds (each robot), not both")
+        self._check_sensors()
         check(self.invalid_action in INVALID_ACTIONS,
                f"invalid_action must be one of {INVALID_ACTIONS}, got {self.invalid_action!r}")
+
+    def _check_sensors(self) -> None:
+        """``team.sensors``: one kit per robot, ideal coordination only (the task side,
+        known sensor types and reachable confidences, is checked where the world is built:
+        :func:`mrta_env.sim.scenario.check_tasks`)."""
+        kits = self.team.sensors
+        if kits is None:
+            return
+        check(len(kits) == self.num_robots,
+              f"team.sensors has {len(kits)} sensor sets for {self.num_robots} robots "
+              "(num_robots)")
+        check(self.coordination == "ideal", "team.sensors needs coordination='ideal' "
+              "(the distributed protocols assume that every robot may inspect every task)")
 
     def _check_inputs(self) -> None:
         """The task source and the start poses (m, m, rad)."""

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .checks import check, finite, non_negative, positive
+from .team import check_sensor_name
 
 
 @dataclass(frozen=True)
@@ -124,7 +125,14 @@ class TaskSpec:
     checked where the world is built, which knows the reference) or
     seconds after the task's arrival (``reference="arrival"``). ``priority`` weights the
     task in the objectives ``"weighted_completion"`` and ``"missed_weighted"`` (see
-    :data:`OBJECTIVES`)."""
+    :data:`OBJECTIVES`).
+
+    ``sensor``: the sensor type its inspections need (None: any; see
+    :class:`~mrta_env.config.TeamConfig`), checked against the team's registry where the
+    world is built. ``confidence``: the total inspection confidence that completes it
+    (None: ``inspections``, each inspection by the Corobot's camera counting 1, the
+    thesis's rule); a task is complete when the sum of its inspections' confidences
+    reaches it (thesis 5.2: a weak inspection "may require supplemental inspections")."""
 
     x: float
     y: float
@@ -132,6 +140,8 @@ class TaskSpec:
     arrival_time: float = 0.0
     deadline: float | None = None
     priority: float = 1.0
+    sensor: str | None = None
+    confidence: float | None = None
 
     def __post_init__(self) -> None:
         finite("task.x", self.x)
@@ -145,3 +155,14 @@ class TaskSpec:
             non_negative("task.deadline", self.deadline)
         finite("task.priority", self.priority)
         positive("task.priority", self.priority)
+        if self.sensor is not None:
+            check_sensor_name("task.sensor", self.sensor)
+        if self.confidence is not None:
+            finite("task.confidence", self.confidence)
+            positive("task.confidence", self.confidence)
+
+    @property
+    def required_confidence(self) -> float:
+        """The total confidence that completes the task (``confidence``, else
+        ``inspections``)."""
+        return float(self.inspections if self.confidence is None else self.confidence)

@@ -75,7 +75,7 @@ from .faults import FaultClock
 from .guards import InvariantError
 from .radio import POSE_FIELDS, Radio
 from .records import ASSIGNED, FAILED, FREE, IN_PLAY, INSPECTING, RETIRED, Event, Status
-from .scenario import build_scenario
+from .scenario import build_scenario, confidence_matrix
 from .tasks import UNASSIGNED, AllocationRuleError, TaskBoard
 from .views import BoardView, RenderState, board_view, render_state
 
@@ -152,6 +152,8 @@ class World(ABC):
         self.radio = Radio(cfg.radio, m, task_beacon=cfg.coordination == "distributed")
         self.radio.reset(rng_radio)
         self.board = TaskBoard(self.capacity, m)
+        if "sensors" in self.scenario.features:
+            self.board.use_sensors(*confidence_matrix(cfg))
         half = (cfg.arena.width / 2, cfg.arena.height / 2)
         self.arrivals = make_arrivals(cfg.arrivals, self.scenario.tasks, half)
         self.arrivals.reset(rng_arrivals)
@@ -307,9 +309,7 @@ class World(ABC):
     def stranded(self) -> np.ndarray:
         """(n,) bool: tasks on the board that can never complete: they need more inspections
         than there are robots in play that have not inspected them (after failures)."""
-        board = self.board
-        able = (self.alive[:, None] & ~board.inspected).sum(axis=0)
-        return board.active & (board.remaining > able)
+        return self.board.short_of(self.alive)
 
     @property
     def finished(self) -> bool:
@@ -627,6 +627,8 @@ class World(ABC):
                 self.cfg.deadlines.expired == "remove":
             raise InvariantError(f"{where}: the task expired (deadline "
                                  f"{self.board.deadline[task]!r} s): no inspection after it")
+        if self.board.able is not None and not self.board.able[robot, task]:
+            raise InvariantError(f"{where}: it lacks the sensor type the task requires")
         other = self.inspected_now.get(task, robot)
         if other != robot:
             raise InvariantError(f"{where}: robot {other} began inspecting it at this instant "

@@ -4,7 +4,9 @@ Every impossible world is refused here, at construction, with a message that nam
 (its file and line for a task file, its index for a task list): a task outside the floor, one
 a robot cannot reach (closer than the robot's radius to a wall or an obstacle, or walled off
 by obstacles: see :mod:`mrta_env.sim.reach`), a task needing more inspections than there are
-robots (each inspection needs a distinct robot), an empty task list; start poses off the
+robots (each inspection needs a distinct robot) or, with sensor types, a required
+confidence that the distinct robots able to inspect it cannot reach, or an unknown sensor
+type; an empty task list; start poses off the
 floor, inside an obstacle or overlapping; Poisson arrivals with no reachable room, or more
 initial tasks than fit at once (see :class:`PoissonPlan`); a team whose tables of robot pairs
 would not fit in memory (:func:`mrta_env.config.limits.check_state_size`, checked before any
@@ -54,8 +56,9 @@ class Scenario:
 # the scenario features beyond the thesis's world that an allocator must declare it handles
 # (policies.spec.AllocatorSpec.handles): "priorities", a weighted objective (the tasks'
 # priorities count); "deadlines", some task has a deadline; "speeds", robots of mixed top
-# speeds (team.speeds)
-FEATURES = ("priorities", "deadlines", "speeds")
+# speeds (team.speeds); "sensors", robots of chosen sensor types (team.sensors) or tasks that
+# require a sensor type or a total confidence (TaskSpec.sensor, TaskSpec.confidence)
+FEATURES = ("priorities", "deadlines", "speeds", "sensors")
 
 
 def scenario_features(cfg: EnvConfig, tasks: tuple[TaskSpec, ...] | PoissonPlan
@@ -68,7 +71,52 @@ def scenario_features(cfg: EnvConfig, tasks: tuple[TaskSpec, ...] | PoissonPlan
         out.add("deadlines")
     if cfg.team.speeds is not None:
         out.add("speeds")
+    if uses_sensors(cfg, tasks):
+        out.add("sensors")
     return frozenset(out)
+
+
+def uses_sensors(cfg: EnvConfig, tasks: tuple[TaskSpec, ...] | PoissonPlan) -> bool:
+    """Whether the sensor rules are on: ``team.sensors`` is set, or some task requires a
+    sensor type or a total confidence."""
+    return cfg.team.sensors is not None or (isinstance(tasks, tuple) and any(
+        t.sensor is not None or t.confidence is not None for t in tasks))
+
+
+def confidence_matrix(cfg: EnvConfig) -> tuple[np.ndarray, tuple[str, ...]]:
+    """(m, S) the confidence of one inspection by each robot with each known sensor type
+    (0 where it lacks it), and the S type names (sorted)."""
+    table = cfg.team.confidence_table()
+    names = tuple(sorted(table))
+    out = np.zeros((cfg.num_robots, len(names)))
+    for i, kit in enumerate(cfg.team.robot_sensors(cfg.num_robots)):
+        for name in kit:
+            out[i, names.index(name)] = table[name]
+    return out, names
+
+
+def _check_sensor_task(t: TaskSpec, i: int, cfg: EnvConfig, where: str,
+                       conf: tuple[np.ndarray, tuple[str, ...]]) -> None:
+    """A task of a world with sensor rules: a known sensor type, and a total confidence
+    that the team's distinct robots can reach (each inspects it at most once)."""
+    if cfg.coordination != "ideal":
+        raise ConfigError(f"{where}: task {i} requires a sensor type or a confidence "
+                          "(task.sensor, task.confidence), which needs coordination='ideal' "
+                          f"(got {cfg.coordination!r})")
+    matrix, names = conf
+    if t.sensor is not None and t.sensor not in names:
+        raise ConfigError(f"{where}: task {i} requires an unknown sensor type "
+                          f"(task.sensor = {t.sensor!r}); known: {', '.join(names)} "
+                          "(team.sensor_types adds types)")
+    col = matrix.max(axis=1) if t.sensor is None else matrix[:, names.index(t.sensor)]
+    reach = float(col.sum())
+    if reach < t.required_confidence - 1e-9:
+        field = "task.confidence" if t.confidence is not None else "task.inspections"
+        raise ConfigError(
+            f"{where}: task {i} has a required confidence that no team can reach ({field}: "
+            f"{t.required_confidence:g}; the {int((col > 0).sum())} distinct robots able to "
+            f"inspect it{'' if t.sensor is None else f' with {t.sensor!r}'} add up to "
+            f"{reach:g}; team.sensors)")
 
 
 def check_tasks(tasks: tuple[TaskSpec, ...], cfg: EnvConfig, source: str,
@@ -78,6 +126,7 @@ def check_tasks(tasks: tuple[TaskSpec, ...], cfg: EnvConfig, source: str,
     if not tasks:
         raise ConfigError(f"{source}: the task list is empty")
     hw, hh = cfg.arena.width / 2, cfg.arena.height / 2
+    conf = confidence_matrix(cfg) if uses_sensors(cfg, tasks) else None
     for i, t in enumerate(tasks):
         where = f"{source}:{lines[i]}" if lines else source
         if not (abs(t.x) < hw and abs(t.y) < hh):
@@ -89,7 +138,9 @@ def check_tasks(tasks: tuple[TaskSpec, ...], cfg: EnvConfig, source: str,
                               "inspected")
         if t.deadline is not None:
             _check_deadline(t, i, cfg, where)
-        if t.inspections > cfg.num_robots:
+        if conf is not None:
+            _check_sensor_task(t, i, cfg, where, conf)
+        elif t.inspections > cfg.num_robots:
             raise ConfigError(
                 f"{where}: task {i} needs {t.inspections} inspections but there are only "
                 f"{cfg.num_robots} robots (num_robots; each inspection needs a distinct robot)")
@@ -121,6 +172,12 @@ def poisson_plan(cfg: EnvConfig, reach: Reachability) -> PoissonPlan:
         raise ConfigError(f"arrivals.inspections_range goes up to {hi} inspections but "
                           f"there are only {cfg.num_robots} robots (num_robots; each "
                           "inspection needs a distinct robot)")
+    if cfg.team.sensors is not None:
+        reach = float(confidence_matrix(cfg)[0].max(axis=1).sum())
+        if hi > reach + 1e-9:
+            raise ConfigError(f"arrivals.inspections_range goes up to {hi} inspections, a "
+                              "required confidence that no team can reach: the team's best "
+                              f"sensors add up to {reach:g} (team.sensors)")
     margin = max(arr.wall_margin, reach.radius)
     hw, hh = cfg.arena.width / 2, cfg.arena.height / 2
     if margin >= min(hw, hh):

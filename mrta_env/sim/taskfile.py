@@ -1,5 +1,7 @@
 """Task files: CSV with the header ``x,y,inspections`` and the optional columns
-``arrival_time,deadline,priority`` (metres, seconds).
+``arrival_time,deadline,priority,sensor,confidence`` (metres, seconds; ``sensor`` a sensor
+type name, ``confidence`` the total that completes the task: see
+:class:`~mrta_env.config.TaskSpec`; an empty cell keeps the default).
 
 Rows are tasks in id order (task id = data row index, starting at 0). Blank lines and lines
 starting with ``#`` are skipped. Every error names the file and the line.
@@ -23,7 +25,7 @@ from pathlib import Path
 from ..config import ConfigError, TaskSpec
 
 REQUIRED_COLUMNS = ("x", "y", "inspections")
-OPTIONAL_COLUMNS = ("arrival_time", "deadline", "priority")
+OPTIONAL_COLUMNS = ("arrival_time", "deadline", "priority", "sensor", "confidence")
 
 
 _NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?", re.ASCII)
@@ -90,7 +92,7 @@ def read_task_rows(path: str | os.PathLike[str]) -> list[tuple[int, TaskSpec]]:
     missing = [c for c in REQUIRED_COLUMNS if c not in header]
     if missing:
         raise TaskFileError(f"{where}: header lacks column(s) {', '.join(missing)}; "
-                            f"expected 'x,y,inspections[,arrival_time,deadline,priority]'")
+                            f"expected 'x,y,inspections[,arrival_time,deadline,priority,sensor,confidence]'")
     unknown = [c for c in header if c not in REQUIRED_COLUMNS + OPTIONAL_COLUMNS]
     if unknown:
         raise TaskFileError(f"{where}: unknown column(s) {', '.join(map(repr, unknown))}; "
@@ -114,8 +116,11 @@ def read_task_rows(path: str | os.PathLike[str]) -> list[tuple[int, TaskSpec]]:
             kwargs["arrival_time"] = _number(row["arrival_time"], "arrival_time", where)
         if row.get("deadline", "") != "":
             kwargs["deadline"] = _number(row["deadline"], "deadline", where)
-        if row.get("priority", "") != "":
-            kwargs["priority"] = _number(row["priority"], "priority", where)
+        for column in ("priority", "confidence"):
+            if row.get(column, "") != "":
+                kwargs[column] = _number(row[column], column, where)
+        if row.get("sensor", "") != "":
+            kwargs["sensor"] = row["sensor"]
         try:
             tasks.append((line_no, TaskSpec(**kwargs)))
         except ConfigError as exc:
@@ -150,6 +155,9 @@ def write_task_file(path: str | os.PathLike[str], tasks: Iterable[TaskSpec]) -> 
         header.append("deadline")
     if priorities:
         header.append("priority")
+    for column in ("sensor", "confidence"):  # the sensor columns, each only where used
+        if any(getattr(t, column) is not None for t in tasks):
+            header.append(column)
     lines = [",".join(header)]
     for t in tasks:
         cells = [_exact(t.x), _exact(t.y), str(t.inspections)]
@@ -159,6 +167,10 @@ def write_task_file(path: str | os.PathLike[str], tasks: Iterable[TaskSpec]) -> 
             cells.append("" if t.deadline is None else _exact(t.deadline))
         if "priority" in header:
             cells.append(_exact(t.priority))
+        if "sensor" in header:
+            cells.append(t.sensor or "")
+        if "confidence" in header:
+            cells.append("" if t.confidence is None else _exact(t.confidence))
         lines.append(",".join(cells))
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp")

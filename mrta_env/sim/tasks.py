@@ -30,6 +30,14 @@ class TaskBoard:
     tasks on the board and ``todo`` (m,), the tasks on the board each robot has not
     inspected; ``priority`` (1 by default), ``deadline`` (s, absolute; inf: none) and
     ``expired`` (it left the board at its deadline, unfinished: :meth:`expire`).
+
+    Sensor types (:meth:`use_sensors`; off in the thesis's world): ``gain`` (m, n) the
+    confidence robot i's inspection of task j would add (0: it lacks the sensor the task
+    requires, so it may never claim or inspect it), ``need`` and ``got`` (n,) the total
+    confidence that completes a task and the sum of its inspections so far. ``required``
+    is then the inspection count at the best confidence in the team for the task (its
+    ``cap``), revised after each inspection to ``done`` plus what is still missing at that
+    confidence: a weak inspection raises it (a supplemental inspection).
     """
 
     def __init__(self, capacity: int, num_robots: int) -> None:
@@ -56,6 +64,33 @@ class TaskBoard:
         self._views()
         self.n_active = 0
         self.todo = np.zeros(num_robots, dtype=np.int64)
+        self.gain: np.ndarray | None = None  # sensor types: see use_sensors
+        self.able: np.ndarray | None = None
+
+    def use_sensors(self, confidence: np.ndarray, names: tuple[str, ...]) -> None:
+        """Turn the sensor rules on: ``confidence`` (m, S) the confidence of one inspection
+        by robot i with sensor type ``names[k]`` (0: it lacks it). Call before any task
+        arrives."""
+        self._conf, self._sensor_names = np.asarray(confidence, dtype=float), names
+        self._best = self._conf.max(axis=1)
+        self.gain = np.zeros((self.num_robots, self.capacity))
+        self.able = np.zeros((self.num_robots, self.capacity), dtype=bool)
+        self.need = np.zeros(self.capacity)
+        self.got = np.zeros(self.capacity)
+        self.cap = np.ones(self.capacity)
+        self.sensor = np.full(self.capacity, -1, dtype=np.int64)
+
+    def _add_sensor_task(self, task_id: int, spec: TaskSpec) -> None:
+        """The sensor rules' columns of a task arriving: who may inspect it, with what
+        confidence, and the inspections it needs at the team's best."""
+        k = -1 if spec.sensor is None else self._sensor_names.index(spec.sensor)
+        col = self._best if k < 0 else self._conf[:, k]
+        self.sensor[task_id] = k
+        self.gain[:, task_id] = col
+        self.able[:, task_id] = col > 0
+        self.cap[task_id] = col.max()
+        self.need[task_id] = spec.required_confidence
+        self.required[task_id] = _inspections_for(self.need[task_id], self.cap[task_id])
 
     def _views(self) -> None:
         """The read-only views of the kept masks that :attr:`active` and :attr:`open_tasks`
@@ -96,6 +131,8 @@ class TaskBoard:
     def _claimable(self, free: np.ndarray, open_tasks: np.ndarray) -> np.ndarray:
         """:meth:`claimable` with the open tasks already computed."""
         out = ~self.inspected  # in place from here: one (m, n) array, no temporaries
+        if self.able is not None:
+            out &= self.able
         out &= open_tasks[None, :]
         out &= free[:, None]
         return out
@@ -109,7 +146,8 @@ class TaskBoard:
     def may_claim(self, robot: int, task: int) -> bool:
         """The entry ``claimable(free)[robot, task]`` for a free ``robot``, alone."""
         return bool(self._active[task] and self.assigned[task] == UNASSIGNED
-                    and not self.inspected[robot, task])
+                    and not self.inspected[robot, task]
+                    and (self.able is None or self.able[robot, task]))
 
     def any_claimable(self, free: np.ndarray) -> bool:
         """``claimable(free).any()``, reading only the free rows and the open columns on a
@@ -119,7 +157,10 @@ class TaskBoard:
             return False
         if free.size * open_tasks.size <= SMALL_BOARD:
             return bool(np.count_nonzero(self._claimable(free, open_tasks)))
-        return not self.inspected[np.ix_(free.nonzero()[0], open_tasks.nonzero()[0])].all()
+        at = np.ix_(free.nonzero()[0], open_tasks.nonzero()[0])
+        if self.able is not None:
+            return bool((~self.inspected[at] & self.able[at]).any())
+        return not self.inspected[at].all()
 
     def can_contribute(self, robots: np.ndarray | None = None) -> np.ndarray:
         """(num_robots,) bool: the robot could still inspect some task now on the board
@@ -143,7 +184,11 @@ class TaskBoard:
         self._active[task_id] = True
         self._open[task_id] = self.assigned[task_id] == UNASSIGNED
         self.n_active += 1
-        self.todo += 1  # nobody has inspected a new task
+        if self.able is None:
+            self.todo += 1  # nobody has inspected a new task
+        else:
+            self._add_sensor_task(task_id, spec)
+            self.todo += self.able[:, task_id]  # those with the sensor it needs
 
     def assign(self, robot: int, task: int) -> None:
         """Assign ``task`` to ``robot``, enforcing the chapter 3 rules."""
@@ -155,6 +200,9 @@ class TaskBoard:
                 f"robot {robot} cannot claim task {task}: robot {self.assigned[task]} holds it")
         if self.inspected[robot, task]:
             raise AllocationRuleError(f"robot {robot} already inspected task {task}")
+        if self.able is not None and not self.able[robot, task]:
+            raise AllocationRuleError(f"robot {robot} cannot claim task {task}: it lacks the "
+                                      f"sensor type the task requires")
         self.assigned[task] = robot
         self._open[task] = False
 
@@ -173,7 +221,15 @@ class TaskBoard:
         self.assigned[task] = UNASSIGNED
         self._active[task] = self._open[task] = False
         self.n_active -= 1
-        self.todo -= ~self.inspected[:, task]
+        self._off_todo(task)
+
+    def _off_todo(self, task: int) -> None:
+        """``task`` left the board: off the to-do counts of those who could still have
+        inspected it."""
+        if self.able is None:
+            self.todo -= ~self.inspected[:, task]
+        else:
+            self.todo -= ~self.inspected[:, task] & self.able[:, task]
 
     def record_inspection(self, robot: int, task: int, time: float, held: bool = True) -> bool:
         """Count an inspection of ``task`` by ``robot`` at ``time`` (s); True when it completes
@@ -192,11 +248,43 @@ class TaskBoard:
         if held:
             self.assigned[task] = UNASSIGNED
             self._open[task] = True
-        if self.done[task] >= self.required[task]:
+        if self._counts_complete(robot, task):
             self.complete[task] = True
             self.completion_time[task] = time
             self._active[task] = self._open[task] = False
             self.n_active -= 1
-            self.todo -= ~self.inspected[:, task]  # off the list of those who had not
+            self._off_todo(task)  # off the list of those who had not
             return True
         return False
+
+    def _counts_complete(self, robot: int, task: int) -> bool:
+        """Whether the inspection just counted completes ``task``: its ``required``
+        inspections (the thesis's rule) or, with sensor types, its total confidence (then
+        ``required`` is revised to what is still missing at the team's best)."""
+        if self.gain is None:
+            return bool(self.done[task] >= self.required[task])
+        self.got[task] += self.gain[robot, task]
+        missing = self.need[task] - self.got[task]
+        if missing <= CONFIDENCE_TOLERANCE:
+            return True
+        self.required[task] = self.done[task] + _inspections_for(missing, self.cap[task])
+        return False
+
+    def short_of(self, alive: np.ndarray) -> np.ndarray:
+        """(n,) bool: tasks on the board that the robots in play (``alive`` (m,)) that have
+        not inspected them can no longer complete: too few of them (the thesis's rule) or,
+        with sensor types, too little confidence among those with the sensor needed."""
+        if self.gain is None:
+            able = (alive[:, None] & ~self.inspected).sum(axis=0)
+            return self._active & (self.remaining > able)
+        could = ((alive[:, None] & ~self.inspected) * self.gain).sum(axis=0)
+        return self._active & (could < self.need - self.got - CONFIDENCE_TOLERANCE)
+
+
+# a total confidence within this of the required one completes a task (sums of floats)
+CONFIDENCE_TOLERANCE = 1e-9
+
+
+def _inspections_for(missing: float, cap: float) -> int:
+    """The fewest inspections of confidence ``cap`` that add up to ``missing`` (at least 1)."""
+    return max(1, int(np.ceil(missing / cap - CONFIDENCE_TOLERANCE)))

@@ -29,7 +29,10 @@ class BoardView:
     heading), ``status`` (m,) :class:`mrta_env.sim.records.Status` codes, ``task`` (m,) task
     held or -1, ``events`` since the previous step, ``time`` (s), ``more_arrivals`` (bool),
     ``priority`` (n,) the tasks' weights (1 by default) and ``deadline`` (n,) their absolute
-    deadlines (s; inf: none); None in a view that does not carry them.
+    deadlines (s; inf: none); None in a view that does not carry them. ``able`` (m, n)
+    bool: robot i carries the sensor type task j requires (None: no sensor rules, every
+    robot may inspect every task); ``gain`` (m, n) the confidence its inspection would add;
+    ``confidence_left`` (n,) the confidence each task on the board still needs (0 off it).
     """
 
     time: float
@@ -47,6 +50,9 @@ class BoardView:
     more_arrivals: bool
     priority: np.ndarray | None = None
     deadline: np.ndarray | None = None
+    able: np.ndarray | None = None
+    gain: np.ndarray | None = None
+    confidence_left: np.ndarray | None = None
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, BoardView):
@@ -100,6 +106,9 @@ def board_view(world: Any, events: tuple[Event, ...] = ()) -> BoardView:
         task=world.task.copy(), events=tuple(events),
         more_arrivals=bool(np.isfinite(world.arrivals.next_time)),
         priority=b.priority.copy(), deadline=b.deadline.copy(),
+        able=None if b.able is None else b.able.copy(),
+        gain=None if b.gain is None else b.gain.copy(),
+        confidence_left=None if b.gain is None else np.where(b.active, b.need - b.got, 0.0),
     )
 
 

@@ -291,8 +291,10 @@ class SnapshotAllocator(ABC):
         b = snap.board
         if self.retire != "when_useless" or b.more_arrivals:
             return decision
-        useless = (snap.free & snap.reported
-                   & ~(b.on_board[None, :] & ~b.inspected).any(axis=1))
+        todo = b.on_board[None, :] & ~b.inspected
+        if b.able is not None:
+            todo &= b.able  # a task it lacks the sensor for is no work of its own
+        useless = snap.free & snap.reported & ~todo.any(axis=1)
         extra = tuple(snap.agents[r] for r in np.flatnonzero(useless)
                       if snap.agents[r] not in decision.retire
                       and snap.agents[r] not in decision.actions)

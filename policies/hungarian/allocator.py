@@ -88,7 +88,8 @@ class HungarianAllocator(SnapshotAllocator):
                                       inspected=b.inspected, holding=holding, alive=alive,
                                       speed=team.speed, dwell=team.dwell_time,
                                       start_time=b.time, weight=snap.weights,
-                                      speeds=snap.speeds)
+                                      speeds=snap.speeds, gain=b.gain,
+                                      confidence_left=b.confidence_left)
         self._known = frozenset(np.flatnonzero(b.on_board).tolist())
         self.plans += 1
 

@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mrta_env.sim.tasks import CONFIDENCE_TOLERANCE
+
 from ..common.matching import distances, hungarian_assign
 
 __all__ = ["Schedule", "Visit", "plan_schedule"]
@@ -79,7 +81,9 @@ def plan_schedule(robot_xy: np.ndarray, task_xy: np.ndarray, remaining: np.ndarr
                   alive: np.ndarray | None = None, speed: float = 0.5, dwell: float = 0.0,
                   start_time: float = 0.0, max_iterations: int | None = None,
                   weight: np.ndarray | None = None,
-                  speeds: np.ndarray | None = None) -> Schedule:
+                  speeds: np.ndarray | None = None,
+                  gain: np.ndarray | None = None,
+                  confidence_left: np.ndarray | None = None) -> Schedule:
     """Plan every remaining inspection offline (thesis 4.2.1).
 
     ``robot_xy`` (m, 2) m, ``task_xy`` (n, 2) m, ``remaining`` (n,) inspections still needed,
@@ -90,12 +94,19 @@ def plan_schedule(robot_xy: np.ndarray, task_xy: np.ndarray, remaining: np.ndarr
     objective: each Hungarian call's cost is the distance divided by the weight (None:
     the distance, the thesis's). ``speeds`` (m,): each robot's speed (m/s) in a team of
     mixed speeds (instead of ``speed``): legs take distance / its speed, and each
-    Hungarian call's cost is a travel time.
+    Hungarian call's cost is a travel time. With sensor types, ``gain`` (m, n) the
+    confidence robot i's inspection of task j adds (0: it may not inspect it) and
+    ``confidence_left`` (n,) what each task still needs: a visit counts its gain, and a task
+    is planned until its confidence is reached (``unscheduled`` is then the confidence no
+    robot could give).
     """
     if not speed > 0:
         raise ValueError(f"speed must be > 0 m/s, got {speed}")
     pos, txy, done, busy, alive, need = _plan_inputs(robot_xy, task_xy, remaining, inspected,
                                                      holding, alive)
+    if gain is not None:  # sensor types: plan confidences, not inspection counts
+        need = np.array(confidence_left, dtype=float)
+        gain = np.asarray(gain, dtype=float)
     m, n = done.shape
     held = np.zeros(n, dtype=bool)
     finish = np.full(m, np.inf)
@@ -111,7 +122,7 @@ def plan_schedule(robot_xy: np.ndarray, task_xy: np.ndarray, remaining: np.ndarr
         busy[robots], finish[robots], departs[robots] = tasks, t + leg, t
         held[tasks] = True
         done[robots, tasks] = True
-        np.subtract.at(need, tasks, 1)
+        np.subtract.at(need, tasks, 1 if gain is None else gain[robots, tasks])
 
     first = busy.copy()
     busy[:] = -1
@@ -120,9 +131,11 @@ def plan_schedule(robot_xy: np.ndarray, task_xy: np.ndarray, remaining: np.ndarr
     iterations = 0
     while max_iterations is None or iterations < max_iterations:
         idle = np.flatnonzero(alive & (busy < 0))
-        open_tasks = (need > 0) & ~held
+        open_tasks = (need > (0 if gain is None else CONFIDENCE_TOLERANCE)) & ~held
         if len(idle) and open_tasks.any():
             elig = open_tasks[None, :] & ~done[idle]
+            if gain is not None:
+                elig &= gain[idle] > 0
             cost = distances(pos[idle], txy)
             if weight is not None:
                 cost = cost / np.asarray(weight, dtype=float)[None, :]
@@ -143,4 +156,5 @@ def plan_schedule(robot_xy: np.ndarray, task_xy: np.ndarray, remaining: np.ndarr
             busy[r], finish[r] = -1, np.inf
         iterations += 1
     return Schedule(visits=tuple(tuple(v) for v in visits), start_time=float(start_time),
-                    unscheduled=np.maximum(need, 0))
+                    unscheduled=np.maximum(need, 0) if gain is None
+                    else np.where(need > CONFIDENCE_TOLERANCE, need, 0.0))

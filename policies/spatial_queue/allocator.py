@@ -254,6 +254,9 @@ class SpatialQueueAllocator(SnapshotAllocator):
             # matrix over every incomplete task (None: the same tasks for every robot)
             in_matrix = (~b.inspected[robots][:, play] if self.matrix == "own"
                          else None)
+            if b.able is not None:  # sensor types: a task it cannot inspect is no neighbour
+                able = b.able[robots][:, play]
+                in_matrix = able if in_matrix is None else in_matrix & able
             res = spatial_queue_assign(snap.robot_xy[robots], snap.task_xy[play],
                                        snap.eligible[robots][:, play], in_matrix,
                                        self.min_distance,
