@@ -71,9 +71,9 @@ class AllocatorSpec:
     (full names with options). ``style``: labels and colours. ``in_grid``: whether the
     evaluation's default grids include it. ``handles``: the scenario features beyond the
     thesis's world that it plans for (a subset of :data:`mrta_env.sim.scenario.FEATURES`:
-    ``"priorities"``, ``"deadlines"``, ``"speeds"``, ``"sensors"``); :func:`policies.rollout` refuses it, by name, in a
-    world that uses a feature it does not declare (the default, empty: only the thesis's
-    world).
+    ``"priorities"``, ``"deadlines"``, ``"speeds"``, ``"sensors"``); :func:`policies.rollout`
+    refuses it, by name, in a world that uses a feature it does not declare (the default,
+    empty: only the thesis's world).
     """
 
     name: str

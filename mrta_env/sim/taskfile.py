@@ -92,7 +92,8 @@ def read_task_rows(path: str | os.PathLike[str]) -> list[tuple[int, TaskSpec]]:
     missing = [c for c in REQUIRED_COLUMNS if c not in header]
     if missing:
         raise TaskFileError(f"{where}: header lacks column(s) {', '.join(missing)}; "
-                            f"expected 'x,y,inspections[,arrival_time,deadline,priority,sensor,confidence]'")
+                            "expected 'x,y,inspections[,arrival_time,deadline,priority,"
+                            "sensor,confidence]'")
     unknown = [c for c in header if c not in REQUIRED_COLUMNS + OPTIONAL_COLUMNS]
     if unknown:
         raise TaskFileError(f"{where}: unknown column(s) {', '.join(map(repr, unknown))}; "

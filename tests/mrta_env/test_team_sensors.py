@@ -1,0 +1,195 @@
+"""Heterogeneous teams, their sensors (issue 34): sensor types per robot, inspection
+confidence, supplemental inspections, the rules the world enforces and bad input refused by
+name."""
+
+from __future__ import annotations
+
+import pytest
+
+import mrta_env
+import policies
+from mrta_env import TaskSpec
+from mrta_env.config import SENSOR_TYPES, ConfigError
+from mrta_env.sim.taskfile import read_task_file, write_task_file
+from mrta_env.sim.tasks import AllocationRuleError
+
+SCRIPTED = ["greedy", "auction", "hungarian", "hungarian_online", "spatial_queue", "random"]
+
+
+def _run(tasks, sensors, poses, name="greedy", motion="kinematic", **kw):
+    alloc = policies.make_allocator(name)
+    env = policies.make_env(alloc, num_robots=len(sensors), tasks=tasks, motion=motion,
+                            start_poses=poses, team={"sensors": sensors, **kw})
+    m = policies.rollout(env, alloc, seed=0)
+    return env, m
+
+
+def _inspections(env):
+    return [(e.robot, e.task) for e in env.world.events if e.kind == "inspection"]
+
+
+def test_the_registry_keeps_the_thesis_rule():
+    # the Corobot's camera counts 1: k inspections complete a task of k inspections
+    assert SENSOR_TYPES["camera"] == 1.0 and SENSOR_TYPES["thermal"] == 0.5
+
+
+def test_two_weak_inspections_make_one_strong():
+    task = [TaskSpec(0.0, 0.0, 1)]
+    poses = [(-2.0, 0.0, 0.0), (3.0, 0.0, 3.14)]
+    env, m = _run(task, [["thermal"], ["thermal"]], poses)
+    assert m["end_reason"] == "complete" and sorted(_inspections(env)) == [(0, 0), (1, 0)]
+    # one robot at a time: robot 0 inspects at 4 s (2 m at 0.5 m/s), then robot 1 claims and
+    # drives its 3 m (6 s)
+    assert m["completion_time"] == pytest.approx(10.0)
+    env, m = _run(task, [["camera"], ["thermal"]], poses)
+    assert _inspections(env) == [(0, 0)] and m["completion_time"] == pytest.approx(4.0)
+
+
+def test_a_weak_inspection_calls_for_a_supplemental_one():
+    # required confidence 1.5: the camera (1.0) and one thermal (0.5) reach it
+    task = [TaskSpec(0.0, 0.0, 1, confidence=1.5)]
+    poses = [(-2.0, 0.0, 0.0), (0.0, -3.0, 1.57), (0.0, 4.0, -1.57), (4.0, 4.0, 0.0)]
+    env, m = _run(task, [["camera"], ["thermal"], ["thermal"], ["sonar"]], poses)
+    got = sorted(r for r, _ in _inspections(env))
+    assert m["end_reason"] == "complete" and got == [0, 1]  # 1.0 + 0.5 = 1.5
+    board = env.world.board
+    assert board.got[0] == pytest.approx(1.5) and board.done[0] == 2
+
+
+def test_required_is_revised_after_a_weak_inspection():
+    env = mrta_env.parallel_env(num_robots=3, motion="kinematic", observation="none",
+                                tasks=[TaskSpec(0.0, 0.0, 2)],
+                                start_poses=[(-1.0, 0.0, 0.0), (3.0, 0.0, 3.14),
+                                             (0.0, 4.0, 0.0)],
+                                team={"sensors": [["sonar"], ["camera"], ["camera"]]})
+    env.reset(seed=0)
+    assert env.world.board.required[0] == 2  # at the best confidence in the team (camera)
+    env.step({"corobot_0": 1})
+    while not env.world.inspections:
+        env.step({})
+    assert env.world.board.required[0] == 3  # 0.25 done, 1.75 left: two more cameras
+
+
+def test_a_robot_without_the_sensor_never_inspects_the_task():
+    tasks = [TaskSpec(-1.0, 0.0, 1, sensor="thermal", confidence=1.0),
+             TaskSpec(4.0, 2.0, 1), TaskSpec(-3.0, 3.0, 2, sensor="sonar", confidence=0.5)]
+    sensors = [["camera"], ["thermal"], ["thermal", "sonar"], ["sonar"]]
+    poses = [(0.0, 0.0, 0.0), (5.0, -3.0, 0.0), (-5.0, -3.0, 0.0), (0.0, 5.0, 0.0)]
+    for name in SCRIPTED:
+        env, m = _run(tasks, sensors, poses, name=name)
+        assert m["end_reason"] == "complete", name
+        for robot, task in _inspections(env):
+            need = tasks[task].sensor
+            assert need is None or need in sensors[robot], (name, robot, task)
+        claims = [(e.robot, e.task) for e in env.world.events if e.kind == "claim"]
+        assert (0, 0) not in claims and (0, 2) not in claims and (1, 2) not in claims, name
+
+
+def test_the_mask_and_the_board_refuse_a_robot_without_the_sensor():
+    env = mrta_env.parallel_env(num_robots=2, motion="kinematic", observation="none",
+                                tasks=[TaskSpec(0.0, 0.0, 1, sensor="thermal",
+                                                confidence=0.5), TaskSpec(3.0, 0.0, 1)],
+                                team={"sensors": [["camera"], ["thermal"]]},
+                                invalid_action="raise")
+    obs, _ = env.reset(seed=0)
+    assert obs["corobot_0"]["action_mask"].tolist() == [1, 0, 1]
+    assert obs["corobot_1"]["action_mask"].tolist() == [1, 1, 1]
+    with pytest.raises(ValueError, match="lacks the sensor type"):
+        env.step({"corobot_0": 1})
+    with pytest.raises(AllocationRuleError, match="lacks the sensor type"):
+        env.world.claim(0, 0)
+
+
+def test_a_robot_with_nothing_it_can_inspect_retires():
+    env = mrta_env.parallel_env(num_robots=2, motion="kinematic", observation="none",
+                                tasks=[TaskSpec(0.0, 0.0, 1, sensor="thermal",
+                                                confidence=0.5)],
+                                team={"sensors": [["camera"], ["thermal"]]})
+    env.reset(seed=0)
+    assert env.agents == ["corobot_1"]
+
+
+def test_the_physics_model_keeps_the_sensor_rules():
+    tasks = [TaskSpec(-2.0, 0.0, 1, sensor="thermal", confidence=1.0), TaskSpec(3.0, 1.0, 1)]
+    sensors = [["camera"], ["thermal"], ["thermal"]]
+    poses = [(0.0, 0.0, 0.0), (0.0, 3.0, 0.0), (0.0, -3.0, 0.0)]
+    env, m = _run(tasks, sensors, poses, name="hungarian_online", motion="physics")
+    assert m["end_reason"] == "complete"
+    assert all(r != 0 for r, t in _inspections(env) if t == 0)
+
+
+def test_a_thesis_world_uses_no_sensor_feature():
+    env = mrta_env.parallel_env(num_robots=2, motion="kinematic",
+                                tasks=[TaskSpec(0.0, 0.0, 2)])
+    env.reset(seed=0)
+    assert "sensors" not in env.scenario_features and env.world.board.gain is None
+
+
+def test_an_allocator_without_sensors_is_refused_by_name():
+    alloc = policies.make_allocator("lookahead")
+    env = policies.make_env(alloc, num_robots=2, motion="kinematic",
+                            tasks=[TaskSpec(0.0, 0.0, 1, sensor="thermal")],
+                            team={"sensors": [["thermal"], ["thermal"]]})
+    with pytest.raises(policies.UnsupportedScenarioError, match="lookahead.*'sensors'"):
+        policies.rollout(env, alloc, seed=0)
+
+
+ONE = [TaskSpec(0.0, 0.0, 1)]
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"team": {"sensors": [["camera"], ["xray"]]}}, r"team\.sensors\[1\].*unknown sensor"),
+    ({"team": {"sensors": [["camera"]]}}, "team.sensors has 1 sensor sets for 2 robots"),
+    ({"team": {"sensors": [["camera"], []]}}, r"team\.sensors\[1\] is empty"),
+    ({"team": {"sensors": [["camera"], ["Camera"]]}}, r"team\.sensors\[1\]"),
+    ({"team": {"sensor_types": {"thermal": 1.5}}}, r"team\.sensor_types\['thermal'\]"),
+    ({"team": {"sensor_types": {"thermal": 0.0}}}, r"team\.sensor_types\['thermal'\]"),
+    ({"tasks": [TaskSpec(0.0, 0.0, 1, sensor="xray")]}, r"task\.sensor = 'xray'"),
+    ({"tasks": [TaskSpec(0.0, 0.0, 1, sensor="thermal", confidence=1.5)],
+      "team": {"sensors": [["thermal"], ["camera"]]}},
+     r"required confidence that no team can reach \(task\.confidence"),
+    ({"tasks": [TaskSpec(0.0, 0.0, 2)], "team": {"sensors": [["sonar"], ["camera"]]}},
+     r"required confidence that no team can reach \(task\.inspections"),
+    ({"team": {"sensors": [["camera"], ["thermal"]]}, "coordination": "distributed"},
+     "team.sensors needs coordination='ideal'"),
+    ({"tasks": [TaskSpec(0.0, 0.0, 1, sensor="camera")], "coordination": "distributed"},
+     r"task\.sensor, task\.confidence\), which needs coordination='ideal'"),
+])
+def test_bad_sensor_input_is_refused_at_construction_by_name(kw, match):
+    kw = {"tasks": ONE, **kw}
+    with pytest.raises(ConfigError, match=match):
+        mrta_env.parallel_env(num_robots=2, motion="kinematic", **kw)
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"sensor": "Thermal"}, "task.sensor"), ({"confidence": 0.0}, "task.confidence"),
+    ({"confidence": float("inf")}, "task.confidence"),
+])
+def test_bad_task_sensor_fields_are_refused(kw, match):
+    with pytest.raises(ConfigError, match=match):
+        TaskSpec(0.0, 0.0, 1, **kw)
+
+
+def test_a_custom_sensor_type_counts_its_confidence():
+    env, m = _run([TaskSpec(0.0, 0.0, 1, sensor="gas", confidence=0.9)],
+                  [["gas"], ["gas"], ["gas", "camera"]],
+                  [(-2.0, 0.0, 0.0), (3.0, 0.0, 3.14), (0.0, 3.0, 0.0)],
+                  sensor_types={"gas": 0.3})
+    assert m["end_reason"] == "complete" and len(_inspections(env)) == 3
+    with pytest.raises(ConfigError, match="no team can reach"):
+        _run([TaskSpec(0.0, 0.0, 1, sensor="gas", confidence=0.9)], [["gas"], ["gas"]],
+             [(-2.0, 0.0, 0.0), (3.0, 0.0, 3.14)], sensor_types={"gas": 0.3})
+
+
+def test_task_files_carry_the_sensor_columns(tmp_path):
+    tasks = [TaskSpec(1.0, 2.0, 1, sensor="thermal", confidence=1.5), TaskSpec(0.0, 0.0, 3)]
+    path = tmp_path / "t.csv"
+    write_task_file(path, tasks)
+    assert path.read_text().splitlines()[0] == "x,y,inspections,sensor,confidence"
+    assert read_task_file(path) == tasks
+    path.write_text("x,y,inspections,sensor\n0,0,1,xray\n")
+    with pytest.raises(ConfigError, match=r"t\.csv:2.*task\.sensor = 'xray'"):
+        mrta_env.parallel_env(num_robots=2, motion="kinematic", task_file=str(path))
+    path.write_text("x,y,inspections,confidence\n0,0,1,-1\n")
+    with pytest.raises(ConfigError, match=r"t\.csv:2.*task\.confidence"):
+        read_task_file(path)
