@@ -144,10 +144,26 @@ def hold_bound(instance: Instance) -> float:
     return best
 
 
+def reach_bound(instance: Instance) -> float:
+    """The bound of a heterogeneous team (per-robot speeds or sensor terms; the others
+    assume one speed and counted inspections) (s): every task is inspected by some robot
+    that may inspect it, no sooner than that robot's straight-line travel time from its
+    start, so ``T >= max_j min_{i: gain_ij > 0} a_ij + D``."""
+    if instance.n_tasks == 0:
+        return 0.0
+    arrive = np.array(instance.start_time, dtype=float)
+    if instance.gain is not None:
+        arrive[instance.gain <= 0] = np.inf
+    return float(arrive.min(axis=0).max()) + instance.dwell
+
+
 def lower_bound_of(instance: Instance) -> float:
-    """The largest of bounds (a), (b), (c) and (e) for a validated instance (s); under
-    ``hold="claim"`` also (d), :func:`hold_bound` (the rule only restricts the schedules, so
-    the others stay valid)."""
+    """A heterogeneous instance's :func:`reach_bound`; else the largest of bounds (a), (b),
+    (c) and (e) for a validated instance (s); under ``hold="claim"`` also (d),
+    :func:`hold_bound` (the rule only restricts the schedules, so the others stay
+    valid)."""
+    if instance.heterogeneous:
+        return reach_bound(instance)
     best = max(task_bound(instance), work_bound(instance), forced_bound(instance),
                transport_bound(instance))
     if instance.hold == "claim":

@@ -15,31 +15,37 @@ from __future__ import annotations
 
 import numpy as np
 
-from .instance import Instance, Schedule, evaluate_schedule, retime
+from .instance import CONFIDENCE_SLACK, Instance, Schedule, evaluate_schedule, retime
 
 
 def greedy_visits(instance: Instance) -> list[list[tuple[int, float]]]:
     """Per robot its ``(task, start time s)`` visits by the earliest-finish greedy rule (under
     the instance's ``hold`` rule)."""
-    cs, ct, dwell = instance.start_time, instance.task_time, instance.dwell
+    cs, legs, dwell = instance.start_time, instance.legs, instance.dwell
     m, n = instance.n_robots, instance.n_tasks
-    need = instance.inspections.astype(int).copy()
-    done = np.zeros((m, n), dtype=bool)
+    # what each task still needs and what each visit adds: counts of 1, or confidences
+    if instance.gain is None:
+        need, gain = instance.inspections.astype(float), np.ones((m, n))
+    else:
+        assert instance.need is not None
+        need, gain = instance.need.astype(float), instance.gain
+    need = need.copy()
+    done = gain <= 0  # a robot may not inspect a task it has no gain for
     ready, free = np.zeros(m), np.zeros(n)
     travel = cs.copy()  # (m, n) from each robot's current place
     visits: list[list[tuple[int, float]]] = [[] for _ in range(m)]
-    for _ in range(int(need.sum())):
+    while (need > CONFIDENCE_SLACK).any():
         if instance.hold == "claim":  # claim when robot and task are free, then travel
             start = np.maximum(ready[:, None], free[None, :]) + travel
         else:
             start = np.maximum(ready[:, None] + travel, free[None, :])
-        start[done | (need == 0)[None, :]] = np.inf
+        start[done | (need <= CONFIDENCE_SLACK)[None, :]] = np.inf
         i, j = np.unravel_index(int(np.argmin(start)), start.shape)
         visits[i].append((int(j), float(start[i, j])))
         done[i, j] = True
-        need[j] -= 1
+        need[j] -= gain[i, j]
         ready[i] = free[j] = start[i, j] + dwell
-        travel[i] = ct[j]
+        travel[i] = legs[i, j]
     return visits
 
 
@@ -47,7 +53,7 @@ def path_length(instance: Instance, robot: int, seq: list[int]) -> float:
     """Travel time (s) of robot ``robot`` along ``seq`` from its start (no return)."""
     if not seq:
         return 0.0
-    ct = instance.task_time
+    ct = instance.legs[robot]
     legs = sum(float(ct[a, b]) for a, b in zip(seq[:-1], seq[1:]))
     return float(instance.start_time[robot, seq[0]]) + legs
 
@@ -87,7 +93,8 @@ def relocate(instance: Instance, seqs: list[list[int]], rounds: int = 200) -> li
             rest = seqs[worst][:p] + seqs[worst][p + 1:]
             rest_len = path_length(instance, worst, rest)
             for other in range(instance.n_robots):
-                if other == worst or task in seqs[other]:
+                if other == worst or task in seqs[other] or not _may_move(
+                        instance, seqs, task, worst, other):
                     continue
                 new_len, new_seq = _best_insertion(instance, other, seqs[other], task)
                 gain = lengths[worst] - max(rest_len, new_len)
@@ -98,6 +105,16 @@ def relocate(instance: Instance, seqs: list[list[int]], rounds: int = 200) -> li
         _, rest, other, new_seq = move
         seqs[worst], seqs[other] = rest, two_opt(instance, other, new_seq)
     return seqs
+
+
+def _may_move(instance: Instance, seqs: list[list[int]], task: int, src: int,
+              dst: int) -> bool:
+    """Whether the visit of ``task`` may move from robot ``src`` to ``dst``: always in the
+    thesis's team; with sensor terms only when ``task`` stays complete."""
+    if instance.gain is None:
+        return True
+    visitors = [i for i, s in enumerate(seqs) if task in s and i != src] + [dst]
+    return bool(instance.gain[dst, task] > 0) and instance.complete(visitors, task)
 
 
 def heuristic_schedule(instance: Instance) -> tuple[Schedule, float]:

@@ -95,11 +95,52 @@ def _non_negative(name: str, value: object) -> float:
     return number
 
 
+def _speeds(value: object, m: int) -> np.ndarray:
+    arr = np.asarray(value, dtype=float).reshape(-1)
+    if arr.shape != (m,):
+        raise ValueError(f"speeds must have one speed per robot ({m}), got shape {arr.shape}")
+    for i, v in enumerate(arr):
+        if not (math.isfinite(v) and v > 0):
+            raise ValueError(f"speeds[{i}] must be a finite speed > 0 m/s, got {v!r}")
+    return arr
+
+
+def _sensor_terms(gain: object, need: object, k: np.ndarray, m: int
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """``gain`` (m, n) in [0, 1] and ``need`` (n,) > 0 (default: the inspections), checked:
+    every task's need reachable by its distinct robots."""
+    n = k.shape[0]
+    g = np.asarray(gain, dtype=float)
+    if g.shape != (m, n) or not np.all(np.isfinite(g)) or (g < 0).any() or (g > 1).any():
+        raise ValueError(f"gain must be an (robots, tasks) = ({m}, {n}) array of confidences "
+                         f"in [0, 1], got shape {g.shape}")
+    c = k.astype(float) if need is None else np.asarray(need, dtype=float).reshape(-1)
+    if c.shape != (n,) or not np.all(np.isfinite(c)) or (c <= 0).any():
+        raise ValueError(f"need must have one total confidence > 0 per task ({n})")
+    reach = g.sum(axis=0)
+    short = np.flatnonzero(reach < c - CONFIDENCE_SLACK)
+    if len(short):
+        j = int(short[0])
+        raise ValueError(f"need[{j}] = {c[j]:g} is a required confidence that no team can "
+                         f"reach: its distinct robots add up to {reach[j]:g} (gain)")
+    return g, c
+
+
+# a task's confidence total within this of its need counts as reached (sums of floats)
+CONFIDENCE_SLACK = 1e-9
+
+
 @dataclass(frozen=True, eq=False)
 class Instance:
     """A validated instance: ``task_xy`` (n, 2) m, ``inspections`` (n,), ``start_xy`` (m, 2) m,
     ``speed`` (m/s, > 0), ``dwell`` (s, >= 0), ``hold`` (one of :data:`HOLDS`). Build it with
-    :meth:`create`."""
+    :meth:`create`.
+
+    A heterogeneous team (issue 34): ``speeds`` (m,) each robot's speed (m/s; ``speed`` is
+    then not used for travel), ``gain`` (m, n) the confidence robot i's inspection of task j
+    adds (0: it may not inspect j) and ``need`` (n,) the total that completes task j (the
+    inspections by default): a task is done when its visitors' gains reach its need (the
+    simulator's rule; ``inspections`` is then not used). None: the thesis's team."""
 
     task_xy: np.ndarray
     inspections: np.ndarray
@@ -107,10 +148,14 @@ class Instance:
     speed: float
     dwell: float
     hold: str = "inspection"
+    speeds: np.ndarray | None = None
+    gain: np.ndarray | None = None
+    need: np.ndarray | None = None
 
     @classmethod
     def create(cls, task_xy: object, inspections: object, start_xy: object, speed: float,
-               dwell: float = 0.0, hold: str = "inspection") -> Instance:
+               dwell: float = 0.0, hold: str = "inspection", speeds: object = None,
+               gain: object = None, need: object = None) -> Instance:
         """Check the inputs; raises ``ValueError`` naming the first problem found."""
         if not isinstance(hold, str) or hold not in HOLDS:
             raise ValueError(f"hold must be one of {HOLDS}, got {hold!r}")
@@ -122,10 +167,34 @@ class Instance:
         if starts.shape[0] == 0:
             raise ValueError("start_xy holds no robots; give at least one start position")
         tasks = _points("task_xy", task_xy, allow_empty=True)
-        k = _inspections(inspections, tasks.shape[0], starts.shape[0])
-        for arr in (tasks, starts, k):
-            arr.setflags(write=False)
-        return cls(tasks, k, starts, speed, dwell, hold)
+        m = starts.shape[0]
+        if need is not None and gain is None:
+            raise ValueError("need (total confidences) needs gain (each robot's confidence)")
+        # with sensor terms the inspection count is not a rule: only its form is checked
+        k = _inspections(inspections, tasks.shape[0], m if gain is None else 10 ** 9)
+        v = None if speeds is None else _speeds(speeds, m)
+        g, c = (None, None) if gain is None else _sensor_terms(gain, need, k, m)
+        for arr in (tasks, starts, k, v, g, c):
+            if arr is not None:
+                arr.setflags(write=False)
+        return cls(tasks, k, starts, speed, dwell, hold, v, g, c)
+
+    @property
+    def heterogeneous(self) -> bool:
+        """Robots of their own speeds or sensor terms (``speeds`` or ``gain`` set)."""
+        return self.speeds is not None or self.gain is not None
+
+    def robot_speeds(self) -> np.ndarray:
+        """(m,) each robot's speed (m/s)."""
+        return np.full(self.n_robots, self.speed) if self.speeds is None else self.speeds
+
+    def complete(self, visitors: Sequence[int], j: int) -> bool:
+        """Whether the robots ``visitors`` (distinct) complete task j."""
+        if self.gain is None:
+            return len(visitors) == int(self.inspections[j])
+        assert self.need is not None
+        got = float(sum(self.gain[i, j] for i in visitors))
+        return got >= self.need[j] - CONFIDENCE_SLACK
 
     @property
     def n_tasks(self) -> int:
@@ -139,10 +208,22 @@ class Instance:
 
     @cached_property
     def start_time(self) -> np.ndarray:
-        """(m, n) travel times in s from each robot's start to each task (read-only)."""
+        """(m, n) travel times in s from each robot's start to each task, at its speed
+        (read-only)."""
         d = self.start_xy[:, None, :] - self.task_xy[None, :, :]
-        out = np.sqrt((d ** 2).sum(-1)) / self.speed
+        out = np.sqrt((d ** 2).sum(-1)) / self.robot_speeds()[:, None]
         out.setflags(write=False)
+        return out
+
+    @cached_property
+    def legs(self) -> np.ndarray:
+        """(m, n, n) travel times in s between tasks for each robot at its speed
+        (read-only; every robot's is :attr:`task_time` in the thesis's team)."""
+        if self.speeds is None:
+            out = np.broadcast_to(self.task_time, (self.n_robots,) + self.task_time.shape)
+        else:
+            out = self.task_time[None, :, :] * (self.speed / self.speeds)[:, None, None]
+            out.setflags(write=False)
         return out
 
     @cached_property
@@ -171,7 +252,7 @@ def retime(instance: Instance, sequences: Sequence[Sequence[int]],
     """
     if instance.hold == "claim":
         return _retime_claim(instance, sequences, keys)
-    cs, ct = instance.start_time, instance.task_time
+    cs, legs = instance.start_time, instance.legs
     order = []
     for i, seq in enumerate(sequences):
         for p, j in enumerate(seq):
@@ -183,7 +264,7 @@ def retime(instance: Instance, sequences: Sequence[Sequence[int]],
     where: list[int | None] = [None] * instance.n_robots
     visits: list[list[Visit]] = [[] for _ in range(instance.n_robots)]
     for _, _, i, j in order:
-        travel = cs[i, j] if where[i] is None else ct[where[i], j]
+        travel = cs[i, j] if where[i] is None else legs[i, where[i], j]
         start = max(ready[i] + travel, free[j]) if instance.dwell > 0 else ready[i] + travel
         visits[i].append((j, float(start)))
         ready[i] = start + instance.dwell
@@ -195,7 +276,7 @@ def retime(instance: Instance, sequences: Sequence[Sequence[int]],
 def _retime_claim(instance: Instance, sequences: Sequence[Sequence[int]],
                   keys: Sequence[Sequence[float]] | None) -> Schedule:
     """:func:`retime` under ``hold="claim"``: claim = max(robot free, task free) (s)."""
-    cs, ct, dwell = instance.start_time, instance.task_time, instance.dwell
+    cs, legs, dwell = instance.start_time, instance.legs, instance.dwell
     m = instance.n_robots
     seqs = [[int(j) for j in seq] for seq in sequences]
     free = np.zeros(instance.n_tasks)  # end (s) of the last inspection at each task
@@ -204,7 +285,7 @@ def _retime_claim(instance: Instance, sequences: Sequence[Sequence[int]],
     visits: list[list[Visit]] = [[] for _ in range(m)]
 
     def take(i: int, j: int) -> None:
-        travel = cs[i, j] if where[i] is None else ct[where[i], j]
+        travel = cs[i, j] if where[i] is None else legs[i, where[i], j]
         start = max(ready[i], free[j]) + travel
         visits[i].append((j, float(start)))
         ready[i] = free[j] = start + dwell
@@ -238,7 +319,8 @@ def evaluate_schedule(instance: Instance, schedule: Sequence[Sequence[Visit]],
     Checks: one entry per robot; valid task indices; no robot visits a task twice; each
     start is no earlier than the robot can get there (previous end + travel, ``tol`` s slack;
     under ``hold="claim"`` this is the claim time ``start - travel`` >= the previous end);
-    every task gets exactly its number of inspections; inspections at one task do not overlap
+    every task gets exactly its number of inspections (heterogeneous: only robots with a
+    gain visit it, and their gains reach its need); inspections at one task do not overlap
     (``"inspection"``), or the exclusive intervals ``[start - travel, start + dwell]`` of
     different robots at one task do not overlap by more than ``tol`` s (``"claim"``).
     Raises :class:`ScheduleError` on the first broken rule.
@@ -246,8 +328,9 @@ def evaluate_schedule(instance: Instance, schedule: Sequence[Sequence[Visit]],
     if len(schedule) != instance.n_robots:
         raise ScheduleError(f"schedule has {len(schedule)} robots, the instance "
                             f"{instance.n_robots}")
-    cs, ct = instance.start_time, instance.task_time
+    cs, legs = instance.start_time, instance.legs
     at_task: list[list[float]] = [[] for _ in range(instance.n_tasks)]
+    visitors: list[list[int]] = [[] for _ in range(instance.n_tasks)]
     held: list[list[tuple[float, float, int]]] = [[] for _ in range(instance.n_tasks)]
     makespan = 0.0
     for i, visits in enumerate(schedule):
@@ -255,7 +338,11 @@ def evaluate_schedule(instance: Instance, schedule: Sequence[Sequence[Visit]],
         for j, start in visits:
             if not 0 <= j < instance.n_tasks:
                 raise ScheduleError(f"robot {i} visits task {j}, which does not exist")
-            travel = cs[i, j] if where is None else ct[where, j]
+            travel = cs[i, j] if where is None else legs[i, where, j]
+            if instance.gain is not None and instance.gain[i, j] <= 0:
+                raise ScheduleError(f"robot {i} visits task {j}, which it may not inspect "
+                                    "(gain 0: it lacks the sensor type)")
+            visitors[j].append(i)
             if not start >= ready + travel - tol:
                 raise ScheduleError(f"robot {i} starts task {j} at {start:.6f} s but cannot "
                                     f"be there before {ready + travel:.6f} s")
@@ -266,7 +353,12 @@ def evaluate_schedule(instance: Instance, schedule: Sequence[Sequence[Visit]],
             raise ScheduleError(f"robot {i} inspects a task more than once")
         makespan = max(makespan, ready)
     for j, starts in enumerate(at_task):
-        if len(starts) != instance.inspections[j]:
+        if instance.gain is not None:
+            if not instance.complete(visitors[j], j):
+                raise ScheduleError(f"task {j}'s inspections add up to a confidence of "
+                                    f"{sum(instance.gain[i, j] for i in visitors[j]):g}, "
+                                    f"needs {instance.need[j]:g}")
+        elif len(starts) != instance.inspections[j]:
             raise ScheduleError(f"task {j} gets {len(starts)} inspections, needs "
                                 f"{instance.inspections[j]}")
         gaps = np.diff(np.sort(starts))

@@ -17,7 +17,7 @@ import numpy as np
 from scipy.optimize import Bounds, LinearConstraint, milp
 from scipy.sparse import coo_matrix
 
-from .instance import Instance, SolverOutput
+from .instance import CONFIDENCE_SLACK, Instance, SolverOutput
 
 
 class _Rows:
@@ -67,10 +67,16 @@ class _Index:
 def _routing_rows(rows: _Rows, ix: _Index, inst: Instance) -> None:
     """Degrees, flows (subtour elimination), makespan and the valid inequalities."""
     m, n, dwell = ix.m, ix.n, inst.dwell
-    cs, ct = inst.start_time, inst.task_time
+    cs = inst.start_time
     for j in range(n):
-        rows.add(list(ix.y[:, j]), [1.0] * m, inst.inspections[j], inst.inspections[j])
+        if inst.gain is None:
+            rows.add(list(ix.y[:, j]), [1.0] * m, inst.inspections[j], inst.inspections[j])
+        else:  # the visitors' confidences reach the task's need
+            assert inst.need is not None
+            rows.add(list(ix.y[:, j]), [float(g) for g in inst.gain[:, j]],
+                     float(inst.need[j]) - CONFIDENCE_SLACK, np.inf)
     for i in range(m):
+        ct = inst.legs[i]
         rows.add(list(ix.x0[i]) + [ix.u[i]], [1.0] * n + [-1.0], 0, 0)
         rows.add(list(ix.f0[i]) + list(ix.y[i]), [1.0] * n + [-1.0] * n, 0, 0)
         cols = [ix.T] + list(ix.x0[i]) + list(ix.x[i].ravel()) + list(ix.y[i])
@@ -100,7 +106,7 @@ def _routing_rows(rows: _Rows, ix: _Index, inst: Instance) -> None:
 def _into(ix: _Index, inst: Instance, i: int, j: int) -> tuple[list[int], list[float]]:
     """Columns and travel times (s) of robot i's arcs into task j: the incoming travel."""
     cols = [int(ix.x0[i, j])] + [int(ix.x[i, k, j]) for k in range(ix.n) if k != j]
-    vals = [float(inst.start_time[i, j])] + [float(inst.task_time[k, j])
+    vals = [float(inst.start_time[i, j])] + [float(inst.legs[i, k, j])
                                              for k in range(ix.n) if k != j]
     return cols, vals
 
@@ -109,11 +115,11 @@ def _timing_rows(rows: _Rows, ix: _Index, inst: Instance, horizon: float) -> Non
     """Start times along each path and one inspection at a time per task (dwell > 0), or
     one holder at a time from claim (start - incoming travel) to end (``hold="claim"``)."""
     m, n, d = ix.m, ix.n, inst.dwell
-    ct = inst.task_time
     claim = inst.hold == "claim"
-    longest = max(float(ct.max(initial=0.0)), float(inst.start_time.max(initial=0.0)))
+    longest = max(float(inst.legs.max(initial=0.0)), float(inst.start_time.max(initial=0.0)))
     big = horizon + d + longest
     for i in range(m):
+        ct = inst.legs[i]
         for j in range(n):
             rows.add([ix.T, ix.t[i, j], ix.y[i, j]], [1.0, -1.0, -big], d - big, np.inf)
             for k in range(n):
@@ -150,7 +156,9 @@ def _bounds(ix: _Index, inst: Instance, lower: float, horizon: float) -> tuple[B
         ub[np.diag(ix.x[i])] = ub[np.diag(ix.f[i])] = 0
         late = inst.start_time[i] + inst.dwell > horizon * (1 + 1e-9) + 1e-9
         ub[ix.y[i, late]] = 0  # cannot finish within the incumbent's makespan
-        reach = inst.start_time[i][:, None] + inst.task_time + 2 * inst.dwell
+        if inst.gain is not None:
+            ub[ix.y[i, inst.gain[i] <= 0]] = 0  # it may not inspect the task
+        reach = inst.start_time[i][:, None] + inst.legs[i] + 2 * inst.dwell
         ub[ix.x[i][reach > horizon * (1 + 1e-9) + 1e-9]] = 0  # nor go j -> l in time
     lb[ix.T], ub[ix.T], integral[ix.T] = min(lower, horizon), horizon, 0
     if ix.t.size:
@@ -166,9 +174,11 @@ def solve_milp(instance: Instance, upper: float, lower: float,
                time_limit_s: float) -> SolverOutput:
     """Solve with HiGHS within ``[lower, upper]`` (s); ``upper`` is a known makespan.
 
-    Constraints: ``sum_i y_ij = k_j``; in-degree of j on robot i = ``y_ij``, out-degree
-    <= ``y_ij``; ``sum_j x0_ij = u_i >= y_ij``; flow out of the start = visits, each visit
-    keeps one unit, ``x <= f <= n x``; ``T >= travel_i + dwell * visits_i``. Strengthening:
+    Constraints: ``sum_i y_ij = k_j`` (a heterogeneous team: ``sum_i g_ij y_ij >= need_j``
+    and ``y_ij = 0`` where ``g_ij = 0``, each robot's legs at its own speed); in-degree of j
+    on robot i = ``y_ij``, out-degree <= ``y_ij``; ``sum_j x0_ij = u_i >= y_ij``; flow out
+    of the start = visits, each visit keeps one unit, ``x <= f <= n x``;
+    ``T >= travel_i + dwell * visits_i``. Strengthening:
     ``T >= (a_ij + dwell) y_ij``, no 2-cycles ``x_ijl + x_ilj <= y_ij``, ``lower <= T <=
     upper``, and ``y_ij = 0`` / ``x_ijl = 0`` where robot i cannot finish j (go from j to l)
     by ``upper`` even on the straight line from its start. With dwell > 0:

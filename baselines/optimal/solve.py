@@ -78,7 +78,7 @@ def _run_backend(name: str, instance: Instance, hint: Schedule, upper: float, lo
 
 def _solver_name(solver: str, time_limit_s: float, work_limit: float | None,
                  linearization: int | None, hold: str, clusters: Sequence[int],
-                 cluster_work: float) -> str:
+                 cluster_work: float, heterogeneous: bool = False) -> str:
     """The backend that :func:`solve`'s options name, once they are checked (ValueError,
     or ImportError for CP-SAT without OR-Tools)."""
     if solver not in SOLVERS:
@@ -90,6 +90,12 @@ def _solver_name(solver: str, time_limit_s: float, work_limit: float | None,
     if linearization is not None and linearization not in (0, 1, 2):
         raise ValueError(f"linearization must be 0, 1, 2 or None, got {linearization!r}")
     name = default_solver() if solver == "auto" else solver
+    if heterogeneous:
+        if solver == "cpsat" or clusters:
+            raise ValueError("solver 'cpsat' and clusters do not take a heterogeneous team "
+                             "(speeds, gain, need: per-robot speeds or sensor terms): use "
+                             "solver='highs' or 'auto'")
+        name = "highs"
     if name == "cpsat" and not cpsat.available():
         raise ImportError("solver 'cpsat' needs OR-Tools: pip install 'mrta[optimal]'")
     if clusters and (name != "cpsat" or hold != "claim" or min(clusters) < 1
@@ -104,7 +110,8 @@ def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
           work_limit: float | None = None, seed: int = 0,
           hold: str = "inspection", linearization: int | None = None,
           clusters: Sequence[int] = (), cluster_work: float = 5.0,
-          known_makespan: float | None = None) -> OptimalResult:
+          known_makespan: float | None = None, speeds: object = None,
+          gain: object = None, need: object = None) -> OptimalResult:
     """Minimise the makespan (s) of an instance (metres, m/s, seconds).
 
     ``task_xy`` (n, 2) m, ``inspections`` (n,) distinct robots per task, ``start_xy`` (m, 2) m,
@@ -134,14 +141,21 @@ def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
     below the lower of it and this solve's makespan (a tighter start: their first test, at
     that makespan less the tolerance, closes the gap when it holds); the status stays
     ``"feasible"`` unless the bound meets this solve's own makespan.
+    A heterogeneous team (issue 34; :class:`~.instance.Instance`): ``speeds`` (m,) each
+    robot's speed (m/s), ``gain`` (m, n) the confidence each robot's inspection of each task
+    adds (0: it lacks the sensor type the task requires) and ``need`` (n,) each task's
+    required total confidence; solved by HiGHS only (``"auto"`` picks it; ``"cpsat"`` and
+    ``clusters`` are refused by name), with the bound of
+    :func:`~.bounds.reach_bound`.
     Raises ``ValueError`` on bad input, ``ImportError`` for ``"cpsat"`` without OR-Tools.
     """
     began = time.perf_counter()
     if known_makespan is not None and not known_makespan > 0:
         raise ValueError(f"known_makespan must be a makespan > 0 s, got {known_makespan!r}")
-    instance = Instance.create(task_xy, inspections, start_xy, speed, dwell, hold)
+    instance = Instance.create(task_xy, inspections, start_xy, speed, dwell, hold,
+                               speeds=speeds, gain=gain, need=need)
     name = _solver_name(solver, time_limit_s, work_limit, linearization, hold, clusters,
-                        cluster_work)
+                        cluster_work, instance.heterogeneous)
     lower = lower_bound_of(instance)
     hint, upper = heuristic_schedule(instance)
     status, used, schedule, makespan, stopped = "feasible", "heuristic", hint, upper, None
