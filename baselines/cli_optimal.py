@@ -2,6 +2,7 @@
 
     mrta optimal --task-file F --robots N [--speed V] [--dwell D] [--time-limit S] [--json]
                  [--hold {inspection,claim}] [--linearization L] [--cluster 2[,3]]
+                 [--team JSON]
     mrta optimal --grid thesis --out CSV [--time-limit S] [--work-limit W] [--jobs J]
                  [--hold {inspection,claim}] [--tasks 6,12] [--robots 5,10,15,20]
                  [--refine [--linearization L] [--cluster 2[,3]] | --rebound]
@@ -31,12 +32,13 @@ def _one(args: argparse.Namespace) -> int:
 
     robots = args.robots[0]
     inst = load_instance(args.task_file, robots, speed=args.speed, dwell=args.dwell,
-                         hold=args.hold)
+                         hold=args.hold, team=args.team)
     speed = inst.speed
     res = solve(inst.task_xy, inst.inspections, inst.start_xy, speed, dwell=args.dwell,
                 time_limit_s=args.time_limit, solver=args.solver, work_limit=args.work_limit,
                 hold=args.hold, linearization=args.linearization,
-                clusters=args.cluster or ())
+                clusters=args.cluster or (), speeds=inst.speeds, gain=inst.gain,
+                need=inst.need)
     if args.json:
         print(json.dumps({"task_file": args.task_file, "robots": robots, "speed_m_s": speed,
                           "dwell_s": args.dwell, "hold": args.hold,
@@ -102,6 +104,17 @@ def _grid(args: argparse.Namespace) -> int:
     return 0
 
 
+def _team(text: str) -> dict:
+    """``--team``: a JSON object (the env's ``team`` section)."""
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise argparse.ArgumentTypeError(f"not JSON: {exc}") from None
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError(f"must be a JSON object, got {text!r}")
+    return value
+
+
 def _task_counts(text: str) -> tuple[int, ...]:
     """Positive integers separated by commas (task counts, team sizes, subset sizes)."""
     try:
@@ -154,6 +167,9 @@ def _optimal(args: argparse.Namespace) -> int:
         if args.out is None:
             print("mrta optimal: --grid needs --out CSV", file=sys.stderr)
             return 2
+        if args.team is not None:
+            print("mrta optimal: --team is for one instance (--task-file)", file=sys.stderr)
+            return 2
         if args.rebound and (args.refine or args.tasks is not None
                              or args.robots is not None):
             print("mrta optimal: --rebound takes every row of --out, without --refine, "
@@ -179,7 +195,7 @@ def _optimal(args: argparse.Namespace) -> int:
         with terminate_on_sigterm():
             return handler(args)
     except (ImportError, OSError, ValueError) as exc:
-        flags = {"num_robots": "--robots"}
+        flags = {"num_robots": "--robots", "team.": "--team"}
         if args.task_file:
             flags[args.task_file] = "--task-file"
         print(f"mrta optimal: {name_flag(str(exc), flags)}", file=sys.stderr)
@@ -244,5 +260,10 @@ def add_optimal(sub: argparse._SubParsersAction) -> None:
                     help="--hold claim, one instance or --refine: where the solve leaves a gap, "
                     "raise the bound with relaxations restricted to every subset of K tasks "
                     "(baselines.optimal.cluster; 2 proved the 7 6-task rows left open)")
+    op.add_argument("--team", type=_team, metavar="JSON",
+                    help="a heterogeneous team (one instance only): the env's team section "
+                    "as JSON, e.g. '{\"speeds\": [0.5, 0.3], \"sensors\": [[\"camera\"], "
+                    "[\"thermal\"]]}'; the task file's sensor and confidence columns count "
+                    "(solved by HiGHS)")
     op.add_argument("--json", action="store_true", help="print the result as JSON")
     op.set_defaults(handler=_optimal)

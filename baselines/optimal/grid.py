@@ -96,13 +96,45 @@ def thesis_instances(worlds_dir: str | os.PathLike[str] | None = None,
 
 
 def load_instance(task_file: str | os.PathLike[str], robots: int, speed: float | None = None,
-                  dwell: float = 0.0, hold: str = "inspection") -> Instance:
+                  dwell: float = 0.0, hold: str = "inspection",
+                  team: dict | None = None) -> Instance:
     """The instance of a task file with ``robots`` robots at the default deployment; ``speed``
-    (m/s) defaults to the robots' top wheel speed, ``dwell`` in s, ``hold`` the task rule."""
+    (m/s) defaults to the robots' top wheel speed, ``dwell`` in s, ``hold`` the task rule.
+    ``team``: the env's ``team`` section (``speeds``, ``sensors``, ``sensor_types``; None:
+    the thesis's team); with it, or with a task file whose tasks require sensor types or
+    confidences, the instance is heterogeneous (:func:`team_terms`)."""
     read, starts, top_speed = _environment()
     xy, k = read(Path(task_file))
+    terms = team_terms(task_file, robots, team)
     return Instance.create(xy, k, starts(robots), top_speed if speed is None else speed, dwell,
-                           hold)
+                           hold, **terms)
+
+
+def team_terms(task_file: str | os.PathLike[str], robots: int, team: dict | None
+               ) -> dict[str, np.ndarray]:
+    """The heterogeneous terms of :class:`~.instance.Instance` for a task file and a team
+    section, as the simulator reads them: ``speeds`` (``team.speeds``), ``gain`` (each
+    robot's inspection confidence per task: its sensor of the type the task requires, or
+    its best; 0 where it lacks the type) and ``need`` (each task's required total
+    confidence); empty for the thesis's team and tasks. The config and the task file are
+    checked as the env checks them (ConfigError naming the field)."""
+    from mrta_env.config import make_config
+    from mrta_env.sim.scenario import build_scenario, confidence_matrix
+
+    cfg = make_config(num_robots=robots, task_file=str(task_file), motion="kinematic",
+                      team=team or {})
+    scenario = build_scenario(cfg)
+    out: dict[str, np.ndarray] = {}
+    if cfg.team.speeds is not None:
+        out["speeds"] = np.array(cfg.team.speeds, dtype=float)
+    if "sensors" in scenario.features:
+        tasks = scenario.tasks
+        assert isinstance(tasks, tuple)
+        conf, names = confidence_matrix(cfg)
+        out["gain"] = np.column_stack([conf.max(axis=1) if t.sensor is None
+                                       else conf[:, names.index(t.sensor)] for t in tasks])
+        out["need"] = np.array([t.required_confidence for t in tasks])
+    return out
 
 
 def solve_point(point: GridPoint, time_limit_s: float, solver: str = "auto",

@@ -3,12 +3,15 @@
 
 from __future__ import annotations
 
+import argparse
 import itertools
+import json
 
 import numpy as np
 import pytest
 
-from baselines.optimal import ScheduleError, evaluate_schedule, solve
+from baselines.cli_optimal import add_optimal
+from baselines.optimal import ScheduleError, evaluate_schedule, load_instance, solve
 from baselines.optimal.instance import Instance
 
 
@@ -102,3 +105,30 @@ def test_a_schedule_with_an_ineligible_visit_or_too_little_confidence_is_refused
 def test_bad_heterogeneous_input_is_refused_by_name(kw, match):
     with pytest.raises(ValueError, match=match):
         solve([(1.0, 0.0)], [1], [(0.0, 0.0), (0.0, 1.0)], 0.5, **kw)
+
+
+def _cli(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(prog="mrta")
+    add_optimal(parser.add_subparsers(dest="command"))
+    args = parser.parse_args(argv)
+    return args.handler(args)
+
+
+def test_mrta_optimal_reads_the_team_and_the_sensor_columns(tmp_path, capsys):
+    path = tmp_path / "het.csv"
+    path.write_text("x,y,inspections,sensor,confidence\n2,1,1,thermal,1\n-3,2,2,,\n"
+                    "0,-4,1,,1.5\n")
+    team = {"speeds": [0.5, 0.3, 0.4], "sensors": [["camera"], ["thermal"],
+                                                    ["thermal", "camera"]]}
+    assert _cli(["optimal", "--task-file", str(path), "--robots", "3", "--team",
+                 json.dumps(team), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    inst = load_instance(path, 3, team=team)
+    assert inst.need.tolist() == [1.0, 2.0, 1.5] and inst.gain[0, 0] == 0.0
+    assert evaluate_schedule(inst, [[tuple(v) for v in r] for r in out["schedule"]]) \
+        == pytest.approx(out["makespan_s"])
+    assert out["status"] == "optimal"
+    team["sensors"] = [["camera"], ["thermal"], ["camera"]]  # one thermal robot: 0.5 < 1
+    assert _cli(["optimal", "--task-file", str(path), "--robots", "3", "--team",
+                 json.dumps(team)]) == 2
+    assert "required confidence that no team can reach" in capsys.readouterr().err
