@@ -372,11 +372,12 @@ def add_scenarios(sub: argparse._SubParsersAction) -> None:
     from .scenarios import ALLOCATORS, METRIC
 
     sc = sub.add_parser("scenarios", help="the scenario suite: every allocator, priority-aware "
-                        "and blind, on the priority and deadline worlds",
+                        "and blind, on the priority, deadline and heterogeneous worlds",
                         description="Run every allocator (and its priority-blind version, "
                         "NAME[priority_aware=False]) on the shipped worlds of each scenario "
                         "kind with its objective (priorities: weighted_completion; deadlines: "
-                        "missed_weighted); allocators that do not handle a kind are recorded "
+                        "missed_weighted; heterogeneous: makespan, with a team of mixed "
+                        "speeds and sensor types, aware only); allocators that do not handle a kind are recorded "
                         "as refused. Writes scenario_runs.csv, scenario_report.md and "
                         "scenario_objectives.png into --out.")
     sc.add_argument("--kinds", type=_typed(_kinds), default=tuple(METRIC),

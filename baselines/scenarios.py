@@ -2,12 +2,15 @@
 priority-blind, on the shipped worlds of each scenario kind, with the kind's objective.
 
 A **kind** (:data:`mrta_env.worlds.SCENARIOS`) is a folder of worlds (``priorities``,
-``deadlines``; :func:`mrta_env.worlds.scenario_dir`) and the objective it is run with
-(``weighted_completion``, ``missed_weighted``). Each allocator that declares it handles the
+``deadlines``, ``heterogeneous``; :func:`mrta_env.worlds.scenario_dir`), the objective it is
+run with (``weighted_completion``, ``missed_weighted``, ``makespan``) and its team
+(:func:`mrta_env.worlds.scenario_team`: mixed speeds and sensor types for
+``heterogeneous``, the Corobots otherwise). Each allocator that declares it handles the
 kind's features runs twice: as it is (``priority_aware``: the objective's cost and the
 deadline filter of :meth:`policies.SnapshotAllocator._scenario`) and as the thesis's
 priority-blind version (``NAME[priority_aware=False]``); an allocator that does not is
 recorded as refused, with the refusal's message (:class:`policies.UnsupportedScenarioError`).
+A kind listed in :data:`VARIANTS` runs only those (``heterogeneous``: the aware one).
 
 One row per run (:data:`COLUMNS`): the kind, allocator, variant, robots, tasks, world, motion,
 how the episode ended and the objectives' measures. :func:`report` writes the Markdown
@@ -24,7 +27,7 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
-from mrta_env.worlds import SCENARIOS, find_worlds, scenario_dir
+from mrta_env.worlds import SCENARIOS, find_worlds, scenario_dir, scenario_team
 
 __all__ = ["COLUMNS", "METRIC", "figure", "report", "run_suite"]
 
@@ -32,7 +35,11 @@ __all__ = ["COLUMNS", "METRIC", "figure", "report", "run_suite"]
 METRIC: dict[str, tuple[str, str]] = {
     "priorities": ("weighted_completion_time", "s"),
     "deadlines": ("missed_weighted", "priority units"),
+    "heterogeneous": ("completion_time", "s"),
 }
+# the variants a kind runs (default: aware and blind); a kind whose objective is the makespan
+# and has no deadlines gives the blind version the same episodes, so it runs once
+VARIANTS: dict[str, tuple[str, ...]] = {"heterogeneous": ("aware",)}
 COLUMNS = ("scenario", "allocator", "variant", "robots", "tasks", "world", "motion", "seed",
            "end_reason", "completion_time", "weighted_completion_time", "tasks_missed",
            "missed_weighted", "weighted_lateness", "tasks_completed", "error")
@@ -51,8 +58,10 @@ def _one(name: str, variant: str, kind: str, world: Path, robots: int, motion: s
                            "seed": seed, "error": ""}
     try:
         alloc = policies.make_allocator(full)
+        team = scenario_team(kind, robots)
         env = policies.make_env(alloc, num_robots=robots, task_file=str(world), motion=motion,
-                                objective=SCENARIOS[kind], max_time=max_time)
+                                objective=SCENARIOS[kind], max_time=max_time,
+                                **({} if team is None else {"team": team}))
         row["tasks"] = env.max_tasks
         m = policies.rollout(env, alloc, seed=seed)
     except policies.UnsupportedScenarioError as exc:
@@ -110,7 +119,7 @@ def run_suite(kinds: Sequence[str], robots: Sequence[int], tiers: Sequence[int],
         files = [p for tier in find_worlds(scenario_dir(kind), tiers).values()
                  for p in tier[:worlds]]
         for name in allocators:
-            for variant in ("aware", "blind"):
+            for variant in VARIANTS.get(kind, ("aware", "blind")):
                 for m in robots:
                     for path in files:
                         row = _one(name, variant, kind, path, m, motion, seed, max_time)
@@ -153,12 +162,16 @@ def report(rows: Sequence[dict[str, Any]]) -> str:
         metric, unit = METRIC[kind]
         mine = [r for r in rows if r["scenario"] == kind]
         done = [r for r in mine if r["end_reason"] != "refused"]
+        single = VARIANTS.get(kind) == ("aware",)
         lines += [f"## {kind} (objective {SCENARIOS[kind]})", "",
                   f"{len(done)} runs; {metric} ({unit}, lower is better), mean over the "
-                  "runs of each allocator; aware: with the objective's cost and the "
-                  "deadline filter; blind: the thesis's allocator, priority_aware=False.", "",
+                  "runs of each allocator" + (
+                      " (with the kind's team: scenario_team)." if single else
+                      "; aware: with the objective's cost and the deadline filter; blind: "
+                      "the thesis's allocator, priority_aware=False."), "",
+                  "| allocator | mean | ends |" if single else
                   "| allocator | aware | blind | change | ends (aware) |",
-                  "|---|---:|---:|---:|---|"]
+                  "|---|---:|---|" if single else "|---|---:|---:|---:|---|"]
         for name, means in _means(rows, kind).items():
             aware, blind = means.get("aware", math.nan), means.get("blind", math.nan)
             change = (aware - blind) / blind * 100 if blind else math.nan
@@ -166,8 +179,9 @@ def report(rows: Sequence[dict[str, Any]]) -> str:
             for r in done:
                 if r["allocator"] == name and r["variant"] == "aware":
                     ends[r["end_reason"]] = ends.get(r["end_reason"], 0) + 1
-            lines.append(f"| {name} | {aware:.1f} | {blind:.1f} | {change:+.1f} % | "
-                         + ", ".join(f"{k} {v}" for k, v in sorted(ends.items())) + " |")
+            told = ", ".join(f"{k} {v}" for k, v in sorted(ends.items())) + " |"
+            lines.append(f"| {name} | {aware:.1f} | {told}" if single else
+                         f"| {name} | {aware:.1f} | {blind:.1f} | {change:+.1f} % | {told}")
         for r in mine:
             if r["end_reason"] == "refused" and r["variant"] == "aware":
                 lines.append(f"\n{r['allocator']}: refused: {r['error']}")

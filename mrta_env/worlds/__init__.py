@@ -21,8 +21,17 @@ the same seeds) with the kind's extra columns, in ``scenarios/KIND/`` (``mrta ma
   ``[DEADLINE_MIN, DEADLINE_MIN + DEADLINE_PER_TASK * n]`` s for a world of n tasks
   (60 .. 300 s for 24 tasks), rounded to 0.1 s; run with ``objective="missed_weighted"``.
 
+- ``heterogeneous``: each task requires a sensor type drawn from :data:`SENSOR_DRAW` (none
+  with probability 1/2, ``camera`` 1/4, ``thermal`` 1/4) and a total ``confidence``: a task
+  that requires none needs its ``inspections - 1`` (2 to 4; a camera inspection counts 1,
+  a thermal-only robot's 0.5, so weak robots call for supplemental inspections), a
+  ``camera`` task 1 or 2, a ``thermal`` task 0.5, 1 or 1.5 (uniform). Run with
+  ``objective="makespan"`` and the team of :func:`scenario_team` (mixed speeds and
+  sensors), which every one of these worlds can complete from 5 robots up.
+
 The extra columns come from their own child seed (``SeedSequence([seed, n, k, code])``, code 1
-for priorities, 2 for deadlines), so the positions stay those of the thesis world.
+for priorities, 2 for deadlines, 3 for heterogeneous), so the positions stay those of the
+thesis world.
 
 Imports only :mod:`mrta_env.sim` (task files, placement rules).
 """
@@ -39,9 +48,10 @@ import numpy as np
 from ..sim.placement import sample_tasks
 from ..sim.taskfile import read_task_file, write_task_file
 
-__all__ = ["DEADLINE_MIN", "DEADLINE_PER_TASK", "PRIORITY_LEVELS", "SCENARIOS", "SHIPPED_DIR",
-           "SHIPPED_SEED", "TIERS", "WORLDS_PER_TIER", "find_worlds", "generate_worlds",
-           "names", "parse_world_name", "path", "scenario_dir", "world_name"]
+__all__ = ["DEADLINE_MIN", "DEADLINE_PER_TASK", "HETEROGENEOUS_TEAM", "PRIORITY_LEVELS",
+           "SCENARIOS", "SENSOR_DRAW", "SHIPPED_DIR", "SHIPPED_SEED", "TIERS", "WORLDS_PER_TIER",
+           "find_worlds", "generate_worlds", "names", "parse_world_name", "path",
+           "scenario_dir", "scenario_team", "world_name"]
 
 TIERS = (6, 12, 18, 24)
 WORLDS_PER_TIER = 10
@@ -51,11 +61,32 @@ _NAME = re.compile(r"^t(\d+)_w(\d+)\.csv$")
 
 # the kinds of world of the scenario suite -> the objective they are run with
 SCENARIOS: dict[str, str] = {"thesis": "makespan", "priorities": "weighted_completion",
-                             "deadlines": "missed_weighted"}
+                             "deadlines": "missed_weighted", "heterogeneous": "makespan"}
 PRIORITY_LEVELS = (1.0, 2.0, 4.0)
 DEADLINE_MIN = 60.0  # s
 DEADLINE_PER_TASK = 10.0  # s per task of the world
-_SCENARIO_CODE = {"priorities": 1, "deadlines": 2}
+_SCENARIO_CODE = {"priorities": 1, "deadlines": 2, "heterogeneous": 3}
+# heterogeneous worlds: the sensor type a task requires (None: any) and its probability
+SENSOR_DRAW: tuple[tuple[str | None, float], ...] = ((None, 0.5), ("camera", 0.25),
+                                                     ("thermal", 0.25))
+# the team the heterogeneous suite runs with, robot i taking entry i mod 5: its sensor types
+# and top speed (m/s); 5 robots carry 3 cameras (confidence 3 in all) and 3 thermal sensors
+# (1.5), and their best sensors add up to 4
+HETEROGENEOUS_TEAM: tuple[tuple[tuple[str, ...], float], ...] = (
+    (("camera",), 0.5), (("camera", "thermal"), 0.4), (("thermal",), 0.5),
+    (("camera",), 0.3), (("thermal", "sonar"), 0.4))
+
+
+def scenario_team(kind: str, robots: int) -> dict | None:
+    """The ``team`` section scenario ``kind`` runs with for ``robots`` robots (None: the
+    thesis's Corobots): for ``heterogeneous``, robot i is :data:`HETEROGENEOUS_TEAM`'s entry
+    i mod 5."""
+    if kind not in SCENARIOS:
+        raise ValueError(f"unknown scenario {kind!r}; known: {', '.join(SCENARIOS)}")
+    if kind != "heterogeneous":
+        return None
+    picks = [HETEROGENEOUS_TEAM[i % len(HETEROGENEOUS_TEAM)] for i in range(robots)]
+    return {"sensors": [list(kit) for kit, _ in picks], "speeds": [v for _, v in picks]}
 
 
 def scenario_dir(kind: str) -> Path:
@@ -72,12 +103,32 @@ def _scenario_tasks(tasks: list, kind: str, seed: int, n: int, k: int) -> list:
     from dataclasses import replace
 
     rng = np.random.default_rng(np.random.SeedSequence([seed, n, k, _SCENARIO_CODE[kind]]))
+    if kind == "heterogeneous":
+        return _sensor_tasks(tasks, rng)
     priority = rng.choice(np.array(PRIORITY_LEVELS), size=len(tasks))
     deadline = np.round(rng.uniform(DEADLINE_MIN, DEADLINE_MIN + DEADLINE_PER_TASK * n,
                                     size=len(tasks)), 1)
     return [replace(t, priority=float(p),
                     deadline=float(d) if kind == "deadlines" else None)
             for t, p, d in zip(tasks, priority, deadline)]
+
+
+def _sensor_tasks(tasks: list, rng: np.random.Generator) -> list:
+    """The heterogeneous kind's columns (the module docstring): a sensor type and a total
+    confidence per task."""
+    from dataclasses import replace
+
+    kinds = [name for name, _ in SENSOR_DRAW]
+    picks = rng.choice(len(kinds), size=len(tasks), p=[p for _, p in SENSOR_DRAW])
+    levels = rng.random(len(tasks))  # uniform pick among a type's confidence levels
+    out = []
+    for t, pick, u in zip(tasks, picks, levels):
+        sensor = kinds[int(pick)]
+        options = {None: (float(t.inspections - 1),), "camera": (1.0, 2.0),
+                   "thermal": (0.5, 1.0, 1.5)}[sensor]
+        out.append(replace(t, sensor=sensor,
+                           confidence=options[min(int(u * len(options)), len(options) - 1)]))
+    return out
 
 
 def path(name: str) -> Path:

@@ -17,6 +17,7 @@ from mrta_env.worlds import (
     generate_worlds,
     path,
     scenario_dir,
+    scenario_team,
 )
 
 
@@ -70,3 +71,50 @@ def test_mrta_scenarios_writes_rows_report_and_figure(tmp_path, capsys):
     assert "missed_weighted" in capsys.readouterr().out
     with pytest.raises(SystemExit):
         main(["scenarios", "--out", str(out), "--kinds", "weather"])
+
+
+def test_the_heterogeneous_suite_is_seed_2013_with_the_thesis_positions(tmp_path):
+    written = generate_worlds(tmp_path, seed=2013, scenario="heterogeneous")
+    assert len(written) == 40
+    sensors = set()
+    for p in written:
+        assert filecmp.cmp(p, scenario_dir("heterogeneous") / p.name, shallow=False), p.name
+        tasks, thesis = read_task_file(p), read_task_file(path(p.stem))
+        assert [(t.x, t.y, t.inspections) for t in tasks] == \
+            [(t.x, t.y, t.inspections) for t in thesis]
+        for t in tasks:
+            sensors.add(t.sensor)
+            allowed = {None: {t.inspections - 1.0}, "camera": {1.0, 2.0},
+                       "thermal": {0.5, 1.0, 1.5}}[t.sensor]
+            assert t.confidence in allowed, (p.name, t)
+    assert sensors == {None, "camera", "thermal"}
+
+
+def test_the_heterogeneous_team_mixes_speeds_and_sensors():
+    team = scenario_team("heterogeneous", 10)
+    assert len(team["speeds"]) == len(team["sensors"]) == 10
+    assert team["sensors"][5] == team["sensors"][0] and len(set(team["speeds"])) == 3
+    assert scenario_team("priorities", 5) is None
+
+
+def test_the_heterogeneous_suite_completes_and_keeps_the_sensor_rule():
+    import policies
+
+    rows = run_suite(["heterogeneous"], robots=[5], tiers=[24], worlds=2,
+                     allocators=["greedy", "hungarian", "spatial_queue", "lookahead"])
+    ran = [r for r in rows if r["end_reason"] != "refused"]
+    assert len(ran) == 6 and all(r["end_reason"] == "complete" for r in ran)
+    assert all(r["variant"] == "aware" for r in rows)
+    assert [r["allocator"] for r in rows if r["end_reason"] == "refused"] == ["lookahead"]
+    # the rule, against the event log of one episode
+    team = scenario_team("heterogeneous", 5)
+    world = scenario_dir("heterogeneous") / "t24_w00.csv"
+    tasks = read_task_file(world)
+    alloc = policies.make_allocator("auction")
+    env = policies.make_env(alloc, num_robots=5, task_file=str(world), motion="kinematic",
+                            team=team)
+    assert policies.rollout(env, alloc, seed=0)["end_reason"] == "complete"
+    for e in env.world.events:
+        if e.kind in ("claim", "inspection") and tasks[e.task].sensor is not None:
+            assert tasks[e.task].sensor in team["sensors"][e.robot]
+    assert "| greedy |" in report(rows) and "| mean | ends |" in report(rows)
