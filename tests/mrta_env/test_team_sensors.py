@@ -193,3 +193,15 @@ def test_task_files_carry_the_sensor_columns(tmp_path):
     path.write_text("x,y,inspections,confidence\n0,0,1,-1\n")
     with pytest.raises(ConfigError, match=r"t\.csv:2.*task\.confidence"):
         read_task_file(path)
+
+
+def test_a_task_whose_able_robots_failed_is_stranded():
+    # only robot 1 carries thermal; it fails before it gets there: the task cannot complete
+    tasks = [TaskSpec(8.0, 0.0, 1, sensor="thermal", confidence=0.5), TaskSpec(-2.0, 0.0, 1)]
+    alloc = policies.make_allocator("greedy")
+    env = policies.make_env(alloc, num_robots=2, tasks=tasks, motion="kinematic",
+                            start_poses=[(0.0, 0.0, 0.0), (0.0, 1.0, 0.0)],
+                            team={"sensors": [["camera"], ["thermal"]]},
+                            faults={"schedule": [[2.0, 1]]})
+    m = policies.rollout(env, alloc, seed=0)
+    assert m["end_reason"] == "stranded" and env.world.board.complete.tolist() == [False, True]
