@@ -205,3 +205,21 @@ def test_a_task_whose_able_robots_failed_is_stranded():
                             faults={"schedule": [[2.0, 1]]})
     m = policies.rollout(env, alloc, seed=0)
     assert m["end_reason"] == "stranded" and env.world.board.complete.tolist() == [False, True]
+
+
+@pytest.mark.parametrize("motion", ["kinematic", "physics"])
+def test_a_sensor_world_is_deterministic(motion):
+    from mrta_env.worlds import scenario_dir, scenario_team
+
+    world = str(scenario_dir("heterogeneous") / "t06_w03.csv")
+
+    def episode():
+        alloc = policies.make_allocator("spatial_queue")
+        env = policies.make_env(alloc, num_robots=5, task_file=world, motion=motion,
+                                team=scenario_team("heterogeneous", 5))
+        m = policies.rollout(env, alloc, seed=3)
+        return m["completion_time"], [(e.time, e.kind, e.robot, e.task)
+                                      for e in env.world.events]
+
+    first, second = episode(), episode()
+    assert first == second and first[0] > 0
