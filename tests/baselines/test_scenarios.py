@@ -118,3 +118,11 @@ def test_the_heterogeneous_suite_completes_and_keeps_the_sensor_rule():
         if e.kind in ("claim", "inspection") and tasks[e.task].sensor is not None:
             assert tasks[e.task].sensor in team["sensors"][e.robot]
     assert "| greedy |" in report(rows) and "| mean | ends |" in report(rows)
+
+
+def test_the_heterogeneous_optimum_bounds_every_allocator():
+    from baselines.scenario_optimum import optimum_rows
+
+    (row,) = optimum_rows("heterogeneous", 5, 6, worlds=1, allocators=("greedy", "hungarian"))
+    assert row["status"] == "optimal" and row["world"] == "t06_w00"
+    assert row["optimum_s"] <= min(row["greedy"], row["hungarian"]) + 1e-6
