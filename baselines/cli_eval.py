@@ -377,9 +377,9 @@ def add_scenarios(sub: argparse._SubParsersAction) -> None:
                         "NAME[priority_aware=False]) on the shipped worlds of each scenario "
                         "kind with its objective (priorities: weighted_completion; deadlines: "
                         "missed_weighted; heterogeneous: makespan, with a team of mixed "
-                        "speeds and sensor types, aware only); allocators that do not handle a kind are recorded "
-                        "as refused. Writes scenario_runs.csv, scenario_report.md and "
-                        "scenario_objectives.png into --out.")
+                        "speeds and sensor types, aware only); allocators that do not "
+                        "handle a kind are recorded as refused. Writes scenario_runs.csv, "
+                        "scenario_report.md and scenario_objectives.png into --out.")
     sc.add_argument("--kinds", type=_typed(_kinds), default=tuple(METRIC),
                     help=f"scenario kinds (default {','.join(METRIC)})")
     sc.add_argument("--policies", type=_typed(lambda t: parse_name_list(t, ALLOCATORS)),

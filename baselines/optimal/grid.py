@@ -120,7 +120,11 @@ def team_terms(task_file: str | os.PathLike[str], robots: int, team: dict | None
     checked as the env checks them (ConfigError naming the field)."""
     from mrta_env.config import make_config
     from mrta_env.sim.scenario import build_scenario, confidence_matrix
+    from mrta_env.sim.taskfile import read_task_file
 
+    if not team and all(t.sensor is None and t.confidence is None
+                        for t in read_task_file(task_file)):
+        return {}  # the thesis's team and tasks: Instance.create checks them itself
     cfg = make_config(num_robots=robots, task_file=str(task_file), motion="kinematic",
                       team=team or {})
     scenario = build_scenario(cfg)
