@@ -60,9 +60,13 @@ def robot_metrics(world: World, names: list[str]) -> list[dict[str, Any]]:
 def task_metrics(world: World) -> list[dict[str, Any]]:
     """One dict per task that arrived: its id, position ``x``, ``y`` (m), required
     inspections, arrival time (s), completion time (s, None while incomplete), priority,
-    absolute deadline (s, None: none) and expiry time (s, None unless it expired)."""
+    absolute deadline (s, None: none) and expiry time (s, None unless it expired). With
+    sensor types (the ``"sensors"`` feature) also ``sensor`` (the type it requires, None:
+    any), ``confidence`` (the total that completes it), ``confidence_got`` (its inspections'
+    sum) and ``inspections_done``; ``inspections`` is then the board's revised count (see
+    :class:`~mrta_env.sim.tasks.TaskBoard`)."""
     b = world.board
-    return [{"task": int(j), "x": float(b.xy[j, 0]), "y": float(b.xy[j, 1]),
+    rows = [{"task": int(j), "x": float(b.xy[j, 0]), "y": float(b.xy[j, 1]),
              "inspections": int(b.required[j]),
              "arrival_time": float(b.arrival_time[j]),
              "completion_time": float(b.completion_time[j]) if b.complete[j] else None,
@@ -70,6 +74,14 @@ def task_metrics(world: World) -> list[dict[str, Any]]:
              "deadline": float(b.deadline[j]) if np.isfinite(b.deadline[j]) else None,
              "expired_at": float(b.expiry_time[j]) if b.expired[j] else None}
             for j in np.flatnonzero(b.arrived)]
+    if b.gain is not None:
+        names = world.board.sensor_names
+        for row in rows:
+            j = row["task"]
+            row.update(sensor=names[b.sensor[j]] if b.sensor[j] >= 0 else None,
+                       confidence=float(b.need[j]), confidence_got=float(b.got[j]),
+                       inspections_done=int(b.done[j]))
+    return rows
 
 
 def objective_metrics(world: World) -> dict[str, Any]:

@@ -34,8 +34,9 @@ class TaskBoard:
     Sensor types (:meth:`use_sensors`; off in the thesis's world): ``gain`` (m, n) the
     confidence robot i's inspection of task j would add (0: it lacks the sensor the task
     requires, so it may never claim or inspect it), ``need`` and ``got`` (n,) the total
-    confidence that completes a task and the sum of its inspections so far. ``required``
-    is then the inspection count at the best confidence in the team for the task (its
+    confidence that completes a task and the sum of its inspections so far, ``sensor`` (n,)
+    the index in ``sensor_names`` of the type it requires (-1: any). ``required`` is then
+    the inspection count at the best confidence in the team for the task (its
     ``cap``), revised after each inspection to ``done`` plus what is still missing at that
     confidence: a weak inspection raises it (a supplemental inspection).
     """
@@ -71,7 +72,7 @@ class TaskBoard:
         """Turn the sensor rules on: ``confidence`` (m, S) the confidence of one inspection
         by robot i with sensor type ``names[k]`` (0: it lacks it). Call before any task
         arrives."""
-        self._conf, self._sensor_names = np.asarray(confidence, dtype=float), names
+        self._conf, self.sensor_names = np.asarray(confidence, dtype=float), names
         self._best = self._conf.max(axis=1)
         self.gain = np.zeros((self.num_robots, self.capacity))
         self.able = np.zeros((self.num_robots, self.capacity), dtype=bool)
@@ -83,7 +84,7 @@ class TaskBoard:
     def _add_sensor_task(self, task_id: int, spec: TaskSpec) -> None:
         """The sensor rules' columns of a task arriving: who may inspect it, with what
         confidence, and the inspections it needs at the team's best."""
-        k = -1 if spec.sensor is None else self._sensor_names.index(spec.sensor)
+        k = -1 if spec.sensor is None else self.sensor_names.index(spec.sensor)
         col = self._best if k < 0 else self._conf[:, k]
         self.sensor[task_id] = k
         self.gain[:, task_id] = col

@@ -223,3 +223,13 @@ def test_a_sensor_world_is_deterministic(motion):
 
     first, second = episode(), episode()
     assert first == second and first[0] > 0
+
+
+def test_the_task_metrics_carry_the_confidences():
+    tasks = [TaskSpec(0.0, 0.0, 1, sensor="thermal", confidence=1.0), TaskSpec(3.0, 0.0, 1)]
+    env, m = _run(tasks, [["thermal"], ["thermal", "camera"]],
+                  [(-2.0, 0.0, 0.0), (2.0, 2.0, 0.0)])
+    rows = {r["task"]: r for r in m["tasks"]}
+    assert rows[0]["sensor"] == "thermal" and rows[0]["confidence"] == 1.0
+    assert rows[0]["confidence_got"] == 1.0 and rows[0]["inspections_done"] == 2
+    assert rows[1]["sensor"] is None and rows[1]["inspections_done"] == 1
