@@ -15,5 +15,6 @@ SPEC = AllocatorSpec(
     name="lookahead", kind="planner",
     summary="plans the rest of the episode in the kinematic model at every decision",
     build=LookaheadAllocator, robot=None, retire="when_useless",
+    handles=frozenset({"priorities", "deadlines", "speeds"}),
     style=Style("lookahead", "look-ahead planner", "#56B4E9", "v"),
 )

@@ -160,8 +160,9 @@ import numpy as np
 from ..common.snapshot import Snapshot, SnapshotAllocator
 from ..interface import Decision, TeamSpec
 from .anneal import Work, anneal, plan_units
-from .build import greedy_plan, hungarian_plan
-from .plan import Distances, PlanState, execute, plan_cost, plan_state, rollout_plan, rollout_work
+from .build import SCENARIO_RULES, greedy_plan, hungarian_plan, scenario_plan
+from .plan import (MISS_HORIZONS, Distances, PlanState, Scenario, evaluate, plan_state,
+                   rollout_plan, rollout_work, too_late)
 from .repair import repair_plan
 
 __all__ = ["REPLANS", "STARTS", "LookaheadAllocator", "crosses", "uncrossed"]
@@ -268,6 +269,20 @@ def _uncrossed_numpy(claims: list[tuple[int, int]], robot_xy: np.ndarray,
         if not swapped:
             break
     return [(int(r), int(j)) for r, j in zip(robots, tasks)]
+def _head_in_time(state: PlanState, r: int, mine: list[int]) -> list[int]:
+    """Robot ``r``'s list with its first task it can still inspect before the deadline moved
+    to the head (the visits before it are skipped, as the planning model's execution skips
+    them, :func:`~policies.lookahead.plan.too_late`; they stay in the list, so the plan
+    still covers the board); the list as it is when every visit is too late."""
+    sc = state.scenario
+    assert sc is not None
+    row = state.dist[state.place[r]]
+    for i, j in enumerate(mine):
+        if not too_late(sc, r, j, state.now, row[j], state.dwell):
+            return mine if i == 0 else [j, *mine[:i], *mine[i + 1:]]
+    return mine
+
+
 class LookaheadAllocator(SnapshotAllocator):
     """Plans the remaining episode in the kinematic model at every decision (a construction,
     kept and repaired across decisions, improved by simulated annealing under a counted
@@ -287,7 +302,9 @@ class LookaheadAllocator(SnapshotAllocator):
     inspection to its best insertion, or ruin and recreate ``ruin_size`` inspections, >= 1;
     step 3),
     ``retire`` as in :class:`~policies.common.snapshot.SnapshotAllocator` (default
-    ``"when_useless"``: a robot whose plan is empty retires).
+    ``"when_useless"``: a robot whose plan is empty retires), ``priority_aware`` (default
+    True: in a scenario world, plan for the episode's objective and the deadlines; False:
+    for the makespan, blind to priorities and deadlines, as the thesis's allocators).
 
     Counters (never times): :attr:`work_last` and :attr:`work_total`
     (:class:`~policies.lookahead.anneal.Work`: the last decision's and the episode's plan
@@ -301,8 +318,9 @@ class LookaheadAllocator(SnapshotAllocator):
                  retire: str | None = None, uncross: bool = True, focus: float = 0.5,
                  targeted: float = 0.6, ruin: float = 0.2, ruin_size: int = 5,
                  replan: str = "auto", window: int = 10, work: int = 400_000,
-                 rollout_limit: int = 2_000_000, budget_team: int = 20) -> None:
-        super().__init__(retire=retire)
+                 rollout_limit: int = 2_000_000, budget_team: int = 20,
+                 priority_aware: bool = True) -> None:
+        super().__init__(retire=retire, priority_aware=priority_aware)
         self.focus = _share("focus", focus)
         self.targeted = _share("targeted", targeted)
         self.ruin = _share("ruin", ruin)
@@ -343,15 +361,62 @@ class LookaheadAllocator(SnapshotAllocator):
 
     def _evaluate(self, state: PlanState, lists: list[list[int]]) -> float:
         """The annealing cost (s) of ``lists``, counted in :attr:`work_last`."""
-        makespan, total, _ = execute(state, lists)
+        cost, _, _ = evaluate(state, lists, max(1, len(state.in_play())))
         self.work_last.units += plan_units(state, lists)
         self.work_last.evaluations += 1
-        return plan_cost(makespan, total, max(1, len(state.in_play())))
+        return cost
+
+    def _scenario_of(self, snap: Snapshot) -> Scenario | None:
+        """What this decision's plans are judged by (:class:`~policies.lookahead.plan.
+        Scenario`): the team's objective, speeds and the board's priorities and deadlines,
+        as far as ``priority_aware`` lets it see them (priority-blind: only the speeds, and
+        the makespan); None in the thesis's world (the makespan, no deadlines, one speed),
+        whose plans are judged exactly as before scenarios existed."""
+        team, b = self.team, snap.board
+        assert team is not None
+        m, n = len(snap.agents), len(b.remaining)
+        aware = self.priority_aware
+        objective = team.objective if aware else "makespan"
+        deadline = (np.full(n, np.inf) if not aware or b.deadline is None
+                    else np.asarray(b.deadline, dtype=float))
+        timed = bool(np.isfinite(deadline).any())
+        if objective == "makespan" and not timed and team.speeds is None:
+            return None
+        speeds = (np.full(m, team.speed) if team.speeds is None
+                  else np.asarray(team.speeds, dtype=float))
+        weight = (np.ones(n) if not aware or b.priority is None
+                  else np.asarray(b.priority, dtype=float))
+        open_ = np.asarray(b.on_board, dtype=bool) & ~np.asarray(b.complete, dtype=bool)
+        left = np.where(open_, np.asarray(b.remaining), 0)
+        finite = deadline[np.isfinite(deadline) & open_]
+        horizon = max(float(finite.max()) - float(b.time), 1.0) if len(finite) else 1.0
+        return Scenario(objective=objective, inv=(1.0 / speeds).tolist(),
+                        weight=weight.tolist(), deadline=deadline.tolist(),
+                        left=[int(k) for k in left], hard=team.expired == "remove",
+                        miss=MISS_HORIZONS * horizon)
+
+    def _scenario_new_plan(self, state: PlanState) -> list[list[int]]:
+        """A new plan in a scenario world: the cheapest by the objective of the scenario
+        constructions (:func:`~policies.lookahead.build.scenario_plan`, one per rule of
+        :data:`~policies.lookahead.build.SCENARIO_RULES`; ties: the first rule)."""
+        best: tuple[float, str, list[list[int]]] | None = None
+        for rule in SCENARIO_RULES:
+            lists = scenario_plan(state, rule)
+            cost = self._evaluate(state, lists)
+            if best is None or cost < best[0]:
+                best = (cost, rule, lists)
+        assert best is not None
+        self.built[best[1]] = self.built.get(best[1], 0) + 1
+        return best[2]
 
     def _new_plan(self, state: PlanState) -> list[list[int]]:
         """A plan from scratch, built as ``start`` says (``"auto"``: by rollout when it fits
-        ``rollout_limit``, else the cheaper of the greedy and the online Hungarian's plans)."""
+        ``rollout_limit``, else the cheaper of the greedy and the online Hungarian's plans);
+        in a scenario world (``state.scenario``) the best scenario construction, whatever
+        ``start`` says (:meth:`_scenario_new_plan`)."""
         self.plans += 1
+        if state.scenario is not None:
+            return self._scenario_new_plan(state)
         how = self.start
         if how == "auto":
             how = "rollout" if self._rollout_fits(state) else "fast"
@@ -398,7 +463,9 @@ class LookaheadAllocator(SnapshotAllocator):
         team = self.team
         assert team is not None
         self.work_last = Work()
-        state = plan_state(snap, team.speed, team.dwell_time, self._distances)
+        state = plan_state(snap, team.speed, team.dwell_time, self._distances,
+                           None if team.speeds is None else np.asarray(team.speeds))
+        state.scenario = self._scenario_of(snap)
         lists, steps = self._plan_for(state)
         playing = len(state.in_play())
         if self.budget_team and playing > self.budget_team:
@@ -411,9 +478,12 @@ class LookaheadAllocator(SnapshotAllocator):
     def _decide(self, snap: Snapshot) -> Decision:
         state, lists = self.team_plan(snap)
         b = snap.board
+        sc = state.scenario
         wants: dict[int, tuple[float, int]] = {}  # task -> (distance, robot)
         retire = []
         for r in np.flatnonzero(snap.free & snap.reported).tolist():
+            if sc is not None and sc.hard and lists[r]:
+                lists[r] = _head_in_time(state, r, lists[r])
             if not lists[r]:
                 if not b.more_arrivals and self.retire == "when_useless":
                     retire.append(snap.agents[r])
@@ -427,7 +497,7 @@ class LookaheadAllocator(SnapshotAllocator):
         assignment = np.full(len(snap.agents), -1, dtype=np.int64)
         claims = [(r, j) for j, (_, r) in wants.items()]
         planned = {j: r for r, j in claims}  # whose list each claimed task heads
-        if self.uncross:
+        if self.uncross and (sc is None or snap.speeds is None):
             claims = uncrossed(claims, np.asarray(snap.robot_xy, dtype=float),
                                 np.asarray(b.task_xy, dtype=float), snap.eligible)
         rests = {r: lists[planned[j]][1:] for r, j in claims}
@@ -450,4 +520,5 @@ class LookaheadAllocator(SnapshotAllocator):
                 f"budget_team={self.budget_team}, "
                 f"uncross={self.uncross!r}, focus={self.focus!r}, "
                 f"targeted={self.targeted!r}, ruin={self.ruin!r}, ruin_size={self.ruin_size!r}, "
-                f"retire={self.retire!r})")
+                f"retire={self.retire!r}"
+                + ("" if self.priority_aware else ", priority_aware=False") + ")")

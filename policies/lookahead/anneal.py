@@ -1,6 +1,7 @@
 """The simulated annealing of :mod:`policies.lookahead`'s plans (:func:`anneal`): its cost (the
 planned makespan plus a small share of the mean inspection time,
-:func:`policies.lookahead.plan.plan_cost`), the robot a step takes an inspection from
+:func:`policies.lookahead.plan.plan_cost`, or in a scenario world the objective's,
+:func:`policies.lookahead.plan.evaluate`), the robot a step takes an inspection from
 (:func:`pick_source`), and the changes a step makes: an informed one (best insertion,
 :func:`best_insertion`; ruin and recreate, :func:`ruin_recreate`) or a random move or swap
 (:func:`_propose`), each taken back when rejected (:func:`_take_back`). Small teams evaluate
@@ -16,7 +17,7 @@ import random
 from dataclasses import dataclass
 
 from .incremental import Trace, nearest_robots
-from .plan import COST_WEIGHT, PlanState, execute, plan_cost
+from .plan import COST_WEIGHT, PlanState, evaluate, plan_cost
 
 __all__ = ["COST_WEIGHT", "TEMPERATURE", "WINDOW_STEPS", "Work", "anneal", "best_insertion",
            "pick_source", "plan_units", "ruin_recreate"]
@@ -56,11 +57,12 @@ def plan_units(state: PlanState, lists: list[list[int]], robots: list[int] | Non
 
 def _cost(state: PlanState, lists: list[list[int]], robots: int,
           finish: list[float] | None = None) -> tuple[float, float, int]:
-    """(cost, makespan s, critical robot) of a plan (``finish``: see :func:`execute`)."""
+    """(cost, makespan s, critical robot) of a plan: the objective's cost of
+    :func:`~policies.lookahead.plan.evaluate` (``finish``: see
+    :func:`~policies.lookahead.plan.execute`)."""
     if finish is not None:
         finish[:] = [state.now] * len(finish)
-    makespan, total, critical = execute(state, lists, finish)
-    return plan_cost(makespan, total, robots), makespan, critical
+    return evaluate(state, lists, robots, finish)
 
 
 def pick_source(robots: list[int], critical: int, focus: float, rnd: random.Random) -> int:
@@ -78,14 +80,18 @@ def best_insertion(state: PlanState, lists: list[list[int]], finish: list[float]
     """Where inspection ``j`` (taken from robot ``a``; -1: from none) would end earliest by a
     cheap estimate: ``(estimated finish s, robot, position)`` among ``robots`` other than
     ``a`` that may take it, minimising the robot's planned finish time plus the dwell and
-    the detour of inserting ``j`` at the position over the team's speed (ties: lower robot,
+    the detour of inserting ``j`` at the position over the robot's speed (ties: lower robot,
     then earlier position); None when no robot may take it."""
-    dist, inv, banned, place = state.dist, 1.0 / state.speed, state.banned, state.place
+    dist, banned, place = state.dist, state.banned, state.place
+    invs = None if state.scenario is None else state.scenario.inv
+    inv = 1.0 / state.speed
     best: tuple[float, int, int] | None = None
     for b in robots:
         lb = lists[b]
         if b == a or j in banned[b] or j in lb:
             continue
+        if invs is not None:
+            inv = invs[b]
         prev = place[b]
         base = finish[b] + state.dwell
         for q in range(len(lb) + 1):
@@ -225,15 +231,16 @@ def anneal(state: PlanState, lists: list[list[int]], iterations: int,
     with probability ``focus``, else a robot drawn uniformly), each step evaluated
     incrementally and exactly (:class:`~policies.lookahead.incremental.Trace`: its cost
     grows with what the change touches, not with the plan); each window ends on the best
-    plan it saw. Otherwise (the thesis's teams with the default ``window``) every step
-    evaluates the whole plan (:func:`~policies.lookahead.plan.execute`), as before windows
-    existed."""
+    plan it saw (in the thesis's world only: the incremental evaluation knows the makespan
+    alone). Otherwise (the thesis's teams with the default ``window``, and every plan with a
+    :attr:`~policies.lookahead.plan.PlanState.scenario`) every step evaluates the whole plan
+    (:func:`~policies.lookahead.plan.evaluate`), as before windows existed."""
     work = Work() if work is None else work
     robots = [r for r in range(state.m) if state.ready[r] < math.inf]
     if iterations <= 0 or len(robots) == 0 or not any(lists[r] for r in robots):
         return lists
     if (window > 0 and len(robots) > 2 * window and state.task_xy is not None
-            and state.robot_xy is not None):
+            and state.robot_xy is not None and state.scenario is None):
         return _anneal_windows(state, lists, iterations, rnd, focus, targeted, ruin,
                                ruin_size, window, max_work, work)
     lists = [list(x) for x in lists]

@@ -22,9 +22,10 @@ from collections.abc import Callable
 import numpy as np
 
 from ..common.matching import greedy_matching, hungarian_assign
-from .plan import TIE, PlanState
+from ..common.snapshot import PRIORITY_EXPONENT
+from .plan import TIE, PlanState, too_late
 
-__all__ = ["CONSTRUCTIONS", "greedy_plan", "hungarian_plan"]
+__all__ = ["CONSTRUCTIONS", "SCENARIO_RULES", "greedy_plan", "hungarian_plan", "scenario_plan"]
 
 # a matching rule: (distances (k, c) m, eligible (k, c) bool) -> (k,) column or -1
 Match = Callable[[np.ndarray, np.ndarray], np.ndarray]
@@ -153,6 +154,83 @@ def hungarian_plan(state: PlanState) -> list[list[int]]:
     distance assignment of the free robots to the open, unheld tasks each may take, as many
     robots as possible (:func:`policies.common.matching.hungarian_assign`)."""
     return _simulate(state, hungarian_assign)
+
+
+# the scenario constructions' pair keys (smaller first): "cost", the greedy allocator's
+# objective cost (travel time over the priority to PRIORITY_EXPONENT); "deadline", the
+# earliest deadline first (ties: the travel time)
+SCENARIO_RULES = ("cost", "deadline")
+
+
+def scenario_plan(state: PlanState, rule: str = "cost") -> list[list[int]]:
+    """A plan for a world with a :attr:`~policies.lookahead.plan.PlanState.scenario` (each
+    robot at its speed, priorities, deadlines): the episode simulated event by event, at each
+    event the free robots and the open, unheld tasks each may take (and, with hard deadlines,
+    could end an inspection of in time, :func:`~policies.lookahead.plan.too_late`) matched
+    smallest key first by ``rule`` (:data:`SCENARIO_RULES`; ties: lower robot, then lower
+    task). The inspections no robot can do in time go last in the lists of the robots in play
+    that may take them, fewest planned first (the plan covers every inspection; the execution
+    skips those). Plain Python: for the small boards of the scenario suites."""
+    sc = state.scenario
+    assert sc is not None
+    if rule not in SCENARIO_RULES:
+        raise ValueError(f"unknown scenario rule {rule!r}; expected one of "
+                         f"{', '.join(SCENARIO_RULES)}")
+    m, n, dist, dwell = state.m, state.n, state.dist, state.dwell
+    lists: list[list[int]] = [[] for _ in range(m)]
+    place, cur, need = state.place[:], state.holding[:], state.need[:]
+    taken = [set(b) for b in state.banned]
+    held = [False] * n
+    for j in cur:
+        if j >= 0:
+            held[j] = True
+    scale = [w ** PRIORITY_EXPONENT for w in sc.weight]
+    heap = [(t, r) for r, t in enumerate(state.ready) if t < math.inf and cur[r] >= 0]
+    heapq.heapify(heap)
+    idle = sorted(r for r, t in enumerate(state.ready) if t < math.inf and cur[r] < 0)
+    t = state.now
+    while True:
+        pairs = []
+        for r in idle:
+            row = dist[place[r]]
+            for j in range(n):
+                if need[j] <= 0 or held[j] or j in taken[r] or too_late(sc, r, j, t, row[j],
+                                                                         dwell):
+                    continue
+                travel = row[j] * sc.inv[r]
+                key = travel / scale[j] if rule == "cost" else sc.deadline[j]
+                pairs.append((key, travel, r, j))
+        pairs.sort()
+        for _, travel, r, j in pairs:
+            if r not in idle or held[j]:
+                continue
+            idle.remove(r)
+            held[j] = True
+            need[j] -= 1
+            taken[r].add(j)
+            place[r] = cur[r] = j
+            lists[r].append(j)
+            heapq.heappush(heap, (t + travel + dwell, r))
+        if not heap:
+            break
+        t, r = heapq.heappop(heap)
+        while True:
+            held[cur[r]] = False
+            cur[r] = -1
+            idle.append(r)
+            if not heap or heap[0][0] > t + TIE:
+                break
+            t, r = heapq.heappop(heap)
+        idle.sort()
+    playing = state.in_play()
+    for j in range(n):
+        for _ in range(need[j]):
+            able = [r for r in playing if j not in state.banned[r] and j not in lists[r]]
+            if not able:
+                break
+            r = min(able, key=lambda x: (len(lists[x]), x))
+            lists[r].append(j)
+    return lists
 
 
 # the fast constructions by name

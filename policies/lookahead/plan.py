@@ -23,11 +23,44 @@ from mrta_env import Status
 
 from ..common.snapshot import Snapshot
 
-__all__ = ["COST_WEIGHT", "TIE", "Distances", "PlanState", "execute", "greedy_completion",
-           "plan_cost", "plan_state", "rollout_plan", "rollout_work"]
+__all__ = ["COST_WEIGHT", "MISS_HORIZONS", "TIE", "Distances", "PlanState", "Scenario",
+           "evaluate", "execute", "greedy_completion", "plan_cost", "plan_state",
+           "rollout_plan", "rollout_work", "too_late"]
 
 TIE = 1e-9  # s: events this close count as simultaneous
 COST_WEIGHT = 0.02  # weight of the mean planned inspection time beside the makespan
+# the cost of a missed task per unit of its weight, in planning horizons (the time from now to
+# the latest deadline): far above any completion time, so that a plan missing less weight is
+# always preferred (the completion times only order plans that miss the same)
+MISS_HORIZONS = 10.0
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """What a plan is judged by beyond the thesis's world (issue 34), read from the board and
+    the team (``None`` in :attr:`PlanState.scenario`: the thesis's world, the makespan).
+
+    ``objective``: ``"makespan"``, ``"weighted_completion"`` or ``"missed_weighted"``;
+    ``inv`` (m,): each robot's seconds per metre (1 / its top speed); ``weight`` (n,): each
+    task's priority (1 when the plan is priority-blind); ``deadline`` (n,): each task's
+    absolute deadline (s; inf: none, or deadlines ignored); ``left`` (n,): the inspections
+    that complete each open task, those under way included (0: not open); ``hard``: a task
+    leaves the board at its deadline (``deadlines.expired="remove"``), so a visit whose
+    inspection cannot end before it is skipped (:func:`too_late`); ``miss`` (s): the cost of
+    missing a task, per unit of weight (:data:`MISS_HORIZONS` planning horizons)."""
+
+    objective: str
+    inv: list[float]
+    weight: list[float]
+    deadline: list[float]
+    left: list[int]
+    hard: bool
+    miss: float
+
+    @property
+    def deadlines(self) -> bool:
+        """Whether some open task has a deadline."""
+        return any(d < math.inf for d, k in zip(self.deadline, self.left) if k > 0)
 
 
 @dataclass
@@ -41,8 +74,10 @@ class PlanState:
     inspections of task j still to plan; ``banned[r]``: tasks robot r may not plan (inspected
     by it, held by it, or all tasks for a robot out of play). ``task_xy``: the tasks'
     positions (n, 2) m, when known (the window choice of :mod:`policies.lookahead.window`
-    reads them), ``robot_xy``: the robots' positions now (m, 2) m, and ``task_dist``: the
-    task rows of ``dist`` as an (n, n) array, when known (read-only)."""
+    reads them), ``robot_xy``: the robots' positions now (m, 2) m, ``task_dist``: the
+    task rows of ``dist`` as an (n, n) array, when known (read-only), and ``scenario``: the
+    speeds, priorities, deadlines and objective a plan is judged by (:class:`Scenario`; None:
+    the thesis's world, every robot at ``speed``, the makespan)."""
 
     now: float
     speed: float
@@ -56,6 +91,7 @@ class PlanState:
     task_xy: np.ndarray | None = None
     robot_xy: np.ndarray | None = None
     task_dist: np.ndarray | None = None
+    scenario: Scenario | None = None
 
     @property
     def m(self) -> int:
@@ -135,9 +171,11 @@ class Distances:
 
 
 def plan_state(snap: Snapshot, speed: float, dwell: float,
-               cache: Distances | None = None) -> PlanState:
+               cache: Distances | None = None,
+               speeds: np.ndarray | None = None) -> PlanState:
     """The planning problem of a decision point (see :class:`PlanState`); ``cache`` keeps the
-    distances between decisions (a fresh one when None)."""
+    distances between decisions (a fresh one when None); ``speeds`` (m,) m/s: each robot's
+    top speed in a team of mixed speeds (None: all at ``speed``)."""
     cache = Distances() if cache is None else cache
     b = snap.board
     m, n = len(snap.agents), len(b.remaining)
@@ -156,7 +194,8 @@ def plan_state(snap: Snapshot, speed: float, dwell: float,
             left = 0.0
             if st == Status.ASSIGNED:
                 left = np.hypot(robot_xy[r, 0] - task_xy[j, 0],
-                                robot_xy[r, 1] - task_xy[j, 1]) / speed
+                                robot_xy[r, 1] - task_xy[j, 1]) / (
+                                    speed if speeds is None else speeds[r])
             ready.append(b.time + left + dwell)
             place.append(j)
         else:
@@ -194,7 +233,10 @@ def execute(state: PlanState, lists: list[list[int]],
     -1 when nothing is inspected). A free robot claims its next task when nobody holds it,
     else waits for it; robots waiting for one task: the nearer claims it (ties: lower
     index). With ``finish`` (one number per robot), writes there each robot's last
-    inspection end (s; ``now`` for a robot with none)."""
+    inspection end (s; ``now`` for a robot with none). With a :attr:`PlanState.scenario`
+    the execution is :func:`evaluate`'s (each robot at its speed, late visits skipped)."""
+    if state.scenario is not None:
+        return _execute_scenario(state, lists, finish)[1:]
     dist, inv, dwell = state.dist, 1.0 / state.speed, state.dwell
     place = state.place[:]
     cur = state.holding[:]
@@ -248,6 +290,120 @@ def plan_cost(makespan: float, total: float, robots: int) -> float:
     """A plan's annealing cost (s): its makespan plus :data:`COST_WEIGHT` x the mean
     inspection end over the ``robots`` in play (``total``: the sum of inspection ends, s)."""
     return makespan + COST_WEIGHT * total / robots
+
+
+def evaluate(state: PlanState, lists: list[list[int]], robots: int,
+             finish: list[float] | None = None) -> tuple[float, float, int]:
+    """``(cost, makespan s, critical robot)`` of a plan executed from ``state`` (``robots``:
+    how many are in play; ``finish``: see :func:`execute`). In the thesis's world
+    (``state.scenario`` None) the cost is :func:`plan_cost` of :func:`execute`'s makespan, as
+    ever; with a :class:`Scenario` it is the objective's (see :func:`_execute_scenario`)."""
+    if state.scenario is None:
+        makespan, total, critical = execute(state, lists, finish)
+        return plan_cost(makespan, total, robots), makespan, critical
+    cost, makespan, _, critical = _execute_scenario(state, lists, finish)
+    return cost, makespan, critical
+
+
+def too_late(sc: Scenario, r: int, j: int, t: float, metres: float, dwell: float) -> bool:
+    """Whether robot ``r``, leaving at ``t`` (s) for task ``j`` ``metres`` away, could not end
+    its inspection before the task's deadline (only when tasks leave the board at it)."""
+    return sc.hard and t + metres * sc.inv[r] + dwell >= sc.deadline[j] - TIE
+
+
+def _execute_scenario(state: PlanState, lists: list[list[int]],
+                      finish: list[float] | None = None) -> tuple[float, float, float, int]:
+    """:func:`execute` judged by ``state.scenario``: returns ``(cost, makespan s, sum of
+    inspection ends s, critical robot)``. Each robot drives at its own speed; with hard
+    deadlines a robot skips a planned visit it could not end before the task's deadline
+    (:func:`too_late`: it goes on to its next task at once, the task is not worth its time),
+    and an inspection under way that ends at or after it is lost. A task completes when
+    ``left`` inspections ended (in time). Cost (s), with W the open tasks' weight: under
+    ``"makespan"`` :func:`plan_cost` plus ``miss`` x the weight missed / W; under the other
+    objectives the weighted mean over the open tasks of their completion time from now,
+    a missed task counting ``miss`` (missed: not completed, or, with soft deadlines,
+    completed at or after its deadline)."""
+    sc = state.scenario
+    assert sc is not None
+    dist, inv, dwell, dl = state.dist, sc.inv, state.dwell, sc.deadline
+    n = state.n
+    place, cur = state.place[:], state.holding[:]
+    busy = [False] * n
+    for j in cur:
+        if j >= 0:
+            busy[j] = True
+    done, end = [0] * n, [math.inf] * n
+    waiting: dict[int, list[int]] = {}
+    nxt = [0] * len(place)
+    heap = []
+    for r, t in enumerate(state.ready):
+        if t < math.inf:
+            first = dist[place[r]][lists[r][0]] if cur[r] < 0 and lists[r] else 0.0
+            heap.append((t, first, r))
+    heapq.heapify(heap)
+    makespan, total, critical = state.now, 0.0, -1
+    while heap:
+        t, _, r = heapq.heappop(heap)
+        j = cur[r]
+        if j >= 0:
+            busy[j] = False
+            cur[r] = -1
+            if not (sc.hard and t >= dl[j] - TIE):
+                total += t
+                done[j] += 1
+                if done[j] == sc.left[j]:
+                    end[j] = t
+                if finish is not None:
+                    finish[r] = t
+                if t > makespan:
+                    makespan, critical = t, r
+            queue = waiting.get(j)
+            while queue:  # the nearest waiter that can still make it claims the task
+                q = min(queue, key=lambda k: (dist[place[k]][j], k))
+                queue.remove(q)
+                if too_late(sc, q, j, t, dist[place[q]][j], dwell):
+                    heapq.heappush(heap, (t, 0.0, q))  # q goes on with its list
+                    continue
+                busy[j] = True
+                cur[q] = j
+                heapq.heappush(heap, (t + dist[place[q]][j] * inv[q] + dwell, 0.0, q))
+                place[q] = j
+                break
+        mine = lists[r]
+        while nxt[r] < len(mine):
+            k = mine[nxt[r]]
+            nxt[r] += 1
+            if busy[k]:
+                waiting.setdefault(k, []).append(r)
+                break
+            if too_late(sc, r, k, t, dist[place[r]][k], dwell):
+                continue
+            busy[k] = True
+            cur[r] = k
+            heapq.heappush(heap, (t + dist[place[r]][k] * inv[r] + dwell, 0.0, r))
+            place[r] = k
+            break
+    weight = total_weight = missed = 0.0
+    for j, k in enumerate(sc.left):
+        if k <= 0:
+            continue
+        w = sc.weight[j]
+        total_weight += w
+        if end[j] == math.inf or (not sc.hard and end[j] >= dl[j] - TIE):
+            missed += w
+        if end[j] == math.inf:
+            weight += w * sc.miss
+        else:
+            weight += w * (end[j] - state.now)
+    total_weight = max(total_weight, 1e-12)
+    if sc.objective == "makespan":
+        playing = max(1, len(state.in_play()))
+        cost = plan_cost(makespan, total, playing) + sc.miss * missed / total_weight
+    elif sc.objective == "missed_weighted":
+        cost = (sc.miss * missed + weight) / total_weight
+    else:
+        cost = weight / total_weight
+    return cost, makespan, total, critical
 
 
 def greedy_completion(state: PlanState, lists: list[list[int]] | None = None,
@@ -337,7 +493,7 @@ def _claim(state: PlanState, r: int, j: int, t: float) -> None:
 def _copy(state: PlanState) -> PlanState:
     return PlanState(state.now, state.speed, state.dwell, state.dist, state.place[:],
                      state.ready[:], state.holding[:], state.need[:], list(state.banned),
-                     state.task_xy, state.robot_xy, state.task_dist)
+                     state.task_xy, state.robot_xy, state.task_dist, state.scenario)
 
 
 def rollout_work(state: PlanState, candidates: int) -> int:
