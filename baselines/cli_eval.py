@@ -5,7 +5,10 @@ Every argument is checked before any run starts, and a bad one gets one line nam
 file reads and makes a possible world), values (``--max-time`` finite and positive), the
 model (its recorded SHA-256, see :mod:`policies.learned.trust`), the scenario axes
 (``--motion``, ``--coordination``, ``--radio-loss``, ``--radio-latency``, ``--radio-range``,
-``--failures``, ``--failure-time``; see :mod:`baselines.axes`).
+``--failures``, ``--failure-time``; see :mod:`baselines.axes`) and the scenario kinds
+(``--scenario``, :data:`baselines.scenarios.KINDS`: the grid's allocators on each kind's
+shipped worlds, with its objective, into ``OUT/scenario_runs.csv``; a section and a figure
+per kind in the report).
 """
 
 from __future__ import annotations
@@ -143,6 +146,65 @@ def _jobs_text(args: argparse.Namespace, runs: int) -> tuple[int, str]:
     return jobs, f"{jobs} job(s)"
 
 
+def scenario_allocators(args: argparse.Namespace, spec: GridSpec
+                        ) -> dict[str, tuple[str, ...]]:
+    """For ``--scenario``: each kind -> the grid's allocators that handle its features.
+    Checked before any run (ValueError naming the flag): the kinds' shipped worlds have the
+    grid's tiers and worlds, the grid runs with ``coordination`` ideal (the scenario worlds
+    are refused in the distributed mode) and without ``--worlds-dir``; an allocator named in
+    ``--policies`` that does not handle a kind is refused; one of the grid's defaults that
+    does not is skipped, with one line on stderr per kind naming those skipped."""
+    from .scenarios import check_suite, unsupported
+
+    kinds = args.scenario or ()
+    if not kinds:
+        return {}
+    if args.worlds_dir is not None:
+        raise ValueError("--scenario runs on the shipped worlds of each kind: leave out "
+                         "--worlds-dir")
+    if tuple(spec.coordination) != ("ideal",):
+        raise ValueError("--scenario: the scenario worlds run with --coordination ideal only "
+                         "(priorities, deadlines and speeds are refused in the distributed "
+                         "mode)")
+    check_suite(kinds, spec.robots, spec.tasks, spec.worlds, flag="--scenario")
+    out: dict[str, tuple[str, ...]] = {}
+    for kind in kinds:
+        skip = unsupported(kind, spec.policies)
+        if skip and args.policies is not None:
+            raise ValueError(f"--scenario {kind}: {', '.join(skip)} do(es) not handle the "
+                             f"features of its worlds; leave them out of --policies")
+        if skip:
+            print(f"mrta evaluate: --scenario {kind}: skipping {', '.join(skip)} (they do "
+                  "not handle its features)", file=sys.stderr)
+        out[kind] = tuple(n for n in spec.policies if n not in skip)
+    return out
+
+
+def _run_scenarios(args: argparse.Namespace, spec: GridSpec, kinds: dict[str, tuple[str, ...]],
+                   out: Path) -> None:
+    """Run each kind's allocators on its shipped worlds (every motion model of the grid, the
+    grid's robots, tiers, worlds and seed) into ``out/scenario_runs.csv``; without
+    ``--scenario`` remove a ``scenario_runs.csv`` an earlier command left, so that the report
+    describes this command."""
+    from .scenarios import SCENARIO_CSV, run_suite, write_rows
+
+    path = out / SCENARIO_CSV
+    if not kinds:
+        if path.is_file():
+            path.unlink()
+        return
+    rows = []
+    for motion in spec.motion:
+        for kind, names in kinds.items():
+            rows += run_suite([kind], spec.robots, spec.tasks, spec.worlds, motion=motion,
+                              allocators=names, seed=spec.seed,
+                              max_time=float(spec.env.get("max_time", 1800.0)),
+                              variants=("aware",))
+    out.mkdir(parents=True, exist_ok=True)
+    write_rows(rows, path)
+    print(f"{len(rows)} scenario runs ({', '.join(kinds)}) in {path}", file=sys.stderr)
+
+
 def _evaluate(args: argparse.Namespace) -> int:
     from .evaluate import evaluate_plan
     from .runner import plan_sweep
@@ -156,6 +218,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         out = Path(args.out) if args.out is not None else default_out(spec, args.grid)
         if args.report_only:
             return _report_only(out)
+        kinds = scenario_allocators(args, spec)
         plan = plan_sweep(spec, out, args.force)
     except AxisError as exc:
         print(f"mrta evaluate: {exc.flag}: {exc.detail}", file=sys.stderr)
@@ -168,6 +231,7 @@ def _evaluate(args: argparse.Namespace) -> int:
           f"tasks {list(spec.tasks)} x {spec.worlds} worlds{_axes_text(spec)}; {jobs_text}, "
           f"backend {args.backend}; results in {out}/", file=sys.stderr)
     try:
+        _run_scenarios(args, spec, kinds, out)
         with terminate_on_sigterm():
             outputs = evaluate_plan(plan, jobs=jobs, backend=args.backend,
                                     address=args.address, progress=not args.no_progress)
@@ -278,6 +342,13 @@ def add_evaluate(sub: argparse._SubParsersAction) -> None:
                     help="episode time limit in s (default 1800; at least one control "
                     "period, 0.1 s)")
     _add_axis_options(ev)
+    ev.add_argument("--scenario", type=_typed(_kinds), metavar="KIND[,KIND]",
+                    help="scenario kinds (" + ", ".join(_kind_names()) + "): also run the "
+                    "grid's allocators that handle each kind on its shipped worlds with its "
+                    "objective (each --motion, ideal coordination), into "
+                    "OUT/scenario_runs.csv, with a report section and a figure per kind; "
+                    "allocators of the default list that do not handle a kind are skipped "
+                    "(one line names them), ones named in --policies refused")
     _add_model_options(ev)
     ev.add_argument("--out", type=output_folder,
                     help="output folder (default out/eval-GRID-HASH, HASH from the grid's "
@@ -356,20 +427,29 @@ def _scenarios(args: argparse.Namespace) -> int:
     return 0
 
 
-def _kinds(text: str) -> tuple[str, ...]:
-    """``"priorities,deadlines"`` -> the kinds; ValueError naming an unknown one."""
-    from .scenarios import METRIC
+def _kind_names() -> tuple[str, ...]:
+    """The registered scenario kinds (:data:`baselines.scenarios.KINDS`)."""
+    from .scenarios import KINDS
 
+    return tuple(KINDS)
+
+
+def _kinds(text: str) -> tuple[str, ...]:
+    """``"priorities,deadlines"`` -> the kinds; ValueError naming an unknown one or one
+    listed twice."""
+    known = _kind_names()
     kinds = tuple(k.strip() for k in text.split(",") if k.strip())
-    bad = [k for k in kinds if k not in METRIC]
+    bad = [k for k in kinds if k not in known]
     if bad or not kinds:
-        raise ValueError(f"expected scenario kinds from {', '.join(METRIC)}; got {text!r}")
+        raise ValueError(f"expected scenario kinds from {', '.join(known)}; got {text!r}")
+    if len(set(kinds)) != len(kinds):
+        raise ValueError(f"a scenario kind is listed twice in {text!r}")
     return kinds
 
 
 def add_scenarios(sub: argparse._SubParsersAction) -> None:
     """The ``scenarios`` subcommand: the scenario suite's evaluation."""
-    from .scenarios import ALLOCATORS, METRIC
+    from .scenarios import ALLOCATORS, KINDS
 
     sc = sub.add_parser("scenarios", help="the scenario suite: every allocator, priority-aware "
                         "and blind, on the priority and deadline worlds",
@@ -379,8 +459,8 @@ def add_scenarios(sub: argparse._SubParsersAction) -> None:
                         "missed_weighted); allocators that do not handle a kind are recorded "
                         "as refused. Writes scenario_runs.csv, scenario_report.md and "
                         "scenario_objectives.png into --out.")
-    sc.add_argument("--kinds", type=_typed(_kinds), default=tuple(METRIC),
-                    help=f"scenario kinds (default {','.join(METRIC)})")
+    sc.add_argument("--kinds", type=_typed(_kinds), default=tuple(KINDS),
+                    help=f"scenario kinds (default {','.join(KINDS)})")
     sc.add_argument("--policies", type=_typed(lambda t: parse_name_list(t, ALLOCATORS)),
                     help=f"allocators (default {','.join(ALLOCATORS)})")
     sc.add_argument("--robots", type=_typed(parse_int_list), default=(5, 10),

@@ -57,14 +57,18 @@ def write_outputs(runs_csv: Path, out: Path, context: Mapping[str, Any] | None =
     the file gives them back, :attr:`SweepResult.rows`; None: read from the file) and the
     ``config.json`` beside it, which says whether the runs match the optimal makespans'
     instances, and the scale rows of :data:`baselines.scale_report.SCALE_CSV` where the
-    folder holds them (``mrta bench lookahead-scale --csv OUT/scale.csv``). The thesis's
+    folder holds them (``mrta bench lookahead-scale --csv OUT/scale.csv``), and the scenario
+    kinds' rows of ``scenario_runs.csv`` where it holds them (``mrta evaluate --scenario``: a
+    figure ``scenario_KIND.png`` and a report section per kind). The thesis's
     figures draw the runs at the reference setting of the axes
     (:func:`baselines.summary.at_reference`); the scenario figures the others."""
     from .axes_report import read_config
     from .figures import write_figures
     from .figures_axes import write_axes_figures
     from .report import build_report
+    from .report_scenarios import write_scenario_figures
     from .scale_report import SCALE_CSV, read_scale
+    from .scenarios import KINDS, SCENARIO_CSV, read_rows
 
     runs = read_csv(runs_csv) if runs is None else list(runs)
     if not runs:
@@ -75,12 +79,16 @@ def write_outputs(runs_csv: Path, out: Path, context: Mapping[str, Any] | None =
     at_ref = summary if len(reference) == len(runs) else summarize(reference)
     figures = write_figures(at_ref, out / "figures", runs=reference)
     figures += write_axes_figures(runs, out / "figures")
+    kinds_csv = out / SCENARIO_CSV
+    scenario_rows = read_rows(kinds_csv) if kinds_csv.is_file() else []
+    figures += write_scenario_figures(scenario_rows, KINDS, out / "figures")
     remove_stale_figures(out / "figures", figures)
     report = out / "report.md"
     scale = out / SCALE_CSV
     atomic_write_text(report, build_report(runs, summary, figures, context=context,
                                            config=read_config(out),
-                                           scale=read_scale(scale) if scale.is_file() else ()))
+                                           scale=read_scale(scale) if scale.is_file() else (),
+                                           scenarios=scenario_rows))
     return csv_path, md_path, report, figures
 
 
@@ -90,9 +98,10 @@ def remove_stale_figures(folder: Path, drawn: Sequence[Path]) -> list[Path]:
     touched. Returns the paths deleted."""
     from .figures import FIGURES
     from .figures_axes import AXES_FIGURES
+    from .scenarios import KINDS
 
     keep = {p.stem for p in drawn}
-    ours = set(FIGURES) | set(AXES_FIGURES)
+    ours = set(FIGURES) | set(AXES_FIGURES) | {f"scenario_{k}" for k in KINDS}
     gone = []
     for path in sorted(folder.glob("*")):
         if path.suffix in (".png", ".svg") and path.stem in ours and path.stem not in keep:

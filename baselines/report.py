@@ -15,7 +15,9 @@ from .axes_report import axes_line, distributed_section, motion_section, with_ax
 from .claims import DIRECTION, FAILS, VERDICT_TEXT, Claim, check_claims, p_cell, tally
 from .explain import explain, same_choices
 from .gap_report import gap_sections
+from .report_scenarios import scenario_sections as kind_sections
 from .scale_report import scale_section
+from .scenarios import KINDS
 from .styles import allocator_order, label
 from .summary import (
     at_reference,
@@ -171,14 +173,18 @@ def build_report(runs: Sequence[Mapping[str, Any]], summary: Sequence[Mapping[st
                  figures: Sequence[os.PathLike[str] | str] = (), title: str = "",
                  context: Mapping[str, Any] | None = None,
                  config: Mapping[str, Any] | None = None,
-                 scale: Sequence[Mapping[str, Any]] = ()) -> str:
+                 scale: Sequence[Mapping[str, Any]] = (),
+                 scenarios: Sequence[Mapping[str, Any]] = ()) -> str:
     """The report's Markdown text. With several settings of the scenario axes, the thesis's
     claims and diagnostics read the runs at the reference setting
     (:func:`baselines.summary.reference_setting`), and sections on distributed coordination,
     physics against kinematic motion and the optimality gap follow
     (:func:`scenario_sections`; the gap needs ``config``, the grid's
     ``config.json``). ``scale``: the rows of ``mrta bench lookahead-scale --csv``, for the
-    scale section (:func:`baselines.scale_report.scale_section`; none without them)."""
+    scale section (:func:`baselines.scale_report.scale_section`; none without them).
+    ``scenarios``: the rows of ``mrta evaluate --scenario`` (:mod:`baselines.scenarios`), a
+    section per scenario kind (:func:`baselines.report_scenarios.scenario_sections`; none
+    without them)."""
     all_runs, full_summary = runs, summary
     several = len(settings_in(runs)) > 1
     if several:
@@ -213,7 +219,8 @@ def build_report(runs: Sequence[Mapping[str, Any]], summary: Sequence[Mapping[st
               "", *_claims_table(main), "", "### Further numbers of 4.4", "",
               *_claims_table(further), "", *explain(runs, summary),
               *_diagnostics(runs, summary), *_versus(summary),
-              *scenario_sections(all_runs, config), *scale_section(scale), "",
+              *scenario_sections(all_runs, config), *scale_section(scale),
+              *kind_sections(scenarios, KINDS), "",
               "## Summary (mean and 95% interval over worlds)", "",
               to_markdown(full_summary)]
     if figures:

@@ -1,19 +1,23 @@
 """The scenario suite's evaluation (issue 34): every allocator, priority-aware and
 priority-blind, on the shipped worlds of each scenario kind, with the kind's objective.
 
-A **kind** (:data:`mrta_env.worlds.SCENARIOS`) is a folder of worlds (``priorities``,
-``deadlines``; :func:`mrta_env.worlds.scenario_dir`) and the objective it is run with
-(``weighted_completion``, ``missed_weighted``). Each allocator that declares it handles the
-kind's features runs twice: as it is (``priority_aware``: the objective's cost and the
-deadline filter of :meth:`policies.SnapshotAllocator._scenario`) and as the thesis's
-priority-blind version (``NAME[priority_aware=False]``); an allocator that does not is
-recorded as refused, with the refusal's message (:class:`policies.UnsupportedScenarioError`).
+A **kind** is one entry of the registry :data:`KINDS` (:class:`ScenarioKind`): a folder of
+shipped worlds (:func:`mrta_env.worlds.scenario_dir`), the objective it is run with
+(:data:`mrta_env.worlds.SCENARIOS`), the metric it is judged by and the scenario features its
+worlds use (an allocator that does not handle them is refused; ``mrta evaluate --scenario``
+skips it, :func:`unsupported`). Adding a kind is one entry of :data:`KINDS` (beside its
+shipped worlds). Each allocator that declares it handles the kind's features runs twice: as
+it is (``priority_aware``: the objective's cost and the deadline filter of
+:meth:`policies.SnapshotAllocator._scenario`) and as the thesis's priority-blind version
+(``NAME[priority_aware=False]``); an allocator that does not is recorded as refused, with the
+refusal's message (:class:`policies.UnsupportedScenarioError`).
 
 One row per run (:data:`COLUMNS`): the kind, allocator, variant, robots, tasks, world, motion,
 how the episode ended and the objectives' measures. :func:`report` writes the Markdown
 section per kind (each allocator's mean metric, aware and blind, and the change) and
-:func:`figure` one PNG. ``mrta scenarios`` runs it (serially, in this process: episodes of the
-kinematic model take tens of milliseconds).
+:func:`figure` one PNG, both with the shared code of :mod:`baselines.report_scenarios` (which
+also draws the scenario sections of ``mrta evaluate --scenario``). ``mrta scenarios`` runs it
+(serially, in this process: episodes of the kinematic model take tens of milliseconds).
 """
 
 from __future__ import annotations
@@ -21,23 +25,78 @@ from __future__ import annotations
 import csv
 import math
 from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from mrta_env.worlds import SCENARIOS, find_worlds, scenario_dir
 
-__all__ = ["COLUMNS", "METRIC", "figure", "report", "run_suite"]
+from .report_scenarios import draw_bars, group_means
 
+__all__ = ["ALLOCATORS", "COLUMNS", "KINDS", "METRIC", "SCENARIO_CSV", "VARIANTS", "ScenarioKind",
+           "check_suite", "figure", "read_rows", "report", "run_suite", "unsupported",
+           "write_rows"]
+
+
+@dataclass(frozen=True)
+class ScenarioKind:
+    """A kind of scenario world: ``name`` (its folder, :func:`mrta_env.worlds.scenario_dir`,
+    and its objective, :data:`mrta_env.worlds.SCENARIOS`), ``metric`` (the row column it is
+    judged by, lower is better) in ``unit``, the scenario ``features`` its worlds use
+    (:data:`mrta_env.sim.scenario.FEATURES`: an allocator must handle them all) and a
+    one-line ``summary`` for the reports."""
+
+    name: str
+    metric: str
+    unit: str
+    features: frozenset[str]
+    summary: str
+
+    @property
+    def objective(self) -> str:
+        """The objective the kind's worlds are run with."""
+        return SCENARIOS[self.name]
+
+
+# the registry of scenario kinds: adding a kind is one entry
+KINDS: dict[str, ScenarioKind] = {k.name: k for k in (
+    ScenarioKind("priorities", "weighted_completion_time", "s", frozenset({"priorities"}),
+                 "The thesis's worlds with task priorities 1, 2 or 4, run with objective "
+                 "weighted_completion: the sum over tasks of priority x completion time."),
+    ScenarioKind("deadlines", "missed_weighted", "priority units",
+                 frozenset({"priorities", "deadlines"}),
+                 "The thesis's worlds with priorities and absolute deadlines (a task leaves "
+                 "the board at its deadline), run with objective missed_weighted: the "
+                 "priority of the tasks missed."),
+)}
 # the metric each kind is judged by (lower is better), with its unit
-METRIC: dict[str, tuple[str, str]] = {
-    "priorities": ("weighted_completion_time", "s"),
-    "deadlines": ("missed_weighted", "priority units"),
-}
+METRIC: dict[str, tuple[str, str]] = {k: (v.metric, v.unit) for k, v in KINDS.items()}
 COLUMNS = ("scenario", "allocator", "variant", "robots", "tasks", "world", "motion", "seed",
            "end_reason", "completion_time", "weighted_completion_time", "tasks_missed",
            "missed_weighted", "weighted_lateness", "tasks_completed", "error")
 ALLOCATORS = ("greedy", "auction", "hungarian", "hungarian_online", "spatial_queue", "random",
               "lookahead", "learned")
+SCENARIO_CSV = "scenario_runs.csv"  # the rows' file of mrta scenarios and evaluate --scenario
+VARIANTS = ("aware", "blind")  # as named; NAME[priority_aware=False]
+_NUMBERS = frozenset(COLUMNS[9:15]) | {"robots", "tasks", "seed"}
+
+
+def unsupported(kind: str, allocators: Iterable[str]) -> list[str]:
+    """The ``allocators`` (names, variants allowed) that do not handle every feature of
+    ``kind``'s worlds (:attr:`policies.spec.AllocatorSpec.handles`), in the order given; a
+    name the registry does not know counts as handling them (its runs say what happens)."""
+    import policies
+
+    need = KINDS[kind].features
+    out = []
+    for name in allocators:
+        try:
+            handles = policies.spec(policies.check_name(name)[0]).handles
+        except (TypeError, ValueError):
+            continue
+        if not need <= handles:
+            out.append(name)
+    return out
 
 
 def _one(name: str, variant: str, kind: str, world: Path, robots: int, motion: str,
@@ -52,7 +111,7 @@ def _one(name: str, variant: str, kind: str, world: Path, robots: int, motion: s
     try:
         alloc = policies.make_allocator(full)
         env = policies.make_env(alloc, num_robots=robots, task_file=str(world), motion=motion,
-                                objective=SCENARIOS[kind], max_time=max_time)
+                                objective=KINDS[kind].objective, max_time=max_time)
         row["tasks"] = env.max_tasks
         m = policies.rollout(env, alloc, seed=seed)
     except policies.UnsupportedScenarioError as exc:
@@ -64,9 +123,9 @@ def _one(name: str, variant: str, kind: str, world: Path, robots: int, motion: s
 
 
 def check_suite(kinds: Sequence[str], robots: Sequence[int], tiers: Sequence[int],
-                worlds: int) -> None:
+                worlds: int, flag: str = "--kinds") -> None:
     """Refuse, before any run, a suite the shipped worlds cannot give (``ValueError`` naming
-    the flag: ``--kinds``, ``--tasks``, ``--worlds``) or a team too large to build
+    the flag: ``flag`` for the kinds, ``--tasks``, ``--worlds``) or a team too large to build
     (``--robots``: the tables of robot pairs would pass
     :data:`~mrta_env.config.limits.MAX_STATE_BYTES`)."""
     from types import SimpleNamespace
@@ -74,9 +133,9 @@ def check_suite(kinds: Sequence[str], robots: Sequence[int], tiers: Sequence[int
     from mrta_env.config.limits import check_state_size
 
     for kind in kinds:
-        if kind not in METRIC:
-            raise ValueError(f"--kinds: unknown scenario {kind!r}; the suite's kinds: "
-                             f"{', '.join(METRIC)}")
+        if kind not in KINDS:
+            raise ValueError(f"{flag}: unknown scenario {kind!r}; the suite's kinds: "
+                             f"{', '.join(KINDS)}")
         found = find_worlds(scenario_dir(kind))
         missing = [t for t in tiers if not found.get(t)]
         if missing:
@@ -97,29 +156,32 @@ def check_suite(kinds: Sequence[str], robots: Sequence[int], tiers: Sequence[int
 
 def run_suite(kinds: Sequence[str], robots: Sequence[int], tiers: Sequence[int],
               worlds: int, motion: str = "kinematic", allocators: Iterable[str] = ALLOCATORS,
-              seed: int = 0, max_time: float = 1800.0, progress: bool = False
-              ) -> list[dict[str, Any]]:
+              seed: int = 0, max_time: float = 1800.0, progress: bool = False,
+              variants: Sequence[str] = VARIANTS) -> list[dict[str, Any]]:
     """Run the suite; one row per (kind, allocator, variant, robots, world). An allocator
-    refused on a kind is run (and recorded) once per kind, not per world."""
-    rows = []
+    refused on a kind is run (and recorded) once per kind, not per world. ``variants``: a
+    subset of :data:`VARIANTS` (``("aware",)``: each allocator only as named)."""
+    rows: list[dict[str, Any]] = []
     allocators = tuple(allocators)
     for kind in kinds:
-        if kind not in METRIC:
+        if kind not in KINDS:
             raise ValueError(f"unknown scenario {kind!r}; the suite's kinds: "
-                             f"{', '.join(METRIC)}")
+                             f"{', '.join(KINDS)}")
         files = [p for tier in find_worlds(scenario_dir(kind), tiers).values()
                  for p in tier[:worlds]]
         for name in allocators:
-            for variant in ("aware", "blind"):
+            for variant in variants:
+                refused = False
                 for m in robots:
                     for path in files:
                         row = _one(name, variant, kind, path, m, motion, seed, max_time)
                         rows.append(row)
-                        if row["end_reason"] == "refused":
+                        refused = row["end_reason"] == "refused"
+                        if refused:
                             break
-                    if rows[-1]["end_reason"] == "refused":
+                    if refused:
                         break
-                if rows[-1]["end_reason"] == "refused":
+                if refused:
                     break
                 if progress:
                     print(f"{kind} {name} {variant}: done", flush=True)
@@ -134,15 +196,14 @@ def write_rows(rows: Sequence[dict[str, Any]], path: Path) -> None:
         writer.writerows(rows)
 
 
-def _means(rows: Sequence[dict[str, Any]], kind: str) -> dict[str, dict[str, float]]:
-    """allocator -> variant -> mean of the kind's metric over its runs."""
-    metric = METRIC[kind][0]
-    out: dict[str, dict[str, list[float]]] = {}
+def read_rows(path: Path) -> list[dict[str, Any]]:
+    """Rows written by :func:`write_rows`, numbers parsed (empty cells: NaN)."""
+    with open(path, newline="", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
     for r in rows:
-        if r["scenario"] == kind and r["end_reason"] != "refused":
-            out.setdefault(r["allocator"], {}).setdefault(r["variant"], []).append(
-                float(r[metric]))
-    return {a: {v: sum(x) / len(x) for v, x in d.items()} for a, d in out.items()}
+        for k in _NUMBERS & set(r):
+            r[k] = float(r[k]) if r[k] not in ("", None) else math.nan
+    return rows
 
 
 def report(rows: Sequence[dict[str, Any]]) -> str:
@@ -153,13 +214,13 @@ def report(rows: Sequence[dict[str, Any]]) -> str:
         metric, unit = METRIC[kind]
         mine = [r for r in rows if r["scenario"] == kind]
         done = [r for r in mine if r["end_reason"] != "refused"]
-        lines += [f"## {kind} (objective {SCENARIOS[kind]})", "",
+        lines += [f"## {kind} (objective {KINDS[kind].objective})", "",
                   f"{len(done)} runs; {metric} ({unit}, lower is better), mean over the "
                   "runs of each allocator; aware: with the objective's cost and the "
                   "deadline filter; blind: the thesis's allocator, priority_aware=False.", "",
                   "| allocator | aware | blind | change | ends (aware) |",
                   "|---|---:|---:|---:|---|"]
-        for name, means in _means(rows, kind).items():
+        for name, means in group_means(rows, kind, metric, lambda r: r["variant"]).items():
             aware, blind = means.get("aware", math.nan), means.get("blind", math.nan)
             change = (aware - blind) / blind * 100 if blind else math.nan
             ends: dict[str, int] = {}
@@ -185,18 +246,10 @@ def figure(rows: Sequence[dict[str, Any]], path: Path) -> Path:
     kinds = list(dict.fromkeys(r["scenario"] for r in rows))
     fig, axes = plt.subplots(1, len(kinds), figsize=(6 * len(kinds), 4), squeeze=False)
     for ax, kind in zip(axes[0], kinds):
-        means = _means(rows, kind)
-        names = list(means)
-        xs = range(len(names))
-        ax.bar([x - 0.2 for x in xs], [means[n].get("aware", math.nan) for n in names], 0.4,
-               label="priority-aware", color="#0072B2")
-        ax.bar([x + 0.2 for x in xs], [means[n].get("blind", math.nan) for n in names], 0.4,
-               label="priority-blind", color="#E69F00")
-        ax.set_xticks(list(xs), names, rotation=30, ha="right")
         metric, unit = METRIC[kind]
-        ax.set_title(f"{kind}: {metric}")
-        ax.set_ylabel(f"mean {metric} ({unit})")
-        ax.legend()
+        draw_bars(ax, group_means(rows, kind, metric, lambda r: r["variant"]),
+                  VARIANTS, ("priority-aware", "priority-blind"), f"{kind}: {metric}",
+                  f"mean {metric} ({unit})")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

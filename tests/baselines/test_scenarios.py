@@ -47,18 +47,18 @@ def test_make_worlds_refuses_an_unknown_scenario(tmp_path, capsys):
 
 def test_the_suite_runs_refuses_by_name_and_reports(tmp_path):
     rows = run_suite(["priorities", "deadlines"], robots=[5], tiers=[6], worlds=1,
-                     allocators=["greedy", "lookahead"])
+                     allocators=["greedy", "cbba"])
     ran = [r for r in rows if r["end_reason"] != "refused"]
     assert {(r["scenario"], r["variant"]) for r in ran} == {
         (k, v) for k in ("priorities", "deadlines") for v in ("aware", "blind")}
     assert all(r["end_reason"] in ("complete", "expired") for r in ran)
     refused = [r for r in rows if r["end_reason"] == "refused"]
-    assert {r["allocator"] for r in refused} == {"lookahead"}
-    assert all("lookahead does not handle" in r["error"] for r in refused)
+    assert {r["allocator"] for r in refused} == {"cbba"}
+    assert all("cbba does not handle" in r["error"] for r in refused)
     text = report(rows)
     assert "## priorities (objective weighted_completion)" in text
     assert "## deadlines (objective missed_weighted)" in text
-    assert "| greedy |" in text and "lookahead: refused" in text
+    assert "| greedy |" in text and "cbba: refused" in text
 
 
 def test_mrta_scenarios_writes_rows_report_and_figure(tmp_path, capsys):

@@ -12,7 +12,8 @@ from mrta_env.config import TaskSpec
 from policies.spatial_queue.allocator import task_scores, weighted_task_scores
 from policies.spec import AllocatorSpec, Style
 
-HANDLING = ("greedy", "auction", "hungarian", "hungarian_online", "spatial_queue", "random")
+HANDLING = ("greedy", "auction", "hungarian", "hungarian_online", "spatial_queue", "lookahead",
+            "random")
 
 
 def _metrics(name: str, seed: int = 0, **config) -> dict:
@@ -31,14 +32,15 @@ def _world(n: int = 10, seed: int = 3, deadlines: bool = True) -> tuple[TaskSpec
 
 
 def test_an_allocator_that_does_not_declare_a_feature_is_refused_by_name():
-    alloc = policies.make_allocator("lookahead")
+    alloc = policies.make_allocator("cbba")
     env = policies.make_env(alloc, num_robots=3, tasks=_world(4), motion="kinematic")
-    with pytest.raises(policies.UnsupportedScenarioError, match=r"lookahead.*'deadlines'"):
+    with pytest.raises(policies.UnsupportedScenarioError, match=r"cbba.*'deadlines'"):
         policies.rollout(env, alloc, seed=0)
     # the learned allocator (its model takes seconds to load) is refused the same way: it
     # declares no feature (its observation carries no priorities or deadlines)
     assert policies.spec("learned").handles == frozenset()
-    assert policies.spec("lookahead").handles == frozenset()
+    assert policies.spec("lookahead").handles == frozenset({"priorities", "deadlines",
+                                                            "speeds"})
 
 
 def test_an_unregistered_allocator_without_handles_is_refused():
@@ -64,7 +66,7 @@ def test_a_spec_naming_an_unknown_feature_is_refused():
 
 
 @pytest.mark.parametrize("name", ["greedy", "auction", "hungarian_online", "spatial_queue",
-                                  "hungarian"])
+                                  "hungarian", "lookahead"])
 def test_a_priority_aware_allocator_goes_to_the_heavier_task_first(name):
     # task 0 is 2 m away with priority 1, task 1 is 3 m away with priority 5: under the
     # weighted completion time the robot should take task 1 first (3 / 5 ** 0.5 < 2 / 1)
