@@ -161,8 +161,17 @@ from ..common.snapshot import Snapshot, SnapshotAllocator
 from ..interface import Decision, TeamSpec
 from .anneal import Work, anneal, plan_units
 from .build import SCENARIO_RULES, greedy_plan, hungarian_plan, scenario_plan
-from .plan import (MISS_HORIZONS, Distances, PlanState, Scenario, evaluate, plan_state,
-                   rollout_plan, rollout_work, too_late)
+from .plan import (
+    MISS_HORIZONS,
+    Distances,
+    PlanState,
+    Scenario,
+    evaluate,
+    plan_state,
+    rollout_plan,
+    rollout_work,
+    too_late,
+)
 from .repair import repair_plan
 
 __all__ = ["REPLANS", "STARTS", "LookaheadAllocator", "crosses", "uncrossed"]

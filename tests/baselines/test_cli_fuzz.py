@@ -225,3 +225,9 @@ def test_version_prints_the_package_version(capsys):
         main(["--version"])
     assert stop.value.code == 0
     assert capsys.readouterr().out.strip() == f"mrta {package_version()}"
+
+
+def test_the_scenario_option_of_evaluate_is_fuzzed(capsys):
+    # --scenario (issue 34) is read from evaluate's --help like every option, so the garbage
+    # fuzz above covers it
+    assert "--scenario" in _options("evaluate", capsys)

@@ -70,3 +70,83 @@ def test_mrta_scenarios_writes_rows_report_and_figure(tmp_path, capsys):
     assert "missed_weighted" in capsys.readouterr().out
     with pytest.raises(SystemExit):
         main(["scenarios", "--out", str(out), "--kinds", "weather"])
+
+
+def test_every_registered_kind_has_its_worlds_objective_and_known_features():
+    from baselines.scenarios import KINDS
+    from mrta_env.sim.scenario import FEATURES
+    from mrta_env.worlds import SCENARIOS, find_worlds
+
+    assert {"priorities", "deadlines"} <= set(KINDS)
+    for name, kind in KINDS.items():
+        assert kind.objective == SCENARIOS[name] != "makespan"
+        assert kind.features <= set(FEATURES) and kind.features
+        assert find_worlds(scenario_dir(name))
+
+
+def test_unsupported_names_the_allocators_that_do_not_handle_a_kind():
+    from baselines.scenarios import unsupported
+
+    names = ["greedy", "lookahead", "cbba", "spatial_queue[matrix=own]", "dplan", "nosuch"]
+    assert unsupported("deadlines", names) == ["cbba", "dplan"]
+    assert unsupported("priorities", ["hungarian", "cbba"]) == ["cbba"]
+
+
+def _evaluate(tmp_path, *extra):
+    return main(["evaluate", "--policies", "greedy,lookahead", "--robots", "5", "--tasks", "6",
+                 "--worlds", "1", "--motion", "kinematic", "--no-progress", "--jobs", "1",
+                 "--out", str(tmp_path / "ev"), *extra])
+
+
+def test_evaluate_scenario_adds_a_report_section_and_a_figure_per_kind(tmp_path, capsys):
+    from baselines.scenarios import read_rows
+
+    assert _evaluate(tmp_path, "--scenario", "deadlines,priorities") == 0
+    out = tmp_path / "ev"
+    rows = read_rows(out / "scenario_runs.csv")
+    assert {(r["scenario"], r["allocator"]) for r in rows} == {
+        (k, a) for k in ("deadlines", "priorities") for a in ("greedy", "lookahead")}
+    assert all(r["variant"] == "aware" and r["motion"] == "kinematic" for r in rows)
+    report = (out / "report.md").read_text()
+    assert "## Scenario: deadlines (objective missed_weighted)" in report
+    assert "## Scenario: priorities (objective weighted_completion)" in report
+    assert "| lookahead |" in report.split("## Scenario: deadlines")[1]
+    for kind in ("deadlines", "priorities"):
+        assert (out / "figures" / f"scenario_{kind}.png").stat().st_size > 0
+    runs = (out / "runs.csv").read_text()
+    capsys.readouterr()
+    # the same command without --scenario: the same grid rows, no scenario section left
+    assert _evaluate(tmp_path) == 0
+    assert (out / "runs.csv").read_text() == runs
+    assert not (out / "scenario_runs.csv").exists()
+    assert "## Scenario:" not in (out / "report.md").read_text()
+    assert not (out / "figures" / "scenario_deadlines.png").exists()
+
+
+def test_evaluate_scenario_refuses_named_allocators_and_skips_default_ones(tmp_path, capsys,
+                                                                           monkeypatch):
+    import baselines.cli_eval as cli_eval
+    from baselines.grid import named_grid
+
+    code = main(["evaluate", "--policies", "greedy,cbba", "--scenario", "deadlines",
+                 "--out", str(tmp_path / "a")])
+    err = capsys.readouterr().err
+    assert code == 2 and "--scenario deadlines: cbba" in err and "--policies" in err
+    # a default list: the ones that do not handle the kind are skipped, in one line
+    spec = named_grid("small", policies=("greedy", "cbba", "dplan"))
+    args = cli_eval.argparse.Namespace(scenario=("deadlines", "priorities"), policies=None,
+                                       worlds_dir=None)
+    kinds = cli_eval.scenario_allocators(args, spec)
+    assert kinds == {"deadlines": ("greedy",), "priorities": ("greedy",)}
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert lines == [f"mrta evaluate: --scenario {k}: skipping cbba, dplan (they do not "
+                     "handle its features)" for k in ("deadlines", "priorities")]
+    for bad, flag in ((["--scenario", "weather"], "--scenario"),
+                      (["--scenario", "deadlines", "--coordination", "distributed",
+                        "--policies", "greedy"], "--scenario"),
+                      (["--scenario", "deadlines", "--worlds", "11"], "--worlds")):
+        try:
+            code = main(["evaluate", "--out", str(tmp_path / "b"), *bad])
+        except SystemExit as exc:
+            code = exc.code
+        assert code == 2 and flag in capsys.readouterr().err, bad
