@@ -144,6 +144,31 @@ default; 300 before) was chosen by measurement: with the controller and ``focus=
 time it lowered the physics completion time at 13 of the 16 points (20 x 12: 84.8 to 80.2
 s, 20 x 18: 91.4 to 82.8 s) and the kinematic one at 15.
 
+**Scenario worlds** (issue 34; ``handles`` priorities, deadlines and speeds): a plan is
+judged by the episode's objective (:class:`~policies.lookahead.plan.Scenario`,
+:func:`~policies.lookahead.plan.evaluate`). In the plan's execution each robot drives at its
+own top speed (``team.speeds``), and with deadlines that remove a task
+(``deadlines.expired="remove"``) a robot skips a planned visit whose inspection could not end
+before the task's deadline (it goes on to its next task at once: a task that cannot be
+completed in time is not worth its time), an inspection under way at the deadline is lost,
+and a task is missed unless its last inspection ends before it. The cost: under
+``"weighted_completion"`` the priority-weighted mean completion time of the open tasks (a
+task the plan does not complete counts :data:`~policies.lookahead.plan.MISS_HORIZONS` times
+the time to the latest deadline); under ``"missed_weighted"`` the same plus that penalty again
+per unit of weight missed, so that a plan missing less weight always wins and, among equal
+ones, the one that completes sooner (more slack for what comes); under ``"makespan"`` (speeds
+or deadlines with the default objective) the thesis's cost plus the missed penalty. A new
+plan is the cheaper by that cost of two event-by-event constructions
+(:func:`~policies.lookahead.build.scenario_plan`: the free robots and open tasks matched by
+the greedy allocator's objective cost, or earliest deadline first, each pair only if it can
+end in time; ``start`` applies to the thesis's world), then annealed as above (whole-plan
+evaluations: the windowed, incremental annealing knows the makespan only). At a decision a
+free robot claims the first task of its list it can still end in time; with mixed speeds the
+claims are not uncrossed (a swap that shortens the legs may lengthen the travel time).
+``priority_aware=False`` plans for the makespan, blind to priorities and deadlines (speeds
+are still its robots'). In the thesis's world (makespan, no deadlines, one speed) nothing of
+this runs: the plans, and the episodes, are those of before, bit for bit.
+
 **Messages**, as the online Hungarian (every robot can compute the same plan from the shared
 board and the shared seed, so there are no bids): one ACCEPT per claim, one PERFORMED per
 inspection. It runs with ``coordination="ideal"`` only: it has no distributed-mode protocol
