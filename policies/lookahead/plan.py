@@ -225,6 +225,26 @@ def plan_state(snap: Snapshot, speed: float, dwell: float,
                      robot_xy=robot_xy, task_dist=cache.array())
 
 
+def _start(state: PlanState, lists: list[list[int]]
+           ) -> tuple[list[int], list[int], list[bool], list[tuple[float, float, int]]]:
+    """The start of a plan's execution: each robot's place and held task (copies), which
+    tasks are held, and the event heap of the robots in play, ``(time s, metres to its first
+    planned task or 0, robot)``."""
+    dist = state.dist
+    place, cur = state.place[:], state.holding[:]
+    busy = [False] * state.n
+    for j in cur:
+        if j >= 0:
+            busy[j] = True
+    heap = []
+    for r, t in enumerate(state.ready):
+        if t < math.inf:
+            first = dist[place[r]][lists[r][0]] if cur[r] < 0 and lists[r] else 0.0
+            heap.append((t, first, r))
+    heapq.heapify(heap)
+    return place, cur, busy, heap
+
+
 def execute(state: PlanState, lists: list[list[int]],
             finish: list[float] | None = None) -> tuple[float, float, int]:
     """Execute ``lists`` (one ordered task list per robot) in the planning model from
@@ -238,20 +258,9 @@ def execute(state: PlanState, lists: list[list[int]],
     if state.scenario is not None:
         return _execute_scenario(state, lists, finish)[1:]
     dist, inv, dwell = state.dist, 1.0 / state.speed, state.dwell
-    place = state.place[:]
-    cur = state.holding[:]
-    busy = [False] * state.n
-    for j in cur:
-        if j >= 0:
-            busy[j] = True
+    place, cur, busy, heap = _start(state, lists)
     waiting: dict[int, list[int]] = {}
     nxt = [0] * len(place)
-    heap = []
-    for r, t in enumerate(state.ready):
-        if t < math.inf:
-            first = dist[place[r]][lists[r][0]] if cur[r] < 0 and lists[r] else 0.0
-            heap.append((t, first, r))
-    heapq.heapify(heap)
     makespan, total, critical = state.now, 0.0, -1
     while heap:
         t, _, r = heapq.heappop(heap)
@@ -327,20 +336,10 @@ def _execute_scenario(state: PlanState, lists: list[list[int]],
     assert sc is not None
     dist, inv, dwell, dl = state.dist, sc.inv, state.dwell, sc.deadline
     n = state.n
-    place, cur = state.place[:], state.holding[:]
-    busy = [False] * n
-    for j in cur:
-        if j >= 0:
-            busy[j] = True
+    place, cur, busy, heap = _start(state, lists)
     done, end = [0] * n, [math.inf] * n
     waiting: dict[int, list[int]] = {}
     nxt = [0] * len(place)
-    heap = []
-    for r, t in enumerate(state.ready):
-        if t < math.inf:
-            first = dist[place[r]][lists[r][0]] if cur[r] < 0 and lists[r] else 0.0
-            heap.append((t, first, r))
-    heapq.heapify(heap)
     makespan, total, critical = state.now, 0.0, -1
     while heap:
         t, _, r = heapq.heappop(heap)
