@@ -303,6 +303,8 @@ def _uncrossed_numpy(claims: list[tuple[int, int]], robot_xy: np.ndarray,
         if not swapped:
             break
     return [(int(r), int(j)) for r, j in zip(robots, tasks)]
+
+
 def _head_in_time(state: PlanState, r: int, mine: list[int]) -> list[int]:
     """Robot ``r``'s list with its first task it can still inspect before the deadline moved
     to the head (the visits before it are skipped, as the planning model's execution skips
