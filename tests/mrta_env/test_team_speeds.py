@@ -69,8 +69,9 @@ def test_the_allocators_send_the_robot_that_arrives_first(name):
 
 
 def test_an_allocator_without_speeds_is_refused_in_a_mixed_team():
-    alloc = policies.make_allocator("lookahead")
+    # lookahead handles speeds since issue 34; cbba declares no scenario feature
+    alloc = policies.make_allocator("cbba")
     env = policies.make_env(alloc, num_robots=2, tasks=ONE_TASK, motion="kinematic",
                             team={"speeds": [0.5, 0.2]})
-    with pytest.raises(policies.UnsupportedScenarioError, match="lookahead.*'speeds'"):
+    with pytest.raises(policies.UnsupportedScenarioError, match="cbba.*'speeds'"):
         policies.rollout(env, alloc, seed=0)
