@@ -93,7 +93,7 @@ class ScheduleRobot(RobotProtocol):
         elif nxt is None:
             # done: retire once every task has arrived and reached me (else wait, silently:
             # the last one may have arrived an instant before its announcement reaches me)
-            act.retire = not view.board.more_arrivals and self._heard_all(view)
+            act.retire = self._may_retire(view)
         elif view.mask[nxt]:
             act.claim = nxt
         return act
@@ -108,6 +108,20 @@ class ScheduleRobot(RobotProtocol):
         """Whether I know every task slot (the team knows how many tasks there are, not
         what they are until they are announced)."""
         return bool(np.count_nonzero(view.board.required) == len(view.mask))
+
+    def _may_retire(self, view: RobotView) -> bool:
+        """Whether my schedule being done lets me retire: every task has arrived and reached
+        me, I believe every task I have not inspected complete (a re-plan after a teammate's
+        loss may still need me), and, as the master, every task complete (the master holds
+        the task list: the announcer re-broadcasts what it knows, and a master that retired
+        would hand the announcing to a teammate that may have missed a task)."""
+        b = view.board
+        if b.more_arrivals or not self._heard_all(view):
+            return False
+        left = np.asarray(b.on_board, dtype=bool)
+        if not self._is_master(view):
+            left = left & ~np.asarray(b.inspected[self.index], dtype=bool)
+        return not left.any()
 
     def _unplanned(self, view: RobotView) -> bool:
         """Whether I know of a task that came to my knowledge after my plan did and that no

@@ -221,7 +221,12 @@ def test_schedule_master_broadcasts_plans_and_robots_follow_them():
     assert other.act(view(1, ROBOTS, TASKS, time=1.0, inbox=[msg], timer=True)).claim == 1
     done = view(1, ROBOTS, TASKS, time=5.0, inspected=[[False, False], [False, True]],
                 remaining=[1, 0], required=[1, 1])
-    assert other.act(done).retire  # its schedule is done
+    # its schedule is done, but task 0 is open and it has not inspected it: a re-plan (a
+    # teammate lost) may still need it, so it stays until the task is done
+    assert not other.act(done).retire
+    done = view(1, ROBOTS, TASKS, time=6.0, inspected=[[True, False], [False, True]],
+                remaining=[0, 0], required=[1, 1])
+    assert other.act(done).retire
 
 
 def test_schedule_master_replans_around_a_lost_teammate():

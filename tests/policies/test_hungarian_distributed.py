@@ -108,3 +108,47 @@ def test_a_plan_answers_a_request_with_a_plan_number_never_minus_one():
     act = robot.act(lost)
     plans = [msg for msg in act.messages if msg[0] is PLAN]
     assert plans and all(seq >= 0 for _, _, seq in plans)
+
+
+def _done_schedule_view(me, time, inspected_by_me):
+    """Robot ``me`` of 3, holding plan 0 with an empty schedule for itself, at ``time``;
+    ``inspected_by_me``: the tasks its belief says it inspected (both stay open)."""
+    view = _view(me, 3, time, inbox=[
+        Message("PLAN", 0, time, (r, (0, 1) if r != me else ()), 0, schema=PLAN)
+        for r in range(3)])
+    for task in inspected_by_me:
+        view.board.inspected[me, task] = True
+        view.mask[task] = False
+    return view
+
+
+def test_a_robot_whose_schedule_is_done_stays_while_a_task_it_could_inspect_is_open():
+    # robots with done (or empty) schedules retired at once: after a teammate failed, the
+    # master's new plan had too few robots left for a task (stranded by retirements at
+    # 20 robots, loss 0.2, robot 1 failing at 30 s, t06_w02)
+    robot = ScheduleRobot(2, 3, np.random.default_rng(0))
+    robot.act(_view(2, 3, 1.0, timer=True))
+    assert not robot.act(_done_schedule_view(2, 2.0, ())).retire
+    assert robot.act(_done_schedule_view(2, 2.5, (0, 1))).retire  # useless now
+
+
+def test_the_master_stays_until_it_believes_every_task_complete():
+    # the master (robot 0, the one that read the task list) retired with its schedule done;
+    # the announcing passed to a robot that had missed a TASK message, whose re-plan left
+    # the task out, and the episode was truncated at 1,800 s
+    robot = ScheduleRobot(0, 3, np.random.default_rng(0))
+    robot.act(_view(0, 3, 1.0, timer=True))
+    assert not robot.act(_done_schedule_view(0, 2.0, (0, 1))).retire
+    view = _done_schedule_view(0, 2.5, (0, 1))
+    view.board.on_board[:] = False
+    view.board.complete[:] = True
+    assert robot.act(view).retire
+
+
+def test_with_loss_and_a_failure_at_20_robots_every_task_completes():
+    # issue 32's bench: truncated at 1,800 s on t06_w00 (the master had retired, see above)
+    # and stranded by retirements on t06_w02
+    for world in ("t06_w00", "t06_w02"):
+        m, _ = _episode(robots=20, world=world, radio={"loss": 0.2},
+                        faults={"schedule": [(30.0, 1)]})
+        assert m["all_tasks_complete"] and not m["truncated"], (world, m["end_reason"])
