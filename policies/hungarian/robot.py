@@ -57,11 +57,15 @@ class ScheduleRobot(RobotProtocol):
         self.known_at_plan: set[int] = set()  # the tasks I knew when my plan last came
         self.started = False
         self.asked_at = -math.inf  # s: when I last asked for a plan
+        self.stale: set[int] = set()  # tasks my schedule gives me that I had inspected
+        self.reported_at = -math.inf  # s: when I last reported them
+        self.reported: set[tuple[int, int]] = set()  # master: (robot, task) inspections heard
 
     def act(self, view: RobotView) -> RobotAct:
         act = RobotAct()
         requests = []
         mine_came = False
+        before = (self.version, self.plans.get(self.index))
         for msg in view.inbox:
             if msg.kind == PLAN.name and msg.seq >= self.version:
                 if msg.seq > self.version:
@@ -69,10 +73,16 @@ class ScheduleRobot(RobotProtocol):
                 robot = int(msg.payload[0])
                 self.plans[robot] = tuple(int(t) for t in msg.payload[1])
                 mine_came |= robot == self.index
-            elif msg.kind == BID.name and int(msg.payload[0]) >= len(view.mask):
+            elif msg.kind == BID.name:
+                task = int(msg.payload[0])
+                if task < len(view.mask):  # a report: the sender inspected the task
+                    self.reported.add((msg.sender, task))
                 requests.append(msg.sender)
         if mine_came:
             self.known_at_plan = self._known(view)
+            if (self.version, self.plans[self.index]) != before:  # a new schedule for me
+                done = view.board.inspected[self.index]
+                self.stale = {t for t in self.plans[self.index] if done[t]}
         if view.timer and not self.started:  # the start-up ended: allocation begins
             self.started = True
             self.asked_at = view.time  # give the master's plan one window to come
@@ -84,19 +94,38 @@ class ScheduleRobot(RobotProtocol):
             else:
                 act.messages += [(PLAN, (r, self.plans.get(r, ())), self.version)
                                  for r in sorted(set(requests))]
+        self._report(view, act)
         if not view.free:
             return act
         mine = self.plans.get(self.index)
-        nxt = None if mine is None else self._next(view, mine)
+        nxt = None if mine is None else self._next(view, mine, self.index)
         if mine is None or (nxt is None and self._unplanned(view)):
             self._ask(view, act)
         elif nxt is None:
             # done: retire once every task has arrived and reached me (else wait, silently:
             # the last one may have arrived an instant before its announcement reaches me)
             act.retire = self._may_retire(view)
+            if not act.retire and not self._is_master(view):
+                # still needed, by my belief: ask now and then (a lost PLAN)
+                self._ask(view, act, windows=self.STAY_ASK)
         elif view.mask[nxt]:
             act.claim = nxt
         return act
+
+    def _report(self, view: RobotView, act: RobotAct) -> None:
+        """Tell the master of the inspections its plan for me missed (``BID (task, 0)``, one
+        per task, once per window until a plan without them comes): its belief lost my
+        ``PERFORMED``, and a plan that counts on me for a task I inspected leaves the task
+        an inspection short."""
+        self.stale = {t for t in self.stale if not view.board.complete[t]}
+        if not self.stale or self._is_master(view):
+            return
+        if view.time < self.reported_at + view.bid_window - 1e-9:
+            return
+        act.messages += [(BID, (task, 0.0), 0) for task in sorted(self.stale)]
+        self.reported_at = view.time
+        wake = self.later(view, view.bid_window)
+        act.wake = wake if act.wake is None else min(act.wake, wake)
 
     @staticmethod
     def _known(view: RobotView) -> set[int]:
@@ -130,21 +159,29 @@ class ScheduleRobot(RobotProtocol):
         covered = set().union(*self.plans.values()) if self.plans else set()
         return bool(self._known(view) - self.known_at_plan - covered)
 
-    def _ask(self, view: RobotView, act: RobotAct) -> None:
-        """Ask the master for my plan, at most once per window (and wake to ask again)."""
-        if view.time >= self.asked_at + view.bid_window - 1e-9:
+    STAY_ASK = 4.0  # windows between the requests of a robot whose schedule is done
+
+    def _ask(self, view: RobotView, act: RobotAct, windows: float = 1.0) -> None:
+        """Ask the master for my plan, at most once per ``windows`` bid windows (and wake to
+        ask again)."""
+        every = windows * view.bid_window
+        if view.time >= self.asked_at + every - 1e-9:
             act.messages.append((BID, (len(view.mask), 0.0), 0))
             self.asked_at = view.time
-        act.wake = self.later(view, max(self.asked_at + view.bid_window - view.time, 0.0))
+        wake = self.later(view, max(self.asked_at + every - view.time, 0.0))
+        act.wake = wake if act.wake is None else min(act.wake, wake)
 
     def _is_master(self, view: RobotView) -> bool:
         alive = np.flatnonzero(view.teammates_in_play())
         return not len(alive) or self.index < int(alive[0])
 
-    def _next(self, view: RobotView, schedule: tuple[int, ...]) -> int | None:
+    def _next(self, view: RobotView, schedule: tuple[int, ...], robot: int) -> int | None:
+        """The first task of ``robot``'s ``schedule`` it has not inspected (by my belief and
+        its reports) and that I believe incomplete; None: the schedule is done."""
         b = view.board
         for task in schedule:
-            if not b.inspected[self.index, task] and not b.complete[task]:
+            if not (b.inspected[robot, task] or (robot, task) in self.reported
+                    or b.complete[task]):
                 return task
         return None
 
@@ -157,15 +194,22 @@ class ScheduleRobot(RobotProtocol):
         if any(r not in self.planned_robots for r in requests):
             return True
         lost = np.flatnonzero(b.status > Status.INSPECTING).tolist()
-        return any(r != self.index and r in self.plans and self._next(view, self.plans[r])
-                   is not None for r in lost)
+        if any(r != self.index and r in self.plans and self._next(view, self.plans[r], r)
+               is not None for r in lost):
+            return True
+        # a teammate reported an inspection my plan still counts on it for
+        return any(task in self.plans.get(r, ()) and not b.complete[task]
+                   for r, task in self.reported)
 
     def _plan(self, view: RobotView) -> list[tuple[MessageKind, tuple, int]]:
         b = view.board
         alive = b.status <= Status.INSPECTING
         holding = np.where((b.status == Status.ASSIGNED) | (b.status == Status.INSPECTING),
                            b.task, -1)
-        schedule = plan_schedule(b.poses[:, :2], b.task_xy, b.remaining, inspected=b.inspected,
+        inspected = np.array(b.inspected, dtype=bool)
+        for r, task in self.reported:
+            inspected[r, task] = True
+        schedule = plan_schedule(b.poses[:, :2], b.task_xy, b.remaining, inspected=inspected,
                                  holding=holding, alive=alive, speed=self.speed,
                                  dwell=self.dwell, start_time=view.time)
         self.version += 1

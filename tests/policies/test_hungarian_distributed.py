@@ -152,3 +152,28 @@ def test_with_loss_and_a_failure_at_20_robots_every_task_completes():
         m, _ = _episode(robots=20, world=world, radio={"loss": 0.2},
                         faults={"schedule": [(30.0, 1)]})
         assert m["all_tasks_complete"] and not m["truncated"], (world, m["end_reason"])
+
+
+def test_a_robot_reports_a_planned_task_it_had_inspected_and_the_master_replans():
+    # the master's belief had lost robot 7's PERFORMED of a task and planned the task's last
+    # inspection for robot 7 again: 7 skipped it, every schedule ended with the task one
+    # inspection short, and the episode was truncated (10 robots, loss 0.2, t18_w00)
+    robot = ScheduleRobot(2, 3, np.random.default_rng(0))
+    robot.act(_view(2, 3, 1.0, timer=True))
+    view = _view(2, 3, 2.0, inbox=[Message("PLAN", 0, 2.0, (2, (0, 1)), 0, schema=PLAN)])
+    view.board.inspected[2, 0] = True
+    view.mask[0] = False
+    reports = [m for m in robot.act(view).messages if m[0] is BID]
+    assert [m[1] for m in reports] == [(0, 0.0)]  # task 0 < n: a report, not a pass
+    again = _view(2, 3, 2.1)
+    again.board.inspected[2, 0] = True
+    assert not [m for m in robot.act(again).messages if m[0] is BID and m[1][0] == 0]
+    master = ScheduleRobot(0, 3, np.random.default_rng(0))
+    first = master.act(_view(0, 3, 1.0, timer=True))
+    planned = {m[1][0]: m[1][1] for m in first.messages if m[0] is PLAN}
+    who = next(r for r, tasks in planned.items() if 0 in tasks)
+    report = Message("BID", who, 2.0, (0, 0.0), 0, schema=BID)
+    act = master.act(_view(0, 3, 2.0, inbox=[report]))
+    replanned = {m[1][0]: m[1][1] for m in act.messages if m[0] is PLAN}
+    assert replanned and all(seq == 1 for m in act.messages if m[0] is PLAN for seq in [m[2]])
+    assert 0 not in master.plans[who]
