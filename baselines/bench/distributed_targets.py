@@ -116,9 +116,7 @@ def planner(robot_counts: list[int], worlds: list[str], path: str | None, jobs: 
     if path:  # rows are written as they come: an interrupted bench keeps what it ran
         f = open(path, "w", newline="")  # noqa: SIM115
         out = csv.writer(f)
-        out.writerow(["condition", "policy", "robots", "world", "completion_time",
-                      "all_tasks_complete", "tasks_stranded", "truncated", "conflicts",
-                      "cpu_s"])
+        out.writerow(HEADER)
     with ProcessPoolExecutor(jobs) as pool:
         for row in (pool.map(_planner_run, work) if jobs > 1 else map(_planner_run, work)):
             rows.append(row)
@@ -152,6 +150,26 @@ def read_rows(paths: str) -> list[list]:
     for r in rows:
         count[(r[2], r[3])] = count.get((r[2], r[3]), 0) + 1
     return [r for r in rows if count[(r[2], r[3])] == PLANNER_RUNS]
+
+
+HEADER = ["condition", "policy", "robots", "world", "completion_time", "all_tasks_complete",
+          "tasks_stranded", "truncated", "conflicts", "cpu_s"]
+
+
+def write_rows(rows: list[list], path: str) -> None:
+    """Write planner bench rows to ``path`` (CSV, :data:`HEADER`), in the bench's order: by
+    world (tiers interleaved), team size, condition and allocator."""
+    worlds = {w: i for i, w in enumerate(sorted(mrta_env.worlds.names(),
+                                                key=lambda w: (w.split("_")[1], w)))}
+    runs = {k: i for i, k in enumerate(
+        [("ideal", "lookahead"), ("loss0", "dplan"), ("loss0.2-fail", "dplan"),
+         ("loss0.2-fail", "cbba"), *(("loss0.2-fail", t) for t in THESIS)])}
+    rows = sorted(rows, key=lambda r: (worlds.get(r[3], len(worlds)), r[3], r[2],
+                                       runs.get((r[0], r[1]), len(runs))))
+    with open(path, "w", newline="") as f:
+        out = csv.writer(f)
+        out.writerow(HEADER)
+        out.writerows(rows)
 
 
 def summarize(rows: list[list]) -> None:
@@ -201,10 +219,15 @@ def main(argv: list[str] | None = None) -> int:
                    "CSVs (comma-separated, later rows replace earlier ones; the cells they ran "
                    "whole) instead of running")
     p.add_argument("--only", default=None, help="planner: run only these allocators' rows")
+    p.add_argument("--out", default=None, help="planner with --summary: also write the "
+                   "merged rows here (CSV, in the bench's order)")
     a = p.parse_args(argv)
     names = a.policies.split(",")
     if a.what == "planner" and a.summary:
-        summarize(read_rows(a.summary))
+        rows = read_rows(a.summary)
+        summarize(rows)
+        if a.out:
+            write_rows(rows, a.out)
     elif a.what == "planner":
         # tiers interleaved (t06_w00, t12_w00, ..., t06_w01, ...): a bench cut short has
         # run a balanced share of them

@@ -8,10 +8,18 @@ the tasks it knows) and broadcasts one ``PLAN (robot, (task, ...))`` per robot (
 plan's number). Every robot executes the newest plan it has: when free, it claims the next
 task of its schedule that it has not inspected and believes incomplete, when that task is
 open (else it waits for a task-performed signal); a robot whose schedule is done retires
-once no more tasks will arrive and every task has reached it (the team knows how many tasks
-there are: the last may arrive an instant before its announcement reaches a robot); one that
-knows of a task that came to its knowledge after its plan and that no plan it holds covers
-(a late task) asks for the master's new plan.
+once no more tasks will arrive, every task has reached it (the team knows how many tasks
+there are: the last may arrive an instant before its announcement reaches a robot) and it
+believes every task it has not inspected complete (a re-plan around a lost teammate may still
+need it; until then it asks for its plan every ``STAY_ASK`` windows, in case a ``PLAN`` was
+lost); the master retires only once it believes every task complete (it holds the task list,
+and the announcer re-broadcasts what it knows); one that knows of a task that came to its
+knowledge after its plan and that no plan it holds covers (a late task) asks for the master's
+new plan. A robot whose new schedule names a task it had already inspected (the master's
+belief lost its ``PERFORMED``) **reports** it, ``BID (task, 0)`` with ``task < n``, once per
+window until a schedule without it comes; the master takes the report as that inspection and
+re-plans when its plan counted on it (without reports the task was left an inspection short
+and the episode ran to ``max_time``: issue 32, 20 robots, loss 0.2, one failure).
 A robot with no plan (or waiting so) asks with a pass ``BID (n, 0)`` at most once per window;
 the master answers with that robot's ``PLAN``. When the master believes a teammate that
 still had visits lost (silent past the heartbeat timeout), learns of tasks its plan lacks, or
