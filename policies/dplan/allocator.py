@@ -73,7 +73,10 @@ class DistributedPlanner(LookaheadAllocator):
     >= 0; 0: no cap; units as :class:`~policies.lookahead.anneal.Work`), ``robot_rollout_limit``
     (the largest estimated rollout a robot builds its first plan with, in distance
     comparisons; else the fast constructions), ``settle`` (bid windows a robot's
-    announced next claim is on the air before it claims), ``intent_ttl`` (bid windows a
+    announced next claim is on the air before it claims: long enough for the teammates'
+    bids of the same instant to arrive, so above the radio latency; the default, 0.02
+    windows (10 ms), suits a radio without latency; 0: claim at once, with no bid, which at
+    loss 0 gave 12 conflicts per run at 20 robots), ``intent_ttl`` (bid windows a
     teammate's announced claim counts) and ``patience`` (bid windows a free robot with
     work left waits for news before it plans again), ``shared_draws`` (each plan's annealing
     draws are seeded by its planning board and the time, not by the robot: robots that
@@ -87,7 +90,7 @@ class DistributedPlanner(LookaheadAllocator):
 
     def __init__(self, *, robot_plan_iterations: int = 1000, robot_iterations: int = 300,
                  robot_work: int = 150_000, robot_rollout_limit: int = 500_000,
-                 settle: float = 0.2, intent_ttl: float = 2.0, patience: float = 4.0,
+                 settle: float = 0.02, intent_ttl: float = 2.0, patience: float = 4.0,
                  shared_draws: bool = True, stall: float = 8.0, **lookahead: Any) -> None:
         super().__init__(**lookahead)
         self.robot_plan_iterations = _count("robot_plan_iterations", robot_plan_iterations)

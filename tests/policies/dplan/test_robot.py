@@ -88,8 +88,8 @@ def test_it_announces_its_next_claim_and_claims_after_settling():
     r = robot()
     first = r.step(view(time=2.0))
     assert first.claim < 0 and [int(p[0]) for p in bids(first)] == [1]
-    assert first.wake == pytest.approx(2.0 + 0.2 * WINDOW)
-    later = r.step(view(time=2.1, timer=True))
+    assert first.wake == pytest.approx(2.0 + r.settle * WINDOW)
+    later = r.step(view(time=2.0 + r.settle * WINDOW, timer=True))
     assert later.claim == 1
     assert [kind for kind, _, _ in later.messages] == [TEAMPLAN]  # the plan it acted on
     (payload,) = [p for kind, p, _ in later.messages if kind is TEAMPLAN]
