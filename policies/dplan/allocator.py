@@ -31,10 +31,10 @@ planning board and the time (``shared_draws``), so robots that plan on the same 
 the same instant plan alike. **Messages**: at most one BID per plan and one team plan (one
 part up to 20 robots) per claim, within the default window budget ``2 (m + n) + 8``.
 
-**Measured** (kinematic, seed 0, ``mrta bench distributed-targets planner``, on 40 and 26
+**Measured** (kinematic, seed 0, ``mrta bench distributed-targets planner``, on 40 and 40
 of the 40 shipped worlds at 10 and 20 robots; conditions in ``docs/allocators.md``): at loss
-0, +3.7% (10 robots) and +4.0% (20) over ideal lookahead's mean completion time; at loss 0.2
-with robot 1 failing at 30 s every task complete, 9.4% and 9.0% below the best thesis
+0, +3.7% (10 robots) and +3.6% (20) over ideal lookahead's mean completion time; at loss 0.2
+with robot 1 failing at 30 s every task complete, 9.4% and 8.6% below the best thesis
 allocator in the distributed mode (the offline Hungarian).
 """
 
