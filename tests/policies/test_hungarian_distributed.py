@@ -108,3 +108,72 @@ def test_a_plan_answers_a_request_with_a_plan_number_never_minus_one():
     act = robot.act(lost)
     plans = [msg for msg in act.messages if msg[0] is PLAN]
     assert plans and all(seq >= 0 for _, _, seq in plans)
+
+
+def _done_schedule_view(me, time, inspected_by_me):
+    """Robot ``me`` of 3, holding plan 0 with an empty schedule for itself, at ``time``;
+    ``inspected_by_me``: the tasks its belief says it inspected (both stay open)."""
+    view = _view(me, 3, time, inbox=[
+        Message("PLAN", 0, time, (r, (0, 1) if r != me else ()), 0, schema=PLAN)
+        for r in range(3)])
+    for task in inspected_by_me:
+        view.board.inspected[me, task] = True
+        view.mask[task] = False
+    return view
+
+
+def test_a_robot_whose_schedule_is_done_stays_while_a_task_it_could_inspect_is_open():
+    # robots with done (or empty) schedules retired at once: after a teammate failed, the
+    # master's new plan had too few robots left for a task (stranded by retirements at
+    # 20 robots, loss 0.2, robot 1 failing at 30 s, t06_w02)
+    robot = ScheduleRobot(2, 3, np.random.default_rng(0))
+    robot.act(_view(2, 3, 1.0, timer=True))
+    assert not robot.act(_done_schedule_view(2, 2.0, ())).retire
+    assert robot.act(_done_schedule_view(2, 2.5, (0, 1))).retire  # useless now
+
+
+def test_the_master_stays_until_it_believes_every_task_complete():
+    # the master (robot 0, the one that read the task list) retired with its schedule done;
+    # the announcing passed to a robot that had missed a TASK message, whose re-plan left
+    # the task out, and the episode was truncated at 1,800 s
+    robot = ScheduleRobot(0, 3, np.random.default_rng(0))
+    robot.act(_view(0, 3, 1.0, timer=True))
+    assert not robot.act(_done_schedule_view(0, 2.0, (0, 1))).retire
+    view = _done_schedule_view(0, 2.5, (0, 1))
+    view.board.on_board[:] = False
+    view.board.complete[:] = True
+    assert robot.act(view).retire
+
+
+def test_with_loss_and_a_failure_at_20_robots_every_task_completes():
+    # issue 32's bench: truncated at 1,800 s on t06_w00 (the master had retired, see above)
+    # and stranded by retirements on t06_w02
+    for world in ("t06_w00", "t06_w02"):
+        m, _ = _episode(robots=20, world=world, radio={"loss": 0.2},
+                        faults={"schedule": [(30.0, 1)]})
+        assert m["all_tasks_complete"] and not m["truncated"], (world, m["end_reason"])
+
+
+def test_a_robot_reports_a_planned_task_it_had_inspected_and_the_master_replans():
+    # the master's belief had lost robot 7's PERFORMED of a task and planned the task's last
+    # inspection for robot 7 again: 7 skipped it, every schedule ended with the task one
+    # inspection short, and the episode was truncated (10 robots, loss 0.2, t18_w00)
+    robot = ScheduleRobot(2, 3, np.random.default_rng(0))
+    robot.act(_view(2, 3, 1.0, timer=True))
+    view = _view(2, 3, 2.0, inbox=[Message("PLAN", 0, 2.0, (2, (0, 1)), 0, schema=PLAN)])
+    view.board.inspected[2, 0] = True
+    view.mask[0] = False
+    reports = [m for m in robot.act(view).messages if m[0] is BID]
+    assert [m[1] for m in reports] == [(0, 0.0)]  # task 0 < n: a report, not a pass
+    again = _view(2, 3, 2.1)
+    again.board.inspected[2, 0] = True
+    assert not [m for m in robot.act(again).messages if m[0] is BID and m[1][0] == 0]
+    master = ScheduleRobot(0, 3, np.random.default_rng(0))
+    first = master.act(_view(0, 3, 1.0, timer=True))
+    planned = {m[1][0]: m[1][1] for m in first.messages if m[0] is PLAN}
+    who = next(r for r, tasks in planned.items() if 0 in tasks)
+    report = Message("BID", who, 2.0, (0, 0.0), 0, schema=BID)
+    act = master.act(_view(0, 3, 2.0, inbox=[report]))
+    replanned = {m[1][0]: m[1][1] for m in act.messages if m[0] is PLAN}
+    assert replanned and all(seq == 1 for m in act.messages if m[0] is PLAN for seq in [m[2]])
+    assert 0 not in master.plans[who]
