@@ -60,9 +60,11 @@ def robot_metrics(world: World, names: list[str]) -> list[dict[str, Any]]:
 def task_metrics(world: World) -> list[dict[str, Any]]:
     """One dict per task that arrived: its id, position ``x``, ``y`` (m), required
     inspections, arrival time (s), completion time (s, None while incomplete), priority,
-    absolute deadline (s, None: none) and expiry time (s, None unless it expired)."""
+    absolute deadline (s, None: none), expiry time (s, None unless it expired) and, with
+    discovery, ``discovered_at`` (s; the task arrived on the board then) and ``discovered_by``
+    (the robot's index)."""
     b = world.board
-    return [{"task": int(j), "x": float(b.xy[j, 0]), "y": float(b.xy[j, 1]),
+    rows = [{"task": int(j), "x": float(b.xy[j, 0]), "y": float(b.xy[j, 1]),
              "inspections": int(b.required[j]),
              "arrival_time": float(b.arrival_time[j]),
              "completion_time": float(b.completion_time[j]) if b.complete[j] else None,
@@ -70,6 +72,33 @@ def task_metrics(world: World) -> list[dict[str, Any]]:
              "deadline": float(b.deadline[j]) if np.isfinite(b.deadline[j]) else None,
              "expired_at": float(b.expiry_time[j]) if b.expired[j] else None}
             for j in np.flatnonzero(b.arrived)]
+    d = world.discovery
+    if d is not None:
+        for row in rows:
+            j = row["task"]
+            row["discovered_at"] = float(d.discovered_at[j])
+            row["discovered_by"] = int(d.discovered_by[j])
+    return rows
+
+
+def discovery_metrics(world: World) -> dict[str, Any]:
+    """With discovery (empty without): ``tasks_hidden`` (arrived, never discovered),
+    ``mean_time_to_discover`` and ``max_time_to_discover`` (s from a task's arrival to its
+    discovery, over the discovered tasks; None: none), ``coverage`` (the fraction of the
+    coverage grid's cells visited at least once), ``coverage_series`` (``[t s, fraction]``
+    every ``discovery.coverage_period`` s and at the end) and ``sweeps`` (coverage sweeps
+    begun)."""
+    d = world.discovery
+    if d is None:
+        return {}
+    found = np.isfinite(d.discovered_at)
+    waits = d.discovered_at[found] - d.arrived_at[found]
+    return {"tasks_hidden": d.n_hidden,
+            "mean_time_to_discover": float(waits.mean()) if len(waits) else None,
+            "max_time_to_discover": float(waits.max()) if len(waits) else None,
+            "coverage": d.coverage(),
+            "coverage_series": [[t, c] for t, c in d.coverage_series(float(world.time))],
+            "sweeps": d.sweeps}
 
 
 def objective_metrics(world: World) -> dict[str, Any]:
@@ -109,7 +138,8 @@ def episode_metrics(world: World, names: list[str]) -> dict[str, Any]:
     the episode finished with every task arrived and complete. ``end_reason``: how it ended
     (:meth:`~mrta_env.sim.core.World.end_reason`): ``"complete"``, ``"stranded"`` (over
     with tasks left that the robots in play can never do, or no robot left in play),
-    ``"truncated"`` or, mid-episode, ``"running"``; ``stranded_by`` says why tasks were
+    ``"truncated"``, ``"undiscovered"`` (discovery: tasks that exploring never found) or,
+    mid-episode, ``"running"``; ``stranded_by`` says why tasks were
     left (``["failures"]``, ``["retirements"]`` or both; empty unless stranded).
     ``arrivals_deferred``: Poisson arrivals that waited for room on a full board. The
     objectives' measures: :func:`objective_metrics`."""
@@ -155,6 +185,7 @@ def episode_metrics(world: World, names: list[str]) -> dict[str, Any]:
         "tasks_released": [{"task": int(j), "holder": names[h], "time": float(t)}
                            for t, j, h in world.releases],
         **objective_metrics(world),
+        **discovery_metrics(world),
         "robots": robots,
         "tasks": task_metrics(world),
     }

@@ -12,7 +12,7 @@ SI units everywhere (metres, seconds, radians, kilograms).
 | ``radio`` | :class:`RadioConfig` |
 | ``team`` | :class:`TeamConfig` (per-robot top speeds) |
 | ``tasks`` | :class:`TaskSpec`, :class:`ArrivalConfig`, :class:`InspectionConfig`,
-  :class:`DeadlineConfig`, the objectives |
+  :class:`DeadlineConfig`, :class:`DiscoveryConfig`, the objectives |
 | ``rewards`` | :class:`RewardConfig` |
 | ``observation`` | :class:`ObservationBounds`, :class:`FeatureConfig` |
 | ``motion`` | the registry of motion models by name; :class:`KinematicConfig` |
@@ -53,6 +53,7 @@ from .tasks import (
     OBJECTIVES,
     ArrivalConfig,
     DeadlineConfig,
+    DiscoveryConfig,
     InspectionConfig,
     TaskSpec,
 )
@@ -60,7 +61,7 @@ from .team import TeamConfig
 
 __all__ = [
     "ACTION_MODES", "AGENT_SETS", "ARRIVAL_MODES", "COORDINATION_MODES", "DEADLINE_REFERENCES",
-    "DECISION_MODES", "EXPIRED_RULES", "OBJECTIVES", "DeadlineConfig",
+    "DECISION_MODES", "EXPIRED_RULES", "OBJECTIVES", "DeadlineConfig", "DiscoveryConfig",
     "INFOS", "INVALID_ACTIONS", "MOTION_MODELS", "OBSERVATIONS", "ArenaConfig",
     "ArrivalConfig", "ConfigError", "ControllerConfig", "DistributedConfig", "EnvConfig",
     "FaultConfig", "FeatureConfig", "InspectionConfig", "KinematicConfig", "MotionModel",

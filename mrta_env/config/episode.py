@@ -26,7 +26,14 @@ from .physics import check_physics
 from .radio import RadioConfig
 from .rewards import RewardConfig
 from .robot import RobotConfig, SensorConfig
-from .tasks import OBJECTIVES, ArrivalConfig, DeadlineConfig, InspectionConfig, TaskSpec
+from .tasks import (
+    OBJECTIVES,
+    ArrivalConfig,
+    DeadlineConfig,
+    DiscoveryConfig,
+    InspectionConfig,
+    TaskSpec,
+)
 from .team import TeamConfig
 
 __all__ = ["ACTION_MODES", "AGENT_SETS", "DECISION_MODES", "INFOS", "INVALID_ACTIONS",
@@ -95,6 +102,8 @@ class EnvConfig:
     a task's deadline means (:class:`DeadlineConfig`). Non-default objectives and deadlines
     need ``coordination="ideal"`` for now. ``team``: per-robot overrides (:class:`TeamConfig`:
     top speeds), ideal coordination only too, and not with ``kinematic.speed``.
+    ``discovery``: tasks hidden until a robot comes within range (:class:`DiscoveryConfig`;
+    off by default), ideal coordination only for now.
 
     Values are type-checked by :meth:`from_dict` (numpy scalars become Python numbers) and
     physically checked by :func:`mrta_env.config.physics.check_physics` (time steps against
@@ -142,6 +151,7 @@ class EnvConfig:
     objective: str = "makespan"
     deadlines: DeadlineConfig = field(default_factory=DeadlineConfig)
     team: TeamConfig = field(default_factory=TeamConfig)
+    discovery: DiscoveryConfig = field(default_factory=DiscoveryConfig)
 
     def __post_init__(self) -> None:
         self._check_timing()
@@ -257,8 +267,20 @@ class EnvConfig:
                   "(the distributed protocols assume one speed)")
             check(self.kinematic.speed is None, "give kinematic.speed (every robot) or "
                   "team.speeds (each robot), not both")
+        self._check_discovery()
         check(self.invalid_action in INVALID_ACTIONS,
                f"invalid_action must be one of {INVALID_ACTIONS}, got {self.invalid_action!r}")
+
+    def _check_discovery(self) -> None:
+        """Discovery needs the ideal coordination, and deadlines counted from the discovery
+        need discovery."""
+        if self.discovery.enabled:
+            check(self.coordination == "ideal",
+                  "discovery.enabled needs coordination='ideal' (the distributed robot "
+                  f"protocols do not explore yet), got coordination={self.coordination!r}")
+        check(self.deadlines.reference != "discovery" or self.discovery.enabled,
+              "deadlines.reference='discovery' needs discovery.enabled=True (no task is "
+              "discovered otherwise)")
 
     def _check_inputs(self) -> None:
         """The task source and the start poses (m, m, rad)."""

@@ -40,7 +40,7 @@ ARRIVAL_MODES = ("static", "scheduled", "poisson")
 
 # what the episode's rewards and its headline metric measure (EnvConfig.objective)
 OBJECTIVES = ("makespan", "weighted_completion", "missed_weighted")
-DEADLINE_REFERENCES = ("absolute", "arrival")
+DEADLINE_REFERENCES = ("absolute", "arrival", "discovery")
 EXPIRED_RULES = ("remove", "penalty")
 
 
@@ -49,7 +49,8 @@ class DeadlineConfig:
     """What a task's ``deadline`` means (:class:`TaskSpec`).
 
     ``reference``: ``"absolute"`` (default: the deadline is a time, s, not before the task's
-    arrival) or ``"arrival"`` (seconds after the task arrives on the board). ``expired``:
+    arrival), ``"arrival"`` (seconds after the task arrives) or ``"discovery"`` (seconds
+    after a robot discovers it; needs ``discovery.enabled``, see :class:`DiscoveryConfig`). ``expired``:
     ``"remove"`` (default: at its deadline a task leaves the board unfinished, an
     ``expiry`` event; robots driving to or inspecting it are freed, an ``abandon`` event
     each, and no inspection of it begins from that instant on) or ``"penalty"`` (it stays
@@ -68,6 +69,45 @@ class DeadlineConfig:
               f"{self.reference!r}")
         check(self.expired in EXPIRED_RULES,
               f"deadlines.expired must be one of {EXPIRED_RULES}, got {self.expired!r}")
+
+
+@dataclass(frozen=True)
+class DiscoveryConfig:
+    """Tasks found by exploring (off by default: the thesis's tasks are known when they
+    arrive). With ``enabled`` a task that has arrived stays hidden until some robot in play
+    comes within ``radius`` (m, the detection range of its sensor; 2 m by default, an
+    assumption about a camera spotting an object of interest) of its centroid; only then does
+    it appear on the board (a ``discovery`` event, then its ``arrival``). Free robots explore
+    a shared coverage grid of square cells of side at most ``cell`` (m; None: the radius),
+    going to the nearest unvisited cell centroid; a cell is visited when a robot comes
+    within ``radius - half diagonal`` of its centroid, so that everything in it was within
+    range (``cell`` must be below ``radius * sqrt(2)``). ``coverage_period`` (s): the
+    interval of the coverage series in the metrics. See :mod:`mrta_env.sim.discovery`."""
+
+    enabled: bool = False
+    radius: float = 2.0
+    cell: float | None = None
+    coverage_period: float = 10.0
+
+    def __post_init__(self) -> None:
+        check(isinstance(self.enabled, bool),
+              f"discovery.enabled must be True or False, got {self.enabled!r}")
+        finite("discovery.radius", self.radius)
+        positive("discovery.radius", self.radius)
+        if self.cell is not None:
+            finite("discovery.cell", self.cell)
+            positive("discovery.cell", self.cell)
+            check(self.cell < self.radius * 2 ** 0.5,
+                  f"discovery.cell ({self.cell} m) must be below discovery.radius * sqrt(2) "
+                  f"({self.radius * 2 ** 0.5:.4g} m): a robot at a cell's centroid must see "
+                  "the whole cell")
+        finite("discovery.coverage_period", self.coverage_period)
+        positive("discovery.coverage_period", self.coverage_period)
+
+    @property
+    def cell_side(self) -> float:
+        """The largest cell side (m) of the coverage grid."""
+        return self.radius if self.cell is None else self.cell
 
 
 @dataclass(frozen=True)

@@ -71,6 +71,7 @@ from ..config import EnvConfig, TaskSpec
 from .accounts import RobotAccounts
 from .arrivals import make_arrivals
 from .coordination import Coordination, make_coordination
+from .discovery import Discovery
 from .faults import FaultClock
 from .guards import InvariantError
 from .radio import POSE_FIELDS, Radio
@@ -182,6 +183,10 @@ class World(ABC):
         # s: the earliest deadline of a task on the board (inf: none, or deadlines.expired
         # is "penalty", where tasks do not leave the board)
         self.next_expiry = math.inf
+        # discovery.enabled: the hidden tasks and the coverage grid (None: every task is
+        # known when it arrives)
+        self.discovery = (Discovery(cfg, self.capacity, self.scenario.reach)
+                          if cfg.discovery.enabled else None)
         self._ready = True
         self.time = 0.0
         self._start()
@@ -316,7 +321,8 @@ class World(ABC):
         """Every task is complete (or stranded: it needs more inspections than the robots in
         play that have not inspected it, after failures or retirements) and no more will
         arrive, or every robot is out of play."""
-        if math.isinf(self.arrivals.next_time):  # no more tasks will arrive
+        if math.isinf(self.arrivals.next_time) and not self.searching:
+            # no more tasks will arrive, and none is hidden that exploring may still find
             if not self.board.n_active:
                 return True
             if not np.count_nonzero(self.board.active & ~self.stranded):
@@ -327,8 +333,12 @@ class World(ABC):
         """How the episode stands: ``"complete"`` (every task arrived and is complete),
         ``"expired"`` (every task arrived and is complete or expired, some expired),
         ``"stranded"`` (finished with tasks left, see :attr:`finished`), ``"truncated"``
-        (the clock reached ``max_time`` with work left) or ``"running"``."""
+        (the clock reached ``max_time`` with work left), ``"undiscovered"`` (finished with
+        tasks that exploring never found, see :mod:`mrta_env.sim.discovery`) or
+        ``"running"``."""
         if self.finished:
+            if self.discovery is not None and self.discovery.n_hidden:
+                return "undiscovered"
             done = not self.board.n_active and math.isinf(self.arrivals.next_time)
             if done and np.count_nonzero(self.board.expired):
                 return "expired"
@@ -362,6 +372,21 @@ class World(ABC):
         late = driving & self.board.complete[np.maximum(self.task, 0)]
         out[late] += self.accounts.distance[late] - self._claimed_at[late]
         return out
+
+    @property
+    def searching(self) -> bool:
+        """Discovery: some task is hidden and the search for it is not exhausted (False
+        without discovery)."""
+        d = self.discovery
+        return d is not None and d.n_hidden > 0 and not d.exhausted
+
+    @property
+    def exploring(self) -> bool:
+        """Discovery: free robots explore (a task is hidden that the search may find, or more
+        tasks will arrive)."""
+        d = self.discovery
+        return d is not None and not d.exhausted and (
+            d.n_hidden > 0 or not math.isinf(self.arrivals.next_time))
 
     @property
     def truncated(self) -> bool:
@@ -500,19 +525,44 @@ class World(ABC):
         active_xy = self.board.xy[self.board.active]
         new = []
         for task_id, spec in self.arrivals.pop_due(self.time + 1e-9, active_xy):
+            if self.discovery is not None:  # hidden until a robot finds it (_discover)
+                self.discovery.hide(task_id, spec, self.time)
+                continue
             self.board.add(task_id, spec, self.time, self._deadline_of(spec))
             self._log("arrival", -1, task_id)
             new.append(task_id)
         if new and self.time > 0:
             self.coordination.on_arrivals(self, np.array(new))
 
-    def _deadline_of(self, spec: TaskSpec) -> float:
-        """The absolute deadline (s) of a task arriving now (inf: none); with
-        ``deadlines.expired="remove"`` it may bring :attr:`next_expiry` forward."""
+    def _discover(self, slack: float = 1e-9) -> None:
+        """Discovery: the hidden tasks within a robot's radius (+ ``slack`` m) of its true
+        position now are discovered, in task order: a ``discovery`` event (the nearest
+        robot), then the task arrives on the board (``arrival``). Called by the motion
+        models after the arrivals of an instant."""
+        d = self.discovery
+        if d is None or not d.n_hidden:
+            return
+        new = []
+        for task, robot in d.found(self.true_pose()[0], self.alive, slack):
+            spec = d.reveal(task, robot, self.time)
+            self._log("discovery", robot, task)
+            self.board.add(task, spec, self.time,
+                           self._deadline_of(spec, float(d.arrived_at[task])))
+            self._log("arrival", -1, task)
+            new.append(task)
+        if new and self.time > 0:
+            self.coordination.on_arrivals(self, np.array(new))
+
+    def _deadline_of(self, spec: TaskSpec, arrived: float | None = None) -> float:
+        """The absolute deadline (s) of a task put on the board now (inf: none) that arrived
+        at ``arrived`` (s; None: now); with ``deadlines.expired="remove"`` it may bring
+        :attr:`next_expiry` forward."""
         if spec.deadline is None:
             return math.inf
         rules = self.cfg.deadlines
-        deadline = spec.deadline + (self.time if rules.reference == "arrival" else 0.0)
+        base = {"arrival": self.time if arrived is None else arrived,
+                "discovery": self.time}.get(rules.reference, 0.0)
+        deadline = spec.deadline + base
         if rules.expired == "remove":
             self.next_expiry = min(self.next_expiry, deadline)
         return deadline
@@ -669,7 +719,7 @@ class World(ABC):
         that the task list is really done, since it may have missed announcements, so it
         keeps going until the team is done)."""
         if (not self.auto_retire or not self.coordination.retires_useless()
-                or not math.isinf(self.arrivals.next_time)):
+                or not math.isinf(self.arrivals.next_time) or self.searching):
             return
         free = self.free.nonzero()[0]
         if not len(free):

@@ -10,8 +10,11 @@ then drives along the straight line to the task's
 centroid at ``kinematic.speed`` (default: the top wheel speed, 0.5 m/s) and inspects it on
 arrival, for the dwell time. There are no collisions, no obstacle avoidance (obstacles are
 not in the way: robots pass through them) and no sensing: IR beams read their full range,
-bumpers stay open, GPS noise applies as configured. A free robot stands still; a retired one
-stands still and stays out of the way (nothing collides).
+bumpers stay open, GPS noise applies as configured. A free robot stands still (with
+``discovery.enabled``, while tasks may be hidden, it explores: a straight leg to its coverage
+target, see :mod:`mrta_env.sim.discovery`; it discovers a task at the exact instant its leg
+enters the task's detection disc); a retired one stands still and stays out of the way
+(nothing collides).
 
 Time is continuous: :meth:`KinematicWorld.advance` jumps from event to event (a robot reaches
 its task or ends its dwell, a task arrives, a pose broadcast or radio delivery is due, the
@@ -40,6 +43,7 @@ from .records import ASSIGNED, DECISION_EVENTS, FREE, IN_PLAY, INSPECTING, Statu
 __all__ = ["EPS", "KinematicWorld"]
 
 EPS = 1e-9  # s: times this close count as equal
+DISCOVERY_SLACK = 1e-6  # m: a leg at its computed entry time counts as inside the disc
 
 FEW = 4  # robots up to which legs start and end one by one (cheaper than array indexing)
 
@@ -112,9 +116,11 @@ class KinematicWorld(World):
         self._sense()
         self._radio_due()
         self._arrive()
+        self._discover(DISCOVERY_SLACK)
         self._begin_coordination()
         self._coordinate()
         self._retire_finished()
+        self._explore()
 
     # ----------------------------------------------------------------- what renders
     def true_pose(self) -> tuple[np.ndarray, np.ndarray]:
@@ -137,6 +143,8 @@ class KinematicWorld(World):
 
     # ----------------------------------------------------------------- motion hooks
     def _on_claim(self, robot: int) -> None:
+        if self.leg_t1[robot] < np.inf:  # an explorer: its exploring leg ends here
+            self._stop_leg(robot)
         self._claimed.append(robot)
 
     def _after_claims(self) -> None:
@@ -211,10 +219,12 @@ class KinematicWorld(World):
         rate = np.where(dist > 0, self._speed(starting) / np.maximum(dist, 1e-300), 0.0)
         self._store_leg(starting, goal, delta, dist, rate, heading, turn)
 
-    def _start_leg(self, robot: int) -> None:
+    def _start_leg(self, robot: int, goal: np.ndarray | None = None) -> None:
         """:meth:`_start_legs` for one robot, on numpy scalars (the same ufuncs, so the same
-        bits; a few times cheaper than indexing with an array of one)."""
-        goal = self.board.xy[self.task[robot]]
+        bits; a few times cheaper than indexing with an array of one); ``goal`` (2,) m: an
+        explorer's target instead of its task."""
+        if goal is None:
+            goal = self.board.xy[self.task[robot]]
         delta = goal - self.pos[robot]
         dist = np.hypot(delta[0], delta[1])
         heading = fmath.arctan2(delta[1], delta[0]) if dist > 0 else self.angle[robot]
@@ -298,6 +308,7 @@ class KinematicWorld(World):
         if not self._ready:
             raise RuntimeError("call reset() before advance()")
         self._after_claims()  # claims made outside resolve_claims start their legs too
+        self._explore()  # free robots given no task explore (discovery)
         if until == "duration":
             if duration is None:
                 raise ValueError("advance(until='duration') needs a duration")
@@ -351,9 +362,43 @@ class KinematicWorld(World):
         t = min(deadline, float(t1[t1.argmin()]), float(dwell[dwell.argmin()]),
                 self.arrivals.next_time, self.faults.next_time, self._battery_time())
         t = min(t, self.coordination.next_event(), self.next_expiry)
+        if self.discovery is not None and self.discovery.n_hidden:
+            t = min(t, self._next_discovery())
         if self._waiting:
             t = min(t, float(self.wait_until.min()))
         return max(t, self.time)
+
+    def _next_discovery(self) -> float:
+        """When the next leg enters the detection disc of a hidden task (s; inf: none)."""
+        on = (self.leg_t1 < np.inf) & self.alive
+        t1 = np.where(on, self.leg_t1, np.inf)
+        velocity = self.leg_delta * self.leg_rate[:, None]
+        # a leg rolls from leg_from at turn_end (its start, without turning in place)
+        return self.discovery.first_contact(self.leg_from, velocity, self.turn_end, t1,
+                                            self.time)
+
+    def _explore(self) -> None:
+        """Discovery: explorers that reached their coverage target stand there; every free
+        robot in play drives to its target (:meth:`Discovery.targets`), or stops once
+        nothing is left to explore for."""
+        d = self.discovery
+        if d is None:
+            return
+        free = np.flatnonzero(self.status == FREE)
+        if not len(free):
+            return
+        now = self.time + EPS
+        for robot in free[self.leg_t1[free] <= now].tolist():
+            self._end_legs(robot)
+        goals = d.targets(free, self.pos) if self.exploring else {}
+        for robot in free.tolist():
+            goal = goals.get(robot)
+            if goal is None:
+                if self.leg_t1[robot] < np.inf:
+                    self._stop_leg(robot)
+            elif self.leg_t1[robot] == np.inf or not np.array_equal(self.leg_to[robot], goal):
+                self._stop_leg(robot)
+                self._start_leg(robot, goal)
 
     def _due_now(self) -> str:
         """What is due at this instant, for the message of a stalled clock: every clock of
@@ -401,6 +446,7 @@ class KinematicWorld(World):
         self._pending_events.clear()
         driving = self.leg_t1 < np.inf  # the legs change only at events, after the move
         self._broadcast_until(t, driving)
+        before = self.pos.copy() if self.discovery is not None else None
         self._move(t, driving=driving)
         self.time = t
         self._sense()
@@ -409,10 +455,15 @@ class KinematicWorld(World):
         self._coordinate()
         if self.arrivals.next_time <= t + EPS:
             self._arrive()
+        if before is not None:
+            self.discovery.visit(before, self.pos, self.alive, t)
+            self._discover(DISCOVERY_SLACK)
         self._expire()
         self._inspect()
         if self._pending_events:
             self._retire_finished()
+        if before is not None:
+            self._explore()
         if self._watchers:
             self._moved()
         return {e.kind for e in self._pending_events}

@@ -6,7 +6,9 @@ One control tick (``control_period`` seconds) runs ``substeps`` physics steps of
 radio broadcasts, adds arriving tasks, checks inspections (a robot inspects when its centre
 is within ``inspection.radius`` of its task), retires robots that have nothing left to do,
 and runs the subsumption controller for the next tick. Task events are therefore detected at
-the control rate. A retired robot stands still, still a physical obstacle with
+the control rate. With ``discovery.enabled`` a free robot explores (the goal layer drives it to
+its coverage target, :mod:`mrta_env.sim.discovery`) and hidden tasks are discovered at the
+first control tick a robot is within range. A retired robot stands still, still a physical obstacle with
 ``retired_robots="stay"``, or lifted off the floor (the default).
 """
 
@@ -22,7 +24,7 @@ from .core import World
 from .dynamics import SkidSteer
 from .geometry import distances
 from .guards import STEP_WORK_LIMIT
-from .records import ASSIGNED, DECISION_EVENTS, INSPECTING
+from .records import ASSIGNED, DECISION_EVENTS, FREE, INSPECTING
 from .robot import Team
 from .sensors import Bumpers, Gps, InfraredArray
 from .tasks import UNASSIGNED
@@ -68,6 +70,7 @@ class PhysicsWorld(World):
         self._sense()
         self._radio_tick()
         self._arrive()
+        self._discover()
         self._begin_coordination()
         self._coordinate()
         self._retire_finished()
@@ -210,6 +213,9 @@ class PhysicsWorld(World):
         self._radio_tick()
         self._coordinate()
         self._arrive()
+        if self.discovery is not None:
+            self.discovery.visit(pos_before, team.pos, alive, self.time)
+            self._discover()
         self._expire()
         self._inspect()
         if self.watch.timeout > 0:
@@ -302,6 +308,21 @@ class PhysicsWorld(World):
         robot in the last control tick (0: none, it stood still)."""
         return self.pilot.layer
 
+    def _explore_goals(self, goal: np.ndarray) -> np.ndarray | None:
+        """Discovery: write each explorer's coverage target into ``goal`` (m, 2) m and return
+        which robots explore ((m,) bool; None: nobody)."""
+        if self.discovery is None or not self.exploring:
+            return None
+        free = np.flatnonzero(self.status == FREE)
+        targets = self.discovery.targets(free, self.team.pos)
+        if not targets:
+            return None
+        explore = np.zeros(self.m, dtype=bool)
+        for robot, xy in targets.items():
+            goal[robot] = xy
+            explore[robot] = True
+        return explore
+
     def _control(self) -> None:
         alive = self.alive
         if self.wheel_override is not None:
@@ -315,7 +336,8 @@ class PhysicsWorld(World):
                             self.ir_readings, self.bumpers, radio.known_pose, radio.known_time,
                             radio.deliveries)
             goal = self.board.xy[self.task * (self.task >= 0)]
-            v_goal, w_goal = self.pilot.steer(senses, self.status, goal)
+            explore = self._explore_goals(goal)
+            v_goal, w_goal = self.pilot.steer(senses, self.status, goal, explore)
             # robots in play, and parked ones making way (retired_robots="stay")
             moving = alive | self.pilot.parking
             v_goal, w_goal = v_goal * moving, w_goal * moving

@@ -42,20 +42,21 @@ class PoissonPlan:
 class Scenario:
     """What a world is built from: the task list (for Poisson arrivals, the
     :class:`PoissonPlan` that places them), the start poses (x, y, heading in m and rad),
-    the number of task slots and the scenario :attr:`features` it uses beyond the thesis's
-    world (:data:`FEATURES`)."""
+    the number of task slots, the scenario :attr:`features` it uses beyond the thesis's
+    world (:data:`FEATURES`) and where robots can go (:attr:`reach`; None: not computed)."""
 
     tasks: tuple[TaskSpec, ...] | PoissonPlan
     start_poses: tuple[Pose, ...]
     capacity: int
     features: frozenset[str] = frozenset()
+    reach: Reachability | None = None
 
 
 # the scenario features beyond the thesis's world that an allocator must declare it handles
 # (policies.spec.AllocatorSpec.handles): "priorities", a weighted objective (the tasks'
 # priorities count); "deadlines", some task has a deadline; "speeds", robots of mixed top
-# speeds (team.speeds)
-FEATURES = ("priorities", "deadlines", "speeds")
+# speeds (team.speeds); "discovery", tasks hidden until found by exploring (discovery.enabled)
+FEATURES = ("priorities", "deadlines", "speeds", "discovery")
 
 
 def scenario_features(cfg: EnvConfig, tasks: tuple[TaskSpec, ...] | PoissonPlan
@@ -68,6 +69,8 @@ def scenario_features(cfg: EnvConfig, tasks: tuple[TaskSpec, ...] | PoissonPlan
         out.add("deadlines")
     if cfg.team.speeds is not None:
         out.add("speeds")
+    if cfg.discovery.enabled:
+        out.add("discovery")
     return frozenset(out)
 
 
@@ -171,4 +174,4 @@ def build_scenario(cfg: EnvConfig) -> Scenario:
     else:
         tasks = poisson_plan(cfg, reach)
     return Scenario(tasks=tasks, start_poses=poses, capacity=capacity,
-                    features=scenario_features(cfg, tasks))
+                    features=scenario_features(cfg, tasks), reach=reach)

@@ -17,5 +17,5 @@ SPEC = AllocatorSpec(
     build=AuctionAllocator, robot=auction_robot, messages=(BID,), retire="at_end",
     variants=("auction[retire=when_useless]",), in_grid=True,
     style=Style("RA", "repeated auctions", "#D55E00", "s"),
-    handles=frozenset({"priorities", "deadlines", "speeds"}),
+    handles=frozenset({"priorities", "deadlines", "speeds", "discovery"}),
 )

@@ -16,5 +16,5 @@ SPEC = AllocatorSpec(
     build=GreedyAllocator, robot=greedy_robot, messages=(BID,), retire="at_end",
     variants=("greedy[retire=when_useless]",), in_grid=True,
     style=Style("DG", "decentralized greedy", "#0072B2", "D"),
-    handles=frozenset({"priorities", "deadlines", "speeds"}),
+    handles=frozenset({"priorities", "deadlines", "speeds", "discovery"}),
 )

@@ -17,5 +17,5 @@ SPEC = AllocatorSpec(
     build=HungarianAllocator, robot=schedule_robot, messages=(BID, PLAN),
     retire="when_useless", in_grid=True,
     style=Style("H", "Hungarian, offline", "#CC79A7", "X"),
-    handles=frozenset({"priorities", "deadlines", "speeds"}),
+    handles=frozenset({"priorities", "deadlines", "speeds", "discovery"}),
 )

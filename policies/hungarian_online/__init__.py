@@ -16,5 +16,5 @@ SPEC = AllocatorSpec(
     build=HungarianOnlineAllocator, robot=online_hungarian_robot, messages=(BID, PLAN),
     retire="when_useless", in_grid=True,
     style=Style("H-online", "Hungarian, online", "#E69F00", "o"),
-    handles=frozenset({"priorities", "deadlines", "speeds"}),
+    handles=frozenset({"priorities", "deadlines", "speeds", "discovery"}),
 )

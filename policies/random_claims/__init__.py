@@ -10,5 +10,5 @@ SPEC = AllocatorSpec(
     name="random", kind="sanity", summary="random valid claims",
     build=RandomAllocator, robot=random_robot, retire="when_useless",
     style=Style("random", "random claims", "#464646", "P"),
-    handles=frozenset({"priorities", "deadlines", "speeds"}),
+    handles=frozenset({"priorities", "deadlines", "speeds", "discovery"}),
 )

@@ -29,5 +29,5 @@ SPEC = AllocatorSpec(
     retire="when_useless",
     variants=("spatial_queue[matrix=own]", "spatial_queue[retire=at_end]"), in_grid=True,
     style=Style("TM", "spatial queue (transition matrix)", "#009E73", "^"),
-    handles=frozenset({"priorities", "deadlines", "speeds"}),
+    handles=frozenset({"priorities", "deadlines", "speeds", "discovery"}),
 )

@@ -117,15 +117,19 @@ class Pilot:
         """Forget a robot's parking goal (it got a task, or retired)."""
         self.parking[robot] = False
 
-    def steer(self, senses: Senses, status: np.ndarray, task_goal: np.ndarray
-              ) -> tuple[np.ndarray, np.ndarray]:
+    def steer(self, senses: Senses, status: np.ndarray, task_goal: np.ndarray,
+              explore: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """The commanded twist ``(v, w)`` (m/s, rad/s) of every robot. ``task_goal`` (m, 2)
-        holds each robot's task position (ignored for robots without one); :attr:`layer`
-        records which layer drove each robot (an index into :attr:`layer_names`)."""
+        holds each robot's task position (ignored for robots without one), or for the
+        ``explore`` robots ((m,) bool; discovery) their coverage target, which the goal layer
+        drives them to as to a task; :attr:`layer` records which layer drove each robot (an
+        index into :attr:`layer_names`)."""
         time = senses.time
         pose = senses.pose
         self.time = time
         driving = status == ASSIGNED
+        if explore is not None:
+            driving = driving | explore
         goal = task_goal
         if self.parking.any():
             parked = (np.hypot(*(self.park_goal - pose[:, :2]).T)
