@@ -2,8 +2,10 @@
 priority-blind, on the shipped worlds of each scenario kind, with the kind's objective.
 
 A **kind** (:data:`mrta_env.worlds.SCENARIOS`) is a folder of worlds (``priorities``,
-``deadlines``; :func:`mrta_env.worlds.scenario_dir`) and the objective it is run with
-(``weighted_completion``, ``missed_weighted``). Each allocator that declares it handles the
+``deadlines``, ``discovery``; :func:`mrta_env.worlds.scenario_dir`), the objective it is run
+with (``weighted_completion``, ``missed_weighted``, ``makespan``), the settings beyond the
+task file (:data:`mrta_env.worlds.SCENARIO_SETTINGS`), its metric (:data:`METRIC`) and the
+variants it runs (:data:`VARIANTS`). Each allocator that declares it handles the
 kind's features runs twice: as it is (``priority_aware``: the objective's cost and the
 deadline filter of :meth:`policies.SnapshotAllocator._scenario`) and as the thesis's
 priority-blind version (``NAME[priority_aware=False]``); an allocator that does not is
@@ -24,7 +26,7 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
-from mrta_env.worlds import SCENARIOS, find_worlds, scenario_dir
+from mrta_env.worlds import SCENARIO_SETTINGS, SCENARIOS, find_worlds, scenario_dir
 
 __all__ = ["COLUMNS", "METRIC", "figure", "report", "run_suite"]
 
@@ -32,10 +34,15 @@ __all__ = ["COLUMNS", "METRIC", "figure", "report", "run_suite"]
 METRIC: dict[str, tuple[str, str]] = {
     "priorities": ("weighted_completion_time", "s"),
     "deadlines": ("missed_weighted", "priority units"),
+    "discovery": ("completion_time", "s"),
 }
+# the variants each kind runs (default: aware and blind); a kind without priorities or
+# deadlines runs the allocators as they are
+VARIANTS: dict[str, tuple[str, ...]] = {"discovery": ("aware",)}
 COLUMNS = ("scenario", "allocator", "variant", "robots", "tasks", "world", "motion", "seed",
            "end_reason", "completion_time", "weighted_completion_time", "tasks_missed",
-           "missed_weighted", "weighted_lateness", "tasks_completed", "error")
+           "missed_weighted", "weighted_lateness", "tasks_completed", "error",
+           "mean_time_to_discover", "max_time_to_discover", "coverage")
 ALLOCATORS = ("greedy", "auction", "hungarian", "hungarian_online", "spatial_queue", "random",
               "lookahead", "learned")
 
@@ -52,7 +59,8 @@ def _one(name: str, variant: str, kind: str, world: Path, robots: int, motion: s
     try:
         alloc = policies.make_allocator(full)
         env = policies.make_env(alloc, num_robots=robots, task_file=str(world), motion=motion,
-                                objective=SCENARIOS[kind], max_time=max_time)
+                                objective=SCENARIOS[kind], max_time=max_time,
+                                **SCENARIO_SETTINGS.get(kind, {}))
         row["tasks"] = env.max_tasks
         m = policies.rollout(env, alloc, seed=seed)
     except policies.UnsupportedScenarioError as exc:
@@ -110,7 +118,7 @@ def run_suite(kinds: Sequence[str], robots: Sequence[int], tiers: Sequence[int],
         files = [p for tier in find_worlds(scenario_dir(kind), tiers).values()
                  for p in tier[:worlds]]
         for name in allocators:
-            for variant in ("aware", "blind"):
+            for variant in VARIANTS.get(kind, ("aware", "blind")):
                 for m in robots:
                     for path in files:
                         row = _one(name, variant, kind, path, m, motion, seed, max_time)
@@ -150,6 +158,9 @@ def report(rows: Sequence[dict[str, Any]]) -> str:
     blind, change), how its episodes ended, and the refusals."""
     lines = ["# The scenario suite", ""]
     for kind in dict.fromkeys(r["scenario"] for r in rows):
+        if VARIANTS.get(kind) == ("aware",):
+            lines += _one_variant_section(rows, kind)
+            continue
         metric, unit = METRIC[kind]
         mine = [r for r in rows if r["scenario"] == kind]
         done = [r for r in mine if r["end_reason"] != "refused"]
@@ -175,6 +186,38 @@ def report(rows: Sequence[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+def _one_variant_section(rows: Sequence[dict[str, Any]], kind: str) -> list[str]:
+    """The report section of a kind run without a blind variant (discovery): each
+    allocator's mean metric, its mean and largest time to discover (s), how its episodes
+    ended, and the refusals."""
+    metric, unit = METRIC[kind]
+    mine = [r for r in rows if r["scenario"] == kind]
+    done = [r for r in mine if r["end_reason"] != "refused"]
+    lines = [f"## {kind} (objective {SCENARIOS[kind]})", "",
+             f"{len(done)} runs; {metric} ({unit}, lower is better) and the time to discover "
+             "(s from a task's arrival to its discovery), means over each allocator's runs.",
+             "", "| allocator | " + metric + " | mean time to discover | max time to discover "
+             "| ends |", "|---|---:|---:|---:|---|"]
+    for name in dict.fromkeys(r["allocator"] for r in done):
+        runs = [r for r in done if r["allocator"] == name]
+
+        def mean(key: str, runs: list[dict[str, Any]] = runs) -> float:
+            vals = [float(r[key]) for r in runs if r.get(key) not in (None, "")]
+            return sum(vals) / len(vals) if vals else math.nan
+
+        ends: dict[str, int] = {}
+        for r in runs:
+            ends[r["end_reason"]] = ends.get(r["end_reason"], 0) + 1
+        lines.append(f"| {name} | {mean(metric):.1f} | {mean('mean_time_to_discover'):.1f} | "
+                     f"{mean('max_time_to_discover'):.1f} | "
+                     + ", ".join(f"{k} {v}" for k, v in sorted(ends.items())) + " |")
+    for r in mine:
+        if r["end_reason"] == "refused":
+            lines.append(f"\n{r['allocator']}: refused: {r['error']}")
+    lines.append("")
+    return lines
+
+
 def figure(rows: Sequence[dict[str, Any]], path: Path) -> Path:
     """One PNG: per kind, each allocator's mean metric, aware and blind side by side."""
     import matplotlib
@@ -190,8 +233,9 @@ def figure(rows: Sequence[dict[str, Any]], path: Path) -> Path:
         xs = range(len(names))
         ax.bar([x - 0.2 for x in xs], [means[n].get("aware", math.nan) for n in names], 0.4,
                label="priority-aware", color="#0072B2")
-        ax.bar([x + 0.2 for x in xs], [means[n].get("blind", math.nan) for n in names], 0.4,
-               label="priority-blind", color="#E69F00")
+        if VARIANTS.get(kind) != ("aware",):
+            ax.bar([x + 0.2 for x in xs], [means[n].get("blind", math.nan) for n in names],
+                   0.4, label="priority-blind", color="#E69F00")
         ax.set_xticks(list(xs), names, rotation=30, ha="right")
         metric, unit = METRIC[kind]
         ax.set_title(f"{kind}: {metric}")

@@ -50,7 +50,8 @@ class DeadlineConfig:
 
     ``reference``: ``"absolute"`` (default: the deadline is a time, s, not before the task's
     arrival), ``"arrival"`` (seconds after the task arrives) or ``"discovery"`` (seconds
-    after a robot discovers it; needs ``discovery.enabled``, see :class:`DiscoveryConfig`). ``expired``:
+    after a robot discovers it; needs ``discovery.enabled``, see :class:`DiscoveryConfig`).
+    ``expired``:
     ``"remove"`` (default: at its deadline a task leaves the board unfinished, an
     ``expiry`` event; robots driving to or inspecting it are freed, an ``abandon`` event
     each, and no inspection of it begins from that instant on) or ``"penalty"`` (it stays

@@ -451,12 +451,16 @@ class World(ABC):
     def retire(self, robot: int) -> None:
         """Terminate a free robot's controller: it leaves play and its clock stops. A motion
         model may defer it (a physical robot still backing off from the task it just
-        inspected first finishes backing off)."""
+        inspected first finishes backing off). With discovery, while tasks are hidden and the
+        search goes on (:attr:`searching`), the request is declined: the robot keeps
+        exploring (an allocator asks again at a later decision)."""
         if self.status[robot] == RETIRED:
             return
         if self.status[robot] != FREE:
             raise AllocationRuleError(f"robot {robot} cannot retire while it holds task "
                                       f"{self.task[robot]}")
+        if self.searching:  # discovery: tasks are hidden; it keeps exploring
+            return
         if self._defer_retire(robot):
             self.retire_pending[robot] = True
             return

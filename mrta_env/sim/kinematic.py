@@ -164,6 +164,10 @@ class KinematicWorld(World):
     def _after_inspection(self, robot: int, task: int) -> None:
         self.dwell_end[robot] = np.inf
 
+    def _on_retire(self, robot: int) -> None:
+        if self.leg_t1[robot] < np.inf:  # an explorer retired on its way
+            self._stop_leg(robot)
+
     def _on_fail(self, robot: int) -> None:
         self._stop_leg(robot)
         self.wait_until[robot] = np.inf

@@ -8,8 +8,8 @@ is within ``inspection.radius`` of its task), retires robots that have nothing l
 and runs the subsumption controller for the next tick. Task events are therefore detected at
 the control rate. With ``discovery.enabled`` a free robot explores (the goal layer drives it to
 its coverage target, :mod:`mrta_env.sim.discovery`) and hidden tasks are discovered at the
-first control tick a robot is within range. A retired robot stands still, still a physical obstacle with
-``retired_robots="stay"``, or lifted off the floor (the default).
+first control tick a robot is within range. A retired robot stands still, still a physical
+obstacle with ``retired_robots="stay"``, or lifted off the floor (the default).
 """
 
 from __future__ import annotations

@@ -20,6 +20,9 @@ the same seeds) with the kind's extra columns, in ``scenarios/KIND/`` (``mrta ma
 - ``deadlines``: priorities as above and an absolute ``deadline`` drawn uniformly in
   ``[DEADLINE_MIN, DEADLINE_MIN + DEADLINE_PER_TASK * n]`` s for a world of n tasks
   (60 .. 300 s for 24 tasks), rounded to 0.1 s; run with ``objective="missed_weighted"``.
+- ``discovery``: the thesis worlds as they are (every task present from t = 0), run with
+  ``discovery={"enabled": True}`` (:data:`SCENARIO_SETTINGS`): each task hidden until a
+  robot comes within the default 2 m detection radius; ``objective="makespan"``.
 
 The extra columns come from their own child seed (``SeedSequence([seed, n, k, code])``, code 1
 for priorities, 2 for deadlines), so the positions stay those of the thesis world.
@@ -39,7 +42,8 @@ import numpy as np
 from ..sim.placement import sample_tasks
 from ..sim.taskfile import read_task_file, write_task_file
 
-__all__ = ["DEADLINE_MIN", "DEADLINE_PER_TASK", "PRIORITY_LEVELS", "SCENARIOS", "SHIPPED_DIR",
+__all__ = ["DEADLINE_MIN", "DEADLINE_PER_TASK", "PRIORITY_LEVELS", "SCENARIOS",
+           "SCENARIO_SETTINGS", "SHIPPED_DIR",
            "SHIPPED_SEED", "TIERS", "WORLDS_PER_TIER", "find_worlds", "generate_worlds",
            "names", "parse_world_name", "path", "scenario_dir", "world_name"]
 
@@ -51,7 +55,9 @@ _NAME = re.compile(r"^t(\d+)_w(\d+)\.csv$")
 
 # the kinds of world of the scenario suite -> the objective they are run with
 SCENARIOS: dict[str, str] = {"thesis": "makespan", "priorities": "weighted_completion",
-                             "deadlines": "missed_weighted"}
+                             "deadlines": "missed_weighted", "discovery": "makespan"}
+# the settings beyond the task file that a kind's worlds are run with (EnvConfig keys)
+SCENARIO_SETTINGS: dict[str, dict] = {"discovery": {"discovery": {"enabled": True}}}
 PRIORITY_LEVELS = (1.0, 2.0, 4.0)
 DEADLINE_MIN = 60.0  # s
 DEADLINE_PER_TASK = 10.0  # s per task of the world
@@ -67,7 +73,7 @@ def scenario_dir(kind: str) -> Path:
 
 def _scenario_tasks(tasks: list, kind: str, seed: int, n: int, k: int) -> list:
     """``tasks`` (TaskSpecs) with the columns of scenario ``kind`` (see the module docstring)."""
-    if kind == "thesis":
+    if kind not in _SCENARIO_CODE:  # no columns of its own (discovery: a setting)
         return tasks
     from dataclasses import replace
 
