@@ -169,7 +169,9 @@ class MRTAParallelEnv(ParallelEnv):
     inspected it: after failures or retirements), or when no robot is left in play (every
     agent terminates). ``metrics()["end_reason"]`` says which: ``"complete"``, ``"expired"``
     (every task complete or expired, some expired), ``"stranded"``
-    (``stranded_by``: ``"failures"``, ``"retirements"`` or both), ``"truncated"``.
+    (``stranded_by``: ``"failures"``, ``"retirements"`` or both), ``"truncated"``, or, with
+    ``discovery`` (tasks hidden until a robot comes within range; free robots explore),
+    ``"undiscovered"``: the search of the coverage grid was exhausted with tasks never found.
     A robot whose controller terminates (it is free and can inspect no task on the board and
     no more tasks will arrive, or the allocator retired it with :meth:`retire`) is out of
     play and its clock stops. ``agent_set="shrinking"`` (default): it terminates alone and

@@ -103,7 +103,7 @@ class EnvConfig:
     need ``coordination="ideal"`` for now. ``team``: per-robot overrides (:class:`TeamConfig`:
     top speeds), ideal coordination only too, and not with ``kinematic.speed``.
     ``discovery``: tasks hidden until a robot comes within range (:class:`DiscoveryConfig`;
-    off by default), ideal coordination only for now.
+    off by default), in both coordination modes.
 
     Values are type-checked by :meth:`from_dict` (numpy scalars become Python numbers) and
     physically checked by :func:`mrta_env.config.physics.check_physics` (time steps against
@@ -272,12 +272,7 @@ class EnvConfig:
                f"invalid_action must be one of {INVALID_ACTIONS}, got {self.invalid_action!r}")
 
     def _check_discovery(self) -> None:
-        """Discovery needs the ideal coordination, and deadlines counted from the discovery
-        need discovery."""
-        if self.discovery.enabled:
-            check(self.coordination == "ideal",
-                  "discovery.enabled needs coordination='ideal' (the distributed robot "
-                  f"protocols do not explore yet), got coordination={self.coordination!r}")
+        """Deadlines counted from the discovery need discovery."""
         check(self.deadlines.reference != "discovery" or self.discovery.enabled,
               "deadlines.reference='discovery' needs discovery.enabled=True (no task is "
               "discovered otherwise)")

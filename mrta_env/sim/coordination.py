@@ -9,7 +9,8 @@ messages are only counted.
 :class:`DistributedCoordination` (``coordination="distributed"``): each robot acts on its own
 :class:`~mrta_env.sim.beliefs.Beliefs`, built only from what it sensed and the messages it
 received. Start-up (thesis 4.2.2): at t = 0 the master robot (robot 0) broadcasts the task
-list it read from disk, one ``TASK`` message per task, and every robot announces itself with
+list it read from disk, one ``TASK`` message per task (with discovery there is no list: the
+robot that discovers a task broadcasts its ``TASK``), and every robot announces itself with
 ``HELLO``; allocation starts when the initialisation phase ends
 (``distributed.init_time`` s). Every ``distributed.announce_period`` s the announcer
 re-broadcasts a ``TASK`` for every task it believes incomplete; a task arriving later is
@@ -132,6 +133,9 @@ class Coordination(ABC):
 
     def on_inspection(self, world: WorldState, robot: int, task: int, left: int) -> None:  # noqa: B027 - an optional hook
         """``robot`` inspected ``task``; ``left`` inspections remain."""
+
+    def on_discovery(self, world: WorldState, robot: int, task: int) -> None:  # noqa: B027 - an optional hook
+        """``robot`` discovered ``task`` (discovery.enabled), now on the board."""
 
     def on_refusal(self, world: Any, robot: int, task: int, why: str) -> None:  # noqa: B027 - an optional hook
         """``robot`` learned ``why`` it may not inspect ``task`` (see :meth:`refusal`)."""
@@ -347,14 +351,21 @@ class DistributedCoordination(Coordination):
 
     # ----------------------------------------------------------------- events
     def begin(self, world: WorldState) -> None:
-        """The start-up: HELLO from everyone, the master's task list."""
+        """The start-up: HELLO from everyone, the master's task list (with discovery there is
+        none: each task is announced by the robot that finds it)."""
         for robot in np.flatnonzero(world.alive).tolist():
             self._send(world, HELLO, robot, ())
-        self._announce(world, 0, np.flatnonzero(world.board.arrived))
+        if not self.cfg.discovery.enabled:
+            self._announce(world, 0, np.flatnonzero(world.board.arrived))
         self.timers[:] = self.started  # every allocator starts when the start-up ends
 
     def on_arrivals(self, world: WorldState, tasks: np.ndarray) -> None:
         self._announce(world, self.announcer(world.alive), tasks)
+
+    def on_discovery(self, world: WorldState, robot: int, task: int) -> None:
+        """The finder knows the task at once and broadcasts a ``TASK`` for it; teammates
+        learn of it when they receive that (or a later re-announcement)."""
+        self._announce(world, robot, np.array([task]))
 
     def on_inspection(self, world: WorldState, robot: int, task: int, left: int) -> None:
         self.beliefs.learn_own_inspection(robot, task, left)

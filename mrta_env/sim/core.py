@@ -382,11 +382,15 @@ class World(ABC):
 
     @property
     def exploring(self) -> bool:
-        """Discovery: free robots explore (a task is hidden that the search may find, or more
-        tasks will arrive)."""
+        """Discovery: free robots explore (ideal mode: a task is hidden that the search may
+        find, or more tasks will arrive; distributed mode: until the search is exhausted or
+        the episode ends, since no robot can know that nothing is left to find)."""
         d = self.discovery
-        return d is not None and not d.exhausted and (
-            d.n_hidden > 0 or not math.isinf(self.arrivals.next_time))
+        if d is None or d.exhausted:
+            return False
+        if self.coordination.distributed:  # a robot cannot know that nothing is hidden
+            return True
+        return d.n_hidden > 0 or not math.isinf(self.arrivals.next_time)
 
     @property
     def truncated(self) -> bool:
@@ -538,24 +542,42 @@ class World(ABC):
         if new and self.time > 0:
             self.coordination.on_arrivals(self, np.array(new))
 
+    def _survey(self, before: np.ndarray, after: np.ndarray, slack: float = 1e-9) -> None:
+        """Discovery: the robots moved in a straight line from ``before`` to ``after`` (m, 2)
+        m since the last instant: the coverage grid counts the cells they passed (in the
+        distributed mode each robot's own grid also those near the poses it heard), then
+        :meth:`_discover`. Called by the motion models after the arrivals of an instant."""
+        d = self.discovery
+        d.visit(before, after, self.alive, self.time)
+        if self.coordination.distributed:
+            d.hear(self.radio.known_pose, self.radio.known_time)
+        self._discover(slack)
+
+    def explore_targets(self, robots: np.ndarray) -> dict[int, np.ndarray]:
+        """Discovery: the coverage target (2,) m of each explorer of ``robots`` (free robot
+        indices), chosen from its own GPS position (distributed: from its own grid and the
+        teammates' poses it heard); empty when nobody explores."""
+        if self.discovery is None or not self.exploring or not len(robots):
+            return {}
+        mates = self.radio.known_pose if self.coordination.distributed else None
+        return self.discovery.targets(robots, self.gps[:, :2], mates)
+
     def _discover(self, slack: float = 1e-9) -> None:
         """Discovery: the hidden tasks within a robot's radius (+ ``slack`` m) of its true
         position now are discovered, in task order: a ``discovery`` event (the nearest
-        robot), then the task arrives on the board (``arrival``). Called by the motion
-        models after the arrivals of an instant."""
+        robot), then the task arrives on the board (``arrival``) and the coordination mode
+        hears of it (distributed: the finder knows it and broadcasts its ``TASK``). Called by
+        the motion models after the arrivals of an instant."""
         d = self.discovery
         if d is None or not d.n_hidden:
             return
-        new = []
         for task, robot in d.found(self.true_pose()[0], self.alive, slack):
             spec = d.reveal(task, robot, self.time)
             self._log("discovery", robot, task)
             self.board.add(task, spec, self.time,
                            self._deadline_of(spec, float(d.arrived_at[task])))
             self._log("arrival", -1, task)
-            new.append(task)
-        if new and self.time > 0:
-            self.coordination.on_arrivals(self, np.array(new))
+            self.coordination.on_discovery(self, robot, task)
 
     def _deadline_of(self, spec: TaskSpec, arrived: float | None = None) -> float:
         """The absolute deadline (s) of a task put on the board now (inf: none) that arrived

@@ -17,7 +17,8 @@ within the robot's radius, so every task in a visited cell that had arrived by t
 discovered. Cells whose centroid no robot can reach (:mod:`mrta_env.sim.reach`: too near a
 wall or obstacle) are left out of the grid.
 
-**Exploration** (:meth:`Discovery.targets`): every free robot in play drives to the centroid
+**Exploration** (:meth:`Discovery.targets`): in the ideal mode every free robot in play drives
+to the centroid
 of the nearest unvisited cell that no lower-indexed explorer is bound for (when all are taken,
 the nearest unvisited one), ties to the lower cell index (cells row by row from the south-west
 corner); it keeps its target until the cell is visited. When the sweep's every cell is visited
@@ -26,6 +27,14 @@ began after the last arrival and no more tasks will arrive: then the search is *
 (:attr:`Discovery.exhausted`) and the episode ends with the tasks never found
 (``end_reason="undiscovered"``). In the ideal mode the world knows when nothing is hidden and
 nothing will arrive; robots then stop exploring and retire as in the thesis's world.
+
+In the distributed mode a robot decides from what it knows: its own grid of the cells it
+passed and those near the teammates' positions it heard in their pose broadcasts
+(:meth:`Discovery.hear`); it goes to the nearest cell unvisited in its grid that is at least as
+near to it as to every teammate's last heard position (else the nearest unvisited one), begins
+a sweep of its own when its grid is full, and explores until the episode ends (it cannot know
+that nothing is left to find). A discovered task is known to its finder, which broadcasts a
+``TASK`` message; the others learn of it by radio. The end rule reads the true grid.
 
 Coverage over time (:meth:`Discovery.coverage_series`): the fraction of the grid's cells
 visited at least once, sampled every ``discovery.coverage_period`` seconds.
@@ -102,6 +111,12 @@ class Discovery:
         self.arrived_at = np.full(capacity, np.nan)
         self.discovered_by = np.full(capacity, -1, dtype=np.int64)
         self.target = np.full(cfg.num_robots, -1, dtype=np.int64)
+        m = cfg.num_robots
+        # distributed: what each robot knows of the grid (its own path and the positions it
+        # heard in teammates' pose broadcasts), and the heard broadcasts already counted
+        self.known = (np.zeros((m, k), dtype=bool) if cfg.coordination == "distributed"
+                      else None)
+        self._heard = np.full((m, m), -np.inf)
         self._ever_log: list[tuple[float, int]] = [(0.0, 0)]  # (time s, cells ever visited)
 
     # ----------------------------------------------------------------- hidden tasks
@@ -180,8 +195,10 @@ class Discovery:
         rows = np.flatnonzero(alive)
         if not len(rows) or not len(self.centroids):
             return
-        near = (segment_distances(a[rows], b[rows], self.centroids)
-                <= self.tolerance + 1e-9).any(axis=0)
+        each = segment_distances(a[rows], b[rows], self.centroids) <= self.tolerance + 1e-9
+        if self.known is not None:
+            self.known[rows] |= each
+        near = each.any(axis=0)
         if not np.count_nonzero(near & ~self.visited):
             return
         self.visited |= near
@@ -200,7 +217,23 @@ class Discovery:
             return
         self._new_sweep(time)
 
-    def targets(self, robots: np.ndarray, xy: np.ndarray) -> dict[int, np.ndarray]:
+    def hear(self, known_pose: np.ndarray, known_time: np.ndarray) -> None:
+        """Distributed: each receiver marks the cells near the positions of the pose
+        broadcasts it received since the last call (``known_pose[receiver, sender]``, x and y
+        in m, and ``known_time`` s: the radio's tables) as visited in its own grid."""
+        if self.known is None or not len(self.centroids):
+            return
+        new = known_time > self._heard
+        if not np.count_nonzero(new):
+            return
+        self._heard = np.maximum(self._heard, known_time)
+        for r, j in zip(*np.nonzero(new)):
+            x, y = known_pose[r, j, 0], known_pose[r, j, 1]
+            self.known[r] |= np.hypot(self.centroids[:, 0] - x,
+                                      self.centroids[:, 1] - y) <= self.tolerance + 1e-9
+
+    def targets(self, robots: np.ndarray, xy: np.ndarray,
+                mates: np.ndarray | None = None) -> dict[int, np.ndarray]:
         """The goal (2,) m of each explorer of ``robots`` (indices, in order) at ``xy`` (m, 2)
         m: its kept target, else the nearest unvisited cell no explorer before it is bound for
         (else the nearest unvisited one); none once the search is exhausted."""
@@ -222,6 +255,35 @@ class Discovery:
                 cell = int(np.argmin(np.where(open_, d, np.inf)))
                 self.target[r] = cell
                 taken[cell] = True
+            out[r] = self.centroids[self.target[r]]
+        return out
+
+    def _own_targets(self, robots: np.ndarray, xy: np.ndarray, mates: np.ndarray
+                     ) -> dict[int, np.ndarray]:
+        """:meth:`targets` of the distributed mode: from each robot's own grid."""
+        out: dict[int, np.ndarray] = {}
+        if self.exhausted or not len(self.centroids):
+            return out
+        keep = set(robots.tolist())
+        self.target[[r for r in range(len(self.target)) if r not in keep]] = -1
+        heard = np.isfinite(self._heard)
+        for r in robots.tolist():
+            mine = self.known[r]
+            if mine.all():
+                mine[:] = False  # its own new sweep
+            if self.target[r] >= 0 and mine[self.target[r]]:
+                self.target[r] = -1
+            if self.target[r] < 0:
+                d = np.hypot(*(self.centroids - xy[r]).T)
+                others = [j for j in range(len(self.target)) if j != r and heard[r, j]]
+                open_ = ~mine
+                if others:
+                    pts = mates[r, others, :2]
+                    d_mate = np.hypot(self.centroids[:, None, 0] - pts[None, :, 0],
+                                      self.centroids[:, None, 1] - pts[None, :, 1]).min(axis=1)
+                    if np.count_nonzero(open_ & (d <= d_mate)):
+                        open_ = open_ & (d <= d_mate)
+                self.target[r] = int(np.argmin(np.where(open_, d, np.inf)))
             out[r] = self.centroids[self.target[r]]
         return out
 

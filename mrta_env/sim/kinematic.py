@@ -394,7 +394,7 @@ class KinematicWorld(World):
         now = self.time + EPS
         for robot in free[self.leg_t1[free] <= now].tolist():
             self._end_legs(robot)
-        goals = d.targets(free, self.pos) if self.exploring else {}
+        goals = self.explore_targets(free)
         for robot in free.tolist():
             goal = goals.get(robot)
             if goal is None:
@@ -460,8 +460,7 @@ class KinematicWorld(World):
         if self.arrivals.next_time <= t + EPS:
             self._arrive()
         if before is not None:
-            self.discovery.visit(before, self.pos, self.alive, t)
-            self._discover(DISCOVERY_SLACK)
+            self._survey(before, self.pos, DISCOVERY_SLACK)
         self._expire()
         self._inspect()
         if self._pending_events:

@@ -214,8 +214,7 @@ class PhysicsWorld(World):
         self._coordinate()
         self._arrive()
         if self.discovery is not None:
-            self.discovery.visit(pos_before, team.pos, alive, self.time)
-            self._discover()
+            self._survey(pos_before, team.pos)
         self._expire()
         self._inspect()
         if self.watch.timeout > 0:
@@ -311,10 +310,7 @@ class PhysicsWorld(World):
     def _explore_goals(self, goal: np.ndarray) -> np.ndarray | None:
         """Discovery: write each explorer's coverage target into ``goal`` (m, 2) m and return
         which robots explore ((m,) bool; None: nobody)."""
-        if self.discovery is None or not self.exploring:
-            return None
-        free = np.flatnonzero(self.status == FREE)
-        targets = self.discovery.targets(free, self.team.pos)
+        targets = self.explore_targets(np.flatnonzero(self.status == FREE))
         if not targets:
             return None
         explore = np.zeros(self.m, dtype=bool)

@@ -27,7 +27,8 @@ class BoardView:
     inspections, ``on_board`` (arrived, not complete), ``complete``, ``assigned`` (robot index
     or -1), ``inspected`` (m, n) bool, ``poses`` (m, 3) every robot's own GPS pose (x, y,
     heading), ``status`` (m,) :class:`mrta_env.sim.records.Status` codes, ``task`` (m,) task
-    held or -1, ``events`` since the previous step, ``time`` (s), ``more_arrivals`` (bool),
+    held or -1, ``events`` since the previous step, ``time`` (s), ``more_arrivals`` (bool; with
+    discovery also True while tasks are hidden and the search goes on),
     ``priority`` (n,) the tasks' weights (1 by default) and ``deadline`` (n,) their absolute
     deadlines (s; inf: none); None in a view that does not carry them.
     """
@@ -98,7 +99,10 @@ def board_view(world: Any, events: tuple[Event, ...] = ()) -> BoardView:
         on_board=b.active.copy(), complete=b.complete.copy(), assigned=b.assigned.copy(),
         inspected=b.inspected.copy(), poses=world.gps.copy(), status=world.status.copy(),
         task=world.task.copy(), events=tuple(events),
-        more_arrivals=bool(np.isfinite(world.arrivals.next_time)),
+        # discovery: a task still hidden counts as one to come (the ideal mode's truth; in
+        # the distributed mode no robot can know that nothing is hidden)
+        more_arrivals=bool(np.isfinite(world.arrivals.next_time)) or world.searching or (
+            world.discovery is not None and world.coordination.distributed),
         priority=b.priority.copy(), deadline=b.deadline.copy(),
     )
 

@@ -140,6 +140,65 @@ def test_free_robots_explore_and_retirement_waits_for_the_search():
     assert m["total_distance"] > 0
 
 
+# ----------------------------------------------------------------- the distributed mode
+def _run_until(world, done, steps: int = 5000) -> None:
+    """Step a distributed world in 0.1 s steps (reading the mail, as the env does) until
+    ``done()``."""
+    for _ in range(steps):
+        if done() or world.finished:
+            return
+        world.coordination.collect(world)
+        world.advance("duration", 0.1)
+    raise AssertionError("not done")
+
+
+@pytest.mark.parametrize("name", DECLARING)
+def test_distributed_robots_claim_only_tasks_found_or_heard_of(name):
+    """Each robot's claim goes through its own belief (the world refuses a claim of a task
+    the robot does not know); every claim follows the task's discovery on the log."""
+    m, events = _rollout(name, num_robots=5, coordination="distributed",
+                         task_file=str(mrta_env.worlds.path("t12_w03")))
+    assert m["end_reason"] == "complete"
+    seen = {}
+    for e in events:
+        if e.kind == "discovery":
+            seen[e.task] = e.time
+        if e.kind == "claim":
+            assert e.task in seen and seen[e.task] <= e.time
+
+
+def test_a_discovered_task_is_known_to_its_finder_at_once_and_to_others_by_radio():
+    cfg = make_config(motion="kinematic", tasks=[TaskSpec(9.0, 0.0, 1)], discovery=DISCOVERY,
+                      coordination="distributed", num_robots=2, observation="none",
+                      start_poses=[(0.0, 0.0, 0.0), (-8.0, -8.0, 0.0)], max_time=600.0,
+                      radio={"latency": 1.0})
+    world = make_world(cfg)
+    world.reset(seed=0)
+    known = world.coordination.beliefs.known
+    _run_until(world, lambda: not world.discovery.n_hidden)
+    finder = int(world.discovery.discovered_by[0])
+    found_at = float(world.discovery.discovered_at[0])
+    assert known[finder, 0] and not known[1 - finder, 0]  # the TASK message is on its way
+    _run_until(world, lambda: world.time >= found_at + 1.0 + 1e-6)
+    assert known[1 - finder, 0]
+
+
+def test_distributed_explorers_read_only_their_own_grid():
+    """A robot's own grid holds the cells it passed and those near the poses it heard: with
+    a radio whose range is shorter than the robots ever come, it knows only its own path."""
+    cfg = make_config(motion="kinematic", tasks=[TaskSpec(9.0, 9.0, 1)], discovery=DISCOVERY,
+                      coordination="distributed", num_robots=2, observation="none",
+                      start_poses=[(-9.0, -9.0, 0.0), (9.0, -9.0, 0.0)], max_time=600.0,
+                      radio={"range": 0.5})
+    world = make_world(cfg)
+    world.reset(seed=0)
+    _run_until(world, lambda: world.time >= 30.0)
+    d = world.discovery
+    assert d.known.any(axis=1).all()
+    assert not (d.known[0] & d.known[1]).any()  # nothing heard, no cell in common
+    assert (d.known[0] | d.known[1]).tolist() == d.ever.tolist()
+
+
 # ----------------------------------------------------------------- deadlines and metrics
 def test_deadlines_may_count_from_the_discovery():
     world = _world([TaskSpec(9.0, 0.0, 1, deadline=5.0)],
@@ -224,7 +283,6 @@ def test_fuzz_every_discovery_episode_ends(case):
     ({"discovery": {"enabled": True, "cell": 3.0}}, "discovery.cell"),
     ({"discovery": {"enabled": True, "coverage_period": 0.0}}, "discovery.coverage_period"),
     ({"discovery": {"enabled": "yes"}}, "discovery.enabled"),
-    ({"discovery": {"enabled": True}, "coordination": "distributed"}, "discovery.enabled"),
     ({"deadlines": {"reference": "discovery"}}, "deadlines.reference"),
 ])
 def test_bad_discovery_settings_are_refused_naming_the_field(settings, field):
