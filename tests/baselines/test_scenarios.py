@@ -70,3 +70,26 @@ def test_mrta_scenarios_writes_rows_report_and_figure(tmp_path, capsys):
     assert "missed_weighted" in capsys.readouterr().out
     with pytest.raises(SystemExit):
         main(["scenarios", "--out", str(out), "--kinds", "weather"])
+
+
+def test_the_discovery_suite_is_the_thesis_worlds_as_they_are(tmp_path):
+    written = generate_worlds(tmp_path, seed=2013, scenario="discovery")
+    assert len(written) == 40
+    for p in written:
+        assert filecmp.cmp(p, scenario_dir("discovery") / p.name, shallow=False), p.name
+        assert filecmp.cmp(p, path(p.stem), shallow=False), p.name
+
+
+def test_the_discovery_kind_runs_once_per_allocator_with_time_to_discover(tmp_path):
+    rows = run_suite(["discovery"], robots=[5], tiers=[6], worlds=2,
+                     allocators=["greedy", "hungarian", "lookahead"])
+    ran = [r for r in rows if r["end_reason"] != "refused"]
+    assert {r["variant"] for r in ran} == {"aware"} and len(ran) == 4
+    assert all(r["end_reason"] == "complete" for r in ran)
+    assert all(0 < r["mean_time_to_discover"] <= r["max_time_to_discover"]
+               <= r["completion_time"] and 0 < r["coverage"] <= 1 for r in ran)
+    assert [r["allocator"] for r in rows if r["end_reason"] == "refused"] == ["lookahead"]
+    text = report(rows)
+    assert "## discovery (objective makespan)" in text
+    assert "| greedy |" in text and "mean time to discover" in text
+    assert "lookahead: refused" in text and "blind" not in text.split("## discovery")[1]
