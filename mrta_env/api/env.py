@@ -159,7 +159,8 @@ class MRTAParallelEnv(ParallelEnv):
     ## Starting State
 
     Robots start at the same poses every run (``start_poses`` or the default deployment of
-    :mod:`mrta_env.sim.deployment`), free. Tasks due at t = 0 are on the board.
+    :mod:`mrta_env.sim.deployment`), free. Tasks due at t = 0 are on the board (with
+    ``discovery``, only those within a robot's detection radius: the others are hidden).
 
     ## Episode End
 

@@ -299,3 +299,13 @@ def test_allocators_that_cannot_explore_are_refused_by_name(name):
                             task_file=str(mrta_env.worlds.path("t06_w00")))
     with pytest.raises(policies.UnsupportedScenarioError, match="discovery"):
         policies.rollout(env, alloc, seed=0)
+
+
+@pytest.mark.filterwarnings("ignore::mrta_env.api.env.ResetOptionWarning")
+@pytest.mark.parametrize("motion", ["kinematic", "physics"])
+def test_a_discovery_env_passes_pettingzoo_api_test(motion):
+    from pettingzoo.test import parallel_api_test
+
+    env = mrta_env.parallel_env(motion=motion, discovery=DISCOVERY, max_time=60.0,
+                                task_file=str(mrta_env.worlds.path("t06_w00")))
+    parallel_api_test(env, num_cycles=30)
