@@ -248,10 +248,16 @@ def test_the_grid_covers_the_arena_with_cells_no_larger_than_asked():
     assert cells[0].tolist() == [-9.0, -7.5 + sy / 2]
 
 
-@pytest.mark.parametrize("case", range(12))
-def test_fuzz_every_discovery_episode_ends(case):
-    """Random teams, radii, cells, obstacles and tasks: the kinematic episode always ends
-    (complete, or with tasks never found), in bounded time."""
+FUZZ = ([(case, "kinematic", "ideal") for case in range(12)]
+        + [(case, "kinematic", "distributed") for case in range(12, 16)]
+        + [(case, "physics", "ideal") for case in range(16, 18)])
+
+
+@pytest.mark.parametrize("case, motion, coordination", FUZZ)
+def test_fuzz_every_discovery_episode_ends(case, motion, coordination):
+    """Random teams, radii, cells, obstacles and tasks: the episode always ends (complete,
+    or with tasks never found; in the physics model a jam may leave it to ``max_time``), in
+    bounded time, in both coordination modes."""
     rng = np.random.default_rng(case)
     radius = float(rng.uniform(0.6, 4.0))
     cell = float(rng.uniform(0.3, 1.4)) * radius
@@ -268,11 +274,13 @@ def test_fuzz_every_discovery_episode_ends(case):
         if reach.why_not(x, y) is None:
             tasks.append(TaskSpec(x, y, int(rng.integers(1, robots + 1))))
     name = DECLARING[case % len(DECLARING)]
+    limit = 5000.0 if motion == "kinematic" else 900.0
     m, _ = _rollout(name, num_robots=robots, tasks=tasks, start_poses=poses,
-                    arena=arena, max_time=5000.0,
+                    arena=arena, max_time=limit, motion=motion, coordination=coordination,
                     discovery={"enabled": True, "radius": radius, "cell": cell})
-    assert m["end_reason"] in ("complete", "undiscovered"), (m["end_reason"], name)
-    assert m["time"] < 5000.0
+    ends = ("complete", "undiscovered") + (("truncated",) if motion == "physics" else ())
+    assert m["end_reason"] in ends, (m["end_reason"], name)
+    assert m["time"] <= limit
 
 
 # ----------------------------------------------------------------- bad input
