@@ -500,7 +500,8 @@ class MRTAParallelEnv(ParallelEnv):
     def retire(self, agent: str) -> None:
         """Terminate a free robot's controller (its schedule is done): it is out of play at
         the next step (with ``agent_set="shrinking"`` it leaves ``agents`` there) and its
-        clock stops now."""
+        clock stops now. With ``discovery``, while tasks are hidden the request is declined
+        and the robot keeps exploring."""
         i = self._robot(agent)
         try:
             self.world.retire(i)
