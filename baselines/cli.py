@@ -2,7 +2,7 @@
 
 Subcommands: ``run`` (one episode of an allocator), ``evaluate`` (a grid of runs, summary,
 figures, report), ``make-worlds`` (a new set of thesis or scenario worlds), ``scenarios``
-(the scenario suite: priorities and deadlines), ``demo`` (one rendered episode
+(the scenario suite: priorities, deadlines, discovery), ``demo`` (one rendered episode
 with random valid claims), ``bench env|motion|coordination|allocators`` (speed benchmarks),
 ``optimal`` (the optimal makespan of a world) and ``train`` (the learned allocator, extra
 ``[train]``). Run ``mrta <command> --help`` for the options.

@@ -443,7 +443,9 @@ def add_make_worlds(sub: argparse._SubParsersAction) -> None:
     mw.add_argument("--scenario", choices=tuple(SCENARIOS), default="thesis",
                     help="kind of world: thesis (default); priorities (each task's priority "
                     "1, 2 or 4, uniformly); deadlines (priorities and an absolute deadline "
-                    "uniform in 60 .. 60 + 10 n s for n tasks). The same seed gives the "
+                    "uniform in 60 .. 60 + 10 n s for n tasks); discovery (the thesis "
+                    "worlds as they are, run with tasks hidden until found). The same seed "
+                    "gives the "
                     "thesis world's positions and inspections; the shipped suites are "
                     "--seed 2013 (mrta_env/worlds/scenarios/)")
     mw.set_defaults(handler=_make_worlds)

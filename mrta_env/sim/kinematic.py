@@ -143,8 +143,8 @@ class KinematicWorld(World):
 
     # ----------------------------------------------------------------- motion hooks
     def _on_claim(self, robot: int) -> None:
-        if self.leg_t1[robot] < np.inf:  # an explorer: its exploring leg ends here
-            self._stop_leg(robot)
+        if self.discovery is not None and self.leg_t1[robot] < np.inf:
+            self._stop_leg(robot)  # an explorer: its exploring leg ends here
         self._claimed.append(robot)
 
     def _after_claims(self) -> None:
@@ -165,8 +165,8 @@ class KinematicWorld(World):
         self.dwell_end[robot] = np.inf
 
     def _on_retire(self, robot: int) -> None:
-        if self.leg_t1[robot] < np.inf:  # an explorer retired on its way
-            self._stop_leg(robot)
+        if self.discovery is not None and self.leg_t1[robot] < np.inf:
+            self._stop_leg(robot)  # an explorer retired on its way
 
     def _on_fail(self, robot: int) -> None:
         self._stop_leg(robot)
