@@ -531,6 +531,8 @@ class World(ABC):
     def _arrive(self) -> None:
         """Add the tasks due now to the board (the coordination mode announces them)."""
         active_xy = self.board.xy[self.board.active]
+        if self.discovery is not None and self.discovery.n_hidden:  # hidden tasks take room
+            active_xy = np.vstack([active_xy, self.discovery.hidden_xy()])
         new = []
         for task_id, spec in self.arrivals.pop_due(self.time + 1e-9, active_xy):
             if self.discovery is not None:  # hidden until a robot finds it (_discover)

@@ -135,6 +135,11 @@ class Discovery:
         self.sweeps += 1
         self.sweep_began = time
 
+    def hidden_xy(self) -> np.ndarray:
+        """(h, 2) m: the centroids of the hidden tasks, in task order."""
+        return np.array([(self.hidden[j].x, self.hidden[j].y) for j in sorted(self.hidden)],
+                        dtype=float).reshape(-1, 2)
+
     @property
     def n_hidden(self) -> int:
         """Tasks that arrived and are not discovered yet."""
@@ -148,7 +153,7 @@ class Discovery:
         if not self.hidden or not np.count_nonzero(alive):
             return []
         ids = sorted(self.hidden)
-        pts = np.array([(self.hidden[j].x, self.hidden[j].y) for j in ids])
+        pts = self.hidden_xy()
         d = np.hypot(xy[:, None, 0] - pts[None, :, 0], xy[:, None, 1] - pts[None, :, 1])
         d = np.where(alive[:, None], d, np.inf)
         inside = d <= self.radii[:, None] + slack

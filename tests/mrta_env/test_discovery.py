@@ -317,3 +317,27 @@ def test_a_discovery_env_passes_pettingzoo_api_test(motion):
     env = mrta_env.parallel_env(motion=motion, discovery=DISCOVERY, max_time=60.0,
                                 task_file=str(mrta_env.worlds.path("t06_w00")))
     parallel_api_test(env, num_cycles=30)
+
+
+def test_poisson_arrivals_keep_their_separation_from_hidden_tasks():
+    """Each Poisson arrival is placed at least min_separation (2 m) from every task on the
+    board or hidden at that time (a hidden task takes room too)."""
+    alloc = policies.make_allocator("greedy")
+    env = policies.make_env(alloc, num_robots=2, motion="kinematic", discovery=DISCOVERY,
+                            max_time=300.0, start_poses=[(-9.0, -9.0, 0.0), (-8.0, -9.0, 0.0)],
+                            arrivals={"mode": "poisson", "rate": 0.5, "max_tasks": 20,
+                                      "initial": 10, "inspections_range": (1, 2)})
+    policies.rollout(env, alloc, seed=1)
+    w = env.world
+    d, b = w.discovery, w.board
+    came = np.flatnonzero(np.isfinite(d.arrived_at))
+    xy = {int(j): (b.xy[j] if b.arrived[j] else (d.hidden[j].x, d.hidden[j].y)) for j in came}
+    left = np.where(b.complete, b.completion_time, np.inf)
+    checked = 0
+    for j in came.tolist():
+        t = d.arrived_at[j]
+        for i in came.tolist():
+            if i != j and d.arrived_at[i] <= t and left[i] > t and (i < j or d.arrived_at[i] < t):
+                assert math.hypot(*(np.asarray(xy[i]) - xy[j])) >= 2.0 - 1e-9, (i, j)
+                checked += 1
+    assert checked > 50 and d.n_hidden + np.count_nonzero(b.arrived) == len(came)
