@@ -2,14 +2,17 @@
 priority-blind, on the shipped worlds of each scenario kind, with the kind's objective.
 
 A **kind** (:data:`mrta_env.worlds.SCENARIOS`) is a folder of worlds (``priorities``,
-``deadlines``, ``discovery``; :func:`mrta_env.worlds.scenario_dir`), the objective it is run
-with (``weighted_completion``, ``missed_weighted``, ``makespan``), the settings beyond the
-task file (:data:`mrta_env.worlds.SCENARIO_SETTINGS`), its metric (:data:`METRIC`) and the
-variants it runs (:data:`VARIANTS`). Each allocator that declares it handles the
+``deadlines``, ``heterogeneous``, ``discovery``; :func:`mrta_env.worlds.scenario_dir`), the
+objective it is run with (``weighted_completion``, ``missed_weighted``, ``makespan``), its team
+(:func:`mrta_env.worlds.scenario_team`: mixed speeds and sensor types for
+``heterogeneous``, the Corobots otherwise), the settings beyond the task file
+(:data:`mrta_env.worlds.SCENARIO_SETTINGS`), its metric (:data:`METRIC`) and the variants it
+runs (:data:`VARIANTS`). Each allocator that declares it handles the
 kind's features runs twice: as it is (``priority_aware``: the objective's cost and the
 deadline filter of :meth:`policies.SnapshotAllocator._scenario`) and as the thesis's
 priority-blind version (``NAME[priority_aware=False]``); an allocator that does not is
 recorded as refused, with the refusal's message (:class:`policies.UnsupportedScenarioError`).
+A kind listed in :data:`VARIANTS` runs only those (``heterogeneous``: the aware one).
 
 One row per run (:data:`COLUMNS`): the kind, allocator, variant, robots, tasks, world, motion,
 how the episode ended and the objectives' measures. :func:`report` writes the Markdown
@@ -26,7 +29,13 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
-from mrta_env.worlds import SCENARIO_SETTINGS, SCENARIOS, find_worlds, scenario_dir
+from mrta_env.worlds import (
+    SCENARIO_SETTINGS,
+    SCENARIOS,
+    find_worlds,
+    scenario_dir,
+    scenario_team,
+)
 
 __all__ = ["COLUMNS", "METRIC", "figure", "report", "run_suite"]
 
@@ -34,11 +43,12 @@ __all__ = ["COLUMNS", "METRIC", "figure", "report", "run_suite"]
 METRIC: dict[str, tuple[str, str]] = {
     "priorities": ("weighted_completion_time", "s"),
     "deadlines": ("missed_weighted", "priority units"),
+    "heterogeneous": ("completion_time", "s"),
     "discovery": ("completion_time", "s"),
 }
-# the variants each kind runs (default: aware and blind); a kind without priorities or
-# deadlines runs the allocators as they are
-VARIANTS: dict[str, tuple[str, ...]] = {"discovery": ("aware",)}
+# the variants a kind runs (default: aware and blind); a kind whose objective is the makespan
+# and has no deadlines gives the blind version the same episodes, so it runs once
+VARIANTS: dict[str, tuple[str, ...]] = {"heterogeneous": ("aware",), "discovery": ("aware",)}
 COLUMNS = ("scenario", "allocator", "variant", "robots", "tasks", "world", "motion", "seed",
            "end_reason", "completion_time", "weighted_completion_time", "tasks_missed",
            "missed_weighted", "weighted_lateness", "tasks_completed", "error",
@@ -58,8 +68,10 @@ def _one(name: str, variant: str, kind: str, world: Path, robots: int, motion: s
                            "seed": seed, "error": ""}
     try:
         alloc = policies.make_allocator(full)
+        team = scenario_team(kind, robots)
         env = policies.make_env(alloc, num_robots=robots, task_file=str(world), motion=motion,
                                 objective=SCENARIOS[kind], max_time=max_time,
+                                **({} if team is None else {"team": team}),
                                 **SCENARIO_SETTINGS.get(kind, {}))
         row["tasks"] = env.max_tasks
         m = policies.rollout(env, alloc, seed=seed)
@@ -158,18 +170,22 @@ def report(rows: Sequence[dict[str, Any]]) -> str:
     blind, change), how its episodes ended, and the refusals."""
     lines = ["# The scenario suite", ""]
     for kind in dict.fromkeys(r["scenario"] for r in rows):
-        if VARIANTS.get(kind) == ("aware",):
+        if SCENARIO_SETTINGS.get(kind, {}).get("discovery"):
             lines += _one_variant_section(rows, kind)
             continue
         metric, unit = METRIC[kind]
         mine = [r for r in rows if r["scenario"] == kind]
         done = [r for r in mine if r["end_reason"] != "refused"]
+        single = VARIANTS.get(kind) == ("aware",)
         lines += [f"## {kind} (objective {SCENARIOS[kind]})", "",
                   f"{len(done)} runs; {metric} ({unit}, lower is better), mean over the "
-                  "runs of each allocator; aware: with the objective's cost and the "
-                  "deadline filter; blind: the thesis's allocator, priority_aware=False.", "",
+                  "runs of each allocator" + (
+                      " (with the kind's team: scenario_team)." if single else
+                      "; aware: with the objective's cost and the deadline filter; blind: "
+                      "the thesis's allocator, priority_aware=False."), "",
+                  "| allocator | mean | ends |" if single else
                   "| allocator | aware | blind | change | ends (aware) |",
-                  "|---|---:|---:|---:|---|"]
+                  "|---|---:|---|" if single else "|---|---:|---:|---:|---|"]
         for name, means in _means(rows, kind).items():
             aware, blind = means.get("aware", math.nan), means.get("blind", math.nan)
             change = (aware - blind) / blind * 100 if blind else math.nan
@@ -177,8 +193,9 @@ def report(rows: Sequence[dict[str, Any]]) -> str:
             for r in done:
                 if r["allocator"] == name and r["variant"] == "aware":
                     ends[r["end_reason"]] = ends.get(r["end_reason"], 0) + 1
-            lines.append(f"| {name} | {aware:.1f} | {blind:.1f} | {change:+.1f} % | "
-                         + ", ".join(f"{k} {v}" for k, v in sorted(ends.items())) + " |")
+            told = ", ".join(f"{k} {v}" for k, v in sorted(ends.items())) + " |"
+            lines.append(f"| {name} | {aware:.1f} | {told}" if single else
+                         f"| {name} | {aware:.1f} | {blind:.1f} | {change:+.1f} % | {told}")
         for r in mine:
             if r["end_reason"] == "refused" and r["variant"] == "aware":
                 lines.append(f"\n{r['allocator']}: refused: {r['error']}")

@@ -62,7 +62,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import ClassVar
 
 import numpy as np
@@ -74,9 +74,10 @@ from .coordination import Coordination, make_coordination
 from .discovery import Discovery
 from .faults import FaultClock
 from .guards import InvariantError
+from .messages import MessageKind
 from .radio import POSE_FIELDS, Radio
 from .records import ASSIGNED, FAILED, FREE, IN_PLAY, INSPECTING, RETIRED, Event, Status
-from .scenario import build_scenario
+from .scenario import build_scenario, confidence_matrix
 from .tasks import UNASSIGNED, AllocationRuleError, TaskBoard
 from .views import BoardView, RenderState, board_view, render_state
 
@@ -153,6 +154,8 @@ class World(ABC):
         self.radio = Radio(cfg.radio, m, task_beacon=cfg.coordination == "distributed")
         self.radio.reset(rng_radio)
         self.board = TaskBoard(self.capacity, m)
+        if "sensors" in self.scenario.features:
+            self.board.use_sensors(*confidence_matrix(cfg))
         half = (cfg.arena.width / 2, cfg.arena.height / 2)
         self.arrivals = make_arrivals(cfg.arrivals, self.scenario.tasks, half)
         self.arrivals.reset(rng_arrivals)
@@ -312,22 +315,26 @@ class World(ABC):
     def stranded(self) -> np.ndarray:
         """(n,) bool: tasks on the board that can never complete: they need more inspections
         than there are robots in play that have not inspected them (after failures)."""
-        board = self.board
-        able = (self.alive[:, None] & ~board.inspected).sum(axis=0)
-        return board.active & (board.remaining > able)
+        return self.board.short_of(self.alive)
 
     @property
     def finished(self) -> bool:
         """Every task is complete (or stranded: it needs more inspections than the robots in
         play that have not inspected it, after failures or retirements) and no more will
         arrive, or every robot is out of play."""
+        in_play = np.count_nonzero(self.alive)
         if math.isinf(self.arrivals.next_time) and not self.searching:
             # no more tasks will arrive, and none is hidden that exploring may still find
-            if not self.board.n_active:
+            board = self.board
+            if not board.n_active:
                 return True
-            if not np.count_nonzero(self.board.active & ~self.stranded):
+            if in_play == self.m and board.able is None:
+                # nobody out of play and no sensor rules: stranded = needing more than m
+                if not np.count_nonzero(board.active & (board.required <= self.m)):
+                    return True
+            elif not np.count_nonzero(board.active & ~self.stranded):
                 return True
-        return not np.count_nonzero(self.alive)
+        return not in_play
 
     def end_reason(self) -> str:
         """How the episode stands: ``"complete"`` (every task arrived and is complete),
@@ -496,6 +503,14 @@ class World(ABC):
         sent (distributed mode) by the coordination component; re-bids are counted."""
         self.rebids[robot] += self.coordination.broadcast(self, robot, kind, copies, payload,
                                                           seq)
+
+    def count_broadcasts(self, messages: Sequence[tuple[int, MessageKind, int]]) -> None:
+        """The ideal mode's counted messages, each ``(robot, kind, copies)`` as
+        :meth:`broadcast` counts it, in one pass (the same counts and re-bids)."""
+        rebids = self.coordination.count_all(self, messages)
+        for (robot, _, _), extra in zip(messages, rebids):
+            if extra:
+                self.rebids[robot] += extra
 
     def coordination_due(self) -> bool:
         """Distributed mode: some robot in play has unread messages or a timer that came due
@@ -705,6 +720,8 @@ class World(ABC):
                 self.cfg.deadlines.expired == "remove":
             raise InvariantError(f"{where}: the task expired (deadline "
                                  f"{self.board.deadline[task]!r} s): no inspection after it")
+        if self.board.able is not None and not self.board.able[robot, task]:
+            raise InvariantError(f"{where}: it lacks the sensor type the task requires")
         other = self.inspected_now.get(task, robot)
         if other != robot:
             raise InvariantError(f"{where}: robot {other} began inspecting it at this instant "

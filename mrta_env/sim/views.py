@@ -30,7 +30,10 @@ class BoardView:
     held or -1, ``events`` since the previous step, ``time`` (s), ``more_arrivals`` (bool; with
     discovery also True while tasks are hidden and the search goes on),
     ``priority`` (n,) the tasks' weights (1 by default) and ``deadline`` (n,) their absolute
-    deadlines (s; inf: none); None in a view that does not carry them.
+    deadlines (s; inf: none); None in a view that does not carry them. ``able`` (m, n)
+    bool: robot i carries the sensor type task j requires (None: no sensor rules, every
+    robot may inspect every task); ``gain`` (m, n) the confidence its inspection would add;
+    ``confidence_left`` (n,) the confidence each task on the board still needs (0 off it).
     """
 
     time: float
@@ -48,6 +51,9 @@ class BoardView:
     more_arrivals: bool
     priority: np.ndarray | None = None
     deadline: np.ndarray | None = None
+    able: np.ndarray | None = None
+    gain: np.ndarray | None = None
+    confidence_left: np.ndarray | None = None
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, BoardView):
@@ -104,6 +110,9 @@ def board_view(world: Any, events: tuple[Event, ...] = ()) -> BoardView:
         more_arrivals=bool(np.isfinite(world.arrivals.next_time)) or world.searching or (
             world.discovery is not None and world.coordination.distributed),
         priority=b.priority.copy(), deadline=b.deadline.copy(),
+        able=None if b.able is None else b.able.copy(),
+        gain=None if b.gain is None else b.gain.copy(),
+        confidence_left=None if b.gain is None else np.where(b.active, b.need - b.got, 0.0),
     )
 
 
