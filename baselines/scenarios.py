@@ -7,13 +7,15 @@ shipped worlds (:func:`mrta_env.worlds.scenario_dir`), the objective it is run w
 worlds use (an allocator that does not handle them is refused; ``mrta evaluate --scenario``
 skips it, :func:`unsupported`). Adding a kind is one entry of :data:`KINDS` (beside its
 shipped worlds). A kind's worlds run with its team (:func:`mrta_env.worlds.scenario_team`:
-mixed speeds and sensor types for ``heterogeneous``, the Corobots otherwise). Each allocator
+mixed speeds and sensor types for ``heterogeneous``, the Corobots otherwise) and its settings
+beyond the task file (:data:`mrta_env.worlds.SCENARIO_SETTINGS`: hidden tasks for
+``discovery``). Each allocator
 that declares it handles the kind's features runs twice: as it is (``priority_aware``: the
 objective's cost and the deadline filter of :meth:`policies.SnapshotAllocator._scenario`)
 and as the thesis's priority-blind version (``NAME[priority_aware=False]``), or only as it is
-for a kind whose :attr:`ScenarioKind.variants` say so (``heterogeneous``: with the makespan
-and no deadlines the blind version would run the same episodes); an allocator that does not
-handle them is recorded as refused, with the refusal's message
+for a kind whose :attr:`ScenarioKind.variants` say so (``heterogeneous``, ``discovery``: with
+the makespan and no deadlines the blind version would run the same episodes); an allocator
+that does not handle them is recorded as refused, with the refusal's message
 (:class:`policies.UnsupportedScenarioError`).
 
 One row per run (:data:`COLUMNS`): the kind, allocator, variant, robots, tasks, world, motion,
@@ -33,7 +35,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from mrta_env.worlds import SCENARIOS, find_worlds, scenario_dir, scenario_team
+from mrta_env.worlds import (
+    SCENARIO_SETTINGS,
+    SCENARIOS,
+    find_worlds,
+    scenario_dir,
+    scenario_team,
+)
 
 from .report_scenarios import draw_bars, group_means
 
@@ -77,17 +85,22 @@ KINDS: dict[str, ScenarioKind] = {k.name: k for k in (
                  "The thesis's worlds with a required sensor type and confidence per task, "
                  "run with a team of mixed speeds and sensors (scenario_team) and objective "
                  "makespan.", variants=("aware",)),
+    ScenarioKind("discovery", "completion_time", "s", frozenset({"discovery"}),
+                 "The thesis's worlds with every task hidden until a robot comes within its "
+                 "detection radius (free robots explore), run with objective makespan.",
+                 variants=("aware",)),
 )}
 # the metric each kind is judged by (lower is better), with its unit
 METRIC: dict[str, tuple[str, str]] = {k: (v.metric, v.unit) for k, v in KINDS.items()}
 COLUMNS = ("scenario", "allocator", "variant", "robots", "tasks", "world", "motion", "seed",
            "end_reason", "completion_time", "weighted_completion_time", "tasks_missed",
-           "missed_weighted", "weighted_lateness", "tasks_completed", "error")
+           "missed_weighted", "weighted_lateness", "tasks_completed", "error",
+           "mean_time_to_discover", "max_time_to_discover", "coverage")
 ALLOCATORS = ("greedy", "auction", "hungarian", "hungarian_online", "spatial_queue", "random",
               "lookahead", "learned")
 SCENARIO_CSV = "scenario_runs.csv"  # the rows' file of mrta scenarios and evaluate --scenario
 VARIANTS = ("aware", "blind")  # as named; NAME[priority_aware=False]
-_NUMBERS = frozenset(COLUMNS[9:15]) | {"robots", "tasks", "seed"}
+_NUMBERS = frozenset(COLUMNS[9:15] + COLUMNS[16:]) | {"robots", "tasks", "seed"}
 
 
 def unsupported(kind: str, allocators: Iterable[str]) -> list[str]:
@@ -122,7 +135,8 @@ def _one(name: str, variant: str, kind: str, world: Path, robots: int, motion: s
         team = scenario_team(kind, robots)
         env = policies.make_env(alloc, num_robots=robots, task_file=str(world), motion=motion,
                                 objective=KINDS[kind].objective, max_time=max_time,
-                                **({} if team is None else {"team": team}))
+                                **({} if team is None else {"team": team}),
+                                **SCENARIO_SETTINGS.get(kind, {}))
         row["tasks"] = env.max_tasks
         m = policies.rollout(env, alloc, seed=seed)
     except policies.UnsupportedScenarioError as exc:
@@ -223,6 +237,9 @@ def report(rows: Sequence[dict[str, Any]]) -> str:
     blind, change), how its episodes ended, and the refusals."""
     lines = ["# The scenario suite", ""]
     for kind in dict.fromkeys(r["scenario"] for r in rows):
+        if SCENARIO_SETTINGS.get(kind, {}).get("discovery"):
+            lines += _one_variant_section(rows, kind)
+            continue
         metric, unit = METRIC[kind]
         mine = [r for r in rows if r["scenario"] == kind]
         done = [r for r in mine if r["end_reason"] != "refused"]
@@ -251,6 +268,38 @@ def report(rows: Sequence[dict[str, Any]]) -> str:
                 lines.append(f"\n{r['allocator']}: refused: {r['error']}")
         lines.append("")
     return "\n".join(lines)
+
+
+def _one_variant_section(rows: Sequence[dict[str, Any]], kind: str) -> list[str]:
+    """The report section of a kind run without a blind variant (discovery): each
+    allocator's mean metric, its mean and largest time to discover (s), how its episodes
+    ended, and the refusals."""
+    metric, unit = METRIC[kind]
+    mine = [r for r in rows if r["scenario"] == kind]
+    done = [r for r in mine if r["end_reason"] != "refused"]
+    lines = [f"## {kind} (objective {SCENARIOS[kind]})", "",
+             f"{len(done)} runs; {metric} ({unit}, lower is better) and the time to discover "
+             "(s from a task's arrival to its discovery), means over each allocator's runs.",
+             "", "| allocator | " + metric + " | mean time to discover | max time to discover "
+             "| ends |", "|---|---:|---:|---:|---|"]
+    for name in dict.fromkeys(r["allocator"] for r in done):
+        runs = [r for r in done if r["allocator"] == name]
+
+        def mean(key: str, runs: list[dict[str, Any]] = runs) -> float:
+            vals = [float(r[key]) for r in runs if r.get(key) not in (None, "")]
+            return sum(vals) / len(vals) if vals else math.nan
+
+        ends: dict[str, int] = {}
+        for r in runs:
+            ends[r["end_reason"]] = ends.get(r["end_reason"], 0) + 1
+        lines.append(f"| {name} | {mean(metric):.1f} | {mean('mean_time_to_discover'):.1f} | "
+                     f"{mean('max_time_to_discover'):.1f} | "
+                     + ", ".join(f"{k} {v}" for k, v in sorted(ends.items())) + " |")
+    for r in mine:
+        if r["end_reason"] == "refused":
+            lines.append(f"\n{r['allocator']}: refused: {r['error']}")
+    lines.append("")
+    return lines
 
 
 def figure(rows: Sequence[dict[str, Any]], path: Path) -> Path:

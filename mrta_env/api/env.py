@@ -160,7 +160,8 @@ class MRTAParallelEnv(ParallelEnv):
     ## Starting State
 
     Robots start at the same poses every run (``start_poses`` or the default deployment of
-    :mod:`mrta_env.sim.deployment`), free. Tasks due at t = 0 are on the board.
+    :mod:`mrta_env.sim.deployment`), free. Tasks due at t = 0 are on the board (with
+    ``discovery``, only those within a robot's detection radius: the others are hidden).
 
     ## Episode End
 
@@ -170,7 +171,9 @@ class MRTAParallelEnv(ParallelEnv):
     inspected it: after failures or retirements), or when no robot is left in play (every
     agent terminates). ``metrics()["end_reason"]`` says which: ``"complete"``, ``"expired"``
     (every task complete or expired, some expired), ``"stranded"``
-    (``stranded_by``: ``"failures"``, ``"retirements"`` or both), ``"truncated"``.
+    (``stranded_by``: ``"failures"``, ``"retirements"`` or both), ``"truncated"``, or, with
+    ``discovery`` (tasks hidden until a robot comes within range; free robots explore),
+    ``"undiscovered"``: the search of the coverage grid was exhausted with tasks never found.
     A robot whose controller terminates (it is free and can inspect no task on the board and
     no more tasks will arrive, or the allocator retired it with :meth:`retire`) is out of
     play and its clock stops. ``agent_set="shrinking"`` (default): it terminates alone and
@@ -498,7 +501,8 @@ class MRTAParallelEnv(ParallelEnv):
     def retire(self, agent: str) -> None:
         """Terminate a free robot's controller (its schedule is done): it is out of play at
         the next step (with ``agent_set="shrinking"`` it leaves ``agents`` there) and its
-        clock stops now."""
+        clock stops now. With ``discovery``, while tasks are hidden the request is declined
+        and the robot keeps exploring."""
         i = self._robot(agent)
         try:
             self.world.retire(i)

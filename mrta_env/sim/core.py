@@ -71,6 +71,7 @@ from ..config import EnvConfig, TaskSpec
 from .accounts import RobotAccounts
 from .arrivals import make_arrivals
 from .coordination import Coordination, make_coordination
+from .discovery import Discovery
 from .faults import FaultClock
 from .guards import InvariantError
 from .messages import MessageKind
@@ -185,6 +186,10 @@ class World(ABC):
         # s: the earliest deadline of a task on the board (inf: none, or deadlines.expired
         # is "penalty", where tasks do not leave the board)
         self.next_expiry = math.inf
+        # discovery.enabled: the hidden tasks and the coverage grid (None: every task is
+        # known when it arrives)
+        self.discovery = (Discovery(cfg, self.capacity, self.scenario.reach)
+                          if cfg.discovery.enabled else None)
         self._ready = True
         self.time = 0.0
         self._start()
@@ -318,7 +323,8 @@ class World(ABC):
         play that have not inspected it, after failures or retirements) and no more will
         arrive, or every robot is out of play."""
         in_play = np.count_nonzero(self.alive)
-        if math.isinf(self.arrivals.next_time):  # no more tasks will arrive
+        if math.isinf(self.arrivals.next_time) and not self.searching:
+            # no more tasks will arrive, and none is hidden that exploring may still find
             board = self.board
             if not board.n_active:
                 return True
@@ -334,8 +340,12 @@ class World(ABC):
         """How the episode stands: ``"complete"`` (every task arrived and is complete),
         ``"expired"`` (every task arrived and is complete or expired, some expired),
         ``"stranded"`` (finished with tasks left, see :attr:`finished`), ``"truncated"``
-        (the clock reached ``max_time`` with work left) or ``"running"``."""
+        (the clock reached ``max_time`` with work left), ``"undiscovered"`` (finished with
+        tasks that exploring never found, see :mod:`mrta_env.sim.discovery`) or
+        ``"running"``."""
         if self.finished:
+            if self.discovery is not None and self.discovery.n_hidden:
+                return "undiscovered"
             done = not self.board.n_active and math.isinf(self.arrivals.next_time)
             if done and np.count_nonzero(self.board.expired):
                 return "expired"
@@ -369,6 +379,25 @@ class World(ABC):
         late = driving & self.board.complete[np.maximum(self.task, 0)]
         out[late] += self.accounts.distance[late] - self._claimed_at[late]
         return out
+
+    @property
+    def searching(self) -> bool:
+        """Discovery: some task is hidden and the search for it is not exhausted (False
+        without discovery)."""
+        d = self.discovery
+        return d is not None and d.n_hidden > 0 and not d.exhausted
+
+    @property
+    def exploring(self) -> bool:
+        """Discovery: free robots explore (ideal mode: a task is hidden that the search may
+        find, or more tasks will arrive; distributed mode: until the search is exhausted or
+        the episode ends, since no robot can know that nothing is left to find)."""
+        d = self.discovery
+        if d is None or d.exhausted:
+            return False
+        if self.coordination.distributed:  # a robot cannot know that nothing is hidden
+            return True
+        return d.n_hidden > 0 or not math.isinf(self.arrivals.next_time)
 
     @property
     def truncated(self) -> bool:
@@ -433,12 +462,16 @@ class World(ABC):
     def retire(self, robot: int) -> None:
         """Terminate a free robot's controller: it leaves play and its clock stops. A motion
         model may defer it (a physical robot still backing off from the task it just
-        inspected first finishes backing off)."""
+        inspected first finishes backing off). With discovery, while tasks are hidden and the
+        search goes on (:attr:`searching`), the request is declined: the robot keeps
+        exploring (an allocator asks again at a later decision)."""
         if self.status[robot] == RETIRED:
             return
         if self.status[robot] != FREE:
             raise AllocationRuleError(f"robot {robot} cannot retire while it holds task "
                                       f"{self.task[robot]}")
+        if self.searching:  # discovery: tasks are hidden; it keeps exploring
+            return
         if self._defer_retire(robot):
             self.retire_pending[robot] = True
             return
@@ -513,21 +546,66 @@ class World(ABC):
     def _arrive(self) -> None:
         """Add the tasks due now to the board (the coordination mode announces them)."""
         active_xy = self.board.xy[self.board.active]
+        if self.discovery is not None and self.discovery.n_hidden:  # hidden tasks take room
+            active_xy = np.vstack([active_xy, self.discovery.hidden_xy()])
         new = []
         for task_id, spec in self.arrivals.pop_due(self.time + 1e-9, active_xy):
+            if self.discovery is not None:  # hidden until a robot finds it (_discover)
+                self.discovery.hide(task_id, spec, self.time)
+                continue
             self.board.add(task_id, spec, self.time, self._deadline_of(spec))
             self._log("arrival", -1, task_id)
             new.append(task_id)
         if new and self.time > 0:
             self.coordination.on_arrivals(self, np.array(new))
 
-    def _deadline_of(self, spec: TaskSpec) -> float:
-        """The absolute deadline (s) of a task arriving now (inf: none); with
-        ``deadlines.expired="remove"`` it may bring :attr:`next_expiry` forward."""
+    def _survey(self, before: np.ndarray, after: np.ndarray, slack: float = 1e-9) -> None:
+        """Discovery: the robots moved in a straight line from ``before`` to ``after`` (m, 2)
+        m since the last instant: the coverage grid counts the cells they passed (in the
+        distributed mode each robot's own grid also those near the poses it heard), then
+        :meth:`_discover`. Called by the motion models after the arrivals of an instant."""
+        d = self.discovery
+        d.visit(before, after, self.alive, self.time)
+        if self.coordination.distributed:
+            d.hear(self.radio.known_pose, self.radio.known_time)
+        self._discover(slack)
+
+    def explore_targets(self, robots: np.ndarray) -> dict[int, np.ndarray]:
+        """Discovery: the coverage target (2,) m of each explorer of ``robots`` (free robot
+        indices), chosen from its own GPS position (distributed: from its own grid and the
+        teammates' poses it heard); empty when nobody explores."""
+        if self.discovery is None or not self.exploring or not len(robots):
+            return {}
+        mates = self.radio.known_pose if self.coordination.distributed else None
+        return self.discovery.targets(robots, self.gps[:, :2], mates)
+
+    def _discover(self, slack: float = 1e-9) -> None:
+        """Discovery: the hidden tasks within a robot's radius (+ ``slack`` m) of its true
+        position now are discovered, in task order: a ``discovery`` event (the nearest
+        robot), then the task arrives on the board (``arrival``) and the coordination mode
+        hears of it (distributed: the finder knows it and broadcasts its ``TASK``). Called by
+        the motion models after the arrivals of an instant."""
+        d = self.discovery
+        if d is None or not d.n_hidden:
+            return
+        for task, robot in d.found(self.true_pose()[0], self.alive, slack):
+            spec = d.reveal(task, robot, self.time)
+            self._log("discovery", robot, task)
+            self.board.add(task, spec, self.time,
+                           self._deadline_of(spec, float(d.arrived_at[task])))
+            self._log("arrival", -1, task)
+            self.coordination.on_discovery(self, robot, task)
+
+    def _deadline_of(self, spec: TaskSpec, arrived: float | None = None) -> float:
+        """The absolute deadline (s) of a task put on the board now (inf: none) that arrived
+        at ``arrived`` (s; None: now); with ``deadlines.expired="remove"`` it may bring
+        :attr:`next_expiry` forward."""
         if spec.deadline is None:
             return math.inf
         rules = self.cfg.deadlines
-        deadline = spec.deadline + (self.time if rules.reference == "arrival" else 0.0)
+        base = {"arrival": self.time if arrived is None else arrived,
+                "discovery": self.time}.get(rules.reference, 0.0)
+        deadline = spec.deadline + base
         if rules.expired == "remove":
             self.next_expiry = min(self.next_expiry, deadline)
         return deadline
@@ -686,7 +764,7 @@ class World(ABC):
         that the task list is really done, since it may have missed announcements, so it
         keeps going until the team is done)."""
         if (not self.auto_retire or not self.coordination.retires_useless()
-                or not math.isinf(self.arrivals.next_time)):
+                or not math.isinf(self.arrivals.next_time) or self.searching):
             return
         free = self.free.nonzero()[0]
         if not len(free):

@@ -20,6 +20,9 @@ the same seeds) with the kind's extra columns, in ``scenarios/KIND/`` (``mrta ma
 - ``deadlines``: priorities as above and an absolute ``deadline`` drawn uniformly in
   ``[DEADLINE_MIN, DEADLINE_MIN + DEADLINE_PER_TASK * n]`` s for a world of n tasks
   (60 .. 300 s for 24 tasks), rounded to 0.1 s; run with ``objective="missed_weighted"``.
+- ``discovery``: the thesis worlds as they are (every task present from t = 0), run with
+  ``discovery={"enabled": True}`` (:data:`SCENARIO_SETTINGS`): each task hidden until a
+  robot comes within the default 2 m detection radius; ``objective="makespan"``.
 
 - ``heterogeneous``: each task requires a sensor type drawn from :data:`SENSOR_DRAW` (none
   with probability 1/2, ``camera`` 1/4, ``thermal`` 1/4) and a total ``confidence``: a task
@@ -49,9 +52,9 @@ from ..sim.placement import sample_tasks
 from ..sim.taskfile import read_task_file, write_task_file
 
 __all__ = ["DEADLINE_MIN", "DEADLINE_PER_TASK", "HETEROGENEOUS_TEAM", "PRIORITY_LEVELS",
-           "SCENARIOS", "SENSOR_DRAW", "SHIPPED_DIR", "SHIPPED_SEED", "TIERS", "WORLDS_PER_TIER",
-           "find_worlds", "generate_worlds", "names", "parse_world_name", "path",
-           "scenario_dir", "scenario_team", "world_name"]
+           "SCENARIOS", "SCENARIO_SETTINGS", "SENSOR_DRAW", "SHIPPED_DIR", "SHIPPED_SEED",
+           "TIERS", "WORLDS_PER_TIER", "find_worlds", "generate_worlds", "names",
+           "parse_world_name", "path", "scenario_dir", "scenario_team", "world_name"]
 
 TIERS = (6, 12, 18, 24)
 WORLDS_PER_TIER = 10
@@ -61,7 +64,10 @@ _NAME = re.compile(r"^t(\d+)_w(\d+)\.csv$")
 
 # the kinds of world of the scenario suite -> the objective they are run with
 SCENARIOS: dict[str, str] = {"thesis": "makespan", "priorities": "weighted_completion",
-                             "deadlines": "missed_weighted", "heterogeneous": "makespan"}
+                             "deadlines": "missed_weighted", "heterogeneous": "makespan",
+                             "discovery": "makespan"}
+# the settings beyond the task file that a kind's worlds are run with (EnvConfig keys)
+SCENARIO_SETTINGS: dict[str, dict] = {"discovery": {"discovery": {"enabled": True}}}
 PRIORITY_LEVELS = (1.0, 2.0, 4.0)
 DEADLINE_MIN = 60.0  # s
 DEADLINE_PER_TASK = 10.0  # s per task of the world
@@ -98,7 +104,7 @@ def scenario_dir(kind: str) -> Path:
 
 def _scenario_tasks(tasks: list, kind: str, seed: int, n: int, k: int) -> list:
     """``tasks`` (TaskSpecs) with the columns of scenario ``kind`` (see the module docstring)."""
-    if kind == "thesis":
+    if kind not in _SCENARIO_CODE:  # no columns of its own (discovery: a setting)
         return tasks
     from dataclasses import replace
 
