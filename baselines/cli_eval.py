@@ -452,14 +452,17 @@ def add_scenarios(sub: argparse._SubParsersAction) -> None:
     from .scenarios import ALLOCATORS, KINDS
 
     sc = sub.add_parser("scenarios", help="the scenario suite: every allocator, priority-aware "
-                        "and blind, on the priority, deadline and heterogeneous worlds",
+                        "and blind, on the priority, deadline, heterogeneous and discovery "
+                        "worlds",
                         description="Run every allocator (and its priority-blind version, "
                         "NAME[priority_aware=False]) on the shipped worlds of each scenario "
                         "kind with its objective (priorities: weighted_completion; deadlines: "
                         "missed_weighted; heterogeneous: makespan, with a team of mixed "
-                        "speeds and sensor types, aware only); allocators that do not "
-                        "handle a kind are recorded as refused. Writes scenario_runs.csv, "
-                        "scenario_report.md and scenario_objectives.png into --out.")
+                        "speeds and sensor types, aware only; discovery: makespan, every "
+                        "task hidden until a robot finds it, aware only); allocators that "
+                        "do not handle a kind are recorded as refused. Writes "
+                        "scenario_runs.csv, scenario_report.md and scenario_objectives.png "
+                        "into --out.")
     sc.add_argument("--kinds", type=_typed(_kinds), default=tuple(KINDS),
                     help=f"scenario kinds (default {','.join(KINDS)})")
     sc.add_argument("--policies", type=_typed(lambda t: parse_name_list(t, ALLOCATORS)),
