@@ -303,7 +303,8 @@ def _one_variant_section(rows: Sequence[dict[str, Any]], kind: str) -> list[str]
 
 
 def figure(rows: Sequence[dict[str, Any]], path: Path) -> Path:
-    """One PNG: per kind, each allocator's mean metric, aware and blind side by side."""
+    """One PNG: per kind, each allocator's mean metric, aware and blind side by side (aware
+    alone for a kind that runs only that variant)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -313,9 +314,10 @@ def figure(rows: Sequence[dict[str, Any]], path: Path) -> Path:
     fig, axes = plt.subplots(1, len(kinds), figsize=(6 * len(kinds), 4), squeeze=False)
     for ax, kind in zip(axes[0], kinds):
         metric, unit = METRIC[kind]
-        draw_bars(ax, group_means(rows, kind, metric, lambda r: r["variant"]),
-                  VARIANTS, ("priority-aware", "priority-blind"), f"{kind}: {metric}",
-                  f"mean {metric} ({unit})")
+        shown = KINDS[kind].variants  # a kind run aware only has no blind bars
+        draw_bars(ax, group_means(rows, kind, metric, lambda r: r["variant"]), shown,
+                  [{"aware": "priority-aware", "blind": "priority-blind"}[v] for v in shown],
+                  f"{kind}: {metric}", f"mean {metric} ({unit})")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
