@@ -218,22 +218,11 @@ class Radio:
                   copies: int = 1) -> None:
         """Count ``copies`` broadcasts of a message of ``kind`` (with an empty tail, if its
         kind has one) from robot ``sender`` to the ``alive`` robots (bool mask, m)."""
-        if not isinstance(kind, MessageKind):
-            raise ValueError(f"a message kind must be a declared MessageKind, got {kind!r}")
-        if not 0 <= sender < self.m:
-            raise ValueError(f"sender {sender} is not a robot index in [0, {self.m})")
-        if isinstance(copies, bool) or not isinstance(copies, numbers.Integral) or copies < 0:
-            raise ValueError(f"copies must be a whole number >= 0, got {copies!r}")
-        copies = int(copies)
+        copies = self._checked(kind, sender, copies)
         if copies == 0:
             return
         if self._ideal:  # nothing is lost and nothing drawn: counted when the counts are read
-            mask = np.asarray(alive, dtype=bool)
-            key = mask.tobytes()
-            if key not in self._said_alive:
-                self._said_alive[key] = mask.copy()
-            entry = (kind.name, kind.size(), int(sender), key)
-            self._said[entry] = self._said.get(entry, 0) + copies
+            self._say(kind, sender, copies, *self._receivers_key(alive))
             return
         senders = np.array([sender])
         self._count(kind.name, kind.size(), senders, self._receivers(senders, alive), copies)
@@ -247,23 +236,37 @@ class Radio:
             for kind, sender, copies in messages:
                 self.broadcast(kind, sender, alive, copies)
             return
-        mask = np.asarray(alive, dtype=bool)
-        key = mask.tobytes()
-        said, m = self._said, self.m
+        mask, key = self._receivers_key(alive)
         for kind, sender, copies in messages:
-            if not isinstance(kind, MessageKind):
-                raise ValueError(f"a message kind must be a declared MessageKind, got {kind!r}")
-            if not 0 <= sender < m:
-                raise ValueError(f"sender {sender} is not a robot index in [0, {m})")
-            if isinstance(copies, bool) or not isinstance(copies, numbers.Integral) \
-                    or copies < 0:
-                raise ValueError(f"copies must be a whole number >= 0, got {copies!r}")
-            if not copies:
-                continue
-            if key not in self._said_alive:
-                self._said_alive[key] = mask.copy()
-            entry = (kind.name, kind.size(), int(sender), key)
-            said[entry] = said.get(entry, 0) + int(copies)
+            copies = self._checked(kind, sender, copies)
+            if copies:
+                self._say(kind, sender, copies, mask, key)
+
+    def _checked(self, kind: MessageKind, sender: int, copies: int) -> int:
+        """``copies`` as an int, after refusing a kind that is not declared, a sender that is
+        not a robot index and a count that is not a whole number >= 0 (ValueError)."""
+        if not isinstance(kind, MessageKind):
+            raise ValueError(f"a message kind must be a declared MessageKind, got {kind!r}")
+        if not 0 <= sender < self.m:
+            raise ValueError(f"sender {sender} is not a robot index in [0, {self.m})")
+        if isinstance(copies, bool) or not isinstance(copies, numbers.Integral) or copies < 0:
+            raise ValueError(f"copies must be a whole number >= 0, got {copies!r}")
+        return int(copies)
+
+    @staticmethod
+    def _receivers_key(alive: np.ndarray) -> tuple[np.ndarray, bytes]:
+        """The ``alive`` mask (bool, m) and its bytes, the key of :attr:`_said`."""
+        mask = np.asarray(alive, dtype=bool)
+        return mask, mask.tobytes()
+
+    def _say(self, kind: MessageKind, sender: int, copies: int, mask: np.ndarray,
+             key: bytes) -> None:
+        """Hold back ``copies`` (> 0) messages of ``kind`` from ``sender`` to the robots of
+        ``mask`` (an ideal radio: added to the counts when they are read)."""
+        if key not in self._said_alive:
+            self._said_alive[key] = mask.copy()
+        entry = (kind.name, kind.size(), int(sender), key)
+        self._said[entry] = self._said.get(entry, 0) + copies
 
     @property
     def ideal(self) -> bool:
