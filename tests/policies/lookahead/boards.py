@@ -1,5 +1,6 @@
 """Planning states and worlds for the look-ahead tests: a small one by hand on a line, random
-ones with robots busy, idle and out of play, and random task lists for whole episodes."""
+ones with robots busy, idle and out of play, random task lists for whole episodes, and an
+episode run by hand with every decision checked."""
 
 from __future__ import annotations
 
@@ -7,8 +8,29 @@ import math
 
 import numpy as np
 
+import policies
 from mrta_env.sim.placement import sample_tasks
 from policies.lookahead.plan import PlanState
+from policies.rollout import apply_decision, with_boards
+
+
+def checked_episode(env, allocator, seed: int) -> tuple[dict, list]:
+    """Run ``allocator``'s episode in ``env`` by hand from ``seed``, asserting at every
+    decision that no two robots claim one task and that no action is masked; returns the
+    metrics and every decision."""
+    obs, infos = env.reset(seed=seed)
+    allocator.reset(policies.TeamSpec.from_env(env), seed=seed)
+    decisions = []
+    while env.agents:
+        infos = with_boards(env, infos)
+        decision = allocator.decide(obs, infos)
+        claimed = [a - 1 for a in decision.actions.values() if a > 0]
+        assert len(claimed) == len(set(claimed)), "two robots claimed one task"
+        for agent, action in decision.actions.items():
+            assert obs[agent]["action_mask"][action] == 1, f"{agent} took masked {action}"
+        decisions.append(decision)
+        obs, _, _, _, infos = apply_decision(env, decision)
+    return env.metrics(), decisions
 
 
 def line_state(need: list[int] | None = None) -> PlanState:

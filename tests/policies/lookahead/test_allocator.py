@@ -14,7 +14,9 @@ from policies.common.snapshot import snapshot
 from policies.lookahead import LookaheadAllocator
 from policies.lookahead.allocator import crosses, uncrossed
 from policies.lookahead.plan import execute, greedy_completion, plan_state
-from policies.rollout import apply_decision, with_boards
+from policies.rollout import with_boards
+
+from .boards import checked_episode
 
 
 def _env(allocator, robots=5, world="t06_w00", motion="kinematic", **config):
@@ -26,20 +28,7 @@ def _env(allocator, robots=5, world="t06_w00", motion="kinematic", **config):
 def _episode(allocator, robots=5, world="t06_w00", seed=3, **config):
     """Run an episode by hand, checking every decision against the masks; returns the
     metrics and every decision."""
-    env = _env(allocator, robots, world, **config)
-    obs, infos = env.reset(seed=seed)
-    allocator.reset(policies.TeamSpec.from_env(env), seed=seed)
-    decisions = []
-    while env.agents:
-        infos = with_boards(env, infos)
-        decision = allocator.decide(obs, infos)
-        claimed = [a - 1 for a in decision.actions.values() if a > 0]
-        assert len(claimed) == len(set(claimed)), "two robots claimed one task"
-        for agent, action in decision.actions.items():
-            assert obs[agent]["action_mask"][action] == 1, f"{agent} took masked {action}"
-        decisions.append(decision)
-        obs, _, _, _, infos = apply_decision(env, decision)
-    return env.metrics(), decisions
+    return checked_episode(_env(allocator, robots, world, **config), allocator, seed)
 
 
 def test_never_masked_and_beats_greedy_in_the_kinematic_model():

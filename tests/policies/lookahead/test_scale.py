@@ -18,9 +18,8 @@ from policies.lookahead.anneal import Work, anneal, plan_units
 from policies.lookahead.build import greedy_plan, hungarian_plan
 from policies.lookahead.plan import Distances, PlanState, execute, plan_state
 from policies.lookahead.repair import is_valid, repair_plan
-from policies.rollout import apply_decision, with_boards
 
-from .boards import random_state, random_tasks
+from .boards import checked_episode, random_state, random_tasks
 
 
 def _state(seed=0, m=12, n=10):
@@ -194,19 +193,8 @@ def _episode(name, robots=30, tasks=24, arena=20.0, seed=1):
     env = policies.make_env(allocator, num_robots=robots, motion="kinematic",
                             tasks=random_tasks(tasks, arena, seed),
                             arena={"width": arena, "height": arena})
-    obs, infos = env.reset(seed=seed)
-    allocator.reset(policies.TeamSpec.from_env(env), seed=seed)
-    decisions = []
-    while env.agents:
-        infos = with_boards(env, infos)
-        decision = allocator.decide(obs, infos)
-        claimed = [a - 1 for a in decision.actions.values() if a > 0]
-        assert len(claimed) == len(set(claimed)), "two robots claimed one task"
-        for agent, action in decision.actions.items():
-            assert obs[agent]["action_mask"][action] == 1, f"{agent} took masked {action}"
-        decisions.append(decision)
-        obs, _, _, _, infos = apply_decision(env, decision)
-    return env.metrics(), decisions, allocator
+    metrics, decisions = checked_episode(env, allocator, seed)
+    return metrics, decisions, allocator
 
 
 # rollout_limit=0: the construction and repair of large boards on this small one
