@@ -286,10 +286,27 @@ class EnvConfig:
               "(the distributed protocols assume that every robot may inspect every task)")
 
     def _check_discovery(self) -> None:
-        """Deadlines counted from the discovery need discovery."""
+        """Deadlines counted from the discovery need discovery; the detection ranges name
+        known sensor types, and a given cell is seen whole by the team's shortest radius."""
         check(self.deadlines.reference != "discovery" or self.discovery.enabled,
               "deadlines.reference='discovery' needs discovery.enabled=True (no task is "
               "discovered otherwise)")
+        known = self.team.confidence_table()
+        for name, _ in self.discovery.ranges or ():
+            check(name in known, f"discovery.ranges names an unknown sensor type {name!r}; "
+                  f"known: {', '.join(sorted(known))} (team.sensor_types adds types)")
+        if self.discovery.cell is not None:
+            near = min(self.detection_radii)
+            check(self.discovery.cell < near * 2 ** 0.5,
+                  f"discovery.cell ({self.discovery.cell} m) must be below the team's shortest "
+                  f"detection radius * sqrt(2) ({near * 2 ** 0.5:.4g} m): a robot at a cell's "
+                  "centroid must see the whole cell")
+
+    @property
+    def detection_radii(self) -> tuple[float, ...]:
+        """Each robot's detection radius (m): the longest ``discovery.ranges`` entry among
+        its sensor types (``team.sensors``), else ``discovery.radius``."""
+        return self.discovery.robot_radii(self.team.robot_sensors(self.num_robots))
 
     def _check_inputs(self) -> None:
         """The task source and the start poses (m, m, rad)."""

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 from .checks import check, finite, non_negative, positive
@@ -83,13 +85,22 @@ class DiscoveryConfig:
     a shared coverage grid of square cells of side at most ``cell`` (m; None: the radius),
     going to the nearest unvisited cell centroid; a cell is visited when a robot comes
     within ``radius - half diagonal`` of its centroid, so that everything in it was within
-    range (``cell`` must be below ``radius * sqrt(2)``). ``coverage_period`` (s): the
-    interval of the coverage series in the metrics. See :mod:`mrta_env.sim.discovery`."""
+    range (``cell`` must be below ``radius * sqrt(2)``, checked with the whole config).
+    ``coverage_period`` (s): the interval of the coverage series in the metrics. See
+    :mod:`mrta_env.sim.discovery`.
+
+    ``ranges``: a detection range (m) per sensor type, e.g. ``{"camera": 2.0, "thermal":
+    3.5}`` (None: every type sees ``radius``; a type it does not name sees ``radius``). A
+    robot detects with the longest range of the sensor types it carries (``team.sensors``;
+    a Corobot carries the camera). Cells are then of side at most the team's shortest
+    detection radius (unless ``cell`` is given, below that radius * sqrt(2)), and a cell is
+    visited when a robot comes within its own radius - half diagonal of the centroid."""
 
     enabled: bool = False
     radius: float = 2.0
     cell: float | None = None
     coverage_period: float = 10.0
+    ranges: Mapping[str, float] | tuple[tuple[str, float], ...] | None = None
 
     def __post_init__(self) -> None:
         check(isinstance(self.enabled, bool),
@@ -99,17 +110,36 @@ class DiscoveryConfig:
         if self.cell is not None:
             finite("discovery.cell", self.cell)
             positive("discovery.cell", self.cell)
-            check(self.cell < self.radius * 2 ** 0.5,
-                  f"discovery.cell ({self.cell} m) must be below discovery.radius * sqrt(2) "
-                  f"({self.radius * 2 ** 0.5:.4g} m): a robot at a cell's centroid must see "
-                  "the whole cell")
         finite("discovery.coverage_period", self.coverage_period)
         positive("discovery.coverage_period", self.coverage_period)
+        if self.ranges is not None:
+            raw = self.ranges
+            check(isinstance(raw, Mapping) or (isinstance(raw, tuple) and all(
+                isinstance(p, tuple) and len(p) == 2 for p in raw)),
+                  f"discovery.ranges must map sensor type names to ranges in m, got {raw!r}")
+            pairs = dict(raw.items() if isinstance(raw, Mapping) else raw)
+            for name, reach in pairs.items():
+                check_sensor_name("discovery.ranges key", name)
+                check(isinstance(reach, (int, float)) and not isinstance(reach, bool)
+                      and math.isfinite(reach) and reach > 0,
+                      f"discovery.ranges[{name!r}] must be a finite range > 0 m, got "
+                      f"{reach!r}")
+            # kept as sorted (name, range) pairs: hashable, like the rest of the config
+            object.__setattr__(self, "ranges", tuple(sorted(
+                (k, float(v)) for k, v in pairs.items())))
 
-    @property
-    def cell_side(self) -> float:
-        """The largest cell side (m) of the coverage grid."""
-        return self.radius if self.cell is None else self.cell
+    def robot_radii(self, kits: tuple[tuple[str, ...], ...]) -> tuple[float, ...]:
+        """Each robot's detection radius (m) for its sensor types ``kits``: the longest
+        range among them (``ranges``, else ``radius``)."""
+        table = dict(self.ranges or ())
+        return tuple(max(table.get(t, self.radius) for t in kit) for kit in kits)
+
+    def cell_side(self, radii: tuple[float, ...] | None = None) -> float:
+        """The largest cell side (m) of the coverage grid for a team of detection ``radii``
+        (m; None: every robot sees ``radius``): ``cell``, else the shortest radius."""
+        if self.cell is not None:
+            return self.cell
+        return self.radius if not radii else min(radii)
 
 
 @dataclass(frozen=True)

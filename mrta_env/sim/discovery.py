@@ -1,21 +1,22 @@
 """Tasks found by exploring (``discovery.enabled``): the hidden tasks, the detection rule and
 the shared coverage grid that free robots explore.
 
-**Hidden tasks.** A task that has arrived (by the arrival process) is hidden: it is not on
-the board, so no observation, mask, info or allocator sees it. It is *discovered* at the first
+**Hidden tasks.** A task that has arrived (by the arrival process) is hidden: it is not on the
+board, so no observation, mask, info or allocator sees it. It is *discovered* at the first
 instant some robot in play is within its detection radius of the task's centroid
-(:func:`detection_radii`: one radius, ``discovery.radius``, per robot for now; the hook where
-per-sensor radii go). The world then logs ``discovery`` (that robot: the nearest, ties to the
-lower index) and puts the task on the board (``arrival``). The kinematic model finds the exact
-instant (:meth:`Discovery.first_contact`: where a straight leg enters the detection disc), the
-physics model the first control tick at or after it.
+(:func:`detection_radii`: ``discovery.radius``, or per sensor type ``discovery.ranges``, a
+robot seeing with the longest range among the sensor types it carries). The world then logs
+``discovery`` (that robot: the nearest, ties to the lower index) and puts the task on the board
+(``arrival``). The kinematic model finds the exact instant (:meth:`Discovery.first_contact`:
+where a straight leg enters the detection disc), the physics model the first control tick at or
+after it.
 
 **Coverage.** The arena is cut into ``nx x ny`` equal square-ish cells of side at most
-``discovery.cell`` (default: the radius). A cell is *visited* when a robot in play comes
-within ``tolerance = radius - half diagonal`` of its centroid; everything in the cell was then
-within the robot's radius, so every task in a visited cell that had arrived by then is
-discovered. Cells whose centroid no robot can reach (:mod:`mrta_env.sim.reach`: too near a
-wall or obstacle) are left out of the grid.
+``discovery.cell`` (default: the team's shortest detection radius). A cell is *visited* when a
+robot in play comes within ``tolerance = its radius - half diagonal`` of its centroid;
+everything in the cell was then within the robot's radius, so every task in a visited cell
+that had arrived by then is discovered. Cells whose centroid no robot can reach
+(:mod:`mrta_env.sim.reach`: too near a wall or obstacle) are left out of the grid.
 
 **Exploration** (:meth:`Discovery.targets`): in the ideal mode every free robot in play drives
 to the centroid
@@ -53,10 +54,9 @@ __all__ = ["Discovery", "detection_radii"]
 
 
 def detection_radii(cfg: EnvConfig) -> np.ndarray:
-    """(m,) m: each robot's detection radius. One radius for the team today
-    (``discovery.radius``); per-robot sensor types would give each robot its sensor's range
-    here."""
-    return np.full(cfg.num_robots, float(cfg.discovery.radius))
+    """(m,) m: each robot's detection radius, the longest range of its sensor types
+    (``discovery.ranges``, else ``discovery.radius``; :attr:`EnvConfig.detection_radii`)."""
+    return np.array(cfg.detection_radii, dtype=float)
 
 
 def grid_centroids(width: float, height: float, side: float
@@ -94,9 +94,10 @@ class Discovery:
 
     def __init__(self, cfg: EnvConfig, capacity: int, reach: Reachability) -> None:
         self.radii = detection_radii(cfg)
-        side = cfg.discovery.cell_side
+        side = cfg.discovery.cell_side(tuple(self.radii.tolist()))
         cells, sx, sy = grid_centroids(cfg.arena.width, cfg.arena.height, side)
-        self.tolerance = float(self.radii.min()) - 0.5 * math.hypot(sx, sy)
+        # (m,) m: a robot this near a cell's centroid has seen the whole cell
+        self.tolerance = self.radii - 0.5 * math.hypot(sx, sy)
         self.centroids = cells[reach.reachable(cells)] if len(cells) else cells
         self.period = float(cfg.discovery.coverage_period)
         k = len(self.centroids)
@@ -200,7 +201,8 @@ class Discovery:
         rows = np.flatnonzero(alive)
         if not len(rows) or not len(self.centroids):
             return
-        each = segment_distances(a[rows], b[rows], self.centroids) <= self.tolerance + 1e-9
+        each = (segment_distances(a[rows], b[rows], self.centroids)
+                <= self.tolerance[rows, None] + 1e-9)
         if self.known is not None:
             self.known[rows] |= each
         near = each.any(axis=0)
@@ -235,7 +237,7 @@ class Discovery:
         for r, j in zip(*np.nonzero(new)):
             x, y = known_pose[r, j, 0], known_pose[r, j, 1]
             self.known[r] |= np.hypot(self.centroids[:, 0] - x,
-                                      self.centroids[:, 1] - y) <= self.tolerance + 1e-9
+                                      self.centroids[:, 1] - y) <= self.tolerance[j] + 1e-9
 
     def targets(self, robots: np.ndarray, xy: np.ndarray,
                 mates: np.ndarray | None = None) -> dict[int, np.ndarray]:

@@ -5,6 +5,7 @@ refused by name."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -48,6 +49,39 @@ def test_a_robot_discovers_a_task_within_the_radius_and_not_beyond(motion, offse
     assert (("discovery", 0, 0, 0.0) in kinds) is found
     assert bool(world.board.arrived[0]) is found  # on the board only once discovered
     assert world.discovery.n_hidden == (0 if found else 1)
+
+
+@pytest.mark.parametrize("motion", ["kinematic", "physics"])
+@pytest.mark.parametrize("kit, distance, found", [
+    (("thermal",), 3.4, True), (("thermal",), 3.6, False),  # thermal's own range, 3.5 m
+    (("camera",), 2.1, False),  # the camera keeps discovery.radius, 2 m
+    (("camera", "thermal"), 3.4, True),  # a robot sees with its longest range
+    (("sonar",), 1.9, True), (("sonar",), 2.1, False),  # a type not in ranges: the radius
+])
+def test_the_detection_radius_is_the_range_of_the_robots_sensor_types(motion, kit, distance,
+                                                                      found):
+    ranges = {"thermal": 3.5}
+    task = TaskSpec(distance, 0.0, 1, confidence=0.25)  # within reach of any one sensor
+    world = _world([task], motion=motion, team={"sensors": [kit]},
+                   discovery={"enabled": True, "ranges": ranges})
+    assert world.discovery.radii.tolist() == [3.5 if "thermal" in kit else 2.0]
+    assert bool(world.board.arrived[0]) is found
+
+
+def test_cells_follow_the_teams_shortest_range_and_each_robot_its_own_tolerance():
+    cfg = make_config(motion="kinematic", tasks=[TaskSpec(5.0, 5.0, 1)], num_robots=2,
+                      start_poses=[(-9.0, -9.0, 0.0), (9.0, -9.0, 0.0)],
+                      team={"sensors": [("camera",), ("thermal",)]},
+                      discovery={"enabled": True, "ranges": {"camera": 1.5, "thermal": 4.0}})
+    assert cfg.detection_radii == (1.5, 4.0)
+    d = Discovery(cfg, 1, Reachability(cfg.arena, 0.3, [(0.0, 0.0)]))
+    side = math.hypot(20.0 / math.ceil(20.0 / 1.5), 20.0 / math.ceil(20.0 / 1.5))
+    assert d.tolerance.tolist() == pytest.approx([1.5 - side / 2, 4.0 - side / 2])
+    # robot 1 standing still at the origin visits the cells its own tolerance reaches
+    still = np.zeros((2, 2))
+    d.visit(still, still, np.array([False, True]), 1.0)
+    near = np.hypot(*d.centroids.T) <= d.tolerance[1] + 1e-9
+    assert np.array_equal(d.visited, near) and near.sum() > 4
 
 
 def test_a_hidden_task_is_not_on_the_board_masks_or_infos():
@@ -235,8 +269,9 @@ def test_a_search_is_exhausted_after_a_sweep_begun_after_the_last_arrival():
                       **ONE)
     d = Discovery(cfg, 2, Reachability(cfg.arena, cfg.robot.radius, [(0.0, 0.0)]))
     d.hide(0, cfg.tasks[0], 0.0)
-    cells = d.centroids
-    d.visit(cells, cells, np.ones(len(cells), dtype=bool), 50.0)  # every cell at once
+    for cell in d.centroids:  # the robot stands at every cell's centroid in turn
+        assert not d.exhausted
+        d.visit(cell[None], cell[None], np.ones(1, dtype=bool), 50.0)
     assert d.exhausted and d.n_hidden == 1 and d.coverage() == 1.0
     d.hide(1, cfg.tasks[0], 60.0)  # a later arrival begins a new sweep
     assert not d.exhausted and d.sweeps == 2 and not d.visited.any()
@@ -250,7 +285,8 @@ def test_the_grid_covers_the_arena_with_cells_no_larger_than_asked():
 
 FUZZ = ([(case, "kinematic", "ideal") for case in range(12)]
         + [(case, "kinematic", "distributed") for case in range(12, 16)]
-        + [(case, "physics", "ideal") for case in range(16, 18)])
+        + [(case, "physics", "ideal") for case in range(16, 18)]
+        + [(case, "kinematic", "ideal") for case in range(18, 22)])  # ranges per sensor type
 
 
 @pytest.mark.parametrize("case, motion, coordination", FUZZ)
@@ -275,9 +311,20 @@ def test_fuzz_every_discovery_episode_ends(case, motion, coordination):
             tasks.append(TaskSpec(x, y, int(rng.integers(1, robots + 1))))
     name = DECLARING[case % len(DECLARING)]
     limit = 5000.0 if motion == "kinematic" else 900.0
+    discovery, team = {"enabled": True, "radius": radius, "cell": cell}, {}
+    if case >= 18:  # each robot a random kit, each type a range of its own
+        types = ["camera", "thermal", "sonar"]
+        ranges = {t: float(rng.uniform(0.6, 4.0)) for t in types}
+        kits = [tuple(t for t in types if rng.random() < 0.5) or ("sonar",)
+                for _ in range(robots)]
+        near = min(max(ranges[t] for t in kit) for kit in kits)
+        discovery = {"enabled": True, "ranges": ranges, "cell": 0.9 * near}
+        team = {"sensors": kits}
+        # reachable by any kits: each distinct robot adds at least sonar's 0.25
+        tasks = [replace(t, confidence=0.25 * t.inspections) for t in tasks]
     m, _ = _rollout(name, num_robots=robots, tasks=tasks, start_poses=poses,
                     arena=arena, max_time=limit, motion=motion, coordination=coordination,
-                    discovery={"enabled": True, "radius": radius, "cell": cell})
+                    discovery=discovery, team=team)
     ends = ("complete", "undiscovered") + (("truncated",) if motion == "physics" else ())
     assert m["end_reason"] in ends, (m["end_reason"], name)
     assert m["time"] <= limit
@@ -292,6 +339,14 @@ def test_fuzz_every_discovery_episode_ends(case, motion, coordination):
     ({"discovery": {"enabled": True, "coverage_period": 0.0}}, "discovery.coverage_period"),
     ({"discovery": {"enabled": "yes"}}, "discovery.enabled"),
     ({"deadlines": {"reference": "discovery"}}, "deadlines.reference"),
+    ({"discovery": {"enabled": True, "ranges": {"thermal": 0.0}}}, "discovery.ranges"),
+    ({"discovery": {"enabled": True, "ranges": {"thermal": "far"}}}, "discovery.ranges"),
+    ({"discovery": {"enabled": True, "ranges": {"Thermal": 3.0}}}, "discovery.ranges"),
+    ({"discovery": {"enabled": True, "ranges": {"lidar": 3.0}}}, "discovery.ranges"),
+    ({"discovery": {"enabled": True, "ranges": [3.0]}}, "discovery.ranges"),
+    # the camera's range 1 m: cells of 2 m are not seen whole
+    ({"discovery": {"enabled": True, "cell": 2.0, "ranges": {"camera": 1.0}}},
+     "discovery.cell"),
 ])
 def test_bad_discovery_settings_are_refused_naming_the_field(settings, field):
     with pytest.raises(ConfigError, match=field.replace(".", r"\.")):
