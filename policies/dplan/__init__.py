@@ -10,14 +10,15 @@ label are its own, and lookahead's files stay as they are."""
 from ..common.messages import BID
 from ..spec import AllocatorSpec, Style
 from .allocator import DistributedPlanner
-from .messages import TEAMPLAN
+from .messages import INSPECTED, TEAMPLAN
 from .robot import PlannerRobot, dplan_robot
 
-__all__ = ["SPEC", "TEAMPLAN", "DistributedPlanner", "PlannerRobot"]
+__all__ = ["INSPECTED", "SPEC", "TEAMPLAN", "DistributedPlanner", "PlannerRobot"]
 
 SPEC = AllocatorSpec(
     name="dplan", kind="planner",
     summary="each robot plans with lookahead on its own belief and bids its next claim",
-    build=DistributedPlanner, robot=dplan_robot, messages=(BID, TEAMPLAN), retire="when_useless",
+    build=DistributedPlanner, robot=dplan_robot, messages=(BID, TEAMPLAN, INSPECTED),
+    retire="when_useless",
     style=Style("DP", "distributed look-ahead planner", "#56B4E9", "h"),  # lookahead's hue
 )

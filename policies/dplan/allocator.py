@@ -83,7 +83,10 @@ class DistributedPlanner(LookaheadAllocator):
     plan on the same board at the same instant plan alike; False: each robot's own
     generator), ``stall`` (bid windows after which a teammate believed free that does not
     claim the open task its plan starts with is planned around, see
-    :mod:`policies.dplan.robot`). ``retire`` as in lookahead (default
+    :mod:`policies.dplan.robot`), ``report_inspections`` (each robot also sends an
+    ``INSPECTED`` message, every task it has inspected, after each of its inspections and
+    with every bid, and its teammates add what their beliefs missed; False: the system's
+    ``PERFORMED`` reports only). ``retire`` as in lookahead (default
     ``"when_useless"``: the env retires a robot that can inspect nothing more)."""
 
     name = "dplan"
@@ -91,7 +94,8 @@ class DistributedPlanner(LookaheadAllocator):
     def __init__(self, *, robot_plan_iterations: int = 1000, robot_iterations: int = 300,
                  robot_work: int = 150_000, robot_rollout_limit: int = 500_000,
                  settle: float = 0.02, intent_ttl: float = 2.0, patience: float = 4.0,
-                 shared_draws: bool = True, stall: float = 8.0, **lookahead: Any) -> None:
+                 shared_draws: bool = True, stall: float = 8.0,
+                 report_inspections: bool = True, **lookahead: Any) -> None:
         super().__init__(**lookahead)
         self.robot_plan_iterations = _count("robot_plan_iterations", robot_plan_iterations)
         self.robot_iterations = _count("robot_iterations", robot_iterations)
@@ -105,6 +109,10 @@ class DistributedPlanner(LookaheadAllocator):
             raise ValueError(f"dplan option shared_draws must be True or False, got "
                              f"{shared_draws!r}")
         self.shared_draws = shared_draws
+        if not isinstance(report_inspections, bool):
+            raise ValueError(f"dplan option report_inspections must be True or False, got "
+                             f"{report_inspections!r}")
+        self.report_inspections = report_inspections
         if self.patience <= 0:
             raise ValueError("dplan option patience must be > 0 bid windows, got 0")
 
@@ -125,5 +133,6 @@ class DistributedPlanner(LookaheadAllocator):
                 f"robot_iterations={self.robot_iterations}, robot_work={self.robot_work}, "
                 f"robot_rollout_limit={self.robot_rollout_limit}, settle={self.settle!r}, "
                 f"intent_ttl={self.intent_ttl!r}, patience={self.patience!r}, "
-                f"shared_draws={self.shared_draws!r}, stall={self.stall!r}; "
+                f"shared_draws={self.shared_draws!r}, stall={self.stall!r}, "
+                f"report_inspections={self.report_inspections!r}; "
                 f"{super().__repr__()})")

@@ -1,4 +1,7 @@
-"""The distributed planner's own message: the team plan a robot acted on (``TEAMPLAN``).
+"""The distributed planner's own messages: the team plan a robot acted on (``TEAMPLAN``) and
+the tasks a robot has inspected (``INSPECTED``).
+
+``TEAMPLAN``:
 
 | field | wire | what |
 |-------|------|------|
@@ -10,17 +13,24 @@ A plan longer than one tail (255 values) goes out in parts, each with whole list
 consecutive robots (:func:`encode`); a part is applied on its own (:func:`decode`). Size:
 4 (header) + 4 + 1 + 2 per value. 20 robots with 96 planned inspections: 241 bytes.
 The claim the plan starts with goes out as a ``BID`` (:mod:`policies.common.messages`).
+
+``INSPECTED``: a uint16 tail, every task its sender has inspected (the latest
+:data:`TAIL_LIMIT` of them), so that a teammate that missed one of the sender's ``PERFORMED``
+reports learns of that inspection from the next ``INSPECTED`` it hears (:func:`inspected`).
+Size: 4 (header) + 1 + 2 per task.
 """
 
 from __future__ import annotations
 
 from mrta_env import Field, MessageKind
 
-__all__ = ["TAIL_LIMIT", "TEAMPLAN", "decode", "encode"]
+__all__ = ["INSPECTED", "TAIL_LIMIT", "TEAMPLAN", "decode", "encode", "inspected"]
 
 TEAMPLAN = MessageKind("TEAMPLAN", (Field("first", "uint16"), Field("robots", "uint16")),
                        tail=Field("tasks", "uint16"),
                        doc="a team plan: for robots first.., each list's length then its tasks")
+INSPECTED = MessageKind("INSPECTED", (), tail=Field("tasks", "uint16"),
+                        doc="every task the sender has inspected (repairs a lost PERFORMED)")
 TAIL_LIMIT = 255  # values a tail holds (its count is one byte)
 
 
@@ -60,3 +70,13 @@ def decode(payload: tuple, m: int, n: int) -> dict[int, list[int]]:
     if i != len(values):
         raise ValueError(f"a TEAMPLAN part has {len(values) - i} values after its lists")
     return out
+
+
+def inspected(payload: tuple, n: int) -> frozenset[int]:
+    """The tasks of a received ``INSPECTED`` payload (ValueError for one that names a task
+    outside ``n`` slots)."""
+    tasks = frozenset(int(j) for j in payload[0])
+    if any(not 0 <= j < n for j in tasks):
+        raise ValueError(f"an INSPECTED message names a task outside [0, {n}): "
+                         f"{sorted(tasks)}")
+    return tasks

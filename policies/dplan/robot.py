@@ -6,7 +6,10 @@ One robot's handlers, at every step it is woken for (a message, its timer, its o
 1. **What it heard.** A teammate's ``BID (task, value)`` is its announced next claim (the
    task its own plan starts with, ``value`` its distance to it, m), kept for
    ``intent_ttl`` bid windows while the teammate is believed free; an ``ACCEPT`` or a
-   ``PERFORMED`` from it ends it (the belief shows the claim). Everything else it knows is
+   ``PERFORMED`` from it ends it (the belief shows the claim). A teammate's ``INSPECTED``
+   lists every task it has inspected: what the robot's belief missed of them (a lost
+   ``PERFORMED``) is added to its board (:func:`with_reports`: the inspection, and the
+   task's remaining count, or its completion, that follows). Everything else it knows is
    its belief of the board (:class:`~policies.common.protocol.RobotView`): tasks it was
    told of, inspections it heard of, teammates' claims and last broadcast poses.
 2. **Its planning board** is that belief with every teammate's announced claim taken as
@@ -44,6 +47,14 @@ so within a bid window a robot sends at most ``window / control period`` bids; t
 A lost message costs what it costs any allocator: a teammate that missed a bid may claim the
 same task (a conflict the world resolves at the task), one that missed a claim plans as if
 the task were open until a pose broadcast (which carries the held task) says otherwise.
+**Reports** (``report_inspections``, on by default): a lost ``PERFORMED`` used to cost most:
+at loss 0.2 the teammates planned inspections already made, or of tasks already complete,
+until the announcer's next re-broadcast (on 20 of the shipped worlds with 10 robots, dplan
+took 95.7 s on average, 84.8 s with ``PERFORMED`` alone exempt from the loss, and about as
+before with ``BID``, ``TEAMPLAN``, ``ACCEPT`` or the poses exempt). So a robot also sends an
+``INSPECTED`` message listing every task it has inspected, right after each of its
+inspections (beside the ``PERFORMED``) and with every ``BID``: an inspection stays unknown
+to a teammate only while every one of these copies to it is lost.
 """
 
 from __future__ import annotations
@@ -65,9 +76,10 @@ from ..interface import TeamSpec
 from ..lookahead import LookaheadAllocator
 from ..lookahead.anneal import Work
 from .allocator import DistributedPlanner
-from .messages import TEAMPLAN, decode, encode
+from .messages import INSPECTED, TAIL_LIMIT, TEAMPLAN, decode, encode, inspected
 
-__all__ = ["BeliefPlanner", "Intent", "PlannerRobot", "dplan_robot", "planning_board"]
+__all__ = ["BeliefPlanner", "Intent", "PlannerRobot", "dplan_robot", "planning_board",
+           "with_reports"]
 
 
 @dataclass(frozen=True)
@@ -128,6 +140,30 @@ def planning_board(board: BoardView, me: int, intents: dict[int, Intent],
     return replace(board, status=status, task=task, assigned=assigned)
 
 
+def with_reports(board: BoardView, told: dict[int, frozenset[int]]) -> BoardView:
+    """``board`` (a belief) with the inspections the teammates reported (``told``:
+    teammate -> the tasks its ``INSPECTED`` messages listed) added: each is inspected by
+    its reporter, a task's remaining count is at most its required count less its known
+    inspectors, and a task with none remaining is complete (off the board, unheld)."""
+    inspected = np.asarray(board.inspected, dtype=bool)
+    rows = [(s, j) for s, tasks in told.items() for j in tasks if not inspected[s, j]]
+    if not rows:
+        return board
+    inspected = inspected.copy()
+    for s, j in rows:
+        inspected[s, j] = True
+    arrived = np.asarray(board.on_board) | np.asarray(board.complete)
+    remaining = np.where(arrived, np.minimum(
+        board.remaining, np.maximum(np.asarray(board.required) - inspected.sum(axis=0), 0)),
+        board.remaining)
+    done = arrived & (remaining == 0)
+    on_board = np.asarray(board.on_board) & ~done
+    complete = np.asarray(board.complete) | done
+    assigned = np.where(done, -1, board.assigned)
+    return replace(board, inspected=inspected, remaining=remaining, on_board=on_board,
+                   complete=complete, assigned=assigned)
+
+
 def _snapshot(agents: tuple[str, ...], board: BoardView, me: int, mask: np.ndarray
               ) -> Snapshot:
     """The planner's snapshot of a planning board: every robot believed in play reports;
@@ -166,6 +202,9 @@ class PlannerRobot(RobotProtocol):
         self.patience = config.patience
         self.shared_draws = config.shared_draws
         self.stall = config.stall
+        self.report = config.report_inspections
+        self.told: dict[int, frozenset[int]] = {}  # teammate -> the tasks it reported
+        self._reported = 0  # my inspections when I last sent INSPECTED
         self.skipped = 0  # the most stalls skipped at once
         self._waiting: dict[tuple[int, int], float] = {}  # (teammate, task) -> since (s)
         self._skips: set[tuple[int, int]] = set()  # (teammate, task) planned around
@@ -196,11 +235,34 @@ class PlannerRobot(RobotProtocol):
 
     # ----------------------------------------------------------------- the step
     def act(self, view: RobotView) -> RobotAct:
-        b = view.board
-        if int(b.status[self.index]) > Status.INSPECTING:
+        if int(view.board.status[self.index]) > Status.INSPECTING:
             return RobotAct(wake=math.inf)
         self._adopted_now = False
         self._hear(view)
+        if self.told:
+            board = with_reports(view.board, self.told)
+            if board is not view.board:
+                view = replace(view, board=board, mask=np.asarray(view.mask, dtype=bool)
+                               & np.asarray(board.on_board)
+                               & ~np.asarray(board.inspected[self.index], dtype=bool))
+        out = self._decide(view)
+        if self.report:
+            self._report(view, out)
+        return out
+
+    def _report(self, view: RobotView, out: RobotAct) -> None:
+        """Add my ``INSPECTED`` (every task I inspected) to ``out`` when I inspected
+        something since I last sent it, or when ``out`` carries a bid."""
+        mine = np.flatnonzero(view.board.inspected[self.index])
+        if len(mine) > self._reported or any(k is BID for k, _, _ in out.messages):
+            if len(mine):
+                out.messages.append((INSPECTED, (tuple(mine[-TAIL_LIMIT:].tolist()),),
+                                     None))
+            self._reported = len(mine)
+
+    def _decide(self, view: RobotView) -> RobotAct:
+        """The step's act on ``view`` (the belief with the teammates' reports)."""
+        b = view.board
         if not view.free:
             self.mine = None
             return RobotAct(wake=math.inf)  # woken again by its own inspection or refusal
@@ -271,6 +333,9 @@ class PlannerRobot(RobotProtocol):
                 self.intents.pop(msg.sender, None)
             elif msg.kind == TEAMPLAN.name and msg.sent > self._plan_time:
                 self._adopt(decode(msg.payload, self.m, len(view.mask)), msg.sent)
+            elif msg.kind == INSPECTED.name and msg.sender != self.index:
+                self.told[msg.sender] = self.told.get(msg.sender, frozenset()) \
+                    | inspected(msg.payload, len(view.mask))
         oldest = view.time - self.intent_ttl * view.bid_window - 1e-9
         status = np.asarray(view.board.status)
         self.intents = {s: it for s, it in self.intents.items()

@@ -10,6 +10,7 @@ import pytest
 import mrta_env
 import policies
 from policies.common.messages import BID
+from policies.dplan import INSPECTED
 from policies.dplan.robot import PlannerRobot
 
 # a small board (x m, y m, inspections): episodes of seconds
@@ -119,3 +120,29 @@ def test_every_robot_keeps_its_message_budget():
     policies.rollout(e, team, seed=0)
     assert max(team.peaks) <= min(team.budgets) and sum(team.held_back()) == 0
     assert all(r.work.units > 0 for r in team.robots)  # each robot planned by itself
+
+
+def test_inspection_reports_are_true_and_repair_what_the_loss_took(monkeypatch):
+    """Every INSPECTED a robot sends lists only inspections it made (the event log), and
+    under loss its teammates' planning boards learn inspections their beliefs missed."""
+    sent, repaired = [], []
+    act = PlannerRobot.act
+
+    def spy(self, view):
+        out = act(self, view)
+        sent.extend((self.index, view.time, set(p[0])) for k, p, _ in out.messages
+                    if k is INSPECTED)
+        belief = np.asarray(view.board.inspected, bool)  # the belief, before the reports
+        repaired.append(any(not belief[s, j] for s, ts in self.told.items() for j in ts))
+        return out
+
+    monkeypatch.setattr(PlannerRobot, "act", spy)
+    env, m = rollout("t12_w00", 5, radio={"loss": 0.4}, max_time=400.0)
+    done = {}
+    for e in env.world.events:
+        if e.kind == "inspection":
+            done.setdefault(e.robot, []).append((e.time, e.task))
+    assert sent and m["all_tasks_complete"]
+    for robot, time, tasks in sent:
+        assert tasks <= {j for t, j in done.get(robot, []) if t <= time + 1e-9}
+    assert any(repaired)

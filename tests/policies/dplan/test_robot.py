@@ -12,9 +12,9 @@ import pytest
 from mrta_env import BoardView, Message, Status
 from policies import RobotView, TeamSpec, make_allocator
 from policies.common.messages import BID
-from policies.dplan import TEAMPLAN, DistributedPlanner
-from policies.dplan.messages import decode, encode
-from policies.dplan.robot import Intent, PlannerRobot, planning_board
+from policies.dplan import INSPECTED, TEAMPLAN, DistributedPlanner
+from policies.dplan.messages import decode, encode, inspected
+from policies.dplan.robot import Intent, PlannerRobot, planning_board, with_reports
 
 WINDOW = 0.5
 # task 1 lies right beside robot 0; tasks 0 and 2 farther off
@@ -23,7 +23,7 @@ ROBOTS = [[0.0, 0.0], [8.0, 8.0], [-8.0, 8.0]]
 
 
 def view(me=0, *, known=(True, True, True), time=2.0, inbox=(), timer=False,
-         remaining=(1, 2, 1), status=None, task=None, assigned=None):
+         remaining=(1, 2, 1), status=None, task=None, assigned=None, inspected=None):
     rxy = np.asarray(ROBOTS, float)
     m, n = len(rxy), len(TASKS)
     known = np.asarray(known, bool)
@@ -32,13 +32,13 @@ def view(me=0, *, known=(True, True, True), time=2.0, inbox=(), timer=False,
     status = np.full(m, Status.FREE) if status is None else np.asarray(status)
     task = np.full(m, -1) if task is None else np.asarray(task)
     assigned = np.full(n, -1) if assigned is None else np.asarray(assigned)
-    inspected = np.zeros((m, n), bool)
+    inspected = np.zeros((m, n), bool) if inspected is None else np.asarray(inspected, bool)
     board = BoardView(time=time, task_xy=txy, required=np.where(known, 2, 0),
                       remaining=remaining, on_board=remaining > 0,
                       complete=np.zeros(n, bool), assigned=assigned, inspected=inspected,
                       poses=np.column_stack([rxy, np.zeros(m)]), status=status, task=task,
                       events=(), more_arrivals=False)
-    mask = (remaining > 0) & (assigned < 0) & (status[me] == Status.FREE)
+    mask = (remaining > 0) & (assigned < 0) & (status[me] == Status.FREE) & ~inspected[me]
     return RobotView(agent=f"corobot_{me}", index=me, time=time, mask=mask, board=board,
                      inbox=tuple(inbox), timer=timer, bid_window=WINDOW)
 
@@ -178,7 +178,8 @@ def test_team_plans_round_trip_in_parts():
 
 @pytest.mark.parametrize("option, value", [("robot_iterations", -1), ("robot_work", 1.5),
                                            ("settle", -0.1), ("patience", 0),
-                                           ("shared_draws", "yes"), ("focus", 2.0)])
+                                           ("shared_draws", "yes"), ("focus", 2.0),
+                                           ("report_inspections", 1)])
 def test_bad_options_name_themselves(option, value):
     with pytest.raises(ValueError, match=option):
         make_allocator("dplan", **{option: value})
@@ -198,3 +199,61 @@ def test_a_teammate_that_stays_free_beside_its_planned_task_is_planned_around():
     claimed = view(time=3.5, status=[Status.FREE, Status.FREE, Status.ASSIGNED],
                    task=[-1, -1, 0], assigned=[2, -1, -1])
     assert not r.skip_stalls(claimed, claimed.board).inspected.any()
+
+
+# ----------------------------------------------------------------- inspection reports
+def _report(sender, tasks, time=2.05):
+    return Message("INSPECTED", sender, time, (tuple(tasks),), schema=INSPECTED)
+
+
+def test_a_reported_inspection_my_belief_missed_goes_on_my_planning_board():
+    # task 1 needs 2 inspections; my belief heard of neither (both PERFORMED lost)
+    b = view().board
+    one = with_reports(b, {1: frozenset({1})})
+    assert one.inspected[1, 1] and one.inspected.sum() == 1
+    assert one.remaining.tolist() == [1, 1, 1] and one.on_board.all()
+    both = with_reports(b, {1: frozenset({1}), 2: frozenset({1})})
+    assert both.remaining[1] == 0 and not both.on_board[1] and both.complete[1]
+    assert with_reports(b, {}) is b  # nothing new: the belief itself
+    # a report my belief already holds changes nothing
+    held = view(inspected=[[0, 0, 0], [0, 1, 0], [0, 0, 0]], remaining=(1, 1, 1)).board
+    assert with_reports(held, {1: frozenset({1})}) is held
+
+
+def test_a_task_reported_complete_is_never_bid_or_claimed():
+    # task 1 lies 0.5 m from me, my obvious first claim; two teammates report inspecting it,
+    # its last two inspections, which my belief missed
+    r = robot()
+    act = r.step(view(time=2.0, inbox=(_report(1, [1]), _report(2, [1]))))
+    named = [int(p[0]) for p in bids(act)] + ([act.claim] if act.claim >= 0 else [])
+    assert named and 1 not in named
+    assert all(1 not in lst for lst in r.planner.plan)
+    # without the reports it goes there first
+    assert [int(p[0]) for p in bids(robot().step(view(time=2.0)))] == [1]
+
+
+def test_a_robot_reports_its_inspections_after_each_one_and_with_every_bid():
+    r = robot()
+    first = r.step(view(time=2.0))  # nothing inspected yet: a bid alone
+    assert [k for k, _, _ in first.messages] == [BID]
+    # it inspected task 1 (its own belief knows): the report goes out at once
+    done = [[0, 1, 0], [0, 0, 0], [0, 0, 0]]
+    after = r.step(view(time=9.0, inspected=done, remaining=(1, 1, 1)))
+    reports = [p for k, p, _ in after.messages if k is INSPECTED]
+    assert reports == [((1,),)]
+    INSPECTED.check("test", reports[0])  # the declared schema takes it
+    # and again with its next bid, not without one
+    later = r.step(view(time=9.0 + r.settle * WINDOW, timer=True, inspected=done,
+                        remaining=(1, 1, 1)))
+    if any(k is BID for k, _, _ in later.messages):
+        assert any(k is INSPECTED for k, _, _ in later.messages)
+    quiet = robot(report_inspections=False)
+    quiet.step(view(time=2.0))
+    assert all(k is not INSPECTED for k, _, _ in quiet.step(
+        view(time=9.0, inspected=done, remaining=(1, 1, 1))).messages)
+
+
+def test_inspected_payloads_are_checked():
+    assert inspected(((0, 2),), 3) == frozenset({0, 2})
+    with pytest.raises(ValueError, match="INSPECTED"):
+        inspected(((0, 5),), 3)
