@@ -15,7 +15,9 @@ when its belief changed (or after ``patience`` windows). What it **sends**: the 
 plan starts with, as a ``BID (task, distance)``; ``settle`` bid windows later, unless a
 teammate announced the same task from nearer (greedy's chain rule: the nearest keeps it), it
 claims the task and sends, with the claim's ``ACCEPT``, the team plan it acted on
-(``TEAMPLAN``, :mod:`policies.dplan.messages`: one ordered task list per robot). A teammate
+(``TEAMPLAN``, :mod:`policies.dplan.messages`: one ordered task list per robot), and after
+each of its inspections and with every bid the list of the tasks it has inspected
+(``INSPECTED``: what a lost ``PERFORMED`` hid from a teammate). A teammate
 that receives a plan newer than its own goes on from it: a free one follows its list's head
 without planning (the sender planned for it), and its next plan repairs and improves that
 plan rather than its own older one, so that the team's plans stay one chain of improvements
@@ -28,14 +30,16 @@ lookahead's decisions with a plan kept and repaired across the robot's plans
 most ``robot_work`` work units of annealing per plan, and the rollout for a first plan only
 where its estimate fits ``robot_rollout_limit``. The annealing's draws are seeded by the
 planning board and the time (``shared_draws``), so robots that plan on the same belief at
-the same instant plan alike. **Messages**: at most one BID per plan and one team plan (one
-part up to 20 robots) per claim, within the default window budget ``2 (m + n) + 8``.
+the same instant plan alike. **Messages**: at most one BID (with one ``INSPECTED``) per plan,
+one ``INSPECTED`` after each inspection and one team plan (one part up to 20 robots) per
+claim, within the default window budget ``2 (m + n) + 8``.
 
 **Measured** (kinematic, seed 0, ``mrta bench distributed-targets planner``, on 40 and 40
 of the 40 shipped worlds at 10 and 20 robots; conditions in ``docs/allocators.md``): at loss
 0, +3.7% (10 robots) and +3.6% (20) over ideal lookahead's mean completion time; at loss 0.2
-with robot 1 failing at 30 s every task complete, 9.4% and 8.6% below the best thesis
-allocator in the distributed mode (the offline Hungarian).
+with robot 1 failing at 30 s every task complete, 18.9% and 11.2% below the best thesis
+allocator in the distributed mode (the offline Hungarian), with each robot's ``INSPECTED``
+reports (9.4% and 8.6% without them).
 """
 
 from __future__ import annotations

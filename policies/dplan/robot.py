@@ -41,7 +41,8 @@ robot's step budgets (``robot_plan_iterations`` steps for its first plan,
 at most ``robot_work`` work units of annealing (:class:`~policies.lookahead.anneal.Work`);
 :attr:`PlannerRobot.work` counts them over the episode, :attr:`PlannerRobot.plans` the
 plans. **Its messages**: at most one BID per plan, and plans happen at most once per step,
-so within a bid window a robot sends at most ``window / control period`` bids; the declared
+so within a bid window a robot sends at most ``window / control period`` bids, each with at
+most one ``INSPECTED`` (and one more after each inspection); the declared
 :meth:`PlannerRobot.window_budget` (``2 (m + n) + 8``) holds it anyway.
 
 A lost message costs what it costs any allocator: a teammate that missed a bid may claim the
@@ -230,7 +231,8 @@ class PlannerRobot(RobotProtocol):
 
     def window_budget(self, n: int) -> int:
         """``2 (m + n) + 8``: a robot sends one BID per plan that starts with a claimable
-        task, at most one per step; the rest of a window's bids wait."""
+        task, at most one per step, each with its ``INSPECTED``; the rest of a window's
+        messages wait."""
         return 2 * (self.m + n) + 8
 
     # ----------------------------------------------------------------- the step
