@@ -134,6 +134,13 @@ def team_terms(task_file: str | os.PathLike[str], robots: int, team: dict | None
     if "sensors" in scenario.features:
         tasks = scenario.tasks
         assert isinstance(tasks, tuple)
+        some = [i for i, t in enumerate(tasks) if t.sensor_for_some]
+        if some:
+            raise ValueError(f"{task_file}: task {some[0]} requires its sensor type for part of "
+                             "its confidence (task.sensor_confidence), which the optimum's "
+                             "model does not represent (a robot without the type may inspect "
+                             "only while the rest is missing); give each task its sensor type "
+                             "for all of its confidence or none")
         conf, names = confidence_matrix(cfg)
         out["gain"] = np.column_stack([conf.max(axis=1) if t.sensor is None
                                        else conf[:, names.index(t.sensor)] for t in tasks])

@@ -78,7 +78,7 @@ def why_masked(world: World, mode: ObservationMode, agent: str, robot: int,
     elif b.assigned[task] >= 0:
         why = f"robot {b.assigned[task]} holds the task"
     elif b.able is not None and not b.able[i, task]:
-        why = "the robot lacks the sensor type the task requires"
+        why = f"the robot may not inspect it: {b.unable_why(i, task)}"
     else:
         why = "the robot already inspected the task"
     return f"masked action {action} ({what}) for {agent}: {why}"

@@ -82,6 +82,9 @@ def task_metrics(world: World) -> list[dict[str, Any]]:
             row.update(sensor=names[b.sensor[j]] if b.sensor[j] >= 0 else None,
                        confidence=float(b.need[j]), confidence_got=float(b.got[j]),
                        inspections_done=int(b.done[j]))
+            if b.partial[j]:
+                row.update(sensor_confidence=float(b.need_s[j]),
+                           sensor_confidence_got=float(b.got_s[j]))
     d = world.discovery
     if d is not None:
         for row in rows:

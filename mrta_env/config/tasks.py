@@ -203,7 +203,11 @@ class TaskSpec:
     world is built. ``confidence``: the total inspection confidence that completes it
     (None: ``inspections``, each inspection by the Corobot's camera counting 1, the
     thesis's rule); a task is complete when the sum of its inspections' confidences
-    reaches it (thesis 5.2: a weak inspection "may require supplemental inspections")."""
+    reaches it (thesis 5.2: a weak inspection "may require supplemental inspections").
+    ``sensor_confidence``: the part of that total that must come from inspections made
+    with ``sensor`` (None: all of it, so every inspection needs the sensor); the rest may
+    come from any sensor: the sensor type is then required for some of the task's
+    inspections, not all (see :class:`~mrta_env.config.TeamConfig`)."""
 
     x: float
     y: float
@@ -213,6 +217,7 @@ class TaskSpec:
     priority: float = 1.0
     sensor: str | None = None
     confidence: float | None = None
+    sensor_confidence: float | None = None
 
     def __post_init__(self) -> None:
         finite("task.x", self.x)
@@ -231,9 +236,34 @@ class TaskSpec:
         if self.confidence is not None:
             finite("task.confidence", self.confidence)
             positive("task.confidence", self.confidence)
+        if self.sensor_confidence is not None:
+            finite("task.sensor_confidence", self.sensor_confidence)
+            positive("task.sensor_confidence", self.sensor_confidence)
+            check(self.sensor is not None, "task.sensor_confidence needs task.sensor (the "
+                  "sensor type that part of the confidence must come from)")
+            check(self.sensor_confidence <= self.required_confidence + 1e-9,
+                  f"task.sensor_confidence ({self.sensor_confidence:g}) exceeds the task's "
+                  f"required confidence ({self.required_confidence:g}; task.confidence, else "
+                  "task.inspections)")
 
     @property
     def required_confidence(self) -> float:
         """The total confidence that completes the task (``confidence``, else
         ``inspections``)."""
         return float(self.inspections if self.confidence is None else self.confidence)
+
+    @property
+    def sensor_part(self) -> float:
+        """The confidence that must come from inspections with ``sensor``: all of it
+        (``sensor_confidence`` None), the given part, or 0 without ``sensor``."""
+        if self.sensor is None:
+            return 0.0
+        if self.sensor_confidence is None:
+            return self.required_confidence
+        return float(self.sensor_confidence)
+
+    @property
+    def sensor_for_some(self) -> bool:
+        """The sensor type is required for only part of the confidence (some of the
+        inspections): ``sensor_confidence`` below the required total."""
+        return self.sensor is not None and self.sensor_part < self.required_confidence - 1e-9

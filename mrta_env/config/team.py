@@ -48,7 +48,9 @@ class TeamConfig:
     :data:`SENSOR_TYPES` (None: those; a mapping, kept as sorted ``(name, confidence)``
     pairs). An inspection of a task that requires a sensor type
     (``TaskSpec.sensor``) is made with it and adds its confidence; a robot without it never
-    inspects that task. An inspection of a task that requires none adds the confidence of
+    inspects that task, unless the type is required for only part of the task's confidence
+    (``TaskSpec.sensor_confidence``): then it adds its best sensor's confidence while the
+    rest is still missing. An inspection of a task that requires none adds the confidence of
     the robot's best sensor. A world with ``sensors``, or with a task that sets ``sensor``
     or ``confidence``, uses the scenario feature ``"sensors"``."""
 

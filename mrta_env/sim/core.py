@@ -721,7 +721,7 @@ class World(ABC):
             raise InvariantError(f"{where}: the task expired (deadline "
                                  f"{self.board.deadline[task]!r} s): no inspection after it")
         if self.board.able is not None and not self.board.able[robot, task]:
-            raise InvariantError(f"{where}: it lacks the sensor type the task requires")
+            raise InvariantError(f"{where}: {self.board.unable_why(robot, task)}")
         other = self.inspected_now.get(task, robot)
         if other != robot:
             raise InvariantError(f"{where}: robot {other} began inspecting it at this instant "

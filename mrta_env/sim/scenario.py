@@ -113,6 +113,14 @@ def _check_sensor_task(t: TaskSpec, i: int, cfg: EnvConfig, where: str,
                           f"(task.sensor = {t.sensor!r}); known: {', '.join(names)} "
                           "(team.sensor_types adds types)")
     col = matrix.max(axis=1) if t.sensor is None else matrix[:, names.index(t.sensor)]
+    if t.sensor_for_some:  # the type's part from its carriers, the rest from anyone's best
+        part = float(col.sum())
+        if part < t.sensor_part - 1e-9:
+            raise ConfigError(
+                f"{where}: task {i} needs {t.sensor_part:g} of its confidence from "
+                f"{t.sensor!r} (task.sensor_confidence) but the {int((col > 0).sum())} robots "
+                f"carrying it add up to {part:g}; team.sensors)")
+        col = np.where(col > 0, col, matrix.max(axis=1))
     reach = float(col.sum())
     if reach < t.required_confidence - 1e-9:
         field = "task.confidence" if t.confidence is not None else "task.inspections"

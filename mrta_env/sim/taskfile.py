@@ -1,6 +1,7 @@
 """Task files: CSV with the header ``x,y,inspections`` and the optional columns
-``arrival_time,deadline,priority,sensor,confidence`` (metres, seconds; ``sensor`` a sensor
-type name, ``confidence`` the total that completes the task: see
+``arrival_time,deadline,priority,sensor,confidence,sensor_confidence`` (metres, seconds;
+``sensor`` a sensor type name, ``confidence`` the total that completes the task,
+``sensor_confidence`` the part of it that must come from ``sensor``: see
 :class:`~mrta_env.config.TaskSpec`; an empty cell keeps the default).
 
 Rows are tasks in id order (task id = data row index, starting at 0). Blank lines and lines
@@ -25,7 +26,8 @@ from pathlib import Path
 from ..config import ConfigError, TaskSpec
 
 REQUIRED_COLUMNS = ("x", "y", "inspections")
-OPTIONAL_COLUMNS = ("arrival_time", "deadline", "priority", "sensor", "confidence")
+OPTIONAL_COLUMNS = ("arrival_time", "deadline", "priority", "sensor", "confidence",
+                    "sensor_confidence")
 
 
 _NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?", re.ASCII)
@@ -93,7 +95,7 @@ def read_task_rows(path: str | os.PathLike[str]) -> list[tuple[int, TaskSpec]]:
     if missing:
         raise TaskFileError(f"{where}: header lacks column(s) {', '.join(missing)}; "
                             "expected 'x,y,inspections[,arrival_time,deadline,priority,"
-                            "sensor,confidence]'")
+                            "sensor,confidence,sensor_confidence]'")
     unknown = [c for c in header if c not in REQUIRED_COLUMNS + OPTIONAL_COLUMNS]
     if unknown:
         raise TaskFileError(f"{where}: unknown column(s) {', '.join(map(repr, unknown))}; "
@@ -117,7 +119,7 @@ def read_task_rows(path: str | os.PathLike[str]) -> list[tuple[int, TaskSpec]]:
             kwargs["arrival_time"] = _number(row["arrival_time"], "arrival_time", where)
         if row.get("deadline", "") != "":
             kwargs["deadline"] = _number(row["deadline"], "deadline", where)
-        for column in ("priority", "confidence"):
+        for column in ("priority", "confidence", "sensor_confidence"):
             if row.get(column, "") != "":
                 kwargs[column] = _number(row[column], column, where)
         if row.get("sensor", "") != "":
@@ -156,7 +158,8 @@ def write_task_file(path: str | os.PathLike[str], tasks: Iterable[TaskSpec]) -> 
         header.append("deadline")
     if priorities:
         header.append("priority")
-    for column in ("sensor", "confidence"):  # the sensor columns, each only where used
+    # the sensor columns, each only where used
+    for column in ("sensor", "confidence", "sensor_confidence"):
         if any(getattr(t, column) is not None for t in tasks):
             header.append(column)
     lines = [",".join(header)]
@@ -172,6 +175,8 @@ def write_task_file(path: str | os.PathLike[str], tasks: Iterable[TaskSpec]) -> 
             cells.append(t.sensor or "")
         if "confidence" in header:
             cells.append("" if t.confidence is None else _exact(t.confidence))
+        if "sensor_confidence" in header:
+            cells.append("" if t.sensor_confidence is None else _exact(t.sensor_confidence))
         lines.append(",".join(cells))
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp")

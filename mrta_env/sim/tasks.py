@@ -39,6 +39,14 @@ class TaskBoard:
     the inspection count at the best confidence in the team for the task (its
     ``cap``), revised after each inspection to ``done`` plus what is still missing at that
     confidence: a weak inspection raises it (a supplemental inspection).
+
+    A task that requires its sensor type for only part of its confidence
+    (``TaskSpec.sensor_confidence``, :attr:`partial`): ``need_s`` and ``got_s`` (n,) that part
+    and what inspections with the type gave so far; ``carries`` (m, n) the robots with the
+    type, who inspect it with that type; the others inspect it with their best sensor, and
+    only while the rest of the confidence is still missing (:attr:`able` follows: a robot
+    without the type becomes unable once the rest is covered). It is complete when both its
+    total and its part are reached.
     """
 
     def __init__(self, capacity: int, num_robots: int) -> None:
@@ -80,6 +88,11 @@ class TaskBoard:
         self.got = np.zeros(self.capacity)
         self.cap = np.ones(self.capacity)
         self.sensor = np.full(self.capacity, -1, dtype=np.int64)
+        self.partial = np.zeros(self.capacity, dtype=bool)
+        self.need_s = np.zeros(self.capacity)
+        self.got_s = np.zeros(self.capacity)
+        self.cap_s = np.ones(self.capacity)
+        self.carries = np.zeros((self.num_robots, self.capacity), dtype=bool)
 
     def _add_sensor_task(self, task_id: int, spec: TaskSpec) -> None:
         """The sensor rules' columns of a task arriving: who may inspect it, with what
@@ -87,11 +100,18 @@ class TaskBoard:
         k = -1 if spec.sensor is None else self.sensor_names.index(spec.sensor)
         col = self._best if k < 0 else self._conf[:, k]
         self.sensor[task_id] = k
+        self.need[task_id] = spec.required_confidence
+        if spec.sensor_for_some:  # the type for a part: the others with their best sensor
+            carries = col > 0
+            self.partial[task_id] = True
+            self.carries[:, task_id] = carries
+            self.need_s[task_id] = spec.sensor_part
+            self.cap_s[task_id] = col.max()
+            col = np.where(carries, col, self._best)
         self.gain[:, task_id] = col
         self.able[:, task_id] = col > 0
         self.cap[task_id] = col.max()
-        self.need[task_id] = spec.required_confidence
-        self.required[task_id] = _inspections_for(self.need[task_id], self.cap[task_id])
+        self.required[task_id] = self._still_needed(task_id)
 
     def _views(self) -> None:
         """The read-only views of the kept masks that :attr:`active` and :attr:`open_tasks`
@@ -163,6 +183,14 @@ class TaskBoard:
             return bool((~self.inspected[at] & self.able[at]).any())
         return not self.inspected[at].all()
 
+    def unable_why(self, robot: int, task: int) -> str:
+        """Why ``robot`` may not inspect ``task`` under the sensor rules (``able`` False)."""
+        if self.partial[task] and not self.carries[robot, task]:
+            name = self.sensor_names[self.sensor[task]]
+            return (f"the task's confidence beyond its {name!r} part is covered: only robots "
+                    f"carrying {name!r} may add to it")
+        return "it lacks the sensor type the task requires"
+
     def can_contribute(self, robots: np.ndarray | None = None) -> np.ndarray:
         """(num_robots,) bool: the robot could still inspect some task now on the board
         (``robots``: only those rows, in that order)."""
@@ -202,8 +230,8 @@ class TaskBoard:
         if self.inspected[robot, task]:
             raise AllocationRuleError(f"robot {robot} already inspected task {task}")
         if self.able is not None and not self.able[robot, task]:
-            raise AllocationRuleError(f"robot {robot} cannot claim task {task}: it lacks the "
-                                      f"sensor type the task requires")
+            raise AllocationRuleError(f"robot {robot} cannot claim task {task}: "
+                                      f"{self.unable_why(robot, task)}")
         self.assigned[task] = robot
         self._open[task] = False
 
@@ -261,15 +289,51 @@ class TaskBoard:
     def _counts_complete(self, robot: int, task: int) -> bool:
         """Whether the inspection just counted completes ``task``: its ``required``
         inspections (the thesis's rule) or, with sensor types, its total confidence (then
-        ``required`` is revised to what is still missing at the team's best)."""
+        ``required`` is revised to what is still missing at the team's best), and for a
+        :attr:`partial` task the part owed by its sensor type too."""
         if self.gain is None:
             return bool(self.done[task] >= self.required[task])
         self.got[task] += self.gain[robot, task]
+        if self.partial[task]:
+            if self.carries[robot, task]:
+                self.got_s[task] += self.gain[robot, task]
+            self._others_still_able(task)
         missing = self.need[task] - self.got[task]
-        if missing <= CONFIDENCE_TOLERANCE:
+        if missing <= CONFIDENCE_TOLERANCE and self.sensor_missing(task) <= 0:
             return True
-        self.required[task] = self.done[task] + _inspections_for(missing, self.cap[task])
+        self.required[task] = self.done[task] + self._still_needed(task)
         return False
+
+    def sensor_missing(self, task: int) -> float:
+        """The confidence a :attr:`partial` task still needs from its sensor type (0 when
+        reached, or for any other task)."""
+        if self.gain is None or not self.partial[task]:
+            return 0.0
+        missing = self.need_s[task] - self.got_s[task]
+        return float(missing) if missing > CONFIDENCE_TOLERANCE else 0.0
+
+    def _still_needed(self, task: int) -> int:
+        """The fewest inspections that could still complete ``task`` (at least 1): what is
+        missing at the team's best confidence, and for a :attr:`partial` task what its
+        sensor type still owes at that type's best."""
+        missing = self.need[task] - self.got[task]
+        n = _inspections_for(missing, self.cap[task]) if missing > CONFIDENCE_TOLERANCE else 0
+        owed = self.sensor_missing(task)
+        if owed > 0:
+            n = max(n, _inspections_for(owed, self.cap_s[task]))
+        return max(n, 1)
+
+    def _others_still_able(self, task: int) -> None:
+        """A :attr:`partial` task's robots without its sensor type stay able to inspect it
+        only while the confidence beyond the type's part is still missing."""
+        room = self.need[task] - self.got[task] - self.sensor_missing(task)
+        if room > CONFIDENCE_TOLERANCE:
+            return
+        lost = self.able[:, task] & ~self.carries[:, task]
+        if not lost.any():
+            return
+        self.able[lost, task] = False
+        self.todo -= lost & ~self.inspected[:, task]
 
     def short_of(self, alive: np.ndarray) -> np.ndarray:
         """(n,) bool: tasks on the board that the robots in play (``alive`` (m,)) that have
@@ -278,8 +342,18 @@ class TaskBoard:
         if self.gain is None:
             able = (alive[:, None] & ~self.inspected).sum(axis=0)
             return self._active & (self.remaining > able)
-        could = ((alive[:, None] & ~self.inspected) * self.gain).sum(axis=0)
-        return self._active & (could < self.need - self.got - CONFIDENCE_TOLERANCE)
+        fresh = (alive[:, None] & ~self.inspected & self.able) * self.gain
+        could = fresh.sum(axis=0)
+        short = could < self.need - self.got - CONFIDENCE_TOLERANCE
+        if self.partial.any():  # the type's part from its carriers; the rest up to its room
+            for j in np.flatnonzero(self.partial & self._active).tolist():
+                owed = self.sensor_missing(j)
+                by_type = float(fresh[self.carries[:, j], j].sum())
+                others = float(fresh[~self.carries[:, j], j].sum())
+                room = max(self.need[j] - self.got[j] - owed, 0.0)
+                short[j] = (by_type < owed - CONFIDENCE_TOLERANCE or by_type + min(others, room)
+                            < self.need[j] - self.got[j] - CONFIDENCE_TOLERANCE)
+        return self._active & short
 
 
 # a total confidence within this of the required one completes a task (sums of floats)

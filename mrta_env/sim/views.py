@@ -33,7 +33,11 @@ class BoardView:
     deadlines (s; inf: none); None in a view that does not carry them. ``able`` (m, n)
     bool: robot i carries the sensor type task j requires (None: no sensor rules, every
     robot may inspect every task); ``gain`` (m, n) the confidence its inspection would add;
-    ``confidence_left`` (n,) the confidence each task on the board still needs (0 off it).
+    ``confidence_left`` (n,) the confidence each task on the board still needs (0 off it);
+    ``sensor_left`` (n,) the part of it that a task requiring its sensor type for some of
+    its confidence still needs from that type (0 for every other task; a robot without the
+    type adds to such a task only while ``confidence_left - sensor_left`` is above 0) and
+    ``carries`` (m, n) bool: robot i carries the type task j requires.
     """
 
     time: float
@@ -54,6 +58,8 @@ class BoardView:
     able: np.ndarray | None = None
     gain: np.ndarray | None = None
     confidence_left: np.ndarray | None = None
+    sensor_left: np.ndarray | None = None
+    carries: np.ndarray | None = None
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, BoardView):
@@ -113,6 +119,9 @@ def board_view(world: Any, events: tuple[Event, ...] = ()) -> BoardView:
         able=None if b.able is None else b.able.copy(),
         gain=None if b.gain is None else b.gain.copy(),
         confidence_left=None if b.gain is None else np.where(b.active, b.need - b.got, 0.0),
+        sensor_left=None if b.gain is None else np.where(
+            b.active & b.partial, np.maximum(b.need_s - b.got_s, 0.0), 0.0),
+        carries=None if b.gain is None else b.carries.copy(),
     )
 
 

@@ -89,7 +89,8 @@ class HungarianAllocator(SnapshotAllocator):
                                       speed=team.speed, dwell=team.dwell_time,
                                       start_time=b.time, weight=snap.weights,
                                       speeds=snap.speeds, gain=b.gain,
-                                      confidence_left=b.confidence_left)
+                                      confidence_left=b.confidence_left,
+                                      sensor_left=b.sensor_left, carries=b.carries)
         self._known = frozenset(np.flatnonzero(b.on_board).tolist())
         self.plans += 1
 

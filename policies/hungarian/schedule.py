@@ -83,7 +83,9 @@ def plan_schedule(robot_xy: np.ndarray, task_xy: np.ndarray, remaining: np.ndarr
                   weight: np.ndarray | None = None,
                   speeds: np.ndarray | None = None,
                   gain: np.ndarray | None = None,
-                  confidence_left: np.ndarray | None = None) -> Schedule:
+                  confidence_left: np.ndarray | None = None,
+                  sensor_left: np.ndarray | None = None,
+                  carries: np.ndarray | None = None) -> Schedule:
     """Plan every remaining inspection offline (thesis 4.2.1).
 
     ``robot_xy`` (m, 2) m, ``task_xy`` (n, 2) m, ``remaining`` (n,) inspections still needed,
@@ -98,15 +100,22 @@ def plan_schedule(robot_xy: np.ndarray, task_xy: np.ndarray, remaining: np.ndarr
     confidence robot i's inspection of task j adds (0: it may not inspect it) and
     ``confidence_left`` (n,) what each task still needs: a visit counts its gain, and a task
     is planned until its confidence is reached (``unscheduled`` is then the confidence no
-    robot could give).
+    robot could give); ``sensor_left`` (n,) and ``carries`` (m, n) (:class:`~mrta_env.
+    BoardView`): a task that needs part of its confidence from its sensor type is planned
+    until that part is reached too, by the robots carrying the type, and a robot without
+    the type is planned for it only while the rest is still missing.
     """
     if not speed > 0:
         raise ValueError(f"speed must be > 0 m/s, got {speed}")
     pos, txy, done, busy, alive, need = _plan_inputs(robot_xy, task_xy, remaining, inspected,
                                                      holding, alive)
+    owed = None  # (n,) what a partial task still needs from its sensor type's carriers
     if gain is not None:  # sensor types: plan confidences, not inspection counts
         need = np.array(confidence_left, dtype=float)
         gain = np.asarray(gain, dtype=float)
+        if sensor_left is not None and carries is not None and np.any(sensor_left > 0):
+            owed = np.array(sensor_left, dtype=float)
+            carries = np.asarray(carries, dtype=bool)
     m, n = done.shape
     held = np.zeros(n, dtype=bool)
     finish = np.full(m, np.inf)
@@ -123,6 +132,9 @@ def plan_schedule(robot_xy: np.ndarray, task_xy: np.ndarray, remaining: np.ndarr
         held[tasks] = True
         done[robots, tasks] = True
         np.subtract.at(need, tasks, 1 if gain is None else gain[robots, tasks])
+        if owed is not None:
+            by_type = carries[robots, tasks]
+            np.subtract.at(owed, tasks[by_type], gain[robots[by_type], tasks[by_type]])
 
     first = busy.copy()
     busy[:] = -1
@@ -132,10 +144,15 @@ def plan_schedule(robot_xy: np.ndarray, task_xy: np.ndarray, remaining: np.ndarr
     while max_iterations is None or iterations < max_iterations:
         idle = np.flatnonzero(alive & (busy < 0))
         open_tasks = (need > (0 if gain is None else CONFIDENCE_TOLERANCE)) & ~held
+        if owed is not None:
+            open_tasks |= (owed > CONFIDENCE_TOLERANCE) & ~held
         if len(idle) and open_tasks.any():
             elig = open_tasks[None, :] & ~done[idle]
             if gain is not None:
                 elig &= gain[idle] > 0
+            if owed is not None:  # without the type: only while the rest is missing
+                rest = need - np.maximum(owed, 0.0) > CONFIDENCE_TOLERANCE
+                elig &= carries[idle] | rest[None, :]
             cost = distances(pos[idle], txy)
             if weight is not None:
                 cost = cost / np.asarray(weight, dtype=float)[None, :]

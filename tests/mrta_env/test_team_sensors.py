@@ -4,6 +4,7 @@ name."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 import mrta_env
@@ -233,3 +234,135 @@ def test_the_task_metrics_carry_the_confidences():
     assert rows[0]["sensor"] == "thermal" and rows[0]["confidence"] == 1.0
     assert rows[0]["confidence_got"] == 1.0 and rows[0]["inspections_done"] == 2
     assert rows[1]["sensor"] is None and rows[1]["inspections_done"] == 1
+
+
+# ----------------------------------------------------------------- a type for some inspections
+# task 0 needs 2 in all, 1.0 of it from thermal (two thermal inspections); cameras may add the
+# rest (one camera inspection), then no more
+SOME = [TaskSpec(0.0, 0.0, 2, sensor="thermal", sensor_confidence=1.0)]
+# three cameras beside the task, the two thermal robots far off
+SOME_TEAM = [["camera"], ["camera"], ["camera"], ["thermal"], ["thermal"]]
+SOME_POSES = [(-1.0, 0.0, 0.0), (1.0, 0.0, 3.14), (0.0, 1.0, -1.57), (-8.0, -8.0, 0.0),
+              (8.0, -8.0, 3.14)]
+
+
+@pytest.mark.parametrize("name, motion", [(n, "kinematic") for n in SCRIPTED]
+                         + [("greedy", "physics"), ("hungarian", "physics")])
+def test_a_type_required_for_part_leaves_the_rest_to_anyone_and_no_more(name, motion):
+    env, m = _run(SOME, SOME_TEAM, SOME_POSES, name=name, motion=motion)
+    got = _inspections(env)
+    cameras = [r for r, _ in got if r < 3]
+    thermal = [r for r, _ in got if r >= 3]
+    assert m["end_reason"] == "complete", name
+    assert len(cameras) == 1 and sorted(thermal) == [3, 4]  # 1.0 + 0.5 + 0.5
+    b = env.world.board
+    assert b.got[0] == pytest.approx(2.0) and b.got_s[0] == pytest.approx(1.0)
+    # the task completed at the second thermal inspection, not at the camera's
+    done = [e for e in env.world.events if e.kind == "completion"]
+    last = [e for e in env.world.events if e.kind == "inspection"][-1]
+    assert done[0].time == last.time and last.robot >= 3
+
+
+def test_robots_without_the_type_become_unable_once_the_rest_is_covered():
+    env = mrta_env.parallel_env(num_robots=5, motion="kinematic", observation="none",
+                                tasks=SOME, start_poses=SOME_POSES,
+                                team={"sensors": SOME_TEAM})
+    env.reset(seed=0)
+    b = env.world.board
+    assert b.partial[0] and b.carries[:, 0].tolist() == [False] * 3 + [True] * 2
+    assert b.able[:, 0].all() and b.todo.tolist() == [1] * 5 and b.required[0] == 2
+    b.assign(0, 0)
+    assert not b.record_inspection(0, 0, 1.0)  # the camera's 1.0 covers the rest
+    assert b.able[:, 0].tolist() == [False] * 3 + [True] * 2
+    assert b.todo.tolist() == [0, 0, 0, 1, 1] and b.required[0] == 3  # two thermal to come
+    with pytest.raises(AllocationRuleError, match="beyond its 'thermal' part is covered"):
+        b.assign(1, 0)
+    view = mrta_env.sim.views.board_view(env.world)
+    assert view.sensor_left[0] == pytest.approx(1.0) and view.confidence_left[0] == 1.0
+    # the thermal robots are the only ones left to complete it: without them it is stranded
+    alive = np.array([True, True, True, False, True])
+    assert b.short_of(alive)[0] and not b.short_of(np.ones(5, dtype=bool))[0]
+    b.assign(3, 0)
+    assert not b.record_inspection(3, 0, 2.0)
+    b.assign(4, 0)
+    assert b.record_inspection(4, 0, 3.0) and b.complete[0]
+
+
+def test_the_offline_hungarian_plans_the_types_part_for_its_carriers():
+    from policies.hungarian.schedule import plan_schedule
+
+    xy = np.array([p[:2] for p in SOME_POSES])
+    gain = np.array([[1.0], [1.0], [1.0], [0.5], [0.5]])
+    carries = np.array([[False], [False], [False], [True], [True]])
+    plan = plan_schedule(xy, np.zeros((1, 2)), np.array([3]), gain=gain,
+                         confidence_left=np.array([2.0]), sensor_left=np.array([1.0]),
+                         carries=carries)
+    visitors = sorted(r for r, visits in enumerate(plan.visits) for _ in visits)
+    assert len([r for r in visitors if r < 3]) == 1 and [r for r in visitors if r >= 3] == [3, 4]
+    # without the part the cameras alone would do it
+    blind = plan_schedule(xy, np.zeros((1, 2)), np.array([2]), gain=gain,
+                          confidence_left=np.array([2.0]))
+    assert all(r < 3 for r, visits in enumerate(blind.visits) for _ in visits)
+
+
+@pytest.mark.parametrize("case", range(8))
+def test_fuzz_partial_types_every_declaring_allocator_completes(case):
+    rng = np.random.default_rng(case)
+    types = ["camera", "thermal", "sonar"]
+    m_robots = int(rng.integers(3, 7))
+    kits = [[t for t in types if rng.random() < 0.5] or ["camera"] for _ in range(m_robots)]
+    conf = {"camera": 1.0, "thermal": 0.5, "sonar": 0.25}
+    tasks = []
+    for _ in range(int(rng.integers(2, 6))):
+        x, y = (float(v) for v in rng.uniform(-8, 8, 2))
+        sensor = types[int(rng.integers(3))]
+        carriers = [max(conf[t] for t in k if t == sensor) for k in kits if sensor in k]
+        best = sum(max(conf[t] for t in k) if sensor not in k else conf[sensor] for k in kits)
+        if not carriers:
+            tasks.append(TaskSpec(x, y, 1, confidence=0.25))
+            continue
+        part = float(rng.uniform(0.1, 1.0)) * sum(carriers)
+        total = part + float(rng.uniform(0.0, 1.0)) * (best - sum(carriers))
+        tasks.append(TaskSpec(x, y, 1, sensor=sensor, confidence=max(total, part),
+                              sensor_confidence=part))
+    poses = [(-9.0 + 2.0 * i, -9.0, 0.0) for i in range(m_robots)]
+    for name in SCRIPTED:
+        alloc = policies.make_allocator(name)
+        env = policies.make_env(alloc, num_robots=m_robots, tasks=tasks, motion="kinematic",
+                                start_poses=poses, team={"sensors": kits}, max_time=3000.0)
+        m = policies.rollout(env, alloc, seed=0)
+        assert m["end_reason"] == "complete", (case, name, m["end_reason"])
+        b = env.world.board
+        assert (b.got_s[b.partial] >= b.need_s[b.partial] - 1e-9).all()
+        assert (b.got >= b.need - 1e-9).all()
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"sensor_confidence": 0.5}, "task.sensor_confidence needs task.sensor"),
+    ({"sensor": "thermal", "sensor_confidence": 2.5}, r"task\.sensor_confidence \(2\.5\) exceeds"),
+    ({"sensor": "thermal", "sensor_confidence": 0.0}, "task.sensor_confidence"),
+    ({"sensor": "thermal", "sensor_confidence": float("nan")}, "task.sensor_confidence"),
+])
+def test_bad_partial_type_fields_are_refused(kw, match):
+    with pytest.raises(ConfigError, match=match):
+        TaskSpec(0.0, 0.0, 2, **kw)
+
+
+def test_a_part_the_carriers_cannot_reach_is_refused_at_construction():
+    tasks = [TaskSpec(0.0, 0.0, 2, sensor="thermal", sensor_confidence=1.0)]
+    with pytest.raises(ConfigError, match=r"needs 1 of its confidence from 'thermal' "
+                                          r"\(task\.sensor_confidence\)"):
+        mrta_env.parallel_env(num_robots=3, motion="kinematic", tasks=tasks,
+                              team={"sensors": [["camera"], ["camera"], ["thermal"]]})
+
+
+def test_task_files_carry_the_partial_column_and_the_optimum_refuses_it(tmp_path):
+    from baselines.optimal import load_instance
+
+    tasks = [TaskSpec(1.0, 2.0, 2, sensor="thermal", sensor_confidence=1.0), TaskSpec(0, 0, 1)]
+    path = tmp_path / "t.csv"
+    write_task_file(path, tasks)
+    assert path.read_text().splitlines()[0] == "x,y,inspections,sensor,sensor_confidence"
+    assert read_task_file(path) == tasks
+    with pytest.raises(ValueError, match="task.sensor_confidence"):
+        load_instance(path, 5, team={"sensors": SOME_TEAM}, hold="claim")
