@@ -182,11 +182,15 @@ def test_a_custom_sensor_type_counts_its_confidence():
              [(-2.0, 0.0, 0.0), (3.0, 0.0, 3.14)], sensor_types={"gas": 0.3})
 
 
-def test_task_files_carry_the_sensor_columns(tmp_path):
-    tasks = [TaskSpec(1.0, 2.0, 1, sensor="thermal", confidence=1.5), TaskSpec(0.0, 0.0, 3)]
+@pytest.mark.parametrize("first, header", [
+    (TaskSpec(1.0, 2.0, 1, sensor="thermal", confidence=1.5), "sensor,confidence"),
+    (TaskSpec(1.0, 2.0, 2, sensor="thermal", sensor_confidence=1.0), "sensor,sensor_confidence"),
+])
+def test_task_files_carry_the_sensor_columns(tmp_path, first, header):
+    tasks = [first, TaskSpec(0.0, 0.0, 3)]
     path = tmp_path / "t.csv"
     write_task_file(path, tasks)
-    assert path.read_text().splitlines()[0] == "x,y,inspections,sensor,confidence"
+    assert path.read_text().splitlines()[0] == f"x,y,inspections,{header}"
     assert read_task_file(path) == tasks
     path.write_text("x,y,inspections,sensor\n0,0,1,xray\n")
     with pytest.raises(ConfigError, match=r"t\.csv:2.*task\.sensor = 'xray'"):
@@ -356,13 +360,10 @@ def test_a_part_the_carriers_cannot_reach_is_refused_at_construction():
                               team={"sensors": [["camera"], ["camera"], ["thermal"]]})
 
 
-def test_task_files_carry_the_partial_column_and_the_optimum_refuses_it(tmp_path):
+def test_the_optimum_refuses_a_type_required_for_part(tmp_path):
     from baselines.optimal import load_instance
 
-    tasks = [TaskSpec(1.0, 2.0, 2, sensor="thermal", sensor_confidence=1.0), TaskSpec(0, 0, 1)]
     path = tmp_path / "t.csv"
-    write_task_file(path, tasks)
-    assert path.read_text().splitlines()[0] == "x,y,inspections,sensor,sensor_confidence"
-    assert read_task_file(path) == tasks
+    write_task_file(path, [*SOME, TaskSpec(3.0, 3.0, 1)])
     with pytest.raises(ValueError, match="task.sensor_confidence"):
         load_instance(path, 5, team={"sensors": SOME_TEAM}, hold="claim")
