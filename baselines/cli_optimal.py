@@ -38,7 +38,7 @@ def _one(args: argparse.Namespace) -> int:
                 time_limit_s=args.time_limit, solver=args.solver, work_limit=args.work_limit,
                 hold=args.hold, linearization=args.linearization,
                 clusters=args.cluster or (), speeds=inst.speeds, gain=inst.gain,
-                need=inst.need)
+                need=inst.need, part=inst.part, carries=inst.carries)
     if args.json:
         print(json.dumps({"task_file": args.task_file, "robots": robots, "speed_m_s": speed,
                           "dwell_s": args.dwell, "hold": args.hold,

@@ -38,7 +38,7 @@ def optimum_rows(kind: str, robots: int, tasks: int, worlds: int = 10,
         inst = load_instance(path, robots, team=team, hold="claim")
         res = solve(inst.task_xy, inst.inspections, inst.start_xy, inst.speed, hold="claim",
                     speeds=inst.speeds, gain=inst.gain, need=inst.need,
-                    time_limit_s=time_limit_s)
+                    part=inst.part, carries=inst.carries, time_limit_s=time_limit_s)
         row: dict[str, Any] = {"kind": kind, "robots": robots, "world": path.stem,
                                "status": res.status, "optimum_s": round(res.makespan, 3),
                                "bound_s": round(res.lower_bound, 3)}

@@ -134,17 +134,17 @@ def team_terms(task_file: str | os.PathLike[str], robots: int, team: dict | None
     if "sensors" in scenario.features:
         tasks = scenario.tasks
         assert isinstance(tasks, tuple)
-        some = [i for i, t in enumerate(tasks) if t.sensor_for_some]
-        if some:
-            raise ValueError(f"{task_file}: task {some[0]} requires its sensor type for part of "
-                             "its confidence (task.sensor_confidence), which the optimum's "
-                             "model does not represent (a robot without the type may inspect "
-                             "only while the rest is missing); give each task its sensor type "
-                             "for all of its confidence or none")
         conf, names = confidence_matrix(cfg)
-        out["gain"] = np.column_stack([conf.max(axis=1) if t.sensor is None
-                                       else conf[:, names.index(t.sensor)] for t in tasks])
+        best = conf.max(axis=1)
+        of_type = [best if t.sensor is None else conf[:, names.index(t.sensor)] for t in tasks]
+        # a type for part of a task: its carriers inspect with it, the others with their best
+        out["gain"] = np.column_stack([np.where(col > 0, col, best) if t.sensor_for_some
+                                       else col for t, col in zip(tasks, of_type)])
         out["need"] = np.array([t.required_confidence for t in tasks])
+        if any(t.sensor_for_some for t in tasks):
+            out["part"] = np.array([t.sensor_part if t.sensor_for_some else 0.0
+                                    for t in tasks])
+            out["carries"] = np.column_stack([col > 0 for col in of_type])
     return out
 
 

@@ -31,19 +31,29 @@ def greedy_visits(instance: Instance) -> list[list[tuple[int, float]]]:
         need, gain = instance.need.astype(float), instance.gain
     need = need.copy()
     done = gain <= 0  # a robot may not inspect a task it has no gain for
+    # a sensor type for part of a task: what its carriers still owe
+    owed = np.zeros(n) if instance.part is None else instance.part.astype(float).copy()
+    carries = np.ones((m, n), dtype=bool) if instance.carries is None else instance.carries
     ready, free = np.zeros(m), np.zeros(n)
     travel = cs.copy()  # (m, n) from each robot's current place
     visits: list[list[tuple[int, float]]] = [[] for _ in range(m)]
-    while (need > CONFIDENCE_SLACK).any():
+    while (need > CONFIDENCE_SLACK).any() or (owed > CONFIDENCE_SLACK).any():
         if instance.hold == "claim":  # claim when robot and task are free, then travel
             start = np.maximum(ready[:, None], free[None, :]) + travel
         else:
             start = np.maximum(ready[:, None] + travel, free[None, :])
-        start[done | (need <= CONFIDENCE_SLACK)[None, :]] = np.inf
+        # useless: a task with nothing missing, or a visit without the type to a task whose
+        # rest is covered (only its type's part is missing)
+        rest = need - np.maximum(owed, 0.0) > CONFIDENCE_SLACK
+        useful = (carries & ((need > CONFIDENCE_SLACK) | (owed > CONFIDENCE_SLACK))[None, :]) \
+            | (~carries & rest[None, :])
+        start[done | ~useful] = np.inf
         i, j = np.unravel_index(int(np.argmin(start)), start.shape)
         visits[i].append((int(j), float(start[i, j])))
         done[i, j] = True
         need[j] -= gain[i, j]
+        if carries[i, j]:
+            owed[j] -= gain[i, j]
         ready[i] = free[j] = start[i, j] + dwell
         travel[i] = legs[i, j]
     return visits

@@ -126,6 +126,31 @@ def _sensor_terms(gain: object, need: object, k: np.ndarray, m: int
     return g, c
 
 
+def _part_terms(part: object, carries: object, gain: np.ndarray | None,
+                need: np.ndarray | None, m: int) -> tuple[np.ndarray, np.ndarray]:
+    """``part`` (n,) in [0, need] and ``carries`` (m, n) bool, checked: the carriers of a
+    task's type can reach its part."""
+    if gain is None or need is None or part is None or carries is None:
+        raise ValueError("part and carries (a sensor type for part of a task) go together, "
+                         "with gain and need")
+    n = need.shape[0]
+    p = np.asarray(part, dtype=float).reshape(-1)
+    w = np.asarray(carries, dtype=bool)
+    if p.shape != (n,) or not np.all(np.isfinite(p)) or (p < 0).any() \
+            or (p > need + CONFIDENCE_SLACK).any():
+        raise ValueError(f"part must have one confidence in [0, need] per task ({n})")
+    if w.shape != (m, n):
+        raise ValueError(f"carries must be an (robots, tasks) = ({m}, {n}) bool array, got "
+                         f"shape {w.shape}")
+    reach = (gain * w).sum(axis=0)
+    short = np.flatnonzero(reach < p - CONFIDENCE_SLACK)
+    if len(short):
+        j = int(short[0])
+        raise ValueError(f"part[{j}] = {p[j]:g} cannot be reached by the robots carrying the "
+                         f"task's sensor type: they add up to {reach[j]:g}")
+    return p, w
+
+
 # a task's confidence total within this of its need counts as reached (sums of floats)
 CONFIDENCE_SLACK = 1e-9
 
@@ -140,7 +165,12 @@ class Instance:
     then not used for travel), ``gain`` (m, n) the confidence robot i's inspection of task j
     adds (0: it may not inspect j) and ``need`` (n,) the total that completes task j (the
     inspections by default): a task is done when its visitors' gains reach its need (the
-    simulator's rule; ``inspections`` is then not used). None: the thesis's team."""
+    simulator's rule; ``inspections`` is then not used). None: the thesis's team.
+    ``part`` (n,) and ``carries`` (m, n) bool: a task that needs ``part`` of its confidence
+    from one sensor type (``TaskSpec.sensor_confidence``) is done only when its visitors
+    that carry the type (their gain is then that type's) reach ``part`` too (0: no part).
+    The simulator also bars a robot without the type once the rest is covered; a visit it
+    would bar adds nothing a schedule needs, so the optimum is the same."""
 
     task_xy: np.ndarray
     inspections: np.ndarray
@@ -151,11 +181,14 @@ class Instance:
     speeds: np.ndarray | None = None
     gain: np.ndarray | None = None
     need: np.ndarray | None = None
+    part: np.ndarray | None = None
+    carries: np.ndarray | None = None
 
     @classmethod
     def create(cls, task_xy: object, inspections: object, start_xy: object, speed: float,
                dwell: float = 0.0, hold: str = "inspection", speeds: object = None,
-               gain: object = None, need: object = None) -> Instance:
+               gain: object = None, need: object = None, part: object = None,
+               carries: object = None) -> Instance:
         """Check the inputs; raises ``ValueError`` naming the first problem found."""
         if not isinstance(hold, str) or hold not in HOLDS:
             raise ValueError(f"hold must be one of {HOLDS}, got {hold!r}")
@@ -174,10 +207,12 @@ class Instance:
         k = _inspections(inspections, tasks.shape[0], m if gain is None else 10 ** 9)
         v = None if speeds is None else _speeds(speeds, m)
         g, c = (None, None) if gain is None else _sensor_terms(gain, need, k, m)
-        for arr in (tasks, starts, k, v, g, c):
+        p, w = (None, None) if part is None and carries is None else \
+            _part_terms(part, carries, g, c, m)
+        for arr in (tasks, starts, k, v, g, c, p, w):
             if arr is not None:
                 arr.setflags(write=False)
-        return cls(tasks, k, starts, speed, dwell, hold, v, g, c)
+        return cls(tasks, k, starts, speed, dwell, hold, v, g, c, p, w)
 
     @property
     def heterogeneous(self) -> bool:
@@ -194,6 +229,10 @@ class Instance:
             return len(visitors) == int(self.inspections[j])
         assert self.need is not None
         got = float(sum(self.gain[i, j] for i in visitors))
+        if self.part is not None and self.carries is not None and self.part[j] > 0:
+            by_type = float(sum(self.gain[i, j] for i in visitors if self.carries[i, j]))
+            if by_type < self.part[j] - CONFIDENCE_SLACK:
+                return False
         return got >= self.need[j] - CONFIDENCE_SLACK
 
     @property
@@ -355,9 +394,11 @@ def evaluate_schedule(instance: Instance, schedule: Sequence[Sequence[Visit]],
     for j, starts in enumerate(at_task):
         if instance.gain is not None:
             if not instance.complete(visitors[j], j):
+                part = "" if instance.part is None or not instance.part[j] > 0 else \
+                    f" ({instance.part[j]:g} of it from its sensor type's carriers)"
                 raise ScheduleError(f"task {j}'s inspections add up to a confidence of "
                                     f"{sum(instance.gain[i, j] for i in visitors[j]):g}, "
-                                    f"needs {instance.need[j]:g}")
+                                    f"needs {instance.need[j]:g}{part}")
         elif len(starts) != instance.inspections[j]:
             raise ScheduleError(f"task {j} gets {len(starts)} inspections, needs "
                                 f"{instance.inspections[j]}")

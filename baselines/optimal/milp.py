@@ -75,6 +75,11 @@ def _routing_rows(rows: _Rows, ix: _Index, inst: Instance) -> None:
             assert inst.need is not None
             rows.add(list(ix.y[:, j]), [float(g) for g in inst.gain[:, j]],
                      float(inst.need[j]) - CONFIDENCE_SLACK, np.inf)
+            if inst.part is not None and inst.carries is not None and inst.part[j] > 0:
+                # the type's part from the visitors that carry it
+                rows.add(list(ix.y[:, j]), [float(g) if c else 0.0 for g, c in
+                                            zip(inst.gain[:, j], inst.carries[:, j])],
+                         float(inst.part[j]) - CONFIDENCE_SLACK, np.inf)
     for i in range(m):
         ct = inst.legs[i]
         rows.add(list(ix.x0[i]) + [ix.u[i]], [1.0] * n + [-1.0], 0, 0)

@@ -111,7 +111,8 @@ def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
           hold: str = "inspection", linearization: int | None = None,
           clusters: Sequence[int] = (), cluster_work: float = 5.0,
           known_makespan: float | None = None, speeds: object = None,
-          gain: object = None, need: object = None) -> OptimalResult:
+          gain: object = None, need: object = None, part: object = None,
+          carries: object = None) -> OptimalResult:
     """Minimise the makespan (s) of an instance (metres, m/s, seconds).
 
     ``task_xy`` (n, 2) m, ``inspections`` (n,) distinct robots per task, ``start_xy`` (m, 2) m,
@@ -144,8 +145,9 @@ def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
     A heterogeneous team (issue 34; :class:`~.instance.Instance`): ``speeds`` (m,) each
     robot's speed (m/s), ``gain`` (m, n) the confidence each robot's inspection of each task
     adds (0: it lacks the sensor type the task requires) and ``need`` (n,) each task's
-    required total confidence; solved by HiGHS only (``"auto"`` picks it; ``"cpsat"`` and
-    ``clusters`` are refused by name), with the bound of
+    required total confidence, with ``part`` (n,) and ``carries`` (m, n) for tasks that need
+    part of it from one sensor type (:class:`~.instance.Instance`); solved by HiGHS only
+    (``"auto"`` picks it; ``"cpsat"`` and ``clusters`` are refused by name), with the bound of
     :func:`~.bounds.reach_bound`.
     Raises ``ValueError`` on bad input, ``ImportError`` for ``"cpsat"`` without OR-Tools.
     """
@@ -153,7 +155,8 @@ def solve(task_xy: object, inspections: object, start_xy: object, speed: float,
     if known_makespan is not None and not known_makespan > 0:
         raise ValueError(f"known_makespan must be a makespan > 0 s, got {known_makespan!r}")
     instance = Instance.create(task_xy, inspections, start_xy, speed, dwell, hold,
-                               speeds=speeds, gain=gain, need=need)
+                               speeds=speeds, gain=gain, need=need, part=part,
+                               carries=carries)
     name = _solver_name(solver, time_limit_s, work_limit, linearization, hold, clusters,
                         cluster_work, instance.heterogeneous)
     lower = lower_bound_of(instance)

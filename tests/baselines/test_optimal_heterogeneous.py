@@ -21,14 +21,14 @@ def _orders(n: int):
         yield from itertools.permutations(range(n), k)
 
 
-def brute_force(task_xy, start_xy, speeds, gain, need) -> float:
+def brute_force(task_xy, start_xy, speeds, gain, need, part=None, carries=None) -> float:
     """The optimal makespan under hold='inspection' with dwell 0 (robots do not interact:
     each robot's finish is its path time), by trying every robot's every task order."""
     task_xy, start_xy = np.asarray(task_xy, float), np.asarray(start_xy, float)
     m, n = len(start_xy), len(task_xy)
     best = np.inf
     for seqs in itertools.product(list(_orders(n)), repeat=m):
-        got = np.zeros(n)
+        got, by_type = np.zeros(n), np.zeros(n)
         ok = True
         finish = 0.0
         for i, seq in enumerate(seqs):
@@ -40,7 +40,11 @@ def brute_force(task_xy, start_xy, speeds, gain, need) -> float:
                 t += float(np.hypot(*(task_xy[j] - at))) / speeds[i]
                 at = task_xy[j]
                 got[j] += gain[i][j]
+                if carries is not None and carries[i][j]:
+                    by_type[j] += gain[i][j]
             finish = max(finish, t)
+        if part is not None and (by_type < np.asarray(part) - 1e-9).any():
+            continue
         if ok and (got >= np.asarray(need) - 1e-9).all():
             best = min(best, finish)
     return best
@@ -68,6 +72,33 @@ def test_the_optimum_matches_brute_force(task_xy, start_xy, speeds, gain, need):
                                          abs=1e-5)
     assert res.lower_bound <= res.makespan + 1e-9
     assert res.evaluate_schedule() == pytest.approx(res.makespan)
+
+
+# a sensor type for part of a task: robots 0 and 1 (cameras, fast, near) could complete task 0
+# alone, but 0.5 of it must come from robot 2's thermal (slow, far)
+PART = ([(2.0, 0.0), (-2.0, 1.0)], [(0.0, 0.0), (1.0, 1.0), (6.0, 0.0)], [0.5, 0.5, 0.2],
+        [[1.0, 1.0], [1.0, 1.0], [0.5, 0.0]], [1.5, 1.0], [0.5, 0.0],
+        [[False, False], [False, False], [True, False]])
+
+
+def test_the_optimum_takes_a_sensor_type_for_part_of_a_task():
+    task_xy, start_xy, speeds, gain, need, part, carries = PART
+    res = solve(task_xy, [1, 1], start_xy, 0.5, speeds=speeds, gain=gain, need=need,
+                part=part, carries=carries)
+    best = brute_force(task_xy, start_xy, speeds, gain, need, part, carries)
+    assert res.status == "optimal" and res.makespan == pytest.approx(best, abs=1e-5)
+    assert any(j == 0 for j, _ in res.schedule[2])  # the thermal robot goes
+    # without the part the cameras alone do it, sooner
+    blind = solve(task_xy, [1, 1], start_xy, 0.5, speeds=speeds, gain=gain, need=need)
+    assert blind.makespan < res.makespan - 1.0
+    assert res.evaluate_schedule() == pytest.approx(res.makespan)
+    inst = Instance.create(task_xy, [1, 1], start_xy, 0.5, speeds=speeds, gain=gain,
+                           need=need, part=part, carries=carries)
+    with pytest.raises(ScheduleError, match="0.5 of it from its sensor type's carriers"):
+        evaluate_schedule(inst, (((0, 4.0),), ((1, 6.0),), ()))
+    with pytest.raises(ValueError, match=r"part\[0\] = 0.5 cannot be reached"):
+        Instance.create(task_xy, [1, 1], start_xy, 0.5, gain=gain, need=need, part=part,
+                        carries=[[False, False]] * 3)
 
 
 def test_speeds_alone_time_each_robot_at_its_speed():

@@ -360,10 +360,22 @@ def test_a_part_the_carriers_cannot_reach_is_refused_at_construction():
                               team={"sensors": [["camera"], ["camera"], ["thermal"]]})
 
 
-def test_the_optimum_refuses_a_type_required_for_part(tmp_path):
-    from baselines.optimal import load_instance
+def test_the_optimum_of_a_type_for_part_is_never_beaten(tmp_path):
+    from baselines.optimal import load_instance, solve
 
     path = tmp_path / "t.csv"
-    write_task_file(path, [*SOME, TaskSpec(3.0, 3.0, 1)])
-    with pytest.raises(ValueError, match="task.sensor_confidence"):
-        load_instance(path, 5, team={"sensors": SOME_TEAM}, hold="claim")
+    tasks = [*SOME, TaskSpec(3.0, 3.0, 1)]
+    write_task_file(path, tasks)
+    inst = load_instance(path, 5, team={"sensors": SOME_TEAM}, hold="claim")
+    assert inst.part.tolist() == [1.0, 0.0] and inst.carries[:, 0].tolist() == [False] * 3 + \
+        [True] * 2
+    res = solve(inst.task_xy, inst.inspections, inst.start_xy, inst.speed, hold="claim",
+                speeds=inst.speeds, gain=inst.gain, need=inst.need, part=inst.part,
+                carries=inst.carries)
+    assert res.status == "optimal"
+    for name in SCRIPTED:
+        alloc = policies.make_allocator(name)
+        env = policies.make_env(alloc, num_robots=5, task_file=str(path), motion="kinematic",
+                                team={"sensors": SOME_TEAM})
+        m = policies.rollout(env, alloc, seed=0)
+        assert m["completion_time"] >= res.makespan - 1e-6, name
