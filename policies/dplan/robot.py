@@ -205,7 +205,8 @@ class PlannerRobot(RobotProtocol):
         self.stall = config.stall
         self.report = config.report_inspections
         self.told: dict[int, frozenset[int]] = {}  # teammate -> the tasks it reported
-        self._reported = 0  # my inspections when I last sent INSPECTED
+        self._inspected: list[int] = []  # my inspections, in the order I made them
+        self._reported = 0  # how many of them I had made when I last sent INSPECTED
         self.skipped = 0  # the most stalls skipped at once
         self._waiting: dict[tuple[int, int], float] = {}  # (teammate, task) -> since (s)
         self._skips: set[tuple[int, int]] = set()  # (teammate, task) planned around
@@ -255,11 +256,13 @@ class PlannerRobot(RobotProtocol):
     def _report(self, view: RobotView, out: RobotAct) -> None:
         """Add my ``INSPECTED`` (every task I inspected) to ``out`` when I inspected
         something since I last sent it, or when ``out`` carries a bid."""
-        mine = np.flatnonzero(view.board.inspected[self.index])
+        mine = self._inspected
+        known = set(mine)
+        mine += [j for j in np.flatnonzero(view.board.inspected[self.index]).tolist()
+                 if j not in known]
         if len(mine) > self._reported or any(k is BID for k, _, _ in out.messages):
-            if len(mine):
-                out.messages.append((INSPECTED, (tuple(mine[-TAIL_LIMIT:].tolist()),),
-                                     None))
+            if mine:  # the latest TAIL_LIMIT (a tail's most)
+                out.messages.append((INSPECTED, (tuple(mine[-TAIL_LIMIT:]),), None))
             self._reported = len(mine)
 
     def _decide(self, view: RobotView) -> RobotAct:
