@@ -37,7 +37,7 @@ claim, within the default window budget ``2 (m + n) + 8``.
 **Measured** (kinematic, seed 0, ``mrta bench distributed-targets planner``, on 40 and 40
 of the 40 shipped worlds at 10 and 20 robots; conditions in ``docs/allocators.md``): at loss
 0, +3.7% (10 robots) and +3.6% (20) over ideal lookahead's mean completion time; at loss 0.2
-with robot 1 failing at 30 s every task complete, 18.9% and 11.2% below the best thesis
+with robot 1 failing at 30 s every task complete, 18.6% and 11.1% below the best thesis
 allocator in the distributed mode (the offline Hungarian), with each robot's ``INSPECTED``
 reports (9.4% and 8.6% without them).
 """

@@ -8,10 +8,11 @@ One robot's handlers, at every step it is woken for (a message, its timer, its o
    ``intent_ttl`` bid windows while the teammate is believed free; an ``ACCEPT`` or a
    ``PERFORMED`` from it ends it (the belief shows the claim). A teammate's ``INSPECTED``
    lists every task it has inspected: what the robot's belief missed of them (a lost
-   ``PERFORMED``) is added to its board (:func:`with_reports`: the inspection, and the
-   task's remaining count, or its completion, that follows). Everything else it knows is
-   its belief of the board (:class:`~policies.common.protocol.RobotView`): tasks it was
-   told of, inspections it heard of, teammates' claims and last broadcast poses.
+   ``PERFORMED``) is added to its board (:func:`with_reports`: the inspection, the task's
+   remaining count, or its completion, that follows, and the end of the reporter's hold).
+   Everything else it knows is its belief of the board
+   (:class:`~policies.common.protocol.RobotView`): tasks it was told of, inspections it
+   heard of, teammates' claims and last broadcast poses.
 2. **Its planning board** is that belief with every teammate's announced claim taken as
    made (the teammate holds the task, from its broadcast pose): the lowest bid per task
    (ties: the lower robot index), unless this robot's own standing bid for that task is
@@ -145,7 +146,8 @@ def with_reports(board: BoardView, told: dict[int, frozenset[int]]) -> BoardView
     """``board`` (a belief) with the inspections the teammates reported (``told``:
     teammate -> the tasks its ``INSPECTED`` messages listed) added: each is inspected by
     its reporter, a task's remaining count is at most its required count less its known
-    inspectors, and a task with none remaining is complete (off the board, unheld)."""
+    inspectors, a task with none remaining is complete (off the board, unheld), and a
+    reporter believed to hold a task it reports inspecting is free."""
     inspected = np.asarray(board.inspected, dtype=bool)
     rows = [(s, j) for s, tasks in told.items() for j in tasks if not inspected[s, j]]
     if not rows:
@@ -161,8 +163,15 @@ def with_reports(board: BoardView, told: dict[int, frozenset[int]]) -> BoardView
     on_board = np.asarray(board.on_board) & ~done
     complete = np.asarray(board.complete) | done
     assigned = np.where(done, -1, board.assigned)
+    # a teammate that reports inspecting the task it is believed to hold holds it no more
+    status, task = np.asarray(board.status).copy(), np.asarray(board.task).copy()
+    for s, j in rows:
+        if task[s] == j and status[s] in (Status.ASSIGNED, Status.INSPECTING):
+            status[s], task[s] = Status.FREE, -1
+            if assigned[j] == s:
+                assigned[j] = -1
     return replace(board, inspected=inspected, remaining=remaining, on_board=on_board,
-                   complete=complete, assigned=assigned)
+                   complete=complete, assigned=assigned, status=status, task=task)
 
 
 def _snapshot(agents: tuple[str, ...], board: BoardView, me: int, mask: np.ndarray

@@ -215,6 +215,12 @@ def test_a_reported_inspection_my_belief_missed_goes_on_my_planning_board():
     both = with_reports(b, {1: frozenset({1}), 2: frozenset({1})})
     assert both.remaining[1] == 0 and not both.on_board[1] and both.complete[1]
     assert with_reports(b, {}) is b  # nothing new: the belief itself
+    # robot 2 believed to hold task 0 (its PERFORMED lost) reports inspecting it: it is free
+    held = view(status=[Status.FREE, Status.FREE, Status.INSPECTING], task=[-1, -1, 0],
+                assigned=[2, -1, -1]).board
+    freed = with_reports(held, {2: frozenset({0})})
+    assert int(freed.status[2]) == Status.FREE and freed.task[2] == -1
+    assert freed.assigned[0] == -1 and freed.inspected[2, 0]
     # a report my belief already holds changes nothing
     held = view(inspected=[[0, 0, 0], [0, 1, 0], [0, 0, 0]], remaining=(1, 1, 1)).board
     assert with_reports(held, {1: frozenset({1})}) is held
