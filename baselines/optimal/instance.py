@@ -118,12 +118,17 @@ def _sensor_terms(gain: object, need: object, k: np.ndarray, m: int
     if c.shape != (n,) or not np.all(np.isfinite(c)) or (c <= 0).any():
         raise ValueError(f"need must have one total confidence > 0 per task ({n})")
     reach = g.sum(axis=0)
-    short = np.flatnonzero(reach < c - CONFIDENCE_SLACK)
-    if len(short):
-        j = int(short[0])
+    j = _first_short(reach, c)
+    if j is not None:
         raise ValueError(f"need[{j}] = {c[j]:g} is a required confidence that no team can "
                          f"reach: its distinct robots add up to {reach[j]:g} (gain)")
     return g, c
+
+
+def _first_short(reach: np.ndarray, want: np.ndarray) -> int | None:
+    """The first task whose ``reach`` (n,) falls short of ``want`` (n,), else None."""
+    short = np.flatnonzero(reach < want - CONFIDENCE_SLACK)
+    return int(short[0]) if len(short) else None
 
 
 def _part_terms(part: object, carries: object, gain: np.ndarray | None,
@@ -143,9 +148,8 @@ def _part_terms(part: object, carries: object, gain: np.ndarray | None,
         raise ValueError(f"carries must be an (robots, tasks) = ({m}, {n}) bool array, got "
                          f"shape {w.shape}")
     reach = (gain * w).sum(axis=0)
-    short = np.flatnonzero(reach < p - CONFIDENCE_SLACK)
-    if len(short):
-        j = int(short[0])
+    j = _first_short(reach, p)
+    if j is not None:
         raise ValueError(f"part[{j}] = {p[j]:g} cannot be reached by the robots carrying the "
                          f"task's sensor type: they add up to {reach[j]:g}")
     return p, w
