@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
 from .checks import check, finite, non_negative, positive
-from .team import check_sensor_name
+from .team import check_sensor_name, sensor_type_table
 
 
 @dataclass(frozen=True)
@@ -113,20 +112,9 @@ class DiscoveryConfig:
         finite("discovery.coverage_period", self.coverage_period)
         positive("discovery.coverage_period", self.coverage_period)
         if self.ranges is not None:
-            raw = self.ranges
-            check(isinstance(raw, Mapping) or (isinstance(raw, tuple) and all(
-                isinstance(p, tuple) and len(p) == 2 for p in raw)),
-                  f"discovery.ranges must map sensor type names to ranges in m, got {raw!r}")
-            pairs = dict(raw.items() if isinstance(raw, Mapping) else raw)
-            for name, reach in pairs.items():
-                check_sensor_name("discovery.ranges key", name)
-                check(isinstance(reach, (int, float)) and not isinstance(reach, bool)
-                      and math.isfinite(reach) and reach > 0,
-                      f"discovery.ranges[{name!r}] must be a finite range > 0 m, got "
-                      f"{reach!r}")
-            # kept as sorted (name, range) pairs: hashable, like the rest of the config
-            object.__setattr__(self, "ranges", tuple(sorted(
-                (k, float(v)) for k, v in pairs.items())))
+            object.__setattr__(self, "ranges", sensor_type_table(
+                "discovery.ranges", self.ranges, "ranges in m", lambda r: r > 0,
+                "a finite range > 0 m"))
 
     def robot_radii(self, kits: tuple[tuple[str, ...], ...]) -> tuple[float, ...]:
         """Each robot's detection radius (m) for its sensor types ``kits``: the longest

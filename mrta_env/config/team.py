@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
 
@@ -29,6 +29,24 @@ def check_sensor_name(field: str, name: object) -> None:
     check(isinstance(name, str) and bool(_NAME.fullmatch(name)),
           f"{field} must be a sensor type name such as 'camera' (lower-case letters, digits, "
           f"underscores), got {name!r}")
+
+
+def sensor_type_table(field: str, raw: object, values: str, valid: Callable[[float], bool],
+                      must: str) -> tuple[tuple[str, float], ...]:
+    """A mapping of sensor type names to numbers (or its ``(name, value)`` pairs) checked
+    and kept as sorted ``(name, float)`` pairs (hashable, like the rest of the config):
+    ``field`` names it in the errors, ``values`` says what it maps to, each value must be a
+    finite number for which ``valid`` holds (``must`` says what that is)."""
+    check(isinstance(raw, Mapping) or (isinstance(raw, tuple) and all(
+        isinstance(p, tuple) and len(p) == 2 for p in raw)),
+          f"{field} must map sensor type names to {values}, got {raw!r}")
+    pairs = raw.items() if isinstance(raw, Mapping) else raw
+    for name, value in pairs:
+        check_sensor_name(f"{field} key", name)
+        check(isinstance(value, (int, float)) and not isinstance(value, bool)
+              and math.isfinite(value) and valid(value),
+              f"{field}[{name!r}] must be {must}, got {value!r}")
+    return tuple(sorted((k, float(v)) for k, v in dict(pairs).items()))
 
 
 @dataclass(frozen=True)
@@ -66,21 +84,9 @@ class TeamConfig:
                       and math.isfinite(v) and v > 0,
                       f"team.speeds[{i}] must be a finite speed > 0 m/s, got {v!r}")
         if self.sensor_types is not None:
-            raw = self.sensor_types
-            check(isinstance(raw, Mapping) or (isinstance(raw, tuple) and all(
-                isinstance(p, tuple) and len(p) == 2 for p in raw)),
-                  f"team.sensor_types must map sensor type names to confidences, got "
-                  f"{raw!r}")
-            pairs = raw.items() if isinstance(raw, Mapping) else raw
-            for name, conf in pairs:
-                check_sensor_name("team.sensor_types key", name)
-                check(isinstance(conf, (int, float)) and not isinstance(conf, bool)
-                      and math.isfinite(conf) and 0 < conf <= 1,
-                      f"team.sensor_types[{name!r}] must be a confidence in (0, 1], got "
-                      f"{conf!r}")
-            # kept as sorted (name, confidence) pairs: hashable, like the rest of the config
-            object.__setattr__(self, "sensor_types", tuple(sorted(
-                (k, float(v)) for k, v in dict(pairs).items())))
+            object.__setattr__(self, "sensor_types", sensor_type_table(
+                "team.sensor_types", self.sensor_types, "confidences",
+                lambda c: 0 < c <= 1, "a confidence in (0, 1]"))
         if self.sensors is not None:
             check(len(self.sensors) >= 1, "team.sensors must list one set of sensor types "
                   "per robot")
