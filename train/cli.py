@@ -115,6 +115,10 @@ def build_parser() -> argparse.ArgumentParser:
     add("--out", type=output_folder, default=d.out, help="output folder (weights, logs, curve)")
     add("--teacher", default=d.teacher, help="the allocator to learn from, with its work "
         "budget (lookahead's annealing steps per decision)")
+    add("--actions", choices=("claim", "queue"), default=d.actions,
+        help="what the network learns to pick: claim (a task to claim now, or waiting) or "
+        "queue (also a held task to take after its holder: the teacher's plan heads as labels, "
+        "carried out as waiting)")
     add("--bc-episodes", type=non_negative_int, default=d.bc_episodes,
         help="behaviour cloning: teacher episodes (0: none)")
     add("--bc-epochs", type=positive_int, default=d.bc_epochs, help="behaviour cloning epochs")
@@ -173,7 +177,8 @@ def config_from_args(args: argparse.Namespace) -> object:
 
     return RecipeConfig(
         robots=args.robots, tasks=args.tasks, seed=args.seed, out=args.out,
-        teacher=args.teacher, bc_episodes=args.bc_episodes, bc_epochs=args.bc_epochs,
+        teacher=args.teacher, actions=args.actions, bc_episodes=args.bc_episodes,
+        bc_epochs=args.bc_epochs,
         dagger_rounds=args.dagger_rounds, dagger_episodes=args.dagger_episodes,
         dagger_epochs=args.dagger_epochs, lr=args.bc_lr, width=args.width, steps=args.steps,
         n_steps=args.n_steps, ppo_batch=args.batch_size, ppo_epochs=args.n_epochs,

@@ -77,17 +77,18 @@ class Dataset:
                    np.concatenate([p.returns for p in parts]), stats)
 
 
-def _episode(job: tuple[WorldSampler, int, str, Any, Pads, float, str]) -> Dataset:
+def _episode(job: tuple[WorldSampler, int, str, Any, Pads, float, str, bool]) -> Dataset:
     """One labelled episode: ``(sampler, seed, teacher, learner params or None, pads,
-    gamma, motion)``."""
-    sampler, seed, teacher_name, params, pads, gamma, motion = job
+    gamma, motion, queue)``."""
+    sampler, seed, teacher_name, params, pads, gamma, motion, queue = job
     rng = np.random.default_rng(seed)
     env = sampler.make(rng, observation="none", motion=motion)
     teacher = make_allocator(teacher_name)
     learner = None
     if params is not None:
         cfg, weights = params
-        learner = LearnedAllocator(model=SetNet(cfg, weights, source="the learner"))
+        learner = LearnedAllocator(model=SetNet(cfg, weights, source="the learner",
+                                                actions="queue" if queue else "claim"))
     actor = learner if learner is not None else teacher
     ep_seed = int(rng.integers(2**31 - 1))
     observations, infos = env.reset(seed=ep_seed, options=reset_options(actor) or None)
@@ -110,8 +111,11 @@ def _episode(job: tuple[WorldSampler, int, str, Any, Pads, float, str]) -> Datas
         told = teacher.decide(observations, boards)
         t_teacher += time.perf_counter() - t1
         if len(rows):
-            padded, mask = pad(build_sets(snap.board, snap.eligible[rows], rows), pads)
+            padded, mask = pad(build_sets(snap.board, snap.eligible[rows], rows, queue=queue),
+                               pads)
             act = np.array([int(told.actions.get(agents[r], 0)) for r in rows])
+            if queue:
+                act = plan_heads(teacher, rows, act)
             ok = mask[np.arange(len(rows)), act]
             obs_parts.append(padded)
             masks.append(mask)
@@ -142,6 +146,21 @@ def _episode(job: tuple[WorldSampler, int, str, Any, Pads, float, str]) -> Datas
                    np.concatenate(masks), lab, ret[at].astype(np.float32), stats)
 
 
+def plan_heads(teacher: Any, rows: np.ndarray, act: np.ndarray) -> np.ndarray:
+    """The queue labels: the teacher's claims ``act`` (0 = none) and, for a robot it gave
+    nothing, the first task of its plan (``j + 1``; a task held or claimed by another, which
+    the robot is planned to take next) when the teacher keeps a plan (lookahead's ``plan``,
+    one task list per robot), else 0."""
+    plan = getattr(teacher, "plan", None)
+    if not plan:
+        return act
+    out = act.copy()
+    for i, r in enumerate(rows):
+        if out[i] == 0 and r < len(plan) and plan[r]:
+            out[i] = int(plan[r][0]) + 1
+    return out
+
+
 def _shapes(pads: Pads) -> dict[str, tuple[int, ...]]:
     from .set_env import observation_space
 
@@ -152,13 +171,15 @@ def _shapes(pads: Pads) -> dict[str, tuple[int, ...]]:
 def collect(samplers: Sequence[WorldSampler], episodes: int, seed: int, teacher: str, pads: Pads,
             gamma: float, learner: tuple[NetConfig, dict[str, np.ndarray]] | None = None,
             workers: int = 1, motion: str = "kinematic",
-            progress: Callable[[int], None] | None = None) -> Dataset:
+            progress: Callable[[int], None] | None = None, queue: bool = False) -> Dataset:
     """``episodes`` labelled episodes (team sizes in turn over ``samplers``), seeded from
     ``seed``; ``learner`` (a network config and its parameters) acts when given (DAgger),
-    else the teacher; ``workers`` processes; ``progress(done)`` after each episode."""
+    else the teacher; ``workers`` processes; ``progress(done)`` after each episode;
+    ``queue``: masks with the queue actions and the teacher's plan heads as labels
+    (:func:`plan_heads`)."""
     rng = np.random.default_rng(seed)
     jobs = [(samplers[k % len(samplers)], int(rng.integers(2**31 - 1)), teacher, learner, pads,
-             gamma, motion) for k in range(episodes)]
+             gamma, motion, queue) for k in range(episodes)]
     parts: list[Dataset] = []
     if workers <= 1:
         for job in jobs:

@@ -71,14 +71,15 @@ class RecipeConfig:
     seed: int = 0
     out: str = "runs/learned"
     teacher: str = TEACHER
-    bc_episodes: int = 200
+    actions: str = "queue"
+    bc_episodes: int = 1000
     bc_epochs: int = 12
     dagger_rounds: int = 2
-    dagger_episodes: int = 60
+    dagger_episodes: int = 150
     dagger_epochs: int = 5
     batch: int = 512
     lr: float = 1e-3
-    width: int = 64
+    width: int = 128
     steps: int = 40_000
     n_steps: int = 32
     ppo_batch: int = 1024
@@ -159,7 +160,7 @@ class _Run:
         t = time.perf_counter()
         refs = self.references()
         probe = export_weights(model, self.out / "validating.safetensors",
-                               {"wait_bias": wait_bias})
+                               {"wait_bias": wait_bias, "actions": self.cfg.actions})
         runs = self.worlds.runs("learned", VALIDATION_ENV, {"path": str(probe)})
         got, complete = completion_means(runs, with_completion=True)
         ratio = {name: float(np.mean([got[p] / refs[name][p] for p in got]))
@@ -173,7 +174,8 @@ class _Run:
         if candidate and row["ratio_teacher"] < self.best["ratio_teacher"]:
             row["best"] = 1
             export_weights(model, self.out / "best.safetensors", {
-                "stage": stage, "ppo_steps": ppo_steps, "wait_bias": wait_bias})
+                "stage": stage, "ppo_steps": ppo_steps, "wait_bias": wait_bias,
+                "actions": self.cfg.actions})
             self.best = {**{k: row[k] for k in ("stage", "ppo_steps", "ratio_teacher",
                                                 "ratio_hungarian_online")},
                          "wait_bias": wait_bias}
@@ -217,7 +219,7 @@ def _distill(run: _Run, net: Any, samplers: list, pads: Pads) -> dict[str, Any]:
         t = time.perf_counter()
         learner = (net.cfg, numpy_params(net)) if learner_acts else None  # as deployed
         part = collect(samplers, episodes, cfg.seed * 1000 + k + 1, cfg.teacher, pads, cfg.gamma,
-                       learner=learner, workers=cfg.workers,
+                       learner=learner, workers=cfg.workers, queue=cfg.actions == "queue",
                        progress=(lambda i, s=stage, e=episodes: run.say(
                            f"[{s}] {i}/{e} episodes") if i % 20 == 0 or i == e else None))
         t_collect = time.perf_counter() - t
@@ -239,7 +241,8 @@ def _distill(run: _Run, net: Any, samplers: list, pads: Pads) -> dict[str, Any]:
         stages[stage]["wait_bias"] = bias
         from .set_policy import export_weights
 
-        export_weights(net, run.out / f"{stage}.safetensors", {"stage": stage})
+        export_weights(net, run.out / f"{stage}.safetensors",
+                       {"stage": stage, "actions": cfg.actions})
     return stages
 
 
@@ -299,7 +302,8 @@ def run_recipe(cfg: RecipeConfig) -> dict[str, Any]:
             and str(run.best.get("stage", "")).split(",")[0] in ("ppo", "final"):
         _calibrate(run)  # a BC or DAgger stage was calibrated right after its fit
     export_weights(model, run.out / "final.safetensors",
-                   {"stage": "final", "ppo_steps": int(model.num_timesteps)})
+                   {"stage": "final", "ppo_steps": int(model.num_timesteps),
+                    "actions": cfg.actions})
     model.save(run.out / "final.zip")
     from policies.learned.trust import record_digest
 
@@ -311,7 +315,8 @@ def run_recipe(cfg: RecipeConfig) -> dict[str, Any]:
             "best_stage": run.best, "timing": run.timing, "config": cfg.as_dict(),
             "parameters": int(sum(p.numel() for p in net_of(model).parameters()))}
     if not (run.out / "best.safetensors").is_file():
-        export_weights(model, run.out / "best.safetensors", {"stage": "final"})
+        export_weights(model, run.out / "best.safetensors",
+                       {"stage": "final", "actions": cfg.actions})
         info["best_stage"] = {"stage": "final (untrained: no stage was trained)"}
     (run.out / "run.json").write_text(json.dumps(info, indent=2))
     return info
@@ -346,7 +351,8 @@ def _new_ppo(cfg: RecipeConfig, pads: Pads) -> Any:
 
     from .set_policy import SetPolicy
 
-    env = VecMonitor(SetVecEnv(make_samplers(cfg.robots, cfg.tasks, None, cfg.copies), pads))
+    env = VecMonitor(SetVecEnv(make_samplers(cfg.robots, cfg.tasks, None, cfg.copies), pads,
+                               queue=cfg.actions == "queue"))
     env.seed(cfg.seed)
     return MaskablePPO(SetPolicy, env, n_steps=cfg.n_steps, batch_size=cfg.ppo_batch,
                        n_epochs=cfg.ppo_epochs, learning_rate=cfg.ppo_lr, gamma=cfg.gamma,
@@ -361,7 +367,8 @@ def _load_for_resume(cfg: RecipeConfig, pads: Pads) -> Any:
     from policies.learned.trust import verify_model
 
     verify_model(cfg.resume, trust=cfg.trust_model)  # loading unpickles: check it first
-    env = VecMonitor(SetVecEnv(make_samplers(cfg.robots, cfg.tasks, None, cfg.copies), pads))
+    env = VecMonitor(SetVecEnv(make_samplers(cfg.robots, cfg.tasks, None, cfg.copies), pads,
+                               queue=cfg.actions == "queue"))
     model = MaskablePPO.load(cfg.resume, env=env, device="cpu")
     model.set_random_seed(cfg.seed + int(model.num_timesteps))
     return model

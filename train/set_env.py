@@ -13,9 +13,10 @@ draws a fresh world each episode (:class:`train.vec_env.WorldSampler`), runs it 
 event-driven kinematic model (``motion="kinematic"``, decision at every event) with the
 learned allocator's retire rule (``auto_retire``) and ``agent_set="constant"`` (a retired
 robot stays, may only wait, reward 0). Actions: ``0`` wait, ``j + 1`` claim task ``j``, the
-env's own action ids. Masks via ``env_method("action_masks")``; SB3 seeding through
-``_seeds``; a copy whose episode ended is reset inside ``step_wait`` with
-``terminal_observation``.
+env's own action ids; with ``queue=True`` also the queue actions of
+:mod:`policies.learned.sets` (a held task), which the env receives as waiting. Masks via
+``env_method("action_masks")``; SB3 seeding through ``_seeds``; a copy whose episode ended
+is reset inside ``step_wait`` with ``terminal_observation``.
 """
 
 from __future__ import annotations
@@ -100,14 +101,16 @@ def decision_rows(snap: Snapshot) -> np.ndarray:
 class _Copy:
     """One env copy: a team of ``m`` robots over fresh worlds."""
 
-    def __init__(self, sampler: WorldSampler, pads: Pads, motion: str) -> None:
-        self.sampler, self.pads, self.motion = sampler, pads, motion
+    def __init__(self, sampler: WorldSampler, pads: Pads, motion: str, queue: bool = False
+                 ) -> None:
+        self.sampler, self.pads, self.motion, self.queue = sampler, pads, motion, queue
         self.m = sampler.num_robots
         self.rng = np.random.default_rng()
         self.env: MRTAParallelEnv | None = None
         self.steps = 0
         self.obs: dict[str, np.ndarray] = {}
         self.mask = np.zeros((self.m, pads.tasks + 1), dtype=bool)
+        self.claim = np.zeros((self.m, pads.tasks + 1), dtype=bool)  # the env's own actions
 
     def seed(self, seed: int | None) -> None:
         self.rng = np.random.default_rng(seed)
@@ -127,13 +130,18 @@ class _Copy:
         snap = snapshot(tuple(self.env.possible_agents), obs, with_boards(self.env, infos))
         assert snap is not None
         alive = np.flatnonzero(snap.reported)
-        padded, mask = pad(build_sets(snap.board, snap.eligible[alive], alive), self.pads)
+        padded, mask = pad(build_sets(snap.board, snap.eligible[alive], alive, queue=self.queue),
+                           self.pads)
         self.obs = {k: np.zeros((self.m,) + v.shape[1:], np.float32) for k, v in padded.items()}
         self.mask = np.zeros((self.m, self.pads.tasks + 1), dtype=bool)
         self.mask[:, 0] = True
         for key, value in padded.items():
             self.obs[key][alive] = value
         self.mask[alive] = mask
+        self.claim = np.zeros_like(self.mask)
+        self.claim[:, 0] = True
+        n = snap.eligible.shape[1]
+        self.claim[alive, 1:n + 1] = snap.eligible[alive]
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, bool, bool]:
         env = self.env
@@ -142,6 +150,8 @@ class _Copy:
         if bad.any():
             raise ValueError(f"masked action(s) {actions[bad].tolist()} for robot(s) "
                              f"{np.flatnonzero(bad).tolist()}")
+        # a queue action (a held task, queue=True) is carried out as waiting
+        actions = np.where(self.claim[np.arange(self.m), actions], actions, 0)
         obs, rewards, _, _, infos = env.step({a: int(actions[env.agent_index[a]])
                                               for a in env.agents})
         self.steps += 1
@@ -168,9 +178,9 @@ class SetVecEnv(SubEnvVec):
     render_mode = None
 
     def __init__(self, samplers: Sequence[WorldSampler], pads: Pads,
-                 motion: str = "kinematic") -> None:
+                 motion: str = "kinematic", queue: bool = False) -> None:
         self.pads = pads
-        self.copies = [_Copy(s, pads, motion) for s in samplers]
+        self.copies = [_Copy(s, pads, motion, queue) for s in samplers]
         sizes = [c.m for c in self.copies]
         if max(sizes) - 1 > pads.mates:
             raise ValueError(f"a team of {max(sizes)} does not fit the padding {pads}")

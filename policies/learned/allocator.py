@@ -60,14 +60,18 @@ def load_net(path: str | os.PathLike[str], trust: bool = False) -> tuple[SetNet,
     return SetNet.load(path)
 
 
-def chain_claims(logp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def chain_claims(logp: np.ndarray, stop: np.ndarray | None = None
+                 ) -> tuple[np.ndarray, np.ndarray]:
     """Settle the robots' proposals: ``logp`` (r, n + 1) log-probabilities (0 = wait,
     ``-inf`` invalid). Each robot proposes its most likely open action; a task proposed by
     several goes to the highest log-probability (ties: the lower row) and the others close
     it and propose again; waiting never conflicts. (Robot-proposing deferred acceptance:
     each robot walks down its own preference list until a task keeps it or it reaches
-    waiting; at most r x n proposals.) Returns the actions (r,) (0 = wait, ``j + 1`` = task
-    j) and each robot's count of proposals of a task (BIDs)."""
+    waiting; at most r x n proposals.) ``stop`` (r, n + 1) bool, optional: actions that end
+    a robot's walk as waiting, like waiting itself (the queue actions of
+    :mod:`policies.learned.sets`: a robot whose next preference is a held task waits for it).
+    Returns the actions (r,) (0 = wait, ``j + 1`` = task j) and each robot's count of
+    proposals of a task (BIDs)."""
     pref = np.asarray(logp, dtype=float)
     r = len(pref)
     choice = np.zeros(r, dtype=np.int64)
@@ -85,8 +89,9 @@ def chain_claims(logp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         i = queue.pop()
         while True:
             k = int(nxt[i])
-            if k >= order.shape[1] or not np.isfinite(ranked[i, k]) or order[i, k] == 0:
-                choice[i] = 0  # waiting (or nothing left)
+            if k >= order.shape[1] or not np.isfinite(ranked[i, k]) or order[i, k] == 0 \
+                    or (stop is not None and stop[i, order[i, k]]):
+                choice[i] = 0  # waiting (or nothing left, or a queue action)
                 break
             a = int(order[i, k])
             nxt[i] = k + 1
@@ -190,15 +195,22 @@ class LearnedAllocator(SnapshotAllocator):
         bids = np.zeros(m, dtype=np.int64)
         rows = np.flatnonzero(snap.free & snap.reported & snap.eligible.any(axis=1))
         if len(rows):
-            obs = build_sets(snap.board, snap.eligible[rows], rows)
+            queue = self.net.queue
+            obs = build_sets(snap.board, snap.eligible[rows], rows, queue=queue)
             logp = self.net.log_probs(obs, self.bias)
+            stop = None
+            if queue:  # a queue action (a held task) is carried out as waiting
+                stop = np.zeros(logp.shape, dtype=bool)
+                stop[:, 1:] = ~snap.eligible[rows]
             if self.deterministic:
-                act, bids[rows] = chain_claims(logp)
+                act, bids[rows] = chain_claims(logp, stop)
             else:
                 p = np.exp(logp)
                 u = self.rng.random((len(rows), 1))
                 act = (p.cumsum(axis=1) < u * p.sum(axis=1, keepdims=True)).sum(axis=1)
                 act = np.minimum(act, p.shape[1] - 1)
+                if stop is not None:
+                    act = np.where(stop[np.arange(len(act)), act], 0, act)
                 bids[rows] = act > 0
             assignment[rows] = act - 1
         return snap.decision(assignment, bids)

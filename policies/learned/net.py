@@ -47,9 +47,12 @@ import numpy as np
 from .sets import MATE_FEATURES, OWN_FEATURES, TASK_FEATURES, SetObservation
 from .weights import WeightsError, load_weights
 
-__all__ = ["FORMAT", "NetConfig", "SetNet", "check_bias_schedule", "param_shapes"]
+__all__ = ["ACTIONS", "FORMAT", "NetConfig", "SetNet", "check_bias_schedule", "param_shapes"]
 
 FORMAT = "mrta-learned-sets-1"  # the metadata "format" of a weights file of this network
+# what the action logits stand for (the metadata's "actions"): "claim", a task to claim now or
+# waiting; "queue", also a held task to take after its holder (carried out as waiting)
+ACTIONS = ("claim", "queue")
 
 
 @dataclass(frozen=True)
@@ -102,7 +105,8 @@ class SetNet:
 
     def __init__(self, cfg: NetConfig, params: dict[str, np.ndarray], source: str = "weights",
                  wait_bias: float = 0.0,
-                 wait_bias_by_team: Sequence[Sequence[float]] = ()) -> None:
+                 wait_bias_by_team: Sequence[Sequence[float]] = (),
+                 actions: str = "claim") -> None:
         want = param_shapes(cfg)
         missing = sorted(set(want) - set(params))
         extra = sorted(set(params) - set(want))
@@ -120,6 +124,9 @@ class SetNet:
             raise WeightsError(f"{source}: wait_bias must be a finite number, got {wait_bias!r}")
         self.wait_bias = float(wait_bias)
         self.wait_bias_by_team = check_bias_schedule(wait_bias_by_team, source)
+        if actions not in ACTIONS:
+            raise WeightsError(f"{source}: actions must be one of {ACTIONS}, got {actions!r}")
+        self.actions = actions
         # transposed once for x @ W (float32, contiguous)
         self.w = {k: np.ascontiguousarray(np.asarray(v, dtype=np.float32).T)
                   if k.endswith(".weight")
@@ -156,7 +163,14 @@ class SetNet:
         if isinstance(bias, bool) or not isinstance(bias, (int, float)):
             raise WeightsError(f"{path}: wait_bias in its metadata is not a number: {bias!r}")
         return cls(cfg, dict(tensors), source=str(path), wait_bias=float(bias),
-                   wait_bias_by_team=decoded.get("wait_bias_by_team", ())), decoded
+                   wait_bias_by_team=decoded.get("wait_bias_by_team", ()),
+                   actions=decoded.get("actions", "claim")), decoded
+
+    @property
+    def queue(self) -> bool:
+        """Whether the network scores queue actions (``actions="queue"``: its observations'
+        masks allow held tasks, :func:`~policies.learned.sets.build_sets`)."""
+        return self.actions == "queue"
 
     def bias_for(self, team: int | None) -> float:
         """The wait bias for a team of ``team`` robots: :attr:`wait_bias` without a schedule

@@ -55,8 +55,18 @@ class LearnedRobot(BidRounds):
         """(n + 1,) this robot's log-probabilities (0 = wait) from its own belief."""
         key = (id(view.board), view.time)
         if self._seen != key:
-            obs = build_sets(view.board, view.mask[None, :], np.array([self.index]))
+            obs = build_sets(view.board, view.mask[None, :], np.array([self.index]),
+                             queue=self.net.queue)
             self._logp = self.net.log_probs(obs, self.wait_bias)[0]
+            if self.net.queue:
+                # a queue action (a held task) is carried out as waiting: the robot's
+                # preferences end at the first of waiting and its queue actions
+                mask = np.asarray(view.mask, dtype=bool)
+                floor = max(self._logp[0], float(np.max(self._logp[1:][~mask],
+                                                        initial=-np.inf)))
+                self._logp = self._logp.copy()
+                self._logp[1:][~mask | (self._logp[1:] < floor)] = -np.inf
+                self._logp[0] = floor
             self._seen = key
         return self._logp
 

@@ -50,6 +50,13 @@ Every value is clipped into [-10, 10]. Actions: ``0`` wait (no new assignment), 
 claim task ``j``. Waiting is allowed only for a free robot while a teammate holds a task or
 more tasks will arrive (otherwise nothing on the board could change and a deterministic
 policy would stall); a robot that is not free, or has nothing to claim, may only wait.
+
+**Queue actions** (``queue=True``): ``j + 1`` is also valid for a task ``j`` that a teammate
+holds, that still needs an inspection after the holder's and that the robot has not
+inspected (:func:`queueable`): "my next task is ``j``, after its holder", which the deciding
+allocator carries out as waiting. A network trained on them imitates the look-ahead planner's
+plan (the first task of each robot's list, held or not) rather than only its claims, so
+"wait" is no longer one class standing for every reason the planner had to hold a robot back.
 """
 
 from __future__ import annotations
@@ -61,7 +68,7 @@ import numpy as np
 from mrta_env import BoardView, Status
 
 __all__ = ["CLIP", "FAR", "MATE_FEATURES", "OWN_FEATURES", "TASK_FEATURES", "SetObservation",
-           "build_sets", "wait_allowed"]
+           "build_sets", "queueable", "wait_allowed"]
 
 OWN_FEATURES = ("free", "x", "y", "claimable_share", "free_share", "log_robots", "log_tasks",
                 "log_inspections", "more_arrivals", "wait_allowed", "nearest_claimable",
@@ -100,12 +107,27 @@ def wait_allowed(board: BoardView, alive: np.ndarray, robot: int) -> bool:
     return bool(board.more_arrivals or holding.any())
 
 
-def build_sets(board: BoardView, claimable: np.ndarray, rows: np.ndarray | None = None
-               ) -> SetObservation:
+def queueable(board: BoardView, rows: np.ndarray) -> np.ndarray:
+    """(len(rows), n) bool: the tasks each robot of ``rows`` may queue for (the module
+    docstring's queue actions): the robot free and in play, the task on the board and held by
+    a teammate, with at least one inspection left after the holder's (``remaining`` counts the
+    one under way), not inspected by the robot."""
+    rows = np.asarray(rows, dtype=np.int64)
+    status = np.asarray(board.status)
+    free = (status == Status.FREE)[rows]
+    assigned = np.asarray(board.assigned)
+    held = (assigned[None, :] >= 0) & (assigned[None, :] != rows[:, None])
+    left = (np.asarray(board.remaining) >= 2) & np.asarray(board.on_board, dtype=bool)
+    return free[:, None] & held & left[None, :] & ~np.asarray(board.inspected, bool)[rows]
+
+
+def build_sets(board: BoardView, claimable: np.ndarray, rows: np.ndarray | None = None,
+               queue: bool = False) -> SetObservation:
     """The observations of the robots ``rows`` (default: every robot) from ``board`` and
     ``claimable`` ((len(rows), n) bool: each deciding robot's own action mask over the tasks,
     as the env or its belief gives it). Robots out of play, or not free, get a mask that
-    allows only waiting (their tokens are still filled)."""
+    allows only waiting (their tokens are still filled). ``queue``: the mask also allows the
+    queue actions (the module docstring)."""
     m = len(board.status)
     rows = np.arange(m) if rows is None else np.asarray(rows, dtype=np.int64)
     r = len(rows)
@@ -154,6 +176,8 @@ def build_sets(board: BoardView, claimable: np.ndarray, rows: np.ndarray | None 
     mask = np.zeros((r, n + 1), dtype=bool)
     mask[:, 1:] = mine & on[None, :]
     mask[:, 0] = wait_ok | ~mask[:, 1:].any(axis=1)
+    if queue:
+        mask[:, 1:] |= queueable(board, rows)
     out = [np.clip(a, -CLIP, CLIP).astype(np.float32) for a in (own, tasks, mates)]
     return SetObservation(own=out[0], tasks=out[1],
                           task_valid=np.broadcast_to(on, (r, n)).copy(), mates=out[2],

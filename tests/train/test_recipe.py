@@ -99,6 +99,34 @@ def test_the_lookahead_teacher_with_a_small_budget(tmp_path):
     assert run["timing"]["stages"]["bc"]["teacher_cpu_s"] > 0
 
 
+def test_queue_actions_learn_the_teachers_plan_heads(tmp_path):
+    from policies.learned import LearnedAllocator
+    from train.distill import collect
+    from train.set_env import Pads
+    from train.vec_env import make_samplers
+
+    teacher = "lookahead[plan_iterations=20,iterations=5]"
+    pads = Pads.of((3, 4), (6,))
+    data = collect(make_samplers((3, 4), (6,), None), 4, 0, teacher, pads, 0.99, queue=True)
+    lab = data.labels[data.labels > 0] - 1
+    at = np.flatnonzero(data.labels > 0)
+    claimable = data.obs["tasks"][at, lab, 0] > 0.5
+    held = data.obs["tasks"][at, lab, 5] > 0.5
+    assert (data.masks[np.arange(len(data)), np.maximum(data.labels, 0)] | (data.labels < 0)).all()
+    assert (~claimable).any() and held[~claimable].all()  # some labels queue for a held task
+    plain = collect(make_samplers((3, 4), (6,), None), 4, 0, teacher, pads, 0.99)
+    lab = plain.labels[plain.labels > 0] - 1  # the claims only: every label claimable
+    assert (plain.obs["tasks"][np.flatnonzero(plain.labels > 0), lab, 0] > 0.5).all()
+    out = tmp_path / "queue"
+    args = [*TINY, "--actions", "queue", "--bc-episodes", "2", "--dagger-rounds", "1",
+            "--dagger-episodes", "1", "--steps", "40", "--out", str(out)]
+    args[args.index("--teacher") + 1] = teacher
+    assert main(args) == 0
+    for name in ("best", "final", "bc", "dagger1"):
+        alloc = LearnedAllocator(path=out / f"{name}.safetensors")
+        assert alloc.net is not None and alloc.net.queue, name
+
+
 def test_every_option_has_help_and_shows_its_default():
     text = build_parser().format_help().split("options:", 1)[1]
     blocks = re.split(r"\n(?=  -)", text.strip("\n"))

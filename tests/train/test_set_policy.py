@@ -112,6 +112,29 @@ def test_the_vector_env_and_a_few_ppo_steps(tmp_path):
     LearnedAllocator(path=a)
 
 
+def test_the_vector_env_with_queue_actions_sends_them_as_waiting():
+    pads = Pads.of((3, 4), (5,))
+    venv = SetVecEnv(make_samplers((3, 4), (5,), None), pads, queue=True)
+    venv.seed(2)
+    obs = venv.reset()
+    rng = np.random.default_rng(1)
+    queued = ends = 0
+    for _ in range(200):
+        masks = venv.action_masks()
+        held = (obs["tasks"][..., 5] > 0.5) & (obs["tasks"][..., 0] < 0.5)
+        can_queue = masks[:, 1:] & held
+        queued += int(can_queue.any())
+        # prefer a queue action where there is one, else any valid action
+        acts = np.array([1 + int(np.flatnonzero(q)[0]) if q.any()
+                         else rng.choice(np.flatnonzero(m)) for q, m in zip(can_queue, masks)])
+        venv.step_async(acts)
+        obs, _, dones, infos = venv.step_wait()
+        ends += int(sum("metrics" in i for i in infos))
+    assert queued > 0 and ends > 0  # queue actions were offered and taken, episodes ended
+    for copy in venv.copies:  # the env itself only ever allows claims of unheld tasks
+        assert not (copy.claim[:, 1:] & ~copy.mask[:, 1:]).any()
+
+
 def test_both_vector_envs_share_the_sub_env_plumbing():
     # SubEnvVec: sub-env i is robot i - offsets[c] of copy c; masks by attribute or method;
     # set_attr reaches each copy once; close closes every copy's env
