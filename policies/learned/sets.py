@@ -203,9 +203,7 @@ def _task_tokens(tasks: np.ndarray, rows: np.ndarray, d: np.ndarray, xy: np.ndar
     # my own key is my distance plus my index's tie-break, so it never counts), and the
     # nearest other's key (the second in order when the first is me)
     order = np.sort(key, axis=0)
-    nearer = np.empty((r, n), dtype=np.int64)
-    for j in range(n):
-        nearer[:, j] = np.searchsorted(order[:, j], dr[:, j], side="left")
+    nearer = (key[:, None, :] < dr[None, :, :]).sum(axis=0)  # (r, n)
     first = np.argmin(key, axis=0)
     second = order[1] if m > 1 else np.full(n, np.inf)
     nearest_other = np.where(first[None, :] == rows[:, None], second[None, :], order[0][None, :])
