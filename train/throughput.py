@@ -39,7 +39,7 @@ def measure(job: tuple[str, float, int, int]) -> dict[str, float]:
     path, seconds, copies, seed = job
     net, _ = load_net(path)
     pads = Pads.of(ROBOTS, TASKS)
-    venv = SetVecEnv(make_samplers(ROBOTS, TASKS, None, copies), pads)
+    venv = SetVecEnv(make_samplers(ROBOTS, TASKS, None, copies), pads, queue=net.queue)
     venv.seed(seed)
     obs = venv.reset()
     steps = choices = episodes = 0

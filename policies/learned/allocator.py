@@ -14,8 +14,12 @@ file, :mod:`policies.learned.weights`). Deterministic by default: each robot pro
 most likely action; when several propose one task the one whose log-probability for it is
 highest keeps it (ties to the lower index) and the others propose their next most likely
 action, until no two robots claim one task (one BID per proposal, one ACCEPT per claim, one
-PERFORMED per inspection). The distributed mode runs the same rule over the radio, robot by
-robot from its own belief (:mod:`policies.learned.robot`). ``deterministic=False`` samples
+PERFORMED per inspection). A network trained with **queue actions** (its weights file's
+metadata says ``"actions": "queue"``, :attr:`~policies.learned.net.SetNet.queue`; the shipped
+model is one) may also pick a task a teammate holds, "my next task, after its holder": the
+robot waits, and in the chain such a pick ends its walk like waiting does. The distributed
+mode runs the same rule over the radio, robot by robot from its own belief
+(:mod:`policies.learned.robot`). ``deterministic=False`` samples
 each robot's action from the policy (seeded by ``reset``) and leaves collisions to the env
 (the nearest robot wins), as in PPO training.
 

@@ -8,9 +8,12 @@ inspections it was told, teammates' last broadcast poses and statuses), bids
 ``BID (task, log-probability)`` for its most likely task, and the round resolves highest
 bid first (ties to the lower index), each bid winning unless a better one took its task: the
 rule the ideal mode applies in one go (:func:`policies.learned.allocator.chain_claims`). A
-loser re-bids its next most likely task not taken. When waiting is the robot's most likely
-action it takes no part in rounds (it answers them with a pass, so nobody waits for it) and
-looks again at its next message, event, or after :data:`RECHECK` s. A lost bid or ACCEPT
+loser re-bids its next most likely task not taken. A network with queue actions
+(:attr:`~policies.learned.net.SetNet.queue`) cuts the robot's preferences at the first of
+waiting and its queue actions (held tasks): it bids only the tasks it prefers to both. When
+waiting (or a queue action) is the robot's most likely action it takes no part in rounds
+(it answers them with a pass, so nobody waits for it) and looks again at its next message,
+event, or after :data:`RECHECK` s. A lost bid or ACCEPT
 can leave two robots claiming one task: a conflict that the world resolves at the task (the
 later one is refused and becomes free again; it re-bids).
 

@@ -215,7 +215,8 @@ def test_the_wait_bias_option_and_the_team_size_bias_in_both_modes():
         assert learned_robot(shipped, 0, team, np.random.default_rng(0)).wait_bias \
             == shipped.bias
     assert shipped.net.bias_for(20) == shipped.net.wait_bias
-    assert shipped.net.bias_for(100) > shipped.net.wait_bias
+    points = dict(shipped.net.wait_bias_by_team)  # the calibrated schedule ships with it
+    assert points[20] == shipped.net.wait_bias and shipped.net.bias_for(100) == points[100]
     fixed = policies.make_allocator("learned[wait_bias=3]")
     fixed.reset(team, seed=0)
     assert fixed.bias == 3.0
