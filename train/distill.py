@@ -1,13 +1,16 @@
 """Learning from the look-ahead planner: behaviour cloning, then DAgger, in the kinematic model.
 
-**Collection** (:func:`collect`): episodes on generated worlds of the training team sizes and
-task counts (never the shipped evaluation worlds), in the event-driven kinematic model. At
-every decision each robot that chooses (free, in play, with a task it may claim) gives one
-sample: its set observation (:mod:`policies.learned.sets`, padded to :class:`~train.set_env.
-Pads`), its action mask and the teacher's action for it (``j + 1``: the teacher claimed task
-``j`` for it; ``0``: the teacher gave it nothing). A teacher action that the learner's mask
-forbids (waiting where the learner may not: nothing held and no arrival to come) is kept as
-the sample's label ``-1`` (not imitated). In behaviour cloning the teacher acts; in DAgger the
+**Collection** (:func:`collect`): episodes on generated worlds of the training team sizes
+and task counts (never the shipped evaluation worlds), in the event-driven kinematic model.
+At every decision each robot that chooses (free, in play, with a task it may claim) gives
+one sample: its set observation (:mod:`policies.learned.sets`, padded to
+:class:`~train.set_env. Pads`), its action mask and the teacher's action for it (``j + 1``:
+the teacher claimed task ``j`` for it; ``0``: the teacher gave it nothing). A teacher action
+that the learner's mask forbids (waiting where the learner may not: nothing held and no
+arrival to come) is kept as the sample's label ``-1`` (not imitated). With ``queue=True``
+the masks also allow the queue actions (:mod:`policies.learned.sets`) and a robot the
+teacher gave nothing is labelled with the first task of its list in the teacher's plan
+(:func:`plan_heads`), held or not. In behaviour cloning the teacher acts; in DAgger the
 learner acts (the learned allocator, deterministic, with the current weights) and the
 teacher, called at every decision of the same episode, only labels the states the learner
 visits. The value target of each sample is the discounted return of the training reward from

@@ -2,7 +2,10 @@
 planner, DAgger, then PPO fine-tuning, all in the kinematic model; validation after every
 stage; the best validated weights kept.
 
-Stages (each writes a row of ``eval.csv`` and its weights ``<stage>.safetensors``):
+Stages (each writes a row of ``eval.csv`` and its weights ``<stage>.safetensors``), with
+``actions`` ``"queue"`` (the default: the network may pick a held task, and learns the
+teacher's plan heads, :func:`train.distill.plan_heads`) or ``"claim"`` (claims only, the
+teacher's actions as labels); the weights files record it in their metadata:
 
 1. **bc**: ``bc_episodes`` episodes in which the teacher acts and labels
    (:mod:`train.distill`), a fit of ``bc_epochs`` epochs.
