@@ -4,7 +4,7 @@
 and task counts (never the shipped evaluation worlds), in the event-driven kinematic model.
 At every decision each robot that chooses (free, in play, with a task it may claim) gives
 one sample: its set observation (:mod:`policies.learned.sets`, padded to
-:class:`~train.set_env. Pads`), its action mask and the teacher's action for it (``j + 1``:
+:class:`~train.set_env.Pads`), its action mask and the teacher's action for it (``j + 1``:
 the teacher claimed task ``j`` for it; ``0``: the teacher gave it nothing). A teacher action
 that the learner's mask forbids (waiting where the learner may not: nothing held and no
 arrival to come) is kept as the sample's label ``-1`` (not imitated). With ``queue=True``
