@@ -52,15 +52,15 @@ def seed(text: str) -> int:
     return value
 
 
-def int_at_most(limit: int) -> Callable[[str], int]:
-    """A positive integer no larger than ``limit``."""
+def int_at_most(limit: int, zero: bool = False) -> Callable[[str], int]:
+    """A positive integer no larger than ``limit`` (with ``zero``, 0 too)."""
     def convert(text: str) -> int:
-        value = positive_int(text)
+        value = non_negative_int(text) if zero else positive_int(text)
         if value > limit:
-            raise argparse.ArgumentTypeError(f"expected a positive integer up to {limit}, got "
-                                             f"{value}")
+            kind = "an integer from 0" if zero else "a positive integer"
+            raise argparse.ArgumentTypeError(f"expected {kind} up to {limit}, got {value}")
         return value
-    convert.__name__ = "positive_int"
+    convert.__name__ = "non_negative_int" if zero else "positive_int"
     return convert
 
 

@@ -48,6 +48,7 @@ MAX_COPIES = 64  # env copies per team size
 MAX_WORKERS = 64  # collection processes
 MAX_THREADS = 256  # torch threads
 MAX_WIDTH = 1024  # the network's width d (parameters grow as d^2)
+MAX_MIX = 4  # task-mixing blocks (each costs about 1.5 d^2 per task token and decision)
 MAX_RANGE = 1000  # counts one range of --robots or --tasks may give
 MAX_BUFFER_BYTES = 8 * 2**30  # PPO's rollout buffer (observations, masks, values) at most
 
@@ -132,6 +133,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="learning rate of the BC and DAgger fits")
     add("--width", type=int_at_most(MAX_WIDTH), default=d.width,
         help=f"the network's width d (at most {MAX_WIDTH})")
+    add("--mix", type=int_at_most(MAX_MIX, zero=True), default=d.mix,
+        help=f"task-mixing blocks: the task tokens attend to each other before scoring "
+        f"(0 to {MAX_MIX}; about 1.5 d^2 more multiply-adds per task token each)")
     add("--steps", type=non_negative_int, default=d.steps, help="PPO fine-tuning: robot "
         "decisions in total (rounded up to whole rollouts: --n-steps x robots of all copies; "
         "0: no PPO)")
@@ -180,7 +184,8 @@ def config_from_args(args: argparse.Namespace) -> object:
         teacher=args.teacher, actions=args.actions, bc_episodes=args.bc_episodes,
         bc_epochs=args.bc_epochs,
         dagger_rounds=args.dagger_rounds, dagger_episodes=args.dagger_episodes,
-        dagger_epochs=args.dagger_epochs, lr=args.bc_lr, width=args.width, steps=args.steps,
+        dagger_epochs=args.dagger_epochs, lr=args.bc_lr, width=args.width, mix=args.mix,
+        steps=args.steps,
         n_steps=args.n_steps, ppo_batch=args.batch_size, ppo_epochs=args.n_epochs,
         ppo_lr=args.lr, ent_coef=args.ent_coef, clip_range=args.clip_range,
         gamma=args.gamma, eval_every=args.eval_every, eval_worlds=args.eval_worlds,

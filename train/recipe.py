@@ -83,6 +83,7 @@ class RecipeConfig:
     batch: int = 512
     lr: float = 1e-3
     width: int = 128
+    mix: int = 0
     steps: int = 40_000
     n_steps: int = 32
     ppo_batch: int = 1024
@@ -288,7 +289,7 @@ def run_recipe(cfg: RecipeConfig) -> dict[str, Any]:
         model = _load_for_resume(cfg, pads)
         net = net_of(model)
     else:
-        net = SetNetTorch(NetConfig(width=cfg.width))
+        net = SetNetTorch(NetConfig(width=cfg.width, mix=cfg.mix))
         t = time.perf_counter()
         run.timing["stages"] = _distill(run, net, samplers, pads)
         run.timing["distill_s"] = round(time.perf_counter() - t, 1)
@@ -360,7 +361,8 @@ def _new_ppo(cfg: RecipeConfig, pads: Pads) -> Any:
     return MaskablePPO(SetPolicy, env, n_steps=cfg.n_steps, batch_size=cfg.ppo_batch,
                        n_epochs=cfg.ppo_epochs, learning_rate=cfg.ppo_lr, gamma=cfg.gamma,
                        gae_lambda=0.95, ent_coef=cfg.ent_coef, clip_range=cfg.clip_range,
-                       policy_kwargs={"width": cfg.width}, seed=cfg.seed, device="cpu")
+                       policy_kwargs={"width": cfg.width, "mix": cfg.mix}, seed=cfg.seed,
+                       device="cpu")
 
 
 def _load_for_resume(cfg: RecipeConfig, pads: Pads) -> Any:

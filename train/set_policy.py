@@ -28,7 +28,7 @@ from sb3_contrib.common.maskable.policies import MaskableActorCriticPolicy
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
-from policies.learned.net import FORMAT, NetConfig, SetNet, param_shapes
+from policies.learned.net import FORMAT, NetConfig, SetNet, mix_dim, param_shapes
 from policies.learned.sets import SetObservation
 from policies.learned.trust import record_digest
 from policies.learned.weights import save_weights
@@ -41,6 +41,28 @@ def _mlp(n_in: int, d: int, n_out: int) -> nn.Sequential:
     return nn.Sequential(nn.Linear(n_in, d), nn.ReLU(), nn.Linear(d, n_out))
 
 
+class _Mix(nn.Module):
+    """A task-mixing block (step 2b of :mod:`policies.learned.net`)."""
+
+    def __init__(self, d: int) -> None:
+        super().__init__()
+        m = mix_dim(d)
+        self.q = nn.Linear(d, m, bias=False)
+        self.k = nn.Linear(d, m, bias=False)
+        self.v = nn.Linear(d, d)
+
+    def forward(self, h: th.Tensor, tv: th.Tensor) -> th.Tensor:
+        if not h.shape[1]:
+            return h
+        s = th.einsum("bim,bjm->bij", self.q(h), self.k(h)) / math.sqrt(self.q.out_features)
+        # a large finite fill, not -inf: a batch row without a valid task then gets a finite
+        # softmax (zeroed below) and no NaN in the backward pass
+        s = s.masked_fill(~tv[:, None, :], -1e9)
+        a = th.softmax(s, dim=2)
+        a = th.where(tv.any(dim=1)[:, None, None], a, th.zeros_like(a))
+        return h + th.relu(self.v(th.einsum("bij,bjd->bid", a, h)))
+
+
 class SetNetTorch(nn.Module):
     """The set network (see :mod:`policies.learned.net` for the equations)."""
 
@@ -51,6 +73,8 @@ class SetNetTorch(nn.Module):
         self.own = _mlp(cfg.own, d, d)
         self.task = _mlp(cfg.task, d, d)
         self.mate = _mlp(cfg.mate, d, d)
+        for b in range(cfg.mix):
+            setattr(self, f"mix{b}", _Mix(d))
         self.ctx0 = nn.Linear(3 * d, d)
         self.att_q = nn.Linear(d, d, bias=False)
         self.att_k = nn.Linear(d, d, bias=False)
@@ -69,6 +93,8 @@ class SetNetTorch(nn.Module):
         h = self.task(obs["tasks"])
         tv = obs["task_valid"] > 0.5
         mv = obs["mate_valid"] > 0.5
+        for b in range(self.cfg.mix):
+            h = getattr(self, f"mix{b}")(h, tv)
         B = q.shape[0]
         if obs["mates"].shape[1]:
             g = self.mate(obs["mates"])
@@ -96,10 +122,10 @@ class SetNetTorch(nn.Module):
 class SetExtractor(BaseFeaturesExtractor):
     """The whole network as SB3's features extractor: ``[logits (n + 1), value]``."""
 
-    def __init__(self, observation_space: spaces.Dict, width: int = 64) -> None:
+    def __init__(self, observation_space: spaces.Dict, width: int = 64, mix: int = 0) -> None:
         n = int(observation_space["tasks"].shape[0])
         super().__init__(observation_space, features_dim=n + 2)
-        self.net = SetNetTorch(NetConfig(width=width))
+        self.net = SetNetTorch(NetConfig(width=width, mix=mix))
 
     def forward(self, observations: dict[str, th.Tensor]) -> th.Tensor:
         logits, value = self.net(observations)
@@ -125,14 +151,16 @@ class _Split(nn.Module):
 
 
 class SetPolicy(MaskableActorCriticPolicy):
-    """MaskablePPO's policy over the set network (``width``: its d)."""
+    """MaskablePPO's policy over the set network (``width``: its d; ``mix``: its task-mixing
+    blocks)."""
 
-    def __init__(self, *args: Any, width: int = 64, **kwargs: Any) -> None:
+    def __init__(self, *args: Any, width: int = 64, mix: int = 0, **kwargs: Any) -> None:
         kwargs["features_extractor_class"] = SetExtractor
-        kwargs["features_extractor_kwargs"] = {"width": width}
+        kwargs["features_extractor_kwargs"] = {"width": width, "mix": mix}
         kwargs["net_arch"] = []
         kwargs["ortho_init"] = False
         self.width = width
+        self.mix = mix
         super().__init__(*args, **kwargs)
 
     def _build_mlp_extractor(self) -> None:
@@ -148,6 +176,7 @@ class SetPolicy(MaskableActorCriticPolicy):
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
         data["width"] = self.width
+        data["mix"] = self.mix
         for key in ("features_extractor_class", "features_extractor_kwargs", "net_arch",
                     "ortho_init"):
             data.pop(key, None)

@@ -8,6 +8,12 @@ teammate tokens; any ``n`` and ``k``, none of the weights belongs to a slot):
 1. ``q = E_own(own)``, ``h_j = E_task(task_j)``, ``g_k = E_mate(mate_k)``: two-layer
    encoders (Linear, ReLU, Linear), (B, d), (B, n, d), (B, k, d).
 2. ``c0 = ReLU(W_c0 [q, mean_k g_k, max_k g_k])`` over the valid teammates (zeros if none).
+2b. Optional (``NetConfig.mix`` blocks, 0 by default and in the shipped model before this
+   option): the task tokens see each other. Per block, with ``m = max(1, d // 4)`` and
+   ``a_ij = softmax_j(M_q h_i . M_k h_j / sqrt(m))`` over the valid tasks,
+   ``h_i <- h_i + ReLU(M_v sum_j a_ij h_j + b)``: a task's embedding learns what is around
+   it (the rest of a route), which the per-task scores below cannot see otherwise. About
+   ``1.5 d^2`` more multiply-adds per task token.
 3. ``p = sum_j softmax_j(K h_j . Q c0 / sqrt(d)) V h_j`` over the valid tasks (attention
    pooling with the robot as the query; zeros if none), ``c = ReLU(W_c [c0, p])``.
 4. Task scores ``s_j = S2 ReLU(S1 [h_j, c])``, the wait score ``w = A2 ReLU(A1 c)``, the value
@@ -47,7 +53,8 @@ import numpy as np
 from .sets import MATE_FEATURES, OWN_FEATURES, TASK_FEATURES, SetObservation
 from .weights import WeightsError, load_weights
 
-__all__ = ["ACTIONS", "FORMAT", "NetConfig", "SetNet", "check_bias_schedule", "param_shapes"]
+__all__ = ["ACTIONS", "FORMAT", "NetConfig", "SetNet", "check_bias_schedule", "mix_dim",
+           "param_shapes"]
 
 FORMAT = "mrta-learned-sets-1"  # the metadata "format" of a weights file of this network
 # what the action logits stand for (the metadata's "actions"): "claim", a task to claim now or
@@ -57,10 +64,12 @@ ACTIONS = ("claim", "queue")
 
 @dataclass(frozen=True)
 class NetConfig:
-    """The network's sizes: ``width`` (d), and the feature counts of the observation's own,
+    """The network's sizes: ``width`` (d), ``mix`` (the task-mixing blocks, step 2b of the
+    module docstring), and the feature counts of the observation's own,
     task and teammate blocks (:mod:`policies.learned.sets`)."""
 
     width: int = 64
+    mix: int = 0
     own: int = len(OWN_FEATURES)
     task: int = len(TASK_FEATURES)
     mate: int = len(MATE_FEATURES)
@@ -82,6 +91,11 @@ def param_shapes(cfg: NetConfig) -> dict[str, tuple[int, ...]]:
     for name, n_in in (("own", cfg.own), ("task", cfg.task), ("mate", cfg.mate)):
         linear(f"{name}.0", n_in, d)
         linear(f"{name}.2", d, d)
+    for b in range(cfg.mix):
+        m = mix_dim(d)
+        linear(f"mix{b}.q", d, m, bias=False)
+        linear(f"mix{b}.k", d, m, bias=False)
+        linear(f"mix{b}.v", d, d)
     linear("ctx0", 3 * d, d)
     for name in ("att_q", "att_k", "att_v"):
         linear(name, d, d, bias=False)
@@ -92,6 +106,11 @@ def param_shapes(cfg: NetConfig) -> dict[str, tuple[int, ...]]:
         linear(f"{name}.0", d, d)
         linear(f"{name}.2", d, 1)
     return out
+
+
+def mix_dim(width: int) -> int:
+    """The query and key size of a task-mixing block: ``max(1, width // 4)``."""
+    return max(1, width // 4)
 
 
 def _relu(x: np.ndarray) -> np.ndarray:
@@ -148,6 +167,10 @@ class SetNet:
         except (KeyError, TypeError, ValueError) as exc:
             raise WeightsError(f"{path}: no valid network config in its metadata ({exc})") \
                 from None
+        if not all(isinstance(v, int) and not isinstance(v, bool)
+                   for v in cfg.as_dict().values()) or cfg.mix < 0:
+            raise WeightsError(f"{path}: the network config in its metadata needs whole "
+                               f"sizes (mix >= 0), got {cfg}")
         if (cfg.own, cfg.task, cfg.mate) != (len(OWN_FEATURES), len(TASK_FEATURES),
                                              len(MATE_FEATURES)) or cfg.width < 1:
             raise WeightsError(f"{path}: the network {cfg} does not read this observation "
@@ -202,6 +225,20 @@ class SetNet:
     def _enc(self, name: str, x: np.ndarray) -> np.ndarray:
         return self._lin(f"{name}.2", _relu(self._lin(f"{name}.0", x)))
 
+    def _mix(self, b: int, h: np.ndarray, tv: np.ndarray) -> np.ndarray:
+        """Task-mixing block ``b`` (step 2b) on the task embeddings ``h`` (B, n, d)."""
+        if not h.shape[1]:
+            return h
+        m = self.w[f"mix{b}.q.weight"].shape[1]
+        qk = self._lin(f"mix{b}.q", h)
+        kk = self._lin(f"mix{b}.k", h)
+        s = np.einsum("bim,bjm->bij", qk, kk) / np.float32(np.sqrt(m))
+        s = np.where(tv[:, None, :], s, -np.inf)
+        top = s.max(axis=2, keepdims=True)
+        e = np.where(tv[:, None, :], np.exp(s - np.where(np.isfinite(top), top, 0.0)), 0.0)
+        a = (e / np.maximum(e.sum(axis=2, keepdims=True), 1e-30)).astype(np.float32)
+        return h + _relu(self._lin(f"mix{b}.v", np.einsum("bij,bjd->bid", a, h)))
+
     def context(self, obs: SetObservation) -> tuple[np.ndarray, np.ndarray]:
         """The task embeddings ``h`` (B, n, d) and the robot's context ``c`` (B, d)."""
         d = self.cfg.width
@@ -209,6 +246,9 @@ class SetNet:
         B = len(own)
         q = self._enc("own", own)
         h = self._enc("task", np.asarray(obs.tasks, dtype=np.float32))
+        tv = np.asarray(obs.task_valid, dtype=bool)
+        for b in range(self.cfg.mix):
+            h = self._mix(b, h, tv)
         mv = np.asarray(obs.mate_valid, dtype=bool)
         if obs.mates.shape[1]:
             g = self._enc("mate", np.asarray(obs.mates, dtype=np.float32))
@@ -219,7 +259,6 @@ class SetNet:
         else:
             mean = mx = np.zeros((B, d), dtype=np.float32)
         c0 = _relu(self._lin("ctx0", np.concatenate([q, mean, mx], axis=1)))
-        tv = np.asarray(obs.task_valid, dtype=bool)
         if h.shape[1]:
             # K h_j . Q c0 = h_j . (K^T Q c0) and sum_j a_j V h_j = V sum_j a_j h_j: the
             # same numbers without the (B, n, d) keys and values

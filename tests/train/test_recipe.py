@@ -127,6 +127,24 @@ def test_queue_actions_learn_the_teachers_plan_heads(tmp_path):
         assert alloc.net is not None and alloc.net.queue, name
 
 
+def test_task_mixing_blocks_train_ship_and_resume(tmp_path, capsys):
+    out = tmp_path / "mix"
+    base = [*TINY, "--mix", "1", "--bc-episodes", "2", "--dagger-rounds", "1",
+            "--dagger-episodes", "1", "--out", str(out)]
+    assert main([*base, "--steps", "32", "--eval-every", "0"]) == 0
+    for name in ("best", "final", "bc", "dagger1"):
+        alloc = policies.make_allocator("learned", path=out / f"{name}.safetensors")
+        assert alloc.net.cfg.mix == 1 and "mix0.v.weight" in alloc.net.w, name
+    assert main([*base, "--steps", "64", "--eval-every", "0", "--resume",
+                 str(out / "final.zip")]) == 0
+    alloc = policies.make_allocator("learned", path=out / "final.safetensors")
+    assert alloc.net.cfg.mix == 1
+    for bad in ("-1", "5", "x"):
+        with pytest.raises(SystemExit):
+            main([*TINY, "--mix", bad, "--out", str(tmp_path / "bad")])
+        assert "--mix" in capsys.readouterr().err
+
+
 def test_every_option_has_help_and_shows_its_default():
     text = build_parser().format_help().split("options:", 1)[1]
     blocks = re.split(r"\n(?=  -)", text.strip("\n"))

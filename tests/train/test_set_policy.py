@@ -40,9 +40,10 @@ def decision_point(m=6, n=9, seed=0):
     return build_sets(snap.board, snap.eligible)
 
 
-def test_torch_and_numpy_agree_and_padding_changes_nothing():
+@pytest.mark.parametrize("mix", [0, 1, 2])
+def test_torch_and_numpy_agree_and_padding_changes_nothing(mix):
     torch.manual_seed(0)
-    tnet = SetNetTorch(NetConfig(width=16))
+    tnet = SetNetTorch(NetConfig(width=16, mix=mix))
     nnet = numpy_net(tnet)
     sets = decision_point()
     z = nnet.logits(sets)

@@ -65,9 +65,9 @@ def test_shapes_and_what_the_tokens_hold(kit):
     assert not sets.mate_valid[0, 3]  # robot 0's fourth teammate is robot 4, retired
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_scores_follow_the_tasks_whatever_their_order(kit, seed):
-    net = random_net(seed)
+@pytest.mark.parametrize("seed,mix", [(0, 0), (1, 0), (2, 0), (0, 1), (1, 2)])
+def test_scores_follow_the_tasks_whatever_their_order(kit, seed, mix):
+    net = random_net(seed, mix=mix)
     perm = np.random.default_rng(seed).permutation(len(TASKS))
     _, z = logits_of(kit, net)
     _, zp = logits_of(kit, net, perm_t=perm)
@@ -75,9 +75,9 @@ def test_scores_follow_the_tasks_whatever_their_order(kit, seed):
     np.testing.assert_allclose(zp[:, 0], z[:, 0], rtol=1e-5, atol=1e-5)
 
 
-@pytest.mark.parametrize("seed", [0, 1])
-def test_a_robots_scores_do_not_depend_on_the_order_of_its_teammates(kit, seed):
-    net = random_net(seed)
+@pytest.mark.parametrize("seed,mix", [(0, 0), (1, 0), (0, 1)])
+def test_a_robots_scores_do_not_depend_on_the_order_of_its_teammates(kit, seed, mix):
+    net = random_net(seed, mix=mix)
     perm = np.random.default_rng(seed).permutation(len(ROBOTS))
     _, z = logits_of(kit, net)
     _, zp = logits_of(kit, net, perm_r=perm)

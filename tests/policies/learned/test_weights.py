@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import struct
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -14,7 +15,7 @@ from policies.learned import SetNet, WeightsError, load_net, load_weights, save_
 from policies.learned.net import FORMAT, param_shapes
 from policies.learned.trust import UntrustedModelError, record_digest
 
-from .helpers import random_net
+from .helpers import random_net, random_sets
 
 
 def write_net(path, net):
@@ -85,6 +86,31 @@ def test_weights_of_another_shape_are_refused_naming_the_file(tmp_path):
         SetNet.load(path)
     save_weights(path, dict(tensors), {"format": "something else"})
     with pytest.raises(WeightsError, match="w.safetensors: not a weights file of this network"):
+        SetNet.load(path)
+
+
+def test_task_mixing_blocks_round_trip_and_a_bad_count_is_refused(tmp_path):
+    net = random_net(width=8, mix=1)
+    assert any(k.startswith("mix0.") for k in net.w)
+    path = write_net(tmp_path / "w.safetensors", net)
+    back, _ = SetNet.load(path)
+    assert back.cfg.mix == 1
+    sets = random_sets()
+    np.testing.assert_array_equal(back.logits(sets), net.logits(sets))
+    # the blocks change the scores: the same weights without them score otherwise
+    plain = SetNet(replace(net.cfg, mix=0), {k: v.T if k.endswith(".weight") else v
+                                             for k, v in net.w.items()
+                                             if not k.startswith("mix")})
+    assert not np.allclose(plain.logits(sets), net.logits(sets))
+    tensors, meta = load_weights(path)
+    for bad in (-1, 1.5, True):
+        save_weights(path, dict(tensors), {**meta, "net": json.dumps({**net.cfg.as_dict(),
+                                                                      "mix": bad})})
+        with pytest.raises(WeightsError, match=r"w\.safetensors: .*mix >= 0"):
+            SetNet.load(path)
+    save_weights(path, dict(tensors), {**meta, "net": json.dumps({**net.cfg.as_dict(),
+                                                                  "mix": 2})})
+    with pytest.raises(WeightsError, match=r"w\.safetensors.*missing mix1\.k\.weight"):
         SetNet.load(path)
 
 
