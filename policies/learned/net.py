@@ -8,8 +8,8 @@ teammate tokens; any ``n`` and ``k``, none of the weights belongs to a slot):
 1. ``q = E_own(own)``, ``h_j = E_task(task_j)``, ``g_k = E_mate(mate_k)``: two-layer
    encoders (Linear, ReLU, Linear), (B, d), (B, n, d), (B, k, d).
 2. ``c0 = ReLU(W_c0 [q, mean_k g_k, max_k g_k])`` over the valid teammates (zeros if none).
-2b. Optional (``NetConfig.mix`` blocks, 0 by default and in the shipped model before this
-   option): the task tokens see each other. Per block, with ``m = max(1, d // 4)`` and
+2b. Optional (``NetConfig.mix`` blocks; 0 by default, and the shipped model has none): the
+   task tokens see each other. Per block, with ``m = max(1, d // 4)`` and
    ``a_ij = softmax_j(M_q h_i . M_k h_j / sqrt(m))`` over the valid tasks,
    ``h_i <- h_i + ReLU(M_v sum_j a_ij h_j + b)``: a task's embedding learns what is around
    it (the rest of a route), which the per-task scores below cannot see otherwise. About
@@ -73,6 +73,13 @@ class NetConfig:
     own: int = len(OWN_FEATURES)
     task: int = len(TASK_FEATURES)
     mate: int = len(MATE_FEATURES)
+
+    def __post_init__(self) -> None:
+        sizes = self.as_dict()
+        if not all(isinstance(v, int) and not isinstance(v, bool) for v in sizes.values()) \
+                or self.width < 1 or self.mix < 0:
+            raise ValueError(f"the network's sizes must be whole numbers, width >= 1 and "
+                             f"mix >= 0, got {sizes}")
 
     def as_dict(self) -> dict[str, int]:
         return asdict(self)
@@ -167,12 +174,8 @@ class SetNet:
         except (KeyError, TypeError, ValueError) as exc:
             raise WeightsError(f"{path}: no valid network config in its metadata ({exc})") \
                 from None
-        if not all(isinstance(v, int) and not isinstance(v, bool)
-                   for v in cfg.as_dict().values()) or cfg.mix < 0:
-            raise WeightsError(f"{path}: the network config in its metadata needs whole "
-                               f"sizes (mix >= 0), got {cfg}")
         if (cfg.own, cfg.task, cfg.mate) != (len(OWN_FEATURES), len(TASK_FEATURES),
-                                             len(MATE_FEATURES)) or cfg.width < 1:
+                                             len(MATE_FEATURES)):
             raise WeightsError(f"{path}: the network {cfg} does not read this observation "
                                f"({len(OWN_FEATURES)} own, {len(TASK_FEATURES)} task and "
                                f"{len(MATE_FEATURES)} teammate features)")
