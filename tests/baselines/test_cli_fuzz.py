@@ -90,7 +90,7 @@ COMMANDS = {
                    "--bc-epochs": {"huge"}, "--dagger-rounds": {"zero", "huge"},
                    "--dagger-episodes": {"zero", "huge"}, "--dagger-epochs": {"huge"},
                    "--bc-lr": {"huge"}, "--clip-range": {"huge"},
-                   "--wait-biases": {"zero", "huge", "empty"}}),
+                   "--wait-biases": {"zero", "huge", "empty"}, "--mix": {"zero"}}),
 }
 for _, _legit in COMMANDS.values():
     _legit.setdefault("--seed", set()).add("zero")
