@@ -145,6 +145,10 @@ def plot_recipe(run_dir: str | os.PathLike[str], out: str | os.PathLike[str] | N
     ax1.axhline(1.0, color="grey", lw=0.8, ls="--")
     ax1.axhline(1.05, color="red", lw=0.8, ls=":", label="teacher + 5%")
     ax1.set_xticks(x, [p["stage"] for p in points])
+    if len(points) > 6:  # a long PPO stage: slanted labels do not run into each other
+        ax1.tick_params(axis="x", labelrotation=30, labelsize=8)
+        for label in ax1.get_xticklabels():
+            label.set_horizontalalignment("right")
     ax1.set_xlim(-0.5, max(len(points) - 0.5, 0.5))
     ax1.set_ylabel("mean completion time ratio (kinematic)")
     ax1.set_title("validation after each stage (held-out generated worlds)")
