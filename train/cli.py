@@ -132,10 +132,11 @@ def build_parser() -> argparse.ArgumentParser:
     add("--bc-lr", type=finite_positive_float, default=d.lr,
         help="learning rate of the BC and DAgger fits")
     add("--width", type=int_at_most(MAX_WIDTH), default=d.width,
-        help=f"the network's width d (at most {MAX_WIDTH})")
+        help=f"the network's width d (at most {MAX_WIDTH}; --resume keeps its model's)")
     add("--mix", type=int_at_most(MAX_MIX, zero=True), default=d.mix,
         help=f"task-mixing blocks: the task tokens attend to each other before scoring "
-        f"(0 to {MAX_MIX}; about 1.5 d^2 more multiply-adds per task token each)")
+        f"(0 to {MAX_MIX}; about 1.5 d^2 more multiply-adds per task token each; --resume "
+        f"keeps its model's)")
     add("--steps", type=non_negative_int, default=d.steps, help="PPO fine-tuning: robot "
         "decisions in total (rounded up to whole rollouts: --n-steps x robots of all copies; "
         "0: no PPO)")
