@@ -30,6 +30,7 @@ DAgger fits on the union of every round's samples.
 from __future__ import annotations
 
 import multiprocessing
+import signal
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -171,6 +172,21 @@ def _shapes(pads: Pads) -> dict[str, tuple[int, ...]]:
     return {k: space[k].shape for k in KEYS}
 
 
+def _worker_signals() -> None:
+    """A collection worker dies of SIGTERM and ignores Ctrl-C (the parent handles it): a
+    forked worker would otherwise inherit whatever SIGTERM handler the parent had installed
+    (a library's, a test runner's), and the pool's ``terminate`` at the end of
+    :func:`collect` would wait for it forever."""
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def worker_pool(workers: int) -> Any:
+    """The collection's pool of ``workers`` forked processes, each with SIGTERM's default
+    action (:func:`_worker_signals`)."""
+    return multiprocessing.get_context("fork").Pool(workers, initializer=_worker_signals)
+
+
 def collect(samplers: Sequence[WorldSampler], episodes: int, seed: int, teacher: str, pads: Pads,
             gamma: float, learner: tuple[NetConfig, dict[str, np.ndarray]] | None = None,
             workers: int = 1, motion: str = "kinematic",
@@ -190,7 +206,7 @@ def collect(samplers: Sequence[WorldSampler], episodes: int, seed: int, teacher:
             if progress:
                 progress(len(parts))
     else:
-        with multiprocessing.get_context("fork").Pool(workers) as pool:
+        with worker_pool(workers) as pool:
             for part in pool.imap(_episode, jobs):
                 parts.append(part)
                 if progress:
