@@ -120,6 +120,15 @@ def mix_dim(width: int) -> int:
     return max(1, width // 4)
 
 
+def _masked_softmax(s: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """Softmax of the scores ``s`` over their last axis where ``valid`` (broadcast to ``s``),
+    0 elsewhere and all 0 where nothing is valid; float32."""
+    s = np.where(valid, s, -np.inf)
+    top = s.max(axis=-1, keepdims=True)
+    e = np.where(valid, np.exp(s - np.where(np.isfinite(top), top, 0.0)), 0.0)
+    return (e / np.maximum(e.sum(axis=-1, keepdims=True), 1e-30)).astype(np.float32)
+
+
 def _relu(x: np.ndarray) -> np.ndarray:
     return np.maximum(x, 0.0, out=x)
 
@@ -236,10 +245,7 @@ class SetNet:
         qk = self._lin(f"mix{b}.q", h)
         kk = self._lin(f"mix{b}.k", h)
         s = np.einsum("bim,bjm->bij", qk, kk) / np.float32(np.sqrt(m))
-        s = np.where(tv[:, None, :], s, -np.inf)
-        top = s.max(axis=2, keepdims=True)
-        e = np.where(tv[:, None, :], np.exp(s - np.where(np.isfinite(top), top, 0.0)), 0.0)
-        a = (e / np.maximum(e.sum(axis=2, keepdims=True), 1e-30)).astype(np.float32)
+        a = _masked_softmax(s, tv[:, None, :])
         return h + _relu(self._lin(f"mix{b}.v", np.einsum("bij,bjd->bid", a, h)))
 
     def context(self, obs: SetObservation) -> tuple[np.ndarray, np.ndarray]:
@@ -267,11 +273,8 @@ class SetNet:
             # same numbers without the (B, n, d) keys and values
             Q = c0 @ self.w["att_q.weight"]
             s = np.einsum("bnd,bd->bn", h, Q @ self.w["att_k.weight"].T) / np.float32(np.sqrt(d))
-            s = np.where(tv, s, -np.inf)
-            top = s.max(axis=1, keepdims=True)
-            e = np.where(tv, np.exp(s - np.where(np.isfinite(top), top, 0.0)), 0.0)
-            a = e / np.maximum(e.sum(axis=1, keepdims=True), 1e-30)
-            p = np.einsum("bn,bnd->bd", a.astype(np.float32), h) @ self.w["att_v.weight"]
+            a = _masked_softmax(s, tv)
+            p = np.einsum("bn,bnd->bd", a, h) @ self.w["att_v.weight"]
         else:
             p = np.zeros((B, d), dtype=np.float32)
         c = _relu(self._lin("ctx", np.concatenate([c0, p.astype(np.float32)], axis=1)))
