@@ -30,7 +30,7 @@ DAgger fits on the union of every round's samples.
 from __future__ import annotations
 
 import multiprocessing
-import signal
+import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -38,6 +38,7 @@ from typing import Any
 
 import numpy as np
 
+from baselines.workers import init_worker
 from policies import TeamSpec, apply_decision, make_allocator, reset_options
 from policies.common.snapshot import snapshot
 from policies.learned import LearnedAllocator, NetConfig, SetNet, build_sets
@@ -46,7 +47,7 @@ from policies.rollout import with_boards
 from .set_env import KEYS, Pads, decision_rows, pad
 from .vec_env import WorldSampler
 
-__all__ = ["TEACHER", "Dataset", "collect", "fit", "label_accuracy"]
+__all__ = ["TEACHER", "Dataset", "collect", "fit", "label_accuracy", "worker_pool"]
 
 TEACHER = "lookahead[plan_iterations=500,iterations=200]"
 
@@ -172,19 +173,14 @@ def _shapes(pads: Pads) -> dict[str, tuple[int, ...]]:
     return {k: space[k].shape for k in KEYS}
 
 
-def _worker_signals() -> None:
-    """A collection worker dies of SIGTERM and ignores Ctrl-C (the parent handles it): a
-    forked worker would otherwise inherit whatever SIGTERM handler the parent had installed
-    (a library's, a test runner's), and the pool's ``terminate`` at the end of
-    :func:`collect` would wait for it forever."""
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
 def worker_pool(workers: int) -> Any:
-    """The collection's pool of ``workers`` forked processes, each with SIGTERM's default
-    action (:func:`_worker_signals`)."""
-    return multiprocessing.get_context("fork").Pool(workers, initializer=_worker_signals)
+    """The collection's pool of ``workers`` forked processes, started by the sweep workers'
+    initializer (:func:`baselines.workers.init_worker`): SIGTERM's default action (a forked
+    worker would otherwise inherit whatever SIGTERM handler the parent had installed, a
+    library's or a test runner's, and the pool's ``terminate`` at the end of :func:`collect`
+    would wait for it forever), Ctrl-C left to the parent, and an end with the parent."""
+    return multiprocessing.get_context("fork").Pool(workers, initializer=init_worker,
+                                                    initargs=(os.getpid(),))
 
 
 def collect(samplers: Sequence[WorldSampler], episodes: int, seed: int, teacher: str, pads: Pads,
