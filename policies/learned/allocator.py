@@ -37,6 +37,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Mapping
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -44,6 +45,7 @@ import numpy as np
 
 from ..common.snapshot import Snapshot, SnapshotAllocator
 from ..interface import Decision, TeamSpec
+from .endgame import spare_robots, waiting_rows
 from .net import SetNet
 from .sets import build_sets
 from .trust import verify_model
@@ -130,7 +132,7 @@ class LearnedAllocator(SnapshotAllocator):
                  model: Any = None, deterministic: bool = True, trust: bool = False,
                  wait_bias: float | None = None, features: Any = None,
                  threads: int | None = 1, conflicts: str = "env",
-                 stall_guard: bool = True) -> None:
+                 stall_guard: bool = True, retire_idle: bool | None = None) -> None:
         super().__init__()
         if version is None:
             version = 1 if path is not None and Path(path).suffix == ".zip" else 2
@@ -147,6 +149,14 @@ class LearnedAllocator(SnapshotAllocator):
         if wait_bias is not None and version == 1:
             raise ValueError("learned: wait_bias is a version 2 option (the set network's "
                              "decoding constant)")
+        if retire_idle is not None and not isinstance(retire_idle, (bool, np.bool_)):
+            raise ValueError(f"learned: retire_idle must be True or False, got "
+                             f"{retire_idle!r}")
+        if retire_idle is not None and version == 1:
+            raise ValueError("learned: retire_idle is a version 2 option (the set network's "
+                             "endgame rule)")
+        # version 2's endgame rule (policies.learned.endgame), on unless switched off
+        self.retire_idle = version == 2 and retire_idle is not False
         self.version = int(version)
         self.deterministic = bool(deterministic)
         self.wait_bias = None if wait_bias is None else float(wait_bias)
@@ -208,19 +218,30 @@ class LearnedAllocator(SnapshotAllocator):
                 stop[:, 1:] = ~snap.eligible[rows]
             if self.deterministic:
                 act, bids[rows] = chain_claims(logp, stop)
+                waited = None
             else:
                 p = np.exp(logp)
                 u = self.rng.random((len(rows), 1))
                 act = (p.cumsum(axis=1) < u * p.sum(axis=1, keepdims=True)).sum(axis=1)
                 act = np.minimum(act, p.shape[1] - 1)
+                waited = act == 0  # the draw was waiting itself (not a queue action)
                 if stop is not None:
                     act = np.where(stop[np.arange(len(act)), act], 0, act)
                 bids[rows] = act > 0
             assignment[rows] = act - 1
+            b = snap.board
+            if self.retire_idle and not b.more_arrivals and b.gain is None:
+                waiting = waiting_rows(logp, act, stop) if waited is None else waited
+                spare = spare_robots(b, rows[waiting], assignment)
+                if len(spare):
+                    decision = snap.decision(assignment, bids)
+                    return replace(decision, retire=decision.retire
+                                   + tuple(snap.agents[r] for r in spare.tolist()))
         return snap.decision(assignment, bids)
 
     def __repr__(self) -> str:
         if self.v1 is not None:
             return repr(self.v1)
         where = f"path={str(self.path)!r}" if self.path else "model=..."
-        return f"LearnedAllocator({where}, deterministic={self.deterministic})"
+        off = "" if self.retire_idle else ", retire_idle=False"
+        return f"LearnedAllocator({where}, deterministic={self.deterministic}{off})"

@@ -1,0 +1,111 @@
+"""The learned allocator's endgame rule (``retire_idle``, ideal mode): once no more tasks will
+arrive, a free robot the network leaves waiting, and that the team can spare, leaves play.
+
+The look-ahead planner, the teacher the network imitates, retires a free robot whose plan is
+empty once no more tasks are expected (:mod:`policies.lookahead.allocator`, ``retire=
+"when_useless"``). The network has no plan to read that from; its nearest counterpart is a
+robot whose settled walk (:func:`policies.learned.allocator.chain_claims`) ended at waiting
+itself, not at a claim and not at a queue action (a held task it means to take next):
+:func:`waiting_rows`. Such a robot retires when the team can spare it
+(:func:`spare_robots`):
+
+- **enough robots stay for every task**: for every task on the board, the robots left in play
+  that have not inspected it (with sensor rules, that carry what it needs) are at least its
+  inspections left (the env's rule for a task that can still be completed:
+  :meth:`mrta_env.sim.tasks.TaskBoard.short_of`);
+- **it is surplus**: more free robots stay than there are inspections left that nobody holds
+  or claims now (at most that many free robots can ever work again), so retiring it takes no
+  work away from the team that a free robot could do;
+- **no task will want it soon**: it is not among the ``k + 1`` robots in play nearest to any
+  task with ``k`` inspections left that can still inspect it (the ones a task's next
+  inspections would come from, and one in reserve);
+- the candidates go **farthest first** from any work they could still do (the distance to
+  the nearest task with inspections left that they have not inspected).
+
+In the kinematic model a robot standing idle costs nothing, so the rule changes little (a
+retired robot can no longer take a task it would have been the best one for); in physics a
+retired robot is lifted off the floor (``retired_robots="remove"``, the default) and stops
+being an obstacle that the others drive around. Measured with the shipped model on the
+thesis grid (16 points x 10 worlds, the grid's seeds; mean over points of learned /
+lookahead), without the rule and with it: physics 1.135 and 1.101, kinematic 1.103 and 1.096;
+on 80 other generated worlds (seed 4242) physics 1.136 and 1.116. Without the third condition
+(the reserve) the grid gave physics 1.101 and kinematic 1.104, but at 50 robots x 50 tasks
+(kinematic, :mod:`train.scale`) one world took 91.3 s against 61.6 s without the rule: the
+robots left were all far or waiting, and the mean rose from 63.7 to 69.6 s (with the reserve
+65.3 s; 100 x 100: 59.0 s without the rule, 58.4 with it). ``train/RESULTS.md`` has the
+figures of the final code. Not applied with confidence rules
+(``board.gain`` set: inspections are not counted there) nor in the distributed mode (each
+robot retires there only when useless: it knows neither its teammates' choices nor, under
+loss, the board for sure).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mrta_env import BoardView, Status
+
+__all__ = ["spare_robots", "waiting_rows"]
+
+
+def waiting_rows(logp: np.ndarray, choice: np.ndarray, stop: np.ndarray | None = None
+                 ) -> np.ndarray:
+    """(r,) bool: the robots whose walk in :func:`~policies.learned.allocator.chain_claims`
+    ended at waiting itself. ``logp`` (r, n + 1) and ``stop`` (r, n + 1) as given to the
+    chain, ``choice`` (r,) its actions. A robot that claims nothing walked its actions, most
+    likely first, past the tasks that surer robots keep (those are held at the end: a task
+    once kept is always kept by someone); its walk ended at the first other action, which is
+    waiting, a stop (a queue action) or an invalid one."""
+    logp = np.asarray(logp, dtype=float)
+    choice = np.asarray(choice, dtype=np.int64)
+    out = np.zeros(len(logp), dtype=bool)
+    kept = set(choice[choice > 0].tolist())
+    order = np.argsort(-logp, axis=1, kind="stable")
+    for i in np.flatnonzero(choice == 0).tolist():
+        for a in order[i].tolist():
+            if not np.isfinite(logp[i, a]):
+                break
+            if a == 0:
+                out[i] = True
+                break
+            if a not in kept or (stop is not None and stop[i, a]):
+                break
+    return out
+
+
+def spare_robots(board: BoardView, candidates: np.ndarray, assignment: np.ndarray
+                 ) -> np.ndarray:
+    """The robots of ``candidates`` (indices of free robots in play) that may leave play now
+    (the module docstring's rule), farthest first; ``assignment`` (m,) this decision's claims
+    (task or -1), which count as held. Returns robot indices (int64)."""
+    candidates = np.asarray(candidates, dtype=np.int64)
+    assignment = np.asarray(assignment, dtype=np.int64)
+    status = np.asarray(board.status)
+    left = np.where(np.asarray(board.on_board, dtype=bool), np.asarray(board.remaining), 0)
+    able = ~np.asarray(board.inspected, dtype=bool) & (status <= Status.INSPECTING)[:, None]
+    if board.able is not None:
+        able &= np.asarray(board.able, dtype=bool)
+    cover = able.sum(axis=0)
+    held = np.asarray(board.assigned) >= 0
+    held[assignment[assignment >= 0]] = True
+    unheld = int(left.sum() - np.count_nonzero(held & (left > 0)))
+    free = int(np.count_nonzero(status == Status.FREE)) - int(np.count_nonzero(assignment >= 0))
+    work = able[candidates] & (left > 0)[None, :]
+    gap = np.linalg.norm(np.asarray(board.poses)[candidates, None, :2]
+                         - np.asarray(board.task_xy)[None, :, :], axis=2)
+    reach = np.where(work, gap, np.inf).min(axis=1, initial=np.inf)
+    # the robots each task would take next: the left + 1 nearest that can inspect it
+    xy = np.asarray(board.poses)[:, :2]
+    dist = np.linalg.norm(xy[:, None, :] - np.asarray(board.task_xy)[None, :, :], axis=2)
+    dist = np.where(able, dist, np.inf)
+    rank = np.argsort(np.argsort(dist, axis=0, kind="stable"), axis=0, kind="stable")
+    needed = ((rank <= left[None, :]) & able & (left > 0)[None, :]).any(axis=1)
+    out: list[int] = []
+    for r in candidates[np.argsort(-reach, kind="stable")].tolist():
+        if free - len(out) <= unheld:
+            break
+        after = cover - able[r]
+        if not needed[r] and np.all(after >= left):
+            cover = after
+            out.append(r)
+    return np.array(out, dtype=np.int64)

@@ -1,0 +1,171 @@
+"""The learned allocator's endgame rule (``retire_idle``): which robots the chain left
+waiting, which of them the team can spare, and episodes with it that still complete."""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+import mrta_env
+import policies
+from mrta_env import Status
+from mrta_env.sim.placement import sample_tasks
+from policies.learned import LearnedAllocator
+from policies.learned.allocator import chain_claims
+from policies.learned.endgame import spare_robots, waiting_rows
+
+from .helpers import random_net
+
+NO = -np.inf
+
+
+def test_waiting_rows_tell_waiting_from_queueing_and_from_losing_everything():
+    # actions: 0 wait, 1..3 tasks 0..2; task 2 (action 3) is a queue action (held) for all
+    logp = np.log(np.array([
+        [0.2, 0.7, 0.05, 0.05],  # robot 0: task 0 first, loses it to robot 1, then waits
+        [0.1, 0.9, 0.0, 0.0],    # robot 1: task 0 (surer), claims it
+        [0.1, 0.3, 0.05, 0.55],  # robot 2: its queue action first: it waits, queued
+        [0.3, 0.1, 0.6, 0.0],    # robot 3: task 1, claims it
+    ]) + 1e-300)
+    stop = np.zeros_like(logp, dtype=bool)
+    stop[:, 3] = True
+    choice, _ = chain_claims(logp, stop)
+    assert choice.tolist() == [0, 1, 0, 2]
+    assert waiting_rows(logp, choice, stop).tolist() == [True, False, False, False]
+    # waiting not allowed (-inf) and every task taken by surer robots: not "waiting"
+    lone = np.array([[NO, np.log(0.5), NO, NO], [NO, np.log(0.9), NO, NO]])
+    choice, _ = chain_claims(lone)
+    assert choice.tolist() == [0, 1]
+    assert waiting_rows(lone, choice).tolist() == [False, False]
+
+
+def board(kit, xy, task_xy, remaining, status=None, task=None, assigned=None, inspected=None):
+    obs, infos, team = kit.board_point(xy, task_xy, remaining, status=status, task=task,
+                                       assigned=assigned, inspected=inspected)
+    return infos[team.agents[0]]["board"]
+
+
+def test_spare_robots_go_farthest_first_up_to_the_work_nobody_holds(kit):
+    xy = [(0, 0), (1, 0), (8, 0), (-9, 0)]
+    b = board(kit, xy, [(0, 1)], [1])
+    # robot 0 claims the one task: nothing is left unheld, but the task keeps its two
+    # nearest robots (0 and 1: the one it needs and one in reserve)
+    claim = np.array([0, -1, -1, -1])
+    assert spare_robots(b, np.array([1, 2, 3]), claim).tolist() == [3, 2]
+    assert spare_robots(b, np.array([0, 1, 2, 3]), np.full(4, -1)).tolist() == [3, 2]
+    assert spare_robots(b, np.array([2, 0]), np.full(4, -1)).tolist() == [2]
+    # no work left at all: every candidate may go (all equally far from it: in their order)
+    done = board(kit, xy, [(0, 1)], [0])
+    assert spare_robots(done, np.array([1, 3, 2]), np.full(4, -1)).tolist() == [1, 3, 2]
+
+
+def test_spare_robots_keep_each_tasks_nearest_two(kit):
+    # two tasks of one inspection each: robots 0, 1 are task 0's nearest two, 2, 3 task 1's;
+    # robots 4 and 5 are far from both and go, the farther (5) first
+    xy = [(-9, 0), (-8, 0), (9, 0), (8, 0), (0, 9), (0, -9)]
+    b = board(kit, xy, [(-9, 1), (9, 1)], [1, 1])
+    assert spare_robots(b, np.arange(6), np.full(6, -1)).tolist() == [5, 4]
+    # claims of both tasks leave nothing open: the same two go (the others are reserves)
+    assert spare_robots(b, np.arange(6), np.array([0, -1, 1, -1, -1, -1])).tolist() == [5, 4]
+    assert spare_robots(b, np.array([], dtype=np.int64), np.full(6, -1)).tolist() == []
+
+
+def test_spare_robots_leave_enough_robots_for_every_task(kit):
+    # task 0 needs 3 more inspections, robot 0 holds it, robot 3 inspected it: robots 0, 1
+    # and 2 are exactly the three that can, so neither 1 nor 2 may go (though one free robot
+    # is surplus: 3 free, 2 inspections open); robot 3 may
+    xy = [(0, 0), (1, 0), (2, 0), (3, 0)]
+    status = [Status.ASSIGNED, Status.FREE, Status.FREE, Status.FREE]
+    inspected = np.zeros((4, 1), bool)
+    inspected[3, 0] = True
+    b = board(kit, xy, [(0, 1)], [3], status=status, task=[0, -1, -1, -1],
+              assigned=[0], inspected=inspected)
+    assert spare_robots(b, np.array([1, 2]), np.full(4, -1)).tolist() == []
+    assert spare_robots(b, np.array([1, 2, 3]), np.full(4, -1)).tolist() == [3]
+
+
+def _episode(alloc, robots, seed, motion="kinematic", **world):
+    """Metrics and, per retirement the allocator asked for, whether that robot could still
+    have inspected something then (not useless)."""
+    early = []
+
+    class Watch:
+        def reset(self, team, seed=None):
+            alloc.reset(team, seed)
+            self.agents = team.agents
+
+        def reset_options(self):
+            return alloc.reset_options()
+
+        def decide(self, observations, infos):
+            decision = alloc.decide(observations, infos)
+            b = next(iter(infos.values()))["board"]
+            for agent in decision.retire:
+                r = self.agents.index(agent)
+                assert b.status[r] == Status.FREE and not b.more_arrivals
+                early.append(bool((b.on_board & ~b.inspected[r] & (b.remaining > 0)).any()))
+            return decision
+
+    env = policies.make_env(alloc, num_robots=robots, motion=motion, **world)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        met = policies.rollout(env, Watch(), seed=seed)
+    return met, early
+
+
+def test_episodes_with_the_rule_complete_and_retire_robots_that_could_still_work():
+    early_somewhere = False
+    for seed in range(5):
+        tasks = sample_tasks(np.random.default_rng(seed), 6 + 3 * seed, inspections_range=(1, 4))
+        on, early = _episode(LearnedAllocator(model=random_net(seed, actions="queue")), 9,
+                             seed, tasks=tasks)
+        assert on["all_tasks_complete"] and not on["truncated"], seed
+        off, late = _episode(LearnedAllocator(model=random_net(seed, actions="queue"),
+                                              retire_idle=False), 9, seed, tasks=tasks)
+        assert off["all_tasks_complete"] and not any(late), seed  # only useless ones retire
+        early_somewhere |= any(early)
+    assert early_somewhere  # the rule retired a robot that could still have inspected
+
+
+def test_the_shipped_model_retires_spare_robots_in_physics():
+    world = mrta_env.worlds.path("t12_w00")
+    for motion in ("kinematic", "physics"):
+        on, early = _episode(policies.make_allocator("learned"), 20, 0, motion, task_file=world)
+        assert on["all_tasks_complete"] and any(early), motion
+    again, _ = _episode(policies.make_allocator("learned"), 20, 0, "physics", task_file=world)
+    assert again["completion_time"] == on["completion_time"]
+
+
+def test_not_with_confidence_rules_nor_while_tasks_will_arrive(kit):
+    # robot 3 holds task 1 (so waiting is allowed); robots 0-2 are free near task 0 and,
+    # with wait_bias -50, each robot's most likely action is waiting by far
+    alloc = LearnedAllocator(model=random_net(1, actions="queue"), wait_bias=-50.0)
+    status = [Status.FREE] * 3 + [Status.ASSIGNED]
+    obs, infos, team = kit.board_point([(0, 0), (5, 5), (-5, -5), (9, 9)], [(1, 1), (9, 8)],
+                                       [1, 1], status=status, task=[-1, -1, -1, 1],
+                                       assigned=[-1, 3])
+    alloc.reset(team, seed=0)
+    # robots 0 and 1 are the two nearest to task 0, robots 3 and 1 to task 1: robot 2 goes
+    assert alloc.decide(obs, infos).retire == ("corobot_2",)
+    for change in ({"more_arrivals": True}, {"gain": np.ones((4, 2))}):
+        b = replace(infos[team.agents[0]]["board"], **change)
+        alloc.reset(team, seed=0)
+        assert alloc.decide(obs, {a: {"board": b} for a in team.agents}).retire == ()
+    off = LearnedAllocator(model=random_net(1, actions="queue"), wait_bias=-50.0,
+                           retire_idle=False)
+    off.reset(team, seed=0)
+    assert off.decide(obs, infos).retire == ()
+    assert "retire_idle=False" in repr(off) and "retire_idle" not in repr(alloc)
+
+
+def test_bad_retire_idle():
+    for bad in ("yes", 1, 0.5):
+        with pytest.raises(ValueError, match="retire_idle must be True or False"):
+            LearnedAllocator(model=random_net(), retire_idle=bad)
+    with pytest.raises(ValueError, match="retire_idle is a version 2 option"):
+        LearnedAllocator(path="x.zip", retire_idle=True)
+    with pytest.raises(ValueError, match="retire_idle"):
+        policies.make_allocator("learned[retire_idle=maybe]")
