@@ -232,7 +232,7 @@ class LearnedAllocator(SnapshotAllocator):
             b = snap.board
             if self.retire_idle and not b.more_arrivals and b.gain is None:
                 waiting = waiting_rows(logp, act, stop) if waited is None else waited
-                spare = spare_robots(b, rows[waiting], assignment)
+                spare = spare_robots(b, rows[waiting], assignment, snap.dist)
                 if len(spare):
                     decision = snap.decision(assignment, bids)
                     return replace(decision, retire=decision.retire

@@ -45,6 +45,8 @@ import numpy as np
 
 from mrta_env import BoardView, Status
 
+from ..common.matching import distances
+
 __all__ = ["spare_robots", "waiting_rows"]
 
 
@@ -59,10 +61,15 @@ def waiting_rows(logp: np.ndarray, choice: np.ndarray, stop: np.ndarray | None =
     logp = np.asarray(logp, dtype=float)
     choice = np.asarray(choice, dtype=np.int64)
     out = np.zeros(len(logp), dtype=bool)
+    rows = np.flatnonzero(choice == 0)
+    if not len(rows):
+        return out
+    order = np.argsort(-logp[rows], axis=1, kind="stable")
+    first = order[:, 0] == 0
+    out[rows[first]] = np.isfinite(logp[rows[first], 0])  # waiting is its first choice
     kept = set(choice[choice > 0].tolist())
-    order = np.argsort(-logp, axis=1, kind="stable")
-    for i in np.flatnonzero(choice == 0).tolist():
-        for a in order[i].tolist():
+    for i, ranked in zip(rows[~first].tolist(), order[~first].tolist()):
+        for a in ranked:
             if not np.isfinite(logp[i, a]):
                 break
             if a == 0:
@@ -73,33 +80,37 @@ def waiting_rows(logp: np.ndarray, choice: np.ndarray, stop: np.ndarray | None =
     return out
 
 
-def spare_robots(board: BoardView, candidates: np.ndarray, assignment: np.ndarray
-                 ) -> np.ndarray:
+def spare_robots(board: BoardView, candidates: np.ndarray, assignment: np.ndarray,
+                 dist: np.ndarray | None = None) -> np.ndarray:
     """The robots of ``candidates`` (indices of free robots in play) that may leave play now
     (the module docstring's rule), farthest first; ``assignment`` (m,) this decision's claims
-    (task or -1), which count as held. Returns robot indices (int64)."""
+    (task or -1), which count as held; ``dist`` (m, n) the robot-task distances (m) when the
+    caller has them (else computed from the poses). Returns robot indices (int64)."""
+    none = np.zeros(0, dtype=np.int64)
     candidates = np.asarray(candidates, dtype=np.int64)
+    if not len(candidates):
+        return none
     assignment = np.asarray(assignment, dtype=np.int64)
     status = np.asarray(board.status)
     left = np.where(np.asarray(board.on_board, dtype=bool), np.asarray(board.remaining), 0)
-    able = ~np.asarray(board.inspected, dtype=bool) & (status <= Status.INSPECTING)[:, None]
-    if board.able is not None:
-        able &= np.asarray(board.able, dtype=bool)
-    cover = able.sum(axis=0)
     held = np.asarray(board.assigned) >= 0
     held[assignment[assignment >= 0]] = True
     unheld = int(left.sum() - np.count_nonzero(held & (left > 0)))
     free = int(np.count_nonzero(status == Status.FREE)) - int(np.count_nonzero(assignment >= 0))
-    work = able[candidates] & (left > 0)[None, :]
-    gap = np.linalg.norm(np.asarray(board.poses)[candidates, None, :2]
-                         - np.asarray(board.task_xy)[None, :, :], axis=2)
-    reach = np.where(work, gap, np.inf).min(axis=1, initial=np.inf)
+    if free <= unheld:
+        return none
+    able = ~np.asarray(board.inspected, dtype=bool) & (status <= Status.INSPECTING)[:, None]
+    if board.able is not None:
+        able &= np.asarray(board.able, dtype=bool)
+    cover = able.sum(axis=0)
+    if dist is None:
+        dist = distances(np.asarray(board.poses)[:, :2], board.task_xy)
+    # each robot's distance to the work it could still do (inf: none)
+    d = np.where(able & (left > 0)[None, :], dist, np.inf)
+    reach = d[candidates].min(axis=1, initial=np.inf)
     # the robots each task would take next: the left + 1 nearest that can inspect it
-    xy = np.asarray(board.poses)[:, :2]
-    dist = np.linalg.norm(xy[:, None, :] - np.asarray(board.task_xy)[None, :, :], axis=2)
-    dist = np.where(able, dist, np.inf)
-    rank = np.argsort(np.argsort(dist, axis=0, kind="stable"), axis=0, kind="stable")
-    needed = ((rank <= left[None, :]) & able & (left > 0)[None, :]).any(axis=1)
+    rank = np.argsort(np.argsort(d, axis=0, kind="stable"), axis=0, kind="stable")
+    needed = ((rank <= left[None, :]) & np.isfinite(d)).any(axis=1)
     out: list[int] = []
     for r in candidates[np.argsort(-reach, kind="stable")].tolist():
         if free - len(out) <= unheld:
