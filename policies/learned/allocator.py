@@ -23,6 +23,15 @@ mode runs the same rule over the radio, robot by robot from its own belief
 each robot's action from the policy (seeded by ``reset``) and leaves collisions to the env
 (the nearest robot wins), as in PPO training.
 
+**The endgame rule** (``retire_idle``, default on; ideal mode): once no more tasks will
+arrive, a robot whose walk ended at waiting itself (not at a claim, not at a queue action)
+leaves play when the team can spare it (:mod:`policies.learned.endgame`: every task keeps
+enough robots, more free robots stay than inspections nobody holds, and no task has it among
+its nearest), as the teacher retires a robot whose plan is empty. In physics a retired robot
+is lifted off the floor, so the others no longer drive around it (thesis grid, physics: 1.135x
+lookahead without the rule, 1.101x with it). ``retire_idle=False`` retires only the useless
+robots, as before. The distributed robots retire only when useless.
+
 **Version 1** (``.zip``): the MaskablePPO model of :mod:`policies.learned.v1`; loading it
 unpickles it, so its recorded SHA-256 must match (``trust=True`` skips that).
 
@@ -124,7 +133,8 @@ class LearnedAllocator(SnapshotAllocator):
     subtracted from the wait logit (None, the default: the model's own, for the team's size:
     :meth:`~policies.learned.net.SetNet.bias_for`). ``features``, ``threads``,
     ``conflicts``, ``stall_guard``: version 1 only
-    (:class:`~policies.learned.v1.LearnedV1Allocator`)."""
+    (:class:`~policies.learned.v1.LearnedV1Allocator`). ``retire_idle``: version 2, the
+    endgame rule (None, the default: on; False: off; see above)."""
 
     name = "learned"
 

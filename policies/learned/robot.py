@@ -17,6 +17,10 @@ event, or after :data:`RECHECK` s. A lost bid or ACCEPT
 can leave two robots claiming one task: a conflict that the world resolves at the task (the
 later one is refused and becomes free again; it re-bids).
 
+The ideal mode's endgame rule (``retire_idle``, :mod:`policies.learned.endgame`) is not
+run here: it needs every free robot's choice and a board known for sure, so a robot retires
+only when it can inspect nothing more (the env's rule).
+
 The protocol reads nothing but its ``RobotView``; messages: ``BID`` (declared in
 :mod:`policies.common.messages`) and the robots' own ACCEPT and PERFORMED.
 """
