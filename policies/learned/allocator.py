@@ -54,7 +54,7 @@ import numpy as np
 
 from ..common.snapshot import Snapshot, SnapshotAllocator
 from ..interface import Decision, TeamSpec
-from .endgame import spare_robots, waiting_rows
+from .endgame import queued_rows, spare_robots
 from .net import SetNet
 from .sets import build_sets
 from .trust import verify_model
@@ -75,12 +75,15 @@ def load_net(path: str | os.PathLike[str], trust: bool = False) -> tuple[SetNet,
     return SetNet.load(path)
 
 
-def chain_claims(logp: np.ndarray, stop: np.ndarray | None = None
-                 ) -> tuple[np.ndarray, np.ndarray]:
+def chain_claims(logp: np.ndarray, stop: np.ndarray | None = None,
+                 near: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Settle the robots' proposals: ``logp`` (r, n + 1) log-probabilities (0 = wait,
     ``-inf`` invalid). Each robot proposes its most likely open action; a task proposed by
-    several goes to the highest log-probability (ties: the lower row) and the others close
-    it and propose again; waiting never conflicts. (Robot-proposing deferred acceptance:
+    several goes to the highest log-probability (ties: the nearer robot by ``near`` (r, n),
+    the robots' distances to the tasks in m, when given; then the lower row) and the others
+    close it and propose again; waiting never conflicts. (A robot whose only valid action is
+    one task has log-probability 0 for it whatever its distance: such ties are common at the
+    end of an episode, when waiting is no longer allowed.) (Robot-proposing deferred acceptance:
     each robot walks down its own preference list until a task keeps it or it reaches
     waiting; at most r x n proposals.) ``stop`` (r, n + 1) bool, optional: actions that end
     a robot's walk as waiting, like waiting itself (the queue actions of
@@ -115,7 +118,9 @@ def chain_claims(logp: np.ndarray, stop: np.ndarray | None = None
             if held is None:
                 holder[a], choice[i] = i, a
                 break
-            if (pref[i, a], -i) > (pref[held, a], -held):  # i is surer (or the lower row)
+            gap_i = 0.0 if near is None else -float(near[i, a - 1])
+            gap_h = 0.0 if near is None else -float(near[held, a - 1])
+            if (pref[i, a], gap_i, -i) > (pref[held, a], gap_h, -held):  # i is surer
                 holder[a], choice[i] = i, a
                 choice[held] = 0
                 queue.append(held)
@@ -217,7 +222,10 @@ class LearnedAllocator(SnapshotAllocator):
         m = len(snap.agents)
         assignment = np.full(m, -1, dtype=np.int64)
         bids = np.zeros(m, dtype=np.int64)
+        queued = np.zeros(m, dtype=bool)  # robots waiting for a held task (a queue action)
         rows = np.flatnonzero(snap.free & snap.reported & snap.eligible.any(axis=1))
+        endgame = self.retire_idle and not snap.board.more_arrivals \
+            and snap.board.gain is None
         if len(rows):
             queue = self.net.queue
             obs = build_sets(snap.board, snap.eligible[rows], rows, queue=queue)
@@ -227,27 +235,28 @@ class LearnedAllocator(SnapshotAllocator):
                 stop = np.zeros(logp.shape, dtype=bool)
                 stop[:, 1:] = ~snap.eligible[rows]
             if self.deterministic:
-                act, bids[rows] = chain_claims(logp, stop)
-                waited = None
+                act, bids[rows] = chain_claims(logp, stop, snap.dist[rows])
+                if endgame:
+                    queued[rows] = queued_rows(logp, act, stop)
             else:
                 p = np.exp(logp)
                 u = self.rng.random((len(rows), 1))
                 act = (p.cumsum(axis=1) < u * p.sum(axis=1, keepdims=True)).sum(axis=1)
                 act = np.minimum(act, p.shape[1] - 1)
-                waited = act == 0  # the draw was waiting itself (not a queue action)
                 if stop is not None:
-                    act = np.where(stop[np.arange(len(act)), act], 0, act)
+                    queued[rows] = stop[np.arange(len(act)), act]
+                    act = np.where(queued[rows], 0, act)
                 bids[rows] = act > 0
             assignment[rows] = act - 1
-            b = snap.board
-            if self.retire_idle and not b.more_arrivals and b.gain is None:
-                waiting = waiting_rows(logp, act, stop) if waited is None else waited
-                spare = spare_robots(b, rows[waiting], assignment, snap.dist)
-                if len(spare):
-                    decision = snap.decision(assignment, bids)
-                    return replace(decision, retire=decision.retire
-                                   + tuple(snap.agents[r] for r in spare.tolist()))
-        return snap.decision(assignment, bids)
+        decision = snap.decision(assignment, bids)
+        if not endgame:
+            return decision
+        candidates = np.flatnonzero(snap.free & snap.reported & (assignment < 0) & ~queued)
+        spare = spare_robots(snap.board, candidates, assignment, snap.dist)
+        if not len(spare):
+            return decision
+        return replace(decision, retire=decision.retire
+                       + tuple(snap.agents[r] for r in spare.tolist()))
 
     def __repr__(self) -> str:
         if self.v1 is not None:

@@ -47,35 +47,33 @@ from mrta_env import BoardView, Status
 
 from ..common.matching import distances
 
-__all__ = ["spare_robots", "waiting_rows"]
+__all__ = ["queued_rows", "spare_robots"]
 
 
-def waiting_rows(logp: np.ndarray, choice: np.ndarray, stop: np.ndarray | None = None
-                 ) -> np.ndarray:
+def queued_rows(logp: np.ndarray, choice: np.ndarray, stop: np.ndarray | None = None
+                ) -> np.ndarray:
     """(r,) bool: the robots whose walk in :func:`~policies.learned.allocator.chain_claims`
-    ended at waiting itself. ``logp`` (r, n + 1) and ``stop`` (r, n + 1) as given to the
-    chain, ``choice`` (r,) its actions. A robot that claims nothing walked its actions, most
-    likely first, past the tasks that surer robots keep (those are held at the end: a task
-    once kept is always kept by someone); its walk ended at the first other action, which is
-    waiting, a stop (a queue action) or an invalid one."""
+    ended at a queue action (a stop). ``logp`` (r, n + 1) and ``stop`` (r, n + 1) as given
+    to the chain, ``choice`` (r,) its actions. A robot that claims nothing walked its
+    actions, most likely first, past the tasks that surer robots keep (those are held at the
+    end: a task once kept is always kept by someone); its walk ended at the first other
+    action: waiting, a stop or an invalid one."""
     logp = np.asarray(logp, dtype=float)
     choice = np.asarray(choice, dtype=np.int64)
     out = np.zeros(len(logp), dtype=bool)
     rows = np.flatnonzero(choice == 0)
-    if not len(rows):
+    if stop is None or not len(rows):
         return out
     order = np.argsort(-logp[rows], axis=1, kind="stable")
-    first = order[:, 0] == 0
-    out[rows[first]] = np.isfinite(logp[rows[first], 0])  # waiting is its first choice
     kept = set(choice[choice > 0].tolist())
-    for i, ranked in zip(rows[~first].tolist(), order[~first].tolist()):
+    for i, ranked in zip(rows.tolist(), order.tolist()):
         for a in ranked:
-            if not np.isfinite(logp[i, a]):
+            if a == 0 or not np.isfinite(logp[i, a]):
                 break
-            if a == 0:
+            if stop[i, a]:
                 out[i] = True
                 break
-            if a not in kept or (stop is not None and stop[i, a]):
+            if a not in kept:
                 break
     return out
 

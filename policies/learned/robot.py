@@ -4,18 +4,19 @@ each scoring from its own belief, its claims settled by bidding rounds over the 
 Each robot runs :class:`~policies.common.rounds.BidRounds` (the greedy's claim rounds) with
 the network's log-probabilities as its bids: a free robot with something to claim builds its
 set observation from its own :class:`~mrta_env.BoardView` (tasks it heard of, holders and
-inspections it was told, teammates' last broadcast poses and statuses), bids
-``BID (task, log-probability)`` for its most likely task, and the round resolves highest
-bid first (ties to the lower index), each bid winning unless a better one took its task: the
-rule the ideal mode applies in one go (:func:`policies.learned.allocator.chain_claims`). A
-loser re-bids its next most likely task not taken. A network with queue actions
-(:attr:`~policies.learned.net.SetNet.queue`) cuts the robot's preferences at the first of
-waiting and its queue actions (held tasks): it bids only the tasks it prefers to both. When
-waiting (or a queue action) is the robot's most likely action it takes no part in rounds
-(it answers them with a pass, so nobody waits for it) and looks again at its next message,
-event, or after :data:`RECHECK` s. A lost bid or ACCEPT
-can leave two robots claiming one task: a conflict that the world resolves at the task (the
-later one is refused and becomes free again; it re-bids).
+inspections it was told, teammates' last broadcast poses and statuses), bids ``BID (task,
+log-probability)`` for its most likely task (less :data:`NEARER` per metre of its distance
+to the task, so that equal log-probabilities go to the nearer robot, as in the ideal mode),
+and the round resolves highest bid first (ties to the lower index), each bid winning unless
+a better one took its task: the rule the ideal mode applies in one go
+(:func:`policies.learned.allocator.chain_claims`). A loser re-bids its next most likely task
+not taken. A network with queue actions (:attr:`~policies.learned.net.SetNet.queue`) cuts
+the robot's preferences at the first of waiting and its queue actions (held tasks): it bids
+only the tasks it prefers to both. When waiting (or a queue action) is the robot's most
+likely action it takes no part in rounds (it answers them with a pass, so nobody waits for
+it) and looks again at its next message, event, or after :data:`RECHECK` s. A lost bid or
+ACCEPT can leave two robots claiming one task: a conflict that the world resolves at the
+task (the later one is refused and becomes free again; it re-bids).
 
 The ideal mode's endgame rule (``retire_idle``, :mod:`policies.learned.endgame`) is not
 run here: it needs every free robot's choice and a board known for sure, so a robot retires
@@ -37,10 +38,11 @@ from ..interface import TeamSpec
 from .net import SetNet
 from .sets import build_sets
 
-__all__ = ["RECHECK", "LearnedRobot", "learned_robot"]
+__all__ = ["FLOOR", "NEARER", "RECHECK", "LearnedRobot", "learned_robot"]
 
 RECHECK = 2.0  # s: a robot that chose to wait looks again after this long at the latest
 FLOOR = -1e30  # the bid value standing for "invalid" (a float32 on the wire)
+NEARER = 1e-6  # per m: a bid's tie-break by distance (below 3e-5 over the arena's diagonal)
 
 
 class LearnedRobot(BidRounds):
@@ -78,8 +80,15 @@ class LearnedRobot(BidRounds):
         return self._logp
 
     def values(self, view: RobotView) -> np.ndarray:
+        """(n,) the bids: the log-probabilities less :data:`NEARER` per metre of this
+        robot's distance to the task (so that equal log-probabilities, such as the 0 of a
+        robot whose only valid action is one task, go to the nearer robot, as the ideal
+        mode's chain breaks such ties), :data:`FLOOR` for an invalid task."""
         lp = self.log_probs(view)[1:]
-        return np.where(np.isfinite(lp), lp, FLOOR)
+        b = view.board
+        gap = np.hypot(*(np.asarray(b.task_xy, dtype=float)
+                         - np.asarray(b.poses[self.index, :2], dtype=float)).T)
+        return np.where(np.isfinite(lp), lp - NEARER * gap, FLOOR)
 
     def act(self, view: RobotView) -> RobotAct:
         if view.free and view.mask.any():

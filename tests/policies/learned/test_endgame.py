@@ -15,31 +15,43 @@ from mrta_env import Status
 from mrta_env.sim.placement import sample_tasks
 from policies.learned import LearnedAllocator
 from policies.learned.allocator import chain_claims
-from policies.learned.endgame import spare_robots, waiting_rows
+from policies.learned.endgame import queued_rows, spare_robots
 
 from .helpers import random_net
 
 NO = -np.inf
 
 
-def test_waiting_rows_tell_waiting_from_queueing_and_from_losing_everything():
+def test_queued_rows_tell_a_queue_action_from_waiting_and_from_losing_everything():
     # actions: 0 wait, 1..3 tasks 0..2; task 2 (action 3) is a queue action (held) for all
     logp = np.log(np.array([
         [0.2, 0.7, 0.05, 0.05],  # robot 0: task 0 first, loses it to robot 1, then waits
         [0.1, 0.9, 0.0, 0.0],    # robot 1: task 0 (surer), claims it
         [0.1, 0.3, 0.05, 0.55],  # robot 2: its queue action first: it waits, queued
         [0.3, 0.1, 0.6, 0.0],    # robot 3: task 1, claims it
+        [0.1, 0.5, 0.0, 0.4],    # robot 4: task 0 (taken), then its queue action: queued
     ]) + 1e-300)
     stop = np.zeros_like(logp, dtype=bool)
     stop[:, 3] = True
     choice, _ = chain_claims(logp, stop)
-    assert choice.tolist() == [0, 1, 0, 2]
-    assert waiting_rows(logp, choice, stop).tolist() == [True, False, False, False]
-    # waiting not allowed (-inf) and every task taken by surer robots: not "waiting"
+    assert choice.tolist() == [0, 1, 0, 2, 0]
+    assert queued_rows(logp, choice, stop).tolist() == [False, False, True, False, True]
+    assert not queued_rows(logp, choice).any()  # no queue actions: nobody queued
+    # waiting not allowed (-inf) and every task taken by a surer robot: not queued either
     lone = np.array([[NO, np.log(0.5), NO, NO], [NO, np.log(0.9), NO, NO]])
-    choice, _ = chain_claims(lone)
+    choice, _ = chain_claims(lone, np.zeros_like(lone, dtype=bool))
     assert choice.tolist() == [0, 1]
-    assert waiting_rows(lone, choice).tolist() == [False, False]
+    assert queued_rows(lone, choice, np.zeros_like(lone, dtype=bool)).tolist() == [False, False]
+
+
+def test_equal_log_probabilities_go_to_the_nearer_robot():
+    # each robot's only valid action is task 0: log-probability 0 for both
+    logp = np.array([[NO, 0.0], [NO, 0.0]])
+    assert chain_claims(logp)[0].tolist() == [1, 0]  # without distances: the lower row
+    assert chain_claims(logp, near=np.array([[9.0], [2.0]]))[0].tolist() == [0, 1]
+    # a surer robot still wins, however far
+    sure = np.array([[np.log(0.2), np.log(0.8)], [NO, 0.0]])
+    assert chain_claims(sure, near=np.array([[1.0], [5.0]]))[0].tolist() == [0, 1]
 
 
 def board(kit, xy, task_xy, remaining, status=None, task=None, assigned=None, inspected=None):
@@ -169,3 +181,23 @@ def test_bad_retire_idle():
         LearnedAllocator(path="x.zip", retire_idle=True)
     with pytest.raises(ValueError, match="retire_idle"):
         policies.make_allocator("learned[retire_idle=maybe]")
+
+
+def test_distributed_bids_break_equal_log_probabilities_by_distance(kit):
+    from policies.common.protocol import RobotView
+    from policies.learned import learned_robot
+
+    # one task, no teammate holding anything, no more arrivals: waiting is not allowed, so
+    # each robot's only valid action is the task (log-probability 0 for both)
+    obs, infos, team = kit.board_point([[0, 0], [6, 0]], [[5, 0]])
+    alloc = LearnedAllocator(model=random_net(6, actions="queue"))
+    board = infos["corobot_0"]["board"]
+    bids = []
+    for i in (0, 1):
+        robot = learned_robot(alloc, i, team, np.random.default_rng(0))
+        view = RobotView(agent=f"corobot_{i}", index=i, time=1.0, mask=np.ones(1, bool),
+                         board=board, inbox=(), timer=False, bid_window=0.5)
+        assert robot.log_probs(view)[1] == 0.0
+        bids.append(float(robot.values(view)[0]))
+    assert bids[1] > bids[0] > -1e-4  # the nearer robot (1 m against 5 m) bids higher
+    assert np.float32(bids[1]) > np.float32(bids[0])  # and still does on the wire
