@@ -24,13 +24,13 @@ each robot's action from the policy (seeded by ``reset``) and leaves collisions 
 (the nearest robot wins), as in PPO training.
 
 **The endgame rule** (``retire_idle``, default on; ideal mode): once no more tasks will
-arrive, a robot whose walk ended at waiting itself (not at a claim, not at a queue action)
-leaves play when the team can spare it (:mod:`policies.learned.endgame`: every task keeps
-enough robots, more free robots stay than inspections nobody holds, and no task has it among
-its nearest), as the teacher retires a robot whose plan is empty. In physics a retired robot
-is lifted off the floor, so the others no longer drive around it (thesis grid, physics: 1.135x
-lookahead without the rule, 1.101x with it). ``retire_idle=False`` retires only the useless
-robots, as before. The distributed robots retire only when useless.
+arrive, a free robot that claims nothing and is not queued for a held task leaves play when
+the team can spare it (:mod:`policies.learned.endgame`: every task keeps enough robots, more
+free robots stay than inspections nobody holds, and no task has it among its nearest), as the
+teacher retires a robot whose plan is empty. In physics a retired robot is lifted off the
+floor, so the others no longer drive around it (thesis grid, physics: 1.111x lookahead with
+``retire_idle=False``, 1.084x with the rule). ``retire_idle=False`` retires only the useless
+robots. The distributed robots retire only when useless.
 
 **Version 1** (``.zip``): the MaskablePPO model of :mod:`policies.learned.v1`; loading it
 unpickles it, so its recorded SHA-256 must match (``trust=True`` skips that).

@@ -1,13 +1,14 @@
 """The learned allocator's endgame rule (``retire_idle``, ideal mode): once no more tasks will
-arrive, a free robot the network leaves waiting, and that the team can spare, leaves play.
+arrive, a free robot that the network leaves without a task, and that the team can spare,
+leaves play.
 
 The look-ahead planner, the teacher the network imitates, retires a free robot whose plan is
 empty once no more tasks are expected (:mod:`policies.lookahead.allocator`, ``retire=
 "when_useless"``). The network has no plan to read that from; its nearest counterpart is a
-robot whose settled walk (:func:`policies.learned.allocator.chain_claims`) ended at waiting
-itself, not at a claim and not at a queue action (a held task it means to take next):
-:func:`waiting_rows`. Such a robot retires when the team can spare it
-(:func:`spare_robots`):
+free robot that claims nothing at this decision and whose settled walk
+(:func:`policies.learned.allocator.chain_claims`) did not end at a queue action (a held task
+it means to take next: :func:`queued_rows`); a free robot with nothing it may claim counts
+too. Such a robot retires when the team can spare it (:func:`spare_robots`):
 
 - **enough robots stay for every task**: for every task on the board, the robots left in play
   that have not inspected it (with sensor rules, that carry what it needs) are at least its
@@ -27,16 +28,15 @@ retired robot can no longer take a task it would have been the best one for); in
 retired robot is lifted off the floor (``retired_robots="remove"``, the default) and stops
 being an obstacle that the others drive around. Measured with the shipped model on the
 thesis grid (16 points x 10 worlds, the grid's seeds; mean over points of learned /
-lookahead), without the rule and with it: physics 1.135 and 1.101, kinematic 1.103 and 1.096;
-on 80 other generated worlds (seed 4242) physics 1.136 and 1.116. Without the third condition
-(the reserve) the grid gave physics 1.101 and kinematic 1.104, but at 50 robots x 50 tasks
-(kinematic, :mod:`train.scale`) one world took 91.3 s against 61.6 s without the rule: the
-robots left were all far or waiting, and the mean rose from 63.7 to 69.6 s (with the reserve
-65.3 s; 100 x 100: 59.0 s without the rule, 58.4 with it). ``train/RESULTS.md`` has the
-figures of the final code. Not applied with confidence rules
-(``board.gain`` set: inspections are not counted there) nor in the distributed mode (each
-robot retires there only when useless: it knows neither its teammates' choices nor, under
-loss, the board for sure).
+lookahead), with ``retire_idle=False`` and with the rule: physics 1.111 and 1.084, kinematic
+1.089 and 1.090; on 80 other generated worlds (seed 4242, physics) 1.110 with the rule
+against 1.136 for the model as it decided before this rule and the chain's tie-break by
+distance. Without the third condition (the reserve) an earlier form of the rule took one
+world at 50 robots x 50 tasks (kinematic, :mod:`train.scale`) to 91.3 s against 61.6 s
+without it (the robots left were all far or waiting). ``train/RESULTS.md`` has the figures of
+the final code. Not applied with confidence rules (``board.gain`` set: inspections are not
+counted there) nor in the distributed mode (each robot retires there only when useless: it
+knows neither its teammates' choices nor, under loss, the board for sure).
 """
 
 from __future__ import annotations
