@@ -201,3 +201,54 @@ def test_distributed_bids_break_equal_log_probabilities_by_distance(kit):
         bids.append(float(robot.values(view)[0]))
     assert bids[1] > bids[0] > -1e-4  # the nearer robot (1 m against 5 m) bids higher
     assert np.float32(bids[1]) > np.float32(bids[0])  # and still does on the wire
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_spare_robots_keep_their_promises_on_random_boards(kit, seed):
+    rng = np.random.default_rng(seed)
+    m, n = int(rng.integers(1, 12)), int(rng.integers(1, 8))
+    xy, txy = rng.uniform(-9, 9, (m, 2)), rng.uniform(-9, 9, (n, 2))
+    remaining = rng.integers(0, 4, n)
+    status = rng.choice([Status.FREE, Status.FREE, Status.ASSIGNED, Status.RETIRED], m)
+    inspected = rng.random((m, n)) < 0.3
+    task = np.full(m, -1)
+    assigned = np.full(n, -1)
+    for r in np.flatnonzero(status == Status.ASSIGNED):  # each busy robot holds an open task
+        open_ = np.flatnonzero((remaining > 0) & (assigned < 0) & ~inspected[r])
+        if len(open_):
+            task[r] = assigned[open_[0]] = open_[0]
+        else:
+            status[r] = Status.FREE
+    b = board(kit, xy, txy, remaining, status=status, task=task, assigned=assigned,
+              inspected=inspected)
+    free = np.flatnonzero(status == Status.FREE)
+    claims = np.full(m, -1)
+    for r in free[: len(free) // 3]:  # a few claims of this decision
+        open_ = np.flatnonzero((remaining > 0) & (assigned < 0) & ~inspected[r]
+                               & ~np.isin(np.arange(n), claims))
+        if len(open_):
+            claims[r] = open_[0]
+    candidates = np.array([r for r in free if claims[r] < 0], dtype=np.int64)
+    out = spare_robots(b, candidates, claims)
+    assert set(out.tolist()) <= set(candidates.tolist()) and len(set(out.tolist())) == len(out)
+    stay = (status <= Status.INSPECTING) & ~np.isin(np.arange(m), out)
+    left = np.where(b.on_board, b.remaining, 0)
+    # every task keeps enough robots that have not inspected it (a board already short of
+    # robots for some task retires nobody)
+    before = ((status <= Status.INSPECTING)[:, None] & ~inspected).sum(axis=0)
+    if np.any(before < left):
+        assert len(out) == 0
+    assert np.all((stay[:, None] & ~inspected).sum(axis=0) >= np.minimum(left, before))
+    # the free robots that stay are at least the inspections nobody holds or claims
+    held = (assigned >= 0) | np.isin(np.arange(n), claims[claims >= 0])
+    unheld = left.sum() - np.count_nonzero(held & (left > 0))
+    if len(out):
+        assert np.count_nonzero(status == Status.FREE) - np.count_nonzero(claims >= 0) \
+            - len(out) >= unheld
+    # nobody that is among a task's k + 1 nearest robots that can still inspect it
+    gap = np.linalg.norm(xy[:, None, :] - txy[None, :, :], axis=2)
+    for r in out.tolist():
+        for j in np.flatnonzero(left > 0):
+            able = np.flatnonzero((status <= Status.INSPECTING) & ~inspected[:, j])
+            nearest = able[np.argsort(gap[able, j], kind="stable")][: left[j] + 1]
+            assert r not in nearest, (r, j)
