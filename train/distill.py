@@ -31,6 +31,8 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
+import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -175,12 +177,22 @@ def _shapes(pads: Pads) -> dict[str, tuple[int, ...]]:
 
 def worker_pool(workers: int) -> Any:
     """The collection's pool of ``workers`` forked processes, started by the sweep workers'
-    initializer (:func:`baselines.workers.init_worker`): SIGTERM's default action (a forked
-    worker would otherwise inherit whatever SIGTERM handler the parent had installed, a
-    library's or a test runner's, and the pool's ``terminate`` at the end of :func:`collect`
-    would wait for it forever), Ctrl-C left to the parent, and an end with the parent."""
-    return multiprocessing.get_context("fork").Pool(workers, initializer=init_worker,
-                                                    initargs=(os.getpid(),))
+    initializer (:func:`baselines.workers.init_worker`: SIGTERM's default action, Ctrl-C left
+    to the parent, an end with the parent). A forked worker inherits whatever SIGTERM handler
+    the parent has installed (a library's, a test runner's); one that a ``terminate`` reached
+    before its initializer ran swallowed the signal and then blocked on the task queue, and
+    the pool waited for it forever (seen in CI). So the workers are forked while SIGTERM has
+    its default action in the parent too (from the main thread; the parent's handler is put
+    back at once), and :func:`collect` closes its pool and joins it rather than terminating
+    it."""
+    ctx = multiprocessing.get_context("fork")
+    if threading.current_thread() is not threading.main_thread():
+        return ctx.Pool(workers, initializer=init_worker, initargs=(os.getpid(),))
+    handler = signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    try:
+        return ctx.Pool(workers, initializer=init_worker, initargs=(os.getpid(),))
+    finally:
+        signal.signal(signal.SIGTERM, handler)
 
 
 def collect(samplers: Sequence[WorldSampler], episodes: int, seed: int, teacher: str, pads: Pads,
@@ -207,6 +219,8 @@ def collect(samplers: Sequence[WorldSampler], episodes: int, seed: int, teacher:
                 parts.append(part)
                 if progress:
                     progress(len(parts))
+            pool.close()  # every episode is in: let the workers finish, nothing to kill
+            pool.join()
     return Dataset.join(parts)
 
 

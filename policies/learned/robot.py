@@ -18,16 +18,13 @@ it) and looks again at its next message, event, or after :data:`RECHECK` s. A lo
 ACCEPT can leave two robots claiming one task: a conflict that the world resolves at the
 task (the later one is refused and becomes free again; it re-bids).
 
-**The endgame rule** (``retire_idle``, :mod:`policies.learned.endgame`), from the robot's
-own belief: a free robot in no round whose most likely action is waiting itself, or that has
-nothing to claim (and in either case is not queued for a held task), once its belief expects
-no more tasks, retires when its belief says the team can spare it
-(:func:`~policies.learned.endgame.spare_robots` with itself as the only candidate: it does
-not know its teammates' choices). Two robots may decide so at once, each counting on the
-other; the reserve (a task keeps its ``k + 1`` nearest robots) still leaves every task
-enough of them, as long as their beliefs agree on who is near. Measured in physics, 10 and
-20 robots x 12 and 18 tasks, 10 worlds each, loss 0: mean completion 89.2 s with the rule
-against 97.6 s with ``retire_idle=False``.
+The ideal mode's endgame rule (``retire_idle``, :mod:`policies.learned.endgame`) is not
+run here: a robot retires only when it can inspect nothing more (the env's rule). Each robot
+applying it to itself from its own belief was measured and left out: in physics at loss 0 it
+saved 9% (10 and 20 robots x 12 and 18 tasks: 89.2 against 97.6 s), but with loss 0.2 and
+latency 0.1 s it stranded a task (5 robots, ``t12_w00``): a belief that counts a teammate as
+able to inspect a task when it no longer is let a robot that task needed retire, and a
+retired robot cannot come back.
 
 The protocol reads nothing but its ``RobotView``; messages: ``BID`` (declared in
 :mod:`policies.common.messages`) and the robots' own ACCEPT and PERFORMED.
@@ -35,7 +32,6 @@ The protocol reads nothing but its ``RobotView``; messages: ``BID`` (declared in
 
 from __future__ import annotations
 
-import math
 from dataclasses import replace
 
 import numpy as np
@@ -43,7 +39,6 @@ import numpy as np
 from ..common.protocol import RobotAct, RobotView
 from ..common.rounds import BidRounds
 from ..interface import TeamSpec
-from .endgame import spare_robots
 from .net import SetNet
 from .sets import build_sets
 
@@ -61,11 +56,9 @@ class LearnedRobot(BidRounds):
     maximize = True
 
     def __init__(self, net: SetNet, index: int, m: int, rng: np.random.Generator,
-                 wait_bias: float | None = None, retire_idle: bool = False) -> None:
+                 wait_bias: float | None = None) -> None:
         super().__init__(index, m, rng)
         self.net = net
-        self.retire_idle = bool(retire_idle)
-        self._queued = False  # my most likely action is a queue action (a held task)
         # the decoding constant for this team (None: the network's for m robots)
         self.wait_bias = net.bias_for(m) if wait_bias is None else float(wait_bias)
         self._seen: tuple[int, float] | None = None
@@ -82,9 +75,8 @@ class LearnedRobot(BidRounds):
                 # a queue action (a held task) is carried out as waiting: the robot's
                 # preferences end at the first of waiting and its queue actions
                 mask = np.asarray(view.mask, dtype=bool)
-                queued = float(np.max(self._logp[1:][~mask], initial=-np.inf))
-                self._queued = queued > self._logp[0]
-                floor = max(self._logp[0], queued)
+                floor = max(self._logp[0], float(np.max(self._logp[1:][~mask],
+                                                        initial=-np.inf)))
                 self._logp = self._logp.copy()
                 self._logp[1:][~mask | (self._logp[1:] < floor)] = -np.inf
                 self._logp[0] = floor
@@ -103,9 +95,6 @@ class LearnedRobot(BidRounds):
         return np.where(np.isfinite(lp), lp - NEARER * gap, FLOOR)
 
     def act(self, view: RobotView) -> RobotAct:
-        if self.retire_idle and self._spare(view):
-            self._leave()
-            return RobotAct(retire=True, wake=math.inf)
         if view.free and view.mask.any():
             lp = self.log_probs(view)
             if int(np.argmax(lp)) == 0 and self.mine is None:
@@ -117,22 +106,6 @@ class LearnedRobot(BidRounds):
         return super().act(view)
 
 
-    def _spare(self, view: RobotView) -> bool:
-        """Whether this robot retires now (the endgame rule from its own belief): free, in no
-        round, no more tasks expected, its most likely action neither a claim nor a queue
-        action, and the team can spare it by its belief (:func:`~policies.learned.endgame.
-        spare_robots` with itself as the only candidate)."""
-        b = view.board
-        if not view.free or self.mine is not None or self.in_round or b.more_arrivals \
-                or b.gain is not None:
-            return False
-        lp = self.log_probs(view)
-        if self._queued or (view.mask.any() and int(np.argmax(lp)) != 0):
-            return False
-        me = np.array([self.index])
-        return len(spare_robots(b, me, np.full(len(b.status), -1, dtype=np.int64))) == 1
-
-
 def learned_robot(allocator: object, index: int, team: TeamSpec, rng: np.random.Generator
                   ) -> LearnedRobot:
     """Robot ``index``'s protocol (the spec's robot factory): the allocator's network, which
@@ -142,5 +115,4 @@ def learned_robot(allocator: object, index: int, team: TeamSpec, rng: np.random.
         raise TypeError("learned[version=1] has no distributed protocol; it runs only with "
                         "coordination='ideal' (version 2, the default, runs in both)")
     return LearnedRobot(net, index, len(team.agents), rng,
-                        wait_bias=getattr(allocator, "wait_bias", None),
-                        retire_idle=bool(getattr(allocator, "retire_idle", False)))
+                        wait_bias=getattr(allocator, "wait_bias", None))

@@ -254,42 +254,22 @@ def test_spare_robots_keep_their_promises_on_random_boards(kit, seed):
             assert r not in nearest, (r, j)
 
 
-def test_a_distributed_robot_retires_by_its_own_belief(kit):
-    from policies.common.protocol import RobotView
-    from policies.learned import learned_robot
-
-    # as in the ideal-mode test above: robot 3 holds task 1, robots 0-2 free, waiting first
-    status = [Status.FREE] * 3 + [Status.ASSIGNED]
-    obs, infos, team = kit.board_point([(0, 0), (5, 5), (-5, -5), (9, 9)], [(1, 1), (9, 8)],
-                                       [1, 1], status=status, task=[-1, -1, -1, 1],
-                                       assigned=[-1, 3])
-    board = infos["corobot_0"]["board"]
-
-    def act(i, b=board, **opts):
-        alloc = LearnedAllocator(model=random_net(1, actions="queue"), wait_bias=-50.0, **opts)
-        robot = learned_robot(alloc, i, team, np.random.default_rng(0))
-        mask = np.array([bool(b.on_board[0] and b.assigned[0] < 0), False])
-        view = RobotView(agent=f"corobot_{i}", index=i, time=1.0, mask=mask, board=b,
-                         inbox=(), timer=False, bid_window=0.5)
-        return robot.act(view)
-
-    assert act(2).retire  # far from both tasks' two nearest: it goes
-    assert not act(0).retire and not act(1).retire  # task 0's and task 1's nearest stay
-    assert not act(2, retire_idle=False).retire
-    assert not act(2, b=replace(board, more_arrivals=True)).retire
-
-
-@pytest.mark.parametrize("motion", ["kinematic", "physics"])
-def test_distributed_episodes_with_the_rule_retire_robots_earlier_and_complete(motion):
+def test_distributed_robots_retire_only_when_useless():
+    # the rule is the ideal mode's: over the radio a robot that could still inspect stays
     world = mrta_env.worlds.path("t12_w00")
-    runs = {}
-    for opts in ({}, {"retire_idle": False}):
-        alloc = policies.make_allocator("learned", **opts)
-        env = policies.make_env(alloc, num_robots=20, task_file=world, motion=motion,
-                                coordination="distributed")
-        with warnings.catch_warnings():
-            warnings.simplefilter("error")
-            runs[bool(opts)] = policies.rollout(env, alloc, seed=0)
-    on, off = runs[False], runs[True]
-    assert on["all_tasks_complete"] and off["all_tasks_complete"]
-    assert on["mean_sim_time"] < off["mean_sim_time"]  # clocks stop at retirement
+    alloc = policies.make_allocator("learned")
+    env = policies.make_env(alloc, num_robots=20, task_file=world, motion="kinematic",
+                            coordination="distributed", radio={"loss": 0.2, "latency": 0.1})
+    retired_early = []
+    obs, infos = env.reset(seed=0, options=alloc.reset_options())
+    team = policies.as_distributed(alloc)
+    team.reset(policies.TeamSpec.from_env(env), seed=0)
+    while env.agents:
+        decision = team.decide(obs, infos)
+        truth = env.world.board_view()
+        for agent in decision.retire:
+            r = env.possible_agents.index(agent)
+            retired_early.append(bool((truth.on_board & ~truth.inspected[r]
+                                       & (truth.remaining > 0)).any()))
+        obs, _, _, _, infos = policies.apply_decision(env, decision)
+    assert env.metrics()["all_tasks_complete"] and not any(retired_early)
