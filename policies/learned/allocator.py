@@ -23,15 +23,14 @@ mode runs the same rule over the radio, robot by robot from its own belief
 each robot's action from the policy (seeded by ``reset``) and leaves collisions to the env
 (the nearest robot wins), as in PPO training.
 
-**The endgame rule** (``retire_idle``, default on): once no more tasks will
+**The endgame rule** (``retire_idle``, default on; ideal mode): once no more tasks will
 arrive, a free robot that claims nothing and is not queued for a held task leaves play when
 the team can spare it (:mod:`policies.learned.endgame`: every task keeps enough robots, more
 free robots stay than inspections nobody holds, and no task has it among its nearest), as the
 teacher retires a robot whose plan is empty. In physics a retired robot is lifted off the
 floor, so the others no longer drive around it (thesis grid, physics: 1.111x lookahead with
 ``retire_idle=False``, 1.084x with the rule). ``retire_idle=False`` retires only the useless
-robots. In the distributed mode each robot applies the rule to itself from its own belief
-(:mod:`policies.learned.robot`).
+robots. The distributed robots retire only when useless.
 
 **Version 1** (``.zip``): the MaskablePPO model of :mod:`policies.learned.v1`; loading it
 unpickles it, so its recorded SHA-256 must match (``trust=True`` skips that).

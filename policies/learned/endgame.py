@@ -1,4 +1,4 @@
-"""The learned allocator's endgame rule (``retire_idle``, both modes): once no more tasks will
+"""The learned allocator's endgame rule (``retire_idle``, ideal mode): once no more tasks will
 arrive, a free robot that the network leaves without a task, and that the team can spare,
 leaves play.
 
@@ -35,8 +35,9 @@ distance. Without the third condition (the reserve) an earlier form of the rule 
 world at 50 robots x 50 tasks (kinematic, :mod:`train.scale`) to 91.3 s against 61.6 s
 without it (the robots left were all far or waiting). ``train/RESULTS.md`` has the figures of
 the final code. Not applied with confidence rules (``board.gain`` set: inspections are not
-counted there). In the distributed mode each robot applies it to itself from its own belief
-(:mod:`policies.learned.robot`).
+counted there) nor in the distributed mode (each robot retires there only when useless: it
+knows neither its teammates' choices nor, under loss, the board for sure; applying the rule
+to itself from its own belief stranded a task under loss, :mod:`policies.learned.robot`).
 """
 
 from __future__ import annotations
