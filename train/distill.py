@@ -182,15 +182,21 @@ def worker_pool(workers: int) -> Any:
     the parent has installed (a library's, a test runner's); one that a ``terminate`` reached
     before its initializer ran swallowed the signal and then blocked on the task queue, and
     the pool waited for it forever (seen in CI). So the workers are forked while SIGTERM has
-    its default action in the parent too (from the main thread; the parent's handler is put
-    back at once), and :func:`collect` closes its pool and joins it rather than terminating
-    it."""
+    its default action in the parent too (from the main thread, when the parent's handler is
+    a Python one; it is put back at once), and :func:`collect` closes its pool and joins it
+    rather than terminating it."""
     ctx = multiprocessing.get_context("fork")
-    if threading.current_thread() is not threading.main_thread():
+
+    def start() -> Any:
         return ctx.Pool(workers, initializer=init_worker, initargs=(os.getpid(),))
-    handler = signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+    main = threading.current_thread() is threading.main_thread()
+    handler = signal.getsignal(signal.SIGTERM) if main else None
+    if handler is None or handler is signal.SIG_DFL:  # not ours to change, or nothing to do
+        return start()
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     try:
-        return ctx.Pool(workers, initializer=init_worker, initargs=(os.getpid(),))
+        return start()
     finally:
         signal.signal(signal.SIGTERM, handler)
 
