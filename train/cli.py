@@ -168,8 +168,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="stop after this much wall time (the run is saved and validated)")
     add("--resume", default=None, metavar="ZIP", help="continue the PPO stage of final.zip; "
         "loading unpickles it (it can run code), so it must match its recorded SHA-256")
-    add("--trust-model", action="store_true", help="resume from a checkpoint whose recorded "
-        "SHA-256 is missing or differs (only for files you trust)")
+    add("--init", default=None, metavar="WEIGHTS", help="start BC and DAgger from this "
+        "network (a .safetensors weights file, e.g. the shipped model; read without "
+        "unpickling, its recorded SHA-256 must match; its width and mixing blocks are kept): "
+        "with --bc-episodes 0 the DAgger rounds continue from it")
+    add("--trust-model", action="store_true", help="resume from a checkpoint (or --init from "
+        "weights) whose recorded SHA-256 is missing or differs (only for files you trust)")
     add("--threads", type=int_at_most(MAX_THREADS), default=d.threads,
         help=f"torch threads (at most {MAX_THREADS})")
     add("--no-progress", action="store_true", help="no progress lines")
@@ -192,7 +196,7 @@ def config_from_args(args: argparse.Namespace) -> object:
         gamma=args.gamma, eval_every=args.eval_every, eval_worlds=args.eval_worlds,
         workers=args.workers, copies=args.copies, wait_biases=args.wait_biases,
         max_minutes=args.max_minutes,
-        resume=args.resume, trust_model=args.trust_model, threads=args.threads,
+        resume=args.resume, init=args.init, trust_model=args.trust_model, threads=args.threads,
         progress=not args.no_progress)
 
 
@@ -255,6 +259,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.resume is not None and not (args.resume and Path(args.resume).is_file()):
         print(f"mrta train: --resume: no checkpoint at {args.resume}", file=sys.stderr)
         return 2
+    if args.init is not None and args.resume is not None:
+        parser.error("--init and --resume: --resume continues a run's PPO stage with its own "
+                     "network; --init starts a new run from a weights file (pick one)")
+    if args.init is not None and not (args.init and Path(args.init).is_file()):
+        print(f"mrta train: --init: no weights file at {args.init}", file=sys.stderr)
+        return 2
     try:
         check_args(args)
     except ValueError as exc:
@@ -272,7 +282,13 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     cfg = config_from_args(args)
     command = "mrta train " + " ".join(sys.argv[1:] if argv is None else argv)
-    info = run_recipe(cfg)  # type: ignore[arg-type]
+    try:
+        info = run_recipe(cfg)  # type: ignore[arg-type]
+    except ValueError as exc:
+        if not str(exc).startswith("--init"):
+            raise
+        print(f"mrta train: {exc}", file=sys.stderr)
+        return 2
     info["command"] = command
     Path(args.out, "run.json").write_text(json.dumps(info, indent=2))
     try:

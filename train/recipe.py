@@ -27,6 +27,15 @@ candidate: with ``bc_episodes=0`` and no DAgger the first candidate is the first
 validation). ``final.safetensors`` are the last weights, ``final.zip`` the SB3 model for
 ``--resume`` (which continues the PPO stage). Every weights file has its SHA-256 beside it.
 
+**Starting from a model** (``init``, ``mrta train --init WEIGHTS``): the network starts from
+a weights file of this network (the shipped model, or a run's ``best.safetensors``; read
+without unpickling, its recorded SHA-256 checked) instead of random weights, with the file's
+width and mixing blocks and its wait bias folded in; the BC stage, if any, fits it further,
+and with ``bc_episodes=0`` the DAgger rounds continue from it directly (the learner that
+acts in the first round is the file's network as it decides). It is validated first (stage
+``init``, a candidate for ``best``). A wait-bias schedule for larger teams in the file
+(``wait_bias_by_team``) is not carried over: calibrate again with :mod:`train.wait_bias`.
+
 **Calibration of waiting**: robots that each decide alone wait more, in closed loop, than the
 planner they imitate (each one's probability of waiting is high where the planner sends one
 of several robots). After every BC or DAgger fit the network is validated as it is and with
@@ -46,7 +55,7 @@ import csv
 import json
 import sys
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -99,6 +108,7 @@ class RecipeConfig:
     copies: int = 1
     max_minutes: float | None = None
     resume: str | None = None
+    init: str | None = None
     trust_model: bool = False
     threads: int = 1
     progress: bool = True
@@ -203,8 +213,10 @@ class _Run:
         return m is not None and self.wall() >= m * 60.0
 
 
-def _distill(run: _Run, net: Any, samplers: list, pads: Pads) -> dict[str, Any]:
-    """The BC and DAgger stages; returns their timing."""
+def _distill(run: _Run, net: Any, samplers: list, pads: Pads, trained: bool = False
+             ) -> dict[str, Any]:
+    """The BC and DAgger stages; returns their timing. ``trained``: ``net`` starts from
+    trained weights (``init``), so DAgger may run without a BC stage."""
     from .set_policy import numpy_params
 
     cfg = run.cfg
@@ -213,12 +225,12 @@ def _distill(run: _Run, net: Any, samplers: list, pads: Pads) -> dict[str, Any]:
     plan = [("bc", cfg.bc_episodes, cfg.bc_epochs, False)]
     plan += [(f"dagger{k + 1}", cfg.dagger_episodes, cfg.dagger_epochs, True)
              for k in range(cfg.dagger_rounds)]
-    trained = False
     for k, (stage, episodes, epochs, learner_acts) in enumerate(plan):
         if episodes <= 0 or run.out_of_time():
             continue
         if learner_acts and not trained:
-            run.say(f"[{stage}] skipped: DAgger needs a trained network (bc_episodes=0)")
+            run.say(f"[{stage}] skipped: DAgger needs a trained network (bc_episodes=0 "
+                    "and no init)")
             continue
         t = time.perf_counter()
         learner = (net.cfg, numpy_params(net)) if learner_acts else None  # as deployed
@@ -280,6 +292,9 @@ def run_recipe(cfg: RecipeConfig) -> dict[str, Any]:
     torch.set_num_threads(cfg.threads)
     torch.manual_seed(cfg.seed)
     commit = git_commit()
+    start = _load_init(cfg) if cfg.init and not cfg.resume else None  # bad file: no work done
+    if start is not None:  # the file's sizes, for the PPO model and run.json too
+        cfg = replace(cfg, width=start.cfg.width, mix=start.cfg.mix)
     run = _Run(cfg)
     pads = Pads.of(cfg.robots, cfg.tasks)
     samplers = make_samplers(cfg.robots, cfg.tasks, None)
@@ -289,9 +304,12 @@ def run_recipe(cfg: RecipeConfig) -> dict[str, Any]:
         model = _load_for_resume(cfg, pads)
         net = net_of(model)
     else:
-        net = SetNetTorch(NetConfig(width=cfg.width, mix=cfg.mix))
+        net = start if start is not None else SetNetTorch(NetConfig(width=cfg.width,
+                                                                    mix=cfg.mix))
+        if start is not None:  # the starting point, validated as the runs after it are
+            run.validate(net, "init", 0)
         t = time.perf_counter()
-        run.timing["stages"] = _distill(run, net, samplers, pads)
+        run.timing["stages"] = _distill(run, net, samplers, pads, trained=bool(cfg.init))
         run.timing["distill_s"] = round(time.perf_counter() - t, 1)
         model = _new_ppo(cfg, pads)
         net_of(model).load_state_dict(net.state_dict())
@@ -347,6 +365,37 @@ def _calibrate(run: _Run) -> None:
         if bias:
             run.validate(net, f"{stage}, wait bias {bias:g}", steps, wait_bias=float(bias))
     run.timing["calibrate_s"] = round(time.perf_counter() - t, 1)
+
+
+def _load_init(cfg: RecipeConfig) -> Any:
+    """The torch network of ``cfg.init`` (a weights file of this network, read without
+    unpickling after its recorded SHA-256 is checked, :func:`policies.learned.load_net`), with
+    the file's wait bias for the largest training team folded into the wait head's output
+    bias, so that the first DAgger round's learner acts as the file decides. Its width and
+    task-mixing blocks are the file's. ValueError naming the file if it is not such a file or
+    its actions are not ``cfg.actions``."""
+    import torch
+
+    from policies.learned import WeightsError, load_net
+    from policies.learned.trust import UntrustedModelError
+    from policies.learned.weights import load_weights
+
+    from .set_policy import SetNetTorch
+
+    try:
+        src, _ = load_net(cfg.init, trust=cfg.trust_model)  # checks the hash and the shapes
+        tensors, _ = load_weights(cfg.init)
+    except (WeightsError, UntrustedModelError, OSError) as exc:
+        raise ValueError(f"--init: {exc}") from None
+    if src.actions != cfg.actions:
+        raise ValueError(f"--init {cfg.init}: its network picks {src.actions!r} actions, the run "
+                         f"trains {cfg.actions!r} (--actions {src.actions})")
+    net = SetNetTorch(src.cfg)
+    net.load_state_dict({k: torch.from_numpy(np.array(v, dtype=np.float32))
+                         for k, v in tensors.items()})
+    with torch.no_grad():
+        net.wait[2].bias -= float(src.bias_for(max(cfg.robots)))
+    return net
 
 
 def _new_ppo(cfg: RecipeConfig, pads: Pads) -> Any:

@@ -145,6 +145,72 @@ def test_task_mixing_blocks_train_ship_and_resume(tmp_path, capsys):
         assert "--mix" in capsys.readouterr().err
 
 
+def _tensors(path):
+    from policies.learned.weights import load_weights
+
+    return load_weights(path)[0]
+
+
+def test_init_starts_from_a_weights_file_and_dagger_continues_without_bc(tmp_path):
+    first = tmp_path / "first"
+    assert main([*TINY, "--bc-episodes", "2", "--dagger-rounds", "0", "--steps", "0",
+                 "--out", str(first)]) == 0
+    start = first / "bc.safetensors"
+    # nothing to fit: the run's weights are the file's, tensor for tensor
+    same = tmp_path / "same"
+    assert main([*TINY, "--init", str(start), "--bc-episodes", "0", "--dagger-rounds", "0",
+                 "--steps", "0", "--out", str(same)]) == 0
+    a, b = _tensors(start), _tensors(same / "final.safetensors")
+    assert set(a) == set(b) and all(np.array_equal(a[k], b[k]) for k in a)
+    assert [r["stage"] for r in rows(same)] == ["init", "final"]
+    assert rows(same)[0]["best"] == "1"  # a trained network: a candidate
+    # DAgger with no BC stage continues from it (without --init it is skipped)
+    cont = tmp_path / "cont"
+    args = [*TINY, "--init", str(start), "--bc-episodes", "0", "--dagger-rounds", "1",
+            "--dagger-episodes", "2", "--steps", "0", "--out", str(cont)]
+    args[args.index("--width") + 1] = "16"  # the file's width wins
+    assert main(args) == 0
+    assert [r["stage"] for r in rows(cont)] == ["init", "dagger1", "final"]
+    run = json.loads((cont / "run.json").read_text())
+    assert run["timing"]["stages"]["dagger1"]["samples"] > 0
+    net, _ = policies.learned.SetNet.load(cont / "final.safetensors")
+    assert net.cfg.width == 8
+    assert not np.array_equal(_tensors(cont / "final.safetensors")["score.2.weight"],
+                              a["score.2.weight"])  # fitted further
+
+
+def test_init_refuses_a_bad_file_before_any_work(tmp_path, capsys):
+    first = tmp_path / "first"
+    assert main([*TINY, "--bc-episodes", "2", "--dagger-rounds", "0", "--steps", "0",
+                 "--out", str(first)]) == 0
+    start = first / "bc.safetensors"
+    base = [*TINY, "--bc-episodes", "0", "--dagger-rounds", "1", "--steps", "0"]
+    assert main([*base, "--init", str(tmp_path / "none.safetensors"),
+                 "--out", str(tmp_path / "a")]) == 2
+    assert "--init: no weights file" in capsys.readouterr().err
+    junk = tmp_path / "junk.safetensors"
+    junk.write_bytes(b"not a weights file")
+    assert main([*base, "--init", str(junk), "--out", str(tmp_path / "b")]) == 2
+    err = capsys.readouterr().err
+    assert "--init" in err and str(junk) in err
+    assert not (tmp_path / "b" / "eval.csv").exists()  # refused before any work
+    tampered = tmp_path / "tampered.safetensors"
+    data = bytearray(start.read_bytes())
+    data[-1] ^= 1
+    tampered.write_bytes(bytes(data))
+    (tmp_path / "tampered.safetensors.sha256").write_text(
+        (first / "bc.safetensors.sha256").read_text())
+    assert main([*base, "--init", str(tampered), "--out", str(tmp_path / "c")]) == 2
+    assert str(tampered) in capsys.readouterr().err
+    assert main([*base, "--init", str(start), "--actions", "claim",
+                 "--out", str(tmp_path / "d")]) == 2
+    assert "'queue' actions" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main([*base, "--init", str(start), "--resume", str(first / "final.zip"),
+              "--out", str(tmp_path / "e")])
+    assert "--init and --resume" in capsys.readouterr().err
+
+
 def test_every_option_has_help_and_shows_its_default():
     text = build_parser().format_help().split("options:", 1)[1]
     blocks = re.split(r"\n(?=  -)", text.strip("\n"))
