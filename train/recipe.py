@@ -292,7 +292,10 @@ def run_recipe(cfg: RecipeConfig) -> dict[str, Any]:
     torch.set_num_threads(cfg.threads)
     torch.manual_seed(cfg.seed)
     commit = git_commit()
-    start = _load_init(cfg) if cfg.init and not cfg.resume else None  # bad file: no work done
+    if cfg.init and cfg.resume:
+        raise ValueError("--init and --resume: resume continues a run's PPO stage with its own "
+                         "network, init starts a new run from a weights file (pick one)")
+    start = _load_init(cfg) if cfg.init else None  # a bad file: refused before any work
     if start is not None:  # the file's sizes, for the PPO model and run.json too
         cfg = replace(cfg, width=start.cfg.width, mix=start.cfg.mix)
     run = _Run(cfg)

@@ -209,6 +209,11 @@ def test_init_refuses_a_bad_file_before_any_work(tmp_path, capsys):
         main([*base, "--init", str(start), "--resume", str(first / "final.zip"),
               "--out", str(tmp_path / "e")])
     assert "--init and --resume" in capsys.readouterr().err
+    from train.recipe import RecipeConfig, run_recipe
+
+    with pytest.raises(ValueError, match="--init and --resume"):
+        run_recipe(RecipeConfig(init=str(start), resume=str(first / "final.zip"),
+                                out=str(tmp_path / "f")))
 
 
 def test_every_option_has_help_and_shows_its_default():
