@@ -269,6 +269,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         check_args(args)
     except ValueError as exc:
         parser.error(str(exc))
+    if args.init is not None:
+        from .recipe import check_init
+
+        try:
+            check_init(args.init, args.actions, trust=args.trust_model)
+        except ValueError as exc:
+            print(f"mrta train: {exc}", file=sys.stderr)
+            return 2
     if args.resume:
         from policies.learned.trust import UntrustedModelError, verify_model
 
@@ -282,13 +290,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     cfg = config_from_args(args)
     command = "mrta train " + " ".join(sys.argv[1:] if argv is None else argv)
-    try:
-        info = run_recipe(cfg)  # type: ignore[arg-type]
-    except ValueError as exc:
-        if not str(exc).startswith("--init"):
-            raise
-        print(f"mrta train: {exc}", file=sys.stderr)
-        return 2
+    info = run_recipe(cfg)  # type: ignore[arg-type]
     info["command"] = command
     Path(args.out, "run.json").write_text(json.dumps(info, indent=2))
     try:

@@ -370,29 +370,37 @@ def _calibrate(run: _Run) -> None:
     run.timing["calibrate_s"] = round(time.perf_counter() - t, 1)
 
 
-def _load_init(cfg: RecipeConfig) -> Any:
-    """The torch network of ``cfg.init`` (a weights file of this network, read without
-    unpickling after its recorded SHA-256 is checked, :func:`policies.learned.load_net`), with
-    the file's wait bias for the largest training team folded into the wait head's output
-    bias, so that the first DAgger round's learner acts as the file decides. Its width and
-    task-mixing blocks are the file's. ValueError naming the file if it is not such a file or
-    its actions are not ``cfg.actions``."""
-    import torch
-
+def check_init(path: str, actions: str, trust: bool = False) -> tuple[Any, dict[str, Any]]:
+    """The numpy network and tensors of an ``init`` weights file (read without unpickling,
+    after its recorded SHA-256 is checked, :func:`policies.learned.load_net`), if it is a
+    weights file of this network whose actions are ``actions``; else ValueError starting
+    with ``--init`` and naming the file, in one line."""
     from policies.learned import WeightsError, load_net
     from policies.learned.trust import UntrustedModelError
     from policies.learned.weights import load_weights
 
+    try:
+        src, _ = load_net(path, trust=trust)  # checks the hash and the shapes
+        tensors, _ = load_weights(path)
+    except (WeightsError, UntrustedModelError, OSError) as exc:
+        raise ValueError(f"--init: {' '.join(str(exc).split())}") from None
+    if src.actions != actions:
+        raise ValueError(f"--init {path}: its network picks {src.actions!r} actions, the run "
+                         f"trains {actions!r} (--actions {src.actions})")
+    return src, tensors
+
+
+def _load_init(cfg: RecipeConfig) -> Any:
+    """The torch network of ``cfg.init`` (:func:`check_init`), with the file's wait bias for
+    the largest training team folded into the wait head's output bias, so that the first
+    DAgger round's learner acts as the file decides. Its width and task-mixing blocks are the
+    file's."""
+    import torch
+
     from .set_policy import SetNetTorch
 
-    try:
-        src, _ = load_net(cfg.init, trust=cfg.trust_model)  # checks the hash and the shapes
-        tensors, _ = load_weights(cfg.init)
-    except (WeightsError, UntrustedModelError, OSError) as exc:
-        raise ValueError(f"--init: {exc}") from None
-    if src.actions != cfg.actions:
-        raise ValueError(f"--init {cfg.init}: its network picks {src.actions!r} actions, the run "
-                         f"trains {cfg.actions!r} (--actions {src.actions})")
+    assert cfg.init is not None
+    src, tensors = check_init(cfg.init, cfg.actions, cfg.trust_model)
     net = SetNetTorch(src.cfg)
     net.load_state_dict({k: torch.from_numpy(np.array(v, dtype=np.float32))
                          for k, v in tensors.items()})
