@@ -351,18 +351,10 @@ def _calibrate(run: _Run) -> None:
     """The decoding constant: the best weights validated with each of ``wait_biases``
     subtracted from the wait logit (robots that decide alone wait more in closed loop than
     the planner they imitate); a bias that validates better replaces ``best``."""
-    import torch
-
-    from policies.learned.weights import load_weights
-
-    from .set_policy import SetNetTorch
+    from .set_policy import import_weights
 
     t = time.perf_counter()
-    tensors, meta = load_weights(run.out / "best.safetensors")
-    from policies.learned import NetConfig
-
-    net = SetNetTorch(NetConfig(**json.loads(meta["net"])))
-    net.load_state_dict({k: torch.as_tensor(np.array(v)) for k, v in tensors.items()})
+    net = import_weights(run.out / "best.safetensors")
     stage, steps = run.best["stage"], int(run.best.get("ppo_steps", 0))
     for bias in run.cfg.wait_biases:
         if bias:
@@ -370,24 +362,22 @@ def _calibrate(run: _Run) -> None:
     run.timing["calibrate_s"] = round(time.perf_counter() - t, 1)
 
 
-def check_init(path: str, actions: str, trust: bool = False) -> tuple[Any, dict[str, Any]]:
-    """The numpy network and tensors of an ``init`` weights file (read without unpickling,
-    after its recorded SHA-256 is checked, :func:`policies.learned.load_net`), if it is a
-    weights file of this network whose actions are ``actions``; else ValueError starting
-    with ``--init`` and naming the file, in one line."""
+def check_init(path: str, actions: str, trust: bool = False) -> Any:
+    """The numpy network of an ``init`` weights file (read without unpickling, after its
+    recorded SHA-256 is checked, :func:`policies.learned.load_net`), if it is a weights file
+    of this network whose actions are ``actions``; else ValueError starting with ``--init``
+    and naming the file, in one line."""
     from policies.learned import WeightsError, load_net
     from policies.learned.trust import UntrustedModelError
-    from policies.learned.weights import load_weights
 
     try:
         src, _ = load_net(path, trust=trust)  # checks the hash and the shapes
-        tensors, _ = load_weights(path)
     except (WeightsError, UntrustedModelError, OSError) as exc:
         raise ValueError(f"--init: {' '.join(str(exc).split())}") from None
     if src.actions != actions:
         raise ValueError(f"--init {path}: its network picks {src.actions!r} actions, the run "
                          f"trains {actions!r} (--actions {src.actions})")
-    return src, tensors
+    return src
 
 
 def _load_init(cfg: RecipeConfig) -> Any:
@@ -397,13 +387,11 @@ def _load_init(cfg: RecipeConfig) -> Any:
     file's."""
     import torch
 
-    from .set_policy import SetNetTorch
+    from .set_policy import import_weights
 
     assert cfg.init is not None
-    src, tensors = check_init(cfg.init, cfg.actions, cfg.trust_model)
-    net = SetNetTorch(src.cfg)
-    net.load_state_dict({k: torch.from_numpy(np.array(v, dtype=np.float32))
-                         for k, v in tensors.items()})
+    src = check_init(cfg.init, cfg.actions, cfg.trust_model)
+    net = import_weights(cfg.init)
     with torch.no_grad():
         net.wait[2].bias -= float(src.bias_for(max(cfg.robots)))
     return net

@@ -31,7 +31,7 @@ from torch import nn
 from policies.learned.net import FORMAT, NetConfig, SetNet, mix_dim, param_shapes
 from policies.learned.sets import SetObservation
 from policies.learned.trust import record_digest
-from policies.learned.weights import save_weights
+from policies.learned.weights import load_weights, save_weights
 
 __all__ = ["SetExtractor", "SetNetTorch", "SetPolicy", "export_weights", "net_of",
            "numpy_net", "numpy_params", "obs_to_torch"]
@@ -212,6 +212,17 @@ def export_weights(model: Any, path: str | os.PathLike[str],
     save_weights(path, numpy_params(net), meta)
     record_digest(path)
     return path
+
+
+def import_weights(path: str | os.PathLike[str]) -> SetNetTorch:
+    """The torch network of a weights file that :func:`export_weights` wrote (its sizes from
+    the file's ``net`` metadata); the inverse of :func:`export_weights`. The file is read as
+    it is: check it first (:func:`policies.learned.load_net` verifies its hash and shapes)."""
+    tensors, meta = load_weights(path)
+    net = SetNetTorch(NetConfig(**json.loads(meta["net"])))
+    net.load_state_dict({k: th.from_numpy(np.array(v, dtype=np.float32))
+                         for k, v in tensors.items()})
+    return net
 
 
 def numpy_net(model: Any) -> SetNet:
