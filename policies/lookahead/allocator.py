@@ -42,7 +42,11 @@ Snapshot`; never the world or future arrivals):
    one is **repaired** (:func:`~policies.lookahead.repair.repair_plan`: what was done or may
    no longer be planned is dropped, a task planned too often trimmed, each missing
    inspection put at its cheapest insertion; then ``iterations`` steps); ``replan``
-   ``"repair"`` or ``"rebuild"`` forces one.
+   ``"repair"`` or ``"rebuild"`` forces one. ``replan="always"`` keeps no plan between
+   decisions: every decision builds a new one and anneals it ``plan_iterations`` steps, as
+   a policy that sees only the present board must (the ablation of the plan's memory; the
+   learned allocator's labels come from a planner that keeps its plan,
+   ``train/RESULTS.md``).
 3. The plan is improved by simulated annealing over the lists
    (:func:`~policies.lookahead.anneal.anneal`: move one
    planned inspection to another place in any robot's list, or swap two; cost = makespan
@@ -202,7 +206,7 @@ from .repair import repair_plan
 __all__ = ["REPLANS", "STARTS", "LookaheadAllocator", "crosses", "uncrossed"]
 
 STARTS = ("auto", "rollout", "greedy", "hungarian")  # how a new plan is built
-REPLANS = ("auto", "repair", "rebuild")  # what a board change does to the plan
+REPLANS = ("auto", "repair", "rebuild", "always")  # what a board change does to the plan
 
 
 def _positive_int(name: str, value: object, allow_zero: bool = False) -> int:
@@ -329,7 +333,8 @@ class LookaheadAllocator(SnapshotAllocator):
     decision may spend, >= 0; 0: no cap), ``start`` (how a new plan is built: ``"auto"``,
     ``"rollout"``, ``"greedy"`` or ``"hungarian"``), ``rollout_limit`` (the largest
     estimated rollout, in distance comparisons, that ``start="auto"`` builds, >= 0),
-    ``replan`` (what a board change does: ``"auto"``, ``"repair"`` or ``"rebuild"``),
+    ``replan`` (what a board change does: ``"auto"``, ``"repair"`` or ``"rebuild"``;
+    ``"always"``: a new plan at every decision, none kept),
     ``window`` (robots per annealing window, >= 0; 0: whole plans always), ``budget_team``
     (the team size the step budgets are given for, >= 0; 0: the same steps for any team),
     ``uncross`` (swap crossing claims, step 4 of the module docstring), ``focus`` (0 to 1:
@@ -479,7 +484,7 @@ class LookaheadAllocator(SnapshotAllocator):
 
     def _plan_for(self, state: PlanState) -> tuple[list[list[int]], int]:
         """This decision's plan before the annealing, and its annealing steps."""
-        if self.plan is None:
+        if self.plan is None or self.replan == "always":
             return self._new_plan(state), self.plan_iterations
         lists, dropped, inserted = repair_plan(state, self.plan)
         if dropped == 0 and inserted == 0:

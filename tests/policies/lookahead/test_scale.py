@@ -265,3 +265,15 @@ def test_new_options_are_checked_by_name():
     a = policies.make_allocator("lookahead[window=0,work=0,replan=rebuild,start=rollout]")
     assert isinstance(a, LookaheadAllocator) and a.window == 0 and a.work == 0
     assert "replan='rebuild'" in repr(a)
+
+
+def test_replan_always_keeps_no_plan_between_decisions():
+    """``replan="always"`` (the ablation of the plan's memory): a new plan at every
+    decision; the default keeps a plan that still covers the board and repairs none here."""
+    name = "lookahead[iterations=10,plan_iterations=20,start=greedy{}]"
+    kept = _episode(name.format(""), robots=8, tasks=12)
+    fresh = _episode(name.format(",replan=always"), robots=8, tasks=12)
+    assert kept[0]["all_tasks_complete"] and fresh[0]["all_tasks_complete"]
+    assert fresh[2].plans == len(fresh[1]) > 1 and fresh[2].repairs == 0
+    assert kept[2].plans < fresh[2].plans
+    assert "replan='always'" in repr(fresh[2])
