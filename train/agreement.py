@@ -53,7 +53,7 @@ def agreement(teacher: str, robots: int, tasks: int, episodes: int, seed: int = 
               copies: int = 2) -> dict[str, float]:
     """The share of the teacher's labels that its ``copies`` kept-plan and fresh copies give
     too (keys ``kept``, ``fresh``), over ``episodes`` episodes at ``robots`` x ``tasks``
-    seeded from ``seed``; ``labels``: the labels compared per copy."""
+    seeded from ``seed``; ``labels``: the comparisons made (labels x copies)."""
     if episodes < 1 or copies < 1:
         raise ValueError(f"episodes and copies must be at least 1, got {episodes}, {copies}")
     sampler = make_samplers((robots,), (tasks,), None)[0]
