@@ -5,9 +5,9 @@ those of copies of it at the same state.
                               [--episodes 3] [--copies 2] [--seed 5]
 
 The teacher acts through whole episodes on generated worlds (kinematic, as the recipe's BC
-stage). At every decision with two or more deciding robots, its labels (the claims and plan
-heads of :func:`train.distill.plan_heads`) are compared with those of ``copies`` copies of
-it taken at that state, each reset with another seed:
+stage). At every decision with two or more deciding robots, its labels (its claims and plan
+heads, :func:`train.distill.teacher_labels`, as the recipe labels) are compared with those
+of ``copies`` copies of it taken at that state, each reset with another seed:
 
 - **kept**: the copy keeps the teacher's plan (lookahead's ``plan``) and only its annealing
   draws differ;
@@ -26,27 +26,20 @@ from __future__ import annotations
 import argparse
 import copy
 from collections.abc import Sequence
-from typing import Any
 
 import numpy as np
 
 from baselines.cli_types import positive_int
-from policies import Decision, TeamSpec, apply_decision, make_allocator, reset_options
+from policies import TeamSpec, apply_decision, make_allocator, reset_options
 from policies.common.snapshot import snapshot
 from policies.rollout import with_boards
 
 from .cli import parse_counts
-from .distill import TEACHER, plan_heads
+from .distill import TEACHER, teacher_labels
 from .set_env import decision_rows
 from .vec_env import make_samplers
 
 __all__ = ["agreement", "main"]
-
-
-def _labels(allocator: Any, rows: np.ndarray, agents: tuple[str, ...], decision: Decision
-            ) -> np.ndarray:
-    act = np.array([int(decision.actions.get(agents[r], 0)) for r in rows])
-    return plan_heads(allocator, rows, act)
 
 
 def agreement(teacher: str, robots: int, tasks: int, episodes: int, seed: int = 5,
@@ -82,11 +75,11 @@ def agreement(teacher: str, robots: int, tasks: int, episodes: int, seed: int = 
                         twin.reset(team, seed=other_seed)  # another seed; no plan
                         if how == "kept" and plan is not None:
                             twin.plan = plan
-                        others[how].append(_labels(twin, rows, agents,
-                                                   twin.decide(observations, boards)))
+                        others[how].append(teacher_labels(
+                            twin, twin.decide(observations, boards), agents, rows))
             decision = actor.decide(observations, boards)
             if len(rows) >= 2:
-                mine = _labels(actor, rows, agents, decision)
+                mine = teacher_labels(actor, decision, agents, rows)
                 for how, labels in others.items():
                     same[how] += sum(int((lab == mine).sum()) for lab in labels)
                 total += copies * len(rows)

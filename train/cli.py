@@ -260,8 +260,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"mrta train: --resume: no checkpoint at {args.resume}", file=sys.stderr)
         return 2
     if args.init is not None and args.resume is not None:
-        parser.error("--init and --resume: --resume continues a run's PPO stage with its own "
-                     "network; --init starts a new run from a weights file (pick one)")
+        from .recipe import INIT_WITH_RESUME
+
+        parser.error(INIT_WITH_RESUME)
     if args.init is not None and not (args.init and Path(args.init).is_file()):
         print(f"mrta train: --init: no weights file at {args.init}", file=sys.stderr)
         return 2

@@ -41,7 +41,7 @@ from typing import Any
 import numpy as np
 
 from baselines.workers import init_worker
-from policies import TeamSpec, apply_decision, make_allocator, reset_options
+from policies import Decision, TeamSpec, apply_decision, make_allocator, reset_options
 from policies.common.snapshot import snapshot
 from policies.learned import LearnedAllocator, NetConfig, SetNet, build_sets
 from policies.rollout import with_boards
@@ -49,7 +49,8 @@ from policies.rollout import with_boards
 from .set_env import KEYS, Pads, decision_rows, pad
 from .vec_env import WorldSampler
 
-__all__ = ["TEACHER", "Dataset", "collect", "fit", "label_accuracy", "worker_pool"]
+__all__ = ["TEACHER", "Dataset", "collect", "fit", "label_accuracy", "plan_heads",
+           "teacher_labels", "worker_pool"]
 
 TEACHER = "lookahead[plan_iterations=500,iterations=200]"
 
@@ -120,9 +121,7 @@ def _episode(job: tuple[WorldSampler, int, str, Any, Pads, float, str, bool]) ->
         if len(rows):
             padded, mask = pad(build_sets(snap.board, snap.eligible[rows], rows, queue=queue),
                                pads)
-            act = np.array([int(told.actions.get(agents[r], 0)) for r in rows])
-            if queue:
-                act = plan_heads(teacher, rows, act)
+            act = teacher_labels(teacher, told, agents, rows, queue)
             ok = mask[np.arange(len(rows)), act]
             obs_parts.append(padded)
             masks.append(mask)
@@ -151,6 +150,15 @@ def _episode(job: tuple[WorldSampler, int, str, Any, Pads, float, str, bool]) ->
     stats["imitable"] = float((lab >= 0).sum())
     return Dataset({k: np.concatenate([p[k] for p in obs_parts]) for k in KEYS},
                    np.concatenate(masks), lab, ret[at].astype(np.float32), stats)
+
+
+def teacher_labels(teacher: Any, decision: Decision, agents: tuple[str, ...], rows: np.ndarray,
+                   queue: bool = True) -> np.ndarray:
+    """The teacher's action for each deciding robot ``rows``: ``j + 1`` (it claimed task
+    ``j``) or 0 (nothing); with ``queue``, a robot given nothing is labelled with its plan
+    head (:func:`plan_heads`)."""
+    act = np.array([int(decision.actions.get(agents[r], 0)) for r in rows], dtype=np.int64)
+    return plan_heads(teacher, rows, act) if queue else act
 
 
 def plan_heads(teacher: Any, rows: np.ndarray, act: np.ndarray) -> np.ndarray:

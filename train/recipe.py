@@ -282,6 +282,10 @@ def _fold_wait_bias(run: _Run, net: Any, stage: str, samples: int, accuracy: flo
     return best
 
 
+INIT_WITH_RESUME = ("--init and --resume: --resume continues a run's PPO stage with its own "
+                    "network; --init starts a new run from a weights file (pick one)")
+
+
 def run_recipe(cfg: RecipeConfig) -> dict[str, Any]:
     """Run (or resume) the recipe; returns ``run.json``'s content."""
     import torch
@@ -293,8 +297,7 @@ def run_recipe(cfg: RecipeConfig) -> dict[str, Any]:
     torch.manual_seed(cfg.seed)
     commit = git_commit()
     if cfg.init and cfg.resume:
-        raise ValueError("--init and --resume: resume continues a run's PPO stage with its own "
-                         "network, init starts a new run from a weights file (pick one)")
+        raise ValueError(INIT_WITH_RESUME)
     start = _load_init(cfg) if cfg.init else None  # a bad file: refused before any work
     if start is not None:  # the file's sizes, for the PPO model and run.json too
         cfg = replace(cfg, width=start.cfg.width, mix=start.cfg.mix)
